@@ -1,0 +1,81 @@
+# The two commands of this project:
+#   make        create the pinned environment and build the HTML book (every chapter executed)
+#   make test   the whole test suite (unit tests, doctests, chapter tests, HTML build, browser check)
+# See README.md for the rest.
+
+SHELL   := /bin/bash
+PYTHON  ?= python3
+VENV    := .venv
+BIN     := $(VENV)/bin
+STAMP   := $(VENV)/.lock-stamp
+BOOK    := book
+HTML    := $(BOOK)/_build/html
+JB      := $(BIN)/jupyter-book
+
+.PHONY: all env lock html chapter test unit check-html check-generated generate bench clean distclean chromium
+
+all: html
+
+# --- environment ------------------------------------------------------------
+# The venv is rebuilt from scratch whenever environment.lock changes
+# (the stamp is older than the lock), so it never drifts from the lock.
+env: $(STAMP)
+
+$(STAMP): environment.lock pyproject.toml
+	rm -rf $(VENV)
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps --require-hashes -r environment.lock
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
+	$(BIN)/python -m ipykernel install --sys-prefix --name python3 >/dev/null
+	touch $(STAMP)
+
+# Regenerate the lock from the human-edited requirements.in (needs the registry).
+lock:
+	$(PYTHON) -m venv .lock-venv
+	.lock-venv/bin/python -m pip install --quiet pip-tools
+	.lock-venv/bin/pip-compile --quiet --generate-hashes --allow-unsafe --strip-extras \
+	    --output-file environment.lock requirements.in
+	rm -rf .lock-venv
+
+# --- the book ----------------------------------------------------------------
+# -n -W --keep-going: any Sphinx warning (and so any cell error) fails the build.
+# Execution is cached (jupyter-cache), so only edited chapters are re-executed.
+html: env
+	$(JB) build $(BOOK) -n -W --keep-going
+	@echo "The book is at $(abspath $(HTML))/index.html"
+
+# Build one chapter on its own, e.g. make chapter CHAPTER=book/chapters/ohsawa_kinematics.md
+chapter: env
+	@test -n "$(CHAPTER)" || { echo "usage: make chapter CHAPTER=book/chapters/NAME.md"; exit 2; }
+	$(JB) build $(CHAPTER) -n -W --keep-going --path-output $(BOOK)/_build/single
+
+# --- tests -------------------------------------------------------------------
+test: unit html check-html
+
+unit: env
+	ROLLINGROBOTS_FAST=1 $(BIN)/python -m pytest -m "not slow"
+
+test-slow: env
+	$(BIN)/python -m pytest -m slow
+
+chromium:
+	@command -v chromium >/dev/null || { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium; }
+
+check-html: env chromium
+	$(BIN)/python tools/check_html.py $(HTML)
+
+# --- generated code ----------------------------------------------------------
+generate: env
+	$(BIN)/python -m rollingrobots.generate
+
+check-generated: env
+	$(BIN)/python -m rollingrobots.generate --check
+
+# --- benchmarks --------------------------------------------------------------
+bench: env
+	$(BIN)/python tools/bench.py --out data/benchmarks.json
+
+clean:
+	rm -rf $(BOOK)/_build
+distclean: clean
+	rm -rf $(VENV)

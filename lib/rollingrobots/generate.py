@@ -1,0 +1,70 @@
+"""Regenerate (or check) every generated module: ``python -m rollingrobots.generate [--check]``.
+
+The generated modules are committed (see README, "Generated code"): readers can
+open them, the book and the tests import them without running SymPy, and
+``--check`` proves they are exactly what the derivations produce now -- it
+re-runs every derivation, renders the source and compares it byte for byte.
+"""
+
+from __future__ import annotations
+
+import argparse
+import difflib
+import importlib
+import sys
+import time
+from pathlib import Path
+
+from rollingrobots.codegen import render_module
+
+#: generated module name -> derivation module providing ``codegen_functions()``
+TARGETS = {
+    "sphero_kinematics": "rollingrobots.sphero.derivation",
+}
+
+GENERATED_DIR = Path(__file__).resolve().parent / "generated"
+
+
+def render(name: str) -> str:
+    """Source text of generated module ``name`` as the derivation produces it now."""
+    if name not in TARGETS:
+        raise KeyError(f"unknown generated module {name!r}; valid: {', '.join(TARGETS)}")
+    source = TARGETS[name]
+    doc, functions = importlib.import_module(source).codegen_functions()
+    return render_module(doc, source, functions)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m rollingrobots.generate", description=__doc__.splitlines()[0])
+    ap.add_argument("--check", action="store_true", help="compare with the committed modules instead of writing")
+    ap.add_argument("names", nargs="*", help=f"modules to process (default: all of {', '.join(TARGETS)})")
+    args = ap.parse_args(argv)
+    names = args.names or list(TARGETS)
+    unknown = [n for n in names if n not in TARGETS]
+    if unknown:
+        print(f"unknown generated module(s) {unknown}; valid: {', '.join(TARGETS)}", file=sys.stderr)
+        return 2
+    stale = 0
+    for name in names:
+        t0 = time.perf_counter()
+        text = render(name)
+        path = GENERATED_DIR / f"{name}.py"
+        dt = time.perf_counter() - t0
+        if args.check:
+            old = path.read_text() if path.exists() else ""
+            if old != text:
+                stale += 1
+                diff = difflib.unified_diff(old.splitlines(True), text.splitlines(True),
+                                            f"committed/{name}.py", f"derived-now/{name}.py")
+                sys.stdout.writelines(diff)
+                print(f"STALE: {path} differs from what {TARGETS[name]} derives (run `make generate`)")
+            else:
+                print(f"ok: {name} matches its derivation ({dt:.1f} s)")
+        else:
+            path.write_text(text)
+            print(f"wrote {path} ({dt:.1f} s)")
+    return 1 if stale else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

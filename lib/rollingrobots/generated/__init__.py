@@ -1,0 +1,1 @@
+"""Generated numeric modules (NumPy only).  Regenerate with ``make generate``; never edit by hand."""

@@ -1,0 +1,248 @@
+"""SO(3), so(3) and unit-quaternion tools, vectorized over leading axes.
+
+Conventions (used throughout the book):
+
+* ``hat`` is the map R^3 -> so(3) of Ohsawa (2) and Marsden--Ratiu (9.2.7):
+  ``hat(a) @ b == cross(a, b)``.
+* Quaternions are stored **scalar first**, ``q = (q0, q1, q2, q3)``, and
+  ``quat_to_rot(q)`` is the rotation taking body vectors to spatial vectors.
+* Every function accepts arrays with arbitrary leading axes: a ``(..., 3)``
+  array of vectors gives a ``(..., 3, 3)`` array of matrices.
+
+Examples
+--------
+>>> import numpy as np
+>>> hat([1.0, 2.0, 3.0])
+array([[ 0., -3.,  2.],
+       [ 3.,  0., -1.],
+       [-2.,  1.,  0.]])
+>>> vee(hat([1.0, 2.0, 3.0]))
+array([1., 2., 3.])
+>>> R = expm_so3([0.0, 0.0, np.pi / 2])       # quarter turn about e3
+>>> np.round(R @ [1.0, 0.0, 0.0], 12) + 0.0
+array([0., 1., 0.])
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = [
+    "hat",
+    "vee",
+    "expm_so3",
+    "logm_so3",
+    "quat_to_rot",
+    "rot_to_quat",
+    "quat_multiply",
+    "is_rotation",
+]
+
+
+def _vectors(a, name: str, n: int = 3) -> np.ndarray:
+    arr = np.asarray(a)
+    if arr.dtype.kind not in "fciu":
+        raise TypeError(f"{name} must be numeric, got dtype {arr.dtype}")
+    if arr.ndim == 0 or arr.shape[-1] != n:
+        raise ValueError(f"{name} must have shape (..., {n}); got shape {arr.shape}")
+    if arr.dtype.kind in "iu":
+        arr = arr.astype(float)
+    return arr
+
+
+def _matrices(a, name: str) -> np.ndarray:
+    arr = np.asarray(a)
+    if arr.ndim < 2 or arr.shape[-2:] != (3, 3):
+        raise ValueError(f"{name} must have shape (..., 3, 3); got shape {arr.shape}")
+    if arr.dtype.kind in "iu":
+        arr = arr.astype(float)
+    return arr
+
+
+def hat(a) -> np.ndarray:
+    """Hat map R^3 -> so(3), Ohsawa (2): ``hat(a) @ b = a x b``.
+
+    >>> hat([0.0, 0.0, 1.0]) @ [1.0, 0.0, 0.0]
+    array([0., 1., 0.])
+    """
+    a = _vectors(a, "a")
+    out = np.zeros(a.shape[:-1] + (3, 3), dtype=a.dtype)
+    out[..., 0, 1] = -a[..., 2]
+    out[..., 0, 2] = a[..., 1]
+    out[..., 1, 0] = a[..., 2]
+    out[..., 1, 2] = -a[..., 0]
+    out[..., 2, 0] = -a[..., 1]
+    out[..., 2, 1] = a[..., 0]
+    return out
+
+
+def vee(A, *, atol: float = 1e-9) -> np.ndarray:
+    """Inverse of :func:`hat`.  Raises if ``A`` is not skew-symmetric within ``atol``.
+
+    >>> vee([[0.0, -3.0, 2.0], [3.0, 0.0, -1.0], [-2.0, 1.0, 0.0]])
+    array([1., 2., 3.])
+    """
+    A = _matrices(A, "A")
+    asym = np.max(np.abs(A + np.swapaxes(A, -1, -2)), initial=0.0)
+    if asym > atol:
+        raise ValueError(f"A is not skew-symmetric: max |A + A^T| = {asym:.3g} > atol = {atol:g}")
+    return np.stack([A[..., 2, 1], A[..., 0, 2], A[..., 1, 0]], axis=-1)
+
+
+def expm_so3(a) -> np.ndarray:
+    """Rodrigues' formula: ``exp(hat(a))`` for ``a`` of shape (..., 3).
+
+    Accurate for small angles too (series for the two coefficients below
+    |a| = 1e-4), so complex-step and finite-difference tests can use it.
+
+    >>> import numpy as np
+    >>> np.allclose(expm_so3([0.3, -0.2, 0.5]) @ expm_so3([-0.3, 0.2, -0.5]), np.eye(3))
+    True
+    """
+    a = _vectors(a, "a")
+    theta2 = np.sum(a * a, axis=-1)
+    theta = np.sqrt(theta2)
+    small = np.abs(theta) < 1e-4
+    safe = np.where(small, 1.0, theta)
+    # sin(t)/t and (1 - cos t)/t^2 with their Taylor series near zero
+    s = np.where(small, 1.0 - theta2 / 6.0 + theta2**2 / 120.0, np.sin(safe) / safe)
+    c = np.where(small, 0.5 - theta2 / 24.0 + theta2**2 / 720.0, (1.0 - np.cos(safe)) / safe**2)
+    K = hat(a)
+    eye = np.broadcast_to(np.eye(3), K.shape)
+    return eye + s[..., None, None] * K + c[..., None, None] * (K @ K)
+
+
+def logm_so3(R, *, atol: float = 1e-8) -> np.ndarray:
+    """Rotation vector ``a`` with ``expm_so3(a) = R`` and |a| <= pi.
+
+    >>> import numpy as np
+    >>> np.allclose(logm_so3(expm_so3([0.1, 0.2, -0.3])), [0.1, 0.2, -0.3])
+    True
+    """
+    R = _matrices(R, "R")
+    if not np.all(is_rotation(R, atol=atol)):
+        raise ValueError("R is not a rotation matrix (R^T R != I or det R != 1)")
+    cos_t = np.clip((np.trace(R, axis1=-2, axis2=-1) - 1.0) / 2.0, -1.0, 1.0)
+    theta = np.arccos(cos_t)
+    skew = 0.5 * (R - np.swapaxes(R, -1, -2))
+    w = np.stack([skew[..., 2, 1], skew[..., 0, 2], skew[..., 1, 0]], axis=-1)
+    sin_t = np.sin(theta)
+    out = np.empty(R.shape[:-2] + (3,))
+    small = theta < 1e-6
+    near_pi = np.pi - theta < 1e-4
+    regular = ~small & ~near_pi
+    out[small] = w[small]
+    out[regular] = (theta[regular] / sin_t[regular])[..., None] * w[regular]
+    if np.any(near_pi):
+        # Near pi, sin(theta) ~ 0: read the axis from R + I = 2 n n^T (+ O(pi - theta)).
+        B = (R[near_pi] + np.eye(3)) / 2.0
+        idx = np.argmax(np.diagonal(B, axis1=-2, axis2=-1), axis=-1)
+        n = np.take_along_axis(B, idx[..., None, None], axis=-2)[..., 0, :]
+        n = n / np.linalg.norm(n, axis=-1, keepdims=True)
+        sign = np.sign(np.sum(n * w[near_pi], axis=-1))
+        sign[sign == 0] = 1.0
+        out[near_pi] = (sign * theta[near_pi])[..., None] * n
+    return out
+
+
+def quat_to_rot(q) -> np.ndarray:
+    """Rotation matrix (body -> spatial) of a unit quaternion, scalar first.
+
+    Raises when |q| differs from 1 by more than 1e-6: a drifted quaternion is a
+    bug upstream and must not be silently normalised.
+
+    >>> import numpy as np
+    >>> np.allclose(quat_to_rot([np.cos(0.5), 0.0, 0.0, np.sin(0.5)]), expm_so3([0.0, 0.0, 1.0]))
+    True
+    """
+    q = _vectors(q, "q", 4)
+    norm = np.sqrt(np.sum(q * q, axis=-1))
+    bad = np.abs(norm - 1.0) > 1e-6
+    if np.any(bad):
+        worst = float(np.max(np.abs(norm - 1.0)))
+        raise ValueError(f"quaternion is not unit: max | |q| - 1 | = {worst:.3g} (valid: <= 1e-6)")
+    w, x, y, z = (q[..., i] for i in range(4))
+    out = np.empty(q.shape[:-1] + (3, 3), dtype=q.dtype)
+    out[..., 0, 0] = 1 - 2 * (y * y + z * z)
+    out[..., 0, 1] = 2 * (x * y - w * z)
+    out[..., 0, 2] = 2 * (x * z + w * y)
+    out[..., 1, 0] = 2 * (x * y + w * z)
+    out[..., 1, 1] = 1 - 2 * (x * x + z * z)
+    out[..., 1, 2] = 2 * (y * z - w * x)
+    out[..., 2, 0] = 2 * (x * z - w * y)
+    out[..., 2, 1] = 2 * (y * z + w * x)
+    out[..., 2, 2] = 1 - 2 * (x * x + y * y)
+    return out
+
+
+def rot_to_quat(R, *, atol: float = 1e-8) -> np.ndarray:
+    """Unit quaternion (scalar first, q0 >= 0) of a rotation matrix (Shepperd's method).
+
+    >>> import numpy as np
+    >>> q = rot_to_quat(expm_so3([0.0, 0.0, 1.0]))
+    >>> np.allclose(q, [np.cos(0.5), 0.0, 0.0, np.sin(0.5)])
+    True
+    """
+    R = _matrices(R, "R")
+    if not np.all(is_rotation(R, atol=atol)):
+        raise ValueError("R is not a rotation matrix (R^T R != I or det R != 1)")
+    tr = np.trace(R, axis1=-2, axis2=-1)
+    d = np.diagonal(R, axis1=-2, axis2=-1)
+    # choose the largest of 4 q0^2, 4 q1^2, ... for a well-conditioned square root
+    cand = np.stack([tr, d[..., 0], d[..., 1], d[..., 2]], axis=-1)
+    k = np.argmax(cand, axis=-1)
+    q = np.empty(R.shape[:-2] + (4,))
+    r = R
+    for case in range(4):
+        m = k == case
+        if not np.any(m):
+            continue
+        Rm = r[m]
+        if case == 0:
+            s = np.sqrt(1.0 + tr[m]) * 2.0
+            q[m] = np.stack([0.25 * s, (Rm[:, 2, 1] - Rm[:, 1, 2]) / s,
+                             (Rm[:, 0, 2] - Rm[:, 2, 0]) / s, (Rm[:, 1, 0] - Rm[:, 0, 1]) / s], -1)
+        elif case == 1:
+            s = np.sqrt(1.0 + Rm[:, 0, 0] - Rm[:, 1, 1] - Rm[:, 2, 2]) * 2.0
+            q[m] = np.stack([(Rm[:, 2, 1] - Rm[:, 1, 2]) / s, 0.25 * s,
+                             (Rm[:, 0, 1] + Rm[:, 1, 0]) / s, (Rm[:, 0, 2] + Rm[:, 2, 0]) / s], -1)
+        elif case == 2:
+            s = np.sqrt(1.0 + Rm[:, 1, 1] - Rm[:, 0, 0] - Rm[:, 2, 2]) * 2.0
+            q[m] = np.stack([(Rm[:, 0, 2] - Rm[:, 2, 0]) / s, (Rm[:, 0, 1] + Rm[:, 1, 0]) / s,
+                             0.25 * s, (Rm[:, 1, 2] + Rm[:, 2, 1]) / s], -1)
+        else:
+            s = np.sqrt(1.0 + Rm[:, 2, 2] - Rm[:, 0, 0] - Rm[:, 1, 1]) * 2.0
+            q[m] = np.stack([(Rm[:, 1, 0] - Rm[:, 0, 1]) / s, (Rm[:, 0, 2] + Rm[:, 2, 0]) / s,
+                             (Rm[:, 1, 2] + Rm[:, 2, 1]) / s, 0.25 * s], -1)
+    q = np.where(q[..., :1] < 0, -q, q)
+    return q
+
+
+def quat_multiply(p, q) -> np.ndarray:
+    """Hamilton product ``p * q`` (scalar first); ``quat_to_rot(p*q) = quat_to_rot(p) @ quat_to_rot(q)``.
+
+    >>> quat_multiply([1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0])
+    array([0., 1., 0., 0.])
+    """
+    p = _vectors(p, "p", 4)
+    q = _vectors(q, "q", 4)
+    p0, pv = p[..., :1], p[..., 1:]
+    q0, qv = q[..., :1], q[..., 1:]
+    s = p0 * q0 - np.sum(pv * qv, axis=-1, keepdims=True)
+    v = p0 * qv + q0 * pv + np.cross(pv, qv)
+    return np.concatenate([s, v], axis=-1)
+
+
+def is_rotation(R, *, atol: float = 1e-8) -> np.ndarray:
+    """Boolean (...) array: is each ``R`` orthogonal with determinant +1 within ``atol``?
+
+    >>> bool(is_rotation(expm_so3([1.0, 2.0, 3.0])))
+    True
+    >>> bool(is_rotation(2 * expm_so3([1.0, 2.0, 3.0])))
+    False
+    """
+    R = _matrices(R, "R")
+    RtR = np.swapaxes(R, -1, -2) @ R
+    orth = np.max(np.abs(RtR - np.eye(3)), axis=(-2, -1)) <= atol
+    det = np.abs(np.linalg.det(R) - 1.0) <= atol
+    return orth & det
