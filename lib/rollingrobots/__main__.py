@@ -1,0 +1,5 @@
+import sys
+
+from rollingrobots.cli import main
+
+sys.exit(main())

@@ -1,0 +1,182 @@
+"""The registry of reproducible results: every figure, example and theorem of the three papers.
+
+Each :class:`Entry` has an id (``ohsawa-fig5``, ``fiori-sim1``, ...), the paper
+and item it reproduces, the chapter section that derives it, its status, the
+errata entry (if the paper disagrees) and the function that recomputes it.  The
+CLI (``python -m rollingrobots``), the chapters and the tests all call
+:func:`reproduce`, so they cannot disagree.
+
+>>> get("ohsawa-kinematics").status
+'reproduced'
+>>> get("no-such-id")
+Traceback (most recent call last):
+...
+rollingrobots.registry.UnknownResult: unknown result id 'no-such-id'
+"""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass, field
+
+__all__ = ["Entry", "Reproduction", "ENTRIES", "PAPERS", "STATUSES", "get", "reproduce", "UnknownResult",
+           "NotReproducedYet"]
+
+PAPERS = {
+    "ohsawa": "Ohsawa, Geometric kinematic control of a spherical rolling robot (J. Nonlinear Sci. 2020)",
+    "putkaradze-rogers": "Putkaradze & Rogers, On the optimal control of a rolling ball robot actuated by "
+                         "internal point masses (2024)",
+    "fiori": "Fiori, Lie-group modeling and simulation of a spherical robot ... (Robot. Auton. Syst. 2024)",
+}
+
+STATUSES = ("reproduced", "differs from paper", "not yet")
+
+
+class UnknownResult(KeyError):
+    """Raised for an id that is not in the registry."""
+
+    def __str__(self):
+        return self.args[0]
+
+
+class NotReproducedYet(RuntimeError):
+    """Raised when asked to reproduce an entry whose status is 'not yet'."""
+
+
+@dataclass
+class Reproduction:
+    """What a reproduction returns.
+
+    ``numbers``: the key numbers (JSON-serialisable; what ``--json`` prints);
+    ``figures``: name -> matplotlib Figure (saved as PNG and SVG);
+    ``data``: name -> array, the data behind the figures (saved as ``data.npz``);
+    ``export``: name -> array or str, what ``--export FILE.npz`` writes.
+    """
+
+    numbers: dict
+    figures: dict = field(default_factory=dict)
+    data: dict = field(default_factory=dict)
+    export: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Entry:
+    id: str
+    paper: str
+    item: str
+    title: str
+    status: str
+    chapter: str | None = None      # docname of the chapter, e.g. "chapters/ohsawa_kinematics"
+    label: str | None = None        # MyST label of the section deriving it
+    errata: str | None = None       # label of the errata entry, if the paper disagrees
+    run: str | None = None          # "module:function" returning a Reproduction
+
+    def __post_init__(self):
+        if self.paper not in PAPERS:
+            raise ValueError(f"{self.id}: paper {self.paper!r} not in {list(PAPERS)}")
+        if self.status not in STATUSES:
+            raise ValueError(f"{self.id}: status {self.status!r} not in {STATUSES}")
+        if self.status != "not yet" and not (self.run and self.chapter and self.label):
+            raise ValueError(f"{self.id}: a {self.status!r} entry needs run, chapter and label")
+        if self.status == "differs from paper" and not self.errata:
+            raise ValueError(f"{self.id}: 'differs from paper' needs an errata label")
+
+
+def _e(*args, **kw):
+    return Entry(*args, **kw)
+
+
+ENTRIES: list[Entry] = [
+    # --- Ohsawa ----------------------------------------------------------------
+    _e("ohsawa-kinematics", "ohsawa", "Eqs. (3)-(9), (13)-(15)",
+       "Sphero kinematic control system, holonomic constraint and connection form", "reproduced",
+       chapter="chapters/ohsawa_kinematics", label="sec-ohsawa-kinematics-reproduce",
+       run="rollingrobots.sphero.results:kinematics"),
+    _e("ohsawa-curvature", "ohsawa", "Eqs. (16)-(17)", "Curvature of the principal connection", "not yet"),
+    _e("ohsawa-thm4.1", "ohsawa", "Theorem 4.1", "Fiber controllability", "not yet"),
+    _e("ohsawa-fig5", "ohsawa", "Example 5.1, Eq. (18), Fig. 5", "Translational holonomy and the area rule",
+       "not yet"),
+    _e("ohsawa-fig6", "ohsawa", "Sec. 5.2, Eqs. (19)-(21), Fig. 6", "Rotational holonomy", "not yet"),
+    _e("ohsawa-integrability", "ohsawa", "Sec. 6.1-6.3, Eqs. (22)-(24)",
+       "Optimal control Hamiltonian and complete integrability", "not yet"),
+    _e("ohsawa-thm6.1", "ohsawa", "Theorem 6.1, Eqs. (25)-(31)", "Exact solution via the pendulum", "not yet"),
+    _e("ohsawa-fig7", "ohsawa", "Example 6.3, Fig. 7", "The deformed elastica", "not yet"),
+    # --- Putkaradze & Rogers ----------------------------------------------------
+    _e("pr-ball-free", "putkaradze-rogers", "Eq. (2.3)", "Uncontrolled ball with moving masses", "not yet"),
+    _e("pr-disk-free", "putkaradze-rogers", "Eqs. (2.6)-(2.8)", "Uncontrolled rolling disk", "not yet"),
+    _e("pr-fig3.1", "putkaradze-rogers", "Eqs. (3.12)-(3.17), Fig. 3.1", "Desired path of the disk", "not yet"),
+    _e("pr-fig3.2", "putkaradze-rogers", "Eqs. (3.42)-(3.44), Fig. 3.2", "Desired path of the ball", "not yet"),
+    _e("pr-obstacles", "putkaradze-rogers", "Eqs. (3.45)-(3.47)", "Obstacle potentials", "not yet"),
+    _e("pr-disk-controlled", "putkaradze-rogers", "Eqs. (3.18)-(3.28)", "Controlled equations of the disk",
+       "not yet"),
+    _e("pr-ball-controlled", "putkaradze-rogers", "Eqs. (3.34)-(3.65)", "Controlled equations of the ball",
+       "not yet"),
+    _e("pr-appendixA", "putkaradze-rogers", "Appendix A", "Hand-derived H_x", "not yet"),
+    _e("pr-fig3.3", "putkaradze-rogers", "Fig. 3.3", "Obstacle avoidance of the ball", "not yet"),
+    # --- Fiori --------------------------------------------------------------------
+    _e("fiori-inertia", "fiori", "Eqs. (8)-(17)", "Inertia tensors of shell, yoke and pendulum", "not yet"),
+    _e("fiori-lagrangian", "fiori", "Eqs. (34), (36), (41)", "Lagrangian, reduced and constrained", "not yet"),
+    _e("fiori-eom", "fiori", "Eqs. (85), (87)-(95)", "Non-holonomic Euler-Poincare equations", "not yet"),
+    _e("fiori-lemma1", "fiori", "Eqs. (97)-(99), Lemma 1, Appendix C", "Generalized inertia operator",
+       "not yet"),
+    _e("fiori-equilibria", "fiori", "Eqs. (106)-(108)", "Equilibria", "not yet"),
+    _e("fiori-integrator", "fiori", "Eq. (111)", "Forward-Euler Lie-group integrator", "not yet"),
+    _e("fiori-sim1", "fiori", "Sec. 5.3.1, Figs. 2-3", "Simulation 1", "not yet"),
+    _e("fiori-sim2", "fiori", "Sec. 5.3.2, Figs. 4-5", "Simulation 2", "not yet"),
+    _e("fiori-sim3", "fiori", "Sec. 5.3.3, Figs. 6-7", "Simulation 3", "not yet"),
+]
+
+_BY_ID = {e.id: e for e in ENTRIES}
+if len(_BY_ID) != len(ENTRIES):
+    raise RuntimeError("duplicate ids in the registry")
+
+
+def ids() -> list[str]:
+    return [e.id for e in ENTRIES]
+
+
+def get(result_id: str) -> Entry:
+    try:
+        return _BY_ID[result_id]
+    except KeyError:
+        raise UnknownResult(f"unknown result id {result_id!r}") from None
+
+
+def reproduce(result_id: str, *, fast: bool | None = None, **params) -> Reproduction:
+    """Recompute a registered result.  ``fast=None`` follows ``ROLLINGROBOTS_FAST``.
+
+    ``params`` override model parameters; invalid ones raise ``ValueError`` naming
+    the parameter and its valid range.
+    """
+    from rollingrobots import paths
+
+    entry = get(result_id)
+    if entry.run is None:
+        raise NotReproducedYet(f"{result_id} ({entry.item}) is not reproduced yet (status: {entry.status})")
+    module, func = entry.run.split(":")
+    fn = getattr(importlib.import_module(module), func)
+    return fn(fast=paths.fast_mode() if fast is None else fast, **params)
+
+
+def status_page_myst() -> str:
+    """The book's reproduction-status page (MyST Markdown), generated from the registry."""
+    lines = [
+        "# Reproduction status",
+        "",
+        "This page is generated from the registry (`python -m rollingrobots status`) at every build.",
+        "Every figure, example and theorem of the three papers has an id; `python -m rollingrobots",
+        "reproduce ID --json` recomputes it. *differs from paper* means the book's derivation disagrees",
+        "with the printed paper; the errata entry says where and why.",
+        "",
+    ]
+    counts = {s: sum(e.status == s for e in ENTRIES) for s in STATUSES}
+    lines.append("Summary: " + ", ".join(f"{n} {s}" for s, n in counts.items()) + f" (of {len(ENTRIES)}).")
+    lines.append("")
+    for paper, title in PAPERS.items():
+        lines += [f"## {title}", "", "| id | item | result | status | chapter | errata |", "|---|---|---|---|---|---|"]
+        for e in (e for e in ENTRIES if e.paper == paper):
+            chap = f"{{ref}}`section <{e.label}>`" if e.label else "--"
+            err = f"{{ref}}`erratum <{e.errata}>`" if e.errata else "--"
+            lines.append(f"| `{e.id}` | {e.item} | {e.title} | {e.status} | {chap} | {err} |")
+        lines.append("")
+    return "\n".join(lines)
