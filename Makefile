@@ -12,7 +12,7 @@ BOOK    := book
 HTML    := $(BOOK)/_build/html
 JB      := $(BIN)/jupyter-book
 
-.PHONY: all env lock html chapter test unit check-html check-generated generate bench clean distclean chromium
+.PHONY: all env lock html status-page chapter test unit check-html check-generated generate bench clean distclean chromium
 
 all: html
 
@@ -40,9 +40,23 @@ lock:
 # --- the book ----------------------------------------------------------------
 # -n -W --keep-going: any Sphinx warning (and so any cell error) fails the build.
 # Execution is cached (jupyter-cache), so only edited chapters are re-executed.
-html: env
+# jupyter-cache keys a chapter on its own code cells only; a change in lib/ or data/
+# must re-execute every chapter, so the cache is dropped when their hash changes.
+LIBHASH = $(shell find lib data -type f \( -name '*.py' -o -name '*.json' -o -name '*.npz' \) \
+            -not -path '*/__pycache__/*' | LC_ALL=C sort | xargs cat | sha256sum | cut -c1-16)
+CACHE   := $(BOOK)/_build/.jupyter_cache
+
+html: env status-page
+	@mkdir -p $(BOOK)/_build
+	@if [ "$$(cat $(BOOK)/_build/.lib-hash 2>/dev/null)" != "$(LIBHASH)" ]; then \
+	    echo "lib/ or data/ changed: dropping the execution cache"; rm -rf $(CACHE); fi
 	$(JB) build $(BOOK) -n -W --keep-going
+	@echo "$(LIBHASH)" > $(BOOK)/_build/.lib-hash
 	@echo "The book is at $(abspath $(HTML))/index.html"
+
+# The status page is generated from the registry at every build.
+status-page: env
+	$(BIN)/python -m rollingrobots status --output $(BOOK)/status.md
 
 # Build one chapter on its own, e.g. make chapter CHAPTER=book/chapters/ohsawa_kinematics.md
 chapter: env

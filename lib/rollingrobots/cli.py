@@ -88,7 +88,10 @@ def _cmd_reproduce(args) -> int:
 def _cmd_status(args) -> int:
     text = registry.status_page_myst()
     if args.output:
-        Path(args.output).write_text(text + "\n")
+        out = Path(args.output)
+        # rewrite only on change, so Sphinx does not re-read an unchanged page
+        if not out.exists() or out.read_text() != text + "\n":
+            out.write_text(text + "\n")
     else:
         print(text)
     return 0

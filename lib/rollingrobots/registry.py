@@ -95,7 +95,7 @@ ENTRIES: list[Entry] = [
     _e("ohsawa-curvature", "ohsawa", "Eqs. (16)-(17)", "Curvature of the principal connection", "not yet"),
     _e("ohsawa-thm4.1", "ohsawa", "Theorem 4.1", "Fiber controllability", "not yet"),
     _e("ohsawa-fig5", "ohsawa", "Example 5.1, Eq. (18), Fig. 5", "Translational holonomy and the area rule",
-       "not yet"),
+       "not yet", errata="errata-ohsawa-fig5-geometry"),
     _e("ohsawa-fig6", "ohsawa", "Sec. 5.2, Eqs. (19)-(21), Fig. 6", "Rotational holonomy", "not yet"),
     _e("ohsawa-integrability", "ohsawa", "Sec. 6.1-6.3, Eqs. (22)-(24)",
        "Optimal control Hamiltonian and complete integrability", "not yet"),

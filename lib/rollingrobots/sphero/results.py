@@ -14,9 +14,11 @@ SLALOM_T = 50.0
 
 def kinematics_figure(traj: model.Trajectory):
     """Two panels: wheel angles and unit heading against time; the centre's path in the plane."""
-    import matplotlib.pyplot as plt
+    # A bare Figure (no pyplot): nothing is registered with a GUI or shown twice in a notebook.
+    from matplotlib.figure import Figure
 
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4), constrained_layout=True)
+    fig = Figure(figsize=(10, 4), layout="constrained")
+    ax1, ax2 = fig.subplots(1, 2)
     ax1.plot(traj.t, traj.phi[:, 0], label=r"$\varphi_1$")
     ax1.plot(traj.t, traj.phi[:, 1], label=r"$\varphi_2$")
     ax1.set_xlabel("$t$")

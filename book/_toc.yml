@@ -1,0 +1,20 @@
+format: jb-book
+root: index
+parts:
+  - caption: About this book
+    chapters:
+      - file: status
+      - file: chapters/reproducing
+  - caption: "Ohsawa: geometric kinematic control of the Sphero"
+    chapters:
+      - file: chapters/ohsawa_kinematics
+  - caption: "Putkaradze & Rogers: the rolling ball with moving masses"
+    chapters:
+      - file: chapters/pr_overview
+  - caption: "Fiori: the yoke-pendulum robot on Lie groups"
+    chapters:
+      - file: chapters/fiori_overview
+  - caption: Appendices
+    chapters:
+      - file: errata
+      - file: bibliography

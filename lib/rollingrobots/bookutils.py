@@ -1,0 +1,54 @@
+"""Small display helpers for the chapters (rendered SymPy next to the paper's equation numbers)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import sympy as sp
+
+__all__ = ["show", "compare_printed", "key_numbers"]
+
+
+def show(lhs: str, expr, eq: str | None = None):
+    """Display ``lhs = expr`` as LaTeX, tagged with the paper's equation number ``eq``."""
+    from IPython.display import Math, display
+
+    tag = rf"\qquad\text{{[{eq}]}}" if eq else ""
+    display(Math(rf"{lhs} = {sp.latex(expr)}{tag}"))
+
+
+def compare_printed(rows):
+    """Table of (equation, derived, printed) rows: does derived - printed simplify to zero?
+
+    Only small expressions go through ``simplify`` here (single equations of Sec. 2-3).
+    """
+    from IPython.display import Markdown, display
+
+    lines = ["| equation | derived - printed | agrees |", "|---|---|---|"]
+    ok_all = True
+    for eq, derived, printed in rows:
+        diff = sp.simplify(sp.Matrix(derived) - sp.Matrix(printed)) if isinstance(derived, sp.MatrixBase) \
+            else sp.simplify(derived - printed)
+        ok = (diff == sp.zeros(*diff.shape)) if isinstance(diff, sp.MatrixBase) else diff == 0
+        ok_all &= bool(ok)
+        lines.append(f"| {eq} | ${sp.latex(diff)}$ | {'yes' if ok else '**no**'} |")
+    display(Markdown("\n".join(lines)))
+    return ok_all
+
+
+def _jsonable(x):
+    if isinstance(x, dict):
+        return {k: _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    if isinstance(x, (np.floating, np.integer)):
+        return x.item()
+    return x
+
+
+def key_numbers(numbers: dict):
+    """Print a chapter's key numbers as JSON (the chapter tests compare this output with stored values)."""
+    print(json.dumps(_jsonable(numbers), indent=1, sort_keys=True))

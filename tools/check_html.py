@@ -1,0 +1,128 @@
+"""Open every built page in headless Chromium and fail on what a reader would see broken.
+
+Usage: ``python tools/check_html.py book/_build/html`` (``make check-html``).
+
+For each HTML page it checks that
+
+* MathJax finished and every ``.math`` element was typeset (no raw TeX left, no
+  ``merror``);
+* every ``<img>`` loaded (``naturalWidth > 0``);
+* the console shows no error and no page script threw;
+* no request left the machine (only the local server is allowed) and none failed;
+
+and saves a full-page screenshot under ``<build>/../screenshots/``.  The site is
+served from a loopback HTTP server, as a reader serving the folder would see it.
+The browser is Debian's ``chromium`` (``make chromium`` installs it), driven by
+Playwright's bundled driver -- no browser download.
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import http.server
+import shutil
+import sys
+import threading
+from pathlib import Path
+from urllib.parse import urlparse
+
+SKIP = {"genindex.html", "search.html", "prf-prf.html"}
+MATHJAX_WAIT = """
+async () => {
+  const maths = Array.from(document.querySelectorAll('.math'));
+  // Sphinx includes MathJax only on pages that have math
+  if (maths.length && !(window.MathJax && MathJax.startup)) return {ok: false, why: "math present but MathJax not loaded"};
+  if (maths.length) await MathJax.startup.promise;
+  const raw = maths.filter(e => !e.querySelector('mjx-container')).map(e => e.textContent.slice(0, 80));
+  const errors = Array.from(document.querySelectorAll('mjx-merror, [data-mjx-error]')).map(e => e.textContent.slice(0, 80));
+  const imgs = Array.from(document.images).filter(i => !(i.complete && i.naturalWidth > 0)).map(i => i.src);
+  return {ok: true, n_math: maths.length, raw, errors, bad_images: imgs};
+}
+"""
+
+
+def _browser_path() -> str:
+    for name in ("chromium", "chromium-browser"):
+        path = shutil.which(name)
+        if path:
+            return path
+    sys.exit("check-html: no chromium on PATH; run `make chromium` (Debian package chromium)")
+
+
+class _Quiet(http.server.SimpleHTTPRequestHandler):
+    def log_message(self, *args):
+        pass
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("html_dir", type=Path)
+    ap.add_argument("--screenshots", type=Path, default=None)
+    args = ap.parse_args(argv)
+    root = args.html_dir.resolve()
+    if not (root / "index.html").is_file():
+        print(f"check-html: {root}/index.html not found; build the book first (`make html`)", file=sys.stderr)
+        return 2
+    shots = (args.screenshots or root.parent / "screenshots").resolve()
+    shots.mkdir(parents=True, exist_ok=True)
+    pages = sorted(p for p in root.rglob("*.html") if p.name not in SKIP and "_static" not in p.parts
+                   and "_sources" not in p.parts)
+
+    handler = functools.partial(_Quiet, directory=str(root))
+    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), handler)
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    base = f"http://127.0.0.1:{server.server_address[1]}"
+
+    from playwright.sync_api import sync_playwright
+
+    failures: list[str] = []
+    total_math = 0
+    with sync_playwright() as pw:
+        browser = pw.chromium.launch(
+            executable_path=_browser_path(), headless=True,
+            args=["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                  "--disable-background-networking", "--disable-component-update", "--disable-sync"])
+        context = browser.new_context(viewport={"width": 1280, "height": 900})
+        for page_path in pages:
+            rel = page_path.relative_to(root).as_posix()
+            problems: list[str] = []
+            page = context.new_page()
+            page.on("console", lambda m, p=problems: p.append(f"console {m.type}: {m.text}")
+                    if m.type == "error" else None)
+            page.on("pageerror", lambda e, p=problems: p.append(f"page error: {e}"))
+            page.on("requestfailed", lambda r, p=problems: p.append(f"request failed: {r.url} ({r.failure})"))
+
+            def _route(route, p=problems):
+                host = urlparse(route.request.url).hostname
+                if route.request.url.startswith(base) or route.request.url.startswith("data:"):
+                    return route.continue_()
+                p.append(f"external request: {route.request.url} (host {host})")
+                return route.abort()
+
+            page.route("**/*", _route)
+            page.goto(f"{base}/{rel}", wait_until="load")
+            res = page.evaluate(MATHJAX_WAIT)
+            if not res.get("ok"):
+                problems.append(res.get("why", "MathJax check failed"))
+            else:
+                total_math += res["n_math"]
+                problems += [f"unrendered math: {t!r}" for t in res["raw"]]
+                problems += [f"MathJax error: {t!r}" for t in res["errors"]]
+                problems += [f"image failed to load: {s}" for s in res["bad_images"]]
+            shot = shots / (rel.replace("/", "__").removesuffix(".html") + ".png")
+            page.screenshot(path=str(shot), full_page=True)
+            page.close()
+            status = "ok" if not problems else "FAIL"
+            print(f"{status:4s} {rel}  ({res.get('n_math', 0)} math elements) -> {shot.relative_to(shots.parent)}")
+            for p in problems:
+                print(f"     {p}")
+                failures.append(f"{rel}: {p}")
+        browser.close()
+    server.shutdown()
+    print(f"check-html: {len(pages)} pages, {total_math} math elements, {len(failures)} problems")
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
