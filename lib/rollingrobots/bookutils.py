@@ -7,7 +7,18 @@ import json
 import numpy as np
 import sympy as sp
 
-__all__ = ["show", "compare_printed", "key_numbers"]
+__all__ = ["show", "compare_printed", "key_numbers", "set_symbol_names"]
+
+_SYMBOL_NAMES: dict = {}
+
+
+def set_symbol_names(names: dict):
+    """LaTeX names for symbols in every later :func:`show` (e.g. ``dphi1`` as a dotted varphi)."""
+    _SYMBOL_NAMES.update(names)
+
+
+def _latex(expr) -> str:
+    return sp.latex(expr, symbol_names=_SYMBOL_NAMES)
 
 
 def show(lhs: str, expr, eq: str | None = None):
@@ -15,7 +26,7 @@ def show(lhs: str, expr, eq: str | None = None):
     from IPython.display import Math, display
 
     tag = rf"\qquad\text{{[{eq}]}}" if eq else ""
-    display(Math(rf"{lhs} = {sp.latex(expr)}{tag}"))
+    display(Math(rf"{lhs} = {_latex(expr)}{tag}"))
 
 
 def compare_printed(rows):
@@ -32,7 +43,7 @@ def compare_printed(rows):
             else sp.simplify(derived - printed)
         ok = (diff == sp.zeros(*diff.shape)) if isinstance(diff, sp.MatrixBase) else diff == 0
         ok_all &= bool(ok)
-        lines.append(f"| {eq} | ${sp.latex(diff)}$ | {'yes' if ok else '**no**'} |")
+        lines.append(f"| {eq} | ${_latex(diff)}$ | {'yes' if ok else '**no**'} |")
     display(Markdown("\n".join(lines)))
     return ok_all
 

@@ -59,6 +59,11 @@ omega = sp.Matrix(sp.symbols("omega1:4", real=True))
 SYMBOLS = dict(r=r, rho=rho, h=h, w=w, I_s=I_s, J=J, phi1=phi1, phi2=phi2, psi=psi,
                dphi1=dphi1, dphi2=dphi2, dpsi=dpsi, omega=omega)
 
+#: How the chapter typesets the symbols (rates as dots, phi as varphi).
+LATEX_NAMES = {phi1: r"\varphi_1", phi2: r"\varphi_2", psi: r"\psi", dphi1: r"\dot\varphi_1",
+               dphi2: r"\dot\varphi_2", dpsi: r"\dot\psi", omega[0]: r"\omega_1", omega[1]: r"\omega_2",
+               omega[2]: r"\omega_3"}
+
 #: The order of the ``params`` argument of every generated Sphero function.
 PARAMETER_ORDER = (r, rho, h, w, I_s, J)
 

@@ -7,7 +7,7 @@ this module only integrates it and checks the raw constraints along the result.
 >>> round(p.c, 6)                      # rho I_s / (2 w (I_s + J)) = 0.3 / (1.6 * 6)
 0.03125
 >>> traj = simulate(p, constant_control(1.0, 1.0), T=5.0, n_samples=11)
->>> [round(v, 9) + 0.0 for v in traj.x[-1]]        # straight roll: x2 = r rho T / h
+>>> [round(float(v), 9) + 0.0 for v in traj.x[-1]]  # straight roll: x2 = r rho T / h
 [0.0, 2.0]
 """
 
