@@ -22,10 +22,14 @@ all: html
 env: $(STAMP)
 
 $(STAMP): environment.lock pyproject.toml
+	@$(PYTHON) -c 'import sys; v = sys.version_info[:2]; sys.exit(0 if v == (3, 11) else \
+	    f"environment.lock is for Python 3.11; $(PYTHON) is {v[0]}.{v[1]} (set PYTHON=python3.11)")'
 	rm -rf $(VENV)
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps --require-hashes -r environment.lock
-	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps --require-hashes -r environment.lock \
+	    2> >(grep -v "is ignored: it is neither a file nor a directory" >&2)
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e . \
+	    2> >(grep -v "is ignored: it is neither a file nor a directory" >&2)
 	$(BIN)/python -m ipykernel install --sys-prefix --name python3 >/dev/null
 	touch $(STAMP)
 
@@ -64,10 +68,12 @@ chapter: env
 	$(JB) build $(CHAPTER) -n -W --keep-going --path-output $(BOOK)/_build/single
 
 # --- tests -------------------------------------------------------------------
-test: unit html check-html
+# The book is built first: the suite checks the built HTML, then the browser opens every page.
+test: html unit check-html
+	@echo "make test: all checks passed"
 
 unit: env
-	ROLLINGROBOTS_FAST=1 $(BIN)/python -m pytest -m "not slow"
+	ROLLINGROBOTS_FAST=1 MPLBACKEND=Agg $(BIN)/python -m pytest -m "not slow"
 
 test-slow: env
 	$(BIN)/python -m pytest -m slow

@@ -17,4 +17,5 @@ parts:
   - caption: Appendices
     chapters:
       - file: errata
+      - file: chapters/benchmarks
       - file: bibliography

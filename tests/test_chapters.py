@@ -1,0 +1,60 @@
+"""Every chapter executes (fast mode) and its key numbers match stored expected values (nbval-style).
+
+A chapter marks the cell with its key numbers with the tag ``key-numbers``; the cell
+prints one JSON object (``rollingrobots.bookutils.key_numbers``).  ``tests/expected/<chapter>.json``
+holds for each key either ``value`` with ``rtol``/``atol`` or an upper bound ``max``, and says
+where the value comes from.  Keys must match both ways, so a new key needs an expected value.
+"""
+
+import json
+import os
+from pathlib import Path
+
+import jupytext
+import numpy as np
+import pytest
+from nbclient import NotebookClient
+
+BOOK = Path(__file__).resolve().parents[1] / "book"
+EXPECTED = Path(__file__).resolve().parent / "expected"
+CHAPTERS = sorted(p for p in (BOOK / "chapters").glob("*.md") if p.read_text().startswith("---\njupytext:"))
+
+
+def _execute(path: Path):
+    nb = jupytext.read(path)
+    env_ok = os.environ.get("ROLLINGROBOTS_FAST") == "1"
+    assert env_ok, "chapter tests run in fast mode (conftest sets ROLLINGROBOTS_FAST=1)"
+    NotebookClient(nb, timeout=600, kernel_name="python3",
+                   resources={"metadata": {"path": str(path.parent)}}).execute()
+    return nb
+
+
+def _key_numbers(nb) -> dict:
+    out = {}
+    for cell in nb.cells:
+        if cell.cell_type == "code" and "key-numbers" in cell.metadata.get("tags", []):
+            text = "".join(o.get("text", "") for o in cell.outputs if o.get("output_type") == "stream")
+            out.update(json.loads(text))
+    return out
+
+
+def _check(key, got, spec):
+    if "max" in spec:
+        assert np.all(np.abs(np.asarray(got)) <= spec["max"]), f"{key} = {got} exceeds bound {spec['max']}"
+    else:
+        np.testing.assert_allclose(got, spec["value"], rtol=spec.get("rtol", 0), atol=spec.get("atol", 0),
+                                   err_msg=f"{key} ({spec.get('why', '')})")
+
+
+@pytest.mark.parametrize("chapter", CHAPTERS, ids=[p.stem for p in CHAPTERS])
+def test_chapter_executes_and_key_numbers_match(chapter):
+    nb = _execute(chapter)
+    numbers = _key_numbers(nb)
+    expected_file = EXPECTED / f"{chapter.stem}.json"
+    if not numbers:
+        assert not expected_file.exists(), f"{expected_file} exists but {chapter.name} has no key-numbers cell"
+        return
+    expected = {k: v for k, v in json.loads(expected_file.read_text()).items() if not k.startswith("_")}
+    assert set(numbers) == set(expected), f"keys differ: chapter {sorted(numbers)} vs expected {sorted(expected)}"
+    for key, spec in expected.items():
+        _check(key, numbers[key], spec)

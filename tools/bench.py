@@ -1,0 +1,131 @@
+"""Benchmarks (``make bench``): timings measured in one run, written to a JSON file the book shows.
+
+* the clean build time of the book and the incremental rebuild after editing one
+  chapter's code, with the list of chapters each build executed (only the edited
+  one should be re-executed);
+* generated (CSE) vs ``sympy.lambdify`` without CSE evaluation of the Sphero
+  kinematic vector field over 10^5 points, as a ratio.
+
+Timings are wall-clock on a shared machine: compare ratios within one run, not
+numbers across runs.  Nothing here is asserted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime as dt
+import json
+import os
+import platform
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+import timeit
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _build(book: Path) -> tuple[float, list[str], str]:
+    jb = Path(sys.executable).parent / "jupyter-book"
+    t0 = time.perf_counter()
+    res = subprocess.run([str(jb), "build", str(book), "-n", "-W", "--keep-going"], capture_output=True, text=True)
+    seconds = time.perf_counter() - t0
+    log = res.stdout + res.stderr
+    if res.returncode != 0:
+        raise RuntimeError(f"book build failed in the benchmark:\n{log[-3000:]}")
+    executed = sorted(set(re.findall(r"([\w/.-]+)\.md: Executing notebook", re.sub(r"\x1b\[[0-9;]*m", "", log))))
+    executed = [Path(e).relative_to(book).as_posix() if e.startswith(str(book)) else e for e in executed]
+    return seconds, executed, log
+
+
+def bench_build() -> dict:
+    subprocess.run([sys.executable, "-m", "rollingrobots", "status", "--output", str(ROOT / "book" / "status.md")],
+                   check=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        book = Path(tmp) / "book"
+        shutil.copytree(ROOT / "book", book, ignore=shutil.ignore_patterns("_build"))
+        clean_s, clean_exec, _ = _build(book)
+        noop_s, noop_exec, _ = _build(book)
+        chapter = book / "chapters" / "ohsawa_kinematics.md"
+        text = chapter.read_text()
+        # edit one code cell (a comment changes the cell's source, hence its cache key)
+        text = text.replace("```{code-cell} ipython3\n", "```{code-cell} ipython3\n# benchmark edit\n", 1)
+        chapter.write_text(text)
+        incr_s, incr_exec, _ = _build(book)
+    return {
+        "clean_build_seconds": clean_s,
+        "clean_build_executed": clean_exec,
+        "rebuild_unchanged_seconds": noop_s,
+        "rebuild_unchanged_executed": noop_exec,
+        "incremental_rebuild_seconds": incr_s,
+        "incremental_rebuild_executed": incr_exec,
+        "edited_chapter": "chapters/ohsawa_kinematics",
+    }
+
+
+def bench_codegen(n_points: int = 100_000) -> dict:
+    from rollingrobots import codegen
+    from rollingrobots.generated import sphero_kinematics as gen
+    from rollingrobots.sphero import derivation
+
+    _, fns = derivation.codegen_functions()
+    by_name = {f.name: f for f in fns}
+    ref_om = codegen.lambdify_reference(by_name["angular_velocity"])
+    ref_xd = codegen.lambdify_reference(by_name["center_velocity"])
+    rng = np.random.default_rng(0)
+    phi = rng.uniform(-10, 10, size=(n_points, 2))
+    dphi = rng.normal(size=(n_points, 2))
+    params = np.array([1.0, 0.3, 0.75, 0.8, 1.0, 5.0])
+
+    def generated():
+        return gen.angular_velocity(phi, dphi, params), gen.center_velocity(phi, dphi, params)
+
+    cols = [phi[:, 0], phi[:, 1], dphi[:, 0], dphi[:, 1], *params]
+
+    def lambdified():
+        return ref_om(*cols), ref_xd(*cols)
+
+    g_om, g_xd = generated()
+    l_om, l_xd = lambdified()
+    agree = float(max(np.max(np.abs(g_om - np.moveaxis(np.asarray(l_om)[:, 0], 0, -1))),
+                      np.max(np.abs(g_xd - np.moveaxis(np.asarray(l_xd)[:, 0], 0, -1)))))
+    t_gen = min(timeit.repeat(generated, number=5, repeat=5)) / 5
+    t_lam = min(timeit.repeat(lambdified, number=5, repeat=5)) / 5
+    return {
+        "n_points": n_points,
+        "generated_seconds": t_gen,
+        "lambdify_no_cse_seconds": t_lam,
+        "speedup_generated_over_lambdify": t_lam / t_gen,
+        "max_abs_difference": agree,
+    }
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", type=Path, default=ROOT / "data" / "benchmarks" / "bench.json")
+    ap.add_argument("--skip-build", action="store_true", help="only the evaluation benchmark")
+    args = ap.parse_args(argv)
+    result = {
+        "when": dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds"),
+        "machine": {"python": platform.python_version(), "cpus": os.cpu_count(), "platform": platform.platform()},
+    }
+    print("benchmark: generated vs lambdify evaluation ...", file=sys.stderr)
+    result["vector_field_evaluation"] = bench_codegen()
+    if not args.skip_build:
+        print("benchmark: clean, unchanged and incremental book builds ...", file=sys.stderr)
+        result["book_build"] = bench_build()
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(result, indent=2) + "\n")
+    print(json.dumps(result, indent=2))
+    print(f"written to {args.out}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
