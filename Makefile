@@ -62,10 +62,13 @@ html: env status-page
 status-page: env
 	$(BIN)/python -m rollingrobots status --output $(BOOK)/status.md
 
-# Build one chapter on its own, e.g. make chapter CHAPTER=book/chapters/ohsawa_kinematics.md
+# Re-execute and rebuild one chapter, e.g. make chapter CHAPTER=book/chapters/ohsawa_kinematics.md
+# (the rest of the book comes from the cache, so cross-references to other chapters resolve).
 chapter: env
 	@test -n "$(CHAPTER)" || { echo "usage: make chapter CHAPTER=book/chapters/NAME.md"; exit 2; }
-	$(JB) build $(CHAPTER) -n -W --keep-going --path-output $(BOOK)/_build/single
+	$(BIN)/python tools/uncache_chapter.py $(CACHE) $(CHAPTER)
+	$(MAKE) --no-print-directory html
+	@echo "The chapter is at $(abspath $(HTML))/$(patsubst $(BOOK)/%.md,%,$(CHAPTER)).html"
 
 # --- tests -------------------------------------------------------------------
 # The book is built first: the suite checks the built HTML, then the browser opens every page.
