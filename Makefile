@@ -67,6 +67,7 @@ status-page: env
 chapter: env
 	@test -n "$(CHAPTER)" || { echo "usage: make chapter CHAPTER=book/chapters/NAME.md"; exit 2; }
 	$(BIN)/python tools/uncache_chapter.py $(CACHE) $(CHAPTER)
+	touch $(CHAPTER)  # so Sphinx re-reads it
 	$(MAKE) --no-print-directory html
 	@echo "The chapter is at $(abspath $(HTML))/$(patsubst $(BOOK)/%.md,%,$(CHAPTER)).html"
 
