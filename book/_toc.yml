@@ -8,6 +8,7 @@ parts:
   - caption: "Ohsawa: geometric kinematic control of the Sphero"
     chapters:
       - file: chapters/ohsawa_kinematics
+      - file: chapters/ohsawa_geometry
   - caption: "Putkaradze & Rogers: the rolling ball with moving masses"
     chapters:
       - file: chapters/pr_overview

@@ -20,6 +20,7 @@ from rollingrobots.codegen import render_module
 #: generated module name -> derivation module providing ``codegen_functions()``
 TARGETS = {
     "sphero_kinematics": "rollingrobots.sphero.derivation",
+    "sphero_geometry": "rollingrobots.sphero.curvature",
 }
 
 GENERATED_DIR = Path(__file__).resolve().parent / "generated"

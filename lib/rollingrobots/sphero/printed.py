@@ -75,3 +75,45 @@ def eq14():
     s = c() * (phi1 - phi2)
     col = r * rho / (2 * h) * sp.Matrix([sp.sin(s), -sp.cos(s)])
     return sp.Matrix.hstack(col, col)
+
+
+# --- Section 4-5 -------------------------------------------------------------------
+
+alpha, beta = sp.symbols("alpha beta", real=True)
+
+
+def eq16():
+    """(16): B^so(3) = rho^2 / (2 h w) (-sin(c(phi1-phi2)), cos(c(phi1-phi2)), 0)."""
+    s = c() * (phi1 - phi2)
+    return rho**2 / (2 * h * w) * sp.Matrix([-sp.sin(s), sp.cos(s), 0])
+
+
+def eq17():
+    """(17): B^{R^2} = (c r rho / h) (cos(c(phi1-phi2)), sin(c(phi1-phi2)))."""
+    s = c() * (phi1 - phi2)
+    return c() * r * rho / h * sp.Matrix([sp.cos(s), sp.sin(s)])
+
+
+def example51_closed_form():
+    """Example 5.1 as printed: (r rho / (c h)) (cos ca + cos cb - cos c(a-b) - 1, sin ca - sin cb - sin c(a-b) - 1)."""
+    k = c()
+    return r * rho / (k * h) * sp.Matrix([
+        sp.cos(k * alpha) + sp.cos(k * beta) - sp.cos(k * (alpha - beta)) - 1,
+        sp.sin(k * alpha) - sp.sin(k * beta) - sp.sin(k * (alpha - beta)) - 1,
+    ])
+
+
+#: Example 5.1's printed value of x(T) - x(0) for the caption's parameters, alpha = 7 pi, beta = 6 pi.
+EXAMPLE51_PRINTED_VALUE = (-0.37, -0.01)
+
+
+def fig6_holonomy_factors():
+    """Sec. 5.2: the four exponents (3-vectors v with R <- exp(hat(v)) R) along the loop (21), in order."""
+    a = rho / (2 * h)
+    k = c() * J / I_s
+    return [
+        -alpha * a * sp.Matrix([1, 0, 0]),
+        -beta * k * sp.Matrix([0, 0, 1]),
+        alpha * a * sp.Matrix([sp.cos(c() * beta), sp.sin(c() * beta), 0]),
+        beta * k * sp.Matrix([0, 0, 1]),
+    ]

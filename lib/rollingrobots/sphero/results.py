@@ -71,3 +71,214 @@ def kinematics(*, fast: bool = False, **params) -> Reproduction:
     export["params"] = json.dumps(p.to_dict())
     return Reproduction(numbers=numbers, figures={"trajectory": kinematics_figure(traj)},
                         data={k: v for k, v in traj.as_arrays().items()}, export=export)
+
+
+# --- Section 4: curvature and fiber controllability -------------------------------------
+
+
+def curvature_figure(p: model.SpheroParameters, loops: dict, n: int = 241):
+    """Colour maps of the two components of B^{R^2} over the (covering of the) shape torus, loops overlaid.
+
+    The "constraint curvature function" picture of Hatton and Choset: by the area rule the
+    displacement of a loop is minus the curvature integrated over what it encloses.
+    """
+    from matplotlib.figure import Figure
+
+    from rollingrobots.generated import sphero_geometry as geo
+
+    allc = np.concatenate([np.asarray(c) for c in loops.values()]) if loops else np.zeros((1, 2))
+    lo = min(allc.min(), 0.0) - 2.0
+    hi = max(allc.max(), 2 * np.pi) + 2.0
+    g = np.linspace(lo, hi, n)
+    P1, P2 = np.meshgrid(g, g)
+    B = geo.curvature_r2(np.stack([P1, P2], -1), p.as_array())
+    fig = Figure(figsize=(11, 4.6), layout="constrained")
+    axes = fig.subplots(1, 2)
+    vmax = float(np.max(np.abs(B)))
+    for k, ax in enumerate(axes):
+        im = ax.pcolormesh(P1, P2, B[..., k], cmap="RdBu_r", vmin=-vmax, vmax=vmax, shading="auto")
+        for name, corners in loops.items():
+            c = np.asarray(corners)
+            ax.plot(c[:, 0], c[:, 1], lw=2, label=name)
+            ax.annotate("", xy=(c[1] + c[0]) / 2 + 0.01 * (c[1] - c[0]), xytext=(c[1] + c[0]) / 2,
+                        arrowprops=dict(arrowstyle="->", lw=2))
+        ax.set_aspect("equal")
+        ax.set_xlabel(r"$\varphi_1$")
+        ax.set_ylabel(r"$\varphi_2$")
+        ax.set_title(rf"$(\mathbf{{B}}^{{\mathbb{{R}}^2}})_{k + 1}(\varphi)$")
+        fig.colorbar(im, ax=ax, shrink=0.8)
+    axes[0].legend(loc="upper left", fontsize=8)
+    return fig
+
+
+def curvature(*, fast: bool = False, **params) -> Reproduction:
+    """``ohsawa-curvature``: B^so(3), B^{R^2} by the Cartan structure equation vs the printed (16)-(17)."""
+    import sympy as sp
+
+    from rollingrobots.generated import sphero_geometry as geo
+    from rollingrobots.sphero import curvature as cv
+    from rollingrobots.sphero import holonomy, printed
+
+    p = model.SpheroParameters.paper(**params)
+    B_so3, B_R2 = cv.local_curvature()
+    agree16 = sp.simplify(B_so3 - printed.eq16()) == sp.zeros(3, 1)
+    agree17 = sp.simplify(B_R2 - printed.eq17()) == sp.zeros(2, 1)
+    phi = np.array([0.3, -0.2])
+    loops = {"Fig. 5 loop (7 pi, 6 pi)": holonomy.rectangle_loop(7 * np.pi, 6 * np.pi),
+             "Fig. 6 loop (pi, 3 pi / 2)": holonomy.diamond_loop(np.pi, 1.5 * np.pi)}
+    numbers = {"agrees_with_printed_16": bool(agree16), "agrees_with_printed_17": bool(agree17),
+               "B_so3_at_phi": geo.curvature_so3(phi, p.as_array()).tolist(),
+               "B_R2_at_phi": geo.curvature_r2(phi, p.as_array()).tolist(), "phi": phi.tolist(),
+               "params": p.to_dict()}
+    fig = curvature_figure(p, loops, n=81 if fast else 241)
+    return Reproduction(numbers=numbers, figures={"curvature": fig})
+
+
+def fiber_controllability(*, fast: bool = False, **params) -> Reproduction:
+    """``ohsawa-thm4.1``: the printed span condition in g, and the Lie algebra rank condition on Q."""
+    import sympy as sp
+
+    from rollingrobots.sphero import curvature as cv
+    from rollingrobots.sphero import derivation as d
+
+    p = model.SpheroParameters.paper(**params)
+    _, rank_g = cv.span_in_g()
+    ranks = cv.bracket_ranks(p.as_array(), [0.3, -0.2])
+    exact = {s: sp.nsimplify(v) for s, v in zip(d.PARAMETER_ORDER, p.as_array())}
+    det = cv.larc_determinant(exact)
+    numbers = {
+        "rank_in_g_of_A1_A2_B": int(rank_g),
+        "dim_g": 5,
+        "ranks_by_bracket_length": {str(k): v for k, v in ranks.items()},
+        "larc_basis": list(cv.LARC_BASIS),
+        "larc_determinant_at_params": float(det),
+        "larc_determinant_depends_on_shape": bool(sp.sympify(det).free_symbols),
+        "params": p.to_dict(),
+    }
+    return Reproduction(numbers=numbers)
+
+
+# --- Section 5: holonomy ----------------------------------------------------------------
+
+
+def fig5(*, fast: bool = False, alpha: float = 7 * np.pi, beta: float = 6 * np.pi, **params) -> Reproduction:
+    """``ohsawa-fig5``: Example 5.1, the displacement of the rectangular loop three ways."""
+    from matplotlib.figure import Figure
+
+    from rollingrobots.generated import sphero_geometry as geo
+    from rollingrobots.sphero import holonomy, printed
+
+    for name, v in (("alpha", alpha), ("beta", beta)):
+        if not (np.isfinite(v) and v > 0):
+            raise ValueError(f"{name} = {v} is out of range (valid range: {name} > 0)")
+    p = model.SpheroParameters.paper(**params)
+    loop = holonomy.rectangle_loop(alpha, beta)
+    tr = holonomy.traverse(p, loop, steps_per_unit_time=4.0 if fast else 20.0)
+    stokes = holonomy.stokes_displacement(p, loop)
+    closed = geo.area_rule_rectangle([alpha, beta], p.as_array())
+    import sympy as sp
+
+    from rollingrobots.sphero import derivation as d
+
+    printed_formula = sp.lambdify([printed.alpha, printed.beta, *d.PARAMETER_ORDER], printed.example51_closed_form())
+    printed_formula_value = np.asarray(printed_formula(alpha, beta, *p.as_array()), float).ravel()
+    numbers = {
+        "alpha": alpha, "beta": beta, "loop": loop.tolist(),
+        "displacement_ode": tr["displacement"].tolist(),
+        "displacement_area_rule": stokes.tolist(),
+        "displacement_closed_form": closed.tolist(),
+        "paper_printed": list(printed.EXAMPLE51_PRINTED_VALUE),
+        "paper_printed_formula_value": printed_formula_value.tolist(),
+        "T": float(tr["t"][-1]),
+        "params": p.to_dict(),
+    }
+    fig = Figure(figsize=(10, 4.4), layout="constrained")
+    ax1, ax2 = fig.subplots(1, 2)
+    ax1.plot(loop[:, 0], loop[:, 1], "-o")
+    for k in range(4):
+        mid = (loop[k] + loop[k + 1]) / 2
+        ax1.annotate("", xy=mid + 0.05 * (loop[k + 1] - loop[k]), xytext=mid, arrowprops=dict(arrowstyle="->"))
+    ax1.set_xlabel(r"$\varphi_1$")
+    ax1.set_ylabel(r"$\varphi_2$")
+    ax1.set_title(r"(a) loop $\Gamma$ in the shape space")
+    ax1.set_aspect("equal")
+    ax2.plot(tr["x"][:, 0], tr["x"][:, 1])
+    ax2.plot(*tr["x"][0], "go", label="x(0)")
+    ax2.plot(*tr["x"][-1], "rs", label="x(T)")
+    ax2.plot(*printed.EXAMPLE51_PRINTED_VALUE, "kx", ms=10, label="printed x(T)")
+    ax2.set_aspect("equal", adjustable="datalim")
+    ax2.set_xlabel("$x_1$")
+    ax2.set_ylabel("$x_2$")
+    ax2.legend()
+    ax2.set_title("(b) trajectory of the centre")
+    data = {"t": tr["t"], "phi": tr["phi"], "x": tr["x"]}
+    return Reproduction(numbers=numbers, figures={"fig5": fig}, data=data, export=data)
+
+
+def fig6_printed_product(p: model.SpheroParameters, alpha: float, beta: float) -> np.ndarray:
+    """R(2(alpha + beta)) as the product of the paper's four exponentials (Sec. 5.2), R(0) = I."""
+    import sympy as sp
+
+    from rollingrobots import so3
+    from rollingrobots.sphero import derivation as d
+    from rollingrobots.sphero import printed
+
+    R = np.eye(3)
+    for v in printed.fig6_holonomy_factors():
+        f = sp.lambdify([printed.alpha, printed.beta, *d.PARAMETER_ORDER], v)
+        R = so3.expm_so3(np.asarray(f(alpha, beta, *p.as_array()), float).ravel()) @ R
+    return R
+
+
+def fig6(*, fast: bool = False, alpha: float = np.pi, beta: float = 1.5 * np.pi, **params) -> Reproduction:
+    """``ohsawa-fig6``: rotational holonomy of the loop (21); the pure-rotation claim for beta = 2 pi / c."""
+    from matplotlib.figure import Figure
+
+    from rollingrobots.sphero import holonomy
+
+    p = model.SpheroParameters.paper(**params)
+    spu = 5.0 if fast else 20.0
+    tr = holonomy.traverse(p, holonomy.diamond_loop(alpha, beta), steps_per_unit_time=spu)
+    warped = holonomy.traverse(p, holonomy.diamond_loop(alpha, beta), steps_per_unit_time=spu, warp=0.6)
+    R_prod = fig6_printed_product(p, alpha, beta)
+    angle, axis = holonomy.rotation_angle_axis(tr["R_T"])
+    beta_pure = 2 * np.pi / p.c
+    pure = holonomy.traverse(p, holonomy.diamond_loop(alpha, beta_pure), steps_per_unit_time=2.0 if fast else 5.0)
+    angle_p, axis_p = holonomy.rotation_angle_axis(pure["R_T"])
+    numbers = {
+        "alpha": alpha, "beta": beta,
+        "R_T": tr["R_T"].tolist(),
+        "rotation_angle": angle, "rotation_axis": axis.tolist(),
+        "R_T_printed_product": R_prod.tolist(),
+        "max_abs_R_T_minus_printed": float(np.max(np.abs(tr["R_T"] - R_prod))),
+        "max_abs_R_T_minus_reparametrized": float(np.max(np.abs(tr["R_T"] - warped["R_T"]))),
+        "displacement": tr["displacement"].tolist(),
+        "beta_pure_rotation": beta_pure,
+        "R_T_pure_rotation": pure["R_T"].tolist(),
+        "rotation_angle_pure_rotation": angle_p, "rotation_axis_pure_rotation": axis_p.tolist(),
+        "displacement_pure_rotation": pure["displacement"].tolist(),
+        "params": p.to_dict(),
+    }
+    fig = Figure(figsize=(10, 4.6), layout="constrained")
+    ax1 = fig.add_subplot(1, 2, 1)
+    loop = holonomy.diamond_loop(alpha, beta)
+    ax1.plot(loop[:, 0], loop[:, 1], "-o")
+    for k in range(4):
+        mid = (loop[k] + loop[k + 1]) / 2
+        ax1.annotate("", xy=mid + 0.05 * (loop[k + 1] - loop[k]), xytext=mid, arrowprops=dict(arrowstyle="->"))
+    ax1.set_aspect("equal")
+    ax1.set_xlabel(r"$\varphi_1$")
+    ax1.set_ylabel(r"$\varphi_2$")
+    ax1.set_title("(a) the loop (21) in the shape space")
+    ax2 = fig.add_subplot(1, 2, 2, projection="3d")
+    e = tr["R"] @ np.array([0.0, 1.0, 0.0])
+    u, v = np.mgrid[0:2 * np.pi:40j, 0:np.pi:20j]
+    ax2.plot_wireframe(np.cos(u) * np.sin(v), np.sin(u) * np.sin(v), np.cos(v), color="0.85", lw=0.5)
+    ax2.plot(e[:, 0], e[:, 1], e[:, 2], lw=2)
+    ax2.scatter(*e[0], color="g", label="e(0)")
+    ax2.scatter(*e[-1], color="r", label="e(T)")
+    ax2.set_box_aspect((1, 1, 1))
+    ax2.legend()
+    ax2.set_title(r"(b) body point $\mathbf{e}(t) = R(t)\mathbf{e}(0)$")
+    data = {"t": tr["t"], "phi": tr["phi"], "R": tr["R"], "e": e}
+    return Reproduction(numbers=numbers, figures={"fig6": fig}, data=data, export=data)

@@ -1,0 +1,133 @@
+"""Holonomy of loops in the shape space (Ohsawa Sec. 5): traversal by the kinematics, the area rule.
+
+A loop is a closed polygon in the (phi1, phi2) plane given by its corners in traversal
+order (first corner repeated at the end).  Each edge is traversed at constant velocity
+with |u1| + |u2| = 1, so an edge takes time ||delta phi||_1: the rectangle of Example 5.1
+takes T = 2 (alpha + beta), as does the loop (21) of Fig. 6.
+
+>>> import numpy as np
+>>> rectangle_loop(2.0, 1.0)
+array([[0., 0.],
+       [2., 0.],
+       [2., 1.],
+       [0., 1.],
+       [0., 0.]])
+>>> diamond_loop(np.pi, 1.5 * np.pi)[2]          # after edges along phi_1 then phi_2 of (20)
+array([3.92699082, 0.78539816])
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import integrate
+
+from rollingrobots.generated import sphero_geometry as geo
+from rollingrobots.generated import sphero_kinematics as gen
+from rollingrobots.liegroup import rkmk4
+from rollingrobots.sphero.model import SpheroParameters
+
+__all__ = ["rectangle_loop", "diamond_loop", "validate_loop", "traverse", "stokes_displacement",
+           "rotation_angle_axis"]
+
+
+def rectangle_loop(alpha: float, beta: float) -> np.ndarray:
+    """Counterclockwise rectangle [0, alpha] x [0, beta] in the (phi1, phi2) plane (Example 5.1)."""
+    return np.array([[0.0, 0.0], [alpha, 0.0], [alpha, beta], [0.0, beta], [0.0, 0.0]], float)
+
+
+def diamond_loop(alpha: float, beta: float) -> np.ndarray:
+    """The loop of (21): edges along phi_1 = phi1 + phi2 (length alpha) and phi_2 = phi1 - phi2 (beta)."""
+    a, b = alpha / 2.0, beta / 2.0
+    return np.array([[0.0, 0.0], [a, a], [a + b, a - b], [b, -b], [0.0, 0.0]], float)
+
+
+def validate_loop(corners, *, atol: float = 1e-12) -> np.ndarray:
+    """Corners as an (n, 2) float array; raises unless finite, at least 3 edges, and closed."""
+    c = np.asarray(corners, dtype=float)
+    if c.ndim != 2 or c.shape[1] != 2 or len(c) < 4:
+        raise ValueError(f"loop must be an (n >= 4, 2) array of corners (first repeated last); got shape {c.shape}")
+    if not np.all(np.isfinite(c)):
+        raise ValueError("loop corners must be finite")
+    gap = float(np.max(np.abs(c[0] - c[-1])))
+    if gap > atol:
+        raise ValueError(f"loop is not closed: first corner {c[0].tolist()} != last corner {c[-1].tolist()} "
+                         f"(gap {gap:.3g} > {atol:g})")
+    if np.any(np.sum(np.abs(np.diff(c, axis=0)), axis=1) == 0):
+        raise ValueError("loop has a repeated corner (an edge of zero length)")
+    return c
+
+
+def traverse(params: SpheroParameters, corners, *, steps_per_unit_time: float = 20.0, warp: float = 0.0,
+             R0=None, x0=(0.0, 0.0)):
+    """Integrate (9) along the polygonal loop with the RKMK4 Lie-group integrator.
+
+    ``warp`` in [0, 1) reparametrizes time on every edge by
+    sigma(tau) = tau + warp sin(2 pi tau) / (2 pi) (same path, non-uniform speed), to show
+    that the holonomy depends on the loop only.  Returns a dict of arrays ``t``, ``phi``,
+    ``R``, ``x`` and the final ``R_T``, ``displacement``.
+    """
+    c = validate_loop(corners)
+    if not (0.0 <= warp < 1.0):
+        raise ValueError(f"warp = {warp!r} is out of range (valid range: 0 <= warp < 1)")
+    p = params.as_array()
+    R = np.eye(3) if R0 is None else np.asarray(R0, float)
+    y = np.array([*c[0], *x0], float)
+    ts, Rs, ys = [np.zeros(1)], [R[None]], [y[None]]
+    t_now = 0.0
+    for k in range(len(c) - 1):
+        dphi = c[k + 1] - c[k]
+        duration = float(np.sum(np.abs(dphi)))
+        n = max(4, int(np.ceil(steps_per_unit_time * duration)))
+
+        def f(t, R_, y_, dphi=dphi, duration=duration, t_start=t_now):
+            tau = (t - t_start) / duration
+            u = dphi / duration * (1.0 + warp * np.cos(2 * np.pi * tau))   # d sigma / d tau
+            phi = y_[:2]
+            return gen.angular_velocity(phi, u, p), np.concatenate([u, gen.center_velocity(phi, u, p)])
+
+        t, Rk, yk = rkmk4(f, (t_now, t_now + duration), R, y, n)
+        ts.append(t[1:])
+        Rs.append(Rk[1:])
+        ys.append(yk[1:])
+        R, y, t_now = Rk[-1], yk[-1], t[-1]
+    t = np.concatenate(ts)
+    Y = np.concatenate(ys)
+    Rall = np.concatenate(Rs)
+    return {"t": t, "phi": Y[:, :2], "x": Y[:, 2:], "R": Rall, "R_T": Rall[-1],
+            "displacement": Y[-1, 2:] - Y[0, 2:], "phi_end_error": float(np.max(np.abs(Y[-1, :2] - c[-1])))}
+
+
+def stokes_displacement(params: SpheroParameters, corners, *, epsabs: float = 1e-11, epsrel: float = 1e-11):
+    """x(T) - x(0) = -int_D B^{R^2} dphi1 ^ dphi2 over the region a convex loop encloses (area rule (18)).
+
+    The polygon is split into triangles fanned from its first corner; each triangle is
+    integrated with adaptive quadrature (scipy ``dblquad``) of the generated curvature.
+    The sign follows the orientation (counterclockwise: +).
+    """
+    c = validate_loop(corners)[:-1]
+    p = params.as_array()
+    signed_area = 0.5 * np.sum(c[:, 0] * np.roll(c[:, 1], -1) - np.roll(c[:, 0], -1) * c[:, 1])
+    orient = np.sign(signed_area)
+    if orient == 0:
+        raise ValueError("loop encloses no area")
+    total = np.zeros(2)
+    for k in range(1, len(c) - 1):
+        P0, P1, P2 = c[0], c[k], c[k + 1]
+        # map the unit triangle (s, t), 0 <= t <= 1 - s, onto (P0, P1, P2); |Jacobian| = 2 |area|
+        jac = abs((P1[0] - P0[0]) * (P2[1] - P0[1]) - (P2[0] - P0[0]) * (P1[1] - P0[1]))
+        for comp in range(2):
+            val, _ = integrate.dblquad(
+                lambda t, s, comp=comp: geo.curvature_r2(P0 + s * (P1 - P0) + t * (P2 - P0), p)[comp],
+                0.0, 1.0, 0.0, lambda s: 1.0 - s, epsabs=epsabs, epsrel=epsrel)
+            total[comp] += jac * val
+    return -orient * total
+
+
+def rotation_angle_axis(R) -> tuple[float, np.ndarray]:
+    """Angle in [0, pi] and unit axis of a rotation (axis (0, 0, 1) for the identity)."""
+    from rollingrobots.so3 import logm_so3
+
+    v = logm_so3(np.asarray(R, float))
+    angle = float(np.linalg.norm(v))
+    axis = v / angle if angle > 1e-12 else np.array([0.0, 0.0, 1.0])
+    return angle, axis
