@@ -1,0 +1,197 @@
+"""Ohsawa Sections 4-5 (seed 001): curvature, brackets and controllability, area rule, rotational holonomy."""
+
+import numpy as np
+import pytest
+import sympy as sp
+from scipy.integrate import solve_ivp
+from scipy.linalg import expm
+
+from rollingrobots import liegroup, so3
+from rollingrobots.generated import sphero_geometry as geo
+from rollingrobots.generated import sphero_kinematics as gen
+from rollingrobots.sphero import curvature as cv
+from rollingrobots.sphero import derivation as d
+from rollingrobots.sphero import holonomy, model, printed
+
+PAPER = model.SpheroParameters.paper()
+
+
+# --- curvature --------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("name, expr", [("curvature_so3", printed.eq16), ("curvature_r2", printed.eq17)])
+def test_generated_curvature_matches_printed_16_17(name, expr, rng):
+    f = sp.lambdify([d.phi1, d.phi2, *d.PARAMETER_ORDER], expr())
+    for _ in range(20):
+        phi = rng.uniform(-30, 30, 2)
+        par = np.array([rng.uniform(0.5, 2), rng.uniform(0.05, 0.4), rng.uniform(0.2, 1), rng.uniform(0.2, 1),
+                        rng.uniform(0.5, 2), rng.uniform(0, 10)])
+        np.testing.assert_allclose(getattr(geo, name)(phi, par), np.asarray(f(*phi, *par), float).ravel(),
+                                   rtol=1e-12, atol=1e-15)
+
+
+def test_curvature_is_minus_the_bracket_of_horizontal_lifts():
+    """B = -A([X1, X2]): the bracket formula and the structure equation agree symbolically."""
+    a, W = cv.lie_bracket(cv.horizontal_lift(0), cv.horizontal_lift(1))
+    B_so3, B_R2 = cv.local_curvature()
+    assert a == sp.zeros(2, 1)
+    assert sp.simplify(W + sp.Matrix.vstack(B_so3, B_R2)) == sp.zeros(5, 1)
+
+
+def _embedded_field(i):
+    """X_i on the embedding of Q in R^2 x R^9 x R^2 (R by its 9 entries): an independent route to brackets."""
+    cf = d.connection_forms()
+    Rs = sp.Matrix(3, 3, sp.symbols("R0:9"))
+    Rd = -cv.symbolic.hat(cf["A_so3"][:, i]) * Rs
+    return sp.Matrix([1 if k == i else 0 for k in range(2)] + list(Rd) + list(-cf["A_R2"][:, i])), Rs
+
+
+def test_structured_brackets_match_brackets_of_embedded_vector_fields():
+    X1, Rs = _embedded_field(0)
+    X2, _ = _embedded_field(1)
+    x = sp.symbols("x1 x2")
+    coords = [d.phi1, d.phi2, *Rs, *x]
+
+    def br(X, Y):
+        return Y.jacobian(coords) * X - X.jacobian(coords) * Y
+
+    emb = {"12": br(X1, X2)}
+    emb["112"] = br(X1, emb["12"])
+    emb["212"] = br(X2, emb["12"])
+    F = cv.horizontal_brackets(3)
+    vals = {d.r: 1, d.rho: 0.3, d.h: 0.75, d.w: 0.8, d.I_s: 1, d.J: 5, d.phi1: 0.7, d.phi2: -0.4}
+    R0 = so3.expm_so3([0.2, -0.5, 0.9])
+    vals.update({Rs[i, j]: R0[i, j] for i in range(3) for j in range(3)})
+    for word, Z in emb.items():
+        a, W = F[word]
+        Zv = np.array(Z.subs(vals), float).ravel()
+        Wv = np.array(W.subs(vals), float).ravel()
+        np.testing.assert_allclose(Zv[:2], np.array(a.subs(vals), float).ravel(), atol=1e-14)
+        np.testing.assert_allclose(Zv[2:11].reshape(3, 3), so3.hat(Wv[:3]) @ R0, atol=1e-13)   # right-invariant
+        np.testing.assert_allclose(Zv[11:], Wv[3:], atol=1e-14)
+
+
+def test_printed_span_condition_has_rank_three_not_five():
+    _, rank = cv.span_in_g()
+    assert rank == 3
+
+
+def test_larc_rank_seven_everywhere_at_length_five(rng):
+    ranks = cv.bracket_ranks(PAPER.as_array(), rng.uniform(-20, 20, 2))
+    assert [ranks[n]["rank_TQ"] for n in range(1, 6)] == [2, 3, 5, 6, 7]
+    exact = {s: sp.nsimplify(v) for s, v in zip(d.PARAMETER_ORDER, PAPER.as_array())}
+    det = cv.larc_determinant(exact)
+    assert det.free_symbols == set() and det != 0
+
+
+@pytest.mark.slow
+def test_larc_determinant_general_formula():
+    det = cv.larc_determinant()
+    P = d.I_s**2 * d.w**2 + 2 * d.I_s * d.J * d.h**2 + 2 * d.I_s * d.J * d.w**2 + d.J**2 * d.h**2 + d.J**2 * d.w**2
+    expected = -d.I_s**3 * d.r**2 * d.rho**17 * P**2 / (2048 * d.h**10 * d.w**11 * (d.I_s + d.J) ** 7)
+    assert sp.simplify(det - expected) == 0
+
+
+# --- area rule --------------------------------------------------------------------
+
+
+def _hand_closed_form(p, a, b):
+    c = p.rho * p.I_s / (2 * p.w * (p.I_s + p.J))
+    k = p.r * p.rho / (c * p.h)
+    return k * np.array([np.cos(c * a) + np.cos(c * b) - np.cos(c * (a - b)) - 1,
+                         np.sin(c * a) - np.sin(c * b) - np.sin(c * (a - b))])
+
+
+@pytest.mark.parametrize("a, b, J", [(7 * np.pi, 6 * np.pi, 5.0), (3.0, 11.0, 0.5), (40.0, 2.0, 0.0)])
+def test_area_rule_three_ways(a, b, J):
+    p = model.SpheroParameters.paper(J=J)
+    loop = holonomy.rectangle_loop(a, b)
+    want = _hand_closed_form(p, a, b)
+    np.testing.assert_allclose(geo.area_rule_rectangle([a, b], p.as_array()), want, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(holonomy.stokes_displacement(p, loop), want, rtol=1e-9, atol=1e-10)
+    np.testing.assert_allclose(holonomy.traverse(p, loop)["displacement"], want, rtol=1e-8, atol=1e-9)
+
+
+def test_printed_example51_formula_differs_exactly_by_the_spurious_term():
+    diff = sp.simplify(cv.area_rule_rectangle()
+                       - printed.example51_closed_form().subs({printed.alpha: cv.alpha, printed.beta: cv.beta}))
+    c = printed.c()
+    assert diff[0] == 0
+    assert sp.simplify(diff[1] - d.r * d.rho / (c * d.h)) == 0
+
+
+def test_stokes_handles_non_rectangular_and_clockwise_loops():
+    p = PAPER
+    diamond = holonomy.diamond_loop(5.0, 9.0)           # clockwise in the (phi1, phi2) plane
+    np.testing.assert_allclose(holonomy.stokes_displacement(p, diamond),
+                               holonomy.traverse(p, diamond)["displacement"], rtol=1e-8, atol=1e-10)
+
+
+def test_open_loops_and_bad_warp_are_rejected():
+    with pytest.raises(ValueError, match=r"loop is not closed: first corner \[0.0, 0.0\] != last corner \[1.0, 0.0\]"):
+        holonomy.traverse(PAPER, [[0, 0], [1, 0], [1, 1], [1, 0]])
+    with pytest.raises(ValueError, match="warp = 1.5 is out of range"):
+        holonomy.traverse(PAPER, holonomy.rectangle_loop(1, 1), warp=1.5)
+
+
+# --- rotational holonomy ----------------------------------------------------------
+
+
+def test_rkmk4_is_fourth_order_and_stays_on_so3():
+    """A genuinely time-dependent omega: RKMK4 against a tight quaternion DOP853 reference."""
+    p = PAPER.as_array()
+    u = model.slalom_control()
+
+    def f(t, R, y):
+        return gen.angular_velocity(y, u(t), p), u(t)
+
+    ref = model.simulate(PAPER, u, T=8.0, n_samples=2)
+    errs = []
+    for n in (40, 80, 160):
+        _, R, y = liegroup.rkmk4(f, (0.0, 8.0), np.eye(3), np.zeros(2), n)
+        errs.append(np.max(np.abs(R[-1] - ref.R[-1])))
+        assert np.max(np.abs(np.swapaxes(R, 1, 2) @ R - np.eye(3))) < 1e-13
+    orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
+    assert np.all(orders > 3.6), (errs, orders)
+
+
+def test_fig6_holonomy_equals_the_product_of_printed_exponentials():
+    a, b = np.pi, 1.5 * np.pi
+    tr = holonomy.traverse(PAPER, holonomy.diamond_loop(a, b))
+    E = [expm(so3.hat(np.asarray(sp.lambdify([printed.alpha, printed.beta, *d.PARAMETER_ORDER], v)(
+        a, b, *PAPER.as_array()), float).ravel())) for v in printed.fig6_holonomy_factors()]
+    np.testing.assert_allclose(tr["R_T"], E[3] @ E[2] @ E[1] @ E[0], atol=1e-12)
+
+
+def test_holonomy_does_not_depend_on_the_time_parametrization():
+    loop = holonomy.rectangle_loop(4.0, 7.0)
+    a = holonomy.traverse(PAPER, loop)
+    b = holonomy.traverse(PAPER, loop, warp=0.8, steps_per_unit_time=80)
+    np.testing.assert_allclose(b["R_T"], a["R_T"], atol=1e-9)
+    np.testing.assert_allclose(b["displacement"], a["displacement"], atol=1e-9)
+
+
+@pytest.mark.parametrize("J_over_Is, angle", [(5.0, 0.0), (5.5, np.pi * 0.3 / 0.75), (3.0, 0.0)])
+def test_beta_two_pi_over_c_pure_rotation(J_over_Is, angle):
+    """x(T) = x(0) always; R_T = identity for integer J/I_s, exp(-alpha rho/h e1^) for J/I_s = k + 1/2."""
+    p = model.SpheroParameters.paper(J=J_over_Is)
+    tr = holonomy.traverse(p, holonomy.diamond_loop(np.pi, 2 * np.pi / p.c), steps_per_unit_time=2.0)
+    assert np.linalg.norm(tr["displacement"]) < 1e-9
+    got, axis = holonomy.rotation_angle_axis(tr["R_T"])
+    assert got == pytest.approx(angle, abs=1e-9)
+    if angle:
+        np.testing.assert_allclose(axis, [-1, 0, 0], atol=1e-9)
+
+
+def test_holonomy_matches_quaternion_integration_of_the_kinematics():
+    """Traverse with the piecewise-constant control (21) through the generic DOP853 quaternion simulator."""
+    a, b = np.pi, 1.5 * np.pi
+    edges = [(a, (0.5, 0.5)), (b, (0.5, -0.5)), (a, (-0.5, -0.5)), (b, (-0.5, 0.5))]
+    R, phi, x = np.eye(3), np.zeros(2), np.zeros(2)
+    for T, u in edges:
+        tr = model.simulate(PAPER, model.constant_control(*u), T=T, n_samples=2, phi0=phi, x0=x,
+                            quat0=so3.rot_to_quat(R)[()])
+        R, phi, x = tr.R[-1], tr.phi[-1], tr.x[-1]
+    ref = holonomy.traverse(PAPER, holonomy.diamond_loop(a, b))
+    np.testing.assert_allclose(R, ref["R_T"], atol=1e-8)
+    np.testing.assert_allclose(x, ref["x"][-1], atol=1e-8)
