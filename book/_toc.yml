@@ -9,6 +9,7 @@ parts:
     chapters:
       - file: chapters/ohsawa_kinematics
       - file: chapters/ohsawa_geometry
+      - file: chapters/ohsawa_optimal
   - caption: "Putkaradze & Rogers: the rolling ball with moving masses"
     chapters:
       - file: chapters/pr_overview

@@ -2,7 +2,7 @@
 
 A chapter marks the cell with its key numbers with the tag ``key-numbers``; the cell
 prints one JSON object (``rollingrobots.bookutils.key_numbers``).  ``tests/expected/<chapter>.json``
-holds for each key either ``value`` with ``rtol``/``atol`` or an upper bound ``max``, and says
+holds for each key ``value`` with ``rtol``/``atol``, an upper bound ``max``, or an exact ``equals``, and says
 where the value comes from.  Keys must match both ways, so a new key needs an expected value.
 """
 
@@ -39,7 +39,9 @@ def _key_numbers(nb) -> dict:
 
 
 def _check(key, got, spec):
-    if "max" in spec:
+    if "equals" in spec:
+        assert got == spec["equals"], f"{key} = {got!r}, expected {spec['equals']!r} ({spec.get('why', '')})"
+    elif "max" in spec:
         assert np.all(np.abs(np.asarray(got)) <= spec["max"]), f"{key} = {got} exceeds bound {spec['max']}"
     else:
         np.testing.assert_allclose(got, spec["value"], rtol=spec.get("rtol", 0), atol=spec.get("atol", 0),

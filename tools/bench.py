@@ -4,7 +4,9 @@
   chapter's code, with the list of chapters each build executed (only the edited
   one should be re-executed);
 * generated (CSE) vs ``sympy.lambdify`` without CSE evaluation of the Sphero
-  kinematic vector field over 10^5 points, as a ratio.
+  kinematic vector field over 10^5 points, as a ratio;
+* Example 6.3: the shooting solve from the direct transcription's guess, and the cost of
+  evaluating an extremal by the closed form of Theorem 6.1 vs integrating (24), as a ratio.
 
 Timings are wall-clock on a shared machine: compare ratios within one run, not
 numbers across runs.  Nothing here is asserted.
@@ -106,6 +108,32 @@ def bench_codegen(n_points: int = 100_000) -> dict:
     }
 
 
+def bench_extremals() -> dict:
+    """Example 6.3: shooting time from the direct-transcription guess; closed form vs ODE for one extremal."""
+    from rollingrobots.sphero import extremals, model
+    from rollingrobots.sphero.results import THM61_CASES
+
+    p = model.SpheroParameters.paper()
+    t0 = time.perf_counter()
+    direct = extremals.direct_transcription(p, N=40, n_starts=4)
+    t1 = time.perf_counter()
+    sol = extremals.shoot(p, direct["costate_guess"])
+    t2 = time.perf_counter()
+    t = np.linspace(0.0, 10.0, 1001)
+    z0 = THM61_CASES["oscillating"]
+    t_exact = min(timeit.repeat(lambda: extremals.exact_extremal(p, z0, t), number=3, repeat=3)) / 3
+    t_ode = min(timeit.repeat(lambda: extremals.integrate_extremal(p, z0, t), number=3, repeat=3)) / 3
+    return {
+        "direct_transcription_seconds": t1 - t0,
+        "shooting_seconds": t2 - t1,
+        "shooting_cost": sol["cost"],
+        "extremal_points": len(t),
+        "closed_form_seconds": t_exact,
+        "ode_seconds": t_ode,
+        "ode_over_closed_form": t_ode / t_exact,
+    }
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=ROOT / "data" / "benchmarks" / "bench.json")
@@ -117,6 +145,8 @@ def main(argv=None) -> int:
     }
     print("benchmark: generated vs lambdify evaluation ...", file=sys.stderr)
     result["vector_field_evaluation"] = bench_codegen()
+    print("benchmark: Example 6.3 shooting, closed form vs ODE ...", file=sys.stderr)
+    result["ohsawa_extremals"] = bench_extremals()
     if not args.skip_build:
         print("benchmark: clean, unchanged and incremental book builds ...", file=sys.stderr)
         result["book_build"] = bench_build()

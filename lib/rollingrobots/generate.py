@@ -21,6 +21,7 @@ from rollingrobots.codegen import render_module
 TARGETS = {
     "sphero_kinematics": "rollingrobots.sphero.derivation",
     "sphero_geometry": "rollingrobots.sphero.curvature",
+    "sphero_optimal": "rollingrobots.sphero.optimal",
 }
 
 GENERATED_DIR = Path(__file__).resolve().parent / "generated"

@@ -117,3 +117,31 @@ def fig6_holonomy_factors():
         alpha * a * sp.Matrix([sp.cos(c() * beta), sp.sin(c() * beta), 0]),
         beta * k * sp.Matrix([0, 0, 1]),
     ]
+
+
+# --- Section 6 ----------------------------------------------------------------------
+
+from rollingrobots.sphero.optimal import gamma1, gamma2, p1, p2  # noqa: E402
+
+
+def u_star():
+    """u_i* = gamma_i - (r rho / 2h)(p1 sin(c(phi1-phi2)) - p2 cos(c(phi1-phi2))), Sec. 6.2."""
+    s = c() * (phi1 - phi2)
+    k = r * rho / (2 * h) * (p1 * sp.sin(s) - p2 * sp.cos(s))
+    return sp.Matrix([gamma1 - k, gamma2 - k])
+
+
+def eq23():
+    """(23): H = 1/2 (u1*^2 + u2*^2)."""
+    u = u_star()
+    return (u[0] ** 2 + u[1] ** 2) / 2
+
+
+def eq24():
+    """(24), the explicit form: (x', phi', p', gamma') in the order (phi1, phi2, x1, x2, gamma1, gamma2, p1, p2)."""
+    s = c() * (phi1 - phi2)
+    u = u_star()
+    k = r * rho / (2 * h)
+    xdot = -k * (u[0] + u[1]) * sp.Matrix([-sp.sin(s), sp.cos(s)])
+    gdot = c() * k * (p1 * sp.cos(s) + p2 * sp.sin(s)) * (u[0] + u[1]) * sp.Matrix([1, -1])
+    return sp.Matrix([u[0], u[1], xdot[0], xdot[1], gdot[0], gdot[1], 0, 0])

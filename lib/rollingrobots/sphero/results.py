@@ -282,3 +282,113 @@ def fig6(*, fast: bool = False, alpha: float = np.pi, beta: float = 1.5 * np.pi,
     ax2.set_title(r"(b) body point $\mathbf{e}(t) = R(t)\mathbf{e}(0)$")
     data = {"t": tr["t"], "phi": tr["phi"], "R": tr["R"], "e": e}
     return Reproduction(numbers=numbers, figures={"fig6": fig}, data=data, export=data)
+
+
+# --- Section 6: optimal control ---------------------------------------------------------
+
+#: Initial states (phi1, phi2, x1, x2, gamma1, gamma2, p1, p2) illustrating Theorem 6.1's cases.
+THM61_CASES = {
+    "oscillating": [0.0, 0.0, 0.0, 0.0, 3.4631181148, 25.9715163905, -66.0330390984, -66.0330390984],
+    "rotating": [0.0, 0.0, 0.0, 0.0, 0.5, -0.5, 3.0, 1.0],
+    "hypothesis fails": [0.0, 0.0, 0.0, 0.0, 3.0, -3.0, 0.1, 0.0],
+}
+
+
+def integrability(*, fast: bool = False, **params) -> Reproduction:
+    """``ohsawa-integrability``: u*, H (23), (24) by SymPy vs printed; the six Poisson brackets."""
+    import sympy as sp
+
+    from rollingrobots.sphero import optimal, printed
+
+    pm = optimal.pontryagin()
+    diff24 = sp.simplify(pm["rhs"] - printed.eq24())
+    names = ["phi1'", "phi2'", "x1'", "x2'", "gamma1'", "gamma2'", "p1'", "p2'"]
+    numbers = {
+        "u_star_agrees": bool(sp.simplify(pm["u_star"] - printed.u_star()) == sp.zeros(2, 1)),
+        "H_agrees_with_23": bool(sp.simplify(pm["H"] - printed.eq23()) == 0),
+        "eq24_components_agreeing": [n for n, e in zip(names, diff24) if e == 0],
+        "eq24_components_differing": [n for n, e in zip(names, diff24) if e != 0],
+        "poisson_brackets": {k: str(v) for k, v in optimal.involution_brackets().items()},
+    }
+    return Reproduction(numbers=numbers)
+
+
+def thm61(*, fast: bool = False, **params) -> Reproduction:
+    """``ohsawa-thm6.1``: the elliptic-function solution against numerical integration of (24)."""
+    from rollingrobots.sphero import extremals
+
+    p = model.SpheroParameters.paper(**params)
+    t = np.linspace(0.0, 10.0, 201 if fast else 1001)
+    cases = {}
+    for name, z0 in THM61_CASES.items():
+        try:
+            ex = extremals.exact_extremal(p, z0, t)
+        except extremals.HypothesisError as exc:
+            cases[name] = {"z0": z0, "error": str(exc)}
+            continue
+        num = extremals.integrate_extremal(p, z0, t)
+        k = ex["constants"]
+        cases[name] = {"z0": z0, "case": k["case"], "E": k["E"], "A": k["A"], "hypothesis": k["hypothesis"],
+                       "max_abs_phi_error": float(np.max(np.abs(ex["phi"] - num[:, :2]))),
+                       "max_abs_x_error": float(np.max(np.abs(ex["x"] - num[:, 2:4])))}
+    return Reproduction(numbers={"t_final": float(t[-1]), "cases": cases, "params": p.to_dict()})
+
+
+def example63(*, fast: bool = False, **params) -> Reproduction:
+    """``ohsawa-ex6.3``: the boundary-value problem of Example 6.3 and Fig. 7."""
+    from matplotlib.figure import Figure
+
+    from rollingrobots.sphero import extremals
+
+    p = model.SpheroParameters.paper(**params)
+    T = 10.0
+    direct = extremals.direct_transcription(p, N=30 if fast else 40, n_starts=2 if fast else 4)
+    found = extremals.find_extremals(p, n_starts=6 if fast else 60, extra_guesses=[direct["costate_guess"]])
+    if not found:
+        raise RuntimeError("no extremal of Example 6.3 found")
+    best = found[0]
+    t = np.linspace(0.0, T, 2001 if not fast else 401)
+    num = extremals.integrate_extremal(p, best["z0"], t)
+    exact = extremals.exact_extremal(p, best["z0"], t)
+    target = np.array([10 * np.pi, 10 * np.pi, 1.0, 1.0])
+    k = best["constants"]
+    # the Euler elastica: the same pendulum angle vartheta used directly as the tangent angle
+    sH = np.sqrt(best["H"])
+    vt = exact["vartheta"]
+    cap = extremals._gauss_cumulative(lambda tt: np.stack([2 * sH * np.cos(extremals._vartheta(k, tt)[0]),
+                                                           2 * sH * np.sin(extremals._vartheta(k, tt)[0])], -1), t)
+    elastica = np.stack([(cap[:, 0] + cap[:, 1]) / 2, (cap[:, 0] - cap[:, 1]) / 2], axis=1)
+    numbers = {
+        "gamma0": best["gamma0"].tolist(), "p": best["p"].tolist(), "cost": best["cost"], "H": best["H"],
+        "case": k["case"], "E": k["E"], "A": k["A"],
+        "endpoint_error": float(np.max(np.abs(num[-1, :4] - target))),
+        "n_extremals_found": len(found),
+        "extremals": [{"cost": f["cost"], "gamma0": f["gamma0"].tolist(), "p": f["p"].tolist(),
+                       "case": f["constants"]["case"]} for f in found],
+        "direct_transcription_cost": direct["cost"], "direct_transcription_N": direct["N"],
+        "max_abs_exact_minus_ode": float(max(np.max(np.abs(exact["phi"] - num[:, :2])),
+                                             np.max(np.abs(exact["x"] - num[:, 2:4])))),
+        "max_H_drift": float(np.max(np.abs(extremals.first_integrals(p, num)["H"] - best["H"]))),
+        "params": p.to_dict(),
+    }
+    fig = Figure(figsize=(11, 4.6), layout="constrained")
+    ax1, ax2 = fig.subplots(1, 2)
+    ax1.plot(num[:, 0], num[:, 1], lw=2, label="optimal wheel path")
+    ax1.plot(elastica[:, 0], elastica[:, 1], "--", label=r"Euler elastica ($\theta$ replaced by $\vartheta$)")
+    ax1.plot(0, 0, "go")
+    ax1.plot(10 * np.pi, 10 * np.pi, "rs")
+    ax1.set_xlabel(r"$\varphi_1$")
+    ax1.set_ylabel(r"$\varphi_2$")
+    ax1.set_aspect("equal", adjustable="datalim")
+    ax1.legend(fontsize=8)
+    ax1.set_title("(a) wheels in the covering of the shape space")
+    ax2.plot(num[:, 2], num[:, 3], lw=2)
+    ax2.plot(0, 0, "go", label="x(0)")
+    ax2.plot(1, 1, "rs", label="x(T) = (1, 1)")
+    ax2.set_aspect("equal", adjustable="datalim")
+    ax2.set_xlabel("$x_1$")
+    ax2.set_ylabel("$x_2$")
+    ax2.legend()
+    ax2.set_title("(b) centre of the sphere")
+    data = {"t": t, "z": num, "elastica_phi": elastica}
+    return Reproduction(numbers=numbers, figures={"fig7": fig}, data=data, export=data)

@@ -1,0 +1,117 @@
+"""Ohsawa Section 6 (seed 001): Pontryagin's equations, integrability, Theorem 6.1, Example 6.3."""
+
+import numpy as np
+import pytest
+import sympy as sp
+
+from rollingrobots.generated import sphero_optimal as gopt
+from rollingrobots.sphero import derivation as d
+from rollingrobots.sphero import extremals, model, optimal, printed
+from rollingrobots.sphero.results import THM61_CASES
+
+P = model.SpheroParameters.paper()
+Z = list(optimal.Q) + list(optimal.P)
+
+
+def _random_states(rng, n=15):
+    return np.column_stack([rng.uniform(-20, 20, (n, 4)), rng.normal(0, 5, (n, 2)), rng.normal(0, 10, (n, 2))])
+
+
+def test_generated_hamiltonian_and_control_match_printed(rng):
+    H_pr = sp.lambdify([*Z, *d.PARAMETER_ORDER], printed.eq23())
+    u_pr = sp.lambdify([*Z, *d.PARAMETER_ORDER], printed.u_star())
+    for z in _random_states(rng):
+        assert gopt.hamiltonian(z, P.as_array()) == pytest.approx(H_pr(*z, *P.as_array()), rel=1e-12)
+        np.testing.assert_allclose(gopt.optimal_control(z, P.as_array()),
+                                   np.asarray(u_pr(*z, *P.as_array()), float).ravel(), rtol=1e-12, atol=1e-12)
+
+
+def test_canonical_rhs_matches_printed_24_except_the_xdot_sign(rng):
+    rhs_pr = sp.lambdify([*Z, *d.PARAMETER_ORDER], printed.eq24())
+    for z in _random_states(rng):
+        got = gopt.canonical_rhs(z, P.as_array())
+        want = np.asarray(rhs_pr(*z, *P.as_array()), float).ravel()
+        np.testing.assert_allclose(got[[0, 1, 4, 5, 6, 7]], want[[0, 1, 4, 5, 6, 7]], rtol=1e-11, atol=1e-11)
+        np.testing.assert_allclose(got[2:4], -want[2:4], rtol=1e-11, atol=1e-11)   # the erratum
+
+
+def test_canonical_rhs_is_the_hamiltonian_vector_field_by_complex_step(rng):
+    h = 1e-30
+    for z in _random_states(rng, 5):
+        grad = np.empty(8)
+        for i in range(8):
+            zc = z.astype(complex)
+            zc[i] += 1j * h
+            grad[i] = gopt.hamiltonian(zc, P.as_array()).imag / h
+        np.testing.assert_allclose(gopt.canonical_rhs(z, P.as_array()), np.concatenate([grad[4:], -grad[:4]]),
+                                   rtol=1e-12, atol=1e-12)
+
+
+def test_canonical_jacobian_by_complex_step(rng):
+    h = 1e-30
+    z = _random_states(rng, 1)[0]
+    J = np.empty((8, 8))
+    for i in range(8):
+        zc = z.astype(complex)
+        zc[i] += 1j * h
+        J[:, i] = gopt.canonical_rhs(zc, P.as_array()).imag / h
+    np.testing.assert_allclose(gopt.canonical_jacobian(z, P.as_array()), J, rtol=1e-12, atol=1e-12)
+
+
+def test_hamiltonian_is_half_the_squared_control(rng):
+    for z in _random_states(rng, 5):
+        u = gopt.optimal_control(z, P.as_array())
+        assert gopt.hamiltonian(z, P.as_array()) == pytest.approx(0.5 * u @ u, rel=1e-12)
+
+
+def test_involution():
+    assert all(v == 0 for v in optimal.involution_brackets().values())
+
+
+def test_first_integrals_conserved_along_extremals():
+    t = np.linspace(0, 10, 101)
+    z = extremals.integrate_extremal(P, THM61_CASES["oscillating"], t)
+    F = extremals.first_integrals(P, z)
+    for name, vals in F.items():
+        assert np.max(np.abs(vals - vals[0])) < 1e-8 * max(1.0, abs(vals[0])), name
+
+
+@pytest.mark.parametrize("case", ["oscillating", "rotating"])
+def test_theorem_61_closed_form_matches_integration_to_1e_9(case):
+    t = np.linspace(0, 10, 401)
+    ex = extremals.exact_extremal(P, THM61_CASES[case], t)
+    num = extremals.integrate_extremal(P, THM61_CASES[case], t)
+    assert ex["constants"]["case"] == case
+    assert np.max(np.abs(ex["phi"] - num[:, :2])) < 1e-9
+    assert np.max(np.abs(ex["x"] - num[:, 2:4])) < 1e-9
+
+
+@pytest.mark.parametrize("case", ["oscillating", "rotating"])
+def test_pendulum_equation_31_holds_along_the_solution(case):
+    """vartheta from the elliptic formulas satisfies vartheta'^2 = 2(E + A cos vartheta); check by central differences."""
+    k = extremals.pendulum_constants(P, THM61_CASES[case])
+    t = np.linspace(0.5, 9.5, 50)
+    eps = 1e-5
+    vt, _ = extremals._vartheta(k, t)
+    vdot = (extremals._vartheta(k, t + eps)[0] - extremals._vartheta(k, t - eps)[0]) / (2 * eps)
+    np.testing.assert_allclose(vdot**2, 2 * (k["E"] + k["A"] * np.cos(vt)), rtol=1e-6, atol=1e-10)
+
+
+def test_failed_hypothesis_is_reported_not_computed():
+    with pytest.raises(extremals.HypothesisError, match=r"a - 2\(sqrt H - sigma_1\) = -5.96 <= 0"):
+        extremals.exact_extremal(P, THM61_CASES["hypothesis fails"], np.linspace(0, 1, 5))
+
+
+def test_example_63_least_cost_extremal_from_the_direct_transcription():
+    direct = extremals.direct_transcription(P, N=30, n_starts=2)
+    sol = extremals.shoot(P, direct["costate_guess"])
+    assert sol["residual"] < 1e-9
+    assert sol["cost"] <= direct["cost"]
+    z = extremals.integrate_extremal(P, sol["z0"], np.linspace(0, 10, 3))
+    np.testing.assert_allclose(z[-1, :4], [10 * np.pi, 10 * np.pi, 1, 1], atol=1e-9)
+    assert extremals.pendulum_constants(P, sol["z0"])["case"] == "oscillating"
+
+
+def test_shooting_failure_raises_with_residual():
+    with pytest.raises(RuntimeError, match="residual"):
+        extremals.shoot(P, [0.0, 0.0, 0.0, 0.0], T=10.0, tol=1e-30)
