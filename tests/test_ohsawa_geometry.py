@@ -195,3 +195,25 @@ def test_holonomy_matches_quaternion_integration_of_the_kinematics():
     ref = holonomy.traverse(PAPER, holonomy.diamond_loop(a, b))
     np.testing.assert_allclose(R, ref["R_T"], atol=1e-8)
     np.testing.assert_allclose(x, ref["x"][-1], atol=1e-8)
+
+
+def test_composed_loops_reach_the_stored_target():
+    """Constructive controllability: the stored loop sizes reach (R*, x*) under an independent simulation."""
+    from rollingrobots import paths
+
+    steer = paths.load_json("ohsawa_steering.json")
+    R_star = so3.expm_so3(steer["R_target_rotation_vector"])
+    sizes, resid = holonomy.steer_by_loops(PAPER, steer["x_target"], R_star, guess=steer["warm_start"])
+    assert resid < 1e-8
+    # replay the three loops with the quaternion DOP853 simulator, edge by edge
+    R, phi, x = np.eye(3), np.zeros(2), np.zeros(2)
+    loops = [holonomy.rectangle_loop(*sizes[:2]), holonomy.diamond_loop(*sizes[2:4]), holonomy.rectangle_loop(*sizes[4:])]
+    for corners in loops:
+        for k in range(4):
+            dphi = corners[k + 1] - corners[k]
+            T = float(np.sum(np.abs(dphi)))
+            tr = model.simulate(PAPER, model.constant_control(*(dphi / T)), T=T, n_samples=2, phi0=phi, x0=x,
+                                quat0=so3.rot_to_quat(R)[()])
+            R, phi, x = tr.R[-1], tr.phi[-1], tr.x[-1]
+    np.testing.assert_allclose(x, steer["x_target"], atol=1e-6)
+    np.testing.assert_allclose(R, R_star, atol=1e-6)

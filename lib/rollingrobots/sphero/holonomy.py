@@ -131,3 +131,49 @@ def rotation_angle_axis(R) -> tuple[float, np.ndarray]:
     angle = float(np.linalg.norm(v))
     axis = v / angle if angle > 1e-12 else np.array([0.0, 0.0, 1.0])
     return angle, axis
+
+
+def compose_loops(params: SpheroParameters, sizes, *, steps_per_unit_time: float = 4.0):
+    """Traverse rectangle(s1, s2), then diamond(s3, s4), then rectangle(s5, s6) from the identity.
+
+    Every loop returns the wheels to phi = 0, so loops compose freely; the result is the net
+    (R_T, x(T)).  A negative side traverses that rectangle the other way round.
+    """
+    s = np.asarray(sizes, float)
+    if s.shape != (6,):
+        raise ValueError(f"sizes must be 6 numbers (two per loop); got shape {s.shape}")
+    R, x = np.eye(3), np.zeros(2)
+    runs = []
+    for kind, (a, b) in zip(("rect", "diamond", "rect"), s.reshape(3, 2)):
+        if abs(a) < 1e-9 or abs(b) < 1e-9:
+            continue
+        corners = rectangle_loop(a, b) if kind == "rect" else diamond_loop(a, b)
+        tr = traverse(params, corners, steps_per_unit_time=steps_per_unit_time, R0=R, x0=x)
+        R, x = tr["R_T"], tr["x"][-1]
+        runs.append(tr)
+    return R, x, runs
+
+
+def steer_by_loops(params: SpheroParameters, x_target, R_target, guess=(6.0, 6.0, 3.0, 3.0, -6.0, 4.0),
+                   tol: float = 1e-8):
+    """Find loop sizes whose composition reaches (R_target, x_target): a constructive use of holonomy.
+
+    Least squares (scipy, trust-region) on the residual (x(T) - x_target, log(R_target^T R_T)).
+    Raises ``RuntimeError`` with the residual when the target is not reached to ``tol``.
+    """
+    from scipy.optimize import least_squares
+
+    from rollingrobots.so3 import logm_so3
+
+    x_target = np.asarray(x_target, float)
+    R_target = np.asarray(R_target, float)
+
+    def residual(sizes):
+        R, x, _ = compose_loops(params, sizes)
+        return np.concatenate([x - x_target, logm_so3(R_target.T @ R)])
+
+    res = least_squares(residual, np.asarray(guess, float), xtol=1e-14, ftol=1e-14, gtol=1e-14)
+    err = float(np.max(np.abs(res.fun)))
+    if err > tol:
+        raise RuntimeError(f"loops did not reach the target: residual {err:.3g} (tolerance {tol:g})")
+    return res.x, err
