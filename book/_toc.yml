@@ -13,6 +13,7 @@ parts:
   - caption: "Putkaradze & Rogers: the rolling ball with moving masses"
     chapters:
       - file: chapters/pr_overview
+      - file: chapters/pr_dynamics
   - caption: "Fiori: the yoke-pendulum robot on Lie groups"
     chapters:
       - file: chapters/fiori_overview

@@ -114,8 +114,10 @@ ENTRIES: list[Entry] = [
        chapter="chapters/ohsawa_optimal", label="sec-ohsawa-ex63", errata="errata-ohsawa-thm61",
        run="rollingrobots.sphero.results:example63"),
     # --- Putkaradze & Rogers ----------------------------------------------------
-    _e("pr-ball-free", "putkaradze-rogers", "Eq. (2.3)", "Uncontrolled ball with moving masses", "not yet"),
-    _e("pr-disk-free", "putkaradze-rogers", "Eqs. (2.6)-(2.8)", "Uncontrolled rolling disk", "not yet"),
+    _e("pr-ball-free", "putkaradze-rogers", "Eq. (2.3)", "Uncontrolled ball with moving masses", "reproduced",
+       chapter="chapters/pr_dynamics", label="sec-pr-ball-free", run="rollingrobots.ball.results:ball_free"),
+    _e("pr-disk-free", "putkaradze-rogers", "Eqs. (2.6)-(2.8)", "Uncontrolled rolling disk", "reproduced",
+       chapter="chapters/pr_dynamics", label="sec-pr-disk-free", run="rollingrobots.ball.results:disk_free"),
     _e("pr-fig3.1", "putkaradze-rogers", "Eqs. (3.12)-(3.17), Fig. 3.1", "Desired path of the disk", "not yet"),
     _e("pr-fig3.2", "putkaradze-rogers", "Eqs. (3.42)-(3.44), Fig. 3.2", "Desired path of the ball", "not yet"),
     _e("pr-obstacles", "putkaradze-rogers", "Eqs. (3.45)-(3.47)", "Obstacle potentials", "not yet"),

@@ -23,7 +23,8 @@ from scipy.integrate import solve_ivp
 from rollingrobots import so3
 from rollingrobots.ball.parameters import BallParameters
 
-__all__ = ["hat2", "omega_dot", "normal_force", "energy", "circular_motion", "simulate", "disk_phi_ddot"]
+__all__ = ["hat2", "omega_dot", "normal_force", "energy", "circular_motion", "ramped_motion", "simulate",
+           "disk_phi_ddot"]
 
 
 def hat2(v) -> np.ndarray:
@@ -125,6 +126,21 @@ def circular_motion(rates, phases, accelerations=None):
     return motion
 
 
+def ramped_motion(rates, phases, tau: float = 1.0):
+    """theta_i = phase_i + rate_i (t - tau (1 - exp(-t / tau))): the masses start at rest and
+    spin up smoothly to ``rates`` (theta' = rate (1 - e^{-t/tau}))."""
+    rates = np.asarray(rates, float)
+    phases = np.asarray(phases, float)
+    if not tau > 0:
+        raise ValueError(f"tau = {tau!r} is out of range (valid range: tau > 0)")
+
+    def motion(t):
+        t = np.asarray(t, float)[..., None]
+        e = np.exp(-t / tau)
+        return phases + rates * (t - tau * (1 - e)), rates * (1 - e), rates * e / tau
+    return motion
+
+
 def simulate(p: BallParameters, motion, T: float, *, dt: float = 0.01, quat0=(1.0, 0.0, 0.0, 0.0),
              Omega0=(0.0, 0.0, 0.0), z0=(0.0, 0.0), rtol: float = 1e-10, atol: float = 1e-12) -> dict:
     """Integrate (2.3) with F_e = 0 under prescribed mass motions; samples every ``dt``.
@@ -140,7 +156,10 @@ def simulate(p: BallParameters, motion, T: float, *, dt: float = 0.01, quat0=(1.
 
     def rhs(t, y):
         q, W = y[:4], y[4:7]
-        R = so3.quat_to_rot(q)  # raises on a norm drift above 1e-6 instead of hiding it
+        # Trial stages of the integrator leave the unit sphere slightly; the vector field is
+        # extended off it by evaluating the rotation of q/|q|.  The drift of the accepted
+        # solution is reported (``quaternion_norm_drift``), never corrected.
+        R = so3.quat_to_rot(q / np.linalg.norm(q))
         Gamma = R[2]                                   # Lambda^T e3 = third row of Lambda
         th, thd, thdd = motion(t)
         Wd = omega_dot(p, Gamma, W, th, thd, thdd)
@@ -156,14 +175,15 @@ def simulate(p: BallParameters, motion, T: float, *, dt: float = 0.01, quat0=(1.
         raise RuntimeError(f"integration of (2.3) failed at t = {sol.t[-1]:.6g}: {sol.message}")
     Y = sol.y.T
     quat, Omega, z = Y[:, :4], Y[:, 4:7], Y[:, 7:9]
-    R = so3.quat_to_rot(quat)
+    drift = np.abs(np.linalg.norm(quat, axis=1) - 1.0)
+    R = so3.quat_to_rot(quat / np.linalg.norm(quat, axis=1, keepdims=True))
     Gamma = R[:, 2, :]
     th, thd, thdd = motion(t)
     Wd = omega_dot(p, Gamma, Omega, th, thd, thdd)
     N = normal_force(p, Gamma, Omega, Wd, th, thd, thdd)
     return {"t": t, "theta": th, "theta_dot": thd, "theta_ddot": thdd, "quat": quat, "Omega": Omega,
             "Omega_dot": Wd, "z": z, "normal_force": N, "params": p.to_json(),
-            "energy": energy(p, Gamma, Omega, th, thd)}
+            "energy": energy(p, Gamma, Omega, th, thd), "quaternion_norm_drift": drift}
 
 
 def disk_phi_ddot(p: BallParameters, phi, phi_dot, theta, theta_dot, theta_ddot, Fe1=0.0):

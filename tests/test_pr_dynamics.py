@@ -1,0 +1,121 @@
+"""Putkaradze & Rogers Sec. 2 (seed 000): the uncontrolled ball (2.3) and disk (2.6)-(2.8)
+against an independent Newton-Euler derivation, energy conservation, the normal force, the export."""
+
+import json
+
+import numpy as np
+import pytest
+
+from rollingrobots import so3
+from rollingrobots.ball import dynamics, newton_euler
+from rollingrobots.ball.parameters import BallParameters
+from rollingrobots.ball.rails import CircularRail
+
+BALL = BallParameters.from_json("pr_ball_three_rails.json")
+DISK = BallParameters.from_json("pr_disk_two_rails.json")
+
+
+def _random_ball(rng):
+    """A random valid ball: random inertia (triangle inequality), offset CM, tilted rails."""
+    d = rng.uniform(0.4, 0.8, 3)
+    rails = []
+    for _ in range(3):
+        u = rng.normal(size=3)
+        u /= np.linalg.norm(u)
+        v = np.cross(u, rng.normal(size=3))
+        v /= np.linalg.norm(v)
+        rails.append(CircularRail(center=rng.uniform(-0.1, 0.1, 3), radius=rng.uniform(0.3, 0.7), u=u, v=v))
+    return BallParameters(r=rng.uniform(0.8, 1.5), g=9.81, m0=rng.uniform(0.5, 2), d=tuple(d),
+                          zeta0=tuple(rng.uniform(-0.1, 0.1, 3)), masses=tuple(rng.uniform(0.05, 0.5, 3)),
+                          rails=tuple(rails))
+
+
+def test_ball_2_3_matches_newton_euler_at_random_states(rng):
+    worst = 0.0
+    for p in (BALL, _random_ball(rng)):
+        for _ in range(5):
+            L = so3.expm_so3(rng.normal(size=3) * 2)
+            W, Fe = rng.normal(size=3), rng.normal(size=3)
+            th, thd, thdd = rng.uniform(0, 2 * np.pi, 3), rng.normal(size=3), rng.normal(size=3)
+            a = dynamics.omega_dot(p, L[2], W, th, thd, thdd, Fe_body=L.T @ Fe)
+            b = newton_euler.omega_dot_newton_euler(p, L, W, th, thd, thdd, Fe)
+            worst = max(worst, np.max(np.abs(a - b)) / np.max(np.abs(b)))
+    assert worst < 1e-10
+
+
+def test_disk_2_6_matches_the_planar_ball(rng):
+    for _ in range(30):
+        phi, phid = rng.uniform(-np.pi, np.pi), rng.normal()
+        th, thd, thdd = rng.uniform(0, 2 * np.pi, 2), rng.normal(size=2), rng.normal(size=2)
+        L = so3.expm_so3([0.0, -phi, 0.0])
+        Wd = newton_euler.omega_dot_newton_euler(DISK, L, [0.0, -phid, 0.0], th, thd, thdd)
+        k = dynamics.disk_phi_ddot(DISK, phi, phid, th, thd, thdd)
+        assert k == pytest.approx(-Wd[1], rel=1e-10, abs=1e-13)
+        assert abs(Wd[0]) < 1e-12 and abs(Wd[2]) < 1e-12
+
+
+def test_disk_2_8_position_from_the_rolling_condition():
+    """z = z_a - r (phi - phi_a): the planar ball's centre moves by -r dphi."""
+    motion = dynamics.ramped_motion([1.0, -0.5], [0.0, 1.0])
+    sim = dynamics.simulate(DISK, motion, T=3.0)
+    R = so3.quat_to_rot(sim["quat"])
+    phi = np.unwrap(np.arctan2(R[:, 2, 0], R[:, 0, 0]))           # angle of E1 from e1 towards e3
+    np.testing.assert_allclose(sim["z"][:, 0], -DISK.r * (phi - phi[0]), atol=1e-8)
+    np.testing.assert_allclose(sim["z"][:, 1], 0.0, atol=1e-10)
+
+
+def test_energy_is_conserved_with_fixed_masses():
+    motion = dynamics.circular_motion(rates=[0, 0, 0], phases=[0.3, 1.0, 2.0])
+    sim = dynamics.simulate(BALL, motion, T=10.0, Omega0=(0.4, -0.3, 0.8))
+    E = sim["energy"]
+    assert np.max(np.abs(E - E[0])) < 1e-9 * abs(E[0]) + 1e-10
+
+
+def test_normal_force_equals_the_vertical_contact_force(rng):
+    """N from Remark 3.2.1 against the contact force of the Newton-Euler momentum balance."""
+    L = so3.expm_so3(rng.normal(size=3))
+    W = rng.normal(size=3)
+    th, thd, thdd = rng.uniform(0, 6, 3), rng.normal(size=3), rng.normal(size=3)
+    Wd = dynamics.omega_dot(BALL, L[2], W, th, thd, thdd)
+    N = dynamics.normal_force(BALL, L[2], W, Wd, th, thd, thdd)
+    # independent: finite-difference the height of the centre of mass along a short simulated arc
+    motion = dynamics.circular_motion(rates=thd, phases=th, accelerations=thdd)
+    sim = dynamics.simulate(BALL, motion, T=0.002, dt=0.001, quat0=so3.rot_to_quat(L)[()], Omega0=W, rtol=1e-13,
+                            atol=1e-14)
+    R = so3.quat_to_rot(sim["quat"])
+    m = np.array([BALL.m0, *BALL.masses])
+
+    def height(k):
+        zs = [BALL.zeta0] + [rail.zeta(sim["theta"][k, i]) for i, rail in enumerate(BALL.rails)]
+        return sum(mi * (R[k] @ z)[2] for mi, z in zip(m, zs)) / BALL.M
+    a3 = (height(2) - 2 * height(1) + height(0)) / 0.001**2    # ~ e3 . a_CM at t = 0.001
+    N1 = sim["normal_force"][1]
+    assert N1 == pytest.approx(BALL.M * (BALL.g + a3), rel=1e-5)
+    assert np.isfinite(N)
+
+
+def test_free_export_has_the_documented_arrays(tmp_path):
+    from rollingrobots import registry
+
+    rep = registry.reproduce("pr-ball-free", fast=True)
+    e = rep.export
+    n = len(e["t"])
+    assert np.max(np.diff(e["t"])) <= 0.01 + 1e-12
+    for k, shape in {"theta": (n, 3), "theta_dot": (n, 3), "theta_ddot": (n, 3), "quat": (n, 4),
+                     "Omega": (n, 3), "Omega_dot": (n, 3), "z": (n, 2), "normal_force": (n,)}.items():
+        assert e[k].shape == shape, k
+    params = json.loads(e["params"])
+    assert set(params) == {"r", "g", "m0", "d", "zeta0", "masses", "rails"}
+    assert set(params["rails"][0]) == {"center", "radius", "u", "v"}
+    np.testing.assert_allclose(np.linalg.norm(e["quat"], axis=1), 1.0, atol=1e-8)
+
+
+@pytest.mark.parametrize("change, match", [
+    (dict(m0=-1.0), r"m0 = -1.0 is out of range"),
+    (dict(d=[0.1, 0.1, 0.5]), "triangle inequality"),
+    (dict(r=0.5), "outside the ball"),
+    (dict(masses=[0.1, -0.2, 0.1]), r"masses\[1\] = -0.2 is out of range"),
+])
+def test_invalid_parameters_name_the_value(change, match):
+    with pytest.raises(ValueError, match=match):
+        BALL.replace(**change)
