@@ -14,6 +14,7 @@ parts:
     chapters:
       - file: chapters/pr_overview
       - file: chapters/pr_dynamics
+      - file: chapters/pr_paths
   - caption: "Fiori: the yoke-pendulum robot on Lie groups"
     chapters:
       - file: chapters/fiori_overview

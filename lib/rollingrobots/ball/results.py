@@ -80,3 +80,94 @@ def disk_free(*, fast: bool = False, **params) -> Reproduction:
         rel.append(max(abs(Wd[0]), abs(Wd[2])) / max(abs(k), 1e-300))   # the motion stays planar
     return Reproduction(numbers={"max_relative_difference_2_6_vs_2_3": float(max(rel)), "n_states": len(rel) // 2,
                                  "params": p.to_dict()})
+
+
+# --- Sec. 3: desired paths and obstacles ------------------------------------------------
+
+
+def _path_claims(z_a, z_b, a_e, b_e):
+    """Check each property the paper claims for the printed cubic z~_d."""
+    from rollingrobots.ball import paths
+
+    def zt(t):
+        return paths.desired_path(np.array([t]), z_a, z_b, a_e, b_e, printed=True)[1][0]
+
+    h = 1e-6 * (b_e - a_e)
+    vel = lambda t: (zt(t + h) - zt(t - h)) / (2 * h)  # noqa: E731  central difference
+    tol = 1e-6 * max(1.0, float(np.max(np.abs(np.asarray(z_b, float) - np.asarray(z_a, float)))))
+    return {
+        "z_tilde(a_e) = z_a": bool(np.allclose(zt(a_e), z_a, atol=tol)),
+        "z_tilde'(a_e) = 0": bool(np.allclose(vel(a_e), 0.0, atol=tol)),
+        "z_tilde(b_e) = z_b": bool(np.allclose(zt(b_e), z_b, atol=tol)),
+        "z_tilde'(b_e) = 0": bool(np.allclose(vel(b_e), 0.0, atol=tol)),
+    }
+
+
+def _path_reproduction(z_a, z_b, a_e, b_e, title, fig_key):
+    from matplotlib.figure import Figure
+
+    from rollingrobots.ball import paths
+
+    t = np.linspace(a_e - 0.1 * (b_e - a_e), b_e + 0.1 * (b_e - a_e), 1201)
+    zd, _ = paths.desired_path(t, z_a, z_b, a_e, b_e)
+    zd_pr, _ = paths.desired_path(t, z_a, z_b, a_e, b_e, printed=True)
+    ts = a_e + (b_e - a_e) * np.array([0.0, 0.25, 0.5, 0.75, 1.0])
+    samples, _ = paths.desired_path(ts, z_a, z_b, a_e, b_e)
+    samples_pr, _ = paths.desired_path(ts, z_a, z_b, a_e, b_e, printed=True)
+    fig = Figure(figsize=(9, 4), layout="constrained")
+    ax = fig.subplots()
+    if np.ndim(z_a):
+        for k in range(2):
+            ax.plot(t, zd[:, k], label=f"$z_{{d,{k + 1}}}$ (corrected cubic)")
+            ax.plot(t, zd_pr[:, k], "--", label=f"$z_{{d,{k + 1}}}$ (printed cubic)")
+    else:
+        ax.plot(t, zd, label="$z_d$ (corrected cubic)")
+        ax.plot(t, zd_pr, "--", label="$z_d$ (printed cubic)")
+    ax.set_xlabel("$t$")
+    ax.legend()
+    ax.set_title(title)
+    numbers = {"z_d_samples": {"t": ts.tolist(), "z_d": np.asarray(samples).tolist()},
+               "z_d_samples_printed_cubic": {"t": ts.tolist(), "z_d": np.asarray(samples_pr).tolist()},
+               "claims": _path_claims(z_a, z_b, a_e, b_e),
+               "a_e": a_e, "b_e": b_e, "z_a": np.asarray(z_a).tolist(), "z_b": np.asarray(z_b).tolist(), "eps": 0.01}
+    return Reproduction(numbers=numbers, figures={fig_key: fig}, data={"t": t, "z_d": zd, "z_d_printed": zd_pr})
+
+
+def fig31(*, fast: bool = False) -> Reproduction:
+    """``pr-fig3.1``: the disk's desired path (3.12)-(3.17), a_e = 0, z_a = 0, b_e = 2, z_b = 10."""
+    return _path_reproduction(0.0, 10.0, 0.0, 2.0, "desired path of the disk's GC (Fig. 3.1)", "fig3.1")
+
+
+def fig32(*, fast: bool = False) -> Reproduction:
+    """``pr-fig3.2``: the ball's desired path (3.42)-(3.44), a_e = 0, z_a = (0, 0), b_e = 0.5, z_b = (1, 1)."""
+    return _path_reproduction(np.zeros(2), np.ones(2), 0.0, 0.5, "desired path of the ball's GC (Fig. 3.2)", "fig3.2")
+
+
+def obstacles(*, fast: bool = False) -> Reproduction:
+    """``pr-obstacles``: V_j of (3.45) with both S of (3.46) and (3.47); smoothness of each."""
+    from matplotlib.figure import Figure
+
+    from rollingrobots.ball import paths
+
+    center, rho, h = np.array([0.5, 0.5]), 0.3, 1.0
+    d = np.linspace(-0.3, 0.3, 2001)
+    fig = Figure(figsize=(11, 4), layout="constrained")
+    a1, a2, a3 = fig.subplots(1, 3)
+    g = np.linspace(0, 1, 201)
+    Z = np.stack(np.meshgrid(g, g), -1)
+    for ax, kind in ((a1, "tanh"), (a2, "relu4")):
+        im = ax.pcolormesh(g, g, paths.obstacle_potential(Z, center, rho, h, kind=kind, eps=0.05), shading="auto")
+        ax.set_aspect("equal")
+        ax.set_title(f"$V_j$ with S of ({'3.46' if kind == 'tanh' else '3.47'})")
+        fig.colorbar(im, ax=ax, shrink=0.8)
+    pts = center + np.stack([rho + d, np.zeros_like(d)], -1)
+    for kind, eps in (("tanh", 0.05), ("tanh", 0.01), ("relu4", 0.01)):
+        a3.plot(d, paths.obstacle_potential(pts, center, rho, h, kind=kind, eps=eps), label=f"{kind}, eps={eps}"
+                if kind == "tanh" else "ReLU^4")
+    a3.set_xlabel(r"$|z - v_j| - \rho_j$")
+    a3.legend()
+    a3.set_title("radial profile")
+    numbers = {"center": center.tolist(), "rho": rho, "height": h,
+               "V_inside_tanh": float(paths.obstacle_potential(center, center, rho, h, kind="tanh")),
+               "V_inside_relu4": float(paths.obstacle_potential(center, center, rho, h, kind="relu4"))}
+    return Reproduction(numbers=numbers, figures={"obstacles": fig})
