@@ -171,3 +171,45 @@ def obstacles(*, fast: bool = False) -> Reproduction:
                "V_inside_tanh": float(paths.obstacle_potential(center, center, rho, h, kind="tanh")),
                "V_inside_relu4": float(paths.obstacle_potential(center, center, rho, h, kind="relu4"))}
     return Reproduction(numbers=numbers, figures={"obstacles": fig})
+
+
+def animate_ball(sim: dict, p: BallParameters, n_frames: int = 40):
+    """A matplotlib animation of the ball rolling: shell great circles, rails and masses, and the path.
+
+    Returns a ``FuncAnimation`` (the chapter embeds it with ``to_jshtml``, frames as data URIs).
+    """
+    from matplotlib.animation import FuncAnimation
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(5, 5), dpi=72, layout="constrained")
+    ax = fig.add_subplot(projection="3d")
+    idx = np.linspace(0, len(sim["t"]) - 1, n_frames).astype(int)
+    R = so3.quat_to_rot(sim["quat"] / np.linalg.norm(sim["quat"], axis=1, keepdims=True))
+    s = np.linspace(0, 2 * np.pi, 60)
+    circles = [np.stack([np.cos(s), np.sin(s), 0 * s], -1), np.stack([np.cos(s), 0 * s, np.sin(s)], -1),
+               np.stack([0 * s, np.cos(s), np.sin(s)], -1)]
+
+    def draw(k):
+        ax.cla()
+        j = idx[k]
+        c = np.array([*sim["z"][j], 0.0])
+        for circ in circles:
+            pts = c + p.r * circ @ R[j].T
+            ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], color="0.6", lw=0.8)
+        for i, rail in enumerate(p.rails):
+            pts = c + rail.zeta(s) @ R[j].T
+            ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], lw=1.2, color=f"C{i}")
+            m = c + R[j] @ rail.zeta(sim["theta"][j, i])
+            ax.scatter(*m, color=f"C{i}", s=30)
+        trail = sim["z"][: j + 1]
+        trail = trail[np.all(np.abs(trail - c[:2]) <= 1.5 * p.r, axis=1)]   # 3-D axes do not clip
+        ax.plot(trail[:, 0], trail[:, 1], -p.r + 0 * trail[:, 0], "k", lw=1)
+        # the camera follows the ball; the trail shows where it came from
+        ax.set_xlim(c[0] - 1.5 * p.r, c[0] + 1.5 * p.r)
+        ax.set_ylim(c[1] - 1.5 * p.r, c[1] + 1.5 * p.r)
+        ax.set_zlim(-p.r, 2 * p.r)
+        ax.set_box_aspect((1, 1, 1))
+        ax.set_title(f"t = {sim['t'][j]:.2f}")
+        return []
+
+    return FuncAnimation(fig, draw, frames=n_frames, interval=150, blit=False)
