@@ -22,6 +22,7 @@ TARGETS = {
     "sphero_kinematics": "rollingrobots.sphero.derivation",
     "sphero_geometry": "rollingrobots.sphero.curvature",
     "sphero_optimal": "rollingrobots.sphero.optimal",
+    "disk_control_n2": "rollingrobots.ball.disk_control",
 }
 
 GENERATED_DIR = Path(__file__).resolve().parent / "generated"

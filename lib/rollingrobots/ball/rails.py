@@ -63,6 +63,15 @@ class CircularRail:
     def dddzeta(self, theta):
         return self._combo(np.sin, lambda t: -np.cos(t), theta)
 
+    def derivative(self, theta, k: int):
+        """d^k zeta / d theta^k for k = 0, 1, 2, ... (a circle's derivatives cycle with period 4)."""
+        if int(k) != k or k < 0:
+            raise ValueError(f"k = {k!r} is out of range (valid range: integer >= 0)")
+        if k == 0:
+            return self.zeta(theta)
+        cycle = {1: self.dzeta, 2: self.ddzeta, 3: self.dddzeta, 0: lambda th: self.zeta(th) - np.asarray(self.center)}
+        return cycle[k % 4](theta)
+
     def max_distance_from_center(self) -> float:
         """max over theta of |zeta(theta)| (exact: the extremum of a + b cos + c sin)."""
         c = np.asarray(self.center)

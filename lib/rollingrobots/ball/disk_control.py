@@ -1,0 +1,135 @@
+"""SymPy: the controlled equations of the rolling disk, Putkaradze & Rogers (3.18)-(3.28).
+
+For n masses on arbitrary rails: the rails enter through undefined functions zeta_{i,1}(theta_i),
+zeta_{i,3}(theta_i) whose derivatives up to the third are replaced by symbols after all
+differentiation, so the generated code takes the rail values (and derivatives up to the fourth, which the
+Jacobian needs) at the nodes as inputs and works for any rail shape.
+
+x = (theta (n), theta' (n), phi, phi'), u = theta'' (n), lambda (2n + 2).  Derived here:
+kappa (2.6)/(3.21)-(3.22), H (3.20), H_u (3.23), H_uu (3.24)-(3.25), pi (3.26), the regular
+Hamiltonian (3.27) and the TPBVP right-hand side of (3.28), x' = H_lambda(pi), lambda' = -H_x(pi)
+(on H_u = 0 the envelope theorem gives H^_x = H_x), with its Jacobian.
+
+>>> d = derive(1)
+>>> d["H_uu"]
+Matrix([[gamma1]])
+"""
+
+from __future__ import annotations
+
+import time
+from functools import lru_cache
+
+import sympy as sp
+
+from rollingrobots.codegen import Argument, Function
+
+__all__ = ["derive", "codegen_functions"]
+
+
+@lru_cache(maxsize=None)
+def derive(n: int) -> dict:
+    """All symbolic objects of Sec. 3.1 for n masses; ``seconds`` records how long it took."""
+    if int(n) != n or n < 1:
+        raise ValueError(f"n = {n!r} is out of range (valid range: integer >= 1)")
+    t0 = time.perf_counter()
+    th = sp.symbols(f"theta1:{n + 1}", real=True)
+    thd = sp.symbols(f"thetad1:{n + 1}", real=True)
+    u = sp.symbols(f"u1:{n + 1}", real=True)
+    phi, phid = sp.symbols("phi phid", real=True)
+    lam = sp.symbols(f"lambda1:{2 * n + 3}", real=True)
+    r, g, d2, Fe1 = sp.symbols("r g d2 F_e1", real=True)
+    m = sp.symbols(f"m0:{n + 1}", positive=True)
+    alpha, beta, delta, z_a, phi_a, z_d = sp.symbols("alpha beta delta z_a phi_a z_d", real=True)
+    gam = sp.symbols(f"gamma1:{n + 1}", positive=True)
+    z01, z03 = sp.symbols("zeta0_1 zeta0_3", real=True)
+    # rails as undefined functions of their own parameter
+    F1 = [sp.Function(f"zeta{i + 1}_1")(th[i]) for i in range(n)]
+    F3 = [sp.Function(f"zeta{i + 1}_3")(th[i]) for i in range(n)]
+    Z = [[sp.Symbol(f"Z{i + 1}_{c}_{k}", real=True) for c in (1, 3)] for i in range(n) for k in range(5)]
+    Zs = {i: {k: Z[i * 5 + k] for k in range(5)} for i in range(n)}
+
+    zeta1 = [z01] + F1
+    zeta3 = [z03] + F3
+    d1 = [0] + [sp.diff(f, th[i]) for i, f in enumerate(F1)]
+    d3 = [0] + [sp.diff(f, th[i]) for i, f in enumerate(F3)]
+    dd1 = [0] + [sp.diff(f, th[i], 2) for i, f in enumerate(F1)]
+    dd3 = [0] + [sp.diff(f, th[i], 2) for i, f in enumerate(F3)]
+    td = [0] + list(thd)
+    tdd = [0] + list(u)
+    S, C = sp.sin(phi), sp.cos(phi)
+    K = [(g + r * phid**2) * (zeta3[i] * S - zeta1[i] * C)
+         + (r * C + zeta3[i]) * (-2 * phid * td[i] * d3[i] + td[i] ** 2 * dd1[i])
+         - (r * S + zeta1[i]) * (2 * phid * td[i] * d1[i] + td[i] ** 2 * dd3[i])
+         + ((r * C + zeta3[i]) * d1[i] - (r * S + zeta1[i]) * d3[i]) * tdd[i] for i in range(n + 1)]      # (3.22)
+    den = d2 + sum(m[i] * ((r * S + zeta1[i]) ** 2 + (r * C + zeta3[i]) ** 2) for i in range(n + 1))
+    kappa = (-r * Fe1 + sum(m[i] * K[i] for i in range(n + 1))) / den                                     # (3.21)
+    f = sp.Matrix([*thd, *u, phid, kappa])                                                                   # (3.6)
+    L = (alpha / 2 * (z_a - r * (phi - phi_a) - z_d) ** 2 + beta / 2 * (r * phid) ** 2
+         + sum(gam[i] / 2 * u[i] ** 2 for i in range(n)) + delta)                                          # (3.10)
+    H = L + (sp.Matrix(lam).T * f)[0]                                                                        # (3.20)
+    H_u = sp.Matrix([sp.diff(H, ui) for ui in u])                                                            # (3.23)
+    H_uu = sp.simplify(H_u.jacobian(u))                                                                      # (3.24)
+    if H_uu != sp.diag(*gam):
+        raise RuntimeError(f"H_uu is not diag(gamma): {H_uu}")
+    # H is quadratic in u with Hessian diag(gamma): pi = -gamma^{-1} H_u(u = 0)                                (3.26)
+    H_u0 = H_u.subs({ui: 0 for ui in u})
+    pi = sp.Matrix([-H_u0[i] / gam[i] for i in range(n)])
+    sub_pi = dict(zip(u, pi))
+    x = [*th, *thd, phi, phid]
+    xdot = f.subs(sub_pi)                                                                                     # (3.28)
+    lamdot = sp.Matrix([-sp.diff(H, xi) for xi in x]).subs(sub_pi)
+    H_hat = H.subs(sub_pi)                                                                                    # (3.27)
+
+    def to_symbols(e):
+        """Derivative(zeta_i(theta_i), theta_i, k) -> Z symbols (highest order first)."""
+        for i in range(n):
+            for k in (4, 3, 2, 1):
+                e = e.subs({sp.diff(F1[i], th[i], k): Zs[i][k][0], sp.diff(F3[i], th[i], k): Zs[i][k][1]})
+            e = e.subs({F1[i]: Zs[i][0][0], F3[i]: Zs[i][0][1]})
+        return e
+
+    y = x + list(lam)
+    rhs_fun = sp.Matrix.vstack(xdot, lamdot)
+    jac_fun = rhs_fun.jacobian(th)               # theta enters through the rails too: do it before substituting
+    jac = sp.Matrix.hstack(jac_fun, rhs_fun.jacobian(y[n:]))
+    out = {
+        "symbols": dict(theta=th, thetad=thd, u=u, phi=phi, phid=phid, lam=lam, r=r, g=g, d2=d2, Fe1=Fe1, m=m,
+                        alpha=alpha, beta=beta, delta=delta, z_a=z_a, phi_a=phi_a, z_d=z_d, gamma=gam,
+                        zeta0=(z01, z03), Z=Zs),
+        "kappa": to_symbols(kappa), "H": to_symbols(H), "H_u": to_symbols(H_u), "H_uu": H_uu,
+        "pi": to_symbols(pi), "H_hat": to_symbols(H_hat), "rhs": to_symbols(rhs_fun), "jac": to_symbols(jac),
+        "x": x, "y": y,
+    }
+    out["seconds"] = time.perf_counter() - t0
+    return out
+
+
+def _arguments(d: dict, n: int):
+    s = d["symbols"]
+    y = Argument("y", d["y"], "state and costate (theta, theta', phi, phi', lambda_1..lambda_{2n+2})")
+    Zargs = [Argument(f"Z{k}", sp.Matrix([[s["Z"][i][k][0], s["Z"][i][k][1]] for i in range(n)]),
+                      f"d^{k} zeta_i / d theta_i^{k}, components (1, 3), one row per mass") for k in range(5)]
+    par = Argument("params", [s["r"], s["g"], s["d2"], *s["m"], *s["zeta0"], *s["gamma"], s["alpha"], s["beta"],
+                              s["delta"], s["z_a"], s["phi_a"], s["Fe1"]],
+                   "r, g, d2, m0..mn, zeta0 (1, 3), gamma_1..gamma_n, alpha, beta, delta, z_a, phi_a, F_e1")
+    zd = Argument("z_d", s["z_d"], "desired position z_d(t) at the nodes")
+    return y, Zargs, par, zd
+
+
+def codegen_functions(n: int = 2):
+    """What :mod:`rollingrobots.generated.disk_control_n2` contains (the disk with ``n`` masses)."""
+    d = derive(n)
+    y, Zargs, par, zd = _arguments(d, n)
+    src = "rollingrobots.ball.disk_control.derive"
+    ynoth = Argument("y", d["y"], "state and costate (theta, theta', phi, phi', lambda)")
+    fns = [
+        Function("tpbvp_rhs", [ynoth, *Zargs, par, zd], d["rhs"],
+                 "Right-hand side of the TPBVP (3.28): (x', lambda') = (H_lambda, -H_x) at u = pi.", src),
+        Function("tpbvp_jacobian", [ynoth, *Zargs, par, zd], d["jac"],
+                 "Jacobian of :func:`tpbvp_rhs` with respect to y (theta through the rails included).", src),
+        Function("optimal_control", [ynoth, *Zargs[:2], par, zd], d["pi"], "The control pi of (3.26).", src),
+        Function("regular_hamiltonian", [ynoth, *Zargs[:3], par, zd], d["H_hat"],
+                 "The regular Hamiltonian H^ of (3.27).", src),
+    ]
+    return f"Controlled equations of the rolling disk with {n} masses, Putkaradze & Rogers (3.18)-(3.28).", fns
