@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import sympy as sp
 
-__all__ = ["show", "compare_printed", "key_numbers", "set_symbol_names"]
+__all__ = ["show", "compare_printed", "key_numbers", "set_symbol_names", "embed_animation"]
 
 _SYMBOL_NAMES: dict = {}
 
@@ -63,3 +64,29 @@ def _jsonable(x):
 def key_numbers(numbers: dict):
     """Print a chapter's key numbers as JSON (the chapter tests compare this output with stored values)."""
     print(json.dumps(_jsonable(numbers), indent=1, sort_keys=True))
+
+
+# matplotlib's ``to_jshtml`` links Font Awesome 4 from a CDN for its player buttons; the book's
+# theme already serves Font Awesome 6 (which keeps the 4.x class names) from the built site, so
+# the link is dropped to keep the site fully offline.
+_CDN_LINK = re.compile(r"<link\b[^>]*href=[\"']https?://[^\"']*font-awesome[^\"']*[\"'][^>]*>\s*", re.I)
+
+
+def embed_animation(anim):
+    """An animation as self-contained HTML (frames as data URIs, no external stylesheet).
+
+    >>> import matplotlib; matplotlib.use("Agg")
+    >>> import matplotlib.pyplot as plt
+    >>> from matplotlib.animation import FuncAnimation
+    >>> fig, ax = plt.subplots(); line, = ax.plot([0, 1], [0, 1])
+    >>> html = embed_animation(FuncAnimation(fig, lambda i: (line,), frames=2)).data
+    >>> "font-awesome" in html, "<img" in html
+    (False, True)
+    """
+    from IPython.display import HTML
+
+    html = anim.to_jshtml()
+    import matplotlib.pyplot as plt
+
+    plt.close(anim._fig)
+    return HTML(_CDN_LINK.sub("", html))
