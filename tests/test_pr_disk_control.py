@@ -103,3 +103,70 @@ def test_bad_problem_is_rejected():
         DiskProblem(DISK, gamma=(0.3, 0.0))
     with pytest.raises(ValueError, match="n = 2"):
         DiskProblem(BallParameters.from_json("pr_ball_three_rails.json"), gamma=(1, 1))
+
+
+# --- boundary conditions (3.7), (3.8) and the endpoint function (3.19) -------------------
+
+from rollingrobots.generated import disk_control_n2 as gen  # noqa: E402
+
+TARGETS = np.array([-1.5, -1.6, 0.1, -0.2, 0.05, 0.01, 0.3, -0.1, 1.0, 0.02])
+
+
+def test_final_conditions_match_the_paper(rng):
+    """psi of (3.8) and lambda(b) - G_x(b) transcribed by hand: Pi, rest, position; G = nu^T psi."""
+    yb = _random_y(rng, 1)[:, 0]
+    nu = rng.normal(size=5)
+    Z = PROB.rails_at(yb[:2][None])
+    out = gen.final_conditions(yb, nu, Z[0][0], Z[1][0], PROB.vector, TARGETS)
+    p, phi = DISK, yb[4]
+    m = np.array([p.m0, *p.masses])
+    zeta = np.vstack([p.zeta0, *(rail.zeta(yb[i]) for i, rail in enumerate(p.rails))])
+    cm = m @ zeta / p.M
+    Lam = np.array([[np.cos(phi), 0, -np.sin(phi)], [0, 1, 0], [np.sin(phi), 0, np.cos(phi)]])
+    Pi = (Lam @ cm)[0]
+    psi = [Pi - TARGETS[5], yb[2] - TARGETS[6], yb[3] - TARGETS[7], PROB.z_a - p.r * (phi - PROB.phi_a) - TARGETS[8],
+           -p.r * yb[5] - TARGETS[9]]
+    np.testing.assert_allclose(out[:5], psi, atol=1e-14)
+    # G_x(b) by central differences of nu^T psi (rails re-evaluated)
+    h = 1e-6
+
+    def G(y):
+        Zy = PROB.rails_at(y[:2][None])
+        return nu @ gen.final_conditions(y, nu, Zy[0][0], Zy[1][0], PROB.vector, TARGETS)[:5]
+
+    Gx = np.array([(G(yb + h * e) - G(yb - h * e)) / (2 * h) for e in np.eye(12)[:6]])
+    np.testing.assert_allclose(out[5:], yb[6:] - Gx, rtol=1e-7, atol=1e-8)
+
+
+def test_boundary_jacobians_by_central_differences(rng):
+    ya = _random_y(rng, 1)[:, 0]
+    yb = _random_y(rng, 1)[:, 0]
+    nu = rng.normal(size=5)
+    h = 1e-6
+    Ja = gen.initial_conditions_jacobian(ya, PROB.vector, TARGETS)
+    num = np.column_stack([(gen.initial_conditions(ya + h * e, PROB.vector, TARGETS)
+                            - gen.initial_conditions(ya - h * e, PROB.vector, TARGETS)) / (2 * h) for e in np.eye(12)])
+    np.testing.assert_allclose(Ja, num, atol=1e-8)
+
+    def fin(v):
+        y, n_ = v[:12], v[12:]
+        Z = PROB.rails_at(y[:2][None])
+        return gen.final_conditions(y, n_, Z[0][0], Z[1][0], PROB.vector, TARGETS)
+
+    v = np.concatenate([yb, nu])
+    Z = PROB.rails_at(yb[:2][None])
+    Jb = gen.final_conditions_jacobian(yb, nu, Z[0][0], Z[1][0], Z[2][0], PROB.vector, TARGETS)
+    num = np.column_stack([(fin(v + h * e) - fin(v - h * e)) / (2 * h) for e in np.eye(17)])
+    np.testing.assert_allclose(Jb, num, rtol=1e-6, atol=1e-7)
+
+
+def test_running_cost_is_3_10_at_pi(rng):
+    y = _random_y(rng)
+    zd = rng.normal(size=y.shape[1])
+    Z = PROB.rails_at(y[:2].T)
+    u = PROB.control(y, zd)
+    L = gen.running_cost(y.T, Z[0], Z[1], PROB.vector, zd)
+    z = PROB.z_a - DISK.r * (y[4] - PROB.phi_a)
+    want = (PROB.alpha / 2 * (z - zd) ** 2 + PROB.beta / 2 * (DISK.r * y[5]) ** 2
+            + 0.5 * (PROB.gamma[0] * u[0] ** 2 + PROB.gamma[1] * u[1] ** 2) + PROB.delta)
+    np.testing.assert_allclose(L, want, rtol=1e-12)

@@ -90,6 +90,26 @@ def derive(n: int) -> dict:
         return e
 
     y = x + list(lam)
+    # Boundary conditions (3.7), (3.8) and endpoint function (3.19), for fixed a and b (v_a = v_b = 0)
+    # and c = 1: Pi picks the spatial e1 component of the centre of mass relative to the GC, so the
+    # final constraint Pi = Delta_b = 0 puts the centre of mass straight below (or above) the GC and
+    # the disk can stay at rest after t = b.  Lambda(phi) is the rotation about e2 by -phi (E1 at
+    # angle phi counterclockwise from e1): its first row is (cos phi, 0, -sin phi).
+    th_a = sp.symbols(f"theta_a1:{n + 1}", real=True)
+    thd_a = sp.symbols(f"thetad_a1:{n + 1}", real=True)
+    thd_b = sp.symbols(f"thetad_b1:{n + 1}", real=True)
+    zd_a, Delta_b, z_b, zd_b = sp.symbols("zdot_a Delta_b z_b zdot_b", real=True)
+    nu = sp.symbols(f"nu1:{n + 4}", real=True)
+    M = sum(m)
+    Pi = (C * sum(m[i] * zeta1[i] for i in range(n + 1)) - S * sum(m[i] * zeta3[i] for i in range(n + 1))) / M
+    sigma = sp.Matrix([*(th[i] - th_a[i] for i in range(n)), *(thd[i] - thd_a[i] for i in range(n)),
+                       phi - phi_a, -r * phid - zd_a])                                                       # (3.7)
+    psi = sp.Matrix([Pi - Delta_b, *(thd[i] - thd_b[i] for i in range(n)), z_a - r * (phi - phi_a) - z_b,
+                     -r * phid - zd_b])                                                                      # (3.8)
+    G_b = (sp.Matrix(nu).T * psi)[0]                 # the x(b)-dependent part of G (3.19)
+    G_xb = sp.Matrix([sp.diff(G_b, xi) for xi in x])
+    final = sp.Matrix.vstack(psi, sp.Matrix(lam) - G_xb)                                                   # (3.28)
+    final_jac = sp.Matrix.hstack(final.jacobian(y), final.jacobian(nu))
     rhs_fun = sp.Matrix.vstack(xdot, lamdot)
     jac_fun = rhs_fun.jacobian(th)               # theta enters through the rails too: do it before substituting
     jac = sp.Matrix.hstack(jac_fun, rhs_fun.jacobian(y[n:]))
@@ -99,8 +119,12 @@ def derive(n: int) -> dict:
                         zeta0=(z01, z03), Z=Zs),
         "kappa": to_symbols(kappa), "H": to_symbols(H), "H_u": to_symbols(H_u), "H_uu": H_uu,
         "pi": to_symbols(pi), "H_hat": to_symbols(H_hat), "rhs": to_symbols(rhs_fun), "jac": to_symbols(jac),
-        "x": x, "y": y,
+        "x": x, "y": y, "f": to_symbols(f), "L": to_symbols(L), "L_hat": to_symbols(L.subs(sub_pi)),
+        "Pi": to_symbols(Pi), "sigma": sigma, "psi": to_symbols(psi), "G_xb": to_symbols(G_xb),
+        "final": to_symbols(final), "final_jac": to_symbols(final_jac), "initial_jac": sigma.jacobian(y),
     }
+    out["symbols"].update(theta_a=th_a, thetad_a=thd_a, thetad_b=thd_b, zdot_a=zd_a, Delta_b=Delta_b, z_b=z_b,
+                          zdot_b=zd_b, nu=nu)
     out["seconds"] = time.perf_counter() - t0
     return out
 
@@ -117,12 +141,22 @@ def _arguments(d: dict, n: int):
     return y, Zargs, par, zd
 
 
+def _bc_arguments(d: dict):
+    s = d["symbols"]
+    return Argument("targets", [*s["theta_a"], *s["thetad_a"], s["zdot_a"], s["Delta_b"], *s["thetad_b"], s["z_b"],
+                                s["zdot_b"]],
+                    "theta_a (n), theta'_a (n), z'_a, Delta_b, theta'_b (n), z_b, z'_b of (3.7)-(3.8)")
+
+
 def codegen_functions(n: int = 2):
     """What :mod:`rollingrobots.generated.disk_control_n2` contains (the disk with ``n`` masses)."""
     d = derive(n)
     y, Zargs, par, zd = _arguments(d, n)
     src = "rollingrobots.ball.disk_control.derive"
     ynoth = Argument("y", d["y"], "state and costate (theta, theta', phi, phi', lambda)")
+    yb = Argument("yb", d["y"], "y at t = b")
+    nu = Argument("nu", list(d["symbols"]["nu"]), "multipliers nu of the final conditions (3.8) in G (3.19)")
+    tg = _bc_arguments(d)
     fns = [
         Function("tpbvp_rhs", [ynoth, *Zargs, par, zd], d["rhs"],
                  "Right-hand side of the TPBVP (3.28): (x', lambda') = (H_lambda, -H_x) at u = pi.", src),
@@ -131,5 +165,15 @@ def codegen_functions(n: int = 2):
         Function("optimal_control", [ynoth, *Zargs[:2], par, zd], d["pi"], "The control pi of (3.26).", src),
         Function("regular_hamiltonian", [ynoth, *Zargs[:3], par, zd], d["H_hat"],
                  "The regular Hamiltonian H^ of (3.27).", src),
+        Function("running_cost", [ynoth, *Zargs[:2], par, zd], d["L_hat"],
+                 "The integrand L of (3.10) at u = pi (the cost of a solution is its integral).", src),
+        Function("initial_conditions", [Argument("ya", d["y"], "y at t = a"), par, tg], d["sigma"],
+                 "sigma(x(a)) of (3.7): zero at a solution.", src),
+        Function("initial_conditions_jacobian", [Argument("ya", d["y"], "y at t = a"), par, tg], d["initial_jac"],
+                 "d sigma / d y(a).", src),
+        Function("final_conditions", [yb, nu, *Zargs[:2], par, tg], d["final"],
+                 "psi(x(b)) of (3.8) and lambda(b) - G_x(b)^T of (3.28), G of (3.19): zero at a solution.", src),
+        Function("final_conditions_jacobian", [yb, nu, *Zargs[:3], par, tg], d["final_jac"],
+                 "d final_conditions / d (y(b), nu) (theta through the rails included).", src),
     ]
     return f"Controlled equations of the rolling disk with {n} masses, Putkaradze & Rogers (3.18)-(3.28).", fns

@@ -72,6 +72,19 @@ class CircularRail:
         cycle = {1: self.dzeta, 2: self.ddzeta, 3: self.dddzeta, 0: lambda th: self.zeta(th) - np.asarray(self.center)}
         return cycle[k % 4](theta)
 
+    def derivative_with(self, theta, k: int, cos, sin):
+        """d^k zeta / d theta^k written with the given ``cos``/``sin`` (e.g. CasADi's, for symbolic theta).
+
+        Uses d^k/dtheta^k (cos theta, sin theta) = (cos(theta + k pi/2), sin(theta + k pi/2)).
+
+        >>> rail = CircularRail(center=[0, 0, 0.2], radius=0.5, u=[1, 0, 0], v=[0, 1, 0])
+        >>> bool(np.allclose(rail.derivative_with(0.3, 3, np.cos, np.sin), rail.derivative(0.3, 3)))
+        True
+        """
+        shift = k * np.pi / 2
+        c, s = cos(theta + shift), sin(theta + shift)
+        return [self.radius * (c * self.u[j] + s * self.v[j]) + (self.center[j] if k == 0 else 0.0) for j in range(3)]
+
     def max_distance_from_center(self) -> float:
         """max over theta of |zeta(theta)| (exact: the extremum of a + b cos + c sin)."""
         c = np.asarray(self.center)

@@ -213,3 +213,129 @@ def animate_ball(sim: dict, p: BallParameters, n_frames: int = 40):
         return []
 
     return FuncAnimation(fig, draw, frames=n_frames, interval=150, blit=False)
+
+
+# --- Sec. 3.1: the disk's optimal maneuver ---------------------------------------------
+
+
+def disk_tracking_figure(man, out: dict, checks: dict):
+    from matplotlib.figure import Figure
+
+    s = checks["samples"]
+    t, Y, n = s["t"], s["y"], man.robot.n
+    fig = Figure(figsize=(12, 7), layout="constrained")
+    (a1, a2, a3), (a4, a5, a6) = fig.subplots(2, 3)
+    a1.plot(t, s["z_d"], "k--", label="$z_d$ (3.12), corrected cubic")
+    a1.plot(t, man.z(Y[2 * n]), label="$z$ (indirect)")
+    dr = out["direct"]
+    a1.plot(dr["t"][::8], man.z(dr["x"][::8, 2 * n]), "o", ms=3, mfc="none", label="$z$ (direct)")
+    a1.set_xlabel("$t$")
+    a1.set_title("(a) GC position vs desired path")
+    a1.legend(fontsize=8)
+    for i in range(n):
+        a2.plot(t, Y[i], label=rf"$\theta_{i + 1}$")
+        a3.plot(t, s["u"][i], label=rf"$\ddot\theta_{i + 1} = \pi_{i + 1}$")
+    a2.set_title(r"(b) control masses $\theta_i(t)$")
+    a3.set_title(r"(c) controls $\ddot\theta_i(t)$")
+    for ax in (a2, a3):
+        ax.set_xlabel("$t$")
+        ax.legend(fontsize=8)
+    a4.plot(t, s["normal_force"] / (man.robot.M * man.robot.g))
+    a4.axhline(0, color="k", lw=0.5)
+    a4.set_xlabel("$t$")
+    a4.set_title(r"(d) normal force $N/(Mg)$")
+    a5.plot(t, man.z(Y[2 * n]) - s["z_d"])
+    a5.set_xlabel("$t$")
+    a5.set_title(r"(e) tracking error $z - z_d$")
+    acc = [p for p in out["path"] if p.accepted]
+    rej = [p for p in out["path"] if not p.accepted]
+    a6.plot([man.alpha_at(p.mu) for p in acc], [p.cost for p in acc], "o-", label="converged")
+    if rej:
+        a6.plot([man.alpha_at(p.mu) for p in rej], [0 * p.mu + min(q.cost for q in acc) for p in rej], "rx",
+                label="rejected step")
+    a6.set_xscale("log")
+    a6.set_xlabel(r"tracking weight $\alpha$")
+    a6.set_ylabel("cost $J$")
+    a6.set_title("(f) continuation path")
+    a6.legend(fontsize=8)
+    return fig
+
+
+def disk_tracking(*, fast: bool = False, **settings) -> Reproduction:
+    """``pr-disk-tracking``: the disk's rest-to-rest maneuver along the Fig. 3.1 path, direct + indirect."""
+    from rollingrobots.ball.disk_maneuver import DiskManeuver, mesh_refinement, verify
+
+    man = DiskManeuver.from_json(**settings)
+    out = man.solve()
+    checks = verify(man, out)
+    mesh = mesh_refinement(man, out)
+    fine = man.direct(man.alpha, 2 * man.direct_intervals, guess=out["direct"])
+    res = out["result"]
+    cost = man.cost(res)
+    richardson = (4 * fine["cost"] - out["direct"]["cost"]) / 3      # trapezoidal cost error is O(h^2)
+    s = checks.pop("samples")
+    n = man.robot.n
+    numbers = {
+        "cost_indirect": cost, "cost_direct": out["direct"]["cost"],
+        "cost_direct_fine": fine["cost"], "cost_direct_extrapolated": richardson,
+        "direct_intervals": [man.direct_intervals, 2 * man.direct_intervals],
+        "max_bvp_residual": checks["max_bvp_residual"], "max_abs_H_u": checks["max_abs_H_u"],
+        "min_normal_force": checks["min_normal_force"], "z_final": checks["z_final"],
+        "solve_seconds": out["solve_seconds"],
+        "checks": checks, "mesh_refinement": mesh,
+        "continuation": [p.as_dict() | {"alpha": man.alpha_at(p.mu)} for p in out["path"]],
+        "settings": {k: getattr(man, k) for k in ("a", "b", "z_a", "z_b", "a_e", "b_e", "eps", "gamma",
+                                                     "alpha_start", "alpha", "beta", "delta", "bvp_tol")},
+    }
+    export = {"t": s["t"], "theta": s["y"][:n].T, "theta_dot": s["y"][n:2 * n].T, "u": s["u"].T,
+              "phi": s["y"][2 * n], "phi_dot": s["y"][2 * n + 1], "z": man.z(s["y"][2 * n]), "z_d": s["z_d"],
+              "lambda": s["y"][2 * n + 2:].T, "normal_force": s["normal_force"], "params": man.robot.to_json()}
+    return Reproduction(numbers=numbers, figures={"disk_tracking": disk_tracking_figure(man, out, {**checks,
+                                                                                                 "samples": s})},
+                        data={k: v for k, v in export.items() if k != "params"}, export=export)
+
+
+def disk_controlled(*, fast: bool = False, **settings) -> Reproduction:
+    """``pr-disk-controlled``: (3.18)-(3.28) derived by SymPy, checked against the printed (3.21)-(3.26)."""
+    from rollingrobots.ball import disk_control
+    from rollingrobots.ball.disk_tpbvp import DiskProblem
+
+    d = disk_control.derive(2)
+    p = BallParameters.from_json("pr_disk_two_rails.json")
+    if settings:
+        p = p.replace(**settings)
+    prob = DiskProblem(p, gamma=(0.3, 0.7), alpha=2.0, beta=0.5, delta=0.1, z_a=0.2, phi_a=0.1)
+    rng = np.random.default_rng(1)
+    N = 50 if fast else 500
+    y = np.vstack([rng.uniform(0, 2 * np.pi, (2, N)), rng.normal(size=(2, N)), rng.uniform(-np.pi, np.pi, (1, N)),
+                   rng.normal(size=(1, N)), rng.normal(size=(6, N))])
+    zd = rng.normal(size=N)
+    u = prob.control(y, zd)
+    rhs = prob.rhs(y, zd)
+    # (3.21) at u = pi against the hand-written (2.6) of the dynamics module
+    kappa = dynamics.disk_phi_ddot(p, y[4], y[5], y[:2].T, y[2:4].T, u.T)
+    # (3.26) transcribed from the paper
+    Z = prob.rails_at(y[:2].T)
+    m = np.array([p.m0, *p.masses])
+    phi = y[4]
+    z1 = np.column_stack([np.full(N, p.zeta0[0]), Z[0][:, :, 0]])
+    z3 = np.column_stack([np.full(N, p.zeta0[2]), Z[0][:, :, 1]])
+    den = p.d[1] + np.sum(m * ((p.r * np.sin(phi)[:, None] + z1) ** 2 + (p.r * np.cos(phi)[:, None] + z3) ** 2), 1)
+    pi_printed = np.array([-(y[8 + i] + y[11] * m[i + 1] * ((p.r * np.cos(phi) + Z[0][:, i, 1]) * Z[1][:, i, 0]
+                                                              - (p.r * np.sin(phi) + Z[0][:, i, 0]) * Z[1][:, i, 1])
+                             / den) / prob.gamma[i] for i in range(2)])
+
+    def rel(a, b):
+        return float(np.max(np.abs(a - b) / (np.abs(b) + 1e-300)))
+
+    numbers = {"derivation_seconds_n2": d["seconds"], "H_uu_is_diag_gamma": d["H_uu"] == sp_diag(d),
+               "max_rel_error_pi_vs_printed_3_26": rel(u, pi_printed),
+               "max_rel_error_kappa_vs_2_6": rel(rhs[5], kappa),
+               "n_states": N}
+    return Reproduction(numbers=numbers)
+
+
+def sp_diag(d):
+    import sympy as sp
+
+    return sp.diag(*d["symbols"]["gamma"])

@@ -3,14 +3,14 @@
 # tests/test_codegen.py (run by `make test`) and `make check-generated` fail if it differs from what the derivation produces now.
 """Controlled equations of the rolling disk with 2 masses, Putkaradze & Rogers (3.18)-(3.28).
 
-Functions: tpbvp_rhs, tpbvp_jacobian, optimal_control, regular_hamiltonian.
+Functions: tpbvp_rhs, tpbvp_jacobian, optimal_control, regular_hamiltonian, running_cost, initial_conditions, initial_conditions_jacobian, final_conditions, final_conditions_jacobian.
 """
 
 import numpy
 
 from rollingrobots.generated import _runtime
 
-__all__ = ['tpbvp_rhs', 'tpbvp_jacobian', 'optimal_control', 'regular_hamiltonian']
+__all__ = ['tpbvp_rhs', 'tpbvp_jacobian', 'optimal_control', 'regular_hamiltonian', 'running_cost', 'initial_conditions', 'initial_conditions_jacobian', 'final_conditions', 'final_conditions_jacobian']
 
 
 def tpbvp_rhs(y, Z0, Z1, Z2, Z3, Z4, params, z_d):
@@ -704,4 +704,464 @@ def regular_hamiltonian(y, Z0, Z1, Z2, params, z_d):
     _c19 = 2*phid
     _out = numpy.zeros(_shape + (), dtype=_dtype)
     _out[...] = (1/2)*_c0*beta*r**2 + (1/2)*_c1*_c12**2 - _c11*(F_e1*r + _c18*m0*(_c2*zeta0_1 - _c5*zeta0_3) - m1*(-_c13*_c8 - _c18*(Z1_1_0*_c2 - Z1_3_0*_c5) + _c4*thetad1*(Z1_1_2*thetad1 - Z1_3_1*_c19) - _c7*thetad1*(Z1_1_1*_c19 + Z1_3_2*thetad1)) - m2*(_c10*thetad2*(Z2_1_2*thetad2 - Z2_3_1*_c19) - _c15*_c17 - _c18*(Z2_1_0*_c2 - Z2_3_0*_c5) - _c9*thetad2*(Z2_1_1*_c19 + Z2_3_2*thetad2))) - _c13*lambda3 + (1/2)*_c14*_c16**2 - _c17*lambda4 + (1/2)*alpha*(r*(phi - phi_a) - z_a + _z_d_z_d)**2 + delta + lambda1*thetad1 + lambda2*thetad2 + lambda5*phid
+    return _out
+
+
+def running_cost(y, Z0, Z1, params, z_d):
+    """The integrand L of (3.10) at u = pi (the cost of a solution is its integral).
+
+    Parameters
+    ----------
+    y : array_like, shape (..., 12)
+        (theta1, theta2, thetad1, thetad2, phi, phid, lambda1, lambda2, lambda3, lambda4, lambda5, lambda6) -- state and costate (theta, theta', phi, phi', lambda)
+    Z0 : array_like, shape (..., 2, 2)
+        [[Z1_1_0, Z1_3_0], [Z2_1_0, Z2_3_0]] -- d^0 zeta_i / d theta_i^0, components (1, 3), one row per mass
+    Z1 : array_like, shape (..., 2, 2)
+        [[Z1_1_1, Z1_3_1], [Z2_1_1, Z2_3_1]] -- d^1 zeta_i / d theta_i^1, components (1, 3), one row per mass
+    params : array_like, shape (..., 16)
+        (r, g, d2, m0, m1, m2, zeta0_1, zeta0_3, gamma1, gamma2, alpha, beta, delta, z_a, phi_a, F_e1) -- r, g, d2, m0..mn, zeta0 (1, 3), gamma_1..gamma_n, alpha, beta, delta, z_a, phi_a, F_e1
+    z_d : array_like, shape (...)
+        z_d -- desired position z_d(t) at the nodes
+
+    Returns
+    -------
+    ndarray, shape (...)
+
+    Derivation: ``rollingrobots.ball.disk_control.derive``.
+    """
+    y = _runtime.as_array(y, 'y', (12,))
+    Z0 = _runtime.as_array(Z0, 'Z0', (2, 2))
+    Z1 = _runtime.as_array(Z1, 'Z1', (2, 2))
+    params = _runtime.as_array(params, 'params', (16,))
+    z_d = _runtime.as_array(z_d, 'z_d', ())
+    _dtype = _runtime.result_dtype(y, Z0, Z1, params, z_d)
+    _shape = _runtime.batch_shape((y, 1), (Z0, 2), (Z1, 2), (params, 1), (z_d, 0))
+    theta1 = y[..., 0]
+    theta2 = y[..., 1]
+    thetad1 = y[..., 2]
+    thetad2 = y[..., 3]
+    phi = y[..., 4]
+    phid = y[..., 5]
+    lambda1 = y[..., 6]
+    lambda2 = y[..., 7]
+    lambda3 = y[..., 8]
+    lambda4 = y[..., 9]
+    lambda5 = y[..., 10]
+    lambda6 = y[..., 11]
+    Z1_1_0 = Z0[..., 0, 0]
+    Z1_3_0 = Z0[..., 0, 1]
+    Z2_1_0 = Z0[..., 1, 0]
+    Z2_3_0 = Z0[..., 1, 1]
+    Z1_1_1 = Z1[..., 0, 0]
+    Z1_3_1 = Z1[..., 0, 1]
+    Z2_1_1 = Z1[..., 1, 0]
+    Z2_3_1 = Z1[..., 1, 1]
+    r = params[..., 0]
+    g = params[..., 1]
+    d2 = params[..., 2]
+    m0 = params[..., 3]
+    m1 = params[..., 4]
+    m2 = params[..., 5]
+    zeta0_1 = params[..., 6]
+    zeta0_3 = params[..., 7]
+    gamma1 = params[..., 8]
+    gamma2 = params[..., 9]
+    alpha = params[..., 10]
+    beta = params[..., 11]
+    delta = params[..., 12]
+    z_a = params[..., 13]
+    phi_a = params[..., 14]
+    F_e1 = params[..., 15]
+    _z_d_z_d = z_d[...]
+    _c0 = r*numpy.cos(phi)
+    _c1 = Z1_3_0 + _c0
+    _c2 = r*numpy.sin(phi)
+    _c3 = Z1_1_0 + _c2
+    _c4 = Z2_1_0 + _c2
+    _c5 = Z2_3_0 + _c0
+    _c6 = lambda6/(d2 + m0*((_c0 + zeta0_3)**2 + (_c2 + zeta0_1)**2) + m1*(_c1**2 + _c3**2) + m2*(_c4**2 + _c5**2))
+    _out = numpy.zeros(_shape + (), dtype=_dtype)
+    _out[...] = (1/2)*alpha*(r*(phi - phi_a) - z_a + _z_d_z_d)**2 + (1/2)*beta*phid**2*r**2 + delta + (1/2)*(_c6*m2*(Z2_1_1*_c5 - Z2_3_1*_c4) + lambda4)**2/gamma2 + (1/2)*(_c6*m1*(Z1_1_1*_c1 - Z1_3_1*_c3) + lambda3)**2/gamma1
+    return _out
+
+
+def initial_conditions(ya, params, targets):
+    """sigma(x(a)) of (3.7): zero at a solution.
+
+    Parameters
+    ----------
+    ya : array_like, shape (..., 12)
+        (theta1, theta2, thetad1, thetad2, phi, phid, lambda1, lambda2, lambda3, lambda4, lambda5, lambda6) -- y at t = a
+    params : array_like, shape (..., 16)
+        (r, g, d2, m0, m1, m2, zeta0_1, zeta0_3, gamma1, gamma2, alpha, beta, delta, z_a, phi_a, F_e1) -- r, g, d2, m0..mn, zeta0 (1, 3), gamma_1..gamma_n, alpha, beta, delta, z_a, phi_a, F_e1
+    targets : array_like, shape (..., 10)
+        (theta_a1, theta_a2, thetad_a1, thetad_a2, zdot_a, Delta_b, thetad_b1, thetad_b2, z_b, zdot_b) -- theta_a (n), theta'_a (n), z'_a, Delta_b, theta'_b (n), z_b, z'_b of (3.7)-(3.8)
+
+    Returns
+    -------
+    ndarray, shape (..., 6)
+
+    Derivation: ``rollingrobots.ball.disk_control.derive``.
+    """
+    ya = _runtime.as_array(ya, 'ya', (12,))
+    params = _runtime.as_array(params, 'params', (16,))
+    targets = _runtime.as_array(targets, 'targets', (10,))
+    _dtype = _runtime.result_dtype(ya, params, targets)
+    _shape = _runtime.batch_shape((ya, 1), (params, 1), (targets, 1))
+    theta1 = ya[..., 0]
+    theta2 = ya[..., 1]
+    thetad1 = ya[..., 2]
+    thetad2 = ya[..., 3]
+    phi = ya[..., 4]
+    phid = ya[..., 5]
+    lambda1 = ya[..., 6]
+    lambda2 = ya[..., 7]
+    lambda3 = ya[..., 8]
+    lambda4 = ya[..., 9]
+    lambda5 = ya[..., 10]
+    lambda6 = ya[..., 11]
+    r = params[..., 0]
+    g = params[..., 1]
+    d2 = params[..., 2]
+    m0 = params[..., 3]
+    m1 = params[..., 4]
+    m2 = params[..., 5]
+    zeta0_1 = params[..., 6]
+    zeta0_3 = params[..., 7]
+    gamma1 = params[..., 8]
+    gamma2 = params[..., 9]
+    alpha = params[..., 10]
+    beta = params[..., 11]
+    delta = params[..., 12]
+    z_a = params[..., 13]
+    phi_a = params[..., 14]
+    F_e1 = params[..., 15]
+    theta_a1 = targets[..., 0]
+    theta_a2 = targets[..., 1]
+    thetad_a1 = targets[..., 2]
+    thetad_a2 = targets[..., 3]
+    zdot_a = targets[..., 4]
+    Delta_b = targets[..., 5]
+    thetad_b1 = targets[..., 6]
+    thetad_b2 = targets[..., 7]
+    z_b = targets[..., 8]
+    zdot_b = targets[..., 9]
+    _out = numpy.zeros(_shape + (6,), dtype=_dtype)
+    _out[..., 0] = theta1 - theta_a1
+    _out[..., 1] = theta2 - theta_a2
+    _out[..., 2] = thetad1 - thetad_a1
+    _out[..., 3] = thetad2 - thetad_a2
+    _out[..., 4] = phi - phi_a
+    _out[..., 5] = -phid*r - zdot_a
+    return _out
+
+
+def initial_conditions_jacobian(ya, params, targets):
+    """d sigma / d y(a).
+
+    Parameters
+    ----------
+    ya : array_like, shape (..., 12)
+        (theta1, theta2, thetad1, thetad2, phi, phid, lambda1, lambda2, lambda3, lambda4, lambda5, lambda6) -- y at t = a
+    params : array_like, shape (..., 16)
+        (r, g, d2, m0, m1, m2, zeta0_1, zeta0_3, gamma1, gamma2, alpha, beta, delta, z_a, phi_a, F_e1) -- r, g, d2, m0..mn, zeta0 (1, 3), gamma_1..gamma_n, alpha, beta, delta, z_a, phi_a, F_e1
+    targets : array_like, shape (..., 10)
+        (theta_a1, theta_a2, thetad_a1, thetad_a2, zdot_a, Delta_b, thetad_b1, thetad_b2, z_b, zdot_b) -- theta_a (n), theta'_a (n), z'_a, Delta_b, theta'_b (n), z_b, z'_b of (3.7)-(3.8)
+
+    Returns
+    -------
+    ndarray, shape (..., 6, 12)
+
+    Derivation: ``rollingrobots.ball.disk_control.derive``.
+    """
+    ya = _runtime.as_array(ya, 'ya', (12,))
+    params = _runtime.as_array(params, 'params', (16,))
+    targets = _runtime.as_array(targets, 'targets', (10,))
+    _dtype = _runtime.result_dtype(ya, params, targets)
+    _shape = _runtime.batch_shape((ya, 1), (params, 1), (targets, 1))
+    theta1 = ya[..., 0]
+    theta2 = ya[..., 1]
+    thetad1 = ya[..., 2]
+    thetad2 = ya[..., 3]
+    phi = ya[..., 4]
+    phid = ya[..., 5]
+    lambda1 = ya[..., 6]
+    lambda2 = ya[..., 7]
+    lambda3 = ya[..., 8]
+    lambda4 = ya[..., 9]
+    lambda5 = ya[..., 10]
+    lambda6 = ya[..., 11]
+    r = params[..., 0]
+    g = params[..., 1]
+    d2 = params[..., 2]
+    m0 = params[..., 3]
+    m1 = params[..., 4]
+    m2 = params[..., 5]
+    zeta0_1 = params[..., 6]
+    zeta0_3 = params[..., 7]
+    gamma1 = params[..., 8]
+    gamma2 = params[..., 9]
+    alpha = params[..., 10]
+    beta = params[..., 11]
+    delta = params[..., 12]
+    z_a = params[..., 13]
+    phi_a = params[..., 14]
+    F_e1 = params[..., 15]
+    theta_a1 = targets[..., 0]
+    theta_a2 = targets[..., 1]
+    thetad_a1 = targets[..., 2]
+    thetad_a2 = targets[..., 3]
+    zdot_a = targets[..., 4]
+    Delta_b = targets[..., 5]
+    thetad_b1 = targets[..., 6]
+    thetad_b2 = targets[..., 7]
+    z_b = targets[..., 8]
+    zdot_b = targets[..., 9]
+    _out = numpy.zeros(_shape + (6, 12), dtype=_dtype)
+    _out[..., 0, 0] = 1
+    _out[..., 1, 1] = 1
+    _out[..., 2, 2] = 1
+    _out[..., 3, 3] = 1
+    _out[..., 4, 4] = 1
+    _out[..., 5, 5] = -r
+    return _out
+
+
+def final_conditions(yb, nu, Z0, Z1, params, targets):
+    """psi(x(b)) of (3.8) and lambda(b) - G_x(b)^T of (3.28), G of (3.19): zero at a solution.
+
+    Parameters
+    ----------
+    yb : array_like, shape (..., 12)
+        (theta1, theta2, thetad1, thetad2, phi, phid, lambda1, lambda2, lambda3, lambda4, lambda5, lambda6) -- y at t = b
+    nu : array_like, shape (..., 5)
+        (nu1, nu2, nu3, nu4, nu5) -- multipliers nu of the final conditions (3.8) in G (3.19)
+    Z0 : array_like, shape (..., 2, 2)
+        [[Z1_1_0, Z1_3_0], [Z2_1_0, Z2_3_0]] -- d^0 zeta_i / d theta_i^0, components (1, 3), one row per mass
+    Z1 : array_like, shape (..., 2, 2)
+        [[Z1_1_1, Z1_3_1], [Z2_1_1, Z2_3_1]] -- d^1 zeta_i / d theta_i^1, components (1, 3), one row per mass
+    params : array_like, shape (..., 16)
+        (r, g, d2, m0, m1, m2, zeta0_1, zeta0_3, gamma1, gamma2, alpha, beta, delta, z_a, phi_a, F_e1) -- r, g, d2, m0..mn, zeta0 (1, 3), gamma_1..gamma_n, alpha, beta, delta, z_a, phi_a, F_e1
+    targets : array_like, shape (..., 10)
+        (theta_a1, theta_a2, thetad_a1, thetad_a2, zdot_a, Delta_b, thetad_b1, thetad_b2, z_b, zdot_b) -- theta_a (n), theta'_a (n), z'_a, Delta_b, theta'_b (n), z_b, z'_b of (3.7)-(3.8)
+
+    Returns
+    -------
+    ndarray, shape (..., 11)
+
+    Derivation: ``rollingrobots.ball.disk_control.derive``.
+    """
+    yb = _runtime.as_array(yb, 'yb', (12,))
+    nu = _runtime.as_array(nu, 'nu', (5,))
+    Z0 = _runtime.as_array(Z0, 'Z0', (2, 2))
+    Z1 = _runtime.as_array(Z1, 'Z1', (2, 2))
+    params = _runtime.as_array(params, 'params', (16,))
+    targets = _runtime.as_array(targets, 'targets', (10,))
+    _dtype = _runtime.result_dtype(yb, nu, Z0, Z1, params, targets)
+    _shape = _runtime.batch_shape((yb, 1), (nu, 1), (Z0, 2), (Z1, 2), (params, 1), (targets, 1))
+    theta1 = yb[..., 0]
+    theta2 = yb[..., 1]
+    thetad1 = yb[..., 2]
+    thetad2 = yb[..., 3]
+    phi = yb[..., 4]
+    phid = yb[..., 5]
+    lambda1 = yb[..., 6]
+    lambda2 = yb[..., 7]
+    lambda3 = yb[..., 8]
+    lambda4 = yb[..., 9]
+    lambda5 = yb[..., 10]
+    lambda6 = yb[..., 11]
+    nu1 = nu[..., 0]
+    nu2 = nu[..., 1]
+    nu3 = nu[..., 2]
+    nu4 = nu[..., 3]
+    nu5 = nu[..., 4]
+    Z1_1_0 = Z0[..., 0, 0]
+    Z1_3_0 = Z0[..., 0, 1]
+    Z2_1_0 = Z0[..., 1, 0]
+    Z2_3_0 = Z0[..., 1, 1]
+    Z1_1_1 = Z1[..., 0, 0]
+    Z1_3_1 = Z1[..., 0, 1]
+    Z2_1_1 = Z1[..., 1, 0]
+    Z2_3_1 = Z1[..., 1, 1]
+    r = params[..., 0]
+    g = params[..., 1]
+    d2 = params[..., 2]
+    m0 = params[..., 3]
+    m1 = params[..., 4]
+    m2 = params[..., 5]
+    zeta0_1 = params[..., 6]
+    zeta0_3 = params[..., 7]
+    gamma1 = params[..., 8]
+    gamma2 = params[..., 9]
+    alpha = params[..., 10]
+    beta = params[..., 11]
+    delta = params[..., 12]
+    z_a = params[..., 13]
+    phi_a = params[..., 14]
+    F_e1 = params[..., 15]
+    theta_a1 = targets[..., 0]
+    theta_a2 = targets[..., 1]
+    thetad_a1 = targets[..., 2]
+    thetad_a2 = targets[..., 3]
+    zdot_a = targets[..., 4]
+    Delta_b = targets[..., 5]
+    thetad_b1 = targets[..., 6]
+    thetad_b2 = targets[..., 7]
+    z_b = targets[..., 8]
+    zdot_b = targets[..., 9]
+    _c0 = (m0 + m1 + m2)**(-1.0)
+    _c1 = numpy.cos(phi)
+    _c2 = Z1_1_0*m1 + Z2_1_0*m2 + m0*zeta0_1
+    _c3 = numpy.sin(phi)
+    _c4 = Z1_3_0*m1 + Z2_3_0*m2 + m0*zeta0_3
+    _c5 = _c0*nu1
+    _out = numpy.zeros(_shape + (11,), dtype=_dtype)
+    _out[..., 0] = -Delta_b + _c0*(_c1*_c2 - _c3*_c4)
+    _out[..., 1] = thetad1 - thetad_b1
+    _out[..., 2] = thetad2 - thetad_b2
+    _out[..., 3] = -r*(phi - phi_a) + z_a - z_b
+    _out[..., 4] = -phid*r - zdot_b
+    _out[..., 5] = -_c5*m1*(Z1_1_1*_c1 - Z1_3_1*_c3) + lambda1
+    _out[..., 6] = -_c5*m2*(Z2_1_1*_c1 - Z2_3_1*_c3) + lambda2
+    _out[..., 7] = lambda3 - nu2
+    _out[..., 8] = lambda4 - nu3
+    _out[..., 9] = _c5*(_c1*_c4 + _c2*_c3) + lambda5 + nu4*r
+    _out[..., 10] = lambda6 + nu5*r
+    return _out
+
+
+def final_conditions_jacobian(yb, nu, Z0, Z1, Z2, params, targets):
+    """d final_conditions / d (y(b), nu) (theta through the rails included).
+
+    Parameters
+    ----------
+    yb : array_like, shape (..., 12)
+        (theta1, theta2, thetad1, thetad2, phi, phid, lambda1, lambda2, lambda3, lambda4, lambda5, lambda6) -- y at t = b
+    nu : array_like, shape (..., 5)
+        (nu1, nu2, nu3, nu4, nu5) -- multipliers nu of the final conditions (3.8) in G (3.19)
+    Z0 : array_like, shape (..., 2, 2)
+        [[Z1_1_0, Z1_3_0], [Z2_1_0, Z2_3_0]] -- d^0 zeta_i / d theta_i^0, components (1, 3), one row per mass
+    Z1 : array_like, shape (..., 2, 2)
+        [[Z1_1_1, Z1_3_1], [Z2_1_1, Z2_3_1]] -- d^1 zeta_i / d theta_i^1, components (1, 3), one row per mass
+    Z2 : array_like, shape (..., 2, 2)
+        [[Z1_1_2, Z1_3_2], [Z2_1_2, Z2_3_2]] -- d^2 zeta_i / d theta_i^2, components (1, 3), one row per mass
+    params : array_like, shape (..., 16)
+        (r, g, d2, m0, m1, m2, zeta0_1, zeta0_3, gamma1, gamma2, alpha, beta, delta, z_a, phi_a, F_e1) -- r, g, d2, m0..mn, zeta0 (1, 3), gamma_1..gamma_n, alpha, beta, delta, z_a, phi_a, F_e1
+    targets : array_like, shape (..., 10)
+        (theta_a1, theta_a2, thetad_a1, thetad_a2, zdot_a, Delta_b, thetad_b1, thetad_b2, z_b, zdot_b) -- theta_a (n), theta'_a (n), z'_a, Delta_b, theta'_b (n), z_b, z'_b of (3.7)-(3.8)
+
+    Returns
+    -------
+    ndarray, shape (..., 11, 17)
+
+    Derivation: ``rollingrobots.ball.disk_control.derive``.
+    """
+    yb = _runtime.as_array(yb, 'yb', (12,))
+    nu = _runtime.as_array(nu, 'nu', (5,))
+    Z0 = _runtime.as_array(Z0, 'Z0', (2, 2))
+    Z1 = _runtime.as_array(Z1, 'Z1', (2, 2))
+    Z2 = _runtime.as_array(Z2, 'Z2', (2, 2))
+    params = _runtime.as_array(params, 'params', (16,))
+    targets = _runtime.as_array(targets, 'targets', (10,))
+    _dtype = _runtime.result_dtype(yb, nu, Z0, Z1, Z2, params, targets)
+    _shape = _runtime.batch_shape((yb, 1), (nu, 1), (Z0, 2), (Z1, 2), (Z2, 2), (params, 1), (targets, 1))
+    theta1 = yb[..., 0]
+    theta2 = yb[..., 1]
+    thetad1 = yb[..., 2]
+    thetad2 = yb[..., 3]
+    phi = yb[..., 4]
+    phid = yb[..., 5]
+    lambda1 = yb[..., 6]
+    lambda2 = yb[..., 7]
+    lambda3 = yb[..., 8]
+    lambda4 = yb[..., 9]
+    lambda5 = yb[..., 10]
+    lambda6 = yb[..., 11]
+    nu1 = nu[..., 0]
+    nu2 = nu[..., 1]
+    nu3 = nu[..., 2]
+    nu4 = nu[..., 3]
+    nu5 = nu[..., 4]
+    Z1_1_0 = Z0[..., 0, 0]
+    Z1_3_0 = Z0[..., 0, 1]
+    Z2_1_0 = Z0[..., 1, 0]
+    Z2_3_0 = Z0[..., 1, 1]
+    Z1_1_1 = Z1[..., 0, 0]
+    Z1_3_1 = Z1[..., 0, 1]
+    Z2_1_1 = Z1[..., 1, 0]
+    Z2_3_1 = Z1[..., 1, 1]
+    Z1_1_2 = Z2[..., 0, 0]
+    Z1_3_2 = Z2[..., 0, 1]
+    Z2_1_2 = Z2[..., 1, 0]
+    Z2_3_2 = Z2[..., 1, 1]
+    r = params[..., 0]
+    g = params[..., 1]
+    d2 = params[..., 2]
+    m0 = params[..., 3]
+    m1 = params[..., 4]
+    m2 = params[..., 5]
+    zeta0_1 = params[..., 6]
+    zeta0_3 = params[..., 7]
+    gamma1 = params[..., 8]
+    gamma2 = params[..., 9]
+    alpha = params[..., 10]
+    beta = params[..., 11]
+    delta = params[..., 12]
+    z_a = params[..., 13]
+    phi_a = params[..., 14]
+    F_e1 = params[..., 15]
+    theta_a1 = targets[..., 0]
+    theta_a2 = targets[..., 1]
+    thetad_a1 = targets[..., 2]
+    thetad_a2 = targets[..., 3]
+    zdot_a = targets[..., 4]
+    Delta_b = targets[..., 5]
+    thetad_b1 = targets[..., 6]
+    thetad_b2 = targets[..., 7]
+    z_b = targets[..., 8]
+    zdot_b = targets[..., 9]
+    _c0 = numpy.cos(phi)
+    _c1 = numpy.sin(phi)
+    _c2 = (m0 + m1 + m2)**(-1.0)
+    _c3 = _c2*m1
+    _c4 = _c3*(Z1_1_1*_c0 - Z1_3_1*_c1)
+    _c5 = _c2*m2
+    _c6 = _c5*(Z2_1_1*_c0 - Z2_3_1*_c1)
+    _c7 = Z1_1_0*m1 + Z2_1_0*m2 + m0*zeta0_1
+    _c8 = Z1_3_0*m1 + Z2_3_0*m2 + m0*zeta0_3
+    _c9 = _c2*(_c0*_c8 + _c1*_c7)
+    _c10 = -r
+    _c11 = _c3*nu1
+    _c12 = _c11*(Z1_1_1*_c1 + Z1_3_1*_c0)
+    _c13 = _c5*nu1
+    _c14 = _c13*(Z2_1_1*_c1 + Z2_3_1*_c0)
+    _out = numpy.zeros(_shape + (11, 17), dtype=_dtype)
+    _out[..., 0, 0] = _c4
+    _out[..., 0, 1] = _c6
+    _out[..., 0, 4] = -_c9
+    _out[..., 1, 2] = 1
+    _out[..., 2, 3] = 1
+    _out[..., 3, 4] = _c10
+    _out[..., 4, 5] = _c10
+    _out[..., 5, 0] = -_c11*(Z1_1_2*_c0 - Z1_3_2*_c1)
+    _out[..., 5, 4] = _c12
+    _out[..., 5, 6] = 1
+    _out[..., 5, 12] = -_c4
+    _out[..., 6, 1] = -_c13*(Z2_1_2*_c0 - Z2_3_2*_c1)
+    _out[..., 6, 4] = _c14
+    _out[..., 6, 7] = 1
+    _out[..., 6, 12] = -_c6
+    _out[..., 7, 8] = 1
+    _out[..., 7, 13] = -1
+    _out[..., 8, 9] = 1
+    _out[..., 8, 14] = -1
+    _out[..., 9, 0] = _c12
+    _out[..., 9, 1] = _c14
+    _out[..., 9, 4] = _c2*nu1*(_c0*_c7 - _c1*_c8)
+    _out[..., 9, 10] = 1
+    _out[..., 9, 12] = _c9
+    _out[..., 9, 15] = r
+    _out[..., 10, 11] = 1
+    _out[..., 10, 16] = r
     return _out
