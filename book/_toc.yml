@@ -15,6 +15,8 @@ parts:
       - file: chapters/pr_overview
       - file: chapters/pr_dynamics
       - file: chapters/pr_paths
+      - file: chapters/pr_disk_control
+      - file: chapters/pr_disk_maneuver
   - caption: "Fiori: the yoke-pendulum robot on Lie groups"
     chapters:
       - file: chapters/fiori_overview
