@@ -134,7 +134,9 @@ ENTRIES: list[Entry] = [
        label="sec-pr-disk-tracking", run="rollingrobots.ball.results:disk_tracking"),
     _e("pr-ball-controlled", "putkaradze-rogers", "Eqs. (3.34)-(3.65)", "Controlled equations of the ball",
        "not yet"),
-    _e("pr-appendixA", "putkaradze-rogers", "Appendix A", "Hand-derived H_x", "not yet"),
+    _e("pr-appendixA", "putkaradze-rogers", "Appendix A.1, (A.5)-(A.25)", "Hand-derived H_x of the disk",
+       "differs from paper", chapter="chapters/pr_appendix_a", label="sec-pr-appendix-a", errata="errata-pr-a15",
+       run="rollingrobots.ball.results:appendix_a"),
     _e("pr-fig3.3", "putkaradze-rogers", "Fig. 3.3", "Obstacle avoidance of the ball", "not yet"),
     # --- Fiori --------------------------------------------------------------------
     _e("fiori-inertia", "fiori", "Eqs. (8)-(17)", "Inertia tensors of shell, yoke and pendulum", "not yet"),

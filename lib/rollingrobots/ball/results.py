@@ -339,3 +339,21 @@ def sp_diag(d):
     import sympy as sp
 
     return sp.diag(*d["symbols"]["gamma"])
+
+
+# --- Appendix A: the hand-derived H_x -------------------------------------------------------
+
+#: Appendix A.2 (the ball) is audited once the ball's controlled equations are derived (issue 4).
+APPENDIX_A_BALL_PENDING = [f"A.{k}" for k in range(30, 72)]
+
+
+def appendix_a(*, fast: bool = False, **settings) -> Reproduction:
+    """``pr-appendixA``: every printed formula of A.1 (the disk) against an independent reference."""
+    from rollingrobots.ball import appendix_a as A
+
+    p = BallParameters.from_json("pr_disk_two_rails.json")
+    if settings:
+        p = p.replace(**settings)
+    rows = A.audit_disk(p, n_points=10 if fast else 50)
+    return Reproduction(numbers={"formulas": rows, "pending": APPENDIX_A_BALL_PENDING,
+                                 "n_points": 10 if fast else 50})

@@ -1,0 +1,58 @@
+"""Putkaradze & Rogers Appendix A.1 (seed 000): the printed hand formulas for the disk's H_x.
+
+Tolerance 1e-6 relative for comparisons against central differences (h = 1e-6 resolves ~1e-9);
+the assembled H_x blocks against the generated TPBVP are held to 1e-12.
+"""
+
+import numpy as np
+import pytest
+
+from rollingrobots.ball import appendix_a as A
+from rollingrobots.ball.parameters import BallParameters
+
+DISK = BallParameters.from_json("pr_disk_two_rails.json")
+
+
+@pytest.fixture(scope="module")
+def audit():
+    return {row["eq"]: row for row in A.audit_disk(DISK, n_points=8, seed=3)}
+
+
+def test_every_formula_is_audited(audit):
+    assert set(A.FORMULAS) | {"A.15 (read against A.8)"} == set(audit)
+
+
+@pytest.mark.parametrize("eq", ["A.13", "A.18", "A.20", "A.24", "A.5", "A.6", "A.7", "A.8", "A.9"])
+def test_hand_formulas_equal_the_derivation(audit, eq):
+    """(A.5)-(A.9) and the assembled H_x blocks: rounding-level agreement with SymPy / generated code."""
+    assert audit[eq]["max_rel_error"] < 1e-12
+
+
+@pytest.mark.parametrize("eq", ["A.14", "A.15 (read against A.8)", "A.16", "A.19", "A.21", "A.22", "A.23", "A.25"])
+def test_derivative_formulas_by_central_differences(audit, eq):
+    assert audit[eq]["max_rel_error"] < 1e-6
+    assert audit[eq]["status"] == "agrees"
+
+
+def test_A15_as_extracted_is_wrong(audit):
+    """errata-pr-a15: the extracted primes give an O(1) error; the check can fail, and does here."""
+    assert audit["A.15"]["status"] == "typo"
+    assert audit["A.15"]["max_rel_error"] > 1e-2
+
+
+def test_A15_read_form_is_the_theta_derivative_of_A8(rng):
+    """A second, separate check: d/dtheta of (A.8) along a rail, at one state, by a 5-point stencil."""
+    s = A.DiskState(DISK, rng.uniform(0, 6, 2), rng.normal(size=2), 0.4, -0.3, rng.normal(size=2))
+    h = 1e-3
+    for i in range(2):
+        def K_at(dt):
+            th = s.theta.copy()
+            th[i] += dt
+            return A.K(s.moved(theta=th))[i + 1]
+        fd = (-K_at(2 * h) + 8 * K_at(h) - 8 * K_at(-h) + K_at(-2 * h)) / (12 * h)
+        assert A.K_theta_read(s)[i + 1] == pytest.approx(fd, rel=1e-9)
+
+
+def test_audit_rejects_other_n():
+    with pytest.raises(ValueError, match="n = 3"):
+        A.audit_disk(BallParameters.from_json("pr_ball_three_rails.json"))
