@@ -6,7 +6,11 @@
 * generated (CSE) vs ``sympy.lambdify`` without CSE evaluation of the Sphero
   kinematic vector field over 10^5 points, as a ratio;
 * Example 6.3: the shooting solve from the direct transcription's guess, and the cost of
-  evaluating an extremal by the closed form of Theorem 6.1 vs integrating (24), as a ratio.
+  evaluating an extremal by the closed form of Theorem 6.1 vs integrating (24), as a ratio;
+* Putkaradze & Rogers: the SymPy derivation time of the disk's controlled equations per number
+  of masses; the TPBVP right-hand side (and Jacobian) over a 10^4-node mesh, generated and
+  vectorized vs a per-node loop; ``solve_bvp`` with the generated Jacobians vs finite
+  differences; the whole disk maneuver (direct + continuation).
 
 Timings are wall-clock on a shared machine: compare ratios within one run, not
 numbers across runs.  Nothing here is asserted.
@@ -134,6 +138,53 @@ def bench_extremals() -> dict:
     }
 
 
+def bench_putkaradze(n_nodes: int = 10_000) -> dict:
+    from rollingrobots.ball import disk_control
+    from rollingrobots.ball.disk_maneuver import DiskManeuver
+
+    derivation = {}
+    for n in (1, 2, 3):
+        disk_control.derive.cache_clear()
+        derivation[f"disk_n{n}"] = disk_control.derive(n)["seconds"]
+    man = DiskManeuver.from_json()
+    prob = man.problem(man.alpha)
+    rng = np.random.default_rng(0)
+    y = np.vstack([rng.uniform(0, 2 * np.pi, (2, n_nodes)), rng.normal(size=(2, n_nodes)),
+                   rng.uniform(-1, 1, (1, n_nodes)), rng.normal(size=(1, n_nodes)), rng.normal(size=(6, n_nodes))])
+    zd = rng.normal(size=n_nodes)
+    t_vec = min(timeit.repeat(lambda: prob.rhs(y, zd), number=3, repeat=3)) / 3
+    t_loop = min(timeit.repeat(lambda: [prob.rhs(y[:, k:k + 1], zd[k]) for k in range(n_nodes)], number=1, repeat=2))
+    tj_vec = min(timeit.repeat(lambda: prob.jacobian(y, zd), number=3, repeat=3)) / 3
+    tj_loop = min(timeit.repeat(lambda: [prob.jacobian(y[:, k:k + 1], zd[k]) for k in range(n_nodes)], number=1,
+                                repeat=2))
+    loop_err = float(np.max(np.abs(np.hstack([prob.rhs(y[:, k:k + 1], zd[k]) for k in range(50)])
+                                   - prob.rhs(y[:, :50], zd[:50]))))
+    # solve_bvp from the direct warm start at alpha_start, analytic vs finite-difference Jacobians
+    warm = man.direct(man.alpha_start)
+    y0 = np.vstack([warm["x"].T, warm["lambda"].T])
+    nu0 = man.nu_estimate(man.alpha_start, y0[:, -1])
+    t0 = time.perf_counter()
+    ra = man.indirect(man.alpha_start, warm["t"], y0, nu0, analytic_jacobians=True)
+    t1 = time.perf_counter()
+    rf = man.indirect(man.alpha_start, warm["t"], y0, nu0, analytic_jacobians=False)
+    t2 = time.perf_counter()
+    t3 = time.perf_counter()
+    out = man.solve()
+    t4 = time.perf_counter()
+    return {
+        "derivation_seconds": derivation,
+        "mesh_nodes": n_nodes,
+        "rhs_generated_seconds": t_vec, "rhs_per_node_loop_seconds": t_loop, "rhs_loop_over_generated": t_loop / t_vec,
+        "jacobian_generated_seconds": tj_vec, "jacobian_per_node_loop_seconds": tj_loop,
+        "jacobian_loop_over_generated": tj_loop / tj_vec, "loop_vs_vectorized_max_abs_difference": loop_err,
+        "solve_bvp_analytic_seconds": t1 - t0, "solve_bvp_fd_seconds": t2 - t1,
+        "solve_bvp_fd_over_analytic": (t2 - t1) / (t1 - t0),
+        "solve_bvp_nodes": [int(ra.x.size), int(rf.x.size)],
+        "solve_bvp_cost_difference": abs(man.cost(ra) - man.cost(rf)),
+        "disk_maneuver_seconds": t4 - t3, "disk_maneuver_solve_seconds": out["solve_seconds"],
+    }
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=ROOT / "data" / "benchmarks" / "bench.json")
@@ -147,6 +198,8 @@ def main(argv=None) -> int:
     result["vector_field_evaluation"] = bench_codegen()
     print("benchmark: Example 6.3 shooting, closed form vs ODE ...", file=sys.stderr)
     result["ohsawa_extremals"] = bench_extremals()
+    print("benchmark: Putkaradze & Rogers derivations, mesh evaluation, solve_bvp ...", file=sys.stderr)
+    result["putkaradze_rogers"] = bench_putkaradze()
     if not args.skip_build:
         print("benchmark: clean, unchanged and incremental book builds ...", file=sys.stderr)
         result["book_build"] = bench_build()
