@@ -23,6 +23,7 @@ TARGETS = {
     "sphero_geometry": "rollingrobots.sphero.curvature",
     "sphero_optimal": "rollingrobots.sphero.optimal",
     "disk_control_n2": "rollingrobots.ball.disk_control",
+    "ball_control_n3": "rollingrobots.ball.ball_control",
 }
 
 GENERATED_DIR = Path(__file__).resolve().parent / "generated"

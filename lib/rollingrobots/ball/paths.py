@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["sigmoid", "cubic", "desired_path", "obstacle_potential"]
+__all__ = ["sigmoid", "cubic", "desired_path", "obstacle_potential", "obstacle_derivatives"]
 
 
 def sigmoid(t, eps: float):
@@ -67,3 +67,30 @@ def obstacle_potential(z, center, radius: float, height: float, *, kind: str = "
     if kind == "relu4":
         return height * np.maximum(0.0, -d) ** 4
     raise ValueError(f"kind = {kind!r}; valid: 'tanh' (3.46), 'relu4' (3.47)")
+
+
+def obstacle_derivatives(z, center, radius: float, height: float, *, kind: str = "tanh", eps: float = 0.01):
+    """V_j of (3.45) with its gradient and Hessian in z: (V (...), grad (..., 2), hess (..., 2, 2)).
+
+    With y = |z - v| - rho and n = (z - v)/|z - v|: grad V = h S'(y) n and
+    hess V = h [S''(y) n n^T + S'(y) (I - n n^T) / |z - v|].  Undefined at the centre z = v,
+    which raises.
+    """
+    V = obstacle_potential(z, center, radius, height, kind=kind, eps=eps)
+    dz = np.asarray(z, float) - np.asarray(center, float)
+    dist = np.linalg.norm(dz, axis=-1)
+    if np.any(dist == 0):
+        raise ValueError("the obstacle potential's derivatives are undefined at the obstacle centre z = v")
+    y = dist - radius
+    nrm = dz / dist[..., None]
+    if kind == "tanh":
+        th = np.tanh(y / eps)
+        sech2 = 1.0 - th**2
+        S1, S2 = -sech2 / (2 * eps), sech2 * th / eps**2
+    else:                                   # obstacle_potential has validated kind
+        c = np.maximum(0.0, -y)
+        S1, S2 = -4 * c**3, 12 * c**2
+    grad = height * S1[..., None] * nrm
+    nn = nrm[..., :, None] * nrm[..., None, :]
+    hess = height * (S2[..., None, None] * nn + (S1 / dist)[..., None, None] * (np.eye(2) - nn))
+    return V, grad, hess

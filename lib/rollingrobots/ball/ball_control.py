@@ -1,0 +1,254 @@
+"""SymPy: the controlled equations of the rolling ball, Putkaradze & Rogers (3.34)-(3.65).
+
+x = (theta (n), theta' (n), q (4), Omega (3), z (2)), u = theta'' (n), lambda (2n + 9).
+
+The dynamics (3.35)-(3.36) contain kappa = A^{-1} b with the 3x3 matrix A = sum_i m_i hat(s_i)^2 - I
+(s_i = r Gamma + zeta_i) and b the bracket of (3.36). A is never inverted symbolically. Instead the
+derivation introduces two auxiliary 3-vectors that the numerical layer (:mod:`ball_tpbvp`)
+computes at each node by two 3x3 solves:
+
+    eta = A^{-1} lambda_Omega   (A is symmetric)   and   kappa = A^{-1} b(x, pi),
+
+and the scalar
+
+    Phi(x, lambda, u, eta, kappa) = L + lambda^T f(x, u, kappa) + eta . (b(x, u) - A(x) kappa).
+
+At eta, kappa as above, Phi = H (the last term vanishes), and for every state direction
+d Phi / d x at fixed (u, eta, kappa) = lambda_Omega . A^{-1}(b_x - A_x kappa) + ... = H_x: the
+implicit rule d kappa = A^{-1}(db - dA kappa). Likewise H_u = Phi_u, which is affine in u with
+Hessian diag(gamma) (3.61)-(3.62), so pi (3.63) is explicit in (x, lambda, eta). The TPBVP
+right-hand side (3.65) is (f(x, pi, kappa), -Phi_x) and its Jacobian follows by the chain rule
+through pi, eta and kappa, whose derivatives are again 3x3 solves (``ball_tpbvp``).
+
+Rails enter as undefined functions zeta_{i,c}(theta_i), replaced by symbols Z after all
+differentiation (as for the disk), and the obstacles through the value, gradient and Hessian of
+V(z) = sum_j V_j(z) at the nodes, so the generated code works for any rails and obstacles.
+Lambda(q) is (A.30), Gamma = Lambda^T e3 (A.33), Gamma~ = Lambda^T F_e (A.34), omega = Lambda Omega.
+
+>>> d = derive(1)
+>>> d["H_uu"]
+Matrix([[gamma1]])
+"""
+
+from __future__ import annotations
+
+import time
+from functools import lru_cache
+
+import sympy as sp
+
+from rollingrobots.codegen import Argument, Function
+
+__all__ = ["derive", "codegen_functions", "rotation_matrix"]
+
+
+def rotation_matrix(q) -> sp.Matrix:
+    """Lambda(q) of (A.30) (body to spatial, scalar first)."""
+    q0, q1, q2, q3 = q
+    return sp.Matrix([
+        [1 - 2 * (q2**2 + q3**2), 2 * (q1 * q2 - q0 * q3), 2 * (q1 * q3 + q0 * q2)],
+        [2 * (q1 * q2 + q0 * q3), 1 - 2 * (q1**2 + q3**2), 2 * (q2 * q3 - q0 * q1)],
+        [2 * (q1 * q3 - q0 * q2), 2 * (q2 * q3 + q0 * q1), 1 - 2 * (q1**2 + q2**2)]])
+
+
+def _hat(v):
+    return sp.Matrix([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+
+
+def _quat_mul(p, q):
+    p0, pv = p[0], sp.Matrix(p[1:])
+    q0, qv = q[0], sp.Matrix(q[1:])
+    return [p0 * q0 - pv.dot(qv), *(p0 * qv + q0 * pv + pv.cross(qv))]
+
+
+@lru_cache(maxsize=None)
+def derive(n: int) -> dict:
+    """All symbolic objects of Sec. 3.2 for n masses; ``seconds`` records how long it took."""
+    if int(n) != n or n < 1:
+        raise ValueError(f"n = {n!r} is out of range (valid range: integer >= 1)")
+    t0 = time.perf_counter()
+    R = sp.Symbol
+    th = sp.symbols(f"theta1:{n + 1}", real=True)
+    thd = sp.symbols(f"thetad1:{n + 1}", real=True)
+    q = sp.symbols("q0:4", real=True)
+    W = sp.symbols("Omega1:4", real=True)
+    z = sp.symbols("z1:3", real=True)
+    u = sp.symbols(f"u1:{n + 1}", real=True)
+    x = [*th, *thd, *q, *W, *z]
+    nx = len(x)
+    lam = sp.symbols(f"lambda1:{nx + 1}", real=True)
+    lam_th, lam_thd = lam[:n], lam[n:2 * n]
+    lam_q, lam_W, lam_z = lam[2 * n:2 * n + 4], lam[2 * n + 4:2 * n + 7], lam[2 * n + 7:]
+    eta = sp.symbols("eta1:4", real=True)
+    kap = sp.symbols("kappa1:4", real=True)
+    r, g = R("r", real=True), R("g", real=True)
+    dd = sp.symbols("d1:4", real=True)
+    m = sp.symbols(f"m0:{n + 1}", real=True)
+    z0 = sp.symbols("zeta0_1:4", real=True)
+    gam = sp.symbols(f"gamma1:{n + 1}", real=True)
+    alpha, beta, delta = sp.symbols("alpha beta delta", real=True)
+    Fe = sp.symbols("F_e1:4", real=True)
+    zd = sp.symbols("z_d1:3", real=True)
+    V, Vz, Vzz = R("V", real=True), sp.symbols("V_z1:3", real=True), sp.symbols("V_z11 V_z12 V_z22", real=True)
+
+    F = [[sp.Function(f"zeta{i + 1}_{c}")(th[i]) for c in (1, 2, 3)] for i in range(n)]
+    Zs = {i: {k: [R(f"Z{i + 1}_{c}_{k}", real=True) for c in (1, 2, 3)] for k in range(5)} for i in range(n)}
+    zeta = [sp.Matrix(z0)] + [sp.Matrix(F[i]) for i in range(n)]
+    dzeta = [sp.zeros(3, 1)] + [sp.Matrix([sp.diff(f, th[i]) for f in F[i]]) for i in range(n)]
+    ddzeta = [sp.zeros(3, 1)] + [sp.Matrix([sp.diff(f, th[i], 2) for f in F[i]]) for i in range(n)]
+    td = [0, *thd]
+    tdd = [0, *u]
+
+    Lam = rotation_matrix(q)                                                                  # (A.30)
+    Gam = Lam.T * sp.Matrix([0, 0, 1])                                                        # (A.33)
+    GamF = Lam.T * sp.Matrix(Fe)                                                              # (A.34)
+    Wv = sp.Matrix(W)
+    I = sp.diag(*dd)
+    s_ = [r * Gam + zeta[i] for i in range(n + 1)]
+    A = sum((m[i] * _hat(s_[i]) ** 2 for i in range(n + 1)), sp.zeros(3, 3)) - I               # (3.36)
+    b = Wv.cross(I * Wv) + r * GamF.cross(Gam)
+    for i in range(n + 1):
+        inner = g * Gam + Wv.cross(Wv.cross(zeta[i]) + 2 * td[i] * dzeta[i]) + td[i] ** 2 * ddzeta[i] + tdd[i] * dzeta[i]
+        b += m[i] * s_[i].cross(inner)
+    omega = Lam * Wv
+    zdot = sp.Matrix([r * omega[1], -r * omega[0]])               # (omega x r e3)_12
+    qdot = sp.Matrix(_quat_mul(q, [0, *W])) / 2
+    kv = sp.Matrix(kap)
+    f = sp.Matrix([*thd, *u, *qdot, *kv, *zdot])                                               # (3.35)
+    dz = sp.Matrix(z) - sp.Matrix(zd)
+    L = (alpha / 2 * dz.dot(dz) + beta / 2 * zdot.dot(zdot) + sum(gam[i] / 2 * u[i] ** 2 for i in range(n))
+         + V + delta)                                                                          # (3.40)
+    Phi = L + (sp.Matrix(lam).T * f)[0] + (sp.Matrix(eta).T * (b - A * kv))[0]
+    H_u = sp.Matrix([sp.diff(Phi, ui) for ui in u])                                           # (3.60)
+    H_uu = sp.simplify(H_u.jacobian(u))                                                       # (3.61)-(3.62)
+    if H_uu != sp.diag(*gam):
+        raise RuntimeError(f"H_uu is not diag(gamma): {H_uu}")
+    pi = sp.Matrix([-H_u.subs({ui: 0 for ui in u})[i] / gam[i] for i in range(n)])           # (3.63)
+
+    # obstacles: V(z) is an input; its z-derivatives come as V_z, V_zz (chain rule by hand: L is
+    # linear in V, so d/dz V = V_z and d/dz V_z = V_zz)
+    def d_state(expr, var):
+        e = sp.diff(expr, var)
+        if var in z:
+            k = z.index(var)
+            e += sp.diff(expr, V) * Vz[k]
+            e += sum(sp.diff(expr, Vz[j]) * (Vzz[0] if j == k == 0 else Vzz[2] if j == k == 1 else Vzz[1])
+                     for j in range(2))
+        return e
+
+    Phi_x = sp.Matrix([d_state(Phi, xi) for xi in x])
+    rhs_partial = sp.Matrix.vstack(f, -Phi_x)                                                  # (3.65), u, eta, kappa free
+    y = [*x, *lam]
+    jac_vars = [*y, *u, *eta, *kap]
+    jac_partial = sp.Matrix([[d_state(e, v) if v in z else sp.diff(e, v) for v in jac_vars] for e in rhs_partial])
+    A_y = sp.Matrix([[sp.diff(A[k], v) for v in y] for k in range(9)])                       # (9, ny)
+    b_yu = b.jacobian([*y, *u])
+    pi_yeta = pi.jacobian([*y, *eta])
+    Phi_hat = Phi                                                                              # H^ at u = pi (numerically)
+
+    # boundary conditions (3.37), (3.38) with Pi the first two components (c = 2), fixed a and b
+    th_a = sp.symbols(f"theta_a1:{n + 1}", real=True)
+    thd_a = sp.symbols(f"thetad_a1:{n + 1}", real=True)
+    q_a = sp.symbols("q_a0:4", real=True)
+    W_a = sp.symbols("Omega_a1:4", real=True)
+    z_a = sp.symbols("z_a1:3", real=True)
+    Delta_b = sp.symbols("Delta_b1:3", real=True)
+    thd_b = sp.symbols(f"thetad_b1:{n + 1}", real=True)
+    W_b = sp.symbols("Omega_b1:4", real=True)
+    z_b = sp.symbols("z_b1:3", real=True)
+    nu = sp.symbols(f"nu1:{n + 8}", real=True)
+    M = sum(m)
+    cm = Lam * sum((m[i] * zeta[i] for i in range(n + 1)), sp.zeros(3, 1)) / M
+    sigma = sp.Matrix([*(th[i] - th_a[i] for i in range(n)), *(thd[i] - thd_a[i] for i in range(n)),
+                       *(q[k] - q_a[k] for k in range(4)), *(W[k] - W_a[k] for k in range(3)),
+                       *(z[k] - z_a[k] for k in range(2))])                                    # (3.37)
+    psi = sp.Matrix([cm[0] - Delta_b[0], cm[1] - Delta_b[1], *(thd[i] - thd_b[i] for i in range(n)),
+                     *(W[k] - W_b[k] for k in range(3)), *(z[k] - z_b[k] for k in range(2))])  # (3.38)
+    G_b = (sp.Matrix(nu).T * psi)[0]                                                           # (3.57)
+    G_xb = sp.Matrix([sp.diff(G_b, xi) for xi in x])
+    final = sp.Matrix.vstack(psi, sp.Matrix(lam) - G_xb)                                       # (3.65)
+    final_jac = sp.Matrix.hstack(final.jacobian(y), final.jacobian(nu))
+
+    subs = {}
+    for i in range(n):
+        for c in range(3):
+            for k in (4, 3, 2, 1):
+                subs[sp.Derivative(F[i][c], (th[i], k))] = Zs[i][k][c]
+            subs[F[i][c]] = Zs[i][0][c]
+
+    def to_symbols(e):
+        return e.xreplace(subs)
+
+    out = {
+        "symbols": dict(theta=th, thetad=thd, q=q, Omega=W, z=z, u=u, lam=lam, eta=eta, kappa=kap, r=r, g=g, d=dd,
+                        m=m, zeta0=z0, gamma=gam, alpha=alpha, beta=beta, delta=delta, Fe=Fe, z_d=zd, V=V, V_z=Vz,
+                        V_zz=Vzz, Z=Zs, theta_a=th_a, thetad_a=thd_a, q_a=q_a, Omega_a=W_a, z_a=z_a,
+                        Delta_b=Delta_b, thetad_b=thd_b, Omega_b=W_b, z_b=z_b, nu=nu),
+        "x": x, "y": y, "A": to_symbols(A), "b": to_symbols(b), "f": to_symbols(f), "L": to_symbols(L),
+        "Phi": to_symbols(Phi_hat), "H_u": to_symbols(H_u), "H_uu": H_uu, "pi": to_symbols(pi),
+        "rhs_partial": to_symbols(rhs_partial), "jac_partial": to_symbols(jac_partial), "A_y": to_symbols(A_y),
+        "b_yu": to_symbols(b_yu), "pi_yeta": to_symbols(pi_yeta), "Gamma": Gam, "zdot": zdot,
+        "cm": to_symbols(cm), "sigma": sigma, "psi": to_symbols(psi), "G_xb": to_symbols(G_xb),
+        "final": to_symbols(final), "final_jac": to_symbols(final_jac), "initial_jac": sigma.jacobian(y),
+    }
+    out["seconds"] = time.perf_counter() - t0
+    return out
+
+
+def _args(d: dict, n: int):
+    s = d["symbols"]
+    y = Argument("y", d["y"], "state and costate (theta, theta', q, Omega, z, lambda_1..lambda_{2n+9})")
+    Z = [Argument(f"Z{k}", sp.Matrix([s["Z"][i][k] for i in range(n)]),
+                  f"d^{k} zeta_i / d theta_i^{k}, one row per mass") for k in range(5)]
+    par = Argument("params", [s["r"], s["g"], *s["d"], *s["m"], *s["zeta0"], *s["gamma"], s["alpha"], s["beta"],
+                              s["delta"], *s["Fe"]],
+                   "r, g, d1..d3, m0..mn, zeta0 (3), gamma_1..gamma_n, alpha, beta, delta, F_e (3, spatial)")
+    u = Argument("u", list(s["u"]), "controls theta''")
+    eta = Argument("eta", list(s["eta"]), "eta = A^{-1} lambda_Omega")
+    kap = Argument("kappa", list(s["kappa"]), "kappa = A^{-1} b = Omega'")
+    path = Argument("z_d", list(s["z_d"]), "desired position z_d(t) at the nodes")
+    V = Argument("V", s["V"], "obstacle potential sum_j V_j(z) at the nodes")
+    Vz = Argument("V_z", list(s["V_z"]), "its gradient")
+    Vzz = Argument("V_zz", list(s["V_zz"]), "its Hessian (11, 12, 22)")
+    tg = Argument("targets", [*s["theta_a"], *s["thetad_a"], *s["q_a"], *s["Omega_a"], *s["z_a"], *s["Delta_b"],
+                              *s["thetad_b"], *s["Omega_b"], *s["z_b"]],
+                  "theta_a, theta'_a, q_a, Omega_a, z_a, Delta_b (2), theta'_b, Omega_b, z_b of (3.37)-(3.38)")
+    nu = Argument("nu", list(s["nu"]), "multipliers nu of the final conditions (3.38) in G (3.57)")
+    return y, Z, par, u, eta, kap, path, V, Vz, Vzz, tg, nu
+
+
+def codegen_functions(n: int = 3):
+    """What :mod:`rollingrobots.generated.ball_control_n3` contains (the ball with ``n`` masses)."""
+    d = derive(n)
+    y, Z, par, u, eta, kap, path, V, Vz, Vzz, tg, nu = _args(d, n)
+    src = "rollingrobots.ball.ball_control.derive"
+    ya = Argument("ya", d["y"], "y at t = a")
+    yb = Argument("yb", d["y"], "y at t = b")
+    fns = [
+        Function("inertia_matrix", [y, Z[0], par], d["A"], "A = sum_i m_i hat(s_i)^2 - I of (3.36).", src),
+        Function("inertia_matrix_jacobian", [y, Z[0], Z[1], par], d["A_y"],
+                 "d A / d y, rows the entries of A in row-major order (theta through the rails included).", src),
+        Function("torque", [y, u, Z[0], Z[1], Z[2], par], d["b"], "b of (3.36): kappa = A^{-1} b.", src),
+        Function("torque_jacobian", [y, u, Z[0], Z[1], Z[2], Z[3], par], d["b_yu"], "d b / d (y, u).", src),
+        Function("optimal_control", [y, eta, Z[0], Z[1], par], d["pi"],
+                 "pi of (3.63) with lambda_Omega^T A^{-1} written as eta^T.", src),
+        Function("optimal_control_jacobian", [y, eta, Z[0], Z[1], Z[2], par], d["pi_yeta"],
+                 "d pi / d (y, eta).", src),
+        Function("tpbvp_rhs_partial", [y, u, eta, kap, Z[0], Z[1], Z[2], Z[3], par, path, Vz],
+                 d["rhs_partial"], "(f, -Phi_x) of (3.65) at given u, eta, kappa (u = pi etc. by the caller).", src),
+        Function("tpbvp_rhs_partial_jacobian", [y, u, eta, kap, Z[0], Z[1], Z[2], Z[3], Z[4], par, path, Vz, Vzz],
+                 d["jac_partial"], "d tpbvp_rhs_partial / d (y, u, eta, kappa).", src),
+        Function("hamiltonian", [y, u, eta, kap, Z[0], Z[1], Z[2], par, path, V], d["Phi"],
+                 "Phi = H + eta.(b - A kappa): the Hamiltonian (3.58) at consistent eta, kappa; H^ (3.64) at u = pi.",
+                 src),
+        Function("running_cost", [y, u, par, path, V], d["L"], "The integrand L of (3.40).", src),
+        Function("initial_conditions", [ya, tg], d["sigma"], "sigma(x(a)) of (3.37).", src),
+        Function("initial_conditions_jacobian", [ya, tg], d["initial_jac"], "d sigma / d y(a).", src),
+        Function("final_conditions", [yb, nu, Z[0], Z[1], par, tg], d["final"],
+                 "psi(x(b)) of (3.38) (Pi: first two components) and lambda(b) - G_x(b)^T of (3.65).", src),
+        Function("final_conditions_jacobian", [yb, nu, Z[0], Z[1], Z[2], par, tg], d["final_jac"],
+                 "d final_conditions / d (y(b), nu).", src),
+    ]
+    return (f"Controlled equations of the rolling ball with {n} masses, Putkaradze & Rogers (3.34)-(3.65).\n\n"
+            "kappa = A^{-1} b and eta = A^{-1} lambda_Omega are computed numerically by "
+            "rollingrobots.ball.ball_tpbvp (never inverted symbolically).", fns)
