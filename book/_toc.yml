@@ -17,6 +17,7 @@ parts:
       - file: chapters/pr_paths
       - file: chapters/pr_disk_control
       - file: chapters/pr_disk_maneuver
+      - file: chapters/pr_ball_control
       - file: chapters/pr_appendix_a
   - caption: "Fiori: the yoke-pendulum robot on Lie groups"
     chapters:

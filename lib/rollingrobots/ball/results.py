@@ -357,3 +357,50 @@ def appendix_a(*, fast: bool = False, **settings) -> Reproduction:
     rows = A.audit_disk(p, n_points=10 if fast else 50)
     return Reproduction(numbers={"formulas": rows, "pending": APPENDIX_A_BALL_PENDING,
                                  "n_points": 10 if fast else 50})
+
+
+def ball_controlled(*, fast: bool = False, **settings) -> Reproduction:
+    """``pr-ball-controlled``: (3.34)-(3.65) derived by SymPy, checked against (2.3), (3.63) and central differences."""
+    from rollingrobots.ball import ball_control
+    from rollingrobots.ball.ball_tpbvp import BallProblem, Obstacle
+
+    d = ball_control.derive(3)
+    p = BallParameters.from_json("pr_ball_three_rails.json")
+    if settings:
+        p = p.replace(**settings)
+    prob = BallProblem(p, gamma=(0.3, 0.7, 0.5), alpha=2.0, beta=0.5, delta=0.1, Fe=(0.1, -0.2, 0.05),
+                       obstacles=(Obstacle((0.4, 0.5), 0.3, 1.5, "tanh", 0.1), Obstacle((0.8, 0.3), 0.3, 2.0, "relu4")))
+    rng = np.random.default_rng(2)
+    N = 20 if fast else 200
+    q = rng.normal(size=(4, N))
+    q /= np.linalg.norm(q, axis=0)
+    y = np.vstack([rng.uniform(0, 2 * np.pi, (3, N)), rng.normal(size=(3, N)), q, rng.normal(size=(3, N)),
+                   rng.uniform(0.2, 1.0, (2, N)), rng.normal(size=(15, N))])
+    zd = (0.5, 0.5)
+    rhs = prob.rhs(y, zd)
+    u = prob.control(y, zd)
+    R = so3.quat_to_rot(q.T)
+    Wd = dynamics.omega_dot(p, R[:, 2, :], y[10:13].T, y[:3].T, y[3:6].T, u.T,
+                            Fe_body=np.einsum("nji,j->ni", R, prob.Fe))
+    rel_2_3 = float(np.max(np.abs(rhs[10:13].T - Wd)) / np.max(np.abs(Wd)))
+    # Hamiltonian structure and the Jacobian, by central differences at a few nodes
+    k = 3
+    yk = y[:, :k]
+    h = 1e-6
+    ham, jac = [], []
+    J = prob.jacobian(yk, zd)
+    for j in range(30):
+        e = np.zeros((30, 1))
+        e[j] = h
+        dH = (prob.regular_hamiltonian(yk + e, zd) - prob.regular_hamiltonian(yk - e, zd)) / (2 * h)
+        target = rhs[15 + j, :k] if j < 15 else rhs[j - 15, :k]
+        want = -dH if j < 15 else dH
+        ham.append(np.max(np.abs(target - want)) / (1 + np.max(np.abs(want))))
+        num = (prob.rhs(yk + e, zd) - prob.rhs(yk - e, zd)) / (2 * h)
+        jac.append(np.max(np.abs(J[:, j, :] - num)) / (1 + np.max(np.abs(num))))
+    numbers = {"derivation_seconds_n3": d["seconds"], "H_uu_is_diag_gamma": d["H_uu"] == sp_diag(d),
+               "max_rel_error_Omega_dot_vs_2_3": rel_2_3,
+               "max_error_hamiltonian_structure": float(max(ham)), "max_error_jacobian_vs_central": float(max(jac)),
+               "max_abs_q_dot_q": float(np.max(np.abs(np.sum(y[6:10] * rhs[6:10], 0)))),
+               "tpbvp_dimension": int(y.shape[0]), "n_states": N}
+    return Reproduction(numbers=numbers)
