@@ -56,3 +56,30 @@ def test_A15_read_form_is_the_theta_derivative_of_A8(rng):
 def test_audit_rejects_other_n():
     with pytest.raises(ValueError, match="n = 3"):
         A.audit_disk(BallParameters.from_json("pr_ball_three_rails.json"))
+
+
+@pytest.fixture(scope="module")
+def audit_ball():
+    return {row["eq"]: row for row in A.audit_ball(BallParameters.from_json("pr_ball_three_rails.json"), n_points=4,
+                                                   seed=5)}
+
+
+def test_every_ball_formula_is_audited(audit_ball):
+    assert set(A.FORMULAS_BALL) | {"A.64 (read)"} == set(audit_ball)
+
+
+@pytest.mark.parametrize("eq", ["A.30", "A.32", "A.33", "A.34", "A.38", "A.39", "A.40", "A.45", "A.47", "A.52",
+                                "A.57", "A.59", "A.61"])
+def test_ball_formulas_equal_independent_references(audit_ball, eq):
+    """Rotation, quaternion product, (2.3) and the generated H_x: rounding-level agreement."""
+    assert audit_ball[eq]["max_rel_error"] < 1e-12
+
+
+@pytest.mark.parametrize("eq", ["A.50", "A.51", "A.55", "A.56", "A.62", "A.63", "A.64 (read)", "A.67", "A.68",
+                                "A.69", "A.70", "A.71"])
+def test_ball_derivative_formulas_by_central_differences(audit_ball, eq):
+    assert audit_ball[eq]["max_rel_error"] < 1e-6
+
+
+def test_A64_as_extracted_is_wrong(audit_ball):
+    assert audit_ball["A.64"]["status"] == "typo" and audit_ball["A.64"]["max_rel_error"] > 1e-2

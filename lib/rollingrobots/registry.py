@@ -135,7 +135,7 @@ ENTRIES: list[Entry] = [
     _e("pr-ball-controlled", "putkaradze-rogers", "Eqs. (3.34)-(3.65)", "Controlled equations of the ball",
        "reproduced", chapter="chapters/pr_ball_control", label="sec-pr-ball-controlled",
        run="rollingrobots.ball.results:ball_controlled"),
-    _e("pr-appendixA", "putkaradze-rogers", "Appendix A.1, (A.5)-(A.25)", "Hand-derived H_x of the disk",
+    _e("pr-appendixA", "putkaradze-rogers", "Appendix A, (A.5)-(A.71)", "Hand-derived H_x of the disk and ball",
        "differs from paper", chapter="chapters/pr_appendix_a", label="sec-pr-appendix-a", errata="errata-pr-a15",
        run="rollingrobots.ball.results:appendix_a"),
     _e("pr-fig3.3", "putkaradze-rogers", "Fig. 3.3", "Obstacle avoidance of the ball", "not yet"),

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from rollingrobots.ball import paths
 from rollingrobots.ball.parameters import BallParameters
 
 __all__ = ["DiskState", "audit_disk", "FORMULAS"]
@@ -298,3 +299,353 @@ def audit_disk(p: BallParameters, n_points: int = 20, seed: int = 0, tol: float 
         out.append({"eq": eq, "max_rel_error": worst, "status": "agrees" if worst < tol else "typo",
                     "reference": refs.get(eq, "central differences of the transcribed parent formula")})
     return out
+
+
+# =====================================================================================
+# Appendix A.2: the ball, (A.30)-(A.71)
+# =====================================================================================
+#
+# Extraction notes (read against neighbours): (A.26)-(A.31) print eta for the versor q; (A.38)
+# prints lambda_theta^T theta and lambda_theta^T u for lambda_theta^T theta' and lambda_theta'^T u;
+# (A.67) has i for j in theta'_i zeta''_i; (A.69) is illegible as extracted (Gamma printed as r,
+# lines repeated): the book audits the form reconstructed from its last line.
+
+def _cross(a, b):
+    return np.cross(a, b)
+
+
+def _hat(v):
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def Lambda_A30(q):
+    q0, q1, q2, q3 = q
+    return np.array([[1 - 2 * (q2**2 + q3**2), 2 * (q1 * q2 - q0 * q3), 2 * (q1 * q3 + q0 * q2)],
+                     [2 * (q1 * q2 + q0 * q3), 1 - 2 * (q1**2 + q3**2), 2 * (q2 * q3 - q0 * q1)],
+                     [2 * (q1 * q3 - q0 * q2), 2 * (q2 * q3 + q0 * q1), 1 - 2 * (q1**2 + q2**2)]])
+
+
+def Gamma_A33(q):
+    q0, q1, q2, q3 = q
+    return np.array([2 * (q1 * q3 - q0 * q2), 2 * (q2 * q3 + q0 * q1), 1 - 2 * (q1**2 + q2**2)])
+
+
+def GammaF_A34(q, F):
+    q0, q1, q2, q3 = q
+    F1, F2, F3 = F
+    return np.array([(1 - 2 * (q2**2 + q3**2)) * F1 + 2 * (q1 * q2 + q0 * q3) * F2 + 2 * (q1 * q3 - q0 * q2) * F3,
+                     2 * (q1 * q2 - q0 * q3) * F1 + (1 - 2 * (q1**2 + q3**2)) * F2 + 2 * (q2 * q3 + q0 * q1) * F3,
+                     2 * (q1 * q3 + q0 * q2) * F1 + 2 * (q2 * q3 - q0 * q1) * F2 + (1 - 2 * (q1**2 + q2**2)) * F3])
+
+
+def Q_A41(q):
+    q0, q1, q2, q3 = q
+    return np.array([[-q1, -q2, -q3], [q0, -q3, q2], [q3, q0, -q1], [-q2, q1, q0]])
+
+
+def Qt_A42(q):
+    q0, q1, q2, q3 = q
+    return np.array([[2 * (q1 * q2 + q0 * q3), 1 - 2 * (q1**2 + q3**2), 2 * (q2 * q3 - q0 * q1)],
+                     [-(1 - 2 * (q2**2 + q3**2)), -2 * (q1 * q2 - q0 * q3), -2 * (q1 * q3 + q0 * q2)]])
+
+
+def dQW_dq_A62(W):
+    W1, W2, W3 = W
+    return np.array([[0, -W1, -W2, -W3], [W1, 0, W3, -W2], [W2, -W3, 0, W1], [W3, W2, -W1, 0]], float)
+
+
+def dQtW_dq_A63(q, W):
+    q0, q1, q2, q3 = q
+    W1, W2, W3 = W
+    return 2 * np.array([[q3 * W1 - q1 * W3, q2 * W1 - 2 * q1 * W2 - q0 * W3, q1 * W1 + q3 * W3,
+                          q0 * W1 - 2 * q3 * W2 + q2 * W3],
+                         [q3 * W2 - q2 * W3, -q2 * W2 - q3 * W3, 2 * q2 * W1 - q1 * W2 - q0 * W3,
+                          2 * q3 * W1 + q0 * W2 - q1 * W3]])
+
+
+def dGamma_dq_A70(q):
+    q0, q1, q2, q3 = q
+    return 2 * np.array([[-q2, q3, -q0, q1], [q1, q0, q3, q2], [0, -2 * q1, -2 * q2, 0]])
+
+
+def dGammaF_dq_A71(q, F):
+    q0, q1, q2, q3 = q
+    F1, F2, F3 = F
+    return np.array([
+        [2 * q3 * F2 - 2 * q2 * F3, 2 * q2 * F2 + 2 * q3 * F3, -4 * q2 * F1 + 2 * q1 * F2 - 2 * q0 * F3,
+         -4 * q3 * F1 + 2 * q0 * F2 + 2 * q1 * F3],
+        [-2 * q3 * F1 + 2 * q1 * F3, 2 * q2 * F1 - 4 * q1 * F2 + 2 * q0 * F3, 2 * q1 * F1 + 2 * q3 * F3,
+         -2 * q0 * F1 - 4 * q3 * F2 + 2 * q2 * F3],
+        [2 * q2 * F1 - 2 * q1 * F2, 2 * q3 * F1 - 2 * q0 * F2 - 4 * q1 * F3, 2 * q0 * F1 + 2 * q3 * F2 - 4 * q2 * F3,
+         2 * q1 * F1 + 2 * q2 * F2]])
+
+
+class BallState:
+    """A state of the ball with control, costate and cost data; rails evaluated at theta (index 0: m_0)."""
+
+    def __init__(self, p: BallParameters, theta, thetad, q, W, z, u, lam=None, *, alpha=0.0, beta=0.0,
+                 delta=0.0, gamma=(1.0, 1.0, 1.0), Fe=(0.0, 0.0, 0.0), z_d=(0.0, 0.0), obstacles=()):
+        self.p, self.n = p, p.n
+        self.theta, self.thetad, self.q, self.W, self.z, self.u = (np.asarray(v, float)
+                                                                   for v in (theta, thetad, q, W, z, u))
+        self.lam = None if lam is None else np.asarray(lam, float)
+        self.alpha, self.beta, self.delta, self.gamma = alpha, beta, delta, np.asarray(gamma, float)
+        self.Fe, self.z_d, self.obstacles = np.asarray(Fe, float), np.asarray(z_d, float), obstacles
+        self.m = np.array([p.m0, *p.masses])
+        self.td, self.tdd = np.r_[0.0, self.thetad], np.r_[0.0, self.u]
+        self.Z = [np.vstack([np.asarray(p.zeta0) if k == 0 else np.zeros(3),
+                             *(rail.derivative(self.theta[i], k) for i, rail in enumerate(p.rails))])
+                  for k in range(4)]
+        self.Gamma = Gamma_A33(self.q)
+        self.GammaF = GammaF_A34(self.q, self.Fe)
+        self.s = p.r * self.Gamma + self.Z[0]
+        self.A = sum(self.m[i] * _hat(self.s[i]) @ _hat(self.s[i]) for i in range(self.n + 1)) - np.diag(p.d)
+
+    def moved(self, **kw) -> "BallState":
+        args = dict(theta=self.theta, thetad=self.thetad, q=self.q, W=self.W, z=self.z, u=self.u, lam=self.lam)
+        args.update(kw)
+        return BallState(self.p, **args, alpha=self.alpha, beta=self.beta, delta=self.delta, gamma=self.gamma,
+                         Fe=self.Fe, z_d=self.z_d, obstacles=self.obstacles)
+
+    @property
+    def lam_parts(self):
+        n = self.n
+        L = self.lam
+        return L[:n], L[n:2 * n], L[2 * n:2 * n + 4], L[2 * n + 4:2 * n + 7], L[2 * n + 7:]
+
+    def w(self, i):
+        """Omega x (Omega x zeta_i + 2 theta_i' zeta_i') + theta_i'^2 zeta_i'' + theta_i'' zeta_i'."""
+        Z = self.Z
+        return (_cross(self.W, _cross(self.W, Z[0][i]) + 2 * self.td[i] * Z[1][i]) + self.td[i] ** 2 * Z[2][i]
+                + self.tdd[i] * Z[1][i])
+
+
+def kappa_A32(s: BallState):
+    I = np.diag(s.p.d)
+    b = _cross(s.W, I @ s.W) + s.p.r * _cross(s.GammaF, s.Gamma)
+    for i in range(s.n + 1):
+        b = b + s.m[i] * _cross(s.s[i], s.p.g * s.Gamma + s.w(i))
+    return np.linalg.solve(s.A, b)
+
+
+def H_A38(s: BallState):
+    lt, ltd, lq, lW, lz = s.lam_parts
+    Qt, Q = Qt_A42(s.q), Q_A41(s.q)
+    V = sum(paths.obstacle_potential(s.z, ob.center, ob.radius, ob.height, kind=ob.kind, eps=ob.eps)
+            for ob in s.obstacles)
+    return (s.alpha / 2 * np.sum((s.z - s.z_d) ** 2) + s.beta * s.p.r**2 / 2 * np.sum((Qt @ s.W) ** 2)
+            + np.sum(s.gamma / 2 * s.u**2) + V + s.delta + lt @ s.thetad + ltd @ s.u + 0.5 * lq @ (Q @ s.W)
+            + lW @ kappa_A32(s) + s.p.r * lz @ (Qt @ s.W))
+
+
+def _sym(M):
+    return 0.5 * (M + M.T)
+
+
+def kappa_theta_A64(s: BallState, j: int, printed: bool = False):
+    """(A.64), second form, for mass j = 1..n; ``printed`` uses the extracted theta_j'^2 zeta_j''' in the first brace."""
+    Z, kap = s.Z, kappa_A32(s)
+    first_dd = Z[3][j] if printed else Z[2][j]
+    brace1 = (s.p.g * s.Gamma + _cross(s.W, _cross(s.W, Z[0][j]) + 2 * s.td[j] * Z[1][j])
+              + s.td[j] ** 2 * first_dd + s.tdd[j] * Z[1][j])
+    brace2 = (_cross(s.W, _cross(s.W, Z[1][j]) + 2 * s.td[j] * Z[2][j]) + s.td[j] ** 2 * Z[3][j]
+              + s.tdd[j] * Z[2][j])
+    inner = _cross(Z[1][j], brace1) + _cross(s.s[j], brace2) - 2 * _sym(_hat(s.s[j]) @ _hat(Z[1][j])) @ kap
+    return np.linalg.solve(s.A, s.m[j] * inner)
+
+
+def H_theta_A45(s: BallState):
+    return np.array([kappa_theta_A64(s, j) @ s.lam_parts[3] for j in range(1, s.n + 1)])
+
+
+def kappa_thetad_A67(s: BallState, j: int):
+    Z = s.Z
+    return 2 * np.linalg.solve(s.A, s.m[j] * _cross(s.s[j], _cross(s.W, Z[1][j]) + s.td[j] * Z[2][j]))
+
+
+def H_thetad_A47(s: BallState):
+    return s.lam_parts[0] + np.array([kappa_thetad_A67(s, j) @ s.lam_parts[3] for j in range(1, s.n + 1)])
+
+
+def S_prime_A51(y, eps):
+    return -1 / (2 * eps) * (1 - np.tanh(-y / eps) ** 2)
+
+
+def dV_dz_A50(z, ob):
+    d = np.linalg.norm(z - ob.center)
+    return -ob.height / (2 * ob.eps) * (1 - np.tanh((ob.radius - d) / ob.eps) ** 2) * (z - ob.center) / d
+
+
+def S_prime_A56(y):
+    return -4 * np.maximum(0.0, -y) ** 3
+
+
+def dV_dz_A55(z, ob):
+    d = np.linalg.norm(z - ob.center)
+    return -4 * ob.height * np.maximum(0.0, ob.radius - d) ** 3 * (z - ob.center) / d
+
+
+def H_z_A52_A57(s: BallState):
+    out = s.alpha * (s.z - s.z_d)
+    for ob in s.obstacles:
+        out = out + (dV_dz_A50(s.z, ob) if ob.kind == "tanh" else dV_dz_A55(s.z, ob))
+    return out
+
+
+def kappa_Omega_A68(s: BallState, j: int):
+    I = np.diag(s.p.d)
+    e = np.eye(3)[j]
+    Z = s.Z
+    acc = _cross(e, I @ s.W) + _cross(s.W, I @ e)
+    for i in range(s.n + 1):
+        acc = acc + s.m[i] * _cross(s.s[i], _cross(e, _cross(s.W, Z[0][i]) + 2 * s.td[i] * Z[1][i])
+                                    + _cross(s.W, _cross(e, Z[0][i])))
+    return np.linalg.solve(s.A, acc)
+
+
+def H_Omega_A59(s: BallState):
+    lt, ltd, lq, lW, lz = s.lam_parts
+    Qt, Q, r = Qt_A42(s.q), Q_A41(s.q), s.p.r
+    kW = np.column_stack([kappa_Omega_A68(s, j) for j in range(3)])
+    return r * Qt.T @ (s.beta * r * (Qt @ s.W) + lz) + 0.5 * Q.T @ lq + kW.T @ lW
+
+
+def kappa_q_A69(s: BallState, j: int):
+    """(A.69) as reconstructed from its last line (the extraction is illegible)."""
+    r, g = s.p.r, s.p.g
+    Gj = dGamma_dq_A70(s.q)[:, j]
+    GFj = dGammaF_dq_A71(s.q, s.Fe)[:, j]
+    kap = kappa_A32(s)
+    brace = sum(s.m[i] * (-g * s.Z[0][i] + r * s.w(i)) for i in range(s.n + 1)) - r * s.GammaF
+    sym = sum(s.m[i] * _sym(_hat(s.s[i]) @ _hat(Gj)) for i in range(s.n + 1))
+    return np.linalg.solve(s.A, _cross(Gj, brace) + r * (_cross(GFj, s.Gamma) - 2 * sym @ kap))
+
+
+def H_q_A61(s: BallState):
+    lt, ltd, lq, lW, lz = s.lam_parts
+    Qt, r = Qt_A42(s.q), s.p.r
+    kq = np.column_stack([kappa_q_A69(s, j) for j in range(4)])
+    return (r * dQtW_dq_A63(s.q, s.W).T @ (s.beta * r * (Qt @ s.W) + lz) + 0.5 * dQW_dq_A62(s.W).T @ lq
+            + kq.T @ lW)
+
+
+FORMULAS_BALL = ["A.30", "A.32", "A.33", "A.34", "A.38", "A.39", "A.40", "A.45", "A.47", "A.50", "A.51", "A.52",
+                 "A.55", "A.56", "A.57", "A.59", "A.61", "A.62", "A.63", "A.64", "A.67", "A.68", "A.69", "A.70",
+                 "A.71"]
+
+
+def audit_ball(p: BallParameters, n_points: int = 10, seed: int = 0, tol: float = 1e-6) -> list[dict]:
+    """Every transcribed formula of A.2 against its reference (see the table in the book's chapter)."""
+    from rollingrobots import so3
+    from rollingrobots.ball import dynamics
+    from rollingrobots.ball.ball_tpbvp import BallProblem, Obstacle
+
+    if p.n != 3:
+        raise ValueError(f"the audit uses the generated n = 3 module; got n = {p.n}")
+    rng = np.random.default_rng(seed)
+    errs: dict[str, list] = {}
+    h = 1e-6
+    refs: dict[str, str] = {}
+
+    def add(eq, got, ref, how):
+        errs.setdefault(eq, []).append(_rel(got, ref))
+        refs[eq] = how
+
+    for _ in range(n_points):
+        axis = rng.normal(size=3)
+        axis /= np.linalg.norm(axis)
+        ang = rng.uniform(0, np.pi)
+        q = np.r_[np.cos(ang / 2), np.sin(ang / 2) * axis]
+        Lam_ref = so3.expm_so3(ang * axis)                    # Rodrigues: independent of any quaternion code
+        z = rng.uniform(0.2, 1.0, 2)
+        obst_t = (Obstacle(tuple(z + rng.uniform(-0.2, 0.2, 2)), 0.3, 1.5, "tanh", 0.2),)
+        obst_r = (Obstacle(tuple(z + rng.uniform(-0.15, 0.15, 2)), 0.35, 2.0, "relu4"),)
+        gamma = rng.uniform(0.5, 2.0, 3)
+        kw = dict(alpha=rng.uniform(0.5, 2), beta=rng.uniform(0, 1), delta=0.1, Fe=rng.normal(size=3) * 0.3)
+        y = np.r_[rng.uniform(0, 2 * np.pi, 3), rng.normal(size=3), q, rng.normal(size=3), z, rng.normal(size=15)]
+        zd = rng.uniform(0, 1, 2)
+        rows = {}
+        for obst in (obst_t, obst_r):
+            prob = BallProblem(p, gamma=tuple(gamma), obstacles=obst, **kw)
+            u = prob.control(y[:, None], zd)[:, 0]
+            lamdot = prob.rhs(y[:, None], zd)[15:, 0]
+            s = BallState(p, y[:3], y[3:6], y[6:10], y[10:13], y[13:15], u, y[15:], gamma=gamma, z_d=zd,
+                          obstacles=obst, **kw)
+            if obst is obst_t:
+                add("A.52", H_z_A52_A57(s), -lamdot[13:15], "generated -lambda' (tanh obstacle)")
+            else:
+                add("A.57", H_z_A52_A57(s), -lamdot[13:15], "generated -lambda' (ReLU^4 obstacle)")
+        # the remaining rows with the tanh obstacle
+        prob = BallProblem(p, gamma=tuple(gamma), obstacles=obst_t, **kw)
+        u = prob.control(y[:, None], zd)[:, 0]
+        lamdot = prob.rhs(y[:, None], zd)[15:, 0]
+        s = BallState(p, y[:3], y[3:6], y[6:10], y[10:13], y[13:15], u, y[15:], gamma=gamma, z_d=zd,
+                      obstacles=obst_t, **kw)
+        add("A.30", Lambda_A30(q), Lam_ref, "Rodrigues' formula for the same rotation")
+        add("A.33", Gamma_A33(q), Lam_ref.T @ [0, 0, 1], "Rodrigues' rotation, transposed, applied to e3")
+        add("A.34", GammaF_A34(q, s.Fe), Lam_ref.T @ s.Fe, "Rodrigues' rotation, transposed, applied to F_e")
+        add("A.39", 0.5 * Q_A41(q) @ s.W, 0.5 * so3.quat_multiply(q, np.r_[0.0, s.W]), "quaternion product q Omega# / 2")
+        add("A.40", p.r * Qt_A42(q) @ s.W, np.cross(Lam_ref @ s.W, [0, 0, p.r])[:2], "(Lambda Omega x r e3)_12")
+        Wd_ref = dynamics.omega_dot(p, Lam_ref[2], s.W, s.theta, s.thetad, s.u, Fe_body=Lam_ref.T @ s.Fe)
+        add("A.32", kappa_A32(s), Wd_ref, "the hand-written (2.3) (dynamics.omega_dot)")
+        add("A.38", H_A38(s), prob.regular_hamiltonian(y[:, None], zd)[0], "generated H at u = pi")
+        add("A.45", H_theta_A45(s), -lamdot[:3], "generated -lambda'")
+        add("A.47", H_thetad_A47(s), -lamdot[3:6], "generated -lambda'")
+        add("A.59", H_Omega_A59(s), -lamdot[10:13], "generated -lambda'")
+        add("A.61", H_q_A61(s), -lamdot[6:10], "generated -lambda' (kappa_q of the reconstructed A.69)")
+        ob = obst_t[0]
+        yy = np.linalg.norm(s.z - ob.center) - ob.radius
+        add("A.51", S_prime_A51(yy, ob.eps), (paths.sigmoid(yy + h, ob.eps) - paths.sigmoid(yy - h, ob.eps)) / (2 * h),
+            "central differences of S (3.46)")
+        add("A.50", dV_dz_A50(s.z, ob), [(paths.obstacle_potential(s.z + h * e, ob.center, ob.radius, ob.height,
+                                                                   eps=ob.eps)
+                                          - paths.obstacle_potential(s.z - h * e, ob.center, ob.radius, ob.height,
+                                                                     eps=ob.eps)) / (2 * h) for e in np.eye(2)],
+            "central differences of V_j (3.45)")
+        ob = obst_r[0]
+        yy = -0.1
+        add("A.56", S_prime_A56(yy), (np.maximum(0, -(yy + h)) ** 4 - np.maximum(0, -(yy - h)) ** 4) / (2 * h),
+            "central differences of S (3.47)")
+        zin = np.asarray(ob.center) + 0.2 * np.array([np.cos(ang), np.sin(ang)])
+        add("A.55", dV_dz_A55(zin, ob), [(paths.obstacle_potential(zin + h * e, ob.center, ob.radius, ob.height,
+                                                                   kind="relu4")
+                                          - paths.obstacle_potential(zin - h * e, ob.center, ob.radius, ob.height,
+                                                                     kind="relu4")) / (2 * h) for e in np.eye(2)],
+            "central differences of V_j (3.45) with (3.47)")
+        add("A.62", dQW_dq_A62(s.W), np.column_stack([(Q_A41(q + h * e) @ s.W - Q_A41(q - h * e) @ s.W) / (2 * h)
+                                                      for e in np.eye(4)]), "central differences of Q Omega (A.39)")
+        add("A.63", dQtW_dq_A63(q, s.W), np.column_stack([(Qt_A42(q + h * e) @ s.W - Qt_A42(q - h * e) @ s.W) / (2 * h)
+                                                          for e in np.eye(4)]),
+            "central differences of Q~ Omega (A.40)")
+        add("A.70", dGamma_dq_A70(q), np.column_stack([(Gamma_A33(q + h * e) - Gamma_A33(q - h * e)) / (2 * h)
+                                                       for e in np.eye(4)]), "central differences of (A.33)")
+        add("A.71", dGammaF_dq_A71(q, s.Fe), np.column_stack([(GammaF_A34(q + h * e, s.Fe) - GammaF_A34(q - h * e, s.Fe))
+                                                              / (2 * h) for e in np.eye(4)]),
+            "central differences of (A.34)")
+
+        # kappa derivatives against central differences of the hand-written (2.3)
+        def kappa_ref(st):
+            Lq = Lambda_A30(st.q)                  # the paper's polynomial extension off the unit sphere
+            return dynamics.omega_dot(p, Lq[2], st.W, st.theta, st.thetad, st.u, Fe_body=Lq.T @ st.Fe)
+
+        def cd(which, k):
+            v = getattr(s, which).copy()
+            v[k] += h
+            plus = kappa_ref(s.moved(**{which: v}))
+            v[k] -= 2 * h
+            return (plus - kappa_ref(s.moved(**{which: v}))) / (2 * h)
+
+        add("A.64", np.column_stack([kappa_theta_A64(s, j, printed=True) for j in range(1, 4)]),
+            np.column_stack([cd("theta", j) for j in range(3)]), "central differences of (2.3)")
+        add("A.64 (read)", np.column_stack([kappa_theta_A64(s, j) for j in range(1, 4)]),
+            np.column_stack([cd("theta", j) for j in range(3)]), "central differences of (2.3)")
+        add("A.67", np.column_stack([kappa_thetad_A67(s, j) for j in range(1, 4)]),
+            np.column_stack([cd("thetad", j) for j in range(3)]), "central differences of (2.3)")
+        add("A.68", np.column_stack([kappa_Omega_A68(s, j) for j in range(3)]),
+            np.column_stack([cd("W", j) for j in range(3)]), "central differences of (2.3)")
+        add("A.69", np.column_stack([kappa_q_A69(s, j) for j in range(4)]),
+            np.column_stack([cd("q", j) for j in range(4)]),
+            "central differences of (2.3); formula reconstructed from its last line")
+    order = FORMULAS_BALL[:FORMULAS_BALL.index("A.64") + 1] + ["A.64 (read)"] + FORMULAS_BALL[FORMULAS_BALL.index("A.64") + 1:]
+    return [{"eq": eq, "max_rel_error": max(errs[eq]), "status": "agrees" if max(errs[eq]) < tol else "typo",
+             "reference": refs[eq]} for eq in order]

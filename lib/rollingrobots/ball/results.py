@@ -343,20 +343,16 @@ def sp_diag(d):
 
 # --- Appendix A: the hand-derived H_x -------------------------------------------------------
 
-#: Appendix A.2 (the ball) is audited once the ball's controlled equations are derived (issue 4).
-APPENDIX_A_BALL_PENDING = [f"A.{k}" for k in range(30, 72)]
-
 
 def appendix_a(*, fast: bool = False, **settings) -> Reproduction:
-    """``pr-appendixA``: every printed formula of A.1 (the disk) against an independent reference."""
+    """``pr-appendixA``: every printed formula of A.1 (disk) and A.2 (ball) against an independent reference."""
     from rollingrobots.ball import appendix_a as A
 
-    p = BallParameters.from_json("pr_disk_two_rails.json")
-    if settings:
-        p = p.replace(**settings)
-    rows = A.audit_disk(p, n_points=10 if fast else 50)
-    return Reproduction(numbers={"formulas": rows, "pending": APPENDIX_A_BALL_PENDING,
-                                 "n_points": 10 if fast else 50})
+    disk = BallParameters.from_json("pr_disk_two_rails.json")
+    ball = BallParameters.from_json("pr_ball_three_rails.json")
+    npts = 10 if fast else 50
+    rows = A.audit_disk(disk, n_points=npts) + A.audit_ball(ball, n_points=npts)
+    return Reproduction(numbers={"formulas": rows, "n_points": npts})
 
 
 def ball_controlled(*, fast: bool = False, **settings) -> Reproduction:
