@@ -141,11 +141,17 @@ def bench_extremals() -> dict:
 def bench_putkaradze(n_nodes: int = 10_000) -> dict:
     from rollingrobots.ball import disk_control
     from rollingrobots.ball.disk_maneuver import DiskManeuver
+    from rollingrobots.ball.parameters import BallParameters
 
     derivation = {}
+    from rollingrobots.ball import ball_control
+
     for n in (1, 2, 3):
         disk_control.derive.cache_clear()
         derivation[f"disk_n{n}"] = disk_control.derive(n)["seconds"]
+    for n in (1, 3):
+        ball_control.derive.cache_clear()
+        derivation[f"ball_n{n}"] = ball_control.derive(n)["seconds"]
     man = DiskManeuver.from_json()
     prob = man.problem(man.alpha)
     rng = np.random.default_rng(0)
@@ -171,8 +177,22 @@ def bench_putkaradze(n_nodes: int = 10_000) -> dict:
     t3 = time.perf_counter()
     out = man.solve()
     t4 = time.perf_counter()
+    # the ball's TPBVP (30 unknowns) on the same mesh: generated + two 3x3 solves per node
+    from rollingrobots.ball.ball_tpbvp import BallProblem
+
+    ball = BallProblem(BallParameters.from_json("pr_ball_three_rails.json"), gamma=(1.0, 1.0, 1.0), alpha=1.0)
+    qb = rng.normal(size=(4, n_nodes))
+    qb /= np.linalg.norm(qb, axis=0)
+    yb = np.vstack([rng.uniform(0, 6, (3, n_nodes)), rng.normal(size=(3, n_nodes)), qb, rng.normal(size=(3, n_nodes)),
+                    rng.normal(size=(2, n_nodes)), rng.normal(size=(15, n_nodes))])
+    tb_vec = min(timeit.repeat(lambda: ball.rhs(yb), number=3, repeat=3)) / 3
+    tb_loop = min(timeit.repeat(lambda: [ball.rhs(yb[:, k:k + 1]) for k in range(n_nodes // 10)], number=1,
+                                repeat=2)) * 10
+    tbj_vec = min(timeit.repeat(lambda: ball.jacobian(yb), number=1, repeat=3))
     return {
         "derivation_seconds": derivation,
+        "ball_rhs_generated_seconds": tb_vec, "ball_rhs_per_node_loop_seconds": tb_loop,
+        "ball_rhs_loop_over_generated": tb_loop / tb_vec, "ball_jacobian_generated_seconds": tbj_vec,
         "mesh_nodes": n_nodes,
         "rhs_generated_seconds": t_vec, "rhs_per_node_loop_seconds": t_loop, "rhs_loop_over_generated": t_loop / t_vec,
         "jacobian_generated_seconds": tj_vec, "jacobian_per_node_loop_seconds": tj_loop,
