@@ -32,9 +32,10 @@ class DiskProblem:
     def __post_init__(self):
         if self.params.n != 2:
             raise ValueError(f"the generated disk module is for n = 2 masses; got n = {self.params.n}")
-        for rail in self.params.rails:
-            if abs(rail.center[1]) > 1e-12 or abs(rail.u[1]) > 1e-12 or abs(rail.v[1]) > 1e-12:
-                raise ValueError("disk rails must lie in the body e1-e3 plane (zero e2 components)")
+        probe = np.linspace(0, 2 * np.pi, 17)
+        for i, rail in enumerate(self.params.rails):
+            if np.max(np.abs(rail.zeta(probe)[:, 1])) > 1e-12:
+                raise ValueError(f"disk rail {i} leaves the body e1-e3 plane (nonzero e2 component)")
         if len(self.gamma) != 2 or not all(g > 0 for g in self.gamma):
             raise ValueError(f"gamma = {list(self.gamma)} must be two positive weights (regularity, (3.25))")
 

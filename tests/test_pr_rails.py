@@ -1,0 +1,104 @@
+"""Rails of any shape (issue 4 item 1): ellipses, figure-eights, SymPy expressions; their derivatives,
+JSON forms and validation, and the dynamics and controlled equations with non-circular rails.
+
+Tolerances: 1e-7 for central differences (h = 1e-5, fourth-order stencil), 1e-10 relative for the
+dynamics against the independent Newton-Euler derivation.
+"""
+
+import numpy as np
+import pytest
+
+from rollingrobots import so3
+from rollingrobots.ball import dynamics, newton_euler
+from rollingrobots.ball.ball_tpbvp import BallProblem
+from rollingrobots.ball.disk_tpbvp import DiskProblem
+from rollingrobots.ball.parameters import BallParameters
+from rollingrobots.ball.rails import CurveRail, ellipse, figure_eight, rail_from_dict
+
+RAILS = [ellipse([0.1, 0.0, -0.1], 0.6, 0.3, [1, 0, 0], [0, 0, 1]),
+         figure_eight([0.0, 0.05, 0.0], 0.5, 0.4, [0, 1, 0], [0, 0, 1]),
+         rail_from_dict({"type": "expression", "zeta": ["0.3*cos(theta) + 0.1*cos(2*theta)", "0.3*sin(theta)",
+                                                        "0.2*sin(3*theta)"]})]
+
+
+@pytest.mark.parametrize("rail", RAILS, ids=["ellipse", "figure_eight", "expression"])
+def test_derivatives_by_central_differences(rail, rng):
+    th = rng.uniform(0, 2 * np.pi, 7)
+    h = 1e-3
+    for k in range(4):
+        fd = (-rail.derivative(th + 2 * h, k) + 8 * rail.derivative(th + h, k) - 8 * rail.derivative(th - h, k)
+              + rail.derivative(th - 2 * h, k)) / (12 * h)
+        np.testing.assert_allclose(rail.derivative(th, k + 1), fd, atol=1e-9)
+
+
+@pytest.mark.parametrize("rail", RAILS, ids=["ellipse", "figure_eight", "expression"])
+def test_json_round_trip(rail):
+    back = rail_from_dict(rail.to_dict())
+    assert back == rail
+    np.testing.assert_allclose(back.zeta(0.7), rail.zeta(0.7))
+
+
+def test_ellipse_reach_is_its_semi_major_axis_from_the_centre():
+    rail = ellipse([0, 0, 0], 0.6, 0.3, [1, 0, 0], [0, 1, 0])
+    assert rail.max_distance_from_center() == pytest.approx(0.6, abs=1e-10)
+
+
+def test_bad_rails_are_rejected():
+    with pytest.raises(ValueError, match="semi-axes"):
+        ellipse([0, 0, 0], -0.1, 0.3, [1, 0, 0], [0, 1, 0])
+    with pytest.raises(ValueError, match="orthonormal"):
+        figure_eight([0, 0, 0], 0.2, 0.3, [1, 0, 0], [1, 1, 0])
+    with pytest.raises(ValueError, match="other than theta"):
+        CurveRail(["cos(theta)", "sin(phi)", "0"], description={})
+    with pytest.raises(ValueError, match="unknown"):
+        rail_from_dict({"type": "spiral"})
+    raw = BallParameters.from_json("pr_ball_three_rails.json").to_dict()
+    raw["rails"][0] = {"type": "ellipse", "center": [0, 0, 0], "a": 1.2, "b": 0.3, "u": [1, 0, 0], "v": [0, 1, 0]}
+    with pytest.raises(ValueError, match="rail 0 reaches 1.2"):
+        BallParameters.from_dict(raw)
+
+
+def _ball_with_curved_rails():
+    raw = BallParameters.from_json("pr_ball_three_rails.json").to_dict()
+    raw["rails"] = [r.to_dict() for r in RAILS]
+    return BallParameters.from_dict(raw)
+
+
+def test_ball_dynamics_with_curved_rails_match_newton_euler(rng):
+    p = _ball_with_curved_rails()
+    for _ in range(3):
+        L = so3.expm_so3(rng.normal(size=3))
+        W, th, thd, thdd = rng.normal(size=3), rng.uniform(0, 6, 3), rng.normal(size=3), rng.normal(size=3)
+        a = dynamics.omega_dot(p, L[2], W, th, thd, thdd)
+        b = newton_euler.omega_dot_newton_euler(p, L, W, th, thd, thdd, np.zeros(3))
+        np.testing.assert_allclose(a, np.asarray(b, float).ravel(), rtol=1e-10, atol=1e-12)
+
+
+def test_ball_controlled_equations_with_curved_rails(rng):
+    """The generated TPBVP takes any rails: Omega' at u = pi is (2.3) with the curved rails."""
+    p = _ball_with_curved_rails()
+    prob = BallProblem(p, gamma=(1.0, 0.5, 2.0), alpha=1.0)
+    q = rng.normal(size=(4, 3))
+    q /= np.linalg.norm(q, axis=0)
+    y = np.vstack([rng.uniform(0, 6, (3, 3)), rng.normal(size=(3, 3)), q, rng.normal(size=(3, 3)),
+                   rng.normal(size=(2, 3)), rng.normal(size=(15, 3))])
+    rhs, u = prob.rhs(y), prob.control(y)
+    R = so3.quat_to_rot(q.T)
+    Wd = dynamics.omega_dot(p, R[:, 2, :], y[10:13].T, y[:3].T, y[3:6].T, u.T)
+    np.testing.assert_allclose(rhs[10:13].T, Wd, rtol=1e-10, atol=1e-12)
+
+
+def test_disk_controlled_equations_with_elliptic_rails(rng):
+    raw = BallParameters.from_json("pr_disk_two_rails.json").to_dict()
+    raw["rails"] = [ellipse([0.2, 0, 0], 0.5, 0.3, [1, 0, 0], [0, 0, 1]).to_dict(),
+                    ellipse([-0.2, 0, 0.1], 0.4, 0.2, [0, 0, 1], [1, 0, 0]).to_dict()]
+    p = BallParameters.from_dict(raw)
+    prob = DiskProblem(p, gamma=(0.5, 0.5), alpha=1.0)
+    y = np.vstack([rng.uniform(0, 6, (2, 4)), rng.normal(size=(2, 4)), rng.uniform(-1, 1, (1, 4)),
+                   rng.normal(size=(1, 4)), rng.normal(size=(6, 4))])
+    rhs, u = prob.rhs(y), prob.control(y)
+    kappa = dynamics.disk_phi_ddot(p, y[4], y[5], y[:2].T, y[2:4].T, u.T)
+    np.testing.assert_allclose(rhs[5], kappa, rtol=1e-11, atol=1e-13)
+    with pytest.raises(ValueError, match="leaves the body e1-e3 plane"):
+        raw["rails"][0] = figure_eight([0, 0, 0], 0.3, 0.3, [1, 0, 0], [0, 1, 0]).to_dict()
+        DiskProblem(BallParameters.from_dict(raw), gamma=(1, 1))
