@@ -77,8 +77,10 @@ def solve_trapezoidal(*, f, L, x, u, w, t, boundary, W=None, x_guess=None, u_gue
     W = np.zeros((N1, nw)) if W is None else np.asarray(W, float).reshape(N1, nw)
     F = ca.Function("f", [x, u, w], [f]).map(N1)
     Lf = ca.Function("L", [x, u, w], [L]).map(N1)
-    X = ca.SX.sym("X", nx, N1)
-    U = ca.SX.sym("U", nu, N1)
+    # MX decision variables with the mapped dynamics as one function node: the NLP's derivatives are
+    # the functions' own (not an expanded copy per node), so setting up large problems stays fast.
+    X = ca.MX.sym("X", nx, N1)
+    U = ca.MX.sym("U", nu, N1)
     h = ca.DM(np.diff(t)).T
     FX = F(X, U, ca.DM(W.T))
     LX = Lf(X, U, ca.DM(W.T))

@@ -138,7 +138,8 @@ ENTRIES: list[Entry] = [
     _e("pr-appendixA", "putkaradze-rogers", "Appendix A, (A.5)-(A.71)", "Hand-derived H_x of the disk and ball",
        "differs from paper", chapter="chapters/pr_appendix_a", label="sec-pr-appendix-a", errata="errata-pr-a15",
        run="rollingrobots.ball.results:appendix_a"),
-    _e("pr-fig3.3", "putkaradze-rogers", "Fig. 3.3", "Obstacle avoidance of the ball", "not yet"),
+    _e("pr-fig3.3", "putkaradze-rogers", "Fig. 3.3, (3.65)", "Obstacle avoidance of the ball", "reproduced",
+       chapter="chapters/pr_obstacle_avoidance", label="sec-pr-fig33", run="rollingrobots.ball.results:fig33"),
     # --- Fiori --------------------------------------------------------------------
     _e("fiori-inertia", "fiori", "Eqs. (8)-(17)", "Inertia tensors of shell, yoke and pendulum", "not yet"),
     _e("fiori-lagrangian", "fiori", "Eqs. (34), (36), (41)", "Lagrangian, reduced and constrained", "not yet"),

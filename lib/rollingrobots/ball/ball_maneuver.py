@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, replace
+from functools import lru_cache
 
 import numpy as np
 
@@ -111,51 +112,21 @@ class BallManeuver:
     # -- direct transcription -----------------------------------------------------------------
 
     def direct(self, mu: float, intervals: int | None = None, guess: dict | None = None) -> dict:
+        """Trapezoidal collocation of (3.48) with the obstacles at mu times their height (IPOPT)."""
         import casadi as ca
 
-        from rollingrobots.ball import ball_control
-        from rollingrobots.direct import costate_estimate, solve_trapezoidal, sympy_to_casadi
+        from rollingrobots.direct import costate_estimate, solve_trapezoidal
 
-        d = ball_control.derive(3)
-        s = d["symbols"]
         prob = self.problem(mu)
-        p = self.robot
-        par_syms = [s["r"], s["g"], *s["d"], *s["m"], *s["zeta0"], *s["gamma"], s["alpha"], s["beta"], s["delta"],
-                    *s["Fe"]]
+        F, Lf, sig_f, psi_f = _casadi_model(self.robot)
+        par = ca.DM(prob.vector)
+        tg = ca.DM(self.targets)
         x, u, w = ca.SX.sym("x", NX), ca.SX.sym("u", 3), ca.SX.sym("w", 2)
-        syms = [*d["x"], *s["u"], *s["z_d"], *par_syms]
-        vals = [*(x[i] for i in range(NX)), *(u[i] for i in range(3)), w[0], w[1], *prob.vector]
-        for i, rail in enumerate(p.rails):
-            for k in range(3):
-                Zk = rail.derivative_with(x[i], k, ca.cos, ca.sin)
-                syms += list(s["Z"][i][k])
-                vals += list(Zk)
-        A = ca.reshape(sympy_to_casadi(list(d["A"].T), syms, vals), 3, 3)
-        b = sympy_to_casadi(d["b"], syms, vals)
-        kappa = ca.solve(A, b)                      # CasADi: the 3x3 solve inside the NLP's expression graph
-        kap_syms = list(s["kappa"])
-        f = sympy_to_casadi(d["f"], syms + kap_syms, vals + [kappa[0], kappa[1], kappa[2]])
-        zz = x[13:15]
         V = 0
         for ob in prob.obstacles:
-            dist = ca.sqrt((zz[0] - ob.center[0]) ** 2 + (zz[1] - ob.center[1]) ** 2)
+            dist = ca.sqrt((x[13] - ob.center[0]) ** 2 + (x[14] - ob.center[1]) ** 2)
             V += ob.height * (0.5 * (1 + ca.tanh(-(dist - ob.radius) / ob.eps)) if ob.kind == "tanh"
                               else ca.fmax(0, ob.radius - dist) ** 4)
-        L = sympy_to_casadi([d["L"]], syms + [s["V"]], vals + [V])
-        tg = self.targets
-        sig_syms = [*d["x"], *s["theta_a"], *s["thetad_a"], *s["q_a"], *s["Omega_a"], *s["z_a"], *s["Delta_b"],
-                    *s["thetad_b"], *s["Omega_b"], *s["z_b"]]
-
-        def boundary(xa, xb):
-            sig = sympy_to_casadi(d["sigma"], sig_syms, [*(xa[i] for i in range(NX)), *tg])
-            zb_syms, zb_vals = [], []
-            for i, rail in enumerate(p.rails):
-                zb_syms += list(s["Z"][i][0])
-                zb_vals += list(rail.derivative_with(xb[i], 0, ca.cos, ca.sin))
-            psi = sympy_to_casadi(d["psi"], sig_syms + par_syms + zb_syms,
-                                  [*(xb[i] for i in range(NX)), *tg, *prob.vector, *zb_vals])
-            return ca.vertcat(sig, psi)
-
         N = int(intervals or self.direct_intervals)
         t = np.linspace(self.a, self.b, N + 1)
         if guess is None:                 # masses at rest, no rotation, the GC on the desired path
@@ -167,8 +138,9 @@ class BallManeuver:
         else:
             xg = np.column_stack([np.interp(t, guess["t"], guess["x"][:, k]) for k in range(NX)])
             ug = np.column_stack([np.interp(t, guess["t"], guess["u"][:, k]) for k in range(3)])
-        sol = solve_trapezoidal(f=f, L=L, x=x, u=u, w=w, t=t, W=self.z_d(t), boundary=boundary, x_guess=xg,
-                                u_guess=ug, max_iter=1000)
+        sol = solve_trapezoidal(f=F(x, u, w, par), L=Lf(x, u, w, par, V), x=x, u=u, w=w, t=t, W=self.z_d(t),
+                                boundary=lambda xa, xb: ca.vertcat(sig_f(xa, tg), psi_f(xb, tg, par)),
+                                x_guess=xg, u_guess=ug, max_iter=1000)
         sol["lambda"] = costate_estimate(sol)
         sol["mu"] = mu
         return sol
@@ -258,7 +230,237 @@ class BallManeuver:
                                                     progress=say)
         else:
             tf, yf, nuf = warm["t"], warm["y"], warm["nu"]
+            path = warm.get("path", [])
             say("indirect method from the stored solution at full height")
         final = self.indirect(1.0, tf, yf, nuf)
         solve_seconds = time.perf_counter() - t0
         return {"result": final, "path": path, "solve_seconds": solve_seconds}
+
+
+@lru_cache(maxsize=8)
+def _casadi_model(robot: BallParameters):
+    """CasADi functions of the ball's f, L, sigma, psi, translated once from the SymPy derivation.
+
+    f(x, u, z_d, params) with kappa = A^{-1} b by CasADi's 3x3 solve; L(x, u, z_d, params, V);
+    sigma(x_a, targets); psi(x_b, targets, params).  Rails enter through their CasADi expressions.
+    """
+    import casadi as ca
+
+    from rollingrobots.ball import ball_control
+    from rollingrobots.direct import sympy_to_casadi
+
+    d = ball_control.derive(3)
+    s = d["symbols"]
+    par_syms = [s["r"], s["g"], *s["d"], *s["m"], *s["zeta0"], *s["gamma"], s["alpha"], s["beta"], s["delta"],
+                *s["Fe"]]
+    x, u, w = ca.SX.sym("x", NX), ca.SX.sym("u", 3), ca.SX.sym("w", 2)
+    par = ca.SX.sym("par", len(par_syms))
+    V = ca.SX.sym("V")
+    tg = ca.SX.sym("tg", 25)
+    syms = [*d["x"], *s["u"], *s["z_d"], *par_syms]
+    vals = [*(x[i] for i in range(NX)), *(u[i] for i in range(3)), w[0], w[1], *(par[i] for i in range(len(par_syms)))]
+    zb_syms, zb_vals = [], []
+    for i, rail in enumerate(robot.rails):
+        for k in range(3):
+            Zk = rail.derivative_with(x[i], k, ca.cos, ca.sin)
+            syms += list(s["Z"][i][k])
+            vals += list(Zk)
+            if k == 0:
+                zb_syms += list(s["Z"][i][0])
+                zb_vals += list(Zk)
+    A = ca.reshape(sympy_to_casadi(list(d["A"].T), syms, vals), 3, 3)
+    b = sympy_to_casadi(d["b"], syms, vals)
+    kappa = ca.solve(A, b)                      # the 3x3 solve inside the NLP's expression graph
+    f = sympy_to_casadi(d["f"], syms + list(s["kappa"]), vals + [kappa[0], kappa[1], kappa[2]])
+    L = sympy_to_casadi([d["L"]], syms + [s["V"]], vals + [V])
+    tg_syms = [*s["theta_a"], *s["thetad_a"], *s["q_a"], *s["Omega_a"], *s["z_a"], *s["Delta_b"], *s["thetad_b"],
+               *s["Omega_b"], *s["z_b"]]
+    xs = [x[i] for i in range(NX)]
+    tgs = [tg[i] for i in range(25)]
+    sigma = sympy_to_casadi(d["sigma"], [*d["x"], *tg_syms], [*xs, *tgs])
+    psi = sympy_to_casadi(d["psi"], [*d["x"], *tg_syms, *par_syms, *zb_syms],
+                          [*xs, *tgs, *(par[i] for i in range(len(par_syms))), *zb_vals])
+    return (ca.Function("f", [x, u, w, par], [f]), ca.Function("L", [x, u, w, par, V], [L]),
+            ca.Function("sigma", [x, tg], [sigma]), ca.Function("psi", [x, tg, par], [psi]))
+
+
+# -- verification ------------------------------------------------------------------------------
+
+
+def samples(man: BallManeuver, res, n: int = 2001) -> dict:
+    """The solution on a uniform grid (the export's arrays)."""
+    tt = np.linspace(man.a, man.b, n)
+    Y = res.sol(tt)
+    prob = man.problem(res.mu)
+    zd = man.z_d(tt)
+    return {"t": tt, "y": Y, "u": prob.control(Y, zd), "Omega_dot": prob.omega_dot(Y, zd), "z_d": zd,
+            "H_hat": prob.regular_hamiltonian(Y, zd)}
+
+
+def motion_from(man: BallManeuver, res, s: dict):
+    """theta(t), theta'(t), theta''(t) of the solution, as ``dynamics.simulate`` takes them."""
+    from scipy.interpolate import CubicSpline
+
+    u_of_t = CubicSpline(s["t"], s["u"].T)
+
+    def motion(t):
+        Y = res.sol(np.asarray(t, float))
+        return np.moveaxis(Y[:3], 0, -1), np.moveaxis(Y[3:6], 0, -1), u_of_t(t)
+    return motion
+
+
+def verify(man: BallManeuver, out: dict, n: int = 2001) -> dict:
+    """Item 4 of issue 5: each check by means independent of the generated code where possible.
+
+    - ``bc_residual``, ``max_bvp_residual`` (solve_bvp's relative collocation residual);
+    - ``max_abs_H_u``: (3.60) with d kappa / d u by central differences of the hand-written (2.3);
+    - ``costate_reintegration_error``: lambda re-integrated backwards from lambda(b) by DOP853
+      (rtol 1e-10) along the solution's x(t), relative to max |lambda|;
+    - ``resimulation_error``: ``dynamics.simulate`` (2.3) from the initial state under the solution's
+      theta(t), max |z_sim - z|;
+    - clearances, the normal force (Remark 3.2.1), the versor-norm drift, the end state.
+    """
+    from scipy.integrate import solve_ivp
+
+    from rollingrobots.ball import dynamics
+
+    res = out["result"]
+    prob = man.problem(res.mu)
+    p = man.robot
+    s = samples(man, res, n)
+    Y, u, tt = s["y"], s["u"], s["t"]
+    q, W, z = Y[6:10].T, Y[10:13].T, Y[13:15].T
+    from rollingrobots.ball.appendix_a import Lambda_A30
+
+    Lam = np.stack([Lambda_A30(qk) for qk in q])
+    Gamma = Lam[:, 2, :]
+    th, thd = Y[:3].T, Y[3:6].T
+    # H_u with the hand-written (2.3)
+    h = 1e-6
+    dk = []
+    for i in range(3):
+        e = np.zeros(3)
+        e[i] = h
+        dk.append((dynamics.omega_dot(p, Gamma, W, th, thd, u.T + e) - dynamics.omega_dot(p, Gamma, W, th, thd, u.T - e))
+                  / (2 * h))
+    lam_W = Y[NX + 10:NX + 13].T
+    H_u = np.array([man.gamma[i] * u[i] + Y[NX + 3 + i] + np.sum(lam_W * dk[i], 1) for i in range(3)])
+    # costate re-integration along the solution's state
+    def costate_rhs(t, lam):
+        x = res.sol(t)[:NX]
+        return prob.rhs(np.r_[x, lam][:, None], man.z_d(np.array([t])))[NX:, 0]
+
+    back = solve_ivp(costate_rhs, (man.b, man.a), res.sol(man.b)[NX:], t_eval=tt[::-1], method="DOP853", rtol=1e-10,
+                     atol=1e-10)
+    lam_err = float(np.max(np.abs(back.y[:, ::-1] - Y[NX:])) / np.max(np.abs(Y[NX:])))
+    # re-simulation of the uncontrolled ball
+    sim = dynamics.simulate(p, motion_from(man, res, s), T=man.b - man.a, dt=(man.b - man.a) / (n - 1),
+                            quat0=man.q_a, z0=man.z_a, rtol=1e-11, atol=1e-12)
+    resim = float(np.max(np.abs(sim["z"] - z)))
+    N = dynamics.normal_force(p, Gamma, W, s["Omega_dot"].T, th, thd, u.T)
+    clear = [float(np.min(np.linalg.norm(z - ob.center, axis=1)) - ob.radius) for ob in man.obstacles]
+    bc, _ = man._bc(prob)
+    zdot = s["y"][13:15]
+    from rollingrobots.ball.ball_tpbvp import BallProblem  # noqa: F401  (documentation link)
+
+    vel = prob.rhs(Y[:, -1:], s["z_d"][-1])[13:15, 0]
+    return {
+        "bc_residual": float(np.max(np.abs(bc(res.y[:, 0], res.y[:, -1], res.p)))),
+        "max_bvp_residual": float(np.max(res.rms_residuals)),
+        "max_abs_H_u": float(np.max(np.abs(H_u))),
+        "costate_reintegration_error": lam_err,
+        "resimulation_error": resim,
+        "min_normal_force": float(np.min(N)),
+        "min_clearance": clear,
+        "quaternion_norm_drift": float(np.max(np.abs(np.linalg.norm(q, axis=1) - 1))),
+        "z_final": z[-1].tolist(),
+        "final_speed": float(np.linalg.norm(vel)),
+        "nodes": int(res.x.size),
+        "samples": s | {"normal_force": N, "z_sim": sim["z"], "zdot": zdot},
+    }
+
+
+def mesh_refinement(man: BallManeuver, out: dict, factor: float = 100.0) -> dict:
+    res = out["result"]
+    keep = np.unique(np.r_[np.arange(0, res.x.size, 4), res.x.size - 1])
+    loose = man.indirect(res.mu, res.x[keep], res.y[:, keep], res.p, tol=man.bvp_tol * factor)
+    return {"tol_loose": man.bvp_tol * factor, "nodes_loose": int(loose.x.size), "cost_loose": man.cost(loose),
+            "tol_tight": man.bvp_tol, "nodes_tight": int(res.x.size), "cost_tight": man.cost(res)}
+
+
+def direct_comparison(man: BallManeuver, out: dict) -> dict:
+    """The direct method at full height, warm-started from the indirect solution, on N and 2N intervals."""
+    res = out["result"]
+    costs = {}
+    for N in (man.direct_intervals, 2 * man.direct_intervals):
+        t = np.linspace(man.a, man.b, N + 1)
+        Y = res.sol(t)
+        guess = {"t": t, "x": Y[:NX].T, "u": man.problem(1.0).control(Y, man.z_d(t)).T}
+        costs[N] = man.direct(1.0, N, guess=guess)["cost"]
+    N1, N2 = man.direct_intervals, 2 * man.direct_intervals
+    return {"cost_direct": costs[N1], "cost_direct_fine": costs[N2],
+            "cost_direct_extrapolated": (4 * costs[N2] - costs[N1]) / 3, "direct_intervals": [N1, N2]}
+
+
+# -- the stored warm start ------------------------------------------------------------------------
+
+WARM_FILE = "pr_ball_obstacles_warm.npz"
+
+
+PATH_FIELDS = ("mu", "accepted", "cost", "residual", "nodes", "seconds")
+
+
+def load_warm(kind: str) -> dict | None:
+    """The stored solution at full height (t, y, nu) and the continuation path that produced it."""
+    from rollingrobots.continuation import ContinuationStep
+
+    path = rr_paths.data_dir() / WARM_FILE
+    if not path.is_file():
+        return None
+    with np.load(path) as f:
+        if f"{kind}_t" not in f:
+            return None
+        rec = [ContinuationStep(float(r[0]), bool(r[1]), float(r[2]), float(r[3]), int(r[4]), float(r[5]))
+               for r in f[f"{kind}_path"]]
+        return {"t": f[f"{kind}_t"], "y": f[f"{kind}_y"], "nu": f[f"{kind}_nu"], "path": rec,
+                "pipeline_seconds": float(f[f"{kind}_seconds"])}
+
+
+def store_warm(solutions: dict, max_nodes: int = 600) -> str:
+    """Write the converged solutions (kind -> ``solve`` output) to data/, subsampled to <= max_nodes."""
+    arrays = {}
+    for kind, out in solutions.items():
+        res = out["result"]
+        step = max(1, int(np.ceil(res.x.size / max_nodes)))
+        keep = np.unique(np.r_[np.arange(0, res.x.size, step), res.x.size - 1])
+        arrays[f"{kind}_t"], arrays[f"{kind}_y"], arrays[f"{kind}_nu"] = res.x[keep], res.y[:, keep], res.p
+        arrays[f"{kind}_path"] = np.array([[getattr(r, k) for k in PATH_FIELDS] for r in out["path"]], float)
+        arrays[f"{kind}_seconds"] = np.array(out["solve_seconds"])
+    path = rr_paths.data_dir() / WARM_FILE
+    np.savez_compressed(path, **arrays)
+    return str(path)
+
+
+def main(argv=None) -> int:
+    """``python -m rollingrobots.ball.ball_maneuver [--store]``: the whole pipeline from nothing, both obstacle kinds."""
+    import argparse
+
+    ap = argparse.ArgumentParser(description=main.__doc__)
+    ap.add_argument("--store", action="store_true", help=f"write the solutions to data/{WARM_FILE}")
+    args = ap.parse_args(argv)
+    sols = {}
+    for kind in ("tanh", "relu4"):
+        print(f"== obstacle function {kind} ==", flush=True)
+        man = BallManeuver.from_json(kind=kind)
+        out = man.solve(progress=lambda m: print(m, flush=True))
+        print(f"solved in {out['solve_seconds']:.1f} s; cost {man.cost(out['result']):.8g}", flush=True)
+        sols[kind] = out
+    if args.store:
+        print("wrote", store_warm(sols))
+    return 0
+
+
+if __name__ == "__main__":
+    import sys
+
+    sys.exit(main())

@@ -173,7 +173,7 @@ def obstacles(*, fast: bool = False) -> Reproduction:
     return Reproduction(numbers=numbers, figures={"obstacles": fig})
 
 
-def animate_ball(sim: dict, p: BallParameters, n_frames: int = 40):
+def animate_ball(sim: dict, p: BallParameters, n_frames: int = 40, obstacles=()):
     """A matplotlib animation of the ball rolling: shell great circles, rails and masses, and the path.
 
     Returns a ``FuncAnimation`` (the chapter embeds it with ``to_jshtml``, frames as data URIs).
@@ -204,6 +204,9 @@ def animate_ball(sim: dict, p: BallParameters, n_frames: int = 40):
         trail = sim["z"][: j + 1]
         trail = trail[np.all(np.abs(trail - c[:2]) <= 1.5 * p.r, axis=1)]   # 3-D axes do not clip
         ax.plot(trail[:, 0], trail[:, 1], -p.r + 0 * trail[:, 0], "k", lw=1)
+        for ob in obstacles:             # obstacle discs on the floor (radius for the GC)
+            ax.plot(ob.center[0] + ob.radius * np.cos(s), ob.center[1] + ob.radius * np.sin(s), -p.r + 0 * s,
+                    color="crimson", lw=1.5)
         # the camera follows the ball; the trail shows where it came from
         ax.set_xlim(c[0] - 1.5 * p.r, c[0] + 1.5 * p.r)
         ax.set_ylim(c[1] - 1.5 * p.r, c[1] + 1.5 * p.r)
@@ -400,3 +403,129 @@ def ball_controlled(*, fast: bool = False, **settings) -> Reproduction:
                "max_abs_q_dot_q": float(np.max(np.abs(np.sum(y[6:10] * rhs[6:10], 0)))),
                "tpbvp_dimension": int(y.shape[0]), "n_states": N}
     return Reproduction(numbers=numbers)
+
+
+# --- Fig. 3.3: the ball avoids obstacles ----------------------------------------------------
+
+KINDS = {"tanh": "(3.46) sigmoid", "relu4": "(3.47) ReLU$^4$"}
+
+
+def fig33_figure(man, checks: dict, kind: str):
+    from matplotlib.figure import Figure
+
+    s = checks["samples"]
+    t, Y = s["t"], s["y"]
+    fig = Figure(figsize=(13, 7.5), layout="constrained")
+    (a1, a2, a3), (a4, a5, a6) = fig.subplots(2, 3)
+    a1.plot(s["z_d"][:, 0], s["z_d"][:, 1], "k--", lw=1, label="desired path (3.42)")
+    a1.plot(Y[13], Y[14], lw=2, label="GC path")
+    ang = np.linspace(0, 2 * np.pi, 200)
+    for j, ob in enumerate(man.obstacles):
+        a1.fill(ob.center[0] + ob.radius * np.cos(ang), ob.center[1] + ob.radius * np.sin(ang), color="crimson",
+                alpha=0.3, label="obstacle" if j == 0 else None)
+    a1.plot(*man.z_a, "go")
+    a1.plot(*man.z_b, "rs")
+    a1.set_aspect("equal")
+    a1.set_xlabel("$z_1$")
+    a1.set_ylabel("$z_2$")
+    a1.legend(fontsize=8)
+    a1.set_title(f"(a) GC path, obstacle {KINDS[kind]}")
+    for i in range(3):
+        a2.plot(t, Y[i], label=rf"$\theta_{i + 1}$")
+        a3.plot(t, s["u"][i], label=rf"$\ddot\theta_{i + 1}$")
+    a2.set_title(r"(b) control masses $\theta_i(t)$")
+    a3.set_title(r"(c) controls $\ddot\theta_i(t)$")
+    for ax in (a2, a3):
+        ax.set_xlabel("$t$")
+        ax.legend(fontsize=8)
+    a4.plot(t, s["normal_force"] / (man.robot.M * man.robot.g))
+    a4.axhline(0, color="k", lw=0.5)
+    a4.set_title(r"(d) normal force $N/(Mg)$")
+    a4.set_xlabel("$t$")
+    for j, ob in enumerate(man.obstacles):
+        a5.plot(t, np.linalg.norm(Y[13:15].T - ob.center, axis=1) - ob.radius, label=f"obstacle {j + 1}")
+    a5.axhline(0, color="crimson", lw=0.8)
+    a5.set_title(r"(e) clearance $|z - v_j| - \rho_j$")
+    a5.set_xlabel("$t$")
+    a5.legend(fontsize=8)
+    a6.semilogy(t, np.abs(np.linalg.norm(Y[6:10], axis=0) - 1) + 1e-17)
+    a6.set_title(r"(f) versor drift $\,||\mathfrak{q}| - 1|$")
+    a6.set_xlabel("$t$")
+    return fig
+
+
+def continuation_figure(paths_by_kind: dict):
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(10, 3.8), layout="constrained")
+    a1, a2 = fig.subplots(1, 2)
+    for kind, path in paths_by_kind.items():
+        acc = [r for r in path if r.accepted]
+        rej = [r for r in path if not r.accepted]
+        a1.plot([r.mu for r in acc], [r.cost for r in acc], "o-", label=KINDS[kind])
+        a2.plot([r.mu for r in acc], [r.nodes for r in acc], "o-", label=KINDS[kind])
+        if rej:
+            a1.plot([r.mu for r in rej], [acc[0].cost] * len(rej), "x", color="crimson")
+    a1.set_xlabel(r"$\mu$ (obstacle height / full height)")
+    a1.set_ylabel("cost $J$")
+    a1.set_title("continuation path (crosses: rejected steps)")
+    a2.set_xlabel(r"$\mu$")
+    a2.set_ylabel("mesh nodes")
+    a2.set_title("mesh size along the path")
+    for ax in (a1, a2):
+        ax.legend(fontsize=8)
+    return fig
+
+
+def _fig33_one(kind: str, from_scratch: bool):
+    from rollingrobots.ball import ball_maneuver as bm
+
+    man = bm.BallManeuver.from_json(kind=kind)
+    warm = None if from_scratch else bm.load_warm(kind)
+    out = man.solve(warm=warm)
+    checks = bm.verify(man, out)
+    direct = bm.direct_comparison(man, out)
+    mesh = bm.mesh_refinement(man, out)
+    cost = man.cost(out["result"])
+    numbers = {
+        "cost": cost, "cost_direct": direct["cost_direct"], "min_clearance": checks["min_clearance"],
+        "max_bvp_residual": checks["max_bvp_residual"], "max_abs_H_u": checks["max_abs_H_u"],
+        "min_normal_force": checks["min_normal_force"], "z_final": checks["z_final"],
+        "final_speed": checks["final_speed"],
+        "continuation_steps": sum(1 for r in out["path"] if r.accepted),
+        "solve_seconds": out["solve_seconds"],
+        "from_stored_warm_start": warm is not None,
+        "pipeline_seconds_when_stored": warm["pipeline_seconds"] if warm else None,
+        "cost_direct_fine": direct["cost_direct_fine"], "cost_direct_extrapolated": direct["cost_direct_extrapolated"],
+        "direct_intervals": direct["direct_intervals"],
+        "checks": {k: v for k, v in checks.items() if k != "samples"}, "mesh_refinement": mesh,
+        "continuation": [r.as_dict() for r in out["path"]],
+    }
+    return man, out, checks, numbers
+
+
+def fig33(*, fast: bool = False, **settings) -> Reproduction:
+    """``pr-fig3.3``: both obstacle functions; top-level keys for (3.46), or (3.47) with ``relu4=1``.
+
+    ``from_scratch=1`` re-runs the whole pipeline (direct method, continuation) instead of starting
+    from the stored warm start ``data/pr_ball_obstacles_warm.npz``.
+    """
+    unknown = set(settings) - {"relu4", "from_scratch"}
+    if unknown:
+        raise ValueError(f"unknown setting(s) {sorted(unknown)} for pr-fig3.3; valid: relu4 (0/1), from_scratch (0/1)")
+    relu4, from_scratch = settings.get("relu4", 0), settings.get("from_scratch", 0)
+    first = "relu4" if relu4 else "tanh"
+    other = "tanh" if relu4 else "relu4"
+    runs = {k: _fig33_one(k, bool(from_scratch)) for k in (first, other)}
+    man, out, checks, numbers = runs[first]
+    numbers = dict(numbers)
+    numbers["obstacle_function"] = KINDS[first]
+    numbers["other_obstacle_function"] = {"name": KINDS[other], **runs[other][3]}
+    s = checks["samples"]
+    Y = s["y"]
+    export = {"t": s["t"], "theta": Y[:3].T, "theta_dot": Y[3:6].T, "u": s["u"].T, "quat": Y[6:10].T,
+              "Omega": Y[10:13].T, "z": Y[13:15].T, "lambda": Y[15:].T, "params": man.robot.to_json()}
+    figures = {f"fig3.3_{k}": fig33_figure(runs[k][0], runs[k][2], k) for k in runs}
+    figures["continuation"] = continuation_figure({k: runs[k][1]["path"] for k in runs})
+    return Reproduction(numbers=numbers, figures=figures, data={k: v for k, v in export.items() if k != "params"},
+                        export=export)
