@@ -12,7 +12,7 @@ BOOK    := book
 HTML    := $(BOOK)/_build/html
 JB      := $(BIN)/jupyter-book
 
-.PHONY: all env lock html status-page chapter test unit check-html check-generated generate bench clean distclean chromium
+.PHONY: all env lock html status-page chapter test unit check-html check-generated generate bench clean distclean chromium reproduce-slow
 
 all: html
 
@@ -82,6 +82,11 @@ unit: env
 test-slow: env
 	$(BIN)/python -m pytest -m slow
 
+# The ball's obstacle maneuver (Fig. 3.3) from nothing, both obstacle functions; rewrites the stored
+# warm start data/pr_ball_obstacles_warm.npz that the book and the tests start from.
+reproduce-slow: env
+	$(BIN)/python -m rollingrobots.ball.ball_maneuver --store
+
 chromium:
 	@command -v chromium >/dev/null || { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium; }
 
@@ -97,7 +102,7 @@ check-generated: env
 
 # --- benchmarks --------------------------------------------------------------
 bench: env
-	$(BIN)/python tools/bench.py --out data/benchmarks.json
+	$(BIN)/python tools/bench.py --out data/benchmarks/bench.json
 
 clean:
 	rm -rf $(BOOK)/_build

@@ -10,7 +10,9 @@
 * Putkaradze & Rogers: the SymPy derivation time of the disk's controlled equations per number
   of masses; the TPBVP right-hand side (and Jacobian) over a 10^4-node mesh, generated and
   vectorized vs a per-node loop; ``solve_bvp`` with the generated Jacobians vs finite
-  differences; the whole disk maneuver (direct + continuation).
+  differences; the whole disk maneuver (direct + continuation);
+* Fig. 3.3 (the ball avoiding an obstacle): the indirect solve from the stored warm start, the
+  direct solve, and the whole pipeline from nothing, for both obstacle functions.
 
 Timings are wall-clock on a shared machine: compare ratios within one run, not
 numbers across runs.  Nothing here is asserted.
@@ -205,6 +207,29 @@ def bench_putkaradze(n_nodes: int = 10_000) -> dict:
     }
 
 
+def bench_fig33() -> dict:
+    from rollingrobots.ball import ball_control
+    from rollingrobots.ball import ball_maneuver as bm
+
+    ball_control.derive(3)
+    out = {}
+    for kind in ("tanh", "relu4"):
+        man = bm.BallManeuver.from_json(kind=kind)
+        man.direct(0.0, 10)                              # builds the CasADi model once (not timed)
+        t0 = time.perf_counter()
+        warm = man.solve(warm=bm.load_warm(kind))
+        t1 = time.perf_counter()
+        man.direct(0.0)
+        t2 = time.perf_counter()
+        full = man.solve()
+        t3 = time.perf_counter()
+        out[kind] = {"indirect_from_warm_start_seconds": t1 - t0, "direct_seconds": t2 - t1,
+                     "pipeline_from_nothing_seconds": t3 - t2,
+                     "continuation_steps": sum(r.accepted for r in full["path"]),
+                     "cost_difference_warm_vs_from_nothing": abs(man.cost(warm["result"]) - man.cost(full["result"]))}
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=ROOT / "data" / "benchmarks" / "bench.json")
@@ -220,6 +245,8 @@ def main(argv=None) -> int:
     result["ohsawa_extremals"] = bench_extremals()
     print("benchmark: Putkaradze & Rogers derivations, mesh evaluation, solve_bvp ...", file=sys.stderr)
     result["putkaradze_rogers"] = bench_putkaradze()
+    print("benchmark: Fig. 3.3, warm start, direct, whole pipeline ...", file=sys.stderr)
+    result["fig33"] = bench_fig33()
     if not args.skip_build:
         print("benchmark: clean, unchanged and incremental book builds ...", file=sys.stderr)
         result["book_build"] = bench_build()

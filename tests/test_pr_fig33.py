@@ -1,0 +1,88 @@
+"""Putkaradze & Rogers Fig. 3.3 (seed 000): the ball avoids an obstacle (issue 5).
+
+Re-solves from the stored warm start (data/pr_ball_obstacles_warm.npz) for both obstacle functions
+and checks item 4 of the issue; the whole pipeline from nothing is marked slow (``make test-slow``).
+Tolerances as in tests/expected/pr_obstacle_avoidance.json (solve_bvp at 1e-6 relative).
+"""
+
+import numpy as np
+import pytest
+
+from rollingrobots.ball import ball_maneuver as bm
+
+
+@pytest.fixture(scope="module", params=["tanh", "relu4"])
+def solved(request):
+    man = bm.BallManeuver.from_json(kind=request.param)
+    warm = bm.load_warm(request.param)
+    assert warm is not None, "the stored warm start is missing: run `make reproduce-slow`"
+    out = man.solve(warm=warm)
+    return man, out, bm.verify(man, out)
+
+
+def test_boundary_conditions_and_rest_to_rest(solved):
+    man, out, v = solved
+    assert v["bc_residual"] < 1e-10
+    assert v["max_bvp_residual"] <= 1.01 * man.bvp_tol
+    np.testing.assert_allclose(v["z_final"], man.z_b, atol=1e-10)
+    assert v["final_speed"] < 1e-10
+    y0 = out["result"].y[:, 0]
+    np.testing.assert_allclose(y0[:15], man.targets[:15], atol=1e-12)
+
+
+def test_H_u_vanishes_with_the_hand_written_dynamics(solved):
+    assert solved[2]["max_abs_H_u"] < 1e-6
+
+
+def test_costate_reintegration(solved):
+    assert solved[2]["costate_reintegration_error"] < 1e-5
+
+
+def test_uncontrolled_ball_reproduces_the_path(solved):
+    assert solved[2]["resimulation_error"] < 1e-6
+
+
+def test_physics_holds(solved):
+    man, out, v = solved
+    assert v["min_normal_force"] > 0
+    assert v["quaternion_norm_drift"] < 1e-8
+
+
+def test_clearance_depends_on_the_obstacle_function(solved):
+    man, out, v = solved
+    if man.obstacles[0].kind == "tanh":
+        assert v["min_clearance"][0] > 0
+    else:                         # ReLU^4 vanishes to fourth order at the boundary: a shallow incursion
+        assert -0.1 < v["min_clearance"][0] < 0
+
+
+def test_cost_agrees_with_the_direct_method(solved):
+    man, out, v = solved
+    J = man.cost(out["result"])
+    d = bm.direct_comparison(man, out)
+    assert d["cost_direct"] == pytest.approx(J, rel=5e-3)
+    assert d["cost_direct_extrapolated"] == pytest.approx(J, rel=1e-4)
+
+
+def test_mesh_refinement(solved):
+    m = bm.mesh_refinement(solved[0], solved[1])
+    assert abs(m["cost_loose"] - m["cost_tight"]) < 1e-5 * m["cost_tight"]
+
+
+def test_bad_settings_are_rejected():
+    with pytest.raises(ValueError, match="obstacle kind"):
+        bm.BallManeuver.from_json(kind="gauss")
+    with pytest.raises(ValueError, match="not at rest"):
+        bm.BallManeuver.from_json(theta_a=[0.3, -1.5707963267948966, -1.5707963267948966])
+    with pytest.raises(ValueError, match="unknown maneuver setting"):
+        bm.BallManeuver.from_json(horizon=3)
+
+
+@pytest.mark.slow
+def test_whole_pipeline_from_nothing_reaches_the_stored_solution():
+    for kind in ("tanh", "relu4"):
+        man = bm.BallManeuver.from_json(kind=kind)
+        out = man.solve()
+        warm = bm.BallManeuver.from_json(kind=kind).solve(warm=bm.load_warm(kind))
+        assert man.cost(out["result"]) == pytest.approx(man.cost(warm["result"]), rel=1e-6)
+        assert sum(r.accepted for r in out["path"]) >= 3
