@@ -86,3 +86,12 @@ def test_whole_pipeline_from_nothing_reaches_the_stored_solution():
         warm = bm.BallManeuver.from_json(kind=kind).solve(warm=bm.load_warm(kind))
         assert man.cost(out["result"]) == pytest.approx(man.cost(warm["result"]), rel=1e-6)
         assert sum(r.accepted for r in out["path"]) >= 3
+
+
+@pytest.mark.slow
+def test_pseudo_arclength_continuation_reaches_the_same_solution():
+    for kind in ("tanh", "relu4"):
+        man = bm.BallManeuver.from_json(kind=kind)
+        out = man.solve(method="arclength")
+        warm = man.solve(warm=bm.load_warm(kind))
+        assert man.cost(out["result"]) == pytest.approx(man.cost(warm["result"]), rel=1e-6)

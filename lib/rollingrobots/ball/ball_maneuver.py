@@ -210,7 +210,39 @@ class BallManeuver:
         return (res.x, res.y, res.p), {"success": True, "cost": self.cost(res),
                                        "residual": float(np.max(res.rms_residuals)), "nodes": res.x.size}
 
-    def solve(self, progress=None, warm: dict | None = None) -> dict:
+    def family(self):
+        """The TPBVPs of mu in [0, 1] as a :class:`BVPFamily` (for pseudo-arclength continuation).
+
+        The right-hand side depends on mu only through the obstacles' gradient in lambda_z', linearly:
+        d rhs / d mu = rhs(mu = 1) - rhs(mu = 0) exactly.  The boundary conditions do not depend on mu.
+        """
+        from rollingrobots.continuation import BVPFamily
+
+        p0, p1 = self.problem(0.0), self.problem(1.0)
+        bc, bc_jac = self._bc(p0)
+
+        # rhs and Jacobian are affine in mu (the heights scale V_z, V_zz): evaluate them as such, so that
+        # the corrector's Newton iterates may visit mu < 0 (negative heights) without a model error
+        def fun(tt, yy, nu, mu):
+            zd = self.z_d(tt)
+            r0 = p0.rhs(yy, zd)
+            return r0 + mu * (p1.rhs(yy, zd) - r0)
+
+        def fun_jac(tt, yy, nu, mu):
+            zd = self.z_d(tt)
+            J0, r0 = p0.jacobian(yy, zd), p0.rhs(yy, zd)
+            return J0 + mu * (p1.jacobian(yy, zd) - J0), np.zeros((NY, NNU, tt.size)), p1.rhs(yy, zd) - r0
+
+        def bc_jac4(ya, yb, nu, mu):
+            return (*bc_jac(ya, yb, nu), np.zeros(NY + NNU))
+
+        def cost(sol, mu):
+            sol.mu = mu
+            return self.cost(sol) if 0 <= mu <= 1 else float("nan")
+
+        return BVPFamily(fun, lambda ya, yb, nu, mu: bc(ya, yb, nu), fun_jac, bc_jac4, k=NNU, cost=cost)
+
+    def solve(self, progress=None, warm: dict | None = None, method: str = "natural") -> dict:
         """From nothing (``warm`` None) or from a stored solution at mu = 1 (``warm``: t, y, nu)."""
         from rollingrobots.ball import ball_control
         from rollingrobots.continuation import natural_parameter
@@ -225,9 +257,20 @@ class BallManeuver:
             say(f"  IPOPT: cost {d0['cost']:.8g} in {d0['iterations']} iterations, {d0['seconds']:.2f} s")
             y0 = np.vstack([d0["x"].T, d0["lambda"].T])
             guess = (d0["t"], y0, self.nu_estimate(0.0, y0[:, -1]))
-            say("indirect method and continuation in the obstacle height, mu = 0 -> 1")
-            (tf, yf, nuf), path = natural_parameter(self.corrector, guess, 0.0, 1.0, step=0.1, min_step=1e-3,
+            if method == "natural":
+                say("indirect method and natural-parameter continuation in the obstacle height, mu = 0 -> 1")
+                (tf, yf, nuf), path = natural_parameter(self.corrector, guess, 0.0, 1.0, step=0.1, min_step=1e-3,
+                                                        progress=say)
+            elif method == "arclength":
+                from rollingrobots.continuation import pseudo_arclength
+
+                say("indirect method and pseudo-arclength continuation in the obstacle height, mu = 0 -> 1")
+                res, path, folds = pseudo_arclength(self.family(), *guess, 0.0, 1.0, ds=2.0, ds_max=20.0,
+                                                    first_step=0.05, tol=self.bvp_tol, max_nodes=10_000,
                                                     progress=say)
+                tf, yf, nuf = res.x, res.y, res.p
+            else:
+                raise ValueError(f"method = {method!r}; valid: 'natural', 'arclength'")
         else:
             tf, yf, nuf = warm["t"], warm["y"], warm["nu"]
             path = warm.get("path", [])
