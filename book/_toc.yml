@@ -23,6 +23,7 @@ parts:
   - caption: "Fiori: the yoke-pendulum robot on Lie groups"
     chapters:
       - file: chapters/fiori_overview
+      - file: chapters/fiori_lagrangian
   - caption: Appendices
     chapters:
       - file: errata

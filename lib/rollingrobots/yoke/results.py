@@ -1,0 +1,98 @@
+"""Registry entries of Fiori's yoke-pendulum robot (seed 002)."""
+
+from __future__ import annotations
+
+import numpy as np
+import sympy as sp
+
+from rollingrobots import so3
+from rollingrobots.registry import Reproduction
+from rollingrobots.yoke import inertia
+from rollingrobots.yoke import lagrangian as Lg
+
+#: The parameter values of Sec. 5.2 are used from the simulations chapter on; the audit of the
+#: Lagrangian only needs generic positive values (any would do; these are of the robot's order).
+AUDIT_PARAMETERS = dict(m_S=1.0, r=0.3, m_b=0.1, b=0.4, m_h=0.15, h=0.35, m_P=2.0, l=0.25)
+
+
+def fiori_inertia(*, fast: bool = False, **params) -> Reproduction:
+    """``fiori-inertia``: (8)-(17) and the tensors of Sec. 2.3 integrated from the mass distributions."""
+    sh, yk, pe = inertia.shell(), inertia.yoke_frame(), inertia.pendulum()
+    mb, mh, b, h, mP, l, mS, r = sp.symbols("m_b m_h b h m_P l m_S r", positive=True)
+    jxx, jyy = (mb / 6 + mh / 2) * b**2, (mb / 2 + mh / 6) * h**2
+    checks = {}
+
+    def same(A, B):
+        return bool(sp.simplify(sp.Matrix(A) - sp.Matrix(B)) == sp.zeros(*sp.Matrix(A).shape))
+
+    for name, body in (("shell", sh), ("yoke", yk), ("pendulum", pe)):
+        checks[f"(12) J = tr(J^) I - J^, {name}"] = same(body["J"], inertia.standard_from_nonstandard(body["Jhat"]))
+        checks[f"(13) J^ = tr(J)/2 I - J, {name}"] = same(body["Jhat"], inertia.nonstandard_from_standard(body["J"]))
+    checks["shell J_S = 2/3 m_S r^2 I"] = same(sh["J"], sp.Rational(2, 3) * mS * r**2 * sp.eye(3))
+    checks["shell J^_S = j_S/2 I"] = same(sh["Jhat"], sp.Rational(1, 3) * mS * r**2 * sp.eye(3))
+    checks["yoke J_Y = diag(j_xx, j_yy, j_xx + j_yy)"] = same(yk["J"], sp.diag(jxx, jyy, jxx + jyy))
+    checks["yoke J^_Y = diag(j_yy, j_xx, 0)"] = same(yk["Jhat"], sp.diag(jyy, jxx, 0))
+    checks["yoke m_Y = 2 (m_b + m_h)"] = bool(sp.simplify(yk["m"] - 2 * (mb + mh)) == 0)
+    checks["pendulum J_P = diag(j_P, j_P, 0), j_P = m_P l^2/3"] = same(pe["J"], sp.diag(mP * l**2 / 3, mP * l**2 / 3, 0))
+    checks["pendulum J^_P = diag(0, 0, j_P)"] = same(pe["Jhat"], sp.diag(0, 0, mP * l**2 / 3))
+    checks["pendulum c_P = -l/2 e_z"] = same(pe["first_moment"] / pe["m"], [0, 0, -l / 2])
+    # (17) Huygens-Steiner: each yoke rod about the yoke centre = about its own centre - m [[p]]^2
+    for k, part in enumerate(yk["parts"]):
+        c = part["first_moment"] / part["m"]
+        centred = {kk: vv for kk, vv in part.items()}
+        # the same rod centred at the origin
+        length = b if k < 2 else h
+        direction = [0, 1, 0] if k < 2 else [1, 0, 0]
+        own = inertia.rod(part["m"], length, [0, 0, 0], direction)
+        checks[f"(17) Huygens-Steiner, yoke rod {k + 1}"] = same(centred["J"], own["J"] - part["m"] * inertia.hat(c) ** 2)
+    own = inertia.rod(mP, l, [0, 0, 0], [0, 0, 1])
+    checks["(17) Huygens-Steiner, pendulum about its pivot"] = same(pe["J"], own["J"] - mP * inertia.hat([0, 0, -l / 2]) ** 2)
+    return Reproduction(numbers={"checks": checks, "all_hold": all(checks.values()),
+                                 "J_Y": str(yk["J"]), "Jhat_Y": str(yk["Jhat"]), "J_P": str(pe["J"])})
+
+
+def fiori_lagrangian(*, fast: bool = False, **params) -> Reproduction:
+    """``fiori-lagrangian``: the energies from the bodies' positions against the printed (31), (34), (36)-(41)."""
+    p = Lg.YokeParameters(**{**AUDIT_PARAMETERS, **params})
+    rng = np.random.default_rng(0)
+    rel = {k: [] for k in ("moment expansion vs quadrature", "(31) as printed", "(31) with m_P, R_Y Omega_P R_Y^T",
+                           "(34) as printed", "(34) with R_Y Omega_P R_Y^T", "(36)", "(37) as printed", "(38)",
+                           "(39)", "(41)")}
+    ez = np.array([0.0, 0.0, 1.0])
+    for _ in range(10 if fast else 100):
+        RS = so3.expm_so3(rng.normal(size=3) * 2)
+        w = rng.normal(size=3)
+        OS = Lg.hat(w)
+        tY, tP, dY, dP = rng.normal(size=4)
+        gam = RS.T @ ez
+        # rolling without slipping: the centre moves with omega x (r e_z), omega^ = R_S Omega_S R_S^T
+        qd = r_qd = p.r * RS @ OS @ RS.T @ ez
+        v = RS.T @ qd
+        l = Lg.reduced_lagrangian(p, gam, tY, tP, OS, dY, dP, v)
+        U = p.m_P * p.g * gam @ (Lg.rot_x(tY) @ Lg.rot_y(tP) @ p.c_P)
+        K = Lg.kinetic_energy_by_quadrature(p, tY, tP, OS, dY, dP, v)
+
+        def r_(a, b):
+            return abs(a - b) / max(abs(b), 1e-300)
+
+        rel["moment expansion vs quadrature"].append(r_(l + U, K))
+        # (31): the pendulum's kinetic energy alone
+        RY, RP = Lg.rot_x(tY), Lg.rot_y(tP)
+        OY, OP = Lg.hat([dY, 0, 0]), Lg.hat([0, dP, 0])
+        WP = OS @ RY @ RP + RY @ OY @ RP + RY @ RP @ OP
+        KP = 0.5 * p.m_P * v @ v + p.m_P * v @ (WP @ p.c_P) + 0.5 * np.trace(WP @ p.Jhat_P @ WP.T)
+        rel["(31) as printed"].append(r_(Lg.printed_K_P_31(p, RS, qd, tY, tP, OS, dY, dP), KP))
+        rel["(31) with m_P, R_Y Omega_P R_Y^T"].append(r_(Lg.printed_K_P_31(p, RS, qd, tY, tP, OS, dY, dP, False), KP))
+        rel["(34) as printed"].append(r_(Lg.printed_L_34(p, RS, qd, tY, tP, OS, dY, dP), l))
+        rel["(34) with R_Y Omega_P R_Y^T"].append(r_(Lg.printed_L_34(p, RS, qd, tY, tP, OS, dY, dP, False), l))
+        rel["(36)"].append(r_(Lg.printed_l_36(p, gam, tY, tP, OS, dY, dP, v), l))
+        rel["(37) as printed"].append(float(np.linalg.norm(p.r * OS @ OS.T @ RS.T @ ez - r_qd) / np.linalg.norm(r_qd)))
+        rel["(38)"].append(float(np.linalg.norm(v - p.r * OS @ gam) / np.linalg.norm(v)))
+        # (39) gamma' + Omega_S gamma = 0, by a central difference along R_S(t) = R_S expm(t Omega_S)
+        hh = 1e-6
+        gdot = ((RS @ so3.expm_so3(hh * w)).T @ ez - (RS @ so3.expm_so3(-hh * w)).T @ ez) / (2 * hh)
+        rel["(39)"].append(float(np.linalg.norm(gdot + OS @ gam) / np.linalg.norm(OS @ gam)))
+        rel["(41)"].append(r_(Lg.printed_lc_41(p, gam, tY, tP, OS, dY, dP), l))
+    worst = {k: float(max(v)) for k, v in rel.items()}
+    status = {k: ("agrees" if v < 1e-8 else "differs") for k, v in worst.items()}
+    return Reproduction(numbers={"max_rel_error": worst, "status": status, "parameters": AUDIT_PARAMETERS})

@@ -1,0 +1,63 @@
+"""Fiori Sec. 2.2-2.7 (seed 002): inertia tensors and the Lagrangian, from the mass distributions.
+
+Symbolic identities are exact; numerical comparisons at random states hold to 1e-12 relative
+(rounding only), except the central difference of (39) (1e-8).
+"""
+
+import numpy as np
+import pytest
+
+from rollingrobots import so3
+from rollingrobots.yoke import lagrangian as Lg
+from rollingrobots.yoke import results
+
+P = Lg.YokeParameters(**results.AUDIT_PARAMETERS)
+
+
+def test_inertia_identities_hold():
+    rep = results.fiori_inertia()
+    assert rep.numbers["all_hold"], {k: v for k, v in rep.numbers["checks"].items() if not v}
+
+
+def test_moment_expansion_equals_quadrature_over_the_bodies(rng):
+    for _ in range(5):
+        OS = Lg.hat(rng.normal(size=3))
+        tY, tP, dY, dP = rng.normal(size=4)
+        v = rng.normal(size=3)
+        gam = np.array([0.0, 0.0, 1.0])
+        U = P.m_P * P.g * gam @ (Lg.rot_x(tY) @ Lg.rot_y(tP) @ P.c_P)
+        l = Lg.reduced_lagrangian(P, gam, tY, tP, OS, dY, dP, v)
+        assert l + U == pytest.approx(Lg.kinetic_energy_by_quadrature(P, tY, tP, OS, dY, dP, v), rel=1e-12)
+
+
+def test_kinetic_energy_is_positive_definite_in_the_velocities(rng):
+    """K is a quadratic form in (v, Omega_S, theta_Y', theta_P'): positive away from zero velocity."""
+    for _ in range(20):
+        OS = Lg.hat(rng.normal(size=3))
+        v, (tY, tP, dY, dP) = rng.normal(size=3), rng.normal(size=4)
+        assert Lg.kinetic_energy_by_quadrature(P, tY, tP, OS, dY, dP, v, n=16) > 0
+
+
+@pytest.mark.parametrize("key,expected", [("(31) as printed", "differs"), ("(31) with m_P, R_Y Omega_P R_Y^T", "agrees"),
+                                          ("(34) as printed", "differs"), ("(34) with R_Y Omega_P R_Y^T", "agrees"),
+                                          ("(36)", "agrees"), ("(37) as printed", "differs"), ("(38)", "agrees"),
+                                          ("(39)", "agrees"), ("(41)", "agrees")])
+def test_printed_lagrangians(key, expected):
+    rep = results.fiori_lagrangian(fast=True)
+    assert rep.numbers["status"][key] == expected, rep.numbers["max_rel_error"][key]
+
+
+def test_constrained_lagrangian_is_the_reduced_one_on_the_constraint(rng):
+    RS = so3.expm_so3(rng.normal(size=3))
+    OS = Lg.hat(rng.normal(size=3))
+    gam = RS.T @ [0, 0, 1.0]
+    tY, tP, dY, dP = rng.normal(size=4)
+    lc = Lg.printed_lc_41(P, gam, tY, tP, OS, dY, dP)
+    assert lc == pytest.approx(Lg.reduced_lagrangian(P, gam, tY, tP, OS, dY, dP, P.r * OS @ gam), rel=1e-12)
+
+
+def test_bad_parameters_name_the_value():
+    with pytest.raises(ValueError, match="m_P = -1"):
+        Lg.YokeParameters(**{**results.AUDIT_PARAMETERS, "m_P": -1})
+    with pytest.raises(ValueError, match="exceeds the shell radius"):
+        Lg.YokeParameters(**{**results.AUDIT_PARAMETERS, "l": 1.0})
