@@ -90,3 +90,17 @@ def embed_animation(anim):
 
     plt.close(anim._fig)
     return HTML(_CDN_LINK.sub("", html))
+
+
+def show_settings(name: str, width: int = 96):
+    """Print a data file's ``_about`` text (wrapped) and its settings, one per line."""
+    import textwrap
+
+    from rollingrobots.paths import load_json
+
+    raw = load_json(name)
+    about = raw.pop("_about", "")
+    print(textwrap.fill(about, width))
+    print()
+    for k, v in raw.items():
+        print(textwrap.fill(f"{k} = {json.dumps(v)}", width, subsequent_indent="    "))
