@@ -1,0 +1,39 @@
+"""Simulation of the yoke-pendulum robot with RKMK4 on SO(3) x R^n (the accurate integrator of the book).
+
+State: R_S (rotation, updated by exponentials), and y = (theta_Y, theta_P, Omega_S (3, body frame),
+theta_Y', theta_P', x, y, W) with W(t) = int (k_S |Omega_S|^2 + k_Y theta_Y'^2 + k_P theta_P'^2
+- tau_Y theta_Y' - tau_P theta_P') dt, the energy dissipated minus the motors' work, so that
+E(t) + W(t) is constant along exact solutions (the energy balance the tests check).
+Accelerations come from :mod:`rollingrobots.yoke.lagrange_dalembert`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from rollingrobots.liegroup import rkmk4
+from rollingrobots.yoke import lagrange_dalembert as LD
+
+__all__ = ["simulate"]
+
+
+def simulate(p, R0, theta_Y0, theta_P0, Omega_S0=(0.0, 0.0, 0.0), thd_Y0=0.0, thd_P0=0.0, *, T: float, n_steps: int,
+             k=(0.0, 0.0, 0.0), tau=lambda t: (0.0, 0.0), xy0=(0.0, 0.0)) -> dict:
+    """Integrate from the given state for time T in n_steps RKMK4 steps; ``tau(t)`` -> (tau_Y, tau_P)."""
+    if not (np.isfinite(T) and T > 0):
+        raise ValueError(f"T = {T!r} is out of range (valid range: T > 0)")
+
+    def f(t, R, y):
+        tY, tP, W, dY, dP = y[0], y[1], y[2:5], y[5], y[6]
+        tq = tuple(tau(t))
+        a = LD.accelerations(p, R, tY, tP, W, dY, dP, k, tq)
+        w = R @ W
+        out = k[0] * W @ W + k[1] * dY**2 + k[2] * dP**2 - tq[0] * dY - tq[1] * dP
+        return w, np.r_[dY, dP, a["Omega_S_dot"], a["theta_Y_ddot"], a["theta_P_ddot"], p.r * w[1], -p.r * w[0], out]
+
+    y0 = np.r_[theta_Y0, theta_P0, np.asarray(Omega_S0, float), thd_Y0, thd_P0, xy0, 0.0]
+    t, R, Y = rkmk4(f, (0.0, T), np.asarray(R0, float), y0, n_steps)
+    E = np.array([LD.energy(p, R[i], Y[i, 0], Y[i, 1], Y[i, 2:5], Y[i, 5], Y[i, 6]) for i in range(len(t))])
+    return {"t": t, "R_S": R, "theta_Y": Y[:, 0], "theta_P": Y[:, 1], "omega_S": Y[:, 2:5], "theta_Y_dot": Y[:, 5],
+            "theta_P_dot": Y[:, 6], "q": np.column_stack([Y[:, 7:9], np.full(len(t), p.r)]), "energy": E,
+            "dissipated_minus_work": Y[:, 9]}
