@@ -22,7 +22,7 @@ def test_every_formula_is_audited(audit):
     assert set(A.FORMULAS) | {"A.15 (read against A.8)"} == set(audit)
 
 
-@pytest.mark.parametrize("eq", ["A.13", "A.18", "A.20", "A.24", "A.5", "A.6", "A.7", "A.8", "A.9"])
+@pytest.mark.parametrize("eq", ["A.10", "A.13", "A.18", "A.20", "A.24", "A.5", "A.6", "A.7", "A.8", "A.9"])
 def test_hand_formulas_equal_the_derivation(audit, eq):
     """(A.5)-(A.9) and the assembled H_x blocks: rounding-level agreement with SymPy / generated code."""
     assert audit[eq]["max_rel_error"] < 1e-12
@@ -69,7 +69,7 @@ def test_every_ball_formula_is_audited(audit_ball):
 
 
 @pytest.mark.parametrize("eq", ["A.30", "A.32", "A.33", "A.34", "A.38", "A.39", "A.40", "A.45", "A.47", "A.52",
-                                "A.57", "A.59", "A.61"])
+                                "A.57", "A.59", "A.61", "A.65"])
 def test_ball_formulas_equal_independent_references(audit_ball, eq):
     """Rotation, quaternion product, (2.3) and the generated H_x: rounding-level agreement."""
     assert audit_ball[eq]["max_rel_error"] < 1e-12

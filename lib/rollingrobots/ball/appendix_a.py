@@ -33,7 +33,8 @@ class DiskState:
     """A state (theta, theta', phi, phi'), control u = theta'', costate, and the rails at theta."""
 
     def __init__(self, p: BallParameters, theta, thetad, phi, phid, u, lam=None, *, alpha=0.0, beta=0.0, z_a=0.0,
-                 phi_a=0.0, z_d=0.0, Fe1=0.0):
+                 phi_a=0.0, z_d=0.0, Fe1=0.0, delta=0.0):
+        self.delta = delta
         self.p = p
         self.n = p.n
         self.theta, self.thetad, self.u = (np.asarray(v, float) for v in (theta, thetad, u))
@@ -192,8 +193,18 @@ def H_phid(s: DiskState) -> float:
     return s.beta * s.p.r**2 * s.phid + s.lam[-2] + s.lam[-1] * kappa_phid(s)
 
 
-#: The audited formulas of Appendix A.1 in the paper's order.
-FORMULAS = ["A.5", "A.6", "A.7", "A.8", "A.9", "A.13", "A.14", "A.15", "A.16", "A.18", "A.19", "A.20", "A.21",
+def H_A10(s: DiskState, gamma) -> float:
+    """(A.10), last form (lambda_theta'^T u read for the extracted lambda_theta^T u)."""
+    r = s.p.r
+    lt, ltd = s.lam[: s.n], s.lam[s.n: 2 * s.n]
+    return (s.alpha / 2 * (s.z_a - r * (s.phi - s.phi_a) - s.z_d) ** 2 + s.beta * r**2 / 2 * s.phid**2
+            + float(np.sum(np.asarray(gamma) / 2 * s.u**2)) + s.delta + lt @ s.thetad + ltd @ s.u
+            + s.lam[-2] * s.phid + s.lam[-1] * kappa(s))
+
+
+#: The audited formulas of Appendix A.1 in the paper's order.  Row forms such as (A.12), (A.17) are
+#: the transposes of the audited column forms (A.13), (A.18).
+FORMULAS = ["A.5", "A.6", "A.7", "A.8", "A.9", "A.10", "A.13", "A.14", "A.15", "A.16", "A.18", "A.19", "A.20", "A.21",
             "A.22", "A.23", "A.24", "A.25"]
 
 
@@ -245,7 +256,7 @@ def audit_disk(p: BallParameters, n_points: int = 20, seed: int = 0, tol: float 
         z_d = rng.normal()
         u = prob.control(y[:, None], z_d)[:, 0]
         s = DiskState(p, y[:2], y[2:4], y[4], y[5], u, y[6:], alpha=prob.alpha, beta=prob.beta, z_a=prob.z_a,
-                      phi_a=prob.phi_a, z_d=z_d, Fe1=prob.Fe1)
+                      phi_a=prob.phi_a, z_d=z_d, Fe1=prob.Fe1, delta=prob.delta)
         zvals = [s.Z[k][i + 1][[0, 2][c]] for i in range(2) for k in range(3) for c in range(2)]
         kref = float(kappa_ref(*y[:6], *u, *prob.vector, *zvals))
         lamdot = prob.rhs(y[:, None], z_d)[6:, 0]           # = -H_x at u = pi
@@ -270,6 +281,7 @@ def audit_disk(p: BallParameters, n_points: int = 20, seed: int = 0, tol: float 
             "A.7": (D(s), D_ref),
             "A.8": (K(s), K_ref),
             "A.9": (P(s), P_ref),
+            "A.10": (H_A10(s, gamma), prob.regular_hamiltonian(y[:, None], z_d)[0]),
             "A.13": (H_theta(s), -lamdot[:2]),
             "A.14": (kappa_theta(s), [cd(kappa, s, "theta", i) for i in range(2)]),
             "A.15": (K_theta_printed(s)[1:], [cd(lambda q: K(q)[i + 1], s, "theta", i) for i in range(2)]),
@@ -291,7 +303,7 @@ def audit_disk(p: BallParameters, n_points: int = 20, seed: int = 0, tol: float 
             "A.7": "inertia about the contact point from the rotated rails",
             "A.8": "SymPy kappa at three mass vectors (linear solve)",
             "A.9": "squared distance from the contact point, rotated rails",
-            "A.13": "generated -lambda'", "A.18": "generated -lambda'", "A.20": "generated -lambda'",
+            "A.10": "generated H at u = pi", "A.13": "generated -lambda'", "A.18": "generated -lambda'", "A.20": "generated -lambda'",
             "A.24": "generated -lambda'"}
     out = []
     for eq, e in errs.items():
@@ -529,9 +541,12 @@ def H_q_A61(s: BallState):
             + kq.T @ lW)
 
 
+#: Row forms (A.44), (A.46), (A.49), (A.54), (A.58), (A.60) are the transposes of the audited column
+#: forms; (A.35)-(A.37), (A.48), (A.53) restate (3.45)-(3.47) (checked in tests/test_pr_paths.py);
+#: (A.41), (A.42) enter through (A.39), (A.40); (A.66) is a definition.
 FORMULAS_BALL = ["A.30", "A.32", "A.33", "A.34", "A.38", "A.39", "A.40", "A.45", "A.47", "A.50", "A.51", "A.52",
-                 "A.55", "A.56", "A.57", "A.59", "A.61", "A.62", "A.63", "A.64", "A.67", "A.68", "A.69", "A.70",
-                 "A.71"]
+                 "A.55", "A.56", "A.57", "A.59", "A.61", "A.62", "A.63", "A.64", "A.65", "A.67", "A.68", "A.69",
+                 "A.70", "A.71"]
 
 
 def audit_ball(p: BallParameters, n_points: int = 10, seed: int = 0, tol: float = 1e-6) -> list[dict]:
@@ -617,6 +632,8 @@ def audit_ball(p: BallParameters, n_points: int = 10, seed: int = 0, tol: float 
         add("A.63", dQtW_dq_A63(q, s.W), np.column_stack([(Qt_A42(q + h * e) @ s.W - Qt_A42(q - h * e) @ s.W) / (2 * h)
                                                           for e in np.eye(4)]),
             "central differences of Q~ Omega (A.40)")
+        a_, b_ = rng.normal(size=3), rng.normal(size=3)
+        add("A.65", _hat(a_) @ _hat(b_), (_hat(b_) @ _hat(a_)).T, "the identity at random vectors")
         add("A.70", dGamma_dq_A70(q), np.column_stack([(Gamma_A33(q + h * e) - Gamma_A33(q - h * e)) / (2 * h)
                                                        for e in np.eye(4)]), "central differences of (A.33)")
         add("A.71", dGammaF_dq_A71(q, s.Fe), np.column_stack([(GammaF_A34(q + h * e, s.Fe) - GammaF_A34(q - h * e, s.Fe))
