@@ -24,6 +24,7 @@ parts:
     chapters:
       - file: chapters/fiori_overview
       - file: chapters/fiori_lagrangian
+      - file: chapters/fiori_simulations
   - caption: Appendices
     chapters:
       - file: errata

@@ -12,7 +12,8 @@
   vectorized vs a per-node loop; ``solve_bvp`` with the generated Jacobians vs finite
   differences; the whole disk maneuver (direct + continuation);
 * Fig. 3.3 (the ball avoiding an obstacle): the indirect solve from the stored warm start, the
-  direct solve, and the whole pipeline from nothing, for both obstacle functions.
+  direct solve, and the whole pipeline from nothing, for both obstacle functions;
+* Fiori: 10,000 steps of rule (111), and RKMK4 at the same accuracy, as a ratio.
 
 Timings are wall-clock on a shared machine: compare ratios within one run, not
 numbers across runs.  Nothing here is asserted.
@@ -230,6 +231,40 @@ def bench_fig33() -> dict:
     return out
 
 
+def bench_fiori() -> dict:
+    from rollingrobots.yoke import simulations as S
+    from rollingrobots.yoke.simulate import simulate
+
+    p, raw = S.load()
+    cfg = raw["simulations"]["fiori-sim1"]
+    fr = raw["friction"]
+    k = (fr["k_S"], fr["k_Y"], fr["k_P"])
+    tau = S.torque_schedule([])
+    T, n111 = 100.0, 10_000
+
+    def final(s):
+        return np.r_[s["q"][-1][:2], s["theta_P"][-1], s["omega_S"][-1]]
+
+    t0 = time.perf_counter()
+    s111 = S.rule_111(p, np.eye(3), cfg["theta_Y0"], cfg["theta_P0"], dt=T / n111, n_steps=n111, k=k, tau=tau,
+                      record_energy=False)
+    t111 = time.perf_counter() - t0
+    ref = final(simulate(p, np.eye(3), cfg["theta_Y0"], cfg["theta_P0"], T=T, n_steps=20_000, k=k, tau=tau))
+    err111 = float(np.linalg.norm(final(s111) - ref))
+    # RKMK4 step counts bracketing the same error (its error scales as h^4)
+    tries = {}
+    for n in (250, 500, 1000, 1250, 1500, 2000):
+        t0 = time.perf_counter()
+        s = simulate(p, np.eye(3), cfg["theta_Y0"], cfg["theta_P0"], T=T, n_steps=n, k=k, tau=tau)
+        tries[n] = (float(np.linalg.norm(final(s) - ref)), time.perf_counter() - t0)
+    ok = [n for n, (e, _) in tries.items() if e <= err111]
+    n_eq = min(ok) if ok else max(tries)
+    return {"rule111_steps": n111, "rule111_seconds": t111, "rule111_error": err111,
+            "rkmk4_tries": {str(n): {"error": e, "seconds": s_} for n, (e, s_) in tries.items()},
+            "rkmk4_steps_at_equal_accuracy": n_eq, "rkmk4_seconds_at_equal_accuracy": tries[n_eq][1],
+            "rule111_over_rkmk4_at_equal_accuracy": t111 / tries[n_eq][1]}
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=ROOT / "data" / "benchmarks" / "bench.json")
@@ -245,6 +280,8 @@ def main(argv=None) -> int:
     result["ohsawa_extremals"] = bench_extremals()
     print("benchmark: Putkaradze & Rogers derivations, mesh evaluation, solve_bvp ...", file=sys.stderr)
     result["putkaradze_rogers"] = bench_putkaradze()
+    print("benchmark: Fiori rule (111) vs RKMK4 ...", file=sys.stderr)
+    result["fiori"] = bench_fiori()
     print("benchmark: Fig. 3.3, warm start, direct, whole pipeline ...", file=sys.stderr)
     result["fig33"] = bench_fig33()
     if not args.skip_build:

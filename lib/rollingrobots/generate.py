@@ -24,6 +24,7 @@ TARGETS = {
     "sphero_optimal": "rollingrobots.sphero.optimal",
     "disk_control_n2": "rollingrobots.ball.disk_control",
     "ball_control_n3": "rollingrobots.ball.ball_control",
+    "yoke_equations": "rollingrobots.yoke.lagrange_dalembert",
 }
 
 GENERATED_DIR = Path(__file__).resolve().parent / "generated"

@@ -152,9 +152,12 @@ ENTRIES: list[Entry] = [
        "not yet"),
     _e("fiori-equilibria", "fiori", "Eqs. (106)-(108)", "Equilibria", "not yet"),
     _e("fiori-integrator", "fiori", "Eq. (111)", "Forward-Euler Lie-group integrator", "not yet"),
-    _e("fiori-sim1", "fiori", "Sec. 5.3.1, Figs. 2-3", "Simulation 1", "not yet"),
-    _e("fiori-sim2", "fiori", "Sec. 5.3.2, Figs. 4-5", "Simulation 2", "not yet"),
-    _e("fiori-sim3", "fiori", "Sec. 5.3.3, Figs. 6-7", "Simulation 3", "not yet"),
+    _e("fiori-sim1", "fiori", "Sec. 5.3.1, Figs. 2-3", "Simulation 1: pendulum tilted, motors off", "reproduced",
+       chapter="chapters/fiori_simulations", label="sec-fiori-sim1", run="rollingrobots.yoke.results:fiori_sim1"),
+    _e("fiori-sim2", "fiori", "Sec. 5.3.2, Figs. 4-5", "Simulation 2: yoke tilted, motors off", "reproduced",
+       chapter="chapters/fiori_simulations", label="sec-fiori-sim2", run="rollingrobots.yoke.results:fiori_sim2"),
+    _e("fiori-sim3", "fiori", "Sec. 5.3.3, Figs. 6-7", "Simulation 3: piecewise-constant motor torques", "reproduced",
+       chapter="chapters/fiori_simulations", label="sec-fiori-sim3", run="rollingrobots.yoke.results:fiori_sim3"),
 ]
 
 _BY_ID = {e.id: e for e in ENTRIES}

@@ -79,29 +79,54 @@ def derive():
     Adot_qd = \
         sp.Matrix([sum(sp.diff(A[i, j], q[k]) * qd[k] * qd[j] for j in range(7) for k in range(7)) for i in range(2)])
     Q = sp.Matrix([*(-kS * Om), tauY - kY * dY, tauP - kP * dP, 0, 0])
-    syms = [*R0, tY, tP, *phid, dY, dP, xd, yd, mS, r, mb, b, mh, h, mP, l, g, kS, kY, kP, tauY, tauP]
-    exprs = [M, F, A.subs(at0), Adot_qd.subs(at0), Q.subs(at0)]
-    return {"symbols": syms, "exprs": exprs, "K": K.subs(at0), "U": U.subs(at0),
-            "fn": sp.lambdify(syms, exprs, "numpy"),
-            "energy_fn": sp.lambdify(syms, [K.subs(at0) + U.subs(at0)], "numpy")}
+    return {"R0": R0, "state": [tY, tP, *phid, dY, dP, xd, yd], "params": [mS, r, mb, b, mh, h, mP, l, g],
+            "forces": [kS, kY, kP, tauY, tauP], "M": M, "F": F, "A": A.subs(at0), "Adot_qd": Adot_qd.subs(at0),
+            "Q": Q.subs(at0), "E": (K + U).subs(at0)}
 
 
-def _args(p, R_S, theta_Y, theta_P, Omega_S, thd_Y, thd_P, k=(0.0, 0.0, 0.0), tau=(0.0, 0.0)):
-    R_S = np.asarray(R_S, float)
-    w = R_S @ np.asarray(Omega_S, float)
-    xd, yd = p.r * w[1], -p.r * w[0]
-    return [*R_S.ravel(), theta_Y, theta_P, *Omega_S, thd_Y, thd_P, xd, yd, p.m_S, p.r, p.m_b, p.b, p.m_h, p.h,
-            p.m_P, p.l, p.g, *k, *tau]
+def codegen_functions():
+    """What :mod:`rollingrobots.generated.yoke_equations` contains."""
+    from rollingrobots.codegen import Argument, Function
+
+    d = derive()
+    src = "rollingrobots.yoke.lagrange_dalembert.derive"
+    R0 = Argument("R_S", d["R0"], "shell attitude (body to inertial)")
+    st = Argument("state", d["state"], "theta_Y, theta_P, Omega_S (3), theta_Y', theta_P', x', y'")
+    par = Argument("params", d["params"], "m_S, r, m_b, b, m_h, h, m_P, l, g")
+    frc = Argument("forces", d["forces"], "k_S, k_Y, k_P, tau_Y, tau_P")
+    fns = [
+        Function("mass_matrix", [R0, st, par], d["M"], "M = d^2 L / dq' dq' at phi = 0 (q = phi, theta_Y, theta_P, x, y).",
+                 src),
+        Function("bias_force", [R0, st, par], d["F"], "(d^2 L / dq' dq) q' - dL/dq at phi = 0.", src),
+        Function("constraint_matrix", [R0, st, par], d["A"], "A of the rolling constraint A q' = 0.", src),
+        Function("constraint_bias", [R0, st, par], d["Adot_qd"], "A' q' at phi = 0.", src),
+        Function("generalized_force", [st, frc], d["Q"], "Q: friction and motor torques.", src),
+        Function("energy", [R0, st, par], d["E"], "E = K + U (constant dropped).", src),
+    ]
+    return "Equations of motion of Fiori's yoke-pendulum robot by Lagrange-d'Alembert in local coordinates.", fns
+
+
+def _state(p, R_S, theta_Y, theta_P, Omega_S, thd_Y, thd_P):
+    w = np.asarray(R_S, float) @ np.asarray(Omega_S, float)
+    return np.array([theta_Y, theta_P, *Omega_S, thd_Y, thd_P, p.r * w[1], -p.r * w[0]], float)
+
+
+def _params(p):
+    return np.array([p.m_S, p.r, p.m_b, p.b, p.m_h, p.h, p.m_P, p.l, p.g], float)
 
 
 def accelerations(p, R_S, theta_Y, theta_P, Omega_S, thd_Y, thd_P, k=(0.0, 0.0, 0.0), tau=(0.0, 0.0)) -> dict:
     """Omega_S' (body frame), theta_Y'', theta_P'' and the centre's acceleration at a state on the constraint."""
-    M, F, A, Adq, Q = (np.asarray(e, float) for e in derive()["fn"](*_args(p, R_S, theta_Y, theta_P, Omega_S,
-                                                                             thd_Y, thd_P, k, tau)))
+    from rollingrobots.generated import yoke_equations as gen
+
+    R = np.asarray(R_S, float)
+    st, par = _state(p, R, theta_Y, theta_P, Omega_S, thd_Y, thd_P), _params(p)
+    M, F = gen.mass_matrix(R, st, par), gen.bias_force(R, st, par)
+    A, Adq = gen.constraint_matrix(R, st, par), gen.constraint_bias(R, st, par)
+    Q = gen.generalized_force(st, [*k, *tau])
     n, m = M.shape[0], A.shape[0]
     KKT = np.block([[M, -A.T], [A, np.zeros((m, m))]])
-    rhs = np.concatenate([Q.ravel() - F.ravel(), -Adq.ravel()])
-    sol = np.linalg.solve(KKT, rhs)
+    sol = np.linalg.solve(KKT, np.concatenate([Q - F, -Adq]))
     qdd, mu = sol[:n], sol[n:]
     return {"Omega_S_dot": qdd[:3], "theta_Y_ddot": qdd[3], "theta_P_ddot": qdd[4], "center_acceleration": qdd[5:7],
             "constraint_force": mu}
@@ -109,4 +134,7 @@ def accelerations(p, R_S, theta_Y, theta_P, Omega_S, thd_Y, thd_P, k=(0.0, 0.0, 
 
 def energy(p, R_S, theta_Y, theta_P, Omega_S, thd_Y, thd_P) -> float:
     """E = K + U (constant dropped) on the constraint."""
-    return float(np.asarray(derive()["energy_fn"](*_args(p, R_S, theta_Y, theta_P, Omega_S, thd_Y, thd_P))).ravel()[0])
+    from rollingrobots.generated import yoke_equations as gen
+
+    R = np.asarray(R_S, float)
+    return float(gen.energy(R, _state(p, R, theta_Y, theta_P, Omega_S, thd_Y, thd_P), _params(p)))

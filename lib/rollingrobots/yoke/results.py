@@ -96,3 +96,79 @@ def fiori_lagrangian(*, fast: bool = False, **params) -> Reproduction:
     worst = {k: float(max(v)) for k, v in rel.items()}
     status = {k: ("agrees" if v < 1e-8 else "differs") for k, v in worst.items()}
     return Reproduction(numbers={"max_rel_error": worst, "status": status, "parameters": AUDIT_PARAMETERS})
+
+
+# --- Sec. 5.3: the simulations ---------------------------------------------------------------
+
+
+def _sim_figure(sim_id, a, b):
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(12, 7), layout="constrained")
+    (a1, a2), (a3, a4) = fig.subplots(2, 2)
+    for s, lab, st in ((a, "RKMK4", "-"), (b, "rule (111)", "--")):
+        a1.plot(s["q"][:, 0], s["q"][:, 1], st, label=lab)
+        a2.plot(s["t"], s["theta_Y"], st, label=rf"$\theta_Y$, {lab}")
+        a2.plot(s["t"], s["theta_P"], st, label=rf"$\theta_P$, {lab}")
+        a4.semilogy(s["t"], np.abs(s["energy_balance_residual"]) + 1e-18, st, label=lab)
+    a1.plot(0, 0, "o", mfc="none", color="k")
+    a1.set_xlabel("x [m]")
+    a1.set_ylabel("y [m]")
+    a1.set_title(f"(a) trajectory of the centre ({sim_id})")
+    a1.legend(fontsize=8)
+    a1.axis("equal")
+    a2.set_xlabel("t [s]")
+    a2.set_title("(b) inclinations of yoke and pendulum [rad]")
+    a2.legend(fontsize=7)
+    a3.semilogy(a["t"], np.linalg.norm(a["q"] - b["q"], axis=1) + 1e-18, label="|q difference| [m]")
+    a3.semilogy(a["t"], np.abs(a["theta_Y"] - b["theta_Y"]) + np.abs(a["theta_P"] - b["theta_P"]) + 1e-18,
+                label=r"$|\Delta\theta_Y| + |\Delta\theta_P|$ [rad]")
+    a3.set_xlabel("t [s]")
+    a3.set_title("(c) RKMK4 minus rule (111)")
+    a3.legend(fontsize=8)
+    a4.set_xlabel("t [s]")
+    a4.set_title("(d) energy-balance residual [J]")
+    a4.legend(fontsize=8)
+    return fig
+
+
+def _sim_numbers(s, integrator):
+    return {"q_final": s["q"][-1].tolist(), "max_abs_x": float(np.max(np.abs(s["q"][:, 0]))),
+            "max_abs_y": float(np.max(np.abs(s["q"][:, 1]))), "theta_Y_final": float(s["theta_Y"][-1]),
+            "theta_P_final": float(s["theta_P"][-1]),
+            "max_energy_balance_residual": float(np.max(np.abs(s["energy_balance_residual"]))),
+            "integrator": integrator}
+
+
+def _fiori_sim(sim_id: str, fast: bool, settings: dict) -> Reproduction:
+    from rollingrobots.yoke import simulations as S
+
+    unknown = set(settings) - {"rule111"}
+    if unknown:
+        raise ValueError(f"unknown setting(s) {sorted(unknown)} for {sim_id}; valid: rule111 (0/1)")
+    accurate, paper = S.run(sim_id, "rkmk4", fast=fast), S.run(sim_id, "rule111", fast=fast)
+    main_, other = (paper, accurate) if settings.get("rule111") else (accurate, paper)
+    name = "rule111" if settings.get("rule111") else "rkmk4"
+    numbers = _sim_numbers(main_, name)
+    numbers["other_integrator"] = _sim_numbers(other, "rkmk4" if name == "rule111" else "rule111")
+    numbers["max_difference_q_between_integrators"] = float(np.max(np.linalg.norm(accurate["q"] - paper["q"], axis=1)))
+    numbers["T"] = float(main_["t"][-1])
+    export = {k: main_[k] for k in ("t", "R_S", "R_Y", "R_P", "omega_S", "theta_Y", "theta_P", "theta_Y_dot",
+                                    "theta_P_dot", "q", "params")}
+    return Reproduction(numbers=numbers, figures={sim_id: _sim_figure(sim_id, accurate, paper)},
+                        data={k: v for k, v in export.items() if k != "params"}, export=export)
+
+
+def fiori_sim1(*, fast: bool = False, **settings) -> Reproduction:
+    """``fiori-sim1``: Sec. 5.3.1, pendulum tilted pi/4, no torques."""
+    return _fiori_sim("fiori-sim1", fast, settings)
+
+
+def fiori_sim2(*, fast: bool = False, **settings) -> Reproduction:
+    """``fiori-sim2``: Sec. 5.3.2, yoke tilted pi/4, no torques."""
+    return _fiori_sim("fiori-sim2", fast, settings)
+
+
+def fiori_sim3(*, fast: bool = False, **settings) -> Reproduction:
+    """``fiori-sim3``: Sec. 5.3.3, piecewise-constant motor torques."""
+    return _fiori_sim("fiori-sim3", fast, settings)
