@@ -61,3 +61,12 @@ def test_bad_parameters_name_the_value():
         Lg.YokeParameters(**{**results.AUDIT_PARAMETERS, "m_P": -1})
     with pytest.raises(ValueError, match="exceeds the shell radius"):
         Lg.YokeParameters(**{**results.AUDIT_PARAMETERS, "l": 1.0})
+
+
+def test_inertia_operator_lemma1_and_appendix_c():
+    rep = results.fiori_lemma1(fast=True)
+    n = rep.numbers
+    assert n["max_rel_error_101"] < 1e-12
+    assert n["lemma1_positive_definite_at_all_samples"] and n["max_asymmetry_quadratic_form"] < 1e-12
+    assert n["appendix_c_as_printed_max_rel_error"] > 1e-4          # the printed system is wrong ...
+    assert n["appendix_c_corrected_max_rel_error"] < 1e-10          # ... and the corrected one inverts J

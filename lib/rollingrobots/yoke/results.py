@@ -172,3 +172,36 @@ def fiori_sim2(*, fast: bool = False, **settings) -> Reproduction:
 def fiori_sim3(*, fast: bool = False, **settings) -> Reproduction:
     """``fiori-sim3``: Sec. 5.3.3, piecewise-constant motor torques."""
     return _fiori_sim("fiori-sim3", fast, settings)
+
+
+def fiori_lemma1(*, fast: bool = False, **params) -> Reproduction:
+    """``fiori-lemma1``: (97)-(101) against the kinetic energy, Lemma 1 sampled, Appendix C against a direct solve."""
+    from rollingrobots.yoke import inertia_operator as IO
+
+    p = Lg.YokeParameters(**{**dict(m_S=2.0, r=0.3, m_b=2.0, b=0.2, m_h=5.0, h=0.5, m_P=1.0, l=0.2), **params})
+    rng = np.random.default_rng(3)
+    err101, min_eig, asym, errC, errC_fixed = [], [], [], [], []
+    for _ in range(20 if fast else 200):
+        RS = so3.expm_so3(rng.normal(size=3) * 2)
+        g = RS.T @ [0.0, 0.0, 1.0]
+        tY, tP, dY, dP = rng.normal(size=4) * 2
+        w = rng.normal(size=3)
+        B = IO.blocks(p, g, tY, tP)
+        OS, OY, OP = Lg.hat(w), Lg.hat([dY, 0, 0]), Lg.hat([0, dP, 0])
+        U = p.m_P * p.g * g @ (Lg.rot_x(tY) @ Lg.rot_y(tP) @ p.c_P)
+        K = Lg.reduced_lagrangian(p, g, tY, tP, OS, dY, dP, p.r * OS @ g) + U
+        err101.append(abs(IO.kinetic_energy_101(B, OS, OY, OP) - K) / K)
+        Q = IO.quadratic_form_matrix(B)
+        asym.append(float(np.max(np.abs(Q - Q.T))))
+        min_eig.append(float(np.linalg.eigvalsh(0.5 * (Q + Q.T)).min()))
+        x = rng.normal(size=5)
+        H, Kk, W = IO._from_coords(IO.linear_map_matrix(B) @ x)
+        direct = np.linalg.solve(IO.linear_map_matrix(B), IO._coords(H, Kk, W))
+        errC.append(float(np.max(np.abs(IO.invert_appendix_c(B, H, Kk, W) - direct)) / np.max(np.abs(direct))))
+        errC_fixed.append(float(np.max(np.abs(IO.invert_appendix_c(B, H, Kk, W, corrected=True) - direct))
+                                / np.max(np.abs(direct))))
+    numbers = {"max_rel_error_101": float(max(err101)), "min_eigenvalue_quadratic_form": float(min(min_eig)),
+               "max_asymmetry_quadratic_form": float(max(asym)), "appendix_c_as_printed_max_rel_error": float(max(errC)),
+               "appendix_c_corrected_max_rel_error": float(max(errC_fixed)),
+               "lemma1_positive_definite_at_all_samples": bool(min(min_eig) > 0)}
+    return Reproduction(numbers=numbers)
