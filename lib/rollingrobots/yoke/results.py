@@ -205,3 +205,56 @@ def fiori_lemma1(*, fast: bool = False, **params) -> Reproduction:
                "appendix_c_corrected_max_rel_error": float(max(errC_fixed)),
                "lemma1_positive_definite_at_all_samples": bool(min(min_eig) > 0)}
     return Reproduction(numbers=numbers)
+
+
+def work_precision(T: float = 1.0, fast: bool = False):
+    """Errors at t = T of simulation 2 against RKMK4 at T/3200, and wall times, for both integrators."""
+    import time as _time
+
+    from rollingrobots.yoke import simulations as S
+    from rollingrobots.yoke.simulate import simulate
+
+    p, raw = S.load()
+    cfg = raw["simulations"]["fiori-sim2"]
+    fr = raw["friction"]
+    k = (fr["k_S"], fr["k_Y"], fr["k_P"])
+    tau = S.torque_schedule([])
+
+    def final(s):
+        return np.r_[s["q"][-1][:2], s["theta_Y"][-1], s["omega_S"][-1]]
+
+    ref = final(simulate(p, np.eye(3), cfg["theta_Y0"], cfg["theta_P0"], T=T, n_steps=3200, k=k, tau=tau))
+    out = {"rule111": [], "rkmk4": []}
+    for n in ((50, 100, 200, 400) if fast else (50, 100, 200, 400, 800, 1600)):
+        t0 = _time.perf_counter()
+        s = S.rule_111(p, np.eye(3), cfg["theta_Y0"], cfg["theta_P0"], dt=T / n, n_steps=n, k=k, tau=tau,
+                       record_energy=False)
+        out["rule111"].append((n, float(np.linalg.norm(final(s) - ref)), _time.perf_counter() - t0))
+    for n in ((12, 25, 50, 100) if fast else (12, 25, 50, 100, 200, 400)):
+        t0 = _time.perf_counter()
+        s = simulate(p, np.eye(3), cfg["theta_Y0"], cfg["theta_P0"], T=T, n_steps=n, k=k, tau=tau)
+        out["rkmk4"].append((n, float(np.linalg.norm(final(s) - ref)), _time.perf_counter() - t0))
+    orders = {m: [float(np.log2(a[1] / b[1])) for a, b in zip(v[:-1], v[1:])] for m, v in out.items()}
+    return out, orders
+
+
+def work_precision_figure(out):
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(10, 4), layout="constrained")
+    a1, a2 = fig.subplots(1, 2)
+    for m, lab in (("rule111", "rule (111)"), ("rkmk4", "RKMK4")):
+        n, e, s = map(np.array, zip(*out[m]))
+        a1.loglog(1.0 / n, e, "o-", label=lab)
+        a2.loglog(s, e, "o-", label=lab)
+    h = np.array([1 / 1600, 1 / 50])
+    a1.loglog(h, 2e1 * h, "k:", lw=0.8, label="slope 1")
+    a1.loglog(h, 5e1 * h**4, "k--", lw=0.8, label="slope 4")
+    a1.set_xlabel("step T [s]")
+    a1.set_ylabel("error at t = 1 s")
+    a1.set_title("convergence")
+    a2.set_xlabel("wall time [s]")
+    a2.set_title("work-precision")
+    for ax in (a1, a2):
+        ax.legend(fontsize=8)
+    return fig
