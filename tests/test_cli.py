@@ -5,6 +5,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 from rollingrobots import registry
 
@@ -55,5 +56,8 @@ def test_invalid_parameter_exits_2_naming_it():
 
 
 def test_not_yet_reproduced_exits_3():
-    res = run("reproduce", "fiori-sim1")
+    pending = [e.id for e in registry.ENTRIES if e.status == "not yet"]
+    if not pending:
+        pytest.skip("every registry entry is reproduced: nothing is 'not yet'")
+    res = run("reproduce", pending[0])
     assert res.returncode == 3 and "not reproduced yet" in res.stderr
