@@ -25,7 +25,25 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 __all__ = ["ContinuationStep", "ContinuationError", "natural_parameter", "BVPFamily", "ArclengthStep",
-           "pseudo_arclength"]
+           "pseudo_arclength", "BVPSolveError", "solve_bvp_checked"]
+
+
+class BVPSolveError(RuntimeError):
+    """solve_bvp did not converge; the message carries its status and residual."""
+
+
+def solve_bvp_checked(fun, bc, t, y, p, *, fun_jac=None, bc_jac=None, tol: float, max_nodes: int, where: str):
+    """``scipy.integrate.solve_bvp`` that raises :class:`BVPSolveError` (naming ``where`` and the
+    residual) instead of returning an unconverged result."""
+    from scipy.integrate import solve_bvp
+
+    kw = dict(fun_jac=fun_jac, bc_jac=bc_jac) if fun_jac is not None else {}
+    res = solve_bvp(fun, bc, t, y, p=p, tol=tol, max_nodes=max_nodes, **kw)
+    if res.status != 0:
+        resid = float(np.max(res.rms_residuals)) if res.rms_residuals is not None else float("nan")
+        raise BVPSolveError(f"solve_bvp failed at {where}: {res.message} "
+                            f"(max relative residual {resid:.3e}, {res.x.size} nodes)")
+    return res
 
 
 @dataclass

@@ -23,8 +23,8 @@ import numpy as np
 from rollingrobots import paths as rr_paths
 from rollingrobots.ball import paths
 from rollingrobots.ball.ball_tpbvp import BallProblem, Obstacle
-from rollingrobots.ball.disk_maneuver import BVPSolveError
 from rollingrobots.ball.parameters import BallParameters
+from rollingrobots.continuation import BVPSolveError, solve_bvp_checked
 from rollingrobots.generated import ball_control_n3 as gen
 
 __all__ = ["BallManeuver", "BVPSolveError"]
@@ -174,8 +174,6 @@ class BallManeuver:
 
     def indirect(self, mu: float, t, y, nu, *, tol: float | None = None, analytic_jacobians: bool = True,
                  max_nodes: int = 10_000):
-        from scipy.integrate import solve_bvp
-
         prob = self.problem(mu)
         bc, bc_jac = self._bc(prob)
 
@@ -185,12 +183,9 @@ class BallManeuver:
         def fun_jac(tt, yy, _nu):
             return prob.jacobian(yy, self.z_d(tt)), np.zeros((NY, NNU, tt.size))
 
-        kw = dict(fun_jac=fun_jac, bc_jac=bc_jac) if analytic_jacobians else {}
-        res = solve_bvp(fun, bc, t, y, p=nu, tol=tol or self.bvp_tol, max_nodes=max_nodes, **kw)
-        if res.status != 0:
-            resid = float(np.max(res.rms_residuals)) if res.rms_residuals is not None else float("nan")
-            raise BVPSolveError(f"solve_bvp failed at mu = {mu:.6g}: {res.message} "
-                                f"(max relative residual {resid:.3e}, {res.x.size} nodes)")
+        jac = dict(fun_jac=fun_jac, bc_jac=bc_jac) if analytic_jacobians else {}
+        res = solve_bvp_checked(fun, bc, t, y, nu, tol=tol or self.bvp_tol, max_nodes=max_nodes,
+                                where=f"mu = {mu:.6g}", **jac)
         res.mu = mu
         return res
 
@@ -403,9 +398,6 @@ def verify(man: BallManeuver, out: dict, n: int = 2001) -> dict:
     N = dynamics.normal_force(p, Gamma, W, s["Omega_dot"].T, th, thd, u.T)
     clear = [float(np.min(np.linalg.norm(z - ob.center, axis=1)) - ob.radius) for ob in man.obstacles]
     bc, _ = man._bc(prob)
-    zdot = s["y"][13:15]
-    from rollingrobots.ball.ball_tpbvp import BallProblem  # noqa: F401  (documentation link)
-
     vel = prob.rhs(Y[:, -1:], s["z_d"][-1])[13:15, 0]
     return {
         "bc_residual": float(np.max(np.abs(bc(res.y[:, 0], res.y[:, -1], res.p)))),
@@ -419,7 +411,7 @@ def verify(man: BallManeuver, out: dict, n: int = 2001) -> dict:
         "z_final": z[-1].tolist(),
         "final_speed": float(np.linalg.norm(vel)),
         "nodes": int(res.x.size),
-        "samples": s | {"normal_force": N, "z_sim": sim["z"], "zdot": zdot},
+        "samples": s | {"normal_force": N, "z_sim": sim["z"]},
     }
 
 

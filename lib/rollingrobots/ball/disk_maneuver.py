@@ -24,13 +24,10 @@ from rollingrobots import paths as rr_paths
 from rollingrobots.ball import dynamics, paths
 from rollingrobots.ball.disk_tpbvp import DiskProblem
 from rollingrobots.ball.parameters import BallParameters
+from rollingrobots.continuation import BVPSolveError, solve_bvp_checked
 from rollingrobots.generated import disk_control_n2 as gen
 
 __all__ = ["DiskManeuver", "BVPSolveError", "verify"]
-
-
-class BVPSolveError(RuntimeError):
-    """solve_bvp did not converge; the message carries its status and residual."""
 
 
 @dataclass(frozen=True)
@@ -196,8 +193,6 @@ class DiskManeuver:
     def indirect(self, alpha: float, t, y, nu, *, tol: float | None = None, analytic_jacobians: bool = True,
                  max_nodes: int = 200_000):
         """solve_bvp on (3.28) from the guess (t, y, nu); returns the scipy result, or raises BVPSolveError."""
-        from scipy.integrate import solve_bvp
-
         prob = self.problem(alpha)
         k = len(nu)
         bc, bc_jac = self._bc_functions(prob)
@@ -208,12 +203,9 @@ class DiskManeuver:
         def fun_jac(tt, yy, _nu):
             return prob.jacobian(yy, self.z_d(tt)), np.zeros((yy.shape[0], k, tt.size))
 
-        kw = dict(fun_jac=fun_jac, bc_jac=bc_jac) if analytic_jacobians else {}
-        res = solve_bvp(fun, bc, t, y, p=nu, tol=tol or self.bvp_tol, max_nodes=max_nodes, **kw)
-        if res.status != 0:
-            resid = float(np.max(res.rms_residuals)) if res.rms_residuals is not None else float("nan")
-            raise BVPSolveError(f"solve_bvp failed at alpha = {alpha:.6g}: {res.message} "
-                                f"(max relative residual {resid:.3e}, {res.x.size} nodes)")
+        jac = dict(fun_jac=fun_jac, bc_jac=bc_jac) if analytic_jacobians else {}
+        res = solve_bvp_checked(fun, bc, t, y, nu, tol=tol or self.bvp_tol, max_nodes=max_nodes,
+                                where=f"alpha = {alpha:.6g}", **jac)
         res.alpha = alpha
         return res
 
