@@ -72,12 +72,13 @@ chapter: env
 	@echo "The chapter is at $(abspath $(HTML))/$(patsubst $(BOOK)/%.md,%,$(CHAPTER)).html"
 
 # --- tests -------------------------------------------------------------------
-# The book is built first: the suite checks the built HTML, then the browser opens every page.
+# The book is built first: the suite checks the built HTML (and the chapters' key numbers in the
+# executed notebooks the build left, see tests/test_chapters.py), then the browser opens every page.
 test: html unit check-html
 	@echo "make test: all checks passed"
 
 unit: env
-	ROLLINGROBOTS_FAST=1 MPLBACKEND=Agg $(BIN)/python -m pytest -m "not slow"
+	ROLLINGROBOTS_FAST=1 ROLLINGROBOTS_LIBHASH=$(LIBHASH) MPLBACKEND=Agg $(BIN)/python -m pytest -m "not slow"
 
 test-slow: env
 	$(BIN)/python -m pytest -m slow

@@ -1,4 +1,11 @@
-"""Every chapter executes (fast mode) and its key numbers match stored expected values (nbval-style).
+"""Every chapter executes and its key numbers match stored expected values (nbval-style).
+
+After ``make html`` the book build has just executed every chapter (full mode) and myst-nb has
+written the executed notebooks to ``book/_build/jupyter_execute``; ``make unit`` passes the hash of
+lib/ and data/ that the build saw (``ROLLINGROBOTS_LIBHASH``).  When that hash matches the build's
+and an executed notebook's code cells are exactly the chapter's, the test checks that notebook's
+outputs instead of executing the chapter a second time (this halves CI).  Otherwise (a chapter or
+lib/ edited since the build, or pytest run by hand) the chapter is executed here in fast mode.
 
 A chapter marks the cell with its key numbers with the tag ``key-numbers``; the cell
 prints one JSON object (``rollingrobots.bookutils.key_numbers``).  ``tests/expected/<chapter>.json``
@@ -11,6 +18,7 @@ import os
 from pathlib import Path
 
 import jupytext
+import nbformat
 import numpy as np
 import pytest
 from nbclient import NotebookClient
@@ -18,6 +26,29 @@ from nbclient import NotebookClient
 BOOK = Path(__file__).resolve().parents[1] / "book"
 EXPECTED = Path(__file__).resolve().parent / "expected"
 CHAPTERS = sorted(p for p in (BOOK / "chapters").glob("*.md") if p.read_text().startswith("---\njupytext:"))
+
+
+BUILD = BOOK / "_build"
+
+
+def _code_sources(nb):
+    return [c.source.strip() for c in nb.cells if c.cell_type == "code"]
+
+
+def _from_build(path: Path):
+    """The build's executed notebook of ``path`` if it is provably current, else None."""
+    want = os.environ.get("ROLLINGROBOTS_LIBHASH", "")
+    stamp = BUILD / ".lib-hash"
+    executed = BUILD / "jupyter_execute" / path.relative_to(BOOK).with_suffix(".ipynb")
+    if not want or not stamp.exists() or stamp.read_text().strip() != want or not executed.exists():
+        return None
+    nb = nbformat.read(executed, as_version=4)
+    if _code_sources(nb) != _code_sources(jupytext.read(path)):
+        return None
+    errors = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", [])
+              if o.get("output_type") == "error"]
+    assert not errors, f"the build's executed {executed.name} holds an error output: {errors[0].get('ename')}"
+    return nb
 
 
 def _execute(path: Path):
@@ -50,7 +81,7 @@ def _check(key, got, spec):
 
 @pytest.mark.parametrize("chapter", CHAPTERS, ids=[p.stem for p in CHAPTERS])
 def test_chapter_executes_and_key_numbers_match(chapter):
-    nb = _execute(chapter)
+    nb = _from_build(chapter) or _execute(chapter)
     numbers = _key_numbers(nb)
     expected_file = EXPECTED / f"{chapter.stem}.json"
     if not numbers:
