@@ -25,6 +25,7 @@ TARGETS = {
     "disk_control_n2": "rollingrobots.ball.disk_control",
     "ball_control_n3": "rollingrobots.ball.ball_control",
     "yoke_equations": "rollingrobots.yoke.lagrange_dalembert",
+    "yoke_euler_poincare": "rollingrobots.yoke.euler_poincare",
 }
 
 GENERATED_DIR = Path(__file__).resolve().parent / "generated"
