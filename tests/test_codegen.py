@@ -74,13 +74,14 @@ def test_unbound_symbols_are_refused():
 
 
 def test_generated_modules_import_no_sympy():
+    """Only NumPy, the standard library's math (the scalar backend) and the runtime helpers."""
     for name in generate.TARGETS:
         tree = ast.parse((generate.GENERATED_DIR / f"{name}.py").read_text())
         imported = {a.name.split(".")[0] for node in ast.walk(tree) if isinstance(node, ast.Import)
                     for a in node.names}
         imported |= {node.module.split(".")[0] for node in ast.walk(tree)
                      if isinstance(node, ast.ImportFrom) and node.module}
-        assert imported <= {"numpy", "rollingrobots"}, imported
+        assert imported <= {"math", "numpy", "rollingrobots"}, imported
 
 
 def test_docstrings_name_derivation_and_argument_order():
@@ -95,3 +96,41 @@ def test_committed_generated_module_is_what_the_derivation_produces(name):
     """The proof that what the book runs is what the derivation produces now."""
     committed = (generate.GENERATED_DIR / f"{name}.py").read_text()
     assert committed == generate.render(name), f"run `make generate`: {name}.py is stale"
+
+
+def test_scalar_backend_matches_the_vectorized_one(rng):
+    """``<name>_scalar`` (plain Python, ``math``) and the NumPy function give the same numbers."""
+    x, y, a = sp.symbols("x y a")
+    M = sp.Matrix([[a * sp.cos(x) * sp.exp(y), sp.sqrt(1 + x**2)], [0, a * sp.atan2(y, x)]])
+    ns = _compile([codegen.Function("f", [codegen.Argument("p", [x, y]), codegen.Argument("a", a)], M, "doc",
+                                    scalar=True)])
+    for _ in range(5):
+        p, s = rng.normal(size=2), rng.normal()
+        np.testing.assert_allclose(ns["f_scalar"](p, s), ns["f"](p, s), rtol=1e-14, atol=0)
+    with pytest.raises(ValueError, match=r"p must have shape \(2,\) \(one point\); got shape \(3, 2\)"):
+        ns["f_scalar"](np.zeros((3, 2)), 1.0)
+    with pytest.raises(TypeError, match="must be real"):
+        ns["f_scalar"](np.zeros(2, complex), 1.0)
+
+
+def test_committed_scalar_backends_match_their_vectorized_functions(rng):
+    import importlib
+    import inspect
+
+    checked = 0
+    for name in generate.TARGETS:
+        mod = importlib.import_module(f"rollingrobots.generated.{name}")
+        for fname in mod.__all__:
+            if not fname.endswith("_scalar"):
+                continue
+            vec = getattr(mod, fname[: -len("_scalar")])
+            n_args = len(inspect.signature(vec).parameters)
+            # argument shapes from the docstring's "shape (..., n)" lines (every argument here has one)
+            doc_shapes = [line.split("shape (..., ")[1].rstrip(")").split(", ")
+                          for line in vec.__doc__.splitlines() if "array_like, shape (..., " in line]
+            assert len(doc_shapes) == n_args
+            for _ in range(5):
+                args = [rng.normal(size=tuple(int(t) for t in s)) for s in doc_shapes]
+                np.testing.assert_allclose(getattr(mod, fname)(*args), vec(*args), rtol=1e-12, atol=1e-12)
+            checked += 1
+    assert checked >= 2

@@ -182,3 +182,13 @@ def test_planar_small_oscillation_period():
     tc = s["t"][i] - v[i] * (s["t"][i + 1] - s["t"][i]) / (v[i + 1] - v[i])
     period = 2 * np.mean(np.diff(tc))
     assert period == pytest.approx(2 * np.pi / omega, rel=1e-4)
+
+
+def test_both_derivations_give_the_same_run():
+    """RKMK4 with the paper's (110) and with the Lagrange-d'Alembert equations: one trajectory."""
+    runs = [simulate(P, so3.expm_so3([0.3, -0.2, 0.1]), 0.2, 0.5, (0.1, -0.3, 0.2), 0.5, -0.4, T=1.0, n_steps=500,
+                     k=K, tau=lambda t: (0.5, -0.2), equations=eq) for eq in ("paper", "lagrange-dalembert")]
+    for key in ("q", "R_S", "theta_Y", "theta_P", "omega_S", "energy"):
+        assert np.max(np.abs(runs[0][key] - runs[1][key])) < 1e-12, key
+    with pytest.raises(ValueError, match="equations = 'newton'; valid: paper, lagrange-dalembert"):
+        simulate(P, np.eye(3), 0.0, 0.1, T=1.0, n_steps=10, equations="newton")

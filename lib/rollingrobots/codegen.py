@@ -34,6 +34,7 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 from sympy.printing.numpy import NumPyPrinter
+from sympy.printing.pycode import PythonCodePrinter
 
 __all__ = ["Argument", "Function", "render_module", "lambdify_reference"]
 
@@ -87,6 +88,9 @@ class Function:
     doc: str
     derivation: str = ""
     extra_doc: str = field(default="")
+    #: also render ``<name>_scalar``: one real point, plain Python floats and ``math`` (no NumPy
+    #: per-operation overhead; ~10x faster for a single call, for step-by-step integrators)
+    scalar: bool = False
 
     def __post_init__(self):
         if not self.name.isidentifier():
@@ -125,6 +129,17 @@ class _Printer(NumPyPrinter):
         return self._names.get(expr, super()._print_Symbol(expr))
 
 
+class _ScalarPrinter(PythonCodePrinter):
+    """Plain-Python printer writing ``math.`` calls; symbols print as their local names."""
+
+    def __init__(self, names: dict):
+        super().__init__({"fully_qualified_modules": True, "inline": True, "allow_unknown_functions": False})
+        self._names = names
+
+    def _print_Symbol(self, expr):
+        return self._names.get(expr, super()._print_Symbol(expr))
+
+
 def _shape_doc(arg: Argument) -> str:
     if arg.shape == ():
         return "array_like, shape (...)"
@@ -140,7 +155,7 @@ def _order_doc(arg: Argument) -> str:
     return "[" + ", ".join(rows) + "]"
 
 
-def _render_function(fn: Function) -> str:
+def _local_names(fn: Function) -> dict:
     names: dict = {}
     lines: list[str] = []
     for arg in fn.args:
@@ -149,13 +164,49 @@ def _render_function(fn: Function) -> str:
             if local in {a.name for a in fn.args} or local.startswith("_c"):
                 local = f"_{arg.name}_{local}"
             names[s] = local
-    printer = _Printer(names)
+    return names
 
-    mat = fn.matrix
-    flat_exprs = list(mat)
+
+def _cse(fn: Function):
     # One joint CSE over every output entry: shared subterms (the cos/sin of the
     # wheel angles, the inverse-inertia products...) are computed once.
-    replacements, reduced = sp.cse(flat_exprs, symbols=sp.numbered_symbols("_c"), optimizations="basic")
+    return sp.cse(list(fn.matrix), symbols=sp.numbered_symbols("_c"), optimizations="basic")
+
+
+def _render_scalar(fn: Function, replacements, reduced) -> str:
+    """``<name>_scalar``: the same expressions for one real point in plain Python (``math``)."""
+    names = _local_names(fn)
+    printer = _ScalarPrinter(names)
+    sig = ", ".join(a.name for a in fn.args)
+    doc = [f"{fn.name} at one real point, in plain Python floats (``math``); same arguments without batch axes.",
+           "", f"Cross-checked against :func:`{fn.name}` by tests/test_codegen.py. Returns an ndarray of shape "
+           f"{fn.out_shape!r}."]
+    body = [f"def {fn.name}_scalar({sig}):", textwrap.indent('"""' + "\n".join(doc) + '\n"""', "    ")]
+    for a in fn.args:
+        n = len(a.flat)
+        body.append(f"    {a.name} = _runtime.as_floats({a.name}, {a.name!r}, {a.shape!r})")
+        targets = [names[s] for s, _ in a.indices()]
+        body.append(f"    {', '.join(targets)}{',' if n == 1 else ''} = {a.name}")
+    for sym, sub in replacements:
+        names[sym] = sym.name
+        body.append(f"    {sym.name} = {printer.doprint(sub)}")
+    m, n = fn.matrix.shape
+    entries = [printer.doprint(e) if e != 0 else "0.0" for e in reduced]
+    if fn.out_shape == ():
+        body.append(f"    return numpy.array({entries[0]}, dtype=float)")
+    elif len(fn.out_shape) == 1:
+        body.append("    return numpy.array([" + ", ".join(entries) + "], dtype=float)")
+    else:
+        rows = ["[" + ", ".join(entries[i * n:(i + 1) * n]) + "]" for i in range(m)]
+        body.append("    return numpy.array([" + ", ".join(rows) + "], dtype=float)")
+    return "\n".join(body)
+
+
+def _render_function(fn: Function) -> str:
+    names = _local_names(fn)
+    printer = _Printer(names)
+    mat = fn.matrix
+    replacements, reduced = _cse(fn)
 
     sig = ", ".join(a.name for a in fn.args)
     doc = [fn.doc.strip(), "", "Parameters", "----------"]
@@ -194,7 +245,10 @@ def _render_function(fn: Function) -> str:
             target = f"..., {i}, {j}"
         body.append(f"    _out[{target}] = {printer.doprint(e)}")
     body.append("    return _out")
-    return "\n".join(body)
+    text = "\n".join(body)
+    if fn.scalar:
+        text += "\n\n\n" + _render_scalar(fn, replacements, reduced)
+    return text
 
 
 def render_module(module_doc: str, source: str, functions: list[Function]) -> str:
@@ -202,12 +256,15 @@ def render_module(module_doc: str, source: str, functions: list[Function]) -> st
     names = [f.name for f in functions]
     if len(set(names)) != len(names):
         raise ValueError(f"duplicate function names in {names}")
+    names += [f"{f.name}_scalar" for f in functions if f.scalar]
+    uses_math = any(f.scalar for f in functions)
     head = [
         "# This file is generated by `python -m rollingrobots.generate` -- do not edit by hand.",
         f"# Derivation: {source}; SymPy {sp.__version__}.",
         "# tests/test_codegen.py (run by `make test`) and `make check-generated` fail if it differs from what the derivation produces now.",
         '"""' + module_doc.strip() + "\n\nFunctions: " + ", ".join(names) + '.\n"""',
         "",
+        *(["import math", ""] if uses_math else []),
         "import numpy",
         "",
         "from rollingrobots.generated import _runtime",

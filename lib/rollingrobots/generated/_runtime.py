@@ -38,3 +38,14 @@ def batch_shape(*pairs):
         return numpy.broadcast_shapes(*shapes)
     except ValueError as exc:
         raise ValueError(f"leading axes do not broadcast: {shapes}") from exc
+
+
+def as_floats(value, name, shape):
+    """``value`` (one point, trailing ``shape``, no batch axes) as a flat list of Python floats."""
+    arr = numpy.asarray(value)
+    if arr.dtype.kind not in "fiub":
+        raise TypeError(f"{name} must be real (the _scalar functions take one real point), got dtype {arr.dtype}")
+    if tuple(arr.shape) != tuple(shape):
+        want = "()" if not shape else "(" + ", ".join(map(str, shape)) + ("," if len(shape) == 1 else "") + ")"
+        raise ValueError(f"{name} must have shape {want} (one point); got shape {arr.shape}")
+    return arr.ravel().tolist()

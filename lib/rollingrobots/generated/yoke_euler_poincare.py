@@ -3,14 +3,16 @@
 # tests/test_codegen.py (run by `make test`) and `make check-generated` fail if it differs from what the derivation produces now.
 """Fiori's equations of motion (85)/(110) by matrix calculus on so(3) (the paper's route).
 
-Functions: inertia_operator, momenta, operator_rate, forcing, generalized_force_half.
+Functions: inertia_operator, momenta, operator_rate, forcing, generalized_force_half, energy, equations_110, energy_scalar, equations_110_scalar.
 """
+
+import math
 
 import numpy
 
 from rollingrobots.generated import _runtime
 
-__all__ = ['inertia_operator', 'momenta', 'operator_rate', 'forcing', 'generalized_force_half']
+__all__ = ['inertia_operator', 'momenta', 'operator_rate', 'forcing', 'generalized_force_half', 'energy', 'equations_110', 'energy_scalar', 'equations_110_scalar']
 
 
 def inertia_operator(state, params):
@@ -507,3 +509,566 @@ def generalized_force_half(state, forces):
     _out[..., 3] = (1/2)*(-k_Y*thetad_Y + tau_Y)
     _out[..., 4] = (1/2)*(-k_P*thetad_P + tau_P)
     return _out
+
+
+def energy(state, params):
+    """E = k_c + U = x . J x + m_P g gamma . R_Y R_P c_P (constant dropped), on the constraint.
+
+    Parameters
+    ----------
+    state : array_like, shape (..., 10)
+        (gamma1, gamma2, gamma3, theta_Y, theta_P, omega1, omega2, omega3, thetad_Y, thetad_P) -- gamma (3), theta_Y, theta_P, omega_S (3, shell body frame), theta_Y', theta_P'
+    params : array_like, shape (..., 9)
+        (m_S, r, m_b, b, m_h, h, m_P, l, g) -- m_S, r, m_b, b, m_h, h, m_P, l, g
+
+    Returns
+    -------
+    ndarray, shape (...)
+
+    Derivation: ``rollingrobots.yoke.euler_poincare.derive``.
+    """
+    state = _runtime.as_array(state, 'state', (10,))
+    params = _runtime.as_array(params, 'params', (9,))
+    _dtype = _runtime.result_dtype(state, params)
+    _shape = _runtime.batch_shape((state, 1), (params, 1))
+    gamma1 = state[..., 0]
+    gamma2 = state[..., 1]
+    gamma3 = state[..., 2]
+    theta_Y = state[..., 3]
+    theta_P = state[..., 4]
+    omega1 = state[..., 5]
+    omega2 = state[..., 6]
+    omega3 = state[..., 7]
+    thetad_Y = state[..., 8]
+    thetad_P = state[..., 9]
+    m_S = params[..., 0]
+    r = params[..., 1]
+    m_b = params[..., 2]
+    b = params[..., 3]
+    m_h = params[..., 4]
+    h = params[..., 5]
+    m_P = params[..., 6]
+    l = params[..., 7]
+    g = params[..., 8]
+    _c0 = numpy.sin(theta_P)
+    _c1 = numpy.cos(theta_Y)
+    _c2 = numpy.cos(theta_P)
+    _c3 = _c1*_c2
+    _c4 = numpy.sin(theta_Y)
+    _c5 = _c2*_c4
+    _c6 = l*m_P
+    _c7 = 2*l
+    _c8 = _c1*omega2 + _c4*omega3 + thetad_P
+    _c9 = _c2**2*_c8
+    _c10 = _c0*_c1*thetad_P + _c0*omega2 + _c5*omega1 + _c5*thetad_Y
+    _c11 = _c0*_c10
+    _c12 = -_c0*_c4*thetad_P - _c0*omega3 + _c3*omega1 + _c3*thetad_Y
+    _c13 = _c0*_c12
+    _c14 = gamma2*omega3 - gamma3*omega2
+    _c15 = -_c14
+    _c16 = gamma1*omega3 - gamma3*omega1
+    _c17 = _c0*_c16
+    _c18 = gamma1*omega2 - gamma2*omega1
+    _c19 = -_c18
+    _c20 = 3*r
+    _c21 = _c19*_c4
+    _c22 = _c1*_c16
+    _c23 = _c20*_c6
+    _c24 = _c2*_c23
+    _c25 = b**2*(m_b + 3*m_h)
+    _c26 = _c25*(omega1 + thetad_Y)
+    _c27 = l**2
+    _c28 = -_c12
+    _c29 = 2*_c27*m_P
+    _c30 = _c1**2*_c26 - 2*_c1*_c2*_c27*_c28*m_P + _c10*_c29*_c5 + _c26*_c4**2
+    _c31 = r**2
+    _c32 = 4*_c31*m_S
+    _c33 = h**2*(3*m_b + m_h)
+    _c34 = _c25*(-_c1*omega3 + _c4*omega2)
+    _c35 = _c29*_c9
+    _c36 = m_P + m_S + 2*m_b + 2*m_h
+    _c37 = 6*_c31*_c36
+    _c38 = _c37*gamma1
+    _c39 = _c14*_c37
+    _out = numpy.zeros(_shape + (), dtype=_dtype)
+    _out[...] = -1/2*_c6*g*(_c0*gamma1 + _c3*gamma3 - _c5*gamma2) + (1/12)*l*m_P*thetad_P*(_c1*_c11*_c7 - _c13*_c4*_c7 - _c20*(-_c0*_c1*_c19 + _c15*_c2 + _c17*_c4) + _c7*_c9) - 1/12*omega1*(6*_c16*_c31*_c36*gamma3 - _c19*_c37*gamma2 - _c23*(_c10*gamma2 + _c2*_c21) - _c23*(_c2*_c22 + _c28*gamma3) - _c30 - _c32*omega1) + (1/12)*omega2*(_c1*_c35 + _c11*_c29 + _c18*_c38 + _c23*(_c0*_c19 - _c10*gamma1) - _c24*(_c1*_c15 + _c8*gamma3) + _c32*omega2 + _c33*omega2 + _c34*_c4 - _c39*gamma3) + (1/12)*omega3*(-_c1*_c34 - _c13*_c29 + _c16*_c38 - _c23*(_c17 + _c28*gamma1) + _c24*(-_c15*_c4 + _c8*gamma2) + _c32*omega3 + _c33*omega3 + _c35*_c4 + _c39*gamma2) - 1/12*thetad_Y*(-_c24*(_c21 + _c22) - _c30)
+    return _out
+
+
+def energy_scalar(state, params):
+    """energy at one real point, in plain Python floats (``math``); same arguments without batch axes.
+
+    Cross-checked against :func:`energy` by tests/test_codegen.py. Returns an ndarray of shape ().
+    """
+    state = _runtime.as_floats(state, 'state', (10,))
+    gamma1, gamma2, gamma3, theta_Y, theta_P, omega1, omega2, omega3, thetad_Y, thetad_P = state
+    params = _runtime.as_floats(params, 'params', (9,))
+    m_S, r, m_b, b, m_h, h, m_P, l, g = params
+    _c0 = math.sin(theta_P)
+    _c1 = math.cos(theta_Y)
+    _c2 = math.cos(theta_P)
+    _c3 = _c1*_c2
+    _c4 = math.sin(theta_Y)
+    _c5 = _c2*_c4
+    _c6 = l*m_P
+    _c7 = 2*l
+    _c8 = _c1*omega2 + _c4*omega3 + thetad_P
+    _c9 = _c2**2*_c8
+    _c10 = _c0*_c1*thetad_P + _c0*omega2 + _c5*omega1 + _c5*thetad_Y
+    _c11 = _c0*_c10
+    _c12 = -_c0*_c4*thetad_P - _c0*omega3 + _c3*omega1 + _c3*thetad_Y
+    _c13 = _c0*_c12
+    _c14 = gamma2*omega3 - gamma3*omega2
+    _c15 = -_c14
+    _c16 = gamma1*omega3 - gamma3*omega1
+    _c17 = _c0*_c16
+    _c18 = gamma1*omega2 - gamma2*omega1
+    _c19 = -_c18
+    _c20 = 3*r
+    _c21 = _c19*_c4
+    _c22 = _c1*_c16
+    _c23 = _c20*_c6
+    _c24 = _c2*_c23
+    _c25 = b**2*(m_b + 3*m_h)
+    _c26 = _c25*(omega1 + thetad_Y)
+    _c27 = l**2
+    _c28 = -_c12
+    _c29 = 2*_c27*m_P
+    _c30 = _c1**2*_c26 - 2*_c1*_c2*_c27*_c28*m_P + _c10*_c29*_c5 + _c26*_c4**2
+    _c31 = r**2
+    _c32 = 4*_c31*m_S
+    _c33 = h**2*(3*m_b + m_h)
+    _c34 = _c25*(-_c1*omega3 + _c4*omega2)
+    _c35 = _c29*_c9
+    _c36 = m_P + m_S + 2*m_b + 2*m_h
+    _c37 = 6*_c31*_c36
+    _c38 = _c37*gamma1
+    _c39 = _c14*_c37
+    return numpy.array(-1/2*_c6*g*(_c0*gamma1 + _c3*gamma3 - _c5*gamma2) + (1/12)*l*m_P*thetad_P*(_c1*_c11*_c7 - _c13*_c4*_c7 - _c20*(-_c0*_c1*_c19 + _c15*_c2 + _c17*_c4) + _c7*_c9) - 1/12*omega1*(6*_c16*_c31*_c36*gamma3 - _c19*_c37*gamma2 - _c23*(_c10*gamma2 + _c2*_c21) - _c23*(_c2*_c22 + _c28*gamma3) - _c30 - _c32*omega1) + (1/12)*omega2*(_c1*_c35 + _c11*_c29 + _c18*_c38 + _c23*(_c0*_c19 - _c10*gamma1) - _c24*(_c1*_c15 + _c8*gamma3) + _c32*omega2 + _c33*omega2 + _c34*_c4 - _c39*gamma3) + (1/12)*omega3*(-_c1*_c34 - _c13*_c29 + _c16*_c38 - _c23*(_c17 + _c28*gamma1) + _c24*(-_c15*_c4 + _c8*gamma2) + _c32*omega3 + _c33*omega3 + _c35*_c4 + _c39*gamma2) - 1/12*thetad_Y*(-_c24*(_c21 + _c22) - _c30), dtype=float)
+
+
+def equations_110(state, params, forces):
+    """(110) as the augmented 5 x 6 matrix [J | f + Q/2 - Jdot x]: x' = J^-1 (last column).
+
+    Parameters
+    ----------
+    state : array_like, shape (..., 10)
+        (gamma1, gamma2, gamma3, theta_Y, theta_P, omega1, omega2, omega3, thetad_Y, thetad_P) -- gamma (3), theta_Y, theta_P, omega_S (3, shell body frame), theta_Y', theta_P'
+    params : array_like, shape (..., 9)
+        (m_S, r, m_b, b, m_h, h, m_P, l, g) -- m_S, r, m_b, b, m_h, h, m_P, l, g
+    forces : array_like, shape (..., 5)
+        (k_S, k_Y, k_P, tau_Y, tau_P) -- k_S, k_Y, k_P, tau_Y, tau_P
+
+    Returns
+    -------
+    ndarray, shape (..., 5, 6)
+
+    Derivation: ``rollingrobots.yoke.euler_poincare.derive``.
+    """
+    state = _runtime.as_array(state, 'state', (10,))
+    params = _runtime.as_array(params, 'params', (9,))
+    forces = _runtime.as_array(forces, 'forces', (5,))
+    _dtype = _runtime.result_dtype(state, params, forces)
+    _shape = _runtime.batch_shape((state, 1), (params, 1), (forces, 1))
+    gamma1 = state[..., 0]
+    gamma2 = state[..., 1]
+    gamma3 = state[..., 2]
+    theta_Y = state[..., 3]
+    theta_P = state[..., 4]
+    omega1 = state[..., 5]
+    omega2 = state[..., 6]
+    omega3 = state[..., 7]
+    thetad_Y = state[..., 8]
+    thetad_P = state[..., 9]
+    m_S = params[..., 0]
+    r = params[..., 1]
+    m_b = params[..., 2]
+    b = params[..., 3]
+    m_h = params[..., 4]
+    h = params[..., 5]
+    m_P = params[..., 6]
+    l = params[..., 7]
+    g = params[..., 8]
+    k_S = forces[..., 0]
+    k_Y = forces[..., 1]
+    k_P = forces[..., 2]
+    tau_Y = forces[..., 3]
+    tau_P = forces[..., 4]
+    _c0 = numpy.sin(theta_Y)
+    _c1 = _c0**2
+    _c2 = b**2
+    _c3 = m_b + 3*m_h
+    _c4 = _c2*_c3
+    _c5 = _c1*_c4
+    _c6 = numpy.cos(theta_Y)
+    _c7 = _c6**2
+    _c8 = numpy.cos(theta_P)
+    _c9 = _c8**2
+    _c10 = l**2
+    _c11 = _c10*m_P
+    _c12 = 2*_c11
+    _c13 = _c12*_c9
+    _c14 = _c13*_c7 + _c5
+    _c15 = _c4*_c7
+    _c16 = _c1*_c13 + _c15
+    _c17 = _c14 + _c16
+    _c18 = r**2
+    _c19 = 4*_c18*m_S
+    _c20 = m_P + m_S + 2*m_b + 2*m_h
+    _c21 = 6*_c18*_c20
+    _c22 = _c6*gamma3
+    _c23 = l*m_P
+    _c24 = _c23*_c8
+    _c25 = 6*_c24*r
+    _c26 = _c19 + _c21*gamma3**2 - _c22*_c25
+    _c27 = _c0*gamma2
+    _c28 = _c21*gamma2**2 + _c25*_c27
+    _c29 = numpy.sin(theta_P)
+    _c30 = _c21*gamma1
+    _c31 = _c8*gamma1
+    _c32 = 3*r
+    _c33 = _c23*_c32
+    _c34 = (1/6)*_c0*_c10*_c29*_c8*m_P - 1/12*_c30*gamma2 - 1/12*_c33*(_c0*_c31 - _c29*gamma2)
+    _c35 = _c6*_c8
+    _c36 = _c12*_c29
+    _c37 = _c29*gamma3
+    _c38 = -1/12*_c30*gamma3 - 1/12*_c35*_c36 + (1/4)*l*m_P*r*(_c31*_c6 + _c37)
+    _c39 = _c24*_c32
+    _c40 = _c6*gamma2
+    _c41 = _c0*gamma3
+    _c42 = _c23*_c29
+    _c43 = _c42*r
+    _c44 = (1/4)*_c43*(_c40 + _c41)
+    _c45 = 6*k_S
+    _c46 = 3*g
+    _c47 = _c24*_c46
+    _c48 = 2*_c20*r
+    _c49 = _c6*omega3
+    _c50 = -_c24*_c49 + _c48*gamma3*omega3
+    _c51 = _c0*omega2
+    _c52 = _c24*_c51 + _c48*gamma2*omega2
+    _c53 = gamma2*omega3
+    _c54 = _c53 - gamma3*omega2
+    _c55 = _c32*_c54
+    _c56 = gamma1*omega2
+    _c57 = _c56 - gamma2*omega1
+    _c58 = _c29*omega2
+    _c59 = _c0*_c8
+    _c60 = _c59*omega1
+    _c61 = _c29*thetad_P
+    _c62 = _c59*thetad_Y + _c6*_c61
+    _c63 = gamma1*omega3
+    _c64 = gamma3*omega1
+    _c65 = _c63 - _c64
+    _c66 = _c32*_c65
+    _c67 = _c48*_c65
+    _c68 = -_c29*omega3
+    _c69 = _c35*omega1
+    _c70 = -_c0*_c61 + _c35*thetad_Y
+    _c71 = _c32*_c57
+    _c72 = -_c65
+    _c73 = -_c57
+    _c74 = _c48*_c73
+    _c75 = _c60 + _c62
+    _c76 = _c58 + _c75
+    _c77 = _c23*_c76 + _c74
+    _c78 = _c69 + _c70
+    _c79 = _c68 + _c78
+    _c80 = -_c79
+    _c81 = 2*_c20*_c65*r - _c23*_c80
+    _c82 = h**2*(3*m_b + m_h)
+    _c83 = _c29*_c73
+    _c84 = -_c54
+    _c85 = _c21*_c84
+    _c86 = _c6*_c84
+    _c87 = _c6*omega2
+    _c88 = _c0*omega3
+    _c89 = _c87 + _c88
+    _c90 = _c89 + thetad_P
+    _c91 = _c86 + _c90*gamma3
+    _c92 = -_c49 + _c51
+    _c93 = _c4*_c92
+    _c94 = _c13*_c90
+    _c95 = _c0*_c93 + _c6*_c94
+    _c96 = _c19*omega2 - _c30*_c73 - _c33*(_c76*gamma1 - _c83) + _c36*_c76 - _c39*_c91 + _c82*omega2 + _c85*gamma3 + _c95
+    _c97 = -_c78
+    _c98 = _c12*_c35
+    _c99 = _c12*_c59
+    _c100 = _c75*_c98 - _c76*_c98 - _c80*_c99 + _c97*_c99
+    _c101 = _c0*_c29
+    _c102 = 2*l
+    _c103 = _c102*_c76
+    _c104 = _c101*_c103
+    _c105 = _c8*omega2
+    _c106 = _c101*omega1 - _c105
+    _c107 = _c101*thetad_Y + _c106 - _c35*thetad_P
+    _c108 = _c29*_c6
+    _c109 = _c8*omega3
+    _c110 = _c108*omega1 + _c109
+    _c111 = _c108*thetad_Y + _c110 + _c59*thetad_P
+    _c112 = _c102*_c108
+    _c113 = _c102*_c107*_c59 + _c102*_c111*_c35 - _c112*_c80
+    _c114 = _c23*thetad_P
+    _c115 = _c29*_c65
+    _c116 = -_c0*_c84
+    _c117 = -_c116 - _c90*gamma2
+    _c118 = _c0*_c94 - _c6*_c93
+    _c119 = -_c117*_c39 + _c118 + _c19*omega3 + _c30*_c65 - _c33*(_c115 + _c80*gamma1) + _c36*_c80 + _c82*omega3 - _c85*gamma2
+    _c120 = _c29**2
+    _c121 = _c12*_c120 + _c21*gamma1**2 - 6*_c43*gamma1 + _c82
+    _c122 = _c0*_c4
+    _c123 = (1/6)*_c0*_c10*_c6*_c9*m_P - 1/12*_c122*_c6 - 1/12*_c21*gamma2*gamma3 + (1/4)*_c8*l*m_P*r*(_c40 - _c41)
+    _c124 = _c32*gamma1
+    _c125 = _c124 - 2*_c29*l
+    _c126 = (1/12)*_c23
+    _c127 = -_c125*_c126*_c59
+    _c128 = _c8*gamma3
+    _c129 = _c23*_c46
+    _c130 = -_c42*omega1 + _c48*gamma1*omega1
+    _c131 = -_c48*_c84
+    _c132 = _c131 + _c24*_c90
+    _c133 = _c102*_c8
+    _c134 = _c29*_c32
+    _c135 = _c73*_c8
+    _c136 = _c9*_c92
+    _c137 = _c12*_c136
+    _c138 = _c124*_c23
+    _c139 = -_c92
+    _c140 = omega1 + thetad_Y
+    _c141 = _c65*_c8
+    _c142 = -_c140*_c15 - _c140*_c5 + 6*_c18*_c20*_c57*gamma2 + 6*_c18*_c20*_c65*gamma3 - _c19*omega1 - _c33*(_c0*_c135 + _c76*gamma2) - _c33*(_c141*_c6 + _c80*gamma3) - _c76*_c99 - _c79*_c98
+    _c143 = _c125*_c126*_c35
+    _c144 = _c8*gamma2
+    _c145 = _c0*_c102
+    _c146 = _c120*_c145 + _c145*_c9
+    _c147 = 4*_c29*_c90*l
+    _c148 = _c4*_c6
+    _c149 = -_c22 + _c27
+    _c150 = _c23*_c71
+    _c151 = _c0*_c141
+    _c152 = _c140*omega1
+    _c153 = _c23*thetad_Y
+    _c154 = _c153*_c32
+    _c155 = _c12*_c76
+    _c156 = _c8*thetad_Y
+    _c157 = _c12*_c79
+    _c158 = _c0*_c73
+    _c159 = _c6*_c65
+    _c160 = _c104 + _c134*(_c158 + _c159)
+    _c161 = _c140*thetad_Y
+    _c162 = _c8*omega1
+    _c163 = -_c0*_c65 + _c6*_c73
+    _c164 = _c102*_c6
+    _c165 = _c133*_c90
+    _c166 = _c102*_c79
+    _out = numpy.zeros(_shape + (5, 6), dtype=_dtype)
+    _out[..., 0, 0] = (1/12)*_c17 + (1/12)*_c26 + (1/12)*_c28
+    _out[..., 0, 1] = _c34
+    _out[..., 0, 2] = _c38
+    _out[..., 0, 3] = (1/12)*_c17 - 1/12*_c22*_c39 + (1/12)*_c27*_c39
+    _out[..., 0, 4] = _c44
+    _out[..., 0, 5] = (1/12)*_c114*(_c104 + _c113 + _c32*(_c0*_c83 + _c107*gamma2) + _c32*(-_c111*gamma3 + _c29*_c6*_c65)) - 1/12*_c119*omega2 - 1/12*_c32*(_c57*_c81 - _c72*_c77) - 1/12*_c40*_c47 - 1/12*_c41*_c47 - 1/12*_c45*omega1 + (1/12)*_c55*(_c50 + _c52) + (1/12)*_c66*(_c23*(_c58 + 2*_c60 + _c62) - _c48*_c57 + _c48*gamma2*omega1) + (1/12)*_c71*(_c23*(_c68 + 2*_c69 + _c70) - _c48*_c64 + _c67) + (1/12)*_c96*omega3 + (1/12)*thetad_Y*(_c100 + _c33*(_c0*_c65*_c8 - _c75*gamma3) - _c33*(_c6*_c73*_c8 - _c97*gamma2))
+    _out[..., 1, 0] = _c34
+    _out[..., 1, 1] = (1/12)*_c121 + (1/12)*_c14 + (1/12)*_c26
+    _out[..., 1, 2] = _c123
+    _out[..., 1, 3] = _c127
+    _out[..., 1, 4] = _c126*(-_c108*_c124 + 2*_c120*_c6*l - _c128*_c32 + 2*_c6*_c9*l)
+    _out[..., 1, 5] = (1/12)*_c119*omega1 - 1/12*_c129*_c37 + (1/12)*_c142*omega3 - 1/12*_c32*(_c132*_c57 + _c54*_c77) - 1/12*_c45*omega2 + (1/4)*_c54*r*(_c23*(2*_c58 + _c75) - _c48*_c56 + _c74) + (1/4)*_c6*_c8*g*gamma1*l*m_P - 1/12*_c66*(_c130 + _c50) - 1/12*_c71*(2*_c20*gamma3*omega2*r - _c24*(2*_c87 + _c88 + thetad_P) - _c48*_c54) + (1/12)*l*m_P*thetad_P*(2*_c107*_c29*l - _c133*_c76 - _c134*_c91 + 4*_c29*_c6*_c8*_c90*l - _c32*(_c107*gamma1 + _c135)) - 1/12*thetad_Y*(_c0*_c2*_c3*_c89 + 2*_c10*_c29*_c78*m_P - _c118 - _c137*_c6 - _c138*_c78 - _c39*(_c116 + _c139*gamma3))
+    _out[..., 2, 0] = _c38
+    _out[..., 2, 1] = _c123
+    _out[..., 2, 2] = (1/12)*_c121 + (1/12)*_c16 + (1/12)*_c19 + (1/12)*_c28
+    _out[..., 2, 3] = _c143
+    _out[..., 2, 4] = _c126*(-_c101*_c124 + _c144*_c32 + _c146)
+    _out[..., 2, 5] = (1/4)*_c0*_c8*g*gamma1*l*m_P - 1/12*_c114*(2*_c111*_c29*l + 3*_c117*_c29*r - _c133*_c79 - _c147*_c59 - _c32*(_c111*gamma1 + _c141)) - 1/12*_c142*omega2 + (1/4)*_c29*g*gamma2*l*m_P - 1/12*_c32*(-_c132*_c72 - _c54*_c81) - 1/12*_c45*omega3 - 1/12*_c55*(-_c23*(2*_c29*omega3 - _c78) + _c48*_c63 + _c67) + (1/4)*_c57*r*(_c130 + _c52) - 1/12*_c66*(-_c131 - _c24*(_c87 + 2*_c88 + thetad_P) - _c48*_c53) - 1/12*_c96*omega1 - 1/12*thetad_Y*(-_c0*_c137 - _c138*_c75 - _c148*_c89 + _c36*_c75 + _c39*(_c139*gamma2 - _c86) + _c95)
+    _out[..., 3, 0] = (1/12)*_c149*_c39 + (1/12)*_c17
+    _out[..., 3, 1] = _c127
+    _out[..., 3, 2] = _c143
+    _out[..., 3, 3] = (1/12)*_c17
+    _out[..., 3, 5] = -1/12*_c0*(_c141*_c154 + _c148*_c152 + _c156*_c157 - _c93*omega3) - 1/12*_c0*(_c128*_c129 + _c148*_c161 + _c155*_c61 + _c157*_c162 + _c33*(_c105*_c54 + _c141*omega1 - _c57*_c61) + _c94*omega2) + (1/12)*_c114*(_c113 + _c160) + (1/12)*_c150*_c69 + (1/12)*_c151*_c33*omega1 + (1/12)*_c24*_c55*_c92 + (1/12)*_c6*(_c122*_c152 + _c135*_c154 + _c155*_c156 + _c93*omega2) - 1/12*_c6*(2*_c10*_c29*_c79*m_P*thetad_P - _c122*_c161 - _c155*_c162 + 3*_c8*g*gamma2*l*m_P - _c94*omega3 + 3*l*m_P*r*(-_c109*_c54 + _c115*thetad_P + _c162*_c57)) - 1/2*k_Y*thetad_Y + (1/2)*tau_Y + (1/12)*thetad_Y*(_c100 - _c163*_c39)
+    _out[..., 4, 0] = _c44
+    _out[..., 4, 1] = _c126*(_c120*_c164 + _c164*_c9 - _c32*(_c108*gamma1 + _c128))
+    _out[..., 4, 2] = _c126*(_c146 - _c32*(_c101*gamma1 - _c144))
+    _out[..., 4, 4] = (1/6)*_c11*(_c1*_c120 + _c120*_c7 + _c9)
+    _out[..., 4, 5] = -1/12*_c106*_c150 + (1/4)*_c110*_c65*l*m_P*r - 1/12*_c114*_c8*(2*_c0*_c79*l - _c163*_c32 - _c164*_c76) - 1/12*_c114*(2*_c0*_c111*_c29*l - _c107*_c112 - _c147*_c8 - _c166*_c59 - _c32*(_c151 + _c29*_c54 + _c35*_c57) + 2*_c6*_c76*_c8*l) - 1/12*_c153*(2*_c0*_c29*_c75*l - _c102*_c136 - _c108*_c166 - _c160 + 2*_c29*_c6*_c78*l) - 1/12*_c23*_c61*(_c165 + _c55) + (1/4)*_c29*_c54*_c89*l*m_P*r - 1/12*_c42*(_c140*_c145*_c76 + _c140*_c164*_c79 - _c149*_c46 + _c165*_c89 - _c32*(-_c140*_c158 - _c140*_c159 + _c84*_c89)) + (1/12)*_c8*l*m_P*(_c103*omega2 - _c166*omega3 - _c32*(_c57*omega2 + _c65*omega3) + _c46*gamma1) - 1/2*k_P*thetad_P + (1/2)*tau_P
+    return _out
+
+
+def equations_110_scalar(state, params, forces):
+    """equations_110 at one real point, in plain Python floats (``math``); same arguments without batch axes.
+
+    Cross-checked against :func:`equations_110` by tests/test_codegen.py. Returns an ndarray of shape (5, 6).
+    """
+    state = _runtime.as_floats(state, 'state', (10,))
+    gamma1, gamma2, gamma3, theta_Y, theta_P, omega1, omega2, omega3, thetad_Y, thetad_P = state
+    params = _runtime.as_floats(params, 'params', (9,))
+    m_S, r, m_b, b, m_h, h, m_P, l, g = params
+    forces = _runtime.as_floats(forces, 'forces', (5,))
+    k_S, k_Y, k_P, tau_Y, tau_P = forces
+    _c0 = math.sin(theta_Y)
+    _c1 = _c0**2
+    _c2 = b**2
+    _c3 = m_b + 3*m_h
+    _c4 = _c2*_c3
+    _c5 = _c1*_c4
+    _c6 = math.cos(theta_Y)
+    _c7 = _c6**2
+    _c8 = math.cos(theta_P)
+    _c9 = _c8**2
+    _c10 = l**2
+    _c11 = _c10*m_P
+    _c12 = 2*_c11
+    _c13 = _c12*_c9
+    _c14 = _c13*_c7 + _c5
+    _c15 = _c4*_c7
+    _c16 = _c1*_c13 + _c15
+    _c17 = _c14 + _c16
+    _c18 = r**2
+    _c19 = 4*_c18*m_S
+    _c20 = m_P + m_S + 2*m_b + 2*m_h
+    _c21 = 6*_c18*_c20
+    _c22 = _c6*gamma3
+    _c23 = l*m_P
+    _c24 = _c23*_c8
+    _c25 = 6*_c24*r
+    _c26 = _c19 + _c21*gamma3**2 - _c22*_c25
+    _c27 = _c0*gamma2
+    _c28 = _c21*gamma2**2 + _c25*_c27
+    _c29 = math.sin(theta_P)
+    _c30 = _c21*gamma1
+    _c31 = _c8*gamma1
+    _c32 = 3*r
+    _c33 = _c23*_c32
+    _c34 = (1/6)*_c0*_c10*_c29*_c8*m_P - 1/12*_c30*gamma2 - 1/12*_c33*(_c0*_c31 - _c29*gamma2)
+    _c35 = _c6*_c8
+    _c36 = _c12*_c29
+    _c37 = _c29*gamma3
+    _c38 = -1/12*_c30*gamma3 - 1/12*_c35*_c36 + (1/4)*l*m_P*r*(_c31*_c6 + _c37)
+    _c39 = _c24*_c32
+    _c40 = _c6*gamma2
+    _c41 = _c0*gamma3
+    _c42 = _c23*_c29
+    _c43 = _c42*r
+    _c44 = (1/4)*_c43*(_c40 + _c41)
+    _c45 = 6*k_S
+    _c46 = 3*g
+    _c47 = _c24*_c46
+    _c48 = 2*_c20*r
+    _c49 = _c6*omega3
+    _c50 = -_c24*_c49 + _c48*gamma3*omega3
+    _c51 = _c0*omega2
+    _c52 = _c24*_c51 + _c48*gamma2*omega2
+    _c53 = gamma2*omega3
+    _c54 = _c53 - gamma3*omega2
+    _c55 = _c32*_c54
+    _c56 = gamma1*omega2
+    _c57 = _c56 - gamma2*omega1
+    _c58 = _c29*omega2
+    _c59 = _c0*_c8
+    _c60 = _c59*omega1
+    _c61 = _c29*thetad_P
+    _c62 = _c59*thetad_Y + _c6*_c61
+    _c63 = gamma1*omega3
+    _c64 = gamma3*omega1
+    _c65 = _c63 - _c64
+    _c66 = _c32*_c65
+    _c67 = _c48*_c65
+    _c68 = -_c29*omega3
+    _c69 = _c35*omega1
+    _c70 = -_c0*_c61 + _c35*thetad_Y
+    _c71 = _c32*_c57
+    _c72 = -_c65
+    _c73 = -_c57
+    _c74 = _c48*_c73
+    _c75 = _c60 + _c62
+    _c76 = _c58 + _c75
+    _c77 = _c23*_c76 + _c74
+    _c78 = _c69 + _c70
+    _c79 = _c68 + _c78
+    _c80 = -_c79
+    _c81 = 2*_c20*_c65*r - _c23*_c80
+    _c82 = h**2*(3*m_b + m_h)
+    _c83 = _c29*_c73
+    _c84 = -_c54
+    _c85 = _c21*_c84
+    _c86 = _c6*_c84
+    _c87 = _c6*omega2
+    _c88 = _c0*omega3
+    _c89 = _c87 + _c88
+    _c90 = _c89 + thetad_P
+    _c91 = _c86 + _c90*gamma3
+    _c92 = -_c49 + _c51
+    _c93 = _c4*_c92
+    _c94 = _c13*_c90
+    _c95 = _c0*_c93 + _c6*_c94
+    _c96 = _c19*omega2 - _c30*_c73 - _c33*(_c76*gamma1 - _c83) + _c36*_c76 - _c39*_c91 + _c82*omega2 + _c85*gamma3 + _c95
+    _c97 = -_c78
+    _c98 = _c12*_c35
+    _c99 = _c12*_c59
+    _c100 = _c75*_c98 - _c76*_c98 - _c80*_c99 + _c97*_c99
+    _c101 = _c0*_c29
+    _c102 = 2*l
+    _c103 = _c102*_c76
+    _c104 = _c101*_c103
+    _c105 = _c8*omega2
+    _c106 = _c101*omega1 - _c105
+    _c107 = _c101*thetad_Y + _c106 - _c35*thetad_P
+    _c108 = _c29*_c6
+    _c109 = _c8*omega3
+    _c110 = _c108*omega1 + _c109
+    _c111 = _c108*thetad_Y + _c110 + _c59*thetad_P
+    _c112 = _c102*_c108
+    _c113 = _c102*_c107*_c59 + _c102*_c111*_c35 - _c112*_c80
+    _c114 = _c23*thetad_P
+    _c115 = _c29*_c65
+    _c116 = -_c0*_c84
+    _c117 = -_c116 - _c90*gamma2
+    _c118 = _c0*_c94 - _c6*_c93
+    _c119 = -_c117*_c39 + _c118 + _c19*omega3 + _c30*_c65 - _c33*(_c115 + _c80*gamma1) + _c36*_c80 + _c82*omega3 - _c85*gamma2
+    _c120 = _c29**2
+    _c121 = _c12*_c120 + _c21*gamma1**2 - 6*_c43*gamma1 + _c82
+    _c122 = _c0*_c4
+    _c123 = (1/6)*_c0*_c10*_c6*_c9*m_P - 1/12*_c122*_c6 - 1/12*_c21*gamma2*gamma3 + (1/4)*_c8*l*m_P*r*(_c40 - _c41)
+    _c124 = _c32*gamma1
+    _c125 = _c124 - 2*_c29*l
+    _c126 = (1/12)*_c23
+    _c127 = -_c125*_c126*_c59
+    _c128 = _c8*gamma3
+    _c129 = _c23*_c46
+    _c130 = -_c42*omega1 + _c48*gamma1*omega1
+    _c131 = -_c48*_c84
+    _c132 = _c131 + _c24*_c90
+    _c133 = _c102*_c8
+    _c134 = _c29*_c32
+    _c135 = _c73*_c8
+    _c136 = _c9*_c92
+    _c137 = _c12*_c136
+    _c138 = _c124*_c23
+    _c139 = -_c92
+    _c140 = omega1 + thetad_Y
+    _c141 = _c65*_c8
+    _c142 = -_c140*_c15 - _c140*_c5 + 6*_c18*_c20*_c57*gamma2 + 6*_c18*_c20*_c65*gamma3 - _c19*omega1 - _c33*(_c0*_c135 + _c76*gamma2) - _c33*(_c141*_c6 + _c80*gamma3) - _c76*_c99 - _c79*_c98
+    _c143 = _c125*_c126*_c35
+    _c144 = _c8*gamma2
+    _c145 = _c0*_c102
+    _c146 = _c120*_c145 + _c145*_c9
+    _c147 = 4*_c29*_c90*l
+    _c148 = _c4*_c6
+    _c149 = -_c22 + _c27
+    _c150 = _c23*_c71
+    _c151 = _c0*_c141
+    _c152 = _c140*omega1
+    _c153 = _c23*thetad_Y
+    _c154 = _c153*_c32
+    _c155 = _c12*_c76
+    _c156 = _c8*thetad_Y
+    _c157 = _c12*_c79
+    _c158 = _c0*_c73
+    _c159 = _c6*_c65
+    _c160 = _c104 + _c134*(_c158 + _c159)
+    _c161 = _c140*thetad_Y
+    _c162 = _c8*omega1
+    _c163 = -_c0*_c65 + _c6*_c73
+    _c164 = _c102*_c6
+    _c165 = _c133*_c90
+    _c166 = _c102*_c79
+    return numpy.array([[(1/12)*_c17 + (1/12)*_c26 + (1/12)*_c28, _c34, _c38, (1/12)*_c17 - 1/12*_c22*_c39 + (1/12)*_c27*_c39, _c44, (1/12)*_c114*(_c104 + _c113 + _c32*(_c0*_c83 + _c107*gamma2) + _c32*(-_c111*gamma3 + _c29*_c6*_c65)) - 1/12*_c119*omega2 - 1/12*_c32*(_c57*_c81 - _c72*_c77) - 1/12*_c40*_c47 - 1/12*_c41*_c47 - 1/12*_c45*omega1 + (1/12)*_c55*(_c50 + _c52) + (1/12)*_c66*(_c23*(_c58 + 2*_c60 + _c62) - _c48*_c57 + _c48*gamma2*omega1) + (1/12)*_c71*(_c23*(_c68 + 2*_c69 + _c70) - _c48*_c64 + _c67) + (1/12)*_c96*omega3 + (1/12)*thetad_Y*(_c100 + _c33*(_c0*_c65*_c8 - _c75*gamma3) - _c33*(_c6*_c73*_c8 - _c97*gamma2))], [_c34, (1/12)*_c121 + (1/12)*_c14 + (1/12)*_c26, _c123, _c127, _c126*(-_c108*_c124 + 2*_c120*_c6*l - _c128*_c32 + 2*_c6*_c9*l), (1/12)*_c119*omega1 - 1/12*_c129*_c37 + (1/12)*_c142*omega3 - 1/12*_c32*(_c132*_c57 + _c54*_c77) - 1/12*_c45*omega2 + (1/4)*_c54*r*(_c23*(2*_c58 + _c75) - _c48*_c56 + _c74) + (1/4)*_c6*_c8*g*gamma1*l*m_P - 1/12*_c66*(_c130 + _c50) - 1/12*_c71*(2*_c20*gamma3*omega2*r - _c24*(2*_c87 + _c88 + thetad_P) - _c48*_c54) + (1/12)*l*m_P*thetad_P*(2*_c107*_c29*l - _c133*_c76 - _c134*_c91 + 4*_c29*_c6*_c8*_c90*l - _c32*(_c107*gamma1 + _c135)) - 1/12*thetad_Y*(_c0*_c2*_c3*_c89 + 2*_c10*_c29*_c78*m_P - _c118 - _c137*_c6 - _c138*_c78 - _c39*(_c116 + _c139*gamma3))], [_c38, _c123, (1/12)*_c121 + (1/12)*_c16 + (1/12)*_c19 + (1/12)*_c28, _c143, _c126*(-_c101*_c124 + _c144*_c32 + _c146), (1/4)*_c0*_c8*g*gamma1*l*m_P - 1/12*_c114*(2*_c111*_c29*l + 3*_c117*_c29*r - _c133*_c79 - _c147*_c59 - _c32*(_c111*gamma1 + _c141)) - 1/12*_c142*omega2 + (1/4)*_c29*g*gamma2*l*m_P - 1/12*_c32*(-_c132*_c72 - _c54*_c81) - 1/12*_c45*omega3 - 1/12*_c55*(-_c23*(2*_c29*omega3 - _c78) + _c48*_c63 + _c67) + (1/4)*_c57*r*(_c130 + _c52) - 1/12*_c66*(-_c131 - _c24*(_c87 + 2*_c88 + thetad_P) - _c48*_c53) - 1/12*_c96*omega1 - 1/12*thetad_Y*(-_c0*_c137 - _c138*_c75 - _c148*_c89 + _c36*_c75 + _c39*(_c139*gamma2 - _c86) + _c95)], [(1/12)*_c149*_c39 + (1/12)*_c17, _c127, _c143, (1/12)*_c17, 0.0, -1/12*_c0*(_c141*_c154 + _c148*_c152 + _c156*_c157 - _c93*omega3) - 1/12*_c0*(_c128*_c129 + _c148*_c161 + _c155*_c61 + _c157*_c162 + _c33*(_c105*_c54 + _c141*omega1 - _c57*_c61) + _c94*omega2) + (1/12)*_c114*(_c113 + _c160) + (1/12)*_c150*_c69 + (1/12)*_c151*_c33*omega1 + (1/12)*_c24*_c55*_c92 + (1/12)*_c6*(_c122*_c152 + _c135*_c154 + _c155*_c156 + _c93*omega2) - 1/12*_c6*(2*_c10*_c29*_c79*m_P*thetad_P - _c122*_c161 - _c155*_c162 + 3*_c8*g*gamma2*l*m_P - _c94*omega3 + 3*l*m_P*r*(-_c109*_c54 + _c115*thetad_P + _c162*_c57)) - 1/2*k_Y*thetad_Y + (1/2)*tau_Y + (1/12)*thetad_Y*(_c100 - _c163*_c39)], [_c44, _c126*(_c120*_c164 + _c164*_c9 - _c32*(_c108*gamma1 + _c128)), _c126*(_c146 - _c32*(_c101*gamma1 - _c144)), 0.0, (1/6)*_c11*(_c1*_c120 + _c120*_c7 + _c9), -1/12*_c106*_c150 + (1/4)*_c110*_c65*l*m_P*r - 1/12*_c114*_c8*(2*_c0*_c79*l - _c163*_c32 - _c164*_c76) - 1/12*_c114*(2*_c0*_c111*_c29*l - _c107*_c112 - _c147*_c8 - _c166*_c59 - _c32*(_c151 + _c29*_c54 + _c35*_c57) + 2*_c6*_c76*_c8*l) - 1/12*_c153*(2*_c0*_c29*_c75*l - _c102*_c136 - _c108*_c166 - _c160 + 2*_c29*_c6*_c78*l) - 1/12*_c23*_c61*(_c165 + _c55) + (1/4)*_c29*_c54*_c89*l*m_P*r - 1/12*_c42*(_c140*_c145*_c76 + _c140*_c164*_c79 - _c149*_c46 + _c165*_c89 - _c32*(-_c140*_c158 - _c140*_c159 + _c84*_c89)) + (1/12)*_c8*l*m_P*(_c103*omega2 - _c166*omega3 - _c32*(_c57*omega2 + _c65*omega3) + _c46*gamma1) - 1/2*k_P*thetad_P + (1/2)*tau_P]], dtype=float)

@@ -50,7 +50,7 @@ import sympy as sp
 
 from rollingrobots.yoke.lagrangian import hat, rot_x, rot_y
 
-__all__ = ["derive", "ad_star_rule", "codegen_functions", "accelerations", "momenta", "printed", "audit"]
+__all__ = ["derive", "ad_star_rule", "codegen_functions", "accelerations", "energy", "momenta", "printed", "audit"]
 
 
 # --- symbolic helpers (the paper's operators) ------------------------------------------------------
@@ -196,7 +196,9 @@ def derive(form: str = "book") -> dict:
     f = sp.Matrix([*_vee(ad_star + d["gamma_diamond"] + r * d["gammadot_diamond"]), tor_Y[2, 1], tor_P[0, 2]])
     kS, kY, kP, tauY, tauP = frc
     Q_half = sp.Matrix([*(-kS * w), tauY - kY * dY, tauP - kP * dP]) / 2
-    d.update({"Jmat": Jmat, "lam": lam, "Jdot_x": Jdot_x, "f": f, "Q_half": Q_half, "x": x,
+    cP = _inertias(par)[3]
+    energy = (x.T * lam)[0, 0] + par[6] * par[8] * gam.dot(RYv * RPv * cP)   # k_c = x . J x (101), plus U
+    d.update({"Jmat": Jmat, "lam": lam, "energy": energy, "Jdot_x": Jdot_x, "f": f, "Q_half": Q_half, "x": x,
               "gamma": gam, "angles": (tY, tP), "rates": (dY, dP), "omega": w, "params": par, "forces": frc,
               "torque_Y": tor_Y, "torque_P": tor_P})
     return d
@@ -227,6 +229,12 @@ def codegen_functions():
         Function("generalized_force_half", [st, frc], d["Q_half"],
                  "The physical torques in the matrix pairing: (-k_S omega_S, tau_Y - k_Y theta_Y', "
                  "tau_P - k_P theta_P') / 2.", src),
+        Function("energy", [st, par], d["energy"],
+                 "E = k_c + U = x . J x + m_P g gamma . R_Y R_P c_P (constant dropped), on the constraint.", src,
+                 scalar=True),
+        Function("equations_110", [st, par, frc], d["Jmat"].row_join(d["f"] + d["Q_half"] - d["Jdot_x"]),
+                 "(110) as the augmented 5 x 6 matrix [J | f + Q/2 - Jdot x]: x' = J^-1 (last column).", src,
+                 scalar=True),
     ]
     return "Fiori's equations of motion (85)/(110) by matrix calculus on so(3) (the paper's route).", fns
 
@@ -250,11 +258,22 @@ def accelerations(p, gamma, theta_Y, theta_P, Omega_S, thd_Y, thd_P, k=(0.0, 0.0
     from rollingrobots.generated import yoke_euler_poincare as gen
 
     st, par = _state(gamma, theta_Y, theta_P, Omega_S, thd_Y, thd_P), _params(p)
+    if not as_printed:
+        A = gen.equations_110_scalar(st, par, (*k, *tau))
+        xd = np.linalg.solve(A[:, :5], A[:, 5])
+        return {"Omega_S_dot": xd[:3], "theta_Y_ddot": xd[3], "theta_P_ddot": xd[4]}
     J = gen.inertia_operator(st, par)
     rhs = gen.forcing(st, par) + gen.generalized_force_half(st, [*k, *tau])
     rhs = rhs - (gen.momenta(st, par) if as_printed else gen.operator_rate(st, par))
     xd = np.linalg.solve(J, rhs)
     return {"Omega_S_dot": xd[:3], "theta_Y_ddot": xd[3], "theta_P_ddot": xd[4]}
+
+
+def energy(p, gamma, theta_Y, theta_P, Omega_S, thd_Y, thd_P) -> float:
+    """E = k_c + U (constant dropped) on the constraint, from (101)."""
+    from rollingrobots.generated import yoke_euler_poincare as gen
+
+    return float(gen.energy_scalar(_state(gamma, theta_Y, theta_P, Omega_S, thd_Y, thd_P), _params(p)))
 
 
 def momenta(p, gamma, theta_Y, theta_P, Omega_S, thd_Y, thd_P):

@@ -4,7 +4,11 @@ State: R_S (rotation, updated by exponentials), and y = (theta_Y, theta_P, Omega
 theta_Y', theta_P', x, y, W) with W(t) = int (k_S |Omega_S|^2 + k_Y theta_Y'^2 + k_P theta_P'^2
 - tau_Y theta_Y' - tau_P theta_P') dt, the energy dissipated minus the motors' work, so that
 E(t) + W(t) is constant along exact solutions (the energy balance the tests check).
-Accelerations come from :mod:`rollingrobots.yoke.lagrange_dalembert`.
+
+``equations`` chooses the accelerations: ``"paper"`` (default), the paper's (110) by matrix calculus
+(:mod:`rollingrobots.yoke.euler_poincare`, its plain-Python generated backend: ~12x faster per call), or
+``"lagrange-dalembert"``, the book's independent route (:mod:`rollingrobots.yoke.lagrange_dalembert`).
+The two agree to 1e-15 at random states (tests/test_fiori_euler_poincare.py) and along whole runs.
 """
 
 from __future__ import annotations
@@ -12,28 +16,51 @@ from __future__ import annotations
 import numpy as np
 
 from rollingrobots.liegroup import rkmk4
+from rollingrobots.yoke import euler_poincare as EP
 from rollingrobots.yoke import lagrange_dalembert as LD
 
-__all__ = ["simulate"]
+__all__ = ["simulate", "acceleration_function", "energy_function", "EQUATIONS"]
+
+EQUATIONS = ("paper", "lagrange-dalembert")
+E_Z = np.array([0.0, 0.0, 1.0])
+
+
+def acceleration_function(equations: str):
+    """``acc(p, R_S, theta_Y, theta_P, Omega_S, thd_Y, thd_P, k, tau)`` -> dict, for ``equations``."""
+    if equations == "paper":
+        return lambda p, R, *a: EP.accelerations(p, R.T @ E_Z, *a)
+    if equations == "lagrange-dalembert":
+        return LD.accelerations
+    raise ValueError(f"equations = {equations!r}; valid: {', '.join(EQUATIONS)}")
+
+
+def energy_function(equations: str):
+    """``E(p, R_S, theta_Y, theta_P, Omega_S, thd_Y, thd_P)`` from the same derivation as the accelerations."""
+    if equations == "paper":
+        return lambda p, R, *a: EP.energy(p, R.T @ E_Z, *a)
+    if equations == "lagrange-dalembert":
+        return LD.energy
+    raise ValueError(f"equations = {equations!r}; valid: {', '.join(EQUATIONS)}")
 
 
 def simulate(p, R0, theta_Y0, theta_P0, Omega_S0=(0.0, 0.0, 0.0), thd_Y0=0.0, thd_P0=0.0, *, T: float, n_steps: int,
-             k=(0.0, 0.0, 0.0), tau=lambda t: (0.0, 0.0), xy0=(0.0, 0.0)) -> dict:
+             k=(0.0, 0.0, 0.0), tau=lambda t: (0.0, 0.0), xy0=(0.0, 0.0), equations: str = "paper") -> dict:
     """Integrate from the given state for time T in n_steps RKMK4 steps; ``tau(t)`` -> (tau_Y, tau_P)."""
     if not (np.isfinite(T) and T > 0):
         raise ValueError(f"T = {T!r} is out of range (valid range: T > 0)")
+    acc, energy = acceleration_function(equations), energy_function(equations)
 
     def f(t, R, y):
         tY, tP, W, dY, dP = y[0], y[1], y[2:5], y[5], y[6]
         tq = tuple(tau(t))
-        a = LD.accelerations(p, R, tY, tP, W, dY, dP, k, tq)
+        a = acc(p, R, tY, tP, W, dY, dP, k, tq)
         w = R @ W
         out = k[0] * W @ W + k[1] * dY**2 + k[2] * dP**2 - tq[0] * dY - tq[1] * dP
         return w, np.r_[dY, dP, a["Omega_S_dot"], a["theta_Y_ddot"], a["theta_P_ddot"], p.r * w[1], -p.r * w[0], out]
 
     y0 = np.r_[theta_Y0, theta_P0, np.asarray(Omega_S0, float), thd_Y0, thd_P0, xy0, 0.0]
     t, R, Y = rkmk4(f, (0.0, T), np.asarray(R0, float), y0, n_steps)
-    E = np.array([LD.energy(p, R[i], Y[i, 0], Y[i, 1], Y[i, 2:5], Y[i, 5], Y[i, 6]) for i in range(len(t))])
+    E = np.array([energy(p, R[i], Y[i, 0], Y[i, 1], Y[i, 2:5], Y[i, 5], Y[i, 6]) for i in range(len(t))])
     return {"t": t, "R_S": R, "theta_Y": Y[:, 0], "theta_P": Y[:, 1], "omega_S": Y[:, 2:5], "theta_Y_dot": Y[:, 5],
             "theta_P_dot": Y[:, 6], "q": np.column_stack([Y[:, 7:9], np.full(len(t), p.r)]), "energy": E,
             "dissipated_minus_work": Y[:, 9]}

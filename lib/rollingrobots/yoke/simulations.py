@@ -3,8 +3,9 @@
 Rule (111) is forward Euler on the velocities and the position and R <- R Exp(T Omega) on the
 attitudes, every right-hand side taken at the old state (the paper lists the updates in sequence
 without saying whether later lines use the new velocities; the book reads them as simultaneous).
-RKMK4 (:mod:`rollingrobots.liegroup`) is the accurate method and the default. Both use the
-accelerations of :mod:`rollingrobots.yoke.lagrange_dalembert`.
+RKMK4 (:mod:`rollingrobots.liegroup`) is the accurate method and the default. Both use the paper's
+(110) (:mod:`rollingrobots.yoke.euler_poincare`) unless ``equations="lagrange-dalembert"`` asks for
+the book's independent derivation (they agree to 1e-15).
 """
 
 from __future__ import annotations
@@ -15,9 +16,8 @@ import numpy as np
 
 from rollingrobots import paths as rr_paths
 from rollingrobots import so3
-from rollingrobots.yoke import lagrange_dalembert as LD
 from rollingrobots.yoke.lagrangian import YokeParameters, rot_x, rot_y
-from rollingrobots.yoke.simulate import simulate
+from rollingrobots.yoke.simulate import acceleration_function, energy_function, simulate
 
 __all__ = ["load", "torque_schedule", "run", "rule_111"]
 
@@ -42,8 +42,14 @@ def torque_schedule(pulses):
     return tau
 
 
-def rule_111(p, R0, theta_Y0, theta_P0, *, dt: float, n_steps: int, k, tau, record_energy: bool = True) -> dict:
+def rule_111(p, R0, theta_Y0, theta_P0, *, dt: float, n_steps: int, k, tau, record_energy: bool = True,
+             equations: str = "paper") -> dict:
     """The paper's stepping rule (111), all updates from the old state (``record_energy=False``: skip E(t))."""
+    if not (np.isfinite(dt) and dt > 0):
+        raise ValueError(f"dt = {dt!r} is out of range (valid range: dt > 0)")
+    if int(n_steps) != n_steps or n_steps < 1:
+        raise ValueError(f"n_steps = {n_steps!r} is out of range (valid range: integer >= 1)")
+    acc, energy = acceleration_function(equations), energy_function(equations)
     R = np.asarray(R0, float)
     tY, tP, W, dY, dP = float(theta_Y0), float(theta_P0), np.zeros(3), 0.0, 0.0
     q = np.array([0.0, 0.0, p.r])
@@ -54,13 +60,13 @@ def rule_111(p, R0, theta_Y0, theta_P0, *, dt: float, n_steps: int, k, tau, reco
         t = n * dt
         for key, val in (("R_S", R), ("theta_Y", tY), ("theta_P", tP), ("omega_S", W), ("theta_Y_dot", dY),
                          ("theta_P_dot", dP), ("q", q),
-                         ("energy", LD.energy(p, R, tY, tP, W, dY, dP) if record_energy else np.nan),
+                         ("energy", energy(p, R, tY, tP, W, dY, dP) if record_energy else np.nan),
                          ("dissipated_minus_work", work)):
             out[key].append(np.array(val, copy=True))
         if n == n_steps:
             break
         tq = tau(t)
-        a = LD.accelerations(p, R, tY, tP, W, dY, dP, k, tq)
+        a = acc(p, R, tY, tP, W, dY, dP, k, tq)
         work += dt * (k[0] * W @ W + k[1] * dY**2 + k[2] * dP**2 - tq[0] * dY - tq[1] * dP)
         qdot = p.r * (R @ so3.hat(W) @ R.T) @ np.array([0.0, 0.0, 1.0])
         R, q = R @ so3.expm_so3(dt * W), q + dt * qdot
