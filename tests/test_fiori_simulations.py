@@ -65,3 +65,23 @@ def test_bad_requests_are_rejected():
         S.run("fiori-sim9")
     with pytest.raises(ValueError, match="joint"):
         S.torque_schedule([{"joint": "shell", "from": 0, "to": 1, "value": 1}])
+
+
+def test_rkmk4_keeps_its_order_across_torque_switches():
+    """Simulation 3's piecewise-constant torques: stepping onto the switching times keeps the energy-balance
+    residual fourth order (observed 3.8-3.9 over 500/1000/2000 steps in 10 s); straddling them does not
+    (observed 2.0-2.9), which the second half checks so that the first cannot pass by accident."""
+    p, raw = S.load()
+    cfg, fr = raw["simulations"]["fiori-sim3"], raw["friction"]
+    k = (fr["k_S"], fr["k_Y"], fr["k_P"])
+    tau = S.torque_schedule(cfg["torques"])
+    assert tau.switch_times == (0.0, 0.8, 1.6, 1.8, 2.5, 3.0, 3.4, 4.5)
+
+    def residual(n, t):
+        s = simulate(p, np.eye(3), 0.0, 0.0, T=10.0, n_steps=n, k=k, tau=t)
+        return np.max(np.abs(s["energy"] - s["energy"][0] + s["dissipated_minus_work"]))
+
+    on = [residual(n, tau) for n in (500, 1000, 2000)]
+    straddling = [residual(n, lambda t: tau(t)) for n in (500, 1000, 2000)]
+    assert np.all(np.log2(np.array(on[:-1]) / np.array(on[1:])) > 3.5), on
+    assert np.all(np.log2(np.array(straddling[:-1]) / np.array(straddling[1:])) < 3.2), straddling

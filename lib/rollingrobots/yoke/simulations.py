@@ -39,6 +39,8 @@ def torque_schedule(pulses):
         tY = sum(pl["value"] for pl in pulses if pl["joint"] == "yoke" and pl["from"] <= t < pl["to"])
         tP = sum(pl["value"] for pl in pulses if pl["joint"] == "pendulum" and pl["from"] <= t < pl["to"])
         return tY, tP
+    # the integrator steps onto these (rollingrobots.yoke.simulate.simulate)
+    tau.switch_times = tuple(sorted({float(pl[key]) for pl in pulses for key in ("from", "to")}))
     return tau
 
 
