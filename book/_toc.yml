@@ -24,6 +24,8 @@ parts:
     chapters:
       - file: chapters/fiori_overview
       - file: chapters/fiori_lagrangian
+      - file: chapters/fiori_equations
+      - file: chapters/fiori_integrators
       - file: chapters/fiori_simulations
   - caption: Appendices
     chapters:

@@ -55,9 +55,11 @@ def test_invalid_parameter_exits_2_naming_it():
     assert res.returncode == 2 and "unknown parameter(s) ['mass']" in res.stderr
 
 
-def test_not_yet_reproduced_exits_3():
-    pending = [e.id for e in registry.ENTRIES if e.status == "not yet"]
-    if not pending:
-        pytest.skip("every registry entry is reproduced: nothing is 'not yet'")
-    res = run("reproduce", pending[0])
-    assert res.returncode == 3 and "not reproduced yet" in res.stderr
+def test_not_yet_reproduced_exits_3(monkeypatch, capsys):
+    """Every real entry is reproduced by now, so a 'not yet' entry is registered for the test."""
+    from rollingrobots import cli
+
+    pending = registry.Entry("test-pending", "fiori", "Eq. (0)", "a result still to do", "not yet")
+    monkeypatch.setitem(registry._BY_ID, pending.id, pending)
+    assert cli.main(["reproduce", pending.id]) == 3
+    assert "test-pending (Eq. (0)) is not reproduced yet (status: not yet)" in capsys.readouterr().err

@@ -259,7 +259,24 @@ def bench_fiori() -> dict:
         tries[n] = (float(np.linalg.norm(final(s) - ref)), time.perf_counter() - t0)
     ok = [n for n, (e, _) in tries.items() if e <= err111]
     n_eq = min(ok) if ok else max(tries)
-    return {"rule111_steps": n111, "rule111_seconds": t111, "rule111_error": err111,
+    # one evaluation of the accelerations at a generic state: the paper's (110) through the plain-Python
+    # backend, the Lagrange-d'Alembert equations through the NumPy backend
+    from rollingrobots import so3
+    from rollingrobots.yoke import euler_poincare as EP
+    from rollingrobots.yoke import lagrange_dalembert as LD
+
+    R = so3.expm_so3([0.3, -0.2, 0.1])
+    g = R.T @ np.array([0.0, 0.0, 1.0])
+    per_call = {}
+    for name, fn in (("paper_110_scalar_backend", lambda: EP.accelerations(p, g, 0.2, 0.5, (0.1, -0.3, 0.2), 0.5, -0.4, k)),
+                     ("lagrange_dalembert_numpy_backend",
+                      lambda: LD.accelerations(p, R, 0.2, 0.5, (0.1, -0.3, 0.2), 0.5, -0.4, k))):
+        reps = 2000
+        t0 = time.perf_counter()
+        for _ in range(reps):
+            fn()
+        per_call[name] = (time.perf_counter() - t0) / reps * 1e6
+    return {"accelerations_microseconds": per_call, "rule111_steps": n111, "rule111_seconds": t111, "rule111_error": err111,
             "rkmk4_tries": {str(n): {"error": e, "seconds": s_} for n, (e, s_) in tries.items()},
             "rkmk4_steps_at_equal_accuracy": n_eq, "rkmk4_seconds_at_equal_accuracy": tries[n_eq][1],
             "rule111_over_rkmk4_at_equal_accuracy": t111 / tries[n_eq][1]}

@@ -258,3 +258,186 @@ def work_precision_figure(out):
     for ax in (a1, a2):
         ax.legend(fontsize=8)
     return fig
+
+
+# --- Sec. 3-4: the equations of motion by the paper's route -------------------------------------------
+
+SEC52 = dict(m_S=2.0, r=0.3, m_b=2.0, b=0.2, m_h=5.0, h=0.5, m_P=1.0, l=0.2)
+
+
+def _random_states(rng, n):
+    for _ in range(n):
+        RS = so3.expm_so3(rng.normal(size=3) * 2)
+        yield RS, RS.T @ [0.0, 0.0, 1.0], *rng.uniform(-np.pi, np.pi, 2), rng.normal(size=3), *rng.normal(size=2)
+
+
+def _acc_vec(a):
+    return np.r_[a["Omega_S_dot"], a["theta_Y_ddot"], a["theta_P_ddot"]]
+
+
+def eom_audit_figure(rows):
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(8, 4.5), layout="constrained")
+    ax = fig.subplots()
+    labels = [r["eq"] for r in rows]
+    vals = [max(r["max_rel_error"], 1e-17) for r in rows]
+    colors = ["tab:green" if r["status"] == "agrees" else "tab:red" for r in rows]
+    ax.barh(range(len(rows)), vals, color=colors)
+    ax.set_yticks(range(len(rows)), labels, fontsize=8)
+    ax.invert_yaxis()
+    ax.set_xscale("log")
+    ax.axvline(1e-10, color="k", ls=":", lw=0.8)
+    ax.set_xlabel("max. relative error at random states (green: agrees, red: differs)")
+    ax.set_title("Printed (87)-(95) and (105) against the matrix calculus")
+    return fig
+
+
+def fiori_eom(*, fast: bool = False, **params) -> Reproduction:
+    """``fiori-eom``: the printed fiber derivatives (87)-(95) and the equations (85)/(105)/(110) against SymPy
+    matrix calculus and against the independent Lagrange-d'Alembert equations."""
+    from rollingrobots.generated import yoke_euler_poincare as gen
+    from rollingrobots.yoke import euler_poincare as EP
+    from rollingrobots.yoke import inertia_operator as IO
+    from rollingrobots.yoke import lagrange_dalembert as LD
+
+    p = Lg.YokeParameters(**{**SEC52, **params})
+    n = 20 if fast else 100
+    rows = EP.audit(p, np.random.default_rng(5), n)
+    rng = np.random.default_rng(6)
+    k = (0.08, 0.02, 0.05)
+    route, printed105, rate, op99 = [], [], [], []
+    par = EP._params(p)
+    for RS, g, tY, tP, W, dY, dP in _random_states(rng, n):
+        tau = tuple(rng.normal(size=2))
+        a = _acc_vec(LD.accelerations(p, RS, tY, tP, W, dY, dP, k, tau))
+        route.append(np.max(np.abs(_acc_vec(EP.accelerations(p, g, tY, tP, W, dY, dP, k, tau)) - a)) / np.max(np.abs(a)))
+        printed105.append(np.max(np.abs(_acc_vec(EP.accelerations(p, g, tY, tP, W, dY, dP, k, tau, as_printed=True)) - a))
+                          / np.max(np.abs(a)))
+        st = np.r_[g, tY, tP, W, dY, dP]
+        st_dot = np.r_[-np.cross(W, g), dY, dP, a]
+        hh = 1e-5
+        fd = (gen.momenta(st + hh * st_dot, par) - gen.momenta(st - hh * st_dot, par)) / (2 * hh)
+        exact = gen.inertia_operator(st, par) @ a + gen.operator_rate(st, par)
+        rate.append(np.max(np.abs(fd - exact)) / np.max(np.abs(exact)))
+        J = gen.inertia_operator(st, par)
+        op99.append(np.max(np.abs(J - IO.linear_map_matrix(IO.blocks(p, g, tY, tP)))) / np.max(np.abs(J)))
+    e105 = float(max(printed105))
+    rows.append({"eq": "(105) as printed", "quantity": "accelerations with J Omega (printed) for Jdot Omega",
+                 "max_rel_error": e105, "status": "agrees" if e105 < 1e-10 else "differs",
+                 "reference": "the Lagrange-d'Alembert equations"})
+    e110 = float(max(route))
+    rows.append({"eq": "(105)/(110) with Jdot Omega", "quantity": "accelerations from the matrix calculus",
+                 "max_rel_error": e110, "status": "agrees" if e110 < 1e-10 else "differs",
+                 "reference": "the Lagrange-d'Alembert equations"})
+    numbers = {"formulas": rows, "samples": n,
+               "ad_star_derived_equals_bracket": EP.ad_star_rule() == sp.zeros(3, 3),
+               "paper_route_vs_lagrange_dalembert_max_rel": e110,
+               "printed_105_min_rel_error": float(min(printed105)),
+               "operator_rate_vs_central_difference_max_rel": float(max(rate)),
+               "operator_vs_printed_99_max_rel": float(max(op99))}
+    return Reproduction(numbers=numbers, figures={"fiori-eom": eom_audit_figure(rows)})
+
+
+def _planar_linearization(p, up: bool):
+    """Hand linearization of the planar motion about (108) (shell angle phi about y, pendulum's absolute
+    angle psi; x = r phi): returns omega^2 (> 0 oscillation, < 0 instability)."""
+    M11 = p.m_R * p.r**2 + 2 * p.m_S * p.r**2 / 3 + (p.m_b / 2 + p.m_h / 6) * p.h**2
+    M12 = (1 if up else -1) * p.m_P * p.r * p.l / 2
+    M22 = p.m_P * p.l**2 / 3
+    K22 = (-1 if up else 1) * p.m_P * p.g * p.l / 2
+    return K22 * M11 / (M11 * M22 - M12**2)
+
+
+def fiori_equilibria(*, fast: bool = False, **params) -> Reproduction:
+    """``fiori-equilibria``: (106)-(108) at random headings and joint angles, the zero-holding-torque claim,
+    and the stability of the two equilibria (hand linearization vs simulation)."""
+    from matplotlib.figure import Figure
+
+    from rollingrobots.yoke import euler_poincare as EP
+    from rollingrobots.yoke import lagrange_dalembert as LD
+    from rollingrobots.yoke.simulate import simulate
+
+    p = Lg.YokeParameters(**{**SEC52, **params})
+    rng = np.random.default_rng(7)
+    at_eq, sym107, held, off_acc, off107 = [], [], [], [], []
+    ez = np.array([0.0, 0.0, 1.0])
+    for _ in range(10 if fast else 50):
+        tY, tP, alpha = rng.uniform(-np.pi, np.pi, 3)
+        Q = Lg.rot_x(tY) @ Lg.rot_y(tP)
+        for up in (False, True):
+            RS = (Lg.rot_x(np.pi) if up else np.eye(3)) @ so3.expm_so3([0, 0, alpha]) @ Q.T
+            g = RS.T @ ez
+            a1 = _acc_vec(LD.accelerations(p, RS, tY, tP, np.zeros(3), 0.0, 0.0))
+            a2 = _acc_vec(EP.accelerations(p, g, tY, tP, np.zeros(3), 0.0, 0.0))
+            at_eq.append(max(np.max(np.abs(a1)), np.max(np.abs(a2))))
+            M = RS.T @ np.outer(ez, ez) @ Q.T
+            sym107.append(np.max(np.abs(M - M.T)))
+            held.append(np.max(np.abs(_acc_vec(EP.accelerations(p, g, tY, tP, np.zeros(3), 0.0, 0.0,
+                                                                tau=tuple(0.05 * rng.normal(size=2)))))))
+        RS = so3.expm_so3(rng.normal(size=3))
+        if abs((RS @ Q @ ez)[2]) < 0.99:
+            M = RS.T @ np.outer(ez, ez) @ Q.T
+            off107.append(np.max(np.abs(M - M.T)))
+            off_acc.append(np.max(np.abs(_acc_vec(EP.accelerations(p, RS.T @ ez, tY, tP, np.zeros(3), 0.0, 0.0)))))
+    # stability, planar (simulation 1's plane): hanging oscillates, upright diverges at the same rate
+    w2_down, w2_up = _planar_linearization(p, False), _planar_linearization(p, True)
+    T = 4.0
+    down = simulate(p, np.eye(3), 0.0, 1e-3, T=T, n_steps=4000)
+    v = down["theta_P_dot"]
+    i = np.nonzero(np.sign(v[1:]) != np.sign(v[:-1]))[0]
+    tc = down["t"][i] - v[i] * (down["t"][i + 1] - down["t"][i]) / (v[i + 1] - v[i])
+    period_sim = 2 * float(np.mean(np.diff(tc)))
+    up = simulate(p, Lg.rot_y(np.pi), 0.0, 1e-9, T=2.0, n_steps=2000)
+    psi = np.unwrap(up["theta_P"]) + 0.0        # the pendulum's angle relative to upright (R_S = rot_y(pi))
+    dev = np.abs(psi)
+    win = (up["t"] > 1.0) & (up["t"] < 1.5) & (dev > 0)
+    rate_sim = float(np.polyfit(up["t"][win], np.log(dev[win]), 1)[0])
+    fig = Figure(figsize=(10, 3.5), layout="constrained")
+    a1, a2 = fig.subplots(1, 2)
+    a1.plot(down["t"], down["theta_P"])
+    a1.set_title(f"hanging: period {period_sim:.6f} s (hand {2 * np.pi / np.sqrt(w2_down):.6f} s)")
+    a1.set_xlabel("t [s]")
+    a1.set_ylabel(r"$\theta_P$ [rad]")
+    a2.semilogy(up["t"], dev + 1e-18)
+    a2.semilogy(up["t"], 1e-9 * np.cosh(np.sqrt(-w2_up) * up["t"]), "k:", label="hand: cosh")
+    a2.set_title(f"upright: growth rate {rate_sim:.4f} 1/s (hand {np.sqrt(-w2_up):.4f})")
+    a2.set_xlabel("t [s]")
+    a2.legend(fontsize=8)
+    numbers = {"max_abs_acceleration_at_108": float(max(at_eq)), "max_asymmetry_107_at_108": float(max(sym107)),
+               "min_abs_acceleration_with_holding_torque": float(min(held)),
+               "min_abs_acceleration_off_108": float(min(off_acc)), "min_asymmetry_107_off_108": float(min(off107)),
+               "hanging_period_hand": float(2 * np.pi / np.sqrt(w2_down)), "hanging_period_simulated": period_sim,
+               "upright_growth_rate_hand": float(np.sqrt(-w2_up)), "upright_growth_rate_simulated": rate_sim}
+    return Reproduction(numbers=numbers, figures={"fiori-equilibria": fig})
+
+
+def fiori_integrator(*, fast: bool = False, **params) -> Reproduction:
+    """``fiori-integrator``: rule (111) -- observed order, work-precision against RKMK4, attitudes on SO(3),
+    the energy-balance residual's order."""
+    from rollingrobots.yoke import simulations as S
+
+    if params:
+        raise ValueError(f"fiori-integrator takes no settings (got {sorted(params)})")
+    wp, orders = work_precision(fast=fast)
+    p, raw = S.load()
+    fr = raw["friction"]
+    k = (fr["k_S"], fr["k_Y"], fr["k_P"])
+    cfg = raw["simulations"]["fiori-sim1"]
+    n = 2000 if fast else 10_000
+    s = S.rule_111(p, np.eye(3), cfg["theta_Y0"], cfg["theta_P0"], dt=raw["dt"], n_steps=n, k=k,
+                   tau=S.torque_schedule([]), record_energy=False)
+    R = np.asarray(s["R_S"])
+    orth = float(np.max(np.abs(np.einsum("nij,nkj->nik", R, R) - np.eye(3))))
+    det = float(np.max(np.abs(np.linalg.det(R) - 1)))
+    cfg2 = raw["simulations"]["fiori-sim2"]
+    res = []
+    for m in (100, 200, 400, 800):
+        r = S.rule_111(p, np.eye(3), cfg2["theta_Y0"], cfg2["theta_P0"], dt=1.0 / m, n_steps=m, k=k,
+                       tau=S.torque_schedule([]))
+        res.append(float(np.max(np.abs(r["energy"] - r["energy"][0] + r["dissipated_minus_work"]))))
+    numbers = {"observed_orders": orders, "steps_checked_on_SO3": n, "max_orthogonality_error": orth,
+               "max_determinant_error": det, "energy_balance_residual_vs_steps": dict(zip(("100", "200", "400", "800"), res)),
+               "energy_balance_residual_orders": [float(np.log2(a / b)) for a, b in zip(res[:-1], res[1:])],
+               "work_precision": {m: [list(t) for t in v] for m, v in wp.items()}}
+    return Reproduction(numbers=numbers, figures={"fiori-integrator": work_precision_figure(wp)})
