@@ -45,8 +45,9 @@ lock:
 # -n -W --keep-going: any Sphinx warning (and so any cell error) fails the build.
 # Execution is cached (jupyter-cache), so only edited chapters are re-executed.
 # jupyter-cache keys a chapter on its own code cells only; a change in lib/ or data/
-# must re-execute every chapter, so the cache is dropped when their hash changes.
-LIBHASH = $(shell find lib data -type f \( -name '*.py' -o -name '*.json' -o -name '*.npz' \) \
+# must re-execute every chapter, so the cache is dropped when their hash changes. The hash is taken
+# once, when make starts (:=), so the stamp written after the build names what the build executed.
+LIBHASH := $(shell find lib data -type f \( -name '*.py' -o -name '*.json' -o -name '*.npz' \) \
             -not -path '*/__pycache__/*' | LC_ALL=C sort | xargs cat | sha256sum | cut -c1-16)
 CACHE   := $(BOOK)/_build/.jupyter_cache
 

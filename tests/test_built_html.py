@@ -63,3 +63,9 @@ def test_mathjax_is_served_locally(built_files):
     page = (HTML / "chapters" / "ohsawa_kinematics.html").read_text()
     assert re.search(r"<script[^>]*src=\"\.\./_static/mathjax/es5/tex-svg-full\.js", page)
     assert (HTML / "_static" / "mathjax" / "es5" / "tex-svg-full.js").stat().st_size > 1_000_000
+
+
+def test_every_figure_is_an_image(built_files):
+    """A matplotlib Figure that reached the page as its text repr means IPython had no figure formatter."""
+    bad = [f.name for f in built_files if f.suffix == ".html" and "&lt;Figure size" in f.read_text(errors="replace")]
+    assert not bad, f"figures rendered as text instead of images in: {bad}"

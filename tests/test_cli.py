@@ -63,3 +63,13 @@ def test_not_yet_reproduced_exits_3(monkeypatch, capsys):
     monkeypatch.setitem(registry._BY_ID, pending.id, pending)
     assert cli.main(["reproduce", pending.id]) == 3
     assert "test-pending (Eq. (0)) is not reproduced yet (status: not yet)" in capsys.readouterr().err
+
+
+def test_fiori_parameters_are_validated():
+    """Fiori's entries take Sec. 5.2's parameters; bad overrides name the value and the valid range."""
+    res = run("reproduce", "fiori-equilibria", "--set", "l=0.5", "--fast", "--out", "/tmp/rr-cli-test")
+    assert res.returncode == 2 and "pendulum length l = 0.5 exceeds the shell radius r = 0.3" in res.stderr
+    res = run("reproduce", "fiori-eom", "--set", "m_P=0", "--fast", "--out", "/tmp/rr-cli-test")
+    assert res.returncode == 2 and "parameter m_P = 0.0 is out of range (valid range: > 0)" in res.stderr
+    res = run("reproduce", "fiori-eom", "--set", "mass=1", "--fast", "--out", "/tmp/rr-cli-test")
+    assert res.returncode == 2 and "unknown parameter(s) ['mass']; valid: m_S, r, m_b, b, m_h, h, m_P, l, g" in res.stderr

@@ -1,4 +1,10 @@
-"""Small display helpers for the chapters (rendered SymPy next to the paper's equation numbers)."""
+"""Small display helpers for the chapters (rendered SymPy next to the paper's equation numbers).
+
+Importing this module in a notebook also makes a bare :class:`matplotlib.figure.Figure` (what the
+library's figure functions return; they never touch pyplot) display as a PNG image: IPython only
+registers its figure formatter when pyplot is imported, and without it a figure renders as the text
+``<Figure size ... with n Axes>`` (tests/test_built_html.py fails the build on that text).
+"""
 
 from __future__ import annotations
 
@@ -11,6 +17,21 @@ import sympy as sp
 __all__ = ["show", "compare_printed", "key_numbers", "set_symbol_names", "embed_animation"]
 
 _SYMBOL_NAMES: dict = {}
+
+
+def _register_figure_display():
+    """Display matplotlib Figures as PNG in the running IPython shell (no-op outside IPython)."""
+    try:
+        from IPython import get_ipython
+        from IPython.core.pylabtools import select_figure_formats
+    except ImportError:
+        return
+    shell = get_ipython()
+    if shell is not None:
+        select_figure_formats(shell, {"png"}, bbox_inches="tight")
+
+
+_register_figure_display()
 
 
 def set_symbol_names(names: dict):

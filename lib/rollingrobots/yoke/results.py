@@ -265,6 +265,14 @@ def work_precision_figure(out):
 SEC52 = dict(m_S=2.0, r=0.3, m_b=2.0, b=0.2, m_h=5.0, h=0.5, m_P=1.0, l=0.2)
 
 
+def _sec52_parameters(params: dict) -> Lg.YokeParameters:
+    """Sec. 5.2's parameters with ``params`` overriding; unknown names and invalid values raise ValueError."""
+    unknown = set(params) - set(SEC52) - {"g"}
+    if unknown:
+        raise ValueError(f"unknown parameter(s) {sorted(unknown)}; valid: {', '.join([*SEC52, 'g'])}")
+    return Lg.YokeParameters(**{**SEC52, **{k: float(v) for k, v in params.items()}})
+
+
 def _random_states(rng, n):
     for _ in range(n):
         RS = so3.expm_so3(rng.normal(size=3) * 2)
@@ -301,7 +309,7 @@ def fiori_eom(*, fast: bool = False, **params) -> Reproduction:
     from rollingrobots.yoke import inertia_operator as IO
     from rollingrobots.yoke import lagrange_dalembert as LD
 
-    p = Lg.YokeParameters(**{**SEC52, **params})
+    p = _sec52_parameters(params)
     n = 20 if fast else 100
     rows = EP.audit(p, np.random.default_rng(5), n)
     rng = np.random.default_rng(6)
@@ -358,7 +366,7 @@ def fiori_equilibria(*, fast: bool = False, **params) -> Reproduction:
     from rollingrobots.yoke import lagrange_dalembert as LD
     from rollingrobots.yoke.simulate import simulate
 
-    p = Lg.YokeParameters(**{**SEC52, **params})
+    p = _sec52_parameters(params)
     rng = np.random.default_rng(7)
     at_eq, sym107, held, off_acc, off107 = [], [], [], [], []
     ez = np.array([0.0, 0.0, 1.0])
