@@ -19,27 +19,20 @@ from rollingrobots.liegroup import rkmk4
 from rollingrobots.yoke import euler_poincare as EP
 from rollingrobots.yoke import lagrange_dalembert as LD
 
-__all__ = ["simulate", "acceleration_function", "energy_function", "EQUATIONS"]
+__all__ = ["simulate", "derivation", "EQUATIONS"]
 
 EQUATIONS = ("paper", "lagrange-dalembert")
 E_Z = np.array([0.0, 0.0, 1.0])
 
 
-def acceleration_function(equations: str):
-    """``acc(p, R_S, theta_Y, theta_P, Omega_S, thd_Y, thd_P, k, tau)`` -> dict, for ``equations``."""
+def derivation(equations: str):
+    """``(acc, energy)`` of one derivation: ``acc(p, R_S, theta_Y, theta_P, Omega_S, thd_Y, thd_P, k, tau)``
+    -> dict of accelerations, ``energy(p, R_S, theta_Y, theta_P, Omega_S, thd_Y, thd_P)`` -> E."""
     if equations == "paper":
-        return lambda p, R, *a: EP.accelerations(p, R.T @ E_Z, *a)
+        return (lambda p, R, *a: EP.accelerations(p, R.T @ E_Z, *a),
+                lambda p, R, *a: EP.energy(p, R.T @ E_Z, *a))
     if equations == "lagrange-dalembert":
-        return LD.accelerations
-    raise ValueError(f"equations = {equations!r}; valid: {', '.join(EQUATIONS)}")
-
-
-def energy_function(equations: str):
-    """``E(p, R_S, theta_Y, theta_P, Omega_S, thd_Y, thd_P)`` from the same derivation as the accelerations."""
-    if equations == "paper":
-        return lambda p, R, *a: EP.energy(p, R.T @ E_Z, *a)
-    if equations == "lagrange-dalembert":
-        return LD.energy
+        return LD.accelerations, LD.energy
     raise ValueError(f"equations = {equations!r}; valid: {', '.join(EQUATIONS)}")
 
 
@@ -55,7 +48,7 @@ def simulate(p, R0, theta_Y0, theta_P0, Omega_S0=(0.0, 0.0, 0.0), thd_Y0=0.0, th
         raise ValueError(f"T = {T!r} is out of range (valid range: T > 0)")
     if int(n_steps) != n_steps or n_steps < 1:
         raise ValueError(f"n_steps = {n_steps!r} is out of range (valid range: integer >= 1)")
-    acc, energy = acceleration_function(equations), energy_function(equations)
+    acc, energy = derivation(equations)
     h = T / n_steps
     cuts = sorted({0.0, float(T), *(float(c) for c in getattr(tau, "switch_times", ()) if 0.0 < c < T)})
     # switching times closer than rounding to a grid point are that grid point

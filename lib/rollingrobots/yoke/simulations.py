@@ -17,7 +17,7 @@ import numpy as np
 from rollingrobots import paths as rr_paths
 from rollingrobots import so3
 from rollingrobots.yoke.lagrangian import YokeParameters, rot_x, rot_y
-from rollingrobots.yoke.simulate import acceleration_function, energy_function, simulate
+from rollingrobots.yoke.simulate import derivation, simulate
 
 __all__ = ["load", "torque_schedule", "run", "rule_111"]
 
@@ -51,7 +51,7 @@ def rule_111(p, R0, theta_Y0, theta_P0, *, dt: float, n_steps: int, k, tau, reco
         raise ValueError(f"dt = {dt!r} is out of range (valid range: dt > 0)")
     if int(n_steps) != n_steps or n_steps < 1:
         raise ValueError(f"n_steps = {n_steps!r} is out of range (valid range: integer >= 1)")
-    acc, energy = acceleration_function(equations), energy_function(equations)
+    acc, energy = derivation(equations)
     R = np.asarray(R0, float)
     tY, tP, W, dY, dP = float(theta_Y0), float(theta_P0), np.zeros(3), 0.0, 0.0
     q = np.array([0.0, 0.0, p.r])
