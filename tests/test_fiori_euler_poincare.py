@@ -81,7 +81,7 @@ def test_operator_rate_is_the_time_derivative_of_the_momenta(rng):
     """d/dt lambda along the motion (central difference) = J x' + Jdot x."""
     from rollingrobots.generated import yoke_euler_poincare as gen
 
-    par = EP._params(P)
+    par = P.as_array()
     for _ in range(5):
         R, g, tY, tP, W, dY, dP = _random_state(rng)
         a = _vec(LD.accelerations(P, R, tY, tP, W, dY, dP))
@@ -99,7 +99,7 @@ def test_generated_operator_equals_the_printed_99_and_gives_the_kinetic_energy(r
     for _ in range(10):
         R, g, tY, tP, W, dY, dP = _random_state(rng)
         st = np.r_[g, tY, tP, W, dY, dP]
-        J = gen.inertia_operator(st, EP._params(P))
+        J = gen.inertia_operator(st, P.as_array())
         J99 = IO.linear_map_matrix(IO.blocks(P, g, tY, tP))          # the transcription of (98)-(99)
         assert np.max(np.abs(J - J99)) < 1e-13 * np.max(np.abs(J))
         x = np.r_[W, dY, dP]

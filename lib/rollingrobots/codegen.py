@@ -118,8 +118,8 @@ class Function:
         return ()
 
 
-class _Printer(NumPyPrinter):
-    """NumPy printer writing ``numpy.`` calls; symbols print as their local names."""
+class _LocalNames:
+    """Printer mixin: symbols print as their local names in the generated function."""
 
     def __init__(self, names: dict):
         super().__init__({"fully_qualified_modules": True, "inline": True, "allow_unknown_functions": False})
@@ -129,15 +129,12 @@ class _Printer(NumPyPrinter):
         return self._names.get(expr, super()._print_Symbol(expr))
 
 
-class _ScalarPrinter(PythonCodePrinter):
-    """Plain-Python printer writing ``math.`` calls; symbols print as their local names."""
+class _Printer(_LocalNames, NumPyPrinter):
+    """NumPy printer writing ``numpy.`` calls (the vectorized functions)."""
 
-    def __init__(self, names: dict):
-        super().__init__({"fully_qualified_modules": True, "inline": True, "allow_unknown_functions": False})
-        self._names = names
 
-    def _print_Symbol(self, expr):
-        return self._names.get(expr, super()._print_Symbol(expr))
+class _ScalarPrinter(_LocalNames, PythonCodePrinter):
+    """Plain-Python printer writing ``math.`` calls (the ``_scalar`` functions)."""
 
 
 def _shape_doc(arg: Argument) -> str:

@@ -221,6 +221,24 @@ def animate_ball(sim: dict, p: BallParameters, n_frames: int = 40, obstacles=())
 # --- Sec. 3.1: the disk's optimal maneuver ---------------------------------------------
 
 
+def _masses_controls_normal_force(a2, a3, a4, s, robot, n: int, control_is_pi: bool = False):
+    """Panels (b)-(d) shared by the maneuver figures: mass angles, controls, normal force N/(Mg)."""
+    t, Y = s["t"], s["y"]
+    for i in range(n):
+        a2.plot(t, Y[i], label=rf"$\theta_{i + 1}$")
+        label = rf"$\ddot\theta_{i + 1} = \pi_{i + 1}$" if control_is_pi else rf"$\ddot\theta_{i + 1}$"
+        a3.plot(t, s["u"][i], label=label)
+    a2.set_title(r"(b) control masses $\theta_i(t)$")
+    a3.set_title(r"(c) controls $\ddot\theta_i(t)$")
+    for ax in (a2, a3):
+        ax.set_xlabel("$t$")
+        ax.legend(fontsize=8)
+    a4.plot(t, s["normal_force"] / (robot.M * robot.g))
+    a4.axhline(0, color="k", lw=0.5)
+    a4.set_xlabel("$t$")
+    a4.set_title(r"(d) normal force $N/(Mg)$")
+
+
 def disk_tracking_figure(man, out: dict, checks: dict):
     from matplotlib.figure import Figure
 
@@ -235,18 +253,7 @@ def disk_tracking_figure(man, out: dict, checks: dict):
     a1.set_xlabel("$t$")
     a1.set_title("(a) GC position vs desired path")
     a1.legend(fontsize=8)
-    for i in range(n):
-        a2.plot(t, Y[i], label=rf"$\theta_{i + 1}$")
-        a3.plot(t, s["u"][i], label=rf"$\ddot\theta_{i + 1} = \pi_{i + 1}$")
-    a2.set_title(r"(b) control masses $\theta_i(t)$")
-    a3.set_title(r"(c) controls $\ddot\theta_i(t)$")
-    for ax in (a2, a3):
-        ax.set_xlabel("$t$")
-        ax.legend(fontsize=8)
-    a4.plot(t, s["normal_force"] / (man.robot.M * man.robot.g))
-    a4.axhline(0, color="k", lw=0.5)
-    a4.set_xlabel("$t$")
-    a4.set_title(r"(d) normal force $N/(Mg)$")
+    _masses_controls_normal_force(a2, a3, a4, s, man.robot, n, control_is_pi=True)
     a5.plot(t, man.z(Y[2 * n]) - s["z_d"])
     a5.set_xlabel("$t$")
     a5.set_title(r"(e) tracking error $z - z_d$")
@@ -430,18 +437,7 @@ def fig33_figure(man, checks: dict, kind: str):
     a1.set_ylabel("$z_2$")
     a1.legend(fontsize=8)
     a1.set_title(f"(a) GC path, obstacle {KINDS[kind]}")
-    for i in range(3):
-        a2.plot(t, Y[i], label=rf"$\theta_{i + 1}$")
-        a3.plot(t, s["u"][i], label=rf"$\ddot\theta_{i + 1}$")
-    a2.set_title(r"(b) control masses $\theta_i(t)$")
-    a3.set_title(r"(c) controls $\ddot\theta_i(t)$")
-    for ax in (a2, a3):
-        ax.set_xlabel("$t$")
-        ax.legend(fontsize=8)
-    a4.plot(t, s["normal_force"] / (man.robot.M * man.robot.g))
-    a4.axhline(0, color="k", lw=0.5)
-    a4.set_title(r"(d) normal force $N/(Mg)$")
-    a4.set_xlabel("$t$")
+    _masses_controls_normal_force(a2, a3, a4, s, man.robot, 3)
     for j, ob in enumerate(man.obstacles):
         a5.plot(t, np.linalg.norm(Y[13:15].T - ob.center, axis=1) - ob.radius, label=f"obstacle {j + 1}")
     a5.axhline(0, color="crimson", lw=0.8)

@@ -48,6 +48,9 @@ from functools import lru_cache
 import numpy as np
 import sympy as sp
 
+from rollingrobots.symbolic import hat as _hat
+from rollingrobots.yoke.inertia import model_constants as _inertias
+from rollingrobots.yoke import inertia_operator as IO
 from rollingrobots.yoke.lagrangian import hat, rot_x, rot_y
 
 __all__ = ["derive", "ad_star_rule", "codegen_functions", "accelerations", "energy", "momenta", "printed", "audit"]
@@ -55,11 +58,9 @@ __all__ = ["derive", "ad_star_rule", "codegen_functions", "accelerations", "ener
 
 # --- symbolic helpers (the paper's operators) ------------------------------------------------------
 
-def _hat(w):
-    return sp.Matrix([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]])
-
-
 def _vee(W):
+    # not symbolic.vee: W is sigma(...) by construction, and its skew-symmetry check would simplify
+    # expressions of hundreds of terms
     return sp.Matrix([W[2, 1], W[0, 2], W[1, 0]])
 
 
@@ -120,16 +121,6 @@ def _symbols():
     par = sp.symbols("m_S r m_b b m_h h m_P l g", positive=True)
     frc = sp.symbols("k_S k_Y k_P tau_Y tau_P", real=True)
     return free, gam, v, w, (tY, tP, dY, dP), par, frc
-
-
-def _inertias(par):
-    mS, r, mb, b, mh, h, mP, l, g = par
-    JS = mS * r**2 / 3 * sp.eye(3)
-    JY = sp.diag((mb / 2 + mh / 6) * h**2, (mb / 6 + mh / 2) * b**2, 0)
-    JP = sp.diag(0, 0, mP * l**2 / 3)
-    cP = sp.Matrix([0, 0, -l / 2])
-    mR = mS + 2 * (mb + mh) + mP
-    return JS, JY, JP, cP, mR
 
 
 def reduced_lagrangian_matrix(form: str = "book"):
@@ -241,10 +232,6 @@ def codegen_functions():
 
 # --- numerics ---------------------------------------------------------------------------------------
 
-def _params(p):
-    return np.array([p.m_S, p.r, p.m_b, p.b, p.m_h, p.h, p.m_P, p.l, p.g], float)
-
-
 def _state(gamma, theta_Y, theta_P, Omega_S, thd_Y, thd_P):
     return np.array([*gamma, theta_Y, theta_P, *Omega_S, thd_Y, thd_P], float)
 
@@ -257,7 +244,7 @@ def accelerations(p, gamma, theta_Y, theta_P, Omega_S, thd_Y, thd_P, k=(0.0, 0.0
     """
     from rollingrobots.generated import yoke_euler_poincare as gen
 
-    st, par = _state(gamma, theta_Y, theta_P, Omega_S, thd_Y, thd_P), _params(p)
+    st, par = _state(gamma, theta_Y, theta_P, Omega_S, thd_Y, thd_P), p.as_array()
     if not as_printed:
         A = gen.equations_110_scalar(st, par, (*k, *tau))
         xd = np.linalg.solve(A[:, :5], A[:, 5])
@@ -273,27 +260,16 @@ def energy(p, gamma, theta_Y, theta_P, Omega_S, thd_Y, thd_P) -> float:
     """E = k_c + U (constant dropped) on the constraint, from (101)."""
     from rollingrobots.generated import yoke_euler_poincare as gen
 
-    return float(gen.energy_scalar(_state(gamma, theta_Y, theta_P, Omega_S, thd_Y, thd_P), _params(p)))
+    return float(gen.energy_scalar(_state(gamma, theta_Y, theta_P, Omega_S, thd_Y, thd_P), p.as_array()))
 
 
 def momenta(p, gamma, theta_Y, theta_P, Omega_S, thd_Y, thd_P):
     from rollingrobots.generated import yoke_euler_poincare as gen
 
-    return gen.momenta(_state(gamma, theta_Y, theta_P, Omega_S, thd_Y, thd_P), _params(p))
+    return gen.momenta(_state(gamma, theta_Y, theta_P, Omega_S, thd_Y, thd_P), p.as_array())
 
 
 # --- the printed fiber derivatives (87)-(95), transcribed -------------------------------------------
-
-def _sig(M):
-    return 0.5 * (M - M.T)
-
-
-def _sig_axis(M, S):
-    return 0.5 * np.trace(M.T @ S) * S
-
-
-_S = {"Y": hat([1.0, 0, 0]), "P": hat([0, 1.0, 0])}
-
 
 def printed(p, gamma, theta_Y, theta_P, Omega_S, thd_Y, thd_P) -> dict:
     """(87)-(95) as printed, at a state on the joint axes (Omega_S a vector, rates scalars).
@@ -303,7 +279,7 @@ def printed(p, gamma, theta_Y, theta_P, Omega_S, thd_Y, thd_P) -> dict:
     """
     g = np.asarray(gamma, float)
     RY, RP = rot_x(theta_Y), rot_y(theta_P)
-    OS, OY, OP = hat(Omega_S), thd_Y * _S["Y"], thd_P * _S["P"]
+    OS, OY, OP = hat(Omega_S), thd_Y * IO.SIGMA["Y"], thd_P * IO.SIGMA["P"]
     c, JS, JY, JP, mP, mR, r, grav = p.c_P, p.Jhat_S, p.Jhat_Y, p.Jhat_P, p.m_P, p.m_R, p.r, p.g
     A = RY @ JY @ RY.T
     B = RY @ RP @ JP @ RP.T @ RY.T
@@ -311,17 +287,17 @@ def printed(p, gamma, theta_Y, theta_P, Omega_S, thd_Y, thd_P) -> dict:
     cg = RY @ RP @ np.outer(c, g)                           # R_Y R_P c gamma^T
     Wsum = OS + OY + RY @ OP @ RY.T
     out = {}
-    out["87"] = _sig((mR * r**2 * np.outer(g, g) + JS + A + B + mP * r * (gc + cg)) @ OS
+    out["87"] = IO.sigma((mR * r**2 * np.outer(g, g) + JS + A + B + mP * r * (gc + cg)) @ OS
                      + (A + B + mP * r * gc) @ OY + (B + mP * r * gc) @ RY @ OP @ RY.T)
     out["88"] = -mP * grav * RY @ RP @ c
-    out["89"] = mP * grav * _sig(RY @ RP @ np.outer(c, g))
+    out["89"] = mP * grav * IO.sigma(RY @ RP @ np.outer(c, g))
     out["90"] = OS @ (mR * r * g + mP * RY @ RP @ c) + OY @ (mP * RY @ RP @ c) + RY @ OP @ (mP * RP @ c)
     gd = -OS @ g
-    out["91"] = _sig(np.outer(gd, mR * r * g + mP * RY @ RP @ c) @ OS + np.outer(gd, mP * RY @ RP @ c) @ OY
+    out["91"] = IO.sigma(np.outer(gd, mR * r * g + mP * RY @ RP @ c) @ OS + np.outer(gd, mP * RY @ RP @ c) @ OY
                      + np.outer(gd, mP * RY @ RP @ c) @ RY @ OP @ RY.T)
-    out["92"] = _sig_axis((A + B + mP * r * cg) @ OS + (A + B) @ OY + B @ RY @ OP @ RY.T, _S["Y"])
-    out["93"] = _sig_axis(RY.T @ (OS @ (RY @ RP @ JP + mP * r * np.outer(g, c)) + OY @ (RY @ RP @ JP)
-                                  + RY @ OP @ RY.T @ (RY @ RP @ JP)) @ RP.T, _S["P"])
+    out["92"] = IO.sigma_axis((A + B + mP * r * cg) @ OS + (A + B) @ OY + B @ RY @ OP @ RY.T, IO.SIGMA["Y"])
+    out["93"] = IO.sigma_axis(RY.T @ (OS @ (RY @ RP @ JP + mP * r * np.outer(g, c)) + OY @ (RY @ RP @ JP)
+                                  + RY @ OP @ RY.T @ (RY @ RP @ JP)) @ RP.T, IO.SIGMA["P"])
     Osy = OS + OY
     out["94"] = (Osy.T @ Osy @ RY @ JY + Wsum @ RY @ RP @ JP @ RP.T @ OP.T + RY @ RP @ JP @ RP.T @ Wsum @ RY @ OP
                  + Wsum.T @ Wsum @ RY @ RP @ JP @ RP.T + mP * r * OS @ np.outer(g, c) @ RP.T @ OP.T
@@ -347,7 +323,7 @@ def _reference(form: str):
 def derived(p, gamma, theta_Y, theta_P, Omega_S, thd_Y, thd_P, form: str = "book") -> dict:
     """The SymPy matrix-calculus results at a state (lambdified; a reference, not the generated code)."""
     f = _reference(form)
-    a = [*gamma, theta_Y, theta_P, *Omega_S, thd_Y, thd_P, *_params(p)]
+    a = [*gamma, theta_Y, theta_P, *Omega_S, thd_Y, thd_P, *p.as_array()]
     out = {eq: np.array(fn(*a), float) for eq, fn in f.items()}
     out["88"], out["90"] = out["88"].ravel(), out["90"].ravel()
     return out
@@ -380,9 +356,9 @@ def audit(p, rng, n_samples: int = 20) -> list[dict]:
             ref = prf[eq.split()[0]] if eq[:2] in ("94", "95") else book[eq]
             errs[eq] = max(errs[eq], np.max(np.abs(pr[eq] - ref)) / max(np.max(np.abs(ref)), 1e-300))
         RY, RP = rot_x(s[1]), rot_y(s[2])
-        for key, M, R, S, ref in (("94 sigma_Y(R_Y^T .)", pr["94"], RY, _S["Y"], book["tY"]),
-                                  ("95 sigma_P(R_P^T .)", pr["95"], RP, _S["P"], book["tP"])):
-            got = _sig_axis(R.T @ M, S)
+        for key, M, R, S, ref in (("94 sigma_Y(R_Y^T .)", pr["94"], RY, IO.SIGMA["Y"], book["tY"]),
+                                  ("95 sigma_P(R_P^T .)", pr["95"], RP, IO.SIGMA["P"], book["tP"])):
+            got = IO.sigma_axis(R.T @ M, S)
             errs[key] = max(errs[key], np.max(np.abs(got - ref)) / max(np.max(np.abs(ref)), 1e-300))
     rows = []
     for eq, e in errs.items():

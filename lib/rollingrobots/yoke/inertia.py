@@ -14,16 +14,12 @@ from __future__ import annotations
 
 import sympy as sp
 
+from rollingrobots.symbolic import hat
+
 __all__ = ["shell", "rod", "yoke_frame", "pendulum", "standard_from_nonstandard", "nonstandard_from_standard",
-           "hat"]
+           "hat", "model_constants"]
 
 s_, u_, v_ = sp.symbols("s u v", real=True)
-
-
-def hat(p) -> sp.Matrix:
-    """[[p]]: the skew matrix with [[p]] w = p x w (the paper's double bracket)."""
-    p = sp.Matrix(p)
-    return sp.Matrix([[0, -p[2], p[1]], [p[2], 0, -p[0]], [-p[1], p[0], 0]])
 
 
 def _tensors(q: sp.Matrix, dm, limits):
@@ -82,3 +78,16 @@ def standard_from_nonstandard(Jhat):
 def nonstandard_from_standard(J):
     """(13): J^ = tr(J)/2 I - J."""
     return sp.trace(J) / 2 * sp.eye(3) - J
+
+
+def model_constants(par):
+    """J^_S, J^_Y, J^_P, c_P and m_R in the symbols ``par = (m_S, r, m_b, b, m_h, h, m_P, l, g)``, in the
+    closed forms the derivations use (the values the integrations above give: ``fiori-inertia`` checks
+    J^_Y = diag(j_yy, j_xx, 0), J^_P = diag(0, 0, m_P l^2/3), c_P = -l/2 e_z and J^_S = m_S r^2/3 I)."""
+    mS, r, mb, b, mh, h, mP, l, _g = par
+    JS = mS * r**2 / 3 * sp.eye(3)
+    JY = sp.diag((mb / 2 + mh / 6) * h**2, (mb / 6 + mh / 2) * b**2, 0)
+    JP = sp.diag(0, 0, mP * l**2 / 3)
+    cP = sp.Matrix([0, 0, -l / 2])
+    mR = mS + 2 * (mb + mh) + mP
+    return JS, JY, JP, cP, mR

@@ -30,11 +30,10 @@ from functools import lru_cache
 import numpy as np
 import sympy as sp
 
+from rollingrobots.symbolic import hat as _hat
+from rollingrobots.yoke.inertia import model_constants
+
 __all__ = ["derive", "accelerations", "energy"]
-
-
-def _hat(w):
-    return sp.Matrix([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]])
 
 
 @lru_cache(maxsize=None)
@@ -54,12 +53,7 @@ def derive():
     RY = sp.Matrix([[1, 0, 0], [0, sp.cos(tY), -sp.sin(tY)], [0, sp.sin(tY), sp.cos(tY)]])
     RP = sp.Matrix([[sp.cos(tP), 0, sp.sin(tP)], [0, 1, 0], [-sp.sin(tP), 0, sp.cos(tP)]])
     OY, OP = _hat([dY, 0, 0]), _hat([0, dP, 0])
-    JS = mS * r**2 / 3 * sp.eye(3)
-    jxx, jyy = (mb / 6 + mh / 2) * b**2, (mb / 2 + mh / 6) * h**2
-    JY = sp.diag(jyy, jxx, 0)
-    JP = sp.diag(0, 0, mP * l**2 / 3)
-    cP = sp.Matrix([0, 0, -l / 2])
-    mR = mS + 2 * (mb + mh) + mP
+    JS, JY, JP, cP, mR = model_constants((mS, r, mb, b, mh, h, mP, l, g))
     v = R.T * sp.Matrix([xd, yd, 0])
     WY = OS * RY + RY * OY
     WP = OS * RY * RP + RY * OY * RP + RY * RP * OP
@@ -111,16 +105,12 @@ def _state(p, R_S, theta_Y, theta_P, Omega_S, thd_Y, thd_P):
     return np.array([theta_Y, theta_P, *Omega_S, thd_Y, thd_P, p.r * w[1], -p.r * w[0]], float)
 
 
-def _params(p):
-    return np.array([p.m_S, p.r, p.m_b, p.b, p.m_h, p.h, p.m_P, p.l, p.g], float)
-
-
 def accelerations(p, R_S, theta_Y, theta_P, Omega_S, thd_Y, thd_P, k=(0.0, 0.0, 0.0), tau=(0.0, 0.0)) -> dict:
     """Omega_S' (body frame), theta_Y'', theta_P'' and the centre's acceleration at a state on the constraint."""
     from rollingrobots.generated import yoke_equations as gen
 
     R = np.asarray(R_S, float)
-    st, par = _state(p, R, theta_Y, theta_P, Omega_S, thd_Y, thd_P), _params(p)
+    st, par = _state(p, R, theta_Y, theta_P, Omega_S, thd_Y, thd_P), p.as_array()
     M, F = gen.mass_matrix(R, st, par), gen.bias_force(R, st, par)
     A, Adq = gen.constraint_matrix(R, st, par), gen.constraint_bias(R, st, par)
     Q = gen.generalized_force(st, [*k, *tau])
@@ -137,4 +127,4 @@ def energy(p, R_S, theta_Y, theta_P, Omega_S, thd_Y, thd_P) -> float:
     from rollingrobots.generated import yoke_equations as gen
 
     R = np.asarray(R_S, float)
-    return float(gen.energy(R, _state(p, R, theta_Y, theta_P, Omega_S, thd_Y, thd_P), _params(p)))
+    return float(gen.energy(R, _state(p, R, theta_Y, theta_P, Omega_S, thd_Y, thd_P), p.as_array()))

@@ -18,13 +18,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from rollingrobots.so3 import hat
+
 __all__ = ["YokeParameters", "rot_x", "rot_y", "hat", "reduced_lagrangian", "kinetic_energy_by_quadrature",
            "printed_K_P_31", "printed_L_34", "printed_l_36", "printed_lc_41"]
-
-
-def hat(w):
-    w = np.asarray(w, float)
-    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
 
 
 def rot_x(a):
@@ -48,6 +45,13 @@ class YokeParameters:
         if l > r:
             raise ValueError(f"pendulum length l = {l} exceeds the shell radius r = {r}")
         self.__dict__.update(vals)
+
+    #: the order of the generated modules' ``params`` argument
+    ORDER = ("m_S", "r", "m_b", "b", "m_h", "h", "m_P", "l", "g")
+
+    def as_array(self) -> np.ndarray:
+        """(m_S, r, m_b, b, m_h, h, m_P, l, g): the ``params`` argument of the generated modules."""
+        return np.array([getattr(self, k) for k in self.ORDER], float)
 
     @property
     def m_Y(self):

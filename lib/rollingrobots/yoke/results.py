@@ -315,7 +315,7 @@ def fiori_eom(*, fast: bool = False, **params) -> Reproduction:
     rng = np.random.default_rng(6)
     k = (0.08, 0.02, 0.05)
     route, printed105, rate, op99 = [], [], [], []
-    par = EP._params(p)
+    par = p.as_array()
     for RS, g, tY, tP, W, dY, dP in _random_states(rng, n):
         tau = tuple(rng.normal(size=2))
         a = _acc_vec(LD.accelerations(p, RS, tY, tP, W, dY, dP, k, tau))
@@ -397,8 +397,7 @@ def fiori_equilibria(*, fast: bool = False, **params) -> Reproduction:
     tc = down["t"][i] - v[i] * (down["t"][i + 1] - down["t"][i]) / (v[i + 1] - v[i])
     period_sim = 2 * float(np.mean(np.diff(tc)))
     up = simulate(p, Lg.rot_y(np.pi), 0.0, 1e-9, T=2.0, n_steps=2000)
-    psi = np.unwrap(up["theta_P"]) + 0.0        # the pendulum's angle relative to upright (R_S = rot_y(pi))
-    dev = np.abs(psi)
+    dev = np.abs(up["theta_P"])                 # the pendulum's angle from upright (R_S = rot_y(pi))
     win = (up["t"] > 1.0) & (up["t"] < 1.5) & (dev > 0)
     rate_sim = float(np.polyfit(up["t"][win], np.log(dev[win]), 1)[0])
     fig = Figure(figsize=(10, 3.5), layout="constrained")
