@@ -45,6 +45,7 @@ latex:
 sphinx:
   extra_extensions:
     - sphinx_proof
+    - sphinx_exercise
   local_extensions:
     offline_assets: _ext/
   config:

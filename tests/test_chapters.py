@@ -8,7 +8,7 @@ outputs instead of executing the chapter a second time (this halves CI).  Otherw
 lib/ edited since the build, or pytest run by hand) the chapter is executed here in fast mode.
 
 A chapter marks the cell with its key numbers with the tag ``key-numbers``; the cell
-prints one JSON object (``rollingrobots.bookutils.key_numbers``).  ``tests/expected/<chapter>.json``
+displays them with ``rollingrobots.bookutils.key_numbers`` (a table, the exact JSON beside it).  ``tests/expected/<chapter>.json``
 holds for each key ``value`` with ``rtol``/``atol``, an upper bound ``max``, or an exact ``equals``, and says
 where the value comes from.  Keys must match both ways, so a new key needs an expected value.
 """
@@ -61,11 +61,16 @@ def _execute(path: Path):
 
 
 def _key_numbers(nb) -> dict:
+    """The exact key numbers the cell tagged ``key-numbers`` displayed (bookutils.key_numbers puts
+    them beside the formatted table under its own mime type)."""
+    from rollingrobots.bookutils import KEY_NUMBERS_MIME
+
     out = {}
     for cell in nb.cells:
         if cell.cell_type == "code" and "key-numbers" in cell.metadata.get("tags", []):
-            text = "".join(o.get("text", "") for o in cell.outputs if o.get("output_type") == "stream")
-            out.update(json.loads(text))
+            for o in cell.outputs:
+                if KEY_NUMBERS_MIME in o.get("data", {}):
+                    out.update(o["data"][KEY_NUMBERS_MIME])
     return out
 
 

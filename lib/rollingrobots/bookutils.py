@@ -14,7 +14,8 @@ import re
 import numpy as np
 import sympy as sp
 
-__all__ = ["show", "compare_printed", "key_numbers", "set_symbol_names", "embed_animation"]
+__all__ = ["show", "show_entries", "table", "parameter_table", "compare_printed", "key_numbers",
+           "set_symbol_names", "embed_animation", "CHAPTER_TAGS"]
 
 _SYMBOL_NAMES: dict = {}
 
@@ -43,12 +44,92 @@ def _latex(expr) -> str:
     return sp.latex(expr, symbol_names=_SYMBOL_NAMES)
 
 
+# Equation numbers.  A display tagged with the paper's number shows exactly that number, e.g.
+# "(3.18)"; the book's own displays are numbered "(K.3)" with the chapter's code below, so they
+# can never be mistaken for the paper's numbers ((A.15) is Putkaradze & Rogers' appendix; no code
+# below is a single A, B or C).  Nothing is numbered by Sphinx (tests/test_page_layout.py).
+CHAPTER_TAGS = {
+    "ohsawa_kinematics": "K", "ohsawa_geometry": "G", "ohsawa_optimal": "O",
+    "pr_overview": "PO", "pr_dynamics": "D", "pr_paths": "P", "pr_disk_control": "DC",
+    "pr_disk_maneuver": "DM", "pr_ball_control": "BC", "pr_obstacle_avoidance": "OA",
+    "pr_appendix_a": "AA", "fiori_overview": "FO", "fiori_lagrangian": "L",
+    "fiori_equations": "E", "fiori_integrators": "I", "fiori_simulations": "S",
+    "benchmarks": "BM", "reproducing": "R",
+}
+
+
+def _tag(eq: str | None) -> str:
+    return rf"\tag{{{eq.strip('()')}}}" if eq else ""
+
+
 def show(lhs: str, expr, eq: str | None = None):
-    """Display ``lhs = expr`` as LaTeX, tagged with the paper's equation number ``eq``."""
+    """Display ``lhs = expr`` as LaTeX, numbered ``eq``: the paper's equation number ("3.18")
+    or the book's own ("K.3", see :data:`CHAPTER_TAGS`)."""
     from IPython.display import Math, display
 
-    tag = rf"\qquad\text{{[{eq}]}}" if eq else ""
-    display(Math(rf"{lhs} = {_latex(expr)}{tag}"))
+    display(Math(rf"{lhs} = {_latex(expr)}{_tag(eq)}"))
+
+
+def show_entries(lhs: str, matrix, eq: str | None = None, names=None):
+    """Display a long matrix entry by entry, one line each: ``lhs_i = ...`` (``names`` label the
+    rows, e.g. the paper's coordinates); the last line carries the number ``eq``."""
+    from IPython.display import Math, display
+
+    m = sp.Matrix(matrix)
+    rows = []
+    for k in range(m.rows * m.cols):
+        i, j = divmod(k, m.cols)
+        name = names[k] if names is not None else (f"{i + 1}" if m.cols == 1 else f"{i + 1}{j + 1}")
+        rows.append(rf"{lhs}_{{{name}}} &= {_latex(m[i, j])}")
+    display(Math(r"\begin{aligned}" + r" \\ ".join(rows) + r"\end{aligned}" + _tag(eq)))
+
+
+def _fmt(x, digits: int) -> str:
+    if isinstance(x, bool) or x is None or isinstance(x, str):
+        return f"`{x}`" if isinstance(x, str) else str(x)
+    if isinstance(x, (int, np.integer)):
+        return str(int(x))
+    if isinstance(x, (float, np.floating)):
+        x = float(x)
+        if x == 0 or not np.isfinite(x):
+            return str(x)
+        return f"{x:.{digits}g}" if 1e-3 <= abs(x) < 1e5 else f"{x:.{digits - 1}e}"
+    a = np.asarray(x, dtype=object)
+    flat = [_fmt(v, digits) for v in a.ravel()[:6]]
+    more = f", ... ({a.size} values)" if a.size > 6 else ""
+    return "[" + ", ".join(flat) + more + "]"
+
+
+def table(rows, headers, digits: int = 4):
+    """Display rows as a Markdown table, numbers with ``digits`` significant digits."""
+    from IPython.display import Markdown, display
+
+    lines = ["| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
+    for r in rows:
+        lines.append("| " + " | ".join(c if isinstance(c, str) else _fmt(c, digits) for c in r) + " |")
+    display(Markdown("\n".join(lines)))
+
+
+def parameter_table(params: dict, meanings: dict | None = None, digits: int = 6):
+    """A parameter set (dict or dataclass) as a table: name, value and, if given, meaning."""
+    import dataclasses
+
+    if dataclasses.is_dataclass(params):
+        params = dataclasses.asdict(params)
+    meanings = meanings or {}
+    if meanings:
+        table([(f"`{k}`", _fmt(v, digits), meanings.get(k, "")) for k, v in params.items()],
+              ["name", "value", "meaning"])
+    else:
+        table([(f"`{k}`", _fmt(v, digits)) for k, v in params.items()], ["name", "value"])
+
+
+def _flatten(d: dict, prefix=""):
+    for k, v in d.items():
+        if isinstance(v, dict):
+            yield from _flatten(v, f"{prefix}{k}.")
+        else:
+            yield f"{prefix}{k}", v
 
 
 def compare_printed(rows):
@@ -82,9 +163,19 @@ def _jsonable(x):
     return x
 
 
-def key_numbers(numbers: dict):
-    """Print a chapter's key numbers as JSON (the chapter tests compare this output with stored values)."""
-    print(json.dumps(_jsonable(numbers), indent=1, sort_keys=True))
+KEY_NUMBERS_MIME = "application/vnd.rollingrobots.key-numbers+json"
+
+
+def key_numbers(numbers: dict, digits: int = 4):
+    """Show a chapter's key numbers as a formatted table; the exact values travel with the output
+    as JSON (mime type :data:`KEY_NUMBERS_MIME`), which the chapter tests compare with
+    ``tests/expected/<chapter>.json`` (bounds and provenance live there, never in the chapter)."""
+    from IPython.display import display
+
+    exact = _jsonable(numbers)
+    lines = ["| key | value |", "|---|---|"]
+    lines += [f"| `{k}` | {_fmt(v, digits)} |" for k, v in _flatten(exact)]
+    display({"text/markdown": "\n".join(lines), KEY_NUMBERS_MIME: exact}, raw=True)
 
 
 # matplotlib's ``to_jshtml`` links Font Awesome 4 from a CDN for its player buttons; the book's

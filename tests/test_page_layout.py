@@ -1,0 +1,104 @@
+"""Pages that fit and numbers that cannot collide (issue 11 section 2).
+
+- No code line of a chapter, and no text output line of its executed notebook, is wider than
+  ``WIDTH`` characters (the text column of the HTML page and of the PDF).
+- No output is a bare ``True``/``False`` or a raw ``np.float64(...)`` repr: a formatted result
+  belongs there.
+- Nothing is numbered by Sphinx (no ``$$ ... $$ (label)``, no ``{math}`` with ``:label:``): every
+  number on a page is a ``\\tag``, either the paper's own number or the book's ``(CODE.n)`` with the
+  chapter's code from ``rollingrobots.bookutils.CHAPTER_TAGS``.
+
+The executed notebooks are the ones the book build leaves in ``book/_build/jupyter_execute``
+(``make test`` builds first); without a build those tests fail and say so.
+"""
+
+import re
+from pathlib import Path
+
+import jupytext
+import nbformat
+import pytest
+
+from rollingrobots.bookutils import CHAPTER_TAGS
+
+BOOK = Path(__file__).resolve().parents[1] / "book"
+EXECUTED = BOOK / "_build" / "jupyter_execute" / "chapters"
+CHAPTERS = sorted((BOOK / "chapters").glob("*.md"))
+NOTEBOOKS = [p for p in CHAPTERS if p.read_text().startswith("---\njupytext:")]
+WIDTH = 88
+
+# the papers' numbering: Ohsawa (1)-(31) with letters, Putkaradze & Rogers (2.1), (A.15), (B.3),
+# Fiori (1)-(134)
+PAPER_TAG = re.compile(r"^(\d+[a-z]?|\d\.\d+[a-z]?|[AB]\.\d+[a-z]?)$")
+TAG = re.compile(r"\\tag\*?\{([^}]*)\}")
+SPHINX_NUMBERED = [re.compile(r"^\$\$\s*\([\w-]+\)\s*$", re.M), re.compile(r"^:label:", re.M)]
+
+
+def wide_lines(text: str, width: int = WIDTH) -> list[str]:
+    return [line for line in text.splitlines() if len(line) > width]
+
+
+def bad_tags(text: str, chapter: str) -> list[str]:
+    code = CHAPTER_TAGS.get(chapter)
+    own = re.compile(rf"^{code}\.\d+[a-z]?$") if code else None
+    return [t for t in TAG.findall(text) if not (PAPER_TAG.match(t) or (own and own.match(t)))]
+
+
+def stray_outputs(nb) -> list[str]:
+    out = []
+    for cell in nb.cells:
+        for o in cell.get("outputs", []) if cell.cell_type == "code" else []:
+            text = o.get("data", {}).get("text/plain", "") if "data" in o else o.get("text", "")
+            text = "".join(text) if isinstance(text, list) else text
+            if text.strip() in {"True", "False"} or "np.float64(" in text:
+                out.append(text.strip()[:80])
+    return out
+
+
+def text_outputs(nb) -> str:
+    lines = []
+    for cell in nb.cells:
+        for o in cell.get("outputs", []) if cell.cell_type == "code" else []:
+            if o.get("output_type") == "stream":
+                lines.append(o.get("text", ""))
+            elif "text/plain" in o.get("data", {}) and not ({"text/html", "text/markdown", "image/png",
+                                                            "text/latex"} & set(o["data"])):
+                lines.append(o["data"]["text/plain"])
+    return "\n".join(lines)
+
+
+def test_checkers_can_fail():
+    assert wide_lines("x" * (WIDTH + 1)) and not wide_lines("x" * WIDTH)
+    assert bad_tags(r"a \tag{7} b \tag{K.3} c \tag{G.1}", "ohsawa_kinematics") == ["G.1"]
+    assert bad_tags(r"\tag{A.15} \tag{3.57} \tag{9b} \tag{DC.2}", "pr_disk_control") == []
+    assert bad_tags(r"\tag{A.3}", "pr_appendix_a") == []       # the paper's (A.3), not the book's
+    assert all(len(c) > 1 or c not in "ABC" for c in CHAPTER_TAGS.values())
+    nb = nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell(outputs=[
+        nbformat.v4.new_output("execute_result", data={"text/plain": "True"}, execution_count=1)])])
+    assert stray_outputs(nb) == ["True"]
+    assert any(p.search("$$\nx\n$$ (eq-x)\n") for p in SPHINX_NUMBERED)
+
+
+@pytest.mark.parametrize("chapter", CHAPTERS, ids=[p.stem for p in CHAPTERS])
+def test_sources_fit_and_number_only_by_tag(chapter):
+    text = chapter.read_text()
+    assert not [p.pattern for p in SPHINX_NUMBERED if p.search(text)], \
+        f"{chapter.name}: a display numbered by Sphinx; tag it with the paper's or the book's number"
+    assert not bad_tags(text, chapter.stem), f"{chapter.name}: tags {bad_tags(text, chapter.stem)}"
+    if chapter in NOTEBOOKS:
+        code = "\n".join(c.source for c in jupytext.read(chapter).cells if c.cell_type == "code")
+        assert not wide_lines(code), f"{chapter.name}: code lines over {WIDTH}: {wide_lines(code)[:3]}"
+
+
+@pytest.mark.parametrize("chapter", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
+def test_outputs_fit(chapter):
+    executed = EXECUTED / f"{chapter.stem}.ipynb"
+    if not executed.exists():
+        pytest.fail(f"{executed} not found: build the book first (`make html`; `make test` does it)")
+    nb = nbformat.read(executed, as_version=4)
+    assert not stray_outputs(nb), f"{chapter.name}: stray outputs {stray_outputs(nb)[:3]}"
+    wide = wide_lines(text_outputs(nb))
+    assert not wide, f"{chapter.name}: {len(wide)} output lines over {WIDTH}: {wide[:2]}"
+    tags = "\n".join(str(o.get("data", {}).get("text/latex", "")) for c in nb.cells if c.cell_type == "code"
+                     for o in c.get("outputs", []))
+    assert not bad_tags(tags, chapter.stem), f"{chapter.name}: output tags {bad_tags(tags, chapter.stem)}"
