@@ -1,0 +1,59 @@
+"""Ledger checks for Fiori (seed 002), Sec. 5.3: what the captions of Figs. 3 and 5 and the text of
+Secs. 5.3.1-5.3.2 claim about the inclinations, on the book's simulations (data/fiori_simulations.json:
+Sec. 5.2's parameters, T = 0.01 s).
+
+Shares code with the library: the runs are ``rollingrobots.yoke.simulate`` (RKMK4 with the paper's route
+(110), which tests/test_ledger_fiori_eom.py checks against the Lagrange-d'Alembert equations). The
+inclinations are computed here from the attitudes: the pendulum shaft's angle to -e_z in the inertial frame
+(R_S R_Y R_P (-e_z)), the yoke frame's angle to the horizon (of its y axis R_S R_Y e_y). Horizons are cut to
+10 s (Sec. 5.3.1: 100 s) and 30 s (Sec. 5.3.2: 50 s) to keep the test fast; the claims concern the decay,
+which is visible there. Bounds: "stays still" is exact (the initial states keep the motion planar, so the
+other joint's angle is exactly 0); "comes to rest" is a decay of the inclination's envelope (observed: the
+shaft from 0.785 rad to 5e-4 rad within 9 s; the yoke's envelope halves about every 9 s).
+"""
+
+import numpy as np
+import pytest
+
+
+def _run(sim_id, T):
+    from rollingrobots.yoke import simulations as S
+    from rollingrobots.yoke.simulate import simulate
+
+    p, raw = S.load()
+    fr, cfg = raw["friction"], raw["simulations"][sim_id]
+    s = simulate(p, np.eye(3), cfg["theta_Y0"], cfg["theta_P0"], T=T, n_steps=int(round(T / raw["dt"])),
+                 k=(fr["k_S"], fr["k_Y"], fr["k_P"]), tau=S.torque_schedule(cfg["torques"]))
+    c, si = np.cos, np.sin
+    RY = np.array([[[1, 0, 0], [0, c(a), -si(a)], [0, si(a), c(a)]] for a in s["theta_Y"]])
+    RP = np.array([[[c(b), 0, si(b)], [0, 1, 0], [-si(b), 0, c(b)]] for b in s["theta_P"]])
+    shaft = np.einsum("nij,njk,nkl,l->ni", s["R_S"], RY, RP, [0, 0, -1.0])
+    yoke_y = np.einsum("nij,njk,k->ni", s["R_S"], RY, [0, 1.0, 0])
+    return s, np.arccos(np.clip(-shaft[:, 2], -1, 1)), np.arcsin(np.clip(yoke_y[:, 2], -1, 1))
+
+
+def test_fig_3_sim1_yoke_still_pendulum_comes_to_rest():
+    """Fig. 3 / Sec. 5.3.1: the yoke stays still (theta_Y = 0 exactly, no motion along y), the pendulum shaft,
+    tilted pi/4 from -e_z, swings and comes to rest vertical (absolute inclination below 1e-3 rad after 9 s),
+    while the robot rolls along x."""
+    s, incl_P, _ = _run("fiori-sim1", 10.0)
+    t = s["t"]
+    assert np.max(np.abs(s["theta_Y"])) == 0.0 and np.max(np.abs(s["q"][:, 1])) == 0.0
+    assert incl_P[0] == pytest.approx(np.pi / 4)
+    assert np.max(incl_P[t >= 9.0]) < 1e-3
+    assert np.max(np.abs(s["q"][:, 0])) > 5e-3
+
+
+def test_fig_5_sim2_pendulum_still_yoke_decays_to_horizontal():
+    """Fig. 5 / Sec. 5.3.2: the pendulum stays still in its own frame (theta_P = 0 exactly, no motion along x);
+    the yoke frame, tilted pi/4 from the horizon, swings back and forth with a decaying envelope (each 10 s
+    window's maximum below 0.6 times the previous one), while the robot rolls along y."""
+    s, _, incl_Y = _run("fiori-sim2", 30.0)
+    t = s["t"]
+    assert np.max(np.abs(s["theta_P"])) == 0.0 and np.max(np.abs(s["q"][:, 0])) == 0.0
+    assert abs(incl_Y[0]) == pytest.approx(np.pi / 4)
+    env = [np.max(np.abs(incl_Y[(t >= a) & (t < a + 10)])) for a in (0.0, 10.0, 20.0)]
+    assert env[1] < 0.6 * env[0] and env[2] < 0.6 * env[1], env
+    signs = np.sign(incl_Y[np.abs(incl_Y) > 1e-3])
+    assert np.count_nonzero(np.diff(signs)) >= 2                 # back and forth, not a creep
+    assert np.max(np.abs(s["q"][:, 1])) > 5e-3
