@@ -4,8 +4,8 @@ the kinetic energies (19)-(41) from point-mass bodies, the rolling constraint, a
 Independent of the library: everything comes from tests/_fiori_ledger_model.py (a transcription of its
 own, NumPy only) and SymPy. Where a check is a pure identity it is asserted to 1e-12 (rounding); central
 differences of step 1e-6 to 1e-7 relative (truncation ~1e-12, rounding ~1e-10); Gauss-Legendre quadrature
-of smooth integrands with 40 nodes to 1e-10. Each "as printed" check asserts a relative difference of at
-least 1e-3 (observed O(0.1)-O(1)), so that an erratum cannot pass by rounding.
+of smooth integrands with 40 nodes to 1e-10. Each "as printed" check asserts a relative difference above
+1e-2 at one of its samples at least (observed up to O(1)): a printed formula that is not an identity.
 """
 
 import numpy as np
@@ -219,6 +219,13 @@ def test_shell_and_yoke_kinetic_energy_19_to_25(rng):
         RS, RY = f["RS"](0.0), f["RY"](0.0)
         RSd, RYd = _fd(f["RS"]), _fd(f["RY"])
         mY = 2 * (PAR["m_b"] + PAR["m_h"])
+        # (20): the printed order tr(R_S^T Omega J^ Omega^T R_S) is the same trace (any symmetric J^)
+        S = rng.normal(size=(3, 3))
+        S = S + S.T
+        assert np.trace(RS.T @ OS @ S @ OS.T @ RS) == pytest.approx(np.trace(RS @ OS @ S @ OS.T @ RS.T), rel=1e-12)
+        # (22): the right-hand side, point by point
+        K22 = 0.5 * sum(mi * np.sum((qd + RSd @ RY @ qi + RS @ RYd @ qi) ** 2) for qi, mi in M.bodies()["Y"])
+        assert K["Y"] == pytest.approx(K22, rel=1e-8)
         K23 = (0.5 * mY * qd @ qd + 0.5 * np.trace(RSd @ RY @ k["JY"] @ RY.T @ RSd.T)
                + 0.5 * np.trace(RS @ RYd @ k["JY"] @ RYd.T @ RS.T) + np.trace(RSd @ RY @ k["JY"] @ RYd.T @ RS.T))
         assert K["Y"] == pytest.approx(K23, rel=1e-8)
@@ -243,6 +250,9 @@ def test_pendulum_kinetic_energy_26_to_31(rng):
         RSd, RYd, RPd = _fd(f["RS"]), _fd(f["RY"]), _fd(f["RP"])
         qd, JP = st["qd"], k["JP"]
         tr = np.trace
+        K26 = 0.5 * sum(mi * np.sum((qd + RSd @ RY @ RP @ qi + RS @ RYd @ RP @ qi + RS @ RY @ RPd @ qi) ** 2)
+                        for qi, mi in M.bodies()["P"])
+        assert K["P"] == pytest.approx(K26, rel=1e-8)                                                # (26)
 
         def K27(printed):
             second = RSd @ RY @ RP @ JP @ RP.T @ (RYd.T if printed else RY.T) @ RSd.T
@@ -270,8 +280,8 @@ def test_pendulum_kinetic_energy_26_to_31(rng):
         e29.append(rel(rot_p, rot))
         e30.append(rel(cor_p, cor))
         e31.append(rel(0.5 * 2 * (PAR["m_b"] + PAR["m_h"]) * qd @ qd + cor_p + rot_p, K["P"]))
-    for e in (e27, e29, e30, e31):
-        assert min(e) > 1e-3, e
+    for e in (e27, e29, e30, e31):          # not identities: wrong by up to O(1) (at some states the wrong terms are small)
+        assert max(e) > 1e-2, e
 
 
 def test_potential_and_lagrangian_32_to_36(rng):
@@ -304,7 +314,7 @@ def test_potential_and_lagrangian_32_to_36(rng):
         gam, v = RS.T @ E_Z, RS.T @ qd
         assert gam @ gam == pytest.approx(1.0) and abs(gam @ v) < 1e-14
         assert M.ell(gam, st["tY"], st["tP"], st["w"], st["dY"], st["dP"], v) - const == pytest.approx(L, rel=1e-8)
-    assert min(e34) > 1e-3
+    assert max(e34) > 1e-2
 
 
 def test_rolling_constraint_37_to_41_and_86(rng):
@@ -336,7 +346,7 @@ def test_rolling_constraint_37_to_41_and_86(rng):
         assert M.ell_c(*args) == pytest.approx(L, rel=1e-8)                          # (40)
         assert M.ell_c_41(*args) == pytest.approx(L, rel=1e-8)                       # (41)
         assert len(B) == 6
-    assert min(e37) > 1e-3
+    assert max(e37) > 1e-2
 
 
 # --- Sec. 3.1-3.4: the variations -----------------------------------------------------------------------
