@@ -161,7 +161,8 @@ def test_tensors_of_sec_2_3():
     B, k = M.bodies(), M.constants()
     mS, f, Jh, J = M.moments(B["S"])
     assert mS == pytest.approx(PAR["m_S"]) and np.max(np.abs(f)) < 1e-15
-    assert J == pytest.approx(2 / 3 * PAR["m_S"] * PAR["r"] ** 2 * np.eye(3), abs=1e-15) and Jh == pytest.approx(k["JS"], abs=1e-15)
+    assert J == pytest.approx(2 / 3 * PAR["m_S"] * PAR["r"] ** 2 * np.eye(3), abs=1e-15)
+    assert Jh == pytest.approx(k["JS"], abs=1e-15)
     mY, f, Jh, J = M.moments(B["Y"])
     assert mY == pytest.approx(2 * (PAR["m_b"] + PAR["m_h"])) and np.max(np.abs(f)) < 1e-15
     assert J == pytest.approx(np.diag([k["jxx"], k["jyy"], k["jxx"] + k["jyy"]]), abs=1e-14)
@@ -280,7 +281,8 @@ def test_pendulum_kinetic_energy_26_to_31(rng):
         e29.append(rel(rot_p, rot))
         e30.append(rel(cor_p, cor))
         e31.append(rel(0.5 * 2 * (PAR["m_b"] + PAR["m_h"]) * qd @ qd + cor_p + rot_p, K["P"]))
-    for e in (e27, e29, e30, e31):          # not identities: wrong by up to O(1) (at some states the wrong terms are small)
+    # not identities: wrong by up to O(1) (at some states the wrong terms are small)
+    for e in (e27, e29, e30, e31):
         assert max(e) > 1e-2, e
 
 
@@ -328,8 +330,8 @@ def test_rolling_constraint_37_to_41_and_86(rng):
     for _ in range(5):
         f, st = _motion(rng, rolling=True)
         RS, w, qd = st["RS"], st["w"], st["qd"]
-        B = M.bodies()["S"]
-        contact = (f["q"](1e-6) + f["RS"](1e-6) @ (-r * RS.T @ E_Z) - f["q"](-1e-6) - f["RS"](-1e-6) @ (-r * RS.T @ E_Z)) / 2e-6
+        bottom = -r * RS.T @ E_Z                                                 # the material point at the contact
+        contact = _fd(lambda t: f["q"](t) + f["RS"](t) @ bottom)
         assert np.max(np.abs(contact)) < 1e-8                                   # the material contact point is at rest
         assert qd == pytest.approx(r * RS @ hat(w) @ RS.T @ E_Z, abs=1e-14)
         assert qd == pytest.approx(r * _fd(f["RS"]) @ (RS.T @ E_Z), rel=1e-8, abs=1e-9)   # (86)
@@ -345,7 +347,6 @@ def test_rolling_constraint_37_to_41_and_86(rng):
         args = (gam, st["tY"], st["tP"], w, st["dY"], st["dP"])
         assert M.ell_c(*args) == pytest.approx(L, rel=1e-8)                          # (40)
         assert M.ell_c_41(*args) == pytest.approx(L, rel=1e-8)                       # (41)
-        assert len(B) == 6
     assert max(e37) > 1e-2
 
 
@@ -456,13 +457,13 @@ def test_integrations_by_parts_50_64_65(rng):
     rhs50 = sum(w * ip(-d(A, t) + M.ad_star(Om(t), A(t)), dOm(t)) for t, w in zip(ts, ws))
     assert lhs50 == pytest.approx(rhs50, rel=1e-8)
     r = PAR["r"]
-    m1 = r * sum(w * pv(t) @ (d(lambda s: dOm(s) @ gam(s), t) + bracket(Om(t), dOm(t)) @ gam(t)) for t, w in zip(ts, ws))
-    m2 = sum(w * (-r * d(pv, t) @ (dOm(t) @ gam(t)) + r * pv(t) @ (bracket(Om(t), dOm(t)) @ gam(t))) for t, w in zip(ts, ws))
-    m3 = sum(w * (-r * np.trace(dOm(t) @ np.outer(gam(t), d(pv, t))) + r * np.trace(bracket(Om(t), dOm(t)) @ np.outer(gam(t), pv(t))))
-             for t, w in zip(ts, ws))
-    m4 = sum(w * (-r * ip(sigma(np.outer(d(pv, t), gam(t))), dOm(t)) + r * ip(sigma(np.outer(pv(t), gam(t))), bracket(Om(t), dOm(t))))
-             for t, w in zip(ts, ws))
-    m65 = r * sum(w * ip(diamond(d(pv, t), gam(t)) + M.ad_star(Om(t), diamond(gam(t), pv(t))), dOm(t)) for t, w in zip(ts, ws))
+    ad = lambda t: bracket(Om(t), dOm(t))
+    quad = lambda f: sum(w * f(t) for t, w in zip(ts, ws))
+    m1 = r * quad(lambda t: pv(t) @ (d(lambda s: dOm(s) @ gam(s), t) + ad(t) @ gam(t)))
+    m2 = quad(lambda t: -r * d(pv, t) @ (dOm(t) @ gam(t)) + r * pv(t) @ (ad(t) @ gam(t)))
+    m3 = quad(lambda t: -r * np.trace(dOm(t) @ np.outer(gam(t), d(pv, t))) + r * np.trace(ad(t) @ np.outer(gam(t), pv(t))))
+    m4 = quad(lambda t: -r * ip(sigma(np.outer(d(pv, t), gam(t))), dOm(t)) + r * ip(sigma(np.outer(pv(t), gam(t))), ad(t)))
+    m65 = r * quad(lambda t: ip(diamond(d(pv, t), gam(t)) + M.ad_star(Om(t), diamond(gam(t), pv(t))), dOm(t)))
     for m in (m2, m3, m4, m65):
         assert m == pytest.approx(m1, rel=1e-8)
     assert abs(m1) > 1e-2

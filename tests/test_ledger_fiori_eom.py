@@ -152,7 +152,8 @@ def printed_41(s, p=PAR):
         "88": -mP * g * xi,
         "89": mP * g * sigma(np.outer(xi, gam)),
         "90": OS @ (mR * r * gam + mP * xi) + OY @ (mP * xi) + RY @ OP @ (mP * RP @ c),
-        "91": sigma(np.outer(gd, mR * r * gam + mP * xi) @ OS + np.outer(gd, mP * xi) @ OY + np.outer(gd, mP * xi) @ Ob),
+        "91": sigma(np.outer(gd, mR * r * gam + mP * xi) @ OS + np.outer(gd, mP * xi) @ OY
+                    + np.outer(gd, mP * xi) @ Ob),
         "92": M.sigma_axis((A + B + mP * r * RY @ RP @ np.outer(c, gam)) @ OS + (A + B) @ OY + B @ Ob, M.SIG_Y),
         "93": M.sigma_axis(RY.T @ (OS @ (RY @ RP @ JP + mP * r * np.outer(gam, c)) + OY @ (RY @ RP @ JP)
                                    + Ob @ (RY @ RP @ JP)) @ RP.T, M.SIG_P),
@@ -351,7 +352,8 @@ def test_lemma_1_proof_is_flawed(rng):
 
 
 def _blocks_dot(s, sd):
-    return {key: M.d_dt(lambda x: blocks_99(x)[key], s, sd) for key in ("SS", "SY", "SP", "YS", "YY", "YP", "PS", "PY", "PP")}
+    keys = ("SS", "SY", "SP", "YS", "YY", "YP", "PS", "PY", "PP")
+    return {key: M.d_dt(lambda x: blocks_99(x)[key], s, sd) for key in keys}
 
 
 def test_momentum_rate_102_to_104(rng):
