@@ -637,14 +637,25 @@ def test_3_19_3_57_multiplier_sizes():
     from rollingrobots.generated import ball_control_n3 as gb
     from rollingrobots.generated import disk_control_n2 as gd
 
+    # the blocks of each printed vector, with their sizes, as transcribed from the paper
+    blocks = {
+        "(3.7)": lambda n, c: {"theta(a)": n, "theta'(a)": n, "phi(a)": 1, "-r phi'(a)": 1},
+        "(3.8)": lambda n, c: {"Pi": c, "theta'(b)": n, "z(b)": 1, "-r phi'(b)": 1},
+        "(3.37)": lambda n, c: {"theta(a)": n, "theta'(a)": n, "q(a)": 4, "Omega(a)": 3, "z(a)": 2},
+        "(3.38)": lambda n, c: {"Pi": c, "theta'(b)": n, "Omega(b)": 3, "z(b)": 2},
+        "(3.57) nu-vector": lambda n, c: {"Pi": c, "theta(b)": n, "z(b)": 2},
+    }
+    claimed = {"(3.7)": lambda n, c: 2 * n + 2, "(3.8)": lambda n, c: n + 2 + c,          # xi, nu of (3.19)
+               "(3.37)": lambda n, c: 2 * n + 9, "(3.38)": lambda n, c: n + 5 + c,       # xi, nu of (3.57)
+               "(3.57) nu-vector": lambda n, c: n + 5 + c}
     for n in (1, 2, 3):
-        assert n + n + 1 + 1 == 2 * n + 2                       # (3.7) rows
-        for c in (0, 1, 2):
-            assert c + n + 1 + 1 == n + 2 + c                   # (3.8) rows
-        assert n + n + 4 + 3 + 2 == 2 * n + 9                   # (3.37) rows
         for c in (0, 1, 2, 3):
-            assert c + n + 3 + 2 == n + 5 + c                   # (3.38) rows
-            assert c + n + 2 != n + 5 + c                       # the printed (3.57) vector
+            for name, b in blocks.items():
+                rows = sum(b(n, c).values())
+                if name == "(3.57) nu-vector":
+                    assert rows == claimed[name](n, c) - 3          # three rows short: no Omega(b) - Omega_b
+                else:
+                    assert rows == claimed[name](n, c), name
     assert len(gd.final_conditions(np.zeros(12), np.zeros(5), np.zeros((2, 2)), np.zeros((2, 2)), np.ones(16),
                                    np.zeros(10))) == 5 + 6     # psi (n + 2 + c = 5 with c = 1) and lambda(b) rows
     out = gb.final_conditions(np.r_[np.zeros(6), 1.0, np.zeros(23)], np.zeros(10), np.zeros((3, 3)),
@@ -702,6 +713,6 @@ def test_3_51_to_3_56_second_dae_branch_and_imitator(rng):
     np.testing.assert_allclose(plus.y[1:, -1], ode.y[1:, -1], atol=1e-9)
     qv = plus.y[1:, -1]
     assert plus.y[0, -1] == pytest.approx(np.sqrt(1 - qv @ qv), abs=1e-9)        # q~0 = q0 (3.52)
-    assert np.max(np.abs(minus.y[1:, -1] - ode.y[1:, -1])) > 1e-2              # the other root is not (3.35)
+    assert np.max(np.abs(minus.y[1:, -1] - ode.y[1:, -1])) > 0.1               # the other root is not (3.35)
     q_other = np.r_[-np.sqrt(1 - q_init[1:] @ q_init[1:]), q_init[1:]]
     assert np.max(np.abs(rot_A30(q_other) - rot_A30(q_init))) > 0.1             # a different attitude, not -q
