@@ -12,7 +12,7 @@ BOOK    := book
 HTML    := $(BOOK)/_build/html
 JB      := $(BIN)/jupyter-book
 
-.PHONY: all env lock html status-page chapter test unit check-html check-generated generate bench clean distclean chromium reproduce-slow
+.PHONY: all env lock html status-page ledger-page chapter test unit check-html check-generated generate bench clean distclean chromium reproduce-slow
 
 all: html
 
@@ -51,7 +51,7 @@ LIBHASH := $(shell find lib data -type f \( -name '*.py' -o -name '*.json' -o -n
             -not -path '*/__pycache__/*' | LC_ALL=C sort | xargs cat | sha256sum | cut -c1-16)
 CACHE   := $(BOOK)/_build/.jupyter_cache
 
-html: env status-page
+html: env status-page ledger-page
 	@mkdir -p $(BOOK)/_build
 	@if [ "$$(cat $(BOOK)/_build/.lib-hash 2>/dev/null)" != "$(LIBHASH)" ]; then \
 	    echo "lib/ or data/ changed: dropping the execution cache"; rm -rf $(CACHE); fi
@@ -62,6 +62,10 @@ html: env status-page
 # The status page is generated from the registry at every build.
 status-page: env
 	$(BIN)/python -m rollingrobots status --output $(BOOK)/status.md
+
+# The ledger page (a verdict for every numbered item) is generated from data/ledger/ at every build.
+ledger-page: env
+	$(BIN)/python -m rollingrobots ledger --myst --output $(BOOK)/ledger.md
 
 # Re-execute and rebuild one chapter, e.g. make chapter CHAPTER=book/chapters/ohsawa_kinematics.md
 # (the rest of the book comes from the cache, so cross-references to other chapters resolve).

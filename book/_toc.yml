@@ -4,6 +4,7 @@ parts:
   - caption: About this book
     chapters:
       - file: status
+      - file: ledger
       - file: chapters/reproducing
   - caption: "Ohsawa: geometric kinematic control of the Sphero"
     chapters:

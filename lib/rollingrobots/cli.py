@@ -97,6 +97,31 @@ def _cmd_status(args) -> int:
     return 0
 
 
+def _cmd_ledger(args) -> int:
+    """The ledger of verdicts (data/ledger/*.json): a table, ``--json``, or the book page ``--myst``."""
+    from rollingrobots import ledger
+
+    if args.paper is not None and args.paper not in ledger.PAPERS:
+        print(f"error: unknown paper {args.paper!r}; valid papers: {', '.join(ledger.PAPERS)}", file=sys.stderr)
+        return 2
+    try:
+        if args.myst:
+            text = ledger.myst_page() + "\n"
+            if args.output:
+                out = Path(args.output)
+                if not out.exists() or out.read_text() != text:   # unchanged page: Sphinx need not re-read it
+                    out.write_text(text)
+            else:
+                print(text, end="")
+            return 0
+        ledgers = ledger.load_all([args.paper] if args.paper else None)
+    except ledger.LedgerError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    print(json.dumps(ledger.to_json(ledgers)) if args.json else ledger.table(ledgers))
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m rollingrobots",
                                  description="Reproducible results of the rolling-robot book.")
@@ -112,8 +137,14 @@ def main(argv=None) -> int:
                     help="override a model parameter, e.g. --set rho=0.25")
     st = sub.add_parser("status", help="print the reproduction-status page (MyST Markdown)")
     st.add_argument("--output", help="write to this file instead of stdout")
+    lg = sub.add_parser("ledger", help="the verdict for every numbered item of the papers (data/ledger/)")
+    lg.add_argument("--paper", help="only this paper: ohsawa, pr or fiori")
+    lg.add_argument("--json", action="store_true", help='print {"papers": [{"paper": ..., "items": [...]}]} on stdout')
+    lg.add_argument("--myst", action="store_true", help="print the book's ledger page (MyST Markdown)")
+    lg.add_argument("--output", help="with --myst: write the page to this file instead of stdout")
     args = ap.parse_args(argv)
-    return {"list": _cmd_list, "reproduce": _cmd_reproduce, "status": _cmd_status}[args.cmd](args)
+    return {"list": _cmd_list, "reproduce": _cmd_reproduce, "status": _cmd_status,
+            "ledger": _cmd_ledger}[args.cmd](args)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,319 @@
+"""The ledger: a verdict for every numbered item of the three papers (issue 10, item 5).
+
+One JSON file per paper, ``data/ledger/<paper>.json``::
+
+    {"paper": "ohsawa",
+     "items": [{"item": "(16)", "verdict": "reproduced", "errata": null,
+                "evidence": ["tests/test_ohsawa_geometry.py::test_...", "ohsawa-curvature"],
+                "note": ""}]}
+
+* ``paper``: ``ohsawa``, ``pr`` or ``fiori`` (the file's stem);
+* ``item``: spelled as the paper numbers it -- ``"(55)"``, ``"(A.15)"``, ``"(9b)"``,
+  ``"Theorem 4.1"``, ``"Theorem 4.1 (proof)"``, ``"Lemma 1"``, ``"Lemma 1 (proof)"``,
+  ``"Example 6.3"``, ``"Fig. 5"``; every item of :func:`required_items` exactly once;
+* ``verdict``, one of :data:`VERDICTS`:
+
+  - ``reproduced``: ``evidence`` is not empty (tests that run in CI, registry ids);
+  - ``erratum``: ``errata`` is a label ``(label)=`` of ``book/errata.md``;
+  - ``definition``: notation, a definition or a restatement; ``note`` names what;
+  - ``not checked``: ``note`` gives the reason;
+
+* ``errata``: ``null`` or one errata label (allowed with any verdict, required for
+  ``erratum``);
+* ``evidence``: pytest node ids (``tests/FILE.py::test_name`` or
+  ``tests/FILE.py::test_name[param]``) and/or registry ids;
+* ``note``: a string (may be empty for ``reproduced`` and ``erratum``).
+
+No other keys, at the top or in a row.  The rows are kept in the order of
+:func:`required_items` (the paper's order) when loaded, whatever the file's order.
+
+The required items are derived from the seed texts (``shared/seeds``), read by hand:
+
+* Ohsawa: the equations (1)-(31) with the lettered parts the paper prints, (9a)-(9c),
+  (27a)-(27b), (29a)-(29b) (there is no unlettered (9), (27) or (29)); Theorems 4.1 and
+  6.1, each with its proof (Theorem 4.1 prints "Proof."; the proof of Theorem 6.1 is the
+  derivation of Secs. 6.3-6.4 that the theorem "summarizes"); Examples 5.1 and 6.3;
+  Figs. 1-7.  The paper has no lemma, proposition or corollary ("Proposition 4" is Kelly
+  and Murray's); Remarks 2.1 and 6.2 are not numbered items of the issue's list.
+* Putkaradze & Rogers: (2.1)-(2.8), (3.1)-(3.65), (A.1)-(A.71), (B.1)-(B.16), none
+  lettered; Figs. 1.1-1.3, 2.1-2.2, 3.1-3.3.  The paper has no theorem, lemma,
+  proposition or numbered example ("Example numerical solution" is a paragraph title,
+  Remark 3.2.1 a remark).
+* Fiori: (1)-(134), none lettered; Lemma 1 and its proof; Figs. 1-7.  No theorem,
+  proposition or example.
+
+>>> required_items("ohsawa")[:12]
+['(1)', '(2)', '(3)', '(4)', '(5)', '(6)', '(7)', '(8)', '(9a)', '(9b)', '(9c)', '(10)']
+>>> len(required_items("ohsawa")), len(required_items("pr")), len(required_items("fiori"))
+(48, 168, 143)
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+from rollingrobots import paths
+
+__all__ = ["PAPERS", "PAPER_TITLES", "VERDICTS", "ROW_KEYS", "LedgerError", "required_items",
+           "ledger_path", "check_data", "load", "load_all", "counts", "to_json", "table",
+           "errata_labels", "myst_page"]
+
+PAPERS = ("ohsawa", "pr", "fiori")
+PAPER_TITLES = {
+    "ohsawa": "Ohsawa, *Geometric kinematic control of a spherical rolling robot*",
+    "pr": "Putkaradze & Rogers, *On the optimal control of a rolling ball robot actuated by internal "
+          "point masses*",
+    "fiori": "Fiori, *Lie-group modeling and simulation of a spherical robot ... rolling over a flat "
+             "surface without slipping*",
+}
+VERDICTS = ("reproduced", "erratum", "definition", "not checked")
+ROW_KEYS = ("item", "verdict", "errata", "evidence", "note")
+
+_NODE_ID = re.compile(r"^tests/[A-Za-z0-9_/]+\.py::[A-Za-z_][A-Za-z0-9_]*(\[.+\])?$")
+_LABEL = re.compile(r"^[A-Za-z0-9_.:-]+$")
+
+
+class LedgerError(ValueError):
+    """A ledger file is missing, malformed, or breaks a rule; the message names file, item and problem."""
+
+
+def _eqs(prefix: str, first: int, last: int) -> list[str]:
+    return [f"({prefix}{k})" for k in range(first, last + 1)]
+
+
+def _ohsawa() -> list[str]:
+    eqs = []
+    lettered = {9: "abc", 27: "ab", 29: "ab"}
+    for k in range(1, 32):
+        eqs += [f"({k}{s})" for s in lettered[k]] if k in lettered else [f"({k})"]
+    return eqs + ["Theorem 4.1", "Theorem 4.1 (proof)", "Theorem 6.1", "Theorem 6.1 (proof)",
+                  "Example 5.1", "Example 6.3"] + [f"Fig. {k}" for k in range(1, 8)]
+
+
+def _pr() -> list[str]:
+    return (_eqs("2.", 1, 8) + _eqs("3.", 1, 65) + _eqs("A.", 1, 71) + _eqs("B.", 1, 16)
+            + ["Fig. 1.1", "Fig. 1.2", "Fig. 1.3", "Fig. 2.1", "Fig. 2.2", "Fig. 3.1", "Fig. 3.2", "Fig. 3.3"])
+
+
+def _fiori() -> list[str]:
+    return _eqs("", 1, 134) + ["Lemma 1", "Lemma 1 (proof)"] + [f"Fig. {k}" for k in range(1, 8)]
+
+
+_REQUIRED = {"ohsawa": _ohsawa(), "pr": _pr(), "fiori": _fiori()}
+
+
+def _check_paper(paper: str) -> str:
+    if paper not in PAPERS:
+        raise LedgerError(f"unknown paper {paper!r}; valid papers: {', '.join(PAPERS)}")
+    return paper
+
+
+def required_items(paper: str) -> list[str]:
+    """Every item the ledger of ``paper`` must have, in the paper's order."""
+    return list(_REQUIRED[_check_paper(paper)])
+
+
+def ledger_path(paper: str, root: Path | None = None) -> Path:
+    """``data/ledger/<paper>.json`` (``root`` replaces ``data/ledger``)."""
+    return Path(root if root is not None else paths.data_dir() / "ledger") / f"{_check_paper(paper)}.json"
+
+
+def _registry_ids() -> set[str]:
+    from rollingrobots import registry
+
+    return set(registry.ids())
+
+
+def check_data(data, paper: str, *, source: str = "<data>", registry_ids: set[str] | None = None) -> list[str]:
+    """Every problem of one paper's ledger data (parsed JSON), each naming ``source``, the item and the rule.
+
+    Checks the shape, the verdict rules, the spelling of evidence (node ids must look like
+    ``tests/FILE.py::name[...]``; anything else must be a registry id) and the coverage:
+    every required item exactly once, nothing else.  Does not check that node ids are
+    collected or that errata labels resolve (``tests/test_ledger.py`` does).
+    """
+    _check_paper(paper)
+    ids = _registry_ids() if registry_ids is None else registry_ids
+    out = []
+    if not isinstance(data, dict):
+        return [f"{source}: the top level must be an object {{\"paper\": ..., \"items\": [...]}}"]
+    extra = set(data) - {"paper", "items"}
+    if extra:
+        out.append(f"{source}: unknown top-level keys {sorted(extra)} (allowed: paper, items)")
+    if data.get("paper") != paper:
+        out.append(f"{source}: \"paper\" is {data.get('paper')!r}, expected {paper!r}")
+    rows = data.get("items")
+    if not isinstance(rows, list):
+        return out + [f"{source}: \"items\" must be a list of rows"]
+    required = _REQUIRED[paper]
+    seen: dict[str, int] = {}
+    for k, row in enumerate(rows):
+        where = f"{source}: row {k}"
+        if not isinstance(row, dict):
+            out.append(f"{where}: a row must be an object with keys {', '.join(ROW_KEYS)}")
+            continue
+        item = row.get("item")
+        if isinstance(item, str):
+            where = f"{source}: item {item!r}"
+        keys = set(row)
+        if keys != set(ROW_KEYS):
+            missing, unknown = set(ROW_KEYS) - keys, keys - set(ROW_KEYS)
+            out.append(f"{where}: keys must be exactly {', '.join(ROW_KEYS)}"
+                       + (f"; missing {sorted(missing)}" if missing else "")
+                       + (f"; unknown {sorted(unknown)}" if unknown else ""))
+        if not isinstance(item, str):
+            out.append(f"{where}: \"item\" must be a string, got {item!r}")
+            continue
+        seen[item] = seen.get(item, 0) + 1
+        if item not in required:
+            out.append(f"{where}: not an item of {paper} (spell it as the paper numbers it, e.g. "
+                       f"{required[0]!r}, {required[-1]!r})")
+        verdict, errata = row.get("verdict"), row.get("errata")
+        evidence, note = row.get("evidence", []), row.get("note", "")
+        if verdict not in VERDICTS:
+            out.append(f"{where}: verdict {verdict!r} is not one of {', '.join(VERDICTS)}")
+        if errata is not None and not (isinstance(errata, str) and _LABEL.match(errata)):
+            out.append(f"{where}: \"errata\" must be null or one errata label, got {errata!r}")
+        if not isinstance(note, str):
+            out.append(f"{where}: \"note\" must be a string, got {note!r}")
+            note = ""
+        if not (isinstance(evidence, list) and all(isinstance(e, str) for e in evidence)):
+            out.append(f"{where}: \"evidence\" must be a list of strings, got {evidence!r}")
+            evidence = []
+        for e in evidence:
+            if "::" in e or e.startswith("tests/"):
+                if not _NODE_ID.match(e):
+                    out.append(f"{where}: evidence {e!r} is not a pytest node id tests/FILE.py::test[...]")
+            elif e not in ids:
+                out.append(f"{where}: evidence {e!r} is neither a pytest node id nor a registry id")
+        if len(set(evidence)) != len(evidence):
+            out.append(f"{where}: evidence lists an id twice")
+        if verdict == "reproduced" and not evidence:
+            out.append(f"{where}: 'reproduced' needs evidence (pytest node ids or registry ids)")
+        if verdict == "erratum" and not errata:
+            out.append(f"{where}: 'erratum' needs an errata label of book/errata.md")
+        if verdict == "definition" and not note.strip():
+            out.append(f"{where}: 'definition' needs a note naming what it defines or restates")
+        if verdict == "not checked" and not note.strip():
+            out.append(f"{where}: 'not checked' needs a reason in the note")
+    for item, n in seen.items():
+        if n > 1:
+            out.append(f"{source}: item {item!r}: listed {n} times")
+    missing = [i for i in required if i not in seen]
+    if missing:
+        out.append(f"{source}: {len(missing)} required item(s) missing: {', '.join(missing)}")
+    return out
+
+
+def load(paper: str, *, root: Path | None = None) -> dict:
+    """The validated ledger of ``paper``, rows in the paper's order; :class:`LedgerError` lists every problem."""
+    path = ledger_path(paper, root)
+    if not path.is_file():
+        raise LedgerError(f"{path}: ledger file of {paper!r} not found")
+    try:
+        data = json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise LedgerError(f"{path}: not valid JSON: {exc}") from None
+    problems = check_data(data, paper, source=str(path))
+    if problems:
+        raise LedgerError(f"{len(problems)} problem(s) in the ledger:\n  " + "\n  ".join(problems))
+    order = {item: k for k, item in enumerate(_REQUIRED[paper])}
+    rows = sorted(data["items"], key=lambda r: order[r["item"]])
+    return {"paper": paper, "items": [{k: row[k] for k in ROW_KEYS} for row in rows]}
+
+
+def load_all(papers=None, *, root: Path | None = None, allow_missing: bool = False) -> list[dict]:
+    """The ledgers of ``papers`` (default: all three).  ``allow_missing`` skips absent files
+    (they are reported by the page); a present but invalid file always raises."""
+    out = []
+    for paper in papers or PAPERS:
+        if allow_missing and not ledger_path(paper, root).is_file():
+            continue
+        out.append(load(paper, root=root))
+    return out
+
+
+def counts(ledgers: list[dict]) -> dict:
+    """paper -> {verdict: number of rows} (every verdict present, zeros included)."""
+    return {lg["paper"]: {v: sum(r["verdict"] == v for r in lg["items"]) for v in VERDICTS} for lg in ledgers}
+
+
+def to_json(ledgers: list[dict]) -> dict:
+    """What ``ledger --json`` prints: ``{"papers": [{"paper": ..., "items": [...]}]}``."""
+    return {"papers": [{"paper": lg["paper"], "items": lg["items"]} for lg in ledgers]}
+
+
+def table(ledgers: list[dict]) -> str:
+    """A plain-text table per paper and the counts (``ledger`` without ``--json``)."""
+    lines = []
+    for lg in ledgers:
+        rows = [(r["item"], r["verdict"], r["errata"] or "--", ", ".join(r["evidence"]) or "--",
+                 r["note"] or "") for r in lg["items"]]
+        head = ("item", "verdict", "errata", "evidence", "note")
+        widths = [max(len(x[i]) for x in rows + [head]) for i in range(4)]
+        fmt = "  ".join(f"{{:<{w}}}" for w in widths) + "  {}"
+        lines += [f"{lg['paper']}: {len(rows)} items", fmt.format(*head),
+                  fmt.format(*("-" * w for w in widths), "----")]
+        lines += [fmt.format(*r).rstrip() for r in rows]
+        lines.append("")
+    for paper, c in counts(ledgers).items():
+        lines.append(f"{paper}: " + ", ".join(f"{n} {v}" for v, n in c.items()))
+    return "\n".join(lines)
+
+
+def errata_labels(path: Path | None = None) -> set[str]:
+    """The labels ``(label)=`` of ``book/errata.md``."""
+    path = Path(path) if path is not None else paths.REPO_ROOT / "book" / "errata.md"
+    return set(re.findall(r"^\(([^)\s]+)\)=\s*$", path.read_text(), flags=re.M))
+
+
+def _cell(text: str) -> str:
+    return text.replace("|", r"\|").replace("\n", " ")
+
+
+def myst_page(*, root: Path | None = None) -> str:
+    """The book's ledger page (MyST Markdown), generated at every build (``make ledger-page``)."""
+    ledgers = load_all(root=root, allow_missing=True)
+    present = {lg["paper"] for lg in ledgers}
+    c = counts(ledgers)
+    lines = [
+        "(ledger)=",
+        "# Ledger: a verdict for every numbered item",
+        "",
+        "This page is generated from `data/ledger/*.json` (`python -m rollingrobots ledger`) at every",
+        "build. It has one row for every numbered equation of each paper, every theorem, lemma,",
+        "example and figure, and a row of its own for each printed proof. The verdicts:",
+        "",
+        "- *reproduced*: the evidence (tests that run in CI, registry ids) recomputes the item;",
+        "- *erratum*: the derivation disagrees with the printed item; the errata entry says how;",
+        "- *definition*: notation, a definition or a restatement (the note names which);",
+        "- *not checked*: the note gives the reason.",
+        "",
+        "Evidence is a pytest node id (`tests/FILE.py::test`, run by `make test`) or a registry id",
+        "(`python -m rollingrobots reproduce ID`, see {ref}`sec-reproducing`).",
+        "",
+        "| paper | " + " | ".join(VERDICTS) + " | items |",
+        "|---|" + "---|" * (len(VERDICTS) + 1),
+    ]
+    for paper in PAPERS:
+        if paper in present:
+            lines.append(f"| {paper} | " + " | ".join(str(c[paper][v]) for v in VERDICTS)
+                         + f" | {sum(c[paper].values())} |")
+        else:
+            lines.append(f"| {paper} | " + " | ".join("--" for _ in VERDICTS) + " | no ledger file yet |")
+    lines.append("")
+    for paper in PAPERS:
+        lines += [f"## {PAPER_TITLES[paper]}", ""]
+        lg = next((x for x in ledgers if x["paper"] == paper), None)
+        if lg is None:
+            lines += [f"There is no ledger file for this paper yet (`data/ledger/{paper}.json`).", ""]
+            continue
+        lines += ["| item | verdict | errata | evidence | note |", "|---|---|---|---|---|"]
+        for r in lg["items"]:
+            err = f"{{ref}}`erratum <{r['errata']}>`" if r["errata"] else "--"
+            ev = "<br>".join(f"`{e}`" for e in r["evidence"]) or "--"
+            lines.append(f"| {r['item']} | {r['verdict']} | {err} | {ev} | {_cell(r['note'])} |")
+        lines.append("")
+    return "\n".join(lines)
