@@ -253,8 +253,8 @@ def test_theorem41_statement_by_the_rank_condition():
     """Theorem 4.1 (fiber controllability) by Chow--Rashevskii, independently of the library: the
     brackets 1, 2, [1,2], [1,[1,2]], [2,[1,2]], [1,[1,[1,2]]], [1,[1,[1,[1,2]]]] of the fields
     X_i = d/dphi_i - (A_i)_Q on Q embedded in R^2 x R^9 x R^2 (R by its entries; (13)-(15) with the
-    caption's parameters) span a 7-dimensional space (dim Q = 7) at random points; the first three
-    only 3 directions.  cos and sin of c(phi1 - phi2) are the polynomial variables C, S (with
+    caption's parameters) span a 7-dimensional space (dim Q = 7) at random points; the brackets up to
+    length 3 span 5 directions, with [1,[1,[1,2]]] 6.  cos and sin of c(phi1 - phi2) are the polynomial variables C, S (with
     d/dphi1 C = -c S, d/dphi1 S = c C), so the brackets are polynomials and cheap."""
     C, S = sp.symbols("C S")
     Rs = sp.Matrix(3, 3, sp.symbols("R0:9"))
@@ -287,7 +287,8 @@ def test_theorem41_statement_by_the_rank_condition():
         M = np.asarray(fn(np.cos(ang), np.sin(ang), *R0.ravel()), float)      # 13 x 7
         sv = np.linalg.svd(M, compute_uv=False)
         assert sv[6] > 1e-9 * sv[0], sv
-        assert np.linalg.matrix_rank(M[:, :3], tol=1e-9 * sv[0]) == 3
+        ranks = [np.linalg.matrix_rank(M[:, :n], tol=1e-9 * sv[0]) for n in (3, 5, 6)]
+        assert ranks == [3, 5, 6], ranks          # lengths <= 2, <= 3, then [1,[1,[1,2]]] adds one
 
 
 # --- Section 5: holonomy ------------------------------------------------------------------------------
