@@ -643,3 +643,39 @@ def test_theorem61_proof_cases_modulus_and_branch():
     k2 = (E + A) / (2 * A)
     s0 = special.ellipkinc(np.arcsin(np.sin(v0 / 2) / np.sqrt(k2)), k2)
     np.testing.assert_allclose(np.sin(v / 2), np.sqrt(k2) * special.ellipj(np.sqrt(A) * t + s0, k2)[0], atol=1e-9)
+
+
+#: A candidate extremal of Example 6.3 (phi(0) = x(0) = 0, then gamma(0), p): found by the library's
+#: direct transcription and shooting (the least-cost one of ohsawa-ex6.3, cost 1289.392).  Only the
+#: search is the library's; everything below checks the candidate with this file's own equations.
+EX63_Z0 = [0.0, 0.0, 0.0, 0.0, 3.463118110643566, 25.97151638897746, -66.0330391040568, -66.03303910419164]
+
+
+def test_example63_extremal_meets_the_boundary_conditions_and_is_the_oscillating_case():
+    """Example 6.3: with Hamilton's equations derived here from (23), the candidate reaches
+    x(T) = (1, 1), phi(T) = (10 pi, 10 pi) at T = 10; its cost is H T = 1289.39; the hypothesis of
+    Theorem 6.1 holds; and with E, A as printed after (31), E = 0.510 < A = 0.828: the pendulum
+    oscillates, whereas the paper says "the case with A < E".  Fig. 7(b): the centre reverses its
+    direction of motion where u1* + u2* changes sign: 4 times ("several switches in its direction")."""
+    _, H, qdot, pdot = _pontryagin()
+    z = Qc + Pc
+    f = sp.lambdify(z, [e.subs(PAPER) for e in qdot + pdot], "numpy")
+    Hf = sp.lambdify(z, H.subs(PAPER), "numpy")
+    t = np.linspace(0, 10, 2001)
+    sol = solve_ivp(lambda _, y: f(*y), (0, 10), EX63_Z0, t_eval=t, method="DOP853", rtol=1e-12, atol=1e-12)
+    y = sol.y
+    np.testing.assert_allclose(y[:4, -1], [10 * np.pi, 10 * np.pi, 1.0, 1.0], atol=1e-6)
+    Hs = Hf(*y)
+    assert np.ptp(Hs) < 1e-8 * Hs[0]
+    assert 10 * Hs[0] == pytest.approx(1289.392, abs=1e-3)
+    cc = float(c.subs(PAPER))
+    a = 1.0 * 0.3 * np.hypot(EX63_Z0[6], EX63_Z0[7]) / 0.75
+    sH, sg1 = np.sqrt(Hs[0]), (EX63_Z0[4] + EX63_Z0[5]) / 2
+    assert a - 2 * (sH - sg1) > 0                                        # Theorem 6.1's hypothesis
+    E = cc**2 / 2 * (a**2 + 4 * (Hs[0] - sg1**2))
+    A = 2 * cc**2 * a * sH
+    assert E == pytest.approx(0.5101, abs=1e-4) and A == pytest.approx(0.8284, abs=1e-4)
+    assert E < A
+    usum = y[4] + y[5] - 2 * 0.3 / (2 * 0.75) * (y[6] * np.sin(cc * (y[0] - y[1])) - y[7] * np.cos(cc * (y[0] - y[1])))
+    reversals = int(np.sum(np.diff(np.sign(usum)) != 0))
+    assert reversals == 4, reversals                                     # "several switches"
