@@ -679,3 +679,39 @@ def test_example63_extremal_meets_the_boundary_conditions_and_is_the_oscillating
     usum = y[4] + y[5] - 2 * 0.3 / (2 * 0.75) * (y[6] * np.sin(cc * (y[0] - y[1])) - y[7] * np.cos(cc * (y[0] - y[1])))
     reversals = int(np.sum(np.diff(np.sign(usum)) != 0))
     assert reversals == 4, reversals                                     # "several switches"
+
+
+def test_theorem61_reduction_along_the_example63_extremal():
+    """Theorem 6.1 along a real extremal (the candidate above, integrated with this file's equations):
+    theta = atan2(gamma~1 - gamma~2, gamma~1 + gamma~2) of (27) obeys (29a) and stays in (-pi, pi);
+    vartheta of (30) obeys the pendulum (31), vartheta'^2 = 2(E + A cos vartheta), by central
+    differences; and phi~ is the quadrature (28) of 2 sqrt(H) (cos theta, sin theta)."""
+    _, H, qdot, pdot = _pontryagin()
+    z = Qc + Pc
+    f = sp.lambdify(z, [e.subs(PAPER) for e in qdot + pdot], "numpy")
+    t = np.linspace(0, 10, 4001)
+    y = solve_ivp(lambda _, y: f(*y), (0, 10), EX63_Z0, t_eval=t, method="DOP853", rtol=1e-12, atol=1e-12).y
+    cc = float(c.subs(PAPER))
+    k = 0.3 / (2 * 0.75)
+    ph2 = y[0] - y[1]
+    shift = k * (y[6] * np.sin(cc * ph2) - y[7] * np.cos(cc * ph2))
+    S, D = y[4] + y[5] - 2 * shift, y[4] - y[5]
+    Hv = (S**2 + D**2) / 4
+    sH, sg1 = np.sqrt(Hv[0]), (EX63_Z0[4] + EX63_Z0[5]) / 2
+    pn, dl = np.hypot(EX63_Z0[6], EX63_Z0[7]), np.arctan2(EX63_Z0[7], EX63_Z0[6])
+    a = 0.3 * pn / 0.75
+    theta = np.arctan2(D, S)
+    assert np.max(np.abs(theta)) < np.pi - 0.1                            # (30) assumes theta in (-pi, pi)
+    dt = t[1] - t[0]
+    thdot = np.gradient(np.unwrap(theta), dt, edge_order=2)
+    np.testing.assert_allclose(thdot[5:-5], (cc * a * np.cos(cc * ph2 - dl))[5:-5], atol=1e-5)       # (29a)
+    kap = np.sqrt((a + 2 * (sH + sg1)) / (a - 2 * (sH - sg1)))
+    vt = 2 * np.arctan(kap * np.tan(theta / 2))                                                      # (30)
+    vtdot = np.gradient(vt, dt, edge_order=2)
+    E = cc**2 / 2 * (a**2 + 4 * (Hv[0] - sg1**2))
+    A = 2 * cc**2 * a * sH
+    np.testing.assert_allclose(vtdot[5:-5] ** 2, (2 * (E + A * np.cos(vt)))[5:-5], rtol=1e-4, atol=1e-6)  # (31)
+    assert np.ptp(vt) > 1.0                                                                          # it swings
+    rates = 2 * sH * np.stack([np.cos(theta), np.sin(theta)])                                        # (28)
+    quad = np.concatenate([np.zeros((2, 1)), np.cumsum((rates[:, 1:] + rates[:, :-1]) / 2 * dt, axis=1)], axis=1)
+    np.testing.assert_allclose(quad, np.stack([y[0] + y[1], y[0] - y[1]]), atol=1e-4)
