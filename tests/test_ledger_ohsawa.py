@@ -254,8 +254,9 @@ def test_theorem41_statement_by_the_rank_condition():
     brackets 1, 2, [1,2], [1,[1,2]], [2,[1,2]], [1,[1,[1,2]]], [1,[1,[1,[1,2]]]] of the fields
     X_i = d/dphi_i - (A_i)_Q on Q embedded in R^2 x R^9 x R^2 (R by its entries; (13)-(15) with the
     caption's parameters) span a 7-dimensional space (dim Q = 7) at random points; the brackets up to
-    length 3 span 5 directions, with [1,[1,[1,2]]] 6.  cos and sin of c(phi1 - phi2) are the polynomial variables C, S (with
-    d/dphi1 C = -c S, d/dphi1 S = c C), so the brackets are polynomials and cheap."""
+    length 3 span 5 directions, with [1,[1,[1,2]]] 6.  cos and sin of c(phi1 - phi2) are the
+    polynomial variables C, S (with d/dphi1 C = -c S, d/dphi1 S = c C), so the brackets are
+    polynomials and cheap."""
     C, S = sp.symbols("C S")
     Rs = sp.Matrix(3, 3, sp.symbols("R0:9"))
     other = [*Rs, *sp.symbols("x1 x2")]
