@@ -39,13 +39,14 @@ The required items are derived from the seed texts (``shared/seeds``), read by h
   lettered; Figs. 1.1-1.3, 2.1-2.2, 3.1-3.3.  The paper has no theorem, lemma,
   proposition or numbered example ("Example numerical solution" is a paragraph title,
   Remark 3.2.1 a remark).
-* Fiori: (1)-(134), none lettered; Lemma 1 and its proof; Figs. 1-7.  No theorem,
+* Fiori: (1)-(134), none lettered; Lemma 1 and its proof; Figs. 1-7; Tables 1-2 and
+  Appendix C's (unnumbered) linear system.  No theorem,
   proposition or example.
 
 >>> required_items("ohsawa")[:12]
 ['(1)', '(2)', '(3)', '(4)', '(5)', '(6)', '(7)', '(8)', '(9a)', '(9b)', '(9c)', '(10)']
 >>> len(required_items("ohsawa")), len(required_items("pr")), len(required_items("fiori"))
-(48, 168, 143)
+(48, 168, 146)
 """
 
 from __future__ import annotations
@@ -98,7 +99,10 @@ def _pr() -> list[str]:
 
 
 def _fiori() -> list[str]:
-    return _eqs("", 1, 134) + ["Lemma 1", "Lemma 1 (proof)"] + [f"Fig. {k}" for k in range(1, 8)]
+    # Tables 1-2 make claims (which terms vanish where) and Appendix C's unnumbered linear system
+    # is the inversion the paper relies on: numbered items of their own
+    return (_eqs("", 1, 134) + ["Lemma 1", "Lemma 1 (proof)"] + [f"Fig. {k}" for k in range(1, 8)]
+            + ["Table 1", "Table 2", "Appendix C"])
 
 
 _REQUIRED = {"ohsawa": _ohsawa(), "pr": _pr(), "fiori": _fiori()}
