@@ -1,0 +1,102 @@
+"""RKMK4 (rollingrobots.liegroup) on a genuinely 3-D rotation: the torque-free asymmetric rigid body.
+
+The planar simulations of the Fiori chapters rotate the shell about one fixed axis, where every
+commutator in dexp^{-1} vanishes, so a wrong coefficient in its truncated series
+A - 1/2 [Omega, A] + 1/12 [Omega, [Omega, A]] goes unseen there (issue 10 item 7).  Here the body's
+angular velocity wanders through all three axes (an asymmetric body started off its principal axes).
+
+Independence: the reference solution is SciPy's DOP853 on the matrix ODE R' = R hat(W) (the nine
+entries of R integrated as a vector, re-orthonormalized by nothing), and the conserved quantities are
+the kinetic energy W . I W / 2 and the spatial angular momentum R I W, both exact invariants of the
+Euler equations.  Nothing is shared with liegroup.py but the right-hand side written below and
+so3.hat/expm_so3 inside rkmk4 (tested in test_so3.py).
+
+Tolerances: at n = 40, 80, 160, 320 steps over T = 4 (|W| ~ 1.7, so |h W| from 0.17 down to 0.02)
+the global error of a fourth-order method falls by 16 per halving; the observed orders lie in
+(3.7, 4.3) (measured 3.97-3.99).  With the 1/12 replaced by 1/6 (or 1/10) the orders fall to ~3 (measured
+2.9-3.0), with -1/2 replaced by -1/4 to 2.0: the order test and the invariants catch each.
+"""
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from rollingrobots import so3
+from rollingrobots.liegroup import dexpinv_so3, rkmk4
+
+I_BODY = np.array([1.0, 2.0, 3.5])             # principal moments, all distinct
+W0 = np.array([0.4, 1.5, 0.3])                 # near the intermediate axis: it tumbles
+R0 = so3.expm_so3([0.2, -0.5, 0.3])
+T = 4.0
+
+
+def _euler(W):
+    """Euler's equations without torque: I W' = (I W) x W."""
+    return np.cross(I_BODY * W, W) / I_BODY
+
+
+def _rkmk4(n):
+    # rkmk4 integrates R' = hat(w) R with the spatial angular velocity w = R W
+    f = lambda t, R, W: (R @ W, _euler(W))
+    return rkmk4(f, (0.0, T), R0, W0, n_steps=n)
+
+
+def _reference():
+    def rhs(t, z):
+        R, W = z[:9].reshape(3, 3), z[9:]
+        return np.concatenate([(R @ so3.hat(W)).ravel(), _euler(W)])
+
+    sol = solve_ivp(rhs, (0.0, T), np.concatenate([R0.ravel(), W0]), method="DOP853",
+                    rtol=1e-13, atol=1e-14)
+    return sol.y[:9, -1].reshape(3, 3), sol.y[9:, -1]
+
+
+def test_the_rotation_is_genuinely_three_dimensional():
+    """The body's angular velocity changes direction by a large angle (not a rotation about one axis)."""
+    _, R, W = _rkmk4(320)
+    cosines = W @ W0 / (np.linalg.norm(W, axis=1) * np.linalg.norm(W0))
+    assert np.min(cosines) < 0.5
+    assert np.min(np.ptp(W, axis=0)) > 0.3        # every component moves
+
+
+def test_rkmk4_order_4_on_the_free_rigid_body():
+    R_ref, W_ref = _reference()
+    errs = []
+    for n in (40, 80, 160, 320):
+        _, R, W = _rkmk4(n)
+        errs.append(max(np.max(np.abs(R[-1] - R_ref)), np.max(np.abs(W[-1] - W_ref))))
+    orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
+    assert np.all((orders > 3.7) & (orders < 4.3)), orders
+    assert errs[-1] < 1e-8
+
+
+def test_rkmk4_keeps_the_invariants_to_its_order():
+    """Energy and spatial angular momentum: the drift at n = 320 is tiny, while the body's momentum
+    in the body frame (I W) changes by order one (something moves)."""
+    _, R, W = _rkmk4(320)
+    m_spatial = np.einsum("nij,nj->ni", R, I_BODY * W)
+    energy = 0.5 * np.sum(I_BODY * W**2, axis=1)
+    assert np.max(np.abs(m_spatial - m_spatial[0])) < 1e-8
+    assert np.ptp(energy) < 1e-8 * energy[0]
+    assert np.max(np.abs(I_BODY * W - I_BODY * W0)) > 0.5
+    # and R stays a rotation (products of exponentials)
+    assert np.max(np.abs(np.einsum("nij,nkj->nik", R, R) - np.eye(3))) < 1e-13
+
+
+def test_dexpinv_series_against_the_exact_inverse(rng):
+    """dexp^{-1}_Omega(A) truncated after the third term differs from the exact dexp^{-1} by
+    O(|Omega|^4 |A|) (the next Bernoulli term, B_4 = -1/30, is 1/720 ad^4): the ratio error / |Omega|^4 stays
+    bounded as Omega shrinks, which a wrong 1/2 or 1/12 would break (error ~ |Omega| or |Omega|^2).
+    The exact inverse is the closed form of the left-trivialized differential of exp on so(3)."""
+    def dexp(w):
+        th = np.linalg.norm(w)
+        K = so3.hat(w)
+        return np.eye(3) + (1 - np.cos(th)) / th**2 * K + (th - np.sin(th)) / th**3 * K @ K
+
+    for _ in range(5):
+        d, a = rng.normal(size=3), rng.normal(size=3)
+        d /= np.linalg.norm(d)
+        ratios = []
+        for s in (0.2, 0.1, 0.05):
+            exact = np.linalg.solve(dexp(s * d), a)
+            ratios.append(np.linalg.norm(dexpinv_so3(s * d, a) - exact) / s**4)
+        assert max(ratios) < 2 * np.linalg.norm(a) / 720 + 1e-6
