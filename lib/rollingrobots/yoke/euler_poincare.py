@@ -369,3 +369,16 @@ def audit(p, rng, n_samples: int = 20) -> list[dict]:
         rows.append({"eq": f"({base})" + (" " + eq.split(" ", 1)[1] if " " in eq else ""), "quantity": what,
                      "max_rel_error": float(e), "status": "agrees" if e < 1e-10 else "differs", "reference": ref})
     return rows
+
+
+def reduction_70_residual(form: str = "book"):
+    """(70): dl_c/dOmega_S - (dl/dOmega_S + r gamma <> dl/dv) at v = r Omega_S gamma, with *free* matrices
+    (before the joints are put on their axes); a 3 x 3 SymPy matrix, zero when (70) holds."""
+    free, gam, v, _, _, par, _ = _symbols()
+    OS, r = free["OS"], par[1]
+    ell = reduced_lagrangian_matrix(form)
+    on_v = {v[i]: (r * OS * gam)[i] for i in range(3)}
+    constrained = _sigma(_jacobian_matrix(ell.subs(on_v), OS))
+    free_v = _sigma(_jacobian_matrix(ell, OS)).subs(on_v)
+    dl_dv = sp.Matrix([sp.diff(ell, s) for s in v]).subs(on_v)
+    return sp.expand(constrained - (free_v + r * _diamond(gam, dl_dv)))

@@ -102,3 +102,32 @@ def invert_appendix_c(B, H, K, W, corrected: bool = False):
                  tr(RY.T @ S_Y.T @ JPY.T @ S_P), tr(S_P.T @ JPP @ S_P)])
     rhs = np.array([tr(H.T @ S_Y), tr(H.T @ S_P), tr(H.T @ S_C), tr(K.T @ S_Y), tr(W.T @ S_P)])
     return np.linalg.solve(np.array(rows), rhs)
+
+
+# --- Lemma 1 on the whole of (so(3))^3 ----------------------------------------------------------------
+
+def kinetic_energy_general(p, gamma, theta_Y, theta_P, OS, OY, OP):
+    """The constrained kinetic energy (v = r Omega_S gamma) for *any* Omega_Y, Omega_P in so(3), not
+    only on the joint axes: the moment expansion of :mod:`rollingrobots.yoke.lagrangian` with
+    W_Y = Omega_S R_Y + R_Y Omega_Y, W_P = Omega_S R_Y R_P + R_Y Omega_Y R_P + R_Y R_P Omega_P."""
+    RY, RP = rot_x(theta_Y), rot_y(theta_P)
+    v = p.r * OS @ np.asarray(gamma, float)
+    WY = OS @ RY + RY @ OY
+    WP = OS @ RY @ RP + RY @ OY @ RP + RY @ RP @ OP
+    return (0.5 * p.m_R * v @ v + 0.5 * np.trace(OS @ p.Jhat_S @ OS.T) + 0.5 * np.trace(WY @ p.Jhat_Y @ WY.T)
+            + p.m_P * v @ (WP @ p.c_P) + 0.5 * np.trace(WP @ p.Jhat_P @ WP.T))
+
+
+def quadratic_form_full(p, gamma, theta_Y, theta_P):
+    """The 9 x 9 matrix G with k_c = xi^T G xi / 2 on (so(3))^3, xi = (omega_S, omega_Y, omega_P) (the
+    vectors of the three matrices), by polarization of :func:`kinetic_energy_general` (exact for a
+    quadratic form, up to rounding).  Lemma 1 asks whether G is positive definite."""
+    def k(xi):
+        return kinetic_energy_general(p, gamma, theta_Y, theta_P, hat(xi[:3]), hat(xi[3:6]), hat(xi[6:]))
+
+    E = np.eye(9)
+    G = np.empty((9, 9))
+    for i in range(9):
+        for j in range(9):
+            G[i, j] = k(E[i] + E[j]) - k(E[i]) - k(E[j])
+    return 0.5 * (G + G.T)
