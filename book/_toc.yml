@@ -22,6 +22,7 @@ parts:
       - file: chapters/pr_appendix_a
   - caption: "Fiori: the yoke-pendulum robot on Lie groups"
     chapters:
+      - file: chapters/fiori_notation
       - file: chapters/fiori_overview
       - file: chapters/fiori_lagrangian
       - file: chapters/fiori_equations

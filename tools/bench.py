@@ -13,7 +13,8 @@
   differences; the whole disk maneuver (direct + continuation);
 * Fig. 3.3 (the ball avoiding an obstacle): the indirect solve from the stored warm start, the
   direct solve, and the whole pipeline from nothing, for both obstacle functions;
-* Fiori: 10,000 steps of rule (111), and RKMK4 at the same accuracy, as a ratio.
+* Fiori: 10,000 steps of rule (111) on simulation 1 (100 s at T = 0.01 s), and RKMK4 at the same
+  accuracy, as a ratio.
 
 Timings are wall-clock on a shared machine: compare ratios within one run, not
 numbers across runs.  Nothing here is asserted.
