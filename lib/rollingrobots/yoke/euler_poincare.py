@@ -382,3 +382,25 @@ def reduction_70_residual(form: str = "book"):
     free_v = _sigma(_jacobian_matrix(ell, OS)).subs(on_v)
     dl_dv = sp.Matrix([sp.diff(ell, s) for s in v]).subs(on_v)
     return sp.expand(constrained - (free_v + r * _diamond(gam, dl_dv)))
+
+
+def printed_88_89_symbolic():
+    """(88) -m_P g R_Y R_P c_P and (89) m_P g sigma(R_Y R_P c_P gamma^T), transcribed symbolically on the
+    joint axes (the symbols of :func:`derive`), for a side-by-side display with the derived ones."""
+    _, gam, _, _, (tY, tP, _, _), par, _ = _symbols()
+    RYv = sp.Matrix([[1, 0, 0], [0, sp.cos(tY), -sp.sin(tY)], [0, sp.sin(tY), sp.cos(tY)]])
+    RPv = sp.Matrix([[sp.cos(tP), 0, sp.sin(tP)], [0, 1, 0], [-sp.sin(tP), 0, sp.cos(tP)]])
+    cP = _inertias(par)[3]
+    mP, g = par[6], par[8]
+    return -mP * g * RYv * RPv * cP, mP * g * _sigma(RYv * RPv * cP * gam.T)
+
+
+#: LaTeX names of the symbols of :func:`derive` (the paper's notation) for the book's displays
+def latex_names() -> dict:
+    free, gam, v, w, (tY, tP, dY, dP), par, frc = _symbols()
+    names = {gam[i]: rf"\gamma_{i + 1}" for i in range(3)}
+    names.update({w[i]: rf"\omega_{{S,{i + 1}}}" for i in range(3)})
+    names.update({v[i]: rf"v_{i + 1}" for i in range(3)})
+    names.update({tY: r"\theta_Y", tP: r"\theta_P", dY: r"\dot\theta_Y", dP: r"\dot\theta_P"})
+    names.update({frc[0]: "k_S", frc[1]: "k_Y", frc[2]: "k_P", frc[3]: r"\tau_Y", frc[4]: r"\tau_P"})
+    return names
