@@ -404,3 +404,15 @@ def latex_names() -> dict:
     names.update({tY: r"\theta_Y", tP: r"\theta_P", dY: r"\dot\theta_Y", dP: r"\dot\theta_P"})
     names.update({frc[0]: "k_S", frc[1]: "k_Y", frc[2]: "k_P", frc[3]: r"\tau_Y", frc[4]: r"\tau_P"})
     return names
+
+
+def printed_90_symbolic():
+    """(90) Omega_S (m_R r gamma + m_P R_Y R_P c_P) + Omega_Y (m_P R_Y R_P c_P) + R_Y Omega_P (m_P R_P c_P),
+    transcribed symbolically on the joint axes (the symbols of :func:`derive`)."""
+    _, gam, _, w, (tY, tP, dY, dP), par, _ = _symbols()
+    RYv = sp.Matrix([[1, 0, 0], [0, sp.cos(tY), -sp.sin(tY)], [0, sp.sin(tY), sp.cos(tY)]])
+    RPv = sp.Matrix([[sp.cos(tP), 0, sp.sin(tP)], [0, 1, 0], [-sp.sin(tP), 0, sp.cos(tP)]])
+    cP = _inertias(par)[3]
+    mR, r, mP = _inertias(par)[4], par[1], par[6]
+    OS, OY, OP = _hat(w), dY * SIG["Y"], dP * SIG["P"]
+    return OS * (mR * r * gam + mP * RYv * RPv * cP) + OY * (mP * RYv * RPv * cP) + RYv * OP * (mP * RPv * cP)
