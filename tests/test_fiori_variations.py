@@ -52,3 +52,9 @@ def test_lemma1_kernel_on_the_whole_space(rng):
         assert np.linalg.eigvalsh(sub)[0] > 0
         Q = IO.quadratic_form_matrix(IO.blocks(P, g, tY, tP))         # the printed (97)-(99), Lemma 1's J
         np.testing.assert_allclose(sub, Q, rtol=1e-10, atol=1e-12)
+
+
+def test_reduction_66_70_to_71():
+    added, residual = V.reduction_71_residual()
+    assert residual == sp.zeros(3, 3)
+    assert sp.expand(added) != sp.zeros(3, 3)          # the substitution does change the equation

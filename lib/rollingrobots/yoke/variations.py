@@ -74,3 +74,25 @@ def variation_of_v():
     rhs62 = -H * (r * Omega * Gamma) + Omega * (r * H * Gamma) + r * d_dt
     rhs63 = r * d_dt + r * (Omega * H - H * Omega) * Gamma
     return sp.expand(rhs62), sp.expand(rhs62 - rhs63)
+
+
+def reduction_71_residual():
+    """(66) + (70) => (71), with explicit time-dependent vectors gamma(t), p(t) = dl/dv, a(t) = dl/dgamma
+    and omega(t) (Omega = [[omega]]).
+
+    (66) is read as  d/dt Lambda - ad*_Omega Lambda = -gamma <> a + r p' <> gamma - r ad*_Omega(p <> gamma)
+    - k Omega  (Lambda = dl/dOmega at v = r Omega gamma; the printed "ad*_Omega(dl/dv) <> gamma" taken as
+    ad*_Omega(p <> gamma), which is what (65) has), and (70) as Lambda_c = Lambda + r gamma <> p.  Then
+    d/dt Lambda_c - ad*_Omega Lambda_c = (66)'s right-hand side + r (d/dt(gamma <> p) - ad*_Omega(gamma <> p)),
+    and the function returns that minus (71)'s right-hand side -gamma <> a + r gamma' <> p - k Omega: zero,
+    because p' <> gamma + gamma <> p' = 0 and the ad* terms cancel.  Returns (the added term, the residual).
+    """
+    t, k = sp.symbols("t k_S", real=True)
+    vec = lambda name: sp.Matrix([sp.Function(f"{name}_{i}")(t) for i in range(1, 4)])
+    g, p, a, w = vec("gamma"), vec("p"), vec("a"), vec("omega")
+    Om = hat(w)
+    ad_star = lambda L: L * Om - Om * L                     # ad*_Omega Lambda = [Lambda, Omega] (50)
+    rhs66 = -_diamond(g, a) + r * _diamond(p.diff(t), g) - r * ad_star(_diamond(p, g)) - k * Om
+    added = r * (_diamond(g, p).diff(t) - ad_star(_diamond(g, p)))
+    rhs71 = -_diamond(g, a) + r * _diamond(g.diff(t), p) - k * Om
+    return added, sp.expand(rhs66 + added - rhs71)
