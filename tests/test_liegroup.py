@@ -11,7 +11,7 @@ the kinetic energy W . I W / 2 and the spatial angular momentum R I W, both exac
 Euler equations.  Nothing is shared with liegroup.py but the right-hand side written below and
 so3.hat/expm_so3 inside rkmk4 (tested in test_so3.py).
 
-Tolerances: at n = 40, 80, 160, 320 steps over T = 4 (|W| ~ 1.7, so |h W| from 0.17 down to 0.02)
+Tolerances: at n = 40, 80, 160, 320 steps over T = 4 (|W| ~ 1.6, so |h W| from 0.16 down to 0.02)
 the global error of a fourth-order method falls by 16 per halving; the observed orders lie in
 (3.7, 4.3) (measured 3.97-3.99).  With the 1/12 replaced by 1/6 (or 1/10) the orders fall to ~3 (measured
 2.9-3.0), with -1/2 replaced by -1/4 to 2.0: the order test and the invariants catch each.
