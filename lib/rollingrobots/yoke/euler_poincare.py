@@ -369,3 +369,50 @@ def audit(p, rng, n_samples: int = 20) -> list[dict]:
         rows.append({"eq": f"({base})" + (" " + eq.split(" ", 1)[1] if " " in eq else ""), "quantity": what,
                      "max_rel_error": float(e), "status": "agrees" if e < 1e-10 else "differs", "reference": ref})
     return rows
+
+
+def reduction_70_residual(form: str = "book"):
+    """(70): dl_c/dOmega_S - (dl/dOmega_S + r gamma <> dl/dv) at v = r Omega_S gamma, with *free* matrices
+    (before the joints are put on their axes); a 3 x 3 SymPy matrix, zero when (70) holds."""
+    free, gam, v, _, _, par, _ = _symbols()
+    OS, r = free["OS"], par[1]
+    ell = reduced_lagrangian_matrix(form)
+    on_v = {v[i]: (r * OS * gam)[i] for i in range(3)}
+    constrained = _sigma(_jacobian_matrix(ell.subs(on_v), OS))
+    free_v = _sigma(_jacobian_matrix(ell, OS)).subs(on_v)
+    dl_dv = sp.Matrix([sp.diff(ell, s) for s in v]).subs(on_v)
+    return sp.expand(constrained - (free_v + r * _diamond(gam, dl_dv)))
+
+
+def printed_88_89_symbolic():
+    """(88) -m_P g R_Y R_P c_P and (89) m_P g sigma(R_Y R_P c_P gamma^T), transcribed symbolically on the
+    joint axes (the symbols of :func:`derive`), for a side-by-side display with the derived ones."""
+    _, gam, _, _, (tY, tP, _, _), par, _ = _symbols()
+    RYv = sp.Matrix([[1, 0, 0], [0, sp.cos(tY), -sp.sin(tY)], [0, sp.sin(tY), sp.cos(tY)]])
+    RPv = sp.Matrix([[sp.cos(tP), 0, sp.sin(tP)], [0, 1, 0], [-sp.sin(tP), 0, sp.cos(tP)]])
+    cP = _inertias(par)[3]
+    mP, g = par[6], par[8]
+    return -mP * g * RYv * RPv * cP, mP * g * _sigma(RYv * RPv * cP * gam.T)
+
+
+#: LaTeX names of the symbols of :func:`derive` (the paper's notation) for the book's displays
+def latex_names() -> dict:
+    free, gam, v, w, (tY, tP, dY, dP), par, frc = _symbols()
+    names = {gam[i]: rf"\gamma_{i + 1}" for i in range(3)}
+    names.update({w[i]: rf"\omega_{{S,{i + 1}}}" for i in range(3)})
+    names.update({v[i]: rf"v_{i + 1}" for i in range(3)})
+    names.update({tY: r"\theta_Y", tP: r"\theta_P", dY: r"\dot\theta_Y", dP: r"\dot\theta_P"})
+    names.update({frc[0]: "k_S", frc[1]: "k_Y", frc[2]: "k_P", frc[3]: r"\tau_Y", frc[4]: r"\tau_P"})
+    return names
+
+
+def printed_90_symbolic():
+    """(90) Omega_S (m_R r gamma + m_P R_Y R_P c_P) + Omega_Y (m_P R_Y R_P c_P) + R_Y Omega_P (m_P R_P c_P),
+    transcribed symbolically on the joint axes (the symbols of :func:`derive`)."""
+    _, gam, _, w, (tY, tP, dY, dP), par, _ = _symbols()
+    RYv = sp.Matrix([[1, 0, 0], [0, sp.cos(tY), -sp.sin(tY)], [0, sp.sin(tY), sp.cos(tY)]])
+    RPv = sp.Matrix([[sp.cos(tP), 0, sp.sin(tP)], [0, 1, 0], [-sp.sin(tP), 0, sp.cos(tP)]])
+    cP = _inertias(par)[3]
+    mR, r, mP = _inertias(par)[4], par[1], par[6]
+    OS, OY, OP = _hat(w), dY * SIG["Y"], dP * SIG["P"]
+    return OS * (mR * r * gam + mP * RYv * RPv * cP) + OY * (mP * RYv * RPv * cP) + RYv * OP * (mP * RPv * cP)
