@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from rollingrobots.ball import disk_control, dynamics
-from rollingrobots.ball.disk_maneuver import BVPSolveError, DiskManeuver, mesh_refinement, verify
+from rollingrobots.ball.disk_maneuver import BVPSolveError, DiskManeuver, cold_comparison, mesh_refinement, verify
 from rollingrobots.continuation import ContinuationError, natural_parameter
 from rollingrobots.direct import sympy_to_casadi
 
@@ -64,6 +64,30 @@ def test_direct_and_indirect_costs_agree(solved):
     ratio = (out["direct"]["cost"] - J) / (fine["cost"] - J)
     assert 3.5 < ratio < 4.5
     assert (4 * fine["cost"] - out["direct"]["cost"]) / 3 == pytest.approx(J, rel=1e-4)
+
+
+def test_cold_direct_start_converges_to_an_extremal_of_3_28(solved):
+    """Issue 10 item 1: the direct method started cold (rest, straight line; it knows nothing of any
+    indirect solution) at the final alpha, on the same mesh pair (200, 400 intervals).
+
+    Its two costs converge as h^2 (ratio of the errors 3.5-4.5) to the cost of the extremal that
+    solve_bvp reaches from the cold solution, which passes the independent checks of ``verify``.
+    The cold start lands on another local optimum than the continuation (different mass motions);
+    its cost is lower (the chapter's key numbers hold both).  Not independent: the direct method's
+    dynamics and the generated TPBVP come from the same SymPy derivation of (2.6) (the H_u and
+    re-simulation checks use the hand-written (2.6)).
+    """
+    out, _ = solved
+    c = cold_comparison(MAN, out)
+    J = c["cost_indirect_from_cold"]
+    ratio = (c["cost_direct_cold"] - J) / (c["cost_direct_cold_fine"] - J)
+    assert 3.5 < ratio < 4.5
+    assert c["cost_direct_cold_extrapolated"] == pytest.approx(J, rel=1e-4)
+    v = c["checks_from_cold"]
+    assert v["bc_residual"] < 1e-10 and v["max_abs_H_u"] < 1e-6 and v["resimulation_error"] < 1e-6
+    assert v["min_normal_force"] > 0
+    # another extremal, not the continuation's seen again: the masses move differently
+    assert np.max(np.abs(np.subtract(c["net_turns_cold"], c["net_turns_continuation"]))) > 0.5
 
 
 def test_mesh_refinement_converges(solved):

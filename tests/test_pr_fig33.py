@@ -1,7 +1,8 @@
 """Putkaradze & Rogers Fig. 3.3 (seed 000): the ball avoids an obstacle (issue 5).
 
 Re-solves from the stored warm start (data/pr_ball_obstacles_warm.npz) for both obstacle functions
-and checks item 4 of the issue; the whole pipeline from nothing is marked slow (``make test-slow``).
+and checks the solution; the whole pipeline from nothing runs here too (issue 10 item 1, about
+40 s for both obstacle functions); the pseudo-arclength variant is marked slow (``make test-slow``).
 Tolerances as in tests/expected/pr_obstacle_avoidance.json (solve_bvp at 1e-6 relative).
 """
 
@@ -78,14 +79,34 @@ def test_bad_settings_are_rejected():
         bm.BallManeuver.from_json(horizon=3)
 
 
-@pytest.mark.slow
-def test_whole_pipeline_from_nothing_reaches_the_stored_solution():
-    for kind in ("tanh", "relu4"):
-        man = bm.BallManeuver.from_json(kind=kind)
-        out = man.solve()
-        warm = bm.BallManeuver.from_json(kind=kind).solve(warm=bm.load_warm(kind))
-        assert man.cost(out["result"]) == pytest.approx(man.cost(warm["result"]), rel=1e-6)
-        assert sum(r.accepted for r in out["path"]) >= 3
+@pytest.mark.parametrize("kind", ["tanh", "relu4"])
+def test_whole_pipeline_from_nothing_reaches_the_stored_solution(kind):
+    """Issue 10 item 1: CI runs the pipeline from nothing -- direct warm start at obstacle height 0,
+    costate from the IPOPT multipliers, continuation in the height with solve_bvp -- and checks that
+    it reaches the solution the chapter re-solves from the stored cache data/pr_ball_obstacles_warm.npz
+    (so the cache is what the pipeline produces, not evidence of its own).
+
+    Tolerances: both ends are solve_bvp solutions at relative tolerance 1e-6 that converge to the
+    same collocation solution (measured: cost 4e-10, state 3e-10, costate 4e-9, nu 3e-9 relative,
+    tanh); the bounds (cost 1e-7, state 1e-6, costate and nu 1e-5 relative to their largest
+    entry) stay far below the difference between the two obstacle functions' solutions and allow
+    for other platforms' floating point.  What this does not cover: both ends use the same generated
+    right-hand side, so an error in the generated (3.65) would be reproduced; the chapter's checks
+    (H_u with the hand-written (2.3), re-simulation) cover that.  About 15 s (tanh) and 22 s (relu4).
+    """
+    man = bm.BallManeuver.from_json(kind=kind)
+    out = man.solve()
+    cached = bm.BallManeuver.from_json(kind=kind).solve(warm=bm.load_warm(kind))
+    d = bm.pipeline_vs_stored(man, out, cached)
+    assert d["continuation_steps"] >= 3              # the continuation did move the obstacle height
+    assert out["path"][0].mu == 0 and out["path"][-1].mu == 1
+    assert d["relative_cost_difference"] < 1e-7
+    assert d["max_rel_state_difference"] < 1e-6
+    assert d["max_rel_costate_difference"] < 1e-5
+    assert d["max_rel_nu_difference"] < 1e-5
+    # the obstacle moved the solution: at mu = 0 (plain tracking) the cost is lower (5.20 against
+    # 9.68 for tanh, 5.67 for relu4)
+    assert out["path"][0].cost < 0.95 * d["cost_pipeline"]
 
 
 @pytest.mark.slow

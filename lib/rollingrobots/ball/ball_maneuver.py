@@ -7,7 +7,8 @@ Pipeline (:meth:`BallManeuver.solve`), for one obstacle function ((3.46) or (3.4
 2. the TPBVP (3.65) with ``solve_bvp`` (generated right-hand side and chain-rule Jacobian of
    :mod:`ball_tpbvp`, generated boundary-condition Jacobians, nu as unknown parameters);
 3. continuation in mu = obstacle height / full height from 0 to 1 (:mod:`rollingrobots.continuation`);
-4. a direct solve at full height from the indirect solution, for the comparison of costs.
+4. a direct solve at full height from the indirect solution, for the comparison of costs, and one
+   from a cold guess that knows nothing of it (:func:`cold_comparison`).
 
 The converged solution can be stored (``data/``) and re-solved from, so the book builds quickly.
 """
@@ -27,7 +28,7 @@ from rollingrobots.ball.parameters import BallParameters
 from rollingrobots.continuation import BVPSolveError, solve_bvp_checked
 from rollingrobots.generated import ball_control_n3 as gen
 
-__all__ = ["BallManeuver", "BVPSolveError"]
+__all__ = ["BallManeuver", "BVPSolveError", "cold_comparison", "pipeline_vs_stored"]
 
 NX = 15
 NY = 30
@@ -144,6 +145,22 @@ class BallManeuver:
         sol["lambda"] = costate_estimate(sol)
         sol["mu"] = mu
         return sol
+
+    def cold_guess(self, intervals: int | None = None) -> dict:
+        """A guess that knows nothing of any solution: rest (no rotation, q = q_a, Omega = 0), the
+        masses at their initial angles, the GC on the straight line from z_a to z_b at constant speed.
+
+        Issue 10 item 1: the direct method from this guess at full obstacle height checks the
+        indirect method independently (:func:`direct_comparison` starts from the indirect solution).
+        """
+        N = int(intervals or self.direct_intervals)
+        t = np.linspace(self.a, self.b, N + 1)
+        x = np.zeros((N + 1, NX))
+        x[:, :3] = self.theta_a
+        x[:, 6:10] = self.q_a
+        s = (t - self.a) / (self.b - self.a)
+        x[:, 13:15] = np.asarray(self.z_a) + np.outer(s, np.subtract(self.z_b, self.z_a))
+        return {"t": t, "x": x, "u": np.zeros((N + 1, 3))}
 
     # -- the indirect method ---------------------------------------------------------------------
 
@@ -348,7 +365,7 @@ def motion_from(man: BallManeuver, res, s: dict):
 
 
 def verify(man: BallManeuver, out: dict, n: int = 2001) -> dict:
-    """Item 4 of issue 5: each check by means independent of the generated code where possible.
+    """Checks of a solved maneuver, each by means independent of the generated code where possible.
 
     - ``bc_residual``, ``max_bvp_residual`` (solve_bvp's relative collocation residual);
     - ``max_abs_H_u``: (3.60) with d kappa / d u by central differences of the hand-written (2.3);
@@ -356,7 +373,9 @@ def verify(man: BallManeuver, out: dict, n: int = 2001) -> dict:
       (rtol 1e-10) along the solution's x(t), relative to max |lambda|;
     - ``resimulation_error``: ``dynamics.simulate`` (2.3) from the initial state under the solution's
       theta(t), max |z_sim - z|;
-    - clearances, the normal force (Remark 3.2.1), the versor-norm drift, the end state.
+    - clearances, the normal force (Remark 3.2.1), the versor-norm drift, the end state;
+    - ``max_abs_u`` and ``max_detour`` (largest distance of the GC from the straight line z_a -> z_b):
+      the scale of what the residuals above are small against (a ball at rest passes any of them).
     """
     from scipy.integrate import solve_ivp
 
@@ -397,6 +416,7 @@ def verify(man: BallManeuver, out: dict, n: int = 2001) -> dict:
     resim = float(np.max(np.abs(sim["z"] - z)))
     N = dynamics.normal_force(p, Gamma, W, s["Omega_dot"].T, th, thd, u.T)
     clear = [float(np.min(np.linalg.norm(z - ob.center, axis=1)) - ob.radius) for ob in man.obstacles]
+    line = np.subtract(man.z_b, man.z_a) / np.linalg.norm(np.subtract(man.z_b, man.z_a))
     bc, _ = man._bc(prob)
     vel = prob.rhs(Y[:, -1:], s["z_d"][-1])[13:15, 0]
     return {
@@ -408,6 +428,8 @@ def verify(man: BallManeuver, out: dict, n: int = 2001) -> dict:
         "min_normal_force": float(np.min(N)),
         "min_clearance": clear,
         "quaternion_norm_drift": float(np.max(np.abs(np.linalg.norm(q, axis=1) - 1))),
+        "max_abs_u": float(np.max(np.abs(u))),
+        "max_detour": float(np.max(np.abs((z[:, 0] - man.z_a[0]) * line[1] - (z[:, 1] - man.z_a[1]) * line[0]))),
         "z_final": z[-1].tolist(),
         "final_speed": float(np.linalg.norm(vel)),
         "nodes": int(res.x.size),
@@ -435,6 +457,63 @@ def direct_comparison(man: BallManeuver, out: dict) -> dict:
     N1, N2 = man.direct_intervals, 2 * man.direct_intervals
     return {"cost_direct": costs[N1], "cost_direct_fine": costs[N2],
             "cost_direct_extrapolated": (4 * costs[N2] - costs[N1]) / 3, "direct_intervals": [N1, N2]}
+
+
+def net_turns(x) -> list:
+    """Net turns (theta_i(b) - theta_i(a)) / 2 pi of the three masses, from states x of shape (>= 3, m)."""
+    return ((np.asarray(x)[:3, -1] - np.asarray(x)[:3, 0]) / (2 * np.pi)).tolist()
+
+
+def cold_comparison(man: BallManeuver, out: dict) -> dict:
+    """The direct method at full height from :meth:`BallManeuver.cold_guess` on N and 2N intervals.
+
+    Issue 10 item 1: a check of the indirect solution that does not start from it.  Returns both
+    costs and their Richardson extrapolation (meaningful only when both meshes find the same local
+    optimum: ``max_z_difference_cold_meshes`` says whether they do), and the extremal of (3.65) that
+    solve_bvp reaches from the coarse cold solution (costate from the IPOPT multipliers): its cost
+    and H_u check, so that a different cost is shown to be another extremal, not a poor iterate.
+    """
+    N1, N2 = man.direct_intervals, 2 * man.direct_intervals
+    t0 = time.perf_counter()
+    sols = {N: man.direct(1.0, N, guess=man.cold_guess(N)) for N in (N1, N2)}
+    seconds = time.perf_counter() - t0
+    c1, c2 = sols[N1]["cost"], sols[N2]["cost"]
+    tt = sols[N1]["t"]
+    z2 = np.column_stack([np.interp(tt, sols[N2]["t"], sols[N2]["x"][:, 13 + k]) for k in range(2)])
+    z_ind = out["result"].sol(tt)[13:15].T
+    y0 = np.vstack([sols[N1]["x"].T, sols[N1]["lambda"].T])
+    res = man.indirect(1.0, tt, y0, man.nu_estimate(1.0, y0[:, -1]))
+    checks = verify(man, {"result": res})
+    return {"cost_direct_cold": c1, "cost_direct_cold_fine": c2, "cost_direct_cold_extrapolated": (4 * c2 - c1) / 3,
+            "direct_cold_iterations": [sols[N1]["iterations"], sols[N2]["iterations"]],
+            "direct_cold_seconds": seconds,
+            "max_z_difference_cold_meshes": float(np.max(np.abs(sols[N1]["x"][:, 13:15] - z2))),
+            "max_z_difference_cold_vs_indirect": float(np.max(np.abs(sols[N1]["x"][:, 13:15] - z_ind))),
+            "net_turns_cold": [net_turns(sols[N]["x"].T) for N in (N1, N2)],
+            "net_turns_indirect": net_turns(out["result"].y),
+            "cost_indirect_from_cold": man.cost(res),
+            "max_abs_H_u_from_cold": checks["max_abs_H_u"],
+            "min_clearance_from_cold": checks["min_clearance"]}
+
+
+def pipeline_vs_stored(man: BallManeuver, out: dict, cached: dict, n: int = 2001) -> dict:
+    """How far the pipeline's solution ``out`` (run from nothing) is from the chapter's ``cached``
+    one (``solve(warm=load_warm(kind))``: solve_bvp at full height from the stored arrays).
+
+    Both are solve_bvp solutions at the same tolerance, compared on a uniform grid: the cost
+    (relative), the state and the costate (max difference relative to the block's max |y|), nu.
+    """
+    tt = np.linspace(man.a, man.b, n)
+    y_new, y_old = out["result"].sol(tt), cached["result"].sol(tt)
+    rel = [float(np.max(np.abs(y_new[sl] - y_old[sl])) / np.max(np.abs(y_old[sl])))
+           for sl in (slice(0, NX), slice(NX, NY))]
+    J_new, J_old = man.cost(out["result"]), man.cost(cached["result"])
+    return {"relative_cost_difference": abs(J_new - J_old) / J_old, "cost_pipeline": J_new, "cost_cached": J_old,
+            "max_rel_state_difference": rel[0], "max_rel_costate_difference": rel[1],
+            "max_rel_nu_difference": float(np.max(np.abs(out["result"].p - cached["result"].p))
+                                           / np.max(np.abs(cached["result"].p))),
+            "continuation_steps": sum(1 for r in out["path"] if r.accepted),
+            "pipeline_seconds": out["solve_seconds"]}
 
 
 # -- the stored warm start ------------------------------------------------------------------------

@@ -27,7 +27,8 @@ from rollingrobots.ball.parameters import BallParameters
 from rollingrobots.continuation import BVPSolveError, solve_bvp_checked
 from rollingrobots.generated import disk_control_n2 as gen
 
-__all__ = ["DiskManeuver", "BVPSolveError", "verify"]
+__all__ = ["DiskManeuver", "BVPSolveError", "verify", "cold_comparison", "net_turns",
+           "gravity_acceleration_cap"]
 
 
 @dataclass(frozen=True)
@@ -159,6 +160,28 @@ class DiskManeuver:
         sol["alpha"] = alpha
         return sol
 
+    def cold_guess(self, intervals: int | None = None) -> dict:
+        """A guess that knows nothing of any solution: rest, the masses at their initial angles,
+        the GC on the straight line from z_a to z_b at constant speed (phi from z = z_a - r (phi - phi_a)).
+
+        Issue 10 item 1: the direct method started from this guess checks the indirect method
+        independently (the warm-started direct solve of :meth:`solve` starts from the indirect
+        solution and so cannot disagree with it).
+        """
+        n = self.robot.n
+        N = int(intervals or self.direct_intervals)
+        t = np.linspace(self.a, self.b, N + 1)
+        x = np.zeros((N + 1, 2 * n + 2))
+        x[:, :n] = self.theta_a
+        z_line = self.z_a + (self.z_b - self.z_a) * (t - self.a) / (self.b - self.a)
+        x[:, 2 * n] = self.phi_a - (z_line - self.z_a) / self.robot.r
+        return {"t": t, "x": x, "u": np.zeros((N + 1, n))}
+
+    def direct_cold(self, alpha: float | None = None, intervals: int | None = None) -> dict:
+        """The direct method at tracking weight ``alpha`` (default: the final one) from :meth:`cold_guess`."""
+        alpha = self.alpha if alpha is None else alpha
+        return self.direct(alpha, intervals, guess=self.cold_guess(intervals))
+
     # -- the indirect method -------------------------------------------------------------------
 
     def _bc_functions(self, prob: DiskProblem):
@@ -272,10 +295,12 @@ def verify(man: DiskManeuver, out: dict, n_fine: int = 4001) -> dict:
     - ``max_bvp_residual``: solve_bvp's maximum relative collocation residual;
     - ``max_abs_H_u``: H_u of (3.23) evaluated with the hand-written (2.6) ``dynamics.disk_phi_ddot``
       (d kappa / d u by central differences), at the control u = pi used by the solution;
-    - ``hamiltonian_balance``: max |H^(t) - H^(a) - int_a^t dH^/ds ds| (H^ depends on t only through z_d);
+    - ``hamiltonian_balance``: max |H^(t) - H^(a) - int_a^t dH^/ds ds| (H^ depends on t only through z_d),
+      beside ``H_hat_variation`` = max H^ - min H^ (the balance is not trivial: H^ does change);
     - ``resimulation_error``: max |z_sim - z| when the uncontrolled equation (2.6) is integrated
       (solve_ivp, rtol 1e-11) from the initial state with the solution's u(t);
-    - ``min_normal_force`` (Remark 3.2.1, N > 0 keeps the disk on the floor), ``z_final``, speeds.
+    - ``min_normal_force`` (Remark 3.2.1, N > 0 keeps the disk on the floor), ``z_final``, speeds
+      (``max_speed``: the re-simulation retraces a moving disk, not one at rest).
     """
     from scipy.integrate import cumulative_simpson, solve_ivp
 
@@ -321,10 +346,12 @@ def verify(man: DiskManeuver, out: dict, n_fine: int = 4001) -> dict:
         "max_bvp_residual": float(np.max(res.rms_residuals)),
         "max_abs_H_u": float(np.max(np.abs(H_u))),
         "hamiltonian_balance": balance,
+        "H_hat_variation": float(np.ptp(H)),
         "resimulation_error": resim,
         "min_normal_force": float(np.min(N)),
         "z_final": float(man.z(Y[2 * n, -1])),
         "final_speed": float(abs(man.robot.r * Y[2 * n + 1, -1])),
+        "max_speed": float(np.max(np.abs(man.robot.r * Y[2 * n + 1]))),
         "max_tracking_error": float(np.max(np.abs(man.z(Y[2 * n]) - zd))),
         "max_abs_u": float(np.max(np.abs(u))),
         "nodes": int(res.x.size),
@@ -339,3 +366,66 @@ def mesh_refinement(man: DiskManeuver, out: dict, factor: float = 100.0) -> dict
     loose = man.indirect(res.alpha, res.x[keep], res.y[:, keep], res.p, tol=man.bvp_tol * factor)
     return {"tol_loose": man.bvp_tol * factor, "nodes_loose": int(loose.x.size), "cost_loose": man.cost(loose),
             "tol_tight": man.bvp_tol, "nodes_tight": int(res.x.size), "cost_tight": man.cost(res)}
+
+
+def net_turns(man: DiskManeuver, x) -> list:
+    """Net turns (theta_i(b) - theta_i(a)) / 2 pi of each mass, from states x of shape (2n + 2, m)."""
+    n = man.robot.n
+    return ((np.asarray(x)[:n, -1] - np.asarray(x)[:n, 0]) / (2 * np.pi)).tolist()
+
+
+def cold_comparison(man: DiskManeuver, out: dict) -> dict:
+    """The direct method from the cold guess at the final alpha on N and 2N intervals (issue 10 item 1).
+
+    Returns the two costs, their Richardson extrapolation (the trapezoidal cost error is O(h^2)),
+    and the extremal of (3.28) that solve_bvp reaches from the cold direct solution (its costate
+    from the IPOPT multipliers): its cost, the checks of :func:`verify`, and the masses' net turns,
+    beside those of the continuation's extremal ``out``.  When the two extremals differ, the
+    cold start found another local optimum; the lower cost says which is better.
+    """
+    N1, N2 = man.direct_intervals, 2 * man.direct_intervals
+    t0 = time.perf_counter()
+    coarse = man.direct_cold(man.alpha, N1)
+    fine = man.direct_cold(man.alpha, N2)
+    seconds = time.perf_counter() - t0
+    y0 = np.vstack([coarse["x"].T, coarse["lambda"].T])
+    res = man.indirect(man.alpha, coarse["t"], y0, man.nu_estimate(man.alpha, y0[:, -1]))
+    checks = verify(man, {"result": res})
+    tt = checks["samples"]["t"]
+    y_cont = out["result"].sol(tt)
+    return {"cost_direct_cold": coarse["cost"], "cost_direct_cold_fine": fine["cost"],
+            "cost_direct_cold_extrapolated": (4 * fine["cost"] - coarse["cost"]) / 3,
+            "direct_cold_iterations": [coarse["iterations"], fine["iterations"]],
+            "direct_cold_seconds": seconds,
+            "cost_indirect_from_cold": man.cost(res),
+            "net_turns_cold": net_turns(man, checks["samples"]["y"]),
+            "net_turns_continuation": net_turns(man, y_cont),
+            "max_phi_difference": float(np.max(np.abs(checks["samples"]["y"][2 * man.robot.n]
+                                                      - y_cont[2 * man.robot.n]))),
+            "checks_from_cold": {k: v for k, v in checks.items() if k != "samples"},
+            "result_from_cold": res, "direct_cold": coarse}
+
+
+def gravity_acceleration_cap(robot: BallParameters, n_grid: int = 73) -> dict:
+    """How fast gravity alone can roll the disk: the largest phi'' of (2.6) from rest.
+
+    At rest (phi' = theta' = theta'' = 0) the only torque is gravity's on the offset centre of
+    mass, so max |phi''| over a grid of the disk angle phi and the mass angles theta (``n_grid``
+    points per angle) bounds the acceleration the masses can give while they move slowly.  A
+    rest-to-rest move of D radii at constant |phi''| = a, accelerating then braking, takes
+    T = 2 sqrt(D / a): ``rest_to_rest_time(D)``.  Also the largest distance of the centre of mass
+    from the GC (in the disk's plane).  Used to choose the horizon of data/pr_disk_tracking.json.
+    """
+    if int(n_grid) != n_grid or n_grid < 5:
+        raise ValueError(f"n_grid = {n_grid} is out of range (valid: integer >= 5)")
+    g = np.linspace(0.0, 2 * np.pi, int(n_grid))
+    grids = np.meshgrid(*([g] * (robot.n + 1)), indexing="ij")
+    phi = grids[0].ravel()
+    theta = np.stack([G.ravel() for G in grids[1:]], -1)
+    zero = np.zeros_like(theta)
+    kappa = dynamics.disk_phi_ddot(robot, phi, 0 * phi, theta, zero, zero)
+    zeta = np.stack([rail.zeta(theta[:, i]) for i, rail in enumerate(robot.rails)], 1)
+    cm = (robot.m0 * np.asarray(robot.zeta0) + np.einsum("i,nik->nk", np.asarray(robot.masses), zeta)) / robot.M
+    cap = float(np.max(np.abs(kappa)))
+    return {"max_phi_ddot_at_rest": cap, "max_cm_offset": float(np.max(np.hypot(cm[:, 0], cm[:, 2]))),
+            "rest_to_rest_time": lambda D: 2.0 * np.sqrt(D / cap)}

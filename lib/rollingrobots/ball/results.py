@@ -272,14 +272,21 @@ def disk_tracking_figure(man, out: dict, checks: dict):
 
 
 def disk_tracking(*, fast: bool = False, **settings) -> Reproduction:
-    """``pr-disk-tracking``: the disk's rest-to-rest maneuver along the Fig. 3.1 path, direct + indirect."""
-    from rollingrobots.ball.disk_maneuver import DiskManeuver, mesh_refinement, verify
+    """``pr-disk-tracking``: the disk's rest-to-rest maneuver along the Fig. 3.1 path, direct + indirect.
+
+    Re-created with the book's parameters (1 radius in 10 time units instead of Fig. 3.1's 10 in 2,
+    out of reach of two 0.1 masses; data/pr_disk_tracking.json).  Besides the pipeline's extremal,
+    the direct method is started cold (rest, straight line) at the final alpha on the same mesh pair
+    (issue 10 item 1); the extremal of (3.28) it leads to is reported beside the pipeline's.
+    """
+    from rollingrobots.ball.disk_maneuver import DiskManeuver, cold_comparison, mesh_refinement, verify
 
     man = DiskManeuver.from_json(**settings)
     out = man.solve()
     checks = verify(man, out)
     mesh = mesh_refinement(man, out)
     fine = man.direct(man.alpha, 2 * man.direct_intervals, guess=out["direct"])
+    cold = cold_comparison(man, out)
     res = out["result"]
     cost = man.cost(res)
     richardson = (4 * fine["cost"] - out["direct"]["cost"]) / 3      # trapezoidal cost error is O(h^2)
@@ -288,11 +295,16 @@ def disk_tracking(*, fast: bool = False, **settings) -> Reproduction:
     numbers = {
         "cost_indirect": cost, "cost_direct": out["direct"]["cost"],
         "cost_direct_fine": fine["cost"], "cost_direct_extrapolated": richardson,
+        "cost_direct_cold": cold["cost_direct_cold"], "cost_direct_cold_fine": cold["cost_direct_cold_fine"],
+        "cost_direct_cold_extrapolated": cold["cost_direct_cold_extrapolated"],
+        "cost_indirect_from_cold": cold["cost_indirect_from_cold"],
+        "lower_local_optimum": "cold start" if cold["cost_indirect_from_cold"] < cost else "continuation",
         "direct_intervals": [man.direct_intervals, 2 * man.direct_intervals],
         "max_bvp_residual": checks["max_bvp_residual"], "max_abs_H_u": checks["max_abs_H_u"],
         "min_normal_force": checks["min_normal_force"], "z_final": checks["z_final"],
         "solve_seconds": out["solve_seconds"],
         "checks": checks, "mesh_refinement": mesh,
+        "cold_start": {k: v for k, v in cold.items() if k not in ("result_from_cold", "direct_cold")},
         "continuation": [p.as_dict() | {"alpha": man.alpha_at(p.mu)} for p in out["path"]],
         "settings": {k: getattr(man, k) for k in ("a", "b", "z_a", "z_b", "a_e", "b_e", "eps", "gamma",
                                                      "alpha_start", "alpha", "beta", "delta", "bvp_tol")},
@@ -300,8 +312,21 @@ def disk_tracking(*, fast: bool = False, **settings) -> Reproduction:
     export = {"t": s["t"], "theta": s["y"][:n].T, "theta_dot": s["y"][n:2 * n].T, "u": s["u"].T,
               "phi": s["y"][2 * n], "phi_dot": s["y"][2 * n + 1], "z": man.z(s["y"][2 * n]), "z_d": s["z_d"],
               "lambda": s["y"][2 * n + 2:].T, "normal_force": s["normal_force"], "params": man.robot.to_json()}
-    return Reproduction(numbers=numbers, figures={"disk_tracking": disk_tracking_figure(man, out, {**checks,
-                                                                                                 "samples": s})},
+    fig = disk_tracking_figure(man, out, {**checks, "samples": s})
+    # the cold start's extremal beside the pipeline's, and the axes' units (r = g = 1: lengths in
+    # radii r, times in sqrt(r/g), angles in rad, mass accelerations in rad (g/r))
+    a1, a2, a3, a4, a5, a6 = fig.axes
+    yc = cold["result_from_cold"].sol(s["t"])
+    a1.plot(s["t"], man.z(yc[2 * n]), ":", color="C3", lw=1.5, label="$z$ (extremal from the cold start)")
+    a1.legend(fontsize=8)
+    for i in range(n):
+        a2.plot(s["t"], yc[i], ":", color=f"C{i}", lw=1)
+    tlabel = r"$t$ (nondimensional, unit $\sqrt{r/g}$)"
+    for ax, ylab in ((a1, "$z$ (radii)"), (a2, r"$\theta_i$ (rad; dotted: cold start)"),
+                     (a3, r"$\ddot\theta_i$ (rad, unit $g/r$)"), (a4, "$N/(Mg)$"), (a5, "$z - z_d$ (radii)")):
+        ax.set_xlabel(tlabel)
+        ax.set_ylabel(ylab)
+    return Reproduction(numbers=numbers, figures={"disk_tracking": fig},
                         data={k: v for k, v in export.items() if k != "params"}, export=export)
 
 
@@ -513,6 +538,16 @@ def fig33(*, fast: bool = False, **settings) -> Reproduction:
     first = "relu4" if relu4 else "tanh"
     other = "tanh" if relu4 else "relu4"
     runs = {k: _fig33_one(k, bool(from_scratch)) for k in (first, other)}
+    from rollingrobots.ball import ball_maneuver as bm
+
+    for k, (man_k, out_k, _, numbers_k) in runs.items():
+        # issue 10 item 1: the direct method from a cold guess that knows nothing of the indirect solution
+        cold = bm.cold_comparison(man_k, out_k)
+        numbers_k.update({key: cold[key] for key in ("cost_direct_cold", "cost_direct_cold_fine",
+                                                     "cost_direct_cold_extrapolated", "cost_indirect_from_cold")})
+        numbers_k["lower_local_optimum"] = ("cold start" if cold["cost_indirect_from_cold"] < numbers_k["cost"]
+                                            else "continuation")
+        numbers_k["cold_start"] = cold
     man, out, checks, numbers = runs[first]
     numbers = dict(numbers)
     numbers["obstacle_function"] = KINDS[first]
@@ -522,6 +557,14 @@ def fig33(*, fast: bool = False, **settings) -> Reproduction:
     export = {"t": s["t"], "theta": Y[:3].T, "theta_dot": Y[3:6].T, "u": s["u"].T, "quat": Y[6:10].T,
               "Omega": Y[10:13].T, "z": Y[13:15].T, "lambda": Y[15:].T, "params": man.robot.to_json()}
     figures = {f"fig3.3_{k}": fig33_figure(runs[k][0], runs[k][2], k) for k in runs}
+    for fig in figures.values():        # units: r = g = 1, lengths in radii, times in sqrt(r/g)
+        a1, a2, a3, a4, a5, a6 = fig.axes
+        a1.set_xlabel("$z_1$ (radii)")
+        a1.set_ylabel("$z_2$ (radii)")
+        for ax, ylab in ((a2, r"$\theta_i$ (rad)"), (a3, r"$\ddot\theta_i$ (rad, unit $g/r$)"),
+                         (a4, "$N/(Mg)$"), (a5, "clearance (radii)"), (a6, r"$||\mathfrak{q}| - 1|$")):
+            ax.set_xlabel(r"$t$ (nondimensional, unit $\sqrt{r/g}$)")
+            ax.set_ylabel(ylab)
     figures["continuation"] = continuation_figure({k: runs[k][1]["path"] for k in runs})
     return Reproduction(numbers=numbers, figures=figures, data={k: v for k, v in export.items() if k != "params"},
                         export=export)
