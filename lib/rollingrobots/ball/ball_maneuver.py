@@ -364,7 +364,7 @@ def motion_from(man: BallManeuver, res, s: dict):
     return motion
 
 
-def verify(man: BallManeuver, out: dict, n: int = 2001) -> dict:
+def verify(man: BallManeuver, out: dict, n: int = 2001, *, integrations: bool = True) -> dict:
     """Checks of a solved maneuver, each by means independent of the generated code where possible.
 
     - ``bc_residual``, ``max_bvp_residual`` (solve_bvp's relative collocation residual);
@@ -374,6 +374,8 @@ def verify(man: BallManeuver, out: dict, n: int = 2001) -> dict:
     - ``resimulation_error``: ``dynamics.simulate`` (2.3) from the initial state under the solution's
       theta(t), max |z_sim - z|;
     - clearances, the normal force (Remark 3.2.1), the versor-norm drift, the end state;
+    - with ``integrations=False`` the two integrations (costate re-integration, re-simulation) are
+      skipped and reported as nan (for a quick H_u check of a second extremal);
     - ``max_abs_u`` and ``max_detour`` (largest distance of the GC from the straight line z_a -> z_b):
       the scale of what the residuals above are small against (a ball at rest passes any of them).
     """
@@ -407,13 +409,16 @@ def verify(man: BallManeuver, out: dict, n: int = 2001) -> dict:
         x = res.sol(t)[:NX]
         return prob.rhs(np.r_[x, lam][:, None], man.z_d(np.array([t])))[NX:, 0]
 
-    back = solve_ivp(costate_rhs, (man.b, man.a), res.sol(man.b)[NX:], t_eval=tt[::-1], method="DOP853", rtol=1e-10,
-                     atol=1e-10)
-    lam_err = float(np.max(np.abs(back.y[:, ::-1] - Y[NX:])) / np.max(np.abs(Y[NX:])))
-    # re-simulation of the uncontrolled ball
-    sim = dynamics.simulate(p, motion_from(man, res, s), T=man.b - man.a, dt=(man.b - man.a) / (n - 1),
-                            quat0=man.q_a, z0=man.z_a, rtol=1e-11, atol=1e-12)
-    resim = float(np.max(np.abs(sim["z"] - z)))
+    if integrations:
+        back = solve_ivp(costate_rhs, (man.b, man.a), res.sol(man.b)[NX:], t_eval=tt[::-1], method="DOP853", rtol=1e-10,
+                         atol=1e-10)
+        lam_err = float(np.max(np.abs(back.y[:, ::-1] - Y[NX:])) / np.max(np.abs(Y[NX:])))
+        # re-simulation of the uncontrolled ball
+        sim = dynamics.simulate(p, motion_from(man, res, s), T=man.b - man.a, dt=(man.b - man.a) / (n - 1),
+                                quat0=man.q_a, z0=man.z_a, rtol=1e-11, atol=1e-12)
+        resim = float(np.max(np.abs(sim["z"] - z)))
+    else:
+        lam_err, resim, sim = float("nan"), float("nan"), {"z": np.full_like(z, np.nan)}
     N = dynamics.normal_force(p, Gamma, W, s["Omega_dot"].T, th, thd, u.T)
     clear = [float(np.min(np.linalg.norm(z - ob.center, axis=1)) - ob.radius) for ob in man.obstacles]
     line = np.subtract(man.z_b, man.z_a) / np.linalg.norm(np.subtract(man.z_b, man.z_a))
@@ -483,7 +488,7 @@ def cold_comparison(man: BallManeuver, out: dict) -> dict:
     z_ind = out["result"].sol(tt)[13:15].T
     y0 = np.vstack([sols[N1]["x"].T, sols[N1]["lambda"].T])
     res = man.indirect(1.0, tt, y0, man.nu_estimate(1.0, y0[:, -1]))
-    checks = verify(man, {"result": res})
+    checks = verify(man, {"result": res}, integrations=False)
     return {"cost_direct_cold": c1, "cost_direct_cold_fine": c2, "cost_direct_cold_extrapolated": (4 * c2 - c1) / 3,
             "direct_cold_iterations": [sols[N1]["iterations"], sols[N2]["iterations"]],
             "direct_cold_seconds": seconds,
