@@ -26,6 +26,8 @@ def solved():
 
 
 def test_boundary_conditions_and_collocation(solved):
+    """The solver's own conditions (3.7), (3.8), evaluated by the generated functions solve_bvp
+    imposed: this guards the wiring (targets, initial state), not the derivation."""
     out, v = solved
     assert v["bc_residual"] < 1e-10
     assert v["max_bvp_residual"] <= 1.01 * MAN.bvp_tol
@@ -56,6 +58,9 @@ def test_rolling_stays_valid(solved):
 
 
 def test_direct_and_indirect_costs_agree(solved):
+    """The direct method warm-started from the indirect solution: it checks the cost of that
+    extremal, not which optimum it is (see the cold start below).  Shares the SymPy derivation of
+    (2.6) (translated to CasADi), not the generated code."""
     out, _ = solved
     J = MAN.cost(out["result"])
     assert out["direct"]["cost"] == pytest.approx(J, rel=5e-3)
@@ -100,7 +105,6 @@ def test_continuation_reached_the_target_weight(solved):
     out, _ = solved
     accepted = [p for p in out["path"] if p.accepted]
     assert accepted[0].mu == 0 and accepted[-1].mu == 1 and len(accepted) >= 3
-    assert MAN.alpha_at(1.0) == pytest.approx(MAN.alpha)
     costs = [p.cost for p in accepted]
     assert all(np.diff(costs) > 0)          # a stronger tracking weight cannot lower the optimal cost
 

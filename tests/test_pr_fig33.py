@@ -22,6 +22,8 @@ def solved(request):
 
 
 def test_boundary_conditions_and_rest_to_rest(solved):
+    """The solver's own conditions (3.37), (3.38), evaluated by the same generated functions that
+    solve_bvp imposed: this guards the wiring (targets, end state), not the derivation."""
     man, out, v = solved
     assert v["bc_residual"] < 1e-10
     assert v["max_bvp_residual"] <= 1.01 * man.bvp_tol
@@ -36,6 +38,8 @@ def test_H_u_vanishes_with_the_hand_written_dynamics(solved):
 
 
 def test_costate_reintegration(solved):
+    """Shares the generated costate right-hand side with the solver (it checks the collocation,
+    not the derivation of lambda' = -H_x^T, which pr-ball-controlled checks by central differences)."""
     assert solved[2]["costate_reintegration_error"] < 1e-5
 
 
@@ -47,6 +51,8 @@ def test_physics_holds(solved):
     man, out, v = solved
     assert v["min_normal_force"] > 0
     assert v["quaternion_norm_drift"] < 1e-8
+    q_b = out["result"].y[6:10, -1]
+    assert np.linalg.norm(q_b - np.asarray(man.q_a)) > 0.1       # the versor did turn: the drift bound is not trivial
 
 
 def test_clearance_depends_on_the_obstacle_function(solved):
@@ -58,6 +64,9 @@ def test_clearance_depends_on_the_obstacle_function(solved):
 
 
 def test_cost_agrees_with_the_direct_method(solved):
+    """The direct method warm-started from the indirect solution (so it checks the cost, not which
+    optimum); its model is the same SymPy derivation translated to CasADi, not the generated code.
+    The cold start, which does not start from the indirect solution, is in the chapter's key numbers."""
     man, out, v = solved
     J = man.cost(out["result"])
     d = bm.direct_comparison(man, out)
@@ -66,6 +75,7 @@ def test_cost_agrees_with_the_direct_method(solved):
 
 
 def test_mesh_refinement(solved):
+    """The same solver at 100 times the tolerance, from every fourth node: a convergence check."""
     m = bm.mesh_refinement(solved[0], solved[1])
     assert abs(m["cost_loose"] - m["cost_tight"]) < 1e-5 * m["cost_tight"]
 
