@@ -12,6 +12,7 @@ parts:
       - file: chapters/ohsawa_optimal
   - caption: "Putkaradze & Rogers: the rolling ball with moving masses"
     chapters:
+      - file: chapters/pr_notation
       - file: chapters/pr_overview
       - file: chapters/pr_dynamics
       - file: chapters/pr_paths

@@ -9,7 +9,8 @@ lib/ edited since the build, or pytest run by hand) the chapter is executed here
 
 A chapter marks the cell with its key numbers with the tag ``key-numbers``; the cell
 displays them with ``rollingrobots.bookutils.key_numbers`` (a table, the exact JSON beside it).  ``tests/expected/<chapter>.json``
-holds for each key ``value`` with ``rtol``/``atol``, an upper bound ``max``, or an exact ``equals``, and says
+holds for each key ``value`` with ``rtol``/``atol``, an upper bound ``max`` (on the absolute value)
+and/or a lower bound ``min``, or an exact ``equals``, and says
 where the value comes from.  Keys must match both ways, so a new key needs an expected value.
 """
 
@@ -77,8 +78,11 @@ def _key_numbers(nb) -> dict:
 def _check(key, got, spec):
     if "equals" in spec:
         assert got == spec["equals"], f"{key} = {got!r}, expected {spec['equals']!r} ({spec.get('why', '')})"
-    elif "max" in spec:
-        assert np.all(np.abs(np.asarray(got)) <= spec["max"]), f"{key} = {got} exceeds bound {spec['max']}"
+    elif "max" in spec or "min" in spec:
+        if "max" in spec:
+            assert np.all(np.abs(np.asarray(got)) <= spec["max"]), f"{key} = {got} exceeds bound {spec['max']}"
+        if "min" in spec:      # a lower bound: something moved, a force stayed positive
+            assert np.all(np.asarray(got) >= spec["min"]), f"{key} = {got} is below {spec['min']}"
     else:
         np.testing.assert_allclose(got, spec["value"], rtol=spec.get("rtol", 0), atol=spec.get("atol", 0),
                                    err_msg=f"{key} ({spec.get('why', '')})")

@@ -15,7 +15,8 @@ import numpy as np
 import sympy as sp
 
 __all__ = ["show", "show_entries", "table", "parameter_table", "compare_printed", "key_numbers",
-           "set_symbol_names", "embed_animation", "CHAPTER_TAGS"]
+           "set_symbol_names", "embed_animation", "CHAPTER_TAGS", "show_wrapped",
+           "show_entries_wrapped"]
 
 _SYMBOL_NAMES: dict = {}
 
@@ -216,3 +217,43 @@ def show_settings(name: str, width: int = 96):
     print()
     for k, v in raw.items():
         print(textwrap.fill(f"{k} = {json.dumps(v)}", width, subsequent_indent="    "))
+
+
+def _wrapped_rows(lhs: str, expr, terms: int) -> list[str]:
+    """``lhs &= t_1 + ... `` with at most ``terms`` terms of a sum per line (aligned rows)."""
+    expr = sp.sympify(expr)
+    args = list(sp.Add.make_args(expr)) if isinstance(expr, sp.Add) else [expr]
+    if len(args) > 1:
+        args = sorted(args, key=sp.default_sort_key)
+    chunks = [args[k:k + terms] for k in range(0, len(args), terms)]
+    rows = []
+    for j, chunk in enumerate(chunks):
+        body = _latex(sp.Add(*chunk, evaluate=False)) if len(chunk) > 1 else _latex(chunk[0])
+        if j == 0:
+            rows.append(rf"{lhs} &= {body}")
+        else:
+            sign = "" if body.lstrip().startswith("-") else "+ "
+            rows.append(rf"&\quad {sign}{body}")
+    return rows
+
+
+def show_wrapped(lhs: str, expr, eq: str | None = None, terms: int = 4):
+    """Display a long sum ``lhs = expr`` over several aligned lines, ``terms`` terms per line, so
+    that it fits the text column; numbered ``eq`` as :func:`show`."""
+    from IPython.display import Math, display
+
+    rows = _wrapped_rows(lhs, expr, terms)
+    display(Math(r"\begin{aligned}" + r" \\ ".join(rows) + r"\end{aligned}" + _tag(eq)))
+
+
+def show_entries_wrapped(lhs: str, matrix, eq: str | None = None, names=None, terms: int = 4):
+    """:func:`show_entries` with each entry wrapped as in :func:`show_wrapped`."""
+    from IPython.display import Math, display
+
+    m = sp.Matrix(matrix)
+    rows = []
+    for k in range(m.rows * m.cols):
+        i, j = divmod(k, m.cols)
+        name = names[k] if names is not None else (f"{i + 1}" if m.cols == 1 else f"{i + 1}{j + 1}")
+        rows += _wrapped_rows(f"{lhs}_{{{name}}}", m[i, j], terms)
+    display(Math(r"\begin{aligned}" + r" \\ ".join(rows) + r"\end{aligned}" + _tag(eq)))
