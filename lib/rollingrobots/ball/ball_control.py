@@ -39,7 +39,8 @@ import sympy as sp
 
 from rollingrobots.codegen import Argument, Function
 
-__all__ = ["derive", "codegen_functions", "rotation_matrix"]
+__all__ = ["derive", "codegen_functions", "rotation_matrix", "costate_theta_blocks",
+           "latex_names"]
 
 
 def rotation_matrix(q) -> sp.Matrix:
@@ -252,3 +253,90 @@ def codegen_functions(n: int = 3):
     return (f"Controlled equations of the rolling ball with {n} masses, Putkaradze & Rogers (3.34)-(3.65).\n\n"
             "kappa = A^{-1} b and eta = A^{-1} lambda_Omega are computed numerically by "
             "rollingrobots.ball.ball_tpbvp (never inverted symbolically).", fns)
+
+
+def costate_theta_blocks(n_points: int = 5, seed: int = 0) -> dict:
+    """The H_theta and H_theta' blocks of the ball's costate equations (3.65) for n = 1, structured.
+
+    With kappa and eta = A^{-1} lambda_Omega as symbols (see the module docstring), L and f do
+    not depend on theta_1 and A does not depend on theta_1', so
+
+        lambda_theta'   = -Phi_theta   = -eta . (b_theta - A_theta kappa),
+        lambda_theta_dot' = -Phi_theta' = -lambda_theta - eta . b_theta'.
+
+    A, b are the one-mass terms of :func:`rollingrobots.ball.derivation.derive_ball` (display
+    symbols Gamma, Omega, zeta_i, ...; the static body does not depend on theta_1) and
+    d/dtheta_1 is :func:`~rollingrobots.ball.derivation.d_theta`.  ``residual``: the largest
+    difference between these forms and the rows of the generated ``rhs_partial`` of
+    :func:`derive` (1), at random points (Gamma from the versor by (A.33)), relative to 1 + max|row|.
+    """
+    import numpy as np
+
+    from rollingrobots.ball import derivation
+
+    dB = derivation.derive_ball()
+    S = dB["symbols"]
+    eta_s = sp.Matrix([sp.Symbol(rf"\eta_{k}", real=True) for k in (1, 2, 3)])
+    kap_s = sp.Matrix([sp.Symbol(rf"\kappa_{k}", real=True) for k in (1, 2, 3)])
+    lam_th = sp.Symbol(r"\lambda_{\theta_i}", real=True)
+    A_th = derivation.d_theta(dB["A"])
+    b_th = derivation.d_theta(dB["b"])
+    b_thd = sp.diff(dB["b"], S["theta_dot"])
+    lamdot_th = -(eta_s.T * (b_th - A_th * kap_s))[0]
+    lamdot_thd = -lam_th - (eta_s.T * b_thd)[0]
+
+    d = derive(1)
+    s = d["symbols"]
+    nx = len(d["x"])
+    rows = d["rhs_partial"][nx], d["rhs_partial"][nx + 1]
+    rng = np.random.default_rng(seed)
+    worst = 0.0
+    for _ in range(n_points):
+        q = rng.normal(size=4)
+        q /= np.linalg.norm(q)
+        gam = np.array(rotation_matrix(list(q)).T * sp.Matrix([0, 0, 1]), dtype=float).ravel()
+        W, eta, kap, Z = rng.normal(size=3), rng.normal(size=3), rng.normal(size=3), rng.normal(size=(4, 3))
+        thd, u, lam1, m1, r, g = rng.normal(), rng.normal(), rng.normal(), 0.3, 0.9, 1.1
+        gen = {**dict(zip(s["q"], q)), **dict(zip(s["Omega"], W)), **dict(zip(s["eta"], eta)),
+               **dict(zip(s["kappa"], kap)), s["thetad"][0]: thd, s["u"][0]: u, s["lam"][0]: lam1,
+               s["m"][1]: m1, s["r"]: r, s["g"]: g}
+        for k in range(4):
+            gen.update(dict(zip(s["Z"][0][k], Z[k])))
+        disp = {**dict(zip(S["Gamma"], gam)), **dict(zip(S["Omega"], W)), **dict(zip(eta_s, eta)),
+                **dict(zip(kap_s, kap)), S["theta_dot"]: thd, S["theta_ddot"]: u, lam_th: lam1,
+                S["m"]: m1, S["r"]: r, S["g"]: g}
+        for k in range(4):
+            disp.update(dict(zip(S["zeta"][k], Z[k])))
+        for row, mine in zip(rows, (lamdot_th, lamdot_thd)):
+            a = float(row.xreplace(gen).subs({v: 0 for v in row.free_symbols - set(gen)}))
+            b = float(mine.xreplace(disp))
+            worst = max(worst, abs(a - b) / (1 + abs(a)))
+    return {"A_theta": A_th, "b_theta": b_th, "b_theta_dot": b_thd, "lamdot_theta": lamdot_th,
+            "lamdot_theta_dot": lamdot_thd, "eta": eta_s, "kappa": kap_s, "lambda_theta": lam_th,
+            "residual": worst}
+
+
+_PRIMES = ["", "'", "''", "'" * 3, "'" * 4]
+
+
+def latex_names(d: dict) -> dict:
+    """LaTeX names of :func:`derive`'s symbols (for ``bookutils.set_symbol_names``): theta_i,
+    dot theta_i, q_k, Omega_k, z_k, lambda_k, eta_k, kappa_k, m_i, gamma_i, and zeta^(k)_{i,c}
+    for the symbol Z{i}_{c}_{k} = d^k zeta_{i,c} / d theta_i^k (mass i, component c, order k)."""
+    s = d["symbols"]
+    names = {}
+    for i, (th, thd, u, gm) in enumerate(zip(s["theta"], s["thetad"], s["u"], s["gamma"])):
+        names.update({th: r"\theta_{%d}" % (i + 1), thd: r"\dot\theta_{%d}" % (i + 1),
+                      u: "u_{%d}" % (i + 1), gm: r"\gamma_{%d}" % (i + 1)})
+        for k in range(5):
+            for c, sym in zip((1, 2, 3), s["Z"][i][k]):
+                names[sym] = r"\zeta%s_{%d,%d}" % (_PRIMES[k], i + 1, c)
+    for key, tex in (("q", "q_{%d}"), ("Omega", r"\Omega_{%d}"), ("z", "z_{%d}"), ("eta", r"\eta_{%d}"),
+                     ("kappa", r"\kappa_{%d}"), ("lam", r"\lambda_{%d}"), ("Fe", "F_{e,%d}"),
+                     ("zeta0", r"\zeta_{0,%d}"), ("d", "d_{%d}"), ("z_d", r"z_{d,%d}")):
+        first = 0 if key == "q" else 1
+        for k, sym in enumerate(s[key]):
+            names[sym] = tex % (k + first)
+    for i, mi in enumerate(s["m"]):
+        names[mi] = "m_{%d}" % i
+    return names

@@ -34,7 +34,7 @@ from functools import lru_cache
 
 import sympy as sp
 
-__all__ = ["derive_ball", "derive_disk", "display_symbols"]
+__all__ = ["derive_ball", "derive_disk", "display_symbols", "d_theta"]
 
 t = sp.Symbol("t", real=True)
 
@@ -50,7 +50,7 @@ def display_symbols() -> dict:
         "Omega_dot": sp.Matrix([_sym(rf"\dot\Omega_{k}") for k in (1, 2, 3)]),
         "Gamma": sp.Matrix([_sym(rf"\Gamma_{k}") for k in (1, 2, 3)]),
         "Gamma_F": sp.Matrix([_sym(rf"\tilde\Gamma_{k}") for k in (1, 2, 3)]),
-        "zeta": [sp.Matrix([_sym(rf"\zeta{p}_{{i,{k}}}") for k in (1, 2, 3)]) for p in ("", "'", "''")],
+        "zeta": [sp.Matrix([_sym(rf"\zeta{p}_{{i,{k}}}") for k in (1, 2, 3)]) for p in ("", "'", "''", "'" * 3)],
         "theta": _sym(r"\theta_i"), "theta_dot": _sym(r"\dot\theta_i"), "theta_ddot": _sym(r"\ddot\theta_i"),
         "I": sp.diag(*[_sym(f"d_{k}") for k in (1, 2, 3)]),
         "m": _sym("m_i"), "r": sp.Symbol("r", positive=True), "g": sp.Symbol("g", positive=True),
@@ -96,7 +96,7 @@ def derive_ball() -> dict:
         return e.subs({th: S["theta"]})
 
     Wd, Ws, Gs = S["Omega_dot"], S["Omega"], S["Gamma"]
-    z0, z1, z2 = S["zeta"]
+    z0, z1, z2 = S["zeta"][:3]
     s = r * Gs + z0
     v_d, a_d = disp(v), disp(a)
     v_printed = Ws.cross(s) + S["theta_dot"] * z1
@@ -166,3 +166,15 @@ def derive_disk() -> dict:
             "phi_ddot": phi_ddot, "K": K, "printed": printed,
             "phi_ddot_minus_printed": sp.simplify(sp.expand(phi_ddot - printed)),
             "z_dot": z_dot, "F_e": (F1, F3)}
+
+
+def d_theta(expr):
+    """Total derivative with respect to theta_i of an expression in the display symbols: the rail
+    enters through zeta_i, zeta_i', zeta_i'' (each the theta_i-derivative of the previous one);
+    theta_i', theta_i'', Omega, Gamma do not depend on theta_i."""
+    z = display_symbols()["zeta"]
+    out = 0 * expr
+    for order in range(3):
+        for k in range(3):
+            out += sp.diff(expr, z[order][k]) * z[order + 1][k]
+    return out

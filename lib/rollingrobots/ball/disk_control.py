@@ -24,7 +24,33 @@ import sympy as sp
 
 from rollingrobots.codegen import Argument, Function
 
-__all__ = ["derive", "codegen_functions"]
+__all__ = ["derive", "codegen_functions", "latex_names"]
+
+_PRIMES = ["", "'", "''", "'''", "''''"]
+
+
+def latex_names(d: dict) -> dict:
+    """LaTeX names of the derivation's symbols (for ``bookutils.set_symbol_names``): the paper's
+    theta_i, dot theta_i, phi, lambda_k, m_i, zeta_{0,k}, F_{e,1}, and zeta^(k)_{i,c} for the
+    symbol Z{i}_{c}_{k} = d^k zeta_{i,c} / d theta_i^k (mass i, component c, order k)."""
+    s = d["symbols"]
+    n = len(s["theta"])
+    names = {s["phi"]: r"\phi", s["phid"]: r"\dot\phi", s["Fe1"]: r"F_{e,1}", s["d2"]: "d_2"}
+    for i in range(n):
+        names[s["theta"][i]] = r"\theta_{%d}" % (i + 1)
+        names[s["thetad"][i]] = r"\dot\theta_{%d}" % (i + 1)
+        names[s["u"][i]] = r"u_{%d}" % (i + 1)
+        names[s["gamma"][i]] = r"\gamma_{%d}" % (i + 1)
+        for k in range(5):
+            for c, sym in zip((1, 3), s["Z"][i][k]):
+                names[sym] = r"\zeta%s_{%d,%d}" % (_PRIMES[k], i + 1, c)
+    for k, lam in enumerate(s["lam"]):
+        names[lam] = r"\lambda_{%d}" % (k + 1)
+    for i, mi in enumerate(s["m"]):
+        names[mi] = r"m_{%d}" % i
+    names[s["zeta0"][0]], names[s["zeta0"][1]] = r"\zeta_{0,1}", r"\zeta_{0,3}"
+    names.update({s["z_a"]: "z_a", s["phi_a"]: r"\phi_a", s["z_d"]: "z_d"})
+    return names
 
 
 @lru_cache(maxsize=None)
@@ -90,6 +116,20 @@ def derive(n: int) -> dict:
         return e
 
     y = x + list(lam)
+    # The costate equations lambda' = -H_x^T in structured form (for display): kappa as an
+    # undefined function of (x, u), so that -H_x shows which blocks carry kappa's partials, and
+    # kappa = N / D with the x-derivatives of N and D (Appendix A.1's (A.13)-(A.25) in the same
+    # pieces); rails still functions of theta here, so N_theta includes zeta'.
+    kap_f = sp.Function("kappa")(*x, *u)
+    kap_x = [sp.Symbol(r"\kappa_{%s}" % nm, real=True) for nm in
+             [r"\theta_{%d}" % (i + 1) for i in range(n)] + [r"\dot\theta_{%d}" % (i + 1) for i in range(n)]
+             + [r"\phi", r"\dot\phi"]]
+    H_abs = L + (sp.Matrix(lam).T * sp.Matrix([*thd, *u, phid, kap_f]))[0]
+    lamdot_abs = sp.Matrix([-sp.diff(H_abs, xi) for xi in x]).subs(
+        {sp.diff(kap_f, xi): kx for xi, kx in zip(x, kap_x)})
+    N = -r * Fe1 + sum(m[i] * K[i] for i in range(n + 1))
+    N_x = sp.Matrix([sp.diff(N, xi) for xi in x])
+    D_x = sp.Matrix([sp.diff(den, xi) for xi in x])
     # Boundary conditions (3.7), (3.8) and endpoint function (3.19), for fixed a and b (v_a = v_b = 0)
     # and c = 1: Pi picks the spatial e1 component of the centre of mass relative to the GC, so the
     # final constraint Pi = Delta_b = 0 puts the centre of mass straight below (or above) the GC and
@@ -121,6 +161,8 @@ def derive(n: int) -> dict:
         "pi": to_symbols(pi), "H_hat": to_symbols(H_hat), "rhs": to_symbols(rhs_fun), "jac": to_symbols(jac),
         "x": x, "y": y, "f": to_symbols(f), "L": to_symbols(L), "L_hat": to_symbols(L.subs(sub_pi)),
         "Pi": to_symbols(Pi), "sigma": sigma, "psi": to_symbols(psi), "G_xb": to_symbols(G_xb),
+        "lamdot_structured": lamdot_abs, "kappa_x_symbols": kap_x, "lamdot": to_symbols(lamdot),
+        "N": to_symbols(N), "D": to_symbols(den), "N_x": to_symbols(N_x), "D_x": to_symbols(D_x),
         "final": to_symbols(final), "final_jac": to_symbols(final_jac), "initial_jac": sigma.jacobian(y),
     }
     out["symbols"].update(theta_a=th_a, thetad_a=thd_a, thetad_b=thd_b, zdot_a=zd_a, Delta_b=Delta_b, z_b=z_b,
@@ -177,3 +219,31 @@ def codegen_functions(n: int = 2):
                  "d final_conditions / d (y(b), nu) (theta through the rails included).", src),
     ]
     return f"Controlled equations of the rolling disk with {n} masses, Putkaradze & Rogers (3.18)-(3.28).", fns
+
+
+def costate_structure_residual(n: int = 1, n_points: int = 5, seed: int = 0) -> float:
+    """max |lambda' (structured) - lambda' (derived)| at random points, both at u = pi.
+
+    The structured form (``lamdot_structured``: kappa's partials as symbols) with
+    kappa_x = (N_x - kappa D_x) / D substituted, against SymPy's direct -H_x (``lamdot`` is at
+    u = pi; here both are compared at the same u = pi).  Random values for every symbol.
+    """
+    import numpy as np
+
+    d = derive(n)
+    rng = np.random.default_rng(seed)
+    kappa = d["N"] / d["D"]
+    kx = {k: (nx - kappa * dx) / d["D"] for k, nx, dx in zip(d["kappa_x_symbols"], d["N_x"], d["D_x"])}
+    structured = d["lamdot_structured"].subs(kx)
+    pi = d["pi"]
+    worst = 0.0
+    syms = sorted((structured.free_symbols | d["lamdot"].free_symbols | pi.free_symbols) - set(d["symbols"]["u"]),
+                  key=str)
+    for _ in range(n_points):
+        vals = {s_: float(rng.normal()) for s_ in syms}
+        vals.update({s_: abs(v) + 0.5 for s_, v in vals.items() if s_.is_positive})
+        u_vals = {u: float(pi[i].subs(vals)) for i, u in enumerate(d["symbols"]["u"])}
+        a = np.array([float(e) for e in structured.subs(u_vals).subs(vals)])
+        b = np.array([float(e) for e in d["lamdot"].subs(vals)])
+        worst = max(worst, float(np.max(np.abs(a - b)) / (1 + np.max(np.abs(b)))))
+    return worst

@@ -123,7 +123,10 @@ def _path_reproduction(z_a, z_b, a_e, b_e, title, fig_key):
     else:
         ax.plot(t, zd, label="$z_d$ (corrected cubic)")
         ax.plot(t, zd_pr, "--", label="$z_d$ (printed cubic)")
-    ax.set_xlabel("$t$")
+    ax.axvline(a_e, color="0.7", lw=0.6)
+    ax.axvline(b_e, color="0.7", lw=0.6)
+    ax.set_xlabel(r"$t$ (nondimensional; vertical lines at $a_e$ and $b_e$)")
+    ax.set_ylabel(r"desired position of the GC (nondimensional)")
     ax.legend()
     ax.set_title(title)
     numbers = {"z_d_samples": {"t": ts.tolist(), "z_d": np.asarray(samples).tolist()},
@@ -158,15 +161,19 @@ def obstacles(*, fast: bool = False) -> Reproduction:
     for ax, kind in ((a1, "tanh"), (a2, "relu4")):
         im = ax.pcolormesh(g, g, paths.obstacle_potential(Z, center, rho, h, kind=kind, eps=0.05), shading="auto")
         ax.set_aspect("equal")
-        ax.set_title(f"$V_j$ with S of ({'3.46' if kind == 'tanh' else '3.47'})")
-        fig.colorbar(im, ax=ax, shrink=0.8)
+        ax.set_title(f"$V_j$ with S of ({'3.46' if kind == 'tanh' else '3.47'})"
+                     + (r", $\epsilon = 0.05$" if kind == "tanh" else ""))
+        ax.set_xlabel("$z_1$ (nondimensional)")
+        ax.set_ylabel("$z_2$ (nondimensional)")
+        fig.colorbar(im, ax=ax, shrink=0.8, label=r"$V_j(\mathbf{z})$ (units of $h_j$)")
     pts = center + np.stack([rho + d, np.zeros_like(d)], -1)
     for kind, eps in (("tanh", 0.05), ("tanh", 0.01), ("relu4", 0.01)):
-        a3.plot(d, paths.obstacle_potential(pts, center, rho, h, kind=kind, eps=eps), label=f"{kind}, eps={eps}"
-                if kind == "tanh" else "ReLU^4")
-    a3.set_xlabel(r"$|z - v_j| - \rho_j$")
+        a3.plot(d, paths.obstacle_potential(pts, center, rho, h, kind=kind, eps=eps),
+                label=rf"sigmoid (3.46), $\epsilon = {eps}$" if kind == "tanh" else r"ReLU$^4$ (3.47)")
+    a3.set_xlabel(r"$|\mathbf{z} - \mathbf{v}_j| - \rho_j$ (nondimensional)")
+    a3.set_ylabel(r"$V_j$ (units of $h_j$)")
     a3.legend()
-    a3.set_title("radial profile")
+    a3.set_title(r"radial profile, $\rho_j = 0.3$")
     numbers = {"center": center.tolist(), "rho": rho, "height": h,
                "V_inside_tanh": float(paths.obstacle_potential(center, center, rho, h, kind="tanh")),
                "V_inside_relu4": float(paths.obstacle_potential(center, center, rho, h, kind="relu4"))}
