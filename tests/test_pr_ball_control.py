@@ -173,3 +173,14 @@ def test_bad_problem_is_rejected():
         BallProblem(BallParameters.from_json("pr_disk_two_rails.json"), gamma=(1, 1, 1))
     with pytest.raises(ValueError, match="kind"):
         Obstacle((0, 0), 0.1, 1.0, kind="gauss")
+
+
+def test_costate_theta_blocks_match_the_generated_rows():
+    """(BC.2)-(BC.5): the theta and theta' blocks built from derivation.derive_ball (derived from the
+    kinematics, in Gamma) against the generated rhs_partial rows (SymPy on the printed (3.36), in
+    the versor) at random points: independent algebra."""
+    from rollingrobots.ball import ball_control
+
+    cb = ball_control.costate_theta_blocks(n_points=3, seed=1)
+    assert cb["residual"] < 1e-10
+    assert cb["b_theta"] != cb["b_theta"] * 0

@@ -170,3 +170,13 @@ def test_running_cost_is_3_10_at_pi(rng):
     want = (PROB.alpha / 2 * (z - zd) ** 2 + PROB.beta / 2 * (DISK.r * y[5]) ** 2
             + 0.5 * (PROB.gamma[0] * u[0] ** 2 + PROB.gamma[1] * u[1] ** 2) + PROB.delta)
     np.testing.assert_allclose(L, want, rtol=1e-12)
+
+
+def test_structured_costate_equations_agree_with_the_direct_derivative():
+    """(DC.1)-(DC.3) of the chapter: -H_x with kappa's partials as symbols and kappa_x = (N_x -
+    kappa D_x)/D, against SymPy's direct -H_x at u = pi.  Both come from derive()'s H, so this
+    checks the presentation (quotient rule, block structure), not H itself (other tests do)."""
+    d = disk_control.derive(1)
+    assert disk_control.costate_structure_residual(1) < 1e-10
+    # the structured H_theta block really carries the rail's partials (not identically zero)
+    assert d["N_x"][0] != 0 and d["D_x"][0] != 0

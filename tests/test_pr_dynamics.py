@@ -119,3 +119,79 @@ def test_free_export_has_the_documented_arrays(tmp_path):
 def test_invalid_parameters_name_the_value(change, match):
     with pytest.raises(ValueError, match=match):
         BALL.replace(**change)
+
+
+def test_step_by_step_derivation_reaches_2_3():
+    """ball/derivation.py: each step's residual vanishes identically (SymPy, expanded)."""
+    import sympy as sp
+
+    from rollingrobots.ball import derivation
+
+    d = derivation.derive_ball()
+    for key in ("v_minus_printed", "a_minus_printed", "r_terms", "hat_identity", "b_minus_printed"):
+        assert d[key] == sp.zeros(3, 1), key
+    assert d["A_minus_printed"] == sp.zeros(3, 3)
+    # and the derivation did something: the acceleration depends on Omega' and the rail's zeta''
+    S = d["symbols"]
+    assert set(S["Omega_dot"]) <= d["a"].free_symbols and set(S["zeta"][2]) <= d["a"].free_symbols
+
+
+def test_step_by_step_derivation_agrees_numerically_with_the_transcribed_2_3(rng):
+    """The derived A, b of one generic term, summed over the masses (with I, Omega x I Omega and the
+    force term once), solved for Omega', against dynamics.omega_dot (the transcription of the
+    printed (2.3)).  Independent algebra: the derivation starts from the kinematics (D.1)-(D.3)."""
+    import sympy as sp
+
+    from rollingrobots.ball import derivation
+
+    d = derivation.derive_ball()
+    S = d["symbols"]
+    p = _random_ball(rng)
+    L = so3.expm_so3(rng.normal(size=3))
+    G, W, Fb = L[2], rng.normal(size=3), rng.normal(size=3)
+    th, thd, thdd = rng.uniform(0, 2 * np.pi, 3), rng.normal(size=3), rng.normal(size=3)
+    common = {**dict(zip(S["Gamma"], G)), **dict(zip(S["Omega"], W)), S["r"]: p.r, S["g"]: p.g}
+    no_body = {**{S["I"][k, k]: 0 for k in range(3)}, **dict(zip(S["Gamma_F"], [0, 0, 0]))}
+    zetas = [(p.m0, np.asarray(p.zeta0), np.zeros(3), np.zeros(3), 0.0, 0.0)]
+    for i, rail in enumerate(p.rails):
+        zetas.append((p.masses[i], rail.zeta(th[i]), rail.dzeta(th[i]), rail.ddzeta(th[i]), thd[i], thdd[i]))
+    A, b = np.zeros((3, 3)), np.zeros(3)
+    for m, z0, z1, z2, td, tdd in zetas:
+        sub = {**common, **no_body, S["m"]: m, S["theta_dot"]: td, S["theta_ddot"]: tdd,
+               **dict(zip(S["zeta"][0], z0)), **dict(zip(S["zeta"][1], z1)), **dict(zip(S["zeta"][2], z2))}
+        A += np.array(d["A"].subs(sub), dtype=float)
+        b += np.array(d["b"].subs(sub), dtype=float).ravel()
+    body = {**common, S["m"]: 0, **{S["I"][k, k]: p.d[k] for k in range(3)}, **dict(zip(S["Gamma_F"], Fb)),
+            S["theta_dot"]: 0, S["theta_ddot"]: 0, **{z: 0 for z in sp.Matrix.vstack(*S["zeta"][:3])}}
+    A += np.array(d["A"].subs(body), dtype=float)
+    b += np.array(d["b"].subs(body), dtype=float).ravel()
+    got = np.linalg.solve(A, b)
+    want = dynamics.omega_dot(p, G, W, th, thd, thdd, Fe_body=Fb)
+    assert np.max(np.abs(want)) > 1e-2
+    np.testing.assert_allclose(got, want, rtol=1e-10, atol=1e-12)
+
+
+def test_disk_derived_from_the_ball_is_2_6_to_2_8():
+    """derive_disk: the out-of-plane rows vanish, phi'' is the printed (2.6)-(2.7), z' = -r phi'."""
+    import sympy as sp
+
+    from rollingrobots.ball import derivation
+
+    dd = derivation.derive_disk()
+    assert dd["planar_rows"] == sp.zeros(2, 1)
+    assert dd["phi_ddot_minus_printed"] == 0
+    assert sp.simplify(dd["z_dot"] + derivation.display_symbols()["r"] * dd["phi_dot"]) == 0
+
+
+def test_schematic_draws_every_rail_and_rejects_bad_angles():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from rollingrobots.ball.schematic import ball_schematic
+
+    fig = ball_schematic(BALL, theta=[0.1, 0.2, 0.3])
+    side = fig.axes[1]
+    labels = [t.get_text() for t in side.get_legend().get_texts()]
+    assert sum(lab.startswith("rail") for lab in labels) == BALL.n
+    with pytest.raises(ValueError, match="n = 3"):
+        ball_schematic(BALL, theta=[0.0, 0.0])

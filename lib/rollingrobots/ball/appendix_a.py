@@ -666,3 +666,100 @@ def audit_ball(p: BallParameters, n_points: int = 10, seed: int = 0, tol: float 
     order = FORMULAS_BALL[:FORMULAS_BALL.index("A.64") + 1] + ["A.64 (read)"] + FORMULAS_BALL[FORMULAS_BALL.index("A.64") + 1:]
     return [{"eq": eq, "max_rel_error": max(errs[eq]), "status": "agrees" if max(errs[eq]) < tol else "typo",
              "reference": refs[eq]} for eq in order]
+
+
+# --- Display: the printed formulas (as extracted) and the derived ones, side by side ------------
+
+#: The derived form of the formulas the audit finds wrong as extracted (errata-pr-a15, errata-pr-a64),
+#: written out by hand from their parents ((A.8) and (3.36)); each list is one display line.
+DERIVED_LATEX = {
+    "A.15 (read against A.8)": [
+        r"\frac{\partial K_i}{\partial\theta_i} = (g + r\dot\phi^2)(\zeta'_{i,3}\sin\phi - \zeta'_{i,1}\cos\phi)"
+        r" + \zeta'_{i,3}(-2\dot\phi\dot\theta_i\zeta'_{i,3} + \dot\theta_i^2\zeta''_{i,1} + \ddot\theta_i\zeta'_{i,1})",
+        r"+ (r\cos\phi + \zeta_{i,3})(-2\dot\phi\dot\theta_i\zeta''_{i,3} + \dot\theta_i^2\zeta'''_{i,1}"
+        r" + \ddot\theta_i\zeta''_{i,1})",
+        r"- \zeta'_{i,1}(2\dot\phi\dot\theta_i\zeta'_{i,1} + \dot\theta_i^2\zeta''_{i,3} + \ddot\theta_i\zeta'_{i,3})",
+        r"- (r\sin\phi + \zeta_{i,1})(2\dot\phi\dot\theta_i\zeta''_{i,1} + \dot\theta_i^2\zeta'''_{i,3}"
+        r" + \ddot\theta_i\zeta''_{i,3})",
+    ],
+    "A.64 (read)": [
+        r"\frac{\partial\boldsymbol\kappa}{\partial\theta_j} = \Big[\sum_{i=0}^n m_i\hat{\mathbf s}_i^2"
+        r" - \mathbb I\Big]^{-1} m_j\Big[\boldsymbol\zeta_j'\times\{g\boldsymbol\Gamma"
+        r" + \boldsymbol\Omega\times(\boldsymbol\Omega\times\boldsymbol\zeta_j + 2\dot\theta_j\boldsymbol\zeta_j')"
+        r" + \dot\theta_j^2\boldsymbol\zeta_j'' + \ddot\theta_j\boldsymbol\zeta_j'\}",
+        r"+ \mathbf s_j\times\{\boldsymbol\Omega\times(\boldsymbol\Omega\times\boldsymbol\zeta_j'"
+        r" + 2\dot\theta_j\boldsymbol\zeta_j'') + \dot\theta_j^2\boldsymbol\zeta_j'''"
+        r" + \ddot\theta_j\boldsymbol\zeta_j''\} - 2\,\mathbf{Sym}(\hat{\mathbf s}_j\hat{\boldsymbol\zeta}_j')"
+        r"\boldsymbol\kappa\Big]",
+    ],
+}
+
+
+def _break_latex(line: str, width: int = 60) -> list[str]:
+    """Split a long LaTeX line at top-level + and - signs (outside braces and \\left...\\right),
+    so that each piece is at most about ``width`` characters of source."""
+    pieces, depth, start, k = [], 0, 0, 0
+    while k < len(line):
+        if line.startswith(r"\left", k) and not line.startswith(r"\leftarrow", k):
+            depth += 1
+            k += 5
+            continue
+        if line.startswith(r"\right", k) and not line.startswith(r"\rightarrow", k):
+            depth -= 1
+            k += 6
+            continue
+        ch = line[k]
+        if ch == "{":
+            depth += 1
+        elif ch == "}":
+            depth -= 1
+        elif ch in "+-" and depth == 0 and k - start > width and line[k - 1] == " ":
+            pieces.append(line[start:k].rstrip())
+            start = k
+        k += 1
+    pieces.append(line[start:].strip())
+    return [p for p in pieces if p]
+
+
+def _display(blocks: list[str], tag: str | None = None) -> str:
+    """Display blocks as one aligned display, each long line broken at top-level signs."""
+    if any(r"\begin{" in b and ("split" in b or "aligned" in b) for b in blocks):
+        body = r" \\ ".join(b.replace(r"\begin{split}", r"\begin{aligned}").replace(r"\end{split}", r"\end{aligned}")
+                            for b in blocks)
+        return "$$\n" + body + (rf"\tag{{{tag}}}" if tag else "") + "\n$$"
+    lines = []
+    for b in blocks:
+        for raw in b.splitlines():
+            lines += _break_latex(raw.strip())
+    body = r"\begin{aligned}&" + r" \\ &\quad ".join(lines) + r"\end{aligned}"
+    return "$$\n" + body + (rf"\tag{{{tag}}}" if tag else "") + "\n$$"
+
+
+def side_by_side_markdown(rows: list[dict]) -> str:
+    """Markdown for the chapter: per audited row its error and status, the printed formula as the
+    text extraction gives it (``data/pr_appendix_a_printed.json``) and, where the audit finds it
+    wrong, the derived formula (:data:`DERIVED_LATEX`).  The printed display carries the paper's
+    number; a formula audited twice (as extracted and as read) is printed once."""
+    from rollingrobots.paths import load_json
+
+    printed = load_json("pr_appendix_a_printed.json")
+    out, shown = [], set()
+    for r in rows:
+        eq = r["eq"]
+        base = eq.split(" ")[0]
+        status = "agrees" if r["status"] == "agrees" else "**differs**"
+        out.append(f"**({base})**{' ' + eq[len(base):].strip() if eq != base else ''}: "
+                   f"max. relative error {r['max_rel_error']:.1e} against {r['reference']}: {status}.")
+        if base not in shown:
+            out.append("\n*Printed (as extracted):*\n")
+            out.append(_display(printed[base], tag=base))
+            shown.add(base)
+        if eq in DERIVED_LATEX:
+            out.append("\n*Derived:*\n")
+            out.append(_display(DERIVED_LATEX[eq]))
+        elif r["status"] == "agrees":
+            out.append("\n*Derived:* the printed formula, as transcribed (it agrees with its reference).")
+        else:
+            out.append("\n*Derived:* see the row read against its neighbours below.")
+        out.append("")
+    return "\n".join(out)
