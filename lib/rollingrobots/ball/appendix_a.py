@@ -724,8 +724,9 @@ def _break_latex(line: str, width: int = 60) -> list[str]:
 def _display(blocks: list[str], tag: str | None = None) -> str:
     """Display blocks as one aligned display, each long line broken at top-level signs."""
     if any(r"\begin{" in b and ("split" in b or "aligned" in b) for b in blocks):
-        body = r" \\ ".join(b.replace(r"\begin{split}", r"\begin{aligned}").replace(r"\end{split}", r"\end{aligned}")
-                            for b in blocks)
+        body = r"\begin{gathered}" + r" \\ ".join(
+            b.replace(r"\begin{split}", r"\begin{aligned}").replace(r"\end{split}", r"\end{aligned}")
+            for b in blocks) + r"\end{gathered}"
         return "$$\n" + body + (rf"\tag{{{tag}}}" if tag else "") + "\n$$"
     lines = []
     for b in blocks:

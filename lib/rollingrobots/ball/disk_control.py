@@ -235,15 +235,16 @@ def costate_structure_residual(n: int = 1, n_points: int = 5, seed: int = 0) -> 
     kappa = d["N"] / d["D"]
     kx = {k: (nx - kappa * dx) / d["D"] for k, nx, dx in zip(d["kappa_x_symbols"], d["N_x"], d["D_x"])}
     structured = d["lamdot_structured"].subs(kx)
-    pi = d["pi"]
+    pi, u = d["pi"], list(d["symbols"]["u"])
+    syms = sorted((structured.free_symbols | d["lamdot"].free_symbols | pi.free_symbols) - set(u), key=str)
+    f_struct = sp.lambdify([*syms, *u], structured, "numpy")
+    f_direct = sp.lambdify(syms, d["lamdot"], "numpy")
+    f_pi = sp.lambdify(syms, pi, "numpy")
     worst = 0.0
-    syms = sorted((structured.free_symbols | d["lamdot"].free_symbols | pi.free_symbols) - set(d["symbols"]["u"]),
-                  key=str)
     for _ in range(n_points):
-        vals = {s_: float(rng.normal()) for s_ in syms}
-        vals.update({s_: abs(v) + 0.5 for s_, v in vals.items() if s_.is_positive})
-        u_vals = {u: float(pi[i].subs(vals)) for i, u in enumerate(d["symbols"]["u"])}
-        a = np.array([float(e) for e in structured.subs(u_vals).subs(vals)])
-        b = np.array([float(e) for e in d["lamdot"].subs(vals)])
+        vals = [abs(v) + 0.5 if s_.is_positive else v for s_, v in zip(syms, rng.normal(size=len(syms)))]
+        u_vals = np.asarray(f_pi(*vals), float).ravel()
+        a = np.asarray(f_struct(*vals, *u_vals), float).ravel()
+        b = np.asarray(f_direct(*vals), float).ravel()
         worst = max(worst, float(np.max(np.abs(a - b)) / (1 + np.max(np.abs(b)))))
     return worst
