@@ -83,3 +83,20 @@ def test_ball_derivative_formulas_by_central_differences(audit_ball, eq):
 
 def test_A64_as_extracted_is_wrong(audit_ball):
     assert audit_ball["A.64"]["status"] == "typo" and audit_ball["A.64"]["max_rel_error"] > 1e-2
+
+
+def test_every_audited_formula_has_its_printed_latex_and_the_wrong_ones_a_derived_form():
+    """The chapter's side-by-side display: each audited row finds its printed LaTeX (copied from
+    the extraction, data/pr_appendix_a_printed.json) and each formula the audit finds wrong as
+    extracted has a derived form read against its neighbours."""
+    from rollingrobots.paths import load_json
+
+    printed = load_json("pr_appendix_a_printed.json")
+    rows = [{"eq": eq, "max_rel_error": 0.0, "status": "agrees", "reference": "ref"}
+            for eq in A.FORMULAS + A.FORMULAS_BALL]
+    for r in rows:
+        assert printed.get(r["eq"]), f"no printed LaTeX for ({r['eq']})"
+    assert {"A.15 (read against A.8)", "A.64 (read)"} <= set(A.DERIVED_LATEX)
+    md = A.side_by_side_markdown(rows)
+    assert md.count(r"\tag{") == len({r["eq"] for r in rows})
+    assert A._break_latex("a + " * 40 + "b", width=20)[1:]      # long lines are broken
