@@ -696,7 +696,7 @@ DERIVED_LATEX = {
 
 
 def _break_latex(line: str, width: int = 60) -> list[str]:
-    """Split a long LaTeX line at top-level + and - signs (outside braces and \\left...\\right),
+    """Split a long LaTeX line at top-level + and - signs (outside braces, environments and \\left...\\right),
     so that each piece is at most about ``width`` characters of source."""
     pieces, depth, start, k = [], 0, 0, 0
     while k < len(line):
@@ -708,6 +708,8 @@ def _break_latex(line: str, width: int = 60) -> list[str]:
             depth -= 1
             k += 6
             continue
+        if line.startswith(r"\begin{", k) or line.startswith(r"\end{", k):
+            depth += 1 if line[k + 1] == "b" else -1          # no break inside a matrix
         ch = line[k]
         if ch == "{":
             depth += 1
@@ -721,18 +723,31 @@ def _break_latex(line: str, width: int = 60) -> list[str]:
     return [p for p in pieces if p]
 
 
+def _balanced_rows(block: str) -> str:
+    """The extraction sometimes breaks a line (``\\\\``) between a ``\\left`` and its ``\\right``,
+    which MathJax cannot typeset; there the sized delimiters are replaced by plain ones."""
+    import re
+
+    rows = block.split(r"\\")
+    if all(len(re.findall(r"\\left(?![a-z])", r)) == len(re.findall(r"\\right(?![a-z])", r)) for r in rows):
+        return block
+    block = block.replace(r"\left.", "").replace(r"\right.", "")
+    return re.sub(r"\\(left|right)(?![a-z])", "", block)
+
+
 def _display(blocks: list[str], tag: str | None = None) -> str:
     """Display blocks as one aligned display, each long line broken at top-level signs."""
     if any(r"\begin{" in b and ("split" in b or "aligned" in b) for b in blocks):
         body = r"\begin{gathered}" + r" \\ ".join(
             b.replace(r"\begin{split}", r"\begin{aligned}").replace(r"\end{split}", r"\end{aligned}")
             for b in blocks) + r"\end{gathered}"
+        body = _balanced_rows(body)
         return "$$\n" + body + (rf"\tag{{{tag}}}" if tag else "") + "\n$$"
     lines = []
     for b in blocks:
         for raw in b.splitlines():
             lines += _break_latex(raw.strip())
-    body = r"\begin{aligned}&" + r" \\ &\quad ".join(lines) + r"\end{aligned}"
+    body = _balanced_rows(r"\begin{aligned}&" + r" \\ &\quad ".join(lines) + r"\end{aligned}")
     return "$$\n" + body + (rf"\tag{{{tag}}}" if tag else "") + "\n$$"
 
 
