@@ -32,10 +32,11 @@ def _random_y(rng, N=4):
                       rng.normal(size=(NX, N))])
 
 
-def test_derivation_is_regular_and_fast_enough_to_report():
+def test_derivation_is_regular():
+    """derive(3) completes: it raises RuntimeError itself unless H_uu = diag(gamma) (3.62), so the
+    assertion below repeats that check from outside."""
     d = ball_control.derive(3)
     assert d["H_uu"] == sp.diag(*d["symbols"]["gamma"])
-    assert d["seconds"] > 0
 
 
 def test_state_equation_is_the_uncontrolled_ball_2_3(rng):

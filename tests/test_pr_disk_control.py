@@ -17,10 +17,12 @@ def _random_y(rng, N=6):
                       rng.normal(size=(1, N)), rng.normal(size=(6, N))])
 
 
-def test_derivation_is_regular_and_time_is_recorded():
+def test_derivation_is_regular():
+    """derive(2) completes: it raises RuntimeError itself unless H_uu = diag(gamma) (3.25), so the
+    assertion below repeats that check from outside; and H_uu does depend on the weights."""
     d = disk_control.derive(2)
     assert d["H_uu"] == sp.diag(*d["symbols"]["gamma"])
-    assert d["seconds"] > 0
+    assert d["H_uu"].free_symbols == set(d["symbols"]["gamma"])
 
 
 def test_state_equation_matches_the_uncontrolled_disk(rng):

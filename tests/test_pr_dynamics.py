@@ -69,6 +69,10 @@ def test_energy_is_conserved_with_fixed_masses():
     sim = dynamics.simulate(BALL, motion, T=10.0, Omega0=(0.4, -0.3, 0.8))
     E = sim["energy"]
     assert np.max(np.abs(E - E[0])) < 1e-9 * abs(E[0]) + 1e-10
+    # something moved: the ball rocks, trading kinetic against potential energy
+    Gamma = so3.quat_to_rot(sim["quat"] / np.linalg.norm(sim["quat"], axis=1, keepdims=True))[:, 2]
+    E_pot = dynamics.energy(BALL, Gamma, 0 * sim["Omega"], sim["theta"], 0 * sim["theta"])
+    assert np.ptp(E_pot) > 0.01 * abs(E[0])
 
 
 def test_normal_force_equals_the_vertical_contact_force(rng):
