@@ -32,10 +32,11 @@ def _random_y(rng, N=4):
                       rng.normal(size=(NX, N))])
 
 
-def test_derivation_is_regular_and_fast_enough_to_report():
+def test_derivation_is_regular():
+    """derive(3) completes: it raises RuntimeError itself unless H_uu = diag(gamma) (3.62), so the
+    assertion below repeats that check from outside."""
     d = ball_control.derive(3)
     assert d["H_uu"] == sp.diag(*d["symbols"]["gamma"])
-    assert d["seconds"] > 0
 
 
 def test_state_equation_is_the_uncontrolled_ball_2_3(rng):
@@ -173,3 +174,14 @@ def test_bad_problem_is_rejected():
         BallProblem(BallParameters.from_json("pr_disk_two_rails.json"), gamma=(1, 1, 1))
     with pytest.raises(ValueError, match="kind"):
         Obstacle((0, 0), 0.1, 1.0, kind="gauss")
+
+
+def test_costate_theta_blocks_match_the_generated_rows():
+    """(BC.2)-(BC.5): the theta and theta' blocks built from derivation.derive_ball (derived from the
+    kinematics, in Gamma) against the generated rhs_partial rows (SymPy on the printed (3.36), in
+    the versor) at random points: independent algebra."""
+    from rollingrobots.ball import ball_control
+
+    cb = ball_control.costate_theta_blocks(n_points=3, seed=1)
+    assert cb["residual"] < 1e-10
+    assert cb["b_theta"] != cb["b_theta"] * 0

@@ -17,10 +17,12 @@ def _random_y(rng, N=6):
                       rng.normal(size=(1, N)), rng.normal(size=(6, N))])
 
 
-def test_derivation_is_regular_and_time_is_recorded():
+def test_derivation_is_regular():
+    """derive(2) completes: it raises RuntimeError itself unless H_uu = diag(gamma) (3.25), so the
+    assertion below repeats that check from outside; and H_uu does depend on the weights."""
     d = disk_control.derive(2)
     assert d["H_uu"] == sp.diag(*d["symbols"]["gamma"])
-    assert d["seconds"] > 0
+    assert d["H_uu"].free_symbols == set(d["symbols"]["gamma"])
 
 
 def test_state_equation_matches_the_uncontrolled_disk(rng):
@@ -170,3 +172,13 @@ def test_running_cost_is_3_10_at_pi(rng):
     want = (PROB.alpha / 2 * (z - zd) ** 2 + PROB.beta / 2 * (DISK.r * y[5]) ** 2
             + 0.5 * (PROB.gamma[0] * u[0] ** 2 + PROB.gamma[1] * u[1] ** 2) + PROB.delta)
     np.testing.assert_allclose(L, want, rtol=1e-12)
+
+
+def test_structured_costate_equations_agree_with_the_direct_derivative():
+    """(DC.1)-(DC.3) of the chapter: -H_x with kappa's partials as symbols and kappa_x = (N_x -
+    kappa D_x)/D, against SymPy's direct -H_x at u = pi.  Both come from derive()'s H, so this
+    checks the presentation (quotient rule, block structure), not H itself (other tests do)."""
+    d = disk_control.derive(1)
+    assert disk_control.costate_structure_residual(1) < 1e-10
+    # the structured H_theta block really carries the rail's partials (not identically zero)
+    assert d["N_x"][0] != 0 and d["D_x"][0] != 0

@@ -24,23 +24,26 @@ def free_figure(sim: dict, p: BallParameters):
     a1.plot(*sim["z"][0], "go", label="start")
     a1.plot(*sim["z"][-1], "rs", label="end")
     a1.set_aspect("equal", adjustable="datalim")
-    a1.set_xlabel("$z_1$")
-    a1.set_ylabel("$z_2$")
+    a1.set_xlabel("$z_1$ (nondimensional, units of $r$)")
+    a1.set_ylabel("$z_2$ (nondimensional)")
     a1.legend()
     a1.set_title("(a) path of the geometric centre")
     for i in range(p.n):
         a2.plot(sim["t"], sim["theta"][:, i], label=rf"$\theta_{i + 1}$")
-    a2.set_xlabel("$t$")
+    a2.set_xlabel(r"$t$ (nondimensional, units of $\sqrt{r/g}$)")
+    a2.set_ylabel(r"$\theta_i$ (rad)")
     a2.set_title(r"(b) prescribed mass motions $\theta_i(t)$")
     a2.legend()
     for k in range(3):
         a3.plot(sim["t"], sim["Omega"][:, k], label=rf"$\Omega_{k + 1}$")
-    a3.set_xlabel("$t$")
+    a3.set_xlabel(r"$t$ (nondimensional)")
+    a3.set_ylabel(r"$\Omega_k$ (units of $\sqrt{g/r}$)")
     a3.set_title(r"(c) body angular velocity $\Omega$")
     a3.legend()
     a4.plot(sim["t"], sim["normal_force"] / (p.M * p.g))
     a4.axhline(0, color="k", lw=0.5)
-    a4.set_xlabel("$t$")
+    a4.set_xlabel(r"$t$ (nondimensional)")
+    a4.set_ylabel(r"$N / (Mg)$")
     a4.set_title(r"(d) normal force $N / (Mg)$ (rolling needs $N > 0$)")
     return fig
 
@@ -123,7 +126,10 @@ def _path_reproduction(z_a, z_b, a_e, b_e, title, fig_key):
     else:
         ax.plot(t, zd, label="$z_d$ (corrected cubic)")
         ax.plot(t, zd_pr, "--", label="$z_d$ (printed cubic)")
-    ax.set_xlabel("$t$")
+    ax.axvline(a_e, color="0.7", lw=0.6)
+    ax.axvline(b_e, color="0.7", lw=0.6)
+    ax.set_xlabel(r"$t$ (nondimensional; vertical lines at $a_e$ and $b_e$)")
+    ax.set_ylabel(r"desired position of the GC (nondimensional)")
     ax.legend()
     ax.set_title(title)
     numbers = {"z_d_samples": {"t": ts.tolist(), "z_d": np.asarray(samples).tolist()},
@@ -158,15 +164,19 @@ def obstacles(*, fast: bool = False) -> Reproduction:
     for ax, kind in ((a1, "tanh"), (a2, "relu4")):
         im = ax.pcolormesh(g, g, paths.obstacle_potential(Z, center, rho, h, kind=kind, eps=0.05), shading="auto")
         ax.set_aspect("equal")
-        ax.set_title(f"$V_j$ with S of ({'3.46' if kind == 'tanh' else '3.47'})")
-        fig.colorbar(im, ax=ax, shrink=0.8)
+        ax.set_title(f"$V_j$ with S of ({'3.46' if kind == 'tanh' else '3.47'})"
+                     + (r", $\epsilon = 0.05$" if kind == "tanh" else ""))
+        ax.set_xlabel("$z_1$ (nondimensional)")
+        ax.set_ylabel("$z_2$ (nondimensional)")
+        fig.colorbar(im, ax=ax, shrink=0.8, label=r"$V_j(\mathbf{z})$ (units of $h_j$)")
     pts = center + np.stack([rho + d, np.zeros_like(d)], -1)
     for kind, eps in (("tanh", 0.05), ("tanh", 0.01), ("relu4", 0.01)):
-        a3.plot(d, paths.obstacle_potential(pts, center, rho, h, kind=kind, eps=eps), label=f"{kind}, eps={eps}"
-                if kind == "tanh" else "ReLU^4")
-    a3.set_xlabel(r"$|z - v_j| - \rho_j$")
+        a3.plot(d, paths.obstacle_potential(pts, center, rho, h, kind=kind, eps=eps),
+                label=rf"sigmoid (3.46), $\epsilon = {eps}$" if kind == "tanh" else r"ReLU$^4$ (3.47)")
+    a3.set_xlabel(r"$|\mathbf{z} - \mathbf{v}_j| - \rho_j$ (nondimensional)")
+    a3.set_ylabel(r"$V_j$ (units of $h_j$)")
     a3.legend()
-    a3.set_title("radial profile")
+    a3.set_title(r"radial profile, $\rho_j = 0.3$")
     numbers = {"center": center.tolist(), "rho": rho, "height": h,
                "V_inside_tanh": float(paths.obstacle_potential(center, center, rho, h, kind="tanh")),
                "V_inside_relu4": float(paths.obstacle_potential(center, center, rho, h, kind="relu4"))}
@@ -458,8 +468,8 @@ def fig33_figure(man, checks: dict, kind: str):
     a1.plot(*man.z_a, "go")
     a1.plot(*man.z_b, "rs")
     a1.set_aspect("equal")
-    a1.set_xlabel("$z_1$")
-    a1.set_ylabel("$z_2$")
+    a1.set_xlabel("$z_1$ (nondimensional, units of $r$)")
+    a1.set_ylabel("$z_2$ (nondimensional)")
     a1.legend(fontsize=8)
     a1.set_title(f"(a) GC path, obstacle {KINDS[kind]}")
     _masses_controls_normal_force(a2, a3, a4, s, man.robot, 3)
