@@ -63,15 +63,15 @@ def _execute(path: Path):
 
 def _key_numbers(nb) -> dict:
     """The exact key numbers the cell tagged ``key-numbers`` displayed (bookutils.key_numbers puts
-    them beside the formatted table under its own mime type)."""
+    them in the output's metadata beside the formatted table)."""
     from rollingrobots.bookutils import KEY_NUMBERS_MIME
 
     out = {}
     for cell in nb.cells:
         if cell.cell_type == "code" and "key-numbers" in cell.metadata.get("tags", []):
             for o in cell.outputs:
-                if KEY_NUMBERS_MIME in o.get("data", {}):
-                    out.update(o["data"][KEY_NUMBERS_MIME])
+                if KEY_NUMBERS_MIME in o.get("metadata", {}):
+                    out.update(o["metadata"][KEY_NUMBERS_MIME])
     return out
 
 

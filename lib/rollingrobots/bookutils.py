@@ -86,6 +86,11 @@ def show_entries(lhs: str, matrix, eq: str | None = None, names=None):
 
 
 def _fmt(x, digits: int) -> str:
+    """A value with ``digits`` significant digits; containers abbreviated after 6 entries.
+
+    >>> _fmt([{"a": 1.23456789}, np.array([1e-7, 2.0])], 3)
+    '[{a: 1.23}, [1.0e-07, 2]]'
+    """
     if isinstance(x, bool) or x is None or isinstance(x, str):
         return f"`{x}`" if isinstance(x, str) else str(x)
     if isinstance(x, (int, np.integer)):
@@ -94,8 +99,16 @@ def _fmt(x, digits: int) -> str:
         x = float(x)
         if x == 0 or not np.isfinite(x):
             return str(x)
-        return f"{x:.{digits}g}" if 1e-3 <= abs(x) < 1e5 else f"{x:.{digits - 1}e}"
-    a = np.asarray(x, dtype=object)
+        return f"{x:.{digits}g}" if 1e-3 <= abs(x) < 1e5 else f"{x:.{digits - 2}e}"
+    if isinstance(x, dict):
+        return "{" + ", ".join(f"{k}: {_fmt(v, digits)}" for k, v in x.items()) + "}"
+    if isinstance(x, np.ndarray):
+        a = x.astype(object)
+    elif isinstance(x, (list, tuple)):
+        a = np.empty(len(x), dtype=object)   # elements as they are (np.asarray would descend)
+        a[:] = list(x)
+    else:
+        return str(x)
     flat = [_fmt(v, digits) for v in a.ravel()[:6]]
     more = f", ... ({a.size} values)" if a.size > 6 else ""
     return "[" + ", ".join(flat) + more + "]"
@@ -164,19 +177,21 @@ def _jsonable(x):
     return x
 
 
-KEY_NUMBERS_MIME = "application/vnd.rollingrobots.key-numbers+json"
+# the output-metadata key under which the exact key numbers travel (a custom mime type would make
+# myst-nb warn "unknown output mime type", and every warning fails the build)
+KEY_NUMBERS_MIME = "rollingrobots-key-numbers"
 
 
 def key_numbers(numbers: dict, digits: int = 4):
     """Show a chapter's key numbers as a formatted table; the exact values travel with the output
-    as JSON (mime type :data:`KEY_NUMBERS_MIME`), which the chapter tests compare with
+    as JSON in the output's metadata (key :data:`KEY_NUMBERS_MIME`), which the chapter tests compare with
     ``tests/expected/<chapter>.json`` (bounds and provenance live there, never in the chapter)."""
     from IPython.display import display
 
     exact = _jsonable(numbers)
     lines = ["| key | value |", "|---|---|"]
     lines += [f"| `{k}` | {_fmt(v, digits)} |" for k, v in _flatten(exact)]
-    display({"text/markdown": "\n".join(lines), KEY_NUMBERS_MIME: exact}, raw=True)
+    display({"text/markdown": "\n".join(lines)}, metadata={KEY_NUMBERS_MIME: exact}, raw=True)
 
 
 # matplotlib's ``to_jshtml`` links Font Awesome 4 from a CDN for its player buttons; the book's
