@@ -89,7 +89,7 @@ def _fmt(x, digits: int) -> str:
     """A value with ``digits`` significant digits; containers abbreviated after 6 entries.
 
     >>> _fmt([{"a": 1.23456789}, np.array([1e-7, 2.0])], 3)
-    '[{a: 1.23}, [1.0e-07, 2]]'
+    '[{a: 1.23}, [1.00e-07, 2]]'
     """
     if isinstance(x, bool) or x is None or isinstance(x, str):
         return f"`{x}`" if isinstance(x, str) else str(x)
@@ -99,7 +99,7 @@ def _fmt(x, digits: int) -> str:
         x = float(x)
         if x == 0 or not np.isfinite(x):
             return str(x)
-        return f"{x:.{digits}g}" if 1e-3 <= abs(x) < 1e5 else f"{x:.{digits - 2}e}"
+        return f"{x:.{digits}g}" if 1e-3 <= abs(x) < 1e5 else f"{x:.{digits - 1}e}"
     if isinstance(x, dict):
         return "{" + ", ".join(f"{k}: {_fmt(v, digits)}" for k, v in x.items()) + "}"
     if isinstance(x, np.ndarray):
