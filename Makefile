@@ -54,7 +54,7 @@ CACHE   := $(BOOK)/_build/.jupyter_cache
 html: env status-page ledger-page
 	@mkdir -p $(BOOK)/_build
 	@if [ "$$(cat $(BOOK)/_build/.lib-hash 2>/dev/null)" != "$(LIBHASH)" ]; then \
-	    echo "lib/ or data/ changed: dropping the execution cache"; rm -rf $(CACHE); fi
+	    echo "lib/ or data/ changed: dropping the execution cache and the doctrees (so Sphinx re-reads, and re-executes, every chapter)"; rm -rf $(CACHE) $(BOOK)/_build/.doctrees; fi
 	$(JB) build $(BOOK) -n -W --keep-going
 	@echo "$(LIBHASH)" > $(BOOK)/_build/.lib-hash
 	@echo "The book is at $(abspath $(HTML))/index.html"
