@@ -7,6 +7,7 @@ parts:
       - file: chapters/reproducing
   - caption: "Ohsawa: geometric kinematic control of the Sphero"
     chapters:
+      - file: chapters/ohsawa_notation
       - file: chapters/ohsawa_kinematics
       - file: chapters/ohsawa_geometry
       - file: chapters/ohsawa_optimal

@@ -217,3 +217,72 @@ def test_composed_loops_reach_the_stored_target():
             R, phi, x = tr.R[-1], tr.phi[-1], tr.x[-1]
     np.testing.assert_allclose(x, steer["x_target"], atol=1e-6)
     np.testing.assert_allclose(R, R_star, atol=1e-6)
+
+
+def test_area_rule_closed_form_keeps_its_digits_for_a_wide_track():
+    """Issue 10 item 6: ``ohsawa-fig5 --set w=1e9``.  The sum form of Example 5.1 cancels to 0 for
+    x_1 (c ~ 2e-11); the product form (G.9) must agree with the Lie-group integration of (9),
+    which shares no code with either closed form."""
+    from rollingrobots import registry
+
+    n = registry.reproduce("ohsawa-fig5", fast=True, w=1e9).numbers
+    ode, closed = np.array(n["displacement_ode"]), np.array(n["displacement_closed_form"])
+    assert abs(ode[0]) > 1e-9                                  # the centre did move
+    assert closed[0] == pytest.approx(ode[0], rel=1e-6)
+    assert abs(closed[1] - ode[1]) < 1e-12
+
+
+def test_area_rule_product_form_equals_the_derived_sum_form():
+    from rollingrobots.sphero import curvature as cv
+
+    _, same = cv.area_rule_product()
+    assert same
+    # and the numeric product form against the generated sum form where both are accurate
+    from rollingrobots.generated import sphero_geometry as geo
+
+    for a_, b_ in ((7 * np.pi, 6 * np.pi), (1.3, -4.2), (30.0, 2.0)):
+        np.testing.assert_allclose(holonomy.area_rule_rectangle_stable(PAPER, a_, b_),
+                                   geo.area_rule_rectangle([a_, b_], PAPER.as_array()), atol=1e-12)
+
+
+@pytest.mark.parametrize("JI", [0.25, 2.7, 5.5])
+def test_pure_rotation_closed_form_against_integration(JI):
+    """(G.10) against RKMK4 integration of (19) along the loop (21) with beta = 2 pi / c (the
+    integration uses the generated connection, not the closed form)."""
+    q = model.SpheroParameters.paper(J=JI)
+    tr = holonomy.traverse(q, holonomy.diamond_loop(np.pi, 2 * np.pi / q.c), steps_per_unit_time=2.0)
+    np.testing.assert_allclose(tr["R_T"], holonomy.pure_rotation_holonomy(q, np.pi), atol=1e-9)
+
+
+def test_pure_rotation_is_trivial_exactly_in_the_stated_cases():
+    """The chapter's statement after (G.10): identity iff J/I_s integer, or a in 2 pi Z, or
+    a in pi + 2 pi Z with 2 J/I_s integer (a = alpha rho / (2h); alpha = 5 pi gives a = pi)."""
+    eye = np.eye(3)
+    assert np.allclose(holonomy.pure_rotation_holonomy(model.SpheroParameters.paper(J=3.0), np.pi), eye)
+    assert np.allclose(holonomy.pure_rotation_holonomy(model.SpheroParameters.paper(J=5.5), 5 * np.pi), eye)
+    assert np.allclose(holonomy.pure_rotation_holonomy(model.SpheroParameters.paper(J=2.25), 10 * np.pi), eye)
+    assert not np.allclose(holonomy.pure_rotation_holonomy(model.SpheroParameters.paper(J=5.5), np.pi), eye)
+    assert not np.allclose(holonomy.pure_rotation_holonomy(model.SpheroParameters.paper(J=2.25), 5 * np.pi), eye)
+
+
+def test_horizontal_bracket_X12_is_minus_the_curvature():
+    import sympy as sp
+
+    from rollingrobots.sphero import curvature as cv
+
+    shape, g = cv.horizontal_brackets(2)["12"]
+    B_so3, B_R2 = cv.local_curvature()
+    assert shape.is_zero_matrix
+    assert sp.simplify(g + sp.Matrix.vstack(B_so3, B_R2)).is_zero_matrix
+
+
+def test_to_paper_substitutes_c_and_psi_and_changes_nothing():
+    import sympy as sp
+
+    from rollingrobots.sphero import curvature as cv
+    from rollingrobots.sphero import notation as N
+
+    B = cv.local_curvature()[1]
+    out = N.to_paper(B)
+    assert N.C in out.free_symbols and N.PSI in out.free_symbols and d.I_s not in out.free_symbols
+    assert sp.simplify(N.from_paper(out) - B).is_zero_matrix

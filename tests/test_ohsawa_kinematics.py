@@ -204,3 +204,16 @@ def test_invalid_parameters_are_named(field, value, match):
 def test_invalid_horizon_is_named():
     with pytest.raises(ValueError, match=r"T = -1.0 is out of range"):
         model.simulate(model.SpheroParameters.paper(), model.constant_control(1, 1), T=-1.0)
+
+
+def test_schematic_is_drawn_from_the_parameters():
+    """The drawing's contact points sit at (+-w, -h) of the parameter set it is given."""
+    from rollingrobots.sphero import drawing
+
+    q = model.SpheroParameters.paper(w=0.5, h=0.6)
+    fig = drawing.schematic(q)
+    ax = fig.axes[0]
+    pts = {tuple(np.round(np.ravel(ln.get_xydata())[:2], 12)) for ln in ax.lines if ln.get_marker() == "o"}
+    assert pts == {(0.5, -0.6), (-0.5, -0.6)}
+    with pytest.raises(ValueError, match="psi"):
+        drawing.schematic(q, psi=np.nan)

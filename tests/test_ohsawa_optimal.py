@@ -115,3 +115,51 @@ def test_example_63_least_cost_extremal_from_the_direct_transcription():
 def test_shooting_failure_raises_with_residual():
     with pytest.raises(RuntimeError, match="residual"):
         extremals.shoot(P, [0.0, 0.0, 0.0, 0.0], T=10.0, tol=1e-30)
+
+
+def test_reduction_steps_of_sec_6_4_all_check():
+    """Each step of (25)-(31) is derived from the derived canonical equations (24) and checked
+    against its displayed closed form (exact or at random rational points to 30 digits)."""
+    from rollingrobots.sphero import pendulum as pd
+
+    for step in (pd.new_variables, pd.hamiltonian_26, pd.angle_equations, pd.energy_equation,
+                 pd.half_angle_substitution, pd.center_quadrature):
+        assert step()["ok"], step.__name__
+
+
+def test_symbolic_E_A_match_the_numerical_pendulum_constants(rng):
+    """The E, A of the SymPy half-angle substitution, evaluated, against extremals.pendulum_constants
+    (a separate NumPy implementation of (31))."""
+    from rollingrobots.sphero import notation as N
+    from rollingrobots.sphero import pendulum as pd
+
+    ha = pd.half_angle_substitution()
+    for z0 in THM61_CASES["oscillating"], THM61_CASES["rotating"]:
+        k = extremals.pendulum_constants(P, z0)
+        vals = {N.C: P.c, pd.a: k["a"], pd.H: k["H"], pd.sigma1: k["sigma1"]}
+        assert float(ha["E"].subs(vals)) == pytest.approx(k["E"], rel=1e-12)
+        assert float(ha["A"].subs(vals)) == pytest.approx(k["A"], rel=1e-12)
+
+
+@pytest.mark.parametrize("E, A", [(0.3, 0.8), (1.5, 0.4)])
+def test_pendulum_families_solve_31_numerically(E, A):
+    """The two families of pendulum_cases, evaluated with SciPy's ellipj (independent of the SymPy
+    identities sn' = cn dn used to derive them), satisfy vartheta'^2 = 2(E + A cos vartheta)."""
+    from scipy import special
+
+    from rollingrobots.sphero import pendulum as pd
+
+    case = "oscillating" if E < A else "rotating"
+    fam = next(c for c in pd.pendulum_cases() if c["case"] == case)
+    k2 = float(fam["k2"].subs({pd.E: E, pd.A: A}))
+    lam = np.sqrt(float(fam["lambda2"].subs({pd.E: E, pd.A: A})))
+    m = float(fam["m"].subs({pd.E: E, pd.A: A}))
+    assert 0 < m < 1
+    t = np.linspace(0.1, 3.0, 50)
+    dt = 1e-6
+    if case == "oscillating":
+        vt = lambda tt: 2 * np.arcsin(np.sqrt(k2) * special.ellipj(lam * tt + 0.3, m)[0])
+    else:
+        vt = lambda tt: 2 * special.ellipj(lam * tt + 0.3, m)[3]          # vartheta / 2 = am
+    vdot = (vt(t + dt) - vt(t - dt)) / (2 * dt)
+    np.testing.assert_allclose(vdot**2, 2 * (E + A * np.cos(vt(t))), rtol=1e-6, atol=1e-8)

@@ -31,7 +31,10 @@ WIDTH = 88
 # Fiori (1)-(134)
 PAPER_TAG = re.compile(r"^(\d+[a-z]?|\d\.\d+[a-z]?|[AB]\.\d+[a-z]?)$")
 TAG = re.compile(r"\\tag\*?\{([^}]*)\}")
-SPHINX_NUMBERED = [re.compile(r"^\$\$\s*\([\w-]+\)\s*$", re.M), re.compile(r"^:label:", re.M)]
+# ``:label:`` only inside a math directive: sphinx-proof's and sphinx-exercise's ``:label:`` name a
+# theorem or an exercise, not an equation
+SPHINX_NUMBERED = [re.compile(r"^\$\$\s*\([\w-]+\)\s*$", re.M),
+                   re.compile(r"^[`:]{3,}\s*\{math\}[^\n]*\n(?::[\w-]+:[^\n]*\n)*:label:", re.M)]
 
 
 def wide_lines(text: str, width: int = WIDTH) -> list[str]:
@@ -77,6 +80,8 @@ def test_checkers_can_fail():
         nbformat.v4.new_output("execute_result", data={"text/plain": "True"}, execution_count=1)])])
     assert stray_outputs(nb) == ["True"]
     assert any(p.search("$$\nx\n$$ (eq-x)\n") for p in SPHINX_NUMBERED)
+    assert any(p.search("```{math}\n:nowrap:\n:label: eq-x\nx\n```\n") for p in SPHINX_NUMBERED)
+    assert not any(p.search("```{prf:theorem} T\n:label: thm-x\n```\n") for p in SPHINX_NUMBERED)
 
 
 @pytest.mark.parametrize("chapter", CHAPTERS, ids=[p.stem for p in CHAPTERS])

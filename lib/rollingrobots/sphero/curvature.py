@@ -110,6 +110,23 @@ def area_rule_rectangle():
     return sp.simplify(-sp.integrate(inner, (d.phi1, 0, alpha)))
 
 
+def area_rule_product():
+    """The product form of :func:`area_rule_rectangle` and the check that both are equal.
+
+    -(4 r rho / (c h)) sin(c alpha/2) sin(c beta/2) (cos(c(alpha - beta)/2), sin(c(alpha - beta)/2)),
+    from cos A + cos B - cos(A - B) - 1 = -4 sin(A/2) sin(B/2) cos((A - B)/2) and
+    sin A - sin B - sin(A - B) = -4 sin(A/2) sin(B/2) sin((A - B)/2).
+    """
+    from rollingrobots.sphero import notation as N
+
+    c = N.C
+    k = -4 * d.r * d.rho / (c * d.h) * sp.sin(c * alpha / 2) * sp.sin(c * beta / 2)
+    prod = k * sp.Matrix([sp.cos(c * (alpha - beta) / 2), sp.sin(c * (alpha - beta) / 2)])
+    diff = N.from_paper(prod) - area_rule_rectangle()
+    ok = all(N._same(e, sp.Integer(0)) for e in diff)
+    return prod, ok
+
+
 def codegen_functions():
     """What :mod:`rollingrobots.generated.sphero_geometry` contains."""
     from rollingrobots.codegen import Argument, Function

@@ -27,7 +27,7 @@ from rollingrobots.liegroup import rkmk4
 from rollingrobots.sphero.model import SpheroParameters
 
 __all__ = ["rectangle_loop", "diamond_loop", "validate_loop", "traverse", "stokes_displacement",
-           "rotation_angle_axis"]
+           "rotation_angle_axis", "area_rule_rectangle_stable", "pure_rotation_holonomy"]
 
 
 def rectangle_loop(alpha: float, beta: float) -> np.ndarray:
@@ -123,6 +123,22 @@ def stokes_displacement(params: SpheroParameters, corners, *, epsabs: float = 1e
     return -orient * total
 
 
+def area_rule_rectangle_stable(params: SpheroParameters, alpha: float, beta: float) -> np.ndarray:
+    """Example 5.1's closed form in product form, accurate for any c (Ohsawa (18), Sec. 5.1).
+
+    x(T) - x(0) = -(4 r rho / (c h)) sin(c alpha / 2) sin(c beta / 2)
+                  (cos(c (alpha - beta) / 2), sin(c (alpha - beta) / 2)),
+    the same function as the generated ``area_rule_rectangle`` (the sum of cosines and sines
+    printed in Example 5.1, corrected; :func:`rollingrobots.sphero.curvature.area_rule_product`
+    proves the identity), but without its cancellation: for small c (e.g. w = 1e9) the sum form
+    subtracts numbers of size 1 to get a result of size c^2 and returns 0.
+    """
+    c = params.c
+    k = -4 * params.r * params.rho / (c * params.h) * np.sin(c * alpha / 2) * np.sin(c * beta / 2)
+    half = c * (alpha - beta) / 2
+    return k * np.array([np.cos(half), np.sin(half)])
+
+
 def rotation_angle_axis(R) -> tuple[float, np.ndarray]:
     """Angle in [0, pi] and unit axis of a rotation (axis (0, 0, 1) for the identity)."""
     from rollingrobots.so3 import logm_so3
@@ -177,3 +193,20 @@ def steer_by_loops(params: SpheroParameters, x_target, R_target, guess=(6.0, 6.0
     if err > tol:
         raise RuntimeError(f"loops did not reach the target: residual {err:.3g} (tolerance {tol:g})")
     return res.x, err
+
+
+def pure_rotation_holonomy(params: SpheroParameters, alpha: float) -> np.ndarray:
+    """R_T of the loop (21) with beta = 2 pi / c in closed form (Sec. 5.2, book (G.9)).
+
+    With beta = 2 pi / c the phi_2-edges rotate about e_3 by theta = 2 pi J / I_s and
+    cos(c beta) = 1, so R_T = exp(theta e3^) exp(a e1^) exp(-theta e3^) exp(-a e1^) with
+    a = alpha rho / (2h).  This is the identity exactly when theta is a multiple of 2 pi
+    (J/I_s an integer), or a is a multiple of 2 pi, or a is an odd multiple of pi and theta a
+    multiple of pi (2J/I_s an integer).
+    """
+    from rollingrobots.so3 import expm_so3
+
+    th = 2 * np.pi * params.J / params.I_s
+    a = alpha * params.rho / (2 * params.h)
+    e1, e3 = np.array([1.0, 0, 0]), np.array([0, 0, 1.0])
+    return expm_so3(th * e3) @ expm_so3(a * e1) @ expm_so3(-th * e3) @ expm_so3(-a * e1)

@@ -21,7 +21,7 @@ def kinematics_figure(traj: model.Trajectory):
     ax1, ax2 = fig.subplots(1, 2)
     ax1.plot(traj.t, traj.phi[:, 0], label=r"$\varphi_1$")
     ax1.plot(traj.t, traj.phi[:, 1], label=r"$\varphi_2$")
-    ax1.set_xlabel("$t$")
+    ax1.set_xlabel("$t$ (nondimensional)")
     ax1.set_ylabel("wheel angle [rad]")
     ax1b = ax1.twinx()
     ax1b.plot(traj.t, traj.psi, "k--", label=r"$\psi = c(\varphi_1-\varphi_2)$")
@@ -34,8 +34,8 @@ def kinematics_figure(traj: model.Trajectory):
     ax2.plot(*traj.x[0], "go", label="start")
     ax2.plot(*traj.x[-1], "rs", label="end")
     ax2.set_aspect("equal", adjustable="datalim")
-    ax2.set_xlabel("$x_1$")
-    ax2.set_ylabel("$x_2$")
+    ax2.set_xlabel("$x_1$ (nondimensional, units of $r$)")
+    ax2.set_ylabel("$x_2$ (nondimensional)")
     ax2.legend()
     ax2.set_title("(b) path of the centre")
     return fig
@@ -103,10 +103,11 @@ def curvature_figure(p: model.SpheroParameters, loops: dict, n: int = 241):
             ax.annotate("", xy=(c[1] + c[0]) / 2 + 0.01 * (c[1] - c[0]), xytext=(c[1] + c[0]) / 2,
                         arrowprops=dict(arrowstyle="->", lw=2))
         ax.set_aspect("equal")
-        ax.set_xlabel(r"$\varphi_1$")
-        ax.set_ylabel(r"$\varphi_2$")
+        ax.set_xlabel(r"$\varphi_1$ [rad]")
+        ax.set_ylabel(r"$\varphi_2$ [rad]")
         ax.set_title(rf"$(\mathbf{{B}}^{{\mathbb{{R}}^2}})_{k + 1}(\varphi)$")
-        fig.colorbar(im, ax=ax, shrink=0.8)
+        cb = fig.colorbar(im, ax=ax, shrink=0.8)
+        cb.set_label(rf"$(\mathbf{{B}}^{{\mathbb{{R}}^2}})_{k + 1}$ (nondimensional, per rad$^2$)")
     axes[0].legend(loc="upper left", fontsize=8)
     return fig
 
@@ -175,7 +176,8 @@ def fig5(*, fast: bool = False, alpha: float = 7 * np.pi, beta: float = 6 * np.p
     loop = holonomy.rectangle_loop(alpha, beta)
     tr = holonomy.traverse(p, loop, steps_per_unit_time=4.0 if fast else 20.0)
     stokes = holonomy.stokes_displacement(p, loop)
-    closed = geo.area_rule_rectangle([alpha, beta], p.as_array())
+    closed = holonomy.area_rule_rectangle_stable(p, alpha, beta)
+    closed_sum = geo.area_rule_rectangle([alpha, beta], p.as_array())
     import sympy as sp
 
     from rollingrobots.sphero import derivation as d
@@ -187,6 +189,7 @@ def fig5(*, fast: bool = False, alpha: float = 7 * np.pi, beta: float = 6 * np.p
         "displacement_ode": tr["displacement"].tolist(),
         "displacement_area_rule": stokes.tolist(),
         "displacement_closed_form": closed.tolist(),
+        "displacement_closed_form_sum": np.asarray(closed_sum, float).tolist(),
         "paper_printed": list(printed.EXAMPLE51_PRINTED_VALUE),
         "paper_printed_formula_value": printed_formula_value.tolist(),
         "T": float(tr["t"][-1]),
@@ -198,8 +201,8 @@ def fig5(*, fast: bool = False, alpha: float = 7 * np.pi, beta: float = 6 * np.p
     for k in range(4):
         mid = (loop[k] + loop[k + 1]) / 2
         ax1.annotate("", xy=mid + 0.05 * (loop[k + 1] - loop[k]), xytext=mid, arrowprops=dict(arrowstyle="->"))
-    ax1.set_xlabel(r"$\varphi_1$")
-    ax1.set_ylabel(r"$\varphi_2$")
+    ax1.set_xlabel(r"$\varphi_1$ [rad]")
+    ax1.set_ylabel(r"$\varphi_2$ [rad]")
     ax1.set_title(r"(a) loop $\Gamma$ in the shape space")
     ax1.set_aspect("equal")
     ax2.plot(tr["x"][:, 0], tr["x"][:, 1])
@@ -207,8 +210,8 @@ def fig5(*, fast: bool = False, alpha: float = 7 * np.pi, beta: float = 6 * np.p
     ax2.plot(*tr["x"][-1], "rs", label="x(T)")
     ax2.plot(*printed.EXAMPLE51_PRINTED_VALUE, "kx", ms=10, label="printed x(T)")
     ax2.set_aspect("equal", adjustable="datalim")
-    ax2.set_xlabel("$x_1$")
-    ax2.set_ylabel("$x_2$")
+    ax2.set_xlabel("$x_1$ (nondimensional, units of $r$)")
+    ax2.set_ylabel("$x_2$ (nondimensional)")
     ax2.legend()
     ax2.set_title("(b) trajectory of the centre")
     data = {"t": tr["t"], "phi": tr["phi"], "x": tr["x"]}
@@ -267,8 +270,8 @@ def fig6(*, fast: bool = False, alpha: float = np.pi, beta: float = 1.5 * np.pi,
         mid = (loop[k] + loop[k + 1]) / 2
         ax1.annotate("", xy=mid + 0.05 * (loop[k + 1] - loop[k]), xytext=mid, arrowprops=dict(arrowstyle="->"))
     ax1.set_aspect("equal")
-    ax1.set_xlabel(r"$\varphi_1$")
-    ax1.set_ylabel(r"$\varphi_2$")
+    ax1.set_xlabel(r"$\varphi_1$ [rad]")
+    ax1.set_ylabel(r"$\varphi_2$ [rad]")
     ax1.set_title("(a) the loop (21) in the shape space")
     ax2 = fig.add_subplot(1, 2, 2, projection="3d")
     e = tr["R"] @ np.array([0.0, 1.0, 0.0])
@@ -278,6 +281,9 @@ def fig6(*, fast: bool = False, alpha: float = np.pi, beta: float = 1.5 * np.pi,
     ax2.scatter(*e[0], color="g", label="e(0)")
     ax2.scatter(*e[-1], color="r", label="e(T)")
     ax2.set_box_aspect((1, 1, 1))
+    ax2.set_xlabel("spatial $x_1$ (unit sphere)")
+    ax2.set_ylabel("spatial $x_2$")
+    ax2.set_zlabel("spatial $x_3$")
     ax2.legend()
     ax2.set_title(r"(b) body point $\mathbf{e}(t) = R(t)\mathbf{e}(0)$")
     data = {"t": tr["t"], "phi": tr["phi"], "R": tr["R"], "e": e}
@@ -374,11 +380,11 @@ def example63(*, fast: bool = False, **params) -> Reproduction:
     fig = Figure(figsize=(11, 4.6), layout="constrained")
     ax1, ax2 = fig.subplots(1, 2)
     ax1.plot(num[:, 0], num[:, 1], lw=2, label="optimal wheel path")
-    ax1.plot(elastica[:, 0], elastica[:, 1], "--", label=r"Euler elastica ($\theta$ replaced by $\vartheta$)")
+    ax1.plot(elastica[:, 0], elastica[:, 1], "--", label=r"Euler elastica: tangent angle $\vartheta$ of (30) instead of $\theta$")
     ax1.plot(0, 0, "go")
     ax1.plot(10 * np.pi, 10 * np.pi, "rs")
-    ax1.set_xlabel(r"$\varphi_1$")
-    ax1.set_ylabel(r"$\varphi_2$")
+    ax1.set_xlabel(r"$\varphi_1$ [rad]")
+    ax1.set_ylabel(r"$\varphi_2$ [rad]")
     ax1.set_aspect("equal", adjustable="datalim")
     ax1.legend(fontsize=8)
     ax1.set_title("(a) wheels in the covering of the shape space")
@@ -386,8 +392,8 @@ def example63(*, fast: bool = False, **params) -> Reproduction:
     ax2.plot(0, 0, "go", label="x(0)")
     ax2.plot(1, 1, "rs", label="x(T) = (1, 1)")
     ax2.set_aspect("equal", adjustable="datalim")
-    ax2.set_xlabel("$x_1$")
-    ax2.set_ylabel("$x_2$")
+    ax2.set_xlabel("$x_1$ (nondimensional, units of $r$)")
+    ax2.set_ylabel("$x_2$ (nondimensional)")
     ax2.legend()
     ax2.set_title("(b) centre of the sphere")
     data = {"t": t, "z": num, "elastica_phi": elastica}

@@ -1,0 +1,97 @@
+"""Ohsawa's notation for displayed SymPy results: the constant c and the heading psi put back.
+
+The derivation (:mod:`rollingrobots.sphero.derivation`) works with the raw parameters, so its
+results contain c = rho I_s / (2 w (I_s + J)) of (7) written out, and psi = c (phi1 - phi2) of (8)
+inside every sine and cosine.  :func:`to_paper` rewrites an expression with the symbols ``C``
+(c) and ``PSI`` (psi) where they occur, so that a chapter displays ``c r rho / h cos psi`` and not
+``I_s r rho^2 cos(I_s rho (phi1 - phi2) / (2 w (I_s + J))) / (2 h w (I_s + J))``.  The
+rewriting is checked: substituting c and psi back must give the input (:func:`to_paper` raises
+otherwise), so a display can never show a different expression.
+
+>>> from rollingrobots.sphero import derivation as d, curvature as cv
+>>> to_paper(cv.local_curvature()[1])
+Matrix([
+[c*r*rho*cos(psi)/h],
+[c*r*rho*sin(psi)/h]])
+>>> to_paper(d.spin_constraint_solution()["omega3"])
+J*c*(-dphi1 + dphi2)/I_s
+"""
+
+from __future__ import annotations
+
+import sympy as sp
+
+from rollingrobots.sphero import derivation as d
+
+__all__ = ["C", "PSI", "to_paper", "from_paper", "LATEX_NAMES"]
+
+#: Ohsawa's c of (7) and psi of (8) as symbols of their own (display only).
+C = sp.Symbol("c", positive=True)
+PSI = sp.Symbol("psi", real=True)
+
+_C_EXPR = d.rho * d.I_s / (2 * d.w * (d.I_s + d.J))
+
+
+def from_paper(expr):
+    """Undo :func:`to_paper`: c and psi written out in the raw parameters and wheel angles."""
+    return sp.sympify(expr).subs(PSI, C * (d.phi1 - d.phi2)).subs(C, _C_EXPR)
+
+
+def _trig_psi(e):
+    """sin/cos whose argument is a rational multiple of c (phi1 - phi2), plus a remainder."""
+    arg = e.args[0]
+    q = sp.simplify(arg / (_C_EXPR * (d.phi1 - d.phi2)))
+    if q.is_Rational:
+        return e.func(q * PSI)
+    # c phi_2 - delta and similar: split the part proportional to (phi1 - phi2)
+    k = sp.simplify(sp.diff(arg, d.phi1) / _C_EXPR)
+    if k.is_Rational and sp.simplify(sp.diff(arg, d.phi1) + sp.diff(arg, d.phi2)) == 0:
+        rest = sp.simplify(arg - k * _C_EXPR * (d.phi1 - d.phi2))
+        return e.func(k * PSI + rest)
+    return e
+
+
+def _pull_c(m):
+    """In a product, trade the factors rho / (2 w (I_s + J)) for c / I_s as often as they occur."""
+    if not m.is_Mul:
+        return m
+    pw = m.as_powers_dict()
+    n = min(pw.get(d.rho, 0), -pw.get(d.w, 0), -pw.get(d.I_s + d.J, 0))
+    if n <= 0 or not sp.Integer(n) == n:
+        return m
+    return C**n * sp.simplify(m / _C_EXPR**n)
+
+
+def to_paper(expr):
+    """``expr`` with c and psi = c (phi1 - phi2) substituted back (Ohsawa (7), (8)); checked."""
+    expr = sp.sympify(expr)
+    if isinstance(expr, sp.MatrixBase):
+        return expr.applyfunc(to_paper)
+    out = expr.replace(lambda e: isinstance(e, (sp.sin, sp.cos)), _trig_psi)
+    out = sp.factor_terms(out)
+    out = out.replace(lambda e: e.is_Mul, _pull_c)
+    if not _same(from_paper(out), expr):
+        raise RuntimeError(f"to_paper changed the expression: {expr} -> {out}")
+    return out
+
+
+def _same(x, y, trials: int = 3) -> bool:
+    """x == y: exactly if simplify says so, else at random points to 1e-10 (trig identities that
+    simplify does not find, e.g. products of sines of psi and delta)."""
+    diff = sp.sympify(x - y)
+    if diff == 0 or sp.expand(diff) == 0:
+        return True
+    import random
+
+    rnd = random.Random(0)
+    syms = sorted(diff.free_symbols, key=str)
+    for _ in range(trials):
+        vals = {s: sp.Rational(rnd.randint(11, 97), 37) for s in syms}
+        if abs(complex(sp.N(diff.subs(vals), 30))) > 1e-10 * (1 + abs(complex(sp.N(y.subs(vals), 30)))):
+            return False
+    return True
+
+
+#: LaTeX names of every symbol the Ohsawa chapters display (no ``phid``, ``thetad_1``).
+LATEX_NAMES = dict(d.LATEX_NAMES)
+LATEX_NAMES.update({C: "c", PSI: r"\psi", d.I_s: r"I_{\mathrm s}", d.rho: r"\rho"})
