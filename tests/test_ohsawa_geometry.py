@@ -221,7 +221,7 @@ def test_composed_loops_reach_the_stored_target():
 
 def test_area_rule_closed_form_keeps_its_digits_for_a_wide_track():
     """Issue 10 item 6: ``ohsawa-fig5 --set w=1e9``.  The sum form of Example 5.1 cancels to 0 for
-    x_1 (c ~ 2e-11); the product form (G.9) must agree with the Lie-group integration of (9),
+    x_1 (c ~ 2e-11); the product form (G.10) must agree with the Lie-group integration of (9),
     which shares no code with either closed form."""
     from rollingrobots import registry
 
@@ -247,7 +247,7 @@ def test_area_rule_product_form_equals_the_derived_sum_form():
 
 @pytest.mark.parametrize("JI", [0.25, 2.7, 5.5])
 def test_pure_rotation_closed_form_against_integration(JI):
-    """(G.10) against RKMK4 integration of (19) along the loop (21) with beta = 2 pi / c (the
+    """(G.11) against RKMK4 integration of (19) along the loop (21) with beta = 2 pi / c (the
     integration uses the generated connection, not the closed form)."""
     q = model.SpheroParameters.paper(J=JI)
     tr = holonomy.traverse(q, holonomy.diamond_loop(np.pi, 2 * np.pi / q.c), steps_per_unit_time=2.0)
@@ -255,7 +255,7 @@ def test_pure_rotation_closed_form_against_integration(JI):
 
 
 def test_pure_rotation_is_trivial_exactly_in_the_stated_cases():
-    """The chapter's statement after (G.10): identity iff J/I_s integer, or a in 2 pi Z, or
+    """The chapter's statement after (G.11): identity iff J/I_s integer, or a in 2 pi Z, or
     a in pi + 2 pi Z with 2 J/I_s integer (a = alpha rho / (2h); alpha = 5 pi gives a = pi)."""
     eye = np.eye(3)
     assert np.allclose(holonomy.pure_rotation_holonomy(model.SpheroParameters.paper(J=3.0), np.pi), eye)

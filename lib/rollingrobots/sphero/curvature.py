@@ -6,7 +6,9 @@
 * :func:`span_in_g` -- the rank, in g = so(3) + R^2 itself, of the vectors A_1, A_2, B
   that the printed proof of Theorem 4.1 uses;
 * :func:`horizontal_brackets` -- iterated Lie brackets of the horizontal lifts
-  X_i = d/dphi_i - (A_i)_Q on Q = T^2 x SO(3) x R^2, in the form (shape part, g part)
+  X_i = d/dphi_i - (A_i)_R on Q = T^2 x SO(3) x R^2, in the form (shape part, g part)
+  ((A_i)_R the right-invariant field hat(A_i) R of (15), not the generator (A_i)_Q = R hat(A_i) of the
+  right action (10), which is left-invariant)
   (the g part acting as a right-invariant field), for the Lie algebra rank condition.
 
 A field a^k d/dphi_k + (W(phi))_R, with (W)_R(R, x) = (hat(W_so3) R, W_R2), has bracket
@@ -55,7 +57,7 @@ def span_in_g():
 
 
 def horizontal_lift(i: int):
-    """X_i = d/dphi_i - (A_i)_Q as (shape part (2), g part (5: so(3) then R^2))."""
+    """X_i = d/dphi_i - (A_i)_R as (shape part (2), g part (5: so(3) then R^2))."""
     cf = d.connection_forms()
     a = sp.Matrix([1 if k == i else 0 for k in range(2)])
     return a, -sp.Matrix.vstack(cf["A_so3"][:, i], cf["A_R2"][:, i])
@@ -178,6 +180,19 @@ def larc_determinant(values: dict | None = None):
     det = sp.expand(M.det(method="berkowitz"))
     reduced = sp.reduced(det, [C**2 + S**2 - 1], C, S)[1]
     return sp.factor(reduced)
+
+
+def larc_determinant_closed_form():
+    """The closed form the book's controllability proof states for :func:`larc_determinant`.
+
+    -I_s^3 r^2 rho^17 P^2 / (2048 h^10 w^11 (I_s + J)^7) with
+    P = I_s^2 w^2 + 2 I_s J h^2 + 2 I_s J w^2 + J^2 h^2 + J^2 w^2 (> 0).  Typed in as a claim
+    (like :mod:`rollingrobots.sphero.printed` for the paper's claims), so that the derived
+    determinant can be compared with it.
+    """
+    r, rho, h, w, I_s, J = d.PARAMETER_ORDER
+    P = I_s**2 * w**2 + 2 * I_s * J * h**2 + 2 * I_s * J * w**2 + J**2 * h**2 + J**2 * w**2
+    return -I_s**3 * r**2 * rho**17 * P**2 / (2048 * h**10 * w**11 * (I_s + J) ** 7)
 
 
 def bracket_ranks(params, phi, depth: int = 5, rtol: float = 1e-9) -> dict:

@@ -196,7 +196,7 @@ def steer_by_loops(params: SpheroParameters, x_target, R_target, guess=(6.0, 6.0
 
 
 def pure_rotation_holonomy(params: SpheroParameters, alpha: float) -> np.ndarray:
-    """R_T of the loop (21) with beta = 2 pi / c in closed form (Sec. 5.2, book (G.9)).
+    """R_T of the loop (21) with beta = 2 pi / c in closed form (Sec. 5.2, book (G.11)).
 
     With beta = 2 pi / c the phi_2-edges rotate about e_3 by theta = 2 pi J / I_s and
     cos(c beta) = 1, so R_T = exp(theta e3^) exp(a e1^) exp(-theta e3^) exp(-a e1^) with

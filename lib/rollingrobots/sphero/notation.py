@@ -62,12 +62,28 @@ def _pull_c(m):
     return C**n * sp.simplify(m / _C_EXPR**n)
 
 
-def to_paper(expr):
-    """``expr`` with c and psi = c (phi1 - phi2) substituted back (Ohsawa (7), (8)); checked."""
+def _pythagoras(e):
+    """Every cos(psi)^k with k >= 2 rewritten as cos(psi)^(k-2) (1 - sin(psi)^2), until none is left."""
+    cos = sp.cos(PSI)
+    is_high = lambda x: x.is_Pow and x.base == cos and x.exp.is_Integer and x.exp >= 2   # noqa: E731
+    while e.has(cos) and any(is_high(x) for x in sp.preorder_traversal(e)):
+        e = sp.expand(e.replace(is_high, lambda x: cos ** (x.exp - 2) * (1 - sp.sin(PSI) ** 2)))
+    return e
+
+
+def to_paper(expr, rational: bool = False):
+    """``expr`` with c and psi = c (phi1 - phi2) substituted back (Ohsawa (7), (8)); checked.
+
+    ``rational=True`` also cancels the rational function of the parameters left around
+    sin psi, cos psi (with cos^2 psi = 1 - sin^2 psi): a cheap simplification for the long
+    bracket fields of Theorem 4.1, where ``simplify`` is slow.
+    """
     expr = sp.sympify(expr)
     if isinstance(expr, sp.MatrixBase):
-        return expr.applyfunc(to_paper)
+        return expr.applyfunc(lambda e: to_paper(e, rational))
     out = expr.replace(lambda e: isinstance(e, (sp.sin, sp.cos)), _trig_psi)
+    if rational:
+        out = sp.factor(sp.cancel(_pythagoras(sp.expand(out))))
     out = sp.factor_terms(out)
     out = out.replace(lambda e: e.is_Mul, _pull_c)
     if not _same(from_paper(out), expr):
