@@ -84,12 +84,23 @@ def test_larc_rank_seven_everywhere_at_length_five(rng):
     assert det.free_symbols == set() and det != 0
 
 
-@pytest.mark.slow
-def test_larc_determinant_general_formula():
+def test_larc_determinant_general_formula(rng):
+    """The general determinant (DomainMatrix over the rational functions, seconds) against the
+    closed form typed in here by hand, and that closed form against a plain NumPy determinant of
+    the numerically evaluated 7x7 matrix at random parameters and shapes (shares only the bracket
+    fields with the symbolic route)."""
     det = cv.larc_determinant()
     P = d.I_s**2 * d.w**2 + 2 * d.I_s * d.J * d.h**2 + 2 * d.I_s * d.J * d.w**2 + d.J**2 * d.h**2 + d.J**2 * d.w**2
     expected = -d.I_s**3 * d.r**2 * d.rho**17 * P**2 / (2048 * d.h**10 * d.w**11 * (d.I_s + d.J) ** 7)
     assert sp.simplify(det - expected) == 0
+    M = cv.larc_matrix()
+    f = sp.lambdify([*d.PARAMETER_ORDER, d.phi1, d.phi2], M, "numpy")
+    g = sp.lambdify(list(d.PARAMETER_ORDER), expected, "numpy")
+    for _ in range(3):
+        par = rng.uniform(0.3, 2.0, 6)
+        phi = rng.uniform(-10, 10, 2)
+        num = np.linalg.det(np.asarray(f(*par, *phi), float))
+        assert num == pytest.approx(g(*par), rel=1e-6)
 
 
 # --- area rule --------------------------------------------------------------------

@@ -167,9 +167,13 @@ def larc_determinant(values: dict | None = None):
     The entries depend on phi only through cos psi and sin psi (psi = c (phi1 - phi2));
     they are replaced by symbols C, S and the determinant is reduced modulo C^2 + S^2 - 1.
     A result free of C and S shows that the rank does not depend on the shape.
-    ``values`` (symbol -> exact number) substitutes parameters first, which is fast; with
-    ``None`` the general formula is derived (about a minute).
+    ``values`` (symbol -> exact number) substitutes parameters first.  The determinant is
+    computed over the field of rational functions (SymPy's ``DomainMatrix``, fraction-free
+    over ZZ(r, rho, h, w, I_s, J, C, S)): seconds for the general formula, where expanding a
+    Berkowitz determinant of the SymPy expressions took minutes.
     """
+    from sympy.polys.matrices import DomainMatrix
+
     psi = d.spin_constraint_solution()["psi"]
     C, S = sp.symbols("C S", real=True)
     M = larc_matrix().subs({sp.cos(psi): C, sp.sin(psi): S})
@@ -177,9 +181,11 @@ def larc_determinant(values: dict | None = None):
         M = M.subs(values)
     if M.has(d.phi1) or M.has(d.phi2):
         raise RuntimeError("bracket matrix depends on phi other than through psi")
-    det = sp.expand(M.det(method="berkowitz"))
-    reduced = sp.reduced(det, [C**2 + S**2 - 1], C, S)[1]
-    return sp.factor(reduced)
+    dM = DomainMatrix.from_Matrix(M)
+    det = sp.together(dM.domain.to_sympy(dM.det()))
+    num, den = sp.fraction(det)
+    reduced = sp.reduced(sp.expand(num), [C**2 + S**2 - 1], C, S)[1]
+    return sp.factor(reduced / den)
 
 
 def larc_determinant_closed_form():
