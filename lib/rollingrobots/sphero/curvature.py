@@ -6,7 +6,9 @@
 * :func:`span_in_g` -- the rank, in g = so(3) + R^2 itself, of the vectors A_1, A_2, B
   that the printed proof of Theorem 4.1 uses;
 * :func:`horizontal_brackets` -- iterated Lie brackets of the horizontal lifts
-  X_i = d/dphi_i - (A_i)_Q on Q = T^2 x SO(3) x R^2, in the form (shape part, g part)
+  X_i = d/dphi_i - (A_i)_R on Q = T^2 x SO(3) x R^2, in the form (shape part, g part)
+  ((A_i)_R the right-invariant field hat(A_i) R of (15), not the generator (A_i)_Q = R hat(A_i) of the
+  right action (10), which is left-invariant)
   (the g part acting as a right-invariant field), for the Lie algebra rank condition.
 
 A field a^k d/dphi_k + (W(phi))_R, with (W)_R(R, x) = (hat(W_so3) R, W_R2), has bracket
@@ -55,7 +57,7 @@ def span_in_g():
 
 
 def horizontal_lift(i: int):
-    """X_i = d/dphi_i - (A_i)_Q as (shape part (2), g part (5: so(3) then R^2))."""
+    """X_i = d/dphi_i - (A_i)_R as (shape part (2), g part (5: so(3) then R^2))."""
     cf = d.connection_forms()
     a = sp.Matrix([1 if k == i else 0 for k in range(2)])
     return a, -sp.Matrix.vstack(cf["A_so3"][:, i], cf["A_R2"][:, i])
@@ -110,6 +112,23 @@ def area_rule_rectangle():
     return sp.simplify(-sp.integrate(inner, (d.phi1, 0, alpha)))
 
 
+def area_rule_product():
+    """The product form of :func:`area_rule_rectangle` and the check that both are equal.
+
+    -(4 r rho / (c h)) sin(c alpha/2) sin(c beta/2) (cos(c(alpha - beta)/2), sin(c(alpha - beta)/2)),
+    from cos A + cos B - cos(A - B) - 1 = -4 sin(A/2) sin(B/2) cos((A - B)/2) and
+    sin A - sin B - sin(A - B) = -4 sin(A/2) sin(B/2) sin((A - B)/2).
+    """
+    from rollingrobots.sphero import notation as N
+
+    c = N.C
+    k = -4 * d.r * d.rho / (c * d.h) * sp.sin(c * alpha / 2) * sp.sin(c * beta / 2)
+    prod = k * sp.Matrix([sp.cos(c * (alpha - beta) / 2), sp.sin(c * (alpha - beta) / 2)])
+    diff = N.from_paper(prod) - area_rule_rectangle()
+    ok = all(N._same(e, sp.Integer(0)) for e in diff)
+    return prod, ok
+
+
 def codegen_functions():
     """What :mod:`rollingrobots.generated.sphero_geometry` contains."""
     from rollingrobots.codegen import Argument, Function
@@ -148,9 +167,13 @@ def larc_determinant(values: dict | None = None):
     The entries depend on phi only through cos psi and sin psi (psi = c (phi1 - phi2));
     they are replaced by symbols C, S and the determinant is reduced modulo C^2 + S^2 - 1.
     A result free of C and S shows that the rank does not depend on the shape.
-    ``values`` (symbol -> exact number) substitutes parameters first, which is fast; with
-    ``None`` the general formula is derived (about a minute).
+    ``values`` (symbol -> exact number) substitutes parameters first.  The determinant is
+    computed over the field of rational functions (SymPy's ``DomainMatrix``, fraction-free
+    over ZZ(r, rho, h, w, I_s, J, C, S)): seconds for the general formula, where expanding a
+    Berkowitz determinant of the SymPy expressions took minutes.
     """
+    from sympy.polys.matrices import DomainMatrix
+
     psi = d.spin_constraint_solution()["psi"]
     C, S = sp.symbols("C S", real=True)
     M = larc_matrix().subs({sp.cos(psi): C, sp.sin(psi): S})
@@ -158,9 +181,24 @@ def larc_determinant(values: dict | None = None):
         M = M.subs(values)
     if M.has(d.phi1) or M.has(d.phi2):
         raise RuntimeError("bracket matrix depends on phi other than through psi")
-    det = sp.expand(M.det(method="berkowitz"))
-    reduced = sp.reduced(det, [C**2 + S**2 - 1], C, S)[1]
-    return sp.factor(reduced)
+    dM = DomainMatrix.from_Matrix(M)
+    det = sp.together(dM.domain.to_sympy(dM.det()))
+    num, den = sp.fraction(det)
+    reduced = sp.reduced(sp.expand(num), [C**2 + S**2 - 1], C, S)[1]
+    return sp.factor(reduced / den)
+
+
+def larc_determinant_closed_form():
+    """The closed form the book's controllability proof states for :func:`larc_determinant`.
+
+    -I_s^3 r^2 rho^17 P^2 / (2048 h^10 w^11 (I_s + J)^7) with
+    P = I_s^2 w^2 + 2 I_s J h^2 + 2 I_s J w^2 + J^2 h^2 + J^2 w^2 (> 0).  Typed in as a claim
+    (like :mod:`rollingrobots.sphero.printed` for the paper's claims), so that the derived
+    determinant can be compared with it.
+    """
+    r, rho, h, w, I_s, J = d.PARAMETER_ORDER
+    P = I_s**2 * w**2 + 2 * I_s * J * h**2 + 2 * I_s * J * w**2 + J**2 * h**2 + J**2 * w**2
+    return -I_s**3 * r**2 * rho**17 * P**2 / (2048 * h**10 * w**11 * (I_s + J) ** 7)
 
 
 def bracket_ranks(params, phi, depth: int = 5, rtol: float = 1e-9) -> dict:
