@@ -48,6 +48,7 @@ sphinx:
     - sphinx_exercise
   local_extensions:
     offline_assets: _ext/
+    math_tags: _ext/
   config:
     # a failing cell fails the build (together with -W)
     nb_execution_raise_on_error: true
