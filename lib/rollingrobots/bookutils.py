@@ -81,7 +81,7 @@ def show_entries(lhs: str, matrix, eq: str | None = None, names=None):
     for k in range(m.rows * m.cols):
         i, j = divmod(k, m.cols)
         name = names[k] if names is not None else (f"{i + 1}" if m.cols == 1 else f"{i + 1}{j + 1}")
-        rows.append(rf"{lhs}_{{{name}}} &= {_latex(m[i, j])}")
+        rows.append(rf"{{{lhs}}}_{{{name}}} &= {_latex(m[i, j])}")
     display(Math(r"\begin{aligned}" + r" \\ ".join(rows) + r"\end{aligned}" + _tag(eq)))
 
 
@@ -270,5 +270,5 @@ def show_entries_wrapped(lhs: str, matrix, eq: str | None = None, names=None, te
     for k in range(m.rows * m.cols):
         i, j = divmod(k, m.cols)
         name = names[k] if names is not None else (f"{i + 1}" if m.cols == 1 else f"{i + 1}{j + 1}")
-        rows += _wrapped_rows(f"{lhs}_{{{name}}}", m[i, j], terms)
+        rows += _wrapped_rows(f"{{{lhs}}}_{{{name}}}", m[i, j], terms)
     display(Math(r"\begin{aligned}" + r" \\ ".join(rows) + r"\end{aligned}" + _tag(eq)))
