@@ -11,6 +11,13 @@ A chapter marks the cell with its key numbers with the tag ``key-numbers``; the 
 displays them with ``rollingrobots.bookutils.key_numbers`` (a table, the exact JSON beside it).  ``tests/expected/<chapter>.json``
 holds for each key ``value`` with ``rtol``/``atol``, an upper bound ``max``, or an exact ``equals``, and says
 where the value comes from.  Keys must match both ways, so a new key needs an expected value.
+
+Which mode was checked (issue 10 item 4): each test records ``chapter_mode`` (``full`` when it checked
+the build's full-mode notebook, ``fast`` when it re-executed the chapter in fast mode) and, for
+``fast``, why the build's notebook could not be used; the terminal summary prints one line per
+chapter (tests/conftest.py).  With ``CI=true`` (``.ci/run``) every chapter must be checked in
+full mode: a chapter that would fall back to fast mode fails, naming the reason.  Fast mode is
+a developer's quick loop only.
 """
 
 import json
@@ -36,19 +43,28 @@ def _code_sources(nb):
 
 
 def _from_build(path: Path):
-    """The build's executed notebook of ``path`` if it is provably current, else None."""
+    """(the build's executed notebook of ``path``, None) if it is provably current, else (None, why not)."""
     want = os.environ.get("ROLLINGROBOTS_LIBHASH", "")
     stamp = BUILD / ".lib-hash"
     executed = BUILD / "jupyter_execute" / path.relative_to(BOOK).with_suffix(".ipynb")
-    if not want or not stamp.exists() or stamp.read_text().strip() != want or not executed.exists():
-        return None
+    if not want:
+        return None, "ROLLINGROBOTS_LIBHASH is not set (pytest run outside make unit)"
+    if not stamp.exists() or stamp.read_text().strip() != want:
+        return None, f"lib/ or data/ changed since the build ({stamp.name} does not match {want})"
+    if not executed.exists():
+        return None, f"the build left no executed notebook {executed.name}"
     nb = nbformat.read(executed, as_version=4)
     if _code_sources(nb) != _code_sources(jupytext.read(path)):
-        return None
+        return None, f"{path.name}'s code cells changed since the build"
     errors = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", [])
               if o.get("output_type") == "error"]
     assert not errors, f"the build's executed {executed.name} holds an error output: {errors[0].get('ename')}"
-    return nb
+    return nb, None
+
+
+def in_ci() -> bool:
+    """CI sets CI=true (.ci/run; the usual convention of CI services)."""
+    return os.environ.get("CI", "").strip().lower() in {"1", "true", "yes"}
 
 
 def _execute(path: Path):
@@ -85,8 +101,17 @@ def _check(key, got, spec):
 
 
 @pytest.mark.parametrize("chapter", CHAPTERS, ids=[p.stem for p in CHAPTERS])
-def test_chapter_executes_and_key_numbers_match(chapter):
-    nb = _from_build(chapter) or _execute(chapter)
+def test_chapter_executes_and_key_numbers_match(chapter, record_property):
+    nb, why = _from_build(chapter)
+    if nb is None:
+        if in_ci():
+            record_property("chapter_mode", f"none: CI needs full mode, but {why}")
+            pytest.fail(f"CI checks every chapter in full mode, but {chapter.name} would be re-executed in "
+                        f"fast mode: {why}")
+        record_property("chapter_mode", f"fast (re-executed here: {why})")
+        nb = _execute(chapter)
+    else:
+        record_property("chapter_mode", "full (the build's notebook)")
     numbers = _key_numbers(nb)
     expected_file = EXPECTED / f"{chapter.stem}.json"
     if not numbers:
@@ -96,3 +121,13 @@ def test_chapter_executes_and_key_numbers_match(chapter):
     assert set(numbers) == set(expected), f"keys differ: chapter {sorted(numbers)} vs expected {sorted(expected)}"
     for key, spec in expected.items():
         _check(key, numbers[key], spec)
+
+
+def test_ci_refuses_to_fall_back_to_fast_mode(monkeypatch):
+    """With CI=true a chapter whose build notebook cannot be used fails instead of being re-executed."""
+    monkeypatch.setenv("CI", "true")
+    monkeypatch.delenv("ROLLINGROBOTS_LIBHASH", raising=False)
+    recorded = []
+    with pytest.raises(pytest.fail.Exception, match="CI checks every chapter in full mode.*LIBHASH is not set"):
+        test_chapter_executes_and_key_numbers_match(CHAPTERS[0], lambda k, v: recorded.append((k, v)))
+    assert recorded and recorded[0][1].startswith("none: CI needs full mode")

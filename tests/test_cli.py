@@ -1,5 +1,7 @@
-"""The command line: list, reproduce --json/--export, exit codes and messages."""
+"""The command line: list, reproduce --json/--export, exit codes and messages, one --set contract."""
 
+import inspect
+import importlib
 import json
 import subprocess
 import sys
@@ -7,7 +9,9 @@ import sys
 import numpy as np
 import pytest
 
-from rollingrobots import registry
+from rollingrobots import cli, registry, settable
+
+RUNNABLE = [e.id for e in registry.ENTRIES if e.run]
 
 
 def run(*args, cwd=None):
@@ -53,16 +57,16 @@ def test_invalid_parameter_exits_2_naming_it():
     assert "rho = -1.0 is out of range (valid range: rho > 0)" in res.stderr
     res = run("reproduce", "ohsawa-kinematics", "--set", "mass=1", "--fast", "--out", "/tmp/rr-cli-test")
     assert res.returncode == 2 and "unknown parameter(s) ['mass']" in res.stderr
+    assert "rho > 0" in res.stderr and "0.3" in res.stderr           # the valid names with range and default
 
 
-def test_not_yet_reproduced_exits_3(monkeypatch, capsys):
+def test_not_yet_reproduced_exits_3(monkeypatch, capsys, tmp_path):
     """Every real entry is reproduced by now, so a 'not yet' entry is registered for the test."""
-    from rollingrobots import cli
-
     pending = registry.Entry("test-pending", "fiori", "Eq. (0)", "a result still to do", "not yet")
     monkeypatch.setitem(registry._BY_ID, pending.id, pending)
-    assert cli.main(["reproduce", pending.id]) == 3
+    assert cli.main(["reproduce", pending.id, "--out", str(tmp_path)]) == 3
     assert "test-pending (Eq. (0)) is not reproduced yet (status: not yet)" in capsys.readouterr().err
+    assert not (tmp_path / pending.id).exists()          # nothing written for a result that does not run
 
 
 def test_fiori_parameters_are_validated():
@@ -70,6 +74,84 @@ def test_fiori_parameters_are_validated():
     res = run("reproduce", "fiori-equilibria", "--set", "l=0.5", "--fast", "--out", "/tmp/rr-cli-test")
     assert res.returncode == 2 and "pendulum length l = 0.5 exceeds the shell radius r = 0.3" in res.stderr
     res = run("reproduce", "fiori-eom", "--set", "m_P=0", "--fast", "--out", "/tmp/rr-cli-test")
-    assert res.returncode == 2 and "parameter m_P = 0.0 is out of range (valid range: > 0)" in res.stderr
-    res = run("reproduce", "fiori-eom", "--set", "mass=1", "--fast", "--out", "/tmp/rr-cli-test")
-    assert res.returncode == 2 and "unknown parameter(s) ['mass']; valid: m_S, r, m_b, b, m_h, h, m_P, l, g" in res.stderr
+    assert res.returncode == 2 and "parameter m_P = 0.0 is out of range (valid range: m_P > 0)" in res.stderr
+
+
+# --- one --set contract for every id (issue 10 item 6) ----------------------------------------------
+
+
+@pytest.mark.parametrize("result_id", RUNNABLE)
+def test_unknown_setting_exits_2_and_lists_the_valid_names(result_id, capsys, tmp_path):
+    """``--set zz=1`` is refused before anything runs, with every valid name, its range and its default."""
+    assert cli.main(["reproduce", result_id, "--set", "zz=1", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert f"unknown parameter(s) ['zz'] for {result_id}" in err
+    assert "Traceback" not in err
+    names = settable.settings_for(result_id)
+    if not names:
+        assert "takes no settings" in err and settable.NO_SETTINGS[result_id] in err
+    for s in names:
+        row = next((ln for ln in err.splitlines() if ln.split()[:1] == [s.name]), None)
+        assert row is not None, f"{s.name} missing from the list"
+        assert s.range in row
+    assert not (tmp_path / result_id).exists()
+
+
+@pytest.mark.parametrize("result_id", RUNNABLE)
+def test_help_lists_the_settable_names(result_id, capsys):
+    with pytest.raises(SystemExit) as exc:
+        cli.main(["reproduce", result_id, "--help"])
+    assert exc.value.code == 0
+    out = capsys.readouterr().out
+    assert "--set NAME=VALUE" in out
+    names = settable.settings_for(result_id)
+    if not names:
+        assert f"{result_id} takes no --set settings" in out
+    for s in names:
+        assert any(ln.split()[:2] == [s.name, *s.range.split()[:1]] for ln in out.splitlines()), s.name
+
+
+@pytest.mark.parametrize("result_id", RUNNABLE)
+def test_every_setting_reaches_the_run_function(result_id):
+    """Each settable name, converted by ``settable.validate``, binds to the run function's signature
+    (so none can leak a TypeError), and values outside the declared range are refused."""
+    entry = registry.get(result_id)
+    module, func = entry.run.split(":")
+    sig = inspect.signature(getattr(importlib.import_module(module), func))
+    for s in settable.settings_for(result_id):
+        kwargs = settable.validate(result_id, {s.name: s.default})
+        sig.bind(fast=True, **kwargs)
+        if s.low is not None:
+            with pytest.raises(ValueError, match=rf"{s.name} = .* is out of range \(valid range: "):
+                settable.validate(result_id, {s.name: s.low - (0 if not s.low_inclusive else 1)})
+
+
+@pytest.mark.parametrize("result_id", RUNNABLE)
+def test_unwritable_out_and_export_exit_2_with_one_line(result_id, capsys, tmp_path):
+    blocker = tmp_path / "a-file"
+    blocker.write_text("")
+    assert cli.main(["reproduce", result_id, "--out", str(blocker / "sub")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"error: --out {blocker / 'sub' / result_id} cannot be written") and "\n" not in err
+    assert cli.main(["reproduce", result_id, "--out", str(tmp_path / "o"),
+                     "--export", str(tmp_path / "no-such-folder" / "x.npz")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error: --export") and "cannot be written" in err and "\n" not in err
+
+
+def test_settings_are_used():
+    """A setting changes what is computed: c of (7) follows rho (hand: c = rho I_s / (2 w (I_s + J)));
+    the disk's and the yoke's parameters reach the models."""
+    rep = registry.reproduce("ohsawa-kinematics", fast=True, rho=0.25)
+    assert rep.numbers["c"] == pytest.approx(0.25 * 1.0 / (2 * 0.8 * 6.0), rel=1e-14)
+    rep = registry.reproduce("pr-disk-free", fast=True, m1=0.2, d2=0.6)
+    assert rep.numbers["params"]["masses"] == [0.2, 0.1] and rep.numbers["params"]["d"] == [0.3, 0.6, 0.3]
+    rep = registry.reproduce("fiori-lagrangian", fast=True, m_P=3.0)
+    assert rep.numbers["parameters"]["m_P"] == 3.0
+
+
+def test_fiori_simulation_takes_the_models_parameters():
+    """Simulation 2 with a heavier pendulum ends elsewhere (the robot's parameters reach the integrator)."""
+    base = registry.reproduce("fiori-sim2", fast=True).numbers["q_final"]
+    heavy = registry.reproduce("fiori-sim2", fast=True, m_P=2.0).numbers["q_final"]
+    assert abs(heavy[1] - base[1]) > 1e-4

@@ -1,7 +1,9 @@
 """Command line: ``python -m rollingrobots list | reproduce ID | status``.
 
-Exit status: 0 success; 2 unknown id or invalid parameter (the message names it
-and the valid values); 3 an id that is registered but not reproduced yet.
+Exit status: 0 success; 2 unknown id, unknown or invalid ``--set`` name (the message names
+it and lists the valid names with their ranges and defaults), or an ``--out``/``--export``
+path that cannot be written; 3 an id that is registered but not reproduced yet.
+``reproduce ID --help`` lists the names ``--set`` accepts for ID (:mod:`rollingrobots.settable`).
 Only the JSON object goes to stdout with ``--json``; progress goes to stderr.
 """
 
@@ -43,14 +45,58 @@ def _cmd_list(args) -> int:
     return 0
 
 
+def _writable_folder(folder: Path) -> str | None:
+    """None if ``folder`` exists or can be made and a file can be written in it, else the reason."""
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        probe = folder / ".rollingrobots-write-test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as exc:
+        return exc.strerror or str(exc)
+    return None
+
+
+def _writable_file(path: Path) -> str | None:
+    """None if ``path`` can be written (its folder exists and takes a file), else the reason."""
+    if path.is_dir():
+        return "it is a folder"
+    if not path.parent.is_dir():
+        return f"folder {path.parent} does not exist"
+    existed = path.exists()
+    try:
+        with open(path, "ab"):
+            pass
+    except OSError as exc:
+        return exc.strerror or str(exc)
+    if not existed:
+        path.unlink()
+    return None
+
+
 def _cmd_reproduce(args) -> int:
+    from rollingrobots import settable
+
     try:
         entry = registry.get(args.id)
     except registry.UnknownResult as exc:
         print(f"error: {exc}. Valid ids:\n  " + "\n  ".join(registry.ids()), file=sys.stderr)
         return 2
+    out = Path(args.out) / entry.id
+    export = Path(args.export) if args.export else None
+    if export is not None and export.suffix != ".npz":
+        export = export.with_name(export.name + ".npz")    # what numpy would write
     try:
         params = _parse_set(args.set)
+        if entry.run is None:
+            registry.reproduce(entry.id)                   # raises NotReproducedYet, the registry's message
+        settable.validate(entry.id, params)                # bad settings fail before anything is written
+        # bad paths are refused before the (possibly long) computation
+        for what, path, why in (("--out", out, _writable_folder(out)),
+                                ("--export", export, _writable_file(export) if export else None)):
+            if why:
+                print(f"error: {what} {path} cannot be written: {why}", file=sys.stderr)
+                return 2
         import matplotlib
 
         matplotlib.use("Agg")  # the CLI only writes files; never needs a display
@@ -60,29 +106,69 @@ def _cmd_reproduce(args) -> int:
     except registry.NotReproducedYet as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 3
-    except (ValueError, TypeError) as exc:
+    except settable.UnknownSetting as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except ValueError as exc:
         print(f"error: invalid parameter: {exc}", file=sys.stderr)
         return 2
     dt = time.perf_counter() - t0
-    out = Path(args.out) / entry.id
-    out.mkdir(parents=True, exist_ok=True)
-    for name, fig in rep.figures.items():
-        for ext in ("png", "svg"):
-            fig.savefig(out / f"{entry.id}-{name}.{ext}", dpi=150)
-    if rep.data:
-        np.savez_compressed(out / "data.npz", **rep.data)
-    (out / "numbers.json").write_text(json.dumps(rep.numbers, indent=2) + "\n")
-    if args.export:
+    try:
+        for name, fig in rep.figures.items():
+            for ext in ("png", "svg"):
+                fig.savefig(out / f"{entry.id}-{name}.{ext}", dpi=150)
+        if rep.data:
+            np.savez_compressed(out / "data.npz", **rep.data)
+        (out / "numbers.json").write_text(json.dumps(rep.numbers, indent=2) + "\n")
+    except OSError as exc:
+        print(f"error: --out {out} cannot be written: {exc.strerror or exc}", file=sys.stderr)
+        return 2
+    if export is not None:
         if not rep.export:
             print(f"error: {entry.id} has no --export data", file=sys.stderr)
             return 2
-        np.savez_compressed(args.export, **{k: (np.asarray(v) if not isinstance(v, str) else np.array(v))
-                                          for k, v in rep.export.items()})
-        print(f"exported {', '.join(rep.export)} to {args.export}", file=sys.stderr)
+        try:
+            np.savez_compressed(export, **{k: (np.asarray(v) if not isinstance(v, str) else np.array(v))
+                                           for k, v in rep.export.items()})
+        except OSError as exc:
+            print(f"error: --export {export} cannot be written: {exc.strerror or exc}", file=sys.stderr)
+            return 2
+        print(f"exported {', '.join(rep.export)} to {export}", file=sys.stderr)
     print(f"done in {dt:.1f} s; figures and data in {out}", file=sys.stderr)
     if args.json:
         print(json.dumps(rep.numbers))
     return 0
+
+
+class _ReproduceHelp(argparse.Action):
+    """``reproduce ID --help``: the usual help, then the settable names of ID (range, default)."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS, help=None):
+        super().__init__(option_strings, dest=dest, default=default, nargs=0, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from rollingrobots import settable
+
+        parser.print_help()
+        result_id = getattr(namespace, "id", None)
+        if result_id in registry.ids():
+            print("\n" + settable.describe(result_id))
+        else:
+            print("\nreproduce ID --help lists the names --set accepts for ID.")
+        parser.exit()
+
+
+def _add_reproduce_parser(sub) -> None:
+    rp = sub.add_parser("reproduce", help="recompute one result", add_help=False)
+    rp.add_argument("-h", "--help", action=_ReproduceHelp,
+                    help="show this help and the names --set accepts for ID, with ranges and defaults")
+    rp.add_argument("id")
+    rp.add_argument("--json", action="store_true", help="print the key numbers as one JSON object on stdout")
+    rp.add_argument("--out", default="out", help="folder for figures (PNG, SVG) and data (default: out/)")
+    rp.add_argument("--export", metavar="FILE.npz", help="write the result's arrays to FILE.npz")
+    rp.add_argument("--fast", action="store_true", help="coarse grids (as ROLLINGROBOTS_FAST=1)")
+    rp.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                    help="override a setting of ID (reproduce ID --help lists them), e.g. --set rho=0.25")
 
 
 def _cmd_status(args) -> int:
@@ -102,14 +188,7 @@ def main(argv=None) -> int:
                                  description="Reproducible results of the rolling-robot book.")
     sub = ap.add_subparsers(dest="cmd", required=True)
     sub.add_parser("list", help="list every registered result: id, paper, item, chapter, status")
-    rp = sub.add_parser("reproduce", help="recompute one result")
-    rp.add_argument("id")
-    rp.add_argument("--json", action="store_true", help="print the key numbers as one JSON object on stdout")
-    rp.add_argument("--out", default="out", help="folder for figures (PNG, SVG) and data (default: out/)")
-    rp.add_argument("--export", metavar="FILE.npz", help="write the result's arrays to FILE.npz")
-    rp.add_argument("--fast", action="store_true", help="coarse grids (as ROLLINGROBOTS_FAST=1)")
-    rp.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
-                    help="override a model parameter, e.g. --set rho=0.25")
+    _add_reproduce_parser(sub)
     st = sub.add_parser("status", help="print the reproduction-status page (MyST Markdown)")
     st.add_argument("--output", help="write to this file instead of stdout")
     args = ap.parse_args(argv)

@@ -19,7 +19,8 @@ from __future__ import annotations
 import importlib
 from dataclasses import dataclass, field
 
-__all__ = ["Entry", "Reproduction", "ENTRIES", "PAPERS", "STATUSES", "get", "reproduce", "UnknownResult",
+__all__ = ["Entry", "Criterion", "Reproduction", "ENTRIES", "PAPERS", "STATUSES",
+           "STATUS_MEANINGS", "get", "reproduce", "UnknownResult",
            "NotReproducedYet"]
 
 PAPERS = {
@@ -29,7 +30,19 @@ PAPERS = {
     "fiori": "Fiori, Lie-group modeling and simulation of a spherical robot ... (Robot. Auton. Syst. 2024)",
 }
 
-STATUSES = ("reproduced", "differs from paper", "not yet")
+#: The statuses, and what each one means (documented on the status page and in reproducing.md).
+STATUSES = ("reproduced", "re-created with the book's parameters", "differs from paper", "not yet")
+STATUS_MEANINGS = {
+    "reproduced": "the paper's own setup (its equations, its parameters, its task) gave the paper's result, "
+                  "within the bounds of the criteria listed",
+    "re-created with the book's parameters": "the paper's result could not be run as printed (parameters "
+                                             "missing, a task out of the model's reach, an ambiguous setup): "
+                                             "the book chose its own and says why (the reason); the criteria "
+                                             "then hold for the book's setup",
+    "differs from paper": "the book's derivation disagrees with the printed paper; the criteria quantify the "
+                          "disagreement and the errata entry says where and why",
+    "not yet": "registered, not yet reproduced",
+}
 
 
 class UnknownResult(KeyError):
@@ -60,6 +73,56 @@ class Reproduction:
 
 
 @dataclass(frozen=True)
+class Criterion:
+    """What a status rests on: a comparison and its bound, declared once.
+
+    ``check`` is either ``CHAPTER:KEY``, a key number of ``tests/expected/CHAPTER.json`` (the bound
+    is the one stored there with its provenance, and the chapter test enforces it in CI), or a
+    pytest node id ``tests/test_X.py::test_Y``, whose bound is stated in ``bound``.
+    """
+
+    claim: str
+    check: str
+    bound: str | None = None
+
+    @property
+    def is_key_number(self) -> bool:
+        return "::" not in self.check
+
+    def expected_spec(self) -> dict:
+        """The stored bound of a key-number criterion (``tests/expected/CHAPTER.json``)."""
+        import json
+
+        from rollingrobots import paths
+
+        chapter, key = self.check.split(":", 1)
+        return json.loads((paths.REPO_ROOT / "tests" / "expected" / f"{chapter}.json").read_text())[key]
+
+    def describe(self) -> str:
+        """The comparison and its bound in words, e.g. ``max_holonomic_residual <= 1e-12``."""
+        if not self.is_key_number:
+            return f"{self.bound} (`{self.check}`)"
+        key = self.check.split(":", 1)[1]
+        try:
+            spec = self.expected_spec()
+        except (OSError, KeyError, ValueError):
+            return f"`{key}` (bound in tests/expected/{self.check.split(':')[0]}.json)"
+        if "max" in spec:
+            text = f"|{key}| <= {spec['max']:g}"
+        elif "equals" in spec:
+            text = f"{key} == {_short(spec['equals'])}"
+        else:
+            tol = " and ".join(f"{t} {spec[t]:g}" for t in ("atol", "rtol") if spec.get(t))
+            text = f"{key} = {_short(spec['value'])}" + (f" within {tol}" if tol else " exactly")
+        return f"{text} (`{self.check}`)"
+
+
+def _short(v) -> str:
+    text = repr(v) if not isinstance(v, float) else f"{v:.10g}"
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+@dataclass(frozen=True)
 class Entry:
     id: str
     paper: str
@@ -70,6 +133,8 @@ class Entry:
     label: str | None = None        # MyST label of the section deriving it
     errata: str | None = None       # label of the errata entry, if the paper disagrees
     run: str | None = None          # "module:function" returning a Reproduction
+    reason: str | None = None       # why the book's own setup ("re-created with the book's parameters")
+    criteria: tuple = ()            # the Criterion list the status rests on
 
     def __post_init__(self):
         if self.paper not in PAPERS:
@@ -80,89 +145,205 @@ class Entry:
             raise ValueError(f"{self.id}: a {self.status!r} entry needs run, chapter and label")
         if self.status == "differs from paper" and not self.errata:
             raise ValueError(f"{self.id}: 'differs from paper' needs an errata label")
+        if (self.status == "re-created with the book's parameters") != bool(self.reason):
+            raise ValueError(f"{self.id}: a reason goes with (and only with) 're-created with the book's parameters'")
+        if self.status != "not yet" and not self.criteria:
+            raise ValueError(f"{self.id}: a {self.status!r} entry needs the criteria its status rests on")
 
 
 def _e(*args, **kw):
     return Entry(*args, **kw)
 
 
+C = Criterion
+
 ENTRIES: list[Entry] = [
     # --- Ohsawa ----------------------------------------------------------------
     _e("ohsawa-kinematics", "ohsawa", "Eqs. (3)-(9), (13)-(15)",
        "Sphero kinematic control system, holonomic constraint and connection form", "reproduced",
        chapter="chapters/ohsawa_kinematics", label="sec-ohsawa-kinematics-reproduce",
-       run="rollingrobots.sphero.results:kinematics"),
+       run="rollingrobots.sphero.results:kinematics",
+       criteria=(C("a straight roll's endpoint against the hand value (0, r rho T / h)",
+                   "ohsawa_kinematics:straight_roll_x_final"),
+                 C("the holonomic constraint psi = c (phi_1 - phi_2) of (7) along a slalom",
+                   "ohsawa_kinematics:max_holonomic_residual"),
+                 C("the rolling constraint of the ground contact along the slalom",
+                   "ohsawa_kinematics:max_ground_contact_velocity"))),
     _e("ohsawa-curvature", "ohsawa", "Eqs. (16)-(17)", "Curvature of the principal connection", "reproduced",
-       chapter="chapters/ohsawa_geometry", label="sec-ohsawa-curvature", run="rollingrobots.sphero.results:curvature"),
+       chapter="chapters/ohsawa_geometry", label="sec-ohsawa-curvature", run="rollingrobots.sphero.results:curvature",
+       criteria=(C("the curvature by the Cartan structure equation against the printed (16)-(17), at 20 random "
+                   "shapes and parameter sets",
+                   "tests/test_ohsawa_geometry.py::test_generated_curvature_matches_printed_16_17",
+                   "equal within rtol 1e-12, atol 1e-15"),)),
     _e("ohsawa-thm4.1", "ohsawa", "Theorem 4.1", "Fiber controllability", "differs from paper",
        chapter="chapters/ohsawa_geometry", label="sec-ohsawa-thm41", errata="errata-ohsawa-thm41",
-       run="rollingrobots.sphero.results:fiber_controllability"),
+       run="rollingrobots.sphero.results:fiber_controllability",
+       criteria=(C("the rank in g of the printed span condition {A_1, A_2, B} (the theorem needs 5)",
+                   "ohsawa_geometry:rank_in_g_of_A1_A2_B"),
+                 C("the rank on TQ of the brackets up to length 5 (controllability on Q)",
+                   "ohsawa_geometry:rank_TQ_length_5"))),
     _e("ohsawa-fig5", "ohsawa", "Example 5.1, Eq. (18), Fig. 5", "Translational holonomy and the area rule",
        "differs from paper", chapter="chapters/ohsawa_geometry", label="sec-ohsawa-fig5",
-       errata="errata-ohsawa-ex51", run="rollingrobots.sphero.results:fig5"),
+       errata="errata-ohsawa-ex51", run="rollingrobots.sphero.results:fig5",
+       criteria=(C("the displacement by integrating the kinematics against the area rule's value",
+                   "ohsawa_geometry:fig5_displacement_ode"),
+                 C("the book's closed form of the area rule", "ohsawa_geometry:fig5_displacement_closed_form"),
+                 C("the printed closed form minus the derived one",
+                   "tests/test_ohsawa_geometry.py::test_printed_example51_formula_differs_exactly_by_the_spurious_term",
+                   "exactly (SymPy) the spurious term r rho / (c h) in the second component"))),
     _e("ohsawa-fig6", "ohsawa", "Sec. 5.2, Eqs. (19)-(21), Fig. 6", "Rotational holonomy", "differs from paper",
        chapter="chapters/ohsawa_geometry", label="sec-ohsawa-fig6", errata="errata-ohsawa-pure-rotation",
-       run="rollingrobots.sphero.results:fig6"),
+       run="rollingrobots.sphero.results:fig6",
+       criteria=(C("the holonomy of the loop (21) against the product of the paper's four exponentials",
+                   "ohsawa_geometry:fig6_max_abs_R_T_minus_printed"),
+                 C("the rotation angle of the paper's 'pure rotation' loop beta = 2 pi / c at the caption's "
+                   "parameters (the paper claims a nonzero rotation)",
+                   "ohsawa_geometry:fig6_pure_rotation_angle_caption_params"))),
     _e("ohsawa-integrability", "ohsawa", "Sec. 6.1-6.3, Eqs. (22)-(24)",
        "Optimal control Hamiltonian and complete integrability", "differs from paper",
        chapter="chapters/ohsawa_optimal", label="sec-ohsawa-integrability", errata="errata-ohsawa-eq24",
-       run="rollingrobots.sphero.results:integrability"),
+       run="rollingrobots.sphero.results:integrability",
+       criteria=(C("the derived canonical equations against the printed (24) at random states",
+                   "tests/test_ohsawa_optimal.py::test_canonical_rhs_matches_printed_24_except_the_xdot_sign",
+                   "equal within 1e-11 except x', which has the opposite sign"),
+                 C("the six Poisson brackets of the first integrals", "ohsawa_optimal:brackets_all_zero"))),
     _e("ohsawa-thm6.1", "ohsawa", "Theorem 6.1, Eqs. (25)-(31)", "Exact solution via the pendulum",
        "differs from paper", chapter="chapters/ohsawa_optimal", label="sec-ohsawa-thm61",
-       errata="errata-ohsawa-thm61", run="rollingrobots.sphero.results:thm61"),
+       errata="errata-ohsawa-thm61", run="rollingrobots.sphero.results:thm61",
+       criteria=(C("the (corrected) elliptic-function solution against integration of (24), oscillating case",
+                   "ohsawa_optimal:thm61_oscillating_max_error"),
+                 C("the same, rotating case", "ohsawa_optimal:thm61_rotating_max_error"))),
     _e("ohsawa-ex6.3", "ohsawa", "Example 6.3, Fig. 7", "The deformed elastica", "differs from paper",
        chapter="chapters/ohsawa_optimal", label="sec-ohsawa-ex63", errata="errata-ohsawa-thm61",
-       run="rollingrobots.sphero.results:example63"),
+       run="rollingrobots.sphero.results:example63",
+       criteria=(C("the least-cost extremal reaches the target", "ohsawa_optimal:ex63_endpoint_error"),
+                 C("the exact solution against the integrated extremal", "ohsawa_optimal:ex63_exact_minus_ode"),
+                 C("the shooting cost is not above the direct transcription's",
+                   "ohsawa_optimal:ex63_cost_not_above_direct"))),
     # --- Putkaradze & Rogers ----------------------------------------------------
     _e("pr-ball-free", "putkaradze-rogers", "Eq. (2.3)", "Uncontrolled ball with moving masses", "reproduced",
-       chapter="chapters/pr_dynamics", label="sec-pr-ball-free", run="rollingrobots.ball.results:ball_free"),
+       chapter="chapters/pr_dynamics", label="sec-pr-ball-free", run="rollingrobots.ball.results:ball_free",
+       criteria=(C("(2.3) against an independent Newton-Euler derivation at random states",
+                   "pr_dynamics:ball_vs_newton_euler_max_rel"),
+                 C("the energy drift with the masses held fixed (a conservative motion)",
+                   "pr_dynamics:fixed_masses_energy_drift"))),
     _e("pr-disk-free", "putkaradze-rogers", "Eqs. (2.6)-(2.8)", "Uncontrolled rolling disk", "reproduced",
-       chapter="chapters/pr_dynamics", label="sec-pr-disk-free", run="rollingrobots.ball.results:disk_free"),
+       chapter="chapters/pr_dynamics", label="sec-pr-disk-free", run="rollingrobots.ball.results:disk_free",
+       criteria=(C("(2.6) against the ball's (2.3) restricted to the plane", "pr_dynamics:disk_vs_ball_max_rel"),)),
     _e("pr-fig3.1", "putkaradze-rogers", "Eqs. (3.12)-(3.17), Fig. 3.1", "Desired path of the disk",
        "differs from paper", chapter="chapters/pr_paths", label="sec-pr-fig31", errata="errata-pr-cubic",
-       run="rollingrobots.ball.results:fig31"),
+       run="rollingrobots.ball.results:fig31",
+       criteria=(C("the printed cubic's claimed end properties, checked one by one (the end velocities are "
+                   "not zero)", "pr_paths:fig31_claims"),)),
     _e("pr-fig3.2", "putkaradze-rogers", "Eqs. (3.42)-(3.44), Fig. 3.2", "Desired path of the ball",
        "differs from paper", chapter="chapters/pr_paths", label="sec-pr-fig32", errata="errata-pr-cubic",
-       run="rollingrobots.ball.results:fig32"),
+       run="rollingrobots.ball.results:fig32",
+       criteria=(C("the printed cubic's claimed end properties, checked one by one", "pr_paths:fig32_claims"),)),
     _e("pr-obstacles", "putkaradze-rogers", "Eqs. (3.45)-(3.47)", "Obstacle potentials", "reproduced",
-       chapter="chapters/pr_paths", label="sec-pr-obstacles", run="rollingrobots.ball.results:obstacles"),
+       chapter="chapters/pr_paths", label="sec-pr-obstacles", run="rollingrobots.ball.results:obstacles",
+       criteria=(C("the potentials' values at the centre (h, and h rho^4) and far away (0)",
+                   "tests/test_pr_paths.py::test_obstacle_functions",
+                   "equal to pytest.approx (relative 1e-6); far away below 1e-10"),)),
     _e("pr-disk-controlled", "putkaradze-rogers", "Eqs. (3.18)-(3.28)", "Controlled equations of the disk",
        "reproduced", chapter="chapters/pr_disk_control", label="sec-pr-disk-controlled",
-       run="rollingrobots.ball.results:disk_controlled"),
+       run="rollingrobots.ball.results:disk_controlled",
+       criteria=(C("the printed (3.23)-(3.26) against the SymPy derivation",
+                   "pr_disk_control:printed_3_23_3_26_agree_symbolically"),
+                 C("the optimal control against the printed (3.26) at random states",
+                   "pr_disk_control:max_rel_error_pi_vs_printed_3_26"))),
     _e("pr-disk-tracking", "putkaradze-rogers", "Sec. 3.1, (3.28) with Fig. 3.1's path",
-       "Optimal rest-to-rest maneuver of the disk", "reproduced", chapter="chapters/pr_disk_maneuver",
-       label="sec-pr-disk-tracking", run="rollingrobots.ball.results:disk_tracking"),
+       "Optimal rest-to-rest maneuver of the disk", "re-created with the book's parameters",
+       chapter="chapters/pr_disk_maneuver", label="sec-pr-disk-tracking",
+       run="rollingrobots.ball.results:disk_tracking",
+       reason="Fig. 3.1's path (10 radii in 2 time units) is out of the disk's reach (its masses bound the "
+              "angular acceleration near 0.1); the book moves it 1 radius in 10 time units along the same "
+              "path shape (data/pr_disk_tracking.json)",
+       criteria=(C("the indirect (TPBVP) solution's residual", "pr_disk_maneuver:max_bvp_residual"),
+                 C("the stationarity of the Hamiltonian in the control", "pr_disk_maneuver:max_abs_H_u"),
+                 C("the gap between the indirect cost and the Richardson-extrapolated direct cost",
+                   "pr_disk_maneuver:relative_gap_direct_extrapolated"))),
     _e("pr-ball-controlled", "putkaradze-rogers", "Eqs. (3.34)-(3.65)", "Controlled equations of the ball",
        "reproduced", chapter="chapters/pr_ball_control", label="sec-pr-ball-controlled",
-       run="rollingrobots.ball.results:ball_controlled"),
+       run="rollingrobots.ball.results:ball_controlled",
+       criteria=(C("Omega' of the controlled equations against (2.3)", "pr_ball_control:max_rel_error_Omega_dot_vs_2_3"),
+                 C("the Hamiltonian structure by central differences",
+                   "pr_ball_control:max_error_hamiltonian_structure"))),
     _e("pr-appendixA", "putkaradze-rogers", "Appendix A, (A.5)-(A.71)", "Hand-derived H_x of the disk and ball",
        "differs from paper", chapter="chapters/pr_appendix_a", label="sec-pr-appendix-a", errata="errata-pr-a15",
-       run="rollingrobots.ball.results:appendix_a"),
-    _e("pr-fig3.3", "putkaradze-rogers", "Fig. 3.3, (3.65)", "Obstacle avoidance of the ball", "reproduced",
-       chapter="chapters/pr_obstacle_avoidance", label="sec-pr-fig33", run="rollingrobots.ball.results:fig33"),
+       run="rollingrobots.ball.results:appendix_a",
+       criteria=(C("the printed (A.15) against the derivation (a formula 'agrees' when its largest relative "
+                   "error at random points is below 1e-8)", "pr_appendix_a:A.15"),
+                 C("the printed (A.64) against the derivation", "pr_appendix_a:A.64"),
+                 C("(A.15)'s error as extracted", "tests/test_pr_appendix_a.py::test_A15_as_extracted_is_wrong",
+                   "largest relative error > 1e-2"))),
+    _e("pr-fig3.3", "putkaradze-rogers", "Fig. 3.3, (3.65)", "Obstacle avoidance of the ball",
+       "re-created with the book's parameters", chapter="chapters/pr_obstacle_avoidance", label="sec-pr-fig33",
+       run="rollingrobots.ball.results:fig33",
+       reason="the figure's parameters are not in the paper (they are in the authors' later numerical paper, "
+              "not available here): the book chose the robot, the horizon T = 10 (the figure's T = 0.5 needs "
+              "accelerations 200 times beyond the masses' reach) and the obstacles (data/pr_ball_obstacles.json)",
+       criteria=(C("the GC reaches z_b = (1, 1)", "pr_obstacle_avoidance:tanh_z_final"),
+                 C("the stationarity of the Hamiltonian in the control", "pr_obstacle_avoidance:tanh_max_abs_H_u"),
+                 C("the sigmoid obstacle is avoided (positive clearance)",
+                   "pr_obstacle_avoidance:tanh_clearance_positive"),
+                 C("the gap between the indirect cost and the extrapolated direct cost",
+                   "pr_obstacle_avoidance:tanh_direct_extrapolated_gap"))),
     # --- Fiori --------------------------------------------------------------------
     _e("fiori-inertia", "fiori", "Eqs. (8)-(17), Sec. 2.3", "Inertia tensors of shell, yoke and pendulum",
        "reproduced", chapter="chapters/fiori_lagrangian", label="sec-fiori-inertia",
-       run="rollingrobots.yoke.results:fiori_inertia"),
+       run="rollingrobots.yoke.results:fiori_inertia",
+       criteria=(C("every printed tensor and identity against the integrals of the mass distributions (SymPy)",
+                   "fiori_lagrangian:inertia_identities_hold"),)),
     _e("fiori-lagrangian", "fiori", "Eqs. (31), (34), (36)-(41)", "Lagrangian, reduced and constrained",
        "differs from paper", chapter="chapters/fiori_lagrangian", label="sec-fiori-lagrangian",
-       errata="errata-fiori-31", run="rollingrobots.yoke.results:fiori_lagrangian"),
+       errata="errata-fiori-31", run="rollingrobots.yoke.results:fiori_lagrangian",
+       criteria=(C("the printed (31) against the pendulum's kinetic energy from its mass distribution (a "
+                   "formula 'agrees' when its largest relative error at random states is below 1e-8)",
+                   "fiori_lagrangian:(31) as printed"),
+                 C("the printed (34)", "fiori_lagrangian:(34) as printed"),
+                 C("the reduced Lagrangian (36)", "fiori_lagrangian:(36)"))),
     _e("fiori-eom", "fiori", "Eqs. (85), (87)-(95), (102)-(105), (110)", "Non-holonomic Euler-Poincare equations",
        "differs from paper", chapter="chapters/fiori_equations", label="sec-fiori-eom", errata="errata-fiori-105",
-       run="rollingrobots.yoke.results:fiori_eom"),
+       run="rollingrobots.yoke.results:fiori_eom",
+       criteria=(C("the paper's route (110) with J' Omega against the independent Lagrange-d'Alembert equations",
+                   "fiori_equations:paper_route_vs_lagrange_dalembert_max_rel"),
+                 C("(105) as printed (J Omega for J' Omega) fails at every sampled state",
+                   "fiori_equations:printed_105_fails_everywhere"))),
     _e("fiori-lemma1", "fiori", "Eqs. (97)-(101), Lemma 1, Appendix C", "Generalized inertia operator",
        "differs from paper", chapter="chapters/fiori_equations", label="sec-fiori-lemma1", errata="errata-fiori-appc",
-       run="rollingrobots.yoke.results:fiori_lemma1"),
+       run="rollingrobots.yoke.results:fiori_lemma1",
+       criteria=(C("(101) against the kinetic energy", "fiori_equations:max_rel_error_101"),
+                 C("Appendix C's inversion as printed fails", "fiori_equations:appendix_c_as_printed_fails"),
+                 C("the corrected inversion against a direct solve",
+                   "fiori_equations:appendix_c_corrected_max_rel_error"))),
     _e("fiori-equilibria", "fiori", "Eqs. (106)-(108)", "Equilibria", "reproduced", chapter="chapters/fiori_equations",
-       label="sec-fiori-equilibria", run="rollingrobots.yoke.results:fiori_equilibria"),
+       label="sec-fiori-equilibria", run="rollingrobots.yoke.results:fiori_equilibria",
+       criteria=(C("the accelerations at the equilibria (108)", "fiori_equations:max_abs_acceleration_at_108"),
+                 C("the hanging period, simulated against the hand linearization",
+                   "fiori_equations:hanging_period_rel_error"))),
     _e("fiori-integrator", "fiori", "Eq. (111)", "Forward-Euler Lie-group integrator", "reproduced",
-       chapter="chapters/fiori_integrators", label="sec-fiori-integrator", run="rollingrobots.yoke.results:fiori_integrator"),
+       chapter="chapters/fiori_integrators", label="sec-fiori-integrator", run="rollingrobots.yoke.results:fiori_integrator",
+       criteria=(C("rule (111)'s observed order is near 1", "fiori_integrators:rule111_observed_order_near_1"),
+                 C("its attitudes stay on SO(3)", "fiori_integrators:rule111_stays_on_SO3"))),
     _e("fiori-sim1", "fiori", "Sec. 5.3.1, Figs. 2-3", "Simulation 1: pendulum tilted, motors off", "reproduced",
-       chapter="chapters/fiori_simulations", label="sec-fiori-sim1", run="rollingrobots.yoke.results:fiori_sim1"),
+       chapter="chapters/fiori_simulations", label="sec-fiori-sim1", run="rollingrobots.yoke.results:fiori_sim1",
+       criteria=(C("the paper's 'no motion along the y axis'", "fiori_simulations:sim1_no_motion_along_y"),
+                 C("the paper's 'a motion of a few centimeters along the x axis'",
+                   "fiori_simulations:sim1_moves_along_x_cm"))),
     _e("fiori-sim2", "fiori", "Sec. 5.3.2, Figs. 4-5", "Simulation 2: yoke tilted, motors off", "reproduced",
-       chapter="chapters/fiori_simulations", label="sec-fiori-sim2", run="rollingrobots.yoke.results:fiori_sim2"),
-    _e("fiori-sim3", "fiori", "Sec. 5.3.3, Figs. 6-7", "Simulation 3: piecewise-constant motor torques", "reproduced",
-       chapter="chapters/fiori_simulations", label="sec-fiori-sim3", run="rollingrobots.yoke.results:fiori_sim3"),
+       chapter="chapters/fiori_simulations", label="sec-fiori-sim2", run="rollingrobots.yoke.results:fiori_sim2",
+       criteria=(C("the paper's 'no motion along the x axis'", "fiori_simulations:sim2_no_motion_along_x"),
+                 C("the paper's 'a motion of a few centimeters along the y axis'",
+                   "fiori_simulations:sim2_moves_along_y_cm"))),
+    _e("fiori-sim3", "fiori", "Sec. 5.3.3, Figs. 6-7", "Simulation 3: piecewise-constant motor torques",
+       "re-created with the book's parameters", chapter="chapters/fiori_simulations", label="sec-fiori-sim3",
+       run="rollingrobots.yoke.results:fiori_sim3",
+       reason="the torque schedule as the book reads it (scalar joint torques in N m; the printed "
+              "'-0.05 Sigma_p N' read as -0.05 N m) gives an L with a hook where the paper describes a "
+              "'T-shaped' trajectory (data/fiori_simulations.json states the reading)",
+       criteria=(C("the robot moves along both axes", "fiori_simulations:sim3_moves_along_both"),
+                 C("RKMK4's energy balance is better than rule (111)'s",
+                   "fiori_simulations:rkmk4_balance_better_than_rule111"))),
 ]
 
 _BY_ID = {e.id: e for e in ENTRIES}
@@ -184,17 +365,19 @@ def get(result_id: str) -> Entry:
 def reproduce(result_id: str, *, fast: bool | None = None, **params) -> Reproduction:
     """Recompute a registered result.  ``fast=None`` follows ``ROLLINGROBOTS_FAST``.
 
-    ``params`` override model parameters; invalid ones raise ``ValueError`` naming
-    the parameter and its valid range.
+    ``params`` override the settable names of the id (:mod:`rollingrobots.settable`): an
+    unknown name raises ``settable.UnknownSetting`` listing the valid names with their ranges
+    and defaults; a value out of range raises ``ValueError`` naming it and the range.
     """
-    from rollingrobots import paths
+    from rollingrobots import paths, settable
 
     entry = get(result_id)
     if entry.run is None:
         raise NotReproducedYet(f"{result_id} ({entry.item}) is not reproduced yet (status: {entry.status})")
+    kwargs = settable.validate(result_id, params)
     module, func = entry.run.split(":")
     fn = getattr(importlib.import_module(module), func)
-    return fn(fast=paths.fast_mode() if fast is None else fast, **params)
+    return fn(fast=paths.fast_mode() if fast is None else fast, **kwargs)
 
 
 def status_page_myst() -> str:
@@ -204,8 +387,19 @@ def status_page_myst() -> str:
         "",
         "This page is generated from the registry (`python -m rollingrobots status`) at every build.",
         "Every figure, example and theorem of the three papers has an id; `python -m rollingrobots",
-        "reproduce ID --json` recomputes it. *differs from paper* means the book's derivation disagrees",
-        "with the printed paper; the errata entry says where and why.",
+        "reproduce ID --json` recomputes it.",
+        "",
+        "## What the statuses mean",
+        "",
+    ]
+    lines += [f"- *{s}*: {m}." for s, m in STATUS_MEANINGS.items()]
+    lines += [
+        "",
+        "Each status rests on criteria declared once, in the registry, beside the entry: a comparison",
+        "and its bound. A criterion is either a key number of a chapter, whose bound and provenance are",
+        "stored in `tests/expected/CHAPTER.json` (the chapter test enforces it in CI, on the build's",
+        "full-mode notebook), or a named unit test whose bound is stated here. The criteria are listed",
+        "under each paper's table.",
         "",
     ]
     counts = {s: sum(e.status == s for e in ENTRIES) for s in STATUSES}
@@ -213,9 +407,14 @@ def status_page_myst() -> str:
     lines.append("")
     for paper, title in PAPERS.items():
         lines += [f"## {title}", "", "| id | item | result | status | chapter | errata |", "|---|---|---|---|---|---|"]
-        for e in (e for e in ENTRIES if e.paper == paper):
+        mine = [e for e in ENTRIES if e.paper == paper]
+        for e in mine:
             chap = f"{{ref}}`section <{e.label}>`" if e.label else "--"
             err = f"{{ref}}`erratum <{e.errata}>`" if e.errata else "--"
             lines.append(f"| `{e.id}` | {e.item} | {e.title} | {e.status} | {chap} | {err} |")
+        lines += ["", "Criteria (and reasons):", ""]
+        for e in mine:
+            lines.append(f"- `{e.id}` ({e.status})" + (f": *reason*: {e.reason}." if e.reason else ":"))
+            lines += [f"  - {c.claim}: {c.describe()}" for c in e.criteria]
         lines.append("")
     return "\n".join(lines)

@@ -271,11 +271,18 @@ def disk_tracking_figure(man, out: dict, checks: dict):
     return fig
 
 
-def disk_tracking(*, fast: bool = False, **settings) -> Reproduction:
-    """``pr-disk-tracking``: the disk's rest-to-rest maneuver along the Fig. 3.1 path, direct + indirect."""
+def disk_tracking(*, fast: bool = False, robot: dict | None = None, **settings) -> Reproduction:
+    """``pr-disk-tracking``: the disk's rest-to-rest maneuver along the Fig. 3.1 path, direct + indirect.
+
+    ``robot``: overrides of the disk's parameters (``BallParameters.replace``); ``settings``: of the maneuver.
+    """
+    import dataclasses
+
     from rollingrobots.ball.disk_maneuver import DiskManeuver, mesh_refinement, verify
 
     man = DiskManeuver.from_json(**settings)
+    if robot:
+        man = dataclasses.replace(man, robot=man.robot.replace(**robot))
     out = man.solve()
     checks = verify(man, out)
     mesh = mesh_refinement(man, out)
@@ -354,12 +361,15 @@ def sp_diag(d):
 # --- Appendix A: the hand-derived H_x -------------------------------------------------------
 
 
-def appendix_a(*, fast: bool = False, **settings) -> Reproduction:
-    """``pr-appendixA``: every printed formula of A.1 (disk) and A.2 (ball) against an independent reference."""
+def appendix_a(*, fast: bool = False, disk: dict | None = None, ball: dict | None = None) -> Reproduction:
+    """``pr-appendixA``: every printed formula of A.1 (disk) and A.2 (ball) against an independent reference.
+
+    ``disk``, ``ball``: overrides of the two robots' parameters (``BallParameters.replace``).
+    """
     from rollingrobots.ball import appendix_a as A
 
-    disk = BallParameters.from_json("pr_disk_two_rails.json")
-    ball = BallParameters.from_json("pr_ball_three_rails.json")
+    disk = BallParameters.from_json("pr_disk_two_rails.json").replace(**(disk or {}))
+    ball = BallParameters.from_json("pr_ball_three_rails.json").replace(**(ball or {}))
     npts = 10 if fast else 50
     rows = A.audit_disk(disk, n_points=npts) + A.audit_ball(ball, n_points=npts)
     return Reproduction(numbers={"formulas": rows, "n_points": npts})
@@ -473,11 +483,15 @@ def continuation_figure(paths_by_kind: dict):
     return fig
 
 
-def _fig33_one(kind: str, from_scratch: bool):
+def _fig33_one(kind: str, from_scratch: bool, robot: dict | None = None):
+    import dataclasses
+
     from rollingrobots.ball import ball_maneuver as bm
 
     man = bm.BallManeuver.from_json(kind=kind)
-    warm = None if from_scratch else bm.load_warm(kind)
+    if robot:       # the stored warm start is for the default robot: another robot starts from nothing
+        man = dataclasses.replace(man, robot=man.robot.replace(**robot))
+    warm = None if (from_scratch or robot) else bm.load_warm(kind)
     out = man.solve(warm=warm)
     checks = bm.verify(man, out)
     direct = bm.direct_comparison(man, out)
@@ -500,11 +514,12 @@ def _fig33_one(kind: str, from_scratch: bool):
     return man, out, checks, numbers
 
 
-def fig33(*, fast: bool = False, **settings) -> Reproduction:
+def fig33(*, fast: bool = False, robot: dict | None = None, **settings) -> Reproduction:
     """``pr-fig3.3``: both obstacle functions; top-level keys for (3.46), or (3.47) with ``relu4=1``.
 
     ``from_scratch=1`` re-runs the whole pipeline (direct method, continuation) instead of starting
-    from the stored warm start ``data/pr_ball_obstacles_warm.npz``.
+    from the stored warm start ``data/pr_ball_obstacles_warm.npz``; ``robot`` (overrides of the
+    ball's parameters) does too, since the warm start is for the default robot.
     """
     unknown = set(settings) - {"relu4", "from_scratch"}
     if unknown:
@@ -512,7 +527,7 @@ def fig33(*, fast: bool = False, **settings) -> Reproduction:
     relu4, from_scratch = settings.get("relu4", 0), settings.get("from_scratch", 0)
     first = "relu4" if relu4 else "tanh"
     other = "tanh" if relu4 else "relu4"
-    runs = {k: _fig33_one(k, bool(from_scratch)) for k in (first, other)}
+    runs = {k: _fig33_one(k, bool(from_scratch), robot) for k in (first, other)}
     man, out, checks, numbers = runs[first]
     numbers = dict(numbers)
     numbers["obstacle_function"] = KINDS[first]

@@ -95,7 +95,8 @@ def fiori_lagrangian(*, fast: bool = False, **params) -> Reproduction:
         rel["(41)"].append(r_(Lg.printed_lc_41(p, gam, tY, tP, OS, dY, dP), l))
     worst = {k: float(max(v)) for k, v in rel.items()}
     status = {k: ("agrees" if v < 1e-8 else "differs") for k, v in worst.items()}
-    return Reproduction(numbers={"max_rel_error": worst, "status": status, "parameters": AUDIT_PARAMETERS})
+    return Reproduction(numbers={"max_rel_error": worst, "status": status,
+                                 "parameters": {**AUDIT_PARAMETERS, **params}})
 
 
 # --- Sec. 5.3: the simulations ---------------------------------------------------------------
@@ -143,12 +144,12 @@ def _sim_numbers(s, integrator):
 def _fiori_sim(sim_id: str, fast: bool, settings: dict) -> Reproduction:
     from rollingrobots.yoke import simulations as S
 
-    unknown = set(settings) - {"rule111"}
-    if unknown:
-        raise ValueError(f"unknown setting(s) {sorted(unknown)} for {sim_id}; valid: rule111 (0/1)")
-    accurate, paper = S.run(sim_id, "rkmk4", fast=fast), S.run(sim_id, "rule111", fast=fast)
-    main_, other = (paper, accurate) if settings.get("rule111") else (accurate, paper)
-    name = "rule111" if settings.get("rule111") else "rkmk4"
+    settings = dict(settings)
+    rule111 = settings.pop("rule111", 0)
+    params = _sec52_parameters(settings)            # the model's parameters; unknown names raise
+    accurate, paper = S.run(sim_id, "rkmk4", fast=fast, p=params), S.run(sim_id, "rule111", fast=fast, p=params)
+    main_, other = (paper, accurate) if rule111 else (accurate, paper)
+    name = "rule111" if rule111 else "rkmk4"
     numbers = _sim_numbers(main_, name)
     numbers["other_integrator"] = _sim_numbers(other, "rkmk4" if name == "rule111" else "rule111")
     numbers["max_difference_q_between_integrators"] = float(np.max(np.linalg.norm(accurate["q"] - paper["q"], axis=1)))
@@ -207,14 +208,16 @@ def fiori_lemma1(*, fast: bool = False, **params) -> Reproduction:
     return Reproduction(numbers=numbers)
 
 
-def work_precision(T: float = 1.0, fast: bool = False):
-    """Errors at t = T of simulation 2 against RKMK4 at T/3200, and wall times, for both integrators."""
+def work_precision(T: float = 1.0, fast: bool = False, p: Lg.YokeParameters | None = None):
+    """Errors at t = T of simulation 2 against RKMK4 at T/3200, and wall times, for both integrators
+    (``p``: the robot, default Sec. 5.2's)."""
     import time as _time
 
     from rollingrobots.yoke import simulations as S
     from rollingrobots.yoke.simulate import simulate
 
-    p, raw = S.load()
+    p_paper, raw = S.load()
+    p = p or p_paper
     cfg = raw["simulations"]["fiori-sim2"]
     fr = raw["friction"]
     k = (fr["k_S"], fr["k_Y"], fr["k_P"])
@@ -424,10 +427,9 @@ def fiori_integrator(*, fast: bool = False, **params) -> Reproduction:
     the energy-balance residual's order."""
     from rollingrobots.yoke import simulations as S
 
-    if params:
-        raise ValueError(f"fiori-integrator takes no settings (got {sorted(params)})")
-    wp, orders = work_precision(fast=fast)
-    p, raw = S.load()
+    p = _sec52_parameters(params)
+    wp, orders = work_precision(fast=fast, p=p)
+    _, raw = S.load()
     fr = raw["friction"]
     k = (fr["k_S"], fr["k_Y"], fr["k_P"])
     cfg = raw["simulations"]["fiori-sim1"]

@@ -79,11 +79,14 @@ def rule_111(p, R0, theta_Y0, theta_P0, *, dt: float, n_steps: int, k, tau, reco
     return res
 
 
-def run(sim_id: str, integrator: str = "rkmk4", *, fast: bool = False) -> dict:
-    """One simulation of Sec. 5.3 with the chosen integrator; adds R_Y, R_P and the energy-balance residual."""
+def run(sim_id: str, integrator: str = "rkmk4", *, fast: bool = False, p: YokeParameters | None = None) -> dict:
+    """One simulation of Sec. 5.3 with the chosen integrator; adds R_Y, R_P and the energy-balance residual.
+
+    ``p``: the robot (default: Sec. 5.2's parameters of the data file)."""
     if integrator not in INTEGRATORS:
         raise ValueError(f"integrator = {integrator!r}; valid: {', '.join(INTEGRATORS)}")
-    p, raw = load()
+    p_paper, raw = load()
+    p = p or p_paper
     sims = raw["simulations"]
     if sim_id not in sims:
         raise ValueError(f"unknown simulation {sim_id!r}; valid: {', '.join(sims)}")
@@ -101,5 +104,6 @@ def run(sim_id: str, integrator: str = "rkmk4", *, fast: bool = False) -> dict:
     s["R_Y"] = np.stack([rot_x(a) for a in s["theta_Y"]])
     s["R_P"] = np.stack([rot_y(a) for a in s["theta_P"]])
     s["energy_balance_residual"] = s["energy"] - s["energy"][0] + s["dissipated_minus_work"]
-    s["params"] = json.dumps({**raw["parameters"], **raw["friction"], "dt": dt, **cfg, "integrator": integrator})
+    s["params"] = json.dumps({**{k: getattr(p, k) for k in YokeParameters.ORDER}, **raw["friction"], "dt": dt, **cfg,
+                              "integrator": integrator})
     return s
