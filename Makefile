@@ -12,7 +12,7 @@ BOOK    := book
 HTML    := $(BOOK)/_build/html
 JB      := $(BIN)/jupyter-book
 
-.PHONY: all env lock html status-page chapter test unit check-html check-generated generate bench clean distclean chromium reproduce-slow
+.PHONY: all env lock html status-page chapter test unit check-html check-generated generate bench mutation clean distclean chromium reproduce-slow
 
 all: html
 
@@ -105,6 +105,14 @@ check-generated: env
 # --- benchmarks --------------------------------------------------------------
 bench: env
 	$(BIN)/python tools/bench.py --out data/benchmarks/bench.json
+
+# --- mutation testing (not part of make test) -----------------------------------
+# mutmut over the numerical core ([tool.mutmut] in pyproject.toml), niced, one worker; incremental
+# (results kept in build/mutation/). MODULES narrows it, e.g. make mutation MODULES="so3 liegroup".
+# Writes the per-module scores to data/benchmarks/mutation.json (shown by the benchmarks chapter).
+mutation: env
+	$(BIN)/python tools/mutation.py run $(MODULES)
+	$(BIN)/python tools/mutation.py report
 
 clean:
 	rm -rf $(BOOK)/_build

@@ -1,0 +1,167 @@
+"""Mutation testing of the numerical core (``make mutation``, issue 10 item 7).
+
+    .venv/bin/python tools/mutation.py run [MODULE ...]     # e.g. so3 liegroup; default: every module
+    .venv/bin/python tools/mutation.py report               # write data/benchmarks/mutation.json
+
+``run`` stages the repository as mutmut 3 expects it (the package under ``src/``: mutmut names a
+mutant after its file path and strips only a ``src.`` prefix, so ``lib/`` would give mutants named
+``lib.rollingrobots...`` that never match the imported ``rollingrobots`` modules) in
+``build/mutation/`` and runs ``nice mutmut run --max-children 1`` there on the chosen modules.
+mutmut is incremental: it keeps its results in ``build/mutation/mutants/`` and re-tests only
+functions (and tests) that changed.  The configuration is ``[tool.mutmut]`` in pyproject.toml:
+the files to mutate, and the unit test files each mutant may run (mutmut runs a mutant only
+against the tests that called its function in a recorded run).
+
+``report`` counts, per module, the mutants killed, survived, without tests and timed out, removes
+the survivors judged equivalent in ``tools/mutation_equivalent.json`` (each with its reason) from
+the denominator, and writes the scores with what was run (and what was not) to
+``data/benchmarks/mutation.json``, which the benchmarks chapter shows.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+import tomllib
+from collections import Counter
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+STAGE = ROOT / "build" / "mutation"
+EQUIVALENT = ROOT / "tools" / "mutation_equivalent.json"
+OUT = ROOT / "data" / "benchmarks" / "mutation.json"
+
+STATUS = {1: "killed", 3: "killed", 0: "survived", 5: "no tests", 33: "no tests", 34: "skipped",
+          36: "timeout", -24: "timeout", 24: "timeout", 152: "timeout", 255: "timeout", None: "not checked"}
+
+
+def configured_modules() -> list[str]:
+    """The dotted names of the files ``[tool.mutmut] only_mutate`` lists (``rollingrobots.so3``, ...)."""
+    cfg = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["mutmut"]
+    return [p.removeprefix("src/").removesuffix(".py").replace("/", ".") for p in cfg["only_mutate"]]
+
+
+def stage() -> None:
+    """build/mutation/{src,tests,data,pyproject.toml}: a copy of the repository with lib/ as src/."""
+    STAGE.mkdir(parents=True, exist_ok=True)
+    for name, src in (("src", ROOT / "lib"), ("tests", ROOT / "tests"), ("data", ROOT / "data")):
+        shutil.rmtree(STAGE / name, ignore_errors=True)
+        shutil.copytree(src, STAGE / name, ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))
+    shutil.copy2(ROOT / "pyproject.toml", STAGE / "pyproject.toml")
+
+
+def run(modules: list[str]) -> int:
+    known = configured_modules()
+    wanted = [m if m.startswith("rollingrobots.") else f"rollingrobots.{m}" for m in modules] or known
+    unknown = [m for m in wanted if m not in known]
+    if unknown:
+        print(f"error: {unknown} not in [tool.mutmut] only_mutate; valid: {', '.join(known)}", file=sys.stderr)
+        return 2
+    stage()
+    env = {**os.environ, "ROLLINGROBOTS_FAST": "1", "MPLBACKEND": "Agg"}
+    env.pop("ROLLINGROBOTS_DATA", None)
+    mutmut = Path(sys.executable).with_name("mutmut")
+    t0 = time.perf_counter()
+    rc = subprocess.call(["nice", str(mutmut), "run", "--max-children", "1", *[f"{m}.x*" for m in wanted]],
+                         cwd=STAGE, env=env)
+    print(f"mutmut run on {', '.join(wanted)}: {time.perf_counter() - t0:.0f} s (exit {rc})")
+    return rc
+
+
+def _results() -> dict[str, dict[str, str]]:
+    """module -> {mutant name: status} from mutmut's meta files."""
+    out: dict[str, dict[str, str]] = {}
+    for meta in sorted((STAGE / "mutants" / "src").rglob("*.py.meta")):
+        data = json.loads(meta.read_text())
+        module = str(meta.relative_to(STAGE / "mutants" / "src")).removesuffix(".py.meta").replace("/", ".")
+        out[module] = {k: STATUS.get(v, "suspicious") for k, v in data["exit_code_by_key"].items()}
+    return out
+
+
+def report() -> dict:
+    equivalent = json.loads(EQUIVALENT.read_text())["equivalent"] if EQUIVALENT.exists() else {}
+    results = _results()
+    previous = json.loads(OUT.read_text()) if OUT.exists() else {}
+    modules = {}
+    for module in configured_modules():
+        statuses = results.get(module, {})
+        counts = Counter(statuses.values())
+        checked = {k: s for k, s in statuses.items() if s != "not checked"}
+        if not checked:
+            modules[module] = {"run": False, "mutants": len(statuses)}
+            continue
+        eq = sorted(k for k, s in checked.items() if s == "survived" and k in equivalent)
+        survivors = sorted(k for k, s in checked.items() if s in ("survived", "suspicious") and k not in equivalent)
+        killed = counts["killed"] + counts["timeout"]      # a mutant that hangs the tests is caught
+        non_equivalent = killed + len(survivors)
+        modules[module] = {
+            "run": len(checked) == len(statuses), "mutants": len(statuses), "checked": len(checked),
+            "killed": counts["killed"], "timeout": counts["timeout"], "survived": len(survivors),
+            "equivalent": len(eq), "no_tests": counts["no tests"],
+            "score": killed / non_equivalent if non_equivalent else None,
+            "survivors": survivors,
+            "equivalent_mutants": {k: equivalent[k] for k in eq},
+        }
+    run_modules = [m for m, r in modules.items() if r.get("checked")]
+    tot = {k: sum(modules[m].get(k, 0) for m in run_modules) for k in ("killed", "timeout", "survived", "equivalent",
+                                                                         "no_tests", "checked")}
+    caught = tot["killed"] + tot["timeout"]
+    out = {
+        "when": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "tool": f"mutmut {_mutmut_version()}, one worker (--max-children 1), niced",
+        "scope": ("string mutations (wrapping a literal in XX, changing its case) are disabled: they change a "
+                  "message's spelling, and killing them would take tests that pin spelling; 'no tests' "
+                  "mutants sit in functions no unit test of the selection calls"),
+        "target": 0.9,
+        "modules": modules,
+        "not_run": [m for m, r in modules.items() if not r.get("checked")],
+        "total": {**tot, "score": caught / (caught + tot["survived"]) if caught + tot["survived"] else None},
+        "run_seconds": previous.get("run_seconds", {}),
+    }
+    return out
+
+
+def _mutmut_version() -> str:
+    from importlib.metadata import version
+
+    return version("mutmut")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    r = sub.add_parser("run", help="stage and run mutmut on the named modules (default: all configured)")
+    r.add_argument("modules", nargs="*")
+    sub.add_parser("report", help=f"write {OUT.relative_to(ROOT)}")
+    args = ap.parse_args(argv)
+    if args.cmd == "run":
+        t0 = time.perf_counter()
+        rc = run(args.modules)
+        if OUT.exists():
+            data = json.loads(OUT.read_text())
+            data.setdefault("run_seconds", {})[" ".join(args.modules) or "all"] = round(time.perf_counter() - t0)
+            OUT.write_text(json.dumps(data, indent=2) + "\n")
+        return rc
+    data = report()
+    OUT.parent.mkdir(parents=True, exist_ok=True)
+    OUT.write_text(json.dumps(data, indent=2) + "\n")
+    for m, r in data["modules"].items():
+        if r.get("checked"):
+            print(f"{m:40s} score {r['score']:.3f}  killed {r['killed'] + r['timeout']:4d}  survived {r['survived']:3d}"
+                  f"  equivalent {r['equivalent']:3d}  no tests {r['no_tests']:3d}" if r["score"] is not None else m)
+        else:
+            print(f"{m:40s} not run yet")
+    t = data["total"]
+    if t["score"] is not None:
+        print(f"total: {t['score']:.3f} of the non-equivalent mutants killed (target {data['target']})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
