@@ -5,6 +5,7 @@ import pytest
 from scipy.linalg import expm
 
 from rollingrobots import so3
+from rollingrobots.liegroup import dexpinv_so3
 
 
 def test_hat_is_cross_product(rng):
@@ -64,3 +65,119 @@ def test_bad_inputs_name_the_problem():
         so3.quat_to_rot([1.0, 0.1, 0.0, 0.0])
     with pytest.raises(ValueError, match="not a rotation"):
         so3.logm_so3(2 * np.eye(3))
+
+
+# --- checks added for mutation testing (issue 10 item 7): each one could fail for a real reason ---------
+
+
+S = np.sqrt(0.5)
+
+
+@pytest.mark.parametrize("q", [(1, 0, 0, 0), (0, 1, 0, 0), (0, 0, 1, 0), (0, 0, 0, 1), (0, S, S, 0), (0, S, 0, S),
+                               (0, 0, S, S), (S, S, 0, 0), (S, 0, S, 0), (S, 0, 0, S)])
+def test_half_turns_and_quarter_turns_have_their_exact_quaternions(q):
+    """Shepperd's method picks the largest of 4 q_k^2 so that half-turns (q0 = 0) and rotations about
+    coordinate-plane axes (two zero components) come out exactly; a wrong pick divides by zero there."""
+    q = np.array(q, float)
+    got = so3.rot_to_quat(so3.quat_to_rot(q))
+    assert np.all(np.isfinite(got))
+    np.testing.assert_allclose(abs(got @ q), 1.0, atol=1e-14)       # the same rotation (q and -q)
+    np.testing.assert_allclose(np.linalg.norm(got), 1.0, atol=1e-15)
+
+
+def test_rot_to_quat_refuses_non_rotations_unless_told_the_tolerance():
+    R = so3.expm_so3([0.3, -0.2, 0.5])
+    with pytest.raises(ValueError, match="not a rotation"):
+        so3.rot_to_quat(2 * R)
+    with pytest.raises(ValueError, match="not a rotation"):
+        so3.rot_to_quat((1 + 1e-6) * R)                               # default atol 1e-8
+    q = so3.rot_to_quat((1 + 1e-6) * R, atol=1e-3)                    # a caller's looser tolerance
+    np.testing.assert_allclose(so3.quat_to_rot(q), R, atol=1e-5)
+
+
+def test_vee_tolerance_and_leading_axes(rng):
+    A = so3.hat([1.0, 2.0, 3.0])
+    A[0, 1] += 1e-6                                                   # not skew within the default 1e-9
+    with pytest.raises(ValueError, match="not skew-symmetric"):
+        so3.vee(A)
+    np.testing.assert_allclose(so3.vee(A, atol=1e-5), [1.0, 2.0, 3.0], atol=1e-5)
+    assert so3.vee(so3.hat([1.0, 2.0, 3.0])).shape == (3,)
+    a = rng.normal(size=(2, 4, 3))
+    np.testing.assert_array_equal(so3.vee(so3.hat(a)), a)
+    assert so3.vee(np.zeros((0, 3, 3))).shape == (0, 3)               # an empty batch is not an error
+
+
+def test_shape_errors_name_the_argument():
+    with pytest.raises(ValueError, match=r"A must have shape \(\.\.\., 3, 3\)"):
+        so3.vee(np.eye(2))
+    with pytest.raises(ValueError, match=r"R must have shape \(\.\.\., 3, 3\)"):
+        so3.rot_to_quat(np.eye(2))
+
+
+# --- the truncated dexp^{-1} series of RKMK4 (rollingrobots.liegroup) -------------------------------
+# The truncated dexp^{-1} series of the RKMK4 integrator against the exact inverse derivative of exp.
+#
+# For u in R^3 (theta = |u|), the exact dexp^{-1}_u(a) on so(3) is (Iserles et al., Acta Numerica 2000)
+#
+#     a - 1/2 u x a + (1 - (theta/2) cot(theta/2)) / theta^2  u x (u x a),
+#
+# whose coefficient expands as 1/12 + theta^2/720 + ...  RKMK4 needs the series to O(theta^2):
+# the truncation's error must shrink like |u|^4 (observed order 4).  A wrong coefficient shows as a
+# lower order (1/2 wrong: order 1; 1/12 wrong: order 2), which planar (commuting) motions cannot see.
+
+
+
+
+def _exact_dexpinv(u, a):
+    theta = np.linalg.norm(u)
+    coef = (1.0 - 0.5 * theta / np.tan(0.5 * theta)) / theta**2
+    return a - 0.5 * np.cross(u, a) + coef * np.cross(u, np.cross(u, a))
+
+
+def _dexp(u, b, h=1e-6):
+    """dexp_u(b) by its definition, d/dt exp(u + t b) exp(-u) at t = 0 (central difference), as a vector."""
+    E = (so3.expm_so3(u + h * b) - so3.expm_so3(u - h * b)) / (2 * h) @ so3.expm_so3(u).T
+    return so3.vee(0.5 * (E - E.T))
+
+
+def test_exact_formula_inverts_the_derivative_of_exp(rng):
+    """The reference itself, checked from the definition of dexp (so it is not a copy of the series)."""
+    for _ in range(5):
+        u, a = rng.normal(size=3), rng.normal(size=3)
+        np.testing.assert_allclose(_dexp(u, _exact_dexpinv(u, a)), a, atol=1e-8)
+
+
+def test_truncated_series_has_observed_order_four(rng):
+    u0, a = rng.normal(size=3), rng.normal(size=3)
+    u0 /= np.linalg.norm(u0)
+    scales = 0.4 / 2.0 ** np.arange(5)
+    err = [np.linalg.norm(dexpinv_so3(s * u0, a) - _exact_dexpinv(s * u0, a)) for s in scales]
+    orders = np.log2(np.array(err[:-1]) / np.array(err[1:]))
+    assert np.all((orders > 3.8) & (orders < 4.2)), orders
+    # and the leading error term is the next one of the series, theta^2/720 u x (u x a)
+    s = scales[-1]
+    lead = s**2 / 720.0 * np.cross(s * u0, np.cross(s * u0, a))
+    np.testing.assert_allclose(_exact_dexpinv(s * u0, a) - dexpinv_so3(s * u0, a), lead, rtol=1e-2, atol=1e-14)
+
+
+def test_vectorized_over_leading_axes(rng):
+    u, a = rng.normal(size=(4, 3)) * 0.1, rng.normal(size=(4, 3))
+    np.testing.assert_allclose(dexpinv_so3(u, a), [dexpinv_so3(ui, ai) for ui, ai in zip(u, a)], atol=1e-15)
+
+
+def test_log_of_half_turns_about_any_axis(rng):
+    """At theta = pi the trace can round below -1; the angle must stay pi, not NaN."""
+    n = rng.normal(size=(50, 3))
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    a = so3.logm_so3(so3.expm_so3(np.pi * n))
+    np.testing.assert_allclose(np.linalg.norm(a, axis=1), np.pi, atol=1e-7)
+    np.testing.assert_allclose(so3.expm_so3(a), so3.expm_so3(np.pi * n), atol=1e-7)
+
+
+def test_logm_tolerance_and_shape_errors():
+    R = so3.expm_so3([0.3, -0.2, 0.5])
+    with pytest.raises(ValueError, match="not a rotation"):
+        so3.logm_so3((1 + 1e-6) * R)                                  # default atol 1e-8
+    np.testing.assert_allclose(so3.logm_so3((1 + 1e-6) * R, atol=1e-3), [0.3, -0.2, 0.5], atol=1e-5)
+    with pytest.raises(ValueError, match=r"R must have shape \(\.\.\., 3, 3\)"):
+        so3.logm_so3(np.eye(2))

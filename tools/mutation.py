@@ -56,6 +56,47 @@ def stage() -> None:
     shutil.copy2(ROOT / "pyproject.toml", STAGE / "pyproject.toml")
 
 
+VERDICTS = STAGE / "verdicts.json"
+
+
+def _function_of(mutant: str) -> str:
+    return mutant.rsplit(".", 1)[-1].split("__mutmut_")[0]
+
+
+def snapshot() -> dict:
+    """Merge mutmut's current verdicts into build/mutation/verdicts.json (mutant -> [status, hash of its
+    function]).  mutmut forgets the verdicts of every mutant a changed test file covers; a kill stays
+    valid while the function is unchanged and tests are only added, so it is carried over (a survivor
+    is re-run)."""
+    old = json.loads(VERDICTS.read_text()) if VERDICTS.exists() else {}
+    for meta in sorted((STAGE / "mutants" / "src").rglob("*.py.meta")) if (STAGE / "mutants").exists() else ():
+        data = json.loads(meta.read_text())
+        hashes = data.get("hash_by_function_name", {})
+        for k, v in data["exit_code_by_key"].items():
+            status = STATUS.get(v, "suspicious")
+            if status != "not checked":
+                old[k] = [status, hashes.get(_function_of(k))]
+    VERDICTS.parent.mkdir(parents=True, exist_ok=True)
+    VERDICTS.write_text(json.dumps(old, indent=0, sort_keys=True))
+    return old
+
+
+def _carried_kills() -> set[str]:
+    """Mutants killed in an earlier run whose function is unchanged."""
+    verdicts = json.loads(VERDICTS.read_text()) if VERDICTS.exists() else {}
+    current = {}
+    for meta in sorted((STAGE / "mutants" / "src").rglob("*.py.meta")) if (STAGE / "mutants").exists() else ():
+        current.update(json.loads(meta.read_text()).get("hash_by_function_name", {}) and
+                       {f"{_module_of(meta)}.{f}": h for f, h in
+                        json.loads(meta.read_text())["hash_by_function_name"].items()})
+    return {k for k, (st, h) in verdicts.items()
+            if st in ("killed", "timeout") and current.get(f"{k.rsplit('.', 1)[0]}.{_function_of(k)}") == h}
+
+
+def _module_of(meta: Path) -> str:
+    return str(meta.relative_to(STAGE / "mutants" / "src")).removesuffix(".py.meta").replace("/", ".")
+
+
 def run(modules: list[str]) -> int:
     known = configured_modules()
     wanted = [m if m.startswith("rollingrobots.") else f"rollingrobots.{m}" for m in modules] or known
@@ -63,24 +104,39 @@ def run(modules: list[str]) -> int:
     if unknown:
         print(f"error: {unknown} not in [tool.mutmut] only_mutate; valid: {', '.join(known)}", file=sys.stderr)
         return 2
+    snapshot()
     stage()
     env = {**os.environ, "ROLLINGROBOTS_FAST": "1", "MPLBACKEND": "Agg"}
     env.pop("ROLLINGROBOTS_DATA", None)
     mutmut = Path(sys.executable).with_name("mutmut")
+    # the mutants of the wanted modules minus those an earlier run killed (function unchanged)
+    carried = _carried_kills()
+    names = []
+    for m in wanted:
+        meta = STAGE / "mutants" / "src" / (m.replace(".", "/") + ".py.meta")
+        if meta.exists():
+            names += [k for k in json.loads(meta.read_text())["exit_code_by_key"] if k not in carried]
+        else:
+            names.append(f"{m}.x*")
+    if not names:
+        print("nothing to run: every mutant of these modules is killed")
+        return 0
     t0 = time.perf_counter()
-    rc = subprocess.call(["nice", str(mutmut), "run", "--max-children", "1", *[f"{m}.x*" for m in wanted]],
-                         cwd=STAGE, env=env)
+    rc = subprocess.call(["nice", str(mutmut), "run", "--max-children", "1", *names], cwd=STAGE, env=env)
+    snapshot()
     print(f"mutmut run on {', '.join(wanted)}: {time.perf_counter() - t0:.0f} s (exit {rc})")
     return rc
 
 
 def _results() -> dict[str, dict[str, str]]:
-    """module -> {mutant name: status} from mutmut's meta files."""
+    """module -> {mutant name: status}: mutmut's meta files, with the kills carried over (see snapshot)."""
+    carried = _carried_kills()
     out: dict[str, dict[str, str]] = {}
     for meta in sorted((STAGE / "mutants" / "src").rglob("*.py.meta")):
         data = json.loads(meta.read_text())
-        module = str(meta.relative_to(STAGE / "mutants" / "src")).removesuffix(".py.meta").replace("/", ".")
-        out[module] = {k: STATUS.get(v, "suspicious") for k, v in data["exit_code_by_key"].items()}
+        out[_module_of(meta)] = {k: ("killed" if (STATUS.get(v, "suspicious") == "not checked" and k in carried)
+                                     else STATUS.get(v, "suspicious"))
+                                 for k, v in data["exit_code_by_key"].items()}
     return out
 
 
@@ -148,6 +204,7 @@ def main(argv=None) -> int:
             data.setdefault("run_seconds", {})[" ".join(args.modules) or "all"] = round(time.perf_counter() - t0)
             OUT.write_text(json.dumps(data, indent=2) + "\n")
         return rc
+    snapshot()
     data = report()
     OUT.parent.mkdir(parents=True, exist_ok=True)
     OUT.write_text(json.dumps(data, indent=2) + "\n")
