@@ -181,3 +181,34 @@ def test_logm_tolerance_and_shape_errors():
     np.testing.assert_allclose(so3.logm_so3((1 + 1e-6) * R, atol=1e-3), [0.3, -0.2, 0.5], atol=1e-5)
     with pytest.raises(ValueError, match=r"R must have shape \(\.\.\., 3, 3\)"):
         so3.logm_so3(np.eye(2))
+
+
+@pytest.mark.parametrize("theta", [1e-6, 3e-5, 9e-5, 1.1e-4, 1e-3])
+def test_rodrigues_coefficients_near_zero_against_the_exact_functions(theta, rng):
+    """exp(K) - I = (sin t / t) K + ((1 - cos t) / t^2) K^2 with the coefficients evaluated stably
+    (sinc, and 2 sin^2(t/2) / t^2): the Taylor branch below 1e-4 and the closed branch above must
+    both match to 1e-12 relative, which a wrong coefficient of sin(t)/t's series (an O(t^2) error)
+    cannot.  (The t^2 term of (1 - cos t)/t^2 changes R by less than 1e-19 below t = 1e-4: under
+    the rounding of R's entries, so no test in double precision can see it.)"""
+    n = rng.normal(size=3)
+    a = theta * n / np.linalg.norm(n)
+    K = so3.hat(a)
+    s = np.sinc(theta / np.pi)
+    c = 0.5 * np.sinc(theta / (2 * np.pi)) ** 2
+    exact = s * K + c * K @ K
+    got = so3.expm_so3(a) - np.eye(3)
+    # the diagonal of R - I loses its digits to cancellation against 1: one ulp of 1 is allowed
+    np.testing.assert_allclose(got, exact, rtol=0, atol=1e-12 * np.max(np.abs(exact)) + np.spacing(1.0))
+
+
+def test_integer_and_unsigned_inputs_are_converted_before_negation():
+    """-a of an unsigned integer array wraps around (-3 -> 253); the tools convert to float first."""
+    for dtype in (np.int64, np.uint8):
+        np.testing.assert_array_equal(so3.hat(np.array([1, 2, 3], dtype=dtype)), so3.hat([1.0, 2.0, 3.0]))
+        np.testing.assert_allclose(so3.expm_so3(np.array([0, 0, 1], dtype=dtype)), so3.expm_so3([0.0, 0.0, 1.0]))
+
+
+def test_a_reflection_is_not_a_rotation():
+    assert not so3.is_rotation(-np.eye(3))                            # orthogonal, det -1
+    assert so3.is_rotation(np.eye(3) + 1e-9) and not so3.is_rotation(np.eye(3) + 1e-7)
+    assert so3.is_rotation(np.eye(3) + 1e-7, atol=1e-6)
