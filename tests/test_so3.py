@@ -212,3 +212,41 @@ def test_a_reflection_is_not_a_rotation():
     assert not so3.is_rotation(-np.eye(3))                            # orthogonal, det -1
     assert so3.is_rotation(np.eye(3) + 1e-9) and not so3.is_rotation(np.eye(3) + 1e-7)
     assert so3.is_rotation(np.eye(3) + 1e-7, atol=1e-6)
+
+
+# --- rkmk4's inputs and its Euclidean stages (the 3-D rotation test lives with the integrator's tests) ---
+
+
+def test_rkmk4_single_step_is_exact_for_a_constant_angular_velocity():
+    """R' = hat(w) R with w constant: R(T) = exp(T hat(w)) R0 for any number of steps, one included."""
+    from rollingrobots.liegroup import rkmk4
+
+    w = np.array([0.3, -0.4, 1.2])
+    R0 = so3.expm_so3([0.1, 0.2, 0.3])
+    for n in (1, 3):
+        t, R, y = rkmk4(lambda t, R, y: (w, np.zeros(1)), (0.0, 2.0), R0, np.zeros(1), n_steps=n)
+        assert len(t) == n + 1 and R.shape == (n + 1, 3, 3)
+        np.testing.assert_allclose(R[-1], so3.expm_so3(2.0 * w) @ R0, atol=1e-13)
+
+
+@pytest.mark.parametrize("n_steps, t_span", [(0, (0.0, 1.0)), (-1, (0.0, 1.0)), (2.5, (0.0, 1.0)), (4, (1.0, 0.0)),
+                                             (4, (0.0, 0.0)), (4, (0.0, np.inf)), (4, (np.nan, 1.0))])
+def test_rkmk4_rejects_bad_steps_and_spans(n_steps, t_span):
+    from rollingrobots.liegroup import rkmk4
+
+    with pytest.raises(ValueError, match="n_steps" if t_span == (0.0, 1.0) else "t_span"):
+        rkmk4(lambda t, R, y: (np.zeros(3), np.zeros(1)), t_span, np.eye(3), np.zeros(1), n_steps=n_steps)
+
+
+def test_rkmk4_euclidean_stages_are_fourth_order_when_coupled_to_the_rotation():
+    """y' = R[0, 1] + cos(t) with R spinning at rate 2 about e3 from R(0) = I: R[0, 1] = -sin(2t), so
+    y(t) = (cos 2t - 1)/2 + sin t.  The stages must evaluate R and y at the right points: order 4."""
+    from rollingrobots.liegroup import rkmk4
+
+    w = np.array([0.0, 0.0, 2.0])
+    f = lambda t, R, y: (w, np.array([R[0, 1] + np.cos(t)]))  # noqa: E731
+    T = 3.0
+    exact = (np.cos(2 * T) - 1) / 2 + np.sin(T)
+    err = [abs(rkmk4(f, (0.0, T), np.eye(3), np.zeros(1), n_steps=n)[2][-1, 0] - exact) for n in (10, 20, 40)]
+    orders = np.log2(np.array(err[:-1]) / np.array(err[1:]))
+    assert np.all((orders > 3.7) & (orders < 4.3)), orders
