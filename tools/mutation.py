@@ -81,16 +81,20 @@ def snapshot() -> dict:
     return old
 
 
-def _carried_kills() -> set[str]:
-    """Mutants killed in an earlier run whose function is unchanged."""
+def _carried(statuses=("killed", "timeout")) -> dict[str, str]:
+    """Earlier verdicts (of the given statuses) of mutants whose function is unchanged."""
     verdicts = json.loads(VERDICTS.read_text()) if VERDICTS.exists() else {}
     current = {}
     for meta in sorted((STAGE / "mutants" / "src").rglob("*.py.meta")) if (STAGE / "mutants").exists() else ():
-        current.update(json.loads(meta.read_text()).get("hash_by_function_name", {}) and
-                       {f"{_module_of(meta)}.{f}": h for f, h in
-                        json.loads(meta.read_text())["hash_by_function_name"].items()})
-    return {k for k, (st, h) in verdicts.items()
-            if st in ("killed", "timeout") and current.get(f"{k.rsplit('.', 1)[0]}.{_function_of(k)}") == h}
+        hashes = json.loads(meta.read_text()).get("hash_by_function_name", {})
+        current.update({f"{_module_of(meta)}.{f}": h for f, h in hashes.items()})
+    return {k: st for k, (st, h) in verdicts.items()
+            if st in statuses and current.get(f"{k.rsplit('.', 1)[0]}.{_function_of(k)}") == h}
+
+
+def _carried_kills() -> set[str]:
+    """Mutants killed in an earlier run whose function is unchanged."""
+    return set(_carried())
 
 
 def _module_of(meta: Path) -> str:
@@ -130,11 +134,12 @@ def run(modules: list[str]) -> int:
 
 def _results() -> dict[str, dict[str, str]]:
     """module -> {mutant name: status}: mutmut's meta files, with the kills carried over (see snapshot)."""
-    carried = _carried_kills()
+    # a survivor not re-run since tests were added still counts as a survivor (conservative)
+    carried = _carried(("killed", "timeout", "survived", "suspicious", "no tests"))
     out: dict[str, dict[str, str]] = {}
     for meta in sorted((STAGE / "mutants" / "src").rglob("*.py.meta")):
         data = json.loads(meta.read_text())
-        out[_module_of(meta)] = {k: ("killed" if (STATUS.get(v, "suspicious") == "not checked" and k in carried)
+        out[_module_of(meta)] = {k: (carried.get(k, "not checked") if STATUS.get(v, "suspicious") == "not checked"
                                      else STATUS.get(v, "suspicious"))
                                  for k, v in data["exit_code_by_key"].items()}
     return out
@@ -177,6 +182,7 @@ def report() -> dict:
         "target": 0.9,
         "modules": modules,
         "not_run": [m for m, r in modules.items() if not r.get("checked")],
+        "partially_run": [m for m, r in modules.items() if r.get("checked") and not r["run"]],
         "total": {**tot, "score": caught / (caught + tot["survived"]) if caught + tot["survived"] else None},
         "run_seconds": previous.get("run_seconds", {}),
     }
