@@ -107,7 +107,7 @@ bench: env
 	$(BIN)/python tools/bench.py --out data/benchmarks/bench.json
 
 # --- mutation testing (not part of make test) -----------------------------------
-# mutmut over the numerical core ([tool.mutmut] in pyproject.toml), niced, one worker; incremental
+# mutmut over the numerical core ([mutmut] in setup.cfg), niced, one worker; incremental
 # (results kept in build/mutation/). MODULES narrows it, e.g. make mutation MODULES="so3 liegroup".
 # Writes the per-module scores to data/benchmarks/mutation.json (shown by the benchmarks chapter).
 mutation: env

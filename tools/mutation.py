@@ -8,7 +8,7 @@ mutant after its file path and strips only a ``src.`` prefix, so ``lib/`` would 
 ``lib.rollingrobots...`` that never match the imported ``rollingrobots`` modules) in
 ``build/mutation/`` and runs ``nice mutmut run --max-children 1`` there on the chosen modules.
 mutmut is incremental: it keeps its results in ``build/mutation/mutants/`` and re-tests only
-functions (and tests) that changed.  The configuration is ``[tool.mutmut]`` in pyproject.toml:
+functions (and tests) that changed.  The configuration is ``[mutmut]`` in setup.cfg:
 the files to mutate, and the unit test files each mutant may run (mutmut runs a mutant only
 against the tests that called its function in a recorded run).
 
@@ -21,6 +21,7 @@ the denominator, and writes the scores with what was run (and what was not) to
 from __future__ import annotations
 
 import argparse
+import configparser
 import datetime
 import json
 import os
@@ -28,7 +29,6 @@ import shutil
 import subprocess
 import sys
 import time
-import tomllib
 from collections import Counter
 from pathlib import Path
 
@@ -42,18 +42,21 @@ STATUS = {1: "killed", 3: "killed", 0: "survived", 5: "no tests", 33: "no tests"
 
 
 def configured_modules() -> list[str]:
-    """The dotted names of the files ``[tool.mutmut] only_mutate`` lists (``rollingrobots.so3``, ...)."""
-    cfg = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["mutmut"]
-    return [p.removeprefix("src/").removesuffix(".py").replace("/", ".") for p in cfg["only_mutate"]]
+    """The dotted names of the files ``[mutmut] only_mutate`` of setup.cfg lists (``rollingrobots.so3``, ...)."""
+    cfg = configparser.ConfigParser()
+    cfg.read(ROOT / "setup.cfg")
+    files = [x.strip() for x in cfg.get("mutmut", "only_mutate").splitlines() if x.strip()]
+    return [p.removeprefix("src/").removesuffix(".py").replace("/", ".") for p in files]
 
 
 def stage() -> None:
-    """build/mutation/{src,tests,data,pyproject.toml}: a copy of the repository with lib/ as src/."""
+    """build/mutation/{src,tests,data,pyproject.toml,setup.cfg}: the repository with lib/ as src/."""
     STAGE.mkdir(parents=True, exist_ok=True)
     for name, src in (("src", ROOT / "lib"), ("tests", ROOT / "tests"), ("data", ROOT / "data")):
         shutil.rmtree(STAGE / name, ignore_errors=True)
         shutil.copytree(src, STAGE / name, ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))
-    shutil.copy2(ROOT / "pyproject.toml", STAGE / "pyproject.toml")
+    shutil.copy2(ROOT / "pyproject.toml", STAGE / "pyproject.toml")     # pytest's settings (markers)
+    shutil.copy2(ROOT / "setup.cfg", STAGE / "setup.cfg")               # mutmut's
 
 
 VERDICTS = STAGE / "verdicts.json"
@@ -106,7 +109,7 @@ def run(modules: list[str]) -> int:
     wanted = [m if m.startswith("rollingrobots.") else f"rollingrobots.{m}" for m in modules] or known
     unknown = [m for m in wanted if m not in known]
     if unknown:
-        print(f"error: {unknown} not in [tool.mutmut] only_mutate; valid: {', '.join(known)}", file=sys.stderr)
+        print(f"error: {unknown} not in setup.cfg [mutmut] only_mutate; valid: {', '.join(known)}", file=sys.stderr)
         return 2
     snapshot()
     stage()
