@@ -250,3 +250,15 @@ def test_rkmk4_euclidean_stages_are_fourth_order_when_coupled_to_the_rotation():
     err = [abs(rkmk4(f, (0.0, T), np.eye(3), np.zeros(1), n_steps=n)[2][-1, 0] - exact) for n in (10, 20, 40)]
     orders = np.log2(np.array(err[:-1]) / np.array(err[1:]))
     assert np.all((orders > 3.7) & (orders < 4.3)), orders
+
+
+def test_log_of_exact_half_turns_and_of_rotations_just_short_of_pi():
+    """At theta = pi exactly the skew part vanishes and the axis comes from R + I = 2 n n^T; just short
+    of pi the axis's sign must follow the skew part (whichever row of R + I gave the axis)."""
+    for R in (np.diag([1.0, -1.0, -1.0]), np.diag([-1.0, 1.0, -1.0]), np.diag([-1.0, -1.0, 1.0])):
+        a = so3.logm_so3(R)
+        np.testing.assert_allclose(np.linalg.norm(a), np.pi, atol=1e-12)
+        np.testing.assert_allclose(so3.expm_so3(a), R, atol=1e-12)
+    for axis in ([0.0, 0.6, -0.8], [-0.6, 0.0, 0.8], [0.48, -0.6, -0.64], [-1.0, 0.0, 0.0]):
+        a = (np.pi - 1e-5) * np.array(axis) / np.linalg.norm(axis)
+        np.testing.assert_allclose(so3.logm_so3(so3.expm_so3(a)), a, atol=1e-4)

@@ -116,13 +116,16 @@ def run(modules: list[str]) -> int:
     env = {**os.environ, "ROLLINGROBOTS_FAST": "1", "MPLBACKEND": "Agg"}
     env.pop("ROLLINGROBOTS_DATA", None)
     mutmut = Path(sys.executable).with_name("mutmut")
-    # the mutants of the wanted modules minus those an earlier run killed (function unchanged)
+    # the mutants of the wanted modules minus those an earlier run killed (function unchanged) and
+    # the survivors judged equivalent (re-running them costs every covering test, and cannot kill them)
     carried = _carried_kills()
+    equivalent = set(json.loads(EQUIVALENT.read_text())["equivalent"]) if EQUIVALENT.exists() else set()
     names = []
     for m in wanted:
         meta = STAGE / "mutants" / "src" / (m.replace(".", "/") + ".py.meta")
         if meta.exists():
-            names += [k for k in json.loads(meta.read_text())["exit_code_by_key"] if k not in carried]
+            names += [k for k in json.loads(meta.read_text())["exit_code_by_key"]
+                      if k not in carried and k not in equivalent]
         else:
             names.append(f"{m}.x*")
     if not names:
