@@ -108,6 +108,12 @@ def test_vee_tolerance_and_leading_axes(rng):
 
 
 def test_shape_errors_name_the_argument():
+    with pytest.raises(ValueError, match=r"a must have shape \(\.\.\., 3\); got shape \(\)"):
+        so3.hat(1.0)
+    with pytest.raises(ValueError, match=r"p must have shape \(\.\.\., 4\)"):
+        so3.quat_multiply([1.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0])
+    with pytest.raises(ValueError, match=r"q must have shape \(\.\.\., 4\)"):
+        so3.quat_multiply([1.0, 0.0, 0.0, 0.0], [1.0, 0.0, 0.0])
     with pytest.raises(ValueError, match=r"A must have shape \(\.\.\., 3, 3\)"):
         so3.vee(np.eye(2))
     with pytest.raises(ValueError, match=r"R must have shape \(\.\.\., 3, 3\)"):
@@ -262,3 +268,15 @@ def test_log_of_exact_half_turns_and_of_rotations_just_short_of_pi():
     for axis in ([0.0, 0.6, -0.8], [-0.6, 0.0, 0.8], [0.48, -0.6, -0.64], [-1.0, 0.0, 0.0]):
         a = (np.pi - 1e-5) * np.array(axis) / np.linalg.norm(axis)
         np.testing.assert_allclose(so3.logm_so3(so3.expm_so3(a)), a, atol=1e-4)
+
+
+def test_sin_coefficient_of_the_series_branch_to_a_few_ulps(rng):
+    """The skew part of exp(K) is (sin t / t) K exactly; in the series branch (t < 1e-4) it must match
+    the stably evaluated sinc to 10 ulps, which a wrong t^4 term (off by 1e-14 relative) cannot."""
+    off = ~np.eye(3, dtype=bool)
+    for theta in (5e-5, 9e-5):
+        n = rng.normal(size=3)
+        a = theta * n / np.linalg.norm(n)
+        R, K = so3.expm_so3(a), so3.hat(a)
+        skew = 0.5 * (R - R.T)
+        np.testing.assert_allclose(skew[off], np.sinc(theta / np.pi) * K[off], rtol=2e-15, atol=0)
