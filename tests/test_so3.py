@@ -280,3 +280,36 @@ def test_sin_coefficient_of_the_series_branch_to_a_few_ulps(rng):
         R, K = so3.expm_so3(a), so3.hat(a)
         skew = 0.5 * (R - R.T)
         np.testing.assert_allclose(skew[off], np.sinc(theta / np.pi) * K[off], rtol=2e-15, atol=0)
+
+
+def test_complex_inputs_keep_their_imaginary_part():
+    """Complex-step derivatives go through hat, expm_so3 and quat_to_rot: d/dx f = Im f(x + ih)/h."""
+    h = 1e-30
+    a, da = np.array([0.3, -0.2, 0.5]), np.array([1.0, 0.5, -0.3])
+    K = so3.hat(a + 1j * h * da)
+    np.testing.assert_allclose(K.imag / h, so3.hat(da), atol=1e-15)
+    q, dq = np.array([0.5, 0.5, 0.5, 0.5]), np.array([0.0, 1.0, -1.0, 0.0]) / np.sqrt(2)   # dq . q = 0
+    dR = so3.quat_to_rot(q + 1j * h * dq).imag / h
+    fd = (so3.quat_to_rot(q + 1e-6 * dq) - so3.quat_to_rot(q - 1e-6 * dq)) / 2e-6
+    np.testing.assert_allclose(dR, fd, atol=1e-8)
+    assert np.iscomplexobj(so3.vee(so3.hat(1j * a)))
+
+
+def test_integer_matrices_and_batches_of_matrices():
+    assert so3.is_rotation(np.eye(3, dtype=int))
+    np.testing.assert_array_equal(so3.logm_so3(np.eye(3, dtype=int)), np.zeros(3))
+    batch = np.stack([np.eye(3), 2 * np.eye(3), so3.expm_so3([0.1, 0.2, 0.3])])
+    np.testing.assert_array_equal(so3.is_rotation(batch), [True, False, True])   # one verdict per matrix
+
+
+def test_errors_name_the_argument_and_the_value():
+    with pytest.raises(TypeError, match="a must be numeric, got dtype <U1"):
+        so3.hat(["x", "y", "z"])
+    with pytest.raises(ValueError, match=r"a must have shape \(\.\.\., 3\)"):
+        so3.expm_so3([1.0, 2.0])
+    with pytest.raises(ValueError, match=r"q must have shape \(\.\.\., 4\)"):
+        so3.quat_to_rot([1.0, 0.0, 0.0])
+    with pytest.raises(ValueError, match=r"R must have shape \(\.\.\., 3, 3\)"):
+        so3.is_rotation(np.eye(2))
+    with pytest.raises(ValueError, match=r"max \| \|q\| - 1 \| = 0\.01 "):
+        so3.quat_to_rot([1.01, 0.0, 0.0, 0.0])
