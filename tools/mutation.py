@@ -164,16 +164,20 @@ def report() -> dict:
             modules[module] = {"run": False, "mutants": len(statuses)}
             continue
         eq = sorted(k for k, s in checked.items() if s == "survived" and k in equivalent)
+        # judged equivalent by analysis and not run (each would cost every covering test)
+        eq_not_run = sorted(k for k, s in statuses.items() if s == "not checked" and k in equivalent)
         survivors = sorted(k for k, s in checked.items() if s in ("survived", "suspicious") and k not in equivalent)
         killed = counts["killed"] + counts["timeout"]      # a mutant that hangs the tests is caught
         non_equivalent = killed + len(survivors)
         modules[module] = {
-            "run": len(checked) == len(statuses), "mutants": len(statuses), "checked": len(checked),
+            "run": len(checked) + len(eq_not_run) == len(statuses), "mutants": len(statuses),
+            "checked": len(checked), "equivalent_not_run": len(eq_not_run),
             "killed": counts["killed"], "timeout": counts["timeout"], "survived": len(survivors),
             "equivalent": len(eq), "no_tests": counts["no tests"],
             "score": killed / non_equivalent if non_equivalent else None,
             "survivors": survivors,
-            "equivalent_mutants": {k: equivalent[k] for k in eq},
+            "equivalent_mutants": {k: equivalent[k] for k in eq + eq_not_run},
+            "equivalent_not_run_mutants": eq_not_run,
         }
     run_modules = [m for m, r in modules.items() if r.get("checked")]
     tot = {k: sum(modules[m].get(k, 0) for m in run_modules) for k in ("killed", "timeout", "survived", "equivalent",
@@ -184,7 +188,9 @@ def report() -> dict:
         "tool": f"mutmut {_mutmut_version()}, one worker (--max-children 1), niced",
         "scope": ("string mutations (wrapping a literal in XX, changing its case) are disabled: they change a "
                   "message's spelling, and killing them would take tests that pin spelling; 'no tests' "
-                  "mutants sit in functions no unit test of the selection calls"),
+                  "mutants sit in functions no unit test of the selection calls; a kill from an earlier run is "
+                  "carried over while its function is unchanged and tests were only added; mutants judged "
+                  "equivalent by analysis may be left unrun (each would cost every covering test)"),
         "target": 0.9,
         "modules": modules,
         "not_run": [m for m, r in modules.items() if not r.get("checked")],
