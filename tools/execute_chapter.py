@@ -60,8 +60,12 @@ def main(argv=None) -> int:
             status = 1
         nbformat.write(nb, out)
         print(f"{chapter.name}: {'fast' if args.fast else 'full'} mode, {time.perf_counter() - t0:.1f} s -> {out}")
+    stamp = BUILD / ".lib-hash"
     if not args.fast and status == 0:
-        (BUILD / ".lib-hash").write_text(lib_hash() + "\n")
+        stamp.write_text(lib_hash() + "\n")
+    elif stamp.exists():
+        # a fast-mode (or failed) notebook must never pass for the build's full-mode one
+        stamp.unlink()
     return status
 
 

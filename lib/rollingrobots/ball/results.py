@@ -281,17 +281,22 @@ def disk_tracking_figure(man, out: dict, checks: dict):
     return fig
 
 
-def disk_tracking(*, fast: bool = False, **settings) -> Reproduction:
+def disk_tracking(*, fast: bool = False, robot: dict | None = None, **settings) -> Reproduction:
     """``pr-disk-tracking``: the disk's rest-to-rest maneuver along the Fig. 3.1 path, direct + indirect.
 
     Re-created with the book's parameters (1 radius in 10 time units instead of Fig. 3.1's 10 in 2,
     out of reach of two 0.1 masses; data/pr_disk_tracking.json).  Besides the pipeline's extremal,
-    the direct method is started cold (rest, straight line) at the final alpha on the same mesh pair
-    (issue 10 item 1); the extremal of (3.28) it leads to is reported beside the pipeline's.
+    the direct method is started cold (rest, straight line) at the final alpha on the same mesh pair;
+    the extremal of (3.28) it leads to is reported beside the pipeline's.
+    ``robot``: overrides of the disk's parameters (``BallParameters.replace``); ``settings``: of the maneuver.
     """
+    import dataclasses
+
     from rollingrobots.ball.disk_maneuver import DiskManeuver, cold_comparison, mesh_refinement, verify
 
     man = DiskManeuver.from_json(**settings)
+    if robot:
+        man = dataclasses.replace(man, robot=man.robot.replace(**robot))
     out = man.solve()
     checks = verify(man, out)
     mesh = mesh_refinement(man, out)
@@ -389,12 +394,15 @@ def sp_diag(d):
 # --- Appendix A: the hand-derived H_x -------------------------------------------------------
 
 
-def appendix_a(*, fast: bool = False, **settings) -> Reproduction:
-    """``pr-appendixA``: every printed formula of A.1 (disk) and A.2 (ball) against an independent reference."""
+def appendix_a(*, fast: bool = False, disk: dict | None = None, ball: dict | None = None) -> Reproduction:
+    """``pr-appendixA``: every printed formula of A.1 (disk) and A.2 (ball) against an independent reference.
+
+    ``disk``, ``ball``: overrides of the two robots' parameters (``BallParameters.replace``).
+    """
     from rollingrobots.ball import appendix_a as A
 
-    disk = BallParameters.from_json("pr_disk_two_rails.json")
-    ball = BallParameters.from_json("pr_ball_three_rails.json")
+    disk = BallParameters.from_json("pr_disk_two_rails.json").replace(**(disk or {}))
+    ball = BallParameters.from_json("pr_ball_three_rails.json").replace(**(ball or {}))
     npts = 10 if fast else 50
     rows = A.audit_disk(disk, n_points=npts) + A.audit_ball(ball, n_points=npts)
     return Reproduction(numbers={"formulas": rows, "n_points": npts})
@@ -508,11 +516,15 @@ def continuation_figure(paths_by_kind: dict):
     return fig
 
 
-def _fig33_one(kind: str, from_scratch: bool):
+def _fig33_one(kind: str, from_scratch: bool, robot: dict | None = None):
+    import dataclasses
+
     from rollingrobots.ball import ball_maneuver as bm
 
     man = bm.BallManeuver.from_json(kind=kind)
-    warm = None if from_scratch else bm.load_warm(kind)
+    if robot:       # the stored warm start is for the default robot: another robot starts from nothing
+        man = dataclasses.replace(man, robot=man.robot.replace(**robot))
+    warm = None if (from_scratch or robot) else bm.load_warm(kind)
     out = man.solve(warm=warm)
     checks = bm.verify(man, out)
     direct = bm.direct_comparison(man, out)
@@ -535,11 +547,12 @@ def _fig33_one(kind: str, from_scratch: bool):
     return man, out, checks, numbers
 
 
-def fig33(*, fast: bool = False, **settings) -> Reproduction:
+def fig33(*, fast: bool = False, robot: dict | None = None, **settings) -> Reproduction:
     """``pr-fig3.3``: both obstacle functions; top-level keys for (3.46), or (3.47) with ``relu4=1``.
 
     ``from_scratch=1`` re-runs the whole pipeline (direct method, continuation) instead of starting
-    from the stored warm start ``data/pr_ball_obstacles_warm.npz``.
+    from the stored warm start ``data/pr_ball_obstacles_warm.npz``; ``robot`` (overrides of the
+    ball's parameters) does too, since the warm start is for the default robot.
     """
     unknown = set(settings) - {"relu4", "from_scratch"}
     if unknown:
@@ -547,11 +560,11 @@ def fig33(*, fast: bool = False, **settings) -> Reproduction:
     relu4, from_scratch = settings.get("relu4", 0), settings.get("from_scratch", 0)
     first = "relu4" if relu4 else "tanh"
     other = "tanh" if relu4 else "relu4"
-    runs = {k: _fig33_one(k, bool(from_scratch)) for k in (first, other)}
+    runs = {k: _fig33_one(k, bool(from_scratch), robot) for k in (first, other)}
     from rollingrobots.ball import ball_maneuver as bm
 
     for k, (man_k, out_k, _, numbers_k) in runs.items():
-        # issue 10 item 1: the direct method from a cold guess that knows nothing of the indirect solution
+        # the direct method from a cold guess that knows nothing of the indirect solution
         cold = bm.cold_comparison(man_k, out_k)
         numbers_k.update({key: cold[key] for key in ("cost_direct_cold", "cost_direct_cold_fine",
                                                      "cost_direct_cold_extrapolated", "cost_indirect_from_cold")})
