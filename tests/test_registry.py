@@ -59,7 +59,7 @@ def test_every_status_rests_on_declared_criteria_that_resolve():
                 chapter, key = c.check.split(":", 1)
                 spec = json.loads((EXPECTED / f"{chapter}.json").read_text()).get(key)
                 assert spec is not None, f"{e.id}: {c.check} is not a stored key number"
-                assert {"max", "equals", "value"} & set(spec), f"{e.id}: {c.check} lacks a bound"
+                assert {"max", "min", "equals", "value"} & set(spec), f"{e.id}: {c.check} lacks a bound"
                 assert c.bound is None, f"{e.id}: the bound of {c.check} is stored in the expected file, not here"
             else:
                 path, test = c.check.split("::")
@@ -88,8 +88,8 @@ def test_status_page_documents_statuses_and_criteria():
             assert f"  - {c.claim}: {c.describe()}" in page
         if e.reason:
             assert e.reason in page
-    # the bounds come from the expected files, e.g. the holonomic residual's 1e-12
-    assert "|max_holonomic_residual| <= 1e-12 (`ohsawa_kinematics:max_holonomic_residual`)" in page
+    # the bounds come from the expected files, e.g. the ground contact's 1e-12
+    assert "|max_ground_contact_velocity| <= 1e-12 (`ohsawa_kinematics:max_ground_contact_velocity`)" in page
 
 
 def test_reproducing_chapter_documents_the_statuses():

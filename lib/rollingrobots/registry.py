@@ -107,8 +107,10 @@ class Criterion:
             spec = self.expected_spec()
         except (OSError, KeyError, ValueError):
             return f"`{key}` (bound in tests/expected/{self.check.split(':')[0]}.json)"
-        if "max" in spec:
-            text = f"|{key}| <= {spec['max']:g}"
+        if "max" in spec or "min" in spec:
+            bounds = ([f"|{key}| <= {spec['max']:g}"] if "max" in spec else []) + \
+                     ([f"{key} >= {spec['min']:g}"] if "min" in spec else [])
+            text = " and ".join(bounds)
         elif "equals" in spec:
             text = f"{key} == {_short(spec['equals'])}"
         else:
@@ -166,8 +168,8 @@ ENTRIES: list[Entry] = [
        run="rollingrobots.sphero.results:kinematics",
        criteria=(C("a straight roll's endpoint against the hand value (0, r rho T / h)",
                    "ohsawa_kinematics:straight_roll_x_final"),
-                 C("the holonomic constraint psi = c (phi_1 - phi_2) of (7) along a slalom",
-                   "ohsawa_kinematics:max_holonomic_residual"),
+                 C("the slalom turns the robot (the heading psi = c (phi_1 - phi_2) of (7) moves; the "
+                   "holonomic constraint itself holds by construction)", "ohsawa_kinematics:slalom_max_abs_psi"),
                  C("the rolling constraint of the ground contact along the slalom",
                    "ohsawa_kinematics:max_ground_contact_velocity"))),
     _e("ohsawa-curvature", "ohsawa", "Eqs. (16)-(17)", "Curvature of the principal connection", "reproduced",
@@ -207,7 +209,7 @@ ENTRIES: list[Entry] = [
        criteria=(C("the derived canonical equations against the printed (24) at random states",
                    "tests/test_ohsawa_optimal.py::test_canonical_rhs_matches_printed_24_except_the_xdot_sign",
                    "equal within 1e-11 except x', which has the opposite sign"),
-                 C("the six Poisson brackets of the first integrals", "ohsawa_optimal:brackets_all_zero"))),
+                 C("the six Poisson brackets of the first integrals", "ohsawa_optimal:n_nonzero_brackets"))),
     _e("ohsawa-thm6.1", "ohsawa", "Theorem 6.1, Eqs. (25)-(31)", "Exact solution via the pendulum",
        "differs from paper", chapter="chapters/ohsawa_optimal", label="sec-ohsawa-thm61",
        errata="errata-ohsawa-thm61", run="rollingrobots.sphero.results:thm61",
@@ -220,7 +222,7 @@ ENTRIES: list[Entry] = [
        criteria=(C("the least-cost extremal reaches the target", "ohsawa_optimal:ex63_endpoint_error"),
                  C("the exact solution against the integrated extremal", "ohsawa_optimal:ex63_exact_minus_ode"),
                  C("the shooting cost is not above the direct transcription's",
-                   "ohsawa_optimal:ex63_cost_not_above_direct"))),
+                   "ohsawa_optimal:ex63_direct_minus_extremal_cost"))),
     # --- Putkaradze & Rogers ----------------------------------------------------
     _e("pr-ball-free", "putkaradze-rogers", "Eq. (2.3)", "Uncontrolled ball with moving masses", "reproduced",
        chapter="chapters/pr_dynamics", label="sec-pr-ball-free", run="rollingrobots.ball.results:ball_free",
@@ -235,11 +237,11 @@ ENTRIES: list[Entry] = [
        "differs from paper", chapter="chapters/pr_paths", label="sec-pr-fig31", errata="errata-pr-cubic",
        run="rollingrobots.ball.results:fig31",
        criteria=(C("the printed cubic's claimed end properties, checked one by one (the end velocities are "
-                   "not zero)", "pr_paths:fig31_claims"),)),
+                   "not zero)", "pr_paths:fig31_velocity_claims"),)),
     _e("pr-fig3.2", "putkaradze-rogers", "Eqs. (3.42)-(3.44), Fig. 3.2", "Desired path of the ball",
        "differs from paper", chapter="chapters/pr_paths", label="sec-pr-fig32", errata="errata-pr-cubic",
        run="rollingrobots.ball.results:fig32",
-       criteria=(C("the printed cubic's claimed end properties, checked one by one", "pr_paths:fig32_claims"),)),
+       criteria=(C("the printed cubic's claimed end properties, checked one by one", "pr_paths:fig32_velocity_claims"),)),
     _e("pr-obstacles", "putkaradze-rogers", "Eqs. (3.45)-(3.47)", "Obstacle potentials", "reproduced",
        chapter="chapters/pr_paths", label="sec-pr-obstacles", run="rollingrobots.ball.results:obstacles",
        criteria=(C("the potentials' values at the centre (h, and h rho^4) and far away (0)",
@@ -259,7 +261,7 @@ ENTRIES: list[Entry] = [
        reason="Fig. 3.1's path (10 radii in 2 time units) is out of the disk's reach (its masses bound the "
               "angular acceleration near 0.1); the book moves it 1 radius in 10 time units along the same "
               "path shape (data/pr_disk_tracking.json)",
-       criteria=(C("the indirect (TPBVP) solution's residual", "pr_disk_maneuver:max_bvp_residual"),
+       criteria=(C("re-simulating the optimal controls retraces the solution", "pr_disk_maneuver:resimulation_error"),
                  C("the stationarity of the Hamiltonian in the control", "pr_disk_maneuver:max_abs_H_u"),
                  C("the gap between the indirect cost and the Richardson-extrapolated direct cost",
                    "pr_disk_maneuver:relative_gap_direct_extrapolated"))),
@@ -287,10 +289,10 @@ ENTRIES: list[Entry] = [
        reason="the figure's parameters are not in the paper (they are in the authors' later numerical paper, "
               "not available here): the book chose the robot, the horizon T = 10 (the figure's T = 0.5 needs "
               "accelerations 200 times beyond the masses' reach) and the obstacles (data/pr_ball_obstacles.json)",
-       criteria=(C("the GC reaches z_b = (1, 1)", "pr_obstacle_avoidance:tanh_z_final"),
+       criteria=(C("re-simulating the optimal controls with the hand-written (2.3) retraces the path", "pr_obstacle_avoidance:tanh_resimulation"),
                  C("the stationarity of the Hamiltonian in the control", "pr_obstacle_avoidance:tanh_max_abs_H_u"),
-                 C("the sigmoid obstacle is avoided (positive clearance)",
-                   "pr_obstacle_avoidance:tanh_clearance_positive"),
+                 C("the sigmoid obstacle is avoided (the least clearance stays positive)",
+                   "pr_obstacle_avoidance:tanh_min_clearance"),
                  C("the gap between the indirect cost and the extrapolated direct cost",
                    "pr_obstacle_avoidance:tanh_direct_extrapolated_gap"))),
     # --- Fiori --------------------------------------------------------------------
@@ -313,12 +315,12 @@ ENTRIES: list[Entry] = [
        criteria=(C("the paper's route (110) with J' Omega against the independent Lagrange-d'Alembert equations",
                    "fiori_equations:paper_route_vs_lagrange_dalembert_max_rel"),
                  C("(105) as printed (J Omega for J' Omega) fails at every sampled state",
-                   "fiori_equations:printed_105_fails_everywhere"))),
+                   "fiori_equations:printed_105_min_rel_error"))),
     _e("fiori-lemma1", "fiori", "Eqs. (97)-(101), Lemma 1, Appendix C", "Generalized inertia operator",
        "differs from paper", chapter="chapters/fiori_equations", label="sec-fiori-lemma1", errata="errata-fiori-appc",
        run="rollingrobots.yoke.results:fiori_lemma1",
        criteria=(C("(101) against the kinetic energy", "fiori_equations:max_rel_error_101"),
-                 C("Appendix C's inversion as printed fails", "fiori_equations:appendix_c_as_printed_fails"),
+                 C("Appendix C's inversion as printed fails", "fiori_equations:appendix_c_as_printed_max_rel_error"),
                  C("the corrected inversion against a direct solve",
                    "fiori_equations:appendix_c_corrected_max_rel_error"))),
     _e("fiori-equilibria", "fiori", "Eqs. (106)-(108)", "Equilibria", "reproduced", chapter="chapters/fiori_equations",
@@ -328,27 +330,27 @@ ENTRIES: list[Entry] = [
                    "fiori_equations:hanging_period_rel_error"))),
     _e("fiori-integrator", "fiori", "Eq. (111)", "Forward-Euler Lie-group integrator", "reproduced",
        chapter="chapters/fiori_integrators", label="sec-fiori-integrator", run="rollingrobots.yoke.results:fiori_integrator",
-       criteria=(C("rule (111)'s observed order is near 1", "fiori_integrators:rule111_observed_order_near_1"),
+       criteria=(C("rule (111)'s observed order is near 1", "fiori_integrators:rule111_observed_orders"),
                  C("its attitudes stay on SO(3)", "fiori_integrators:rule111_stays_on_SO3"))),
     _e("fiori-sim1", "fiori", "Sec. 5.3.1, Figs. 2-3", "Simulation 1: pendulum tilted, motors off", "reproduced",
        chapter="chapters/fiori_simulations", label="sec-fiori-sim1", run="rollingrobots.yoke.results:fiori_sim1",
-       criteria=(C("the paper's 'no motion along the y axis'", "fiori_simulations:sim1_no_motion_along_y"),
+       criteria=(C("the paper's 'no motion along the y axis'", "fiori_simulations:sim1_max_abs_y"),
                  C("the paper's 'a motion of a few centimeters along the x axis'",
-                   "fiori_simulations:sim1_moves_along_x_cm"))),
+                   "fiori_simulations:sim1_max_abs_x"))),
     _e("fiori-sim2", "fiori", "Sec. 5.3.2, Figs. 4-5", "Simulation 2: yoke tilted, motors off", "reproduced",
        chapter="chapters/fiori_simulations", label="sec-fiori-sim2", run="rollingrobots.yoke.results:fiori_sim2",
-       criteria=(C("the paper's 'no motion along the x axis'", "fiori_simulations:sim2_no_motion_along_x"),
+       criteria=(C("the paper's 'no motion along the x axis'", "fiori_simulations:sim2_max_abs_x"),
                  C("the paper's 'a motion of a few centimeters along the y axis'",
-                   "fiori_simulations:sim2_moves_along_y_cm"))),
+                   "fiori_simulations:sim2_max_abs_y"))),
     _e("fiori-sim3", "fiori", "Sec. 5.3.3, Figs. 6-7", "Simulation 3: piecewise-constant motor torques",
        "re-created with the book's parameters", chapter="chapters/fiori_simulations", label="sec-fiori-sim3",
        run="rollingrobots.yoke.results:fiori_sim3",
        reason="the torque schedule as the book reads it (scalar joint torques in N m; the printed "
               "'-0.05 Sigma_p N' read as -0.05 N m) gives an L with a hook where the paper describes a "
               "'T-shaped' trajectory (data/fiori_simulations.json states the reading)",
-       criteria=(C("the robot moves along both axes", "fiori_simulations:sim3_moves_along_both"),
+       criteria=(C("the robot moves along both axes", "fiori_simulations:sim3_min_of_max_abs_x_y"),
                  C("RKMK4's energy balance is better than rule (111)'s",
-                   "fiori_simulations:rkmk4_balance_better_than_rule111"))),
+                   "fiori_simulations:rule111_over_rkmk4_balance_residual_min"))),
 ]
 
 _BY_ID = {e.id: e for e in ENTRIES}
