@@ -1,4 +1,4 @@
-"""The ledger: a verdict for every numbered item of the three papers (issue 10, item 5).
+"""The ledger: a verdict for every numbered item of the three papers.
 
 One JSON file per paper, ``data/ledger/<paper>.json``::
 

@@ -1,6 +1,6 @@
 """What ``--set NAME=VALUE`` may change, for every registry id: names, valid ranges, defaults.
 
-One contract for every id of :mod:`rollingrobots.registry` (issue 10, item 6):
+One contract for every id of :mod:`rollingrobots.registry`:
 
 * an id that depends on a model accepts that model's parameters (and the reproduction uses them);
   a few ids take settings of their own (a loop size, an integrator switch);

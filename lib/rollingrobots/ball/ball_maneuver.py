@@ -150,7 +150,7 @@ class BallManeuver:
         """A guess that knows nothing of any solution: rest (no rotation, q = q_a, Omega = 0), the
         masses at their initial angles, the GC on the straight line from z_a to z_b at constant speed.
 
-        Issue 10 item 1: the direct method from this guess at full obstacle height checks the
+        The direct method from this guess at full obstacle height checks the
         indirect method independently (:func:`direct_comparison` starts from the indirect solution).
         """
         N = int(intervals or self.direct_intervals)
@@ -472,7 +472,7 @@ def net_turns(x) -> list:
 def cold_comparison(man: BallManeuver, out: dict) -> dict:
     """The direct method at full height from :meth:`BallManeuver.cold_guess` on N and 2N intervals.
 
-    Issue 10 item 1: a check of the indirect solution that does not start from it.  Returns both
+    A check of the indirect solution that does not start from it.  Returns both
     costs and their Richardson extrapolation (meaningful only when both meshes find the same local
     optimum: ``max_z_difference_cold_meshes`` says whether they do), and the extremal of (3.65) that
     solve_bvp reaches from the coarse cold solution (costate from the IPOPT multipliers): its cost

@@ -164,7 +164,7 @@ class DiskManeuver:
         """A guess that knows nothing of any solution: rest, the masses at their initial angles,
         the GC on the straight line from z_a to z_b at constant speed (phi from z = z_a - r (phi - phi_a)).
 
-        Issue 10 item 1: the direct method started from this guess checks the indirect method
+        The direct method started from this guess checks the indirect method
         independently (the warm-started direct solve of :meth:`solve` starts from the indirect
         solution and so cannot disagree with it).
         """
@@ -375,7 +375,7 @@ def net_turns(man: DiskManeuver, x) -> list:
 
 
 def cold_comparison(man: DiskManeuver, out: dict) -> dict:
-    """The direct method from the cold guess at the final alpha on N and 2N intervals (issue 10 item 1).
+    """The direct method from the cold guess at the final alpha on N and 2N intervals.
 
     Returns the two costs, their Richardson extrapolation (the trapezoidal cost error is O(h^2)),
     and the extremal of (3.28) that solve_bvp reaches from the cold direct solution (its costate
