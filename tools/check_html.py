@@ -37,7 +37,12 @@ async () => {
   const raw = maths.filter(e => !e.querySelector('mjx-container')).map(e => e.textContent.slice(0, 80));
   const errors = Array.from(document.querySelectorAll('mjx-merror, [data-mjx-error]')).map(e => e.textContent.slice(0, 80));
   const imgs = Array.from(document.images).filter(i => !(i.complete && i.naturalWidth > 0)).map(i => i.src);
-  return {ok: true, n_math: maths.length, raw, errors, bad_images: imgs};
+  // code and text outputs that scroll sideways in the text column (the 88-column rule, CONTRIBUTING.md)
+  const widePre = Array.from(document.querySelectorAll('div.cell div.highlight pre, div.cell_output pre'))
+    .filter(e => e.scrollWidth > e.clientWidth + 1).map(e => e.textContent.trim().split(String.fromCharCode(10))[0].slice(0, 60));
+  // displayed equations that scroll sideways: reported (a count per page), not yet a failure
+  const wideMath = Array.from(document.querySelectorAll('div.math')).filter(e => e.scrollWidth > e.clientWidth + 1).length;
+  return {ok: true, n_math: maths.length, raw, errors, bad_images: imgs, wide_pre: widePre, wide_math: wideMath};
 }
 """
 
@@ -78,6 +83,7 @@ def main(argv=None) -> int:
 
     failures: list[str] = []
     total_math = 0
+    total_wide_math = 0
     with sync_playwright() as pw:
         browser = pw.chromium.launch(
             executable_path=_browser_path(), headless=True,
@@ -110,17 +116,21 @@ def main(argv=None) -> int:
                 problems += [f"unrendered math: {t!r}" for t in res["raw"]]
                 problems += [f"MathJax error: {t!r}" for t in res["errors"]]
                 problems += [f"image failed to load: {s}" for s in res["bad_images"]]
+                problems += [f"code or output scrolls sideways: {t!r}" for t in res["wide_pre"]]
+                total_wide_math += res["wide_math"]
             shot = shots / (rel.replace("/", "__").removesuffix(".html") + ".png")
             page.screenshot(path=str(shot), full_page=True)
             page.close()
             status = "ok" if not problems else "FAIL"
-            print(f"{status:4s} {rel}  ({res.get('n_math', 0)} math elements) -> {shot.relative_to(shots.parent)}")
+            wide = f", {res['wide_math']} displays scroll sideways" if res.get("wide_math") else ""
+            print(f"{status:4s} {rel}  ({res.get('n_math', 0)} math elements{wide}) -> {shot.relative_to(shots.parent)}")
             for p in problems:
                 print(f"     {p}")
                 failures.append(f"{rel}: {p}")
         browser.close()
     server.shutdown()
-    print(f"check-html: {len(pages)} pages, {total_math} math elements, {len(failures)} problems")
+    print(f"check-html: {len(pages)} pages, {total_math} math elements ({total_wide_math} displays wider than the "
+          f"column, reported only), {len(failures)} problems")
     return 1 if failures else 0
 
 
