@@ -277,6 +277,18 @@ def _cell(text: str) -> str:
     return text.replace("|", r"\|").replace("\n", " ")
 
 
+def _evidence(e: str) -> str:
+    """A node id as its test name and file (``test_x[p]`` in ``test_file.py``), a registry id as is.
+
+    >>> _evidence("tests/test_so3.py::test_hat[a]"), _evidence("pr-fig3.3")
+    ('`test_hat[a]` (test_so3)', '`pr-fig3.3`')
+    """
+    if "::" in e:
+        path, name = e.split("::", 1)
+        return f"`{name}` ({Path(path).stem})"
+    return f"`{e}`"
+
+
 def myst_page(*, root: Path | None = None) -> str:
     """The book's ledger page (MyST Markdown), generated at every build (``make ledger-page``)."""
     ledgers = load_all(root=root, allow_missing=True)
@@ -314,10 +326,16 @@ def myst_page(*, root: Path | None = None) -> str:
         if lg is None:
             lines += [f"There is no ledger file for this paper yet (`data/ledger/{paper}.json`).", ""]
             continue
-        lines += ["| item | verdict | errata | evidence | note |", "|---|---|---|---|---|"]
+        # three columns so the table fits the text column: the erratum goes with the verdict, the
+        # evidence (test names, their files, registry ids) with the note
+        lines += ["| item | verdict | note and evidence |", "|---|---|---|"]
         for r in lg["items"]:
-            err = f"{{ref}}`erratum <{r['errata']}>`" if r["errata"] else "--"
-            ev = "<br>".join(f"`{e}`" for e in r["evidence"]) or "--"
-            lines.append(f"| {r['item']} | {r['verdict']} | {err} | {ev} | {_cell(r['note'])} |")
+            verdict = r["verdict"] + (f" ({{ref}}`erratum <{r['errata']}>`)" if r["errata"] else "")
+            ev = "; ".join(_evidence(e) for e in r["evidence"])
+            note = _cell(r["note"]).strip()
+            if note and note[-1] not in ".;:!?)":
+                note += "."
+            both = " ".join(x for x in (note, f"Evidence: {ev}." if ev else "") if x) or "--"
+            lines.append(f"| {r['item']} | {verdict} | {both} |")
         lines.append("")
     return "\n".join(lines)
