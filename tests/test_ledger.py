@@ -195,7 +195,7 @@ def test_page_marks_missing_files_and_counts(tmp_path):
     page = ledger.myst_page(root=tmp_path)
     assert "| ohsawa | 0 | 1 | 47 | 0 | 48 |" in page
     assert "| pr | -- | -- | -- | -- | no ledger file yet |" in page
-    assert "| (1) | erratum ({ref}`erratum <errata-ohsawa-eq24>`) | test |" in page
+    assert "| (1) | erratum ({ref}`erratum <errata-ohsawa-eq24>`) | test. |" in page
     data["items"][0]["errata"] = None
     (tmp_path / "ohsawa.json").write_text(json.dumps(data))
     with pytest.raises(ledger.LedgerError, match="'erratum' needs an errata label"):
