@@ -22,6 +22,12 @@ E_Z = np.array([0.0, 0.0, 1.0])
 PAR = dict(m_S=2.0, r=0.3, m_b=2.0, b=0.2, m_h=5.0, h=0.5, m_P=1.0, l=0.2, g=9.81)
 
 
+def rel(a, b):
+    """Largest absolute difference relative to the largest entry of ``b`` (the tests' error)."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    return float(np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-300))
+
+
 def hat(x):
     """(2)."""
     x1, x2, x3 = x

@@ -13,17 +13,12 @@ import pytest
 import sympy as sp
 
 import _fiori_ledger_model as M
-from _fiori_ledger_model import E_Z, PAR, hat, sigma, diamond, bracket, rot_x, rot_y, expm_so3
+from _fiori_ledger_model import E_Z, PAR, hat, sigma, diamond, bracket, rot_x, rot_y, expm_so3, rel
 
 
 @pytest.fixture
 def rng():
     return np.random.default_rng(20261215)
-
-
-def rel(a, b):
-    a, b = np.asarray(a, float), np.asarray(b, float)
-    return float(np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-300))
 
 
 # --- Sec. 2.1: so(3) ---------------------------------------------------------------------------------------

@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 
 import _fiori_ledger_model as M
-from _fiori_ledger_model import E_Z, PAR, hat, vee, sigma, diamond, bracket, rot_x, rot_y
+from _fiori_ledger_model import E_Z, PAR, hat, vee, sigma, diamond, bracket, rot_x, rot_y, rel
 
 K_PHYS = (0.08, 0.02, 0.05)      # Sec. 5.2's friction coefficients (physical: see the module docstring)
 TAU = (0.3, -0.2)
@@ -31,11 +31,6 @@ TAU = (0.3, -0.2)
 @pytest.fixture
 def rng():
     return np.random.default_rng(20261216)
-
-
-def rel(a, b):
-    a, b = np.asarray(a, float), np.asarray(b, float)
-    return float(np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-300))
 
 
 def _true_acc(RS, s, k=K_PHYS, tau=TAU):

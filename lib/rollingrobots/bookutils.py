@@ -71,9 +71,10 @@ def show(lhs: str, expr, eq: str | None = None):
     display(Math(rf"{lhs} = {_latex(expr)}{_tag(eq)}"))
 
 
-def show_entries(lhs: str, matrix, eq: str | None = None, names=None):
+def show_entries(lhs: str, matrix, eq: str | None = None, names=None, terms: int | None = None):
     """Display a long matrix entry by entry, one line each: ``lhs_i = ...`` (``names`` label the
-    rows, e.g. the paper's coordinates); the last line carries the number ``eq``."""
+    rows, e.g. the paper's coordinates); the last line carries the number ``eq``.  With ``terms``,
+    each entry is wrapped as in :func:`show_wrapped`."""
     from IPython.display import Math, display
 
     m = sp.Matrix(matrix)
@@ -81,7 +82,8 @@ def show_entries(lhs: str, matrix, eq: str | None = None, names=None):
     for k in range(m.rows * m.cols):
         i, j = divmod(k, m.cols)
         name = names[k] if names is not None else (f"{i + 1}" if m.cols == 1 else f"{i + 1}{j + 1}")
-        rows.append(rf"{{{lhs}}}_{{{name}}} &= {_latex(m[i, j])}")
+        entry = f"{{{lhs}}}_{{{name}}}"
+        rows += _wrapped_rows(entry, m[i, j], terms) if terms else [rf"{entry} &= {_latex(m[i, j])}"]
     display(Math(r"\begin{aligned}" + r" \\ ".join(rows) + r"\end{aligned}" + _tag(eq)))
 
 
@@ -263,12 +265,4 @@ def show_wrapped(lhs: str, expr, eq: str | None = None, terms: int = 4):
 
 def show_entries_wrapped(lhs: str, matrix, eq: str | None = None, names=None, terms: int = 4):
     """:func:`show_entries` with each entry wrapped as in :func:`show_wrapped`."""
-    from IPython.display import Math, display
-
-    m = sp.Matrix(matrix)
-    rows = []
-    for k in range(m.rows * m.cols):
-        i, j = divmod(k, m.cols)
-        name = names[k] if names is not None else (f"{i + 1}" if m.cols == 1 else f"{i + 1}{j + 1}")
-        rows += _wrapped_rows(f"{{{lhs}}}_{{{name}}}", m[i, j], terms)
-    display(Math(r"\begin{aligned}" + r" \\ ".join(rows) + r"\end{aligned}" + _tag(eq)))
+    show_entries(lhs, matrix, eq, names, terms=terms)
