@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -82,6 +83,10 @@ def _cmd_reproduce(args) -> int:
     except registry.UnknownResult as exc:
         print(f"error: {exc}. Valid ids:\n  " + "\n  ".join(registry.ids()), file=sys.stderr)
         return 2
+    if args.quiet:
+        from rollingrobots.progress import QUIET_ENV
+
+        os.environ[QUIET_ENV] = "1"   # read by rollingrobots.progress in every driver
     out = Path(args.out) / entry.id
     export = Path(args.export) if args.export else None
     if export is not None and export.suffix != ".npz":
@@ -167,6 +172,8 @@ def _add_reproduce_parser(sub) -> None:
     rp.add_argument("--out", default="out", help="folder for figures (PNG, SVG) and data (default: out/)")
     rp.add_argument("--export", metavar="FILE.npz", help="write the result's arrays to FILE.npz")
     rp.add_argument("--fast", action="store_true", help="coarse grids (as ROLLINGROBOTS_FAST=1)")
+    rp.add_argument("--quiet", action="store_true",
+                    help="no progress bars on stderr (they are also silent when stderr is not a terminal)")
     rp.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                     help="override a setting of ID (reproduce ID --help lists them), e.g. --set rho=0.25")
 
