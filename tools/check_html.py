@@ -41,7 +41,14 @@ async () => {
   const widePre = Array.from(document.querySelectorAll('div.cell div.highlight pre, div.cell_output pre'))
     .filter(e => e.scrollWidth > e.clientWidth + 1).map(e => e.textContent.trim().split(String.fromCharCode(10))[0].slice(0, 60));
   // displayed equations that scroll sideways: reported (a count per page), not yet a failure
-  const wideMath = Array.from(document.querySelectorAll('div.math')).filter(e => e.scrollWidth > e.clientWidth + 1).length;
+  // (the TeX source of each, read from MathJax's own list of the typeset math, so the report names it)
+  const wideDivs = Array.from(document.querySelectorAll('div.math')).filter(e => e.scrollWidth > e.clientWidth + 1);
+  const texOf = new Map();
+  if (maths.length) for (const m of MathJax.startup.document.math) {
+    const div = m.typesetRoot && m.typesetRoot.closest('div.math');
+    if (div) texOf.set(div, (texOf.get(div) || '') + m.math);
+  }
+  const wideMath = wideDivs.map(e => (texOf.get(e) || e.textContent).replace(/\s+/g, ' ').trim().slice(0, 100));
   return {ok: true, n_math: maths.length, raw, errors, bad_images: imgs, wide_pre: widePre, wide_math: wideMath};
 }
 """
@@ -64,6 +71,12 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("html_dir", type=Path)
     ap.add_argument("--screenshots", type=Path, default=None)
+    ap.add_argument("--page", action="append", default=[], metavar="NAME",
+                    help="check only pages whose path contains NAME (repeatable), e.g. --page pr_appendix_a")
+    ap.add_argument("--list-wide-math", action="store_true",
+                    help="name (by their TeX) the displayed equations that scroll sideways")
+    ap.add_argument("--fail-wide-math", action="store_true",
+                    help="a displayed equation that scrolls sideways is a problem (fails the check)")
     args = ap.parse_args(argv)
     root = args.html_dir.resolve()
     if not (root / "index.html").is_file():
@@ -73,6 +86,8 @@ def main(argv=None) -> int:
     shots.mkdir(parents=True, exist_ok=True)
     pages = sorted(p for p in root.rglob("*.html") if p.name not in SKIP and "_static" not in p.parts
                    and "_sources" not in p.parts)
+    if args.page:
+        pages = [p for p in pages if any(n in p.relative_to(root).as_posix() for n in args.page)]
 
     handler = functools.partial(_Quiet, directory=str(root))
     server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), handler)
@@ -93,6 +108,7 @@ def main(argv=None) -> int:
         for page_path in pages:
             rel = page_path.relative_to(root).as_posix()
             problems: list[str] = []
+            notes: list[str] = []
             page = context.new_page()
             page.on("console", lambda m, p=problems: p.append(f"console {m.type}: {m.text}")
                     if m.type == "error" else None)
@@ -117,13 +133,20 @@ def main(argv=None) -> int:
                 problems += [f"MathJax error: {t!r}" for t in res["errors"]]
                 problems += [f"image failed to load: {s}" for s in res["bad_images"]]
                 problems += [f"code or output scrolls sideways: {t!r}" for t in res["wide_pre"]]
-                total_wide_math += res["wide_math"]
+                total_wide_math += len(res["wide_math"])
+                wide_tex = [f"display scrolls sideways: {t!r}" for t in res["wide_math"]]
+                if args.fail_wide_math:
+                    problems += wide_tex
+                elif args.list_wide_math:
+                    notes = wide_tex
             shot = shots / (rel.replace("/", "__").removesuffix(".html") + ".png")
             page.screenshot(path=str(shot), full_page=True)
             page.close()
             status = "ok" if not problems else "FAIL"
-            wide = f", {res['wide_math']} displays scroll sideways" if res.get("wide_math") else ""
+            wide = f", {len(res['wide_math'])} displays scroll sideways" if res.get("wide_math") else ""
             print(f"{status:4s} {rel}  ({res.get('n_math', 0)} math elements{wide}) -> {shot.relative_to(shots.parent)}")
+            for p in notes:
+                print(f"     (reported) {p}")
             for p in problems:
                 print(f"     {p}")
                 failures.append(f"{rel}: {p}")
