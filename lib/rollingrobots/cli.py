@@ -30,7 +30,7 @@ def _parse_set(items: list[str]) -> dict:
         try:
             out[k.strip()] = float(v)
         except ValueError:
-            raise ValueError(f"--set {k}={v!r}: value must be a number") from None
+            out[k.strip()] = v.strip()   # a choice (e.g. pairing=trace); settable.validate checks it
     return out
 
 

@@ -41,7 +41,18 @@ class UnknownSetting(ValueError):
 @dataclass(frozen=True)
 class Setting:
     """One settable name: ``low``/``high`` bound it (``low_inclusive``: >= instead of >);
-    ``kind`` is ``real``, ``int`` or ``flag`` (0 or 1)."""
+    ``kind`` is ``real``, ``int``, ``flag`` (0 or 1) or ``choice`` (one of the strings ``choices``,
+    e.g. ``pairing = physical or trace``).
+
+    >>> Setting("pairing", "physical", "torque pairing", kind="choice",
+    ...         choices=("physical", "trace")).check("trace")
+    'trace'
+    >>> Setting("pairing", "physical", "torque pairing", kind="choice",
+    ...         choices=("physical", "trace")).check("phys")
+    Traceback (most recent call last):
+    ...
+    ValueError: parameter pairing = 'phys' is out of range (valid range: pairing = physical or trace)
+    """
 
     name: str
     default: float | int | None
@@ -50,9 +61,12 @@ class Setting:
     low_inclusive: bool = False
     high: float | None = None
     kind: str = "real"
+    choices: tuple[str, ...] = ()
 
     @property
     def range(self) -> str:
+        if self.kind == "choice":
+            return f"{self.name} = " + " or ".join(self.choices)
         if self.kind == "flag":
             return f"{self.name} = 0 or 1"
         parts = []
@@ -66,6 +80,16 @@ class Setting:
     def check(self, value) -> float | int:
         """``value`` converted to the setting's kind; ``ValueError`` naming it and the range if invalid."""
         bad = ValueError(f"parameter {self.name} = {value!r} is out of range (valid range: {self.range})")
+        if self.kind == "choice":
+            if str(value) not in self.choices:
+                raise bad
+            return str(value)
+        if isinstance(value, str):
+            try:
+                value = float(value)
+            except ValueError:
+                raise ValueError(f"parameter {self.name} = {value!r} must be a number "
+                                 f"(valid range: {self.range})") from None
         try:
             v = float(value)
         except (TypeError, ValueError):
