@@ -1,0 +1,292 @@
+"""An adaptive Runge--Kutta--Munthe-Kaas method on SO(3) x R^n: the embedded pair 8(5, 3) of DOP853.
+
+The equations are those of :func:`rollingrobots.liegroup.rkmk4`: ``R' = hat(w(t, R, y)) R`` (spatial
+angular velocity) and ``y' = g(t, R, y)``.  Around the attitude ``R0`` at the start of a step,
+``R(t) = Exp(Theta(t)) R0`` and the chart variable ``Theta`` obeys the ODE on R^3
+
+    Theta' = dexp^{-1}_Theta(w(t, Exp(Theta) R0, y)),        Theta(t0) = 0,
+
+with the *exact* inverse differential of the exponential on so(3),
+
+    dexp^{-1}_Theta(A) = A - 1/2 Theta x A + (1 - (th/2) cot(th/2)) / th^2  Theta x (Theta x A),  th = |Theta|.
+
+A step is one step of Dormand and Prince's DOP853 (order 8, with the embedded error estimators of
+orders 5 and 3 and the 7th-order continuous extension, Hairer, Norsett & Wanner, *Solving ODEs I*,
+Sec. II.10) applied to ``z = (Theta, y)`` in that chart, then ``R <- Exp(Theta) R0`` (Munthe-Kaas,
+BIT 38, 1998): the method has the order of the tableau because the chart ODE is solved by a classical
+method, and R stays in SO(3) to rounding because it is only ever multiplied by exponentials.  The
+coefficients are SciPy's (``scipy.integrate.DOP853``), not a transcription.  Error control is SciPy's
+as well (the same norm, safety factor 0.9, step factors in [0.2, 10], exponent -1/8), with the
+rotation part scaled as a quantity of size 1 (an angle in radians): its scale is ``atol + rtol``.
+
+Steps never straddle a ``switch_times`` entry: the integrator steps onto it, and a stage at a
+segment's end is evaluated at the float just before it, so that a right-hand side with a jump there
+(piecewise-constant torques) is seen from inside the segment; the next segment starts with a fresh
+evaluation.
+
+>>> import numpy as np
+>>> f = lambda t, R, y: (np.array([0.0, 0.0, 1.0]), np.array([1.0]))   # spin about e3 at rate 1
+>>> out = rkmk_adaptive(f, (0.0, np.pi / 2), np.eye(3), np.zeros(1), rtol=1e-10, atol=1e-12)
+>>> bool(np.allclose(out.R[-1] @ [1.0, 0.0, 0.0], [0.0, 1.0, 0.0])), bool(np.isclose(out.y[-1, 0], np.pi / 2))
+(True, True)
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.integrate import DOP853 as _DOP853
+
+from rollingrobots.so3 import expm_so3
+
+__all__ = ["rkmk_adaptive", "AdaptiveResult", "dexpinv_exact", "expm_vec"]
+
+# the tableau (SciPy's DOP853 class attributes): 12 stages + the FSAL stage, 3 extra for dense output
+_S = _DOP853.n_stages                                    # 12
+_A = np.zeros((16, 16))
+_A[:_S, :_S] = _DOP853.A
+_A[_S + 1:, :] = _DOP853.A_EXTRA
+_C = np.r_[_DOP853.C, 1.0, _DOP853.C_EXTRA]
+_B = _DOP853.B
+_E3, _E5, _D = _DOP853.E3, _DOP853.E5, _DOP853.D
+_CL = _C.tolist()                                        # Python floats and row slices: less overhead
+_AROWS = [_A[s, :s].copy() for s in range(16)]
+SAFETY, MIN_FACTOR, MAX_FACTOR, ERROR_EXPONENT = 0.9, 0.2, 10.0, -1.0 / 8.0
+
+
+def expm_vec(a) -> np.ndarray:
+    """Exp(hat(a)) for one 3-vector (Rodrigues; series below |a| = 1e-4), scalar code for speed.
+
+    >>> bool(np.allclose(expm_vec([0.0, 0.0, np.pi / 2]) @ [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]))
+    True
+    """
+    x, y, z = (a.tolist() if isinstance(a, np.ndarray) else list(map(float, a)))[:3]
+    t2 = x * x + y * y + z * z
+    if t2 < 1e-8:
+        s, c = 1.0 - t2 / 6.0 + t2 * t2 / 120.0, 0.5 - t2 / 24.0 + t2 * t2 / 720.0
+    else:
+        t = math.sqrt(t2)
+        s, c = math.sin(t) / t, (1.0 - math.cos(t)) / t2
+    return np.array([[1.0 - c * (y * y + z * z), c * x * y - s * z, c * x * z + s * y],
+                     [c * x * y + s * z, 1.0 - c * (x * x + z * z), c * y * z - s * x],
+                     [c * x * z - s * y, c * y * z + s * x, 1.0 - c * (x * x + y * y)]])
+
+
+def _expm_times(a, B) -> np.ndarray:
+    """Exp(hat(a)) @ B for a 3-vector ``a`` (array) and a rotation ``B`` given as nested lists, in scalar
+    code (one array built instead of two and a 3 x 3 product: a third of the cost)."""
+    x, y, z = a.tolist()[:3]
+    t2 = x * x + y * y + z * z
+    if t2 < 1e-8:
+        s, c = 1.0 - t2 / 6.0 + t2 * t2 / 120.0, 0.5 - t2 / 24.0 + t2 * t2 / 720.0
+    else:
+        t = math.sqrt(t2)
+        s, c = math.sin(t) / t, (1.0 - math.cos(t)) / t2
+    e = ((1.0 - c * (y * y + z * z), c * x * y - s * z, c * x * z + s * y),
+         (c * x * y + s * z, 1.0 - c * (x * x + z * z), c * y * z - s * x),
+         (c * x * z - s * y, c * y * z + s * x, 1.0 - c * (x * x + y * y)))
+    b0, b1, b2 = B
+    return np.array([[r[0] * b0[j] + r[1] * b1[j] + r[2] * b2[j] for j in range(3)] for r in e])
+
+
+def dexpinv_exact(theta, a) -> list:
+    """dexp^{-1}_Theta(A) on so(3) in vectors, exactly (not truncated): the inverse of
+    dexp_Theta = I + (1 - cos th)/th^2 [[Theta]] + (th - sin th)/th^3 [[Theta]]^2.
+
+    >>> th, a = np.array([0.3, -0.2, 0.9]), np.array([1.0, 2.0, -0.5])
+    >>> K = np.array([[0, -th[2], th[1]], [th[2], 0, -th[0]], [-th[1], th[0], 0]])
+    >>> n = np.linalg.norm(th)
+    >>> dexp = np.eye(3) + (1 - np.cos(n)) / n**2 * K + (n - np.sin(n)) / n**3 * K @ K
+    >>> bool(np.allclose(dexp @ dexpinv_exact(th, a), a, atol=1e-14))   # a list, for speed
+    True
+    """
+    x, y, z = (theta.tolist() if isinstance(theta, np.ndarray) else list(map(float, theta)))[:3]
+    p, q, r = (a.tolist() if isinstance(a, np.ndarray) else list(map(float, a)))[:3]
+    t2 = x * x + y * y + z * z
+    if t2 < 1e-6:
+        # (1 - (t/2) cot(t/2)) / t^2 = 1/12 + t^2/720 + t^4/30240 + O(t^6)
+        c = 1.0 / 12.0 + t2 / 720.0 + t2 * t2 / 30240.0
+    else:
+        t = math.sqrt(t2)
+        c = (1.0 - 0.5 * t / math.tan(0.5 * t)) / t2
+    c1 = (y * r - z * q, z * p - x * r, x * q - y * p)                 # Theta x A
+    c2 = (y * c1[2] - z * c1[1], z * c1[0] - x * c1[2], x * c1[1] - y * c1[0])
+    return [p - 0.5 * c1[0] + c * c2[0], q - 0.5 * c1[1] + c * c2[1], r - 0.5 * c1[2] + c * c2[2]]
+
+
+@dataclass
+class AdaptiveResult:
+    """``t`` (m,), ``R`` (m, 3, 3), ``y`` (m, n): the solution at the output times (``t_eval``, or
+    every step's end); ``t_steps``: every accepted step's end (with t0); the counts of evaluations of
+    ``f``, accepted and rejected steps."""
+
+    t: np.ndarray
+    R: np.ndarray
+    y: np.ndarray
+    t_steps: np.ndarray
+    nfev: int = 0
+    n_accepted: int = 0
+    n_rejected: int = 0
+    stats: dict = field(default_factory=dict)
+
+
+def _initial_step(f_chart, t0, z0, k0, t_end, rtol, atol_vec, rtol_vec):
+    """Hairer, Norsett & Wanner's starting step (Solving ODEs I, II.4), as SciPy's select_initial_step."""
+    scale = atol_vec + np.abs(z0) * rtol_vec
+    d0, d1 = np.linalg.norm(z0 / scale) / math.sqrt(len(z0)), np.linalg.norm(k0 / scale) / math.sqrt(len(z0))
+    h0 = 1e-6 if d0 < 1e-5 or d1 < 1e-5 else 0.01 * d0 / d1
+    h0 = min(h0, t_end - t0)
+    z1 = z0 + h0 * k0
+    k1 = f_chart(t0 + h0, z1)
+    d2 = np.linalg.norm((k1 - k0) / scale) / math.sqrt(len(z0)) / h0
+    h1 = max(1e-6, h0 * 1e-3) if max(d1, d2) <= 1e-15 else (0.01 / max(d1, d2)) ** (1.0 / 8.0)
+    return min(100 * h0, h1, t_end - t0)
+
+
+def rkmk_adaptive(f, t_span, R0, y0, *, rtol: float = 1e-8, atol: float = 1e-10, t_eval=None,
+                  switch_times=(), h0: float | None = None, max_step: float = np.inf,
+                  max_steps: int = 1_000_000) -> AdaptiveResult:
+    """Integrate ``R' = hat(w) R, y' = v`` with ``(w, v) = f(t, R, y)`` by RKMK on DOP853 with error control.
+
+    ``rtol``, ``atol``: tolerances of the local error, in SciPy's scaled RMS norm (the rotation's
+    chart components are scaled by ``atol + rtol``, the others by ``atol + rtol |y|``).
+    ``t_eval``: sorted output times inside ``t_span`` (by the 7th-order continuous extension in the
+    step's chart; a time that is a step's end is that step's end value); default: every step's end.
+    ``switch_times``: times where ``f`` may jump; every one inside ``t_span`` is a step's end.
+    Raises ``ValueError`` on bad input, ``RuntimeError`` if the step shrinks below rounding or
+    ``max_steps`` is exceeded (naming the time reached).
+    """
+    t0, t1 = map(float, t_span)
+    if not (np.isfinite(t0) and np.isfinite(t1) and t1 > t0):
+        raise ValueError(f"t_span = {t_span!r} is out of range (valid: finite t0 < t1)")
+    for name, v in (("rtol", rtol), ("atol", atol)):
+        if not (np.isfinite(v) and v > 0):
+            raise ValueError(f"{name} = {v!r} is out of range (valid range: {name} > 0)")
+    if rtol < 1e-14:
+        raise ValueError(f"rtol = {rtol!r} is out of range (valid range: rtol >= 1e-14, rounding)")
+    R = np.asarray(R0, float)
+    if R.shape != (3, 3) or np.max(np.abs(R @ R.T - np.eye(3))) > 1e-10:
+        raise ValueError("R0 must be a 3 x 3 rotation matrix (R0 R0^T = I to 1e-10)")
+    y = np.asarray(y0, float).copy()
+    n = 3 + len(y)
+    cuts = sorted({t0, t1, *(float(c) for c in switch_times if t0 < float(c) < t1)})
+    if t_eval is None:
+        t_out = None
+    else:
+        t_out = np.asarray(t_eval, float)
+        if t_out.ndim != 1 or np.any(np.diff(t_out) < 0) or (len(t_out) and (t_out[0] < t0 or t_out[-1] > t1)):
+            raise ValueError(f"t_eval must be sorted and inside t_span = {t_span!r}")
+    atol_vec = np.full(n, float(atol))
+    rtol_vec = np.full(n, float(rtol))
+    atol_vec[:3] = atol + rtol              # the chart angle: a quantity of size 1 rad
+    rtol_vec[:3] = 0.0
+    nfev = 0
+    K = np.empty((16, n))
+    # output in blocks (one per step), concatenated at the end
+    steps = [t0]
+    if t_out is None or (len(t_out) and t_out[0] == t0):
+        out_t, out_R, out_y = [np.array([t0])], [R[None].copy()], [y[None].copy()]
+    else:
+        out_t, out_R, out_y = [], [], []
+    i_out = 1 if t_out is not None and len(t_out) and t_out[0] == t0 else 0
+    n_acc = n_rej = 0
+    h_abs = None if h0 is None else float(h0)
+    last = fsal = None
+
+    for a, b in zip(cuts[:-1], cuts[1:]):
+        b_in = np.nextafter(b, a)                     # a stage at the segment's end: from inside
+
+        def chart(row, tt, z, R_base):
+            """The chart ODE's right-hand side at (t, Theta, y) around R_base, written into K[row];
+            counts evaluations and keeps the last (w, v) (the FSAL stage's starts the next step)."""
+            nonlocal nfev, last
+            nfev += 1
+            w, v = f(tt if tt < b_in else b_in, _expm_times(z, R_base), z[3:])
+            last = (w, v)
+            Kr = K[row]
+            Kr[0], Kr[1], Kr[2] = dexpinv_exact(z, w)
+            Kr[3:] = v
+
+        t = a
+        z0 = np.zeros(n)
+        z0[3:] = y
+        chart(0, t, z0, R.tolist())                   # fresh at every segment start (f may jump here)
+        if h_abs is None or h_abs > b - a:
+            h_abs = _initial_step(lambda tt, zz: (chart(15, tt, zz, R.tolist()), K[15].copy())[1], t, z0,
+                                  K[0].copy(), b,
+                                  rtol, atol_vec, rtol_vec)
+        while t < b:
+            if n_acc + n_rej >= max_steps:
+                raise RuntimeError(f"rkmk_adaptive: more than max_steps = {max_steps} steps; reached t = {t!r}")
+            h_abs = min(h_abs, max_step)
+            min_step = 10 * abs(np.nextafter(t, np.inf) - t)
+            rejected = False
+            RL = R.tolist()
+            while True:
+                if h_abs < min_step:
+                    raise RuntimeError(f"rkmk_adaptive: step size {h_abs:.3g} below rounding at t = {t!r}")
+                t_new = t + h_abs
+                if t_new >= b or b - t_new < min_step:  # step onto the segment's end
+                    t_new = b
+                h = t_new - t
+                hA = [h * row for row in _AROWS]
+                for s in range(1, _S):
+                    chart(s, t + _CL[s] * h, z0 + hA[s] @ K[:s], RL)
+                z_new = z0 + h * (_B @ K[:_S])
+                chart(_S, t_new, z_new, RL)            # FSAL (in this step's chart)
+                fsal = last
+                scale = atol_vec + np.maximum(np.abs(z0), np.abs(z_new)) * rtol_vec
+                err5 = (K[:_S + 1].T @ _E5) / scale
+                err3 = (K[:_S + 1].T @ _E3) / scale
+                e5, e3 = float(err5 @ err5), float(err3 @ err3)
+                err = 0.0 if e5 == 0 and e3 == 0 else h * e5 / math.sqrt((e5 + 0.01 * e3) * n)
+                if err < 1:
+                    factor = MAX_FACTOR if err == 0 else min(MAX_FACTOR, SAFETY * err ** ERROR_EXPONENT)
+                    h_abs = h * (min(1.0, factor) if rejected else factor)
+                    break
+                h_abs = h * max(MIN_FACTOR, SAFETY * err ** ERROR_EXPONENT)
+                rejected = True
+                n_rej += 1
+            n_acc += 1
+            R_new = expm_vec(z_new[:3]) @ R
+            # output inside (t, t_new]
+            if t_out is not None:
+                j = int(np.searchsorted(t_out, t_new, side="right"))
+                if j > i_out:
+                    inner = t_out[i_out:j]
+                    interior = inner[inner < t_new]
+                    if len(interior):
+                        for s in range(_S + 1, 16):
+                            chart(s, t + _CL[s] * h, z0 + hA[s] @ K[:s], RL)
+                        dz = z_new - z0
+                        F = np.empty((7, n))
+                        F[0] = dz
+                        F[1] = h * K[0] - dz
+                        F[2] = 2 * dz - h * (K[_S] + K[0])
+                        F[3:] = h * (_D @ K)
+                        x = (interior - t) / h
+                        zz = np.zeros((len(x), n))
+                        for i, Fi in enumerate(F[::-1]):          # Horner in x and 1 - x, as SciPy
+                            zz += Fi
+                            zz *= (x if i % 2 == 0 else 1 - x)[:, None]
+                        zz += z0
+                        out_t.append(interior), out_R.append(expm_so3(zz[:, :3]) @ R), out_y.append(zz[:, 3:])
+                    m = len(inner) - len(interior)             # output times that are this step's end
+                    if m:
+                        out_t.append(np.full(m, t_new)), out_R.append(np.broadcast_to(R_new, (m, 3, 3)))
+                        out_y.append(np.broadcast_to(z_new[3:], (m, n - 3)))
+                    i_out = j
+            else:
+                out_t.append(np.array([t_new])), out_R.append(R_new[None]), out_y.append(z_new[None, 3:])
+            t, R, y = t_new, R_new, z_new[3:].copy()
+            steps.append(t)
+            if t < b:
+                z0 = np.zeros(n)
+                z0[3:] = y
+                # FSAL: the new chart's field at Theta = 0 is (w, v) itself (dexp^{-1}_0 = I)
+                K[0, :3], K[0, 3:] = fsal
+    return AdaptiveResult(t=np.concatenate(out_t), R=np.concatenate(out_R), y=np.concatenate(out_y),
+                          t_steps=np.array(steps),
+                          nfev=nfev, n_accepted=n_acc, n_rejected=n_rej)
