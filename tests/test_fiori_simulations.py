@@ -54,7 +54,7 @@ def test_export_has_the_documented_arrays(tmp_path):
     assert rep.export["R_S"].shape[1:] == (3, 3) and np.max(np.diff(rep.export["t"])) <= 0.01 + 1e-12
     assert set(rep.numbers) >= {"q_final", "max_abs_x", "max_abs_y", "theta_Y_final", "theta_P_final",
                                 "max_energy_balance_residual", "integrator"}
-    assert rep.numbers["integrator"] == "rkmk4"
+    assert rep.numbers["integrator"] == "rkmk-adaptive"
     assert registry.reproduce("fiori-sim2", fast=True, rule111=1).numbers["integrator"] == "rule111"
 
 
@@ -85,3 +85,92 @@ def test_rkmk4_keeps_its_order_across_torque_switches():
     straddling = [residual(n, lambda t: tau(t)) for n in (500, 1000, 2000)]
     assert np.all(np.log2(np.array(on[:-1]) / np.array(on[1:])) > 3.5), on
     assert np.all(np.log2(np.array(straddling[:-1]) / np.array(straddling[1:])) < 3.2), straddling
+
+
+# --- issue 14: the two readings of (85), the adaptive RKMK ------------------------------------------
+
+
+def _sec52():
+    p, raw = S.load()
+    fr = raw["friction"]
+    return p, raw, (fr["k_S"], fr["k_Y"], fr["k_P"])
+
+
+def test_pairings_differ_exactly_by_the_documented_factor(rng):
+    """The trace reading is the physical one with every k and torque doubled (PAIRING_FACTOR["trace"] = 2),
+    bit for bit at random states; and it is what the independent Lagrange-d'Alembert equations give with
+    the doubled physical couples (to 1e-12), while the undoubled ones differ by O(1)."""
+    from rollingrobots import so3
+    from rollingrobots.yoke import lagrange_dalembert as LD
+    from rollingrobots.yoke.simulate import PAIRING_FACTOR, right_hand_side
+
+    assert PAIRING_FACTOR == {"physical": 1.0, "trace": 2.0}
+    p, _, k = _sec52()
+    tq = (0.05, -0.03)
+    trace = right_hand_side(p, k=k, tau=lambda t: tq, pairing="trace")
+    doubled = right_hand_side(p, k=tuple(2 * x for x in k), tau=lambda t: (2 * tq[0], 2 * tq[1]))
+    plain = right_hand_side(p, k=k, tau=lambda t: tq)
+    for _ in range(10):
+        R = so3.expm_so3(rng.normal(size=3))
+        y = np.r_[rng.normal(size=7), 0.0, 0.0, 0.0]
+        (w1, v1), (w2, v2), (_, v3) = trace(0.0, R, y), doubled(0.0, R, y), plain(0.0, R, y)
+        assert np.array_equal(w1, w2) and np.array_equal(v1, v2)
+        a = LD.accelerations(p, R, y[0], y[1], y[2:5], y[5], y[6], tuple(2 * x for x in k), (2 * tq[0], 2 * tq[1]))
+        ld = np.r_[a["Omega_S_dot"], a["theta_Y_ddot"], a["theta_P_ddot"]]
+        assert np.max(np.abs(v1[2:7] - ld)) < 1e-12 * max(1.0, np.max(np.abs(ld)))
+        assert np.max(np.abs(v3[2:7] - v1[2:7])) > 1e-3
+
+
+def test_rest_positions_match_their_closed_forms():
+    """Simulations 1 and 2 run to rest (300 s): x_inf = -r theta_P(0) k_P/(k_S + k_P), y_inf = r theta_Y(0)
+    k_Y/(k_S + k_Y) (the shell angle's momentum balance, by hand in rest_position_closed_form's docstring;
+    the simulation knows nothing of it) under both readings (observed within 1e-9 m); the paths differ
+    between the readings at 100 s (the trace reading settles faster), so the agreement is not a
+    robot that never moved."""
+    from rollingrobots.yoke.simulations import rest_positions
+
+    p, _, k = _sec52()
+    by_hand = (-p.r * (np.pi / 4) * k[2] / (k[0] + k[2]), p.r * (np.pi / 4) * k[1] / (k[0] + k[1]))
+    rest = rest_positions(300.0, n_out=30)
+    assert np.allclose(rest["closed_form"], by_hand, rtol=1e-14, atol=0)
+    assert abs(by_hand[0]) > 0.05 and abs(by_hand[1]) > 0.02
+    for pairing in ("physical", "trace"):
+        assert abs(rest[pairing]["x_inf"] - by_hand[0]) < 1e-8, rest[pairing]
+        assert abs(rest[pairing]["y_inf"] - by_hand[1]) < 1e-8, rest[pairing]
+        assert rest[pairing]["speed_end"] < 1e-7
+    early = {pr: S.run("fiori-sim1", fast=True, pairing=pr)["q"][-1, 0] for pr in ("physical", "trace")}
+    assert abs(early["physical"] - early["trace"]) > 0.01
+
+
+def test_adaptive_rkmk_against_dop853_on_simulation_3():
+    """Piecewise-constant torques: the adaptive RKMK (rtol 1e-10) and SciPy's DOP853 on the vector form
+    (rtol 1e-12), both stepping onto the switching times, agree in q to 1e-9 m over 6 s (they share the
+    right-hand side, right_hand_side, not the integrator); every switching time is a step's end, and R_S
+    stays on SO(3) to 1e-12 (the vector form's drift is what it is)."""
+    from rollingrobots.yoke.simulate import simulate, simulate_dop853
+
+    p, raw, k = _sec52()
+    cfg = raw["simulations"]["fiori-sim3"]
+    tau = S.torque_schedule(cfg["torques"])
+    kw = dict(T=6.0, n_steps=600, k=k, tau=tau, record_energy=False)
+    a = simulate(p, np.eye(3), 0.0, 0.0, method="adaptive", rtol=1e-10, atol=1e-12, **kw)
+    d = simulate_dop853(p, np.eye(3), 0.0, 0.0, rtol=1e-12, atol=1e-14, **kw)
+    assert np.max(np.abs(a["q"] - d["q"])) < 1e-9
+    assert np.max(np.abs(a["q"][:, :2])) > 0.01
+    assert set(tau.switch_times[1:]) <= set(a["stats"]["t_steps"].tolist())
+    R = a["R_S"]
+    assert np.max(np.abs(np.einsum("nij,nkj->nik", R, R) - np.eye(3))) < 1e-12
+
+
+def test_pairing_setting_is_validated_and_reported():
+    from rollingrobots import registry, settable
+
+    for sid in ("fiori-sim1", "fiori-sim2", "fiori-sim3"):
+        assert settable.validate(sid, {"pairing": "trace"}) == {"pairing": "trace"}
+        with pytest.raises(ValueError, match="physical or trace"):
+            settable.validate(sid, {"pairing": "matrix"})
+    with pytest.raises(ValueError, match="physical, trace"):
+        S.run("fiori-sim1", pairing="matrix")
+    rep = registry.reproduce("fiori-sim2", fast=True, pairing="trace")
+    assert rep.numbers["pairing"] == "trace" and '"pairing": "trace"' in rep.export["params"]
+    assert registry.reproduce("fiori-sim2", fast=True).numbers["pairing"] == "physical"

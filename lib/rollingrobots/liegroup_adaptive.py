@@ -219,14 +219,14 @@ def rkmk_adaptive(f, t_span, R0, y0, *, rtol: float = 1e-8, atol: float = 1e-10,
                                   rtol, atol_vec, rtol_vec)
         while t < b:
             if n_acc + n_rej >= max_steps:
-                raise RuntimeError(f"rkmk_adaptive: more than max_steps = {max_steps} steps; reached t = {t!r}")
+                raise RuntimeError(f"rkmk_adaptive: more than max_steps = {max_steps} steps; reached t = {float(t)!r}")
             h_abs = min(h_abs, max_step)
             min_step = 10 * abs(np.nextafter(t, np.inf) - t)
             rejected = False
             RL = R.tolist()
             while True:
                 if h_abs < min_step:
-                    raise RuntimeError(f"rkmk_adaptive: step size {h_abs:.3g} below rounding at t = {t!r}")
+                    raise RuntimeError(f"rkmk_adaptive: step size {h_abs:.3g} below rounding at t = {float(t)!r}")
                 t_new = t + h_abs
                 if t_new >= b or b - t_new < min_step:  # step onto the segment's end
                     t_new = b

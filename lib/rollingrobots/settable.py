@@ -212,6 +212,13 @@ def _flag(name, meaning):
     return Setting(name, 0, meaning, kind="flag")
 
 
+def _pairing():
+    """Fiori (85): the torques as physical couples, or as matrices under the trace pairing (twice as large)."""
+    return Setting("pairing", "physical", "reading of the torques in (85): physical couples, or the trace "
+                                          "pairing (friction and motor torques doubled)", kind="choice",
+                   choices=("physical", "trace"))
+
+
 def _spec(result_id: str) -> list[tuple[str, list[Setting]]]:
     """(how the settings reach the run function, the settings): ``flat`` passes them as keywords,
     ``ball:FILE`` converts them to ``BallParameters.replace`` keywords, ``robot:FILE`` does the
@@ -246,7 +253,8 @@ def _spec(result_id: str) -> list[tuple[str, list[Setting]]]:
     }
     for sim in ("fiori-sim1", "fiori-sim2", "fiori-sim3"):
         table[sim] = lambda: [("flat", _yoke("sec52") + [_flag("rule111", "the paper's rule (111) as the main "
-                                                                          "integrator instead of RKMK4")])]
+                                                                          "integrator instead of the adaptive RKMK"),
+                                                          _pairing()])]
     if result_id in NO_SETTINGS:
         return []
     if result_id not in table:

@@ -107,7 +107,7 @@ def _sim_figure(sim_id, a, b):
 
     fig = Figure(figsize=(12, 7), layout="constrained")
     (a1, a2), (a3, a4) = fig.subplots(2, 2)
-    for s, lab, st in ((a, "RKMK4", "-"), (b, "rule (111)", "--")):
+    for s, lab, st in ((a, "adaptive RKMK", "-"), (b, "rule (111)", "--")):
         a1.plot(s["q"][:, 0], s["q"][:, 1], st, label=lab)
         a2.plot(s["t"], s["theta_Y"], st, label=rf"$\theta_Y$, {lab}")
         a2.plot(s["t"], s["theta_P"], st, label=rf"$\theta_P$, {lab}")
@@ -125,7 +125,7 @@ def _sim_figure(sim_id, a, b):
     a3.semilogy(a["t"], np.abs(a["theta_Y"] - b["theta_Y"]) + np.abs(a["theta_P"] - b["theta_P"]) + 1e-18,
                 label=r"$|\Delta\theta_Y| + |\Delta\theta_P|$ [rad]")
     a3.set_xlabel("t [s]")
-    a3.set_title("(c) RKMK4 minus rule (111)")
+    a3.set_title("(c) adaptive RKMK minus rule (111)")
     a3.legend(fontsize=8)
     a4.set_xlabel("t [s]")
     a4.set_title("(d) energy-balance residual [J]")
@@ -143,15 +143,22 @@ def _sim_numbers(s, integrator):
 
 def _fiori_sim(sim_id: str, fast: bool, settings: dict) -> Reproduction:
     from rollingrobots.yoke import simulations as S
+    from rollingrobots.yoke.simulate import PAIRINGS
 
     settings = dict(settings)
     rule111 = settings.pop("rule111", 0)
+    pairing = settings.pop("pairing", "physical")
+    if pairing not in PAIRINGS:
+        raise ValueError(f"parameter pairing = {pairing!r} is out of range (valid range: pairing = "
+                         + " or ".join(PAIRINGS) + ")")
     params = _sec52_parameters(settings)            # the model's parameters; unknown names raise
-    accurate, paper = S.run(sim_id, "rkmk4", fast=fast, p=params), S.run(sim_id, "rule111", fast=fast, p=params)
+    accurate = S.run(sim_id, "rkmk-adaptive", fast=fast, p=params, pairing=pairing)
+    paper = S.run(sim_id, "rule111", fast=fast, p=params, pairing=pairing)
     main_, other = (paper, accurate) if rule111 else (accurate, paper)
-    name = "rule111" if rule111 else "rkmk4"
+    name = "rule111" if rule111 else "rkmk-adaptive"
     numbers = _sim_numbers(main_, name)
-    numbers["other_integrator"] = _sim_numbers(other, "rkmk4" if name == "rule111" else "rule111")
+    numbers["pairing"] = pairing
+    numbers["other_integrator"] = _sim_numbers(other, "rkmk-adaptive" if name == "rule111" else "rule111")
     numbers["max_difference_q_between_integrators"] = float(np.max(np.linalg.norm(accurate["q"] - paper["q"], axis=1)))
     numbers["T"] = float(main_["t"][-1])
     export = {k: main_[k] for k in ("t", "R_S", "R_Y", "R_P", "omega_S", "theta_Y", "theta_P", "theta_Y_dot",

@@ -1,11 +1,15 @@
-"""The simulations of Fiori Sec. 5.3 with two integrators: the paper's rule (111) and RKMK4.
+"""The simulations of Fiori Sec. 5.3 with the paper's rule (111) and the book's accurate integrators.
 
 Rule (111) is forward Euler on the velocities and the position and R <- R Exp(T Omega) on the
 attitudes, every right-hand side taken at the old state (the paper lists the updates in sequence
 without saying whether later lines use the new velocities; the book reads them as simultaneous).
-RKMK4 (:mod:`rollingrobots.liegroup`) is the accurate method and the default. Both use the paper's
-(110) (:mod:`rollingrobots.yoke.euler_poincare`) unless ``equations="lagrange-dalembert"`` asks for
-the book's independent derivation (they agree to 1e-15).
+The accurate method and the default is the adaptive RKMK 8(5, 3) (``"rkmk-adaptive"``,
+:mod:`rollingrobots.liegroup_adaptive`, at rtol 1e-10, atol 1e-12); fixed-step RKMK4 (``"rkmk4"``,
+:mod:`rollingrobots.liegroup`) is kept for the integrators chapter. All use the paper's (110)
+(:mod:`rollingrobots.yoke.euler_poincare`) unless ``equations="lagrange-dalembert"`` asks for the
+book's independent derivation (they agree to 1e-15).  ``pairing`` is the reading of the torques
+(:mod:`rollingrobots.yoke.simulate`: ``"physical"`` or ``"trace"``, which doubles every friction
+coefficient and motor torque).
 """
 
 from __future__ import annotations
@@ -17,11 +21,13 @@ import numpy as np
 from rollingrobots import paths as rr_paths
 from rollingrobots import so3
 from rollingrobots.yoke.lagrangian import YokeParameters, rot_x, rot_y
-from rollingrobots.yoke.simulate import derivation, simulate
+from rollingrobots.yoke.simulate import PAIRINGS, derivation, effective_forces, simulate
 
-__all__ = ["load", "torque_schedule", "run", "rule_111"]
+__all__ = ["load", "torque_schedule", "run", "rule_111", "rest_positions", "rest_position_closed_form"]
 
-INTEGRATORS = ("rkmk4", "rule111")
+INTEGRATORS = ("rkmk-adaptive", "rkmk4", "rule111")
+#: the tolerances of the book's accurate simulations (max |q error| ~1e-11 m against DOP853 at 1e-12)
+RTOL, ATOL = 1e-10, 1e-12
 
 
 def load(name: str = "fiori_simulations.json"):
@@ -45,13 +51,16 @@ def torque_schedule(pulses):
 
 
 def rule_111(p, R0, theta_Y0, theta_P0, *, dt: float, n_steps: int, k, tau, record_energy: bool = True,
-             equations: str = "paper") -> dict:
-    """The paper's stepping rule (111), all updates from the old state (``record_energy=False``: skip E(t))."""
+             equations: str = "paper", pairing: str = "physical") -> dict:
+    """The paper's stepping rule (111), all updates from the old state (``record_energy=False``: skip E(t));
+    ``pairing`` as in :func:`rollingrobots.yoke.simulate.simulate`."""
     if not (np.isfinite(dt) and dt > 0):
         raise ValueError(f"dt = {dt!r} is out of range (valid range: dt > 0)")
     if int(n_steps) != n_steps or n_steps < 1:
         raise ValueError(f"n_steps = {n_steps!r} is out of range (valid range: integer >= 1)")
     acc, energy = derivation(equations)
+    k, _ = effective_forces(k, (0.0, 0.0), pairing)
+    c = effective_forces((0.0, 0.0, 0.0), (1.0, 1.0), pairing)[1][0]
     R = np.asarray(R0, float)
     tY, tP, W, dY, dP = float(theta_Y0), float(theta_P0), np.zeros(3), 0.0, 0.0
     q = np.array([0.0, 0.0, p.r])
@@ -67,7 +76,7 @@ def rule_111(p, R0, theta_Y0, theta_P0, *, dt: float, n_steps: int, k, tau, reco
             out[key].append(np.array(val, copy=True))
         if n == n_steps:
             break
-        tq = tau(t)
+        tq = tuple(c * x for x in tau(t))
         a = acc(p, R, tY, tP, W, dY, dP, k, tq)
         work += dt * (k[0] * W @ W + k[1] * dY**2 + k[2] * dP**2 - tq[0] * dY - tq[1] * dP)
         qdot = p.r * (R @ so3.hat(W) @ R.T) @ np.array([0.0, 0.0, 1.0])
@@ -79,12 +88,15 @@ def rule_111(p, R0, theta_Y0, theta_P0, *, dt: float, n_steps: int, k, tau, reco
     return res
 
 
-def run(sim_id: str, integrator: str = "rkmk4", *, fast: bool = False, p: YokeParameters | None = None) -> dict:
+def run(sim_id: str, integrator: str = "rkmk-adaptive", *, fast: bool = False, p: YokeParameters | None = None,
+        pairing: str = "physical") -> dict:
     """One simulation of Sec. 5.3 with the chosen integrator; adds R_Y, R_P and the energy-balance residual.
 
-    ``p``: the robot (default: Sec. 5.2's parameters of the data file)."""
+    ``p``: the robot (default: Sec. 5.2's parameters of the data file); ``pairing``: the reading of (85)."""
     if integrator not in INTEGRATORS:
         raise ValueError(f"integrator = {integrator!r}; valid: {', '.join(INTEGRATORS)}")
+    if pairing not in PAIRINGS:
+        raise ValueError(f"pairing = {pairing!r} is out of range (valid: {', '.join(PAIRINGS)})")
     p_paper, raw = load()
     p = p or p_paper
     sims = raw["simulations"]
@@ -96,14 +108,58 @@ def run(sim_id: str, integrator: str = "rkmk4", *, fast: bool = False, p: YokePa
     fr = raw["friction"]
     k = (fr["k_S"], fr["k_Y"], fr["k_P"])
     tau = torque_schedule(cfg["torques"])
-    if integrator == "rkmk4":
-        s = simulate(p, np.eye(3), cfg["theta_Y0"], cfg["theta_P0"], T=n * dt, n_steps=n, k=k, tau=tau)
-    else:
-        s = rule_111(p, np.eye(3), cfg["theta_Y0"], cfg["theta_P0"], dt=dt, n_steps=n, k=k, tau=tau)
+    if integrator == "rule111":
+        s = rule_111(p, np.eye(3), cfg["theta_Y0"], cfg["theta_P0"], dt=dt, n_steps=n, k=k, tau=tau, pairing=pairing)
         s["q"] = np.asarray(s["q"])
+    else:
+        method = "adaptive" if integrator == "rkmk-adaptive" else "rkmk4"
+        s = simulate(p, np.eye(3), cfg["theta_Y0"], cfg["theta_P0"], T=n * dt, n_steps=n, k=k, tau=tau,
+                     pairing=pairing, method=method, rtol=RTOL, atol=ATOL)
     s["R_Y"] = np.stack([rot_x(a) for a in s["theta_Y"]])
     s["R_P"] = np.stack([rot_y(a) for a in s["theta_P"]])
     s["energy_balance_residual"] = s["energy"] - s["energy"][0] + s["dissipated_minus_work"]
     s["params"] = json.dumps({**{k: getattr(p, k) for k in YokeParameters.ORDER}, **raw["friction"], "dt": dt, **cfg,
-                              "integrator": integrator})
+                              "integrator": integrator, "pairing": pairing})
     return s
+
+
+def rest_position_closed_form(p, k, theta_Y0: float, theta_P0: float) -> tuple[float, float]:
+    """Where the planar runs of Sec. 5.3.1-5.3.2 come to rest, (x_inf, y_inf), from the shell angle's momentum.
+
+    Planar motion about the shell's y axis (simulation 1): the shell angle phi (x = r phi) is cyclic when the
+    pendulum is described by its absolute angle psi = phi + theta_P, and the friction forces in (phi, psi)
+    are Q_phi = -k_S phi' + k_P theta_P', so that p_phi + (k_S + k_P) phi - k_P psi is constant; at rest
+    at both ends (p_phi = 0, psi from theta_P(0) to 0): x_inf = -r theta_P(0) k_P / (k_S + k_P).  The
+    same about the x axis (simulation 2, y = -r phi, the yoke's absolute angle): y_inf = r theta_Y(0)
+    k_Y / (k_S + k_Y).  Scaling every k by the same factor (the trace reading) leaves both unchanged.
+
+    >>> from rollingrobots.yoke.lagrangian import YokeParameters
+    >>> p = YokeParameters(m_S=2, r=0.3, m_b=2, b=0.2, m_h=5, h=0.5, m_P=1, l=0.2)
+    >>> [round(v, 6) for v in rest_position_closed_form(p, (0.08, 0.02, 0.05), 0.0, np.pi / 4)]
+    [-0.090623, 0.0]
+    """
+    kS, kY, kP = map(float, k)
+    return -p.r * theta_P0 * kP / (kS + kP), p.r * theta_Y0 * kY / (kS + kY)
+
+
+def rest_positions(T: float = 300.0, *, p: YokeParameters | None = None, n_out: int = 300) -> dict:
+    """Simulations 1 and 2 run to rest (``T`` s, adaptive RKMK) under both readings of (85), against the closed
+    forms of :func:`rest_position_closed_form`: ``{pairing: {"x_inf": ..., "y_inf": ..., "speed_end": ...}}``
+    and ``"closed_form": (x_inf, y_inf)``."""
+    p_paper, raw = load()
+    p = p or p_paper
+    fr = raw["friction"]
+    k = (fr["k_S"], fr["k_Y"], fr["k_P"])
+    sims = raw["simulations"]
+    c1, c2 = sims["fiori-sim1"], sims["fiori-sim2"]
+    out = {"closed_form": (rest_position_closed_form(p, k, c1["theta_Y0"], c1["theta_P0"])[0],
+                           rest_position_closed_form(p, k, c2["theta_Y0"], c2["theta_P0"])[1]), "T": T}
+    for pairing in PAIRINGS:
+        runs = [simulate(p, np.eye(3), c["theta_Y0"], c["theta_P0"], T=T, n_steps=n_out, k=k, tau=torque_schedule([]),
+                         pairing=pairing, method="adaptive", rtol=RTOL, atol=ATOL) for c in (c1, c2)]
+        speed = max(float(np.linalg.norm(np.r_[s["omega_S"][-1], s["theta_Y_dot"][-1], s["theta_P_dot"][-1]]))
+                    for s in runs)
+        out[pairing] = {"x_inf": float(runs[0]["q"][-1, 0]), "y_inf": float(runs[1]["q"][-1, 1]), "speed_end": speed,
+                        "y_sim1": float(np.max(np.abs(runs[0]["q"][:, 1]))),
+                        "x_sim2": float(np.max(np.abs(runs[1]["q"][:, 0])))}
+    return out
