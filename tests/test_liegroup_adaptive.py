@@ -1,4 +1,4 @@
-"""The adaptive RKMK 8(5, 3) (rollingrobots.liegroup_adaptive) on a genuinely 3-D rotation.
+"""The adaptive RKMK (rollingrobots.liegroup_adaptive), pairs 8(5, 3) and 5(4), on a genuinely 3-D rotation.
 
 The problem is tests/test_liegroup.py's: the torque-free asymmetric rigid body started near its
 intermediate axis (it tumbles: the body angular velocity visits all three axes), R' = R hat(W).
@@ -9,7 +9,8 @@ same SciPy class (a transcription would be the alternative), so the order test c
 chart construction does with them: with the truncated dexp^{-1} of RKMK4 (order 4 in Theta) the
 observed order would fall to 4-5, with a wrong chart (R Exp(Theta) for Exp(Theta) R) to 1.
 
-Measured (this machine): observed orders 7.9-8.0 at 8/16/32 fixed steps over T = 4; at rtol = atol
+Measured (this machine): observed orders 7.9-8.0 at 8/16/32 fixed steps over T = 4 (DOP853's pair),
+5.0-5.3 at 32/64/128 (Dormand-Prince 5(4)); at rtol = atol
 = 1e-6 ... 1e-10 the global error is 0.2-2 times the tolerance; every accepted step's actual local
 error (against the reference started from the step's own start) is below 1e-3 of the tolerance
 (the 8th-order result is propagated, the 5th-order estimate is what is controlled).
@@ -57,25 +58,28 @@ def test_the_rotation_is_genuinely_three_dimensional():
     assert np.min(cosines) < 0.5 and np.min(np.ptp(out.y, axis=0)) > 0.3
 
 
-def test_order_8_at_fixed_steps():
-    """Tolerances so loose that every step is accepted and max_step = h0 = T/n fixes the step."""
+@pytest.mark.parametrize("pair,order,steps", [("DOP853", 8, (8, 16, 32)), ("RK45", 5, (32, 64, 128))])
+def test_order_at_fixed_steps(pair, order, steps):
+    """Tolerances so loose that every step is accepted and max_step = h0 = T/n fixes the step: the
+    observed order is the pair's (8 and 5, within 0.7)."""
     Rr, Wr = (a[-1] for a in _reference())
     errs = []
-    for n in (8, 16, 32):
-        out = rkmk_adaptive(_f, (0.0, T), R0, W0, rtol=1e-2, atol=1e6, h0=T / n, max_step=T / n)
+    for n in steps:
+        out = rkmk_adaptive(_f, (0.0, T), R0, W0, rtol=1e-2, atol=1e6, h0=T / n, max_step=T / n, pair=pair)
         assert out.n_accepted == n and out.n_rejected == 0
         assert np.allclose(np.diff(out.t_steps), T / n, rtol=1e-12, atol=0)
         errs.append(_err(out.R[-1], out.y[-1], Rr, Wr))
     orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
-    assert np.all((orders > 7.3) & (orders < 8.7)), (errs, orders)
+    assert np.all((orders > order - 0.7) & (orders < order + 0.7)), (errs, orders)
 
 
-@pytest.mark.parametrize("tol", [1e-6, 1e-8, 1e-10])
-def test_error_control_meets_the_tolerance(tol):
+@pytest.mark.parametrize("pair,tol", [("DOP853", 1e-6), ("DOP853", 1e-8), ("DOP853", 1e-10), ("RK45", 1e-5),
+                                      ("RK45", 1e-8)])
+def test_error_control_meets_the_tolerance(pair, tol):
     """Globally: the error at T is of the order of the tolerance (within a factor 10 above; and not
     wastefully below: more than tol/1000).  Locally: every accepted step, restarted from its own start
     by the reference, agrees with the step's end in the scaled norm the controller uses (<= 1)."""
-    out = rkmk_adaptive(_f, (0.0, T), R0, W0, rtol=tol, atol=tol)
+    out = rkmk_adaptive(_f, (0.0, T), R0, W0, rtol=tol, atol=tol, pair=pair)
     Rr, Wr = (a[-1] for a in _reference())
     e = _err(out.R[-1], out.y[-1], Rr, Wr)
     assert tol / 1000 < e < 10 * tol, e
@@ -110,26 +114,29 @@ def test_group_structure_is_kept():
     assert np.max(np.abs(Rm @ Rm.T - np.eye(3))) > 1e-9
 
 
-def test_fsal_and_evaluation_count():
-    """12 evaluations per attempted step (11 stages + the FSAL stage, whose (w, v) starts the next step),
-    2 to start (the first stage and the starting-step estimate), 3 more per step with output inside."""
-    out = rkmk_adaptive(_f, (0.0, T), R0, W0, rtol=1e-8, atol=1e-8)
-    assert out.nfev == 2 + 12 * (out.n_accepted + out.n_rejected)
-    dense = rkmk_adaptive(_f, (0.0, T), R0, W0, rtol=1e-8, atol=1e-8, t_eval=np.linspace(0, T, 401))
-    assert dense.nfev == out.nfev + 3 * out.n_accepted
+@pytest.mark.parametrize("pair,per_step,extra", [("DOP853", 12, 3), ("RK45", 6, 0)])
+def test_fsal_and_evaluation_count(pair, per_step, extra):
+    """DOP853: 12 evaluations per attempted step (11 stages + the FSAL stage, whose (w, v) starts the next
+    step), 3 more per step with output inside; RK45: 6 (5 + FSAL), its continuous extension free; both
+    2 to start (the first stage and the starting-step estimate)."""
+    out = rkmk_adaptive(_f, (0.0, T), R0, W0, rtol=1e-8, atol=1e-8, pair=pair)
+    assert out.nfev == 2 + per_step * (out.n_accepted + out.n_rejected)
+    dense = rkmk_adaptive(_f, (0.0, T), R0, W0, rtol=1e-8, atol=1e-8, t_eval=np.linspace(0, T, 401), pair=pair)
+    assert dense.nfev == out.nfev + extra * out.n_accepted
 
 
-def test_continuous_extension_between_steps():
+@pytest.mark.parametrize("pair", ["DOP853", "RK45"])
+def test_continuous_extension_between_steps(pair):
     """Output at 401 times (most inside steps) against the reference: within 50 tol, R on SO(3); output
     times that are step ends are the step ends' values exactly."""
     t_eval = np.linspace(0.0, T, 401)
-    out = rkmk_adaptive(_f, (0.0, T), R0, W0, rtol=1e-9, atol=1e-9, t_eval=t_eval)
+    out = rkmk_adaptive(_f, (0.0, T), R0, W0, rtol=1e-9, atol=1e-9, t_eval=t_eval, pair=pair)
     Rr, Wr = _reference(t_eval=t_eval)
     assert np.array_equal(out.t, t_eval)
     assert _err(out.R, out.y, Rr, Wr) < 50e-9
     assert np.max(np.abs(np.einsum("nij,nkj->nik", out.R, out.R) - np.eye(3))) < 1e-12
-    plain = rkmk_adaptive(_f, (0.0, T), R0, W0, rtol=1e-9, atol=1e-9)
-    at_ends = rkmk_adaptive(_f, (0.0, T), R0, W0, rtol=1e-9, atol=1e-9, t_eval=plain.t_steps[::3])
+    plain = rkmk_adaptive(_f, (0.0, T), R0, W0, rtol=1e-9, atol=1e-9, pair=pair)
+    at_ends = rkmk_adaptive(_f, (0.0, T), R0, W0, rtol=1e-9, atol=1e-9, t_eval=plain.t_steps[::3], pair=pair)
     assert np.array_equal(at_ends.R, plain.R[::3]) and np.array_equal(at_ends.y, plain.y[::3])
 
 
@@ -188,6 +195,8 @@ def test_bad_input_and_failure_are_reported():
             rkmk_adaptive(_f, (0.0, T), R0, W0, **kw)
     with pytest.raises(ValueError, match="t_span"):
         rkmk_adaptive(_f, (1.0, 0.0), R0, W0)
+    with pytest.raises(ValueError, match="pair"):
+        rkmk_adaptive(_f, (0.0, T), R0, W0, pair="RK4")
     with pytest.raises(ValueError, match="rotation"):
         rkmk_adaptive(_f, (0.0, T), 2 * R0, W0)
     # a right-hand side that turns to NaN at t = 1: the step shrinks to rounding, and the error says where

@@ -14,7 +14,8 @@
 * Fig. 3.3 (the ball avoiding an obstacle): the indirect solve from the stored warm start, the
   direct solve, and the whole pipeline from nothing, for both obstacle functions;
 * Fiori: 10,000 steps of rule (111) on simulation 1 (100 s at T = 0.01 s), and RKMK4 at the same
-  accuracy, as a ratio.
+  accuracy, as a ratio; the adaptive RKMK 8(5, 3) against SciPy's DOP853 on the same generated
+  right-hand side at equal accuracy in q (1e-6 m against DOP853 at rtol 1e-12), simulations 1 and 3.
 
 Timings are wall-clock on a shared machine: compare ratios within one run, not
 numbers across runs.  Nothing here is asserted.
@@ -283,11 +284,81 @@ def bench_fiori() -> dict:
             "rule111_over_rkmk4_at_equal_accuracy": t111 / tries[n_eq][1]}
 
 
+def bench_fiori_adaptive(target: float = 1e-6, repeats: int = 5) -> dict:
+    """Simulations 1 and 3 (100 s, output every 0.01 s), the adaptive RKMK on its two pairs (DOP853's 8(5, 3),
+    Dormand-Prince 5(4)) and SciPy's DOP853 and RK45 on the vector form, all on the same generated
+    right-hand side: for each integrator the loosest tolerance on a
+    grid (rtol = 10^-3 ... 10^-8 in half decades, atol = rtol / 100) whose max |q - q_ref| over the output
+    is at most ``target``, then both timed interleaved, ``repeats`` times each (the minimum is reported).
+    q_ref: DOP853 at rtol 1e-12, atol 1e-14 on the book's equations (the same right-hand side)."""
+    from rollingrobots.yoke import simulations as S
+    from rollingrobots.yoke.simulate import simulate, simulate_dop853
+
+    p, raw = S.load()
+    fr = raw["friction"]
+    k = (fr["k_S"], fr["k_Y"], fr["k_P"])
+    rtols = [10.0 ** (-e / 2) for e in range(6, 17)]
+    out = {"target_q_error": target, "rtols": rtols}
+    for sim in ("fiori-sim1", "fiori-sim3"):
+        cfg = raw["simulations"][sim]
+        tau = S.torque_schedule(cfg["torques"])
+        kw = dict(T=cfg["steps"] * raw["dt"], n_steps=cfg["steps"], k=k, tau=tau, record_energy=False)
+        t0 = time.perf_counter()
+        ref = simulate_dop853(p, np.eye(3), cfg["theta_Y0"], cfg["theta_P0"], rtol=1e-12, atol=1e-14, **kw)
+        ref_s = time.perf_counter() - t0
+        start = (p, np.eye(3), cfg["theta_Y0"], cfg["theta_P0"])
+        runners = {
+            "rkmk_dop853": lambda rt: simulate(*start, method="adaptive", pair="DOP853", rtol=rt, atol=rt / 100, **kw),
+            "rkmk_rk45": lambda rt: simulate(*start, method="adaptive", pair="RK45", rtol=rt, atol=rt / 100, **kw),
+            "dop853": lambda rt: simulate_dop853(*start, rtol=rt, atol=rt / 100, **kw),
+            "scipy_rk45": lambda rt: simulate_dop853(*start, rtol=rt, atol=rt / 100, scipy_method="RK45", **kw),
+        }
+        res = {"reference_seconds": ref_s, "reference_nfev": ref["nfev"]}
+        chosen = {}
+        for name, run in runners.items():
+            scan = []
+            for rt in rtols:
+                s = run(rt)
+                err = float(np.max(np.linalg.norm(s["q"] - ref["q"], axis=1)))
+                nfev = s["stats"]["nfev"] if "stats" in s else s["nfev"]
+                scan.append({"rtol": rt, "q_error": err, "nfev": nfev})
+                if err <= target:
+                    chosen[name] = rt
+                    break
+            res[name] = {"scan": scan, "rtol": chosen.get(name), "nfev": scan[-1]["nfev"],
+                         "q_error": scan[-1]["q_error"]}
+        times = {name: [] for name in runners}
+        for _ in range(repeats):
+            for name, run in runners.items():
+                t0 = time.perf_counter()
+                run(chosen[name])
+                times[name].append(time.perf_counter() - t0)
+        for name in runners:
+            res[name]["seconds"] = min(times[name])
+            res[name]["seconds_all"] = times[name]
+        for name in ("rkmk_dop853", "rkmk_rk45", "scipy_rk45"):
+            res[f"dop853_over_{name}"] = res["dop853"]["seconds"] / res[name]["seconds"]
+            res[f"nfev_dop853_over_{name}"] = res["dop853"]["nfev"] / res[name]["nfev"]
+        out[sim] = res
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=ROOT / "data" / "benchmarks" / "bench.json")
     ap.add_argument("--skip-build", action="store_true", help="only the evaluation benchmark")
+    ap.add_argument("--only", choices=("fiori_adaptive",),
+                    help="run only this part and merge it into the existing --out file")
     args = ap.parse_args(argv)
+    if args.only:
+        result = json.loads(args.out.read_text()) if args.out.exists() else {}
+        print(f"benchmark: {args.only} only ...", file=sys.stderr)
+        result[args.only] = bench_fiori_adaptive()
+        result[args.only]["when"] = dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds")
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(json.dumps(result, indent=2) + "\n")
+        print(json.dumps(result[args.only], indent=2))
+        return 0
     result = {
         "when": dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds"),
         "machine": {"python": platform.python_version(), "cpus": os.cpu_count(), "platform": platform.platform()},
@@ -300,6 +371,8 @@ def main(argv=None) -> int:
     result["putkaradze_rogers"] = bench_putkaradze()
     print("benchmark: Fiori rule (111) vs RKMK4 ...", file=sys.stderr)
     result["fiori"] = bench_fiori()
+    print("benchmark: Fiori adaptive RKMK vs DOP853 at equal accuracy ...", file=sys.stderr)
+    result["fiori_adaptive"] = bench_fiori_adaptive()
     print("benchmark: Fig. 3.3, warm start, direct, whole pipeline ...", file=sys.stderr)
     result["fig33"] = bench_fig33()
     if not args.skip_build:

@@ -1,4 +1,4 @@
-"""An adaptive Runge--Kutta--Munthe-Kaas method on SO(3) x R^n: the embedded pair 8(5, 3) of DOP853.
+"""An adaptive Runge--Kutta--Munthe-Kaas method on SO(3) x R^n with embedded pairs: 8(5, 3) and 5(4).
 
 The equations are those of :func:`rollingrobots.liegroup.rkmk4`: ``R' = hat(w(t, R, y)) R`` (spatial
 angular velocity) and ``y' = g(t, R, y)``.  Around the attitude ``R0`` at the start of a step,
@@ -10,19 +10,27 @@ with the *exact* inverse differential of the exponential on so(3),
 
     dexp^{-1}_Theta(A) = A - 1/2 Theta x A + (1 - (th/2) cot(th/2)) / th^2  Theta x (Theta x A),  th = |Theta|.
 
-A step is one step of Dormand and Prince's DOP853 (order 8, with the embedded error estimators of
-orders 5 and 3 and the 7th-order continuous extension, Hairer, Norsett & Wanner, *Solving ODEs I*,
-Sec. II.10) applied to ``z = (Theta, y)`` in that chart, then ``R <- Exp(Theta) R0`` (Munthe-Kaas,
-BIT 38, 1998): the method has the order of the tableau because the chart ODE is solved by a classical
-method, and R stays in SO(3) to rounding because it is only ever multiplied by exponentials.  The
-coefficients are SciPy's (``scipy.integrate.DOP853``), not a transcription.  Error control is SciPy's
-as well (the same norm, safety factor 0.9, step factors in [0.2, 10], exponent -1/8), with the
-rotation part scaled as a quantity of size 1 (an angle in radians): its scale is ``atol + rtol``.
+A step is one step of an embedded explicit Runge--Kutta pair applied to ``z = (Theta, y)`` in that
+chart, then ``R <- Exp(Theta) R0`` (Munthe-Kaas, BIT 38, 1998): the method has the order of the
+tableau because the chart ODE is solved by a classical method, and R stays in SO(3) to rounding because
+it is only ever multiplied by exponentials.  The pairs (``pair=``) are SciPy's, coefficients included
+(``scipy.integrate.DOP853``, ``scipy.integrate.RK45``), not transcriptions:
+
+* ``"DOP853"``: Dormand and Prince's order 8 with error estimators of orders 5 and 3 and the 7th-order
+  continuous extension (three more evaluations in a step with output inside; Hairer, Norsett & Wanner,
+  *Solving ODEs I*, Sec. II.10) -- for tight tolerances (the book's simulations, rtol 1e-10);
+* ``"RK45"``: Dormand and Prince's 5(4) with its free 4th-order continuous extension -- cheaper at loose
+  tolerances (1e-6 m in position, the benchmark).
+
+Both use the first-same-as-last stage (the last stage's (w, v) at the new attitude is the next step's
+first: dexp^{-1}_0 = I).  Error control is SciPy's (the same norms, safety factor 0.9, step factors in
+[0.2, 10], exponent -1/(q + 1) for an estimator of order q), with the rotation part scaled as a quantity
+of size 1 (an angle in radians): its scale is ``atol + rtol``.
 
 Steps never straddle a ``switch_times`` entry: the integrator steps onto it, and a stage at a
 segment's end is evaluated at the float just before it, so that a right-hand side with a jump there
 (piecewise-constant torques) is seen from inside the segment; the next segment starts with a fresh
-evaluation.
+evaluation and keeps the step size reached.
 
 >>> import numpy as np
 >>> f = lambda t, R, y: (np.array([0.0, 0.0, 1.0]), np.array([1.0]))   # spin about e3 at rate 1
@@ -38,22 +46,65 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.integrate import DOP853 as _DOP853
+from scipy.integrate import RK45 as _RK45
 
 from rollingrobots.so3 import expm_so3
 
-__all__ = ["rkmk_adaptive", "AdaptiveResult", "dexpinv_exact", "expm_vec"]
+__all__ = ["rkmk_adaptive", "AdaptiveResult", "PAIRS", "dexpinv_exact", "expm_vec"]
 
-# the tableau (SciPy's DOP853 class attributes): 12 stages + the FSAL stage, 3 extra for dense output
-_S = _DOP853.n_stages                                    # 12
-_A = np.zeros((16, 16))
-_A[:_S, :_S] = _DOP853.A
-_A[_S + 1:, :] = _DOP853.A_EXTRA
-_C = np.r_[_DOP853.C, 1.0, _DOP853.C_EXTRA]
-_B = _DOP853.B
-_E3, _E5, _D = _DOP853.E3, _DOP853.E5, _DOP853.D
-_CL = _C.tolist()                                        # Python floats and row slices: less overhead
-_AROWS = [_A[s, :s].copy() for s in range(16)]
-SAFETY, MIN_FACTOR, MAX_FACTOR, ERROR_EXPONENT = 0.9, 0.2, 10.0, -1.0 / 8.0
+
+
+class _Pair:
+    """An embedded pair taken from SciPy's class: stages, coefficients, error estimate, continuous extension."""
+
+    def __init__(self, cls, n_rows: int):
+        self.name, self.S, self.order = cls.__name__, cls.n_stages, cls.order
+        self.est_order = cls.error_estimator_order
+        self.exponent = -1.0 / (cls.error_estimator_order + 1)
+        A = np.zeros((n_rows, n_rows))
+        A[:self.S, :cls.A.shape[1]] = cls.A
+        C = np.zeros(n_rows)
+        C[:self.S], C[self.S] = cls.C, 1.0
+        if hasattr(cls, "A_EXTRA"):                          # DOP853: three extra stages for dense output
+            A[self.S + 1:, :] = cls.A_EXTRA
+            C[self.S + 1:] = cls.C_EXTRA
+            self.E3, self.E5, self.D = cls.E3, cls.E5, cls.D
+        else:                                                # RK45: free 4th-order dense output
+            self.E, self.P = cls.E, cls.P
+        self.n_rows, self.B, self.CL = n_rows, cls.B, C.tolist()
+        self.AROWS = [A[i, :i].copy() for i in range(n_rows)]
+
+    def error(self, K, h, scale, n):
+        """SciPy's error norm of the step (< 1: accept)."""
+        if self.name == "DOP853":
+            err5 = (K[:self.S + 1].T @ self.E5) / scale
+            err3 = (K[:self.S + 1].T @ self.E3) / scale
+            e5, e3 = float(err5 @ err5), float(err3 @ err3)
+            return 0.0 if e5 == 0 and e3 == 0 else h * e5 / math.sqrt((e5 + 0.01 * e3) * n)
+        e = (K.T @ self.E) * h / scale
+        return math.sqrt(float(e @ e) / n)
+
+    def dense(self, K, h, z0, z_new, x, extra):
+        """z at the fractions x of the step (the pair's continuous extension; ``extra()`` computes DOP853's
+        three extra stages into K)."""
+        if self.name == "DOP853":
+            extra()
+            dz = z_new - z0
+            F = np.empty((7, len(z0)))
+            F[0], F[1], F[2] = dz, h * K[0] - dz, 2 * dz - h * (K[self.S] + K[0])
+            F[3:] = h * (self.D @ K)
+            zz = np.zeros((len(x), len(z0)))
+            for i, Fi in enumerate(F[::-1]):                  # Horner in x and 1 - x, as SciPy
+                zz += Fi
+                zz *= (x if i % 2 == 0 else 1 - x)[:, None]
+            return zz + z0
+        Q = K.T @ self.P                                     # (n, 4)
+        powers = np.cumprod(np.tile(x, (4, 1)), axis=0)      # x, x^2, x^3, x^4
+        return z0 + h * (Q @ powers).T
+
+
+PAIRS = {"DOP853": _Pair(_DOP853, 16), "RK45": _Pair(_RK45, 7)}
+SAFETY, MIN_FACTOR, MAX_FACTOR = 0.9, 0.2, 10.0
 
 
 def expm_vec(a) -> np.ndarray:
@@ -132,7 +183,7 @@ class AdaptiveResult:
     stats: dict = field(default_factory=dict)
 
 
-def _initial_step(f_chart, t0, z0, k0, t_end, rtol, atol_vec, rtol_vec):
+def _initial_step(f_chart, t0, z0, k0, t_end, rtol, atol_vec, rtol_vec, order):
     """Hairer, Norsett & Wanner's starting step (Solving ODEs I, II.4), as SciPy's select_initial_step."""
     scale = atol_vec + np.abs(z0) * rtol_vec
     d0, d1 = np.linalg.norm(z0 / scale) / math.sqrt(len(z0)), np.linalg.norm(k0 / scale) / math.sqrt(len(z0))
@@ -141,13 +192,13 @@ def _initial_step(f_chart, t0, z0, k0, t_end, rtol, atol_vec, rtol_vec):
     z1 = z0 + h0 * k0
     k1 = f_chart(t0 + h0, z1)
     d2 = np.linalg.norm((k1 - k0) / scale) / math.sqrt(len(z0)) / h0
-    h1 = max(1e-6, h0 * 1e-3) if max(d1, d2) <= 1e-15 else (0.01 / max(d1, d2)) ** (1.0 / 8.0)
+    h1 = max(1e-6, h0 * 1e-3) if max(d1, d2) <= 1e-15 else (0.01 / max(d1, d2)) ** (1.0 / (order + 1))
     return min(100 * h0, h1, t_end - t0)
 
 
 def rkmk_adaptive(f, t_span, R0, y0, *, rtol: float = 1e-8, atol: float = 1e-10, t_eval=None,
                   switch_times=(), h0: float | None = None, max_step: float = np.inf,
-                  max_steps: int = 1_000_000) -> AdaptiveResult:
+                  max_steps: int = 1_000_000, pair: str = "DOP853") -> AdaptiveResult:
     """Integrate ``R' = hat(w) R, y' = v`` with ``(w, v) = f(t, R, y)`` by RKMK on DOP853 with error control.
 
     ``rtol``, ``atol``: tolerances of the local error, in SciPy's scaled RMS norm (the rotation's
@@ -155,9 +206,15 @@ def rkmk_adaptive(f, t_span, R0, y0, *, rtol: float = 1e-8, atol: float = 1e-10,
     ``t_eval``: sorted output times inside ``t_span`` (by the 7th-order continuous extension in the
     step's chart; a time that is a step's end is that step's end value); default: every step's end.
     ``switch_times``: times where ``f`` may jump; every one inside ``t_span`` is a step's end.
+    ``pair``: ``"DOP853"`` (order 8, error estimators of orders 5 and 3, 7th-order continuous extension
+    at three more evaluations per step with output inside) or ``"RK45"`` (Dormand--Prince 5(4), 4th-order
+    continuous extension at no extra evaluation; cheaper at loose tolerances).
     Raises ``ValueError`` on bad input, ``RuntimeError`` if the step shrinks below rounding or
     ``max_steps`` is exceeded (naming the time reached).
     """
+    if pair not in PAIRS:
+        raise ValueError(f"pair = {pair!r} is out of range (valid: {', '.join(PAIRS)})")
+    P = PAIRS[pair]
     t0, t1 = map(float, t_span)
     if not (np.isfinite(t0) and np.isfinite(t1) and t1 > t0):
         raise ValueError(f"t_span = {t_span!r} is out of range (valid: finite t0 < t1)")
@@ -183,7 +240,8 @@ def rkmk_adaptive(f, t_span, R0, y0, *, rtol: float = 1e-8, atol: float = 1e-10,
     atol_vec[:3] = atol + rtol              # the chart angle: a quantity of size 1 rad
     rtol_vec[:3] = 0.0
     nfev = 0
-    K = np.empty((16, n))
+    K = np.zeros((P.n_rows, n))
+    _S = P.S
     # output in blocks (one per step), concatenated at the end
     steps = [t0]
     if t_out is None or (len(t_out) and t_out[0] == t0):
@@ -214,9 +272,9 @@ def rkmk_adaptive(f, t_span, R0, y0, *, rtol: float = 1e-8, atol: float = 1e-10,
         z0[3:] = y
         chart(0, t, z0, R.tolist())                   # fresh at every segment start (f may jump here)
         if h_abs is None or h_abs > b - a:
-            h_abs = _initial_step(lambda tt, zz: (chart(15, tt, zz, R.tolist()), K[15].copy())[1], t, z0,
-                                  K[0].copy(), b,
-                                  rtol, atol_vec, rtol_vec)
+            # (row 1 is scratch here: the first step overwrites it)
+            h_abs = _initial_step(lambda tt, zz: (chart(1, tt, zz, R.tolist()), K[1].copy())[1], t, z0,
+                                  K[0].copy(), b, rtol, atol_vec, rtol_vec, P.est_order)
         while t < b:
             if n_acc + n_rej >= max_steps:
                 raise RuntimeError(f"rkmk_adaptive: more than max_steps = {max_steps} steps; reached t = {float(t)!r}")
@@ -231,22 +289,19 @@ def rkmk_adaptive(f, t_span, R0, y0, *, rtol: float = 1e-8, atol: float = 1e-10,
                 if t_new >= b or b - t_new < min_step:  # step onto the segment's end
                     t_new = b
                 h = t_new - t
-                hA = [h * row for row in _AROWS]
+                hA = [h * row for row in P.AROWS]
                 for s in range(1, _S):
-                    chart(s, t + _CL[s] * h, z0 + hA[s] @ K[:s], RL)
-                z_new = z0 + h * (_B @ K[:_S])
+                    chart(s, t + P.CL[s] * h, z0 + hA[s] @ K[:s], RL)
+                z_new = z0 + h * (P.B @ K[:_S])
                 chart(_S, t_new, z_new, RL)            # FSAL (in this step's chart)
                 fsal = last
                 scale = atol_vec + np.maximum(np.abs(z0), np.abs(z_new)) * rtol_vec
-                err5 = (K[:_S + 1].T @ _E5) / scale
-                err3 = (K[:_S + 1].T @ _E3) / scale
-                e5, e3 = float(err5 @ err5), float(err3 @ err3)
-                err = 0.0 if e5 == 0 and e3 == 0 else h * e5 / math.sqrt((e5 + 0.01 * e3) * n)
+                err = P.error(K, h, scale, n)
                 if err < 1:
-                    factor = MAX_FACTOR if err == 0 else min(MAX_FACTOR, SAFETY * err ** ERROR_EXPONENT)
+                    factor = MAX_FACTOR if err == 0 else min(MAX_FACTOR, SAFETY * err ** P.exponent)
                     h_abs = h * (min(1.0, factor) if rejected else factor)
                     break
-                h_abs = h * max(MIN_FACTOR, SAFETY * err ** ERROR_EXPONENT)
+                h_abs = h * max(MIN_FACTOR, SAFETY * err ** P.exponent)
                 rejected = True
                 n_rej += 1
             n_acc += 1
@@ -258,20 +313,11 @@ def rkmk_adaptive(f, t_span, R0, y0, *, rtol: float = 1e-8, atol: float = 1e-10,
                     inner = t_out[i_out:j]
                     interior = inner[inner < t_new]
                     if len(interior):
-                        for s in range(_S + 1, 16):
-                            chart(s, t + _CL[s] * h, z0 + hA[s] @ K[:s], RL)
-                        dz = z_new - z0
-                        F = np.empty((7, n))
-                        F[0] = dz
-                        F[1] = h * K[0] - dz
-                        F[2] = 2 * dz - h * (K[_S] + K[0])
-                        F[3:] = h * (_D @ K)
-                        x = (interior - t) / h
-                        zz = np.zeros((len(x), n))
-                        for i, Fi in enumerate(F[::-1]):          # Horner in x and 1 - x, as SciPy
-                            zz += Fi
-                            zz *= (x if i % 2 == 0 else 1 - x)[:, None]
-                        zz += z0
+                        def extra():
+                            for s in range(_S + 1, P.n_rows):
+                                chart(s, t + P.CL[s] * h, z0 + hA[s] @ K[:s], RL)
+
+                        zz = P.dense(K, h, z0, z_new, (interior - t) / h, extra)
                         out_t.append(interior), out_R.append(expm_so3(zz[:, :3]) @ R), out_y.append(zz[:, 3:])
                     m = len(inner) - len(interior)             # output times that are this step's end
                     if m:

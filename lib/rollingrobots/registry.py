@@ -349,8 +349,8 @@ ENTRIES: list[Entry] = [
               "'-0.05 Sigma_p N' read as -0.05 N m) gives an L with a hook where the paper describes a "
               "'T-shaped' trajectory (data/fiori_simulations.json states the reading)",
        criteria=(C("the robot moves along both axes", "fiori_simulations:sim3_min_of_max_abs_x_y"),
-                 C("RKMK4's energy balance is better than rule (111)'s",
-                   "fiori_simulations:rule111_over_rkmk4_balance_residual_min"))),
+                 C("the adaptive RKMK's energy balance is better than rule (111)'s",
+                   "fiori_simulations:rule111_over_adaptive_balance_residual_min"))),
 ]
 
 _BY_ID = {e.id: e for e in ENTRIES}

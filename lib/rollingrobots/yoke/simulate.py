@@ -118,8 +118,8 @@ def _check_run(T, n_steps):
 def simulate_dop853(p, R0, theta_Y0, theta_P0, Omega_S0=(0.0, 0.0, 0.0), thd_Y0=0.0, thd_P0=0.0, *, T: float,
                     n_steps: int, k=(0.0, 0.0, 0.0), tau=lambda t: (0.0, 0.0), xy0=(0.0, 0.0),
                     pairing: str = "physical", rtol: float = 1e-12, atol: float = 1e-14,
-                    equations: str = "paper", record_energy: bool = True) -> dict:
-    """The same motion by SciPy's DOP853 on the vector form (R_S' = [[w]] R_S as nine numbers), the same
+                    equations: str = "paper", record_energy: bool = True, scipy_method: str = "DOP853") -> dict:
+    """The same motion by SciPy's DOP853 (or ``scipy_method``, e.g. ``"RK45"``) on the vector form (R_S' = [[w]] R_S as nine numbers), the same
     :func:`right_hand_side`, segment by segment between ``tau.switch_times``; output on the uniform grid
     of ``n_steps`` intervals.  The result as :func:`simulate` (``R_S`` is not re-orthonormalized) plus
     ``nfev``.  Raises ``RuntimeError`` with SciPy's message if a segment fails."""
@@ -146,9 +146,9 @@ def simulate_dop853(p, R0, theta_Y0, theta_P0, Omega_S0=(0.0, 0.0, 0.0), thd_Y0=
         inside = grid[(grid > a) & (grid <= b)]
         on_grid = len(inside) > 0 and inside[-1] == b
         t_ask = inside if on_grid else np.r_[inside, b]      # the segment's end state starts the next
-        sol = solve_ivp(fun, (a, b), start, method="DOP853", rtol=rtol, atol=atol, t_eval=t_ask)
+        sol = solve_ivp(fun, (a, b), start, method=scipy_method, rtol=rtol, atol=atol, t_eval=t_ask)
         if sol.status != 0:
-            raise RuntimeError(f"DOP853 failed on [{a}, {b}]: {sol.message}")
+            raise RuntimeError(f"{scipy_method} failed on [{a}, {b}]: {sol.message}")
         nfev += sol.nfev
         start = sol.y[:, -1]
         ts.append(inside), zs.append(sol.y.T[:len(inside)])
@@ -162,7 +162,7 @@ def simulate_dop853(p, R0, theta_Y0, theta_P0, Omega_S0=(0.0, 0.0, 0.0), thd_Y0=
 def simulate(p, R0, theta_Y0, theta_P0, Omega_S0=(0.0, 0.0, 0.0), thd_Y0=0.0, thd_P0=0.0, *, T: float, n_steps: int,
              k=(0.0, 0.0, 0.0), tau=lambda t: (0.0, 0.0), xy0=(0.0, 0.0), equations: str = "paper",
              pairing: str = "physical", method: str = "rkmk4", rtol: float = 1e-10, atol: float = 1e-12,
-             record_energy: bool = True) -> dict:
+             record_energy: bool = True, pair: str = "DOP853") -> dict:
     """Integrate from the given state for time T; ``tau(t)`` -> (tau_Y, tau_P), the printed torques.
 
     ``method="rkmk4"``: n_steps RKMK4 steps.  A piecewise-constant ``tau`` that lists its ``switch_times``
@@ -170,7 +170,8 @@ def simulate(p, R0, theta_Y0, theta_P0, Omega_S0=(0.0, 0.0, 0.0), thd_Y0=0.0, th
     that no step straddles a jump of the right-hand side (which would cost RKMK4 its order); each
     segment gets the step nearest to T / n_steps.
     ``method="adaptive"``: :func:`~rollingrobots.liegroup_adaptive.rkmk_adaptive` at ``rtol``, ``atol``,
-    stepping onto ``tau.switch_times``; the output is on the uniform grid of n_steps intervals, and the
+    stepping onto ``tau.switch_times``, with the embedded ``pair`` (``"DOP853"`` or ``"RK45"``); the
+    output is on the uniform grid of n_steps intervals, and the
     result has ``stats`` (evaluations of (110), accepted and rejected steps, step ends).
     ``pairing``: ``"physical"`` or ``"trace"`` (the module docstring; :func:`effective_forces`).
     ``record_energy=False``: skip E(t) (``energy`` is NaN), for timing the integration alone.
@@ -186,7 +187,7 @@ def simulate(p, R0, theta_Y0, theta_P0, Omega_S0=(0.0, 0.0, 0.0), thd_Y0=0.0, th
     if method == "adaptive":
         f = right_hand_side(p, k=k, tau=tau, pairing=pairing, equations=equations)
         sol = rkmk_adaptive(f, (0.0, T), R0, y0, rtol=rtol, atol=atol, t_eval=T * np.arange(n_steps + 1) / n_steps,
-                            switch_times=cuts[1:-1])
+                            switch_times=cuts[1:-1], pair=pair)
         out = _result(p, sol.t, sol.R, sol.y, energy)
         out["stats"] = {"nfev": sol.nfev, "n_accepted": sol.n_accepted, "n_rejected": sol.n_rejected,
                         "t_steps": sol.t_steps}
