@@ -72,7 +72,7 @@ class _Pair:
         else:                                                # RK45: free 4th-order dense output
             self.E, self.P = cls.E, cls.P
         self.n_rows, self.B, self.CL = n_rows, cls.B, C.tolist()
-        self.AROWS = [A[i, :i].copy() for i in range(n_rows)]
+        self.A = A
 
     def error(self, K, h, scale, n):
         """SciPy's error norm of the step (< 1: accept)."""
@@ -99,11 +99,12 @@ class _Pair:
                 zz *= (x if i % 2 == 0 else 1 - x)[:, None]
             return zz + z0
         Q = K.T @ self.P                                     # (n, 4)
-        powers = np.cumprod(np.tile(x, (4, 1)), axis=0)      # x, x^2, x^3, x^4
+        powers = x[None, :] ** _POWERS                       # x, x^2, x^3, x^4
         return z0 + h * (Q @ powers).T
 
 
 PAIRS = {"DOP853": _Pair(_DOP853, 16), "RK45": _Pair(_RK45, 7)}
+_POWERS = np.arange(1.0, 5.0)[:, None]
 SAFETY, MIN_FACTOR, MAX_FACTOR = 0.9, 0.2, 10.0
 
 
@@ -140,6 +141,26 @@ def _expm_times(a, B) -> np.ndarray:
          (c * x * z - s * y, c * y * z + s * x, 1.0 - c * (x * x + y * y)))
     b0, b1, b2 = B
     return np.array([[r[0] * b0[j] + r[1] * b1[j] + r[2] * b2[j] for j in range(3)] for r in e])
+
+
+def _expm_many(a) -> np.ndarray:
+    """Exp(hat(a)) for a (m, 3) array, (1 - c t^2) I + s [[a]] + c a a^T (Rodrigues; series below 1e-4)."""
+    t2 = np.einsum("ij,ij->i", a, a)
+    small = t2 < 1e-8
+    th = np.sqrt(np.where(small, 1.0, t2))
+    s = np.where(small, 1.0 - t2 / 6.0, np.sin(th) / th)
+    c = np.where(small, 0.5 - t2 / 24.0, (1.0 - np.cos(th)) / np.where(small, 1.0, t2))
+    E = c[:, None, None] * a[:, :, None] * a[:, None, :]
+    E[:, 0, 0] += 1.0 - c * t2
+    E[:, 1, 1] += 1.0 - c * t2
+    E[:, 2, 2] += 1.0 - c * t2
+    E[:, 0, 1] -= s * a[:, 2]
+    E[:, 1, 0] += s * a[:, 2]
+    E[:, 0, 2] += s * a[:, 1]
+    E[:, 2, 0] -= s * a[:, 1]
+    E[:, 1, 2] -= s * a[:, 0]
+    E[:, 2, 1] += s * a[:, 0]
+    return E
 
 
 def dexpinv_exact(theta, a) -> list:
@@ -241,7 +262,7 @@ def rkmk_adaptive(f, t_span, R0, y0, *, rtol: float = 1e-8, atol: float = 1e-10,
     rtol_vec[:3] = 0.0
     nfev = 0
     K = np.zeros((P.n_rows, n))
-    _S = P.S
+    _S, AFULL, CL = P.S, P.A, P.CL
     # output in blocks (one per step), concatenated at the end
     steps = [t0]
     if t_out is None or (len(t_out) and t_out[0] == t0):
@@ -254,26 +275,44 @@ def rkmk_adaptive(f, t_span, R0, y0, *, rtol: float = 1e-8, atol: float = 1e-10,
     last = fsal = None
 
     for a, b in zip(cuts[:-1], cuts[1:]):
-        b_in = np.nextafter(b, a)                     # a stage at the segment's end: from inside
+        b_f = float(np.nextafter(b, a))               # a stage at the segment's end: from inside
 
         def chart(row, tt, z, R_base):
             """The chart ODE's right-hand side at (t, Theta, y) around R_base, written into K[row];
-            counts evaluations and keeps the last (w, v) (the FSAL stage's starts the next step)."""
+            counts evaluations and keeps the last (w, v) (the FSAL stage's starts the next step).
+            (:func:`_expm_times` and :func:`dexpinv_exact` inlined: this runs once per evaluation.)"""
             nonlocal nfev, last
             nfev += 1
-            w, v = f(tt if tt < b_in else b_in, _expm_times(z, R_base), z[3:])
+            x, y_, zc = z[:3].tolist()
+            t2 = x * x + y_ * y_ + zc * zc
+            if t2 < 1e-6:
+                c = 0.5 - t2 / 24.0 + t2 * t2 / 720.0
+                s = 1.0 - t2 / 6.0 + t2 * t2 / 120.0
+                d = 1.0 / 12.0 + t2 / 720.0 + t2 * t2 / 30240.0
+            else:
+                th = math.sqrt(t2)
+                s, c = math.sin(th) / th, (1.0 - math.cos(th)) / t2
+                d = (1.0 - 0.5 * th / math.tan(0.5 * th)) / t2
+            e0 = (1.0 - c * (y_ * y_ + zc * zc), c * x * y_ - s * zc, c * x * zc + s * y_)
+            e1 = (c * x * y_ + s * zc, 1.0 - c * (x * x + zc * zc), c * y_ * zc - s * x)
+            e2 = (c * x * zc - s * y_, c * y_ * zc + s * x, 1.0 - c * (x * x + y_ * y_))
+            w, v = f(tt if tt < b_f else b_f, np.array((e0, e1, e2)) @ R_base, z[3:])
             last = (w, v)
+            p_, q_, r_ = w.tolist() if isinstance(w, np.ndarray) else map(float, w)
+            c1 = (y_ * r_ - zc * q_, zc * p_ - x * r_, x * q_ - y_ * p_)
             Kr = K[row]
-            Kr[0], Kr[1], Kr[2] = dexpinv_exact(z, w)
+            Kr[0] = p_ - 0.5 * c1[0] + d * (y_ * c1[2] - zc * c1[1])
+            Kr[1] = q_ - 0.5 * c1[1] + d * (zc * c1[0] - x * c1[2])
+            Kr[2] = r_ - 0.5 * c1[2] + d * (x * c1[1] - y_ * c1[0])
             Kr[3:] = v
 
         t = a
         z0 = np.zeros(n)
         z0[3:] = y
-        chart(0, t, z0, R.tolist())                   # fresh at every segment start (f may jump here)
+        chart(0, t, z0, R)                   # fresh at every segment start (f may jump here)
         if h_abs is None or h_abs > b - a:
             # (row 1 is scratch here: the first step overwrites it)
-            h_abs = _initial_step(lambda tt, zz: (chart(1, tt, zz, R.tolist()), K[1].copy())[1], t, z0,
+            h_abs = _initial_step(lambda tt, zz: (chart(1, tt, zz, R), K[1].copy())[1], t, z0,
                                   K[0].copy(), b, rtol, atol_vec, rtol_vec, P.est_order)
         while t < b:
             if n_acc + n_rej >= max_steps:
@@ -281,7 +320,7 @@ def rkmk_adaptive(f, t_span, R0, y0, *, rtol: float = 1e-8, atol: float = 1e-10,
             h_abs = min(h_abs, max_step)
             min_step = 10 * abs(np.nextafter(t, np.inf) - t)
             rejected = False
-            RL = R.tolist()
+            RL = R
             while True:
                 if h_abs < min_step:
                     raise RuntimeError(f"rkmk_adaptive: step size {h_abs:.3g} below rounding at t = {float(t)!r}")
@@ -289,9 +328,9 @@ def rkmk_adaptive(f, t_span, R0, y0, *, rtol: float = 1e-8, atol: float = 1e-10,
                 if t_new >= b or b - t_new < min_step:  # step onto the segment's end
                     t_new = b
                 h = t_new - t
-                hA = [h * row for row in P.AROWS]
+                hA = h * AFULL
                 for s in range(1, _S):
-                    chart(s, t + P.CL[s] * h, z0 + hA[s] @ K[:s], RL)
+                    chart(s, t + CL[s] * h, z0 + hA[s, :s] @ K[:s], RL)
                 z_new = z0 + h * (P.B @ K[:_S])
                 chart(_S, t_new, z_new, RL)            # FSAL (in this step's chart)
                 fsal = last
@@ -315,10 +354,11 @@ def rkmk_adaptive(f, t_span, R0, y0, *, rtol: float = 1e-8, atol: float = 1e-10,
                     if len(interior):
                         def extra():
                             for s in range(_S + 1, P.n_rows):
-                                chart(s, t + P.CL[s] * h, z0 + hA[s] @ K[:s], RL)
+                                chart(s, t + P.CL[s] * h, z0 + hA[s, :s] @ K[:s], RL)
 
                         zz = P.dense(K, h, z0, z_new, (interior - t) / h, extra)
-                        out_t.append(interior), out_R.append(expm_so3(zz[:, :3]) @ R), out_y.append(zz[:, 3:])
+                        out_t.append(interior), out_R.append(_expm_many(zz[:, :3]) @ R if len(zz) > 16 else
+                                                                 np.array([expm_vec(a) for a in zz[:, :3]]) @ R), out_y.append(zz[:, 3:])
                     m = len(inner) - len(interior)             # output times that are this step's end
                     if m:
                         out_t.append(np.full(m, t_new)), out_R.append(np.broadcast_to(R_new, (m, 3, 3)))
