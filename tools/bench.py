@@ -284,7 +284,7 @@ def bench_fiori() -> dict:
             "rule111_over_rkmk4_at_equal_accuracy": t111 / tries[n_eq][1]}
 
 
-def bench_fiori_adaptive(target: float = 1e-6, repeats: int = 5) -> dict:
+def bench_fiori_adaptive(target: float = 1e-6, repeats: int = 7) -> dict:
     """Simulations 1 and 3 (100 s, output every 0.01 s), the adaptive RKMK on its two pairs (DOP853's 8(5, 3),
     Dormand-Prince 5(4)) and SciPy's DOP853 and RK45 on the vector form, all on the same generated
     right-hand side: for each integrator the loosest tolerance on a
