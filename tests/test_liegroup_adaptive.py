@@ -10,7 +10,7 @@ chart construction does with them: with the truncated dexp^{-1} of RKMK4 (order 
 observed order would fall to 4-5, with a wrong chart (R Exp(Theta) for Exp(Theta) R) to 1.
 
 Measured (this machine): observed orders 7.9-8.0 at 8/16/32 fixed steps over T = 4 (DOP853's pair),
-5.0-5.3 at 32/64/128 (Dormand-Prince 5(4)); at rtol = atol
+5.0 at 32/64/128 (Dormand-Prince 5(4)); at rtol = atol
 = 1e-6 ... 1e-10 the global error is 0.2-2 times the tolerance; every accepted step's actual local
 error (against the reference started from the step's own start) is below 1e-3 of the tolerance
 (the 8th-order result is propagated, the 5th-order estimate is what is controlled).
