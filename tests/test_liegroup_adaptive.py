@@ -21,7 +21,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from rollingrobots import so3
-from rollingrobots.liegroup_adaptive import _expm_times, dexpinv_exact, expm_vec, rkmk_adaptive
+from rollingrobots.liegroup_adaptive import _expm_many, dexpinv_exact, expm_vec, rkmk_adaptive
 
 I_BODY = np.array([1.0, 2.0, 3.5])
 W0 = np.array([0.4, 1.5, 0.3])
@@ -183,9 +183,9 @@ def test_scalar_exponentials_match_so3(rng):
     for scale in (1e-5, 1e-3, 1.0, 3.0):
         a = rng.normal(size=3)
         a *= scale / np.linalg.norm(a)
-        B = so3.expm_so3(rng.normal(size=3))
         assert np.allclose(expm_vec(a), so3.expm_so3(a), rtol=0, atol=1e-15)
-        assert np.allclose(_expm_times(a, B.tolist()), so3.expm_so3(a) @ B, rtol=0, atol=1e-15)
+    many = rng.normal(size=(20, 3)) * np.logspace(-6, 0.5, 20)[:, None]
+    assert np.allclose(_expm_many(many), so3.expm_so3(many), rtol=0, atol=1e-15)
 
 
 def test_bad_input_and_failure_are_reported():

@@ -48,7 +48,6 @@ import numpy as np
 from scipy.integrate import DOP853 as _DOP853
 from scipy.integrate import RK45 as _RK45
 
-from rollingrobots.so3 import expm_so3
 
 __all__ = ["rkmk_adaptive", "AdaptiveResult", "PAIRS", "dexpinv_exact", "expm_vec"]
 
@@ -124,23 +123,6 @@ def expm_vec(a) -> np.ndarray:
     return np.array([[1.0 - c * (y * y + z * z), c * x * y - s * z, c * x * z + s * y],
                      [c * x * y + s * z, 1.0 - c * (x * x + z * z), c * y * z - s * x],
                      [c * x * z - s * y, c * y * z + s * x, 1.0 - c * (x * x + y * y)]])
-
-
-def _expm_times(a, B) -> np.ndarray:
-    """Exp(hat(a)) @ B for a 3-vector ``a`` (array) and a rotation ``B`` given as nested lists, in scalar
-    code (one array built instead of two and a 3 x 3 product: a third of the cost)."""
-    x, y, z = a.tolist()[:3]
-    t2 = x * x + y * y + z * z
-    if t2 < 1e-8:
-        s, c = 1.0 - t2 / 6.0 + t2 * t2 / 120.0, 0.5 - t2 / 24.0 + t2 * t2 / 720.0
-    else:
-        t = math.sqrt(t2)
-        s, c = math.sin(t) / t, (1.0 - math.cos(t)) / t2
-    e = ((1.0 - c * (y * y + z * z), c * x * y - s * z, c * x * z + s * y),
-         (c * x * y + s * z, 1.0 - c * (x * x + z * z), c * y * z - s * x),
-         (c * x * z - s * y, c * y * z + s * x, 1.0 - c * (x * x + y * y)))
-    b0, b1, b2 = B
-    return np.array([[r[0] * b0[j] + r[1] * b1[j] + r[2] * b2[j] for j in range(3)] for r in e])
 
 
 def _expm_many(a) -> np.ndarray:
@@ -280,7 +262,7 @@ def rkmk_adaptive(f, t_span, R0, y0, *, rtol: float = 1e-8, atol: float = 1e-10,
         def chart(row, tt, z, R_base):
             """The chart ODE's right-hand side at (t, Theta, y) around R_base, written into K[row];
             counts evaluations and keeps the last (w, v) (the FSAL stage's starts the next step).
-            (:func:`_expm_times` and :func:`dexpinv_exact` inlined: this runs once per evaluation.)"""
+            (:func:`expm_vec` and :func:`dexpinv_exact` inlined: this runs once per evaluation.)"""
             nonlocal nfev, last
             nfev += 1
             x, y_, zc = z[:3].tolist()
@@ -357,8 +339,9 @@ def rkmk_adaptive(f, t_span, R0, y0, *, rtol: float = 1e-8, atol: float = 1e-10,
                                 chart(s, t + P.CL[s] * h, z0 + hA[s, :s] @ K[:s], RL)
 
                         zz = P.dense(K, h, z0, z_new, (interior - t) / h, extra)
-                        out_t.append(interior), out_R.append(_expm_many(zz[:, :3]) @ R if len(zz) > 16 else
-                                                                 np.array([expm_vec(a) for a in zz[:, :3]]) @ R), out_y.append(zz[:, 3:])
+                        # many points: vectorized; a few: the scalar exponential is cheaper
+                        Rz = _expm_many(zz[:, :3]) if len(zz) > 16 else np.array([expm_vec(a) for a in zz[:, :3]])
+                        out_t.append(interior), out_R.append(Rz @ R), out_y.append(zz[:, 3:])
                     m = len(inner) - len(interior)             # output times that are this step's end
                     if m:
                         out_t.append(np.full(m, t_new)), out_R.append(np.broadcast_to(R_new, (m, 3, 3)))

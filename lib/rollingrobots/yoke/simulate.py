@@ -119,7 +119,8 @@ def simulate_dop853(p, R0, theta_Y0, theta_P0, Omega_S0=(0.0, 0.0, 0.0), thd_Y0=
                     n_steps: int, k=(0.0, 0.0, 0.0), tau=lambda t: (0.0, 0.0), xy0=(0.0, 0.0),
                     pairing: str = "physical", rtol: float = 1e-12, atol: float = 1e-14,
                     equations: str = "paper", record_energy: bool = True, scipy_method: str = "DOP853") -> dict:
-    """The same motion by SciPy's DOP853 (or ``scipy_method``, e.g. ``"RK45"``) on the vector form (R_S' = [[w]] R_S as nine numbers), the same
+    """The same motion by SciPy's DOP853 (or ``scipy_method``, e.g. ``"RK45"``) on the vector form
+    (R_S' = [[w]] R_S as nine numbers), the same
     :func:`right_hand_side`, segment by segment between ``tau.switch_times``; output on the uniform grid
     of ``n_steps`` intervals.  The result as :func:`simulate` (``R_S`` is not re-orthonormalized) plus
     ``nfev``.  Raises ``RuntimeError`` with SciPy's message if a segment fails."""
