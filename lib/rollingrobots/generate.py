@@ -22,6 +22,7 @@ TARGETS = {
     "sphero_kinematics": "rollingrobots.sphero.derivation",
     "sphero_geometry": "rollingrobots.sphero.curvature",
     "sphero_optimal": "rollingrobots.sphero.optimal",
+    "sphero_gait": "rollingrobots.sphero.gait_derivation",
     "disk_control_n2": "rollingrobots.ball.disk_control",
     "ball_control_n3": "rollingrobots.ball.ball_control",
     "yoke_equations": "rollingrobots.yoke.lagrange_dalembert",

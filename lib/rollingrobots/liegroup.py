@@ -30,7 +30,9 @@ def dexpinv_so3(omega, a):
 def rkmk4(f, t_span, R0, y0, n_steps: int):
     """Integrate ``R' = hat(w) R, y' = v`` with ``(w, v) = f(t, R, y)`` in ``n_steps`` equal RKMK4 steps.
 
-    Returns ``t`` (n+1), ``R`` (n+1, 3, 3), ``y`` (n+1, len(y0)).
+    Returns ``t`` (n+1), ``R`` (n+1, 3, 3), ``y`` (n+1, len(y0)).  A batch of independent
+    problems integrates in one call: ``R0`` of shape (..., 3, 3) and ``y0`` of shape (..., m), with
+    ``f`` returning (..., 3) and (..., m); then ``R`` is (n+1, ..., 3, 3) and ``y`` (n+1, ..., m).
     """
     if int(n_steps) != n_steps or n_steps < 1:
         raise ValueError(f"n_steps = {n_steps!r} is out of range (valid range: integer >= 1)")
@@ -39,10 +41,10 @@ def rkmk4(f, t_span, R0, y0, n_steps: int):
         raise ValueError(f"t_span = {t_span!r} is out of range (valid: finite t0 < t1)")
     h = (t1 - t0) / n_steps
     ts = t0 + h * np.arange(n_steps + 1)
-    Rs = np.empty((n_steps + 1, 3, 3))
-    ys = np.empty((n_steps + 1, len(y0)))
     R = np.asarray(R0, float)
     y = np.asarray(y0, float)
+    Rs = np.empty((n_steps + 1,) + R.shape)
+    ys = np.empty((n_steps + 1,) + y.shape)
     Rs[0], ys[0] = R, y
     for n in range(n_steps):
         t = ts[n]
