@@ -223,6 +223,18 @@ ENTRIES: list[Entry] = [
                  C("the exact solution against the integrated extremal", "ohsawa_optimal:ex63_exact_minus_ode"),
                  C("the shooting cost is not above the direct transcription's",
                    "ohsawa_optimal:ex63_direct_minus_extremal_cost"))),
+    _e("ohsawa-optimal-gait", "ohsawa", "Sec. 6 extended to Q (book, issue 13)",
+       "The cheapest loops: least-effort control of position and attitude", "re-created with the book's parameters",
+       chapter="chapters/ohsawa_optimal_gait", label="sec-ohsawa-gait-results",
+       run="rollingrobots.sphero.gait_results:optimal_gait",
+       reason="the paper poses only the problem with the attitude free (Sec. 6); the full-state problem, its two "
+              "targets (the holonomy of the Fig. 6 loop, the steering target of the geometry chapter) and the "
+              "steering horizon T = 20 are the book's",
+       criteria=(C("the least-cost extremal of the fig6 target reaches R_target", "ohsawa_optimal_gait:fig6_endpoint_error_R"),
+                 C("the optimum costs less than the paper's loop (21) in the same T",
+                   "ohsawa_optimal_gait:fig6_cost_over_loop_cost"),
+                 C("with the attitude released the machinery recovers Example 6.3's least cost",
+                   "ohsawa_optimal_gait:ex63_recovered_cost"))),
     # --- Putkaradze & Rogers ----------------------------------------------------
     _e("pr-ball-free", "putkaradze-rogers", "Eq. (2.3)", "Uncontrolled ball with moving masses", "reproduced",
        chapter="chapters/pr_dynamics", label="sec-pr-ball-free", run="rollingrobots.ball.results:ball_free",

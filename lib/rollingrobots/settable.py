@@ -194,6 +194,21 @@ def _disk_maneuver() -> list[Setting]:
     return out
 
 
+def _gait() -> list[Setting]:
+    """ohsawa-optimal-gait: the steering target (entries of R_target, x_target, T) and the multistart.
+    Whether R11..R33 form a rotation is checked by the run function (a relation, like the models')."""
+    from rollingrobots.sphero import gait_results as gr
+
+    d = gr.steering_defaults()
+    out = [Setting("T_steering", gr.T_STEERING, "horizon of the steering target", low=0.0)]
+    out += [Setting(n, d[n], f"steering target R_target[{n[1]},{n[2]}] (a rotation)") for n in gr.R_NAMES]
+    out += [Setting(n, d[n], f"steering target x_target[{n[1]}]") for n in ("x1", "x2")]
+    out += [Setting("n_starts", 0, "random starts of a fresh multistart (0: re-certify the stored ones)",
+                    low=0, low_inclusive=True, kind="int"),
+            Setting("seed", 0, "seed of the multistart", low=0, low_inclusive=True, kind="int")]
+    return out
+
+
 #: ids that take no settings, and why (shown in the error and in ``reproduce ID --help``)
 NO_SETTINGS = {
     "ohsawa-integrability": "symbolic: the result holds for every parameter value",
@@ -224,6 +239,7 @@ def _spec(result_id: str) -> list[tuple[str, list[Setting]]]:
                                                        _loop("beta", "loop height (phi_2 side)")])],
         "ohsawa-fig6": lambda: [("flat", _sphero() + [_loop("alpha", "diamond loop (21): alpha"),
                                                        _loop("beta", "diamond loop (21): beta")])],
+        "ohsawa-optimal-gait": lambda: [("flat", _sphero() + _gait())],
         "pr-ball-free": lambda: [("ball:pr_ball_three_rails.json", _ball("pr_ball_three_rails.json"))],
         "pr-disk-free": lambda: [("ball:pr_disk_two_rails.json", _ball("pr_disk_two_rails.json"))],
         "pr-disk-controlled": lambda: [("ball:pr_disk_two_rails.json", _ball("pr_disk_two_rails.json"))],

@@ -88,10 +88,12 @@ def maximising_control():
     closed = GAMMA - ch["A_so3"].T * MU - ch["A_R2"].T * P
     if not symbolic.is_zero(ustar - closed):
         raise RuntimeError("u* is not gamma - A^so3 T mu - A^R2 T p")
-    H = sp.expand(Hc.subs(sol))
-    if not symbolic.is_zero(sp.expand(H - (ustar.T * ustar)[0] / 2)):
-        raise RuntimeError("H != |u*|^2 / 2")
-    return {"u_star": ustar, "H": H, "u_star_closed": closed}
+    # H in the compact form |u*|^2 / 2 (its derivatives then keep the chain-rule structure, and the
+    # generated code evaluates u* once), checked against H_c(u*) expanded
+    H = (closed.T * closed)[0] / 2
+    if not symbolic.is_zero(sp.expand(Hc.subs(sol) - H)):
+        raise RuntimeError("H_c(u*) != |u*|^2 / 2")
+    return {"u_star": closed, "H": H, "u_star_solved": ustar}
 
 
 @lru_cache(maxsize=None)
@@ -135,9 +137,12 @@ def invariants() -> dict:
     rs = reduced_system()
     H = maximising_control()["H"]
     grad = sp.Matrix([sp.diff(H, s) for s in Y])
-    dH = sp.simplify(sp.expand((grad.T * rs["g"])[0]))
+    # expand suffices: both vanish term by term (H_phi . H_gamma - H_gamma . H_phi, and
+    # H_mu . (H_mu x mu)); simplify only if expand leaves something
+    dH = sp.expand((grad.T * rs["g"])[0])
     casimir = sp.expand((MU.T * rs["g"][6:9, 0])[0] * 2)
-    return {"dH/dt": dH, "d|mu|^2/dt": sp.simplify(casimir)}
+    return {"dH/dt": dH if dH == 0 else sp.simplify(dH),
+            "d|mu|^2/dt": casimir if casimir == 0 else sp.simplify(casimir)}
 
 
 def released_attitude_check() -> dict:

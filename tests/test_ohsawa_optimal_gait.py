@@ -1,0 +1,197 @@
+"""The Sphero's cheapest loops (issue 13): the generated full-state Pontryagin system and its solver.
+
+Independence:
+* the hand transcription below builds u*, H, omega* and y' = g(y) in NumPy from the paper's
+  *printed* connection forms (13)-(14) (``sphero.printed``, typed from the paper, never derived),
+  with gamma' = -dH/dphi by central differences of the hand H; nothing of gait_derivation is used;
+* the Jacobians are checked by the complex step on the generated right-hand sides (this shares
+  the generated g with what it checks, but not the symbolic differentiation);
+* Example 6.3's least cost 1289.3924122524822 comes from the Sec. 6 pipeline
+  (``tests/expected/ohsawa_optimal.json``: closed-form pendulum flow + DOP853 shooting), not from
+  this solver;
+* the re-simulation uses SciPy's DOP853 on the matrix ODE R' = hat(omega) R with the kinematics
+  (9b) of ``sphero_kinematics``, not RKMK4 and not the generated gait module.
+"""
+
+import numpy as np
+import pytest
+import sympy as sp
+
+from rollingrobots import so3
+from rollingrobots.generated import sphero_gait as gg
+from rollingrobots.sphero import derivation as d
+from rollingrobots.sphero import gait, gait_derivation, gait_results, model, printed
+
+P = model.SpheroParameters.paper()
+PA = P.as_array()
+EX63_LEAST_COST = 1289.3924122524822     # tests/expected/ohsawa_optimal.json (Sec. 6 pipeline)
+
+_A = sp.lambdify([d.phi1, d.phi2, *d.PARAMETER_ORDER], printed.eq13())
+_AR = sp.lambdify([d.phi1, d.phi2, *d.PARAMETER_ORDER], printed.eq14())
+
+
+def _hand_u(y):
+    A = np.asarray(_A(y[0], y[1], *PA), float)
+    AR = np.asarray(_AR(y[0], y[1], *PA), float)
+    return y[4:6] - A.T @ y[6:9] - AR.T @ y[9:11], A, AR
+
+
+def _hand_H(y):
+    u, _, _ = _hand_u(y)
+    return 0.5 * u @ u
+
+
+def _hand_rhs(y):
+    u, A, AR = _hand_u(y)
+    om = -A @ u
+    eps = 1e-6
+    dH = np.array([(_hand_H(y + eps * e) - _hand_H(y - eps * e)) / (2 * eps) for e in np.eye(11)[:2]])
+    return np.concatenate([u, -AR @ u, -dH, np.cross(om, y[6:9]), [0.0, 0.0]]), om
+
+
+def _random_y(rng, n=8):
+    return np.column_stack([rng.uniform(-6, 6, (n, 4)), rng.normal(0, 3, (n, 2)), rng.normal(0, 3, (n, 3)),
+                            rng.normal(0, 3, (n, 2))])
+
+
+def test_printed_connection_forms_are_the_derived_ones(rng):
+    """Precondition of the hand transcription: (13)-(14) as printed equal the derived forms."""
+    for y in _random_y(rng, 5):
+        from rollingrobots.generated import sphero_kinematics as gk
+
+        np.testing.assert_allclose(_A(y[0], y[1], *PA), gk.connection_so3(y[:2], PA), atol=1e-14)
+        np.testing.assert_allclose(_AR(y[0], y[1], *PA), gk.connection_r2(y[:2], PA), atol=1e-14)
+
+
+def test_generated_functions_match_the_hand_transcription(rng):
+    for y in _random_y(rng):
+        u, _, _ = _hand_u(y)
+        rhs, om = _hand_rhs(y)
+        np.testing.assert_allclose(gg.gait_control(y, PA), u, rtol=1e-12, atol=1e-12)
+        assert float(gg.gait_hamiltonian(y, PA)) == pytest.approx(_hand_H(y), rel=1e-12)
+        np.testing.assert_allclose(gg.gait_angular_velocity(y, PA), om, rtol=1e-12, atol=1e-12)
+        # gamma' by central differences (step 1e-6): error ~1e-10 on entries of size ~10
+        np.testing.assert_allclose(gg.gait_rhs(y, PA), rhs, rtol=1e-7, atol=1e-7)
+
+
+def test_generated_jacobians_by_complex_step(rng):
+    """Shares gait_rhs with what it checks; checks the symbolic differentiation (complex step, exact
+    to rounding)."""
+    hstep = 1e-30
+    for y in _random_y(rng, 4):
+        J = gg.gait_jacobian(y, PA)
+        Jw = gg.gait_angular_velocity_jacobian(y, PA)
+        for k in range(11):
+            yc = y.astype(complex)
+            yc[k] += 1j * hstep
+            np.testing.assert_allclose(J[:, k], gg.gait_rhs(yc, PA).imag / hstep, rtol=1e-12, atol=1e-12)
+            np.testing.assert_allclose(Jw[:, k], gg.gait_angular_velocity(yc, PA).imag / hstep,
+                                       rtol=1e-12, atol=1e-12)
+
+
+def test_symbolic_invariants_and_released_attitude():
+    inv = gait_derivation.invariants()
+    assert inv["dH/dt"] == 0 and inv["d|mu|^2/dt"] == 0
+    diffs = gait_derivation.released_attitude_check()
+    assert all(sp.Matrix([v]).is_zero_matrix if not isinstance(v, sp.MatrixBase) else v.is_zero_matrix
+               for v in diffs.values())
+
+
+def test_flow_conserves_H_and_the_body_momentum(rng):
+    """Along y' = g(y), R' = hat(omega*) R (RKMK4): H constant, and R^T mu constant (the momentum
+    map of the right action, Noether); a wrong sign in the Lie-Poisson equation breaks the second.
+    The state moves: |mu(T) - mu(0)| is order 1."""
+    y0 = np.concatenate([[0, 0, 0, 0], [1.0, -0.5], [2.0, -1.0, 3.0], [1.5, 0.5]])
+    fl = gait.flow(P, y0, 6.0, 600)
+    y, Q = fl["y"][:, 0], fl["Q"][:, 0]
+    H = gg.gait_hamiltonian(y, PA)
+    M = np.einsum("nji,nj->ni", Q, y[:, 6:9])
+    assert np.ptp(H) < 1e-9 * H[0]
+    assert np.max(np.abs(M - M[0])) < 1e-9
+    assert np.linalg.norm(y[-1, 6:9] - y[0, 6:9]) > 0.5
+
+
+def test_multiple_shooting_jacobian_by_finite_differences(rng):
+    """The variational equations and the product rule for R(T) against central differences of the
+    residual itself (steps 1e-6 relative)."""
+    tg = gait_results.fig6_target(P)
+    prob = gait._Problem(P, tg["R_target"], tg["x_target"], tg["T"], np.zeros(2), 3, 20)
+    z = np.concatenate([[1.0, 0.5, 0.3, -0.2, 0.1, 0.4, -0.3], rng.normal(0, 1, 18)])
+    F, J, _ = prob.evaluate(z)
+    Jfd = np.empty_like(J)
+    for k in range(z.size):
+        e = np.zeros_like(z)
+        e[k] = 1e-6 * max(1.0, abs(z[k]))
+        Jfd[:, k] = (prob.evaluate(z + e, jac=False)[0] - prob.evaluate(z - e, jac=False)[0]) / (2 * e[k])
+    np.testing.assert_allclose(J, Jfd, rtol=1e-5, atol=1e-6 * np.max(np.abs(J)))
+
+
+def test_bad_targets_raise_naming_the_value():
+    with pytest.raises(ValueError, match=r"T = 0.0 is out of range \(valid range: finite T > 0\)"):
+        gait.validate_target(np.eye(3), [0, 0], 0.0)
+    with pytest.raises(ValueError, match="T = -2"):
+        gait.solve_indirect(P, np.eye(3), [0, 0], -2.0, np.zeros(7))
+    with pytest.raises(ValueError, match="R_target is not a rotation"):
+        gait.validate_target(np.diag([1.0, 1.0, -1.0]), [0, 0], 1.0)      # a reflection: det -1
+    with pytest.raises(ValueError, match="R_target is not a rotation"):
+        gait.validate_target(np.eye(3) + 1e-6, [0, 0], 1.0)
+    with pytest.raises(ValueError, match="x_target"):
+        gait.validate_target(np.eye(3), [np.nan, 0], 1.0)
+    with pytest.raises(ValueError, match="R_target is not a rotation"):
+        gait_results.optimal_gait(fast=True, R11=2.0)
+
+
+def test_cli_refuses_a_non_positive_horizon_and_a_non_rotation(tmp_path):
+    from rollingrobots.cli import main
+
+    assert main(["reproduce", "ohsawa-optimal-gait", "--set", "T_steering=-1", "--out", str(tmp_path)]) == 2
+    assert main(["reproduce", "ohsawa-optimal-gait", "--set", "R12=0.9", "--out", str(tmp_path)]) == 2
+
+
+@pytest.fixture(scope="module")
+def fig6_solution():
+    tg = gait_results.fig6_target(P)
+    dsol, isol = gait.solve_from_cold(P, tg["R_target"], tg["x_target"], tg["T"], N=80, M=8,
+                                      steps_per_segment=40)
+    return tg, dsol, isol
+
+
+def test_fig6_extremal_reaches_the_target_and_resimulates(fig6_solution):
+    tg, dsol, isol = fig6_solution
+    ex = gait.extremal_path(P, isol, 2001)
+    assert gait_results.rotation_error(ex["R"][-1], tg["R_target"]) < 1e-7
+    assert np.linalg.norm(ex["x"][-1] - tg["x_target"]) < 1e-7
+    assert np.linalg.norm(ex["phi"][-1]) < 1e-7
+    assert np.ptp(ex["H"]) < 1e-9 * ex["H"][0]
+    rs = gait_results.resimulate(P, ex["t"], ex["u"], tg["T"])
+    assert gait_results.rotation_error(rs["R_T"], tg["R_target"]) < 1e-6
+    assert np.linalg.norm(rs["x_T"] - tg["x_target"]) < 1e-6
+    assert np.linalg.norm(rs["phi_T"]) < 1e-6
+    # the target is a genuine rotation and displacement (so the errors above are not trivial)
+    assert gait_results.rotation_error(np.eye(3), tg["R_target"]) > 0.3
+
+
+def test_fig6_direct_from_cold_against_indirect_and_the_loop(fig6_solution):
+    """The trapezoidal rule's O(h^2) cost error at N = 80 is below 1e-3 relative; the optimum
+    beats the paper's loop (21) traversed at constant speed in the same T, (alpha + beta) / 2."""
+    tg, dsol, isol = fig6_solution
+    assert abs(dsol["cost"] - isol["cost"]) < 1e-3 * isol["cost"]
+    loop_cost = (FIG6 := (np.pi + 1.5 * np.pi) / 2)
+    assert tg["loop_length"] ** 2 / (2 * tg["T"]) == pytest.approx(FIG6, rel=1e-12)
+    assert isol["cost"] < 0.95 * loop_cost
+    assert isol["cond_single"] > 1e5        # the ill-conditioning the issue predicts (measured ~1e8)
+
+
+def test_example63_recovered_with_the_attitude_released():
+    d63, s63 = gait.solve_from_cold(P, None, [1.0, 1.0], 10.0, phi_T=(10 * np.pi, 10 * np.pi), N=80,
+                                    guess_coeffs=(0.0, 0.0, 0.0, 0.0), steps_per_segment=60)
+    assert s63["cost"] == pytest.approx(EX63_LEAST_COST, rel=1e-7)
+    assert np.max(np.abs(s63["mu0"])) < 1e-8       # transversality mu(T) = 0 forces mu = 0
+    assert d63["cost"] > s63["cost"] - 1e-6 * s63["cost"]
+
+
+def test_shooting_raises_with_its_residual_when_it_cannot_converge():
+    tg = gait_results.fig6_target(P)
+    with pytest.raises(gait.ShootingError, match="residual"):
+        gait.solve_indirect(P, tg["R_target"], tg["x_target"], tg["T"], np.full(7, 1e4), M=2,
+                            steps_per_segment=10, continuation_steps=2, max_halvings=1)
