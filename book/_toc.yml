@@ -12,6 +12,7 @@ parts:
       - file: chapters/ohsawa_kinematics
       - file: chapters/ohsawa_geometry
       - file: chapters/ohsawa_optimal
+      - file: chapters/ohsawa_optimal_gait
   - caption: "Putkaradze & Rogers: the rolling ball with moving masses"
     chapters:
       - file: chapters/pr_notation

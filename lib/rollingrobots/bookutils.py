@@ -50,7 +50,7 @@ def _latex(expr) -> str:
 # can never be mistaken for the paper's numbers ((A.15) is Putkaradze & Rogers' appendix; no code
 # below is a single A, B or C).  Nothing is numbered by Sphinx (tests/test_page_layout.py).
 CHAPTER_TAGS = {
-    "ohsawa_kinematics": "K", "ohsawa_geometry": "G", "ohsawa_optimal": "O",
+    "ohsawa_kinematics": "K", "ohsawa_geometry": "G", "ohsawa_optimal": "O", "ohsawa_optimal_gait": "OG",
     "pr_overview": "PO", "pr_dynamics": "D", "pr_paths": "P", "pr_disk_control": "DC",
     "pr_disk_maneuver": "DM", "pr_ball_control": "BC", "pr_obstacle_avoidance": "OA",
     "pr_appendix_a": "AA", "fiori_overview": "FO", "fiori_lagrangian": "L",

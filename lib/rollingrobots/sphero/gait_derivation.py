@@ -40,7 +40,7 @@ from rollingrobots import symbolic
 from rollingrobots.sphero import derivation as d
 
 __all__ = ["Y", "control_hamiltonian", "maximising_control", "costate_equations", "reduced_system",
-           "jacobians", "invariants", "released_attitude_check", "codegen_functions", "LATEX_NAMES"]
+           "jacobians", "invariants", "factored_forms", "released_attitude_check", "codegen_functions", "LATEX_NAMES"]
 
 x1, x2 = sp.symbols("x1 x2", real=True)
 gamma1, gamma2 = sp.symbols("gamma1 gamma2", real=True)
@@ -143,6 +143,23 @@ def invariants() -> dict:
     casimir = sp.expand((MU.T * rs["g"][6:9, 0])[0] * 2)
     return {"dH/dt": dH if dH == 0 else sp.simplify(dH),
             "d|mu|^2/dt": casimir if casimir == 0 else sp.simplify(casimir)}
+
+
+@lru_cache(maxsize=None)
+def factored_forms() -> dict:
+    """The equations of step 3 in the compact forms the chapter displays, each checked against the
+    derived one: phi' = u*, x' = -A^{R^2} u*, omega* = -A^so(3) u*, gamma' = -(du*/dphi)^T u*.
+
+    ``ok`` is the conjunction of the four checks (exact, by ``expand``).
+    """
+    ce = costate_equations()
+    ch = control_hamiltonian()
+    us = maximising_control()["u_star"]
+    du = us.jacobian(list(PHI))
+    checks = {"phi'": ce["phi_dot"] - us, "x'": ce["x_dot"] + ch["A_R2"] * us,
+              "omega*": ce["omega_star"] + ch["A_so3"] * us, "gamma'": ce["gamma_dot"] + du.T * us}
+    ok = {k: symbolic.is_zero(sp.expand(v)) for k, v in checks.items()}
+    return {"A_so3": ch["A_so3"], "A_R2": ch["A_R2"], "du_dphi": du, "checks": ok, "ok": all(ok.values())}
 
 
 def released_attitude_check() -> dict:
