@@ -80,10 +80,16 @@ def _same_target(entry: dict, tg: dict, p) -> bool:
 
 
 def _distinct(sols: list[dict]) -> list[dict]:
+    """Distinct extremals (initial costates apart by more than 1e-5 relative), cheapest first; a
+    duplicate adds its ``source`` to the one kept (e.g. ``cold+cache``)."""
     out: list[dict] = []
     for s in sorted(sols, key=lambda s: s["cost"]):
         k = s["z"][:7]
-        if not any(np.max(np.abs(k - o["z"][:7])) < 1e-5 * max(1.0, np.max(np.abs(k))) for o in out):
+        same = [o for o in out if np.max(np.abs(k - o["z"][:7])) < 1e-5 * max(1.0, np.max(np.abs(k)))]
+        if same:
+            if s["source"] not in same[0]["source"].split("+"):
+                same[0]["source"] += "+" + s["source"]
+        else:
             out.append(s)
     return out
 
@@ -138,7 +144,15 @@ def solve_target(p, tg: dict, *, fast: bool, n_starts: int = 0, seed: int = 0) -
                     continue
                 s["source"] = "cache"
                 sols.append(s)
+    for s in sols:
+        s.setdefault("source", "multistart")
     found = _distinct(sols)
+    # the least-cost extremal polished on a finer grid (RKMK4's error at the coarse one is ~1e-6
+    # at the end of the long steering horizon); the others keep the coarse grid's certificate
+    best = gait.solve_indirect(p, R_t, x_t, T, found[0]["z"], M=kw["M"],
+                               steps_per_segment=80 if fast else 120)
+    best["source"] = found[0]["source"]
+    found[0] = best
     return {"direct": dsol, "cold": cold, "found": found, "n_stored": len(stored)}
 
 
@@ -176,7 +190,7 @@ def optimal_gait(*, fast: bool = False, T_steering: float = T_STEERING, n_starts
             "n_extremals_found": len(res["found"]),
             # beyond the issue's keys
             "H": best["H"], "loop_length": tg["loop_length"],
-            "cold_cost": res["cold"]["cost"], "cold_is_least": bool(res["cold"]["cost"] <= best["cost"] + 1e-8),
+            "cold_cost": res["cold"]["cost"], "cold_is_least": "cold" in best["source"].split("+"),
             "resim_error_R": rotation_error(rs["R_T"], tg["R_target"]),
             "resim_error_x": float(np.linalg.norm(rs["x_T"] - tg["x_target"])),
             "resim_closure": float(np.linalg.norm(rs["phi_T"])),
@@ -202,7 +216,9 @@ def optimal_gait(*, fast: bool = False, T_steering: float = T_STEERING, n_starts
     # Example 6.3 with the attitude released: the general machinery, mu(T) = 0
     d63, s63 = gait.solve_from_cold(p, None, [1.0, 1.0], 10.0, phi_T=(10 * np.pi, 10 * np.pi),
                                     N=80 if fast else 100, guess_coeffs=(0.0, 0.0, 0.0, 0.0),
-                                    steps_per_segment=40 if fast else 60)
+                                    steps_per_segment=60)
+    s63 = gait.solve_indirect(p, None, [1.0, 1.0], 10.0, s63["z"], phi_T=(10 * np.pi, 10 * np.pi),
+                              steps_per_segment=120)
     numbers["ex63_recovered_cost"] = s63["cost"]
     numbers["ex63_recovered_max_abs_mu0"] = float(np.max(np.abs(s63["mu0"])))
     numbers["ex63_direct_cold_cost"] = d63["cost"]
@@ -218,11 +234,17 @@ def store(*, n_starts: int = 10, seed: int = 0) -> None:
     targets = [fig6_target(p), steering_target(p, np.array([steering_defaults()[n] for n in R_NAMES]).reshape(3, 3),
                                                [steering_defaults()["x1"], steering_defaults()["x2"]])]
     out = {"_about": ("Multistart cache of ohsawa-optimal-gait (rollingrobots.sphero.gait_results.store, "
-                      f"{n_starts} random Fourier-loop cold guesses per target, seed {seed}, plus the cold "
-                      "guess): the initial costates z = (gamma1, gamma2, mu1, mu2, mu3, p1, p2) of every distinct "
+                      f"{n_starts} random Fourier-loop cold guesses per target with seed {seed} and {n_starts} "
+                      f"twice as wide with seed {seed + 1}, plus the cold guess): the initial costates z = (gamma1, gamma2, mu1, mu2, mu3, p1, p2) of every distinct "
                       "extremal. The reproduction re-certifies each by multiple shooting every run.")}
     for tg in targets:
         res = solve_target(p, tg, fast=False, n_starts=n_starts, seed=seed)
+        # a second batch of wider loops (coefficients twice as large, the next seed)
+        wide = gait.multistart(p, tg["R_target"], tg["x_target"], tg["T"], n_starts=n_starts, seed=seed + 1,
+                               scale=8.0, desc=f"wide multistart {tg['name']}", N=100, M=8, steps_per_segment=40)
+        for w in wide:
+            w["source"] = "multistart"
+        res["found"] = _distinct(res["found"] + wide)
         out[tg["name"]] = {"params": p.to_dict(), "T": tg["T"], "R_target": tg["R_target"].tolist(),
                            "x_target": tg["x_target"].tolist(),
                            "extremals": [{"z": s["z"].tolist(), "cost": s["cost"]} for s in res["found"]]}
