@@ -176,8 +176,8 @@ def test_fig6_direct_from_cold_against_indirect_and_the_loop(fig6_solution):
     beats the paper's loop (21) traversed at constant speed in the same T, (alpha + beta) / 2."""
     tg, dsol, isol = fig6_solution
     assert abs(dsol["cost"] - isol["cost"]) < 1e-3 * isol["cost"]
-    loop_cost = (FIG6 := (np.pi + 1.5 * np.pi) / 2)
-    assert tg["loop_length"] ** 2 / (2 * tg["T"]) == pytest.approx(FIG6, rel=1e-12)
+    loop_cost = (np.pi + 1.5 * np.pi) / 2              # hand: (alpha + beta) / 2
+    assert tg["loop_length"] ** 2 / (2 * tg["T"]) == pytest.approx(loop_cost, rel=1e-12)
     assert isol["cost"] < 0.95 * loop_cost
     assert isol["cond_single"] > 1e5        # the ill-conditioning the issue predicts (measured ~1e8)
 
@@ -195,3 +195,32 @@ def test_shooting_raises_with_its_residual_when_it_cannot_converge():
     with pytest.raises(gait.ShootingError, match="residual"):
         gait.solve_indirect(P, tg["R_target"], tg["x_target"], tg["T"], np.full(7, 1e4), M=2,
                             steps_per_segment=10, continuation_steps=2, max_halvings=1)
+
+
+@pytest.mark.slow
+def test_json_keys_and_export_layout(tmp_path):
+    """The public interface of issue 13: the JSON keys and the --export arrays (a full CLI run,
+    ~1-2 min: make test-slow)."""
+    import json
+
+    from rollingrobots.cli import main
+
+    out = tmp_path / "gait.npz"
+    assert main(["reproduce", "ohsawa-optimal-gait", "--fast", "--quiet", "--out", str(tmp_path),
+                 "--export", str(out)]) == 0
+    numbers = json.loads((tmp_path / "ohsawa-optimal-gait" / "numbers.json").read_text())
+    keys = {"name", "T", "R_target", "x_target", "cost", "cost_direct_cold", "cost_loop", "endpoint_error_R",
+            "endpoint_error_x", "loop_closure_error", "H_drift", "n_extremals_found"}
+    assert [t["name"] for t in numbers["targets"]] == ["fig6", "steering"]
+    for t in numbers["targets"]:
+        assert keys <= set(t)
+        assert np.asarray(t["R_target"]).shape == (3, 3) and len(t["x_target"]) == 2
+    assert "ex63_recovered_cost" in numbers
+    data = np.load(out)
+    for n in ("fig6", "steering"):
+        t = data[f"{n}_t"]
+        assert t.shape[0] >= 2001 and np.allclose(np.diff(t), t[1] - t[0])
+        for k, shape in (("u", (2,)), ("phi", (2,)), ("x", (2,)), ("R", (3, 3))):
+            assert data[f"{n}_{k}"].shape == (t.shape[0],) + shape
+        assert np.all(so3.is_rotation(data[f"{n}_R"]))
+    assert set(json.loads(str(data["params"]))) == {"r", "rho", "h", "w", "I_s", "J"}

@@ -262,7 +262,7 @@ def _single_shooting_jacobian(prob: _Problem, z):
 
 def solve_indirect(params: SpheroParameters, R_target, x_target, T, guess, *, phi_T=(0.0, 0.0), M: int = 8,
                    steps_per_segment: int = 60, tol: float = 1e-9, continuation_steps: int = 4,
-                   max_halvings: int = 5) -> dict:
+                   max_halvings: int = 5, conditioning: bool = True) -> dict:
     """Multiple shooting for the full-state problem; ``guess`` is z (or just gamma0, mu0, p: nodes by flow).
 
     With ``R_target=None`` the attitude is released (transversality mu(T) = 0).  If the scaled
@@ -309,21 +309,22 @@ def solve_indirect(params: SpheroParameters, R_target, x_target, T, guess, *, ph
         raise ShootingError(f"multiple shooting did not converge: residual {err:.3g} (tolerance {tol:g})")
     z = r
     F, J, info = prob.evaluate(z)
-    sv = np.linalg.svd(J, compute_uv=False)
-    # the same Jacobian with rows and columns equilibrated (what the solver effectively sees)
-    Js = J / np.linalg.norm(J, axis=1, keepdims=True)
-    Js = Js / np.linalg.norm(Js, axis=0, keepdims=True)
-    svs = np.linalg.svd(Js, compute_uv=False)
-    sv1 = np.linalg.svd(_single_shooting_jacobian(prob, z), compute_uv=False)
     y0 = prob.starts(z)[0]
     H0 = float(gg.gait_hamiltonian(y0, params.as_array()))
-    return {"z": z, "gamma0": z[0:2], "mu0": z[2:5], "p": z[5:7], "H": H0, "cost": H0 * T,
-            "residual": err, "R_T": info["R_T"], "M": M, "steps_per_segment": steps_per_segment,
-            "homotopy_solves": n_homotopy,
-            "singular_values_multiple": sv, "cond_multiple": float(sv[0] / sv[-1]),
-            "cond_multiple_scaled": float(svs[0] / svs[-1]),
-            "singular_values_single": sv1, "cond_single": float(sv1[0] / sv1[-1]),
-            "T": T, "R_target": R_target, "x_target": x_target, "phi_T": phi_T}
+    out = {"z": z, "gamma0": z[0:2], "mu0": z[2:5], "p": z[5:7], "H": H0, "cost": H0 * T,
+           "residual": err, "R_T": info["R_T"], "M": M, "steps_per_segment": steps_per_segment,
+           "homotopy_solves": n_homotopy, "T": T, "R_target": R_target, "x_target": x_target, "phi_T": phi_T}
+    if conditioning:     # costs one more (sequential) integration with sensitivities
+        sv = np.linalg.svd(J, compute_uv=False)
+        # the same Jacobian with rows and columns equilibrated (what the solver effectively sees)
+        Js = J / np.linalg.norm(J, axis=1, keepdims=True)
+        Js = Js / np.linalg.norm(Js, axis=0, keepdims=True)
+        svs = np.linalg.svd(Js, compute_uv=False)
+        sv1 = np.linalg.svd(_single_shooting_jacobian(prob, z), compute_uv=False)
+        out.update({"singular_values_multiple": sv, "cond_multiple": float(sv[0] / sv[-1]),
+                    "cond_multiple_scaled": float(svs[0] / svs[-1]),
+                    "singular_values_single": sv1, "cond_single": float(sv1[0] / sv1[-1])})
+    return out
 
 
 def extremal_path(params: SpheroParameters, sol: dict, n_points: int = 2001) -> dict:
@@ -462,11 +463,11 @@ def direct_warm_start(sol_direct: dict, M: int) -> np.ndarray:
 
 
 def solve_from_cold(params, R_target, x_target, T, *, phi_T=(0.0, 0.0), N=120, M=8, steps_per_segment=60,
-                    guess_coeffs=((3.0, 0.0, 0.0, 3.0),)):
+                    guess_coeffs=((3.0, 0.0, 0.0, 3.0),), conditioning: bool = True):
     """Direct from the cold guess, then multiple shooting warm-started by it: (direct, indirect)."""
     dsol = solve_direct(params, R_target, x_target, T, phi_T=phi_T, N=N, guess_coeffs=guess_coeffs)
     isol = solve_indirect(params, R_target, x_target, T, direct_warm_start(dsol, M), phi_T=phi_T, M=M,
-                          steps_per_segment=steps_per_segment)
+                          steps_per_segment=steps_per_segment, conditioning=conditioning)
     return dsol, isol
 
 
@@ -483,7 +484,8 @@ def multistart(params, R_target, x_target, T, *, n_starts: int = 8, seed: int = 
     for _ in progress(range(n_starts), total=n_starts, desc=desc):
         coeffs = np.concatenate([rng.normal(0, scale / k, 4) for k in range(1, n_modes + 1)])
         try:
-            dsol, isol = solve_from_cold(params, R_target, x_target, T, guess_coeffs=coeffs, **kw)
+            dsol, isol = solve_from_cold(params, R_target, x_target, T, guess_coeffs=coeffs,
+                                         conditioning=False, **kw)
         except (RuntimeError, ValueError):
             failures += 1
             continue

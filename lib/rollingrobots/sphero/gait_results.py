@@ -124,7 +124,7 @@ def solve_target(p, tg: dict, *, fast: bool, n_starts: int = 0, seed: int = 0) -
     """Cold direct -> indirect, plus the cached (or freshly multistarted) extremals re-certified."""
     kw = dict(N=80 if fast else 100, M=8, steps_per_segment=30 if fast else 40)
     R_t, x_t, T = tg["R_target"], tg["x_target"], tg["T"]
-    dsol, cold = gait.solve_from_cold(p, R_t, x_t, T, **kw)
+    dsol, cold = gait.solve_from_cold(p, R_t, x_t, T, conditioning=False, **kw)
     cold["source"] = "cold"
     sols = [cold]
     stored = []
@@ -139,7 +139,7 @@ def solve_target(p, tg: dict, *, fast: bool, n_starts: int = 0, seed: int = 0) -
             for e in progress(stored, total=len(stored), desc=f"re-certify {tg['name']}"):
                 try:
                     s = gait.solve_indirect(p, R_t, x_t, T, e["z"], M=kw["M"],
-                                            steps_per_segment=kw["steps_per_segment"])
+                                            steps_per_segment=kw["steps_per_segment"], conditioning=False)
                 except gait.ShootingError:
                     continue
                 s["source"] = "cache"
@@ -172,7 +172,7 @@ def optimal_gait(*, fast: bool = False, T_steering: float = T_STEERING, n_starts
     numbers = {"targets": [], "params": p.to_dict()}
     export = {"params": json.dumps(p.to_dict())}
     details = {}
-    n_out = 401 if fast else 2001
+    n_out = 2001                       # the export's uniform points (issue 13: at least 2001)
     for tg in targets:
         res = solve_target(p, tg, fast=fast, n_starts=n_starts, seed=seed)
         best = res["found"][0]
@@ -200,8 +200,8 @@ def optimal_gait(*, fast: bool = False, T_steering: float = T_STEERING, n_starts
             "quat_norm_drift_direct": res["direct"]["quat_norm_drift"],
             "direct_N": len(res["direct"]["t"]) - 1, "shooting_M": best["M"],
             "steps_per_segment": best["steps_per_segment"], "n_stored_extremals": res["n_stored"],
-            "extremals": [{"cost": s["cost"], "z": s["z"][:7].tolist(), "source": s["source"],
-                           "cond_single": s["cond_single"]} for s in res["found"]],
+            "extremals": [{"cost": s["cost"], "z": s["z"][:7].tolist(), "source": s["source"]}
+                          for s in res["found"]],
         })
         t_u, u_u = gait.resample(ex["t"], ex["u"], n_out)
         export[f"{name}_t"] = t_u
@@ -216,9 +216,9 @@ def optimal_gait(*, fast: bool = False, T_steering: float = T_STEERING, n_starts
     # Example 6.3 with the attitude released: the general machinery, mu(T) = 0
     d63, s63 = gait.solve_from_cold(p, None, [1.0, 1.0], 10.0, phi_T=(10 * np.pi, 10 * np.pi),
                                     N=80 if fast else 100, guess_coeffs=(0.0, 0.0, 0.0, 0.0),
-                                    steps_per_segment=60)
+                                    steps_per_segment=60, conditioning=False)
     s63 = gait.solve_indirect(p, None, [1.0, 1.0], 10.0, s63["z"], phi_T=(10 * np.pi, 10 * np.pi),
-                              steps_per_segment=120)
+                              steps_per_segment=120, conditioning=False)
     numbers["ex63_recovered_cost"] = s63["cost"]
     numbers["ex63_recovered_max_abs_mu0"] = float(np.max(np.abs(s63["mu0"])))
     numbers["ex63_direct_cold_cost"] = d63["cost"]
@@ -234,14 +234,15 @@ def store(*, n_starts: int = 10, seed: int = 0) -> None:
     targets = [fig6_target(p), steering_target(p, np.array([steering_defaults()[n] for n in R_NAMES]).reshape(3, 3),
                                                [steering_defaults()["x1"], steering_defaults()["x2"]])]
     out = {"_about": ("Multistart cache of ohsawa-optimal-gait (rollingrobots.sphero.gait_results.store, "
-                      f"{n_starts} random Fourier-loop cold guesses per target with seed {seed} and {n_starts} "
-                      f"twice as wide with seed {seed + 1}, plus the cold guess): the initial costates z = (gamma1, gamma2, mu1, mu2, mu3, p1, p2) of every distinct "
+                      f"{n_starts} random two-harmonic Fourier-loop cold guesses per target (scale 4, seed {seed}) "
+                      f"and {n_starts} three-harmonic ones (scale 6, seed {seed + 1}), plus the cold guess): the initial costates z = (gamma1, gamma2, mu1, mu2, mu3, p1, p2) of every distinct "
                       "extremal. The reproduction re-certifies each by multiple shooting every run.")}
     for tg in targets:
         res = solve_target(p, tg, fast=False, n_starts=n_starts, seed=seed)
-        # a second batch of wider loops (coefficients twice as large, the next seed)
+        # a second batch of wider loops (three harmonics, coefficients 1.5 times as large, the next seed)
         wide = gait.multistart(p, tg["R_target"], tg["x_target"], tg["T"], n_starts=n_starts, seed=seed + 1,
-                               scale=8.0, desc=f"wide multistart {tg['name']}", N=100, M=8, steps_per_segment=40)
+                               scale=6.0, n_modes=3, desc=f"wide multistart {tg['name']}", N=100, M=8,
+                               steps_per_segment=40)
         for w in wide:
             w["source"] = "multistart"
         res["found"] = _distinct(res["found"] + wide)
