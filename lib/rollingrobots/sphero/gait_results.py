@@ -120,8 +120,9 @@ def rotation_error(R, R_target) -> float:
     return float(np.linalg.norm(so3.logm_so3(np.asarray(R).T @ R_target)))
 
 
-def solve_target(p, tg: dict, *, fast: bool, n_starts: int = 0, seed: int = 0) -> dict:
-    """Cold direct -> indirect, plus the cached (or freshly multistarted) extremals re-certified."""
+def solve_target(p, tg: dict, *, fast: bool, n_starts: int = 0, seed: int = 0, use_cache: bool | None = None) -> dict:
+    """Cold direct -> indirect, plus the cached extremals re-certified (by default only when no fresh
+    multistart is asked for: ``n_starts = 0``) and the fresh multistart's."""
     kw = dict(N=80 if fast else 100, M=8, steps_per_segment=30 if fast else 40)
     R_t, x_t, T = tg["R_target"], tg["x_target"], tg["T"]
     dsol, cold = gait.solve_from_cold(p, R_t, x_t, T, conditioning=False, **kw)
@@ -130,7 +131,7 @@ def solve_target(p, tg: dict, *, fast: bool, n_starts: int = 0, seed: int = 0) -
     stored = []
     if n_starts > 0:
         sols += gait.multistart(p, R_t, x_t, T, n_starts=n_starts, seed=seed, desc=f"multistart {tg['name']}", **kw)
-    else:
+    if use_cache if use_cache is not None else n_starts == 0:
         entry = _load_cache().get(tg["name"], {})
         if _same_target(entry, tg, p):
             stored = entry["extremals"]
@@ -233,19 +234,23 @@ def store(*, n_starts: int = 10, seed: int = 0) -> None:
     p = model.SpheroParameters.paper()
     targets = [fig6_target(p), steering_target(p, np.array([steering_defaults()[n] for n in R_NAMES]).reshape(3, 3),
                                                [steering_defaults()["x1"], steering_defaults()["x2"]])]
-    out = {"_about": ("Multistart cache of ohsawa-optimal-gait (rollingrobots.sphero.gait_results.store, "
-                      f"{n_starts} random two-harmonic Fourier-loop cold guesses per target (scale 4, seed {seed}) "
-                      f"and {n_starts} three-harmonic ones (scale 6, seed {seed + 1}), plus the cold guess): the initial costates z = (gamma1, gamma2, mu1, mu2, mu3, p1, p2) of every distinct "
-                      "extremal. The reproduction re-certifies each by multiple shooting every run.")}
+    old = _load_cache()
+    run = (f"{n_starts} random two-harmonic Fourier-loop cold guesses per target (scale 4, seed {seed}) and "
+           f"{n_starts} three-harmonic ones (scale 6, seed {seed + 1}), plus the cold guess")
+    out = {"_about": ("Multistart cache of ohsawa-optimal-gait (rollingrobots.sphero.gait_results.store): the "
+                      "initial costates z = (gamma1, gamma2, mu1, mu2, mu3, p1, p2) of every distinct extremal "
+                      "found by the runs listed in _runs (each run keeps the extremals of the earlier ones for "
+                      "the same target). The reproduction re-certifies each by multiple shooting every run."),
+           "_runs": old.get("_runs", []) + [run]}
     for tg in targets:
-        res = solve_target(p, tg, fast=False, n_starts=n_starts, seed=seed)
+        res = solve_target(p, tg, fast=False, n_starts=n_starts, seed=seed, use_cache=True)
         # a second batch of wider loops (three harmonics, coefficients 1.5 times as large, the next seed)
         wide = gait.multistart(p, tg["R_target"], tg["x_target"], tg["T"], n_starts=n_starts, seed=seed + 1,
                                scale=6.0, n_modes=3, desc=f"wide multistart {tg['name']}", N=100, M=8,
                                steps_per_segment=40)
         for w in wide:
             w["source"] = "multistart"
-        res["found"] = _distinct(res["found"] + wide)
+        res["found"] = _distinct(res["found"] + wide)        # (found includes the earlier cache)
         out[tg["name"]] = {"params": p.to_dict(), "T": tg["T"], "R_target": tg["R_target"].tolist(),
                            "x_target": tg["x_target"].tolist(),
                            "extremals": [{"z": s["z"].tolist(), "cost": s["cost"]} for s in res["found"]]}
@@ -256,7 +261,7 @@ def store(*, n_starts: int = 10, seed: int = 0) -> None:
 
 def loops_figure(p, details: dict):
     """Each target's optimal loop (and the other extremals, thin) over the curvature map, with its
-    reference loops dashed: panel per target, colour = |B^{R^2}| (the translational curvature)."""
+    reference loops dashed: a panel per target, colour = the first component of B^{R^2}."""
     from matplotlib.figure import Figure
 
     from rollingrobots.generated import sphero_geometry as geo
@@ -265,19 +270,19 @@ def loops_figure(p, details: dict):
     axes = fig.subplots(1, len(details))
     for ax, (name, dt) in zip(axes, details.items()):
         ph = dt["extremal"]["phi"]
-        pts = [ph] + [np.asarray(c) for c in dt["target"]["loops"].values()]
-        allp = np.concatenate(pts)
+        others = [gait.extremal_path(p, s, n_points=401)["phi"] for s in dt["found"][1:]]
+        allp = np.concatenate([ph, *others, *[np.asarray(c) for c in dt["target"]["loops"].values()]])
         lo, hi = allp.min(axis=0) - 1.0, allp.max(axis=0) + 1.0
-        g1, g2 = np.linspace(lo[0], hi[0], 200), np.linspace(lo[1], hi[1], 200)
+        g1, g2 = np.linspace(lo[0], hi[0], 240), np.linspace(lo[1], hi[1], 240)
         P1, P2 = np.meshgrid(g1, g2)
-        B = np.linalg.norm(geo.curvature_r2(np.stack([P1, P2], -1), p.as_array()), axis=-1)
-        im = ax.pcolormesh(P1, P2, B, cmap="Greys", shading="auto")
+        B = geo.curvature_r2(np.stack([P1, P2], -1), p.as_array())[..., 0]
+        vmax = float(np.max(np.abs(B)))
+        im = ax.pcolormesh(P1, P2, B, cmap="RdBu_r", vmin=-vmax, vmax=vmax, shading="auto")
         for lname, c in dt["target"]["loops"].items():
             ax.plot(c[:, 0], c[:, 1], "--", lw=1.2, label=f"{lname} (reference)")
-        for s in dt["found"][1:]:
-            e = gait.extremal_path(p, s, n_points=401)
-            ax.plot(e["phi"][:, 0], e["phi"][:, 1], lw=0.6, color="tab:orange", alpha=0.7)
-        ax.plot(ph[:, 0], ph[:, 1], lw=2.2, color="tab:red", label="least-cost extremal")
+        for k, o in enumerate(others):
+            ax.plot(o[:, 0], o[:, 1], lw=0.8, color="tab:orange", label="other extremals" if k == 0 else None)
+        ax.plot(ph[:, 0], ph[:, 1], lw=2.2, color="k", label="least-cost extremal")
         ax.plot(0, 0, "ko")
         ax.set_aspect("equal")
         ax.set_xlabel(r"$\varphi_1$ [rad]")
@@ -285,7 +290,7 @@ def loops_figure(p, details: dict):
         ax.set_title(f"target {name}")
         ax.legend(fontsize=7, loc="best")
         cb = fig.colorbar(im, ax=ax, shrink=0.7)
-        cb.set_label(r"$|\mathbf{B}^{\mathbb{R}^2}(\varphi)|$ (nondimensional, per rad$^2$)")
+        cb.set_label(r"$(\mathbf{B}^{\mathbb{R}^2})_1(\varphi)$ (nondimensional, per rad$^2$)")
     return fig
 
 
@@ -301,6 +306,8 @@ def attitude_figure(details: dict):
         e3, e1 = _attitude_axes(dt["extremal"]["R"])
         ax.plot(*e3.T, color="tab:blue", lw=2, label=r"$R(t)\,\mathbf{e}_3$")
         ax.plot(*e1.T, "--", color="tab:green", lw=2, label=r"$R(t)\,\mathbf{e}_1$")
+        ax.scatter(*e3[0], color="tab:blue", marker="o", s=30)
+        ax.scatter(*e1[0], color="tab:green", marker="o", s=30)
         Rt = dt["target"]["R_target"]
         ax.scatter(*Rt[:, 2], color="tab:blue", marker="*", s=80)
         ax.scatter(*Rt[:, 0], color="tab:green", marker="*", s=80)
@@ -308,7 +315,7 @@ def attitude_figure(details: dict):
         ax.set_ylabel("$Y$")
         ax.set_zlabel("$Z$")
         ax.set_box_aspect((1, 1, 1))
-        ax.set_title(f"target {name}: body axes (stars: R_target)")
+        ax.set_title(f"target {name}: body axes (circles: R = I, stars: R_target)")
         ax.legend(fontsize=8, loc="upper left")
     return fig
 
@@ -349,13 +356,14 @@ def controls_figure(details: dict):
     return fig
 
 
-def _cli():   # python -m rollingrobots.sphero.gait_results --store [n_starts]
+def _cli():   # python -m rollingrobots.sphero.gait_results --store [n_starts [seed]]
     import sys
 
     if "--store" in sys.argv:
         k = sys.argv.index("--store")
         n = int(sys.argv[k + 1]) if len(sys.argv) > k + 1 else 10
-        store(n_starts=n)
+        seed = int(sys.argv[k + 2]) if len(sys.argv) > k + 2 else 0
+        store(n_starts=n, seed=seed)
 
 
 if __name__ == "__main__":
