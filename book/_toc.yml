@@ -22,6 +22,7 @@ parts:
       - file: chapters/pr_disk_maneuver
       - file: chapters/pr_ball_control
       - file: chapters/pr_obstacle_avoidance
+      - file: chapters/pr_obstacle_branches
       - file: chapters/pr_appendix_a
   - caption: "Fiori: the yoke-pendulum robot on Lie groups"
     chapters:

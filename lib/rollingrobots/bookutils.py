@@ -53,7 +53,7 @@ CHAPTER_TAGS = {
     "ohsawa_kinematics": "K", "ohsawa_geometry": "G", "ohsawa_optimal": "O",
     "pr_overview": "PO", "pr_dynamics": "D", "pr_paths": "P", "pr_disk_control": "DC",
     "pr_disk_maneuver": "DM", "pr_ball_control": "BC", "pr_obstacle_avoidance": "OA",
-    "pr_appendix_a": "AA", "fiori_overview": "FO", "fiori_lagrangian": "L",
+    "pr_appendix_a": "AA", "pr_obstacle_branches": "OB", "fiori_overview": "FO", "fiori_lagrangian": "L",
     "fiori_equations": "E", "fiori_integrators": "I", "fiori_simulations": "S",
     "benchmarks": "BM", "reproducing": "R",
 }

@@ -295,6 +295,30 @@ ENTRIES: list[Entry] = [
                    "pr_obstacle_avoidance:tanh_min_clearance"),
                  C("the gap between the indirect cost and the extrapolated direct cost",
                    "pr_obstacle_avoidance:tanh_direct_extrapolated_gap"))),
+    _e("pr-obstacle-branches", "putkaradze-rogers", "Fig. 3.3 extended, (3.46), (3.65)",
+       "Both sides of the obstacle: the families in the obstacle's offset, their folds, the switch",
+       "re-created with the book's parameters", chapter="chapters/pr_obstacle_branches",
+       label="sec-pr-obstacle-branches", run="rollingrobots.ball.obstacle_results:branches",
+       reason="an extension of Fig. 3.3 on the book's maneuver (data/pr_ball_obstacles.json): the paper shows "
+              "one solution; the families, folds and switch are the book's",
+       criteria=(C("a fold found by the continuation is a fold of the BVP: the determinant of its collocation "
+                   "Jacobian at fixed s changes sign across it", "pr_obstacle_branches:folds_det_sign_changes"),
+                 C("the stationarity of the Hamiltonian in the control on the verified members",
+                   "pr_obstacle_branches:max_abs_H_u"),
+                 C("at the switch, the direct method from a cold guess on each side reaches the indirect "
+                   "cost (Richardson-extrapolated)", "pr_obstacle_branches:switch_cold_gap_max"))),
+    _e("pr-obstacle-course", "putkaradze-rogers", "(3.45) with three obstacles, (3.65)",
+       "An obstacle course: a gap threaded, a second turn", "re-created with the book's parameters",
+       chapter="chapters/pr_obstacle_branches", label="sec-pr-obstacle-course",
+       run="rollingrobots.ball.obstacle_results:course",
+       reason="the paper sums (3.45) over K obstacles but solves none with K > 1: the course is the book's "
+              "(data/pr_ball_obstacle_course.json)",
+       criteria=(C("re-simulating the optimal controls with the hand-written (2.3) retraces the path",
+                   "pr_obstacle_branches:course_resimulation"),
+                 C("the stationarity of the Hamiltonian in the control", "pr_obstacle_branches:course_max_abs_H_u"),
+                 C("the path threads the gap between A and B", "pr_obstacle_branches:course_threads_gap"),
+                 C("the gap between the indirect cost and the extrapolated direct cost",
+                   "pr_obstacle_branches:course_direct_extrapolated_gap"))),
     # --- Fiori --------------------------------------------------------------------
     _e("fiori-inertia", "fiori", "Eqs. (8)-(17), Sec. 2.3", "Inertia tensors of shell, yoke and pendulum",
        "reproduced", chapter="chapters/fiori_lagrangian", label="sec-fiori-inertia",

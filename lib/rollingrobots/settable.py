@@ -194,6 +194,21 @@ def _disk_maneuver() -> list[Setting]:
     return out
 
 
+def _obstacle(data_file: str) -> list[Setting]:
+    """The obstacle's centre, radius and height (issue 12's names), defaults from the sigmoid
+    obstacle of ``data_file``.  The centre stays in the square the maneuver crosses, widened by
+    one unit; the radius below 1 (the course is about 1.4 long)."""
+    from rollingrobots import paths
+
+    ob = paths.load_json(data_file)["obstacles"]["tanh"][0]
+    return [Setting("obstacle_x", ob["center"][0], "obstacle centre, first coordinate (radii)", low=-1.0,
+                    low_inclusive=True, high=2.0),
+            Setting("obstacle_y", ob["center"][1], "obstacle centre, second coordinate (radii)", low=-1.0,
+                    low_inclusive=True, high=2.0),
+            Setting("obstacle_radius", ob["radius"], "obstacle radius for the GC (radii)", low=0.0, high=1.0),
+            Setting("obstacle_height", ob["height"], "obstacle height h of (3.46)", low=0.0)]
+
+
 #: ids that take no settings, and why (shown in the error and in ``reproduce ID --help``)
 NO_SETTINGS = {
     "ohsawa-integrability": "symbolic: the result holds for every parameter value",
@@ -238,6 +253,14 @@ def _spec(result_id: str) -> list[tuple[str, list[Setting]]]:
                                         _flag("from_scratch", "re-run the whole pipeline (any robot change "
                                                               "does so: the stored warm start is for the "
                                                               "default robot)")])],
+        "pr-obstacle-branches": lambda: [("robot:pr_ball_three_rails.json", _ball("pr_ball_three_rails.json")),
+                                         ("flat", _obstacle("pr_ball_obstacles.json")
+                                          + [_flag("from_scratch", "re-run the whole pipeline (Fig. 3.3 from "
+                                                                   "nothing, then the traces; any obstacle or "
+                                                                   "robot change does so)")])],
+        "pr-obstacle-course": lambda: [("robot:pr_ball_three_rails.json", _ball("pr_ball_three_rails.json")),
+                                       ("flat", [_flag("from_scratch", "re-run the whole pipeline (any robot "
+                                                                       "change does so)")])],
         "fiori-lagrangian": lambda: [("flat", _yoke("audit"))],
         "fiori-eom": lambda: [("flat", _yoke("sec52"))],
         "fiori-lemma1": lambda: [("flat", _yoke("sec52"))],

@@ -529,11 +529,12 @@ WARM_FILE = "pr_ball_obstacles_warm.npz"
 PATH_FIELDS = ("mu", "accepted", "cost", "residual", "nodes", "seconds")
 
 
-def load_warm(kind: str) -> dict | None:
-    """The stored solution at full height (t, y, nu) and the continuation path that produced it."""
+def load_warm(kind: str, file: str = WARM_FILE) -> dict | None:
+    """The stored solution at full height (t, y, nu) and the continuation path that produced it
+    (``file`` in data/: Fig. 3.3's by default, the obstacle course's is another)."""
     from rollingrobots.continuation import ContinuationStep
 
-    path = rr_paths.data_dir() / WARM_FILE
+    path = rr_paths.data_dir() / file
     if not path.is_file():
         return None
     with np.load(path) as f:
@@ -545,7 +546,7 @@ def load_warm(kind: str) -> dict | None:
                 "pipeline_seconds": float(f[f"{kind}_seconds"])}
 
 
-def store_warm(solutions: dict, max_nodes: int = 600) -> str:
+def store_warm(solutions: dict, max_nodes: int = 600, file: str = WARM_FILE) -> str:
     """Write the converged solutions (kind -> ``solve`` output) to data/, subsampled to <= max_nodes."""
     arrays = {}
     for kind, out in solutions.items():
@@ -555,7 +556,7 @@ def store_warm(solutions: dict, max_nodes: int = 600) -> str:
         arrays[f"{kind}_t"], arrays[f"{kind}_y"], arrays[f"{kind}_nu"] = res.x[keep], res.y[:, keep], res.p
         arrays[f"{kind}_path"] = np.array([[getattr(r, k) for k in PATH_FIELDS] for r in out["path"]], float)
         arrays[f"{kind}_seconds"] = np.array(out["solve_seconds"])
-    path = rr_paths.data_dir() / WARM_FILE
+    path = rr_paths.data_dir() / file
     np.savez_compressed(path, **arrays)
     return str(path)
 

@@ -1,0 +1,564 @@
+"""Both sides of the obstacle: the TPBVP (3.65) of Fig. 3.3 as a family in the obstacle's offset s.
+
+The Fig. 3.3 maneuver (:mod:`ball_maneuver`: same robot, horizon, weights, sigmoid obstacle (3.46))
+with its one obstacle moved perpendicular to the straight path from z_a to z_b:
+
+    v(s) = p_0 + s n,     n = (-e_2, e_1),  e = (z_b - z_a) / |z_b - z_a|,
+
+p_0 the foot of the reference centre on the line (Fig. 3.3's centre (0.55, 0.4) has s = -0.106: it
+lies right of the line, seen from z_a).  s > 0 puts the obstacle left of the line.
+
+A solution *passes on the left* when, where the GC comes closest to the centre, it lies on the
+n side of it.  Pseudo-arclength continuation in s (:func:`rollingrobots.continuation.pseudo_arclength`)
+from the Fig. 3.3 solution traces one connected curve: the left family, a fold, the family that goes
+through the obstacle (``middle``), a second fold, the right family.  Each family is carried until it
+ends in a fold or until the obstacle no longer touches the path (|s| beyond rho + 4 eps, where the
+sigmoid is below 3e-4 of its height on the straight line).
+
+A fold found by the continuation (a sign change of ds/d(arclength), located by a parabola through the
+last three points) is checked independently by :func:`jacobian_sign_and_sigma`: the determinant of
+the collocation Jacobian of the BVP at fixed s (scipy's own, on one common mesh) changes sign across
+it, and its smallest singular value dips there.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from rollingrobots.ball.ball_maneuver import NNU, NX, NY, BallManeuver
+from rollingrobots.continuation import BVPFamily, ContinuationError, pseudo_arclength
+
+__all__ = ["OffsetFamily", "trace", "split_branches", "jacobian_sign_and_sigma", "switch_offset",
+           "side_of", "BRANCH_NAMES"]
+
+BRANCH_NAMES = ("left", "middle", "right")
+
+
+@dataclass(frozen=True)
+class OffsetFamily:
+    """The maneuver ``man`` (one obstacle) with the obstacle's centre at p_0 + s n.
+
+    >>> fam = OffsetFamily(BallManeuver.from_json())
+    >>> round(fam.offset_of(fam.man.obstacles[0].center), 4)
+    -0.1061
+    >>> [round(c, 4) for c in fam.center(0.0)]
+    [0.475, 0.475]
+    """
+
+    man: BallManeuver
+
+    def __post_init__(self):
+        if len(self.man.obstacles) != 1:
+            raise ValueError(f"the offset family moves one obstacle; the maneuver has {len(self.man.obstacles)}")
+
+    @property
+    def e(self) -> np.ndarray:
+        d = np.subtract(self.man.z_b, self.man.z_a)
+        return d / np.linalg.norm(d)
+
+    @property
+    def n(self) -> np.ndarray:
+        """The left normal of the straight path (seen from z_a towards z_b)."""
+        return np.array([-self.e[1], self.e[0]])
+
+    @property
+    def p0(self) -> np.ndarray:
+        c = np.asarray(self.man.obstacles[0].center, float)
+        za = np.asarray(self.man.z_a, float)
+        return za + ((c - za) @ self.e) * self.e
+
+    @property
+    def obstacle(self):
+        return self.man.obstacles[0]
+
+    def offset_of(self, center) -> float:
+        return float((np.asarray(center, float) - np.asarray(self.man.z_a, float)) @ self.n)
+
+    def center(self, s: float) -> tuple:
+        return tuple(float(c) for c in self.p0 + s * self.n)
+
+    @property
+    def s_untouched(self) -> float:
+        """|s| beyond which the obstacle no longer touches the straight path: rho + 4 eps."""
+        return self.obstacle.radius + 4 * self.obstacle.eps
+
+    def at(self, s: float) -> BallManeuver:
+        return replace(self.man, obstacles=(replace(self.obstacle, center=self.center(s)),))
+
+    def family(self, on_solution=None, h: float = 1e-6) -> BVPFamily:
+        """The TPBVPs of s as a :class:`BVPFamily`.  The boundary conditions do not depend on s; the
+        right-hand side depends on it through the obstacle's gradient in lambda_z' only, and its
+        s-derivative is taken by a central difference of step ``h`` (the rhs is smooth in s away from
+        the centre, where (3.45) is not differentiable: the error is O(h^2) relative).
+
+        ``on_solution(sol, s)`` is called for every accepted solution (the trace records them)."""
+        bc, bc_jac = self.man._bc(self.man.problem(1.0))
+
+        def prob(s):
+            return self.at(s).problem(1.0)
+
+        def fun(tt, yy, nu, s):
+            return prob(s).rhs(yy, self.man.z_d(tt))
+
+        def fun_jac(tt, yy, nu, s):
+            zd = self.man.z_d(tt)
+            dfds = (prob(s + h).rhs(yy, zd) - prob(s - h).rhs(yy, zd)) / (2 * h)
+            return prob(s).jacobian(yy, zd), np.zeros((NY, NNU, tt.size)), dfds
+
+        def bc_jac4(ya, yb, nu, s):
+            return (*bc_jac(ya, yb, nu), np.zeros(NY + NNU))
+
+        def cost(sol, s):
+            sol.mu = 1.0
+            J = self.at(s).cost(sol)
+            if on_solution is not None:
+                on_solution(sol, s, J)
+            return J
+
+        return BVPFamily(fun, lambda ya, yb, nu, s: bc(ya, yb, nu), fun_jac, bc_jac4, k=NNU, cost=cost)
+
+    def solve_at(self, s: float, t, y, nu, tol: float | None = None):
+        """solve_bvp at offset s from (t, y, nu) (raises BVPSolveError with its residual)."""
+        return self.at(s).indirect(1.0, t, y, nu, tol=tol)
+
+
+def side_of(fam: OffsetFamily, s: float, sol, n: int = 2001) -> tuple[float, float]:
+    """(lateral, clearance): where the GC comes closest to the centre v(s), its component along n
+    relative to v(s) (> 0: the path passes on the left), and the least clearance |z - v| - rho."""
+    tt = np.linspace(fam.man.a, fam.man.b, n)
+    z = sol.sol(tt)[13:15].T
+    d = z - np.asarray(fam.center(s))
+    r = np.linalg.norm(d, axis=1)
+    k = int(np.argmin(r))
+    return float(d[k] @ fam.n), float(r[k] - fam.obstacle.radius)
+
+
+@dataclass
+class Trace:
+    """What :func:`trace` records for every accepted point of the continuation."""
+
+    s: list
+    cost: list
+    arclength: list
+    lateral: list
+    min_clearance: list
+    residual: list
+    nodes: list
+    solutions: list          # (t, y, nu) per point
+    folds: list              # indices into the lists where ds/d(arclength) changes sign
+    fold_parabola: list      # the continuation's parabola estimate of s at each fold
+    seconds: float
+    results: list = None     # the solve_bvp results (not stored)
+
+
+def trace(fam: OffsetFamily, t, y, nu, s0: float, s_stop: float, *, folds_before_stop: int = 0,
+          ds: float = 3.0, ds_max: float = 30.0, first_step: float = 0.01, max_steps: int = 200,
+          desc: str = "continuation in s", say=None, tol: float | None = None,
+          max_nodes: int = 3000, stop_after: bool = False) -> Trace:
+    """Pseudo-arclength continuation in s from the solution (t, y, nu) at s0 until s crosses
+    ``s_stop`` after ``folds_before_stop`` folds.  Progress (step, s, residual) on a
+    :func:`rollingrobots.progress.progress` bar; ``say`` (e.g. ``print``) gets the continuation's
+    one line per attempt.  ``stop_after``: return the points after ``max_steps`` steps instead of
+    raising when s has not crossed ``s_stop`` by then."""
+    from rollingrobots.progress import progress
+
+    rec = {k: [] for k in ("s", "cost", "lateral", "min_clearance", "residual", "nodes", "solutions")}
+    bar = progress(total=max_steps + 2, desc=desc, unit="step")
+
+    def on_solution(sol, s, J):
+        lat, clear = side_of(fam, s, sol)
+        res = float(np.max(sol.rms_residuals))
+        for k, v in (("s", float(s)), ("cost", J), ("lateral", lat), ("min_clearance", clear),
+                     ("residual", res), ("nodes", int(sol.x.size)), ("solutions", (sol.x, sol.y, sol.p, sol))):
+            rec[k].append(v)
+        bar.update(1)
+        bar.set_postfix(step=len(rec["s"]), s=f"{s:.4f}", residual=f"{res:.1e}")
+
+    t0 = time.perf_counter()
+    try:
+        _, path, folds = pseudo_arclength(fam.family(on_solution), t, y, nu, s0, s_stop, ds=ds, ds_max=ds_max,
+                                              first_step=first_step, folds_before_stop=folds_before_stop,
+                                              max_steps=max_steps, tol=tol or fam.man.bvp_tol, max_nodes=max_nodes,
+                                              progress=say)
+    except ContinuationError as exc:
+        if not (stop_after and str(exc).startswith("no crossing")):
+            raise
+        path = exc.path
+        folds = []
+        prev = None
+        for r in path:                       # the folds the continuation flagged, as it reported them
+            if r.fold and prev is not None:
+                folds.append(r.mu)
+            prev = r
+    finally:
+        bar.close()
+    seconds = time.perf_counter() - t0
+    acc = [r for r in path if r.accepted]          # on_solution saw exactly these, in order
+    # arclength by chords in the continuation's norm (its own record starts both first points at 0)
+    tt = np.linspace(fam.man.a, fam.man.b, 401)
+    arclength = [0.0]
+    for (x1, y1, p1, sol1), (x0, y0, p0, sol0), s1, s0_ in zip(rec["solutions"][1:], rec["solutions"][:-1],
+                                                             rec["s"][1:], rec["s"][:-1]):
+        dy = sol1.sol(tt) - sol0.sol(tt)
+        arclength.append(arclength[-1] + float(np.sqrt(np.trapezoid(np.sum(dy**2, 0), tt) / (tt[-1] - tt[0])
+                                                       + np.sum((p1 - p0) ** 2) + (s1 - s0_) ** 2)))
+    fold_idx = [i for i, r in enumerate(acc) if r.fold]
+    # the flag sits on the first point whose secant runs back in s: the turning point is the
+    # extreme s of it and the two before
+    turn = []
+    for i in fold_idx:
+        window = range(max(0, i - 2), i + 1)
+        direction = np.sign(rec["s"][i - 1] - rec["s"][max(0, i - 2)])
+        turn.append(max(window, key=lambda j: direction * rec["s"][j]))
+    return Trace(s=rec["s"], cost=rec["cost"], arclength=arclength, lateral=rec["lateral"],
+                 min_clearance=rec["min_clearance"], residual=rec["residual"], nodes=rec["nodes"],
+                 solutions=[r[:3] for r in rec["solutions"]], folds=turn, fold_parabola=list(folds), seconds=seconds,
+                 results=[r[3] for r in rec["solutions"]])
+
+
+def split_branches(tr: Trace, first_side: str) -> list[dict]:
+    """The traced curve cut at its folds: the first piece is ``first_side``, then ``middle``, then
+    the other side (a fold joins a side to the family through the obstacle)."""
+    other = {"left": "right", "right": "left"}[first_side]
+    names = [first_side] + (["middle"] if tr.folds else []) + ([other] if len(tr.folds) > 1 else [])
+    cuts = [0] + [i for i in tr.folds] + [len(tr.s) - 1]
+    out = []
+    for k, name in enumerate(names):
+        lo, hi = cuts[k], cuts[k + 1]
+        sl = slice(lo, hi + 1)
+        out.append({"side": name, "index": list(range(lo, hi + 1)), "s": tr.s[sl], "cost": tr.cost[sl],
+                    "min_clearance": tr.min_clearance[sl], "lateral": tr.lateral[sl]})
+    return out
+
+
+def fold_parabola_fit(tr: Trace, i: int, half: int = 2) -> float:
+    """s at the vertex of the parabola s(arclength) fitted by least squares through the 2 half + 1
+    points around the turning point i (the continuation's own estimate uses the last three)."""
+    lo, hi = max(0, i - half), min(len(tr.s), i + half + 1)
+    a, s = np.array(tr.arclength[lo:hi]), np.array(tr.s[lo:hi])
+    c2, c1, c0 = np.polyfit(a - a.mean(), s, 2)
+    v = -c1 / (2 * c2)
+    return float(c0 + c1 * v + c2 * v * v)
+
+
+def jacobian_sign_and_sigma(fam: OffsetFamily, s: float, sol, x_mesh) -> tuple[int, float]:
+    """(sign of det, smallest singular value) of the collocation Jacobian of the BVP at fixed s,
+    evaluated at ``sol`` (``sol.sol(t)``, ``sol.p``) on the mesh ``x_mesh``
+    (:func:`collocation_det_sign`).  The same mesh on both sides of a fold makes the signs comparable.
+    """
+    man = fam.at(s)
+    prob = man.problem(1.0)
+    bc, bc_jac = man._bc(prob)
+
+    def fun(tt, yy, pp):
+        return prob.rhs(yy, man.z_d(tt))
+
+    def fun_jac(tt, yy, pp):
+        return prob.jacobian(yy, man.z_d(tt)), np.zeros((NY, NNU, tt.size))
+
+    x = np.asarray(x_mesh, float)
+    return collocation_det_sign(fun, bc, fun_jac, bc_jac, x, sol.sol(x), np.asarray(sol.p, float))
+
+
+def collocation_det_sign(fun, bc, fun_jac, bc_jac, x, y, p) -> tuple[int, float]:
+    """(sign of det J, smallest singular value of J) for SciPy's collocation Jacobian J of
+    ``solve_bvp`` (``scipy.integrate._bvp``: the 4th-order Lobatto collocation residuals and the
+    boundary conditions, differentiated in y at the nodes ``x`` and in the parameters p; with no
+    parameters, p of size 0, ``fun``, ``bc`` and their Jacobians take no p, as in solve_bvp).
+
+    A simple fold of a BVP family is where this Jacobian is singular: its determinant changes sign
+    there.  The sign comes from the sparse LU (signs of U's diagonal and of both permutations); the
+    smallest singular value by inverse iteration on J^T J with the same factors.
+    """
+    from scipy.integrate import _bvp
+    from scipy.sparse.linalg import splu
+
+    n, m = y.shape
+    k = p.size
+    h = np.diff(x)
+    f, b, fj, bj = _bvp.wrap_functions(fun, bc, fun_jac, bc_jac, k, x[0], None, None, float)
+    col_fun, sys_jac = _bvp.prepare_sys(n, m, k, f, b, fj, bj, x, h)
+    _, y_mid, f_all, f_mid = col_fun(y, p)
+    J = sys_jac(y, p, y_mid, f_all, f_mid, b(y[:, 0], y[:, -1], p)).tocsc()
+    lu = splu(J, permc_spec="COLAMD")
+    diagU = lu.U.diagonal()
+    sign = int(np.prod(np.sign(diagU)) * _perm_sign(lu.perm_r) * _perm_sign(lu.perm_c))
+    rng = np.random.default_rng(0)
+    v = rng.normal(size=J.shape[0])
+    v /= np.linalg.norm(v)
+    sigma = np.inf
+    for _ in range(50):
+        w = lu.solve(lu.solve(v), trans="T")
+        nw = np.linalg.norm(w)
+        new = 1.0 / np.sqrt(nw)
+        v = w / nw
+        if abs(new - sigma) < 1e-8 * new:
+            sigma = new
+            break
+        sigma = new
+    return sign, float(sigma)
+
+
+def _perm_sign(perm) -> int:
+    """Sign of a permutation given as an index array (by counting cycles)."""
+    perm = np.asarray(perm)
+    seen = np.zeros(perm.size, bool)
+    parity = 0
+    for i in range(perm.size):
+        if not seen[i]:
+            j, length = i, 0
+            while not seen[j]:
+                seen[j] = True
+                j = perm[j]
+                length += 1
+            parity += length - 1
+    return -1 if parity % 2 else 1
+
+
+def switch_offset(fam: OffsetFamily, left: dict, right: dict, tr: Trace, *, iterations: int = 6,
+                  tol: float = 1e-9) -> dict:
+    """The offset where the left and right costs are equal.
+
+    Starts from the crossing of the two families' costs interpolated in s, then a secant iteration on
+    J_left(s) - J_right(s) with each cost from solve_bvp at s (started from the nearest traced member
+    of its family).  Returns s, both costs and both solve_bvp results.
+    """
+    def interp(br, s):
+        order = np.argsort(br["s"])
+        return np.interp(s, np.array(br["s"])[order], np.array(br["cost"])[order])
+
+    lo = max(min(left["s"]), min(right["s"]))
+    hi = min(max(left["s"]), max(right["s"]))
+    grid = np.linspace(lo, hi, 401)
+    diff = interp(left, grid) - interp(right, grid)
+    k = np.flatnonzero(np.diff(np.sign(diff)) != 0)
+    if k.size == 0:
+        raise RuntimeError(f"the left and right costs do not cross on the common range s in [{lo:.4g}, {hi:.4g}]")
+    k = int(k[0])
+    s_a, s_b = grid[k], grid[k + 1]
+
+    def solve_side(br, s):
+        j = br["index"][int(np.argmin(np.abs(np.array(br["s"]) - s)))]
+        res = fam.solve_at(s, *tr.solutions[j])
+        return res, fam.at(s).cost(res)
+
+    def g(s):
+        rl, jl = solve_side(left, s)
+        rr, jr = solve_side(right, s)
+        return jl - jr, (rl, jl, rr, jr)
+
+    ga, _ = g(s_a)
+    gb, out = g(s_b)
+    s_new = s_b
+    for _ in range(iterations):
+        s_new = s_b - gb * (s_b - s_a) / (gb - ga)
+        gn, out = g(s_new)
+        s_a, ga, s_b, gb = s_b, gb, s_new, gn
+        if abs(gn) < tol * out[1]:
+            break
+    rl, jl, rr, jr = out
+    return {"s": float(s_new), "cost_left": jl, "cost_right": jr, "left": rl, "right": rr}
+
+
+def starting_solution(fam: OffsetFamily, warm: dict | None):
+    """The Fig. 3.3 solution at the reference offset: from the stored warm start (the default
+    obstacle) or from the whole Fig. 3.3 pipeline from nothing (any other obstacle)."""
+    out = fam.man.solve(warm=warm)
+    return out["result"]
+
+
+__all__ += ["Trace", "fold_parabola_fit", "starting_solution", "ContinuationError", "NX"]
+
+
+# -- the direct method from a cold guess on one side ---------------------------------------------
+
+
+def side_guess(fam: OffsetFamily, s: float, side: str, intervals: int, margin: float = 0.1) -> dict:
+    """A guess that knows only the side: rest (q = q_a, Omega = 0, the masses at their initial
+    angles, zero controls), the GC on the straight line at constant speed plus a half-sine bump
+    along n whose peak passes the obstacle's edge by ``margin`` on ``side``."""
+    man = fam.man
+    N = int(intervals)
+    t = np.linspace(man.a, man.b, N + 1)
+    x = np.zeros((N + 1, NX))
+    x[:, :3] = man.theta_a
+    x[:, 6:10] = man.q_a
+    sig = (t - man.a) / (man.b - man.a)
+    peak = s + {"left": 1.0, "right": -1.0}[side] * (fam.obstacle.radius + margin)
+    x[:, 13:15] = (np.asarray(man.z_a) + np.outer(sig, np.subtract(man.z_b, man.z_a))
+                   + np.outer(peak * np.sin(np.pi * sig), fam.n))
+    return {"t": t, "x": x, "u": np.zeros((N + 1, 3))}
+
+
+def cold_side(fam: OffsetFamily, s: float, side: str, res_indirect) -> dict:
+    """The direct method at offset s from :func:`side_guess` on N and 2N intervals: both costs, their
+    Richardson extrapolation, the side it took, and its distance from the indirect solution."""
+    man = fam.at(s)
+    N1, N2 = man.direct_intervals, 2 * man.direct_intervals
+    t0 = time.perf_counter()
+    sols = {N: man.direct(1.0, N, guess=side_guess(fam, s, side, N)) for N in (N1, N2)}
+    seconds = time.perf_counter() - t0
+    c1, c2 = sols[N1]["cost"], sols[N2]["cost"]
+    tt = sols[N1]["t"]
+    z_ind = res_indirect.sol(tt)[13:15].T
+    z = sols[N1]["x"][:, 13:15]
+    d = z - np.asarray(fam.center(s))
+    k = int(np.argmin(np.linalg.norm(d, axis=1)))
+    return {"cost_direct_cold": c1, "cost_direct_cold_fine": c2, "cost_direct_cold_extrapolated": (4 * c2 - c1) / 3,
+            "side": "left" if d[k] @ fam.n > 0 else "right",
+            "max_z_difference_cold_vs_indirect": float(np.max(np.abs(z - z_ind))),
+            "direct_cold_iterations": [sols[N1]["iterations"], sols[N2]["iterations"]],
+            "direct_cold_seconds": seconds}
+
+
+# -- the cache: the traced families and the solutions the chapter re-solves ----------------------
+
+CACHE_FILE = "pr_obstacle_branches.npz"
+TRACE_TOL = 1e-4
+FIGURE_OFFSETS = (-0.15, 0.0, 0.15)
+
+
+def _subsample(res, max_nodes: int = 800):
+    step = max(1, int(np.ceil(res.x.size / max_nodes)))
+    keep = np.unique(np.r_[np.arange(0, res.x.size, step), res.x.size - 1])
+    return res.x[keep], res.y[:, keep], res.p
+
+
+def quick_checks(fam: OffsetFamily, s: float, res) -> dict:
+    """H_u (hand-written (2.3)) and the normal force of a traced point (no integrations)."""
+    from rollingrobots.ball import ball_maneuver as bm
+
+    res.mu = 1.0
+    v = bm.verify(fam.at(s), {"result": res}, integrations=False)
+    return {"max_abs_H_u": v["max_abs_H_u"], "min_normal_force": v["min_normal_force"]}
+
+
+def compute_cache(fam: OffsetFamily, start, *, say=None, max_steps: int = 150) -> dict:
+    """Everything the reproduction re-solves from: both traces from the solution ``start`` at the
+    reference offset (decreasing s until the obstacle no longer touches the path, increasing s
+    through two folds to the other side and on until it no longer touches), the switch, one member
+    per family and the figure's offsets on both sides, all re-solved at the maneuver's tolerance.
+    """
+    say = say or (lambda *_: None)
+    t0 = time.perf_counter()
+    s0 = fam.offset_of(fam.obstacle.center)
+    lat0, _ = side_of(fam, s0, start)
+    first = "left" if lat0 > 0 else "right"
+    s_end = fam.s_untouched
+    toward_free = -s_end if first == "left" else s_end    # the first side's free end
+    say(f"trace 1: {first} family from s = {s0:.4g} to s = {toward_free:.4g}")
+    back = trace(fam, start.x, start.y, start.p, s0, toward_free, tol=TRACE_TOL, max_steps=max_steps,
+                 desc=f"{first} family, s -> {toward_free:+.2f}", say=say)
+    say(f"trace 2: from s = {s0:.4g} through the folds to s = {-toward_free:.4g}")
+    fwd = trace(fam, start.x, start.y, start.p, s0, -toward_free, folds_before_stop=2, tol=TRACE_TOL,
+                max_steps=max_steps, desc="through the folds", say=say)
+    nb = len(back.s)
+    order = list(range(nb - 1, 0, -1))          # back, reversed, without its start (fwd has it)
+
+    def cat(name):
+        return [getattr(back, name)[i] for i in order] + list(getattr(fwd, name))
+
+    arclength = [-back.arclength[i] for i in order] + list(fwd.arclength)
+    results = [back.results[i] for i in order] + list(fwd.results)
+    folds = [f + len(order) for f in fwd.folds]
+    combined = Trace(s=cat("s"), cost=cat("cost"), arclength=arclength, lateral=cat("lateral"),
+                     min_clearance=cat("min_clearance"), residual=cat("residual"), nodes=cat("nodes"),
+                     solutions=cat("solutions"), folds=folds, fold_parabola=list(fwd.fold_parabola),
+                     seconds=back.seconds + fwd.seconds, results=results)
+    branches = split_branches(combined, first)
+    code = np.zeros(len(combined.s), int)
+    for br in branches:
+        code[br["index"]] = BRANCH_NAMES.index(br["side"])
+    # quick checks of every traced point
+    qc = [quick_checks(fam, s, r) for s, r in zip(combined.s, results)]
+    by_side = {br["side"]: br for br in branches}
+    arrays = {"trace_s": np.array(combined.s), "trace_cost": np.array(combined.cost),
+              "trace_arclength": np.array(arclength), "trace_lateral": np.array(combined.lateral),
+              "trace_min_clearance": np.array(combined.min_clearance), "trace_residual": np.array(combined.residual),
+              "trace_nodes": np.array(combined.nodes), "trace_branch": code,
+              "trace_max_abs_H_u": np.array([q["max_abs_H_u"] for q in qc]),
+              "trace_min_normal_force": np.array([q["min_normal_force"] for q in qc]),
+              "fold_index": np.array(folds, int), "fold_parabola_continuation": np.array(fwd.fold_parabola),
+              "trace_tol": np.array(TRACE_TOL), "s0": np.array(s0), "first_side": np.array(first),
+              "start_index": np.array(len(order))}
+    # the points around each fold (as traced), for the Jacobian check
+    for k, i in enumerate(folds):
+        x, y, p = _subsample(results[i - 3])
+        arrays.update({f"prefold{k}_t": x, f"prefold{k}_y": y, f"prefold{k}_nu": p,
+                       f"prefold{k}_s": np.array(combined.s[i - 3])})
+        for j, d in enumerate((-1, 0, 1)):
+            x, y, p = _subsample(results[i + d])
+            arrays.update({f"fold{k}_{j}_t": x, f"fold{k}_{j}_y": y, f"fold{k}_{j}_nu": p})
+    say("the switch: where the left and right costs are equal")
+    sw = switch_offset(fam, by_side["left"], by_side["right"], combined)
+    arrays["switch_s"] = np.array(sw["s"])
+    for side in ("left", "right"):
+        x, y, p = _subsample(sw[side])
+        arrays.update({f"switch_{side}_t": x, f"switch_{side}_y": y, f"switch_{side}_nu": p})
+    # one member of the middle family (the one nearest the middle of its s range), and the figure's offsets
+    mid = by_side.get("middle")
+    if mid is not None:
+        j = mid["index"][len(mid["index"]) // 2]
+        res = fam.solve_at(combined.s[j], *combined.solutions[j])
+        x, y, p = _subsample(res)
+        arrays.update({"middle_s": np.array(combined.s[j]), "middle_t": x, "middle_y": y, "middle_nu": p})
+    arrays["figure_offsets"] = np.array(FIGURE_OFFSETS)
+    for k, s in enumerate(FIGURE_OFFSETS):
+        for side in ("left", "right"):
+            br = by_side[side]
+            if not min(br["s"]) <= s <= max(br["s"]):
+                continue
+            j = br["index"][int(np.argmin(np.abs(np.array(br["s"]) - s)))]
+            res = fam.solve_at(s, *combined.solutions[j])
+            x, y, p = _subsample(res)
+            arrays.update({f"offset{k}_{side}_t": x, f"offset{k}_{side}_y": y, f"offset{k}_{side}_nu": p})
+    arrays["seconds"] = np.array(time.perf_counter() - t0)
+    return arrays
+
+
+def store_cache(arrays: dict) -> str:
+    from rollingrobots import paths as rr_paths
+
+    path = rr_paths.data_dir() / CACHE_FILE
+    np.savez_compressed(path, **arrays)
+    return str(path)
+
+
+def load_cache() -> dict | None:
+    from rollingrobots import paths as rr_paths
+
+    path = rr_paths.data_dir() / CACHE_FILE
+    if not path.is_file():
+        return None
+    with np.load(path) as f:
+        return {k: f[k] for k in f.files}
+
+
+def main(argv=None) -> int:
+    """``python -m rollingrobots.ball.obstacle_branches [--store]``: trace the families from the
+    stored Fig. 3.3 solution (data/pr_ball_obstacles_warm.npz) and write the cache."""
+    import argparse
+
+    from rollingrobots.ball import ball_maneuver as bm
+
+    ap = argparse.ArgumentParser(description=main.__doc__)
+    ap.add_argument("--store", action="store_true", help=f"write data/{CACHE_FILE}")
+    args = ap.parse_args(argv)
+    man = BallManeuver.from_json(kind="tanh")
+    fam = OffsetFamily(man)
+    start = starting_solution(fam, bm.load_warm("tanh"))
+    arrays = compute_cache(fam, start, say=lambda m: print(m, flush=True))
+    print(f"traced {arrays['trace_s'].size} points in {float(arrays['seconds']):.0f} s; folds at "
+          f"{arrays['trace_s'][arrays['fold_index']]}; switch at s = {float(arrays['switch_s']):.6g}")
+    if args.store:
+        print("wrote", store_cache(arrays))
+    return 0
+
+
+if __name__ == "__main__":
+    import sys
+
+    sys.exit(main())

@@ -1,0 +1,159 @@
+"""Both sides of the obstacle (pr-obstacle-branches) and the obstacle course (pr-obstacle-course),
+issue 12 sections 1-2.
+
+The traced families are stored (data/pr_obstacle_branches.npz) and so is the course's solution
+(data/pr_obstacle_course_warm.npz); the chapter re-solves from them.  These tests prove from
+nothing, on a representative part, that the pipeline produces them: the course's whole pipeline,
+the first continuation steps from the Fig. 3.3 solution (which tests/test_pr_fig33.py reproduces
+from nothing), and the continuation through the first fold from a stored point before it.
+"""
+
+import numpy as np
+import pytest
+
+from rollingrobots.ball import ball_maneuver as bm
+from rollingrobots.ball import obstacle_branches as obr
+from rollingrobots.ball import obstacle_course as oc
+
+
+@pytest.fixture(scope="module")
+def fam():
+    return obr.OffsetFamily(bm.BallManeuver.from_json(kind="tanh"))
+
+
+@pytest.fixture(scope="module")
+def cache():
+    c = obr.load_cache()
+    assert c is not None, "the stored cache is missing: python -m rollingrobots.ball.obstacle_branches --store"
+    return c
+
+
+def test_offset_line_by_hand(fam):
+    """(OB.1) by hand: the foot of (0.55, 0.4) on the diagonal is (0.475, 0.475), the left normal
+    (-1, 1)/sqrt 2, so Fig. 3.3's offset is (0.4 - 0.55)/sqrt 2."""
+    np.testing.assert_allclose(fam.p0, [0.475, 0.475], atol=1e-15)
+    np.testing.assert_allclose(fam.n, np.array([-1.0, 1.0]) / np.sqrt(2), atol=1e-15)
+    assert fam.offset_of((0.55, 0.4)) == pytest.approx(-0.15 / np.sqrt(2), abs=1e-15)
+    np.testing.assert_allclose(fam.center(fam.offset_of((0.55, 0.4))), (0.55, 0.4), atol=1e-15)
+    with pytest.raises(ValueError, match="moves one obstacle"):
+        obr.OffsetFamily(oc.maneuver())
+
+
+def test_rhs_s_derivative_against_a_wider_difference(fam, cache):
+    """The family's d rhs / ds (central difference, h = 1e-6) against a fourth-order difference
+    with h = 1e-3 built from the problem's rhs directly (shares the rhs, not the differencing)."""
+    t, y, nu = cache["switch_left_t"], cache["switch_left_y"], cache["switch_left_nu"]
+    s = float(cache["switch_s"])
+    f = fam.family()
+    _, _, dfds = f.fun_jac(t, y, nu, s)
+    zd = fam.man.z_d(t)
+    h = 1e-3
+    r = [fam.at(s + k * h).problem(1.0).rhs(y, zd) for k in (-2, -1, 1, 2)]
+    ref = (r[0] - 8 * r[1] + 8 * r[2] - r[3]) / (12 * h)
+    assert np.max(np.abs(ref)) > 1.0                # the obstacle does pull on the costate
+    assert np.max(np.abs(dfds - ref)) < 1e-5 * np.max(np.abs(ref))
+
+
+def test_collocation_det_sign_on_bratu():
+    """The fold check on a problem with a known fold: y'' + lambda e^y = 0, y(0) = y(1) = 0 has two
+    solutions for lambda < 3.5138 (exact: y(1/2) = 2 ln cosh(theta/4), theta = sqrt(2 lambda)
+    cosh(theta/4)); on one mesh the collocation Jacobian's determinant has opposite signs on the
+    two branches, and the same sign at two points of one branch."""
+    from scipy.integrate import solve_bvp
+    from scipy.optimize import brentq
+
+    def make(lam):
+        def fun(x, y):
+            return np.vstack([y[1], -lam * np.exp(y[0])])
+
+        def fj(x, y):
+            J = np.zeros((2, 2, x.size))
+            J[0, 1] = 1.0
+            J[1, 0] = -lam * np.exp(y[0])
+            return J
+        return fun, fj
+
+    def bc(ya, yb):
+        return np.array([ya[0], yb[0]])
+
+    def bj(ya, yb):
+        return np.array([[1.0, 0.0], [0.0, 0.0]]), np.array([[0.0, 0.0], [1.0, 0.0]])
+
+    x = np.linspace(0, 1, 41)
+    signs = {}
+    for lam in (1.5, 2.0):
+        fun, fj = make(lam)
+        for branch, a in (("lower", 0.1), ("upper", 3.0)):
+            r = solve_bvp(fun, bc, x, np.vstack([a * np.sin(np.pi * x), a * np.pi * np.cos(np.pi * x)]),
+                          fun_jac=fj, bc_jac=bj, tol=1e-8)
+            theta = brentq(lambda th: th - np.sqrt(2 * lam) * np.cosh(th / 4), *((0.1, 4.0) if branch == "lower"
+                                                                                 else (4.0, 30.0)))
+            assert r.sol(0.5)[0] == pytest.approx(2 * np.log(np.cosh(theta / 4)), rel=1e-5)
+            signs[lam, branch] = obr.collocation_det_sign(fun, bc, fj, bj, x, r.sol(x), np.zeros(0))
+    assert signs[1.5, "lower"][0] == signs[2.0, "lower"][0] == -signs[1.5, "upper"][0] == -signs[2.0, "upper"][0]
+    assert all(v[1] > 0 for v in signs.values())
+
+
+def test_permutation_sign_against_numpy():
+    rng = np.random.default_rng(1)
+    for _ in range(20):
+        perm = rng.permutation(7)
+        assert obr._perm_sign(perm) == round(np.linalg.det(np.eye(7)[perm]))
+
+
+def test_stored_trace_has_both_sides_and_two_folds(cache):
+    s, code = cache["trace_s"], cache["trace_branch"]
+    assert set(code.tolist()) == {0, 1, 2}
+    assert cache["fold_index"].size == 2
+    lat = cache["trace_lateral"]
+    assert np.all(lat[code == 0] > 0) and np.all(lat[code == 2] < 0)     # left is left, right is right
+    assert np.all(cache["trace_min_clearance"][code != 1] > 0)            # the sides avoid the obstacle
+    assert s.min() < -0.3 and s.max() > 0.3                               # carried until it stops touching
+    assert np.max(cache["trace_residual"]) <= 1.01 * float(cache["trace_tol"])
+
+
+def test_stored_switch_solutions_cost_the_same_on_opposite_sides(fam, cache):
+    """Re-solved at tolerance 1e-6 from the stored arrays: equal costs (the switch) on opposite sides."""
+    s = float(cache["switch_s"])
+    out = {}
+    for side in ("left", "right"):
+        res = fam.solve_at(s, cache[f"switch_{side}_t"], cache[f"switch_{side}_y"], cache[f"switch_{side}_nu"])
+        out[side] = (fam.at(s).cost(res), obr.side_of(fam, s, res)[0])
+    assert out["left"][0] == pytest.approx(out["right"][0], rel=1e-6)
+    assert out["left"][1] > 0.1 and out["right"][1] < -0.1
+
+
+def test_continuation_from_fig33_lands_on_the_stored_family(fam, cache):
+    """From nothing but the Fig. 3.3 solution (reproduced from nothing by test_pr_fig33.py): the
+    first three pseudo-arclength steps in s reach the stored trace's points (s and cost; the
+    stored trace was made by the same steps, so this shows the cache is what the pipeline gives)."""
+    man = fam.man
+    warm = bm.load_warm("tanh")
+    s0 = fam.offset_of(man.obstacles[0].center)
+    keep = np.unique(np.r_[np.arange(0, warm["t"].size, 4), warm["t"].size - 1])
+    start = fam.solve_at(s0, warm["t"][keep], warm["y"][:, keep], warm["nu"], tol=obr.TRACE_TOL)
+    tr = obr.trace(fam, start.x, start.y, start.p, s0, -float(cache["trace_s"][0]), folds_before_stop=2,
+                   tol=obr.TRACE_TOL, max_steps=2, stop_after=True)
+    i0 = int(cache["start_index"])
+    assert len(tr.s) >= 3 and tr.s[-1] > s0 + 0.005            # the obstacle did move
+    np.testing.assert_allclose(tr.s, cache["trace_s"][i0:i0 + len(tr.s)], rtol=0, atol=1e-6)
+    np.testing.assert_allclose(tr.cost, cache["trace_cost"][i0:i0 + len(tr.s)], rtol=1e-7)
+
+
+def test_continuation_turns_at_the_stored_fold(fam, cache):
+    """From the stored point three steps before the first fold, the continuation turns (a sign
+    change of ds/d(arclength)) at the stored fold: the five-point parabola's vertex within 1e-3."""
+    from types import SimpleNamespace
+
+    s_start = float(cache["prefold0_s"])
+    res = fam.solve_at(s_start, cache["prefold0_t"], cache["prefold0_y"], cache["prefold0_nu"], tol=obr.TRACE_TOL)
+    i = int(cache["fold_index"][0])
+    direction = np.sign(cache["trace_s"][i] - s_start)
+    tr = obr.trace(fam, res.x, res.y, res.p, s_start, s_start - direction * 1e-3, folds_before_stop=1,
+                   tol=obr.TRACE_TOL, max_steps=12)
+    assert len(tr.folds) >= 1
+    s_fold = obr.fold_parabola_fit(SimpleNamespace(s=tr.s, arclength=tr.arclength), tr.folds[0])
+    stored = obr.fold_parabola_fit(SimpleNamespace(s=cache["trace_s"].tolist(),
+                                                   arclength=cache["trace_arclength"].tolist()), i)
+    assert s_fold == pytest.approx(stored, abs=1e-3)
+    assert direction * (s_fold - s_start) > 0.002               # it did travel to the fold
