@@ -101,14 +101,19 @@ def test_permutation_sign_against_numpy():
         assert obr._perm_sign(perm) == round(np.linalg.det(np.eye(7)[perm]))
 
 
-def test_stored_trace_has_both_sides_and_two_folds(cache):
-    s, code = cache["trace_s"], cache["trace_branch"]
+def test_stored_trace_has_both_sides_and_the_folds(cache):
+    """The cache as traced: both sides and the family through the obstacle, the left family's fold
+    and the second turn after it; the sides on their sides, the middle inside the obstacle."""
+    s, code, tid = cache["trace_s"], cache["trace_branch"], cache["trace_id"]
     assert set(code.tolist()) == {0, 1, 2}
-    assert cache["fold_index"].size == 2
-    lat = cache["trace_lateral"]
+    folds = cache["fold_index"]
+    assert folds.size >= 2 and np.all(tid[folds[:2]] == 0)
+    lat, clear = cache["trace_lateral"], cache["trace_min_clearance"]
     assert np.all(lat[code == 0] > 0) and np.all(lat[code == 2] < 0)     # left is left, right is right
-    assert np.all(cache["trace_min_clearance"][code != 1] > 0)            # the sides avoid the obstacle
-    assert s.min() < -0.3 and s.max() > 0.3                               # carried until it stops touching
+    assert np.all(clear[folds[0] + 1:folds[1]] < 0)                       # the middle crosses the obstacle
+    i0 = int(cache["start_index"])
+    assert clear[i0] > 0.05                                               # Fig. 3.3 avoids it
+    assert s.min() < -0.35 and s.max() > 0.35                             # carried until it stops touching
     assert np.max(cache["trace_residual"]) <= 1.01 * float(cache["trace_tol"])
 
 
@@ -130,10 +135,9 @@ def test_continuation_from_fig33_lands_on_the_stored_family(fam, cache):
     man = fam.man
     warm = bm.load_warm("tanh")
     s0 = fam.offset_of(man.obstacles[0].center)
-    keep = np.unique(np.r_[np.arange(0, warm["t"].size, 4), warm["t"].size - 1])
-    start = fam.solve_at(s0, warm["t"][keep], warm["y"][:, keep], warm["nu"], tol=obr.TRACE_TOL)
+    start = obr.coarse_start(fam, s0, warm["t"], warm["y"], warm["nu"])
     tr = obr.trace(fam, start.x, start.y, start.p, s0, -float(cache["trace_s"][0]), folds_before_stop=2,
-                   tol=obr.TRACE_TOL, max_steps=2, stop_after=True)
+                   max_steps=2, stop_after=True, **obr.TRACE_KW)
     i0 = int(cache["start_index"])
     assert len(tr.s) >= 3 and tr.s[-1] > s0 + 0.005            # the obstacle did move
     np.testing.assert_allclose(tr.s, cache["trace_s"][i0:i0 + len(tr.s)], rtol=0, atol=1e-6)
@@ -147,10 +151,12 @@ def test_continuation_turns_at_the_stored_fold(fam, cache):
 
     s_start = float(cache["prefold0_s"])
     res = fam.solve_at(s_start, cache["prefold0_t"], cache["prefold0_y"], cache["prefold0_nu"], tol=obr.TRACE_TOL)
+    kw = dict(obr.TRACE_KW, ds_max=6.0)
     i = int(cache["fold_index"][0])
     direction = np.sign(cache["trace_s"][i] - s_start)
-    tr = obr.trace(fam, res.x, res.y, res.p, s_start, s_start - direction * 1e-3, folds_before_stop=1,
-                   tol=obr.TRACE_TOL, max_steps=12)
+    # towards the fold; the stop halfway is crossed once before the fold (not counted) and once after
+    s_stop = s_start + 0.5 * (float(cache["trace_s"][i]) - s_start)
+    tr = obr.trace(fam, res.x, res.y, res.p, s_start, s_stop, folds_before_stop=1, max_steps=12, **kw)
     assert len(tr.folds) >= 1
     s_fold = obr.fold_parabola_fit(SimpleNamespace(s=tr.s, arclength=tr.arclength), tr.folds[0])
     stored = obr.fold_parabola_fit(SimpleNamespace(s=cache["trace_s"].tolist(),

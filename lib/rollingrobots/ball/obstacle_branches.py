@@ -25,13 +25,14 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, replace
+from types import SimpleNamespace
 
 import numpy as np
 
 from rollingrobots.ball.ball_maneuver import NNU, NX, NY, BallManeuver
 from rollingrobots.continuation import BVPFamily, ContinuationError, pseudo_arclength
 
-__all__ = ["OffsetFamily", "trace", "split_branches", "jacobian_sign_and_sigma", "switch_offset",
+__all__ = ["OffsetFamily", "trace", "jacobian_sign_and_sigma", "switch_offset",
            "side_of", "BRANCH_NAMES"]
 
 BRANCH_NAMES = ("left", "middle", "right")
@@ -154,15 +155,36 @@ class Trace:
     results: list = None     # the solve_bvp results (not stored)
 
 
+class _StopTrace(Exception):
+    """Raised inside the continuation once the trace has what it was asked for."""
+
+
+def turning_points(s) -> list[int]:
+    """Indices where the sequence s(k) turns (the extreme point of each change of direction).
+
+    >>> turning_points([0.0, 0.1, 0.2, 0.15, 0.1, 0.12, 0.3])
+    [2, 4]
+    """
+    d = np.sign(np.diff(np.asarray(s, float)))
+    return [k + 1 for k in range(len(d) - 1) if d[k] != 0 and d[k + 1] != 0 and d[k] != d[k + 1]]
+
+
 def trace(fam: OffsetFamily, t, y, nu, s0: float, s_stop: float, *, folds_before_stop: int = 0,
           ds: float = 3.0, ds_max: float = 30.0, first_step: float = 0.01, max_steps: int = 200,
           desc: str = "continuation in s", say=None, tol: float | None = None,
-          max_nodes: int = 3000, stop_after: bool = False) -> Trace:
+          max_nodes: int = 3000, stop_after: bool = False, stop_turns: int | None = None, after_turn: int = 3,
+          checkpoint: str | None = None) -> Trace:
     """Pseudo-arclength continuation in s from the solution (t, y, nu) at s0 until s crosses
-    ``s_stop`` after ``folds_before_stop`` folds.  Progress (step, s, residual) on a
-    :func:`rollingrobots.progress.progress` bar; ``say`` (e.g. ``print``) gets the continuation's
-    one line per attempt.  ``stop_after``: return the points after ``max_steps`` steps instead of
-    raising when s has not crossed ``s_stop`` by then."""
+    ``s_stop`` after ``folds_before_stop`` folds (the trace then ends at s_stop exactly,
+    :func:`end_at`), or, with ``stop_turns``, ``after_turn`` points after the ``stop_turns``-th
+    turning point of s.  Progress (step, s, residual) on a :func:`rollingrobots.progress.progress`
+    bar; ``say`` (e.g. ``print``) gets the continuation's line per attempt and one per point.
+    ``stop_after``: return the points after ``max_steps`` steps instead of raising.
+    ``checkpoint``: a file that receives the points so far (pickled) after every point.
+
+    The folds are the turning points of s along the trace; ``fold_parabola`` holds, for each, the
+    vertex of the parabola s(arclength) through it and its two neighbours (the continuation's own
+    estimate)."""
     from rollingrobots.progress import progress
 
     rec = {k: [] for k in ("s", "cost", "lateral", "min_clearance", "residual", "nodes", "solutions")}
@@ -176,62 +198,104 @@ def trace(fam: OffsetFamily, t, y, nu, s0: float, s_stop: float, *, folds_before
             rec[k].append(v)
         bar.update(1)
         bar.set_postfix(step=len(rec["s"]), s=f"{s:.4f}", residual=f"{res:.1e}")
+        if say is not None:
+            say(f"  point {len(rec['s'])}: s = {s:.6f}, cost {J:.8g}, lateral {lat:+.4f}, clearance {clear:+.4f}")
+        if checkpoint is not None:
+            import pickle
+
+            with open(checkpoint, "wb") as fh:
+                pickle.dump({k: (v if k != "solutions" else [r[:3] for r in v]) for k, v in rec.items()}, fh)
+        if stop_turns is not None:
+            turns = turning_points(rec["s"])
+            if len(turns) >= stop_turns and len(rec["s"]) - 1 - turns[stop_turns - 1] >= after_turn:
+                raise _StopTrace
 
     t0 = time.perf_counter()
+    stopped = False
     try:
-        _, path, folds = pseudo_arclength(fam.family(on_solution), t, y, nu, s0, s_stop, ds=ds, ds_max=ds_max,
-                                              first_step=first_step, folds_before_stop=folds_before_stop,
-                                              max_steps=max_steps, tol=tol or fam.man.bvp_tol, max_nodes=max_nodes,
-                                              progress=say)
+        pseudo_arclength(fam.family(on_solution), t, y, nu, s0, s_stop, ds=ds, ds_max=ds_max,
+                         first_step=first_step, folds_before_stop=folds_before_stop, max_steps=max_steps,
+                         tol=tol or fam.man.bvp_tol, max_nodes=max_nodes, progress=say)
+    except _StopTrace:
+        stopped = True
     except ContinuationError as exc:
         if not (stop_after and str(exc).startswith("no crossing")):
             raise
-        path = exc.path
-        folds = []
-        prev = None
-        for r in path:                       # the folds the continuation flagged, as it reported them
-            if r.fold and prev is not None:
-                folds.append(r.mu)
-            prev = r
+        stopped = True
     finally:
         bar.close()
-    seconds = time.perf_counter() - t0
-    acc = [r for r in path if r.accepted]          # on_solution saw exactly these, in order
-    # arclength by chords in the continuation's norm (its own record starts both first points at 0)
+    tr = _as_trace(fam, rec["s"], rec["cost"], rec["lateral"], rec["min_clearance"], rec["residual"], rec["nodes"],
+                   [r[:3] for r in rec["solutions"]], [r[3] for r in rec["solutions"]], time.perf_counter() - t0)
+    return tr if stopped else end_at(fam, tr, s_stop, tol=tol)
+
+
+def _as_trace(fam, s, cost, lateral, min_clearance, residual, nodes, solutions, results, seconds) -> Trace:
+    """A :class:`Trace` with its arclength (chords in the norm (OB.2)) and its turning points."""
     tt = np.linspace(fam.man.a, fam.man.b, 401)
     arclength = [0.0]
-    for (x1, y1, p1, sol1), (x0, y0, p0, sol0), s1, s0_ in zip(rec["solutions"][1:], rec["solutions"][:-1],
-                                                             rec["s"][1:], rec["s"][:-1]):
-        dy = sol1.sol(tt) - sol0.sol(tt)
-        arclength.append(arclength[-1] + float(np.sqrt(np.trapezoid(np.sum(dy**2, 0), tt) / (tt[-1] - tt[0])
-                                                       + np.sum((p1 - p0) ** 2) + (s1 - s0_) ** 2)))
-    fold_idx = [i for i, r in enumerate(acc) if r.fold]
-    # the flag sits on the first point whose secant runs back in s: the turning point is the
-    # extreme s of it and the two before
-    turn = []
-    for i in fold_idx:
-        window = range(max(0, i - 2), i + 1)
-        direction = np.sign(rec["s"][i - 1] - rec["s"][max(0, i - 2)])
-        turn.append(max(window, key=lambda j: direction * rec["s"][j]))
-    return Trace(s=rec["s"], cost=rec["cost"], arclength=arclength, lateral=rec["lateral"],
-                 min_clearance=rec["min_clearance"], residual=rec["residual"], nodes=rec["nodes"],
-                 solutions=[r[:3] for r in rec["solutions"]], folds=turn, fold_parabola=list(folds), seconds=seconds,
-                 results=[r[3] for r in rec["solutions"]])
+    for k in range(1, len(s)):
+        arclength.append(arclength[-1] + _norm_diff(results[k], s[k], results[k - 1], s[k - 1], tt))
+    turns = turning_points(s)
+    parab = []
+    for i in turns:
+        a, ss = np.array(arclength[i - 1:i + 2]), np.array(s[i - 1:i + 2])
+        c2, c1, c0 = np.polyfit(a - a[1], ss, 2)
+        v = -c1 / (2 * c2)
+        parab.append(float(c0 + c1 * v + c2 * v * v))
+    return Trace(s=list(s), cost=list(cost), arclength=arclength, lateral=list(lateral),
+                 min_clearance=list(min_clearance), residual=list(residual), nodes=list(nodes),
+                 solutions=list(solutions), folds=turns, fold_parabola=parab, seconds=seconds, results=list(results))
 
 
-def split_branches(tr: Trace, first_side: str) -> list[dict]:
-    """The traced curve cut at its folds: the first piece is ``first_side``, then ``middle``, then
-    the other side (a fold joins a side to the family through the obstacle)."""
-    other = {"left": "right", "right": "left"}[first_side]
-    names = [first_side] + (["middle"] if tr.folds else []) + ([other] if len(tr.folds) > 1 else [])
-    cuts = [0] + [i for i in tr.folds] + [len(tr.s) - 1]
-    out = []
-    for k, name in enumerate(names):
-        lo, hi = cuts[k], cuts[k + 1]
-        sl = slice(lo, hi + 1)
-        out.append({"side": name, "index": list(range(lo, hi + 1)), "s": tr.s[sl], "cost": tr.cost[sl],
-                    "min_clearance": tr.min_clearance[sl], "lateral": tr.lateral[sl]})
-    return out
+def trace_from_checkpoint(fam: OffsetFamily, path: str) -> Trace:
+    """A :class:`Trace` from a ``checkpoint`` file of :func:`trace` (a trace that was stopped):
+    the solutions as cubic splines through their mesh values."""
+    import pickle
+    from types import SimpleNamespace
+
+    from scipy.interpolate import make_interp_spline
+
+    with open(path, "rb") as fh:
+        rec = pickle.load(fh)
+    results = [SimpleNamespace(x=x, y=y, p=p, sol=make_interp_spline(x, y, k=3, axis=1),
+                               rms_residuals=np.array([r])) for (x, y, p), r in zip(rec["solutions"], rec["residual"])]
+    return _as_trace(fam, rec["s"], rec["cost"], rec["lateral"], rec["min_clearance"], rec["residual"], rec["nodes"],
+                     rec["solutions"], results, float("nan"))
+
+
+def _norm_diff(r1, s1, r0, s0, tt) -> float:
+    """The distance (OB.2) of two solutions."""
+    dy = r1.sol(tt) - r0.sol(tt)
+    return float(np.sqrt(np.trapezoid(np.sum(dy**2, 0), tt) / (tt[-1] - tt[0]) + np.sum((r1.p - r0.p) ** 2)
+                         + (s1 - s0) ** 2))
+
+
+def end_at(fam: OffsetFamily, tr: Trace, s_stop: float, tol: float | None = None) -> Trace:
+    """The trace ended at s_stop exactly: the points past the last crossing of s_stop dropped
+    (once the obstacle stops touching the path the solution no longer depends on s, the arclength
+    step becomes a step in s alone, and the last one lands far beyond), and the solution at s_stop,
+    solved from the last point before it, appended."""
+    s = np.array(tr.s)
+    inside = np.flatnonzero((s - s_stop) * (s[0] - s_stop) > 0)
+    last = int(inside[-1])
+    if last == len(s) - 1:
+        return tr
+    res = fam.solve_at(s_stop, *tr.solutions[last], tol=tol or TRACE_TOL)
+    lat, clear = side_of(fam, s_stop, res)
+    tt = np.linspace(fam.man.a, fam.man.b, 401)
+    keep = slice(0, last + 1)
+
+    def cut(v):
+        return list(v[keep])
+
+    return Trace(s=cut(tr.s) + [float(s_stop)], cost=cut(tr.cost) + [fam.at(s_stop).cost(res)],
+                 arclength=cut(tr.arclength) + [tr.arclength[last] + _norm_diff(res, s_stop, tr.results[last],
+                                                                                tr.s[last], tt)],
+                 lateral=cut(tr.lateral) + [lat], min_clearance=cut(tr.min_clearance) + [clear],
+                 residual=cut(tr.residual) + [float(np.max(res.rms_residuals))],
+                 nodes=cut(tr.nodes) + [int(res.x.size)], solutions=cut(tr.solutions) + [(res.x, res.y, res.p)],
+                 folds=[f for f in tr.folds if f <= last], fold_parabola=tr.fold_parabola, seconds=tr.seconds,
+                 results=cut(tr.results) + [res])
 
 
 def fold_parabola_fit(tr: Trace, i: int, half: int = 2) -> float:
@@ -418,6 +482,8 @@ def cold_side(fam: OffsetFamily, s: float, side: str, res_indirect) -> dict:
 
 CACHE_FILE = "pr_obstacle_branches.npz"
 TRACE_TOL = 1e-4
+#: the traces' settings: tolerance, first and largest step in the norm (OB.2), mesh cap
+TRACE_KW = {"tol": TRACE_TOL, "ds": 3.0, "ds_max": 12.0, "max_nodes": 1500}
 FIGURE_OFFSETS = (-0.15, 0.0, 0.15)
 
 
@@ -432,79 +498,174 @@ def quick_checks(fam: OffsetFamily, s: float, res) -> dict:
     from rollingrobots.ball import ball_maneuver as bm
 
     res.mu = 1.0
-    v = bm.verify(fam.at(s), {"result": res}, integrations=False)
+    v = bm.verify(fam.at(s), {"result": res}, n=501, integrations=False)
     return {"max_abs_H_u": v["max_abs_H_u"], "min_normal_force": v["min_normal_force"]}
 
 
-def compute_cache(fam: OffsetFamily, start, *, say=None, max_steps: int = 150) -> dict:
-    """Everything the reproduction re-solves from: both traces from the solution ``start`` at the
-    reference offset (decreasing s until the obstacle no longer touches the path, increasing s
-    through two folds to the other side and on until it no longer touches), the switch, one member
-    per family and the figure's offsets on both sides, all re-solved at the maneuver's tolerance.
+def coarse_start(fam: OffsetFamily, s0: float, t, y, nu):
+    """The trace's first point: solve_bvp at ``TRACE_TOL`` from every fourth node of (t, y, nu)
+    (solve_bvp refines a mesh but never coarsens it; the traces need about 200 nodes, not 800)."""
+    keep = np.unique(np.r_[np.arange(0, np.size(t), 4), np.size(t) - 1])
+    return fam.solve_at(s0, np.asarray(t)[keep], np.asarray(y)[:, keep], nu, tol=TRACE_TOL)
+
+
+def natural_trace(fam: OffsetFamily, t, y, nu, s_from: float, s_to: float, *, step: float = 0.1,
+                  max_step: float = 0.15, say=None, checkpoint: str | None = None) -> Trace:
+    """Natural-parameter continuation in s (the previous solution as the guess, solve_bvp at
+    ``TRACE_TOL``) from s_from towards s_to, for a family without folds on the way: cheaper than the
+    arclength trace where the solution changes fast with s.  It cannot pass a fold: where its step
+    falls below 1e-3 of the span it stops, and the points so far are returned (the fold lies just
+    beyond the last one)."""
+    import pickle
+
+    from rollingrobots.continuation import BVPSolveError, ContinuationError, natural_parameter
+
+    rec = {k: [] for k in ("s", "cost", "lateral", "min_clearance", "residual", "nodes", "solutions")}
+    results = []
+
+    def corrector(s, guess):
+        try:
+            res = fam.solve_at(s, *guess, tol=TRACE_TOL)
+        except BVPSolveError:
+            return guess, {"success": False, "cost": float("nan"), "residual": float("inf"), "nodes": 0}
+        J = fam.at(s).cost(res)
+        lat, clear = side_of(fam, s, res)
+        r = float(np.max(res.rms_residuals))
+        for k, v in (("s", float(s)), ("cost", J), ("lateral", lat), ("min_clearance", clear), ("residual", r),
+                     ("nodes", int(res.x.size)), ("solutions", (res.x, res.y, res.p))):
+            rec[k].append(v)
+        results.append(res)
+        if checkpoint is not None:
+            with open(checkpoint, "wb") as fh:
+                pickle.dump(rec, fh)
+        return (res.x, res.y, res.p), {"success": True, "cost": J, "residual": r, "nodes": res.x.size}
+
+    t0 = time.perf_counter()
+    try:
+        natural_parameter(corrector, (t, y, nu), s_from, s_to, step=step, min_step=1e-3, max_step=max_step,
+                          progress=say)
+    except ContinuationError as exc:
+        if say is not None:
+            say(f"  natural continuation stopped: {exc}")
+    return _as_trace(fam, rec["s"], rec["cost"], rec["lateral"], rec["min_clearance"], rec["residual"], rec["nodes"],
+                     rec["solutions"], results, time.perf_counter() - t0)
+
+
+def trace_all(fam: OffsetFamily, start, *, say=None, max_steps: int = 200) -> tuple:
+    """The three traces, from the solution ``start`` at the reference offset s0 (on the first side):
+
+    1. back: towards the first side's free end (the obstacle moving away from the path);
+    2. forward: the other way, through the first side's fold onto the family through the obstacle,
+       stopped ``after_turn`` points after the second turning point of s;
+    3. the other side: from its free end (the obstacle not touching the path there; solve_bvp from
+       the first side's free-end solution) towards the reference by :func:`natural_trace` (the
+       arclength trace takes steps of a few thousandths in s there), until it stalls or reaches s0.
+    """
+    say = say or (lambda *_: None)
+    s0 = fam.offset_of(fam.obstacle.center)
+    first = "left" if side_of(fam, s0, start)[0] > 0 else "right"
+    free = -fam.s_untouched if first == "left" else fam.s_untouched
+    start = coarse_start(fam, s0, start.x, start.y, start.p)
+    kw = dict(TRACE_KW, max_steps=max_steps, say=say)
+    say(f"trace 1: {first} family from s = {s0:.4g} to s = {free:.4g}")
+    back = trace(fam, start.x, start.y, start.p, s0, free, desc=f"{first} family", **kw)
+    say(f"trace 2: from s = {s0:.4g} through two turns")
+    fwd = trace(fam, start.x, start.y, start.p, s0, -free, stop_turns=2, desc="through the folds", **kw)
+    other = {"left": "right", "right": "left"}[first]
+    x, y, p = back.solutions[-1]
+    res = fam.solve_at(-free, x, y, p, tol=TRACE_TOL)
+    say(f"trace 3: {other} family from s = {-free:.4g} towards s = {s0:.4g} (natural parameter)")
+    third = natural_trace(fam, res.x, res.y, res.p, -free, s0, say=say)
+    return back, fwd, third
+
+
+def compute_cache(fam: OffsetFamily, start, *, say=None, traces: tuple | None = None) -> dict:
+    """Everything the reproduction re-solves from: the traces (:func:`trace_all`, or ``traces``
+    given), the switch, one member of the family through the obstacle, the points around each
+    fold and the figure's offsets on both sides, the solutions re-solved at the maneuver's tolerance.
+
+    The traced points are stored in one list: trace 0 (the back trace reversed, then the forward
+    one, meeting at s0) and trace 1 (the other side's), told apart by ``trace_id``.
     """
     say = say or (lambda *_: None)
     t0 = time.perf_counter()
+    back, fwd, *others = traces if traces is not None else trace_all(fam, start, say=say)
     s0 = fam.offset_of(fam.obstacle.center)
-    lat0, _ = side_of(fam, s0, start)
-    first = "left" if lat0 > 0 else "right"
-    s_end = fam.s_untouched
-    toward_free = -s_end if first == "left" else s_end    # the first side's free end
-    say(f"trace 1: {first} family from s = {s0:.4g} to s = {toward_free:.4g}")
-    back = trace(fam, start.x, start.y, start.p, s0, toward_free, tol=TRACE_TOL, max_steps=max_steps,
-                 desc=f"{first} family, s -> {toward_free:+.2f}", say=say)
-    say(f"trace 2: from s = {s0:.4g} through the folds to s = {-toward_free:.4g}")
-    fwd = trace(fam, start.x, start.y, start.p, s0, -toward_free, folds_before_stop=2, tol=TRACE_TOL,
-                max_steps=max_steps, desc="through the folds", say=say)
-    nb = len(back.s)
-    order = list(range(nb - 1, 0, -1))          # back, reversed, without its start (fwd has it)
+    first = "left" if side_of(fam, s0, start)[0] > 0 else "right"
+    other = {"left": "right", "right": "left"}[first]
+    order = list(range(len(back.s) - 1, 0, -1))          # back, reversed, without its start (fwd has it)
 
     def cat(name):
-        return [getattr(back, name)[i] for i in order] + list(getattr(fwd, name))
+        out = [getattr(back, name)[i] for i in order] + list(getattr(fwd, name))
+        for tr in others:
+            out += list(getattr(tr, name))
+        return out
 
+    n0 = len(order) + len(fwd.s)
     arclength = [-back.arclength[i] for i in order] + list(fwd.arclength)
-    results = [back.results[i] for i in order] + list(fwd.results)
+    for tr in others:
+        arclength += list(tr.arclength)
+    results = cat("results")
+    solutions = cat("solutions")
+    S = cat("s")
     folds = [f + len(order) for f in fwd.folds]
-    combined = Trace(s=cat("s"), cost=cat("cost"), arclength=arclength, lateral=cat("lateral"),
-                     min_clearance=cat("min_clearance"), residual=cat("residual"), nodes=cat("nodes"),
-                     solutions=cat("solutions"), folds=folds, fold_parabola=list(fwd.fold_parabola),
-                     seconds=back.seconds + fwd.seconds, results=results)
-    branches = split_branches(combined, first)
-    code = np.zeros(len(combined.s), int)
-    for br in branches:
-        code[br["index"]] = BRANCH_NAMES.index(br["side"])
-    # quick checks of every traced point
-    qc = [quick_checks(fam, s, r) for s, r in zip(combined.s, results)]
-    by_side = {br["side"]: br for br in branches}
-    arrays = {"trace_s": np.array(combined.s), "trace_cost": np.array(combined.cost),
-              "trace_arclength": np.array(arclength), "trace_lateral": np.array(combined.lateral),
-              "trace_min_clearance": np.array(combined.min_clearance), "trace_residual": np.array(combined.residual),
-              "trace_nodes": np.array(combined.nodes), "trace_branch": code,
+    code = np.full(len(S), BRANCH_NAMES.index("middle"))
+    f0 = folds[0]
+    code[:f0 + 1] = BRANCH_NAMES.index(first)
+    trace_id = [0] * n0
+    other_idx = []
+    start_k = n0
+    for k, tr in enumerate(others):
+        trace_id += [k + 1] * len(tr.s)
+        folds += [f + start_k for f in tr.folds]
+        end = start_k + (tr.folds[0] if tr.folds else len(tr.s) - 1)
+        code[start_k:end + 1] = BRANCH_NAMES.index(other)
+        other_idx += list(range(start_k, end + 1))
+        start_k += len(tr.s)
+    trace_id = np.array(trace_id)
+    say(f"checks of {len(S)} traced points")
+    qc = [quick_checks(fam, s, r) for s, r in zip(S, results)]
+    arrays = {"trace_s": np.array(S), "trace_cost": np.array(cat("cost")), "trace_arclength": np.array(arclength),
+              "trace_lateral": np.array(cat("lateral")), "trace_min_clearance": np.array(cat("min_clearance")),
+              "trace_residual": np.array(cat("residual")), "trace_nodes": np.array(cat("nodes")),
+              "trace_branch": code, "trace_id": trace_id,
               "trace_max_abs_H_u": np.array([q["max_abs_H_u"] for q in qc]),
               "trace_min_normal_force": np.array([q["min_normal_force"] for q in qc]),
-              "fold_index": np.array(folds, int), "fold_parabola_continuation": np.array(fwd.fold_parabola),
+              "fold_index": np.array(folds, int),
+              "fold_parabola_continuation": np.array(list(fwd.fold_parabola)
+                                                      + [v for tr in others for v in tr.fold_parabola]),
               "trace_tol": np.array(TRACE_TOL), "s0": np.array(s0), "first_side": np.array(first),
-              "start_index": np.array(len(order))}
-    # the points around each fold (as traced), for the Jacobian check
+              "start_index": np.array(len(order)),
+              "trace_seconds": np.array([back.seconds, fwd.seconds, *(tr.seconds for tr in others)])}
     for k, i in enumerate(folds):
+        if i + 1 >= len(S) or trace_id[i - 3] != trace_id[i] or trace_id[i + 1] != trace_id[i]:
+            continue
         x, y, p = _subsample(results[i - 3])
         arrays.update({f"prefold{k}_t": x, f"prefold{k}_y": y, f"prefold{k}_nu": p,
-                       f"prefold{k}_s": np.array(combined.s[i - 3])})
+                       f"prefold{k}_s": np.array(S[i - 3])})
         for j, d in enumerate((-1, 0, 1)):
             x, y, p = _subsample(results[i + d])
             arrays.update({f"fold{k}_{j}_t": x, f"fold{k}_{j}_y": y, f"fold{k}_{j}_nu": p})
+
+    def family(lo, hi):
+        idx = list(range(lo, hi + 1))
+        return {"index": idx, "s": [S[i] for i in idx], "cost": [arrays["trace_cost"][i] for i in idx]}
+
+    by_side = {first: family(0, f0),
+               other: {"index": other_idx, "s": [S[i] for i in other_idx],
+                       "cost": [arrays["trace_cost"][i] for i in other_idx]}}
+    combined = SimpleNamespace(solutions=solutions)
     say("the switch: where the left and right costs are equal")
     sw = switch_offset(fam, by_side["left"], by_side["right"], combined)
     arrays["switch_s"] = np.array(sw["s"])
     for side in ("left", "right"):
         x, y, p = _subsample(sw[side])
         arrays.update({f"switch_{side}_t": x, f"switch_{side}_y": y, f"switch_{side}_nu": p})
-    # one member of the middle family (the one nearest the middle of its s range), and the figure's offsets
-    mid = by_side.get("middle")
-    if mid is not None:
-        j = mid["index"][len(mid["index"]) // 2]
-        res = fam.solve_at(combined.s[j], *combined.solutions[j])
-        x, y, p = _subsample(res)
-        arrays.update({"middle_s": np.array(combined.s[j]), "middle_t": x, "middle_y": y, "middle_nu": p})
+    # one member of the family through the obstacle between the first two folds (its middle point)
+    j = (folds[0] + folds[1]) // 2
+    res = fam.solve_at(S[j], *solutions[j])
+    x, y, p = _subsample(res)
+    arrays.update({"middle_s": np.array(S[j]), "middle_t": x, "middle_y": y, "middle_nu": p})
     arrays["figure_offsets"] = np.array(FIGURE_OFFSETS)
     for k, s in enumerate(FIGURE_OFFSETS):
         for side in ("left", "right"):
@@ -512,10 +673,10 @@ def compute_cache(fam: OffsetFamily, start, *, say=None, max_steps: int = 150) -
             if not min(br["s"]) <= s <= max(br["s"]):
                 continue
             j = br["index"][int(np.argmin(np.abs(np.array(br["s"]) - s)))]
-            res = fam.solve_at(s, *combined.solutions[j])
+            res = fam.solve_at(s, *solutions[j])
             x, y, p = _subsample(res)
             arrays.update({f"offset{k}_{side}_t": x, f"offset{k}_{side}_y": y, f"offset{k}_{side}_nu": p})
-    arrays["seconds"] = np.array(time.perf_counter() - t0)
+    arrays["seconds"] = np.array(time.perf_counter() - t0 + np.nansum(arrays["trace_seconds"]))
     return arrays
 
 

@@ -44,10 +44,11 @@ def path_coordinates(man: BallManeuver, z) -> np.ndarray:
     return np.stack([rel @ e, rel @ n], -1)
 
 
-def gap_and_turns(man: BallManeuver, z) -> dict:
+def gap_and_turns(man: BallManeuver, z, turn_size: float = 0.05) -> dict:
     """Where the path crosses the line through the centres of the first two obstacles (the gap),
     against the gap's edges there; and the turns of the path: the local extrema of its lateral
-    offset l(a) (a turn to the left then to the right shows as a maximum of l).
+    offset l(a) larger than ``turn_size`` in size (a turn to the left then back shows as a
+    maximum of l; the ripples of a few hundredths near the ends are not turns).
 
     The gap's edges are the two obstacles' boundaries on the segment joining their centres.
     """
@@ -68,7 +69,7 @@ def gap_and_turns(man: BallManeuver, z) -> dict:
     a_l = path_coordinates(man, z)
     lat = a_l[:, 1]
     dl = np.diff(lat)
-    ext = [i + 1 for i in range(len(dl) - 1) if dl[i] * dl[i + 1] < 0 and abs(lat[i + 1]) > 1e-3]
+    ext = [i + 1 for i in range(len(dl) - 1) if dl[i] * dl[i + 1] < 0 and abs(lat[i + 1]) > turn_size]
     return {"gap_crossing_from_A": crossing, "gap_from": rA, "gap_to": dAB - rB,
             "threads_gap": bool(rA < crossing < dAB - rB),
             "gap_clearance": float(min(crossing - rA, dAB - rB - crossing)),

@@ -149,20 +149,23 @@ def _sol_from(fam, s, cache, key):
 
 
 def branch_lists(cache) -> list[dict]:
-    """The traced families as the JSON's ``branches`` (in the order traced)."""
+    """The traced families as the JSON's ``branches``: each trace cut at its folds (a fold point
+    belongs to both families it joins), in the order traced."""
     from rollingrobots.ball.obstacle_branches import BRANCH_NAMES
 
-    code = cache["trace_branch"]
+    code, tid = cache["trace_branch"], cache["trace_id"]
+    folds = [int(i) for i in cache["fold_index"]]
     out = []
-    # a fold point belongs to both families it joins
-    starts = [0] + [int(i) for i in cache["fold_index"]]
-    ends = [int(i) for i in cache["fold_index"]] + [code.size - 1]
-    for lo, hi in zip(starts, ends):
-        sl = slice(lo, hi + 1)
-        side = BRANCH_NAMES[int(code[(lo + hi) // 2])]
-        out.append({"side": side, "s": cache["trace_s"][sl].tolist(), "cost": cache["trace_cost"][sl].tolist(),
-                    "min_clearance": cache["trace_min_clearance"][sl].tolist(),
-                    "lateral": cache["trace_lateral"][sl].tolist(), "index": list(range(lo, hi + 1))})
+    for t in np.unique(tid):
+        idx = np.flatnonzero(tid == t)
+        cuts = [int(idx[0])] + [f for f in folds if idx[0] < f < idx[-1]] + [int(idx[-1])]
+        for lo, hi in zip(cuts[:-1], cuts[1:]):
+            sl = slice(lo, hi + 1)
+            side = BRANCH_NAMES[int(code[lo + 1] if hi > lo + 1 else code[lo])]
+            out.append({"side": side, "s": cache["trace_s"][sl].tolist(), "cost": cache["trace_cost"][sl].tolist(),
+                        "min_clearance": cache["trace_min_clearance"][sl].tolist(),
+                        "lateral": cache["trace_lateral"][sl].tolist(), "index": list(range(lo, hi + 1)),
+                        "trace": int(t)})
     return out
 
 
@@ -197,7 +200,7 @@ def fold_checks(fam, cache) -> list[dict]:
             signs.append(sign)
             sigmas.append(sigma)
             ss.append(s_j)
-        names = sorted({obr.BRANCH_NAMES[int(code[i - 1])], obr.BRANCH_NAMES[int(code[i + 1])]})
+        names = [obr.BRANCH_NAMES[int(code[i - 1])], obr.BRANCH_NAMES[int(code[i + 1])]]
         out.append({"s": s_fit, "cost": cost_v, "branch": "-".join(names),
                     "s_traced_turning_point": float(cache["trace_s"][i]),
                     "s_parabola_continuation": float(cache["fold_parabola_continuation"][k]),
