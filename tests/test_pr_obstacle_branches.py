@@ -108,8 +108,7 @@ def test_stored_trace_has_both_sides_and_the_folds(cache):
     assert set(code.tolist()) == {0, 1, 2}
     folds = cache["fold_index"]
     assert folds.size >= 2 and np.all(tid[folds[:2]] == 0)
-    lat, clear = cache["trace_lateral"], cache["trace_min_clearance"]
-    assert np.all(lat[code == 0] > 0) and np.all(lat[code == 2] < 0)     # left is left, right is right
+    clear = cache["trace_min_clearance"]
     assert np.all(clear[folds[0] + 1:folds[1]] < 0)                       # the middle crosses the obstacle
     i0 = int(cache["start_index"])
     assert clear[i0] > 0.05                                               # Fig. 3.3 avoids it
@@ -163,3 +162,53 @@ def test_continuation_turns_at_the_stored_fold(fam, cache):
                                                    arclength=cache["trace_arclength"].tolist()), i)
     assert s_fold == pytest.approx(stored, abs=1e-3)
     assert direction * (s_fold - s_start) > 0.002               # it did travel to the fold
+
+
+def test_course_pipeline_from_nothing_reaches_the_recorded_first_steps():
+    """The course's pipeline from nothing -- direct transcription at obstacle height 0 (IPOPT),
+    costate from its multipliers, solve_bvp at mu = 0 and mu = 0.1 -- reaches the costs recorded
+    when the stored course solution was computed (data/pr_obstacle_course_warm.npz holds the whole
+    record, to mu = 1).  A representative part: the full run takes about 14 minutes on this
+    shared machine; the chapter re-solves the stored full-height solution and checks it."""
+    from rollingrobots.ball import ball_control
+    from rollingrobots.continuation import natural_parameter
+
+    man = oc.maneuver()
+    warm = oc.load_warm()
+    recorded = {round(r.mu, 6): r.cost for r in warm["path"] if r.accepted}
+    ball_control.derive(3)
+    d0 = man.direct(0.0)
+    y0 = np.vstack([d0["x"].T, d0["lambda"].T])
+    guess = (d0["t"], y0, man.nu_estimate(0.0, y0[:, -1]))
+    _, path = natural_parameter(man.corrector, guess, 0.0, 0.1, step=1.0)
+    got = {round(r.mu, 6): r.cost for r in path if r.accepted}
+    assert set(got) == {0.0, 0.1}
+    for mu, cost in got.items():
+        assert cost == pytest.approx(recorded[mu], rel=2e-7)     # the record has 8 significant digits
+    assert got[0.1] > 1.2 * got[0.0]                              # the obstacles did push the path
+
+
+def test_course_stored_solution_threads_the_gap_and_turns_twice():
+    """The stored course solution re-solved at full height: it passes between A and B, turns left
+    into the gap and right around C, and keeps clear of all three (the sigmoid (3.46))."""
+    from rollingrobots.ball import ball_maneuver as bm_
+
+    man = oc.maneuver()
+    out = man.solve(warm=oc.load_warm())
+    v = bm_.verify(man, out, integrations=False)
+    z = out["result"].sol(np.linspace(man.a, man.b, 2001))[13:15].T
+    g = oc.gap_and_turns(man, z)
+    assert g["threads_gap"] and g["gap_clearance"] > 0.03
+    assert [np.sign(t["l"]) for t in g["turns"]] == [1.0, -1.0]
+    assert min(v["min_clearance"]) > 0.03 and len(v["min_clearance"]) == 3
+    assert v["max_abs_H_u"] < 1e-6
+
+
+def test_bad_obstacle_settings_are_refused():
+    from rollingrobots import settable
+
+    for name, bad in (("obstacle_radius", 0.0), ("obstacle_radius", 1.5), ("obstacle_height", -1.0),
+                      ("obstacle_x", 5.0), ("obstacle_y", -3.0)):
+        with pytest.raises(ValueError, match=rf"{name} = .* is out of range \(valid range: "):
+            settable.validate("pr-obstacle-branches", {name: bad})
+    assert settable.validate("pr-obstacle-branches", {"obstacle_x": 0.6}) == {"obstacle_x": 0.6}

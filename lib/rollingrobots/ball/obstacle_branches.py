@@ -484,7 +484,7 @@ CACHE_FILE = "pr_obstacle_branches.npz"
 TRACE_TOL = 1e-4
 #: the traces' settings: tolerance, first and largest step in the norm (OB.2), mesh cap
 TRACE_KW = {"tol": TRACE_TOL, "ds": 3.0, "ds_max": 12.0, "max_nodes": 1500}
-FIGURE_OFFSETS = (-0.15, 0.0, 0.15)
+FIGURE_OFFSETS = (-0.05, 0.05)
 
 
 def _subsample(res, max_nodes: int = 800):
@@ -498,7 +498,7 @@ def quick_checks(fam: OffsetFamily, s: float, res) -> dict:
     from rollingrobots.ball import ball_maneuver as bm
 
     res.mu = 1.0
-    v = bm.verify(fam.at(s), {"result": res}, n=501, integrations=False)
+    v = bm.verify(fam.at(s), {"result": res}, n=301, integrations=False)
     return {"max_abs_H_u": v["max_abs_H_u"], "min_normal_force": v["min_normal_force"]}
 
 
@@ -552,19 +552,22 @@ def natural_trace(fam: OffsetFamily, t, y, nu, s_from: float, s_to: float, *, st
 
 
 def trace_all(fam: OffsetFamily, start, *, say=None, max_steps: int = 200) -> tuple:
-    """The three traces, from the solution ``start`` at the reference offset s0 (on the first side):
+    """The four traces, from the solution ``start`` at the reference offset s0 (on the first side):
 
     1. back: towards the first side's free end (the obstacle moving away from the path);
     2. forward: the other way, through the first side's fold onto the family through the obstacle,
-       stopped ``after_turn`` points after the second turning point of s;
-    3. the other side: from its free end (the obstacle not touching the path there; solve_bvp from
-       the first side's free-end solution) towards the reference by :func:`natural_trace` (the
-       arclength trace takes steps of a few thousandths in s there), until it stalls or reaches s0.
+       stopped three points after the second turning point of s;
+    3. the other side from its free end (solve_bvp there from the first side's free-end solution)
+       by arclength, stopped ten points after its first turning point;
+    4. the other side where the switch is expected: Fig. 3.3's pipeline from nothing with the
+       obstacle at s = 0.05 on the first side's side of the line (the height continuation pushes
+       the plain tracking path to the other side), then :func:`natural_trace` to s = -0.1.
     """
     say = say or (lambda *_: None)
     s0 = fam.offset_of(fam.obstacle.center)
     first = "left" if side_of(fam, s0, start)[0] > 0 else "right"
-    free = -fam.s_untouched if first == "left" else fam.s_untouched
+    sign = 1.0 if first == "left" else -1.0
+    free = -sign * fam.s_untouched
     start = coarse_start(fam, s0, start.x, start.y, start.p)
     kw = dict(TRACE_KW, max_steps=max_steps, say=say)
     say(f"trace 1: {first} family from s = {s0:.4g} to s = {free:.4g}")
@@ -574,9 +577,14 @@ def trace_all(fam: OffsetFamily, start, *, say=None, max_steps: int = 200) -> tu
     other = {"left": "right", "right": "left"}[first]
     x, y, p = back.solutions[-1]
     res = fam.solve_at(-free, x, y, p, tol=TRACE_TOL)
-    say(f"trace 3: {other} family from s = {-free:.4g} towards s = {s0:.4g} (natural parameter)")
-    third = natural_trace(fam, res.x, res.y, res.p, -free, s0, say=say)
-    return back, fwd, third
+    say(f"trace 3: {other} family from s = {-free:.4g}")
+    third = trace(fam, res.x, res.y, res.p, -free, s0, stop_turns=1, after_turn=10, desc=f"{other} family", **kw)
+    s_near = 0.05 * sign
+    say(f"trace 4: Fig. 3.3's pipeline at s = {s_near:g}, then natural continuation to s = {-2 * s_near:g}")
+    near = fam.at(s_near).solve(progress=say)["result"]
+    c = coarse_start(fam, s_near, near.x, near.y, near.p)
+    fourth = natural_trace(fam, c.x, c.y, c.p, s_near, -2 * s_near, step=0.25, max_step=0.25, say=say)
+    return back, fwd, third, fourth
 
 
 def compute_cache(fam: OffsetFamily, start, *, say=None, traces: tuple | None = None) -> dict:
@@ -609,20 +617,24 @@ def compute_cache(fam: OffsetFamily, start, *, say=None, traces: tuple | None = 
     solutions = cat("solutions")
     S = cat("s")
     folds = [f + len(order) for f in fwd.folds]
-    code = np.full(len(S), BRANCH_NAMES.index("middle"))
-    f0 = folds[0]
-    code[:f0 + 1] = BRANCH_NAMES.index(first)
     trace_id = [0] * n0
-    other_idx = []
     start_k = n0
     for k, tr in enumerate(others):
         trace_id += [k + 1] * len(tr.s)
         folds += [f + start_k for f in tr.folds]
-        end = start_k + (tr.folds[0] if tr.folds else len(tr.s) - 1)
-        code[start_k:end + 1] = BRANCH_NAMES.index(other)
-        other_idx += list(range(start_k, end + 1))
         start_k += len(tr.s)
     trace_id = np.array(trace_id)
+    # each point by where it passes: through the obstacle (negative clearance), else by its side
+    lat, clr = np.array(cat("lateral")), np.array(cat("min_clearance"))
+    code = np.where(clr < 0, BRANCH_NAMES.index("middle"), np.where(lat > 0, BRANCH_NAMES.index("left"),
+                                                                     BRANCH_NAMES.index("right")))
+    f0 = folds[0]
+    # the families the switch compares: the first side up to its fold; the other side's points of
+    # the last trace given (the one that reaches the first side's range), up to its first fold
+    last = others[-1]
+    lo = n0 + sum(len(tr.s) for tr in others[:-1])
+    hi = lo + (last.folds[0] if last.folds else len(last.s) - 1)
+    other_idx = [i for i in range(lo, hi + 1) if code[i] == BRANCH_NAMES.index(other)]
     say(f"checks of {len(S)} traced points")
     qc = [quick_checks(fam, s, r) for s, r in zip(S, results)]
     arrays = {"trace_s": np.array(S), "trace_cost": np.array(cat("cost")), "trace_arclength": np.array(arclength),

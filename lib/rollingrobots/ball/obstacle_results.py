@@ -150,7 +150,8 @@ def _sol_from(fam, s, cache, key):
 
 def branch_lists(cache) -> list[dict]:
     """The traced families as the JSON's ``branches``: each trace cut at its folds (a fold point
-    belongs to both families it joins), in the order traced."""
+    belongs to both families it joins), in the order traced, each named by where most of its
+    points pass (``middle``: through the obstacle, a negative clearance)."""
     from rollingrobots.ball.obstacle_branches import BRANCH_NAMES
 
     code, tid = cache["trace_branch"], cache["trace_id"]
@@ -161,7 +162,7 @@ def branch_lists(cache) -> list[dict]:
         cuts = [int(idx[0])] + [f for f in folds if idx[0] < f < idx[-1]] + [int(idx[-1])]
         for lo, hi in zip(cuts[:-1], cuts[1:]):
             sl = slice(lo, hi + 1)
-            side = BRANCH_NAMES[int(code[lo + 1] if hi > lo + 1 else code[lo])]
+            side = BRANCH_NAMES[int(np.bincount(code[sl], minlength=3).argmax())]   # where most points pass
             out.append({"side": side, "s": cache["trace_s"][sl].tolist(), "cost": cache["trace_cost"][sl].tolist(),
                         "min_clearance": cache["trace_min_clearance"][sl].tolist(),
                         "lateral": cache["trace_lateral"][sl].tolist(), "index": list(range(lo, hi + 1)),
