@@ -305,8 +305,8 @@ ENTRIES: list[Entry] = [
                    "Jacobian at fixed s changes sign across it", "pr_obstacle_branches:folds_det_sign_changes"),
                  C("the stationarity of the Hamiltonian in the control on the verified members",
                    "pr_obstacle_branches:max_abs_H_u"),
-                 C("at the switch, the direct method from a cold guess on each side reaches the indirect "
-                   "cost (Richardson-extrapolated)", "pr_obstacle_branches:switch_cold_gap_max"))),
+                 C("the right family's cost against the direct method from a cold right guess (150 "
+                   "intervals) at the pair's offset", "pr_obstacle_branches:pair_cold_gap_right"))),
     _e("pr-obstacle-course", "putkaradze-rogers", "(3.45) with three obstacles, (3.65)",
        "An obstacle course: a gap threaded, a second turn", "re-created with the book's parameters",
        chapter="chapters/pr_obstacle_branches", label="sec-pr-obstacle-course",

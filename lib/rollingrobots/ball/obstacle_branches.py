@@ -30,7 +30,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from rollingrobots.ball.ball_maneuver import NNU, NX, NY, BallManeuver
-from rollingrobots.continuation import BVPFamily, ContinuationError, pseudo_arclength
+from rollingrobots.continuation import BVPFamily, BVPSolveError, ContinuationError, pseudo_arclength
 
 __all__ = ["OffsetFamily", "trace", "jacobian_sign_and_sigma", "switch_offset",
            "side_of", "BRANCH_NAMES"]
@@ -124,6 +124,12 @@ class OffsetFamily:
     def solve_at(self, s: float, t, y, nu, tol: float | None = None):
         """solve_bvp at offset s from (t, y, nu) (raises BVPSolveError with its residual)."""
         return self.at(s).indirect(1.0, t, y, nu, tol=tol)
+
+
+def side_code(fam, s, sol) -> int:
+    """0 (left), 1 (middle: through the obstacle) or 2 (right), as :data:`BRANCH_NAMES`."""
+    lat, clear = side_of(fam, s, sol)
+    return 1 if clear < 0 else (0 if lat > 0 else 2)
 
 
 def side_of(fam: OffsetFamily, s: float, sol, n: int = 2001) -> tuple[float, float]:
@@ -441,41 +447,55 @@ __all__ += ["Trace", "fold_parabola_fit", "starting_solution", "ContinuationErro
 
 
 def side_guess(fam: OffsetFamily, s: float, side: str, intervals: int, margin: float = 0.1) -> dict:
-    """A guess that knows only the side: rest (q = q_a, Omega = 0, the masses at their initial
-    angles, zero controls), the GC on the straight line at constant speed plus a half-sine bump
-    along n whose peak passes the obstacle's edge by ``margin`` on ``side``."""
+    """A guess that knows only the side: the GC on the straight line at constant speed plus a
+    half-sine bump along n whose peak passes the obstacle's edge by ``margin`` on ``side``, the ball
+    rolling along it without slipping (spatial angular velocity (-z_2', z_1', 0)/r, the versor
+    integrated from q_a, Omega = Lambda^T omega), the masses at rest at their initial angles and
+    zero controls.  (A guess at rest, q = q_a and Omega = 0 under a moving GC, violates the rolling
+    constraint so badly that IPOPT's first iterations forget which side it was on.)"""
+    from rollingrobots import so3
+
     man = fam.man
     N = int(intervals)
     t = np.linspace(man.a, man.b, N + 1)
     x = np.zeros((N + 1, NX))
     x[:, :3] = man.theta_a
-    x[:, 6:10] = man.q_a
     sig = (t - man.a) / (man.b - man.a)
     peak = s + {"left": 1.0, "right": -1.0}[side] * (fam.obstacle.radius + margin)
-    x[:, 13:15] = (np.asarray(man.z_a) + np.outer(sig, np.subtract(man.z_b, man.z_a))
-                   + np.outer(peak * np.sin(np.pi * sig), fam.n))
+    z = (np.asarray(man.z_a) + np.outer(sig, np.subtract(man.z_b, man.z_a))
+         + np.outer(peak * np.sin(np.pi * sig), fam.n))
+    zd = np.gradient(z, t, axis=0)
+    w = np.column_stack([-zd[:, 1], zd[:, 0], np.zeros(N + 1)]) / man.robot.r
+    q = np.zeros((N + 1, 4))
+    q[0] = man.q_a
+    for k in range(N):                       # exact rotation over each interval at its mean rate
+        wm = 0.5 * (w[k] + w[k + 1]) * (t[k + 1] - t[k])
+        ang = np.linalg.norm(wm)
+        dq = np.r_[np.cos(ang / 2), (np.sin(ang / 2) / ang) * wm if ang > 0 else np.zeros(3)]
+        q[k + 1] = so3.quat_multiply(dq, q[k])
+    R = so3.quat_to_rot(q)
+    x[:, 6:10] = q
+    x[:, 10:13] = np.einsum("nji,nj->ni", R, w)
+    x[:, 13:15] = z
     return {"t": t, "x": x, "u": np.zeros((N + 1, 3))}
 
 
 def cold_side(fam: OffsetFamily, s: float, side: str, res_indirect) -> dict:
-    """The direct method at offset s from :func:`side_guess` on N and 2N intervals: both costs, their
-    Richardson extrapolation, the side it took, and its distance from the indirect solution."""
+    """The direct method at offset s from :func:`side_guess` on ``direct_intervals`` (150)
+    intervals: its cost (above the indirect one by the trapezoidal O(h^2) error, about 1e-3), the
+    side it took, and its largest distance from the indirect solution's GC path."""
     man = fam.at(s)
-    N1, N2 = man.direct_intervals, 2 * man.direct_intervals
+    N = man.direct_intervals
     t0 = time.perf_counter()
-    sols = {N: man.direct(1.0, N, guess=side_guess(fam, s, side, N)) for N in (N1, N2)}
+    sol = man.direct(1.0, N, guess=side_guess(fam, s, side, N))
     seconds = time.perf_counter() - t0
-    c1, c2 = sols[N1]["cost"], sols[N2]["cost"]
-    tt = sols[N1]["t"]
-    z_ind = res_indirect.sol(tt)[13:15].T
-    z = sols[N1]["x"][:, 13:15]
+    tt = sol["t"]
+    z = sol["x"][:, 13:15]
     d = z - np.asarray(fam.center(s))
     k = int(np.argmin(np.linalg.norm(d, axis=1)))
-    return {"cost_direct_cold": c1, "cost_direct_cold_fine": c2, "cost_direct_cold_extrapolated": (4 * c2 - c1) / 3,
-            "side": "left" if d[k] @ fam.n > 0 else "right",
-            "max_z_difference_cold_vs_indirect": float(np.max(np.abs(z - z_ind))),
-            "direct_cold_iterations": [sols[N1]["iterations"], sols[N2]["iterations"]],
-            "direct_cold_seconds": seconds}
+    return {"cost_direct_cold": sol["cost"], "direct_intervals": N, "side": "left" if d[k] @ fam.n > 0 else "right",
+            "max_z_difference_cold_vs_indirect": float(np.max(np.abs(z - res_indirect.sol(tt)[13:15].T))),
+            "direct_cold_iterations": sol["iterations"], "direct_cold_seconds": seconds}
 
 
 # -- the cache: the traced families and the solutions the chapter re-solves ----------------------
@@ -484,7 +504,7 @@ CACHE_FILE = "pr_obstacle_branches.npz"
 TRACE_TOL = 1e-4
 #: the traces' settings: tolerance, first and largest step in the norm (OB.2), mesh cap
 TRACE_KW = {"tol": TRACE_TOL, "ds": 3.0, "ds_max": 12.0, "max_nodes": 1500}
-FIGURE_OFFSETS = (-0.05, 0.05)
+FIGURE_OFFSETS = (-0.2, 0.0, 0.2)
 
 
 def _subsample(res, max_nodes: int = 800):
@@ -668,24 +688,35 @@ def compute_cache(fam: OffsetFamily, start, *, say=None, traces: tuple | None = 
                        "cost": [arrays["trace_cost"][i] for i in other_idx]}}
     combined = SimpleNamespace(solutions=solutions)
     say("the switch: where the left and right costs are equal")
-    sw = switch_offset(fam, by_side["left"], by_side["right"], combined)
-    arrays["switch_s"] = np.array(sw["s"])
-    for side in ("left", "right"):
-        x, y, p = _subsample(sw[side])
-        arrays.update({f"switch_{side}_t": x, f"switch_{side}_y": y, f"switch_{side}_nu": p})
+    try:
+        sw = switch_offset(fam, by_side["left"], by_side["right"], combined)
+    except RuntimeError as exc:               # the traced families' costs do not cross
+        say(f"  no switch on the traced families: {exc}")
+        arrays["switch_s"] = np.array(np.nan)
+    else:
+        arrays["switch_s"] = np.array(sw["s"])
+        for side in ("left", "right"):
+            x, y, p = _subsample(sw[side])
+            arrays.update({f"switch_{side}_t": x, f"switch_{side}_y": y, f"switch_{side}_nu": p})
     # one member of the family through the obstacle between the first two folds (its middle point)
     j = (folds[0] + folds[1]) // 2
     res = fam.solve_at(S[j], *solutions[j])
     x, y, p = _subsample(res)
     arrays.update({"middle_s": np.array(S[j]), "middle_t": x, "middle_y": y, "middle_nu": p})
     arrays["figure_offsets"] = np.array(FIGURE_OFFSETS)
+    # the figure's offsets: each family (the first side up to its fold, the family through the
+    # obstacle between the first two folds, the other side) that reaches the offset
+    fams = {first: list(range(0, f0 + 1)), "middle": list(range(f0, folds[1] + 1)), other: other_idx}
     for k, s in enumerate(FIGURE_OFFSETS):
-        for side in ("left", "right"):
-            br = by_side[side]
-            if not min(br["s"]) <= s <= max(br["s"]):
+        for side, idx in fams.items():
+            near = [i for i in idx if abs(S[i] - s) < 0.03]
+            if not near:
                 continue
-            j = br["index"][int(np.argmin(np.abs(np.array(br["s"]) - s)))]
-            res = fam.solve_at(s, *solutions[j])
+            j = min(near, key=lambda i: abs(S[i] - s))
+            try:
+                res = fam.solve_at(s, *solutions[j])
+            except BVPSolveError:
+                continue
             x, y, p = _subsample(res)
             arrays.update({f"offset{k}_{side}_t": x, f"offset{k}_{side}_y": y, f"offset{k}_{side}_nu": p})
     arrays["seconds"] = np.array(time.perf_counter() - t0 + np.nansum(arrays["trace_seconds"]))

@@ -226,7 +226,8 @@ def bifurcation_figure(branches, folds, switch):
         ax.plot(f["s"], f["cost"], "kx", ms=10, mew=2, label="fold" if k == 0 else None)
         ax.annotate(f"fold {k + 1}\ns = {f['s']:.3f}", (f["s"], f["cost"]), textcoords="offset points",
                     xytext=(8, -24), fontsize=8)
-    ax.plot(switch["s"], switch["cost_left"], "*", color="gold", mec="k", ms=14, label="switch (equal costs)")
+    if switch["s"] is not None:
+        ax.plot(switch["s"], switch["cost_left"], "*", color="gold", mec="k", ms=14, label="switch (equal costs)")
     ax.set_xlabel(r"obstacle offset $s$ (radii; $s > 0$: obstacle left of the straight path)")
     ax.set_ylabel("cost $J$ (3.40) (nondimensional)")
     ax.set_title("the TPBVP's solutions as the obstacle moves across the path")
@@ -248,17 +249,19 @@ def paths_figure(fam, cache, offsets):
         ax.fill(c[0] + fam.obstacle.radius * np.cos(ang), c[1] + fam.obstacle.radius * np.sin(ang),
                 color="crimson", alpha=0.3, label="obstacle")
         ax.plot(zd[:, 0], zd[:, 1], "k--", lw=1, label="desired path (3.42)")
-        for side in ("left", "right"):
+        for side in ("left", "middle", "right"):
             key = f"offset{k}_{side}"
             if f"{key}_t" not in cache:
                 continue
             z = make_interp_spline(cache[f"{key}_t"], cache[f"{key}_y"][13:15], k=3, axis=1)(tt)
-            ax.plot(z[0], z[1], color=BRANCH_COLORS[side], lw=2, label=f"passes {side}")
+            ax.plot(z[0], z[1], color=BRANCH_COLORS[side], lw=2,
+                    label=f"passes {side}" if side != "middle" else "through the obstacle")
         ax.set_aspect("equal")
         ax.set_xlabel("$z_1$ (radii)")
         ax.set_title(f"offset s = {s:+.2f}")
     axes[0].set_ylabel("$z_2$ (radii)")
-    axes[0].legend(fontsize=8, loc="upper left")
+    for ax in axes:
+        ax.legend(fontsize=7, loc="upper left")
     return fig
 
 
@@ -323,10 +326,17 @@ def branches(*, fast: bool = False, robot: dict | None = None, **settings) -> Re
     brs = branch_lists(cache)
     folds = fold_checks(fam, cache)
     s_sw = float(cache["switch_s"])
-    sw = {side: _sol_from(fam, s_sw, cache, f"switch_{side}") for side in ("left", "right")}
-    man_sw = fam.at(s_sw)
+    has_switch = bool(np.isfinite(s_sw))
+    offsets = cache["figure_offsets"].tolist()
+    if has_switch:
+        s_at, keys = s_sw, {side: f"switch_{side}" for side in ("left", "right")}
+    else:                 # no crossing on the traced families: the figure's offset where both sides exist
+        k = next(k for k in range(len(offsets)) if all(f"offset{k}_{sd}_t" in cache for sd in ("left", "right")))
+        s_at, keys = offsets[k], {side: f"offset{k}_{side}" for side in ("left", "right")}
+    sw = {side: _sol_from(fam, s_at, cache, keys[side]) for side in ("left", "right")}
+    man_sw = fam.at(s_at)
     cost_sw = {side: man_sw.cost(r) for side, r in sw.items()}
-    checked = {f"switch_{side}": (s_sw, r) for side, r in sw.items()}
+    checked = {f"{'switch' if has_switch else 'pair'}_{side}": (s_at, r) for side, r in sw.items()}
     if "middle_s" in cache:
         checked["middle"] = (float(cache["middle_s"]), _sol_from(fam, float(cache["middle_s"]), cache, "middle"))
     checks, meshes = {}, {}
@@ -335,14 +345,16 @@ def branches(*, fast: bool = False, robot: dict | None = None, **settings) -> Re
         v["side"], v["cost"], v["s"] = obr.side_of(fam, s, r)[0], fam.at(s).cost(r), s
         checks[name] = v
         meshes[name] = bm.mesh_refinement(fam.at(s), {"result": r})
-    cold = {side: obr.cold_side(fam, s_sw, side, sw[side]) for side in ("left", "right")}
+    cold = {side: obr.cold_side(fam, s_at, side, sw[side]) for side in ("left", "right")}
     solve_seconds = time.perf_counter() - t0
-    switch = {"s": s_sw, "cost_left": cost_sw["left"], "cost_right": cost_sw["right"]}
+    switch = {"s": s_sw if has_switch else None, "cost_left": cost_sw["left"] if has_switch else None,
+              "cost_right": cost_sw["right"] if has_switch else None}
     numbers = {
         "offsets": cache["figure_offsets"].tolist(),
         "branches": [{k: br[k] for k in ("side", "s", "cost", "min_clearance")} for br in brs],
         "folds": [{k: f[k] for k in ("s", "cost", "branch")} for f in folds],
-        "switch_offset": s_sw, "switch_cost_left": cost_sw["left"], "switch_cost_right": cost_sw["right"],
+        "switch_offset": switch["s"], "switch_cost_left": switch["cost_left"],
+        "switch_cost_right": switch["cost_right"],
         "max_bvp_residual": max(c["max_bvp_residual"] for c in checks.values()),
         "max_abs_H_u": max(c["max_abs_H_u"] for c in checks.values()),
         "min_normal_force": min(c["min_normal_force"] for c in checks.values()),
@@ -362,20 +374,26 @@ def branches(*, fast: bool = False, robot: dict | None = None, **settings) -> Re
         "from_stored_cache": from_cache,
         "reference_offset": float(cache["s0"]),
         "line": {"p0": fam.p0.tolist(), "n": fam.n.tolist()},
+        # where the pair (verification, cold starts, export) is taken: the switch, or without one the
+        # figure's offset where both sides exist
+        "pair_offset": s_at, "pair_cost_left": cost_sw["left"], "pair_cost_right": cost_sw["right"],
+        "pair_at_switch": has_switch,
+        "trace_sides_by_trace": [sorted({b["side"] for b in brs if b["trace"] == t}) for t in
+                                 sorted({b["trace"] for b in brs})],
     }
     export = {"t": None}
     for side in ("left", "right"):
         arr = _export_arrays(man_sw, sw[side], prefix=f"{side}_")
         export["t"] = arr.pop("t")
         export.update(arr)
-    export["obstacle_center"] = np.array(fam.center(s_sw))
+    export["obstacle_center"] = np.array(fam.center(s_at))
     export["params"] = _params_json(man_sw)
     figures = {"bifurcation": bifurcation_figure(brs, folds, switch),
-               "paths": paths_figure(fam, cache, numbers["offsets"]),
+               "paths": paths_figure(fam, cache, offsets),
                "clearance": clearance_figure(brs, folds)}
     data = {"trace_s": cache["trace_s"], "trace_cost": cache["trace_cost"],
             "trace_min_clearance": cache["trace_min_clearance"], "trace_branch": cache["trace_branch"],
             "fold_s": np.array([f["s"] for f in folds]),
             "fold_center": np.array([fam.center(f["s"]) for f in folds]).reshape(-1, 2),
-            "switch_center": np.array(fam.center(s_sw))}
+            "switch_center": np.array(fam.center(s_sw)) if has_switch else np.full(2, np.nan)}
     return Reproduction(numbers=numbers, figures=figures, data=data, export=export)
