@@ -42,8 +42,8 @@ def test_offset_line_by_hand(fam):
 def test_rhs_s_derivative_against_a_wider_difference(fam, cache):
     """The family's d rhs / ds (central difference, h = 1e-6) against a fourth-order difference
     with h = 1e-3 built from the problem's rhs directly (shares the rhs, not the differencing)."""
-    t, y, nu = cache["switch_left_t"], cache["switch_left_y"], cache["switch_left_nu"]
-    s = float(cache["switch_s"])
+    t, y, nu = cache["offset2_left_t"], cache["offset2_left_y"], cache["offset2_left_nu"]
+    s = float(cache["figure_offsets"][2])
     f = fam.family()
     _, _, dfds = f.fun_jac(t, y, nu, s)
     zd = fam.man.z_d(t)
@@ -116,15 +116,19 @@ def test_stored_trace_has_both_sides_and_the_folds(cache):
     assert np.max(cache["trace_residual"]) <= 1.01 * float(cache["trace_tol"])
 
 
-def test_stored_switch_solutions_cost_the_same_on_opposite_sides(fam, cache):
-    """Re-solved at tolerance 1e-6 from the stored arrays: equal costs (the switch) on opposite sides."""
-    s = float(cache["switch_s"])
+def test_stored_pair_passes_on_opposite_sides(fam, cache):
+    """Re-solved at tolerance 1e-6 from the stored arrays at s = 0.2, where both side families
+    exist: one passes left, one right, and the left one costs far more (the obstacle is left of
+    the line; no switch lies on the traced families, so the chapter's pair is this one)."""
+    assert not np.isfinite(float(cache["switch_s"]))
+    s = float(cache["figure_offsets"][2])
     out = {}
     for side in ("left", "right"):
-        res = fam.solve_at(s, cache[f"switch_{side}_t"], cache[f"switch_{side}_y"], cache[f"switch_{side}_nu"])
+        k = f"offset2_{side}"
+        res = fam.solve_at(s, cache[f"{k}_t"], cache[f"{k}_y"], cache[f"{k}_nu"])
         out[side] = (fam.at(s).cost(res), obr.side_of(fam, s, res)[0])
-    assert out["left"][0] == pytest.approx(out["right"][0], rel=1e-6)
-    assert out["left"][1] > 0.1 and out["right"][1] < -0.1
+    assert out["left"][1] > 0.05 and out["right"][1] < -0.1
+    assert out["left"][0] > 3 * out["right"][0]
 
 
 def test_continuation_from_fig33_lands_on_the_stored_family(fam, cache):
@@ -150,12 +154,11 @@ def test_continuation_turns_at_the_stored_fold(fam, cache):
 
     s_start = float(cache["prefold0_s"])
     res = fam.solve_at(s_start, cache["prefold0_t"], cache["prefold0_y"], cache["prefold0_nu"], tol=obr.TRACE_TOL)
-    kw = dict(obr.TRACE_KW, ds_max=6.0)
     i = int(cache["fold_index"][0])
     direction = np.sign(cache["trace_s"][i] - s_start)
-    # towards the fold; the stop halfway is crossed once before the fold (not counted) and once after
-    s_stop = s_start + 0.5 * (float(cache["trace_s"][i]) - s_start)
-    tr = obr.trace(fam, res.x, res.y, res.p, s_start, s_stop, folds_before_stop=1, max_steps=12, **kw)
+    # towards the fold; stopped two points after the first turn of s
+    tr = obr.trace(fam, res.x, res.y, res.p, s_start, s_start + direction, stop_turns=1, after_turn=2,
+                   max_steps=15, **obr.TRACE_KW)
     assert len(tr.folds) >= 1
     s_fold = obr.fold_parabola_fit(SimpleNamespace(s=tr.s, arclength=tr.arclength), tr.folds[0])
     stored = obr.fold_parabola_fit(SimpleNamespace(s=cache["trace_s"].tolist(),
