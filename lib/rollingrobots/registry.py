@@ -300,13 +300,14 @@ ENTRIES: list[Entry] = [
        "re-created with the book's parameters", chapter="chapters/pr_obstacle_branches",
        label="sec-pr-obstacle-branches", run="rollingrobots.ball.obstacle_results:branches",
        reason="an extension of Fig. 3.3 on the book's maneuver (data/pr_ball_obstacles.json): the paper shows "
-              "one solution; the families, folds and switch are the book's",
+              "one solution; the families and folds are the book's (the switch offset was not found on the "
+              "traced families)",
        criteria=(C("a fold found by the continuation is a fold of the BVP: the determinant of its collocation "
                    "Jacobian at fixed s changes sign across it", "pr_obstacle_branches:folds_det_sign_changes"),
                  C("the stationarity of the Hamiltonian in the control on the verified members",
                    "pr_obstacle_branches:max_abs_H_u"),
-                 C("the right family's cost against the direct method from a cold right guess (150 "
-                   "intervals) at the pair's offset", "pr_obstacle_branches:pair_cold_gap_right"))),
+                 C("re-simulating the optimal controls with the hand-written (2.3) retraces the paths",
+                   "pr_obstacle_branches:max_resimulation"))),
     _e("pr-obstacle-course", "putkaradze-rogers", "(3.45) with three obstacles, (3.65)",
        "An obstacle course: a gap threaded, a second turn", "re-created with the book's parameters",
        chapter="chapters/pr_obstacle_branches", label="sec-pr-obstacle-course",
