@@ -183,7 +183,7 @@ def test_course_pipeline_from_nothing_reaches_the_recorded_first_steps():
     d0 = man.direct(0.0)
     y0 = np.vstack([d0["x"].T, d0["lambda"].T])
     guess = (d0["t"], y0, man.nu_estimate(0.0, y0[:, -1]))
-    _, path = natural_parameter(man.corrector, guess, 0.0, 0.1, step=1.0)
+    _, path = natural_parameter(man.corrector, guess, 0.0, 0.1, step=1.0, max_step=1.0)   # one step, as recorded
     got = {round(r.mu, 6): r.cost for r in path if r.accepted}
     assert set(got) == {0.0, 0.1}
     for mu, cost in got.items():
