@@ -182,6 +182,7 @@ def fold_checks(fam, cache) -> list[dict]:
     from rollingrobots.ball import obstacle_branches as obr
 
     code = cache["trace_branch"]
+    families = branch_lists(cache)
     tr = SimpleNamespace(s=cache["trace_s"].tolist(), arclength=cache["trace_arclength"].tolist())
     out = []
     for k, i in enumerate(int(i) for i in cache["fold_index"]):
@@ -201,7 +202,9 @@ def fold_checks(fam, cache) -> list[dict]:
             signs.append(sign)
             sigmas.append(sigma)
             ss.append(s_j)
-        names = [obr.BRANCH_NAMES[int(code[i - 1])], obr.BRANCH_NAMES[int(code[i + 1])]]
+        # the families it joins (each named by where most of its points pass)
+        names = [next(b["side"] for b in families if b["index"][-1] == i),
+                 next(b["side"] for b in families if b["index"][0] == i)]
         out.append({"s": s_fit, "cost": cost_v, "branch": "-".join(names),
                     "s_traced_turning_point": float(cache["trace_s"][i]),
                     "s_parabola_continuation": float(cache["fold_parabola_continuation"][k]),
