@@ -13,6 +13,7 @@ import pytest
 
 from rollingrobots.ball import ball_maneuver as bm
 from rollingrobots.ball import obstacle_branches as obr
+from rollingrobots.ball import obstacle_branches_cache as obc
 from rollingrobots.ball import obstacle_course as oc
 
 
@@ -23,8 +24,8 @@ def fam():
 
 @pytest.fixture(scope="module")
 def cache():
-    c = obr.load_cache()
-    assert c is not None, "the stored cache is missing: python -m rollingrobots.ball.obstacle_branches --store"
+    c = obc.load_cache()
+    assert c is not None, "the stored cache is missing: python -m rollingrobots.ball.obstacle_branches_cache --store"
     return c
 
 

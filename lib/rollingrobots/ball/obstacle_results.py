@@ -305,6 +305,7 @@ def branches(*, fast: bool = False, robot: dict | None = None, **settings) -> Re
 
     from rollingrobots.ball import ball_maneuver as bm
     from rollingrobots.ball import obstacle_branches as obr
+    from rollingrobots.ball import obstacle_branches_cache as obc
 
     unknown = set(settings) - {"from_scratch", *BRANCH_DEFAULTS}
     if unknown:
@@ -321,11 +322,11 @@ def branches(*, fast: bool = False, robot: dict | None = None, **settings) -> Re
         man = dataclasses.replace(man, robot=man.robot.replace(**robot))
     fam = obr.OffsetFamily(man)
     t0 = time.perf_counter()
-    cache = None if (changed or settings.get("from_scratch", 0)) else obr.load_cache()
+    cache = None if (changed or settings.get("from_scratch", 0)) else obc.load_cache()
     from_cache = cache is not None
     if cache is None:
         start = obr.starting_solution(fam, None if changed else bm.load_warm("tanh"))
-        cache = obr.compute_cache(fam, start)
+        cache = obc.compute_cache(fam, start)
     brs = branch_lists(cache)
     folds = fold_checks(fam, cache)
     s_sw = float(cache["switch_s"])
@@ -348,7 +349,7 @@ def branches(*, fast: bool = False, robot: dict | None = None, **settings) -> Re
         v["side"], v["cost"], v["s"] = obr.side_of(fam, s, r)[0], fam.at(s).cost(r), s
         checks[name] = v
         meshes[name] = bm.mesh_refinement(fam.at(s), {"result": r})
-    cold = {side: obr.cold_side(fam, s_at, side, sw[side]) for side in ("left", "right")}
+    cold = {side: obc.cold_side(fam, s_at, side, sw[side]) for side in ("left", "right")}
     solve_seconds = time.perf_counter() - t0
     switch = {"s": s_sw if has_switch else None, "cost_left": cost_sw["left"] if has_switch else None,
               "cost_right": cost_sw["right"] if has_switch else None}
