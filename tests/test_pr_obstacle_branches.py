@@ -1,0 +1,218 @@
+"""Both sides of the obstacle (pr-obstacle-branches) and the obstacle course (pr-obstacle-course),
+issue 12 sections 1-2.
+
+The traced families are stored (data/pr_obstacle_branches.npz) and so is the course's solution
+(data/pr_obstacle_course_warm.npz); the chapter re-solves from them.  These tests prove from
+nothing, on a representative part, that the pipeline produces them: the course's whole pipeline,
+the first continuation steps from the Fig. 3.3 solution (which tests/test_pr_fig33.py reproduces
+from nothing), and the continuation through the first fold from a stored point before it.
+"""
+
+import numpy as np
+import pytest
+
+from rollingrobots.ball import ball_maneuver as bm
+from rollingrobots.ball import obstacle_branches as obr
+from rollingrobots.ball import obstacle_branches_cache as obc
+from rollingrobots.ball import obstacle_course as oc
+
+
+@pytest.fixture(scope="module")
+def fam():
+    return obr.OffsetFamily(bm.BallManeuver.from_json(kind="tanh"))
+
+
+@pytest.fixture(scope="module")
+def cache():
+    c = obc.load_cache()
+    assert c is not None, "the stored cache is missing: python -m rollingrobots.ball.obstacle_branches_cache --store"
+    return c
+
+
+def test_offset_line_by_hand(fam):
+    """(OB.1) by hand: the foot of (0.55, 0.4) on the diagonal is (0.475, 0.475), the left normal
+    (-1, 1)/sqrt 2, so Fig. 3.3's offset is (0.4 - 0.55)/sqrt 2."""
+    np.testing.assert_allclose(fam.p0, [0.475, 0.475], atol=1e-15)
+    np.testing.assert_allclose(fam.n, np.array([-1.0, 1.0]) / np.sqrt(2), atol=1e-15)
+    assert fam.offset_of((0.55, 0.4)) == pytest.approx(-0.15 / np.sqrt(2), abs=1e-15)
+    np.testing.assert_allclose(fam.center(fam.offset_of((0.55, 0.4))), (0.55, 0.4), atol=1e-15)
+    with pytest.raises(ValueError, match="moves one obstacle"):
+        obr.OffsetFamily(oc.maneuver())
+
+
+def test_rhs_s_derivative_against_a_wider_difference(fam, cache):
+    """The family's d rhs / ds (central difference, h = 1e-6) against a fourth-order difference
+    with h = 1e-3 built from the problem's rhs directly (shares the rhs, not the differencing)."""
+    t, y, nu = cache["offset2_left_t"], cache["offset2_left_y"], cache["offset2_left_nu"]
+    s = float(cache["figure_offsets"][2])
+    f = fam.family()
+    _, _, dfds = f.fun_jac(t, y, nu, s)
+    zd = fam.man.z_d(t)
+    h = 1e-3
+    r = [fam.at(s + k * h).problem(1.0).rhs(y, zd) for k in (-2, -1, 1, 2)]
+    ref = (r[0] - 8 * r[1] + 8 * r[2] - r[3]) / (12 * h)
+    assert np.max(np.abs(ref)) > 1.0                # the obstacle does pull on the costate
+    assert np.max(np.abs(dfds - ref)) < 1e-5 * np.max(np.abs(ref))
+
+
+def test_collocation_det_sign_on_bratu():
+    """The fold check on a problem with a known fold: y'' + lambda e^y = 0, y(0) = y(1) = 0 has two
+    solutions for lambda < 3.5138 (exact: y(1/2) = 2 ln cosh(theta/4), theta = sqrt(2 lambda)
+    cosh(theta/4)); on one mesh the collocation Jacobian's determinant has opposite signs on the
+    two branches, and the same sign at two points of one branch."""
+    from scipy.integrate import solve_bvp
+    from scipy.optimize import brentq
+
+    def make(lam):
+        def fun(x, y):
+            return np.vstack([y[1], -lam * np.exp(y[0])])
+
+        def fj(x, y):
+            J = np.zeros((2, 2, x.size))
+            J[0, 1] = 1.0
+            J[1, 0] = -lam * np.exp(y[0])
+            return J
+        return fun, fj
+
+    def bc(ya, yb):
+        return np.array([ya[0], yb[0]])
+
+    def bj(ya, yb):
+        return np.array([[1.0, 0.0], [0.0, 0.0]]), np.array([[0.0, 0.0], [1.0, 0.0]])
+
+    x = np.linspace(0, 1, 41)
+    signs = {}
+    for lam in (1.5, 2.0):
+        fun, fj = make(lam)
+        for branch, a in (("lower", 0.1), ("upper", 3.0)):
+            r = solve_bvp(fun, bc, x, np.vstack([a * np.sin(np.pi * x), a * np.pi * np.cos(np.pi * x)]),
+                          fun_jac=fj, bc_jac=bj, tol=1e-8)
+            theta = brentq(lambda th: th - np.sqrt(2 * lam) * np.cosh(th / 4), *((0.1, 4.0) if branch == "lower"
+                                                                                 else (4.0, 30.0)))
+            assert r.sol(0.5)[0] == pytest.approx(2 * np.log(np.cosh(theta / 4)), rel=1e-5)
+            signs[lam, branch] = obr.collocation_det_sign(fun, bc, fj, bj, x, r.sol(x), np.zeros(0))
+    assert signs[1.5, "lower"][0] == signs[2.0, "lower"][0] == -signs[1.5, "upper"][0] == -signs[2.0, "upper"][0]
+    assert all(v[1] > 0 for v in signs.values())
+
+
+def test_permutation_sign_against_numpy():
+    rng = np.random.default_rng(1)
+    for _ in range(20):
+        perm = rng.permutation(7)
+        assert obr._perm_sign(perm) == round(np.linalg.det(np.eye(7)[perm]))
+
+
+def test_stored_trace_has_both_sides_and_the_folds(cache):
+    """The cache as traced: both sides and the family through the obstacle, the left family's fold
+    and the second turn after it; the sides on their sides, the middle inside the obstacle."""
+    s, code, tid = cache["trace_s"], cache["trace_branch"], cache["trace_id"]
+    assert set(code.tolist()) == {0, 1, 2}
+    folds = cache["fold_index"]
+    assert folds.size >= 2 and np.all(tid[folds[:2]] == 0)
+    clear = cache["trace_min_clearance"]
+    assert np.all(clear[folds[0] + 1:folds[1]] < 0)                       # the middle crosses the obstacle
+    i0 = int(cache["start_index"])
+    assert clear[i0] > 0.05                                               # Fig. 3.3 avoids it
+    assert s.min() < -0.35 and s.max() > 0.35                             # carried until it stops touching
+    assert np.max(cache["trace_residual"]) <= 1.01 * float(cache["trace_tol"])
+
+
+def test_stored_pair_passes_on_opposite_sides(fam, cache):
+    """Re-solved at tolerance 1e-6 from the stored arrays at s = 0.2, where both side families
+    exist: one passes left, one right, and the left one costs far more (the obstacle is left of
+    the line; no switch lies on the traced families, so the chapter's pair is this one)."""
+    assert not np.isfinite(float(cache["switch_s"]))
+    s = float(cache["figure_offsets"][2])
+    out = {}
+    for side in ("left", "right"):
+        k = f"offset2_{side}"
+        res = fam.solve_at(s, cache[f"{k}_t"], cache[f"{k}_y"], cache[f"{k}_nu"])
+        out[side] = (fam.at(s).cost(res), obr.side_of(fam, s, res)[0])
+    assert out["left"][1] > 0.05 and out["right"][1] < -0.1
+    assert out["left"][0] > 3 * out["right"][0]
+
+
+def test_continuation_from_fig33_lands_on_the_stored_family(fam, cache):
+    """From nothing but the Fig. 3.3 solution (reproduced from nothing by test_pr_fig33.py): the
+    first three pseudo-arclength steps in s reach the stored trace's points (s and cost; the
+    stored trace was made by the same steps, so this shows the cache is what the pipeline gives)."""
+    man = fam.man
+    warm = bm.load_warm("tanh")
+    s0 = fam.offset_of(man.obstacles[0].center)
+    start = obr.coarse_start(fam, s0, warm["t"], warm["y"], warm["nu"])
+    tr = obr.trace(fam, start.x, start.y, start.p, s0, -float(cache["trace_s"][0]), folds_before_stop=2,
+                   max_steps=2, stop_after=True, **obr.TRACE_KW)
+    i0 = int(cache["start_index"])
+    assert len(tr.s) >= 3 and tr.s[-1] > s0 + 0.005            # the obstacle did move
+    np.testing.assert_allclose(tr.s, cache["trace_s"][i0:i0 + len(tr.s)], rtol=0, atol=1e-6)
+    np.testing.assert_allclose(tr.cost, cache["trace_cost"][i0:i0 + len(tr.s)], rtol=1e-7)
+
+
+def test_continuation_turns_at_the_stored_fold(fam, cache):
+    """From the stored point three steps before the first fold, the continuation turns (a sign
+    change of ds/d(arclength)) at the stored fold: the five-point parabola's vertex within 1e-3."""
+    from types import SimpleNamespace
+
+    s_start = float(cache["prefold0_s"])
+    res = fam.solve_at(s_start, cache["prefold0_t"], cache["prefold0_y"], cache["prefold0_nu"], tol=obr.TRACE_TOL)
+    i = int(cache["fold_index"][0])
+    direction = np.sign(cache["trace_s"][i] - s_start)
+    # towards the fold; stopped two points after the first turn of s
+    tr = obr.trace(fam, res.x, res.y, res.p, s_start, s_start + direction, stop_turns=1, after_turn=2,
+                   max_steps=15, **obr.TRACE_KW)
+    assert len(tr.folds) >= 1
+    s_fold = obr.fold_parabola_fit(SimpleNamespace(s=tr.s, arclength=tr.arclength), tr.folds[0])
+    stored = obr.fold_parabola_fit(SimpleNamespace(s=cache["trace_s"].tolist(),
+                                                   arclength=cache["trace_arclength"].tolist()), i)
+    assert s_fold == pytest.approx(stored, abs=1e-3)
+    assert direction * (s_fold - s_start) > 0.002               # it did travel to the fold
+
+
+def test_course_pipeline_from_nothing_reaches_the_recorded_first_steps():
+    """The course's pipeline from nothing -- direct transcription at obstacle height 0 (IPOPT),
+    costate from its multipliers, solve_bvp at mu = 0 and mu = 0.1 -- reaches the costs recorded
+    when the stored course solution was computed (data/pr_obstacle_course_warm.npz holds the whole
+    record, to mu = 1).  A representative part: the full run takes about 14 minutes on this
+    shared machine; the chapter re-solves the stored full-height solution and checks it."""
+    from rollingrobots.ball import ball_control
+    from rollingrobots.continuation import natural_parameter
+
+    man = oc.maneuver()
+    warm = oc.load_warm()
+    recorded = {round(r.mu, 6): r.cost for r in warm["path"] if r.accepted}
+    ball_control.derive(3)
+    d0 = man.direct(0.0)
+    y0 = np.vstack([d0["x"].T, d0["lambda"].T])
+    guess = (d0["t"], y0, man.nu_estimate(0.0, y0[:, -1]))
+    _, path = natural_parameter(man.corrector, guess, 0.0, 0.1, step=1.0, max_step=1.0)   # one step, as recorded
+    got = {round(r.mu, 6): r.cost for r in path if r.accepted}
+    assert set(got) == {0.0, 0.1}
+    for mu, cost in got.items():
+        assert cost == pytest.approx(recorded[mu], rel=2e-7)     # the record has 8 significant digits
+    assert got[0.1] > 1.2 * got[0.0]                              # the obstacles did push the path
+
+
+def test_course_stored_solution_threads_the_gap_and_turns_twice():
+    """The stored course solution re-solved at full height: it passes between A and B, turns left
+    into the gap and right around C, and keeps clear of all three (the sigmoid (3.46))."""
+    from rollingrobots.ball import ball_maneuver as bm_
+
+    man = oc.maneuver()
+    out = man.solve(warm=oc.load_warm())
+    v = bm_.verify(man, out, integrations=False)
+    z = out["result"].sol(np.linspace(man.a, man.b, 2001))[13:15].T
+    g = oc.gap_and_turns(man, z)
+    assert g["threads_gap"] and g["gap_clearance"] > 0.03
+    assert [np.sign(t["l"]) for t in g["turns"]] == [1.0, -1.0]
+    assert min(v["min_clearance"]) > 0.03 and len(v["min_clearance"]) == 3
+    assert v["max_abs_H_u"] < 1e-6
+
+
+def test_bad_obstacle_settings_are_refused():
+    from rollingrobots import settable
+
+    for name, bad in (("obstacle_radius", 0.0), ("obstacle_radius", 1.5), ("obstacle_height", -1.0),
+                      ("obstacle_x", 5.0), ("obstacle_y", -3.0)):
+        with pytest.raises(ValueError, match=rf"{name} = .* is out of range \(valid range: "):
+            settable.validate("pr-obstacle-branches", {name: bad})
+    assert settable.validate("pr-obstacle-branches", {"obstacle_x": 0.6}) == {"obstacle_x": 0.6}
