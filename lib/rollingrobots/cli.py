@@ -2,7 +2,8 @@
 
 Exit status: 0 success; 2 unknown id, unknown or invalid ``--set`` name (the message names
 it and lists the valid names with their ranges and defaults), or an ``--out``/``--export``
-path that cannot be written; 3 an id that is registered but not reproduced yet.
+path that cannot be written; 3 an id that is registered but not reproduced yet; 4 a solver that found no
+solution (e.g. ``fiori-optimal`` with a target out of reach in T): the message gives its status and residual.
 ``reproduce ID --help`` lists the names ``--set`` accepts for ID (:mod:`rollingrobots.settable`).
 Only the JSON object goes to stdout with ``--json``; progress goes to stderr.
 """
@@ -77,6 +78,7 @@ def _writable_file(path: Path) -> str | None:
 
 def _cmd_reproduce(args) -> int:
     from rollingrobots import settable
+    from rollingrobots.direct import DirectTranscriptionError
 
     try:
         entry = registry.get(args.id)
@@ -117,6 +119,9 @@ def _cmd_reproduce(args) -> int:
     except ValueError as exc:
         print(f"error: invalid parameter: {exc}", file=sys.stderr)
         return 2
+    except DirectTranscriptionError as exc:
+        print(f"error: the solver found no solution: {exc}", file=sys.stderr)
+        return 4
     dt = time.perf_counter() - t0
     try:
         for name, fig in rep.figures.items():

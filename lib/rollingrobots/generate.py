@@ -15,7 +15,7 @@ import sys
 import time
 from pathlib import Path
 
-from rollingrobots.codegen import render_module
+from rollingrobots.codegen import render_casadi_module, render_module
 
 #: generated module name -> derivation module providing ``codegen_functions()``
 TARGETS = {
@@ -26,6 +26,9 @@ TARGETS = {
     "ball_control_n3": "rollingrobots.ball.ball_control",
     "yoke_equations": "rollingrobots.yoke.lagrange_dalembert",
     "yoke_euler_poincare": "rollingrobots.yoke.euler_poincare",
+    # CasADi expressions (name ends in ``_casadi``: rendered by render_casadi_module from the
+    # derivation's ``casadi_functions()``), for the direct transcription of fiori-optimal
+    "yoke_casadi": "rollingrobots.yoke.ocp_model",
 }
 
 GENERATED_DIR = Path(__file__).resolve().parent / "generated"
@@ -36,6 +39,9 @@ def render(name: str) -> str:
     if name not in TARGETS:
         raise KeyError(f"unknown generated module {name!r}; valid: {', '.join(TARGETS)}")
     source = TARGETS[name]
+    if name.endswith("_casadi"):
+        doc, functions = importlib.import_module(source).casadi_functions()
+        return render_casadi_module(doc, source, functions)
     doc, functions = importlib.import_module(source).codegen_functions()
     return render_module(doc, source, functions)
 

@@ -351,6 +351,17 @@ ENTRIES: list[Entry] = [
        criteria=(C("the robot moves along both axes", "fiori_simulations:sim3_min_of_max_abs_x_y"),
                  C("RKMK4's energy balance is better than rule (111)'s",
                    "fiori_simulations:rule111_over_rkmk4_balance_residual_min"))),
+    _e("fiori-optimal", "fiori", "Sec. 5.2 robot, (110) (the book's addition)",
+       "Optimal rest-to-rest maneuver: minimum torque effort to a target", "re-created with the book's parameters",
+       chapter="chapters/fiori_optimal", label="sec-fiori-optimal", run="rollingrobots.yoke.optimal_results:fiori_optimal",
+       reason="the paper has no optimal control (Sec. 5.3 only simulates open-loop torques): the book chose the "
+              "task, target (0.20, 0.10) m in T = 10 s from rest to rest, with Sec. 5.2's robot and friction",
+       criteria=(C("re-simulating the optimal torques with RKMK4 retraces the collocated path",
+                   "fiori_optimal:resimulation_error"),
+                 C("Pontryagin's H_u with the costates from IPOPT's multipliers (relative L2 norm)",
+                   "fiori_optimal:optimality_residual"),
+                 C("the cost on a twice finer mesh (relative change)", "fiori_optimal:cost_refinement_relative"),
+                 C("a solve from the resting robot finds the same cost", "fiori_optimal:cost_cold_relative"))),
 ]
 
 _BY_ID = {e.id: e for e in ENTRIES}

@@ -194,6 +194,22 @@ def _disk_maneuver() -> list[Setting]:
     return out
 
 
+def _fiori_optimal() -> list[Setting]:
+    """The maneuver of ``fiori-optimal`` (rollingrobots.yoke.optimal_results.DEFAULTS): the target
+    (m), the horizon (s), the reading of Fiori (85). A target out of reach in T is not refused here:
+    the solver reports it (``reproduce`` exits 4 with IPOPT's status and residual)."""
+    from rollingrobots.yoke.optimal_results import DEFAULTS
+
+    return [Setting("target_x", DEFAULTS["target_x"], "target x of the contact point [m]", low=-1.0,
+                    low_inclusive=True, high=1.0),
+            Setting("target_y", DEFAULTS["target_y"], "target y of the contact point [m]", low=-1.0,
+                    low_inclusive=True, high=1.0),
+            Setting("T", DEFAULTS["T"], "horizon [s] (20 collocation intervals per second)", low=1.0,
+                    low_inclusive=True, high=30.0),
+            Setting("pairing", DEFAULTS["pairing"], "reading of (85): physical couples (N m) or the trace "
+                    "pairing (torques and friction act doubled)", kind="choice", choices=("physical", "trace"))]
+
+
 #: ids that take no settings, and why (shown in the error and in ``reproduce ID --help``)
 NO_SETTINGS = {
     "ohsawa-integrability": "symbolic: the result holds for every parameter value",
@@ -247,6 +263,7 @@ def _spec(result_id: str) -> list[tuple[str, list[Setting]]]:
     for sim in ("fiori-sim1", "fiori-sim2", "fiori-sim3"):
         table[sim] = lambda: [("flat", _yoke("sec52") + [_flag("rule111", "the paper's rule (111) as the main "
                                                                           "integrator instead of RKMK4")])]
+    table["fiori-optimal"] = lambda: [("flat", _fiori_optimal())]
     if result_id in NO_SETTINGS:
         return []
     if result_id not in table:

@@ -1,0 +1,131 @@
+"""The registry entry ``fiori-optimal``: the optimal rest-to-rest maneuver and its verification figures."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from rollingrobots.registry import Reproduction
+from rollingrobots.yoke import optimal as O
+
+__all__ = ["fiori_optimal", "DEFAULTS", "maneuver_figure", "verification_figure", "run"]
+
+#: the book's task: a target that needs both joints, and the horizon (book/chapters/fiori_optimal.md)
+DEFAULTS = {"target_x": 0.20, "target_y": 0.10, "T": 10.0, "pairing": "physical"}
+#: least RKMK4 steps per collocation interval in the re-simulation (h = 0.005 s at 20 intervals per
+#: second); the finer mesh's torques get half as many per (shorter) interval, the same step
+RESIM_STEPS = 10
+
+
+def run(*, fast: bool = False, target_x=DEFAULTS["target_x"], target_y=DEFAULTS["target_y"], T=DEFAULTS["T"],
+        pairing=DEFAULTS["pairing"]) -> dict:
+    """The pipeline and every verification of one maneuver (what the chapter and the CLI show)."""
+    from rollingrobots import paths
+
+    raw = paths.load_json("fiori_simulations.json")
+    fr = raw["friction"]
+    man = O.Maneuver(target=(target_x, target_y), T=float(T), k=(fr["k_S"], fr["k_Y"], fr["k_P"]), pairing=pairing)
+    n = O.intervals_for(man.T, fast)
+    sols = O.pipeline(man, n)
+    main, fine = sols["main"], sols["fine"]
+    sim = O.resimulate(man, main, O.resimulation_steps(n, RESIM_STEPS))
+    sim_fine = O.resimulate(man, fine, O.resimulation_steps(2 * n, RESIM_STEPS // 2))
+    opt, opt_fine = O.optimality(man, main), O.optimality(man, fine)
+    w = np.einsum("ij,j->i", sim["R_S"][-1], sim["omega_S"][-1])
+    numbers = {
+        "pairing": man.pairing, "target": list(man.target), "T": man.T,
+        "cost": main["cost"], "cost_fine": fine["cost"], "cost_direct_cold": sols["cold"]["cost"],
+        "q_final": sim["q"][-1].tolist(),
+        "final_speed": float(man.p.r * np.hypot(w[0], w[1])),
+        "max_abs_tau_Y": float(np.max(np.abs(main["u"][:, 0]))),
+        "max_abs_tau_P": float(np.max(np.abs(main["u"][:, 1]))),
+        "resimulation_error": O.resimulation_error(main, sim),
+        "optimality_residual": opt["H_u_residual"],
+        "solve_seconds": sols["solve_seconds"],
+        # beyond the issue's keys: the mesh and the same checks on the finer mesh
+        "n_intervals": n, "iterations": main["iterations"] + sols["coarse"]["iterations"],
+        "iterations_cold": sols["cold"]["iterations"],
+        "resimulation_error_fine": O.resimulation_error(fine, sim_fine),
+        "optimality_residual_fine": opt_fine["H_u_residual"],
+        "optimality_max_residual": opt["H_u_max_residual"],
+        "target_miss_resimulated": float(np.hypot(*(sim["q"][-1, :2] - np.asarray(man.target)))),
+        "max_constraint_violation": main["max_violation"],
+    }
+    return {"maneuver": man, "solutions": sols, "sim": sim, "optimality": opt, "numbers": numbers,
+            "n_intervals": n}
+
+
+def maneuver_figure(res: dict):
+    """Path, torques, joint angles, energy balance of the re-simulated maneuver."""
+    from matplotlib.figure import Figure
+
+    man, main, sim = res["maneuver"], res["solutions"]["main"], res["sim"]
+    fig = Figure(figsize=(11, 7), layout="constrained")
+    (a1, a2), (a3, a4) = fig.subplots(2, 2)
+    a1.plot(sim["q"][:, 0], sim["q"][:, 1], "C0", label="RKMK4 re-simulation")
+    a1.plot(main["x"][::4, 11], main["x"][::4, 12], "k.", ms=3, label="collocation nodes (every 4th)")
+    a1.plot(*man.target, "rx", ms=10, label=f"target ({man.target[0]:g}, {man.target[1]:g}) m")
+    a1.plot(0, 0, "ko", mfc="none")
+    a1.set_xlabel("x [m]")
+    a1.set_ylabel("y [m]")
+    a1.set_title("(a) path of the contact point")
+    a1.axis("equal")
+    a1.legend(fontsize=8)
+    unit = "N m" if man.pairing == "physical" else "paper's units"
+    a2.plot(main["t"], main["u"][:, 0], label=r"$\tau_Y$ (yoke)")
+    a2.plot(main["t"], main["u"][:, 1], label=r"$\tau_P$ (pendulum)")
+    a2.set_xlabel("t [s]")
+    a2.set_ylabel(f"torque [{unit}]")
+    a2.set_title("(b) optimal motor torques")
+    a2.legend(fontsize=8)
+    a3.plot(sim["t"], sim["theta_Y"], label=r"$\theta_Y$")
+    a3.plot(sim["t"], sim["theta_P"], label=r"$\theta_P$")
+    a3.set_xlabel("t [s]")
+    a3.set_ylabel("angle [rad]")
+    a3.set_title("(c) yoke and pendulum angles")
+    a3.legend(fontsize=8)
+    E = sim["energy"] - sim["energy"][0]
+    a4.plot(sim["t"], E, label=r"$E(t) - E(0)$")
+    a4.plot(sim["t"], -sim["dissipated_minus_work"], "--", label="motor work minus friction loss")
+    a4.set_xlabel("t [s]")
+    a4.set_ylabel("energy [J]")
+    a4.set_title("(d) energy: the two curves coincide (balance)")
+    a4.legend(fontsize=8)
+    return fig
+
+
+def verification_figure(res: dict):
+    """H_u along the solution on the two meshes, and the re-simulation's distance from the nodes."""
+    from matplotlib.figure import Figure
+
+    man, sols, opt = res["maneuver"], res["solutions"], res["optimality"]
+    fine_opt = O.optimality(man, sols["fine"])
+    fig = Figure(figsize=(11, 3.8), layout="constrained")
+    a1, a2 = fig.subplots(1, 2)
+    for o, sol, lab in ((opt, sols["main"], "N"), (fine_opt, sols["fine"], "2N")):
+        scale = np.max(2 * np.abs(sol["u"]))
+        a1.semilogy(o["t_mid"], np.max(np.abs(o["H_u"]), axis=1) / scale + 1e-18,
+                    label=f"{lab} = {len(sol['t']) - 1} intervals")
+    a1.set_xlabel("t [s]")
+    a1.set_ylabel(r"$|H_u| / \max|L_u|$")
+    a1.set_title(r"(a) Pontryagin's $H_u$ at the interval midpoints")
+    a1.legend(fontsize=8)
+    sim, main = res["sim"], sols["main"]
+    q = np.column_stack([np.interp(main["t"], sim["t"], sim["q"][:, i]) for i in range(2)])
+    a2.semilogy(main["t"], np.linalg.norm(q - main["x"][:, 11:13], axis=1) + 1e-18)
+    a2.set_xlabel("t [s]")
+    a2.set_ylabel("distance [m]")
+    a2.set_title("(b) RKMK4 re-simulation minus collocated centre")
+    return fig
+
+
+def fiori_optimal(*, fast: bool = False, **settings) -> Reproduction:
+    """``fiori-optimal``: the minimum-effort rest-to-rest maneuver (the book's addition to Sec. 5)."""
+    res = run(fast=fast, **settings)
+    man = res["maneuver"]
+    export = O.export_arrays(man, res["solutions"]["main"], res["sim"],
+                             {"target_x": man.target[0], "target_y": man.target[1], "T": man.T,
+                              "n_intervals": res["n_intervals"]})
+    return Reproduction(numbers=res["numbers"],
+                        figures={"fiori-optimal": maneuver_figure(res),
+                                 "fiori-optimal-verification": verification_figure(res)},
+                        data={k: v for k, v in export.items() if k != "params"}, export=export)
