@@ -74,14 +74,16 @@ def test_unbound_symbols_are_refused():
 
 
 def test_generated_modules_import_no_sympy():
-    """Only NumPy, the standard library's math (the scalar backend) and the runtime helpers."""
+    """Only NumPy, the standard library's math (the scalar backend) and the runtime helpers; CasADi for
+    the CasADi modules (`*_casadi`, rendered by render_casadi_module)."""
     for name in generate.TARGETS:
         tree = ast.parse((generate.GENERATED_DIR / f"{name}.py").read_text())
         imported = {a.name.split(".")[0] for node in ast.walk(tree) if isinstance(node, ast.Import)
                     for a in node.names}
         imported |= {node.module.split(".")[0] for node in ast.walk(tree)
                      if isinstance(node, ast.ImportFrom) and node.module}
-        assert imported <= {"math", "numpy", "rollingrobots"}, imported
+        assert imported <= {"math", "numpy", "rollingrobots"} | ({"casadi"} if name.endswith("_casadi") else set()), \
+            imported
 
 
 def test_docstrings_name_derivation_and_argument_order():
@@ -134,3 +136,20 @@ def test_committed_scalar_backends_match_their_vectorized_functions(rng):
                 np.testing.assert_allclose(getattr(mod, fname)(*args), vec(*args), rtol=1e-12, atol=1e-12)
             checked += 1
     assert checked >= 2
+
+
+def test_casadi_backend_matches_lambdify(rng):
+    """render_casadi_module: the same expressions on CasADi symbols (SX in, SX out) give lambdify's
+    numbers, for vector, matrix and scalar arguments and math functions CasADi spells as math does."""
+    casadi = pytest.importorskip("casadi")
+    x, y, a = sp.symbols("x y a")
+    M = sp.Matrix([[a * sp.cos(x) * sp.exp(y), sp.sqrt(1 + x**2)], [sp.Abs(y), a * sp.atan2(y, x) + sp.pi]])
+    fn = codegen.Function("f", [codegen.Argument("p", [x, y]), codegen.Argument("a", a)], M, "doc")
+    ns = {}
+    exec(codegen.render_casadi_module("test", "tests", [fn]), ns)
+    P, A = casadi.SX.sym("p", 2), casadi.SX.sym("a")
+    F = casadi.Function("F", [P, A], [ns["f"](P, A)])
+    ref = codegen.lambdify_reference(fn)
+    for _ in range(5):
+        p, s = rng.normal(size=2), rng.normal()
+        np.testing.assert_allclose(np.array(F(p, s)), ref(*p, s), rtol=1e-14, atol=1e-15)

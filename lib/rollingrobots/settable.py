@@ -196,7 +196,7 @@ def _disk_maneuver() -> list[Setting]:
 
 def _fiori_optimal() -> list[Setting]:
     """The maneuver of ``fiori-optimal`` (rollingrobots.yoke.optimal_results.DEFAULTS): the target
-    (m), the horizon (s), the reading of Fiori (85). A target out of reach in T is not refused here:
+    (m), the horizon (s), the reading of Fiori (85), the motors' limit. A target out of reach in T is not refused here:
     the solver reports it (``reproduce`` exits 4 with IPOPT's status and residual)."""
     from rollingrobots.yoke.optimal_results import DEFAULTS
 
@@ -207,7 +207,9 @@ def _fiori_optimal() -> list[Setting]:
             Setting("T", DEFAULTS["T"], "horizon [s] (20 collocation intervals per second)", low=1.0,
                     low_inclusive=True, high=30.0),
             Setting("pairing", DEFAULTS["pairing"], "reading of (85): physical couples (N m) or the trace "
-                    "pairing (torques and friction act doubled)", kind="choice", choices=("physical", "trace"))]
+                    "pairing (torques and friction act doubled)", kind="choice", choices=("physical", "trace")),
+            Setting("tau_max", DEFAULTS["tau_max"], "motor limit |tau_Y|, |tau_P| <= tau_max (N m when physical)",
+                    low=0.0, high=100.0)]
 
 
 #: ids that take no settings, and why (shown in the error and in ``reproduce ID --help``)

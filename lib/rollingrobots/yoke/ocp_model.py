@@ -15,8 +15,6 @@ All of these are SymPy expressions rendered by :func:`rollingrobots.codegen.rend
 into :mod:`rollingrobots.generated.yoke_casadi` (``python -m rollingrobots.generate``); nothing of
 the model is transcribed by hand into CasADi.
 
->>> import sympy as sp
->>> q, w = quaternion_symbols(), sp.Matrix(sp.symbols("w1:4", real=True))
 >>> residual = attitude_rate_residual()       # d/dt R(q) - R(q) [[w]] along q' (unit q)
 >>> residual
 Matrix([

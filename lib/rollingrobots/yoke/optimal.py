@@ -5,7 +5,10 @@ point goes from (0, 0) to a target (x_T, y_T) in a fixed time T, starting and en
 pendulum hanging (velocities zero, R_S R_Y R_P e_z = e_z; the shell's final attitude and heading are
 free), with Sec. 5.2's parameters and friction, minimising
 
-    J = int_0^T (tau_Y^2 + tau_P^2) dt.
+    J = int_0^T (tau_Y^2 + tau_P^2) dt,       |tau_Y|, |tau_P| <= tau_max (0.5 N m by default).
+
+The motors' limit tau_max (ten times the paper's 0.05 N m pulses) is what makes a far target out of
+reach in T; the book's task stays well inside it (the bound is inactive, so Pontryagin's H_u = 0 holds).
 
 Method: direct transcription (trapezoidal collocation, :func:`rollingrobots.direct.solve_trapezoidal`,
 IPOPT) of the book's verified (110), generated from its SymPy derivation into CasADi
@@ -71,6 +74,9 @@ class Maneuver:
     p: YokeParameters = None
     k: tuple = (0.08, 0.02, 0.05)
     pairing: str = "physical"
+    #: the motors' limit |tau_Y|, |tau_P| <= tau_max (in the reading's units; N m when physical): without
+    #: one, whirling the pendulum fast reaches far targets with huge torques, so "out of reach" needs it
+    tau_max: float = 0.5
     _cache: dict = field(default_factory=dict, repr=False)
 
     def __post_init__(self):
@@ -82,6 +88,8 @@ class Maneuver:
         if not (np.isfinite(self.T) and self.T > 0):
             raise ValueError(f"T = {self.T!r} is out of range (valid range: T > 0)")
         self.target = tuple(float(v) for v in self.target)
+        if not (np.isfinite(self.tau_max) and self.tau_max > 0):
+            raise ValueError(f"tau_max = {self.tau_max!r} is out of range (valid range: tau_max > 0)")
 
     @property
     def forces_scale(self) -> float:
@@ -158,10 +166,13 @@ def solve(man: Maneuver, n_intervals: int, start="path", max_iter: int = 300, to
     w = __import__("casadi").SX.sym("w", 0)
     try:
         sol = direct.solve_trapezoidal(f=f, L=L, x=x, u=u, w=w, t=t, boundary=_boundary(man), x_guess=xg,
-                                       u_guess=ug, tol=tol, max_iter=max_iter)
+                                       u_guess=ug, u_bounds=(-man.tau_max * np.ones(NU), man.tau_max * np.ones(NU)),
+                                       tol=tol, max_iter=max_iter)
     except direct.DirectTranscriptionError as exc:
+        why = ("infeasible: out of reach in T" if "Infeasible_Problem_Detected" in str(exc)
+               else "none found")
         raise ManeuverFailed(f"no maneuver to target ({man.target[0]:g}, {man.target[1]:g}) m in T = {man.T:g} s "
-                             f"(out of reach in T, or not found): {exc}") from None
+                             f"with |tau| <= {man.tau_max:g} ({why}): {exc}") from None
     return sol
 
 

@@ -10,20 +10,21 @@ from rollingrobots.yoke import optimal as O
 __all__ = ["fiori_optimal", "DEFAULTS", "maneuver_figure", "verification_figure", "run"]
 
 #: the book's task: a target that needs both joints, and the horizon (book/chapters/fiori_optimal.md)
-DEFAULTS = {"target_x": 0.20, "target_y": 0.10, "T": 10.0, "pairing": "physical"}
+DEFAULTS = {"target_x": 0.20, "target_y": 0.10, "T": 10.0, "pairing": "physical", "tau_max": 0.5}
 #: least RKMK4 steps per collocation interval in the re-simulation (h = 0.005 s at 20 intervals per
 #: second); the finer mesh's torques get half as many per (shorter) interval, the same step
 RESIM_STEPS = 10
 
 
 def run(*, fast: bool = False, target_x=DEFAULTS["target_x"], target_y=DEFAULTS["target_y"], T=DEFAULTS["T"],
-        pairing=DEFAULTS["pairing"]) -> dict:
+        pairing=DEFAULTS["pairing"], tau_max=DEFAULTS["tau_max"]) -> dict:
     """The pipeline and every verification of one maneuver (what the chapter and the CLI show)."""
     from rollingrobots import paths
 
     raw = paths.load_json("fiori_simulations.json")
     fr = raw["friction"]
-    man = O.Maneuver(target=(target_x, target_y), T=float(T), k=(fr["k_S"], fr["k_Y"], fr["k_P"]), pairing=pairing)
+    man = O.Maneuver(target=(target_x, target_y), T=float(T), k=(fr["k_S"], fr["k_Y"], fr["k_P"]), pairing=pairing,
+                     tau_max=float(tau_max))
     n = O.intervals_for(man.T, fast)
     sols = O.pipeline(man, n)
     main, fine = sols["main"], sols["fine"]
@@ -48,7 +49,7 @@ def run(*, fast: bool = False, target_x=DEFAULTS["target_x"], target_y=DEFAULTS[
         "optimality_residual_fine": opt_fine["H_u_residual"],
         "optimality_max_residual": opt["H_u_max_residual"],
         "target_miss_resimulated": float(np.hypot(*(sim["q"][-1, :2] - np.asarray(man.target)))),
-        "max_constraint_violation": main["max_violation"],
+        "max_constraint_violation": main["max_violation"], "tau_max": man.tau_max,
     }
     return {"maneuver": man, "solutions": sols, "sim": sim, "optimality": opt, "numbers": numbers,
             "n_intervals": n}
@@ -123,7 +124,7 @@ def fiori_optimal(*, fast: bool = False, **settings) -> Reproduction:
     res = run(fast=fast, **settings)
     man = res["maneuver"]
     export = O.export_arrays(man, res["solutions"]["main"], res["sim"],
-                             {"target_x": man.target[0], "target_y": man.target[1], "T": man.T,
+                             {"target_x": man.target[0], "target_y": man.target[1], "T": man.T, "tau_max": man.tau_max,
                               "n_intervals": res["n_intervals"]})
     return Reproduction(numbers=res["numbers"],
                         figures={"fiori-optimal": maneuver_figure(res),

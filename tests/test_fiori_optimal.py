@@ -1,0 +1,189 @@
+"""fiori-optimal: the CasADi code path, the control system, the maneuver's checks, settings and failures.
+
+The maneuvers here are reduced (T = 4 s on 40 intervals, or coarser) to keep CI short; the chapter
+runs the book's task (T = 10 s, 200 and 400 intervals) in full mode and its key numbers are checked
+by tests/test_chapters.py.
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+from rollingrobots import cli, registry, settable, so3
+from rollingrobots.generated import yoke_euler_poincare as NP
+from rollingrobots.yoke import euler_poincare as EP
+from rollingrobots.yoke import optimal as O
+from rollingrobots.yoke.lagrangian import rot_x, rot_y
+from rollingrobots.yoke.results import SEC52
+from rollingrobots.yoke.lagrangian import YokeParameters
+
+ca = pytest.importorskip("casadi")
+from rollingrobots.generated import yoke_casadi as C  # noqa: E402
+
+P = YokeParameters(**SEC52)
+K = (0.08, 0.02, 0.05)
+
+
+def _dm(f, *args):
+    return np.array(f(*[ca.DM(np.atleast_1d(a)) for a in args]))
+
+
+def test_casadi_module_matches_the_numpy_module(rng):
+    """The CasADi printer path against the NumPy module at random points. Both are rendered from the same
+    SymPy expressions (this checks the printer and the CSE replay, not the derivation)."""
+    for _ in range(10):
+        st, par, fr = rng.normal(size=10), rng.uniform(0.2, 3.0, size=9), rng.normal(size=5)
+        np.testing.assert_allclose(_dm(C.equations_110, st, par, fr), NP.equations_110(st, par, fr),
+                                   rtol=1e-13, atol=1e-13)
+        np.testing.assert_allclose(_dm(C.energy, st, par)[0, 0], NP.energy(st, par), rtol=1e-13, atol=1e-13)
+
+
+def test_reconstruction_against_independent_formulas(rng):
+    """Quaternion -> attitude, gamma, the pendulum's axis and the rolling rates against so3.quat_to_rot and
+    the formulas of rollingrobots.yoke.simulate; the quaternion rate against R' = R [[w]] by differences."""
+    for _ in range(10):
+        q = rng.normal(size=4)
+        q *= rng.uniform(0.5, 2.0) / np.linalg.norm(q)       # any norm: R(q) is of q / |q|
+        w, ang = rng.normal(size=3), rng.normal(size=2)
+        R = so3.quat_to_rot(q / np.linalg.norm(q))
+        np.testing.assert_allclose(_dm(C.attitude, q), R, atol=1e-14)
+        np.testing.assert_allclose(_dm(C.gravity_direction, q).ravel(), R.T @ [0, 0, 1], atol=1e-14)
+        np.testing.assert_allclose(_dm(C.pendulum_axis, q, ang).ravel(),
+                                   R @ rot_x(ang[0]) @ rot_y(ang[1]) @ [0, 0, 1], atol=1e-14)
+        kin = _dm(C.shell_kinematics, q, w, 0.3).ravel()
+        sw = R @ w
+        np.testing.assert_allclose(kin[4:], [0.3 * sw[1], -0.3 * sw[0]], atol=1e-14)
+        h = 1e-6
+        Rdot = (so3.quat_to_rot((q + h * kin[:4]) / np.linalg.norm(q + h * kin[:4]))
+                - so3.quat_to_rot((q - h * kin[:4]) / np.linalg.norm(q - h * kin[:4]))) / (2 * h)
+        np.testing.assert_allclose(Rdot, R @ so3.hat(w), atol=1e-8)
+
+
+@pytest.mark.parametrize("pairing", O.PAIRINGS)
+def test_control_system_matches_the_simulators_accelerations(rng, pairing):
+    """f(x, u) of the transcription (CasADi, ca.solve) against the NumPy accelerations of (110) that RKMK4
+    integrates (np.linalg.solve), with the forces scaled by the pairing factor: 2 for the trace reading."""
+    man = O.Maneuver(pairing=pairing, k=K)
+    x, u, f, _ = O.control_system(man)
+    F = ca.Function("f", [x, u], [f])
+    s = 2.0 if pairing == "trace" else 1.0
+    for _ in range(5):
+        quat = rng.normal(size=4)
+        quat /= np.linalg.norm(quat)
+        X = np.r_[quat, rng.normal(size=9)]
+        U = rng.normal(size=2) * 0.1
+        got = np.array(F(X, U)).ravel()
+        R = so3.quat_to_rot(quat)
+        a = EP.accelerations(P, R.T @ [0, 0, 1], X[4], X[5], X[6:9], X[9], X[10], tuple(s * np.array(K)),
+                             tuple(s * U))
+        np.testing.assert_allclose(got[6:11], np.r_[a["Omega_S_dot"], a["theta_Y_ddot"], a["theta_P_ddot"]],
+                                   rtol=1e-11, atol=1e-11)
+        np.testing.assert_allclose(got[4:6], X[9:11])
+
+
+def test_pairing_factor_and_its_errors():
+    assert O.pairing_factor("physical") == 1.0 and O.pairing_factor("trace") == 2.0
+    with pytest.raises(ValueError, match="pairing = 'couples' is out of range .*physical or trace"):
+        O.pairing_factor("couples")
+
+
+@pytest.fixture(scope="module")
+def small():
+    """T = 4 s, target (0.10, 0.05) m on 40 and 80 intervals, and a solve from the resting robot."""
+    man = O.Maneuver(target=(0.10, 0.05), T=4.0, k=K)
+    return man, O.pipeline(man, 40)
+
+
+def test_small_maneuver_is_verified(small):
+    """The cold solve finds the same cost (a local minimum found from two unrelated guesses), the cost moves
+    little on the finer mesh, the RKMK4 re-simulation of the torques retraces the path (to the mesh's
+    second-order accuracy: 4x closer on the 2x finer mesh, bound 3x) and ends at the target, and H_u shrinks as the mesh is refined (ratio > 2 for 2x finer)."""
+    man, r = small
+    main, fine, cold = r["main"], r["fine"], r["cold"]
+    assert main["cost"] > 1e-3                                   # the robot had to do something
+    assert abs(cold["cost"] - main["cost"]) <= 1e-8 * main["cost"]
+    assert abs(fine["cost"] - main["cost"]) <= 0.02 * main["cost"]
+    sim = O.resimulate(man, main, 10)
+    err = O.resimulation_error(main, sim)
+    assert err < 5e-3 * np.hypot(*man.target)                   # observed 2.1e-3 (h = 0.1 s)
+    err_fine = O.resimulation_error(fine, O.resimulate(man, fine, 5))
+    assert err / err_fine > 3.0                                  # trapezoidal: second order in h
+    assert np.hypot(*(sim["q"][-1, :2] - man.target)) < 5e-3 * np.hypot(*man.target)
+    hang = sim["R_S"][-1] @ rot_x(sim["theta_Y"][-1]) @ rot_y(sim["theta_P"][-1]) @ [0, 0, 1]
+    assert hang[2] > 0.999                                       # the pendulum hangs at T
+    res_main, res_fine = O.optimality(man, main)["H_u_residual"], O.optimality(man, fine)["H_u_residual"]
+    assert res_main / res_fine > 2.0 and res_fine < 0.1
+
+
+def test_staying_at_the_start_costs_nothing():
+    """Target = start: resting is admissible with zero torque, so the minimum is 0 (independent of the code)."""
+    sol = O.solve(O.Maneuver(target=(0.0, 0.0), T=2.0, k=K), 20, "rest")
+    assert sol["cost"] < 1e-12 and np.max(np.abs(sol["u"])) < 1e-6
+
+
+def test_mirrored_target_costs_the_same(small):
+    """The robot is symmetric under y -> -y (theta_Y -> -theta_Y, tau_Y -> -tau_Y): the mirrored target has
+    the same cost and the mirrored yoke torque; the transcription does not build this in."""
+    man, r = small
+    mir = O.solve(O.Maneuver(target=(0.10, -0.05), T=4.0, k=K), 40, "path")
+    assert mir["cost"] == pytest.approx(r["main"]["cost"], rel=1e-7)
+    np.testing.assert_allclose(mir["u"][:, 0], -r["main"]["u"][:, 0], atol=1e-5)
+    np.testing.assert_allclose(mir["u"][:, 1], r["main"]["u"][:, 1], atol=1e-5)
+
+
+def test_out_of_reach_target_is_reported_with_status_and_residual():
+    """0.9 m in 1 s from rest to rest with |tau| <= 0.5 N m: a rolling acceleration of about tau_max / I_C
+    ~ 0.2 rad/s^2 (I_C ~ 2.5 kg m^2 about the contact) covers r alpha T^2 / 4 ~ 1.5 cm. IPOPT proves the
+    constraints infeasible and the error carries its status and the constraint violation."""
+    with pytest.raises(O.ManeuverFailed, match=r"no maneuver to target \(0.9, 0.9\) m in T = 1 s with \|tau\| "
+                                               r"<= 0.5 \(infeasible: out of reach in T\): .*status "
+                                               r"'Infeasible_Problem_Detected'.*max constraint violation "
+                                               r"\d\.\d+e[-+]\d+"):
+        O.solve(O.Maneuver(target=(0.9, 0.9), T=1.0, k=K), 20, "path")
+
+
+def test_cli_out_of_reach_exits_4_with_the_solvers_message(tmp_path, capsys):
+    code = cli.main(["reproduce", "fiori-optimal", "--fast", "--set", "target_x=0.9", "--set", "target_y=0.9",
+                     "--set", "T=1", "--out", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert code == 4, err
+    assert "error: the solver found no solution: no maneuver to target (0.9, 0.9) m in T = 1 s" in err
+    assert "Infeasible_Problem_Detected" in err and "max constraint violation" in err
+    assert not (tmp_path / "fiori-optimal" / "numbers.json").exists()
+
+
+@pytest.mark.parametrize("setting,value,message", [
+    ("target_x", "1.5", "target_x = 1.5 is out of range (valid range: target_x >= -1 and target_x < 1)"),
+    ("target_y", "-2", "target_y = -2.0 is out of range (valid range: target_y >= -1 and target_y < 1)"),
+    ("T", "0.2", "T = 0.2 is out of range (valid range: T >= 1 and T < 30)"),
+    ("tau_max", "0", "tau_max = 0.0 is out of range (valid range: tau_max > 0 and tau_max < 100)"),
+    ("pairing", "matrix", "pairing = 'matrix' is out of range (valid range: pairing = physical or trace)"),
+])
+def test_settings_are_validated(setting, value, message, tmp_path, capsys):
+    """A bad value exits 2 naming it and the valid range, before anything is computed or written."""
+    assert cli.main(["reproduce", "fiori-optimal", "--set", f"{setting}={value}", "--out", str(tmp_path)]) == 2
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / "fiori-optimal").exists()
+
+
+def test_settings_reach_the_maneuver():
+    kw = settable.validate("fiori-optimal", {"target_x": 0.1, "T": 5, "pairing": "trace", "tau_max": 2})
+    assert kw == {"target_x": 0.1, "T": 5.0, "pairing": "trace", "tau_max": 2.0}
+    assert registry.get("fiori-optimal").chapter == "chapters/fiori_optimal"
+
+
+def test_export_layout(small):
+    """The issue's --export arrays on >= 2001 uniform points, params as fiori-sim*'s plus the pairing."""
+    man, r = small
+    sim = O.resimulate(man, r["main"], O.resimulation_steps(40))
+    ex = O.export_arrays(man, r["main"], sim, {"T": man.T})
+    assert set(ex) == {"t", "tau_Y", "tau_P", "R_S", "R_Y", "R_P", "omega_S", "theta_Y", "theta_P", "theta_Y_dot",
+                       "theta_P_dot", "q", "params"}
+    n = len(ex["t"])
+    assert n >= 2001 and np.allclose(np.diff(ex["t"]), man.T / (n - 1))
+    assert ex["R_S"].shape == ex["R_Y"].shape == ex["R_P"].shape == (n, 3, 3) and ex["q"].shape == (n, 3)
+    params = json.loads(ex["params"])
+    assert params["pairing"] == "physical" and params["m_P"] == 1.0 and params["k_S"] == 0.08
+    # the exported torques at the nodes are the solution's
+    np.testing.assert_allclose(np.interp(r["main"]["t"], ex["t"], ex["tau_P"]), r["main"]["u"][:, 1], atol=1e-12)
