@@ -31,6 +31,7 @@ parts:
       - file: chapters/fiori_equations
       - file: chapters/fiori_integrators
       - file: chapters/fiori_simulations
+      - file: chapters/fiori_optimal
   - caption: Appendices
     chapters:
       - file: errata

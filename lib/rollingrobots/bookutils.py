@@ -54,7 +54,7 @@ CHAPTER_TAGS = {
     "pr_overview": "PO", "pr_dynamics": "D", "pr_paths": "P", "pr_disk_control": "DC",
     "pr_disk_maneuver": "DM", "pr_ball_control": "BC", "pr_obstacle_avoidance": "OA",
     "pr_appendix_a": "AA", "fiori_overview": "FO", "fiori_lagrangian": "L",
-    "fiori_equations": "E", "fiori_integrators": "I", "fiori_simulations": "S",
+    "fiori_equations": "E", "fiori_integrators": "I", "fiori_simulations": "S", "fiori_optimal": "M",
     "benchmarks": "BM", "reproducing": "R",
 }
 

@@ -41,7 +41,8 @@ from rollingrobots import direct
 from rollingrobots.yoke.lagrangian import YokeParameters
 
 __all__ = ["PAIRINGS", "pairing_factor", "Maneuver", "ManeuverFailed", "control_system", "solve", "pipeline",
-           "resimulate", "optimality", "intervals_for", "resimulation_steps", "export_arrays"]
+           "resimulate", "optimality", "intervals_for", "resimulation_steps", "export_arrays",
+           "compare_with_numpy", "guess", "torque_function", "resimulation_error"]
 
 PAIRINGS = ("physical", "trace")
 NX, NU = 13, 2
@@ -123,6 +124,31 @@ def control_system(man: Maneuver):
     L = ca.sumsqr(u)
     man._cache["system"] = (x, u, f, L)
     return man._cache["system"]
+
+
+def compare_with_numpy(man: Maneuver, n_states: int = 20, seed: int = 14) -> float:
+    """Largest relative difference between the transcription's accelerations (the CasADi module,
+    ``casadi.solve``) and those RKMK4 integrates (the NumPy module of (110), ``numpy.linalg.solve``,
+    :func:`rollingrobots.yoke.euler_poincare.accelerations`) at random states and torques."""
+    import casadi as ca
+
+    from rollingrobots import so3
+    from rollingrobots.yoke import euler_poincare as EP
+
+    x, u, f, _ = control_system(man)
+    F = ca.Function("f", [x, u], [f])
+    rng = np.random.default_rng(seed)
+    s, worst = man.forces_scale, 0.0
+    for _ in range(n_states):
+        quat = rng.normal(size=4)
+        quat /= np.linalg.norm(quat)
+        X, U = np.r_[quat, rng.normal(size=9)], 0.1 * rng.normal(size=2)
+        got = np.array(F(X, U)).ravel()[6:11]
+        a = EP.accelerations(man.p, so3.quat_to_rot(quat).T @ [0, 0, 1], X[4], X[5], X[6:9], X[9], X[10],
+                             tuple(s * np.asarray(man.k)), tuple(s * U))
+        ref = np.r_[a["Omega_S_dot"], a["theta_Y_ddot"], a["theta_P_ddot"]]
+        worst = max(worst, float(np.max(np.abs(got - ref)) / np.max(np.abs(ref))))
+    return worst
 
 
 def _boundary(man: Maneuver):

@@ -7,7 +7,7 @@ import numpy as np
 from rollingrobots.registry import Reproduction
 from rollingrobots.yoke import optimal as O
 
-__all__ = ["fiori_optimal", "DEFAULTS", "maneuver_figure", "verification_figure", "run"]
+__all__ = ["fiori_optimal", "DEFAULTS", "maneuver_figure", "verification_figure", "run", "motor_work"]
 
 #: the book's task: a target that needs both joints, and the horizon (book/chapters/fiori_optimal.md)
 DEFAULTS = {"target_x": 0.20, "target_y": 0.10, "T": 10.0, "pairing": "physical", "tau_max": 0.5}
@@ -50,9 +50,19 @@ def run(*, fast: bool = False, target_x=DEFAULTS["target_x"], target_y=DEFAULTS[
         "optimality_max_residual": opt["H_u_max_residual"],
         "target_miss_resimulated": float(np.hypot(*(sim["q"][-1, :2] - np.asarray(man.target)))),
         "max_constraint_violation": main["max_violation"], "tau_max": man.tau_max,
+        "motor_work": float(motor_work(man, main, sim)[-1]),
+        "friction_loss": float(motor_work(man, main, sim)[-1] + sim["dissipated_minus_work"][-1]),
     }
     return {"maneuver": man, "solutions": sols, "sim": sim, "optimality": opt, "numbers": numbers,
             "n_intervals": n}
+
+
+def motor_work(man, sol, sim):
+    """int_0^t (tau_Y theta_Y' + tau_P theta_P') dt (physical J) along the re-simulation, by the trapezoidal
+    rule on its grid (the re-simulation's own record is the friction loss minus this work)."""
+    tau = O.torque_function(sol, man.forces_scale)(sim["t"])
+    power = tau[0] * sim["theta_Y_dot"] + tau[1] * sim["theta_P_dot"]
+    return np.r_[0.0, np.cumsum(0.5 * np.diff(sim["t"]) * (power[1:] + power[:-1]))]
 
 
 def maneuver_figure(res: dict):
@@ -85,11 +95,13 @@ def maneuver_figure(res: dict):
     a3.set_title("(c) yoke and pendulum angles")
     a3.legend(fontsize=8)
     E = sim["energy"] - sim["energy"][0]
-    a4.plot(sim["t"], E, label=r"$E(t) - E(0)$")
-    a4.plot(sim["t"], -sim["dissipated_minus_work"], "--", label="motor work minus friction loss")
+    work = motor_work(man, main, sim)
+    a4.plot(sim["t"], E, label=r"$E(t) - E(0)$ (kinetic + potential)")
+    a4.plot(sim["t"], work, "--", label="work of the motors")
+    a4.plot(sim["t"], work + sim["dissipated_minus_work"], ":", label="lost to friction")
     a4.set_xlabel("t [s]")
     a4.set_ylabel("energy [J]")
-    a4.set_title("(d) energy: the two curves coincide (balance)")
+    a4.set_title("(d) energy: the motors' work minus the friction loss")
     a4.legend(fontsize=8)
     return fig
 
