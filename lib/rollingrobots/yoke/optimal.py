@@ -205,13 +205,21 @@ def solve(man: Maneuver, n_intervals: int, start="path", max_iter: int = 300, to
 def pipeline(man: Maneuver, n_intervals: int) -> dict:
     """The solution (mesh sequencing: n/4 intervals from the straight-line guess, then n), the same on 2n
     intervals from it, and a solve on n intervals from the resting robot."""
+    from rollingrobots.progress import progress
+
+    bar = progress(total=4, desc="fiori-optimal IPOPT solves", unit="solve")
+    done = {}
     t0 = time.perf_counter()
-    coarse = solve(man, max(4, n_intervals // 4), "path")
-    main = solve(man, n_intervals, coarse)
-    seconds = time.perf_counter() - t0
-    fine = solve(man, 2 * n_intervals, main)
-    cold = solve(man, n_intervals, "rest")
-    return {"main": main, "fine": fine, "cold": cold, "coarse": coarse, "solve_seconds": seconds}
+    for name, n, start in (("coarse", max(4, n_intervals // 4), "path"), ("main", n_intervals, "coarse"),
+                           ("fine", 2 * n_intervals, "main"), ("cold", n_intervals, "rest")):
+        bar.set_postfix(stage=f"{name}, {n} intervals")
+        done[name] = solve(man, n, done.get(start, start))
+        if name == "main":
+            seconds = time.perf_counter() - t0
+        bar.update(1)
+        bar.set_postfix(stage=name, cost=f"{done[name]['cost']:.6g}", iterations=done[name]["iterations"])
+    bar.close()
+    return {**done, "solve_seconds": seconds}
 
 
 def torque_function(sol: dict, scale: float = 1.0):
