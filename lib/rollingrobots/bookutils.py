@@ -16,9 +16,12 @@ import sympy as sp
 
 __all__ = ["show", "show_entries", "table", "parameter_table", "compare_printed", "key_numbers",
            "set_symbol_names", "embed_animation", "CHAPTER_TAGS", "show_wrapped",
-           "show_entries_wrapped"]
+           "show_entries_wrapped", "COLUMN", "visible_len"]
 
 _SYMBOL_NAMES: dict = {}
+
+#: The text column's width in :func:`visible_len` units, with a margin (688 px at 11-15 px a unit).
+COLUMN = 48
 
 
 def _register_figure_display():
@@ -71,10 +74,11 @@ def show(lhs: str, expr, eq: str | None = None):
     display(Math(rf"{lhs} = {_latex(expr)}{_tag(eq)}"))
 
 
-def show_entries(lhs: str, matrix, eq: str | None = None, names=None, terms: int | None = None):
+def show_entries(lhs: str, matrix, eq: str | None = None, names=None, terms: int | None = None,
+                 width: float | None = None):
     """Display a long matrix entry by entry, one line each: ``lhs_i = ...`` (``names`` label the
-    rows, e.g. the paper's coordinates); the last line carries the number ``eq``.  With ``terms``,
-    each entry is wrapped as in :func:`show_wrapped`."""
+    rows, e.g. the paper's coordinates); the last line carries the number ``eq``.  With ``terms``
+    or ``width``, each entry is wrapped as in :func:`show_wrapped`."""
     from IPython.display import Math, display
 
     m = sp.Matrix(matrix)
@@ -83,7 +87,8 @@ def show_entries(lhs: str, matrix, eq: str | None = None, names=None, terms: int
         i, j = divmod(k, m.cols)
         name = names[k] if names is not None else (f"{i + 1}" if m.cols == 1 else f"{i + 1}{j + 1}")
         entry = f"{{{lhs}}}_{{{name}}}"
-        rows += _wrapped_rows(entry, m[i, j], terms) if terms else [rf"{entry} &= {_latex(m[i, j])}"]
+        rows += (_wrapped_rows(entry, m[i, j], terms, width) if terms or width
+                 else [rf"{entry} &= {_latex(m[i, j])}"])
     display(Math(r"\begin{aligned}" + r" \\ ".join(rows) + r"\end{aligned}" + _tag(eq)))
 
 
@@ -236,33 +241,159 @@ def show_settings(name: str, width: int = 96):
         print(textwrap.fill(f"{k} = {json.dumps(v)}", width, subsequent_indent="    "))
 
 
-def _wrapped_rows(lhs: str, expr, terms: int) -> list[str]:
-    """``lhs &= t_1 + ... `` with at most ``terms`` terms of a sum per line (aligned rows)."""
-    expr = sp.sympify(expr)
-    args = list(sp.Add.make_args(expr)) if isinstance(expr, sp.Add) else [expr]
-    if len(args) > 1:
-        args = sorted(args, key=sp.default_sort_key)
-    chunks = [args[k:k + terms] for k in range(0, len(args), terms)]
-    rows = []
-    for j, chunk in enumerate(chunks):
-        body = _latex(sp.Add(*chunk, evaluate=False)) if len(chunk) > 1 else _latex(chunk[0])
-        if j == 0:
-            rows.append(rf"{lhs} &= {body}")
+# Rendered width of a LaTeX row, in units of about one character (11-13 px in the book's column
+# of 688 px, measured with tools/check_html.py): what fits the column is about 52 units.
+_FUNCS = {"sin", "cos", "tan", "exp", "log", "ln", "det", "sinh", "cosh", "tanh"}
+_ZERO = {"left", "right", "Big", "big", "Bigg", "bigg", "displaystyle", "mathbf", "boldsymbol",
+         "mathrm", "mathsf", "mathbb", "mathfrak", "operatorname", "text", "hat", "dot", "ddot",
+         "tilde", "bar", "widehat", "limits", "nonumber", "mathcal", "vec"}
+
+
+def _group(tex: str, k: int):
+    """(content, end) of the brace group or the single token at ``tex[k]``."""
+    if k < len(tex) and tex[k] == "{":
+        depth, j = 1, k + 1
+        while j < len(tex) and depth:
+            depth += {"{": 1, "}": -1}.get(tex[j], 0)
+            j += 1
+        return tex[k + 1:j - 1], j
+    if k < len(tex) and tex[k] == "\\":
+        m = re.match(r"\\[A-Za-z]+|\\.", tex[k:])
+        return m.group(0), k + len(m.group(0))
+    return tex[k:k + 1], k + 1
+
+
+def visible_len(tex: str) -> float:
+    """The rendered width of one row of LaTeX, roughly in characters: a fraction as wide as its
+    wider part, scripts at 0.7, a relation or binary sign with its spacing as 2.
+
+    >>> visible_len(r"x + \\frac{a_{1}}{b}")
+    5.2
+    """
+    n, k = 0.0, 0
+    while k < len(tex):
+        c = tex[k]
+        if c == "\\":
+            m = re.match(r"\\([A-Za-z]+)|\\(.)", tex[k:])
+            name = m.group(1) or m.group(2)
+            k += len(m.group(0))
+            if name in ("frac", "tfrac", "dfrac"):
+                a, k = _group(tex, k)
+                b, k = _group(tex, k)
+                n += max(visible_len(a), visible_len(b)) + 0.5
+            elif name in ("begin", "end"):
+                _, k = _group(tex, k)
+            elif name in _ZERO or name == "\\":
+                pass
+            elif name in _FUNCS:
+                n += 2.6
+            else:
+                n += {"quad": 2, "qquad": 4, ",": 0.3, ";": 0.3, " ": 0.3, "!": 0}.get(name, 1)
+        elif c in "_^":
+            g, k = _group(tex, k + 1)
+            n += 0.7 * visible_len(g)
+        elif c in "{} &":
+            k += 1
         else:
-            sign = "" if body.lstrip().startswith("-") else "+ "
-            rows.append(rf"&\quad {sign}{body}")
-    return rows
+            n += {"+": 2.0, "-": 2.0, "=": 2.0, "<": 2.0, ">": 2.0, "'": 0.35}.get(c, 1)
+            k += 1
+    return round(n, 2)
 
 
-def show_wrapped(lhs: str, expr, eq: str | None = None, terms: int = 4):
+def _sum_terms(expr) -> list:
+    args = list(sp.Add.make_args(expr)) if isinstance(expr, sp.Add) else [expr]
+    return sorted(args, key=sp.default_sort_key) if len(args) > 1 else args
+
+
+def _term_lines(term, width: float) -> list[str]:
+    """One term of a sum as LaTeX lines: the term itself if it fits ``width``, otherwise its
+    widest sum factor opened over several lines, ``c \\Big( t_1 + t_2 \\\\ + t_3 \\Big)``."""
+    tex = _latex(term)
+    if visible_len(tex) <= width or not isinstance(term, sp.Mul):
+        return [tex]
+    factors = term.as_ordered_factors()
+    sums = [f for f in factors if isinstance(f, sp.Add)]
+    if not sums:
+        return [tex]
+    big = max(sums, key=lambda f: len(_latex(f)))
+    rest = sp.Mul(*[f for f in factors if f is not big])
+    prefix = "-" if rest == -1 else ("" if rest == 1 else _latex(rest))
+    inner = _fill_lines(_sum_terms(big), width - 2, None)
+    inner[0] = rf"{prefix} \Big({inner[0]}"
+    inner[-1] = rf"{inner[-1]}\Big)"
+    return inner
+
+
+def _join_terms(texts: list[str]) -> str:
+    out = texts[0]
+    for t in texts[1:]:
+        out += f" {t}" if t.lstrip().startswith("-") else f" + {t}"
+    return out
+
+
+def _fill_lines(args: list, width: float, terms: int | None) -> list[str]:
+    """The terms of a sum filled into lines of at most ``width`` (and ``terms`` terms)."""
+    lines, cur = [], []
+    for a in args:
+        pieces = _term_lines(a, width)
+        if len(pieces) > 1:
+            if cur:
+                lines.append(_join_terms(cur))
+            first = pieces[0]
+            if lines and not first.lstrip().startswith("-"):
+                first = "+ " + first
+            lines += [first] + pieces[1:]
+            cur = []
+            continue
+        t = pieces[0]
+        if cur and (visible_len(_join_terms(cur + [t])) > width or (terms and len(cur) >= terms)):
+            lines.append(_join_terms(cur))
+            cur = []
+        cur.append(t)
+    if cur:
+        lines.append(_join_terms(cur))
+    for k in range(1, len(lines)):      # a line continuing a sum shows its sign
+        if not lines[k].lstrip().startswith(("-", "+")) and not lines[k - 1].rstrip().endswith("("):
+            lines[k] = "+ " + lines[k]
+    return lines
+
+
+def _wrapped_rows(lhs: str, expr, terms: int | None, width: float | None = None) -> list[str]:
+    """``lhs &= t_1 + ... `` with at most ``terms`` terms of a sum per line (aligned rows); with
+    ``width``, also at most ``width`` (:func:`visible_len`) per line, a term wider than that
+    opened at its widest sum factor."""
+    expr = sp.sympify(expr)
+    if width is None:
+        args = list(sp.Add.make_args(expr)) if isinstance(expr, sp.Add) else [expr]
+        if len(args) > 1:
+            args = sorted(args, key=sp.default_sort_key)
+        chunks = [args[k:k + terms] for k in range(0, len(args), terms)]
+        rows = []
+        for j, chunk in enumerate(chunks):
+            body = _latex(sp.Add(*chunk, evaluate=False)) if len(chunk) > 1 else _latex(chunk[0])
+            if j == 0:
+                rows.append(rf"{lhs} &= {body}")
+            else:
+                sign = "" if body.lstrip().startswith("-") else "+ "
+                rows.append(rf"&\quad {sign}{body}")
+        return rows
+    # every line starts under the "=" after lhs; a continuation line with "\quad +" (4 units)
+    lines = _fill_lines(_sum_terms(expr), width - visible_len(lhs) - 6, terms)
+    return [rf"{lhs} &= {lines[0]}"] + [rf"&\quad {line}" for line in lines[1:]]
+
+
+def show_wrapped(lhs: str, expr, eq: str | None = None, terms: int = 4,
+                 width: float | None = None):
     """Display a long sum ``lhs = expr`` over several aligned lines, ``terms`` terms per line, so
-    that it fits the text column; numbered ``eq`` as :func:`show`."""
+    that it fits the text column; numbered ``eq`` as :func:`show`.  With ``width`` (e.g.
+    :data:`COLUMN`), lines are also cut at that rendered width (:func:`visible_len`)."""
     from IPython.display import Math, display
 
-    rows = _wrapped_rows(lhs, expr, terms)
+    rows = _wrapped_rows(lhs, expr, terms, width)
     display(Math(r"\begin{aligned}" + r" \\ ".join(rows) + r"\end{aligned}" + _tag(eq)))
 
 
-def show_entries_wrapped(lhs: str, matrix, eq: str | None = None, names=None, terms: int = 4):
+def show_entries_wrapped(lhs: str, matrix, eq: str | None = None, names=None, terms: int = 4,
+                         width: float | None = None):
     """:func:`show_entries` with each entry wrapped as in :func:`show_wrapped`."""
-    show_entries(lhs, matrix, eq, names, terms=terms)
+    show_entries(lhs, matrix, eq, names, terms=terms, width=width)
