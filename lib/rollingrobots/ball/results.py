@@ -223,6 +223,9 @@ def animate_ball(sim: dict, p: BallParameters, n_frames: int = 40, obstacles=())
         ax.set_zlim(-p.r, 2 * p.r)
         ax.set_box_aspect((1, 1, 1))
         ax.set_title(f"t = {sim['t'][j]:.2f}")
+        ax.set_xlabel("$e_1$ (radii)", fontsize=8)
+        ax.set_ylabel("$e_2$ (radii)", fontsize=8)
+        ax.set_zlabel("$e_3$ (radii)", fontsize=8)
         return []
 
     return FuncAnimation(fig, draw, frames=n_frames, interval=150, blit=False)
@@ -240,12 +243,15 @@ def _masses_controls_normal_force(a2, a3, a4, s, robot, n: int, control_is_pi: b
         a3.plot(t, s["u"][i], label=label)
     a2.set_title(r"(b) control masses $\theta_i(t)$")
     a3.set_title(r"(c) controls $\ddot\theta_i(t)$")
+    a2.set_ylabel(r"$\theta_i$ (rad)")
+    a3.set_ylabel(r"$\ddot\theta_i$ (rad, units of $g/r$)")
     for ax in (a2, a3):
-        ax.set_xlabel("$t$")
+        ax.set_xlabel(r"$t$ (nondimensional, units of $\sqrt{r/g}$)")
         ax.legend(fontsize=8)
     a4.plot(t, s["normal_force"] / (robot.M * robot.g))
     a4.axhline(0, color="k", lw=0.5)
-    a4.set_xlabel("$t$")
+    a4.set_xlabel(r"$t$ (nondimensional, units of $\sqrt{r/g}$)")
+    a4.set_ylabel(r"$N/(Mg)$ (ratio)")
     a4.set_title(r"(d) normal force $N/(Mg)$")
 
 
@@ -260,12 +266,14 @@ def disk_tracking_figure(man, out: dict, checks: dict):
     a1.plot(t, man.z(Y[2 * n]), label="$z$ (indirect)")
     dr = out["direct"]
     a1.plot(dr["t"][::8], man.z(dr["x"][::8, 2 * n]), "o", ms=3, mfc="none", label="$z$ (direct)")
-    a1.set_xlabel("$t$")
+    a1.set_xlabel(r"$t$ (nondimensional, units of $\sqrt{r/g}$)")
+    a1.set_ylabel("$z$ (radii)")
     a1.set_title("(a) GC position vs desired path")
     a1.legend(fontsize=8)
     _masses_controls_normal_force(a2, a3, a4, s, man.robot, n, control_is_pi=True)
     a5.plot(t, man.z(Y[2 * n]) - s["z_d"])
-    a5.set_xlabel("$t$")
+    a5.set_xlabel(r"$t$ (nondimensional, units of $\sqrt{r/g}$)")
+    a5.set_ylabel("$z - z_d$ (radii)")
     a5.set_title(r"(e) tracking error $z - z_d$")
     acc = [p for p in out["path"] if p.accepted]
     rej = [p for p in out["path"] if not p.accepted]
@@ -274,8 +282,8 @@ def disk_tracking_figure(man, out: dict, checks: dict):
         a6.plot([man.alpha_at(p.mu) for p in rej], [0 * p.mu + min(q.cost for q in acc) for p in rej], "rx",
                 label="rejected step")
     a6.set_xscale("log")
-    a6.set_xlabel(r"tracking weight $\alpha$")
-    a6.set_ylabel("cost $J$")
+    a6.set_xlabel(r"tracking weight $\alpha$ (nondimensional)")
+    a6.set_ylabel("cost $J$ (nondimensional)")
     a6.set_title("(f) continuation path")
     a6.legend(fontsize=8)
     return fig
@@ -485,11 +493,13 @@ def fig33_figure(man, checks: dict, kind: str):
         a5.plot(t, np.linalg.norm(Y[13:15].T - ob.center, axis=1) - ob.radius, label=f"obstacle {j + 1}")
     a5.axhline(0, color="crimson", lw=0.8)
     a5.set_title(r"(e) clearance $|z - v_j| - \rho_j$")
-    a5.set_xlabel("$t$")
+    a5.set_xlabel(r"$t$ (nondimensional, units of $\sqrt{r/g}$)")
+    a5.set_ylabel("clearance (radii; < 0 inside)")
     a5.legend(fontsize=8)
     a6.semilogy(t, np.abs(np.linalg.norm(Y[6:10], axis=0) - 1) + 1e-17)
     a6.set_title(r"(f) versor drift $\,||\mathfrak{q}| - 1|$")
-    a6.set_xlabel("$t$")
+    a6.set_xlabel(r"$t$ (nondimensional, units of $\sqrt{r/g}$)")
+    a6.set_ylabel(r"$||\mathfrak{q}| - 1|$ (nondimensional)")
     return fig
 
 
@@ -506,7 +516,7 @@ def continuation_figure(paths_by_kind: dict):
         if rej:
             a1.plot([r.mu for r in rej], [acc[0].cost] * len(rej), "x", color="crimson")
     a1.set_xlabel(r"$\mu$ (obstacle height / full height)")
-    a1.set_ylabel("cost $J$")
+    a1.set_ylabel("cost $J$ (nondimensional)")
     a1.set_title("continuation path (crosses: rejected steps)")
     a2.set_xlabel(r"$\mu$")
     a2.set_ylabel("mesh nodes")
