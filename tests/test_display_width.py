@@ -68,15 +68,18 @@ def printed_blocks():
 
 @pytest.mark.parametrize("eq,blocks", printed_blocks(), ids=[e for e, _ in printed_blocks()])
 def test_broken_printed_formula_keeps_its_symbols_in_order(eq, blocks):
-    """Breaking rows, opening \\left groups and spreading matrices by columns must leave the
-    formula's symbols as they were, in the same order (a matrix spread by columns reorders its
-    entries, so only the multiset is compared there)."""
+    """Breaking rows, opening \\left groups and printing matrices by groups of columns must leave
+    the formula's symbols as they were, in the same order (a matrix printed by groups of columns
+    reorders its entries, so only the multiset is compared there)."""
     shown = A._display(blocks, tag=eq)
     assert shown.count(r"\tag{") == 1
     shown = shown.replace(rf"\tag{{{eq}}}", "")
+    spread = r"\text{columns" in shown
+    # the labels of a matrix printed in groups of columns are layout, not formula
+    shown = re.sub(r"\\overset\{\\text\{columns [^}]*\}\}", " ", shown)
     src = " ".join(blocks)
     assert tokens(shown) == tokens(src)
-    if r"\left." not in shown or r"\left." in src:        # no matrix was spread by columns
+    if not spread:        # a matrix spread by columns lists its entries column group by group
         def seq(tex):
             tex = re.sub(r"\\(begin|end)\{[^}]*\}", " ", tex)
             return [t for t in re.findall(r"\\[A-Za-z]+|[A-Za-z0-9]", tex) if t not in LAYOUT]

@@ -379,7 +379,9 @@ def _wrapped_rows(lhs: str, expr, terms: int | None, width: float | None = None)
         return rows
     # every line starts under the "=" after lhs; a continuation line with "\quad +" (4 units)
     lines = _fill_lines(_sum_terms(expr), width - visible_len(lhs) - 6, terms)
-    return [rf"{lhs} &= {lines[0]}"] + [rf"&\quad {line}" for line in lines[1:]]
+    # "{}" before a leading sign: MathJax spaces it as a binary operator, not a unary one
+    return [rf"{lhs} &= {lines[0]}"] + [rf"&\quad {{}}{line}" if line[:1] in ("+", "-") else
+                                        rf"&\quad {line}" for line in lines[1:]]
 
 
 def show_wrapped(lhs: str, expr, eq: str | None = None, terms: int = 4,

@@ -896,7 +896,7 @@ def _wide_matrix_lines(line: str, width: float) -> list[str]:
     ncol = max(len(r) for r in rows)
     rows = [r + [""] * (ncol - len(r)) for r in rows]
     colw = [max(_vlen(r[c]) for r in rows) + 2 for c in range(ncol)]
-    budget = width - 4
+    budget = width + 4        # visible_len overestimates a matrix (no operator spacing in cells)
     groups, cur, w = [], [], 0.0
     for c in range(ncol):
         if cur and w + colw[c] > budget:
@@ -914,12 +914,16 @@ def _wide_matrix_lines(line: str, width: float) -> list[str]:
 
     opener, closer = _DELIMS[name]
     out = []
-    for g_i, g in enumerate(groups):
-        cw = budget / len(g) - 2
+    for g in groups:
+        cw = (width - 4) / len(g) - 2
         body_g = r" \\ ".join(" & ".join(cell(r[c], cw) for c in g) for r in rows)
-        left = rf"\left{opener}" if g_i == 0 else r"\left."
-        right = rf"\right{closer}" if g_i == len(groups) - 1 else r"\right."
-        out.append(rf"{left}\begin{{matrix}} {body_g} \end{{matrix}}{right}")
+        block = rf"\left{opener}\begin{{matrix}} {body_g} \end{{matrix}}\right{closer}"
+        if len(groups) > 1:      # each group of columns on its own line, labelled
+            cols = f"{g[0] + 1}" if len(g) == 1 else f"{g[0] + 1}--{g[-1] + 1}"
+            label = rf"\text{{columns {cols} of {ncol}}}" if g == groups[0] else \
+                rf"\text{{columns {cols}}}"
+            block = rf"\overset{{{label}}}{{{block}}}"
+        out.append(block)
     head, tail = line[:s], line[e:]
     if len(out) == 1 and _vlen(head + out[0] + tail) > width:
         # a product of wide factors: each factor on its own line, the product sign shown
@@ -953,6 +957,15 @@ def _opened(group):
 
 #: The column's width for the printed formulas, in ``bookutils.visible_len`` units (with margin).
 _WIDTH = 46
+
+
+def _binary(line: str) -> str:
+    """A line that starts with + or - continues a sum: ``{}`` before the sign keeps its spacing.
+
+    >>> _binary("+ a"), _binary("= b")
+    ('{}+ a', '= b')
+    """
+    return "{}" + line if line.lstrip()[:1] in ("+", "-") else line
 
 
 def _top_level_amps(row: str) -> list[int]:
@@ -1033,7 +1046,7 @@ def _display(blocks: list[str], tag: str | None = None) -> str:
     for lhs, rhs in split:
         head = lhs.strip() + " &" if lhs.strip() else "&"     # "lhs &= ..." keeps its point
         pieces = _break_row(rhs.strip(), _WIDTH - indent)
-        lines += [head + pieces[0]] + [r"&\quad " + p for p in pieces[1:]]
+        lines += [head + pieces[0]] + [r"&\quad " + _binary(p) for p in pieces[1:]]
     body = r"\begin{aligned}" + r" \\ ".join(lines) + r"\end{aligned}"
     return "$$\n" + body + (rf"\tag{{{tag}}}" if tag else "") + "\n$$"
 
