@@ -16,7 +16,7 @@ import sympy as sp
 
 __all__ = ["show", "show_entries", "table", "parameter_table", "compare_printed", "key_numbers",
            "set_symbol_names", "embed_animation", "CHAPTER_TAGS", "show_wrapped",
-           "show_entries_wrapped"]
+           "show_entries_wrapped", "show_rows"]
 
 _SYMBOL_NAMES: dict = {}
 
@@ -87,6 +87,22 @@ def show_entries(lhs: str, matrix, eq: str | None = None, names=None, terms: int
     display(Math(r"\begin{aligned}" + r" \\ ".join(rows) + r"\end{aligned}" + _tag(eq)))
 
 
+def show_rows(rows, eq: str | None = None, terms: int | None = None):
+    """Display several results as one aligned display numbered ``eq`` (a result with its named
+    sub-expressions, or a wide matrix cut into blocks): ``rows`` holds ``(lhs, expr)`` pairs, an
+    ``expr`` given as a string is LaTeX as it stands; with ``terms`` each sum is wrapped as in
+    :func:`show_wrapped`."""
+    from IPython.display import Math, display
+
+    out = []
+    for lhs, expr in rows:
+        if isinstance(expr, str):
+            out.append(rf"{lhs} &= {expr}")
+        else:
+            out += _wrapped_rows(lhs, expr, terms) if terms else [rf"{lhs} &= {_latex(expr)}"]
+    display(Math(r"\begin{aligned}" + r" \\ ".join(out) + r"\end{aligned}" + _tag(eq)))
+
+
 def _fmt(x, digits: int) -> str:
     """A value with ``digits`` significant digits; containers abbreviated after 6 entries.
 
@@ -116,13 +132,23 @@ def _fmt(x, digits: int) -> str:
     return "[" + ", ".join(flat) + more + "]"
 
 
+def _cell(text: str) -> str:
+    r"""A table cell: a ``|`` in it (an absolute value, ``\|v\|``) is escaped, or it would end the cell.
+
+    >>> _cell("|x(T) - x(0)|")
+    '\\|x(T) - x(0)\\|'
+    """
+    return text.replace("|", r"\|")
+
+
 def table(rows, headers, digits: int = 4):
     """Display rows as a Markdown table, numbers with ``digits`` significant digits."""
     from IPython.display import Markdown, display
 
-    lines = ["| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
+    lines = ["| " + " | ".join(_cell(h) for h in headers) + " |", "|" + "---|" * len(headers)]
     for r in rows:
-        lines.append("| " + " | ".join(c if isinstance(c, str) else _fmt(c, digits) for c in r) + " |")
+        lines.append("| " + " | ".join(_cell(c if isinstance(c, str) else _fmt(c, digits))
+                                       for c in r) + " |")
     display(Markdown("\n".join(lines)))
 
 

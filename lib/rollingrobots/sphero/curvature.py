@@ -188,17 +188,20 @@ def larc_determinant(values: dict | None = None):
     return sp.factor(reduced / den)
 
 
-def larc_determinant_closed_form():
+def larc_determinant_closed_form(named: bool = False):
     """The closed form the book's controllability proof states for :func:`larc_determinant`.
 
     -I_s^3 r^2 rho^17 P^2 / (2048 h^10 w^11 (I_s + J)^7) with
     P = I_s^2 w^2 + 2 I_s J h^2 + 2 I_s J w^2 + J^2 h^2 + J^2 w^2 (> 0).  Typed in as a claim
     (like :mod:`rollingrobots.sphero.printed` for the paper's claims), so that the derived
-    determinant can be compared with it.
+    determinant can be compared with it.  With ``named``, the pair (the formula with a symbol
+    ``P``, the polynomial P), for a display that fits the column.
     """
     r, rho, h, w, I_s, J = d.PARAMETER_ORDER
     P = I_s**2 * w**2 + 2 * I_s * J * h**2 + 2 * I_s * J * w**2 + J**2 * h**2 + J**2 * w**2
-    return -I_s**3 * r**2 * rho**17 * P**2 / (2048 * h**10 * w**11 * (I_s + J) ** 7)
+    P_ = sp.Symbol("P", positive=True) if named else P
+    det = -I_s**3 * r**2 * rho**17 * P_**2 / (2048 * h**10 * w**11 * (I_s + J) ** 7)
+    return (det, P) if named else det
 
 
 def bracket_ranks(params, phi, depth: int = 5, rtol: float = 1e-9) -> dict:

@@ -177,7 +177,10 @@ def energy_equation() -> dict:
 
 @lru_cache(maxsize=None)
 def half_angle_substitution() -> dict:
-    """(30)-(31): T = tan(theta/2) factors the energy equation; K^2 = U/L makes it a pendulum."""
+    """(30)-(31): T = tan(theta/2) factors the energy equation; K^2 = U/L makes it a pendulum.
+
+    ``factored_named`` and ``general_K_named`` are ``factored`` and ``general_K`` with the four
+    coefficients written as the symbols L, U, M, N (checked equal after substituting back)."""
     c = N.C
     rhs = energy_equation()["theta_dot_sq"]
     cos_th = (1 - T**2) / (1 + T**2)
@@ -186,11 +189,16 @@ def half_angle_substitution() -> dict:
     Mx, Nx = a + 2 * (sp.sqrt(H) - sigma1), a - 2 * (sp.sqrt(H) + sigma1)
     factored = c**2 * (Lx + Ux * T**2) * (Mx + Nx * T**2) / (1 + T**2) ** 2
     ok = _zero(in_T - factored)
+    # the same with the four coefficients as named symbols, for display (a line of the page)
+    named = {L: Lx, U: Ux, M: Mx, Nn: Nx}
+    factored_named = c**2 * (L + U * T**2) * (M + Nn * T**2) / (1 + T**2) ** 2
     # vartheta = 2 atan(K tan(theta/2)): d vartheta / d theta = K (1 + T^2) / (1 + K^2 T^2)
     Ksym = sp.Symbol("K", positive=True)
     dvt_dth = sp.simplify(sp.diff(2 * sp.atan(Ksym * sp.tan(theta / 2)), theta).subs(sp.tan(theta / 2), T))
     ok = ok and _zero(dvt_dth - Ksym * (1 + T**2) / (1 + Ksym**2 * T**2))
     general = sp.simplify((dvt_dth**2 * factored).subs(T, Tt / Ksym))
+    general_named = sp.factor((dvt_dth**2 * factored_named).subs(T, Tt / Ksym))
+    ok = ok and _zero(general_named.subs(named) - general)
     Kval = sp.sqrt(Ux / Lx)
     vt_sq = sp.simplify((dvt_dth**2 * factored).subs(Ksym, Kval).subs(T, Tt / Kval))
     Cv = sp.Symbol("C_v")               # cos vartheta = (1 - Tt^2) / (1 + Tt^2)
@@ -205,6 +213,7 @@ def half_angle_substitution() -> dict:
     A_pr = 2 * c**2 * a * sp.sqrt(H)
     ok = ok and _zero(E_d - E_pr) and _zero(A_d - A_pr)
     return {"cos_theta": cos_th, "factored": factored, "L": Lx, "U": Ux, "M": Mx, "N": Nx,
+            "factored_named": factored_named, "general_K_named": general_named,
             "dvartheta_dtheta": dvt_dth, "general_K": general, "K": Kval,
             "vartheta_dot_sq": vt_sq, "in_cos_vartheta": in_cos,
             "E": E_d, "A": A_d, "eq31": 2 * (E + A * sp.cos(vartheta)), "ok": ok}

@@ -416,3 +416,26 @@ def printed_90_symbolic():
     mR, r, mP = _inertias(par)[4], par[1], par[6]
     OS, OY, OP = _hat(w), dY * SIG["Y"], dP * SIG["P"]
     return OS * (mR * r * gam + mP * RYv * RPv * cP) + OY * (mP * RYv * RPv * cP) + RYv * OP * (mP * RPv * cP)
+
+
+def printed_87_92_93_symbolic():
+    """(87), (92), (93) as printed, transcribed symbolically on the joint axes (the symbols of
+    :func:`derive`), for a side-by-side display with the derived fiber derivatives: the vector of the
+    printed (87) (vee of the 3 x 3 matrix) and the coefficients of Sigma_Y in (92), of Sigma_P in (93).
+    The same transcription as :func:`printed`, which the audit evaluates numerically."""
+    _, gam, _, w, (tY, tP, dY, dP), par, _ = _symbols()
+    RY = sp.Matrix([[1, 0, 0], [0, sp.cos(tY), -sp.sin(tY)], [0, sp.sin(tY), sp.cos(tY)]])
+    RP = sp.Matrix([[sp.cos(tP), 0, sp.sin(tP)], [0, 1, 0], [-sp.sin(tP), 0, sp.cos(tP)]])
+    JS, JY, JP, c, mR = _inertias(par)
+    r, mP = par[1], par[6]
+    OS, OY, OP = _hat(w), dY * SIG["Y"], dP * SIG["P"]
+    A = RY * JY * RY.T
+    B = RY * RP * JP * RP.T * RY.T
+    gc = gam * c.T * RP.T * RY.T                              # gamma c^T R_P^T R_Y^T
+    cg = RY * RP * c * gam.T                                  # R_Y R_P c gamma^T
+    eq87 = _sigma((mR * r**2 * gam * gam.T + JS + A + B + mP * r * (gc + cg)) * OS
+                  + (A + B + mP * r * gc) * OY + (B + mP * r * gc) * RY * OP * RY.T)
+    eq92 = _sigma_axis((A + B + mP * r * cg) * OS + (A + B) * OY + B * RY * OP * RY.T, SIG["Y"])
+    eq93 = _sigma_axis(RY.T * (OS * (RY * RP * JP + mP * r * gam * c.T) + OY * (RY * RP * JP)
+                               + RY * OP * RY.T * (RY * RP * JP)) * RP.T, SIG["P"])
+    return _vee(eq87), eq92[2, 1], eq93[0, 2]
