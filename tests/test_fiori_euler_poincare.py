@@ -192,3 +192,24 @@ def test_both_derivations_give_the_same_run():
         assert np.max(np.abs(runs[0][key] - runs[1][key])) < 1e-12, key
     with pytest.raises(ValueError, match="equations = 'newton'; valid: paper, lagrange-dalembert"):
         simulate(P, np.eye(3), 0.0, 0.1, T=1.0, n_steps=10, equations="newton")
+
+
+def test_symbolic_transcription_of_87_92_93_matches_the_numeric_one(rng):
+    """The symbolic transcription of the printed (87), (92), (93) that the chapter sets next to the
+    derived operator (E.14) against the numeric transcription the audit uses (``EP.printed``). Both
+    transcribe the same printed formulas, independently typed; the numeric one is checked against the
+    derivation by the audit, so this ties the displayed printed rows to it."""
+    import sympy as sp
+
+    d = EP.derive("book")
+    p87, p92, p93 = EP.printed_87_92_93_symbolic()
+    args = [*d["gamma"], *d["angles"], *d["omega"], *d["rates"], *d["params"]]
+    f = sp.lambdify(args, [p87, p92, p93], "numpy")
+    for _ in range(5):
+        _, g, tY, tP, w, dY, dP = _random_state(rng)
+        v87, v92, v93 = f(*g, tY, tP, *w, dY, dP, *P.as_array())
+        pr = EP.printed(P, g, tY, tP, w, dY, dP)
+        vee = lambda W: np.array([W[2, 1], W[0, 2], W[1, 0]])
+        np.testing.assert_allclose(np.ravel(v87), vee(pr["87"]), rtol=1e-12, atol=1e-14)
+        assert v92 == pytest.approx(pr["92"][2, 1], rel=1e-12, abs=1e-14)
+        assert v93 == pytest.approx(pr["93"][0, 2], rel=1e-12, abs=1e-14)

@@ -297,3 +297,17 @@ def test_to_paper_substitutes_c_and_psi_and_changes_nothing():
     out = N.to_paper(B)
     assert N.C in out.free_symbols and N.PSI in out.free_symbols and d.I_s not in out.free_symbols
     assert sp.simplify(N.from_paper(out) - B).is_zero_matrix
+
+
+def test_named_larc_closed_form_is_the_closed_form(rng):
+    """(G.7) displays the closed form with its polynomial factor named P: substituting P back gives
+    the closed form, checked at random parameters (plain floats, not SymPy's simplification)."""
+    named, P_poly = cv.larc_determinant_closed_form(named=True)
+    P_sym = sp.Symbol("P", positive=True)
+    assert P_sym in named.free_symbols and P_sym not in cv.larc_determinant_closed_form().free_symbols
+    whole = sp.lambdify(list(d.PARAMETER_ORDER), cv.larc_determinant_closed_form(), "math")
+    in_P = sp.lambdify([*d.PARAMETER_ORDER, P_sym], named, "math")
+    poly = sp.lambdify(list(d.PARAMETER_ORDER), P_poly, "math")
+    for _ in range(5):
+        par = rng.uniform(0.3, 2.0, 6)
+        assert in_P(*par, poly(*par)) == pytest.approx(whole(*par), rel=1e-12)

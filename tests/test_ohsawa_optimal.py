@@ -163,3 +163,22 @@ def test_pendulum_families_solve_31_numerically(E, A):
         vt = lambda tt: 2 * special.ellipj(lam * tt + 0.3, m)[3]          # vartheta / 2 = am
     vdot = (vt(t + dt) - vt(t - dt)) / (2 * dt)
     np.testing.assert_allclose(vdot**2, 2 * (E + A * np.cos(vt(t))), rtol=1e-6, atol=1e-8)
+
+
+def test_named_half_angle_forms_are_the_derived_ones(rng):
+    """(O.10) and (O.12) display the factored energy equation with its coefficients named L, U, M, N:
+    with the coefficients substituted back they equal the derived forms, at random numbers."""
+    from rollingrobots.sphero import notation as N
+    from rollingrobots.sphero import pendulum as pd
+
+    ha = pd.half_angle_substitution()
+    back = {pd.L: ha["L"], pd.U: ha["U"], pd.M: ha["M"], pd.Nn: ha["N"]}
+    for named, derived in ((ha["factored_named"], ha["factored"]),
+                           (ha["general_K_named"], ha["general_K"])):
+        assert {pd.L, pd.U, pd.M, pd.Nn} <= named.free_symbols
+        for _ in range(5):
+            vals = {N.C: rng.uniform(0.1, 1), pd.a: rng.uniform(1, 3), pd.H: rng.uniform(0.1, 1),
+                    pd.sigma1: rng.normal(), pd.T: rng.normal(), pd.Tt: rng.normal(),
+                    sp.Symbol("K", positive=True): rng.uniform(0.5, 2)}
+            assert float(named.subs(back).subs(vals)) == pytest.approx(float(derived.subs(vals)),
+                                                                       rel=1e-12)
