@@ -1,10 +1,13 @@
-"""Command line: ``python -m rollingrobots list | reproduce ID | status``.
+"""Command line: ``python -m rollingrobots list | reproduce ID | sweep ID | status | ledger``.
 
 Exit status: 0 success; 2 unknown id, unknown or invalid ``--set`` name (the message names
 it and lists the valid names with their ranges and defaults), or an ``--out``/``--export``
 path that cannot be written; 3 an id that is registered but not reproduced yet.
 ``reproduce ID --help`` lists the names ``--set`` accepts for ID (:mod:`rollingrobots.settable`).
 Only the JSON object goes to stdout with ``--json``; progress goes to stderr.
+``sweep ID --set NAME=START:STOP:N ...`` runs ``reproduce`` at every point of a grid on Dask
+(:mod:`rollingrobots.sweep`); it exits 2 for an axis it cannot read or a name ID does not take,
+0 otherwise, even when some points failed (each is recorded with its error).
 """
 
 from __future__ import annotations
@@ -178,6 +181,84 @@ def _add_reproduce_parser(sub) -> None:
                     help="override a setting of ID (reproduce ID --help lists them), e.g. --set rho=0.25")
 
 
+def _cmd_sweep(args) -> int:
+    from rollingrobots import settable, sweep
+
+    try:
+        entry = registry.get(args.id)
+    except registry.UnknownResult as exc:
+        print(f"error: {exc}. Valid ids:\n  " + "\n  ".join(registry.ids()), file=sys.stderr)
+        return 2
+    if entry.run is None:
+        print(f"error: {entry.id} ({entry.item}) is not reproduced yet (status: {entry.status})", file=sys.stderr)
+        return 3
+    if args.quiet:
+        from rollingrobots.progress import QUIET_ENV
+
+        os.environ[QUIET_ENV] = "1"
+    if args.workers is not None and args.scheduler:
+        print("error: --workers sets the size of the local cluster; with --scheduler the cluster is "
+              "the existing one (give one of the two)", file=sys.stderr)
+        return 2
+    if args.workers is not None and args.workers < 1:
+        print(f"error: --workers {args.workers}: must be an integer >= 1", file=sys.stderr)
+        return 2
+    try:
+        axes = sweep.parse_axes(entry.id, args.set)
+    except (sweep.AxisError, settable.UnknownSetting) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    out = Path(args.out)
+    why = _writable_folder(out)
+    if why:
+        print(f"error: --out {out} cannot be written: {why}", file=sys.stderr)
+        return 2
+    n_points = len(sweep.grid(axes))
+    where = args.scheduler or f"a local cluster of {args.workers or 2} worker(s)"
+    print(f"sweeping {entry.id} over {n_points} point(s) on {where} ...", file=sys.stderr)
+    try:
+        result, info = sweep.run_sweep(entry.id, axes, scheduler=args.scheduler, workers=args.workers,
+                                       fast=args.fast or None)
+    except OSError as exc:          # the scheduler cannot be reached
+        print(f"error: --scheduler {args.scheduler}: {exc}", file=sys.stderr)
+        return 2
+    text = json.dumps(result)
+    try:
+        (out / f"{entry.id}-sweep.json").write_text(text + "\n")
+        (out / f"{entry.id}-sweep.csv").write_text(sweep.to_csv(result))
+    except OSError as exc:
+        print(f"error: --out {out} cannot be written: {exc.strerror or exc}", file=sys.stderr)
+        return 2
+    failed = [p for p in result["points"] if not p["ok"]]
+    for p in failed:
+        print(f"point {p['set']} failed: {p['error']}", file=sys.stderr)
+    print(f"done in {info['seconds']:.1f} s on {info['workers']} worker(s): {n_points - len(failed)} point(s) "
+          f"ok, {len(failed)} failed; results in {out / (entry.id + '-sweep.json')} and .csv", file=sys.stderr)
+    if args.json:
+        print(text)
+    return 0
+
+
+def _add_sweep_parser(sub) -> None:
+    sw = sub.add_parser("sweep", help="reproduce ID at every point of a grid of settings, on Dask distributed",
+                        description="Run `reproduce ID --set ...` at every point of the grid of the --set axes "
+                                    "(their product) as Dask tasks: on a LocalCluster on this machine, or on an "
+                                    "existing cluster with --scheduler.")
+    sw.add_argument("id")
+    sw.add_argument("--set", action="append", default=[], metavar="NAME=START:STOP:N|NAME=V1,V2,...",
+                    help="an axis: N values from START to STOP inclusive (numpy.linspace), or the values listed; "
+                         "NAME is a setting of ID (reproduce ID --help lists them); repeat for more axes")
+    sw.add_argument("--scheduler", metavar="ADDRESS",
+                    help="an existing Dask scheduler, e.g. tcp://127.0.0.1:8786 (default: a local cluster)")
+    sw.add_argument("--workers", type=int, metavar="N",
+                    help="worker processes of the local cluster, one thread each (default 2)")
+    sw.add_argument("--json", action="store_true", help="print the sweep's JSON object on stdout")
+    sw.add_argument("--out", default="out", metavar="DIR",
+                    help="folder for ID-sweep.json and ID-sweep.csv (default: out/)")
+    sw.add_argument("--fast", action="store_true", help="coarse grids at every point (as ROLLINGROBOTS_FAST=1)")
+    sw.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
+
+
 def _cmd_status(args) -> int:
     text = registry.status_page_myst()
     if args.output:
@@ -221,6 +302,7 @@ def main(argv=None) -> int:
     sub = ap.add_subparsers(dest="cmd", required=True)
     sub.add_parser("list", help="list every registered result: id, paper, item, chapter, status")
     _add_reproduce_parser(sub)
+    _add_sweep_parser(sub)
     st = sub.add_parser("status", help="print the reproduction-status page (MyST Markdown)")
     st.add_argument("--output", help="write to this file instead of stdout")
     lg = sub.add_parser("ledger", help="the verdict for every numbered item of the papers (data/ledger/)")
@@ -229,7 +311,7 @@ def main(argv=None) -> int:
     lg.add_argument("--myst", action="store_true", help="print the book's ledger page (MyST Markdown)")
     lg.add_argument("--output", help="with --myst: write the page to this file instead of stdout")
     args = ap.parse_args(argv)
-    return {"list": _cmd_list, "reproduce": _cmd_reproduce, "status": _cmd_status,
+    return {"list": _cmd_list, "reproduce": _cmd_reproduce, "sweep": _cmd_sweep, "status": _cmd_status,
             "ledger": _cmd_ledger}[args.cmd](args)
 
 

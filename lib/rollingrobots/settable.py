@@ -204,6 +204,27 @@ NO_SETTINGS = {
 }
 
 
+def _obstacle() -> list[Setting]:
+    """The obstacle of ``pr-fig3.3`` (``data/pr_ball_obstacles.json``; issue 12's names, shared by every
+    id with an obstacle), and the side of it the solution is followed on
+    (:mod:`rollingrobots.ball.obstacle_sides`).  Lengths in radii (the model has r = 1)."""
+    from rollingrobots import paths
+
+    ob = paths.load_json("pr_ball_obstacles.json")["obstacles"]["tanh"][0]
+    return [Setting("obstacle_x", ob["center"][0], "obstacle centre, first coordinate (radii)"),
+            Setting("obstacle_y", ob["center"][1], "obstacle centre, second coordinate (radii)"),
+            _positive("obstacle_radius", ob["radius"], "obstacle radius for the GC (radii), both functions"),
+            _positive("obstacle_height", ob["height"], "height of the selected function's obstacle "
+                                                       "(default 20 for (3.46); (3.47) keeps 1e6 unless set)"),
+            Setting("side", "left", "the local optimum followed: left (the stored solution's side of the "
+                                    "obstacle, seen from z_a) or right", kind="choice", choices=("left", "right")),
+            Setting("checks", "full", "full (every check, both functions, figures) or indirect (the selected "
+                                      "function's solution and its residual checks: a sweep's point)",
+                    kind="choice", choices=("full", "indirect")),
+            Setting("bvp_tol", paths.load_json("pr_ball_obstacles.json")["bvp_tol"],
+                    "relative tolerance of solve_bvp (a looser one thins the stored mesh first)", low=0.0, high=1e-2)]
+
+
 def _loop(name, meaning):
     return Setting(name, None, meaning, low=0.0)
 
@@ -237,7 +258,7 @@ def _spec(result_id: str) -> list[tuple[str, list[Setting]]]:
                               ("flat", [_flag("relu4", "top-level keys for (3.47) instead of (3.46)"),
                                         _flag("from_scratch", "re-run the whole pipeline (any robot change "
                                                               "does so: the stored warm start is for the "
-                                                              "default robot)")])],
+                                                              "default robot)")] + _obstacle())],
         "fiori-lagrangian": lambda: [("flat", _yoke("audit"))],
         "fiori-eom": lambda: [("flat", _yoke("sec52"))],
         "fiori-lemma1": lambda: [("flat", _yoke("sec52"))],

@@ -260,7 +260,8 @@ class BallManeuver:
         from rollingrobots.continuation import natural_parameter
 
         say = progress or (lambda *_: None)
-        ball_control.derive(3)                           # the SymPy side of the direct method (not timed)
+        if warm is None:
+            ball_control.derive(3)                       # the SymPy side of the direct method (not timed)
         t0 = time.perf_counter()
         path = []
         if warm is None:

@@ -516,22 +516,31 @@ def continuation_figure(paths_by_kind: dict):
     return fig
 
 
-def _fig33_one(kind: str, from_scratch: bool, robot: dict | None = None):
+def _fig33_one(kind: str, from_scratch: bool, robot: dict | None = None, obstacle: dict | None = None,
+               side: str = "left", checks_scope: str = "full", bvp_tol: float | None = None):
+    """One obstacle function of ``pr-fig3.3``: the solution on ``side`` at ``obstacle`` (overrides of
+    the book's ``center``, ``radius``, ``height``), by :func:`obstacle_sides.solve_side`; with
+    ``checks_scope`` ``indirect`` only the checks that need no further solve or integration."""
     import dataclasses
 
     from rollingrobots.ball import ball_maneuver as bm
+    from rollingrobots.ball import obstacle_sides
 
     man = bm.BallManeuver.from_json(kind=kind)
     if robot:       # the stored warm start is for the default robot: another robot starts from nothing
         man = dataclasses.replace(man, robot=man.robot.replace(**robot))
-    warm = None if (from_scratch or robot) else bm.load_warm(kind)
-    out = man.solve(warm=warm)
-    checks = bm.verify(man, out)
-    direct = bm.direct_comparison(man, out)
-    mesh = bm.mesh_refinement(man, out)
+    if bvp_tol is not None:
+        man = dataclasses.replace(man, bvp_tol=bvp_tol)
+    ob = man.obstacles[0]
+    target = {"center": ob.center, "radius": ob.radius, "height": ob.height, **(obstacle or {})}
+    warm = None if (from_scratch or robot or side != "left") else bm.load_warm(kind)
+    out = obstacle_sides.solve_side(man, side, target, warm=warm)
+    man = out["maneuver"]
+    full = checks_scope == "full"
+    checks = bm.verify(man, out, integrations=full)
     cost = man.cost(out["result"])
     numbers = {
-        "cost": cost, "cost_direct": direct["cost_direct"], "min_clearance": checks["min_clearance"],
+        "cost": cost, "min_clearance": checks["min_clearance"],
         "max_bvp_residual": checks["max_bvp_residual"], "max_abs_H_u": checks["max_abs_H_u"],
         "min_normal_force": checks["min_normal_force"], "z_final": checks["z_final"],
         "final_speed": checks["final_speed"],
@@ -539,12 +548,26 @@ def _fig33_one(kind: str, from_scratch: bool, robot: dict | None = None):
         "solve_seconds": out["solve_seconds"],
         "from_stored_warm_start": warm is not None,
         "pipeline_seconds_when_stored": warm["pipeline_seconds"] if warm else None,
-        "cost_direct_fine": direct["cost_direct_fine"], "cost_direct_extrapolated": direct["cost_direct_extrapolated"],
-        "direct_intervals": direct["direct_intervals"],
-        "checks": {k: v for k, v in checks.items() if k != "samples"}, "mesh_refinement": mesh,
+        "obstacle": {"center": list(man.obstacles[0].center), "radius": man.obstacles[0].radius,
+                     "height": man.obstacles[0].height},
+        "side": side, "side_taken": obstacle_sides.side_taken(man, out["result"]),
+        "reference_center": out["reference_center"],
+        "position_steps": sum(1 for r in out["position_path"] if r["accepted"]),
+        "checks_scope": checks_scope,
+        "checks": {k: v for k, v in checks.items() if k != "samples"},
         "continuation": [r.as_dict() for r in out["path"]],
     }
+    if full:
+        direct = bm.direct_comparison(man, out)
+        numbers.update({"cost_direct": direct["cost_direct"], "cost_direct_fine": direct["cost_direct_fine"],
+                        "cost_direct_extrapolated": direct["cost_direct_extrapolated"],
+                        "direct_intervals": direct["direct_intervals"],
+                        "mesh_refinement": bm.mesh_refinement(man, out)})
     return man, out, checks, numbers
+
+
+SETTINGS_FIG33 = ("relu4", "from_scratch", "obstacle_x", "obstacle_y", "obstacle_radius", "obstacle_height",
+                  "side", "checks", "bvp_tol")
 
 
 def fig33(*, fast: bool = False, robot: dict | None = None, **settings) -> Reproduction:
@@ -553,14 +576,39 @@ def fig33(*, fast: bool = False, robot: dict | None = None, **settings) -> Repro
     ``from_scratch=1`` re-runs the whole pipeline (direct method, continuation) instead of starting
     from the stored warm start ``data/pr_ball_obstacles_warm.npz``; ``robot`` (overrides of the
     ball's parameters) does too, since the warm start is for the default robot.
+
+    ``obstacle_x``, ``obstacle_y``, ``obstacle_radius`` move and resize the obstacle of both
+    functions; ``obstacle_height`` sets the height of the selected function's obstacle (the other
+    keeps its own); ``side`` (``left``, the stored solution's, or ``right``) picks the local optimum
+    followed to that obstacle (:mod:`rollingrobots.ball.obstacle_sides`).  ``checks=indirect``
+    computes only the selected function's solution with the checks that need no further solve
+    (a sweep's point: no direct comparison, cold start, mesh refinement, costate re-integration,
+    re-simulation, other function or figures); the default ``full`` computes everything.
+    ``bvp_tol`` loosens (or tightens) solve_bvp's tolerance (the stored solution is at 1e-6).
     """
-    unknown = set(settings) - {"relu4", "from_scratch"}
+    unknown = set(settings) - set(SETTINGS_FIG33)
     if unknown:
-        raise ValueError(f"unknown setting(s) {sorted(unknown)} for pr-fig3.3; valid: relu4 (0/1), from_scratch (0/1)")
+        raise ValueError(f"unknown setting(s) {sorted(unknown)} for pr-fig3.3; valid: {', '.join(SETTINGS_FIG33)}")
     relu4, from_scratch = settings.get("relu4", 0), settings.get("from_scratch", 0)
+    side, scope = settings.get("side", "left"), settings.get("checks", "full")
+    tol = settings.get("bvp_tol")
+    moved = {}
+    if "obstacle_x" in settings or "obstacle_y" in settings:
+        from rollingrobots.ball import ball_maneuver as bm
+
+        c = bm.BallManeuver.from_json().obstacles[0].center
+        moved["center"] = (settings.get("obstacle_x", c[0]), settings.get("obstacle_y", c[1]))
+    if "obstacle_radius" in settings:
+        moved["radius"] = settings["obstacle_radius"]
     first = "relu4" if relu4 else "tanh"
     other = "tanh" if relu4 else "relu4"
-    runs = {k: _fig33_one(k, bool(from_scratch), robot) for k in (first, other)}
+    own = {**moved, **({"height": settings["obstacle_height"]} if "obstacle_height" in settings else {})}
+    if scope == "indirect":
+        man, out, checks, numbers = _fig33_one(first, bool(from_scratch), robot, own, side, scope, tol)
+        numbers = {"obstacle_function": KINDS[first], **numbers}
+        return Reproduction(numbers=numbers)
+    runs = {k: _fig33_one(k, bool(from_scratch), robot, own if k == first else moved, side, bvp_tol=tol)
+            for k in (first, other)}
     from rollingrobots.ball import ball_maneuver as bm
 
     for k, (man_k, out_k, _, numbers_k) in runs.items():

@@ -1,0 +1,159 @@
+"""The Fig. 3.3 maneuver with the obstacle moved: which side the path takes, and where a side ends.
+
+The obstacle of Fig. 3.3 (Putkaradze & Rogers Sec. 3.2, the sigmoid (3.46) or the cutoff (3.47))
+can be passed on either side of the straight path z_a -> z_b: two local optima of the TPBVP
+(3.65).  ``pr-fig3.3 --set obstacle_x=... obstacle_y=... side=left|right`` asks for one of them:
+
+1. the *reference* solution of the side: for ``left``, the stored Fig. 3.3 solution (the book's
+   obstacle centre (0.55, 0.4) lies right of the straight path seen from z_a, so the path passes
+   it on the left); for ``right``, the pipeline from nothing (direct method, continuation in the
+   obstacle height, :meth:`BallManeuver.solve`) with the centre mirrored across the straight
+   path, which pushes the path to the other side;
+2. natural-parameter continuation (:func:`rollingrobots.continuation.natural_parameter`,
+   ``solve_bvp`` as corrector) from the reference obstacle to the requested one, moving its
+   centre, radius and height together along a straight segment (tau = 0 -> 1).
+
+Where that side's solution ends (a fold of the family in the obstacle's position), the
+continuation stalls and the point fails with :class:`SideLost`, naming the last obstacle
+reached.  So a sweep of one side over a grid marks, by its failed points, the region where
+that side's solution could not be followed; the boundary of that region estimates the fold
+curve on the grid's resolution (a stall can also be the continuation's own limit: the
+error says so).
+
+>>> import numpy as np
+>>> np.round(mirror((0.55, 0.4), (0.0, 0.0), (1.0, 1.0)), 12).tolist()
+[0.4, 0.55]
+>>> side_of_point((0.55, 0.4), (0.0, 0.0), (1.0, 1.0))
+'right'
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from functools import lru_cache
+
+import numpy as np
+
+__all__ = ["SIDES", "SideLost", "mirror", "side_of_point", "side_taken", "solve_side"]
+
+SIDES = ("left", "right")
+
+
+class SideLost(RuntimeError):
+    """The side's solution could not be continued to the requested obstacle (a fold, or the
+    continuation's step limit): carries the last obstacle parameter tau reached."""
+
+
+def _unit(z_a, z_b) -> np.ndarray:
+    d = np.subtract(z_b, z_a).astype(float)
+    return d / np.linalg.norm(d)
+
+
+def mirror(center, z_a, z_b) -> np.ndarray:
+    """``center`` reflected across the straight line through ``z_a`` and ``z_b``."""
+    d = _unit(z_a, z_b)
+    w = np.subtract(center, z_a).astype(float)
+    return np.asarray(z_a, float) + 2 * (w @ d) * d - w
+
+
+def side_of_point(point, z_a, z_b) -> str:
+    """``left`` or ``right`` of the directed line z_a -> z_b (``on the line`` when on it to 1e-12)."""
+    d = _unit(z_a, z_b)
+    w = np.subtract(point, z_a)
+    cross = d[0] * w[1] - d[1] * w[0]
+    return "on the line" if abs(cross) < 1e-12 else ("left" if cross > 0 else "right")
+
+
+def side_taken(man, res, n: int = 2001) -> str:
+    """The side on which the GC path passes the (first) obstacle: at the closest approach, the GC
+    is on that side of the line through the obstacle centre parallel to z_a -> z_b."""
+    tt = np.linspace(man.a, man.b, n)
+    z = res.sol(tt)[13:15].T
+    ob = man.obstacles[0]
+    k = int(np.argmin(np.linalg.norm(z - ob.center, axis=1)))
+    d = _unit(man.z_a, man.z_b)
+    w = z[k] - np.asarray(ob.center)
+    return "left" if d[0] * w[1] - d[1] * w[0] > 0 else "right"
+
+
+def _with_obstacle(man, center, radius, height):
+    ob = dataclasses.replace(man.obstacles[0], center=tuple(float(c) for c in center), radius=float(radius),
+                             height=float(height))
+    return dataclasses.replace(man, obstacles=(ob, *man.obstacles[1:]))
+
+
+@lru_cache(maxsize=4)
+def _from_nothing(ref) -> dict:
+    """The pipeline from nothing for the maneuver ``ref`` (kept per process: a sweep's worker
+    computes a side's reference once; the result does not depend on the caching)."""
+    return ref.solve(warm=None)
+
+
+def _thin(t, y, k: int):
+    keep = np.unique(np.r_[np.arange(0, t.size, k), t.size - 1])
+    return t[keep], y[:, keep]
+
+
+#: the tolerance the stored solution was computed at (ball_maneuver, data/pr_ball_obstacles.json)
+STORED_TOL = 1e-6
+
+
+def solve_side(man, side: str, target: dict, *, warm: dict | None, step: float = 1.0,
+               min_step: float = 1.0 / 32, max_nodes: int = 5000) -> dict:
+    """The solution of ``side`` at the obstacle ``target`` (``center``, ``radius``, ``height``).
+
+    ``man`` is the maneuver with the book's obstacle; ``warm`` the stored solution for it (used for
+    ``left`` only; ``None`` runs the pipeline from nothing).  A looser ``man.bvp_tol`` than the
+    stored 1e-6 thins the reference's mesh first (collocation error ~ h^4: every k-th node,
+    k = (tol / 1e-6)^(1/4)), so a sweep at tolerance 1e-4 solves on a third of the nodes.  The
+    continuation tries the target at once (``step`` 1 of the segment), halving the step after a
+    failure.  Returns ``solve``'s dict (``result`` at the target, ``path`` of the continuation in
+    the obstacle height, ``solve_seconds``) plus ``maneuver`` (``man`` with the target obstacle),
+    ``reference_center`` and ``position_path`` (the continuation in tau).  Raises
+    :class:`SideLost` if the continuation stalls.
+    """
+    from rollingrobots.continuation import BVPSolveError, ContinuationError, natural_parameter
+
+    if side not in SIDES:
+        raise ValueError(f"side = {side!r} is out of range (valid range: side = left or right)")
+    ob = man.obstacles[0]
+    ref_center = np.asarray(ob.center, float) if side == "left" else mirror(ob.center, man.z_a, man.z_b)
+    ref = _with_obstacle(man, ref_center, ob.radius, ob.height)
+    k = max(1, int(round((man.bvp_tol / STORED_TOL) ** 0.25)))
+    if side == "left" and warm is not None:
+        t, y = _thin(warm["t"], warm["y"], k)
+        out = ref.solve(warm={**warm, "t": t, "y": y})
+    else:
+        out = dict(_from_nothing(ref))
+    start = np.r_[ref_center, ob.radius, ob.height]
+    goal = np.r_[target["center"], target["radius"], target["height"]]
+    at = _with_obstacle(man, goal[:2], goal[2], goal[3])
+    position_path = []
+    t0 = time.perf_counter()
+    if not np.array_equal(start, goal):
+        def corrector(tau, guess):
+            v = start + tau * (goal - start)
+            m = _with_obstacle(man, v[:2], v[2], v[3])
+            try:
+                res = m.indirect(1.0, *guess, max_nodes=max_nodes)
+            except BVPSolveError:
+                return guess, {"success": False, "cost": float("nan"), "residual": float("inf"), "nodes": 0}
+            return (res.x, res.y, res.p), {"success": True, "cost": m.cost(res),
+                                           "residual": float(np.max(res.rms_residuals)), "nodes": res.x.size}
+
+        res = out["result"]
+        try:
+            (tf, yf, nuf), position_path = natural_parameter(corrector, (res.x, res.y, res.p), 0.0, 1.0,
+                                                             step=step, min_step=min_step)
+        except ContinuationError as exc:
+            v = start + exc.last_mu * (goal - start)
+            raise SideLost(f"the {side}-side solution could not be continued from the obstacle at "
+                           f"({start[0]:.4g}, {start[1]:.4g}) to ({goal[0]:.4g}, {goal[1]:.4g}): it stalled at "
+                           f"tau = {exc.last_mu:.4g}, centre ({v[0]:.4g}, {v[1]:.4g}), radius {v[2]:.4g}, height "
+                           f"{v[3]:.4g}; the side's solution ends near there (a fold) or the continuation's "
+                           f"step limit ({min_step:g} of the segment) was reached") from None
+        out = {**out, "result": at.indirect(1.0, tf, yf, nuf, max_nodes=max_nodes)}
+    out["solve_seconds"] = out["solve_seconds"] + time.perf_counter() - t0   # the reference, then the continuation
+    return {**out, "maneuver": at, "reference_center": ref_center.tolist(),
+            "position_path": [r.as_dict() for r in position_path]}

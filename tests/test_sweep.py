@@ -1,0 +1,200 @@
+"""``python -m rollingrobots sweep`` on Dask distributed (issue 12, section 3).
+
+A small sweep of a cheap id (``ohsawa-kinematics``: the Sphero's kinematics, about a second a
+point) both ways -- on the embedded ``LocalCluster`` and against a scheduler and a worker that
+this module starts on 127.0.0.1 (``dask scheduler`` / ``dask worker`` subprocesses) and stops
+afterwards -- with a point that fails cleanly (a value out of range); every point's numbers are
+compared with what ``reproduce ID --set ... --json`` prints (a separate process), key by key,
+exactly, except wall-clock timings.  The stored Fig. 3.3 cost map (``data/sweeps/``) is checked
+by recomputing two of its points from the pipeline (one per side; the right side's reference is
+computed from nothing, the left one's from the stored warm start that
+``test_pr_fig33.py::test_whole_pipeline_from_nothing_reaches_the_stored_solution`` proves).
+"""
+
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rollingrobots import sweep
+
+ROOT = Path(__file__).resolve().parents[1]
+PY = sys.executable
+DASK = str(Path(sys.executable).parent / "dask")
+ENV = {**os.environ, "ROLLINGROBOTS_QUIET": "1"}
+ID = "ohsawa-kinematics"
+AXES = ["--set", "rho=0.25:0.3:2", "--set", "h=0.75,-1"]      # h = -1 is out of range (h > 0)
+TIMEOUT = 300
+
+
+def _cli(*args, timeout=TIMEOUT):
+    return subprocess.run([PY, "-m", "rollingrobots", *args], capture_output=True, text=True, env=ENV,
+                          timeout=timeout, cwd=ROOT)
+
+
+def _without_timings(x):
+    """The numbers without wall-clock timings (keys ending in ``seconds``), which differ between runs."""
+    if isinstance(x, dict):
+        return {k: _without_timings(v) for k, v in x.items() if not k.endswith("seconds")}
+    if isinstance(x, list):
+        return [_without_timings(v) for v in x]
+    return x
+
+
+def _reproduce_numbers(settings: dict) -> dict:
+    args = [a for k, v in settings.items() for a in ("--set", f"{k}={v!r}" if isinstance(v, float) else f"{k}={v}")]
+    res = _cli("reproduce", ID, *args, "--json", "--quiet", "--out", "/tmp/rollingrobots-test-sweep-reproduce")
+    assert res.returncode == 0, res.stderr
+    return json.loads(res.stdout)
+
+
+def _check_sweep(data: dict):
+    assert set(data) == {"id", "axes", "points"}
+    assert data["id"] == ID
+    assert data["axes"] == {"rho": [0.25, 0.3], "h": [0.75, -1.0]}
+    assert [p["set"] for p in data["points"]] == [{"rho": r, "h": h} for r in (0.25, 0.3) for h in (0.75, -1.0)]
+    for p in data["points"]:
+        if p["set"]["h"] < 0:
+            assert p["ok"] is False and set(p) == {"set", "ok", "error"}
+            assert "h = -1.0 is out of range" in p["error"] and "h > 0" in p["error"], p["error"]
+        else:
+            assert p["ok"] is True and set(p) == {"set", "ok", "numbers"}
+
+
+@pytest.fixture(scope="module")
+def local_sweep(tmp_path_factory):
+    out = tmp_path_factory.mktemp("sweep-local")
+    t0 = time.perf_counter()
+    res = _cli("sweep", ID, *AXES, "--workers", "2", "--json", "--out", str(out))
+    assert res.returncode == 0, res.stderr
+    return json.loads(res.stdout), out, time.perf_counter() - t0, res.stderr
+
+
+def test_local_cluster_sweep_writes_json_and_csv(local_sweep):
+    data, out, _, stderr = local_sweep
+    _check_sweep(data)
+    assert json.loads((out / f"{ID}-sweep.json").read_text()) == data          # the same JSON on stdout and on disk
+    lines = (out / f"{ID}-sweep.csv").read_text().splitlines()
+    assert lines[0].startswith("rho,h,ok,error,")
+    assert len(lines) == 1 + 4
+    assert "2 worker(s): 2 point(s) ok, 2 failed" in stderr
+    assert "h = -1.0 is out of range" in stderr       # the failing point is reported on stderr too
+
+
+def test_sweep_points_are_what_reproduce_prints(local_sweep):
+    """Each point against ``reproduce ID --set ... --json`` run as its own process: identical numbers."""
+    data, *_ = local_sweep
+    for p in data["points"]:
+        if p["ok"]:
+            assert _without_timings(p["numbers"]) == _without_timings(_reproduce_numbers(p["set"]))
+    # the axis moved the result: the two rho values give different numbers
+    a, b = (p["numbers"] for p in data["points"] if p["ok"] and p["set"]["h"] == 0.75)
+    assert a["c"] != b["c"]
+
+
+@pytest.fixture
+def external_cluster(tmp_path):
+    """A scheduler and one worker on 127.0.0.1 (random port), stopped afterwards."""
+    sched_file = tmp_path / "scheduler.json"
+    procs = [subprocess.Popen([DASK, "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+                               "--scheduler-file", str(sched_file)], env=ENV, stdout=subprocess.DEVNULL,
+                              stderr=subprocess.DEVNULL)]
+    try:
+        deadline = time.time() + 120
+        while not (sched_file.exists() and sched_file.stat().st_size) and time.time() < deadline:
+            time.sleep(0.2)
+        address = json.loads(sched_file.read_text())["address"]
+        procs.append(subprocess.Popen([DASK, "worker", address, "--nworkers", "1", "--nthreads", "1",
+                                       "--host", "127.0.0.1", "--no-dashboard"], env=ENV,
+                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        from distributed import Client
+
+        with Client(address, timeout="60s") as client:
+            client.wait_for_workers(1, timeout=120)
+        yield address
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+        for p in reversed(procs):
+            try:
+                p.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                p.kill()
+
+
+def test_sweep_against_an_existing_scheduler(external_cluster, local_sweep, tmp_path):
+    res = _cli("sweep", ID, *AXES, "--scheduler", external_cluster, "--json", "--out", str(tmp_path))
+    assert res.returncode == 0, res.stderr
+    data = json.loads(res.stdout)
+    _check_sweep(data)
+    assert "on 1 worker(s)" in res.stderr
+    assert _without_timings(data) == _without_timings(local_sweep[0])      # the same sweep either way
+
+
+@pytest.mark.parametrize("axis, message", [
+    ("rho=0:1:x", "N = 'x' must be an integer >= 1"),
+    ("rho=0:1", "a range is START:STOP:N (three fields)"),
+    ("rho=a:1:3", "START and STOP must be numbers"),
+    ("rho=0.1,,0.2", "an empty value"),
+    ("zz=0:1:3", "unknown parameter(s) ['zz'] for ohsawa-kinematics"),
+    ("rho", "expected NAME=START:STOP:N or NAME=V1,V2,..."),
+])
+def test_bad_axes_exit_2_naming_the_problem(axis, message, tmp_path):
+    res = _cli("sweep", ID, "--set", axis, "--out", str(tmp_path), timeout=120)
+    assert res.returncode == 2
+    assert message in res.stderr, res.stderr
+    assert not list(tmp_path.iterdir())        # nothing was written
+
+
+def test_usage_errors_exit_2(tmp_path):
+    assert _cli("sweep", ID, "--out", str(tmp_path), timeout=120).returncode == 2          # no axis
+    res = _cli("sweep", ID, "--set", "rho=0.3", "--set", "rho=0.2", "--out", str(tmp_path), timeout=120)
+    assert res.returncode == 2 and "given twice" in res.stderr
+    res = _cli("sweep", ID, "--set", "rho=0.3", "--workers", "2", "--scheduler", "tcp://127.0.0.1:1", timeout=120)
+    assert res.returncode == 2 and "--workers" in res.stderr
+    res = _cli("sweep", "no-such-id", "--set", "rho=0.3", timeout=120)
+    assert res.returncode == 2 and "unknown result id" in res.stderr
+
+
+def test_axis_values_are_numpy_linspace():
+    """START:STOP:N is numpy.linspace(START, STOP, N), endpoints included (independent: numpy)."""
+    name, values = sweep.parse_axis("obstacle_x=0.3:0.7:9")
+    assert name == "obstacle_x" and values == [float(v) for v in np.linspace(0.3, 0.7, 9)]
+    assert values[0] == 0.3 and values[-1] == 0.7
+    assert sweep.parse_axis("side=left,right") == ("side", ["left", "right"])
+    assert len(sweep.grid({"a": [1, 2, 3], "b": [4, 5]})) == 6
+
+
+# --- the stored Fig. 3.3 cost map ---------------------------------------------------------------
+
+STORED = ROOT / "data" / "sweeps" / "pr-fig3.3-sweep.json"
+
+
+@pytest.mark.skipif(not STORED.exists(), reason="no stored Fig. 3.3 sweep")
+def test_stored_fig33_points_are_what_the_pipeline_computes():
+    """Two stored points of the chapter's cost map, one per side, recomputed by the sweep machinery
+    on a local cluster (so also a check that a pr-fig3.3 point runs on Dask): the same numbers to
+    solve_bvp's tolerance (the stored ones were computed on another run of the same code; the
+    comparison allows for a different machine's rounding, 1e-7 relative on the cost)."""
+    stored = json.loads(STORED.read_text())
+    ok = [p for p in stored["points"] if p["ok"]]
+    pick = []
+    for side in ("left", "right"):
+        mine = [p for p in ok if p["set"]["side"] == side and p["numbers"]["position_steps"] >= 1]
+        pick.append(min(mine, key=lambda p: p["numbers"]["position_steps"]))   # the cheapest moved point
+    axes = {k: [p["set"][k] for p in pick] for k in pick[0]["set"]}
+    # a one-point-per-side sweep: the product of single-valued axes, twice
+    for p in pick:
+        got, _ = sweep.run_sweep(stored["id"], {k: [v] for k, v in p["set"].items()}, workers=1)
+        q = got["points"][0]
+        assert q["ok"], q.get("error")
+        a, b = q["numbers"], p["numbers"]
+        assert a["side_taken"] == b["side_taken"] and a["obstacle"] == b["obstacle"]
+        assert abs(a["cost"] - b["cost"]) <= 1e-7 * abs(b["cost"])
+        np.testing.assert_allclose(a["min_clearance"], b["min_clearance"], atol=1e-6)
+    assert axes["side"] == ["left", "right"]
