@@ -13,6 +13,8 @@
   differences; the whole disk maneuver (direct + continuation);
 * Fig. 3.3 (the ball avoiding an obstacle): the indirect solve from the stored warm start, the
   direct solve, and the whole pipeline from nothing, for both obstacle functions;
+* the parameter sweep on Dask (``python -m rollingrobots sweep``): the same sweep on a local
+  cluster of 1 and of 2 workers, as a speed-up ratio;
 * Fiori: 10,000 steps of rule (111) on simulation 1 (100 s at T = 0.01 s), and RKMK4 at the same
   accuracy, as a ratio.
 
@@ -283,11 +285,42 @@ def bench_fiori() -> dict:
             "rule111_over_rkmk4_at_equal_accuracy": t111 / tries[n_eq][1]}
 
 
+def bench_sweep(n_points: int = 8) -> dict:
+    """The sweep's speed-up with 2 workers over 1 (issue 12): the same sweep of ``ohsawa-fig5`` (the
+    area rule's loop, integrated; a few seconds a point) on a LocalCluster of 1 and of 2 worker
+    processes, one after the other in this run.  The cluster's start-up is inside the time, as a
+    user sees it; the first point of each worker also pays the imports."""
+    from rollingrobots import sweep
+
+    axes = {"alpha": [float(v) for v in np.linspace(5.0, 9.0, n_points)]}
+    out = {"id": "ohsawa-fig5", "axis": "alpha=5:9:%d" % n_points, "points": n_points}
+    numbers = {}
+    for workers in (1, 2):
+        t0 = time.perf_counter()
+        res, info = sweep.run_sweep("ohsawa-fig5", axes, workers=workers)
+        out[f"seconds_{workers}_workers"] = time.perf_counter() - t0
+        out[f"failed_{workers}_workers"] = sum(not p["ok"] for p in res["points"])
+        numbers[workers] = [p.get("numbers", {}).get("displacement_ode") for p in res["points"]]
+    out["speedup_2_over_1"] = out["seconds_1_workers"] / out["seconds_2_workers"]
+    out["same_numbers_1_and_2_workers"] = numbers[1] == numbers[2]
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=ROOT / "data" / "benchmarks" / "bench.json")
     ap.add_argument("--skip-build", action="store_true", help="only the evaluation benchmark")
+    ap.add_argument("--only-sweep", action="store_true",
+                    help="only the sweep benchmark, merged into the existing --out file (its 'sweep' key)")
     args = ap.parse_args(argv)
+    if args.only_sweep:
+        result = json.loads(args.out.read_text()) if args.out.exists() else {}
+        result["sweep"] = bench_sweep()
+        result["sweep"]["when"] = dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds")
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(json.dumps(result, indent=2) + "\n")
+        print(json.dumps(result["sweep"], indent=2))
+        return 0
     result = {
         "when": dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds"),
         "machine": {"python": platform.python_version(), "cpus": os.cpu_count(), "platform": platform.platform()},
@@ -300,6 +333,8 @@ def main(argv=None) -> int:
     result["putkaradze_rogers"] = bench_putkaradze()
     print("benchmark: Fiori rule (111) vs RKMK4 ...", file=sys.stderr)
     result["fiori"] = bench_fiori()
+    print("benchmark: a sweep on 1 and on 2 Dask workers ...", file=sys.stderr)
+    result["sweep"] = bench_sweep()
     print("benchmark: Fig. 3.3, warm start, direct, whole pipeline ...", file=sys.stderr)
     result["fig33"] = bench_fig33()
     if not args.skip_build:

@@ -6,9 +6,11 @@ can be passed on either side of the straight path z_a -> z_b: two local optima o
 
 1. the *reference* solution of the side: for ``left``, the stored Fig. 3.3 solution (the book's
    obstacle centre (0.55, 0.4) lies right of the straight path seen from z_a, so the path passes
-   it on the left); for ``right``, the pipeline from nothing (direct method, continuation in the
-   obstacle height, :meth:`BallManeuver.solve`) with the centre mirrored across the straight
-   path, which pushes the path to the other side;
+   it on the left); for ``right``, the solution with the centre mirrored across the straight
+   path, (0.4, 0.55), which pushes the path to the other side: reached from the stored solution
+   by continuation in the obstacle height down to 0 (no obstacle) and up again at the mirrored
+   centre, or, with ``from_scratch``/another robot, by the pipeline from nothing (direct method,
+   continuation in the height, :meth:`BallManeuver.solve`) at the mirrored centre;
 2. natural-parameter continuation (:func:`rollingrobots.continuation.natural_parameter`,
    ``solve_bvp`` as corrector) from the reference obstacle to the requested one, moving its
    centre, radius and height together along a straight segment (tau = 0 -> 1).
@@ -90,6 +92,28 @@ def _from_nothing(ref) -> dict:
     return ref.solve(warm=None)
 
 
+def _right_from_stored(man, ref, warm: dict) -> dict:
+    """The right side's reference from the stored (left) solution, by solve_bvp alone: the
+    continuation in the obstacle height mu from 1 down to 0 with the book's obstacle (at mu = 0 the
+    obstacle is gone, so the solution is that of every obstacle position), then from 0 up to 1
+    with the mirrored obstacle ``ref``, as :meth:`BallManeuver.solve` continues from its direct
+    warm start.  Kept per process, like :func:`_from_nothing`."""
+    key = (ref, float(warm["t"].size), float(warm["y"][0, 1]))
+    if key not in _RIGHT_CACHE:
+        from rollingrobots.continuation import natural_parameter
+
+        t0 = time.perf_counter()
+        down, path_down = natural_parameter(man.corrector, (warm["t"], warm["y"], warm["nu"]), 1.0, 0.0, step=0.1,
+                                            min_step=1e-3)
+        (tf, yf, nuf), path_up = natural_parameter(ref.corrector, down, 0.0, 1.0, step=0.1, min_step=1e-3)
+        _RIGHT_CACHE[key] = {"result": ref.indirect(1.0, tf, yf, nuf), "path": path_up,
+                             "solve_seconds": time.perf_counter() - t0}
+    return _RIGHT_CACHE[key]
+
+
+_RIGHT_CACHE: dict = {}
+
+
 def _thin(t, y, k: int):
     keep = np.unique(np.r_[np.arange(0, t.size, k), t.size - 1])
     return t[keep], y[:, keep]
@@ -121,11 +145,12 @@ def solve_side(man, side: str, target: dict, *, warm: dict | None, step: float =
     ref_center = np.asarray(ob.center, float) if side == "left" else mirror(ob.center, man.z_a, man.z_b)
     ref = _with_obstacle(man, ref_center, ob.radius, ob.height)
     k = max(1, int(round((man.bvp_tol / STORED_TOL) ** 0.25)))
-    if side == "left" and warm is not None:
-        t, y = _thin(warm["t"], warm["y"], k)
-        out = ref.solve(warm={**warm, "t": t, "y": y})
-    else:
+    if warm is None:
         out = dict(_from_nothing(ref))
+    else:
+        t, y = _thin(warm["t"], warm["y"], k)
+        warm = {**warm, "t": t, "y": y}
+        out = ref.solve(warm=warm) if side == "left" else dict(_right_from_stored(man, ref, warm))
     start = np.r_[ref_center, ob.radius, ob.height]
     goal = np.r_[target["center"], target["radius"], target["height"]]
     at = _with_obstacle(man, goal[:2], goal[2], goal[3])
