@@ -293,7 +293,8 @@ def bench_sweep(n_points: int = 8) -> dict:
     from rollingrobots import sweep
 
     axes = {"alpha": [float(v) for v in np.linspace(5.0, 9.0, n_points)]}
-    out = {"id": "ohsawa-fig5", "axis": "alpha=5:9:%d" % n_points, "points": n_points}
+    out = {"id": "ohsawa-fig5", "axis": "alpha=5:9:%d" % n_points, "points": n_points,
+           "load_average_before": os.getloadavg()[0]}     # other jobs on the machine share its cores
     numbers = {}
     for workers in (1, 2):
         t0 = time.perf_counter()
@@ -302,6 +303,7 @@ def bench_sweep(n_points: int = 8) -> dict:
         out[f"failed_{workers}_workers"] = sum(not p["ok"] for p in res["points"])
         numbers[workers] = [p.get("numbers", {}).get("displacement_ode") for p in res["points"]]
     out["speedup_2_over_1"] = out["seconds_1_workers"] / out["seconds_2_workers"]
+    out["load_average_after"] = os.getloadavg()[0]
     out["same_numbers_1_and_2_workers"] = numbers[1] == numbers[2]
     return out
 

@@ -6,8 +6,8 @@ module arranges it on the grid (:func:`grid_of`), draws the map (:func:`cost_map
 a file of fold points (the bifurcation analysis in the offset s of issue 12, section 1) is
 present, overlays them (:func:`fold_points`).
 
->>> offset_of((0.55, 0.4), (0.0, 0.0), (1.0, 1.0))   # left of z_a -> z_b is positive
--0.10606601717798207
+>>> round(offset_of((0.55, 0.4), (0.0, 0.0), (1.0, 1.0)), 12)   # left of z_a -> z_b is positive
+-0.106066017178
 """
 
 from __future__ import annotations
