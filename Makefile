@@ -50,11 +50,15 @@ lock:
 LIBHASH := $(shell find lib data -type f \( -name '*.py' -o -name '*.json' -o -name '*.npz' \) \
             -not -path '*/__pycache__/*' | LC_ALL=C sort | xargs cat | sha256sum | cut -c1-16)
 CACHE   := $(BOOK)/_build/.jupyter_cache
+# Notebooks executed at once ahead of Sphinx (tools/execute_book.py: the chapters of _toc.yml that
+# the cache lacks, longest first, into the same jupyter-cache; Sphinx then executes nothing).
+JOBS    ?= 2
 
 html: env status-page ledger-page
 	@mkdir -p $(BOOK)/_build
 	@if [ "$$(cat $(BOOK)/_build/.lib-hash 2>/dev/null)" != "$(LIBHASH)" ]; then \
 	    echo "lib/ or data/ changed: dropping the execution cache and the doctrees (so Sphinx re-reads, and re-executes, every chapter)"; rm -rf $(CACHE) $(BOOK)/_build/.doctrees; fi
+	$(BIN)/python tools/execute_book.py --jobs $(JOBS) --cache $(CACHE)
 	$(JB) build $(BOOK) -n -W --keep-going
 	@echo "$(LIBHASH)" > $(BOOK)/_build/.lib-hash
 	@echo "The book is at $(abspath $(HTML))/index.html"

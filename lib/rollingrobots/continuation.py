@@ -24,6 +24,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from rollingrobots.progress import progress as _bar
+
 __all__ = ["ContinuationStep", "ContinuationError", "natural_parameter", "BVPFamily", "ArclengthStep",
            "pseudo_arclength", "BVPSolveError", "solve_bvp_checked"]
 
@@ -82,6 +84,8 @@ def natural_parameter(solve, guess, mu0: float, mu1: float, *, step: float = 0.2
         raise ValueError("mu0 and mu1 are equal: nothing to continue")
     max_step = abs(span) if max_step is None else max_step
     path: list[ContinuationStep] = []
+    # the bar counts corrector attempts; its postfix is the last step, parameter and residual
+    bar = _bar(desc="continuation", unit="step")
 
     def attempt(mu, g):
         t0 = time.perf_counter()
@@ -89,6 +93,9 @@ def natural_parameter(solve, guess, mu0: float, mu1: float, *, step: float = 0.2
         rec = ContinuationStep(float(mu), bool(info["success"]), float(info["cost"]), float(info["residual"]),
                                int(info["nodes"]), time.perf_counter() - t0)
         path.append(rec)
+        bar.update(1)
+        bar.set_postfix_str(f"step {len(path)}, mu = {mu:.4g}, residual {rec.residual:.1e}"
+                            f"{'' if rec.accepted else ' (failed)'}", refresh=False)
         if progress is not None:
             progress(f"  mu = {mu:.6g}: {'converged' if rec.accepted else 'FAILED'}, cost {rec.cost:.8g}, "
                      f"residual {rec.residual:.2e}, {rec.nodes} nodes, {rec.seconds:.2f} s")
@@ -109,9 +116,11 @@ def natural_parameter(solve, guess, mu0: float, mu1: float, *, step: float = 0.2
         else:
             h *= 0.5
             if h < min_step * abs(span):
+                bar.close()
                 raise ContinuationError(f"continuation stalled: step below {min_step:g} of the span after the "
                                         f"last converged mu = {mu:.6g} (last residual {rec.residual:.3e})",
                                         mu, rec.residual, path)
+    bar.close()
     return sol, path
 
 
@@ -184,6 +193,15 @@ def pseudo_arclength(fam: BVPFamily, t, y, p, mu0: float, mu_stop: float, *, ds:
     at mu_stop exactly).  Returns (solve_bvp result at mu_stop, path of :class:`ArclengthStep`, folds).
     Raises :class:`ContinuationError` with the last converged mu and residual when it cannot go on.
     """
+    # the bar counts corrector solves; its postfix is the last step, parameter and residual
+    with _bar(desc="pseudo-arclength", unit="step") as bar:
+        return _pseudo_arclength(fam, t, y, p, mu0, mu_stop, ds=ds, ds_min=ds_min, ds_max=ds_max,
+                                 first_step=first_step, folds_before_stop=folds_before_stop,
+                                 max_steps=max_steps, tol=tol, max_nodes=max_nodes, progress=progress, bar=bar)
+
+
+def _pseudo_arclength(fam, t, y, p, mu0, mu_stop, *, ds, ds_min, ds_max, first_step, folds_before_stop,
+                      max_steps, tol, max_nodes, progress, bar):
     from scipy.integrate import solve_bvp
 
     say = progress or (lambda *_: None)
@@ -298,6 +316,9 @@ def pseudo_arclength(fam: BVPFamily, t, y, p, mu0: float, mu_stop: float, *, ds:
                                 float(np.max(res.rms_residuals)) if res.rms_residuals is not None else float("inf"),
                                 int(res.x.size), time.perf_counter() - tic)
             path.append(rec)
+            bar.update(1)
+            bar.set_postfix_str(f"step {len(path)}, mu = {mu_new:.4g}, residual {rec.residual:.1e}"
+                                f"{'' if ok else ' (failed)'}", refresh=False)
             say(f"  s = {rec.s:.4g}: mu = {mu_new:.6g} {'converged' if ok else 'FAILED'}, residual "
                 f"{rec.residual:.2e}, {rec.nodes} nodes")
             if ok:

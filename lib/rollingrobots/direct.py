@@ -30,11 +30,55 @@ import time
 import numpy as np
 import sympy as sp
 
+from rollingrobots.progress import progress as _bar
+
 __all__ = ["sympy_to_casadi", "solve_trapezoidal", "costate_estimate", "DirectTranscriptionError"]
 
 
 class DirectTranscriptionError(RuntimeError):
     """IPOPT did not converge; the message carries its status and the constraint violation."""
+
+
+def _IterationBar(nz: int, ng: int, bar):
+    """An IPOPT ``iteration_callback`` (a CasADi Callback) that advances ``bar`` once per iteration
+    and shows the cost and the largest constraint violation (the constraints are equalities g = 0)."""
+    import casadi as ca
+
+    class IterationBar(ca.Callback):
+        def __init__(self):
+            ca.Callback.__init__(self)
+            self.construct("iteration_bar", {})
+
+        def get_n_in(self):
+            return ca.nlpsol_n_out()
+
+        def get_n_out(self):
+            return 1
+
+        def get_name_in(self, i):
+            return ca.nlpsol_out(i)
+
+        def get_name_out(self, i):
+            return "ret"
+
+        def get_sparsity_in(self, i):
+            n = ca.nlpsol_out(i)
+            if n == "f":
+                return ca.Sparsity.scalar()
+            if n in ("x", "lam_x"):
+                return ca.Sparsity.dense(nz)
+            if n in ("g", "lam_g"):
+                return ca.Sparsity.dense(ng)
+            return ca.Sparsity(0, 0)
+
+        def eval(self, arg):
+            g = np.asarray(arg[ca.nlpsol_out().index("g")]).ravel()
+            bar.update(1)
+            bar.set_postfix_str(f"cost {float(arg[ca.nlpsol_out().index('f')]):.6g}, "
+                                f"violation {np.max(np.abs(g)) if g.size else 0.0:.1e}", refresh=False)
+            return [0]
+
+    return IterationBar()
 
 
 def sympy_to_casadi(exprs, symbols, values):
@@ -91,6 +135,9 @@ def solve_trapezoidal(*, f, L, x, u, w, t, boundary, W=None, x_guess=None, u_gue
     z = ca.vertcat(ca.reshape(X, -1, 1), ca.reshape(U, -1, 1))
     opts = {"ipopt.tol": tol, "ipopt.max_iter": max_iter, "ipopt.print_level": 5 if verbose else 0,
             "print_time": False, "ipopt.sb": "yes"}
+    bar = _bar(total=max_iter, desc="direct transcription (IPOPT)", unit="iter")
+    if not bar.disable:       # the callback costs a little per iteration: only when a bar is drawn
+        opts["iteration_callback"] = _IterationBar(z.numel(), g.numel(), bar)
     solver = ca.nlpsol("direct", "ipopt", {"x": z, "f": J, "g": g}, opts)
     xg = np.zeros((N1, nx)) if x_guess is None else np.asarray(x_guess, float)
     ug = np.zeros((N1, nu)) if u_guess is None else np.asarray(u_guess, float)
@@ -105,6 +152,7 @@ def solve_trapezoidal(*, f, L, x, u, w, t, boundary, W=None, x_guess=None, u_gue
     t0 = time.perf_counter()
     res = solver(x0=z0, lbx=lbz, ubx=ubz, lbg=0, ubg=0)
     seconds = time.perf_counter() - t0
+    bar.close()
     stats = solver.stats()
     gval = np.asarray(res["g"]).ravel()
     viol = float(np.max(np.abs(gval)))

@@ -25,6 +25,7 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import root
 
 from rollingrobots.generated import sphero_optimal as gopt
+from rollingrobots.progress import progress as _bar
 from rollingrobots.sphero.model import SpheroParameters
 
 __all__ = ["integrate_extremal", "first_integrals", "pendulum_constants", "exact_extremal", "shoot",
@@ -226,6 +227,7 @@ def find_extremals(params: SpheroParameters, *, n_starts: int = 60, seed: int = 
     guesses = [np.asarray(g, float) for g in extra_guesses]
     guesses += [np.concatenate([mean_rate + rng.normal(0, 3, 2), rng.normal(0, 15, 2)]) for _ in range(n_starts)]
     found: list[dict] = []
+    bar = _bar(total=len(guesses), desc="multistart shooting", unit="start")
     for k, g in enumerate(guesses):
         def F(u):
             try:
@@ -244,6 +246,9 @@ def find_extremals(params: SpheroParameters, *, n_starts: int = 60, seed: int = 
                     found.append(sol)
         if progress:
             progress(k + 1, len(guesses), len(found))
+        bar.update(1)
+        bar.set_postfix(found=len(found), refresh=False)
+    bar.close()
     return sorted(found, key=lambda s: s["cost"])
 
 

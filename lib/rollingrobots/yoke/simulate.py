@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from rollingrobots.liegroup import rkmk4
+from rollingrobots.progress import progress as _bar
 from rollingrobots.yoke import euler_poincare as EP
 from rollingrobots.yoke import lagrange_dalembert as LD
 
@@ -54,8 +55,12 @@ def simulate(p, R0, theta_Y0, theta_P0, Omega_S0=(0.0, 0.0, 0.0), thd_Y0=0.0, th
     # switching times closer than rounding to a grid point are that grid point
     cuts = [c for i, c in enumerate(cuts) if i == 0 or c - cuts[i - 1] > 1e-9 * h]
     segment_tau = None
+    # a long run shows the simulated time on stderr (silent unless stderr is a terminal)
+    bar = _bar(total=float(T), desc="simulation", unit="s")
 
     def f(t, R, y):
+        if not bar.disable and t > bar.n:
+            bar.update(t - bar.n)
         tY, tP, W, dY, dP = y[0], y[1], y[2:5], y[5], y[6]
         tq = segment_tau if segment_tau is not None else tuple(tau(t))
         a = acc(p, R, tY, tP, W, dY, dP, k, tq)
@@ -75,6 +80,7 @@ def simulate(p, R0, theta_Y0, theta_P0, Omega_S0=(0.0, 0.0, 0.0), thd_Y0=0.0, th
             Rs.append(Ra[1:])
             Ys.append(Ya[1:])
         t, R, Y = np.concatenate(ts), np.concatenate(Rs), np.concatenate(Ys)
+    bar.close()
     E = np.array([energy(p, R[i], Y[i, 0], Y[i, 1], Y[i, 2:5], Y[i, 5], Y[i, 6]) for i in range(len(t))])
     return {"t": t, "R_S": R, "theta_Y": Y[:, 0], "theta_P": Y[:, 1], "omega_S": Y[:, 2:5], "theta_Y_dot": Y[:, 5],
             "theta_P_dot": Y[:, 6], "q": np.column_stack([Y[:, 7:9], np.full(len(t), p.r)]), "energy": E,
