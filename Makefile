@@ -12,7 +12,7 @@ BOOK    := book
 HTML    := $(BOOK)/_build/html
 JB      := $(BIN)/jupyter-book
 
-.PHONY: all env lock html status-page ledger-page chapter test unit check-html check-generated generate bench mutation clean distclean chromium reproduce-slow
+.PHONY: all env lock html status-page ledger-page chapter test unit check-html check-generated generate bench mutation clean distclean chromium reproduce-slow pdf tex lab check-pdf api-page
 
 all: html
 
@@ -54,7 +54,7 @@ CACHE   := $(BOOK)/_build/.jupyter_cache
 # the cache lacks, longest first, into the same jupyter-cache; Sphinx then executes nothing).
 JOBS    ?= 2
 
-html: env status-page ledger-page
+html: env status-page ledger-page api-page
 	@mkdir -p $(BOOK)/_build
 	@if [ "$$(cat $(BOOK)/_build/.lib-hash 2>/dev/null)" != "$(LIBHASH)" ]; then \
 	    echo "lib/ or data/ changed: dropping the execution cache and the doctrees (so Sphinx re-reads, and re-executes, every chapter)"; rm -rf $(CACHE) $(BOOK)/_build/.doctrees; fi
@@ -66,6 +66,10 @@ html: env status-page ledger-page
 # The status page is generated from the registry at every build.
 status-page: env
 	$(BIN)/python -m rollingrobots status --output $(BOOK)/status.md
+
+# The API reference appendix: one section per public module of lib/rollingrobots (found on disk).
+api-page: env
+	$(BIN)/python tools/api_page.py --output $(BOOK)/api.md
 
 # The ledger page (a verdict for every numbered item) is generated from data/ledger/ at every build.
 ledger-page: env
@@ -96,6 +100,37 @@ test-slow: env
 # warm start data/pr_ball_obstacles_warm.npz that the book and the tests start from.
 reproduce-slow: env
 	$(BIN)/python -m rollingrobots.ball.ball_maneuver --store
+
+# --- the PDF edition ----------------------------------------------------------
+# Jupyter Book's LaTeX builder (Sphinx -> book.tex, under -n -W like the HTML), then XeLaTeX
+# (latexmk). The chapters' outputs come from the execution cache the HTML build filled, so
+# nothing is executed twice. The PDF is copied next to the HTML, where the home page links it.
+TEXPKGS := texlive-xetex texlive-latex-recommended texlive-latex-extra texlive-fonts-recommended \
+           latexmk tex-gyre fonts-freefont-otf lmodern poppler-utils
+PDF     := $(BOOK)/_build/latex/book.pdf
+
+pdf: html tex
+	$(JB) build $(BOOK) --builder pdflatex -n -W --keep-going
+	@test -s $(PDF) || { echo "no $(PDF)"; exit 1; }
+	cp $(PDF) $(HTML)/book.pdf
+	@echo "The PDF is at $(abspath $(PDF)) ($$(pdfinfo $(PDF) | awk '/^Pages:/ {print $$2}') pages)"
+
+# Debian's TeX, installed once when missing (as chromium below).
+tex:
+	@command -v xelatex >/dev/null && command -v latexmk >/dev/null && command -v pdftotext >/dev/null \
+	    && fc-list | grep -q FreeSerif || { apt-get update -qq && DEBIAN_FRONTEND=noninteractive \
+	    apt-get install -y -qq --no-install-recommends $(TEXPKGS) >/dev/null; }
+
+# --- chapters as live notebooks --------------------------------------------------
+# JupyterLab on the project's kernel; jupytext opens every chapter's .md as a notebook
+# (tools/lab/overrides.json makes jupytext's notebook the default viewer of Markdown files).
+# nothing from the network: no update check, no news feed, no extension manager (PyPI)
+LAB_OFFLINE  := --LabApp.check_for_updates_class=jupyterlab.NeverCheckForUpdate --LabApp.news_url=None \
+                --LabApp.extension_manager=readonly --LabApp.app_settings_dir=$(abspath tools/lab)
+lab: env
+	ROLLINGROBOTS_FAST=0 $(BIN)/jupyter lab --ServerApp.root_dir=$(BOOK) --ServerApp.ip=127.0.0.1 \
+	    --LabApp.default_url=/lab/tree/chapters/ohsawa_kinematics.md $(LAB_OFFLINE) \
+	    $$([ "$$(id -u)" = 0 ] && echo --allow-root)
 
 chromium:
 	@command -v chromium >/dev/null || { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium; }

@@ -35,4 +35,5 @@ parts:
     chapters:
       - file: errata
       - file: chapters/benchmarks
+      - file: api
       - file: bibliography

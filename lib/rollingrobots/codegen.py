@@ -11,7 +11,7 @@ SymPy expression, docstring).  :func:`render_module` writes Python source that
   evaluate a whole mesh in one call;
 * keeps the dtype of its inputs (complex in -> complex out), so generated
   functions can be differentiated by the complex-step method in tests;
-* imports only NumPy (and :mod:`rollingrobots.generated._runtime`), never SymPy;
+* imports only NumPy (and the private ``rollingrobots.generated._runtime``), never SymPy;
 * carries a docstring naming its derivation and its argument order.
 
 Example

@@ -10,7 +10,7 @@ derivation), for one mass i or summed over i = 0..n as printed.  The audit
 - the assembled H_x blocks (A.13), (A.18), (A.20), (A.24) with -lambda' of the generated TPBVP
   right-hand side (3.28) at u = pi.
 
-Rails are circles (:class:`CircularRail`); ``Z[k]`` below is d^k zeta / d theta^k, shape (n + 1, 3)
+Rails are circles (:class:`~rollingrobots.ball.rails.CircularRail`); ``Z[k]`` below is d^k zeta / d theta^k, shape (n + 1, 3)
 including the static mass m_0 (whose derivatives vanish).
 
 Reading the extraction: in (A.15) the text's primes are garbled (for instance zeta''''_{i,3}, and

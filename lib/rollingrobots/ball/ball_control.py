@@ -4,7 +4,7 @@ x = (theta (n), theta' (n), q (4), Omega (3), z (2)), u = theta'' (n), lambda (2
 
 The dynamics (3.35)-(3.36) contain kappa = A^{-1} b with the 3x3 matrix A = sum_i m_i hat(s_i)^2 - I
 (s_i = r Gamma + zeta_i) and b the bracket of (3.36). A is never inverted symbolically. Instead the
-derivation introduces two auxiliary 3-vectors that the numerical layer (:mod:`ball_tpbvp`)
+derivation introduces two auxiliary 3-vectors that the numerical layer (:mod:`~rollingrobots.ball.ball_tpbvp`)
 computes at each node by two 3x3 solves:
 
     eta = A^{-1} lambda_Omega   (A is symmetric)   and   kappa = A^{-1} b(x, pi),

@@ -5,7 +5,7 @@ Pipeline (:meth:`BallManeuver.solve`), for one obstacle function ((3.46) or (3.4
 1. direct transcription (trapezoidal collocation + IPOPT, :mod:`rollingrobots.direct`) with the
    obstacles at height zero -- the plain tracking problem; its defect multipliers estimate lambda;
 2. the TPBVP (3.65) with ``solve_bvp`` (generated right-hand side and chain-rule Jacobian of
-   :mod:`ball_tpbvp`, generated boundary-condition Jacobians, nu as unknown parameters);
+   :mod:`~rollingrobots.ball.ball_tpbvp`, generated boundary-condition Jacobians, nu as unknown parameters);
 3. continuation in mu = obstacle height / full height from 0 to 1 (:mod:`rollingrobots.continuation`);
 4. a direct solve at full height from the indirect solution, for the comparison of costs, and one
    from a cold guess that knows nothing of it (:func:`cold_comparison`).
@@ -223,7 +223,7 @@ class BallManeuver:
                                        "residual": float(np.max(res.rms_residuals)), "nodes": res.x.size}
 
     def family(self):
-        """The TPBVPs of mu in [0, 1] as a :class:`BVPFamily` (for pseudo-arclength continuation).
+        """The TPBVPs of mu in [0, 1] as a :class:`~rollingrobots.continuation.BVPFamily` (for pseudo-arclength continuation).
 
         The right-hand side depends on mu only through the obstacles' gradient in lambda_z', linearly:
         d rhs / d mu = rhs(mu = 1) - rhs(mu = 0) exactly.  The boundary conditions do not depend on mu.

@@ -1,6 +1,6 @@
 """Numerical side of the disk's controlled equations (3.28): evaluate the generated TPBVP on a mesh.
 
-``DiskProblem`` bundles the physical parameters (a :class:`BallParameters` whose rails lie in the
+``DiskProblem`` bundles the physical parameters (a :class:`~rollingrobots.ball.parameters.BallParameters` whose rails lie in the
 body e1-e3 plane) and the weights of (3.10); :meth:`DiskProblem.rhs` and :meth:`DiskProblem.jacobian`
 take y of shape (4n + 4, N) (the layout of ``scipy.integrate.solve_bvp``) and evaluate the
 generated functions on all nodes at once.
