@@ -18,7 +18,8 @@ all: html
 
 # --- environment ------------------------------------------------------------
 # The venv is rebuilt from scratch whenever environment.lock changes
-# (the stamp is older than the lock), so it never drifts from the lock.
+# (the stamp is older than the lock), so it never drifts from the lock. --no-compile: Python
+# writes the bytecode of a module when it is first imported, not of every installed file.
 env: $(STAMP)
 
 $(STAMP): environment.lock pyproject.toml
@@ -26,7 +27,7 @@ $(STAMP): environment.lock pyproject.toml
 	    f"environment.lock is for Python 3.11; $(PYTHON) is {v[0]}.{v[1]} (set PYTHON=python3.11)")'
 	rm -rf $(VENV)
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps --require-hashes -r environment.lock \
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps --no-compile --require-hashes -r environment.lock \
 	    2> >(grep -v "is ignored: it is neither a file nor a directory" >&2)
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e . \
 	    2> >(grep -v "is ignored: it is neither a file nor a directory" >&2)

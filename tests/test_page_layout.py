@@ -107,3 +107,38 @@ def test_outputs_fit(chapter):
     tags = "\n".join(str(o.get("data", {}).get("text/latex", "")) for c in nb.cells if c.cell_type == "code"
                      for o in c.get("outputs", []))
     assert not bad_tags(tags, chapter.stem), f"{chapter.name}: output tags {bad_tags(tags, chapter.stem)}"
+
+
+# --- the PDF (issue 15 section 5): code and outputs as LaTeX typesets them -------------------
+LATEX_TEX = BOOK / "_build" / "latex" / "book.tex"
+_PYG_ESCAPES = {"bs": "\\", "ob": "{", "cb": "}", "us": "_", "sq": "'", "dq": '"', "hy": "-", "lt": "<",
+                "gt": ">", "am": "&", "pc": "%", "dl": "$", "ca": "^", "ti": "~", "sh": "#", "at": "@",
+                "lb": "[", "rb": "]", "lp": "(", "rp": ")", "cn": ":", "sc": ";", "ob{}": "{"}
+
+
+def verbatim_lines(tex: str) -> list[str]:
+    """The visible text of every line of the code and output blocks of Sphinx's LaTeX.
+
+    >>> verbatim_lines(r"\\begin{sphinxVerbatim}[x]\\PYG{n}{x}\\PYG{o}{=}\\PYG{l+m+mi}{1}\\PYGZsh{}\\PYGZob{}\\end{sphinxVerbatim}")
+    ['x=1#{']
+    """
+    out = []
+    for block in re.findall(r"\\begin\{sphinxVerbatim\}(?:\[[^\]]*\])?(.*?)\\end\{sphinxVerbatim\}", tex, re.S):
+        block = re.sub(r"\\PYGZ(\w\w)\{\}", lambda m: "\0" + m.group(1) + "\0", block)
+        block = re.sub(r"\\PYG\{[^{}]*\}\{", "", block).replace("{", "").replace("}", "")
+        block = re.sub(r"\0(\w\w)\0", lambda m: _PYG_ESCAPES.get(m.group(1), "?"), block)
+        block = block.replace("\\sphinxhyphen", "-")
+        out += block.strip("\n").split("\n")
+    return out
+
+
+def test_pdf_code_and_outputs_fit():
+    """Every code or output line in the PDF (chapters, API docstrings' examples, the Markdown
+    pages' code blocks: all that reaches book.tex) is at most WIDTH characters; the LaTeX layout
+    (_config.yml: A4, 2 cm margins, 10 pt) fits WIDTH columns of the code font."""
+    if not LATEX_TEX.exists():
+        pytest.fail(f"{LATEX_TEX} not found: build the PDF first (`make pdf`; `make test` does it)")
+    lines = verbatim_lines(LATEX_TEX.read_text())
+    assert len(lines) > 500, f"only {len(lines)} code lines found in {LATEX_TEX.name}"
+    wide = [line for line in lines if len(line) > WIDTH]
+    assert not wide, f"{len(wide)} code/output lines in the PDF over {WIDTH} columns: {wide[:3]}"

@@ -1,8 +1,10 @@
 """Benchmarks (``make bench``): timings measured in one run, written to a JSON file the book shows.
 
-* the clean build time of the book and the incremental rebuild after editing one
-  chapter's code, with the list of chapters each build executed (only the edited
-  one should be re-executed);
+* the build pipeline (``bench_toolkit``, also alone with ``--toolkit``, written to
+  ``data/benchmarks/toolkit.json``): a fresh environment from the lock, the clean build with two
+  workers and with one, the unchanged and the incremental rebuild after editing one chapter's
+  code, the PDF, and ``make test`` after ``make``, each with the chapters it executed (only the
+  edited one should be re-executed, and Sphinx itself should execute none);
 * generated (CSE) vs ``sympy.lambdify`` without CSE evaluation of the Sphero
   kinematic vector field over 10^5 points, as a ratio;
 * Example 6.3: the shooting solve from the direct transcription's guess, and the cost of
@@ -39,44 +41,6 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def _build(book: Path) -> tuple[float, list[str], str]:
-    jb = Path(sys.executable).parent / "jupyter-book"
-    t0 = time.perf_counter()
-    res = subprocess.run([str(jb), "build", str(book), "-n", "-W", "--keep-going"], capture_output=True, text=True)
-    seconds = time.perf_counter() - t0
-    log = res.stdout + res.stderr
-    if res.returncode != 0:
-        raise RuntimeError(f"book build failed in the benchmark:\n{log[-3000:]}")
-    executed = sorted(set(re.findall(r"([\w/.-]+)\.md: Executing notebook", re.sub(r"\x1b\[[0-9;]*m", "", log))))
-    executed = [Path(e).relative_to(book).as_posix() if e.startswith(str(book)) else e for e in executed]
-    return seconds, executed, log
-
-
-def bench_build() -> dict:
-    subprocess.run([sys.executable, "-m", "rollingrobots", "status", "--output", str(ROOT / "book" / "status.md")],
-                   check=True)
-    with tempfile.TemporaryDirectory() as tmp:
-        book = Path(tmp) / "book"
-        shutil.copytree(ROOT / "book", book, ignore=shutil.ignore_patterns("_build"))
-        clean_s, clean_exec, _ = _build(book)
-        noop_s, noop_exec, _ = _build(book)
-        chapter = book / "chapters" / "ohsawa_kinematics.md"
-        text = chapter.read_text()
-        # edit one code cell (a comment changes the cell's source, hence its cache key)
-        text = text.replace("```{code-cell} ipython3\n", "```{code-cell} ipython3\n# benchmark edit\n", 1)
-        chapter.write_text(text)
-        incr_s, incr_exec, _ = _build(book)
-    return {
-        "clean_build_seconds": clean_s,
-        "clean_build_executed": clean_exec,
-        "rebuild_unchanged_seconds": noop_s,
-        "rebuild_unchanged_executed": noop_exec,
-        "incremental_rebuild_seconds": incr_s,
-        "incremental_rebuild_executed": incr_exec,
-        "edited_chapter": "chapters/ohsawa_kinematics",
-    }
 
 
 def bench_codegen(n_points: int = 100_000) -> dict:
@@ -283,11 +247,110 @@ def bench_fiori() -> dict:
             "rule111_over_rkmk4_at_equal_accuracy": t111 / tries[n_eq][1]}
 
 
+# --- the build pipeline (issue 15 section 6): clean, incremental, PDF, test suite, environment ------
+# Self-contained: written to data/benchmarks/toolkit.json (``make bench`` runs it; ``--toolkit`` runs
+# only it), shown in the benchmarks chapter's "Build pipeline" section.
+
+
+def _timed(cmd, cwd=None, env=None) -> tuple[float, str]:
+    t0 = time.perf_counter()
+    res = subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True)
+    seconds = time.perf_counter() - t0
+    log = re.sub(r"\x1b\[[0-9;]*m", "", res.stdout + res.stderr)
+    if res.returncode != 0:
+        raise RuntimeError(f"{' '.join(map(str, cmd))} failed in the benchmark:\n{log[-3000:]}")
+    return seconds, log
+
+
+def _pipeline_build(book: Path, jobs: int) -> dict:
+    """What ``make html`` runs after the pages are written: tools/execute_book.py, then Sphinx."""
+    bin_ = Path(sys.executable).parent
+    t_exec, log_exec = _timed([sys.executable, str(ROOT / "tools" / "execute_book.py"), "--book", str(book),
+                               "--jobs", str(jobs)])
+    t_sphinx, log_sphinx = _timed([str(bin_ / "jupyter-book"), "build", str(book), "-n", "-W", "--keep-going"])
+    executed = sorted(re.findall(r"^execute: (\S+) [\d.]+ s$", log_exec, re.M))
+    in_sphinx = sorted(set(re.findall(r"([\w/.-]+)\.md: Executing notebook", log_sphinx)))
+    return {"seconds": t_exec + t_sphinx, "execute_seconds": t_exec, "sphinx_seconds": t_sphinx,
+            "jobs": jobs, "executed": executed, "executed_by_sphinx": in_sphinx}
+
+
+def _copy_book(tmp: Path) -> Path:
+    book = tmp / "book"
+    shutil.copytree(ROOT / "book", book, ignore=shutil.ignore_patterns("_build"))
+    (tmp / "lib").symlink_to(ROOT / "lib")            # autoapi_dirs is ../lib/rollingrobots
+    return book
+
+
+def bench_toolkit(serial_baseline: bool = True, test_suite: bool = True, env: bool = True) -> dict:
+    """Fresh environment, clean build with 2 workers (and 1, the 'before'), unchanged and incremental
+    rebuilds, the PDF, and ``make test`` after ``make``: seconds and what each executed."""
+    out: dict = {"when": dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds"),
+                 "machine": {"cpus": os.cpu_count(), "load_average_1min_at_start": os.getloadavg()[0]}}
+    py = sys.executable
+    for page in (["status", "--output", str(ROOT / "book" / "status.md")],
+                 ["ledger", "--myst", "--output", str(ROOT / "book" / "ledger.md")]):
+        subprocess.run([py, "-m", "rollingrobots", *page], check=True, capture_output=True)
+    subprocess.run([py, str(ROOT / "tools" / "api_page.py")], check=True)
+    if env:
+        with tempfile.TemporaryDirectory() as tmp:
+            venv = Path(tmp) / "venv"
+            t0 = time.perf_counter()
+            subprocess.run(["python3", "-m", "venv", str(venv)], check=True)
+            subprocess.run([str(venv / "bin" / "python"), "-m", "pip", "install", "--quiet", "--disable-pip-version-check",
+                            "--no-deps", "--no-compile", "--require-hashes", "-r", str(ROOT / "environment.lock")],
+                           check=True, capture_output=True)
+            out["environment_seconds"] = time.perf_counter() - t0
+    with tempfile.TemporaryDirectory() as tmp:
+        book = _copy_book(Path(tmp))
+        out["clean_build"] = _pipeline_build(book, jobs=2)
+        out["rebuild_unchanged"] = _pipeline_build(book, jobs=2)
+        chapter = book / "chapters" / "ohsawa_kinematics.md"
+        chapter.write_text(chapter.read_text().replace("```{code-cell} ipython3\n",
+                                                       "```{code-cell} ipython3\n# benchmark edit\n", 1))
+        out["incremental_rebuild"] = dict(_pipeline_build(book, jobs=2), edited="chapters/ohsawa_kinematics")
+        t_pdf, log_pdf = _timed([str(Path(py).parent / "jupyter-book"), "build", str(book), "--builder", "pdflatex",
+                                 "-n", "-W", "--keep-going"])
+        pdf = book / "_build" / "latex" / "book.pdf"
+        info = subprocess.run(["pdfinfo", str(pdf)], capture_output=True, text=True).stdout
+        pages = re.search(r"^Pages:\s+(\d+)", info, re.M)
+        out["pdf_build"] = {"seconds": t_pdf, "pages": int(pages.group(1)) if pages else None,
+                            "executed_by_sphinx": sorted(set(re.findall(r"([\w/.-]+)\.md: Executing notebook",
+                                                                        log_pdf)))}
+    if serial_baseline:
+        with tempfile.TemporaryDirectory() as tmp:
+            out["clean_build_one_worker"] = _pipeline_build(_copy_book(Path(tmp)), jobs=1)
+        out["clean_build_speedup_two_workers"] = (out["clean_build_one_worker"]["seconds"]
+                                                  / out["clean_build"]["seconds"])
+    if test_suite:
+        # `make test` after `make` in this tree (TeX and chromium already installed)
+        subprocess.run(["make", "-C", str(ROOT), "html"], check=True, capture_output=True)
+        t_test, log_test = _timed(["make", "-C", str(ROOT), "test"], env=dict(os.environ, CI="true"))
+        summary = re.findall(r"^=+ (.*(?:passed|failed).*) =+$", log_test, re.M)
+        out["make_test_after_make"] = {"seconds": t_test, "pytest": summary[-1] if summary else None}
+    if env:
+        out["fresh_clone_make_seconds_estimate"] = out["environment_seconds"] + out["clean_build"]["seconds"]
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=ROOT / "data" / "benchmarks" / "bench.json")
     ap.add_argument("--skip-build", action="store_true", help="only the evaluation benchmark")
+    ap.add_argument("--toolkit", action="store_true",
+                    help="only the build pipeline (data/benchmarks/toolkit.json)")
+    ap.add_argument("--toolkit-out", type=Path, default=ROOT / "data" / "benchmarks" / "toolkit.json")
+    ap.add_argument("--no-serial-baseline", action="store_true", help="skip the one-worker clean build")
+    ap.add_argument("--no-test-suite", action="store_true", help="skip timing `make test`")
     args = ap.parse_args(argv)
+    if args.toolkit or not args.skip_build:
+        print("benchmark: build pipeline (environment, clean/incremental builds, PDF, make test) ...",
+              file=sys.stderr)
+        tk = bench_toolkit(serial_baseline=not args.no_serial_baseline, test_suite=not args.no_test_suite)
+        args.toolkit_out.parent.mkdir(parents=True, exist_ok=True)
+        args.toolkit_out.write_text(json.dumps(tk, indent=2) + "\n")
+        print(json.dumps(tk, indent=2))
+        if args.toolkit:
+            return 0
     result = {
         "when": dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds"),
         "machine": {"python": platform.python_version(), "cpus": os.cpu_count(), "platform": platform.platform()},
@@ -303,8 +366,15 @@ def main(argv=None) -> int:
     print("benchmark: Fig. 3.3, warm start, direct, whole pipeline ...", file=sys.stderr)
     result["fig33"] = bench_fig33()
     if not args.skip_build:
-        print("benchmark: clean, unchanged and incremental book builds ...", file=sys.stderr)
-        result["book_build"] = bench_build()
+        # the builds measured above by the pipeline (parallel execution, then Sphinx), in the keys
+        # this section always had
+        result["book_build"] = {
+            "clean_build_seconds": tk["clean_build"]["seconds"], "clean_build_executed": tk["clean_build"]["executed"],
+            "rebuild_unchanged_seconds": tk["rebuild_unchanged"]["seconds"],
+            "rebuild_unchanged_executed": tk["rebuild_unchanged"]["executed"],
+            "incremental_rebuild_seconds": tk["incremental_rebuild"]["seconds"],
+            "incremental_rebuild_executed": tk["incremental_rebuild"]["executed"],
+            "edited_chapter": tk["incremental_rebuild"]["edited"]}
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(result, indent=2) + "\n")
     print(json.dumps(result, indent=2))

@@ -102,8 +102,8 @@ def _execute(path: str, nb, timeout: int):
     return nb, result.time, (result.exc_string if result.err is not None else None)
 
 
-def _hints() -> dict:
-    for p in HINTS:
+def _hints(paths: list[Path]) -> dict:
+    for p in paths:
         if p.is_file():
             try:
                 return json.loads(p.read_text())
@@ -115,23 +115,28 @@ def _hints() -> dict:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--jobs", type=int, default=int(os.environ.get("BOOK_JOBS", 2)))
-    ap.add_argument("--cache", type=Path, default=BUILD / ".jupyter_cache")
+    ap.add_argument("--book", type=Path, default=BOOK, help="the book's folder (default: book/)")
+    ap.add_argument("--cache", type=Path, default=None, help="default: BOOK/_build/.jupyter_cache")
     ap.add_argument("--timeout", type=int, default=None, help="seconds per cell (default: _config.yml's)")
     args = ap.parse_args(argv)
     if args.jobs < 1:
         print(f"--jobs = {args.jobs} is out of range (valid range: integer >= 1)", file=sys.stderr)
         return 2
-    cfg = yaml.safe_load((BOOK / "_config.yml").read_text()) or {}
+    book = args.book.resolve()
+    build = book / "_build"
+    cache_dir = args.cache or build / ".jupyter_cache"
+    hints = [build / ".execution-seconds.json", HINTS[1]]
+    cfg = yaml.safe_load((book / "_config.yml").read_text()) or {}
     timeout = args.timeout or int(cfg.get("execute", {}).get("timeout", 900))
 
     from jupyter_cache import get_cache
     from jupyter_cache.base import CacheBundleIn
 
-    cache = get_cache(str(args.cache))
-    md_config = _parser_config()
+    cache = get_cache(str(cache_dir))
+    md_config = _parser_config(book)
     todo = []
     n_notebooks = 0
-    for path in toc_files():
+    for path in toc_files(book):
         nb = read_notebook(path, md_config)
         if nb is None:
             continue
@@ -140,11 +145,11 @@ def main(argv=None) -> int:
             cache.match_cache_notebook(nb)
         except KeyError:
             todo.append((path, nb))
-    rel = {path: path.relative_to(BOOK).with_suffix("").as_posix() for path, _ in todo}
+    rel = {path: path.relative_to(book).with_suffix("").as_posix() for path, _ in todo}
     if not todo:
         print(f"execute: all {n_notebooks} notebooks are cached; nothing to execute")
         return 0
-    seconds = _hints()
+    seconds = _hints(hints)
     todo.sort(key=lambda item: -seconds.get(rel[item[0]], float("inf")))
     jobs = min(args.jobs, len(todo))
     print(f"execute: {len(todo)} of {n_notebooks} notebooks on {jobs} worker(s): "
@@ -168,8 +173,8 @@ def main(argv=None) -> int:
                                         check_validity=False, overwrite=True)
             seconds[rel[path]] = round(secs, 1)
             print(f"execute: {rel[path]} {secs:.1f} s", flush=True)
-    BUILD.mkdir(parents=True, exist_ok=True)
-    HINTS[0].write_text(json.dumps(dict(sorted(seconds.items())), indent=1) + "\n")
+    build.mkdir(parents=True, exist_ok=True)
+    hints[0].write_text(json.dumps(dict(sorted(seconds.items())), indent=1) + "\n")
     wall = time.perf_counter() - t0
     print(f"execute: {len(todo) - len(failed)} notebooks in {wall:.1f} s wall-clock on {jobs} worker(s)")
     if failed:
