@@ -1,6 +1,6 @@
 # The two commands of this project:
 #   make        create the pinned environment and build the HTML book (every chapter executed)
-#   make test   the whole test suite (unit tests, doctests, chapter tests, HTML build, browser check)
+#   make test   the whole test suite (unit tests, doctests, chapter tests, HTML and PDF builds, browser check)
 # See README.md for the rest.
 
 SHELL   := /bin/bash
@@ -86,9 +86,9 @@ chapter: env
 	@echo "The chapter is at $(abspath $(HTML))/$(patsubst $(BOOK)/%.md,%,$(CHAPTER)).html"
 
 # --- tests -------------------------------------------------------------------
-# The book is built first: the suite checks the built HTML (and the chapters' key numbers in the
+# The book is built first, HTML and PDF: the suite checks them (and the chapters' key numbers in the
 # executed notebooks the build left, see tests/test_chapters.py), then the browser opens every page.
-test: html unit check-html
+test: html pdf unit check-html
 	@echo "make test: all checks passed"
 
 unit: env

@@ -95,7 +95,7 @@ def natural_parameter(solve, guess, mu0: float, mu1: float, *, step: float = 0.2
         path.append(rec)
         bar.update(1)
         bar.set_postfix_str(f"step {len(path)}, mu = {mu:.4g}, residual {rec.residual:.1e}"
-                            f"{'' if rec.accepted else ' (failed)'}", refresh=False)
+                            f"{'' if rec.accepted else ' (failed)'}")
         if progress is not None:
             progress(f"  mu = {mu:.6g}: {'converged' if rec.accepted else 'FAILED'}, cost {rec.cost:.8g}, "
                      f"residual {rec.residual:.2e}, {rec.nodes} nodes, {rec.seconds:.2f} s")
@@ -318,7 +318,7 @@ def _pseudo_arclength(fam, t, y, p, mu0, mu_stop, *, ds, ds_min, ds_max, first_s
             path.append(rec)
             bar.update(1)
             bar.set_postfix_str(f"step {len(path)}, mu = {mu_new:.4g}, residual {rec.residual:.1e}"
-                                f"{'' if ok else ' (failed)'}", refresh=False)
+                                f"{'' if ok else ' (failed)'}")
             say(f"  s = {rec.s:.4g}: mu = {mu_new:.6g} {'converged' if ok else 'FAILED'}, residual "
                 f"{rec.residual:.2e}, {rec.nodes} nodes")
             if ok:

@@ -55,12 +55,13 @@ def simulate(p, R0, theta_Y0, theta_P0, Omega_S0=(0.0, 0.0, 0.0), thd_Y0=0.0, th
     # switching times closer than rounding to a grid point are that grid point
     cuts = [c for i, c in enumerate(cuts) if i == 0 or c - cuts[i - 1] > 1e-9 * h]
     segment_tau = None
-    # a long run shows the simulated time on stderr (silent unless stderr is a terminal)
-    bar = _bar(total=float(T), desc="simulation", unit="s")
+    # a long run shows its steps on stderr (silent unless stderr is a terminal); the step is
+    # read off the time of the right-hand side's evaluations (rkmk4 takes no callback)
+    bar = _bar(total=int(n_steps), desc="simulation (RKMK4)", unit="step")
 
     def f(t, R, y):
-        if not bar.disable and t > bar.n:
-            bar.update(t - bar.n)
+        if not bar.disable and (k := min(int(t / h + 1e-9), int(n_steps))) > bar.n:
+            bar.update(k - bar.n)
         tY, tP, W, dY, dP = y[0], y[1], y[2:5], y[5], y[6]
         tq = segment_tau if segment_tau is not None else tuple(tau(t))
         a = acc(p, R, tY, tP, W, dY, dP, k, tq)

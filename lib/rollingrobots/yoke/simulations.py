@@ -16,6 +16,7 @@ import numpy as np
 
 from rollingrobots import paths as rr_paths
 from rollingrobots import so3
+from rollingrobots.progress import progress as _bar
 from rollingrobots.yoke.lagrangian import YokeParameters, rot_x, rot_y
 from rollingrobots.yoke.simulate import derivation, simulate
 
@@ -58,7 +59,7 @@ def rule_111(p, R0, theta_Y0, theta_P0, *, dt: float, n_steps: int, k, tau, reco
     work = 0.0
     out = {key: [] for key in ("R_S", "theta_Y", "theta_P", "omega_S", "theta_Y_dot", "theta_P_dot", "q", "energy",
                                 "dissipated_minus_work")}
-    for n in range(n_steps + 1):
+    for n in _bar(range(n_steps + 1), total=n_steps + 1, desc="simulation (rule 111)", unit="step"):
         t = n * dt
         for key, val in (("R_S", R), ("theta_Y", tY), ("theta_P", tP), ("omega_S", W), ("theta_Y_dot", dY),
                          ("theta_P_dot", dP), ("q", q),
