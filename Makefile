@@ -12,7 +12,7 @@ BOOK    := book
 HTML    := $(BOOK)/_build/html
 JB      := $(BIN)/jupyter-book
 
-.PHONY: all env lock html status-page ledger-page chapter test unit check-html check-generated generate bench mutation clean distclean chromium reproduce-slow pdf tex lab check-pdf api-page
+.PHONY: all env lock html status-page ledger-page chapter test unit check-html check-generated generate bench mutation clean distclean chromium reproduce-slow pdf pdf-after-html tex lab api-page
 
 all: html
 
@@ -88,7 +88,11 @@ chapter: env
 # --- tests -------------------------------------------------------------------
 # The book is built first, HTML and PDF: the suite checks them (and the chapters' key numbers in the
 # executed notebooks the build left, see tests/test_chapters.py), then the browser opens every page.
-test: html pdf unit check-html
+# After the HTML, the PDF (LaTeX, one core) and the browser check (chromium) run side by side;
+# then pytest, which also checks the PDF. (The apt installs come first, one at a time.)
+test: html tex chromium
+	$(MAKE) --no-print-directory -j2 pdf-after-html check-html
+	$(MAKE) --no-print-directory unit
 	@echo "make test: all checks passed"
 
 unit: env
@@ -110,7 +114,11 @@ TEXPKGS := texlive-xetex texlive-latex-recommended texlive-latex-extra texlive-f
            latexmk tex-gyre fonts-freefont-otf lmodern poppler-utils
 PDF     := $(BOOK)/_build/latex/book.pdf
 
-pdf: html tex
+pdf: html
+	$(MAKE) --no-print-directory pdf-after-html
+
+# the PDF of the HTML just built (its execution cache and doctrees): `make pdf` and `make test`
+pdf-after-html: env tex
 	$(JB) build $(BOOK) --builder pdflatex -n -W --keep-going
 	@test -s $(PDF) || { echo "no $(PDF)"; exit 1; }
 	cp $(PDF) $(HTML)/book.pdf

@@ -43,7 +43,9 @@ launch_buttons:
 # declarations; Debian's texlive-xetex and FreeFont (fonts-freefont-otf).
 latex:
   latex_engine: xelatex
-  use_jupyterbook_latex: true
+  # Sphinx's own LaTeX (sphinxmanual); sphinx-jupyterbook-latex's class needs bbm, pgfplots and
+  # tikz, which Debian ships only in its largest TeX packages
+  use_jupyterbook_latex: false
   latex_documents:
     targetname: book.tex
 

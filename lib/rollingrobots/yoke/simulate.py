@@ -60,8 +60,8 @@ def simulate(p, R0, theta_Y0, theta_P0, Omega_S0=(0.0, 0.0, 0.0), thd_Y0=0.0, th
     bar = _bar(total=int(n_steps), desc="simulation (RKMK4)", unit="step")
 
     def f(t, R, y):
-        if not bar.disable and (k := min(int(t / h + 1e-9), int(n_steps))) > bar.n:
-            bar.update(k - bar.n)
+        if not bar.disable and (step := min(int(t / h + 1e-9), int(n_steps))) > bar.n:
+            bar.update(step - bar.n)
         tY, tP, W, dY, dP = y[0], y[1], y[2:5], y[5], y[6]
         tq = segment_tau if segment_tau is not None else tuple(tau(t))
         a = acc(p, R, tY, tP, W, dY, dP, k, tq)
