@@ -100,3 +100,7 @@ sphinx:
       papersize: a4paper
       pointsize: 10pt
       sphinxsetup: "hmargin={2cm,2cm}, vmargin={2.2cm,2.2cm}, verbatimwrapslines=true"
+      # no general index (it would need Debian's xindy); the contents and the API appendix
+      # (one section per module) are the way in
+      printindex: ""
+    latex_domain_indices: false

@@ -34,9 +34,33 @@ def move_tag_out_of_split(tex: str) -> str | None:
     return rf"\begin{{split}}{body}\end{{split}}{tags[0]}"
 
 
+def latex_display(tex: str) -> str | None:
+    r"""The display for LaTeX with its single tag after the ``split`` that Sphinx's LaTeX writer
+    puts around every display, or None if it has no single tag.
+
+    >>> print(latex_display(r"x = 1 \tag{3}"))
+    \begin{equation*}\begin{split}x = 1\end{split}\tag{3}\end{equation*}
+    >>> latex_display(r"x = 1") is None
+    True
+    """
+    tags = TAG.findall(tex)
+    if len(tags) != 1 or "\n\n" in tex.strip():
+        return None
+    body = TAG.sub("", tex).strip()
+    return rf"\begin{{equation*}}\begin{{split}}{body}\end{{split}}{tags[0]}\end{{equation*}}"
+
+
 def _fix(app, doctree, docname):
+    latex = app.builder.format == "latex"
     for node in doctree.findall(nodes.math_block):
         if node.get("nowrap"):
+            continue
+        if latex:
+            # Sphinx's LaTeX writer wraps every display in split, where amsmath refuses \tag
+            new = latex_display(node.astext())
+            if new is not None:
+                node.children = [nodes.Text(new)]
+                node["nowrap"] = True
             continue
         new = move_tag_out_of_split(node.astext())
         if new is not None:
