@@ -61,6 +61,7 @@ html: env status-page ledger-page api-page
 	    echo "lib/ or data/ changed: dropping the execution cache and the doctrees (so Sphinx re-reads, and re-executes, every chapter)"; rm -rf $(CACHE) $(BOOK)/_build/.doctrees; fi
 	$(BIN)/python tools/execute_book.py --jobs $(JOBS) --cache $(CACHE)
 	$(JB) build $(BOOK) -n -W --keep-going
+	$(BIN)/python tools/execute_book.py --write-executed --cache $(CACHE)
 	@echo "$(LIBHASH)" > $(BOOK)/_build/.lib-hash
 	@echo "The book is at $(abspath $(HTML))/index.html"
 
@@ -120,6 +121,7 @@ pdf: html
 # the PDF of the HTML just built (its execution cache and doctrees): `make pdf` and `make test`
 pdf-after-html: env tex
 	$(JB) build $(BOOK) --builder pdflatex -n -W --keep-going
+	$(BIN)/python tools/execute_book.py --write-executed --cache $(CACHE)
 	@test -s $(PDF) || { echo "no $(PDF)"; exit 1; }
 	cp $(PDF) $(HTML)/book.pdf
 	@echo "The PDF is at $(abspath $(PDF)) ($$(pdfinfo $(PDF) | awk '/^Pages:/ {print $$2}') pages)"

@@ -104,3 +104,4 @@ sphinx:
       # (one section per module) are the way in
       printindex: ""
     latex_domain_indices: false
+    latex_use_xindy: false

@@ -112,12 +112,41 @@ def _hints(paths: list[Path]) -> dict:
     return {}
 
 
+def write_executed(book: Path, cache, md_config) -> int:
+    """Every notebook of the toc, merged with its cached outputs, where myst-nb leaves executed
+    notebooks (``_build/jupyter_execute/DOC.ipynb``), for the tests that read them
+    (tests/test_chapters.py, tests/test_page_layout.py).  myst-nb itself writes there the notebook
+    it read, which lacks the outputs when they came from the cache."""
+    import nbformat
+
+    missing = []
+    for path in toc_files(book):
+        nb = read_notebook(path, md_config)
+        if nb is None:
+            continue
+        try:
+            _, merged = cache.merge_match_into_notebook(nb)
+        except KeyError:
+            missing.append(path.relative_to(book).as_posix())
+            continue
+        out = book / "_build" / "jupyter_execute" / path.relative_to(book).with_suffix(".ipynb")
+        out.parent.mkdir(parents=True, exist_ok=True)
+        nbformat.write(merged, out)
+    if missing:
+        print(f"execute: not in the cache (was the book built?): {', '.join(missing)}", file=sys.stderr)
+        return 1
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--jobs", type=int, default=int(os.environ.get("BOOK_JOBS", 2)))
     ap.add_argument("--book", type=Path, default=BOOK, help="the book's folder (default: book/)")
     ap.add_argument("--cache", type=Path, default=None, help="default: BOOK/_build/.jupyter_cache")
     ap.add_argument("--timeout", type=int, default=None, help="seconds per cell (default: _config.yml's)")
+    ap.add_argument("--write-executed", action="store_true",
+                    help="after the Sphinx build: write every notebook with its cached outputs to "
+                         "BOOK/_build/jupyter_execute/ (myst-nb writes a cached notebook there without them)")
     args = ap.parse_args(argv)
     if args.jobs < 1:
         print(f"--jobs = {args.jobs} is out of range (valid range: integer >= 1)", file=sys.stderr)
@@ -134,6 +163,8 @@ def main(argv=None) -> int:
 
     cache = get_cache(str(cache_dir))
     md_config = _parser_config(book)
+    if args.write_executed:
+        return write_executed(book, cache, md_config)
     todo = []
     n_notebooks = 0
     for path in toc_files(book):
