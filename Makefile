@@ -97,7 +97,7 @@ test: html tex chromium
 	@echo "make test: all checks passed"
 
 unit: env
-	ROLLINGROBOTS_FAST=1 ROLLINGROBOTS_LIBHASH=$(LIBHASH) MPLBACKEND=Agg $(BIN)/python -m pytest -m "not slow"
+	ROLLINGROBOTS_FAST=1 ROLLINGROBOTS_LIBHASH=$(LIBHASH) MPLBACKEND=Agg $(BIN)/python -m pytest -m "not slow" --durations=12
 
 test-slow: env
 	$(BIN)/python -m pytest -m slow

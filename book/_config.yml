@@ -59,6 +59,7 @@ sphinx:
     offline_assets: _ext/
     math_tags: _ext/
     api_docstrings: _ext/
+    ref_titles: _ext/
   config:
     # a failing cell fails the build (together with -W)
     nb_execution_raise_on_error: true

@@ -20,6 +20,11 @@ chapter with no record goes first, as it may be long), so that the two workers f
 
 A cell error in any notebook fails the run (exit 1) with the notebook's name and traceback, after
 the other notebooks finished; nothing of a failed notebook is cached.
+
+``--write-executed`` (after the Sphinx build) writes every notebook, merged with its cached
+outputs, to ``BOOK/_build/jupyter_execute/``, where the tests read the build's executed
+notebooks: myst-nb writes there the notebook it read, without outputs when they came from the
+cache.
 """
 
 from __future__ import annotations
