@@ -1,6 +1,6 @@
 # The two commands of this project:
 #   make        create the pinned environment and build the HTML book (every chapter executed)
-#   make test   the whole test suite (unit tests, doctests, chapter tests, HTML build, browser check)
+#   make test   the whole test suite (unit tests, doctests, chapter tests, HTML and PDF builds, browser check)
 # See README.md for the rest.
 
 SHELL   := /bin/bash
@@ -12,13 +12,14 @@ BOOK    := book
 HTML    := $(BOOK)/_build/html
 JB      := $(BIN)/jupyter-book
 
-.PHONY: all env lock html status-page ledger-page chapter test unit check-html check-generated generate bench mutation clean distclean chromium reproduce-slow
+.PHONY: all env lock html status-page ledger-page chapter test unit check-html check-generated generate bench mutation clean distclean chromium reproduce-slow pdf pdf-after-html tex lab api-page
 
 all: html
 
 # --- environment ------------------------------------------------------------
 # The venv is rebuilt from scratch whenever environment.lock changes
-# (the stamp is older than the lock), so it never drifts from the lock.
+# (the stamp is older than the lock), so it never drifts from the lock. --no-compile: Python
+# writes the bytecode of a module when it is first imported, not of every installed file.
 env: $(STAMP)
 
 $(STAMP): environment.lock pyproject.toml
@@ -26,7 +27,7 @@ $(STAMP): environment.lock pyproject.toml
 	    f"environment.lock is for Python 3.11; $(PYTHON) is {v[0]}.{v[1]} (set PYTHON=python3.11)")'
 	rm -rf $(VENV)
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps --require-hashes -r environment.lock \
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps --no-compile --require-hashes -r environment.lock \
 	    2> >(grep -v "is ignored: it is neither a file nor a directory" >&2)
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e . \
 	    2> >(grep -v "is ignored: it is neither a file nor a directory" >&2)
@@ -50,18 +51,27 @@ lock:
 LIBHASH := $(shell find lib data -type f \( -name '*.py' -o -name '*.json' -o -name '*.npz' \) \
             -not -path '*/__pycache__/*' | LC_ALL=C sort | xargs cat | sha256sum | cut -c1-16)
 CACHE   := $(BOOK)/_build/.jupyter_cache
+# Notebooks executed at once ahead of Sphinx (tools/execute_book.py: the chapters of _toc.yml that
+# the cache lacks, longest first, into the same jupyter-cache; Sphinx then executes nothing).
+JOBS    ?= 2
 
-html: env status-page ledger-page
+html: env status-page ledger-page api-page
 	@mkdir -p $(BOOK)/_build
 	@if [ "$$(cat $(BOOK)/_build/.lib-hash 2>/dev/null)" != "$(LIBHASH)" ]; then \
 	    echo "lib/ or data/ changed: dropping the execution cache and the doctrees (so Sphinx re-reads, and re-executes, every chapter)"; rm -rf $(CACHE) $(BOOK)/_build/.doctrees; fi
+	$(BIN)/python tools/execute_book.py --jobs $(JOBS) --cache $(CACHE)
 	$(JB) build $(BOOK) -n -W --keep-going
+	$(BIN)/python tools/execute_book.py --write-executed --cache $(CACHE)
 	@echo "$(LIBHASH)" > $(BOOK)/_build/.lib-hash
 	@echo "The book is at $(abspath $(HTML))/index.html"
 
 # The status page is generated from the registry at every build.
 status-page: env
 	$(BIN)/python -m rollingrobots status --output $(BOOK)/status.md
+
+# The API reference appendix: one section per public module of lib/rollingrobots (found on disk).
+api-page: env
+	$(BIN)/python tools/api_page.py --output $(BOOK)/api.md
 
 # The ledger page (a verdict for every numbered item) is generated from data/ledger/ at every build.
 ledger-page: env
@@ -77,13 +87,17 @@ chapter: env
 	@echo "The chapter is at $(abspath $(HTML))/$(patsubst $(BOOK)/%.md,%,$(CHAPTER)).html"
 
 # --- tests -------------------------------------------------------------------
-# The book is built first: the suite checks the built HTML (and the chapters' key numbers in the
+# The book is built first, HTML and PDF: the suite checks them (and the chapters' key numbers in the
 # executed notebooks the build left, see tests/test_chapters.py), then the browser opens every page.
-test: html unit check-html
+# After the HTML, the PDF (LaTeX, one core) and the browser check (chromium) run side by side;
+# then pytest, which also checks the PDF. (The apt installs come first, one at a time.)
+test: html tex chromium
+	$(MAKE) --no-print-directory -j2 pdf-after-html check-html
+	$(MAKE) --no-print-directory unit
 	@echo "make test: all checks passed"
 
 unit: env
-	ROLLINGROBOTS_FAST=1 ROLLINGROBOTS_LIBHASH=$(LIBHASH) MPLBACKEND=Agg $(BIN)/python -m pytest -m "not slow"
+	ROLLINGROBOTS_FAST=1 ROLLINGROBOTS_LIBHASH=$(LIBHASH) MPLBACKEND=Agg $(BIN)/python -m pytest -m "not slow" --durations=12
 
 test-slow: env
 	$(BIN)/python -m pytest -m slow
@@ -92,6 +106,42 @@ test-slow: env
 # warm start data/pr_ball_obstacles_warm.npz that the book and the tests start from.
 reproduce-slow: env
 	$(BIN)/python -m rollingrobots.ball.ball_maneuver --store
+
+# --- the PDF edition ----------------------------------------------------------
+# Jupyter Book's LaTeX builder (Sphinx -> book.tex, under -n -W like the HTML), then XeLaTeX
+# (latexmk). The chapters' outputs come from the execution cache the HTML build filled, so
+# nothing is executed twice. The PDF is copied next to the HTML, where the home page links it.
+TEXPKGS := texlive-xetex texlive-latex-recommended texlive-latex-extra texlive-fonts-recommended \
+           latexmk tex-gyre fonts-freefont-otf lmodern poppler-utils
+PDF     := $(BOOK)/_build/latex/book.pdf
+
+pdf: html
+	$(MAKE) --no-print-directory pdf-after-html
+
+# the PDF of the HTML just built (its execution cache and doctrees): `make pdf` and `make test`
+pdf-after-html: env tex
+	$(JB) build $(BOOK) --builder pdflatex -n -W --keep-going
+	$(BIN)/python tools/execute_book.py --write-executed --cache $(CACHE)
+	@test -s $(PDF) || { echo "no $(PDF)"; exit 1; }
+	cp $(PDF) $(HTML)/book.pdf
+	@echo "The PDF is at $(abspath $(PDF)) ($$(pdfinfo $(PDF) | awk '/^Pages:/ {print $$2}') pages)"
+
+# Debian's TeX, installed once when missing (as chromium below).
+tex:
+	@command -v xelatex >/dev/null && command -v latexmk >/dev/null && command -v pdftotext >/dev/null \
+	    && fc-list | grep -q FreeSerif || { apt-get update -qq && DEBIAN_FRONTEND=noninteractive \
+	    apt-get install -y -qq --no-install-recommends $(TEXPKGS) >/dev/null; }
+
+# --- chapters as live notebooks --------------------------------------------------
+# JupyterLab on the project's kernel; jupytext opens every chapter's .md as a notebook
+# (tools/lab/overrides.json makes jupytext's notebook the default viewer of Markdown files).
+# nothing from the network: no update check, no news feed, no extension manager (PyPI)
+LAB_OFFLINE  := --LabApp.check_for_updates_class=jupyterlab.NeverCheckForUpdate --LabApp.news_url=None \
+                --LabApp.extension_manager=readonly --LabApp.app_settings_dir=$(abspath tools/lab)
+lab: env
+	ROLLINGROBOTS_FAST=0 $(BIN)/jupyter lab --ServerApp.root_dir=$(BOOK) --ServerApp.ip=127.0.0.1 \
+	    --LabApp.default_url=/lab/tree/chapters/ohsawa_kinematics.md $(LAB_OFFLINE) \
+	    $$([ "$$(id -u)" = 0 ] && echo --allow-root)
 
 chromium:
 	@command -v chromium >/dev/null || { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium; }

@@ -38,4 +38,5 @@ parts:
     chapters:
       - file: errata
       - file: chapters/benchmarks
+      - file: api
       - file: bibliography

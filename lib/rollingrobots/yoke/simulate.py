@@ -33,6 +33,7 @@ import numpy as np
 
 from rollingrobots.liegroup import rkmk4
 from rollingrobots.liegroup_adaptive import rkmk_adaptive
+from rollingrobots.progress import progress as _bar
 from rollingrobots.yoke import euler_poincare as EP
 from rollingrobots.yoke import lagrange_dalembert as LD
 
@@ -185,10 +186,25 @@ def simulate(p, R0, theta_Y0, theta_P0, Omega_S0=(0.0, 0.0, 0.0), thd_Y0=0.0, th
     cuts = sorted({0.0, float(T), *(float(c) for c in getattr(tau, "switch_times", ()) if 0.0 < c < T)})
     y0 = np.r_[theta_Y0, theta_P0, np.asarray(Omega_S0, float), thd_Y0, thd_P0, xy0, 0.0]
     R0 = np.asarray(R0, float)
+    # a long run shows its progress on stderr (silent unless stderr is a terminal); the integrators
+    # take no callback, so the bar reads the time of the right-hand side's evaluations
+    bar = _bar(total=int(n_steps), desc=f"simulation ({method})", unit="step")
+
+    def watched(f):
+        if bar.disable:
+            return f
+
+        def g(t, R, y):
+            if (step := min(int(t * n_steps / T + 1e-9), int(n_steps))) > bar.n:
+                bar.update(step - bar.n)
+            return f(t, R, y)
+        return g
+
     if method == "adaptive":
-        f = right_hand_side(p, k=k, tau=tau, pairing=pairing, equations=equations)
+        f = watched(right_hand_side(p, k=k, tau=tau, pairing=pairing, equations=equations))
         sol = rkmk_adaptive(f, (0.0, T), R0, y0, rtol=rtol, atol=atol, t_eval=T * np.arange(n_steps + 1) / n_steps,
                             switch_times=cuts[1:-1], pair=pair)
+        bar.close()
         out = _result(p, sol.t, sol.R, sol.y, energy)
         out["stats"] = {"nfev": sol.nfev, "n_accepted": sol.n_accepted, "n_rejected": sol.n_rejected,
                         "t_steps": sol.t_steps}
@@ -203,10 +219,11 @@ def simulate(p, R0, theta_Y0, theta_P0, Omega_S0=(0.0, 0.0, 0.0), thd_Y0=0.0, th
         else:
             value = tuple(tau(0.5 * (a + b)))               # constant on the segment, also at its end
             seg_tau = lambda t, v=value: v                  # noqa: E731
-        f = right_hand_side(p, k=k, tau=seg_tau, pairing=pairing, equations=equations)
+        f = watched(right_hand_side(p, k=k, tau=seg_tau, pairing=pairing, equations=equations))
         ta, Ra, Ya = rkmk4(f, (a, b), Rs[-1][-1], Ys[-1][-1], n_steps if len(cuts) == 2 else max(1, round((b - a) / h)))
         ts.append(ta[1:])
         Rs.append(Ra[1:])
         Ys.append(Ya[1:])
     t, R, Y = np.concatenate(ts), np.concatenate(Rs), np.concatenate(Ys)
+    bar.close()
     return _result(p, t, R, Y, energy)
