@@ -147,7 +147,7 @@ chromium:
 	@command -v chromium >/dev/null || { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium; }
 
 check-html: env chromium
-	$(BIN)/python tools/check_html.py $(HTML)
+	$(BIN)/python tools/check_html.py --fail-wide-math $(HTML)
 
 # --- generated code ----------------------------------------------------------
 generate: env

@@ -152,8 +152,9 @@ def main(argv=None) -> int:
                 failures.append(f"{rel}: {p}")
         browser.close()
     server.shutdown()
+    how = "each a problem" if args.fail_wide_math else "reported only"
     print(f"check-html: {len(pages)} pages, {total_math} math elements ({total_wide_math} displays wider than the "
-          f"column, reported only), {len(failures)} problems")
+          f"column, {how}), {len(failures)} problems")
     return 1 if failures else 0
 
 
