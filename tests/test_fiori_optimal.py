@@ -62,7 +62,7 @@ def test_reconstruction_against_independent_formulas(rng):
 
 @pytest.mark.parametrize("pairing", O.PAIRINGS)
 def test_control_system_matches_the_simulators_accelerations(rng, pairing):
-    """f(x, u) of the transcription (CasADi, ca.solve) against the NumPy accelerations of (110) that RKMK4
+    """f(x, u) of the transcription (CasADi, ca.solve) against the NumPy accelerations of (110) that the re-simulation
     integrates (np.linalg.solve), with the forces scaled by the pairing factor: 2 for the trace reading."""
     man = O.Maneuver(pairing=pairing, k=K)
     x, u, f, _ = O.control_system(man)
@@ -97,7 +97,7 @@ def small():
 
 def test_small_maneuver_is_verified(small):
     """The cold solve finds the same cost (a local minimum found from two unrelated guesses), the cost moves
-    little on the finer mesh, the RKMK4 re-simulation of the torques retraces the path (to the mesh's
+    little on the finer mesh, the adaptive RKMK re-simulation of the torques retraces the path (to the mesh's
     second-order accuracy: 4x closer on the 2x finer mesh, bound 3x) and ends at the target, and H_u shrinks as the mesh is refined (ratio > 2 for 2x finer)."""
     man, r = small
     main, fine, cold = r["main"], r["fine"], r["cold"]

@@ -393,7 +393,7 @@ ENTRIES: list[Entry] = [
        chapter="chapters/fiori_optimal", label="sec-fiori-optimal", run="rollingrobots.yoke.optimal_results:fiori_optimal",
        reason="the paper has no optimal control (Sec. 5.3 only simulates open-loop torques): the book chose the "
               "task, target (0.20, 0.10) m in T = 10 s from rest to rest, with Sec. 5.2's robot and friction",
-       criteria=(C("re-simulating the optimal torques with RKMK4 retraces the collocated path",
+       criteria=(C("re-simulating the optimal torques with the adaptive RKMK retraces the collocated path",
                    "fiori_optimal:resimulation_error"),
                  C("Pontryagin's H_u with the costates from IPOPT's multipliers (relative L2 norm)",
                    "fiori_optimal:optimality_residual"),

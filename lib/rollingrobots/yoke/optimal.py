@@ -15,7 +15,7 @@ IPOPT) of the book's verified (110), generated from its SymPy derivation into Ca
 (:mod:`rollingrobots.yoke.ocp_model` -> :mod:`rollingrobots.generated.yoke_casadi`). State
 x = (q (4, the shell's quaternion), theta_Y, theta_P, omega_S (3), theta_Y', theta_P', x, y), control
 u = (tau_Y, tau_P). The checks of :func:`verify`: the cost on a mesh twice as fine, a solve from the
-resting robot (no knowledge of the maneuver), a re-simulation of the torques with RKMK4
+resting robot (no knowledge of the maneuver), a re-simulation of the torques with the adaptive RKMK
 (:mod:`rollingrobots.yoke.simulate`, the NumPy module of (110)), and first-order optimality
 (Pontryagin's H_u = 0 and lambda' = -H_x with the costates from IPOPT's multipliers, at the interval
 midpoints, where the discrete optimality conditions do not hold them by construction).
@@ -128,7 +128,7 @@ def control_system(man: Maneuver):
 
 def compare_with_numpy(man: Maneuver, n_states: int = 20, seed: int = 14) -> float:
     """Largest relative difference between the transcription's accelerations (the CasADi module,
-    ``casadi.solve``) and those RKMK4 integrates (the NumPy module of (110), ``numpy.linalg.solve``,
+    ``casadi.solve``) and those the re-simulation integrates (the NumPy module of (110), ``numpy.linalg.solve``,
     :func:`rollingrobots.yoke.euler_poincare.accelerations`) at random states and torques."""
     import casadi as ca
 
@@ -233,15 +233,21 @@ def torque_function(sol: dict, scale: float = 1.0):
 
 
 def resimulate(man: Maneuver, sol: dict, steps_per_interval: int = 10) -> dict:
-    """The torques of ``sol`` integrated by RKMK4 with the NumPy module of (110)
-    (:func:`rollingrobots.yoke.simulate.simulate`), ``steps_per_interval`` steps per collocation interval,
-    in physical units (torques and friction times :func:`pairing_factor`)."""
+    """The torques of ``sol`` integrated by the book's adaptive RKMK (the 8(5, 3) pair at rtol 1e-10,
+    :func:`rollingrobots.liegroup_adaptive.rkmk_adaptive` through
+    :func:`rollingrobots.yoke.simulate.simulate`) with the NumPy module of (110), stepping onto every
+    collocation node (where the piecewise-linear torques have kinks), in physical units (torques and
+    friction times :func:`pairing_factor`); the output is on ``steps_per_interval`` points per
+    collocation interval. The integration error is then far below the collocation's, so the
+    difference from the collocated path measures the transcription alone."""
     from rollingrobots.yoke.simulate import simulate
 
     n = len(sol["t"]) - 1
     s = man.forces_scale
+    tau = torque_function(sol, s)
+    tau.switch_times = tuple(float(t) for t in sol["t"][1:-1])
     return simulate(man.p, np.eye(3), 0.0, 0.0, T=man.T, n_steps=n * steps_per_interval,
-                    k=tuple(s * np.asarray(man.k)), tau=torque_function(sol, s))
+                    k=tuple(s * np.asarray(man.k)), tau=tau, method="adaptive", rtol=1e-10, atol=1e-12)
 
 
 def resimulation_error(sol: dict, sim: dict) -> float:
@@ -279,7 +285,7 @@ def optimality(man: Maneuver, sol: dict) -> dict:
 def export_arrays(man: Maneuver, sol: dict, sim: dict, params_extra: dict) -> dict:
     """The ``--export`` arrays on the re-simulation's uniform grid (at least 2001 points, see
     :func:`resimulation_steps`): the torques of the solution (as collocation interpolates them between
-    nodes) and the RKMK4 re-simulation's states."""
+    nodes) and the re-simulation's states."""
     from rollingrobots.yoke.lagrangian import rot_x, rot_y
 
     t = sim["t"]
@@ -296,7 +302,7 @@ def export_arrays(man: Maneuver, sol: dict, sim: dict, params_extra: dict) -> di
 
 
 def resimulation_steps(n_intervals: int, least_per_interval: int = 10) -> int:
-    """RKMK4 steps per collocation interval: at least ``least_per_interval`` and enough for 2000 steps
+    """Output points of the re-simulation per collocation interval: at least ``least_per_interval`` and enough for 2000 steps
     in all (the export's 2001 points); the nodes fall on steps, so no step straddles a kink of tau.
 
     >>> resimulation_steps(200), resimulation_steps(80)

@@ -11,7 +11,7 @@ __all__ = ["fiori_optimal", "DEFAULTS", "maneuver_figure", "verification_figure"
 
 #: the book's task: a target that needs both joints, and the horizon (book/chapters/fiori_optimal.md)
 DEFAULTS = {"target_x": 0.20, "target_y": 0.10, "T": 10.0, "pairing": "physical", "tau_max": 0.5}
-#: least RKMK4 steps per collocation interval in the re-simulation (h = 0.005 s at 20 intervals per
+#: least output points per collocation interval in the re-simulation (h = 0.005 s at 20 intervals per
 #: second); the finer mesh's torques get half as many per (shorter) interval, the same step
 RESIM_STEPS = 10
 
@@ -72,7 +72,7 @@ def maneuver_figure(res: dict):
     man, main, sim = res["maneuver"], res["solutions"]["main"], res["sim"]
     fig = Figure(figsize=(11, 7), layout="constrained")
     (a1, a2), (a3, a4) = fig.subplots(2, 2)
-    a1.plot(sim["q"][:, 0], sim["q"][:, 1], "C0", label="RKMK4 re-simulation")
+    a1.plot(sim["q"][:, 0], sim["q"][:, 1], "C0", label="adaptive RKMK re-simulation")
     a1.plot(main["x"][::4, 11], main["x"][::4, 12], "k.", ms=3, label="collocation nodes (every 4th)")
     a1.plot(*man.target, "rx", ms=10, label=f"target ({man.target[0]:g}, {man.target[1]:g}) m")
     a1.plot(0, 0, "ko", mfc="none")
@@ -127,7 +127,7 @@ def verification_figure(res: dict):
     a2.semilogy(main["t"], np.linalg.norm(q - main["x"][:, 11:13], axis=1) + 1e-18)
     a2.set_xlabel("t [s]")
     a2.set_ylabel("distance [m]")
-    a2.set_title("(b) RKMK4 re-simulation minus collocated centre")
+    a2.set_title("(b) adaptive RKMK re-simulation minus collocated centre")
     return fig
 
 
