@@ -1,6 +1,6 @@
 """Both sides of the obstacle: the TPBVP (3.65) of Fig. 3.3 as a family in the obstacle's offset s.
 
-The Fig. 3.3 maneuver (:mod:`ball_maneuver`: same robot, horizon, weights, sigmoid obstacle (3.46))
+The Fig. 3.3 maneuver (:mod:`~rollingrobots.ball.ball_maneuver`: same robot, horizon, weights, sigmoid obstacle (3.46))
 with its one obstacle moved perpendicular to the straight path from z_a to z_b:
 
     v(s) = p_0 + s n,     n = (-e_2, e_1),  e = (z_b - z_a) / |z_b - z_a|,
@@ -14,7 +14,7 @@ continuation in s (:func:`rollingrobots.continuation.pseudo_arclength`, driven b
 carries a family until it ends in a fold, or until the obstacle no longer touches the path (|s|
 beyond rho + 4 eps, where the sigmoid is below 3e-4 of its height on the straight line); from the
 Fig. 3.3 solution it reaches the left family's fold and the family through the obstacle behind it.
-The traces the book stores, and the cold starts, are in :mod:`obstacle_branches_cache`.
+The traces the book stores, and the cold starts, are in :mod:`~rollingrobots.ball.obstacle_branches_cache`.
 
 A fold found by the continuation (a sign change of ds/d(arclength), located by a parabola through the
 last three points) is checked independently by :func:`jacobian_sign_and_sigma`: the determinant of
@@ -91,7 +91,7 @@ class OffsetFamily:
         return replace(self.man, obstacles=(replace(self.obstacle, center=self.center(s)),))
 
     def family(self, on_solution=None, h: float = 1e-6) -> BVPFamily:
-        """The TPBVPs of s as a :class:`BVPFamily`.  The boundary conditions do not depend on s; the
+        """The TPBVPs of s as a :class:`~rollingrobots.continuation.BVPFamily`.  The boundary conditions do not depend on s; the
         right-hand side depends on it through the obstacle's gradient in lambda_z' only, and its
         s-derivative is taken by a central difference of step ``h`` (the rhs is smooth in s away from
         the centre, where (3.45) is not differentiable: the error is O(h^2) relative).

@@ -1,4 +1,4 @@
-"""The cache of ``pr-obstacle-branches``: the four traces of :mod:`obstacle_branches` run one after
+"""The cache of ``pr-obstacle-branches``: the four traces of :mod:`~rollingrobots.ball.obstacle_branches` run one after
 another (:func:`trace_all`), assembled with the switch, the members the chapter checks and the
 points around each fold (:func:`compute_cache`), and the direct method from a cold guess on one
 side (:func:`side_guess`, :func:`cold_side`).
@@ -109,7 +109,7 @@ def trace_all(fam: OffsetFamily, start, *, say=None, max_steps: int = 200) -> tu
        by arclength, stopped ten points after its first turning point;
     4. the other side where the switch is expected: Fig. 3.3's pipeline from nothing with the
        obstacle at s = 0.05 on the first side's side of the line (the height continuation pushes
-       the plain tracking path to the other side), then :func:`natural_trace` to s = -0.1.
+       the plain tracking path to the other side), then :func:`~rollingrobots.ball.obstacle_branches.natural_trace` to s = -0.1.
     """
     say = say or (lambda *_: None)
     s0 = fam.offset_of(fam.obstacle.center)

@@ -4,9 +4,9 @@ The Fig. 3.3 maneuver (same robot, horizon, weights; rest to rest from z_a = (0,
 with the course of ``data/pr_ball_obstacle_course.json``: obstacles A and B side by side leave a
 gap left of the straight path, which the straight path misses (it runs through B's left edge); C
 sits on the straight path further on, its centre to the left, so a path leaving the gap must turn
-right to pass it -- a second turn.  The pipeline is Fig. 3.3's (:meth:`BallManeuver.solve`: direct
+right to pass it -- a second turn.  The pipeline is Fig. 3.3's (:meth:`~rollingrobots.ball.ball_maneuver.BallManeuver.solve`: direct
 transcription at obstacle height 0, the indirect method, natural-parameter continuation in the
-height), and so are the checks (:func:`ball_maneuver.verify`, :func:`ball_maneuver.cold_comparison`).
+height), and so are the checks (:func:`~rollingrobots.ball.ball_maneuver.verify`, :func:`~rollingrobots.ball.ball_maneuver.cold_comparison`).
 
 Positions are described in path coordinates: ``a`` along e = (z_b - z_a)/|z_b - z_a| from z_a and
 ``l`` along the left normal n (:func:`path_coordinates`).
@@ -26,7 +26,7 @@ WARM_FILE = "pr_obstacle_course_warm.npz"
 
 
 def maneuver(**overrides) -> BallManeuver:
-    """The course as a :class:`BallManeuver` (sigmoid obstacles; ``overrides`` as in ``from_json``)."""
+    """The course as a :class:`~rollingrobots.ball.ball_maneuver.BallManeuver` (sigmoid obstacles; ``overrides`` as in ``from_json``)."""
     return BallManeuver.from_json(COURSE_FILE, kind="tanh", **overrides)
 
 

@@ -1,6 +1,6 @@
 """Registry entries ``pr-obstacle-course`` and ``pr-obstacle-branches`` (issue 12, sections 1-2):
-the reproductions (numbers, figures, exports) built on :mod:`obstacle_course` and
-:mod:`obstacle_branches`."""
+the reproductions (numbers, figures, exports) built on :mod:`~rollingrobots.ball.obstacle_course` and
+:mod:`~rollingrobots.ball.obstacle_branches`."""
 
 from __future__ import annotations
 

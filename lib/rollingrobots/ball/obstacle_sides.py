@@ -10,7 +10,7 @@ can be passed on either side of the straight path z_a -> z_b: two local optima o
    path, (0.4, 0.55), which pushes the path to the other side: reached from the stored solution
    by continuation in the obstacle height down to 0 (no obstacle) and up again at the mirrored
    centre, or, with ``from_scratch``/another robot, by the pipeline from nothing (direct method,
-   continuation in the height, :meth:`BallManeuver.solve`) at the mirrored centre;
+   continuation in the height, :meth:`~rollingrobots.ball.ball_maneuver.BallManeuver.solve`) at the mirrored centre;
 2. natural-parameter continuation (:func:`rollingrobots.continuation.natural_parameter`,
    ``solve_bvp`` as corrector) from the reference obstacle to the requested one, moving its
    centre, radius and height together along a straight segment (tau = 0 -> 1).
@@ -96,7 +96,7 @@ def _right_from_stored(man, ref, warm: dict) -> dict:
     """The right side's reference from the stored (left) solution, by solve_bvp alone: the
     continuation in the obstacle height mu from 1 down to 0 with the book's obstacle (at mu = 0 the
     obstacle is gone, so the solution is that of every obstacle position), then from 0 up to 1
-    with the mirrored obstacle ``ref``, as :meth:`BallManeuver.solve` continues from its direct
+    with the mirrored obstacle ``ref``, as :meth:`~rollingrobots.ball.ball_maneuver.BallManeuver.solve` continues from its direct
     warm start.  Kept per process, like :func:`_from_nothing`."""
     key = (ref, float(warm["t"].size), float(warm["y"][0, 1]))
     if key not in _RIGHT_CACHE:

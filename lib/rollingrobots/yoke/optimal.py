@@ -14,7 +14,7 @@ Method: direct transcription (trapezoidal collocation, :func:`rollingrobots.dire
 IPOPT) of the book's verified (110), generated from its SymPy derivation into CasADi
 (:mod:`rollingrobots.yoke.ocp_model` -> :mod:`rollingrobots.generated.yoke_casadi`). State
 x = (q (4, the shell's quaternion), theta_Y, theta_P, omega_S (3), theta_Y', theta_P', x, y), control
-u = (tau_Y, tau_P). The checks of :func:`verify`: the cost on a mesh twice as fine, a solve from the
+u = (tau_Y, tau_P). The checks of :func:`~rollingrobots.yoke.optimal_results.run`: the cost on a mesh twice as fine, a solve from the
 resting robot (no knowledge of the maneuver), a re-simulation of the torques with the adaptive RKMK
 (:mod:`rollingrobots.yoke.simulate`, the NumPy module of (110)), and first-order optimality
 (Pontryagin's H_u = 0 and lambda' = -H_x with the costates from IPOPT's multipliers, at the interval
