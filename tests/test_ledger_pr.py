@@ -380,7 +380,8 @@ def _numeric(expr, s, rng):
         rails[s["z1"][i]] = a * sp.cos(th) + b_ * sp.sin(2 * th)
         rails[s["z3"][i]] = c * sp.sin(th) + e * sp.cos(3 * th)
     out = expr.subs(rails).doit()
-    vals = {x: rng.uniform(0.3, 1.5) for x in out.free_symbols}
+    # sorted: a set's order changes with the hash seed, and the values must not
+    vals = {x: rng.uniform(0.3, 1.5) for x in sorted(out.free_symbols, key=str)}
     return complex(out.subs(vals).evalf()).real
 
 
