@@ -17,7 +17,12 @@ def main(cache_dir: str, chapter: str) -> int:
     from jupyter_cache import get_cache
 
     cache = get_cache(cache_dir)
-    dropped = [r.pk for r in cache.list_cache_records() if Path(r.uri).resolve() == path]
+    # A record is the chapter's when its path ends in the same book-relative path (chapters/NAME.md):
+    # a cache copied from another checkout (a seeded build) records that checkout's absolute paths.
+    def same_chapter(uri: str) -> bool:
+        return Path(uri).resolve() == path or Path(uri).parts[-2:] == path.parts[-2:]
+
+    dropped = [r.pk for r in cache.list_cache_records() if same_chapter(r.uri)]
     for pk in dropped:
         cache.remove_cache(pk)
     print(f"{chapter}: {len(dropped)} cached execution(s) dropped; it will be re-executed")
