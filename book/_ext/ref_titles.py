@@ -10,8 +10,6 @@ TeX in the PDF.
 
 from __future__ import annotations
 
-import copy
-
 from docutils import nodes
 
 
@@ -33,7 +31,8 @@ def _titles_with_math(app) -> dict[str, list]:
             if labelid in node.get("ids", []):
                 title = node.next_node(nodes.title) if isinstance(node, nodes.section) else None
                 if title is not None and any(isinstance(c, nodes.math) for c in title.findall(nodes.math)):
-                    out[sectname] = list(title.children)
+                    # copies without parents: the cache does not keep the whole doctree alive
+                    out[sectname] = [c.deepcopy() for c in title.children]
                 break
     app.env._ref_titles_cache = out
     return out
@@ -50,7 +49,11 @@ def _fix(app, doctree, docname):
         if text in titles and isinstance(inline.children[0], nodes.Text):
             inline.children = []
             for child in titles[text]:
-                inline += copy.deepcopy(child)
+                # docutils' own deepcopy copies the subtree only; copy.deepcopy would follow
+                # child.parent up to the whole source document (with its notebook outputs) and
+                # copy it for every link: minutes per page and, in the LaTeX build, where every
+                # chapter is one tree, memory until the kernel killed the build
+                inline += child.deepcopy()
 
 
 def _reset(app, env, *args):
