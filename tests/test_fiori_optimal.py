@@ -173,6 +173,40 @@ def test_settings_reach_the_maneuver():
     assert registry.get("fiori-optimal").chapter == "chapters/fiori_optimal"
 
 
+def test_the_robots_parameters_reach_the_maneuver(monkeypatch):
+    """Issue 10 item 6: fiori-optimal depends on the yoke model, so it takes that model's parameters
+    (Fiori Sec. 2.3, defaults Sec. 5.2) as fiori-sim1/2/3 do; they reach the Maneuver's robot (the
+    pipeline is stopped before any solve), and the model's own checks refuse an impossible robot."""
+    names = [s.name for s in settable.settings_for("fiori-optimal")]
+    assert names[:9] == list(YokeParameters.ORDER)
+    assert settable.validate("fiori-optimal", {"m_P": 2.0, "l": 0.25}) == {"m_P": 2.0, "l": 0.25}
+    from rollingrobots.yoke import optimal_results as OR
+
+    seen = {}
+
+    class Stop(Exception):
+        pass
+
+    def stop(man, n):
+        seen["man"] = man
+        raise Stop
+
+    monkeypatch.setattr(OR.O, "pipeline", stop)
+    with pytest.raises(Stop):
+        registry.reproduce("fiori-optimal", fast=True, m_P=2.0, l=0.25, target_x=0.1)
+    p = seen["man"].p
+    assert (p.m_P, p.l, p.r, p.m_S) == (2.0, 0.25, SEC52["r"], SEC52["m_S"])
+    assert seen["man"].target == (0.1, 0.1)
+    with pytest.raises(ValueError, match="pendulum length l = 0.5 exceeds the shell radius r = 0.3"):
+        registry.reproduce("fiori-optimal", fast=True, l=0.5)
+
+
+def test_cli_bad_robot_parameter_exits_2(tmp_path, capsys):
+    assert cli.main(["reproduce", "fiori-optimal", "--set", "m_P=0", "--out", str(tmp_path)]) == 2
+    assert "parameter m_P = 0.0 is out of range (valid range: m_P > 0)" in capsys.readouterr().err
+    assert not (tmp_path / "fiori-optimal").exists()
+
+
 def test_export_layout(small):
     """The issue's --export arrays on >= 2001 uniform points, params as fiori-sim*'s plus the pairing."""
     man, r = small

@@ -333,7 +333,7 @@ def _spec(result_id: str) -> list[tuple[str, list[Setting]]]:
         table[sim] = lambda: [("flat", _yoke("sec52") + [_flag("rule111", "the paper's rule (111) as the main "
                                                                           "integrator instead of the adaptive RKMK"),
                                                           _pairing()])]
-    table["fiori-optimal"] = lambda: [("flat", _fiori_optimal())]
+    table["fiori-optimal"] = lambda: [("flat", _yoke("sec52") + _fiori_optimal())]
     if result_id in NO_SETTINGS:
         return []
     if result_id not in table:

@@ -17,14 +17,19 @@ RESIM_STEPS = 10
 
 
 def run(*, fast: bool = False, target_x=DEFAULTS["target_x"], target_y=DEFAULTS["target_y"], T=DEFAULTS["T"],
-        pairing=DEFAULTS["pairing"], tau_max=DEFAULTS["tau_max"]) -> dict:
-    """The pipeline and every verification of one maneuver (what the chapter and the CLI show)."""
+        pairing=DEFAULTS["pairing"], tau_max=DEFAULTS["tau_max"], **robot) -> dict:
+    """The pipeline and every verification of one maneuver (what the chapter and the CLI show).
+
+    ``robot``: the yoke model's parameters of Fiori Sec. 2.3 (``m_S, r, m_b, b, m_h, h, m_P, l, g``)
+    overriding Sec. 5.2's values, as for ``fiori-sim1/2/3``; an unknown name or an invalid value
+    raises ``ValueError`` naming it."""
     from rollingrobots import paths
+    from rollingrobots.yoke.results import _sec52_parameters
 
     raw = paths.load_json("fiori_simulations.json")
     fr = raw["friction"]
-    man = O.Maneuver(target=(target_x, target_y), T=float(T), k=(fr["k_S"], fr["k_Y"], fr["k_P"]), pairing=pairing,
-                     tau_max=float(tau_max))
+    man = O.Maneuver(target=(target_x, target_y), T=float(T), p=_sec52_parameters(robot),
+                     k=(fr["k_S"], fr["k_Y"], fr["k_P"]), pairing=pairing, tau_max=float(tau_max))
     n = O.intervals_for(man.T, fast)
     sols = O.pipeline(man, n)
     main, fine = sols["main"], sols["fine"]
