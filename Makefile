@@ -93,11 +93,13 @@ chapter: env
 # then pytest, which also checks the PDF. (The apt installs come first, one at a time.)
 test: html tex chromium
 	$(MAKE) --no-print-directory -j2 pdf-after-html check-html
-	$(MAKE) --no-print-directory unit
+	$(MAKE) --no-print-directory unit REQUIRE_FULL=1
 	@echo "make test: all checks passed"
 
+# REQUIRE_FULL=1 (make test, which has just built every chapter in full mode): a chapter test that
+# would fall back to a fast-mode re-execution fails instead (issue 10 item 4; CI=true does the same)
 unit: env
-	ROLLINGROBOTS_FAST=1 ROLLINGROBOTS_LIBHASH=$(LIBHASH) MPLBACKEND=Agg $(BIN)/python -m pytest -m "not slow" --durations=12
+	ROLLINGROBOTS_FAST=1 ROLLINGROBOTS_LIBHASH=$(LIBHASH) ROLLINGROBOTS_REQUIRE_FULL=$(REQUIRE_FULL) MPLBACKEND=Agg $(BIN)/python -m pytest -m "not slow" --durations=12
 
 test-slow: env
 	$(BIN)/python -m pytest -m slow

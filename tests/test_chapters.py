@@ -65,8 +65,11 @@ def _from_build(path: Path):
 
 
 def in_ci() -> bool:
-    """CI sets CI=true (.ci/run; the usual convention of CI services)."""
-    return os.environ.get("CI", "").strip().lower() in {"1", "true", "yes"}
+    """Full mode is required: CI sets CI=true (the usual convention of CI services), and ``make test``
+    sets ROLLINGROBOTS_REQUIRE_FULL=1 (it has just built every chapter in full mode, so a fallback
+    to fast mode there is a fault, not a developer's quick loop)."""
+    return any(os.environ.get(v, "").strip().lower() in {"1", "true", "yes"}
+               for v in ("CI", "ROLLINGROBOTS_REQUIRE_FULL"))
 
 
 def _execute(path: Path):
@@ -134,11 +137,25 @@ def test_chapter_executes_and_key_numbers_match(chapter, record_property):
         _check(key, numbers[key], spec)
 
 
-def test_ci_refuses_to_fall_back_to_fast_mode(monkeypatch):
-    """With CI=true a chapter whose build notebook cannot be used fails instead of being re-executed."""
-    monkeypatch.setenv("CI", "true")
+@pytest.mark.parametrize("var", ["CI", "ROLLINGROBOTS_REQUIRE_FULL"])
+def test_ci_refuses_to_fall_back_to_fast_mode(monkeypatch, var):
+    """With CI=true (or make test's ROLLINGROBOTS_REQUIRE_FULL=1) a chapter whose build notebook cannot
+    be used fails instead of being re-executed."""
+    for v in ("CI", "ROLLINGROBOTS_REQUIRE_FULL"):
+        monkeypatch.delenv(v, raising=False)
+    monkeypatch.setenv(var, "true" if var == "CI" else "1")
     monkeypatch.delenv("ROLLINGROBOTS_LIBHASH", raising=False)
     recorded = []
     with pytest.raises(pytest.fail.Exception, match="CI checks every chapter in full mode.*LIBHASH is not set"):
         test_chapter_executes_and_key_numbers_match(CHAPTERS[0], lambda k, v: recorded.append((k, v)))
     assert recorded and recorded[0][1].startswith("none: CI needs full mode")
+
+
+def test_make_test_requires_full_mode():
+    """``make test`` runs the unit suite with REQUIRE_FULL=1, which ``make unit`` turns into the variable
+    that :func:`in_ci` reads: the fresh-clone run fails on a chapter checked in fast mode even without CI=true."""
+    make = (BOOK.parent / "Makefile").read_text()
+    test_recipe = make.split("\ntest:", 1)[1].split("\n\n", 1)[0]
+    assert "unit REQUIRE_FULL=1" in test_recipe
+    unit_recipe = make.split("\nunit:", 1)[1].split("\n\n", 1)[0]
+    assert "ROLLINGROBOTS_REQUIRE_FULL=$(REQUIRE_FULL)" in unit_recipe
