@@ -159,3 +159,31 @@ def test_make_test_requires_full_mode():
     assert "unit REQUIRE_FULL=1" in test_recipe
     unit_recipe = make.split("\nunit:", 1)[1].split("\n\n", 1)[0]
     assert "ROLLINGROBOTS_REQUIRE_FULL=$(REQUIRE_FULL)" in unit_recipe
+
+
+def _threshold_comparisons(source: str) -> list[str]:
+    """The ordering comparisons (<, <=, >, >=) of a cell: a key number computed by one is a threshold in
+    chapter code (issue 10 item 2). Equality is allowed: an exact symbolic identity (``sp.simplify(e) == 0``)
+    or a label (``side == 'right'``) is a yes-or-no claim with no tolerance in it."""
+    import ast
+
+    code = "\n".join(ln for ln in source.splitlines() if not ln.lstrip().startswith(("%", "!")))
+    return [ast.unparse(node) for node in ast.walk(ast.parse(code)) if isinstance(node, ast.Compare)
+            and any(isinstance(op, (ast.Lt, ast.LtE, ast.Gt, ast.GtE)) for op in node.ops)]
+
+
+def test_threshold_finder_can_fail():
+    assert _threshold_comparisons('key_numbers({"ok": err < 1e-8, "n": sum(1 for v in vs if v != 0)})') \
+        == ["err < 1e-08"]
+    assert _threshold_comparisons('%matplotlib inline\nkey_numbers({"side": s == "right"})') == []
+
+
+@pytest.mark.parametrize("chapter", CHAPTERS, ids=[p.stem for p in CHAPTERS])
+def test_no_threshold_in_the_key_numbers_cell(chapter):
+    """No threshold lives in chapter code: the key-numbers cell reports numbers, and the bounds are in
+    tests/expected/<chapter>.json (``max``/``min``), where their provenance is stated."""
+    cells = [c for c in jupytext.read(chapter).cells
+             if c.cell_type == "code" and "key-numbers" in c.metadata.get("tags", [])]
+    found = [cmp for c in cells for cmp in _threshold_comparisons(c.source)]
+    assert not found, f"{chapter.name}: key numbers computed by a comparison {found}: report the number and " \
+                      f"put its bound in tests/expected/{chapter.stem}.json"
