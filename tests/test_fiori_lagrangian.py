@@ -30,12 +30,23 @@ def test_moment_expansion_equals_quadrature_over_the_bodies(rng):
         assert l + U == pytest.approx(Lg.kinetic_energy_by_quadrature(P, tY, tP, OS, dY, dP, v), rel=1e-12)
 
 
-def test_kinetic_energy_is_positive_definite_in_the_velocities(rng):
-    """K is a quadratic form in (v, Omega_S, theta_Y', theta_P'): positive away from zero velocity."""
-    for _ in range(20):
-        OS = Lg.hat(rng.normal(size=3))
-        v, (tY, tP, dY, dP) = rng.normal(size=3), rng.normal(size=4)
-        assert Lg.kinetic_energy_by_quadrature(P, tY, tP, OS, dY, dP, v, n=16) > 0
+def test_closed_form_kinetic_energy_is_positive_definite_in_the_velocities(rng):
+    """The closed form K = l + U of the reduced Lagrangian (36) is a quadratic form in the eight velocities
+    (v, Omega_S, theta_Y', theta_P'); its Gram matrix, by polarization of the formula (not of the quadrature,
+    a sum of positive terms that is positive whatever it sums), has all eigenvalues positive at random
+    joint angles: no direction of motion costs no energy."""
+    gam = np.array([0.0, 0.0, 1.0])
+
+    def K(tY, tP, z):
+        U = P.m_P * P.g * gam @ (Lg.rot_x(tY) @ Lg.rot_y(tP) @ P.c_P)
+        return Lg.reduced_lagrangian(P, gam, tY, tP, Lg.hat(z[3:6]), z[6], z[7], z[0:3]) + U
+
+    E = np.eye(8)
+    for _ in range(5):
+        tY, tP = rng.uniform(-np.pi, np.pi, 2)
+        G = np.array([[0.5 * (K(tY, tP, E[i] + E[j]) - K(tY, tP, E[i]) - K(tY, tP, E[j])) if i != j
+                       else K(tY, tP, E[i]) for j in range(8)] for i in range(8)])
+        assert np.allclose(G, G.T) and np.linalg.eigvalsh(G)[0] > 1e-6 * np.linalg.eigvalsh(G)[-1]
 
 
 @pytest.mark.parametrize("key,expected", [("(31) as printed", "differs"), ("(31) with m_P, R_Y Omega_P R_Y^T", "agrees"),
