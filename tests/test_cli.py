@@ -94,6 +94,8 @@ def test_unknown_setting_exits_2_and_lists_the_valid_names(result_id, capsys, tm
         row = next((ln for ln in err.splitlines() if ln.split()[:1] == [s.name]), None)
         assert row is not None, f"{s.name} missing from the list"
         assert s.range in row
+        default = f"{s.default:.6g}" if isinstance(s.default, float) else str(s.default)
+        assert f"  {default}  " in row, f"{s.name}: default {default} missing from {row!r}"
     assert not (tmp_path / result_id).exists()
 
 
@@ -108,7 +110,9 @@ def test_help_lists_the_settable_names(result_id, capsys):
     if not names:
         assert f"{result_id} takes no --set settings" in out
     for s in names:
-        assert any(ln.split()[:2] == [s.name, *s.range.split()[:1]] for ln in out.splitlines()), s.name
+        default = f"{s.default:.6g}" if isinstance(s.default, float) else str(s.default)
+        assert any(ln.split()[:1] == [s.name] and s.range in ln and f"  {default}  " in ln
+                   for ln in out.splitlines()), s.name
 
 
 @pytest.mark.parametrize("result_id", RUNNABLE)
