@@ -182,3 +182,19 @@ def test_named_half_angle_forms_are_the_derived_ones(rng):
                     sp.Symbol("K", positive=True): rng.uniform(0.5, 2)}
             assert float(named.subs(back).subs(vals)) == pytest.approx(float(derived.subs(vals)),
                                                                        rel=1e-12)
+
+
+def test_registry_entry_integrability_reports_the_xdot_sign_and_the_involution():
+    """``ohsawa-integrability`` through the registry (the chapter derives the same with the library's
+    functions, so this is where CI runs the entry itself): u* and H agree with the printed (23); of the
+    printed (24) exactly the two x' components differ (their sign, errata-ohsawa-eq24); the six brackets of
+    F1..F4 vanish.  Shares optimal.pontryagin with the tests above; the expectations are the paper's
+    claims and the erratum, not the code's output."""
+    from rollingrobots import registry
+
+    n = registry.reproduce("ohsawa-integrability", fast=True).numbers
+    assert n["u_star_agrees"] is True and n["H_agrees_with_23"] is True
+    assert n["eq24_components_differing"] == ["x1'", "x2'"]
+    assert set(n["eq24_components_agreeing"]) == {"phi1'", "phi2'", "gamma1'", "gamma2'", "p1'", "p2'"}
+    assert sorted(n["poisson_brackets"]) == ["{F1,F2}", "{F1,F3}", "{F1,F4}", "{F2,F3}", "{F2,F4}", "{F3,F4}"]
+    assert set(n["poisson_brackets"].values()) == {"0"}

@@ -96,3 +96,13 @@ def test_reproducing_chapter_documents_the_statuses():
     text = (BOOK / "chapters/reproducing.md").read_text()
     for status in registry.STATUSES:
         assert f"*{status}*" in text, f"status {status!r} not documented in reproducing.md"
+
+
+def test_every_entry_is_run_in_ci():
+    """A registry id is evidence in the ledger and on the status page only if CI runs it: some chapter or
+    some test calls ``reproduce("ID"`` (the chapters run in full mode in the build, the tests in fast mode)."""
+    texts = [p.read_text() for p in sorted((BOOK / "chapters").glob("*.md"))]
+    texts += [p.read_text() for p in sorted(Path(__file__).resolve().parent.glob("test_*.py"))]
+    never = [e.id for e in registry.ENTRIES if e.run and not any(
+        re.search(r"reproduce\(\s*[\"']" + re.escape(e.id) + r"[\"']", t) for t in texts)]
+    assert not never, f"registry ids that no chapter and no test reproduces: {never}"
