@@ -133,8 +133,11 @@ def solve_trapezoidal(*, f, L, x, u, w, t, boundary, W=None, x_guess=None, u_gue
     bnd = boundary(X[:, 0], X[:, -1])
     g = ca.vertcat(ca.reshape(defects, -1, 1), bnd)
     z = ca.vertcat(ca.reshape(X, -1, 1), ca.reshape(U, -1, 1))
+    # show_eval_warnings off: a trial point of IPOPT's line search where f or g is NaN (e.g. the cold
+    # start of Fig. 3.3) is rejected and the step shortened -- routine, and the outcome is judged by
+    # IPOPT's return status below; CasADi's one-line warning for it landed in the chapters' outputs
     opts = {"ipopt.tol": tol, "ipopt.max_iter": max_iter, "ipopt.print_level": 5 if verbose else 0,
-            "print_time": False, "ipopt.sb": "yes"}
+            "print_time": False, "ipopt.sb": "yes", "show_eval_warnings": bool(verbose)}
     bar = _bar(total=max_iter, desc="direct transcription (IPOPT)", unit="iter")
     if not bar.disable:       # the callback costs a little per iteration: only when a bar is drawn
         opts["iteration_callback"] = _IterationBar(z.numel(), g.numel(), bar)
