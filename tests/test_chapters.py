@@ -65,8 +65,11 @@ def _from_build(path: Path):
 
 
 def in_ci() -> bool:
-    """CI sets CI=true (.ci/run; the usual convention of CI services)."""
-    return os.environ.get("CI", "").strip().lower() in {"1", "true", "yes"}
+    """Full mode is required: CI sets CI=true (the usual convention of CI services), and ``make test``
+    sets ROLLINGROBOTS_REQUIRE_FULL=1 (it has just built every chapter in full mode, so a fallback
+    to fast mode there is a fault, not a developer's quick loop)."""
+    return any(os.environ.get(v, "").strip().lower() in {"1", "true", "yes"}
+               for v in ("CI", "ROLLINGROBOTS_REQUIRE_FULL"))
 
 
 def _execute(path: Path):
@@ -134,11 +137,53 @@ def test_chapter_executes_and_key_numbers_match(chapter, record_property):
         _check(key, numbers[key], spec)
 
 
-def test_ci_refuses_to_fall_back_to_fast_mode(monkeypatch):
-    """With CI=true a chapter whose build notebook cannot be used fails instead of being re-executed."""
-    monkeypatch.setenv("CI", "true")
+@pytest.mark.parametrize("var", ["CI", "ROLLINGROBOTS_REQUIRE_FULL"])
+def test_ci_refuses_to_fall_back_to_fast_mode(monkeypatch, var):
+    """With CI=true (or make test's ROLLINGROBOTS_REQUIRE_FULL=1) a chapter whose build notebook cannot
+    be used fails instead of being re-executed."""
+    for v in ("CI", "ROLLINGROBOTS_REQUIRE_FULL"):
+        monkeypatch.delenv(v, raising=False)
+    monkeypatch.setenv(var, "true" if var == "CI" else "1")
     monkeypatch.delenv("ROLLINGROBOTS_LIBHASH", raising=False)
     recorded = []
     with pytest.raises(pytest.fail.Exception, match="CI checks every chapter in full mode.*LIBHASH is not set"):
         test_chapter_executes_and_key_numbers_match(CHAPTERS[0], lambda k, v: recorded.append((k, v)))
     assert recorded and recorded[0][1].startswith("none: CI needs full mode")
+
+
+def test_make_test_requires_full_mode():
+    """``make test`` runs the unit suite with REQUIRE_FULL=1, which ``make unit`` turns into the variable
+    that :func:`in_ci` reads: the fresh-clone run fails on a chapter checked in fast mode even without CI=true."""
+    make = (BOOK.parent / "Makefile").read_text()
+    test_recipe = make.split("\ntest:", 1)[1].split("\n\n", 1)[0]
+    assert "unit REQUIRE_FULL=1" in test_recipe
+    unit_recipe = make.split("\nunit:", 1)[1].split("\n\n", 1)[0]
+    assert "ROLLINGROBOTS_REQUIRE_FULL=$(REQUIRE_FULL)" in unit_recipe
+
+
+def _threshold_comparisons(source: str) -> list[str]:
+    """The ordering comparisons (<, <=, >, >=) of a cell: a key number computed by one is a threshold in
+    chapter code (issue 10 item 2). Equality is allowed: an exact symbolic identity (``sp.simplify(e) == 0``)
+    or a label (``side == 'right'``) is a yes-or-no claim with no tolerance in it."""
+    import ast
+
+    code = "\n".join(ln for ln in source.splitlines() if not ln.lstrip().startswith(("%", "!")))
+    return [ast.unparse(node) for node in ast.walk(ast.parse(code)) if isinstance(node, ast.Compare)
+            and any(isinstance(op, (ast.Lt, ast.LtE, ast.Gt, ast.GtE)) for op in node.ops)]
+
+
+def test_threshold_finder_can_fail():
+    assert _threshold_comparisons('key_numbers({"ok": err < 1e-8, "n": sum(1 for v in vs if v != 0)})') \
+        == ["err < 1e-08"]
+    assert _threshold_comparisons('%matplotlib inline\nkey_numbers({"side": s == "right"})') == []
+
+
+@pytest.mark.parametrize("chapter", CHAPTERS, ids=[p.stem for p in CHAPTERS])
+def test_no_threshold_in_the_key_numbers_cell(chapter):
+    """No threshold lives in chapter code: the key-numbers cell reports numbers, and the bounds are in
+    tests/expected/<chapter>.json (``max``/``min``), where their provenance is stated."""
+    cells = [c for c in jupytext.read(chapter).cells
+             if c.cell_type == "code" and "key-numbers" in c.metadata.get("tags", [])]
+    found = [cmp for c in cells for cmp in _threshold_comparisons(c.source)]
+    assert not found, f"{chapter.name}: key numbers computed by a comparison {found}: report the number and " \
+                      f"put its bound in tests/expected/{chapter.stem}.json"
