@@ -75,3 +75,28 @@ def test_natural_parameter_cannot_pass_the_fold_and_says_where_it_stopped():
     with pytest.raises(ContinuationError, match="last converged mu") as exc:
         natural_parameter(solve, (np.linspace(0, 1, 11), np.zeros((2, 11))), 1.0, 4.0, step=0.2, min_step=1e-3)
     assert 3.0 < exc.value.last_mu <= MU_C + 1e-6
+
+
+def test_natural_parameter_attempt_budget_stops_with_the_count_and_the_last_mu():
+    """A toy corrector that fails beyond mu = 0.3 (a wall): with a budget of 3 attempts the
+    steps are 0 -> 0.25 (accepted), 0.625 (failed), 0.4375 (failed), then the budget is spent,
+    the last converged mu is 0.25 (by hand: step 0.25, grown 1.5x to 0.375, halved to 0.1875).
+    Without the budget the same corrector closes in on the wall (the test above)."""
+    calls = []
+
+    def solve(mu, guess):
+        calls.append(mu)
+        ok = mu < 0.3
+        return guess, {"success": ok, "cost": 1.0, "residual": 0.0 if ok else 5.0, "nodes": 1}
+
+    with pytest.raises(ContinuationError, match=r"budget spent: 3 corrector attempts") as exc:
+        natural_parameter(solve, None, 0.0, 1.0, step=0.25, max_attempts=3)
+    assert calls == [0.0, 0.25, 0.625, 0.4375]
+    assert exc.value.last_mu == 0.25 and len(exc.value.path) == 4
+    # a budget that is enough does not change the result
+    calls.clear()
+    _, path = natural_parameter(lambda mu, g: (g, {"success": True, "cost": 1.0, "residual": 0.0, "nodes": 1}),
+                                None, 0.0, 1.0, step=0.5, max_attempts=2)
+    assert [p.mu for p in path] == [0.0, 0.5, 1.0]
+    with pytest.raises(ValueError, match="max_attempts = 0"):
+        natural_parameter(solve, None, 0.0, 1.0, max_attempts=0)

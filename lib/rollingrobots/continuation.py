@@ -70,15 +70,21 @@ class ContinuationError(RuntimeError):
 
 
 def natural_parameter(solve, guess, mu0: float, mu1: float, *, step: float = 0.25, min_step: float = 1e-4,
-                      max_step: float | None = None, grow: float = 1.5, progress=None):
+                      max_step: float | None = None, grow: float = 1.5, progress=None,
+                      max_attempts: int | None = None):
     """Carry a solution from ``mu0`` (where ``guess`` should already be close) to ``mu1``.
 
     Returns ``(solution at mu1, path)`` with ``path`` a list of :class:`ContinuationStep` (failed
     attempts included, ``accepted=False``).  ``progress`` (e.g. ``print``) receives one line per attempt.
-    Raises :class:`ContinuationError` when the step falls below ``min_step`` (times |mu1 - mu0|).
+    Raises :class:`ContinuationError` when the step falls below ``min_step`` (times |mu1 - mu0|),
+    or when ``max_attempts`` corrector attempts after the start (accepted or not) have not reached
+    ``mu1`` (a budget: the cost of one call is bounded by a count, not by a clock, so the result
+    does not depend on the machine's load).
     """
     if not step > 0 or not min_step > 0 or not grow >= 1:
         raise ValueError(f"step = {step}, min_step = {min_step} must be > 0 and grow = {grow} >= 1")
+    if max_attempts is not None and not (isinstance(max_attempts, int) and max_attempts >= 1):
+        raise ValueError(f"max_attempts = {max_attempts!r} must be an integer >= 1 (or None: no budget)")
     span = mu1 - mu0
     if span == 0:
         raise ValueError("mu0 and mu1 are equal: nothing to continue")
@@ -108,6 +114,11 @@ def natural_parameter(solve, guess, mu0: float, mu1: float, *, step: float = 0.2
     mu, h = mu0, min(step, max_step) * abs(span)
     direction = 1.0 if span > 0 else -1.0
     while direction * (mu1 - mu) > 1e-14 * abs(span):
+        if max_attempts is not None and len(path) - 1 >= max_attempts:
+            bar.close()
+            raise ContinuationError(f"continuation budget spent: {max_attempts} corrector attempts after the "
+                                    f"start did not reach mu1 = {mu1:.6g}; last converged mu = {mu:.6g} "
+                                    f"(last residual {rec.residual:.3e})", mu, rec.residual, path)
         trial = mu + direction * min(h, abs(mu1 - mu))
         new, rec = attempt(trial, sol)
         if rec.accepted:

@@ -37,7 +37,7 @@ from functools import lru_cache
 
 import numpy as np
 
-__all__ = ["SIDES", "SideLost", "mirror", "side_of_point", "side_taken", "solve_side"]
+__all__ = ["SIDES", "POSITION_ATTEMPTS", "SideLost", "mirror", "side_of_point", "side_taken", "solve_side"]
 
 SIDES = ("left", "right")
 
@@ -123,8 +123,17 @@ def _thin(t, y, k: int):
 STORED_TOL = 1e-6
 
 
+#: the budget of the continuation in the obstacle's position: corrector attempts (solve_bvp calls,
+#: accepted or not) after the reference.  A point near the reference needs 0-2; one beyond its side's
+#: fold would otherwise halve its step down to ``min_step`` at 5-8 s of CPU an attempt (profiled on
+#: the 9 x 9 sweep's corner (0.3, 0.7), issue 12): a count, not a clock, so that a point's result is
+#: the same on any machine and under any load.
+POSITION_ATTEMPTS = 4
+
+
 def solve_side(man, side: str, target: dict, *, warm: dict | None, step: float = 1.0,
-               min_step: float = 1.0 / 32, max_nodes: int = 5000) -> dict:
+               min_step: float = 1.0 / 32, max_nodes: int = 5000,
+               max_attempts: int | None = POSITION_ATTEMPTS) -> dict:
     """The solution of ``side`` at the obstacle ``target`` (``center``, ``radius``, ``height``).
 
     ``man`` is the maneuver with the book's obstacle; ``warm`` the stored solution for it (used for
@@ -132,10 +141,10 @@ def solve_side(man, side: str, target: dict, *, warm: dict | None, step: float =
     stored 1e-6 thins the reference's mesh first (collocation error ~ h^4: every k-th node,
     k = (tol / 1e-6)^(1/4)), so a sweep at tolerance 1e-4 solves on a third of the nodes.  The
     continuation tries the target at once (``step`` 1 of the segment), halving the step after a
-    failure.  Returns ``solve``'s dict (``result`` at the target, ``path`` of the continuation in
+    failure, for at most ``max_attempts`` attempts (:data:`POSITION_ATTEMPTS`).  Returns ``solve``'s dict (``result`` at the target, ``path`` of the continuation in
     the obstacle height, ``solve_seconds``) plus ``maneuver`` (``man`` with the target obstacle),
     ``reference_center`` and ``position_path`` (the continuation in tau).  Raises
-    :class:`SideLost` if the continuation stalls.
+    :class:`SideLost` if the continuation stalls or spends its budget.
     """
     from rollingrobots.continuation import BVPSolveError, ContinuationError, natural_parameter
 
@@ -170,14 +179,17 @@ def solve_side(man, side: str, target: dict, *, warm: dict | None, step: float =
         res = out["result"]
         try:
             (tf, yf, nuf), position_path = natural_parameter(corrector, (res.x, res.y, res.p), 0.0, 1.0,
-                                                             step=step, min_step=min_step)
+                                                             step=step, min_step=min_step,
+                                                             max_attempts=max_attempts)
         except ContinuationError as exc:
             v = start + exc.last_mu * (goal - start)
+            why = (f"its budget of {max_attempts} corrector attempts was spent" if "budget" in str(exc)
+                   else f"its step fell below {min_step:g} of the segment")
             raise SideLost(f"the {side}-side solution could not be continued from the obstacle at "
                            f"({start[0]:.4g}, {start[1]:.4g}) to ({goal[0]:.4g}, {goal[1]:.4g}): it stalled at "
                            f"tau = {exc.last_mu:.4g}, centre ({v[0]:.4g}, {v[1]:.4g}), radius {v[2]:.4g}, height "
-                           f"{v[3]:.4g}; the side's solution ends near there (a fold) or the continuation's "
-                           f"step limit ({min_step:g} of the segment) was reached") from None
+                           f"{v[3]:.4g}; {why}: the side's solution ends between there and the target (a "
+                           f"fold), or needs more steps than the budget") from None
         out = {**out, "result": at.indirect(1.0, tf, yf, nuf, max_nodes=max_nodes)}
     out["solve_seconds"] = out["solve_seconds"] + time.perf_counter() - t0   # the reference, then the continuation
     return {**out, "maneuver": at, "reference_center": ref_center.tolist(),
