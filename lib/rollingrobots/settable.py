@@ -270,7 +270,11 @@ def _fig33_obstacle() -> list[Setting]:
                                       "function's solution and its residual checks: a sweep's point)",
                     kind="choice", choices=("full", "indirect")),
             Setting("bvp_tol", paths.load_json("pr_ball_obstacles.json")["bvp_tol"],
-                    "relative tolerance of solve_bvp (a looser one thins the stored mesh first)", low=0.0, high=1e-2)]
+                    "relative tolerance of solve_bvp (a looser one thins the stored mesh first)", low=0.0, high=1e-2),
+            Setting("path_step", 0.0, "0: the obstacle moves from the side's reference in one straight segment; "
+                                      "h > 0: first along v_1, then v_2, in steps of at most h (radii) through "
+                                      "the nodes of a grid of spacing h, each node solved once per process",
+                    low=0.0, low_inclusive=True, high=1.0)]
 
 
 def _loop(name, meaning):

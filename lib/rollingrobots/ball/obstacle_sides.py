@@ -37,7 +37,7 @@ from functools import lru_cache
 
 import numpy as np
 
-__all__ = ["SIDES", "POSITION_ATTEMPTS", "SideLost", "mirror", "side_of_point", "side_taken", "solve_side"]
+__all__ = ["SIDES", "POSITION_ATTEMPTS", "SideLost", "lattice_path", "mirror", "side_of_point", "side_taken", "solve_side"]
 
 SIDES = ("left", "right")
 
@@ -131,20 +131,63 @@ STORED_TOL = 1e-6
 POSITION_ATTEMPTS = 4
 
 
+def lattice_path(start, goal, h: float) -> list:
+    """The waypoints of the continuation in the obstacle from ``start`` to ``goal`` (4-vectors:
+    centre v_1, v_2, radius, height), the goal last.
+
+    ``h`` = 0: the goal alone (the straight segment).  ``h`` > 0: the centre's first coordinate
+    moves first, in equal steps of at most ``h``, then the second, then radius and height
+    together in one segment.  Waypoints are rounded to 1e-9, so that on a grid of spacing ``h``
+    through ``start`` every waypoint is a grid node and two targets' paths share their nodes
+    (each node has one predecessor: the paths form a tree rooted at ``start``).
+
+    >>> [w[:2].tolist() for w in lattice_path([0.55, 0.4, 0.2, 20], [0.45, 0.5, 0.2, 20], 0.05)]
+    [[0.5, 0.4], [0.45, 0.4], [0.45, 0.45], [0.45, 0.5]]
+    """
+    start, goal = np.asarray(start, float), np.asarray(goal, float)
+    if h == 0:
+        return [goal]
+    if not h > 0:
+        raise ValueError(f"path_step = {h!r} is out of range (valid range: path_step >= 0)")
+    out, cur = [], start.copy()
+    for axis in (0, 1):
+        d = goal[axis] - cur[axis]
+        n = int(np.ceil(abs(d) / h - 1e-9))
+        base = cur.copy()
+        for k in range(1, n + 1):
+            cur = base.copy()
+            cur[axis] = base[axis] + d * k / n
+            out.append(np.round(cur, 9))
+        cur = out[-1].copy() if n else cur
+    if not np.array_equal(np.round(cur[2:], 9), np.round(goal[2:], 9)):
+        out.append(np.round(goal, 9))
+    return out or [np.round(goal, 9)]
+
+
+#: solutions at the lattice nodes already reached in this process, per maneuver and side (a sweep's
+#: worker solves each node once for all the targets whose paths pass it; a node's solution does not
+#: depend on which target asked first: its path from the reference is unique)
+_NODES: dict = {}
+
+
 def solve_side(man, side: str, target: dict, *, warm: dict | None, step: float = 1.0,
                min_step: float = 1.0 / 32, max_nodes: int = 5000,
-               max_attempts: int | None = POSITION_ATTEMPTS) -> dict:
+               max_attempts: int | None = POSITION_ATTEMPTS, path_step: float = 0.0) -> dict:
     """The solution of ``side`` at the obstacle ``target`` (``center``, ``radius``, ``height``).
 
     ``man`` is the maneuver with the book's obstacle; ``warm`` the stored solution for it (used for
     ``left`` only; ``None`` runs the pipeline from nothing).  A looser ``man.bvp_tol`` than the
     stored 1e-6 thins the reference's mesh first (collocation error ~ h^4: every k-th node,
     k = (tol / 1e-6)^(1/4)), so a sweep at tolerance 1e-4 solves on a third of the nodes.  The
-    continuation tries the target at once (``step`` 1 of the segment), halving the step after a
-    failure, for at most ``max_attempts`` attempts (:data:`POSITION_ATTEMPTS`).  Returns ``solve``'s dict (``result`` at the target, ``path`` of the continuation in
-    the obstacle height, ``solve_seconds``) plus ``maneuver`` (``man`` with the target obstacle),
-    ``reference_center`` and ``position_path`` (the continuation in tau).  Raises
-    :class:`SideLost` if the continuation stalls or spends its budget.
+    obstacle moves from the reference to the target through the waypoints of
+    :func:`lattice_path` (``path_step`` 0: in one straight segment); on each segment the
+    continuation tries its end at once (``step`` 1 of the segment), halving the step after a
+    failure, for at most ``max_attempts`` attempts (:data:`POSITION_ATTEMPTS`).  The solution
+    at the target is a last ``solve_bvp`` from the last waypoint's.  Returns ``solve``'s dict
+    (``result`` at the target, ``path`` of the continuation in the obstacle height,
+    ``solve_seconds``) plus ``maneuver`` (``man`` with the target obstacle), ``reference_center``
+    and ``position_path`` (the continuation's attempts, every segment's).  Raises
+    :class:`SideLost` if a segment stalls or spends its budget.
     """
     from rollingrobots.continuation import BVPSolveError, ContinuationError, natural_parameter
 
@@ -165,32 +208,52 @@ def solve_side(man, side: str, target: dict, *, warm: dict | None, step: float =
     at = _with_obstacle(man, goal[:2], goal[2], goal[3])
     position_path = []
     t0 = time.perf_counter()
-    if not np.array_equal(start, goal):
-        def corrector(tau, guess):
-            v = start + tau * (goal - start)
+
+    def segment(a, b, guess):
+        def corrector(tau, g):
+            v = a + tau * (b - a)
             m = _with_obstacle(man, v[:2], v[2], v[3])
             try:
-                res = m.indirect(1.0, *guess, max_nodes=max_nodes)
+                res = m.indirect(1.0, *g, max_nodes=max_nodes)
             except BVPSolveError:
-                return guess, {"success": False, "cost": float("nan"), "residual": float("inf"), "nodes": 0}
+                return g, {"success": False, "cost": float("nan"), "residual": float("inf"), "nodes": 0}
             return (res.x, res.y, res.p), {"success": True, "cost": m.cost(res),
                                            "residual": float(np.max(res.rms_residuals)), "nodes": res.x.size}
 
-        res = out["result"]
         try:
-            (tf, yf, nuf), position_path = natural_parameter(corrector, (res.x, res.y, res.p), 0.0, 1.0,
-                                                             step=step, min_step=min_step,
-                                                             max_attempts=max_attempts)
+            sol, path = natural_parameter(corrector, guess, 0.0, 1.0, step=step, min_step=min_step,
+                                          max_attempts=max_attempts)
         except ContinuationError as exc:
-            v = start + exc.last_mu * (goal - start)
+            v = a + exc.last_mu * (b - a)
             why = (f"its budget of {max_attempts} corrector attempts was spent" if "budget" in str(exc)
                    else f"its step fell below {min_step:g} of the segment")
-            raise SideLost(f"the {side}-side solution could not be continued from the obstacle at "
-                           f"({start[0]:.4g}, {start[1]:.4g}) to ({goal[0]:.4g}, {goal[1]:.4g}): it stalled at "
-                           f"tau = {exc.last_mu:.4g}, centre ({v[0]:.4g}, {v[1]:.4g}), radius {v[2]:.4g}, height "
-                           f"{v[3]:.4g}; {why}: the side's solution ends between there and the target (a "
-                           f"fold), or needs more steps than the budget") from None
+            seg = "" if path_step == 0 else (f"the segment from ({a[0]:.4g}, {a[1]:.4g}) to ({b[0]:.4g}, "
+                                             f"{b[1]:.4g}) of the lattice path of step {path_step:g}: ")
+            return None, (f"{seg}it stalled at tau = {exc.last_mu:.4g}, centre ({v[0]:.4g}, {v[1]:.4g}), "
+                          f"radius {v[2]:.4g}, height {v[3]:.4g}; {why}")
+        return (sol, [r.as_dict() for r in path]), None
+
+    if not np.array_equal(start, goal):
+        res = out["result"]
+        sol, prev = (res.x, res.y, res.p), start
+        key0 = (man, side, warm is not None, step, min_step, max_nodes, max_attempts)
+        for w in lattice_path(start, goal, path_step):
+            key = (*key0, tuple(prev.tolist()), tuple(w.tolist()))
+            found = _NODES.get(key) if path_step else None
+            if found is None:
+                found = segment(prev, w, sol)
+                if path_step:
+                    _NODES[key] = found
+            done, lost = found
+            if lost is not None:
+                raise SideLost(f"the {side}-side solution could not be continued from the obstacle at "
+                               f"({start[0]:.4g}, {start[1]:.4g}) to ({goal[0]:.4g}, {goal[1]:.4g}): {lost}: the "
+                               f"side's solution ends between there and the segment's end (a fold), or needs "
+                               f"more steps than the budget")
+            sol, records = done
+            position_path += records
+            prev = w
+        tf, yf, nuf = sol
         out = {**out, "result": at.indirect(1.0, tf, yf, nuf, max_nodes=max_nodes)}
     out["solve_seconds"] = out["solve_seconds"] + time.perf_counter() - t0   # the reference, then the continuation
-    return {**out, "maneuver": at, "reference_center": ref_center.tolist(),
-            "position_path": [r.as_dict() for r in position_path]}
+    return {**out, "maneuver": at, "reference_center": ref_center.tolist(), "position_path": position_path}

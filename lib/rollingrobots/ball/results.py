@@ -527,7 +527,8 @@ def continuation_figure(paths_by_kind: dict):
 
 
 def _fig33_one(kind: str, from_scratch: bool, robot: dict | None = None, obstacle: dict | None = None,
-               side: str = "left", checks_scope: str = "full", bvp_tol: float | None = None):
+               side: str = "left", checks_scope: str = "full", bvp_tol: float | None = None,
+               path_step: float = 0.0):
     """One obstacle function of ``pr-fig3.3``: the solution on ``side`` at ``obstacle`` (overrides of
     the book's ``center``, ``radius``, ``height``), by :func:`obstacle_sides.solve_side`; with
     ``checks_scope`` ``indirect`` only the checks that need no further solve or integration."""
@@ -544,7 +545,7 @@ def _fig33_one(kind: str, from_scratch: bool, robot: dict | None = None, obstacl
     ob = man.obstacles[0]
     target = {"center": ob.center, "radius": ob.radius, "height": ob.height, **(obstacle or {})}
     warm = None if (from_scratch or robot or side != "left") else bm.load_warm(kind)
-    out = obstacle_sides.solve_side(man, side, target, warm=warm)
+    out = obstacle_sides.solve_side(man, side, target, warm=warm, path_step=path_step)
     man = out["maneuver"]
     full = checks_scope == "full"
     checks = bm.verify(man, out, integrations=full)
@@ -577,7 +578,7 @@ def _fig33_one(kind: str, from_scratch: bool, robot: dict | None = None, obstacl
 
 
 SETTINGS_FIG33 = ("relu4", "from_scratch", "obstacle_x", "obstacle_y", "obstacle_radius", "obstacle_height",
-                  "side", "checks", "bvp_tol")
+                  "side", "checks", "bvp_tol", "path_step")
 
 
 def fig33(*, fast: bool = False, robot: dict | None = None, **settings) -> Reproduction:
@@ -595,6 +596,9 @@ def fig33(*, fast: bool = False, robot: dict | None = None, **settings) -> Repro
     (a sweep's point: no direct comparison, cold start, mesh refinement, costate re-integration,
     re-simulation, other function or figures); the default ``full`` computes everything.
     ``bvp_tol`` loosens (or tightens) solve_bvp's tolerance (the stored solution is at 1e-6).
+    ``path_step`` h > 0 moves the obstacle from the side's reference along a lattice path of step h
+    (:func:`~rollingrobots.ball.obstacle_sides.lattice_path`; a sweep on a grid of spacing h solves
+    each grid node once per worker), 0 (default) in one straight segment.
     """
     unknown = set(settings) - set(SETTINGS_FIG33)
     if unknown:
@@ -602,6 +606,7 @@ def fig33(*, fast: bool = False, robot: dict | None = None, **settings) -> Repro
     relu4, from_scratch = settings.get("relu4", 0), settings.get("from_scratch", 0)
     side, scope = settings.get("side", "left"), settings.get("checks", "full")
     tol = settings.get("bvp_tol")
+    path_step = settings.get("path_step", 0.0)
     moved = {}
     if "obstacle_x" in settings or "obstacle_y" in settings:
         from rollingrobots.ball import ball_maneuver as bm
@@ -614,10 +619,11 @@ def fig33(*, fast: bool = False, robot: dict | None = None, **settings) -> Repro
     other = "tanh" if relu4 else "relu4"
     own = {**moved, **({"height": settings["obstacle_height"]} if "obstacle_height" in settings else {})}
     if scope == "indirect":
-        man, out, checks, numbers = _fig33_one(first, bool(from_scratch), robot, own, side, scope, tol)
+        man, out, checks, numbers = _fig33_one(first, bool(from_scratch), robot, own, side, scope, tol, path_step)
         numbers = {"obstacle_function": KINDS[first], **numbers}
         return Reproduction(numbers=numbers)
-    runs = {k: _fig33_one(k, bool(from_scratch), robot, own if k == first else moved, side, bvp_tol=tol)
+    runs = {k: _fig33_one(k, bool(from_scratch), robot, own if k == first else moved, side, bvp_tol=tol,
+                          path_step=path_step)
             for k in (first, other)}
     from rollingrobots.ball import ball_maneuver as bm
 
