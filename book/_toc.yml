@@ -24,6 +24,7 @@ parts:
       - file: chapters/pr_ball_control
       - file: chapters/pr_obstacle_avoidance
       - file: chapters/pr_obstacle_branches
+      - file: chapters/pr_obstacle_sweeps
       - file: chapters/pr_appendix_a
   - caption: "Fiori: the yoke-pendulum robot on Lie groups"
     chapters:

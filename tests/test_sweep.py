@@ -181,25 +181,54 @@ def _stored(side):
     return obstacle_map.load_sweep(side)
 
 
+def _near(points, center):
+    return min(points, key=lambda p: np.hypot(p["set"]["obstacle_x"] - center[0], p["set"]["obstacle_y"] - center[1]))
+
+
 @pytest.mark.parametrize("side", SIDES)
 def test_stored_fig33_points_are_what_the_pipeline_computes(side):
-    """Stored points of the chapter's cost map (data/sweeps/pr-fig3.3/SIDE/), recomputed here by
-    ``registry.reproduce`` with the point's settings -- the call the sweep's task makes: the
-    point nearest Fig. 3.3's centre that needed a continuation step, and the first failed point
-    if any (it must fail again, with the same message).  The left side starts from the stored
-    warm start, which ``test_pr_fig33.py::test_whole_pipeline_from_nothing_reaches_the_stored_solution``
-    reproduces from nothing.  Tolerances: the cost to 1e-7 relative and the clearance to 1e-6
-    (the same code on another machine may round differently; on this one they are equal)."""
+    """A stored point of the chapter's cost map (data/sweeps/pr-fig3.3/SIDE/), recomputed here by
+    ``registry.reproduce`` with the point's settings -- the call the sweep's task makes, in a
+    process that has solved no lattice node before (the sweep's worker had, for other points):
+    the solved point nearest the side's reference that needed a continuation step.  The left
+    side starts from the stored warm start, which
+    ``test_pr_fig33.py::test_whole_pipeline_from_nothing_reaches_the_stored_solution`` reproduces
+    from nothing; the right side's reference is continued from it in the obstacle height.
+    Tolerances: the cost to 1e-7 relative and the clearance to 1e-6 (the same code on another
+    machine may round differently; on this one they are equal)."""
     from rollingrobots import registry
+    from rollingrobots.ball import obstacle_sides
 
     stored = _stored(side)
     if stored is None:
         pytest.skip(f"no stored {side}-side sweep")
     ok = [p for p in stored["points"] if p["ok"] and p["numbers"]["position_steps"] >= 1]
-    c = (0.55, 0.4)
-    p = min(ok, key=lambda p: np.hypot(p["set"]["obstacle_x"] - c[0], p["set"]["obstacle_y"] - c[1]))
+    p = _near(ok, ok[0]["numbers"]["reference_center"])
+    obstacle_sides._NODES.clear()
     a, b = registry.reproduce(stored["id"], **p["set"]).numbers, p["numbers"]
     assert a["side_taken"] == b["side_taken"] and a["obstacle"] == b["obstacle"]
+    assert a["position_steps"] == b["position_steps"]
     assert abs(a["cost"] - b["cost"]) <= 1e-7 * abs(b["cost"])
     np.testing.assert_allclose(a["min_clearance"], b["min_clearance"], atol=1e-6)
     assert abs(a["cost"] - 9.682) > 0.01           # the obstacle moved: not Fig. 3.3's cost
+
+
+def test_a_stored_failed_fig33_point_fails_again_with_its_message():
+    """The failed point of the stored left-side sweep nearest its reference (a side's solution
+    lost on the way, :class:`~rollingrobots.ball.obstacle_sides.SideLost`), recomputed in a
+    fresh process state: it fails again, with the stored error text."""
+    from rollingrobots import registry
+    from rollingrobots.ball import obstacle_sides
+
+    stored = _stored("left")
+    if stored is None:
+        pytest.skip("no stored left-side sweep")
+    failed = [p for p in stored["points"] if not p["ok"]]
+    if not failed:
+        pytest.skip("every point of the stored left-side sweep was solved")
+    p = _near(failed, (0.55, 0.4))
+    assert p["error"].startswith("SideLost: the left-side solution could not be continued"), p["error"]
+    obstacle_sides._NODES.clear()
+    with pytest.raises(obstacle_sides.SideLost) as exc:
+        registry.reproduce(stored["id"], **p["set"])
+    assert f"SideLost: {exc.value}" == p["error"]

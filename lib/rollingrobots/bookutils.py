@@ -56,7 +56,8 @@ CHAPTER_TAGS = {
     "ohsawa_kinematics": "K", "ohsawa_geometry": "G", "ohsawa_optimal": "O", "ohsawa_optimal_gait": "OG",
     "pr_overview": "PO", "pr_dynamics": "D", "pr_paths": "P", "pr_disk_control": "DC",
     "pr_disk_maneuver": "DM", "pr_ball_control": "BC", "pr_obstacle_avoidance": "OA",
-    "pr_appendix_a": "AA", "pr_obstacle_branches": "OB", "fiori_overview": "FO", "fiori_lagrangian": "L",
+    "pr_appendix_a": "AA", "pr_obstacle_branches": "OB", "pr_obstacle_sweeps": "OS",
+    "fiori_overview": "FO", "fiori_lagrangian": "L",
     "fiori_equations": "E", "fiori_integrators": "I", "fiori_simulations": "S", "fiori_optimal": "M",
     "benchmarks": "BM", "reproducing": "R",
 }

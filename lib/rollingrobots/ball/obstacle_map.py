@@ -2,9 +2,10 @@
 
 A sweep (``python -m rollingrobots sweep pr-fig3.3 --set obstacle_x=... --set obstacle_y=...
 --set side=...``, :mod:`rollingrobots.sweep`) holds one point per obstacle centre and side; this
-module arranges it on the grid (:func:`grid_of`), draws the map (:func:`cost_map_figure`) and, if
-a file of fold points (the bifurcation analysis in the offset s of issue 12, section 1) is
-present, overlays them (:func:`fold_points`).
+module arranges it on the grid (:func:`grid_of`), draws the map of each side
+(:func:`cost_map_figure`) and of the cheaper side (:func:`cheaper_side`,
+:func:`cheaper_side_figure`), and overlays the folds of the bifurcation analysis in the offset s
+(issue 12, section 1; :func:`fold_points`) where its stored traces are present.
 
 >>> round(offset_of((0.55, 0.4), (0.0, 0.0), (1.0, 1.0)), 12)   # left of z_a -> z_b is positive
 -0.106066017178
@@ -17,7 +18,12 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["SWEEP_DIR", "load_sweep", "grid_of", "offset_of", "fold_points", "cost_map_figure"]
+__all__ = ["SWEEP_DIR", "load_sweep", "load_run", "grid_of", "offset_of", "fold_points", "cheaper_side",
+           "on_perpendicular", "section1_left_cost",
+           "cost_map_figure", "cheaper_side_figure"]
+
+#: the error of a point that a stopped sweep did not finish (see :func:`grid_of`)
+NOT_COMPUTED = "NotComputed:"
 
 #: where the chapter's stored sweeps are (one folder per side: ``left/``, ``right/``)
 SWEEP_DIR = "sweeps/pr-fig3.3"
@@ -42,17 +48,23 @@ def grid_of(sweep: dict) -> dict:
     """The sweep's points on the (obstacle_x, obstacle_y) grid: ``x``, ``y`` (the axes), and arrays
     indexed ``[j, i]`` (y, x) of ``ok``, ``cost``, ``min_clearance``, ``left`` (the path passes the
     obstacle on its left), ``max_abs_H_u``, ``max_bvp_residual``, ``position_steps``, ``seconds``;
-    failed points are NaN (``ok`` False) and their errors are in ``errors``."""
+    failed points are NaN (``ok`` False) and their errors are in ``errors``.  A point stored with
+    the error ``NotComputed: ...`` (a sweep stopped before it ran that point, its finished points
+    kept) is neither solved nor failed: ``computed`` is False there, and it is not in ``errors``."""
     x, y = sweep["axes"]["obstacle_x"], sweep["axes"]["obstacle_y"]
     shape = (len(y), len(x))
-    out = {"x": np.array(x), "y": np.array(y), "ok": np.zeros(shape, bool), "errors": []}
+    out = {"x": np.array(x), "y": np.array(y), "ok": np.zeros(shape, bool), "computed": np.ones(shape, bool),
+           "errors": []}
     keys = ("cost", "min_clearance", "left", "max_abs_H_u", "max_bvp_residual", "position_steps", "seconds")
     for k in keys:
         out[k] = np.full(shape, np.nan)
     for p in sweep["points"]:
         i, j = x.index(p["set"]["obstacle_x"]), y.index(p["set"]["obstacle_y"])
         if not p["ok"]:
-            out["errors"].append((p["set"], p["error"]))
+            if p["error"].startswith(NOT_COMPUTED):
+                out["computed"][j, i] = False
+            else:
+                out["errors"].append((p["set"], p["error"]))
             continue
         n = p["numbers"]
         out["ok"][j, i] = True
@@ -67,58 +79,179 @@ def grid_of(sweep: dict) -> dict:
 
 
 def fold_points(z_a, z_b, book_center) -> list[dict] | None:
-    """Folds of the branches in the offset s (``data/pr_obstacle_branches.json``, key ``folds``:
-    ``[{"s", "cost", "branch"}]``, written by the section-1 analysis, ``pr-obstacle-branches``), as
-    obstacle centres: the book's centre moved perpendicular to the straight path to offset s.
-    None when the file is not there."""
-    from rollingrobots import paths
+    """The folds of the section-1 analysis (issue 12: the families of the TPBVP (3.65) in the
+    obstacle's offset s, ``pr-obstacle-branches``), as obstacle centres.
 
-    path = paths.data_dir() / "pr_obstacle_branches.json"
-    if not path.is_file():
+    Read from the stored traces ``data/pr_obstacle_branches.npz``
+    (:func:`~rollingrobots.ball.obstacle_branches_cache.load_cache`): for each fold ``k``, its
+    offset ``s`` (the continuation's parabola estimate ``fold_parabola_continuation[k]``), the
+    traced point's ``s_traced``, ``cost``, ``branch`` (``left``, ``middle`` or ``right``: how the
+    traced point passes the obstacle) and ``trace``, and its ``center``: Fig. 3.3's centre moved
+    along the perpendicular to the straight path to offset s (its foot plus s times the left
+    normal, as ``OffsetFamily.center``).  These are points on one line through Fig. 3.3's centre,
+    not curves: over the plane a side's fold curve is estimated by the edge of its solved region
+    (:func:`cost_map_figure`).  None when the file (or one of its keys) is not there."""
+    from rollingrobots.ball.obstacle_branches import BRANCH_NAMES
+    from rollingrobots.ball.obstacle_branches_cache import load_cache
+
+    cache = load_cache()
+    keys = ("fold_index", "fold_parabola_continuation", "trace_s", "trace_cost", "trace_branch", "trace_id")
+    if cache is None or any(k not in cache for k in keys):
         return None
-    folds = json.loads(path.read_text()).get("folds")
-    if not folds:
-        return []
     d = np.subtract(z_b, z_a) / np.linalg.norm(np.subtract(z_b, z_a))
     n = np.array([-d[1], d[0]])
-    foot = np.asarray(book_center) - offset_of(book_center, z_a, z_b) * n
-    return [{**f, "center": (foot + f["s"] * n).tolist()} for f in folds]
+    foot = np.asarray(book_center, float) - offset_of(book_center, z_a, z_b) * n
+    out = []
+    for k, i in enumerate(int(i) for i in cache["fold_index"]):
+        s = float(cache["fold_parabola_continuation"][k])
+        out.append({"s": s, "s_traced": float(cache["trace_s"][i]), "cost": float(cache["trace_cost"][i]),
+                    "branch": BRANCH_NAMES[int(cache["trace_branch"][i])], "trace": int(cache["trace_id"][i]),
+                    "center": (foot + s * n).tolist()})
+    return out
+
+
+def cheaper_side(grids: dict) -> dict:
+    """Both sides' grids (``grid_of``) combined: at each centre the cheaper of the sides solved
+    there (``cost``), ``which`` (0 for ``left``, 1 for ``right``, NaN where neither side was
+    solved), ``left`` (the side the cheaper solution passes the obstacle on, (OS.2)) and
+    ``both`` (both sides solved: the comparison is between two local optima), ``computed`` (both
+    sweeps ran the centre: elsewhere everything is NaN/False)."""
+    gl, gr = grids["left"], grids["right"]
+    computed = gl["computed"] & gr["computed"]
+    if not (np.array_equal(gl["x"], gr["x"]) and np.array_equal(gl["y"], gr["y"])):
+        raise ValueError("the left and right sweeps are on different grids: they cannot be compared point by point")
+    cl = np.where(gl["ok"], gl["cost"], np.inf)
+    cr = np.where(gr["ok"], gr["cost"], np.inf)
+    which = np.where(cr < cl, 1.0, 0.0)
+    none = ~(gl["ok"] | gr["ok"])
+    which[none] = np.nan
+    cost = np.minimum(cl, cr)
+    cost[none] = np.nan
+    left = np.where(which == 1.0, gr["left"], gl["left"])
+    left[none] = np.nan
+    for a in (cost, which, left):
+        a[~computed] = np.nan
+    return {"x": gl["x"], "y": gl["y"], "cost": cost, "which": which, "left": left,
+            "both": gl["ok"] & gr["ok"], "ok": ~none & computed, "computed": computed}
+
+
+def _decorate(ax, g, man, folds):
+    ax.plot([man.z_a[0], man.z_b[0]], [man.z_a[1], man.z_b[1]], "k-", lw=1, label="straight path")
+    ax.plot(*man.obstacles[0].center, "*", color="red", ms=12, mec="k", label="Fig. 3.3's obstacle")
+    if folds:
+        ax.plot([f["center"][0] for f in folds], [f["center"][1] for f in folds], "D", color="magenta",
+                mec="k", ms=7, label="folds in s (section 1)")
+    ax.set_xlim(g["x"][0] - 0.03, g["x"][-1] + 0.03)
+    ax.set_ylim(g["y"][0] - 0.03, g["y"][-1] + 0.03)
+    ax.set_aspect("equal")
+    ax.set_xlabel("obstacle centre $v_1$ (radii)")
+    ax.set_ylabel("obstacle centre $v_2$ (radii)")
+
+
+def _norm(grids):
+    from matplotlib.colors import Normalize
+
+    finite = np.concatenate([g["cost"][np.isfinite(g["cost"])] for g in grids.values()])
+    return Normalize(vmin=float(finite.min()), vmax=float(finite.max()))
 
 
 def cost_map_figure(grids: dict, man, folds: list | None = None):
-    """One panel per side: the cost (colour), the side the path passes the obstacle on (markers),
-    the points where the side could not be followed (crosses), the line z_a -> z_b, the book's
-    obstacle centre, and the zero-clearance contour (inside it the path cuts into the obstacle)."""
+    """One panel per side followed: the cost (colour, ), the side the path passes the
+    obstacle on (markers), the points where the side could not be followed (crosses), the edge of
+    the side's solved region (the contour of solved/not solved at 1/2, between grid points: the
+    grid's estimate of that side's fold curve), the section-1 folds (diamonds), the line
+    z_a -> z_b and Fig. 3.3's obstacle centre."""
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(5.2 * len(grids), 4.6), layout="constrained")
+    fig = Figure(figsize=(4.6 * len(grids) + 1.2, 5.6), layout="constrained")
     axes = np.atleast_1d(fig.subplots(1, len(grids)))
-    finite = np.concatenate([g["cost"][np.isfinite(g["cost"])] for g in grids.values()])
-    vmin, vmax = float(finite.min()), float(finite.max())
+    norm = _norm(grids)
     for ax, (side, g) in zip(axes, grids.items()):
         X, Y = np.meshgrid(g["x"], g["y"])
-        mesh = ax.pcolormesh(X, Y, np.ma.masked_invalid(g["cost"]), shading="nearest", cmap="viridis",
-                             vmin=vmin, vmax=vmax)
-        if np.isfinite(g["min_clearance"]).sum() > 3:
-            ax.contour(X, Y, np.ma.masked_invalid(g["min_clearance"]), levels=[0.0], colors="white",
+        mesh = ax.pcolormesh(X, Y, np.ma.masked_invalid(g["cost"]), shading="nearest", cmap="viridis", norm=norm)
+        done = g["computed"]
+        if g["ok"].any() and not g["ok"][done].all():
+            ax.contour(X, Y, np.ma.masked_where(~done, g["ok"].astype(float)), levels=[0.5], colors="crimson",
                        linewidths=1.5, linestyles="--")
+            ax.plot([], [], "--", color="crimson", label="edge of the solved region")
         left = g["left"] == 1.0
         right = g["left"] == 0.0
-        ax.plot(X[left], Y[left], "^", color="white", ms=4, label="passes on the left")
-        ax.plot(X[right], Y[right], "v", color="orange", ms=4, label="passes on the right")
-        ax.plot(X[~g["ok"]], Y[~g["ok"]], "x", color="crimson", ms=7, mew=2, label="side not followed")
-        ax.plot([man.z_a[0], man.z_b[0]], [man.z_a[1], man.z_b[1]], "k-", lw=1, label="straight path")
-        c = man.obstacles[0].center
-        ax.plot(*c, "*", color="red", ms=12, mec="k", label="Fig. 3.3's obstacle")
-        if folds:
-            ax.plot([f["center"][0] for f in folds], [f["center"][1] for f in folds], "D", color="magenta",
-                    ms=7, label="folds (section 1)")
-        ax.set_xlim(g["x"][0] - 0.03, g["x"][-1] + 0.03)
-        ax.set_ylim(g["y"][0] - 0.03, g["y"][-1] + 0.03)
-        ax.set_aspect("equal")
-        ax.set_xlabel("obstacle centre $v_1$ (radii)")
-        ax.set_ylabel("obstacle centre $v_2$ (radii)")
-        ax.set_title(f"side = {side}: cost $J$ of the maneuver")
-        ax.legend(fontsize=7, loc="upper left")
+        ax.plot(X[left], Y[left], "^", color="white", mec="k", mew=0.4, ms=4, label="passes on the left")
+        ax.plot(X[right], Y[right], "v", color="orange", mec="k", mew=0.4, ms=4, label="passes on the right")
+        lost = ~g["ok"] & done
+        ax.plot(X[lost], Y[lost], "x", color="crimson", ms=6, mew=1.5, label="side not reached")
+        if not done.all():
+            ax.plot(X[~done], Y[~done], ".", color="0.6", ms=4, label="not computed (sweep stopped)")
+        _decorate(ax, g, man, folds)
+        ax.set_title(f"side = {side}")
     fig.colorbar(mesh, ax=list(axes), label="cost $J$ (nondimensional)")
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=2 * len(grids), fontsize=8)
     return fig
+
+
+def cheaper_side_figure(grids: dict, man, folds: list | None = None):
+    """The cheaper of the two sides at each centre (:func:`cheaper_side`): its cost (colour, the
+    same  as :func:`cost_map_figure`), which side's sweep gave it (markers), the centres
+    where only one side was solved (ringed), and where neither was (crosses)."""
+    from matplotlib.figure import Figure
+
+    c = cheaper_side(grids)
+    fig = Figure(figsize=(6.4, 5.4), layout="constrained")
+    ax = fig.subplots()
+    X, Y = np.meshgrid(c["x"], c["y"])
+    mesh = ax.pcolormesh(X, Y, np.ma.masked_invalid(c["cost"]), shading="nearest", cmap="viridis",
+                         norm=_norm(grids))
+    lw, rw = c["which"] == 0.0, c["which"] == 1.0
+    ax.plot(X[lw], Y[lw], "^", color="white", mec="k", mew=0.4, ms=5, label="left-side solution cheaper")
+    ax.plot(X[rw], Y[rw], "v", color="orange", mec="k", mew=0.4, ms=5, label="right-side solution cheaper")
+    one = c["ok"] & ~c["both"]
+    ax.plot(X[one], Y[one], "o", mfc="none", mec="crimson", ms=9, label="only one side solved")
+    none = ~c["ok"] & c["computed"]
+    ax.plot(X[none], Y[none], "x", color="crimson", ms=6, mew=1.5, label="neither side solved")
+    if not c["computed"].all():
+        ax.plot(X[~c["computed"]], Y[~c["computed"]], ".", color="0.6", ms=4,
+                label="not computed on both sides")
+    _decorate(ax, c, man, folds)
+    ax.set_title("the cheaper side")
+    fig.colorbar(mesh, ax=ax, label="least cost $J$ (nondimensional)")
+    fig.legend(*ax.get_legend_handles_labels(), loc="outside lower center", ncol=2, fontsize=8)
+    return fig
+
+
+def on_perpendicular(g: dict, man) -> list[tuple[int, int, float]]:
+    """The grid's centres on the perpendicular to the straight path through Fig. 3.3's centre
+    (the line of section 1's offsets s): ``(i, j, s)`` with ``s`` by (OS.1), in increasing s."""
+    d = np.subtract(man.z_b, man.z_a) / np.linalg.norm(np.subtract(man.z_b, man.z_a))
+    c = np.asarray(man.obstacles[0].center, float)
+    out = [(i, j, offset_of((x, y), man.z_a, man.z_b)) for j, y in enumerate(g["y"]) for i, x in enumerate(g["x"])
+           if abs(d @ (np.array([x, y]) - c)) < 1e-9]
+    return sorted(out, key=lambda r: r[2])
+
+
+def section1_left_cost(s) -> np.ndarray | None:
+    """The cost of section 1's family through Fig. 3.3's solution (``pr-obstacle-branches``'
+    stored trace 0 up to its first fold: the path passes left of the obstacle, and near the fold
+    cuts into it) at the offsets ``s``, linearly interpolated between the traced points; NaN
+    outside the traced range; None without the file."""
+    from rollingrobots.ball.obstacle_branches_cache import load_cache
+
+    cache = load_cache()
+    if cache is None:
+        return None
+    first = int(cache["fold_index"][0]) if cache["fold_index"].size else cache["trace_s"].size
+    idx = np.arange(first + 1)
+    idx = idx[cache["trace_id"][idx] == 0]
+    ss, cc = cache["trace_s"][idx], cache["trace_cost"][idx]
+    order = np.argsort(ss)
+    return np.interp(np.asarray(s, float), ss[order], cc[order], left=np.nan, right=np.nan)
+
+
+def load_run(side: str) -> dict | None:
+    """How the stored sweep of ``side`` was run (``data/sweeps/pr-fig3.3/SIDE/run.json``: the
+    command, ``wall_seconds`` and ``cpu_seconds`` measured around it by ``/usr/bin/time``, the
+    machine's ``load_average`` when it started), or None."""
+    from rollingrobots import paths
+
+    path = paths.data_dir() / SWEEP_DIR / side / "run.json"
+    return json.loads(path.read_text()) if path.is_file() else None
