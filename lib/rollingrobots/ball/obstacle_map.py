@@ -250,7 +250,7 @@ def section1_left_cost(s) -> np.ndarray | None:
 def load_run(side: str) -> dict | None:
     """How the stored sweep of ``side`` was run (``data/sweeps/pr-fig3.3/SIDE/run.json``: the
     command, ``wall_seconds`` and ``cpu_seconds`` measured around it by ``/usr/bin/time``, the
-    machine's ``load_average`` when it started), or None."""
+    machine's load average at its start and stop), or None."""
     from rollingrobots import paths
 
     path = paths.data_dir() / SWEEP_DIR / side / "run.json"
