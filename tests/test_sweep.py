@@ -215,15 +215,16 @@ def test_stored_fig33_points_are_what_the_pipeline_computes(side):
 
 def test_a_stored_failed_fig33_point_fails_again_with_its_message():
     """The failed point of the stored left-side sweep nearest its reference (a side's solution
-    lost on the way, :class:`~rollingrobots.ball.obstacle_sides.SideLost`), recomputed in a
-    fresh process state: it fails again, with the stored error text."""
+    lost on the way, :class:`~rollingrobots.ball.obstacle_sides.SideLost`; not a point that a
+    stopped sweep did not run, ``NotComputed``), recomputed in a fresh process state: it fails
+    again, with the stored error text."""
     from rollingrobots import registry
     from rollingrobots.ball import obstacle_sides
 
     stored = _stored("left")
     if stored is None:
         pytest.skip("no stored left-side sweep")
-    failed = [p for p in stored["points"] if not p["ok"]]
+    failed = [p for p in stored["points"] if not p["ok"] and not p["error"].startswith("NotComputed")]
     if not failed:
         pytest.skip("every point of the stored left-side sweep was solved")
     p = _near(failed, (0.55, 0.4))
@@ -232,3 +233,18 @@ def test_a_stored_failed_fig33_point_fails_again_with_its_message():
     with pytest.raises(obstacle_sides.SideLost) as exc:
         registry.reproduce(stored["id"], **p["set"])
     assert f"SideLost: {exc.value}" == p["error"]
+
+
+def test_path_step_is_validated_and_its_lattice_path_is_the_grid():
+    """``path_step`` (pr-fig3.3) rejects a negative value naming the range; the lattice path
+    from Fig. 3.3's centre walks v_1, then v_2, through the 0.05 grid's nodes (by hand)."""
+    from rollingrobots import settable
+    from rollingrobots.ball import obstacle_sides
+
+    with pytest.raises(ValueError, match=r"path_step = -0.1 is out of range \(valid range: path_step >= 0"):
+        settable.validate("pr-fig3.3", {"path_step": -0.1})
+    path = obstacle_sides.lattice_path([0.55, 0.4, 0.2, 20.0], [0.35000000000000003, 0.3, 0.2, 20.0], 0.05)
+    assert [w[:2].tolist() for w in path] == [[0.5, 0.4], [0.45, 0.4], [0.4, 0.4], [0.35, 0.4], [0.35, 0.35],
+                                              [0.35, 0.3]]
+    assert [w[:2].tolist() for w in obstacle_sides.lattice_path([0.55, 0.4, 0.2, 20.0], [0.3, 0.7, 0.2, 20.0],
+                                                                 0.0)] == [[0.3, 0.7]]

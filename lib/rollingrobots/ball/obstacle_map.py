@@ -2,10 +2,12 @@
 
 A sweep (``python -m rollingrobots sweep pr-fig3.3 --set obstacle_x=... --set obstacle_y=...
 --set side=...``, :mod:`rollingrobots.sweep`) holds one point per obstacle centre and side; this
-module arranges it on the grid (:func:`grid_of`), draws the map of each side
-(:func:`cost_map_figure`) and of the cheaper side (:func:`cheaper_side`,
-:func:`cheaper_side_figure`), and overlays the folds of the bifurcation analysis in the offset s
-(issue 12, section 1; :func:`fold_points`) where its stored traces are present.
+module arranges it on the grid (:func:`~rollingrobots.ball.obstacle_map.grid_of`), draws
+the map of each side (:func:`~rollingrobots.ball.obstacle_map.cost_map_figure`) and of the
+cheaper side (:func:`~rollingrobots.ball.obstacle_map.cheaper_side`,
+:func:`~rollingrobots.ball.obstacle_map.cheaper_side_figure`), and overlays the folds of the
+bifurcation analysis in the offset s (issue 12, section 1;
+:func:`~rollingrobots.ball.obstacle_map.fold_points`) where its stored traces are present.
 
 >>> round(offset_of((0.55, 0.4), (0.0, 0.0), (1.0, 1.0)), 12)   # left of z_a -> z_b is positive
 -0.106066017178
@@ -22,7 +24,7 @@ __all__ = ["SWEEP_DIR", "load_sweep", "load_run", "grid_of", "offset_of", "fold_
            "on_perpendicular", "section1_left_cost",
            "cost_map_figure", "cheaper_side_figure"]
 
-#: the error of a point that a stopped sweep did not finish (see :func:`grid_of`)
+#: the error of a point that a stopped sweep did not finish (see :func:`~rollingrobots.ball.obstacle_map.grid_of`)
 NOT_COMPUTED = "NotComputed:"
 
 #: where the chapter's stored sweeps are (one folder per side: ``left/``, ``right/``)
@@ -90,7 +92,8 @@ def fold_points(z_a, z_b, book_center) -> list[dict] | None:
     along the perpendicular to the straight path to offset s (its foot plus s times the left
     normal, as ``OffsetFamily.center``).  These are points on one line through Fig. 3.3's centre,
     not curves: over the plane a side's fold curve is estimated by the edge of its solved region
-    (:func:`cost_map_figure`).  None when the file (or one of its keys) is not there."""
+    (:func:`~rollingrobots.ball.obstacle_map.cost_map_figure`).  None when the file (or one of
+    its keys) is not there."""
     from rollingrobots.ball.obstacle_branches import BRANCH_NAMES
     from rollingrobots.ball.obstacle_branches_cache import load_cache
 
@@ -191,9 +194,11 @@ def cost_map_figure(grids: dict, man, folds: list | None = None):
 
 
 def cheaper_side_figure(grids: dict, man, folds: list | None = None):
-    """The cheaper of the two sides at each centre (:func:`cheaper_side`): its cost (colour, the
-    same  as :func:`cost_map_figure`), which side's sweep gave it (markers), the centres
-    where only one side was solved (ringed), and where neither was (crosses)."""
+    """The cheaper of the two sides at each centre
+    (:func:`~rollingrobots.ball.obstacle_map.cheaper_side`): its cost (colour, the same scale as
+    :func:`~rollingrobots.ball.obstacle_map.cost_map_figure`), which side's sweep gave it
+    (markers), the centres where only one side was solved (ringed), and where neither was
+    (crosses)."""
     from matplotlib.figure import Figure
 
     c = cheaper_side(grids)
