@@ -23,7 +23,8 @@ Example
 -------
 >>> import sympy as sp
 >>> x, y, a = sp.symbols("x y a")
->>> f = Function("scaled_rotation", [Argument("p", [x, y], "a point"), Argument("a", a, "a scale")],
+>>> f = Function("scaled_rotation",
+...              [Argument("p", [x, y], "a point"), Argument("a", a, "a scale")],
 ...              sp.Matrix([[a * sp.cos(x), -a * sp.sin(y)]]), "Example.")
 >>> namespace = {}
 >>> exec(render_module("Example module.", "doctest", [f]), namespace)

@@ -11,7 +11,8 @@ what the next call takes as ``guess``.
 
 >>> def solve(mu, guess):          # x^2 = mu by one Newton step from the previous root
 ...     x = guess - (guess**2 - mu) / (2 * guess)
-...     return x, {"success": abs(x * x - mu) < 1e-3, "cost": x, "residual": abs(x * x - mu), "nodes": 1}
+...     res = abs(x * x - mu)
+...     return x, {"success": res < 1e-3, "cost": x, "residual": res, "nodes": 1}
 >>> x, path = natural_parameter(solve, 1.0, 1.0, 4.0, step=0.5)
 >>> round(x, 3), path[-1].mu
 (2.0, 4.0)

@@ -45,7 +45,7 @@ The required items are derived from the seed texts (``shared/seeds``), read by h
 
 >>> required_items("ohsawa")[:12]
 ['(1)', '(2)', '(3)', '(4)', '(5)', '(6)', '(7)', '(8)', '(9a)', '(9b)', '(9c)', '(10)']
->>> len(required_items("ohsawa")), len(required_items("pr")), len(required_items("fiori"))
+>>> tuple(len(required_items(paper)) for paper in ("ohsawa", "pr", "fiori"))
 (48, 168, 146)
 """
 

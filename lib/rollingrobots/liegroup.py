@@ -6,7 +6,8 @@ same stages.  The equations are ``R' = hat(omega(t, R, y)) R`` (spatial angular 
 as in Ohsawa (9a)) and ``y' = g(t, R, y)``.
 
 >>> import numpy as np
->>> f = lambda t, R, y: (np.array([0.0, 0.0, 1.0]), np.array([1.0]))   # spin about e3 at rate 1
+>>> # a spin about e3 at rate 1
+>>> f = lambda t, R, y: (np.array([0.0, 0.0, 1.0]), np.array([1.0]))
 >>> t, R, y = rkmk4(f, (0.0, np.pi / 2), np.eye(3), np.zeros(1), n_steps=4)
 >>> np.allclose(R[-1] @ [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]), float(y[-1, 0]) == np.pi / 2
 (True, True)

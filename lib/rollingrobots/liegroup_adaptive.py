@@ -33,9 +33,12 @@ segment's end is evaluated at the float just before it, so that a right-hand sid
 evaluation and keeps the step size reached.
 
 >>> import numpy as np
->>> f = lambda t, R, y: (np.array([0.0, 0.0, 1.0]), np.array([1.0]))   # spin about e3 at rate 1
->>> out = rkmk_adaptive(f, (0.0, np.pi / 2), np.eye(3), np.zeros(1), rtol=1e-10, atol=1e-12)
->>> bool(np.allclose(out.R[-1] @ [1.0, 0.0, 0.0], [0.0, 1.0, 0.0])), bool(np.isclose(out.y[-1, 0], np.pi / 2))
+>>> # a spin about e3 at rate 1
+>>> f = lambda t, R, y: (np.array([0.0, 0.0, 1.0]), np.array([1.0]))
+>>> out = rkmk_adaptive(f, (0.0, np.pi / 2), np.eye(3), np.zeros(1),
+...                     rtol=1e-10, atol=1e-12)
+>>> e1_to_e2 = np.allclose(out.R[-1] @ [1.0, 0.0, 0.0], [0.0, 1.0, 0.0])
+>>> bool(e1_to_e2), bool(np.isclose(out.y[-1, 0], np.pi / 2))
 (True, True)
 """
 
@@ -110,7 +113,8 @@ SAFETY, MIN_FACTOR, MAX_FACTOR = 0.9, 0.2, 10.0
 def expm_vec(a) -> np.ndarray:
     """Exp(hat(a)) for one 3-vector (Rodrigues; series below |a| = 1e-4), scalar code for speed.
 
-    >>> bool(np.allclose(expm_vec([0.0, 0.0, np.pi / 2]) @ [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]))
+    >>> quarter_turn = expm_vec([0.0, 0.0, np.pi / 2])
+    >>> bool(np.allclose(quarter_turn @ [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]))
     True
     """
     x, y, z = (a.tolist() if isinstance(a, np.ndarray) else list(map(float, a)))[:3]

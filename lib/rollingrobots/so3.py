@@ -152,7 +152,8 @@ def quat_to_rot(q) -> np.ndarray:
     bug upstream and must not be silently normalised.
 
     >>> import numpy as np
-    >>> np.allclose(quat_to_rot([np.cos(0.5), 0.0, 0.0, np.sin(0.5)]), expm_so3([0.0, 0.0, 1.0]))
+    >>> q = [np.cos(0.5), 0.0, 0.0, np.sin(0.5)]
+    >>> np.allclose(quat_to_rot(q), expm_so3([0.0, 0.0, 1.0]))
     True
     """
     q = _vectors(q, "q", 4)

@@ -7,7 +7,8 @@ The masses follow prescribed motions theta_i(t) (stepper motors, Sec. 2.1).
 >>> import numpy as np
 >>> from rollingrobots.ball.parameters import BallParameters
 >>> p = BallParameters.from_json("pr_ball_three_rails.json")
->>> motion = circular_motion(rates=[0.0, 0.0, 0.0], phases=[0.0, 0.0, 0.0])   # masses at rest
+>>> # the masses at rest
+>>> motion = circular_motion(rates=[0.0, 0.0, 0.0], phases=[0.0, 0.0, 0.0])
 >>> sim = simulate(p, motion, T=1.0)
 >>> bool(np.all(sim["normal_force"] > 0))
 True

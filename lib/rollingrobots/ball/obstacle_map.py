@@ -6,7 +6,8 @@ module arranges it on the grid (:func:`grid_of`), draws the map (:func:`cost_map
 a file of fold points (the bifurcation analysis in the offset s of issue 12, section 1) is
 present, overlays them (:func:`fold_points`).
 
->>> round(offset_of((0.55, 0.4), (0.0, 0.0), (1.0, 1.0)), 12)   # left of z_a -> z_b is positive
+>>> # left of z_a -> z_b is positive
+>>> round(offset_of((0.55, 0.4), (0.0, 0.0), (1.0, 1.0)), 12)
 -0.106066017178
 """
 

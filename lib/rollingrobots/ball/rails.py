@@ -79,7 +79,8 @@ class CircularRail:
         Uses d^k/dtheta^k (cos theta, sin theta) = (cos(theta + k pi/2), sin(theta + k pi/2)).
 
         >>> rail = CircularRail(center=[0, 0, 0.2], radius=0.5, u=[1, 0, 0], v=[0, 1, 0])
-        >>> bool(np.allclose(rail.derivative_with(0.3, 3, np.cos, np.sin), rail.derivative(0.3, 3)))
+        >>> by_hand = rail.derivative_with(0.3, 3, np.cos, np.sin)
+        >>> bool(np.allclose(by_hand, rail.derivative(0.3, 3)))
         True
         """
         shift = k * np.pi / 2
@@ -113,7 +114,8 @@ class CurveRail:
     >>> rail = ellipse(center=[0, 0, 0], a=0.6, b=0.3, u=[1, 0, 0], v=[0, 1, 0])
     >>> rail.zeta(np.pi / 2).round(12) + 0.0
     array([0. , 0.3, 0. ])
-    >>> bool(np.allclose(rail.derivative(0.4, 2), -rail.zeta(0.4)))     # an ellipse about its centre
+    >>> # an ellipse about its centre
+    >>> bool(np.allclose(rail.derivative(0.4, 2), -rail.zeta(0.4)))
     True
     """
 

@@ -12,7 +12,8 @@ array([[0., 0.],
        [2., 1.],
        [0., 1.],
        [0., 0.]])
->>> diamond_loop(np.pi, 1.5 * np.pi)[2]          # after edges along phi_1 then phi_2 of (20)
+>>> # after the edges along phi_1 then phi_2 of (20)
+>>> diamond_loop(np.pi, 1.5 * np.pi)[2]
 array([ 3.92699082, -0.78539816])
 """
 

@@ -36,7 +36,8 @@ independent Lagrange-d'Alembert equations of :mod:`rollingrobots.yoke.lagrange_d
 >>> from rollingrobots.yoke.lagrangian import YokeParameters
 >>> import numpy as np
 >>> p = YokeParameters(m_S=2, r=0.3, m_b=2, b=0.2, m_h=5, h=0.5, m_P=1, l=0.2)
->>> a = accelerations(p, np.array([0, 0, 1.0]), 0.0, 0.0, np.zeros(3), 0.0, 0.0)   # hanging at rest
+>>> # hanging at rest
+>>> a = accelerations(p, np.array([0, 0, 1.0]), 0.0, 0.0, np.zeros(3), 0.0, 0.0)
 >>> bool(np.allclose(a["Omega_S_dot"], 0) and abs(a["theta_P_ddot"]) < 1e-12)
 True
 """

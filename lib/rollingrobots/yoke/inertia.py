@@ -6,7 +6,8 @@ spherical shell (surface density), thin rods (line density) and the yoke's recta
 four rods; the identities (12), (13) and Huygens-Steiner (17) are then checked, not assumed.
 
 >>> J = shell()["J"]
->>> J == sp.Rational(2, 3) * sp.Symbol("m_S", positive=True) * sp.Symbol("r", positive=True)**2 * sp.eye(3)
+>>> m_S, r = sp.Symbol("m_S", positive=True), sp.Symbol("r", positive=True)
+>>> J == sp.Rational(2, 3) * m_S * r**2 * sp.eye(3)
 True
 """
 

@@ -20,7 +20,8 @@ solutions; the tests integrate its right-hand side along simulations and compare
 >>> from rollingrobots.yoke.lagrangian import YokeParameters
 >>> p = YokeParameters(m_S=2, r=0.3, m_b=2, b=0.2, m_h=5, h=0.5, m_P=1, l=0.2)
 >>> L, rate = contact_angular_momentum(p, np.eye(3), 0.0, 0.0, np.zeros(3), 0.0, 0.0)
->>> bool(np.allclose(L, 0) and np.allclose(rate, 0))     # at rest, hanging: nothing changes
+>>> # at rest, hanging: nothing changes
+>>> bool(np.allclose(L, 0) and np.allclose(rate, 0))
 True
 """
 

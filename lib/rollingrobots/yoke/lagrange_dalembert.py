@@ -18,7 +18,8 @@ motor torques do virtual work only through the relative angles, so they need no 
 >>> from rollingrobots.yoke.lagrangian import YokeParameters
 >>> import numpy as np
 >>> p = YokeParameters(m_S=2, r=0.3, m_b=2, b=0.2, m_h=5, h=0.5, m_P=1, l=0.2)
->>> acc = accelerations(p, np.eye(3), 0.0, 0.0, np.zeros(3), 0.0, 0.0)   # hanging at rest: equilibrium
+>>> # hanging at rest: an equilibrium
+>>> acc = accelerations(p, np.eye(3), 0.0, 0.0, np.zeros(3), 0.0, 0.0)
 >>> bool(np.allclose(acc["Omega_S_dot"], 0) and abs(acc["theta_Y_ddot"]) < 1e-12)
 True
 """

@@ -136,7 +136,8 @@ def rest_position_closed_form(p, k, theta_Y0: float, theta_P0: float) -> tuple[f
 
     >>> from rollingrobots.yoke.lagrangian import YokeParameters
     >>> p = YokeParameters(m_S=2, r=0.3, m_b=2, b=0.2, m_h=5, h=0.5, m_P=1, l=0.2)
-    >>> [round(v, 6) for v in rest_position_closed_form(p, (0.08, 0.02, 0.05), 0.0, np.pi / 4)]
+    >>> rest = rest_position_closed_form(p, (0.08, 0.02, 0.05), 0.0, np.pi / 4)
+    >>> [round(v, 6) for v in rest]
     [-0.090623, 0.0]
     """
     kS, kY, kP = map(float, k)
