@@ -337,26 +337,86 @@ def bench_sweep(n_points: int = 8) -> dict:
 # only it), shown in the benchmarks chapter's "Build pipeline" section.
 
 
-def _timed(cmd, cwd=None, env=None) -> tuple[float, str]:
+class _Usage:
+    """Load average and memory while a command runs: the 1-minute load average at its start and
+    end and its mean over the run (sampled every ``period`` s), the peak of the summed resident
+    memory of the command's process tree, and the peak of each command name in the tree (which
+    process is the big one: python for Sphinx or a kernel, xelatex, chromium)."""
+
+    def __init__(self, pid: int, period: float = 0.5):
+        import threading
+
+        self.pid, self.period = pid, period
+        self.loads = [os.getloadavg()[0]]
+        self.peak_tree = 0
+        self.peak_by_name: dict[str, int] = {}
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        self._thread.start()
+
+    def _sample(self):
+        import psutil
+
+        try:
+            root = psutil.Process(self.pid)
+            procs = [root, *root.children(recursive=True)]
+        except psutil.Error:
+            return
+        total = 0
+        for pr in procs:
+            try:
+                rss, name = pr.memory_info().rss, pr.name()
+            except psutil.Error:
+                continue
+            total += rss
+            self.peak_by_name[name] = max(self.peak_by_name.get(name, 0), rss)
+        self.peak_tree = max(self.peak_tree, total)
+
+    def _run(self):
+        while not self._stop.wait(self.period):
+            self._sample()
+            self.loads.append(os.getloadavg()[0])
+
+    def stop(self) -> dict:
+        self._stop.set()
+        self._thread.join()
+        self.loads.append(os.getloadavg()[0])
+        mib = 2.0 ** 20
+        top = sorted(self.peak_by_name.items(), key=lambda kv: -kv[1])[:5]
+        return {"load_average_1min_start": self.loads[0], "load_average_1min_end": self.loads[-1],
+                "load_average_1min_mean": float(np.mean(self.loads)),
+                "peak_tree_rss_mib": self.peak_tree / mib,
+                "peak_process_rss_mib": {name: rss / mib for name, rss in top}}
+
+
+def _timed(cmd, cwd=None, env=None, check: bool = True) -> tuple[float, str, dict]:
+    """Run ``cmd``; its seconds, its log, and what :class:`_Usage` saw (load, memory, exit status);
+    a failure raises (with the log's end) when ``check``."""
     t0 = time.perf_counter()
-    res = subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True)
+    proc = subprocess.Popen(cmd, cwd=cwd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    usage = _Usage(proc.pid)
+    stdout, _ = proc.communicate()
     seconds = time.perf_counter() - t0
-    log = re.sub(r"\x1b\[[0-9;]*m", "", res.stdout + res.stderr)
-    if res.returncode != 0:
+    used = usage.stop()
+    log = re.sub(r"\x1b\[[0-9;]*m", "", stdout)
+    used["returncode"] = proc.returncode
+    if check and proc.returncode != 0:
         raise RuntimeError(f"{' '.join(map(str, cmd))} failed in the benchmark:\n{log[-3000:]}")
-    return seconds, log
+    return seconds, log, used
 
 
 def _pipeline_build(book: Path, jobs: int) -> dict:
     """What ``make html`` runs after the pages are written: tools/execute_book.py, then Sphinx."""
     bin_ = Path(sys.executable).parent
-    t_exec, log_exec = _timed([sys.executable, str(ROOT / "tools" / "execute_book.py"), "--book", str(book),
-                               "--jobs", str(jobs)])
-    t_sphinx, log_sphinx = _timed([str(bin_ / "jupyter-book"), "build", str(book), "-n", "-W", "--keep-going"])
+    t_exec, log_exec, use_exec = _timed([sys.executable, str(ROOT / "tools" / "execute_book.py"), "--book",
+                                         str(book), "--jobs", str(jobs)])
+    t_sphinx, log_sphinx, use_sphinx = _timed([str(bin_ / "jupyter-book"), "build", str(book), "-n", "-W",
+                                               "--keep-going"])
     executed = sorted(re.findall(r"^execute: (\S+) [\d.]+ s$", log_exec, re.M))
     in_sphinx = sorted(set(re.findall(r"([\w/.-]+)\.md: Executing notebook", log_sphinx)))
     return {"seconds": t_exec + t_sphinx, "execute_seconds": t_exec, "sphinx_seconds": t_sphinx,
-            "jobs": jobs, "executed": executed, "executed_by_sphinx": in_sphinx}
+            "jobs": jobs, "executed": executed, "executed_by_sphinx": in_sphinx,
+            "execute_usage": use_exec, "sphinx_usage": use_sphinx}
 
 
 def _copy_book(tmp: Path) -> Path:
@@ -366,9 +426,24 @@ def _copy_book(tmp: Path) -> Path:
     return book
 
 
-def bench_toolkit(serial_baseline: bool = True, test_suite: bool = True, env: bool = True) -> dict:
+def _seed_build(src: Path, dst: Path) -> None:
+    """Replace ``dst`` (this tree's book/_build) by the build ``src`` and stamp it with the hash of
+    lib/ and data/ the Makefile computes (LIBHASH), so that ``make html`` keeps its cache."""
+    shutil.rmtree(dst, ignore_errors=True)
+    shutil.copytree(src, dst, symlinks=True)
+    libhash = subprocess.run(
+        "find lib data -type f \\( -name '*.py' -o -name '*.json' -o -name '*.npz' \\) -not -path '*/__pycache__/*'"
+        " | LC_ALL=C sort | xargs cat | sha256sum | cut -c1-16", shell=True, cwd=ROOT, check=True,
+        capture_output=True, text=True).stdout.strip()
+    (dst / ".lib-hash").write_text(libhash + "\n")
+
+
+def bench_toolkit(serial_baseline: bool = True, test_suite: bool = True, env: bool = True, save=None) -> dict:
     """Fresh environment, clean build with 2 workers (and 1, the 'before'), unchanged and incremental
-    rebuilds, the PDF, and ``make test`` after ``make``: seconds and what each executed."""
+    rebuilds, the PDF, and ``make test`` after ``make``: seconds, what each executed, and the load
+    and memory while it ran.  ``save(out)``, if given, is called after every step (a long run
+    keeps what it measured)."""
+    save = save or (lambda out: None)
     out: dict = {"when": dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds"),
                  "machine": {"cpus": os.cpu_count(), "load_average_1min_at_start": os.getloadavg()[0]}}
     py = sys.executable
@@ -385,33 +460,50 @@ def bench_toolkit(serial_baseline: bool = True, test_suite: bool = True, env: bo
                             "--no-deps", "--no-compile", "--require-hashes", "-r", str(ROOT / "environment.lock")],
                            check=True, capture_output=True)
             out["environment_seconds"] = time.perf_counter() - t0
+            save(out)
     with tempfile.TemporaryDirectory() as tmp:
         book = _copy_book(Path(tmp))
         out["clean_build"] = _pipeline_build(book, jobs=2)
+        save(out)
         out["rebuild_unchanged"] = _pipeline_build(book, jobs=2)
+        save(out)
         chapter = book / "chapters" / "ohsawa_kinematics.md"
         chapter.write_text(chapter.read_text().replace("```{code-cell} ipython3\n",
                                                        "```{code-cell} ipython3\n# benchmark edit\n", 1))
         out["incremental_rebuild"] = dict(_pipeline_build(book, jobs=2), edited="chapters/ohsawa_kinematics")
-        t_pdf, log_pdf = _timed([str(Path(py).parent / "jupyter-book"), "build", str(book), "--builder", "pdflatex",
+        save(out)
+        t_pdf, log_pdf, use_pdf = _timed([str(Path(py).parent / "jupyter-book"), "build", str(book), "--builder", "pdflatex",
                                  "-n", "-W", "--keep-going"])
         pdf = book / "_build" / "latex" / "book.pdf"
         info = subprocess.run(["pdfinfo", str(pdf)], capture_output=True, text=True).stdout
         pages = re.search(r"^Pages:\s+(\d+)", info, re.M)
-        out["pdf_build"] = {"seconds": t_pdf, "pages": int(pages.group(1)) if pages else None,
+        out["pdf_build"] = {"seconds": t_pdf, "pages": int(pages.group(1)) if pages else None, "usage": use_pdf,
                             "executed_by_sphinx": sorted(set(re.findall(r"([\w/.-]+)\.md: Executing notebook",
                                                                         log_pdf)))}
+        save(out)
+        if test_suite:
+            # `make test` below runs after `make`: the build just measured is that state, so it is
+            # copied into this tree (with the stamp of its lib/ and data/) instead of executing
+            # every chapter once more; `make html` then executes nothing
+            _seed_build(book / "_build", ROOT / "book" / "_build")
+    if test_suite:
+        # `make test` after `make` in this tree (TeX and chromium already installed); before the
+        # one-worker baseline, so that a run cut short still has it
+        subprocess.run(["make", "-C", str(ROOT), "html"], check=True, capture_output=True)
+        t_test, log_test, use_test = _timed(["make", "-C", str(ROOT), "test"], env=dict(os.environ, CI="true"),
+                                            check=False)
+        summary = re.findall(r"^=+ (.*(?:passed|failed).*) =+$", log_test, re.M)
+        out["make_test_after_make"] = {"seconds": t_test, "passed": use_test["returncode"] == 0,
+                                       "pytest": summary[-1] if summary else None, "usage": use_test}
+        if use_test["returncode"] != 0:
+            out["make_test_after_make"]["log_tail"] = log_test[-2000:]
+        save(out)
     if serial_baseline:
         with tempfile.TemporaryDirectory() as tmp:
             out["clean_build_one_worker"] = _pipeline_build(_copy_book(Path(tmp)), jobs=1)
         out["clean_build_speedup_two_workers"] = (out["clean_build_one_worker"]["seconds"]
                                                   / out["clean_build"]["seconds"])
-    if test_suite:
-        # `make test` after `make` in this tree (TeX and chromium already installed)
-        subprocess.run(["make", "-C", str(ROOT), "html"], check=True, capture_output=True)
-        t_test, log_test = _timed(["make", "-C", str(ROOT), "test"], env=dict(os.environ, CI="true"))
-        summary = re.findall(r"^=+ (.*(?:passed|failed).*) =+$", log_test, re.M)
-        out["make_test_after_make"] = {"seconds": t_test, "pytest": summary[-1] if summary else None}
+        save(out)
     if env:
         out["fresh_clone_make_seconds_estimate"] = out["environment_seconds"] + out["clean_build"]["seconds"]
     return out
@@ -451,9 +543,20 @@ def main(argv=None) -> int:
     if args.toolkit or not args.skip_build:
         print("benchmark: build pipeline (environment, clean/incremental builds, PDF, make test) ...",
               file=sys.stderr)
-        tk = bench_toolkit(serial_baseline=not args.no_serial_baseline, test_suite=not args.no_test_suite)
+        # the steps so far, beside the output (not a .json: data/*.json is in the Makefile's LIBHASH,
+        # and a changed hash would make the `make html` before `make test` execute every chapter)
+        partial_out = args.toolkit_out.with_name(args.toolkit_out.name + ".partial")
+
+        def save(partial):
+            partial_out.parent.mkdir(parents=True, exist_ok=True)
+            partial_out.write_text(json.dumps(dict(partial, complete=False), indent=2) + "\n")
+
+        tk = bench_toolkit(serial_baseline=not args.no_serial_baseline, test_suite=not args.no_test_suite,
+                           save=save)
+        tk["complete"] = True
         args.toolkit_out.parent.mkdir(parents=True, exist_ok=True)
         args.toolkit_out.write_text(json.dumps(tk, indent=2) + "\n")
+        partial_out.unlink(missing_ok=True)
         print(json.dumps(tk, indent=2))
         if args.toolkit:
             return 0
