@@ -132,9 +132,14 @@ def verbatim_lines(tex: str) -> list[str]:
     return out
 
 
-@pytest.mark.xfail(reason="known, not yet wrapped (issue 15): 25 code lines over 88 columns in the PDF, "
-                          "from the Markdown pages' code blocks (reproducing.md's CLI listings) and "
-                          "API docstring examples; the check itself works (it found them)", strict=False)
+def test_pdf_width_check_can_fail():
+    """The PDF check below sees a Pygments-escaped line one column too wide, and not one that fits."""
+    wide = "\\PYG{n}{x}" + "\\PYGZus{}" * (WIDTH - 1)
+    tex = f"\\begin{{sphinxVerbatim}}[a]{wide}\n\\PYG{{n}}{{y}}\\end{{sphinxVerbatim}}"
+    assert [len(line) for line in verbatim_lines(tex)] == [WIDTH, 1]
+    assert [len(line) for line in verbatim_lines(tex.replace("{x}", "{xx}"))] == [WIDTH + 1, 1]
+
+
 def test_pdf_code_and_outputs_fit():
     """Every code or output line in the PDF (chapters, API docstrings' examples, the Markdown
     pages' code blocks: all that reaches book.tex) is at most WIDTH characters; the LaTeX layout
