@@ -39,6 +39,17 @@ def test_derivation_is_regular():
     assert d["H_uu"] == sp.diag(*d["symbols"]["gamma"])
 
 
+def test_direct_model_is_the_derivations_model():
+    """derive_model(3), what the direct method's CasADi model is built from, holds the same A, b, f,
+    L, sigma, psi and centre of mass as the full derive(3) from which the TPBVP code is generated
+    (the two share the code that builds them: this guards the split, not the physics)."""
+    full, model = ball_control.derive(3), ball_control.derive_model(3)
+    for key in ("A", "b", "f", "L", "sigma", "psi", "cm", "Gamma", "zdot"):
+        assert model[key] == full[key], key
+    assert model["x"] == full["x"] and model["symbols"] == full["symbols"]
+    assert "jac_partial" not in model
+
+
 def test_state_equation_is_the_uncontrolled_ball_2_3(rng):
     """x' at u = pi: Omega' is the hand-written (2.3) with F_e in the body frame, q' = q Omega# / 2, z' = (omega x r e3)_12."""
     y = _random_y(rng)

@@ -180,7 +180,7 @@ def test_course_pipeline_from_nothing_reaches_the_recorded_first_steps():
     man = oc.maneuver()
     warm = oc.load_warm()
     recorded = {round(r.mu, 6): r.cost for r in warm["path"] if r.accepted}
-    ball_control.derive(3)
+    ball_control.derive_model(3)
     d0 = man.direct(0.0)
     y0 = np.vstack([d0["x"].T, d0["lambda"].T])
     guess = (d0["t"], y0, man.nu_estimate(0.0, y0[:, -1]))

@@ -39,7 +39,7 @@ import sympy as sp
 
 from rollingrobots.codegen import Argument, Function
 
-__all__ = ["derive", "codegen_functions", "rotation_matrix", "costate_theta_blocks",
+__all__ = ["derive", "derive_model", "codegen_functions", "rotation_matrix", "costate_theta_blocks",
            "latex_names"]
 
 
@@ -65,6 +65,24 @@ def _quat_mul(p, q):
 @lru_cache(maxsize=None)
 def derive(n: int) -> dict:
     """All symbolic objects of Sec. 3.2 for n masses; ``seconds`` records how long it took."""
+    return _derive(n, tpbvp=True)
+
+
+@lru_cache(maxsize=None)
+def derive_model(n: int) -> dict:
+    """The part of :func:`derive` that the direct method needs: the symbols, the state ``x``, A, b
+    (3.36), f (3.35), L (3.40), the boundary conditions sigma (3.37) and psi (3.38) and the centre of
+    mass ``cm``, the same expressions as :func:`derive` (which builds them the same way and then
+    differentiates them for the TPBVP (3.57)-(3.65): the minutes of the derivation, which the direct
+    method does not use).  No ``seconds``.
+
+    >>> derive_model(1)["f"] == derive(1)["f"]
+    True
+    """
+    return _derive(n, tpbvp=False)
+
+
+def _derive(n: int, tpbvp: bool) -> dict:
     if int(n) != n or n < 1:
         raise ValueError(f"n = {n!r} is out of range (valid range: integer >= 1)")
     t0 = time.perf_counter()
@@ -119,6 +137,44 @@ def derive(n: int) -> dict:
     dz = sp.Matrix(z) - sp.Matrix(zd)
     L = (alpha / 2 * dz.dot(dz) + beta / 2 * zdot.dot(zdot) + sum(gam[i] / 2 * u[i] ** 2 for i in range(n))
          + V + delta)                                                                          # (3.40)
+
+    # boundary conditions (3.37), (3.38) with Pi the first two components (c = 2), fixed a and b
+    th_a = sp.symbols(f"theta_a1:{n + 1}", real=True)
+    thd_a = sp.symbols(f"thetad_a1:{n + 1}", real=True)
+    q_a = sp.symbols("q_a0:4", real=True)
+    W_a = sp.symbols("Omega_a1:4", real=True)
+    z_a = sp.symbols("z_a1:3", real=True)
+    Delta_b = sp.symbols("Delta_b1:3", real=True)
+    thd_b = sp.symbols(f"thetad_b1:{n + 1}", real=True)
+    W_b = sp.symbols("Omega_b1:4", real=True)
+    z_b = sp.symbols("z_b1:3", real=True)
+    nu = sp.symbols(f"nu1:{n + 8}", real=True)
+    M = sum(m)
+    cm = Lam * sum((m[i] * zeta[i] for i in range(n + 1)), sp.zeros(3, 1)) / M
+    sigma = sp.Matrix([*(th[i] - th_a[i] for i in range(n)), *(thd[i] - thd_a[i] for i in range(n)),
+                       *(q[k] - q_a[k] for k in range(4)), *(W[k] - W_a[k] for k in range(3)),
+                       *(z[k] - z_a[k] for k in range(2))])                                    # (3.37)
+    psi = sp.Matrix([cm[0] - Delta_b[0], cm[1] - Delta_b[1], *(thd[i] - thd_b[i] for i in range(n)),
+                     *(W[k] - W_b[k] for k in range(3)), *(z[k] - z_b[k] for k in range(2))])  # (3.38)
+
+    subs = {}
+    for i in range(n):
+        for c in range(3):
+            for k in (4, 3, 2, 1):
+                subs[sp.Derivative(F[i][c], (th[i], k))] = Zs[i][k][c]
+            subs[F[i][c]] = Zs[i][0][c]
+
+    def to_symbols(e):
+        return e.xreplace(subs)
+
+    symbols = dict(theta=th, thetad=thd, q=q, Omega=W, z=z, u=u, lam=lam, eta=eta, kappa=kap, r=r, g=g, d=dd,
+                   m=m, zeta0=z0, gamma=gam, alpha=alpha, beta=beta, delta=delta, Fe=Fe, z_d=zd, V=V, V_z=Vz,
+                   V_zz=Vzz, Z=Zs, theta_a=th_a, thetad_a=thd_a, q_a=q_a, Omega_a=W_a, z_a=z_a,
+                   Delta_b=Delta_b, thetad_b=thd_b, Omega_b=W_b, z_b=z_b, nu=nu)
+    if not tpbvp:
+        return {"symbols": symbols, "x": x, "A": to_symbols(A), "b": to_symbols(b), "f": to_symbols(f),
+                "L": to_symbols(L), "Gamma": Gam, "zdot": zdot, "cm": to_symbols(cm), "sigma": sigma,
+                "psi": to_symbols(psi)}
     Phi = L + (sp.Matrix(lam).T * f)[0] + (sp.Matrix(eta).T * (b - A * kv))[0]
     H_u = sp.Matrix([sp.diff(Phi, ui) for ui in u])                                           # (3.60)
     H_uu = sp.simplify(H_u.jacobian(u))                                                       # (3.61)-(3.62)
@@ -147,44 +203,13 @@ def derive(n: int) -> dict:
     pi_yeta = pi.jacobian([*y, *eta])
     Phi_hat = Phi                                                                              # H^ at u = pi (numerically)
 
-    # boundary conditions (3.37), (3.38) with Pi the first two components (c = 2), fixed a and b
-    th_a = sp.symbols(f"theta_a1:{n + 1}", real=True)
-    thd_a = sp.symbols(f"thetad_a1:{n + 1}", real=True)
-    q_a = sp.symbols("q_a0:4", real=True)
-    W_a = sp.symbols("Omega_a1:4", real=True)
-    z_a = sp.symbols("z_a1:3", real=True)
-    Delta_b = sp.symbols("Delta_b1:3", real=True)
-    thd_b = sp.symbols(f"thetad_b1:{n + 1}", real=True)
-    W_b = sp.symbols("Omega_b1:4", real=True)
-    z_b = sp.symbols("z_b1:3", real=True)
-    nu = sp.symbols(f"nu1:{n + 8}", real=True)
-    M = sum(m)
-    cm = Lam * sum((m[i] * zeta[i] for i in range(n + 1)), sp.zeros(3, 1)) / M
-    sigma = sp.Matrix([*(th[i] - th_a[i] for i in range(n)), *(thd[i] - thd_a[i] for i in range(n)),
-                       *(q[k] - q_a[k] for k in range(4)), *(W[k] - W_a[k] for k in range(3)),
-                       *(z[k] - z_a[k] for k in range(2))])                                    # (3.37)
-    psi = sp.Matrix([cm[0] - Delta_b[0], cm[1] - Delta_b[1], *(thd[i] - thd_b[i] for i in range(n)),
-                     *(W[k] - W_b[k] for k in range(3)), *(z[k] - z_b[k] for k in range(2))])  # (3.38)
     G_b = (sp.Matrix(nu).T * psi)[0]                                                           # (3.57)
     G_xb = sp.Matrix([sp.diff(G_b, xi) for xi in x])
     final = sp.Matrix.vstack(psi, sp.Matrix(lam) - G_xb)                                       # (3.65)
     final_jac = sp.Matrix.hstack(final.jacobian(y), final.jacobian(nu))
 
-    subs = {}
-    for i in range(n):
-        for c in range(3):
-            for k in (4, 3, 2, 1):
-                subs[sp.Derivative(F[i][c], (th[i], k))] = Zs[i][k][c]
-            subs[F[i][c]] = Zs[i][0][c]
-
-    def to_symbols(e):
-        return e.xreplace(subs)
-
     out = {
-        "symbols": dict(theta=th, thetad=thd, q=q, Omega=W, z=z, u=u, lam=lam, eta=eta, kappa=kap, r=r, g=g, d=dd,
-                        m=m, zeta0=z0, gamma=gam, alpha=alpha, beta=beta, delta=delta, Fe=Fe, z_d=zd, V=V, V_z=Vz,
-                        V_zz=Vzz, Z=Zs, theta_a=th_a, thetad_a=thd_a, q_a=q_a, Omega_a=W_a, z_a=z_a,
-                        Delta_b=Delta_b, thetad_b=thd_b, Omega_b=W_b, z_b=z_b, nu=nu),
+        "symbols": symbols,
         "x": x, "y": y, "A": to_symbols(A), "b": to_symbols(b), "f": to_symbols(f), "L": to_symbols(L),
         "Phi": to_symbols(Phi_hat), "H_u": to_symbols(H_u), "H_uu": H_uu, "pi": to_symbols(pi),
         "rhs_partial": to_symbols(rhs_partial), "jac_partial": to_symbols(jac_partial), "A_y": to_symbols(A_y),

@@ -261,7 +261,7 @@ class BallManeuver:
 
         say = progress or (lambda *_: None)
         if warm is None:
-            ball_control.derive(3)                       # the SymPy side of the direct method (not timed)
+            ball_control.derive_model(3)                 # the SymPy side of the direct method (not timed)
         t0 = time.perf_counter()
         path = []
         if warm is None:
@@ -295,7 +295,9 @@ class BallManeuver:
 
 @lru_cache(maxsize=8)
 def _casadi_model(robot: BallParameters):
-    """CasADi functions of the ball's f, L, sigma, psi, translated once from the SymPy derivation.
+    """CasADi functions of the ball's f, L, sigma, psi, translated once from the SymPy derivation
+    (:func:`~rollingrobots.ball.ball_control.derive_model`: the model alone, not the TPBVP's
+    derivatives, which the generated code holds).
 
     f(x, u, z_d, params) with kappa = A^{-1} b by CasADi's 3x3 solve; L(x, u, z_d, params, V);
     sigma(x_a, targets); psi(x_b, targets, params).  Rails enter through their CasADi expressions.
@@ -305,7 +307,7 @@ def _casadi_model(robot: BallParameters):
     from rollingrobots.ball import ball_control
     from rollingrobots.direct import sympy_to_casadi
 
-    d = ball_control.derive(3)
+    d = ball_control.derive_model(3)
     s = d["symbols"]
     par_syms = [s["r"], s["g"], *s["d"], *s["m"], *s["zeta0"], *s["gamma"], s["alpha"], s["beta"], s["delta"],
                 *s["Fe"]]
