@@ -6,11 +6,15 @@ the link text ``The wheel constraints Y\\boldsymbol\\omega = \\mathbf b``, raw T
 page and in the PDF.  After the references are resolved, this extension gives such a link the
 title's own nodes (its math included), for every builder.  ``tests/test_pdf.py`` fails on raw
 TeX in the PDF.
+
+The title's nodes are copied with docutils' own ``Node.deepcopy`` (the node and its children),
+never ``copy.deepcopy``, which follows each node's ``parent`` and so copies the title's whole
+document, outputs included, once per link: that made the LaTeX build (one doctree for the whole
+book) grow by gigabytes and run for tens of minutes, and the HTML pages with many such links
+slow (:func:`_copy_of_title_nodes` below is checked by ``tests/test_page_layout.py``).
 """
 
 from __future__ import annotations
-
-import copy
 
 from docutils import nodes
 
@@ -33,10 +37,15 @@ def _titles_with_math(app) -> dict[str, list]:
             if labelid in node.get("ids", []):
                 title = node.next_node(nodes.title) if isinstance(node, nodes.section) else None
                 if title is not None and any(isinstance(c, nodes.math) for c in title.findall(nodes.math)):
-                    out[sectname] = list(title.children)
+                    out[sectname] = _copy_of_title_nodes(title)
                 break
     app.env._ref_titles_cache = out
     return out
+
+
+def _copy_of_title_nodes(title) -> list:
+    """Copies of a title's children, detached from its document (no parent)."""
+    return [child.deepcopy() for child in title.children]
 
 
 def _fix(app, doctree, docname):
@@ -50,7 +59,7 @@ def _fix(app, doctree, docname):
         if text in titles and isinstance(inline.children[0], nodes.Text):
             inline.children = []
             for child in titles[text]:
-                inline += copy.deepcopy(child)
+                inline += child.deepcopy()
 
 
 def _reset(app, env, *args):
