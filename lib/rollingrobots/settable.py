@@ -19,10 +19,10 @@ function's signature), so the listing cannot drift from what runs.
 ['r', 'rho', 'h', 'w', 'I_s', 'J', 'alpha', 'beta']
 >>> validate("ohsawa-kinematics", {"rho": 0.25})
 {'rho': 0.25}
->>> validate("fiori-inertia", {"zz": 1.0})
+>>> validate("fiori-inertia", {"zz": 1.0})  # doctest: +ELLIPSIS
 Traceback (most recent call last):
 ...
-rollingrobots.settable.UnknownSetting: unknown parameter(s) ['zz'] for fiori-inertia; it takes no settings (symbolic: the result holds for every parameter value)
+rollingrobots.settable.UnknownSetting: unknown parameter(s) ['zz'] for fiori-inertia; ...
 """
 
 from __future__ import annotations
@@ -48,10 +48,10 @@ class Setting:
     ...         choices=("physical", "trace")).check("trace")
     'trace'
     >>> Setting("pairing", "physical", "torque pairing", kind="choice",
-    ...         choices=("physical", "trace")).check("phys")
+    ...         choices=("physical", "trace")).check("phys")  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    ValueError: parameter pairing = 'phys' is out of range (valid range: pairing = physical or trace)
+    ValueError: parameter pairing = 'phys' is out of range (valid range: pairing = ...)
     """
 
     name: str

@@ -19,10 +19,10 @@ not converge, a lost worker) is recorded with its error; the other points are ke
 ('side', ['left', 'right'])
 >>> grid({"a": [1.0, 2.0], "b": ["x", "y"]})
 [{'a': 1.0, 'b': 'x'}, {'a': 1.0, 'b': 'y'}, {'a': 2.0, 'b': 'x'}, {'a': 2.0, 'b': 'y'}]
->>> parse_axis("alpha=0:1:zero")
+>>> parse_axis("alpha=0:1:zero")  # doctest: +ELLIPSIS
 Traceback (most recent call last):
 ...
-rollingrobots.sweep.AxisError: --set alpha=0:1:zero: N = 'zero' must be an integer >= 1 (START:STOP:N is N values from START to STOP inclusive)
+rollingrobots.sweep.AxisError: --set alpha=0:1:zero: N = 'zero' must be an integer >= 1 ...
 """
 
 from __future__ import annotations

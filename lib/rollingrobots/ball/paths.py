@@ -5,7 +5,7 @@ q(t) = -t^3/3 + (a_e + b_e) t / 2 - a_e b_e t does not have the zero end velocit
 text claims; q(t) = -t^3/3 + (a_e + b_e) t^2 / 2 - a_e b_e t, with q' = -(t - a_e)(t - b_e), does.
 
 >>> import numpy as np
->>> slope = lambda printed: float(cubic(0.0, 0.0, 2.0, printed=printed, derivative=True))
+>>> slope = lambda p: float(cubic(0.0, 0.0, 2.0, printed=p, derivative=True))
 >>> slope(False), slope(True)
 (0.0, 1.0)
 """
