@@ -54,7 +54,7 @@ def validate_target(R_target, x_target, T, phi_T=(0.0, 0.0)):
     >>> validate_target(2 * np.eye(3), [1, 0], 1.0)[0] is None  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    ValueError: R_target is not a rotation (valid: R^T R = I within 1e-8 and ...); ... det R = 8
+    ValueError: R_target is not a rotation (valid: R^T R = I within 1e-8 ...); ... det R = 8
     """
     if isinstance(T, bool) or not isinstance(T, (int, float, np.floating, np.integer)) or not math.isfinite(T) \
             or T <= 0:
