@@ -9,7 +9,8 @@ cheaper side (:func:`~rollingrobots.ball.obstacle_map.cheaper_side`,
 bifurcation analysis in the offset s (issue 12, section 1;
 :func:`~rollingrobots.ball.obstacle_map.fold_points`) where its stored traces are present.
 
->>> round(offset_of((0.55, 0.4), (0.0, 0.0), (1.0, 1.0)), 12)   # left of z_a -> z_b is positive
+>>> # left of z_a -> z_b is positive
+>>> round(offset_of((0.55, 0.4), (0.0, 0.0), (1.0, 1.0)), 12)
 -0.106066017178
 """
 
