@@ -5,7 +5,8 @@ The traced families are stored (data/pr_obstacle_branches.npz) and so is the cou
 (data/pr_obstacle_course_warm.npz); the chapter re-solves from them.  These tests prove from
 nothing, on a representative part, that the pipeline produces them: the course's whole pipeline,
 the first continuation steps from the Fig. 3.3 solution (which tests/test_pr_fig33.py reproduces
-from nothing), and the continuation through the first fold from a stored point before it.
+from nothing), the near family's reference and its first steps from the same solution, and the
+continuation through the first fold from a stored point before it.
 """
 
 import numpy as np
@@ -104,9 +105,11 @@ def test_permutation_sign_against_numpy():
 
 def test_stored_trace_has_both_sides_and_the_folds(cache):
     """The cache as traced: both sides and the family through the obstacle, the left family's fold
-    and the second turn after it; the sides on their sides, the middle inside the obstacle."""
+    and the second turn after it; the sides on their sides, the middle inside the obstacle; the
+    near family (trace 2) passes right and reaches across the straight path (s < 0)."""
     s, code, tid = cache["trace_s"], cache["trace_branch"], cache["trace_id"]
     assert set(code.tolist()) == {0, 1, 2}
+    assert set(tid.tolist()) == {0, 1, 2}
     folds = cache["fold_index"]
     assert folds.size >= 2 and np.all(tid[folds[:2]] == 0)
     clear = cache["trace_min_clearance"]
@@ -115,21 +118,34 @@ def test_stored_trace_has_both_sides_and_the_folds(cache):
     assert clear[i0] > 0.05                                               # Fig. 3.3 avoids it
     assert s.min() < -0.35 and s.max() > 0.35                             # carried until it stops touching
     assert np.max(cache["trace_residual"]) <= 1.01 * float(cache["trace_tol"])
+    i = int(cache["near_start_index"])
+    assert tid[i] == 2 and s[i] == pytest.approx(-float(cache["s0"]), abs=1e-12)
+    assert code[i] == 2 and clear[i] > 0.05                               # the mirrored reference passes right
+    near = tid == 2
+    assert s[near].min() < -0.05 < 0.05 < s[near].max()                   # across the straight path
 
 
-def test_stored_pair_passes_on_opposite_sides(fam, cache):
-    """Re-solved at tolerance 1e-6 from the stored arrays at s = 0.2, where both side families
-    exist: one passes left, one right, and the left one costs far more (the obstacle is left of
-    the line; no switch lies on the traced families, so the chapter's pair is this one)."""
-    assert not np.isfinite(float(cache["switch_s"]))
-    s = float(cache["figure_offsets"][2])
+def test_stored_switch_pair_costs_the_same_on_opposite_sides(fam, cache):
+    """Re-solved at tolerance 1e-6 from the stored arrays at the stored switch offset: one solution
+    passes left, one right, and their costs agree to the secant iteration's 1e-9 (the re-solve from
+    the stored, subsampled mesh moves a cost by about the collocation error, so the bound is 1e-6);
+    a little to either side the other side is cheaper (the costs do cross there)."""
+    s = float(cache["switch_s"])
+    assert np.isfinite(s)
     out = {}
     for side in ("left", "right"):
-        k = f"offset2_{side}"
+        k = f"switch_{side}"
         res = fam.solve_at(s, cache[f"{k}_t"], cache[f"{k}_y"], cache[f"{k}_nu"])
-        out[side] = (fam.at(s).cost(res), obr.side_of(fam, s, res)[0])
-    assert out["left"][1] > 0.05 and out["right"][1] < -0.1
-    assert out["left"][0] > 3 * out["right"][0]
+        out[side] = (fam.at(s).cost(res), obr.side_of(fam, s, res)[0], res)
+    assert out["left"][1] > 0.05 and out["right"][1] < -0.05
+    assert out["left"][0] == pytest.approx(out["right"][0], rel=1e-6)
+    ds = 0.01
+    g = {}
+    for d in (-ds, ds):
+        g[d] = [fam.at(s + d).cost(fam.solve_at(s + d, out[side][2].x, out[side][2].y, out[side][2].p))
+                for side in ("left", "right")]
+    # the obstacle moving left (s up) makes the left path costlier: left cheaper below, right above
+    assert g[-ds][0] < g[-ds][1] and g[ds][0] > g[ds][1]
 
 
 def test_continuation_from_fig33_lands_on_the_stored_family(fam, cache):
@@ -146,6 +162,34 @@ def test_continuation_from_fig33_lands_on_the_stored_family(fam, cache):
     assert len(tr.s) >= 3 and tr.s[-1] > s0 + 0.005            # the obstacle did move
     np.testing.assert_allclose(tr.s, cache["trace_s"][i0:i0 + len(tr.s)], rtol=0, atol=1e-6)
     np.testing.assert_allclose(tr.cost, cache["trace_cost"][i0:i0 + len(tr.s)], rtol=1e-7)
+
+
+def test_near_family_from_the_mirrored_reference(fam, cache):
+    """Trace 4 from nothing but the stored Fig. 3.3 solution (reproduced from nothing by
+    test_pr_fig33.py): the height continuation down to no obstacle and up at the mirrored centre
+    (obstacle_branches_cache.near_reference, at the traces' tolerance) reaches the stored reference
+    -- its offset is -s0 (the mirror image (0.4, 0.55) of (0.55, 0.4), by hand), its cost and the
+    costs recorded along the height continuation are the stored ones, and it passes right -- and
+    the first two pseudo-arclength steps each way reach the stored trace's points (the stored trace
+    was made by the same steps, so this shows that the cache is what the pipeline gives)."""
+    warm = bm.load_warm("tanh")
+    start = obr.starting_solution(fam, warm)
+    ref = obc.near_reference(fam, start, warm)
+    i = int(cache["near_start_index"])
+    np.testing.assert_allclose(ref["maneuver"].obstacles[0].center, (0.4, 0.55), atol=1e-15)
+    assert ref["s"] == pytest.approx(float(cache["near_reference_s"]), abs=1e-12)
+    res = ref["result"]
+    assert fam.at(ref["s"]).cost(res) == pytest.approx(cache["trace_cost"][i], rel=1e-7)
+    np.testing.assert_allclose([r.cost for r in ref["path"] if r.accepted], cache["near_reference_height_cost"],
+                               rtol=1e-7)
+    assert obr.side_of(fam, ref["s"], res)[0] < -0.05
+    free = obc.near_free_end(fam, start)
+    for goal, sl in ((free, slice(i, i - 3, -1)), (-free, slice(i, i + 3))):
+        kw = dict(obc.NEAR_KW, max_steps=1, stop_after=True)
+        tr = obr.trace(fam, res.x, res.y, res.p, ref["s"], goal, **kw)
+        assert len(tr.s) >= 3 and abs(tr.s[-1] - ref["s"]) > 0.005      # the obstacle did move
+        np.testing.assert_allclose(tr.s[:3], cache["trace_s"][sl], rtol=0, atol=1e-6)
+        np.testing.assert_allclose(tr.cost[:3], cache["trace_cost"][sl], rtol=1e-7)
 
 
 def test_continuation_turns_at_the_stored_fold(fam, cache):
@@ -216,3 +260,23 @@ def test_bad_obstacle_settings_are_refused():
         with pytest.raises(ValueError, match=rf"{name} = .* is out of range \(valid range: "):
             settable.validate("pr-obstacle-branches", {name: bad})
     assert settable.validate("pr-obstacle-branches", {"obstacle_x": 0.6}) == {"obstacle_x": 0.6}
+
+
+def test_joined_traces_by_hand():
+    """Two traces from one point as one (obstacle_branches_cache.joined): the first reversed
+    without its start, then the second; arclength negative along the first; a turning point of
+    each re-indexed (by hand: back turns at its index 2 of 4 -> joined index 1, fwd at 1 -> 4)."""
+    def tr(s, folds):
+        n = len(s)
+        return obr.Trace(s=list(s), cost=[10 * v for v in s], arclength=list(range(n)), lateral=[0.0] * n,
+                         min_clearance=[0.0] * n, residual=[0.0] * n, nodes=[1] * n, solutions=list(s),
+                         folds=folds, fold_parabola=[s[f] + 0.5 for f in folds], seconds=1.0, results=list(s))
+
+    back = tr([0.0, -1.0, -2.0, -1.5], [2])
+    fwd = tr([0.0, 1.0, 2.0, 1.5], [2])
+    j = obc.joined(back, fwd)
+    assert j.s == [-1.5, -2.0, -1.0, 0.0, 1.0, 2.0, 1.5]
+    assert j.arclength == [-3, -2, -1, 0, 1, 2, 3]
+    assert j.folds == [1, 5] and [j.s[f] for f in j.folds] == [-2.0, 2.0]
+    assert j.fold_parabola == [-1.5, 2.5] and j.seconds == 2.0
+    assert j.results == j.s and j.cost == [10 * v for v in j.s]

@@ -389,20 +389,29 @@ def _perm_sign(perm) -> int:
     return -1 if parity % 2 else 1
 
 
-def switch_offset(fam: OffsetFamily, left: dict, right: dict, tr: Trace, *, iterations: int = 6,
-                  tol: float = 1e-9) -> dict:
+def switch_offset(fam: OffsetFamily, left: dict, right: dict, *, iterations: int = 8, tol: float = 1e-9,
+                  say=None) -> dict:
     """The offset where the left and right costs are equal.
 
-    Starts from the crossing of the two families' costs interpolated in s, then a secant iteration on
-    J_left(s) - J_right(s) with each cost from solve_bvp at s (started from the nearest traced member
-    of its family).  Returns s, both costs and both solve_bvp results.
+    ``left`` and ``right``: a family each, its traced ``s`` and ``cost`` and ``guess(s)``, a
+    solution (t, y, nu) of the family near s (its nearest stored member).  Starts from the crossing
+    of the two families' costs interpolated in s (the grid cell where J_left - J_right changes
+    sign), then a secant iteration on g(s) = J_left(s) - J_right(s) with each cost from solve_bvp
+    at s at the maneuver's tolerance (started from ``guess(s)``), until |g| < ``tol`` J_left.
+    Returns s, both costs, both solve_bvp results and the number of secant steps; raises
+    RuntimeError if the costs do not cross on the families' common range of s.
     """
+    say = say or (lambda *_: None)
+
     def interp(br, s):
         order = np.argsort(br["s"])
         return np.interp(s, np.array(br["s"])[order], np.array(br["cost"])[order])
 
     lo = max(min(left["s"]), min(right["s"]))
     hi = min(max(left["s"]), max(right["s"]))
+    if not lo < hi:
+        raise RuntimeError(f"the left and right families share no range of s (left {min(left['s']):.4g} to "
+                           f"{max(left['s']):.4g}, right {min(right['s']):.4g} to {max(right['s']):.4g})")
     grid = np.linspace(lo, hi, 401)
     diff = interp(left, grid) - interp(right, grid)
     k = np.flatnonzero(np.diff(np.sign(diff)) != 0)
@@ -412,26 +421,26 @@ def switch_offset(fam: OffsetFamily, left: dict, right: dict, tr: Trace, *, iter
     s_a, s_b = grid[k], grid[k + 1]
 
     def solve_side(br, s):
-        j = br["index"][int(np.argmin(np.abs(np.array(br["s"]) - s)))]
-        res = fam.solve_at(s, *tr.solutions[j])
+        res = fam.solve_at(s, *br["guess"](s))
         return res, fam.at(s).cost(res)
 
     def g(s):
         rl, jl = solve_side(left, s)
         rr, jr = solve_side(right, s)
+        say(f"  s = {s:.9f}: left {jl:.10g}, right {jr:.10g}")
         return jl - jr, (rl, jl, rr, jr)
 
     ga, _ = g(s_a)
     gb, out = g(s_b)
-    s_new = s_b
-    for _ in range(iterations):
+    s_new, steps = s_b, 0
+    for steps in range(1, iterations + 1):
         s_new = s_b - gb * (s_b - s_a) / (gb - ga)
         gn, out = g(s_new)
         s_a, ga, s_b, gb = s_b, gb, s_new, gn
         if abs(gn) < tol * out[1]:
             break
     rl, jl, rr, jr = out
-    return {"s": float(s_new), "cost_left": jl, "cost_right": jr, "left": rl, "right": rr}
+    return {"s": float(s_new), "cost_left": jl, "cost_right": jr, "left": rl, "right": rr, "iterations": steps}
 
 
 def starting_solution(fam: OffsetFamily, warm: dict | None):
@@ -442,10 +451,10 @@ def starting_solution(fam: OffsetFamily, warm: dict | None):
 
 
 __all__ += ["Trace", "fold_parabola_fit", "starting_solution", "ContinuationError", "NX", "TRACE_TOL",
-            "TRACE_KW", "coarse_start", "natural_trace", "end_at", "trace_from_checkpoint", "side_code"]
+            "TRACE_KW", "coarse_start", "end_at", "trace_from_checkpoint", "side_code"]
 
 
-# -- the traces' settings, their first point, natural-parameter steps ----------------------------
+# -- the traces' settings and their first point ----------------------------
 
 TRACE_TOL = 1e-4
 #: the traces' settings: tolerance, first and largest step in the norm (OB.2), mesh cap
@@ -457,45 +466,3 @@ def coarse_start(fam: OffsetFamily, s0: float, t, y, nu):
     (solve_bvp refines a mesh but never coarsens it; the traces need about 200 nodes, not 800)."""
     keep = np.unique(np.r_[np.arange(0, np.size(t), 4), np.size(t) - 1])
     return fam.solve_at(s0, np.asarray(t)[keep], np.asarray(y)[:, keep], nu, tol=TRACE_TOL)
-
-
-def natural_trace(fam: OffsetFamily, t, y, nu, s_from: float, s_to: float, *, step: float = 0.1,
-                  max_step: float = 0.15, say=None, checkpoint: str | None = None) -> Trace:
-    """Natural-parameter continuation in s (the previous solution as the guess, solve_bvp at
-    ``TRACE_TOL``) from s_from towards s_to, for a family without folds on the way: cheaper than the
-    arclength trace where the solution changes fast with s.  It cannot pass a fold: where its step
-    falls below 1e-3 of the span it stops, and the points so far are returned (the fold lies just
-    beyond the last one)."""
-    import pickle
-
-    from rollingrobots.continuation import BVPSolveError, ContinuationError, natural_parameter
-
-    rec = {k: [] for k in ("s", "cost", "lateral", "min_clearance", "residual", "nodes", "solutions")}
-    results = []
-
-    def corrector(s, guess):
-        try:
-            res = fam.solve_at(s, *guess, tol=TRACE_TOL)
-        except BVPSolveError:
-            return guess, {"success": False, "cost": float("nan"), "residual": float("inf"), "nodes": 0}
-        J = fam.at(s).cost(res)
-        lat, clear = side_of(fam, s, res)
-        r = float(np.max(res.rms_residuals))
-        for k, v in (("s", float(s)), ("cost", J), ("lateral", lat), ("min_clearance", clear), ("residual", r),
-                     ("nodes", int(res.x.size)), ("solutions", (res.x, res.y, res.p))):
-            rec[k].append(v)
-        results.append(res)
-        if checkpoint is not None:
-            with open(checkpoint, "wb") as fh:
-                pickle.dump(rec, fh)
-        return (res.x, res.y, res.p), {"success": True, "cost": J, "residual": r, "nodes": res.x.size}
-
-    t0 = time.perf_counter()
-    try:
-        natural_parameter(corrector, (t, y, nu), s_from, s_to, step=step, min_step=1e-3, max_step=max_step,
-                          progress=say)
-    except ContinuationError as exc:
-        if say is not None:
-            say(f"  natural continuation stopped: {exc}")
-    return _as_trace(fam, rec["s"], rec["cost"], rec["lateral"], rec["min_clearance"], rec["residual"], rec["nodes"],
-                     rec["solutions"], results, time.perf_counter() - t0)

@@ -1,26 +1,29 @@
-"""The cache of ``pr-obstacle-branches``: the four traces of :mod:`~rollingrobots.ball.obstacle_branches` run one after
-another (:func:`trace_all`), assembled with the switch, the members the chapter checks and the
-points around each fold (:func:`compute_cache`), and the direct method from a cold guess on one
-side (:func:`side_guess`, :func:`cold_side`).
+"""The cache of ``pr-obstacle-branches``: the traces of :mod:`~rollingrobots.ball.obstacle_branches`
+run one after another -- the first side through its folds and the other side from its free end
+(:func:`trace_all`, assembled by :func:`first_traces_cache`), then the other side near the
+straight path from the mirrored reference (:func:`trace_near`, appended with the switch by
+:func:`add_near`) -- with the members the chapter checks and the points around each fold
+(:func:`compute_cache` does both), and the direct method from a cold guess on one side
+(:func:`side_guess`, :func:`cold_side`).
 
-``python -m rollingrobots.ball.obstacle_branches_cache [--store]`` runs it all from the stored
-Fig. 3.3 solution and writes ``data/pr_obstacle_branches.npz``.
+``python -m rollingrobots.ball.obstacle_branches_cache [--near-only] [--store]`` runs it from the
+stored Fig. 3.3 solution and writes ``data/pr_obstacle_branches.npz``.
 """
 
 from __future__ import annotations
 
 import time
-from types import SimpleNamespace
+from dataclasses import replace
 
 import numpy as np
 
 from rollingrobots.ball.ball_maneuver import NX, BallManeuver
-from rollingrobots.ball.obstacle_branches import (BRANCH_NAMES, TRACE_KW, TRACE_TOL, OffsetFamily, coarse_start,
-                                                  natural_trace, side_of, starting_solution, switch_offset, trace)
+from rollingrobots.ball.obstacle_branches import (BRANCH_NAMES, TRACE_KW, TRACE_TOL, OffsetFamily, Trace,
+                                                  coarse_start, side_of, starting_solution, switch_offset, trace)
 from rollingrobots.continuation import BVPSolveError
 
-__all__ = ["side_guess", "cold_side", "trace_all", "compute_cache", "store_cache", "load_cache", "CACHE_FILE",
-           "FIGURE_OFFSETS"]
+__all__ = ["side_guess", "cold_side", "trace_all", "trace_near", "near_reference", "NEAR_KW", "joined", "compute_cache", "first_traces_cache",
+           "add_near", "strip_near", "store_cache", "load_cache", "CACHE_FILE", "FIGURE_OFFSETS"]
 
 
 # -- the direct method from a cold guess on one side ---------------------------------------------
@@ -100,16 +103,15 @@ def quick_checks(fam: OffsetFamily, s: float, res) -> dict:
 
 
 def trace_all(fam: OffsetFamily, start, *, say=None, max_steps: int = 200) -> tuple:
-    """The four traces, from the solution ``start`` at the reference offset s0 (on the first side):
+    """The first three traces, from the solution ``start`` at the reference offset s0 (on the first side):
 
     1. back: towards the first side's free end (the obstacle moving away from the path);
     2. forward: the other way, through the first side's fold onto the family through the obstacle,
        stopped three points after the second turning point of s;
     3. the other side from its free end (solve_bvp there from the first side's free-end solution)
-       by arclength, stopped ten points after its first turning point;
-    4. the other side where the switch is expected: Fig. 3.3's pipeline from nothing with the
-       obstacle at s = 0.05 on the first side's side of the line (the height continuation pushes
-       the plain tracking path to the other side), then :func:`~rollingrobots.ball.obstacle_branches.natural_trace` to s = -0.1.
+       by arclength, stopped ten points after its first turning point.
+
+    The fourth, the other side near the straight path, is :func:`trace_near`.
     """
     say = say or (lambda *_: None)
     s0 = fam.offset_of(fam.obstacle.center)
@@ -127,118 +129,111 @@ def trace_all(fam: OffsetFamily, start, *, say=None, max_steps: int = 200) -> tu
     res = fam.solve_at(-free, x, y, p, tol=TRACE_TOL)
     say(f"trace 3: {other} family from s = {-free:.4g}")
     third = trace(fam, res.x, res.y, res.p, -free, s0, stop_turns=1, after_turn=10, desc=f"{other} family", **kw)
-    s_near = 0.05 * sign
-    say(f"trace 4: Fig. 3.3's pipeline at s = {s_near:g}, then natural continuation to s = {-2 * s_near:g}")
-    near = fam.at(s_near).solve(progress=say)["result"]
-    c = coarse_start(fam, s_near, near.x, near.y, near.p)
-    fourth = natural_trace(fam, c.x, c.y, c.p, s_near, -2 * s_near, step=0.25, max_step=0.25, say=say)
-    return back, fwd, third, fourth
+    return back, fwd, third
 
 
-def compute_cache(fam: OffsetFamily, start, *, say=None, traces: tuple | None = None) -> dict:
-    """Everything the reproduction re-solves from: the traces (:func:`trace_all`, or ``traces``
-    given), the switch, one member of the family through the obstacle, the points around each
-    fold and the figure's offsets on both sides, the solutions re-solved at the maneuver's tolerance.
+def near_reference(fam: OffsetFamily, start, warm: dict | None = None) -> dict:
+    """The reference of trace 4: the solution with the obstacle at the mirrored centre, offset -s0
+    (the mirror image of the first side's situation), reached by the height continuation of
+    :func:`~rollingrobots.ball.obstacle_sides.mirrored_reference` at ``TRACE_TOL`` -- down to no
+    obstacle and up at the mirrored centre, which pushes the path to the other side -- from
+    ``warm`` (the stored Fig. 3.3 solution, as ``solve_side(side="right")`` uses it) or, without
+    it, from ``start`` (the first side's solution at s0).  Adds ``s``, the reference's offset."""
+    from rollingrobots.ball.obstacle_sides import mirrored_reference
 
-    The traced points are stored in one list: trace 0 (the back trace reversed, then the forward
-    one, meeting at s0) and trace 1 (the other side's), told apart by ``trace_id``.
-    """
-    say = say or (lambda *_: None)
-    t0 = time.perf_counter()
-    back, fwd, *others = traces if traces is not None else trace_all(fam, start, say=say)
+    warm = warm if warm is not None else {"t": start.x, "y": start.y, "nu": start.p}
+    ref = mirrored_reference(replace(fam.man, bvp_tol=TRACE_TOL), warm)
+    return {**ref, "s": fam.offset_of(ref["maneuver"].obstacles[0].center)}
+
+
+#: trace 4's settings: each direction stops three points after its first turning point of s
+NEAR_KW = dict(TRACE_KW, stop_turns=1, after_turn=3)
+
+
+def near_free_end(fam: OffsetFamily, start) -> float:
+    """The first side's free end (the end trace 4 goes ``into``): -0.4 when the first side is left."""
     s0 = fam.offset_of(fam.obstacle.center)
-    first = "left" if side_of(fam, s0, start)[0] > 0 else "right"
-    other = {"left": "right", "right": "left"}[first]
-    order = list(range(len(back.s) - 1, 0, -1))          # back, reversed, without its start (fwd has it)
+    return -(1.0 if side_of(fam, s0, start)[0] > 0 else -1.0) * fam.s_untouched
+
+
+def trace_near(fam: OffsetFamily, start, *, warm: dict | None = None, say=None, max_steps: int = 120) -> tuple:
+    """Trace 4: the other side's family near the straight path, from :func:`near_reference` by
+    pseudo-arclength continuation in s (``NEAR_KW``) ``into`` the other side's way (towards the
+    first side's free end :func:`near_free_end`, through s = 0) and ``away`` (towards the other
+    side's free end), each stopped three points after its first turning point of s, or at the
+    free end.  Returns (the reference's dict, ``into``, ``away``)."""
+    say = say or (lambda *_: None)
+    free = near_free_end(fam, start)
+    say("trace 4: the reference at the mirrored centre by the height continuation")
+    ref = near_reference(fam, start, warm)
+    res, s_ref = ref["result"], ref["s"]
+    kw = dict(NEAR_KW, max_steps=max_steps, say=say)
+    say(f"  from s = {s_ref:.4g} towards s = {free:.4g}")
+    into = trace(fam, res.x, res.y, res.p, s_ref, free, desc="near family, into", **kw)
+    say(f"  from s = {s_ref:.4g} towards s = {-free:.4g}")
+    away = trace(fam, res.x, res.y, res.p, s_ref, -free, desc="near family, away", **kw)
+    return ref, into, away
+
+
+def joined(back: Trace, fwd: Trace) -> Trace:
+    """Two traces from one point, as one: ``back`` reversed without its first point (``fwd`` has
+    it), then ``fwd``; the arclength negative along ``back``, its turning points re-indexed."""
+    n = len(back.s) - 1
+    order = list(range(n, 0, -1))
 
     def cat(name):
-        out = [getattr(back, name)[i] for i in order] + list(getattr(fwd, name))
-        for tr in others:
-            out += list(getattr(tr, name))
-        return out
+        return [getattr(back, name)[i] for i in order] + list(getattr(fwd, name))
 
-    n0 = len(order) + len(fwd.s)
-    arclength = [-back.arclength[i] for i in order] + list(fwd.arclength)
-    for tr in others:
-        arclength += list(tr.arclength)
-    results = cat("results")
-    solutions = cat("solutions")
-    S = cat("s")
-    folds = [f + len(order) for f in fwd.folds]
-    trace_id = [0] * n0
-    start_k = n0
-    for k, tr in enumerate(others):
-        trace_id += [k + 1] * len(tr.s)
-        folds += [f + start_k for f in tr.folds]
-        start_k += len(tr.s)
-    trace_id = np.array(trace_id)
-    # each point by where it passes: through the obstacle (negative clearance), else by its side
-    lat, clr = np.array(cat("lateral")), np.array(cat("min_clearance"))
+    back_folds = sorted(range(len(back.folds)), key=lambda k: -back.folds[k])
+    return Trace(s=cat("s"), cost=cat("cost"), arclength=[-back.arclength[i] for i in order] + list(fwd.arclength),
+                 lateral=cat("lateral"), min_clearance=cat("min_clearance"), residual=cat("residual"),
+                 nodes=cat("nodes"), solutions=cat("solutions"),
+                 folds=[n - back.folds[k] for k in back_folds] + [f + n for f in fwd.folds],
+                 fold_parabola=[back.fold_parabola[k] for k in back_folds] + list(fwd.fold_parabola),
+                 seconds=back.seconds + fwd.seconds, results=cat("results"))
+
+
+_POINT_ARRAYS = ("trace_s", "trace_cost", "trace_arclength", "trace_lateral", "trace_min_clearance",
+                 "trace_residual", "trace_nodes", "trace_branch", "trace_id", "trace_max_abs_H_u",
+                 "trace_min_normal_force")
+
+
+def _point_arrays(fam: OffsetFamily, tr: Trace, tid: int) -> dict:
+    """The per-point arrays of one trace: s, cost, ..., the side code (where it passes: through
+    the obstacle, a negative clearance, else by its side) and :func:`quick_checks`."""
+    lat, clr = np.array(tr.lateral), np.array(tr.min_clearance)
     code = np.where(clr < 0, BRANCH_NAMES.index("middle"), np.where(lat > 0, BRANCH_NAMES.index("left"),
                                                                      BRANCH_NAMES.index("right")))
-    f0 = folds[0]
-    # the families the switch compares: the first side up to its fold; the other side's points of
-    # the last trace given (the one that reaches the first side's range), up to its first fold
-    last = others[-1]
-    lo = n0 + sum(len(tr.s) for tr in others[:-1])
-    hi = lo + (last.folds[0] if last.folds else len(last.s) - 1)
-    other_idx = [i for i in range(lo, hi + 1) if code[i] == BRANCH_NAMES.index(other)]
-    say(f"checks of {len(S)} traced points")
-    qc = [quick_checks(fam, s, r) for s, r in zip(S, results)]
-    arrays = {"trace_s": np.array(S), "trace_cost": np.array(cat("cost")), "trace_arclength": np.array(arclength),
-              "trace_lateral": np.array(cat("lateral")), "trace_min_clearance": np.array(cat("min_clearance")),
-              "trace_residual": np.array(cat("residual")), "trace_nodes": np.array(cat("nodes")),
-              "trace_branch": code, "trace_id": trace_id,
-              "trace_max_abs_H_u": np.array([q["max_abs_H_u"] for q in qc]),
-              "trace_min_normal_force": np.array([q["min_normal_force"] for q in qc]),
-              "fold_index": np.array(folds, int),
-              "fold_parabola_continuation": np.array(list(fwd.fold_parabola)
-                                                      + [v for tr in others for v in tr.fold_parabola]),
-              "trace_tol": np.array(TRACE_TOL), "s0": np.array(s0), "first_side": np.array(first),
-              "start_index": np.array(len(order)),
-              "trace_seconds": np.array([back.seconds, fwd.seconds, *(tr.seconds for tr in others)])}
-    for k, i in enumerate(folds):
-        if i + 1 >= len(S) or trace_id[i - 3] != trace_id[i] or trace_id[i + 1] != trace_id[i]:
-            continue
-        x, y, p = _subsample(results[i - 3])
-        arrays.update({f"prefold{k}_t": x, f"prefold{k}_y": y, f"prefold{k}_nu": p,
-                       f"prefold{k}_s": np.array(S[i - 3])})
-        for j, d in enumerate((-1, 0, 1)):
-            x, y, p = _subsample(results[i + d])
-            arrays.update({f"fold{k}_{j}_t": x, f"fold{k}_{j}_y": y, f"fold{k}_{j}_nu": p})
+    qc = [quick_checks(fam, s, r) for s, r in zip(tr.s, tr.results)]
+    return {"trace_s": np.array(tr.s), "trace_cost": np.array(tr.cost), "trace_arclength": np.array(tr.arclength),
+            "trace_lateral": lat, "trace_min_clearance": clr, "trace_residual": np.array(tr.residual),
+            "trace_nodes": np.array(tr.nodes), "trace_branch": code, "trace_id": np.full(len(tr.s), tid),
+            "trace_max_abs_H_u": np.array([q["max_abs_H_u"] for q in qc]),
+            "trace_min_normal_force": np.array([q["min_normal_force"] for q in qc])}
 
-    def family(lo, hi):
-        idx = list(range(lo, hi + 1))
-        return {"index": idx, "s": [S[i] for i in idx], "cost": [arrays["trace_cost"][i] for i in idx]}
 
-    by_side = {first: family(0, f0),
-               other: {"index": other_idx, "s": [S[i] for i in other_idx],
-                       "cost": [arrays["trace_cost"][i] for i in other_idx]}}
-    combined = SimpleNamespace(solutions=solutions)
-    say("the switch: where the left and right costs are equal")
-    try:
-        sw = switch_offset(fam, by_side["left"], by_side["right"], combined)
-    except RuntimeError as exc:               # the traced families' costs do not cross
-        say(f"  no switch on the traced families: {exc}")
-        arrays["switch_s"] = np.array(np.nan)
-    else:
-        arrays["switch_s"] = np.array(sw["s"])
-        for side in ("left", "right"):
-            x, y, p = _subsample(sw[side])
-            arrays.update({f"switch_{side}_t": x, f"switch_{side}_y": y, f"switch_{side}_nu": p})
-    # one member of the family through the obstacle between the first two folds (its middle point)
-    j = (folds[0] + folds[1]) // 2
-    res = fam.solve_at(S[j], *solutions[j])
-    x, y, p = _subsample(res)
-    arrays.update({"middle_s": np.array(S[j]), "middle_t": x, "middle_y": y, "middle_nu": p})
-    arrays["figure_offsets"] = np.array(FIGURE_OFFSETS)
-    # the figure's offsets: each family (the first side up to its fold, the family through the
-    # obstacle between the first two folds, the other side) that reaches the offset
-    fams = {first: list(range(0, f0 + 1)), "middle": list(range(f0, folds[1] + 1)), other: other_idx}
+def _fold_arrays(k: int, tr: Trace, i: int) -> dict:
+    """The solutions around a trace's turning point i (fold k of the cache): three points before,
+    and the points before, at and after it (empty when the trace does not reach that far)."""
+    if i < 3 or i + 1 >= len(tr.s):
+        return {}
+    x, y, p = _subsample(tr.results[i - 3])
+    out = {f"prefold{k}_t": x, f"prefold{k}_y": y, f"prefold{k}_nu": p, f"prefold{k}_s": np.array(tr.s[i - 3])}
+    for j, d in enumerate((-1, 0, 1)):
+        x, y, p = _subsample(tr.results[i + d])
+        out.update({f"fold{k}_{j}_t": x, f"fold{k}_{j}_y": y, f"fold{k}_{j}_nu": p})
+    return out
+
+
+def _solve_offsets(fam: OffsetFamily, arrays: dict, families: dict, S, solutions, only_missing: bool) -> list:
+    """The figure's offsets: for each family (``families``: side -> indices into S, solutions)
+    that reaches within 0.03 of an offset, solve_bvp there from its nearest point; returns the keys
+    written (with ``only_missing``, a side already stored at an offset is kept)."""
+    written = []
     for k, s in enumerate(FIGURE_OFFSETS):
-        for side, idx in fams.items():
+        for side, idx in families.items():
             near = [i for i in idx if abs(S[i] - s) < 0.03]
-            if not near:
+            if not near or (only_missing and f"offset{k}_{side}_t" in arrays):
                 continue
             j = min(near, key=lambda i: abs(S[i] - s))
             try:
@@ -247,7 +242,157 @@ def compute_cache(fam: OffsetFamily, start, *, say=None, traces: tuple | None = 
                 continue
             x, y, p = _subsample(res)
             arrays.update({f"offset{k}_{side}_t": x, f"offset{k}_{side}_y": y, f"offset{k}_{side}_nu": p})
+            written += [f"offset{k}_{side}_{v}" for v in ("t", "y", "nu")]
+    return written
+
+
+def compute_cache(fam: OffsetFamily, start, *, warm: dict | None = None, say=None, traces: tuple | None = None,
+                  near: tuple | None = None) -> dict:
+    """Everything the reproduction re-solves from: :func:`first_traces_cache` (the traces of
+    :func:`trace_all`, or ``traces`` given), then :func:`add_near` (the other side near the
+    straight path, :func:`trace_near` or ``near`` given, and the switch)."""
+    arrays = first_traces_cache(fam, start, say=say, traces=traces)
+    return add_near(fam, arrays, start, warm=warm, say=say, near=near)
+
+
+def first_traces_cache(fam: OffsetFamily, start, *, say=None, traces: tuple | None = None) -> dict:
+    """The first three traces (:func:`trace_all`, or ``traces`` given), one member of the family
+    through the obstacle, the points around each fold and the figure's offsets on each family, the
+    solutions re-solved at the maneuver's tolerance.
+
+    The traced points are stored in one list: trace 0 (the back trace reversed, then the forward
+    one, meeting at s0, :func:`joined`) and trace 1 (the other side's from its free end), told apart
+    by ``trace_id``.
+    """
+    say = say or (lambda *_: None)
+    t0 = time.perf_counter()
+    back, fwd, third = traces if traces is not None else trace_all(fam, start, say=say)
+    s0 = fam.offset_of(fam.obstacle.center)
+    first = "left" if side_of(fam, s0, start)[0] > 0 else "right"
+    other = {"left": "right", "right": "left"}[first]
+    trs = [joined(back, fwd), third]
+    say(f"checks of {sum(len(tr.s) for tr in trs)} traced points")
+    parts = [_point_arrays(fam, tr, k) for k, tr in enumerate(trs)]
+    arrays = {name: np.concatenate([p[name] for p in parts]) for name in _POINT_ARRAYS}
+    offset = np.cumsum([0] + [len(tr.s) for tr in trs])
+    folds = [int(f + offset[k]) for k, tr in enumerate(trs) for f in tr.folds]
+    S = arrays["trace_s"].tolist()
+    solutions = [x for tr in trs for x in tr.solutions]
+    code = arrays["trace_branch"]
+    arrays.update({"fold_index": np.array(folds, int),
+                   "fold_parabola_continuation": np.array([v for tr in trs for v in tr.fold_parabola]),
+                   "trace_tol": np.array(TRACE_TOL), "s0": np.array(s0), "first_side": np.array(first),
+                   "start_index": np.array(len(back.s) - 1),
+                   "trace_seconds": np.array([back.seconds, fwd.seconds, third.seconds])})
+    k = 0
+    for tr in trs:
+        for i in tr.folds:
+            arrays.update(_fold_arrays(k, tr, i))
+            k += 1
+    # one member of the family through the obstacle between the first two folds (its middle point)
+    j = (folds[0] + folds[1]) // 2
+    res = fam.solve_at(S[j], *solutions[j])
+    x, y, p = _subsample(res)
+    arrays.update({"middle_s": np.array(S[j]), "middle_t": x, "middle_y": y, "middle_nu": p})
+    arrays["figure_offsets"] = np.array(FIGURE_OFFSETS)
+    # the figure's offsets: the first side up to its fold, the family through the obstacle between
+    # the first two folds, the other side from its free end up to its first fold
+    f0 = folds[0]
+    hi = int(offset[1]) + (third.folds[0] if third.folds else len(third.s) - 1)
+    other_idx = [i for i in range(int(offset[1]), hi + 1) if code[i] == BRANCH_NAMES.index(other)]
+    fams = {first: list(range(0, f0 + 1)), "middle": list(range(f0, folds[1] + 1)), other: other_idx}
+    _solve_offsets(fam, arrays, fams, S, solutions, only_missing=False)
     arrays["seconds"] = np.array(time.perf_counter() - t0 + np.nansum(arrays["trace_seconds"]))
+    return arrays
+
+
+def strip_near(arrays: dict) -> dict:
+    """The cache without what :func:`add_near` added (as before it)."""
+    if "near_first_index" not in arrays:
+        return dict(arrays)
+    n, nf = int(arrays["near_first_index"]), int(arrays["near_first_fold"])
+    out = {k: v for k, v in arrays.items() if k not in set(arrays["near_keys"].tolist()) | {"near_keys"}}
+    out.update({name: arrays[name][:n] for name in _POINT_ARRAYS})
+    out.update({"fold_index": arrays["fold_index"][:nf],
+                "fold_parabola_continuation": arrays["fold_parabola_continuation"][:nf],
+                "trace_seconds": arrays["trace_seconds"][:-1],
+                "seconds": np.array(float(arrays["seconds"]) - float(arrays["near_seconds"])),
+                "switch_s": np.array(np.nan)})
+    return out
+
+
+def add_near(fam: OffsetFamily, arrays: dict, start, *, warm: dict | None = None, say=None,
+             near: tuple | None = None) -> dict:
+    """The cache ``arrays`` (of :func:`first_traces_cache`; a previous :func:`add_near` is first
+    undone, :func:`strip_near`) with trace 4 (:func:`trace_near`, or ``near`` given as its
+    result), the other side's family near the straight path, appended as ``trace_id`` 2 (``into``
+    reversed, then ``away``, :func:`joined`), its folds, the figure's offsets it adds, and the
+    switch (:func:`~rollingrobots.ball.obstacle_branches.switch_offset`) between the first side up
+    to its fold and this family between its folds.  ``start`` is the first side's solution at s0,
+    ``warm`` the stored one (:func:`near_reference`).
+    """
+    say = say or (lambda *_: None)
+    t0 = time.perf_counter()
+    arrays = strip_near(arrays)
+    before = set(arrays)
+    ref, into, away = near if near is not None else trace_near(fam, start, warm=warm, say=say)
+    tr = joined(into, away)
+    n = int(arrays["trace_s"].size)
+    nf = int(arrays["fold_index"].size)
+    say(f"checks of {len(tr.s)} traced points")
+    part = _point_arrays(fam, tr, int(arrays["trace_id"].max()) + 1)
+    arrays.update({name: np.concatenate([arrays[name], part[name]]) for name in _POINT_ARRAYS})
+    first = str(arrays["first_side"])
+    other = {"left": "right", "right": "left"}[first]
+    i_ref = len(into.s) - 1
+    arrays.update({"fold_index": np.r_[arrays["fold_index"], [n + f for f in tr.folds]].astype(int),
+                   "fold_parabola_continuation": np.r_[arrays["fold_parabola_continuation"], tr.fold_parabola],
+                   "trace_seconds": np.r_[arrays["trace_seconds"], tr.seconds],
+                   "near_start_index": np.array(n + i_ref), "near_reference_s": np.array(tr.s[i_ref]),
+                   "near_reference_seconds": np.array(ref["solve_seconds"]),
+                   "near_reference_height_mu": np.array([r.mu for r in ref["path"] if r.accepted]),
+                   "near_reference_height_cost": np.array([r.cost for r in ref["path"] if r.accepted])})
+    for k, i in enumerate(tr.folds):
+        arrays.update(_fold_arrays(nf + k, tr, i))
+    # the near family: the other side's points between the turning points around the reference
+    lo = max([f for f in tr.folds if f <= i_ref], default=0)
+    hi = min([f for f in tr.folds if f >= i_ref], default=len(tr.s) - 1)
+    code = part["trace_branch"]
+    idx = [i for i in range(lo, hi + 1) if code[i] == BRANCH_NAMES.index(other)]
+    _solve_offsets(fam, arrays, {other: idx}, tr.s, tr.solutions, only_missing=True)
+    # the switch: the first side up to its fold (guesses: its stored members), the near family
+    f0 = int(arrays["fold_index"][0])
+    firsts = [(float(arrays["s0"]), (start.x, start.y, start.p))]
+    firsts += [(float(s), tuple(arrays[f"offset{k}_{first}_{v}"] for v in ("t", "y", "nu")))
+               for k, s in enumerate(arrays["figure_offsets"]) if f"offset{k}_{first}_t" in arrays]
+
+    def nearest(members):
+        return lambda s: min(members, key=lambda m: abs(m[0] - s))[1]
+
+    sides = {first: {"s": arrays["trace_s"][:f0 + 1], "cost": arrays["trace_cost"][:f0 + 1],
+                     "guess": nearest(firsts)},
+             other: {"s": [tr.s[i] for i in idx], "cost": [tr.cost[i] for i in idx],
+                     "guess": nearest([(tr.s[i], tr.solutions[i]) for i in idx])}}
+    say("the switch: where the left and right costs are equal")
+    try:
+        sw = switch_offset(fam, sides["left"], sides["right"], say=say)
+    except RuntimeError as exc:               # the traced families' costs do not cross
+        say(f"  no switch on the traced families: {exc}")
+        arrays["switch_s"] = np.array(np.nan)
+    else:
+        arrays["switch_s"] = np.array(sw["s"])
+        arrays["switch_iterations"] = np.array(sw["iterations"])
+        for side in ("left", "right"):
+            x, y, p = _subsample(sw[side])
+            arrays.update({f"switch_{side}_t": x, f"switch_{side}_y": y, f"switch_{side}_nu": p})
+    # the plain tracking path (no obstacle, mu = 0), from the reference: where it passes p0
+    plain = fam.man.indirect(0.0, *tr.solutions[i_ref], tol=TRACE_TOL)
+    lat, _ = side_of(fam, 0.0, plain)
+    arrays.update({"plain_lateral_at_p0": np.array(lat), "plain_cost": np.array(fam.man.cost(plain))})
+    seconds = time.perf_counter() - t0 + tr.seconds + float(ref["solve_seconds"])
+    arrays.update({"near_first_index": np.array(n), "near_first_fold": np.array(nf),
+                   "near_seconds": np.array(seconds), "seconds": np.array(float(arrays["seconds"]) + seconds)})
+    arrays["near_keys"] = np.array(sorted(set(arrays) - before - set(_POINT_ARRAYS)))
     return arrays
 
 
@@ -270,19 +415,27 @@ def load_cache() -> dict | None:
 
 
 def main(argv=None) -> int:
-    """``python -m rollingrobots.ball.obstacle_branches_cache [--store]``: trace the families from the
-    stored Fig. 3.3 solution (data/pr_ball_obstacles_warm.npz) and write the cache."""
+    """``python -m rollingrobots.ball.obstacle_branches_cache [--near-only] [--store]``: trace the
+    families from the stored Fig. 3.3 solution (data/pr_ball_obstacles_warm.npz) and write the
+    cache; with ``--near-only``, keep the stored cache's first three traces and (re)do only trace 4
+    and the switch (:func:`add_near`)."""
     import argparse
 
     from rollingrobots.ball import ball_maneuver as bm
 
     ap = argparse.ArgumentParser(description=main.__doc__)
     ap.add_argument("--store", action="store_true", help=f"write data/{CACHE_FILE}")
+    ap.add_argument("--near-only", action="store_true", help="only trace 4 and the switch, on the stored cache")
     args = ap.parse_args(argv)
     man = BallManeuver.from_json(kind="tanh")
     fam = OffsetFamily(man)
-    start = starting_solution(fam, bm.load_warm("tanh"))
-    arrays = compute_cache(fam, start, say=lambda m: print(m, flush=True))
+    warm = bm.load_warm("tanh")
+    start = starting_solution(fam, warm)
+    say = lambda m: print(m, flush=True)  # noqa: E731
+    if args.near_only:
+        arrays = add_near(fam, load_cache(), start, warm=warm, say=say)
+    else:
+        arrays = compute_cache(fam, start, warm=warm, say=say)
     print(f"traced {arrays['trace_s'].size} points in {float(arrays['seconds']):.0f} s; folds at "
           f"{arrays['trace_s'][arrays['fold_index']]}; switch at s = {float(arrays['switch_s']):.6g}")
     if args.store:

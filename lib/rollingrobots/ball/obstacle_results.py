@@ -238,30 +238,36 @@ def bifurcation_figure(branches, folds, switch):
     return fig
 
 
-def paths_figure(fam, cache, offsets):
+def paths_figure(fam, cache, offsets, switch=None):
+    """The paths of every family stored at each of ``offsets`` (the cache's ``offset{k}_{side}``)
+    and, given ``switch`` (s and both solutions), the left and the right one at the switch."""
     from matplotlib.figure import Figure
     from scipy.interpolate import make_interp_spline
 
-    fig = Figure(figsize=(12, 4.4), layout="constrained")
-    axes = fig.subplots(1, len(offsets), sharey=True)
+    panels = [(s, {side: make_interp_spline(cache[f"offset{k}_{side}_t"], cache[f"offset{k}_{side}_y"][13:15], k=3,
+                                            axis=1)
+                   for side in ("left", "middle", "right") if f"offset{k}_{side}_t" in cache}, f"offset s = {s:+.2f}")
+              for k, s in enumerate(offsets)]
+    if switch is not None:
+        panels.append((switch["s"], {side: (lambda tt, r=switch[side]: r.sol(tt)[13:15]) for side in ("left", "right")},
+                       f"the switch, s = {switch['s']:+.4f}"))
+    fig = Figure(figsize=(3.4 * len(panels) + 0.8, 4.4), layout="constrained")
+    axes = fig.subplots(1, len(panels), sharey=True)
     ang = np.linspace(0, 2 * np.pi, 200)
     tt = np.linspace(fam.man.a, fam.man.b, 801)
     zd = fam.man.z_d(tt)
-    for k, (ax, s) in enumerate(zip(axes, offsets)):
+    for ax, (s, paths, title) in zip(axes, panels):
         c = fam.center(s)
         ax.fill(c[0] + fam.obstacle.radius * np.cos(ang), c[1] + fam.obstacle.radius * np.sin(ang),
                 color="crimson", alpha=0.3, label="obstacle")
         ax.plot(zd[:, 0], zd[:, 1], "k--", lw=1, label="desired path (3.42)")
-        for side in ("left", "middle", "right"):
-            key = f"offset{k}_{side}"
-            if f"{key}_t" not in cache:
-                continue
-            z = make_interp_spline(cache[f"{key}_t"], cache[f"{key}_y"][13:15], k=3, axis=1)(tt)
+        for side, path in paths.items():
+            z = path(tt)
             ax.plot(z[0], z[1], color=BRANCH_COLORS[side], lw=2,
                     label=f"passes {side}" if side != "middle" else "through the obstacle")
         ax.set_aspect("equal")
         ax.set_xlabel("$z_1$ (radii)")
-        ax.set_title(f"offset s = {s:+.2f}")
+        ax.set_title(title)
     axes[0].set_ylabel("$z_2$ (radii)")
     for ax in axes:
         ax.legend(fontsize=7, loc="upper left")
@@ -325,8 +331,8 @@ def branches(*, fast: bool = False, robot: dict | None = None, **settings) -> Re
     cache = None if (changed or settings.get("from_scratch", 0)) else obc.load_cache()
     from_cache = cache is not None
     if cache is None:
-        start = obr.starting_solution(fam, None if changed else bm.load_warm("tanh"))
-        cache = obc.compute_cache(fam, start)
+        warm = None if changed else bm.load_warm("tanh")
+        cache = obc.compute_cache(fam, obr.starting_solution(fam, warm), warm=warm)
     brs = branch_lists(cache)
     folds = fold_checks(fam, cache)
     s_sw = float(cache["switch_s"])
@@ -393,7 +399,8 @@ def branches(*, fast: bool = False, robot: dict | None = None, **settings) -> Re
     export["obstacle_center"] = np.array(fam.center(s_at))
     export["params"] = _params_json(man_sw)
     figures = {"bifurcation": bifurcation_figure(brs, folds, switch),
-               "paths": paths_figure(fam, cache, offsets),
+               "paths": paths_figure(fam, cache, offsets,
+                                     {"s": s_sw, **sw} if has_switch else None),
                "clearance": clearance_figure(brs, folds)}
     data = {"trace_s": cache["trace_s"], "trace_cost": cache["trace_cost"],
             "trace_min_clearance": cache["trace_min_clearance"], "trace_branch": cache["trace_branch"],
