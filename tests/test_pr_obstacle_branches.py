@@ -166,10 +166,11 @@ def test_continuation_from_fig33_lands_on_the_stored_family(fam, cache):
 
 def test_near_family_from_the_mirrored_reference(fam, cache):
     """Trace 4 from nothing but the stored Fig. 3.3 solution (reproduced from nothing by
-    test_pr_fig33.py): the height continuation down to no obstacle and up at the mirrored centre
-    (obstacle_branches_cache.near_reference, at the traces' tolerance) reaches the stored reference
-    -- its offset is -s0 (the mirror image (0.4, 0.55) of (0.55, 0.4), by hand), its cost and the
-    costs recorded along the height continuation are the stored ones, and it passes right -- and
+    test_pr_fig33.py): the height continuation down to no obstacle and the radius continuation at
+    the mirrored centre (obstacle_branches_cache.near_reference, at the traces' tolerance) reach
+    the stored reference -- its offset is -s0 (the mirror image (0.4, 0.55) of (0.55, 0.4), by
+    hand), its cost and the costs recorded along the radius continuation are the stored ones, and
+    it passes right -- and
     the first two pseudo-arclength steps each way reach the stored trace's points (the stored trace
     was made by the same steps, so this shows that the cache is what the pipeline gives)."""
     warm = bm.load_warm("tanh")
@@ -180,7 +181,7 @@ def test_near_family_from_the_mirrored_reference(fam, cache):
     assert ref["s"] == pytest.approx(float(cache["near_reference_s"]), abs=1e-12)
     res = ref["result"]
     assert fam.at(ref["s"]).cost(res) == pytest.approx(cache["trace_cost"][i], rel=1e-7)
-    np.testing.assert_allclose([r.cost for r in ref["path"] if r.accepted], cache["near_reference_height_cost"],
+    np.testing.assert_allclose([r.cost for r in ref["path"] if r.accepted], cache["near_reference_radius_cost"],
                                rtol=1e-7)
     assert obr.side_of(fam, ref["s"], res)[0] < -0.05
     free = obc.near_free_end(fam, start)

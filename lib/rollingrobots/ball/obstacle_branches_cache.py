@@ -134,11 +134,11 @@ def trace_all(fam: OffsetFamily, start, *, say=None, max_steps: int = 200) -> tu
 
 def near_reference(fam: OffsetFamily, start, warm: dict | None = None) -> dict:
     """The reference of trace 4: the solution with the obstacle at the mirrored centre, offset -s0
-    (the mirror image of the first side's situation), reached by the height continuation of
-    :func:`~rollingrobots.ball.obstacle_sides.mirrored_reference` at ``TRACE_TOL`` -- down to no
-    obstacle and up at the mirrored centre, which pushes the path to the other side -- from
-    ``warm`` (the stored Fig. 3.3 solution, as ``solve_side(side="right")`` uses it) or, without
-    it, from ``start`` (the first side's solution at s0).  Adds ``s``, the reference's offset."""
+    (the mirror image of the first side's situation), at ``TRACE_TOL`` by
+    :func:`~rollingrobots.ball.obstacle_sides.mirrored_reference` (the height continuation down to
+    no obstacle, then a continuation in the radius at the mirrored centre, which pushes the path to
+    the other side) from ``warm`` (the stored Fig. 3.3 solution) or, without it, from ``start``
+    (the first side's solution at s0).  Adds ``s``, the reference's offset."""
     from rollingrobots.ball.obstacle_sides import mirrored_reference
 
     warm = warm if warm is not None else {"t": start.x, "y": start.y, "nu": start.p}
@@ -164,7 +164,7 @@ def trace_near(fam: OffsetFamily, start, *, warm: dict | None = None, say=None, 
     free end.  Returns (the reference's dict, ``into``, ``away``)."""
     say = say or (lambda *_: None)
     free = near_free_end(fam, start)
-    say("trace 4: the reference at the mirrored centre by the height continuation")
+    say("trace 4: the reference at the mirrored centre (height down, radius up)")
     ref = near_reference(fam, start, warm)
     res, s_ref = ref["result"], ref["s"]
     kw = dict(NEAR_KW, max_steps=max_steps, say=say)
@@ -350,8 +350,8 @@ def add_near(fam: OffsetFamily, arrays: dict, start, *, warm: dict | None = None
                    "trace_seconds": np.r_[arrays["trace_seconds"], tr.seconds],
                    "near_start_index": np.array(n + i_ref), "near_reference_s": np.array(tr.s[i_ref]),
                    "near_reference_seconds": np.array(ref["solve_seconds"]),
-                   "near_reference_height_mu": np.array([r.mu for r in ref["path"] if r.accepted]),
-                   "near_reference_height_cost": np.array([r.cost for r in ref["path"] if r.accepted])})
+                   "near_reference_radius_tau": np.array([r.mu for r in ref["path"] if r.accepted]),
+                   "near_reference_radius_cost": np.array([r.cost for r in ref["path"] if r.accepted])})
     for k, i in enumerate(tr.folds):
         arrays.update(_fold_arrays(nf + k, tr, i))
     # the near family: the other side's points between the turning points around the reference
@@ -385,8 +385,8 @@ def add_near(fam: OffsetFamily, arrays: dict, start, *, warm: dict | None = None
         for side in ("left", "right"):
             x, y, p = _subsample(sw[side])
             arrays.update({f"switch_{side}_t": x, f"switch_{side}_y": y, f"switch_{side}_nu": p})
-    # the plain tracking path (no obstacle, mu = 0), from the reference: where it passes p0
-    plain = fam.man.indirect(0.0, *tr.solutions[i_ref], tol=TRACE_TOL)
+    # the plain tracking path (no obstacle, mu = 0: the height continuation's end): where it passes p0
+    plain = fam.man.indirect(0.0, *ref["plain"], tol=TRACE_TOL)
     lat, _ = side_of(fam, 0.0, plain)
     arrays.update({"plain_lateral_at_p0": np.array(lat), "plain_cost": np.array(fam.man.cost(plain))})
     seconds = time.perf_counter() - t0 + tr.seconds + float(ref["solve_seconds"])

@@ -388,6 +388,12 @@ def branches(*, fast: bool = False, robot: dict | None = None, **settings) -> Re
         # figure's offset where both sides exist
         "pair_offset": s_at, "pair_cost_left": cost_sw["left"], "pair_cost_right": cost_sw["right"],
         "pair_at_switch": has_switch,
+        # trace 4 (the near family): its reference at the mirrored centre, and the plain tracking path
+        **({"near_reference_offset": float(cache["near_reference_s"]),
+            "near_reference_cost": float(cache["trace_cost"][int(cache["near_start_index"])]),
+            "plain_lateral_at_p0": float(cache["plain_lateral_at_p0"]), "plain_cost": float(cache["plain_cost"]),
+            "switch_secant_steps": int(cache["switch_iterations"]) if "switch_iterations" in cache else None}
+           if "near_start_index" in cache else {}),
         "trace_sides_by_trace": [sorted({b["side"] for b in brs if b["trace"] == t}) for t in
                                  sorted({b["trace"] for b in brs})],
     }

@@ -114,33 +114,55 @@ def _right_from_stored(man, ref, warm: dict) -> dict:
 _RIGHT_CACHE: dict = {}
 
 
-def mirrored_reference(man, warm: dict, *, max_nodes: int = 1500) -> dict:
+def mirrored_reference(man, warm: dict, *, r0: float = 0.02, guess_nodes: int = 300,
+                       max_nodes: int = 6000) -> dict:
     """The solution with ``man``'s obstacle mirrored across the straight path, from the solution
     ``warm`` (``t``, ``y``, ``nu``, at :data:`STORED_TOL`) with ``man``'s obstacle, at
-    ``man.bvp_tol``: the mesh thinned for that tolerance as :func:`solve_side` does; natural-parameter
-    continuation in the obstacle height mu from 1 down to 0 (at mu = 0 the obstacle is gone, so the
-    solution is that of every obstacle position); then pseudo-arclength continuation in mu
-    (:meth:`~rollingrobots.ball.ball_maneuver.BallManeuver.family`) from 0 up to 1 with the
-    mirrored obstacle.  The up leg needs the arclength: at the book's mirrored centre (0.4, 0.55)
-    the plain tracking path runs 0.085 inside the obstacle, on its flat top, and as the height
-    grows it is pushed out to the side through two folds in mu (the natural continuation of
-    :func:`_right_from_stored` stalls at the first, mu = 0.12).  By the maneuver's near-mirror
+    ``man.bvp_tol``:
+
+    1. the mesh thinned for that tolerance as :func:`solve_side` does, and natural-parameter
+       continuation in the obstacle height mu from 1 down to 0 (at mu = 0 the obstacle is gone:
+       the plain tracking solution, that of every obstacle position);
+    2. at the mirrored centre and full height, natural-parameter continuation in the obstacle's
+       radius from ``r0`` up to its own (tau = 0 -> 1), each guess thinned to about
+       ``guess_nodes`` nodes (solve_bvp refines a mesh but never coarsens it: without the thinning
+       the mesh doubles at every hard step until ``max_nodes`` stops the continuation).
+
+    The radius, not the height: at the book's mirrored centre (0.4, 0.55) the plain tracking path
+    runs 0.085 inside the obstacle, on its flat top, where a growing height hardly pushes it (the
+    natural continuation in the height of :func:`_right_from_stored` stalls at mu = 0.12); a
+    growing obstacle at full height pushes it out from the start.  By the maneuver's near-mirror
     symmetry the solution passes the obstacle on the other side.  Returns ``result`` (solve_bvp at
-    mu = 1), ``path`` (the up leg's steps), ``folds`` (its folds in mu), ``solve_seconds`` and
-    ``maneuver`` (``man`` with the mirrored obstacle)."""
-    from rollingrobots.continuation import natural_parameter, pseudo_arclength
+    the full radius from the last guess thinned the same way), ``path`` (the radius leg's steps,
+    ``mu`` = tau), ``path_down``, ``plain`` (the plain tracking solution (t, y, nu) at mu = 0),
+    ``solve_seconds`` and ``maneuver`` (``man`` with the mirrored obstacle)."""
+    from rollingrobots.continuation import BVPSolveError, natural_parameter
 
     t0 = time.perf_counter()
     ob = man.obstacles[0]
-    ref = _with_obstacle(man, mirror(ob.center, man.z_a, man.z_b), ob.radius, ob.height)
+    center = mirror(ob.center, man.z_a, man.z_b)
+    ref = _with_obstacle(man, center, ob.radius, ob.height)
     k = max(1, int(round((man.bvp_tol / STORED_TOL) ** 0.25)))
     t, y = _thin(np.asarray(warm["t"]), np.asarray(warm["y"]), k)
     down, path_down = natural_parameter(man.corrector, (t, y, warm["nu"]), 1.0, 0.0, step=0.1, min_step=1e-3)
-    res, path_up, folds = pseudo_arclength(ref.family(), *down, 0.0, 1.0, ds=2.0, ds_max=20.0, first_step=0.05,
-                                           tol=man.bvp_tol, max_nodes=max_nodes)
-    return {"result": ref.indirect(1.0, res.x, res.y, res.p, max_nodes=max_nodes), "path": path_up,
-            "folds": list(folds), "path_down": path_down, "solve_seconds": time.perf_counter() - t0,
-            "maneuver": ref}
+
+    def thinned(guess):
+        tg, yg, pg = guess
+        tt, yy = _thin(tg, yg, max(1, tg.size // guess_nodes))
+        return tt, yy, pg
+
+    def corrector(tau, guess):
+        m = _with_obstacle(man, center, r0 + tau * (ob.radius - r0), ob.height)
+        try:
+            res = m.indirect(1.0, *thinned(guess), max_nodes=max_nodes)
+        except BVPSolveError:
+            return guess, {"success": False, "cost": float("nan"), "residual": float("inf"), "nodes": 0}
+        return (res.x, res.y, res.p), {"success": True, "cost": m.cost(res),
+                                       "residual": float(np.max(res.rms_residuals)), "nodes": res.x.size}
+
+    last, path = natural_parameter(corrector, down, 0.0, 1.0, step=0.1, min_step=1e-3)
+    return {"result": ref.indirect(1.0, *thinned(last), max_nodes=max_nodes), "path": path,
+            "path_down": path_down, "plain": down, "solve_seconds": time.perf_counter() - t0, "maneuver": ref}
 
 
 def _thin(t, y, k: int):
