@@ -91,3 +91,13 @@ def test_rows_are_broken_to_the_width():
     row = " + ".join(f"a_{{{k}}} b_{{{k}}}" for k in range(40))
     pieces = A._break_row(row, 30)
     assert len(pieces) > 3 and all(bookutils.visible_len(p) <= 30 for p in pieces)
+
+
+def test_continued_lines_start_with_a_binary_sign():
+    """A line continuing a sum, in a row or in a broken matrix cell, starts ``{}+``/``{}-`` so that
+    MathJax spaces the sign as binary (a bare ``&\\quad +`` renders as a unary plus)."""
+    printed = load_json("pr_appendix_a_printed.json")
+    shown = "\n".join(A._display(b, tag=eq) for eq, b in printed.items() if not eq.startswith("_"))
+    continued = re.findall(r"&\\quad\s*(\S)", shown)
+    assert continued                                   # the formulas do get broken
+    assert not [c for c in continued if c in "+-"], "a continuation line starts with a bare sign"

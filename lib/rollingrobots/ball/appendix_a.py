@@ -910,7 +910,9 @@ def _wide_matrix_lines(line: str, width: float) -> list[str]:
         if _vlen(tex) <= cw:
             return tex
         pieces = _break_row(tex.strip(), cw)
-        return r"\begin{aligned}&" + r" \\ &\quad ".join(pieces) + r"\end{aligned}"
+        # a continuation line's leading sign is binary ({}: MathJax spaces it so, not as a unary +)
+        return (r"\begin{aligned}&" + r" \\ &\quad ".join([pieces[0]] + [_binary(p) for p in pieces[1:]])
+                + r"\end{aligned}")
 
     opener, closer = _DELIMS[name]
     out = []
