@@ -223,7 +223,7 @@ ENTRIES: list[Entry] = [
                  C("the exact solution against the integrated extremal", "ohsawa_optimal:ex63_exact_minus_ode"),
                  C("the shooting cost is not above the direct transcription's",
                    "ohsawa_optimal:ex63_direct_minus_extremal_cost"))),
-    _e("ohsawa-optimal-gait", "ohsawa", "Sec. 6 extended to Q (book, issue 13)",
+    _e("ohsawa-optimal-gait", "ohsawa", "Sec. 6 extended to Q (book)",
        "The cheapest loops: least-effort control of position and attitude", "re-created with the book's parameters",
        chapter="chapters/ohsawa_optimal_gait", label="sec-ohsawa-gait-results",
        run="rollingrobots.sphero.gait_results:optimal_gait",
