@@ -14,11 +14,12 @@ result reads like the paper's:
 * (95): dl_c/dR_P (R_P enters only explicitly).
 
 The results are simplified with the facts the paper uses: J^_Y, J^_P symmetric and R_Y^T R_Y = I
-(R_Y in SO(3)).  :func:`difference` then decides derived = printed symbolically: both sides are
-expanded into sums of products of the matrix symbols (W written out), and reduced with
-Omega^T = -Omega (so(3)), J^T = J, R^T R = R R^T = I; the sums of the coefficients of equal products
-are compared.  This shares no code with the entry-wise derivation it complements; the numerical
-audit (``euler_poincare.audit``) and this check agree (tests/test_fiori_matrix_calculus.py).
+(R_Y in SO(3)).  :func:`rollingrobots.yoke.matrix_calculus.difference` then decides
+derived = printed symbolically: both sides are expanded into sums of products of the matrix
+symbols (W written out), and reduced with Omega^T = -Omega (so(3)), J^T = J, R^T R = R R^T = I;
+the sums of the coefficients of equal products are compared.  This shares no code with the
+entry-wise derivation it complements; the two agree numerically
+(tests/test_fiori_matrix_calculus.py).
 """
 
 from __future__ import annotations
@@ -44,7 +45,8 @@ def symbols() -> dict:
 
 
 def latex_names() -> dict:
-    """LaTeX names of :func:`symbols` in the paper's notation (``bookutils.set_symbol_names``)."""
+    """LaTeX names of :func:`rollingrobots.yoke.matrix_calculus.symbols` in the paper's notation
+    (``bookutils.set_symbol_names``)."""
     s = symbols()
     return {s["R_Y"]: "R_Y", s["R_P"]: "R_P", s["Omega_S"]: r"\Omega_S", s["Omega_Y"]: r"\Omega_Y",
             s["Omega_P"]: r"\Omega_P", s["J_S"]: r"\hat J_S", s["J_Y"]: r"\hat J_Y",
@@ -107,7 +109,7 @@ def _reduce(mats):
 
 def canonical(expr) -> dict:
     """``expr`` (a matrix expression) as {product of factors: coefficient}, W written out and the
-    rules of :func:`_reduce` applied; products with coefficient zero dropped."""
+    rules of ``_reduce`` applied; products with coefficient zero dropped."""
     s = symbols()
     e = sp.expand(expr.subs(s["W"], _W_value()).doit()).doit()
     e = sp.expand(e)
@@ -120,7 +122,8 @@ def canonical(expr) -> dict:
 
 
 def difference(a, b):
-    """a - b after :func:`canonical`, as a matrix expression (``ZeroMatrix`` when a = b)."""
+    """a - b after :func:`rollingrobots.yoke.matrix_calculus.canonical`, as a matrix expression
+    (``ZeroMatrix`` when a = b)."""
     ca, cb = canonical(a), canonical(b)
     keys = set(ca) | set(cb)
     terms = []
@@ -183,11 +186,12 @@ TERMS_TEX = (r"\ell_Y", r"\ell_{vP}", r"\ell_P", r"-U_P")
 def derive_94() -> dict:
     """dl_c/dR_Y (94) by matrix calculus, term by term of l_c.
 
-    Returns ``terms``: per term of l_c (:data:`TERMS`) a tuple (name, term, explicit, through_W) --
+    Returns ``terms``: per term of l_c (:data:`rollingrobots.yoke.matrix_calculus.TERMS`) a tuple
+    (name, term, explicit, through_W) --
     the derivative with W held fixed and the one through W, by the chain rule
     G R_Y Omega_P^T + G^T R_Y Omega_P with G = dl_c/dW (``chain_rule``, SymPy's derivative of
     <G, R_Y Omega_P R_Y^T> for a matrix symbol G); ``dl_dW`` (G), ``total``; all simplified for display
-    (:func:`_simplify_display`; W kept as a symbol)."""
+    (``_simplify_display``; W kept as a symbol)."""
     s = symbols()
     RY, OP, W = s["R_Y"], s["Omega_P"], s["W"]
     Gs = sp.MatrixSymbol("G", 3, 3)
@@ -292,7 +296,8 @@ def erratum_94():
 
 def aligned_tex(rows, eq: str | None = None, per_line: int = 2) -> str:
     """One aligned LaTeX display: ``rows`` holds (lhs, expr) pairs, expr a matrix expression (its
-    terms :func:`tex`, ``per_line`` to a line) or a LaTeX string; numbered ``eq``."""
+    terms :func:`rollingrobots.yoke.matrix_calculus.tex`, ``per_line`` to a line) or a LaTeX string;
+    numbered ``eq``."""
     lines = []
     for lhs, expr in rows:
         terms = [expr] if isinstance(expr, str) else tex(expr)
