@@ -164,8 +164,12 @@ bench: env
 # mutmut over the numerical core ([mutmut] in setup.cfg), niced, one worker; incremental
 # (results kept in build/mutation/). MODULES narrows it, e.g. make mutation MODULES="so3 liegroup".
 # Writes the per-module scores to data/benchmarks/mutation.json (shown by the benchmarks chapter).
+# A full run is many CPU hours: by default each module runs a seeded random sample of SAMPLE mutants
+# (score with its 95 % binomial interval); SAMPLE= (empty) runs every mutant.
+SAMPLE ?= 40
+SEED ?= 1
 mutation: env
-	$(BIN)/python tools/mutation.py run $(MODULES)
+	$(BIN)/python tools/mutation.py run $(if $(SAMPLE),--sample $(SAMPLE) --seed $(SEED)) $(MODULES)
 	$(BIN)/python tools/mutation.py report
 
 clean:

@@ -39,6 +39,10 @@ def _exact_midpoints(mu):
 MU_C = -minimize_scalar(lambda th: -th**2 / (2 * np.cosh(th / 4) ** 2), bounds=(1, 10), method="bounded").fun
 
 
+TH_C = minimize_scalar(lambda th: -th**2 / (2 * np.cosh(th / 4) ** 2), bounds=(1, 10), method="bounded",
+                       options={"xatol": 1e-12}).x
+
+
 def test_pseudo_arclength_passes_the_fold_to_the_upper_branch():
     fam = _bratu()
     t = np.linspace(0, 1, 21)
@@ -75,3 +79,180 @@ def test_natural_parameter_cannot_pass_the_fold_and_says_where_it_stopped():
     with pytest.raises(ContinuationError, match="last converged mu") as exc:
         natural_parameter(solve, (np.linspace(0, 1, 11), np.zeros((2, 11))), 1.0, 4.0, step=0.2, min_step=1e-3)
     assert 3.0 < exc.value.last_mu <= MU_C + 1e-6
+
+
+def _theta(mu, branch):
+    """theta of y(x) = -2 ln[cosh((x - 1/2) theta / 2) / cosh(theta / 4)]: root of theta = sqrt(2 mu) cosh(theta / 4)
+    on the lower (0) or upper (1) branch."""
+    if mu >= MU_C:                  # at the fold (to rounding) both branches meet at theta_c
+        return TH_C
+    g = lambda th: th - np.sqrt(2 * mu) * np.cosh(th / 4)  # noqa: E731
+    return brentq(g, 1e-9, TH_C) if branch == 0 else brentq(g, TH_C, 30)
+
+
+def _bratu_slope(recorded):
+    """Bratu with the initial slope as an unknown parameter (k = 1): y(0) = 0, y'(0) = p, y(1) = 0; the exact
+    slope is y'(0) = theta tanh(theta / 4).  ``recorded`` collects every solution the continuation accepts."""
+    def fun(t, y, p, mu):
+        return np.vstack([y[1], -mu * np.exp(y[0])])
+
+    def fun_jac(t, y, p, mu):
+        J = np.zeros((2, 2, t.size))
+        J[0, 1] = 1
+        J[1, 0] = -mu * np.exp(y[0])
+        return J, np.zeros((2, 1, t.size)), np.vstack([0 * t, -np.exp(y[0])])
+
+    def bc(ya, yb, p, mu):
+        return np.array([ya[0], yb[0], ya[1] - p[0]])
+
+    def bc_jac(ya, yb, p, mu):
+        return (np.array([[1.0, 0], [0, 0], [0, 1.0]]), np.array([[0, 0], [1.0, 0], [0, 0]]),
+                np.array([[0.0], [0.0], [-1.0]]), np.zeros(3))
+
+    def cost(sol, mu):
+        recorded.append((sol, mu))
+        return float(sol.p[0])
+
+    return BVPFamily(fun, bc, fun_jac, bc_jac, k=1, cost=cost)
+
+
+def _arclength_inner(r1, m1, r0, m0, tau):
+    """<S1 - S0, tau> in the norm of pseudo_arclength's docstring, ||.||^2 = int_0^1 |dy|^2 dt + |dp|^2 + dmu^2,
+    by Simpson's rule on a fine grid (independent of the module's trapezoidal norm); tau = (y, p, mu) parts."""
+    from scipy.integrate import simpson
+
+    x = np.linspace(0, 1, 2001)
+    ty, tp, tm = tau
+    return simpson(np.sum((r1.sol(x) - r0.sol(x)) * ty(x), 0), x=x) + (r1.p - r0.p) @ tp + (m1 - m0) * tm
+
+
+def test_pseudo_arclength_with_an_unknown_parameter_follows_the_exact_curve_through_the_fold():
+    """k = 1: every accepted point lies on the exact solution curve (both the profile and the slope p = y'(0)),
+    the path turns at the fold mu_c, ends on the upper branch, and each corrector step satisfies the arclength
+    condition <S_new - S_k, tau_k> = h (tau_k the unit secant) with h the recorded increment of s."""
+    recorded = []
+    t = np.linspace(0, 1, 21)
+    y = np.zeros((2, 21))
+    res, path, folds = pseudo_arclength(_bratu_slope(recorded), t, y, np.array([0.0]), 0.5, 1.0, ds=0.2, ds_max=0.3,
+                                        folds_before_stop=1)
+    th_u = _theta(1.0, 1)
+    assert res.p[0] == pytest.approx(th_u * np.tanh(th_u / 4), rel=1e-5)
+    assert res.sol(0.5)[0] == pytest.approx(-2 * np.log(1 / np.cosh(th_u / 4)), rel=1e-5)
+    assert len(folds) == 1 and folds[0] == pytest.approx(MU_C, abs=0.02)
+    accepted = [r for r in path if r.accepted]
+    assert len(accepted) == len(recorded) >= 6
+    for (sol, mu), rec in zip(recorded, accepted):
+        assert rec.mu == mu
+        slopes = [th * np.tanh(th / 4) for th in (_theta(mu, 0), _theta(mu, 1))]
+        assert min(abs(sol.p[0] - s) for s in slopes) < 1e-4 * max(slopes)
+        assert rec.cost == sol.p[0]
+    # the upper branch was reached only after the fold: the slopes increase monotonically along the path
+    p_path = [sol.p[0] for sol, _ in recorded]
+    assert np.all(np.diff(p_path) > 0)
+    # the arclength condition of the corrector (from the third accepted point on: the first two are the start)
+    for j in range(3, len(recorded)):
+        (r2, m2), (r1, m1), (r0, m0) = recorded[j], recorded[j - 1], recorded[j - 2]
+        chord = np.sqrt(_arclength_inner(r1, m1, r0, m0, (lambda x: r1.sol(x) - r0.sol(x), r1.p - r0.p, m1 - m0)))
+        tau = (lambda x: (r1.sol(x) - r0.sol(x)) / chord, (r1.p - r0.p) / chord, (m1 - m0) / chord)
+        h = accepted[j].s - accepted[j - 1].s
+        assert h > 0
+        assert _arclength_inner(r2, m2, r1, m1, tau) == pytest.approx(h, rel=2e-3, abs=1e-5)
+
+
+def test_pseudo_arclength_downwards_in_mu_stays_on_the_lower_branch():
+    res, path, folds = pseudo_arclength(_bratu(), np.linspace(0, 1, 11), np.zeros((2, 11)), None, 3.0, 0.5, ds=0.3)
+    assert folds == []
+    assert res.sol(0.5)[0] == pytest.approx(_exact_midpoints(0.5)[0], rel=1e-5)
+    mus = [r.mu for r in path if r.accepted]
+    assert mus[0] == 3.0 and mus[1] < 3.0 and np.all(np.diff(mus) < 0)
+
+
+def test_pseudo_arclength_failures_raise_with_where_they_stopped():
+    fam = _bratu()
+    t, y = np.linspace(0, 1, 11), np.zeros((2, 11))
+    with pytest.raises(ContinuationError, match="start") as exc:        # no solution exists beyond mu_c
+        pseudo_arclength(fam, t, y, None, 5.0, 6.0, max_nodes=200)
+    assert np.isnan(exc.value.last_mu) and exc.value.residual > 1e-6
+    with pytest.raises(ContinuationError, match="no crossing") as exc:   # the fold is several steps away
+        pseudo_arclength(fam, t, y, None, 0.5, 1.0, ds=0.2, ds_max=0.3, folds_before_stop=1, max_steps=2)
+    assert 0.5 < exc.value.last_mu < MU_C
+    with pytest.raises(ContinuationError, match="first_step"):          # the second start point beyond mu_c
+        pseudo_arclength(fam, t, y, None, 3.5, 5.0, first_step=1.0, max_nodes=200)
+
+
+def test_natural_parameter_follows_the_lower_branch_with_the_documented_step_rule():
+    """Up and down the lower branch: the end value is the exact one; the steps in mu grow by ``grow`` after a
+    success (capped at max_step), never overshoot mu1, and every attempt is recorded."""
+    fam = _bratu()
+    from rollingrobots.continuation import _solve_natural
+
+    def solve(mu, guess):
+        t, y = guess
+        res = _solve_natural(fam, t, y, None, mu, 1e-8, 5000)
+        return (res.x, res.y), {"success": res.status == 0, "cost": float(res.sol(0.5)[0]),
+                                "residual": float(np.max(res.rms_residuals)), "nodes": res.x.size}
+
+    for mu0, mu1 in ((0.5, 3.0), (3.0, 0.5)):
+        start = _solve_natural(fam, np.linspace(0, 1, 11), np.zeros((2, 11)), None, mu0, 1e-8, 5000)
+        (x, y), path = natural_parameter(solve, (start.x, start.y), mu0, mu1, step=0.1, grow=1.5, max_step=0.3)
+        assert np.interp(0.5, x, y[0]) == pytest.approx(_exact_midpoints(mu1)[0], rel=1e-6)
+        mus = np.array([r.mu for r in path])
+        assert all(r.accepted for r in path) and mus[0] == mu0 and mus[-1] == mu1
+        steps = np.abs(np.diff(mus)) / abs(mu1 - mu0)
+        assert steps[0] == pytest.approx(0.1)
+        # grow by 1.5 after each success, capped at max_step; the last step is cut to land on mu1
+        assert np.allclose(steps[1:-1], np.minimum(0.1 * 1.5 ** np.arange(1, len(steps) - 1), 0.3))
+        assert steps[-1] <= min(0.1 * 1.5 ** (len(steps) - 1), 0.3) + 1e-12
+        assert np.all(np.sign(np.diff(mus)) == np.sign(mu1 - mu0))
+        assert path[-1].cost == pytest.approx(_exact_midpoints(mu1)[0], rel=1e-6)
+
+
+def test_natural_parameter_halves_the_step_after_a_failure():
+    """A corrector that fails above mu = 2: every failed attempt is followed by one at half the distance from
+    the last converged mu, until the step falls below min_step."""
+    def solve(mu, guess):
+        ok = mu <= 2.0
+        return mu, {"success": ok, "cost": mu, "residual": 0.0 if ok else 1.0, "nodes": 1}
+
+    with pytest.raises(ContinuationError, match="stalled") as exc:
+        natural_parameter(solve, 1.0, 1.0, 3.0, step=0.25, min_step=0.01, grow=1.0)
+    path = exc.value.path
+    assert exc.value.last_mu == 2.0 and exc.value.residual == 1.0
+    last_good = None
+    for a, b in zip(path, path[1:]):
+        last_good = a.mu if a.accepted else last_good
+        if not a.accepted:
+            assert b.mu - last_good == pytest.approx(0.5 * (a.mu - last_good))
+    fails = [r for r in path if not r.accepted]
+    # h = step * span = 0.5: mu = 1.5, 2 converge; 2.5, 2.25, 2.125, 2.0625, 2.03125 fail; the next
+    # step, 0.015625, is below min_step * span = 0.02
+    assert [r.mu for r in path if r.accepted] == [1.0, 1.5, 2.0]
+    assert len(fails) == 5 and fails[-1].mu == 2.03125
+
+
+def test_natural_parameter_rejects_bad_settings_and_a_failed_start():
+    ok = lambda mu, g: (g, {"success": True, "cost": 0.0, "residual": 0.0, "nodes": 1})  # noqa: E731
+    for kw in (dict(step=0.0), dict(min_step=0.0), dict(grow=0.9)):
+        with pytest.raises(ValueError, match="step"):
+            natural_parameter(ok, 0.0, 0.0, 1.0, **kw)
+    with pytest.raises(ValueError, match="equal"):
+        natural_parameter(ok, 0.0, 1.0, 1.0)
+    bad = lambda mu, g: (g, {"success": False, "cost": 0.0, "residual": 0.5, "nodes": 1})  # noqa: E731
+    with pytest.raises(ContinuationError, match="start") as exc:
+        natural_parameter(bad, 0.0, 0.0, 1.0)
+    assert np.isnan(exc.value.last_mu) and exc.value.residual == 0.5 and len(exc.value.path) == 1
+
+
+def test_solve_bvp_checked_returns_the_solution_or_raises_with_the_residual():
+    from rollingrobots.continuation import BVPSolveError, solve_bvp_checked
+
+    fam = _bratu()
+    fun = lambda t, y, p: fam.fun(t, y, p, 1.0)  # noqa: E731
+    bc = lambda ya, yb, p: np.r_[fam.bc(ya, yb, p, 1.0), p[0]]  # noqa: E731
+    t = np.linspace(0, 1, 11)
+    res = solve_bvp_checked(fun, bc, t, np.zeros((2, 11)), np.zeros(1), tol=1e-8, max_nodes=5000, where="mu = 1")
+    assert res.status == 0 and res.sol(0.5)[0] == pytest.approx(_exact_midpoints(1.0)[0], rel=1e-6)
+    with pytest.raises(BVPSolveError, match=r"mu = 5.*residual") as exc:
+        solve_bvp_checked(lambda t, y, p: fam.fun(t, y, p, 5.0), bc, t, np.zeros((2, 11)), np.zeros(1), tol=1e-8,
+                          max_nodes=100, where="mu = 5")
+    assert "nan" not in str(exc.value)

@@ -1,7 +1,17 @@
 """Mutation testing of the numerical core (``make mutation``, issue 10 item 7).
 
     .venv/bin/python tools/mutation.py run [MODULE ...]     # e.g. so3 liegroup; default: every module
+    .venv/bin/python tools/mutation.py run --sample 40 --seed 1 [MODULE ...]   # 40 random mutants each
     .venv/bin/python tools/mutation.py report               # write data/benchmarks/mutation.json
+
+A full run of every module is many CPU hours.  ``--sample N`` runs, per module, a uniform random
+sample of N of its mutants (without replacement: the first N of the sorted mutant names shuffled by
+``random.Random(f"{seed}:{module}")``, so the same seed draws the same sample and a larger N extends
+it); a module with at most N mutants
+runs fully.  ``report`` then gives, per module, the killed fraction of the non-equivalent mutants of
+the sample with its exact (Clopper--Pearson) 95 % binomial confidence interval, and says per module
+what was run (``"full"`` or ``"sample"`` with its size and seed) and when.  The sample drawn is
+recorded in ``build/mutation/samples.json`` (the record of the last sampled run of each module).
 
 ``run`` stages the repository as mutmut 3 expects it (the package under ``src/``: mutmut names a
 mutant after its file path and strips only a ``src.`` prefix, so ``lib/`` would give mutants named
@@ -60,6 +70,43 @@ def stage() -> None:
 
 
 VERDICTS = STAGE / "verdicts.json"
+SAMPLES = STAGE / "samples.json"
+
+
+def generate() -> None:
+    """Let mutmut write its mutants (and their meta files) without running any test: the first
+    steps of ``mutmut run``, called directly, so that a sample can be drawn from the full list."""
+    code = ("from mutmut.__main__ import create_mutants, store_lines_covered_by_tests\n"
+            "from mutmut.configuration import config, get_mutants_dir\n"
+            "from mutmut.mutation.trampoline import set_mutant_under_test\n"
+            "from mutmut.utils.file_utils import copy_also_copy_files, copy_src_dir, setup_source_paths\n"
+            "import os\n"
+            "set_mutant_under_test('mutant_generation'); config(); os.makedirs(get_mutants_dir(), exist_ok=True)\n"
+            "copy_src_dir(); copy_also_copy_files(); setup_source_paths(); store_lines_covered_by_tests()\n"
+            "print(create_mutants(1))\n")
+    subprocess.run(["nice", sys.executable, "-c", code], cwd=STAGE, check=True)
+
+
+def draw_sample(module: str, names: list[str], n: int, seed: int) -> list[str]:
+    """A uniform random sample of ``n`` of ``names`` (all of them if there are at most ``n``),
+    reproducible from ``seed`` and the module's name."""
+    import random
+
+    order = sorted(names)
+    random.Random(f"{seed}:{module}").shuffle(order)    # the first n of one shuffle: a larger n extends
+    return sorted(order[:n])                            # the sample (earlier kills carry over)
+
+
+def clopper_pearson(k: int, n: int, level: float = 0.95) -> tuple[float, float]:
+    """Exact binomial confidence interval of a proportion k / n (Clopper & Pearson 1934)."""
+    from scipy.stats import beta
+
+    if n == 0:
+        return (0.0, 1.0)
+    a = (1 - level) / 2
+    lo = 0.0 if k == 0 else float(beta.ppf(a, k, n - k + 1))
+    hi = 1.0 if k == n else float(beta.ppf(1 - a, k + 1, n - k))
+    return lo, hi
 
 
 def _function_of(mutant: str) -> str:
@@ -104,7 +151,7 @@ def _module_of(meta: Path) -> str:
     return str(meta.relative_to(STAGE / "mutants" / "src")).removesuffix(".py.meta").replace("/", ".")
 
 
-def run(modules: list[str]) -> int:
+def run(modules: list[str], sample: int | None = None, seed: int = 1) -> int:
     known = configured_modules()
     wanted = [m if m.startswith("rollingrobots.") else f"rollingrobots.{m}" for m in modules] or known
     unknown = [m for m in wanted if m not in known]
@@ -120,14 +167,25 @@ def run(modules: list[str]) -> int:
     # the survivors judged equivalent (re-running them costs every covering test, and cannot kill them)
     carried = _carried_kills()
     equivalent = set(json.loads(EQUIVALENT.read_text())["equivalent"]) if EQUIVALENT.exists() else set()
+    if sample is not None and sample < 1:
+        print(f"error: --sample {sample} is out of range (valid range: >= 1)", file=sys.stderr)
+        return 2
+    generate()
     names = []
+    samples = json.loads(SAMPLES.read_text()) if SAMPLES.exists() else {}
+    when = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
     for m in wanted:
         meta = STAGE / "mutants" / "src" / (m.replace(".", "/") + ".py.meta")
-        if meta.exists():
-            names += [k for k in json.loads(meta.read_text())["exit_code_by_key"]
-                      if k not in carried and k not in equivalent]
+        population = list(json.loads(meta.read_text())["exit_code_by_key"]) if meta.exists() else []
+        chosen = population if sample is None else draw_sample(m, population, sample, seed)
+        if sample is not None:
+            samples[m] = {"when": when, "seed": seed, "size": len(chosen), "of": len(population),
+                          "names": chosen}
         else:
-            names.append(f"{m}.x*")
+            samples.pop(m, None)
+            samples.setdefault("_full", {})[m] = when
+        names += [k for k in chosen if k not in carried and k not in equivalent]
+    SAMPLES.write_text(json.dumps(samples, indent=0))
     if not names:
         print("nothing to run: every mutant of these modules is killed")
         return 0
@@ -152,30 +210,53 @@ def _results() -> dict[str, dict[str, str]]:
 
 
 def report() -> dict:
+    """Per module: what was run (``"full"``, ``"sample"`` or a non-random ``"partial"`` remainder of an
+    interrupted run), the counts, and the killed fraction of the non-equivalent mutants with its 95 %
+    Clopper--Pearson interval.  A mutant no unit test of the selection calls ('no tests') is not
+    killed: it counts in the denominator."""
     equivalent = json.loads(EQUIVALENT.read_text())["equivalent"] if EQUIVALENT.exists() else {}
     results = _results()
+    samples = json.loads(SAMPLES.read_text()) if SAMPLES.exists() else {}
+    full_when = samples.get("_full", {})
     previous = json.loads(OUT.read_text()) if OUT.exists() else {}
     modules = {}
     for module in configured_modules():
-        statuses = results.get(module, {})
+        population = results.get(module, {})
+        rec = samples.get(module)
+        if rec and rec["size"] < len(population):
+            statuses = {k: population.get(k, "not checked") for k in rec["names"]}
+        else:
+            statuses = population
         counts = Counter(statuses.values())
         checked = {k: s for k, s in statuses.items() if s != "not checked"}
         if not checked:
-            modules[module] = {"run": False, "mutants": len(statuses)}
+            modules[module] = {"run": False, "mutants": len(population)}
             continue
         eq = sorted(k for k, s in checked.items() if s == "survived" and k in equivalent)
         # judged equivalent by analysis and not run (each would cost every covering test)
         eq_not_run = sorted(k for k, s in statuses.items() if s == "not checked" and k in equivalent)
         survivors = sorted(k for k, s in checked.items() if s in ("survived", "suspicious") and k not in equivalent)
+        no_tests = sorted(k for k, s in checked.items() if s == "no tests")
         killed = counts["killed"] + counts["timeout"]      # a mutant that hangs the tests is caught
-        non_equivalent = killed + len(survivors)
+        non_equivalent = killed + len(survivors) + len(no_tests)
+        complete = len(checked) + len(eq_not_run) == len(statuses)
+        if rec and rec["size"] < len(population):
+            what, when = ("sample" if complete else "partial sample"), rec["when"]
+        else:
+            what, when = ("full" if complete else "partial"), (rec or {}).get("when") or full_when.get(module)
+        lo, hi = clopper_pearson(killed, non_equivalent) if non_equivalent else (None, None)
         modules[module] = {
-            "run": len(checked) + len(eq_not_run) == len(statuses), "mutants": len(statuses),
+            "run": complete, "what": what, "when": when,
+            "sample_size": len(statuses) if what.endswith("sample") else None,
+            "seed": rec["seed"] if what.endswith("sample") else None,
+            "mutants": len(population),
             "checked": len(checked), "equivalent_not_run": len(eq_not_run),
             "killed": counts["killed"], "timeout": counts["timeout"], "survived": len(survivors),
-            "equivalent": len(eq), "no_tests": counts["no tests"],
+            "equivalent": len(eq), "no_tests": len(no_tests),
             "score": killed / non_equivalent if non_equivalent else None,
+            "ci95": [lo, hi] if non_equivalent else None,
             "survivors": survivors,
+            "no_tests_mutants": no_tests,
             "equivalent_mutants": {k: equivalent[k] for k in eq + eq_not_run},
             "equivalent_not_run_mutants": eq_not_run,
         }
@@ -183,19 +264,25 @@ def report() -> dict:
     tot = {k: sum(modules[m].get(k, 0) for m in run_modules) for k in ("killed", "timeout", "survived", "equivalent",
                                                                          "no_tests", "checked")}
     caught = tot["killed"] + tot["timeout"]
+    denom = caught + tot["survived"] + tot["no_tests"]
     out = {
         "when": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         "tool": f"mutmut {_mutmut_version()}, one worker (--max-children 1), niced",
         "scope": ("string mutations (wrapping a literal in XX, changing its case) are disabled: they change a "
                   "message's spelling, and killing them would take tests that pin spelling; 'no tests' "
-                  "mutants sit in functions no unit test of the selection calls; a kill from an earlier run is "
-                  "carried over while its function is unchanged and tests were only added; mutants judged "
-                  "equivalent by analysis may be left unrun (each would cost every covering test)"),
+                  "mutants sit in functions no unit test of the selection calls, and count as not killed; "
+                  "a module is run fully or on a seeded uniform random sample of its mutants (then its "
+                  "score is an estimate, given with its exact 95 % binomial interval); a kill from an "
+                  "earlier run is carried over while its function is unchanged and tests were only added; "
+                  "mutants judged equivalent by analysis may be left unrun (each would cost every "
+                  "covering test)"),
         "target": 0.9,
         "modules": modules,
         "not_run": [m for m, r in modules.items() if not r.get("checked")],
         "partially_run": [m for m, r in modules.items() if r.get("checked") and not r["run"]],
-        "total": {**tot, "score": caught / (caught + tot["survived"]) if caught + tot["survived"] else None},
+        "sampled": [m for m, r in modules.items() if r.get("what") == "sample"],
+        "total": {**tot, "score": caught / denom if denom else None,
+                  "note": "sum over the modules run, sampled and full alike (not a population estimate)"},
         "run_seconds": previous.get("run_seconds", {}),
     }
     return out
@@ -212,11 +299,14 @@ def main(argv=None) -> int:
     sub = ap.add_subparsers(dest="cmd", required=True)
     r = sub.add_parser("run", help="stage and run mutmut on the named modules (default: all configured)")
     r.add_argument("modules", nargs="*")
+    r.add_argument("--sample", type=int, default=None, metavar="N",
+                   help="run a seeded uniform random sample of N mutants per module (default: all)")
+    r.add_argument("--seed", type=int, default=1, help="seed of the sample (default 1)")
     sub.add_parser("report", help=f"write {OUT.relative_to(ROOT)}")
     args = ap.parse_args(argv)
     if args.cmd == "run":
         t0 = time.perf_counter()
-        rc = run(args.modules)
+        rc = run(args.modules, args.sample, args.seed)
         if OUT.exists():
             data = json.loads(OUT.read_text())
             data.setdefault("run_seconds", {})[" ".join(args.modules) or "all"] = round(time.perf_counter() - t0)
@@ -228,7 +318,9 @@ def main(argv=None) -> int:
     OUT.write_text(json.dumps(data, indent=2) + "\n")
     for m, r in data["modules"].items():
         if r.get("checked"):
-            print(f"{m:40s} score {r['score']:.3f}  killed {r['killed'] + r['timeout']:4d}  survived {r['survived']:3d}"
+            ci = f" [{r['ci95'][0]:.2f}, {r['ci95'][1]:.2f}]" if r["ci95"] else ""
+            print(f"{m:40s} {r['what']:14s} {r['checked']:4d}/{r['mutants']:4d}  score {r['score']:.3f}{ci}"
+                  f"  killed {r['killed'] + r['timeout']:4d}  survived {r['survived']:3d}"
                   f"  equivalent {r['equivalent']:3d}  no tests {r['no_tests']:3d}" if r["score"] is not None else m)
         else:
             print(f"{m:40s} not run yet")
