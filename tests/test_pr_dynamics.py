@@ -199,3 +199,71 @@ def test_schematic_draws_every_rail_and_rejects_bad_angles():
     assert sum(lab.startswith("rail") for lab in labels) == BALL.n
     with pytest.raises(ValueError, match="n = 3"):
         ball_schematic(BALL, theta=[0.0, 0.0])
+
+
+@pytest.mark.parametrize("motion, theta_exact", [
+    (dynamics.circular_motion([1.0, -2.0, 0.5], [0.1, 0.2, 0.3], accelerations=[0.3, 0.0, -1.0]),
+     lambda t: np.array([0.1, 0.2, 0.3]) + np.array([1.0, -2.0, 0.5]) * t + 0.5 * np.array([0.3, 0.0, -1.0]) * t**2),
+    (dynamics.ramped_motion([1.0, -2.0, 0.5], [0.1, 0.2, 0.3], tau=0.7),
+     lambda t: np.array([0.1, 0.2, 0.3]) + np.array([1.0, -2.0, 0.5]) * (t - 0.7 * (1 - np.exp(-t / 0.7)))),
+])
+def test_prescribed_motions_are_theta_and_its_derivatives(motion, theta_exact):
+    """Sec. 2.1's prescribed motions: theta(t) is the documented formula, and the returned theta', theta'' are
+    its derivatives (checked by central differences, independent of the closed forms)."""
+    t = np.linspace(0.0, 3.0, 7)
+    th, thd, thdd = motion(t)
+    np.testing.assert_allclose(th, np.array([theta_exact(x) for x in t]), rtol=1e-14, atol=1e-14)
+    e = 1e-5
+    np.testing.assert_allclose(thd, (motion(t + e)[0] - motion(t - e)[0]) / (2 * e), rtol=1e-8, atol=1e-8)
+    np.testing.assert_allclose(thdd, (motion(t + e)[1] - motion(t - e)[1]) / (2 * e), rtol=1e-8, atol=1e-8)
+    assert th.shape == thd.shape == thdd.shape == (7, 3)
+
+
+def test_ramped_motion_starts_at_rest_and_spins_up_to_the_rates():
+    motion = dynamics.ramped_motion([1.0, -2.0], [0.5, 0.0], tau=0.5)
+    th, thd, thdd = motion(np.array([0.0, 40.0]))
+    np.testing.assert_allclose(th[0], [0.5, 0.0], atol=1e-15)
+    np.testing.assert_allclose(thd[0], 0.0, atol=1e-15)
+    np.testing.assert_allclose(thdd[0], [2.0, -4.0])              # rate / tau at t = 0
+    np.testing.assert_allclose(thd[1], [1.0, -2.0], rtol=1e-15)
+    for tau in (0.0, -1.0):
+        with pytest.raises(ValueError, match=f"tau = {tau}"):
+            dynamics.ramped_motion([1.0], [0.0], tau=tau)
+
+
+def test_energy_against_the_velocities_of_the_masses_by_finite_differences(rng):
+    """Kinetic + potential energy with moving masses, against the spatial positions x_i = (z, 0) + Lambda zeta_i
+    differentiated numerically along a simulated motion: T = sum_i m_i |x_i'|^2 / 2 + Omega . D Omega / 2 (the
+    rotational term is the only part shared with dynamics.energy), V = g sum_i m_i e3 . Lambda zeta_i.  A random
+    ball (m0 != 1) and masses driven around their rails; also one state at a time (no batch axis)."""
+    p = _random_ball(rng)
+    motion = dynamics.circular_motion(rates=[1.0, -0.7, 0.4], phases=[0.3, 1.0, 2.0])
+    sim = dynamics.simulate(p, motion, T=0.5, dt=0.001, Omega0=(0.2, -0.1, 0.3))
+    R = so3.quat_to_rot(sim["quat"] / np.linalg.norm(sim["quat"], axis=1, keepdims=True))
+    th = sim["theta"]
+    zetas = [np.broadcast_to(np.asarray(p.zeta0), (len(th), 3))] + [rail.zeta(th[:, i]) for i, rail in
+                                                                     enumerate(p.rails)]
+    masses = [p.m0, *p.masses]
+    centre = np.concatenate([sim["z"], np.zeros((len(th), 1))], axis=1)
+    x = [centre + np.einsum("nij,nj->ni", R, z) for z in zetas]
+    dt = sim["t"][1] - sim["t"][0]
+    v = [(xi[2:] - xi[:-2]) / (2 * dt) for xi in x]
+    W = sim["Omega"][1:-1]
+    T = sum(0.5 * m * np.sum(vi**2, 1) for m, vi in zip(masses, v)) + 0.5 * np.einsum("ni,i,ni->n", W, p.d, W)
+    V = p.g * sum(m * xi[1:-1, 2] for m, xi in zip(masses, x))
+    E = sim["energy"][1:-1]
+    assert np.ptp(E) > 1e-3 * np.max(np.abs(E))                   # the motors do work: E is not constant
+    np.testing.assert_allclose(E, T + V, rtol=1e-5, atol=1e-6 * np.max(np.abs(E)))
+    Gamma = R[:, 2]
+    for n in (0, 250):
+        one = dynamics.energy(p, Gamma[n], sim["Omega"][n], th[n], sim["theta_dot"][n])
+        assert np.shape(one) == () and one == pytest.approx(sim["energy"][n], rel=1e-12)
+
+
+@pytest.mark.parametrize("T, dt", [(np.inf, 0.01), (0.0, 0.01), (-1.0, 0.01), (np.nan, 0.01), (1.0, 0.0),
+                                   (1.0, 0.02)])
+def test_simulate_rejects_a_bad_horizon_or_step_naming_it(T, dt):
+    motion = dynamics.circular_motion(rates=[0, 0, 0], phases=[0, 0, 0])
+    name, value = ("T", T) if not (np.isfinite(T) and T > 0) else ("dt", dt)
+    with pytest.raises(ValueError, match=rf"{name} = {value!r} is out of range"):
+        dynamics.simulate(BALL, motion, T=T, dt=dt)
