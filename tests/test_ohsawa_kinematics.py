@@ -172,6 +172,30 @@ def test_constraints_and_group_structure_hold_along_trajectories():
     assert np.all(np.abs(np.linalg.det(traj.R) - 1) < 1e-7)
 
 
+def test_constraint_residuals_measure_a_known_violation():
+    """constraint_residuals reports the largest violation at a sample (not a sum over samples): a trajectory
+    perturbed by hand violates each raw constraint by a known amount.  Adding delta e3 to omega leaves the ground
+    contact (delta e3 x (-r e3) = 0) but slips each wheel contact by delta w along e_psi and adds I_s delta to the
+    vertical angular momentum; an offset (delta, 0) of x' slips the ground contact by delta; scaling the
+    quaternion by 1 + delta is a norm drift delta."""
+    from dataclasses import replace
+
+    p = model.SpheroParameters.paper()
+    traj = model.simulate(p, model.slalom_control(), T=10.0, n_samples=101)
+    delta = 1e-3
+    spun = model.constraint_residuals(replace(traj, omega=traj.omega + [0.0, 0.0, delta]))
+    assert spun["ground_contact_velocity"] < 1e-12
+    assert spun["wheel_contact_velocity"] == pytest.approx(delta * p.w, rel=1e-8)
+    assert spun["vertical_angular_momentum"] == pytest.approx(delta * p.I_s, rel=1e-8)
+    slid = model.constraint_residuals(replace(traj, xdot=traj.xdot + [delta, 0.0]))
+    assert slid["ground_contact_velocity"] == pytest.approx(delta, rel=1e-8)
+    assert slid["wheel_contact_velocity"] < 1e-12
+    base = model.constraint_residuals(traj)
+    assert base["quaternion_norm_drift"] < 1e-9
+    drift = model.constraint_residuals(replace(traj, quat=traj.quat * (1 + delta)))
+    assert drift["quaternion_norm_drift"] == pytest.approx(delta, rel=1e-5)
+
+
 def test_straight_roll_has_the_hand_solution():
     """u = (1, 1): psi = 0, omega = (-rho/h, 0, 0), so R(T) = exp(-(rho T/h) hat(e1)), x(T) = (0, r rho T/h)."""
     p = model.SpheroParameters.paper()

@@ -38,6 +38,16 @@ def test_json_round_trip(rail):
     np.testing.assert_allclose(back.zeta(0.7), rail.zeta(0.7))
 
 
+def test_rails_are_equal_exactly_when_their_descriptions_are():
+    """Equality (used when parameter files are compared and rails are cached) is that of the describing data:
+    a round trip is equal, a rail with another semi-axis or of another kind is not, nor is a non-rail."""
+    a = ellipse([0, 0, 0], 0.6, 0.3, [1, 0, 0], [0, 1, 0])
+    assert a == ellipse([0, 0, 0], 0.6, 0.3, [1, 0, 0], [0, 1, 0]) and hash(a) == hash(rail_from_dict(a.to_dict()))
+    assert a != ellipse([0, 0, 0], 0.6, 0.4, [1, 0, 0], [0, 1, 0])
+    assert a != figure_eight([0, 0, 0], 0.6, 0.3, [1, 0, 0], [0, 1, 0])
+    assert a != "ellipse" and not (a == 0.6)
+
+
 def test_ellipse_reach_is_its_semi_major_axis_from_the_centre():
     rail = ellipse([0, 0, 0], 0.6, 0.3, [1, 0, 0], [0, 1, 0])
     assert rail.max_distance_from_center() == pytest.approx(0.6, abs=1e-10)
