@@ -151,7 +151,7 @@ def _module_of(meta: Path) -> str:
     return str(meta.relative_to(STAGE / "mutants" / "src")).removesuffix(".py.meta").replace("/", ".")
 
 
-def run(modules: list[str], sample: int | None = None, seed: int = 1) -> int:
+def run(modules: list[str], sample: int | None = None, seed: int = 1, clean_run: bool = True) -> int:
     known = configured_modules()
     wanted = [m if m.startswith("rollingrobots.") else f"rollingrobots.{m}" for m in modules] or known
     unknown = [m for m in wanted if m not in known]
@@ -190,7 +190,14 @@ def run(modules: list[str], sample: int | None = None, seed: int = 1) -> int:
         print("nothing to run: every mutant of these modules is killed")
         return 0
     t0 = time.perf_counter()
-    rc = subprocess.call(["nice", str(mutmut), "run", "--max-children", "1", *names], cwd=STAGE, env=env)
+    cmd = [str(mutmut)]
+    if not clean_run:
+        # mutmut's stats collection runs the tests on the unmutated code and stops if one fails; a clean run
+        # of the covering tests after it repeats that (most of the selection, tens of minutes here)
+        cmd = [sys.executable, "-c", "import sys; from mutmut.runners.harness import PytestRunner; "
+               "PytestRunner.run_clean_tests = lambda self, *, tests: 0; "
+               "from mutmut.__main__ import cli; sys.argv[0] = 'mutmut'; sys.exit(cli())"]
+    rc = subprocess.call(["nice", *cmd, "run", "--max-children", "1", *names], cwd=STAGE, env=env)
     snapshot()
     print(f"mutmut run on {', '.join(wanted)}: {time.perf_counter() - t0:.0f} s (exit {rc})")
     return rc
@@ -302,11 +309,14 @@ def main(argv=None) -> int:
     r.add_argument("--sample", type=int, default=None, metavar="N",
                    help="run a seeded uniform random sample of N mutants per module (default: all)")
     r.add_argument("--seed", type=int, default=1, help="seed of the sample (default 1)")
+    r.add_argument("--no-clean-run", action="store_true",
+                   help="skip mutmut's clean run of the covering tests (its stats collection has run them on "
+                        "the unmutated code, and stops if one fails; use when lib/ is unchanged since)")
     sub.add_parser("report", help=f"write {OUT.relative_to(ROOT)}")
     args = ap.parse_args(argv)
     if args.cmd == "run":
         t0 = time.perf_counter()
-        rc = run(args.modules, args.sample, args.seed)
+        rc = run(args.modules, args.sample, args.seed, clean_run=not args.no_clean_run)
         if OUT.exists():
             data = json.loads(OUT.read_text())
             data.setdefault("run_seconds", {})[" ".join(args.modules) or "all"] = round(time.perf_counter() - t0)
