@@ -16,7 +16,7 @@ recorded in ``build/mutation/samples.json`` (the record of the last sampled run 
 ``run`` stages the repository as mutmut 3 expects it (the package under ``src/``: mutmut names a
 mutant after its file path and strips only a ``src.`` prefix, so ``lib/`` would give mutants named
 ``lib.rollingrobots...`` that never match the imported ``rollingrobots`` modules) in
-``build/mutation/`` and runs ``nice mutmut run --max-children 1`` there on the chosen modules.
+``build/mutation/`` and runs ``nice -n 5 mutmut run --max-children 1`` there on the chosen modules.
 mutmut is incremental: it keeps its results in ``build/mutation/mutants/`` and re-tests only
 functions (and tests) that changed.  The configuration is ``[mutmut]`` in setup.cfg:
 the files to mutate, and the unit test files each mutant may run (mutmut runs a mutant only
@@ -84,7 +84,7 @@ def generate() -> None:
             "set_mutant_under_test('mutant_generation'); config(); os.makedirs(get_mutants_dir(), exist_ok=True)\n"
             "copy_src_dir(); copy_also_copy_files(); setup_source_paths(); store_lines_covered_by_tests()\n"
             "print(create_mutants(1))\n")
-    subprocess.run(["nice", sys.executable, "-c", code], cwd=STAGE, check=True)
+    subprocess.run(["nice", "-n", "5", sys.executable, "-c", code], cwd=STAGE, check=True)
 
 
 def draw_sample(module: str, names: list[str], n: int, seed: int) -> list[str]:
@@ -197,7 +197,7 @@ def run(modules: list[str], sample: int | None = None, seed: int = 1, clean_run:
         cmd = [sys.executable, "-c", "import sys; from mutmut.runners.harness import PytestRunner; "
                "PytestRunner.run_clean_tests = lambda self, *, tests: 0; "
                "from mutmut.__main__ import cli; sys.argv[0] = 'mutmut'; sys.exit(cli())"]
-    rc = subprocess.call(["nice", *cmd, "run", "--max-children", "1", *names], cwd=STAGE, env=env)
+    rc = subprocess.call(["nice", "-n", "5", *cmd, "run", "--max-children", "1", *names], cwd=STAGE, env=env)
     snapshot()
     print(f"mutmut run on {', '.join(wanted)}: {time.perf_counter() - t0:.0f} s (exit {rc})")
     return rc
