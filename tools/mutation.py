@@ -203,15 +203,78 @@ def run(modules: list[str], sample: int | None = None, seed: int = 1, clean_run:
     return rc
 
 
+DIRECT = STAGE / "direct.json"
+# the unit test file(s) of each module's own paper section / concept, for ``direct``
+OWN_TESTS = {
+    "rollingrobots.continuation": ["tests/test_continuation.py"],
+    "rollingrobots.ball.dynamics": ["tests/test_pr_dynamics.py"],
+    "rollingrobots.sphero.model": ["tests/test_ohsawa_kinematics.py"],
+    "rollingrobots.codegen": ["tests/test_codegen.py"],
+    "rollingrobots.ball.rails": ["tests/test_pr_rails.py"],
+}
+
+
+def run_direct(modules: list[str], sample: int, seed: int, timeout: float = 900.0, out: Path = DIRECT,
+               restage: bool = True) -> int:
+    """Run a sample of mutants without mutmut's stats collection (a traced run of the whole test
+    selection, which on a loaded machine takes longer than a session): each mutant is activated as
+    mutmut does (``MUTANT_UNDER_TEST``) and only the module's own test file (``OWN_TESTS``) is run on
+    it, ``pytest -x``.  Those are a subset of the tests mutmut would run, so a survivor here may be
+    killed by another test file: the score is a lower bound of mutmut's.  Results go to
+    build/mutation/direct.json (mutant -> status; ``--out direct-2.json`` for a second run alongside),
+    which ``report`` merges (every build/mutation/direct*.json) and names."""
+    wanted = [m if m.startswith("rollingrobots.") else f"rollingrobots.{m}" for m in modules] or list(OWN_TESTS)
+    unknown = [m for m in wanted if m not in OWN_TESTS]
+    if unknown:
+        print(f"error: no own test file known for {unknown}; valid: {', '.join(OWN_TESTS)}", file=sys.stderr)
+        return 2
+    if restage:                              # not while another direct run is testing in build/mutation/mutants
+        stage()
+        generate()
+        for name in ("tests", "data"):       # mutmut copies them into mutants/ only when it runs
+            shutil.rmtree(STAGE / "mutants" / name, ignore_errors=True)
+            shutil.copytree(STAGE / name, STAGE / "mutants" / name, ignore=shutil.ignore_patterns("__pycache__"))
+    equivalent = set(json.loads(EQUIVALENT.read_text())["equivalent"]) if EQUIVALENT.exists() else set()
+    done = json.loads(out.read_text()) if out.exists() else {}
+    samples = json.loads(SAMPLES.read_text()) if SAMPLES.exists() else {}
+    when = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
+    todo = []
+    for m in wanted:
+        meta = STAGE / "mutants" / "src" / (m.replace(".", "/") + ".py.meta")
+        population = list(json.loads(meta.read_text())["exit_code_by_key"])
+        chosen = draw_sample(m, population, sample, seed)
+        samples[m] = {"when": when, "seed": seed, "size": len(chosen), "of": len(population), "names": chosen,
+                      "runner": "direct: " + " ".join(OWN_TESTS[m]) + " only (pytest -x), not mutmut's selection"}
+        todo += [(m, k) for k in chosen if k not in equivalent and done.get(k, {}).get("status") != "killed"]
+    SAMPLES.write_text(json.dumps(samples, indent=0))
+    env = {**os.environ, "ROLLINGROBOTS_FAST": "1", "MPLBACKEND": "Agg", "PYTHONPATH": "src"}
+    env.pop("ROLLINGROBOTS_DATA", None)
+    for i, (m, k) in enumerate(todo):
+        t0 = time.perf_counter()
+        try:
+            rc = subprocess.call(["nice", "-n", "5", sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider",
+                                  "-m", "not slow", *OWN_TESTS[m]], cwd=STAGE / "mutants",
+                                 env={**env, "MUTANT_UNDER_TEST": k}, stdout=subprocess.DEVNULL,
+                                 stderr=subprocess.DEVNULL, timeout=timeout)
+            status = {0: "survived", 1: "killed", 5: "no tests"}.get(rc, "suspicious")
+        except subprocess.TimeoutExpired:
+            status = "timeout"
+        done[k] = {"status": status, "tests": OWN_TESTS[m], "seconds": round(time.perf_counter() - t0)}
+        out.write_text(json.dumps(done, indent=0))
+        print(f"[{i + 1}/{len(todo)}] {k}: {status} ({done[k]['seconds']} s)", flush=True)
+    return 0
+
+
 def _results() -> dict[str, dict[str, str]]:
     """module -> {mutant name: status}: mutmut's meta files, with the kills carried over (see snapshot)."""
     # a survivor not re-run since tests were added still counts as a survivor (conservative)
     carried = _carried(("killed", "timeout", "survived", "suspicious", "no tests"))
+    direct = {k: v["status"] for f in sorted(STAGE.glob("direct*.json")) for k, v in json.loads(f.read_text()).items()}
     out: dict[str, dict[str, str]] = {}
     for meta in sorted((STAGE / "mutants" / "src").rglob("*.py.meta")):
         data = json.loads(meta.read_text())
-        out[_module_of(meta)] = {k: (carried.get(k, "not checked") if STATUS.get(v, "suspicious") == "not checked"
-                                     else STATUS.get(v, "suspicious"))
+        out[_module_of(meta)] = {k: (carried.get(k, direct.get(k, "not checked"))
+                                     if STATUS.get(v, "suspicious") == "not checked" else STATUS.get(v, "suspicious"))
                                  for k, v in data["exit_code_by_key"].items()}
     return out
 
@@ -254,6 +317,7 @@ def report() -> dict:
         lo, hi = clopper_pearson(killed, non_equivalent) if non_equivalent else (None, None)
         modules[module] = {
             "run": complete, "what": what, "when": when,
+            "runner": (rec or {}).get("runner", "mutmut run (the tests of the [mutmut] selection that call the function)"),
             "sample_size": len(statuses) if what.endswith("sample") else None,
             "seed": rec["seed"] if what.endswith("sample") else None,
             "mutants": len(population),
@@ -312,6 +376,14 @@ def main(argv=None) -> int:
     r.add_argument("--no-clean-run", action="store_true",
                    help="skip mutmut's clean run of the covering tests (its stats collection has run them on "
                         "the unmutated code, and stops if one fails; use when lib/ is unchanged since)")
+    d = sub.add_parser("direct", help="run a sample of mutants against each module's own test file only "
+                                      "(no mutmut stats collection; a lower bound of mutmut's score)")
+    d.add_argument("modules", nargs="*")
+    d.add_argument("--sample", type=int, required=True, metavar="N")
+    d.add_argument("--seed", type=int, default=1)
+    d.add_argument("--out", default="direct.json", help="results file in build/mutation/ (default direct.json)")
+    d.add_argument("--no-stage", action="store_true", help="use the staged mutants as they are (for a second run "
+                                                           "alongside one that is testing them)")
     sub.add_parser("report", help=f"write {OUT.relative_to(ROOT)}")
     args = ap.parse_args(argv)
     if args.cmd == "run":
@@ -322,6 +394,8 @@ def main(argv=None) -> int:
             data.setdefault("run_seconds", {})[" ".join(args.modules) or "all"] = round(time.perf_counter() - t0)
             OUT.write_text(json.dumps(data, indent=2) + "\n")
         return rc
+    if args.cmd == "direct":
+        return run_direct(args.modules, args.sample, args.seed, out=STAGE / args.out, restage=not args.no_stage)
     snapshot()
     data = report()
     OUT.parent.mkdir(parents=True, exist_ok=True)
