@@ -256,3 +256,47 @@ def test_solve_bvp_checked_returns_the_solution_or_raises_with_the_residual():
         solve_bvp_checked(lambda t, y, p: fam.fun(t, y, p, 5.0), bc, t, np.zeros((2, 11)), np.zeros(1), tol=1e-8,
                           max_nodes=100, where="mu = 5")
     assert "nan" not in str(exc.value)
+
+
+def test_pseudo_arclength_with_the_bratu_eigenvalue_as_unknown_parameter():
+    """The unknown parameter inside the ODE: y'' + p e^y = 0, y(0) = y(1) = 0, continued in the slope
+    mu = y'(0) = theta tanh(theta / 4), with p = theta^2 / (2 cosh^2(theta / 4)) exactly.  p(mu) rises to its
+    maximum mu_c = 3.5138... at theta_c and falls again; mu itself is monotone, so no fold in mu."""
+    recorded = []
+
+    def fun(t, y, p, mu):
+        return np.vstack([y[1], -p[0] * np.exp(y[0])])
+
+    def fun_jac(t, y, p, mu):
+        J = np.zeros((2, 2, t.size))
+        J[0, 1] = 1
+        J[1, 0] = -p[0] * np.exp(y[0])
+        dp = np.zeros((2, 1, t.size))
+        dp[1, 0] = -np.exp(y[0])
+        return J, dp, np.zeros((2, t.size))
+
+    def bc(ya, yb, p, mu):
+        return np.array([ya[0], yb[0], ya[1] - mu])
+
+    def bc_jac(ya, yb, p, mu):
+        return (np.array([[1.0, 0], [0, 0], [0, 1.0]]), np.array([[0, 0], [1.0, 0], [0, 0]]), np.zeros((3, 1)),
+                np.array([0.0, 0.0, -1.0]))
+
+    def cost(sol, mu):
+        recorded.append((sol, mu))
+        return float(sol.p[0])
+
+    def exact_p(mu):
+        th = brentq(lambda th: th * np.tanh(th / 4) - mu, 1e-9, 50)
+        return th**2 / (2 * np.cosh(th / 4) ** 2)
+
+    fam = BVPFamily(fun, bc, fun_jac, bc_jac, k=1, cost=cost)
+    t = np.linspace(0, 1, 21)
+    y = np.vstack([t * (1 - t), 1 - 2 * t])                     # slope 1 at t = 0
+    res, path, folds = pseudo_arclength(fam, t, y, np.array([1.5]), 1.0, 8.0, ds=0.5, ds_max=1.0)
+    assert folds == []
+    assert res.p[0] == pytest.approx(exact_p(8.0), rel=1e-5)
+    for sol, mu in recorded:
+        assert sol.p[0] == pytest.approx(exact_p(mu), rel=1e-5)
+    ps = [sol.p[0] for sol, _ in recorded]
+    assert max(ps) == pytest.approx(MU_C, rel=2e-2) and ps[-1] < max(ps)   # p passed its maximum
