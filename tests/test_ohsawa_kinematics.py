@@ -205,6 +205,14 @@ def test_straight_roll_has_the_hand_solution():
     np.testing.assert_allclose(traj.R[-1], so3.expm_so3([-p.rho * T / p.h, 0, 0]), atol=1e-9)
 
 
+def test_two_samples_are_the_ends_of_the_hand_solution():
+    """n_samples = 2 (the smallest valid) gives t = 0 and t = T of the straight roll's hand solution."""
+    p = model.SpheroParameters.paper()
+    traj = model.simulate(p, model.constant_control(1.0, 1.0), T=2.0, n_samples=2)
+    np.testing.assert_allclose(traj.t, [0.0, 2.0])
+    np.testing.assert_allclose(traj.x, [[0.0, 0.0], [0.0, p.r * p.rho * 2.0 / p.h]], atol=1e-9)
+
+
 def test_right_invariance_of_the_rotation():
     """The distribution is invariant under R -> R R0: starting from R0 gives R(t) R0."""
     p = model.SpheroParameters.paper()

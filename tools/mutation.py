@@ -300,6 +300,15 @@ def report() -> dict:
         counts = Counter(statuses.values())
         checked = {k: s for k, s in statuses.items() if s != "not checked"}
         if not checked:
+            before = previous.get("modules", {}).get(module, {})
+            if before.get("carried_from") and before.get("run"):
+                # a full run of an earlier session, kept with its provenance (never re-labelled as this run's)
+                import re
+
+                stamp = re.search(r"\d{4}-\d{2}-\d{2}T\d{2}:\d{2}", before["carried_from"])
+                modules[module] = {**before, "what": "full (carried)",
+                                   "when": before.get("when") or (stamp.group(0) if stamp else None)}
+                continue
             modules[module] = {"run": False, "mutants": len(population)}
             continue
         eq = sorted(k for k, s in checked.items() if s == "survived" and k in equivalent)
@@ -353,9 +362,11 @@ def report() -> dict:
         "partially_run": [m for m, r in modules.items() if r.get("checked") and not r["run"]],
         "sampled": [m for m, r in modules.items() if r.get("what") == "sample"],
         "total": {**tot, "score": caught / denom if denom else None,
-                  "note": "sum over the modules run, sampled and full alike (not a population estimate)"},
+                  "note": "sum over the modules in this file (sampled, full, carried alike): not an estimate for the scope"},
         "run_seconds": previous.get("run_seconds", {}),
     }
+    if previous.get("session_note"):
+        out["session_note"] = previous["session_note"]
     return out
 
 
