@@ -93,14 +93,12 @@ def _theta(mu, branch):
 def _bratu_slope(recorded):
     """Bratu with the initial slope as an unknown parameter (k = 1): y(0) = 0, y'(0) = p, y(1) = 0; the exact
     slope is y'(0) = theta tanh(theta / 4).  ``recorded`` collects every solution the continuation accepts."""
-    def fun(t, y, p, mu):
-        return np.vstack([y[1], -mu * np.exp(y[0])])
+    base = _bratu()
+    fun = base.fun
 
     def fun_jac(t, y, p, mu):
-        J = np.zeros((2, 2, t.size))
-        J[0, 1] = 1
-        J[1, 0] = -mu * np.exp(y[0])
-        return J, np.zeros((2, 1, t.size)), np.vstack([0 * t, -np.exp(y[0])])
+        J, _, dmu = base.fun_jac(t, y, p, mu)
+        return J, np.zeros((2, 1, t.size)), dmu
 
     def bc(ya, yb, p, mu):
         return np.array([ya[0], yb[0], ya[1] - p[0]])
