@@ -413,8 +413,8 @@ def main(argv=None) -> int:
     OUT.write_text(json.dumps(data, indent=2) + "\n")
     for m, r in data["modules"].items():
         if r.get("checked"):
-            ci = f" [{r['ci95'][0]:.2f}, {r['ci95'][1]:.2f}]" if r["ci95"] else ""
-            print(f"{m:40s} {r['what']:14s} {r['checked']:4d}/{r['mutants']:4d}  score {r['score']:.3f}{ci}"
+            ci = f" [{r['ci95'][0]:.2f}, {r['ci95'][1]:.2f}]" if r.get("ci95") else ""
+            print(f"{m:40s} {r.get('what', ''):14s} {r['checked']:4d}/{r['mutants']:4d}  score {r['score']:.3f}{ci}"
                   f"  killed {r['killed'] + r['timeout']:4d}  survived {r['survived']:3d}"
                   f"  equivalent {r['equivalent']:3d}  no tests {r['no_tests']:3d}" if r["score"] is not None else m)
         else:
