@@ -1,12 +1,22 @@
 """Mutation testing of the numerical core (``make mutation``, issue 10 item 7).
 
     .venv/bin/python tools/mutation.py run [MODULE ...]     # e.g. so3 liegroup; default: every module
+    .venv/bin/python tools/mutation.py run --sample 40 --seed 1 [MODULE ...]   # 40 random mutants each
     .venv/bin/python tools/mutation.py report               # write data/benchmarks/mutation.json
+
+A full run of every module is many CPU hours.  ``--sample N`` runs, per module, a uniform random
+sample of N of its mutants (without replacement: the first N of the sorted mutant names shuffled by
+``random.Random(f"{seed}:{module}")``, so the same seed draws the same sample and a larger N extends
+it); a module with at most N mutants
+runs fully.  ``report`` then gives, per module, the killed fraction of the non-equivalent mutants of
+the sample with its exact (Clopper--Pearson) 95 % binomial confidence interval, and says per module
+what was run (``"full"`` or ``"sample"`` with its size and seed) and when.  The sample drawn is
+recorded in ``build/mutation/samples.json`` (the record of the last sampled run of each module).
 
 ``run`` stages the repository as mutmut 3 expects it (the package under ``src/``: mutmut names a
 mutant after its file path and strips only a ``src.`` prefix, so ``lib/`` would give mutants named
 ``lib.rollingrobots...`` that never match the imported ``rollingrobots`` modules) in
-``build/mutation/`` and runs ``nice mutmut run --max-children 1`` there on the chosen modules.
+``build/mutation/`` and runs ``nice -n 5 mutmut run --max-children 1`` there on the chosen modules.
 mutmut is incremental: it keeps its results in ``build/mutation/mutants/`` and re-tests only
 functions (and tests) that changed.  The configuration is ``[mutmut]`` in setup.cfg:
 the files to mutate, and the unit test files each mutant may run (mutmut runs a mutant only
@@ -60,6 +70,43 @@ def stage() -> None:
 
 
 VERDICTS = STAGE / "verdicts.json"
+SAMPLES = STAGE / "samples.json"
+
+
+def generate() -> None:
+    """Let mutmut write its mutants (and their meta files) without running any test: the first
+    steps of ``mutmut run``, called directly, so that a sample can be drawn from the full list."""
+    code = ("from mutmut.__main__ import create_mutants, store_lines_covered_by_tests\n"
+            "from mutmut.configuration import config, get_mutants_dir\n"
+            "from mutmut.mutation.trampoline import set_mutant_under_test\n"
+            "from mutmut.utils.file_utils import copy_also_copy_files, copy_src_dir, setup_source_paths\n"
+            "import os\n"
+            "set_mutant_under_test('mutant_generation'); config(); os.makedirs(get_mutants_dir(), exist_ok=True)\n"
+            "copy_src_dir(); copy_also_copy_files(); setup_source_paths(); store_lines_covered_by_tests()\n"
+            "print(create_mutants(1))\n")
+    subprocess.run(["nice", "-n", "5", sys.executable, "-c", code], cwd=STAGE, check=True)
+
+
+def draw_sample(module: str, names: list[str], n: int, seed: int) -> list[str]:
+    """A uniform random sample of ``n`` of ``names`` (all of them if there are at most ``n``),
+    reproducible from ``seed`` and the module's name."""
+    import random
+
+    order = sorted(names)
+    random.Random(f"{seed}:{module}").shuffle(order)    # the first n of one shuffle: a larger n extends
+    return sorted(order[:n])                            # the sample (earlier kills carry over)
+
+
+def clopper_pearson(k: int, n: int, level: float = 0.95) -> tuple[float, float]:
+    """Exact binomial confidence interval of a proportion k / n (Clopper & Pearson 1934)."""
+    from scipy.stats import beta
+
+    if n == 0:
+        return (0.0, 1.0)
+    a = (1 - level) / 2
+    lo = 0.0 if k == 0 else float(beta.ppf(a, k, n - k + 1))
+    hi = 1.0 if k == n else float(beta.ppf(1 - a, k + 1, n - k))
+    return lo, hi
 
 
 def _function_of(mutant: str) -> str:
@@ -104,7 +151,7 @@ def _module_of(meta: Path) -> str:
     return str(meta.relative_to(STAGE / "mutants" / "src")).removesuffix(".py.meta").replace("/", ".")
 
 
-def run(modules: list[str]) -> int:
+def run(modules: list[str], sample: int | None = None, seed: int = 1, clean_run: bool = True) -> int:
     known = configured_modules()
     wanted = [m if m.startswith("rollingrobots.") else f"rollingrobots.{m}" for m in modules] or known
     unknown = [m for m in wanted if m not in known]
@@ -120,62 +167,176 @@ def run(modules: list[str]) -> int:
     # the survivors judged equivalent (re-running them costs every covering test, and cannot kill them)
     carried = _carried_kills()
     equivalent = set(json.loads(EQUIVALENT.read_text())["equivalent"]) if EQUIVALENT.exists() else set()
+    if sample is not None and sample < 1:
+        print(f"error: --sample {sample} is out of range (valid range: >= 1)", file=sys.stderr)
+        return 2
+    generate()
     names = []
+    samples = json.loads(SAMPLES.read_text()) if SAMPLES.exists() else {}
+    when = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
     for m in wanted:
         meta = STAGE / "mutants" / "src" / (m.replace(".", "/") + ".py.meta")
-        if meta.exists():
-            names += [k for k in json.loads(meta.read_text())["exit_code_by_key"]
-                      if k not in carried and k not in equivalent]
+        population = list(json.loads(meta.read_text())["exit_code_by_key"]) if meta.exists() else []
+        chosen = population if sample is None else draw_sample(m, population, sample, seed)
+        if sample is not None:
+            samples[m] = {"when": when, "seed": seed, "size": len(chosen), "of": len(population),
+                          "names": chosen}
         else:
-            names.append(f"{m}.x*")
+            samples.pop(m, None)
+            samples.setdefault("_full", {})[m] = when
+        names += [k for k in chosen if k not in carried and k not in equivalent]
+    SAMPLES.write_text(json.dumps(samples, indent=0))
     if not names:
         print("nothing to run: every mutant of these modules is killed")
         return 0
     t0 = time.perf_counter()
-    rc = subprocess.call(["nice", str(mutmut), "run", "--max-children", "1", *names], cwd=STAGE, env=env)
+    cmd = [str(mutmut)]
+    if not clean_run:
+        # mutmut's stats collection runs the tests on the unmutated code and stops if one fails; a clean run
+        # of the covering tests after it repeats that (most of the selection, tens of minutes here)
+        cmd = [sys.executable, "-c", "import sys; from mutmut.runners.harness import PytestRunner; "
+               "PytestRunner.run_clean_tests = lambda self, *, tests: 0; "
+               "from mutmut.__main__ import cli; sys.argv[0] = 'mutmut'; sys.exit(cli())"]
+    rc = subprocess.call(["nice", "-n", "5", *cmd, "run", "--max-children", "1", *names], cwd=STAGE, env=env)
     snapshot()
     print(f"mutmut run on {', '.join(wanted)}: {time.perf_counter() - t0:.0f} s (exit {rc})")
     return rc
+
+
+DIRECT = STAGE / "direct.json"
+# the unit test file(s) of each module's own paper section / concept, for ``direct``
+OWN_TESTS = {
+    "rollingrobots.continuation": ["tests/test_continuation.py"],
+    "rollingrobots.ball.dynamics": ["tests/test_pr_dynamics.py"],
+    "rollingrobots.sphero.model": ["tests/test_ohsawa_kinematics.py"],
+    "rollingrobots.codegen": ["tests/test_codegen.py"],
+    "rollingrobots.ball.rails": ["tests/test_pr_rails.py"],
+}
+
+
+def run_direct(modules: list[str], sample: int, seed: int, timeout: float = 900.0, out: Path = DIRECT,
+               restage: bool = True) -> int:
+    """Run a sample of mutants without mutmut's stats collection (a traced run of the whole test
+    selection, which on a loaded machine takes longer than a session): each mutant is activated as
+    mutmut does (``MUTANT_UNDER_TEST``) and only the module's own test file (``OWN_TESTS``) is run on
+    it, ``pytest -x``.  Those are a subset of the tests mutmut would run, so a survivor here may be
+    killed by another test file: the score is a lower bound of mutmut's.  Results go to
+    build/mutation/direct.json (mutant -> status; ``--out direct-2.json`` for a second run alongside),
+    which ``report`` merges (every build/mutation/direct*.json) and names."""
+    wanted = [m if m.startswith("rollingrobots.") else f"rollingrobots.{m}" for m in modules] or list(OWN_TESTS)
+    unknown = [m for m in wanted if m not in OWN_TESTS]
+    if unknown:
+        print(f"error: no own test file known for {unknown}; valid: {', '.join(OWN_TESTS)}", file=sys.stderr)
+        return 2
+    if restage:                              # not while another direct run is testing in build/mutation/mutants
+        stage()
+        generate()
+        for name in ("tests", "data"):       # mutmut copies them into mutants/ only when it runs
+            shutil.rmtree(STAGE / "mutants" / name, ignore_errors=True)
+            shutil.copytree(STAGE / name, STAGE / "mutants" / name, ignore=shutil.ignore_patterns("__pycache__"))
+    equivalent = set(json.loads(EQUIVALENT.read_text())["equivalent"]) if EQUIVALENT.exists() else set()
+    done = json.loads(out.read_text()) if out.exists() else {}
+    samples = json.loads(SAMPLES.read_text()) if SAMPLES.exists() else {}
+    when = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
+    todo = []
+    for m in wanted:
+        meta = STAGE / "mutants" / "src" / (m.replace(".", "/") + ".py.meta")
+        population = list(json.loads(meta.read_text())["exit_code_by_key"])
+        chosen = draw_sample(m, population, sample, seed)
+        samples[m] = {"when": when, "seed": seed, "size": len(chosen), "of": len(population), "names": chosen,
+                      "runner": "direct: " + " ".join(OWN_TESTS[m]) + " only (pytest -x), not mutmut's selection"}
+        todo += [(m, k) for k in chosen if k not in equivalent and done.get(k, {}).get("status") != "killed"]
+    SAMPLES.write_text(json.dumps(samples, indent=0))
+    env = {**os.environ, "ROLLINGROBOTS_FAST": "1", "MPLBACKEND": "Agg", "PYTHONPATH": "src"}
+    env.pop("ROLLINGROBOTS_DATA", None)
+    for i, (m, k) in enumerate(todo):
+        t0 = time.perf_counter()
+        try:
+            rc = subprocess.call(["nice", "-n", "5", sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider",
+                                  "-m", "not slow", *OWN_TESTS[m]], cwd=STAGE / "mutants",
+                                 env={**env, "MUTANT_UNDER_TEST": k}, stdout=subprocess.DEVNULL,
+                                 stderr=subprocess.DEVNULL, timeout=timeout)
+            status = {0: "survived", 1: "killed", 5: "no tests"}.get(rc, "suspicious")
+        except subprocess.TimeoutExpired:
+            status = "timeout"
+        done[k] = {"status": status, "tests": OWN_TESTS[m], "seconds": round(time.perf_counter() - t0)}
+        out.write_text(json.dumps(done, indent=0))
+        print(f"[{i + 1}/{len(todo)}] {k}: {status} ({done[k]['seconds']} s)", flush=True)
+    return 0
 
 
 def _results() -> dict[str, dict[str, str]]:
     """module -> {mutant name: status}: mutmut's meta files, with the kills carried over (see snapshot)."""
     # a survivor not re-run since tests were added still counts as a survivor (conservative)
     carried = _carried(("killed", "timeout", "survived", "suspicious", "no tests"))
+    direct = {k: v["status"] for f in sorted(STAGE.glob("direct*.json")) for k, v in json.loads(f.read_text()).items()}
     out: dict[str, dict[str, str]] = {}
     for meta in sorted((STAGE / "mutants" / "src").rglob("*.py.meta")):
         data = json.loads(meta.read_text())
-        out[_module_of(meta)] = {k: (carried.get(k, "not checked") if STATUS.get(v, "suspicious") == "not checked"
-                                     else STATUS.get(v, "suspicious"))
+        out[_module_of(meta)] = {k: (carried.get(k, direct.get(k, "not checked"))
+                                     if STATUS.get(v, "suspicious") == "not checked" else STATUS.get(v, "suspicious"))
                                  for k, v in data["exit_code_by_key"].items()}
     return out
 
 
 def report() -> dict:
+    """Per module: what was run (``"full"``, ``"sample"`` or a non-random ``"partial"`` remainder of an
+    interrupted run), the counts, and the killed fraction of the non-equivalent mutants with its 95 %
+    Clopper--Pearson interval.  A mutant no unit test of the selection calls ('no tests') is not
+    killed: it counts in the denominator."""
     equivalent = json.loads(EQUIVALENT.read_text())["equivalent"] if EQUIVALENT.exists() else {}
     results = _results()
+    samples = json.loads(SAMPLES.read_text()) if SAMPLES.exists() else {}
+    full_when = samples.get("_full", {})
     previous = json.loads(OUT.read_text()) if OUT.exists() else {}
     modules = {}
     for module in configured_modules():
-        statuses = results.get(module, {})
+        population = results.get(module, {})
+        rec = samples.get(module)
+        if rec and rec["size"] < len(population):
+            statuses = {k: population.get(k, "not checked") for k in rec["names"]}
+        else:
+            statuses = population
         counts = Counter(statuses.values())
         checked = {k: s for k, s in statuses.items() if s != "not checked"}
         if not checked:
-            modules[module] = {"run": False, "mutants": len(statuses)}
+            before = previous.get("modules", {}).get(module, {})
+            if before.get("carried_from") and before.get("run"):
+                # a full run of an earlier session, kept with its provenance (never re-labelled as this run's)
+                import re
+
+                stamp = re.search(r"\d{4}-\d{2}-\d{2}T\d{2}:\d{2}", before["carried_from"])
+                modules[module] = {**before, "what": "full (carried)",
+                                   "when": before.get("when") or (stamp.group(0) if stamp else None)}
+                continue
+            modules[module] = {"run": False, "mutants": len(population)}
             continue
         eq = sorted(k for k, s in checked.items() if s == "survived" and k in equivalent)
         # judged equivalent by analysis and not run (each would cost every covering test)
         eq_not_run = sorted(k for k, s in statuses.items() if s == "not checked" and k in equivalent)
         survivors = sorted(k for k, s in checked.items() if s in ("survived", "suspicious") and k not in equivalent)
+        no_tests = sorted(k for k, s in checked.items() if s == "no tests")
         killed = counts["killed"] + counts["timeout"]      # a mutant that hangs the tests is caught
-        non_equivalent = killed + len(survivors)
+        non_equivalent = killed + len(survivors) + len(no_tests)
+        complete = len(checked) + len(eq_not_run) == len(statuses)
+        if rec and rec["size"] < len(population):
+            what, when = ("sample" if complete else "partial sample"), rec["when"]
+        else:
+            what, when = ("full" if complete else "partial"), (rec or {}).get("when") or full_when.get(module)
+        lo, hi = clopper_pearson(killed, non_equivalent) if non_equivalent else (None, None)
         modules[module] = {
-            "run": len(checked) + len(eq_not_run) == len(statuses), "mutants": len(statuses),
+            "run": complete, "what": what, "when": when,
+            "runner": (rec or {}).get("runner", "mutmut run (the tests of the [mutmut] selection that call the function)"),
+            "sample_size": len(statuses) if what.endswith("sample") else None,
+            "seed": rec["seed"] if what.endswith("sample") else None,
+            "mutants": len(population),
             "checked": len(checked), "equivalent_not_run": len(eq_not_run),
             "killed": counts["killed"], "timeout": counts["timeout"], "survived": len(survivors),
-            "equivalent": len(eq), "no_tests": counts["no tests"],
+            "equivalent": len(eq), "no_tests": len(no_tests),
             "score": killed / non_equivalent if non_equivalent else None,
+            "ci95": [lo, hi] if non_equivalent else None,
             "survivors": survivors,
+            "no_tests_mutants": no_tests,
             "equivalent_mutants": {k: equivalent[k] for k in eq + eq_not_run},
             "equivalent_not_run_mutants": eq_not_run,
         }
@@ -183,21 +344,29 @@ def report() -> dict:
     tot = {k: sum(modules[m].get(k, 0) for m in run_modules) for k in ("killed", "timeout", "survived", "equivalent",
                                                                          "no_tests", "checked")}
     caught = tot["killed"] + tot["timeout"]
+    denom = caught + tot["survived"] + tot["no_tests"]
     out = {
         "when": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         "tool": f"mutmut {_mutmut_version()}, one worker (--max-children 1), niced",
         "scope": ("string mutations (wrapping a literal in XX, changing its case) are disabled: they change a "
                   "message's spelling, and killing them would take tests that pin spelling; 'no tests' "
-                  "mutants sit in functions no unit test of the selection calls; a kill from an earlier run is "
-                  "carried over while its function is unchanged and tests were only added; mutants judged "
-                  "equivalent by analysis may be left unrun (each would cost every covering test)"),
+                  "mutants sit in functions no unit test of the selection calls, and count as not killed; "
+                  "a module is run fully or on a seeded uniform random sample of its mutants (then its "
+                  "score is an estimate, given with its exact 95 % binomial interval); a kill from an "
+                  "earlier run is carried over while its function is unchanged and tests were only added; "
+                  "mutants judged equivalent by analysis may be left unrun (each would cost every "
+                  "covering test)"),
         "target": 0.9,
         "modules": modules,
         "not_run": [m for m, r in modules.items() if not r.get("checked")],
         "partially_run": [m for m, r in modules.items() if r.get("checked") and not r["run"]],
-        "total": {**tot, "score": caught / (caught + tot["survived"]) if caught + tot["survived"] else None},
+        "sampled": [m for m, r in modules.items() if r.get("what") == "sample"],
+        "total": {**tot, "score": caught / denom if denom else None,
+                  "note": "sum over the modules in this file (sampled, full, carried alike): not an estimate for the scope"},
         "run_seconds": previous.get("run_seconds", {}),
     }
+    if previous.get("session_note"):
+        out["session_note"] = previous["session_note"]
     return out
 
 
@@ -212,23 +381,41 @@ def main(argv=None) -> int:
     sub = ap.add_subparsers(dest="cmd", required=True)
     r = sub.add_parser("run", help="stage and run mutmut on the named modules (default: all configured)")
     r.add_argument("modules", nargs="*")
+    r.add_argument("--sample", type=int, default=None, metavar="N",
+                   help="run a seeded uniform random sample of N mutants per module (default: all)")
+    r.add_argument("--seed", type=int, default=1, help="seed of the sample (default 1)")
+    r.add_argument("--no-clean-run", action="store_true",
+                   help="skip mutmut's clean run of the covering tests (its stats collection has run them on "
+                        "the unmutated code, and stops if one fails; use when lib/ is unchanged since)")
+    d = sub.add_parser("direct", help="run a sample of mutants against each module's own test file only "
+                                      "(no mutmut stats collection; a lower bound of mutmut's score)")
+    d.add_argument("modules", nargs="*")
+    d.add_argument("--sample", type=int, required=True, metavar="N")
+    d.add_argument("--seed", type=int, default=1)
+    d.add_argument("--out", default="direct.json", help="results file in build/mutation/ (default direct.json)")
+    d.add_argument("--no-stage", action="store_true", help="use the staged mutants as they are (for a second run "
+                                                           "alongside one that is testing them)")
     sub.add_parser("report", help=f"write {OUT.relative_to(ROOT)}")
     args = ap.parse_args(argv)
     if args.cmd == "run":
         t0 = time.perf_counter()
-        rc = run(args.modules)
+        rc = run(args.modules, args.sample, args.seed, clean_run=not args.no_clean_run)
         if OUT.exists():
             data = json.loads(OUT.read_text())
             data.setdefault("run_seconds", {})[" ".join(args.modules) or "all"] = round(time.perf_counter() - t0)
             OUT.write_text(json.dumps(data, indent=2) + "\n")
         return rc
+    if args.cmd == "direct":
+        return run_direct(args.modules, args.sample, args.seed, out=STAGE / args.out, restage=not args.no_stage)
     snapshot()
     data = report()
     OUT.parent.mkdir(parents=True, exist_ok=True)
     OUT.write_text(json.dumps(data, indent=2) + "\n")
     for m, r in data["modules"].items():
         if r.get("checked"):
-            print(f"{m:40s} score {r['score']:.3f}  killed {r['killed'] + r['timeout']:4d}  survived {r['survived']:3d}"
+            ci = f" [{r['ci95'][0]:.2f}, {r['ci95'][1]:.2f}]" if r.get("ci95") else ""
+            print(f"{m:40s} {r.get('what', ''):14s} {r['checked']:4d}/{r['mutants']:4d}  score {r['score']:.3f}{ci}"
+                  f"  killed {r['killed'] + r['timeout']:4d}  survived {r['survived']:3d}"
                   f"  equivalent {r['equivalent']:3d}  no tests {r['no_tests']:3d}" if r["score"] is not None else m)
         else:
             print(f"{m:40s} not run yet")
