@@ -131,7 +131,7 @@ def mirrored_reference(man, warm: dict, *, r0: float = 0.02, guess_nodes: int = 
 
     The radius, not the height: at the book's mirrored centre (0.4, 0.55) the plain tracking path
     runs 0.085 inside the obstacle, on its flat top, where a growing height hardly pushes it (the
-    natural continuation in the height of :func:`_right_from_stored` stalls at mu = 0.12); a
+    natural continuation in the height of ``_right_from_stored`` stalls at mu = 0.12); a
     growing obstacle at full height pushes it out from the start.  By the maneuver's near-mirror
     symmetry the solution passes the obstacle on the other side.  Returns ``result`` (solve_bvp at
     the full radius from the last guess thinned the same way), ``path`` (the radius leg's steps,
