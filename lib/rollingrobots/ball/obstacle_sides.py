@@ -193,7 +193,8 @@ def lattice_path(start, goal, h: float) -> list:
     through ``start`` every waypoint is a grid node and two targets' paths share their nodes
     (each node has one predecessor: the paths form a tree rooted at ``start``).
 
-    >>> [w[:2].tolist() for w in lattice_path([0.55, 0.4, 0.2, 20], [0.45, 0.5, 0.2, 20], 0.05)]
+    >>> path = lattice_path([0.55, 0.4, 0.2, 20], [0.45, 0.5, 0.2, 20], 0.05)
+    >>> [w[:2].tolist() for w in path]
     [[0.5, 0.4], [0.45, 0.4], [0.45, 0.45], [0.45, 0.5]]
     """
     start, goal = np.asarray(start, float), np.asarray(goal, float)
