@@ -98,8 +98,12 @@ test: html tex chromium
 
 # REQUIRE_FULL=1 (make test, which has just built every chapter in full mode): a chapter test that
 # would fall back to a fast-mode re-execution fails instead (issue 10 item 4; CI=true does the same)
+# The suite runs on UNIT_WORKERS processes (pytest-xdist), one test module per worker at a time
+# (--dist loadfile: a module's fixtures are built once, its tests run in their order); UNIT_WORKERS=0
+# runs it in this process (for pdb, or to time one test alone).
+UNIT_WORKERS ?= 2
 unit: env
-	ROLLINGROBOTS_FAST=1 ROLLINGROBOTS_LIBHASH=$(LIBHASH) ROLLINGROBOTS_REQUIRE_FULL=$(REQUIRE_FULL) MPLBACKEND=Agg $(BIN)/python -m pytest -m "not slow" --durations=12
+	ROLLINGROBOTS_FAST=1 ROLLINGROBOTS_LIBHASH=$(LIBHASH) ROLLINGROBOTS_REQUIRE_FULL=$(REQUIRE_FULL) MPLBACKEND=Agg $(BIN)/python -m pytest -m "not slow" --durations=12 $(if $(filter-out 0,$(UNIT_WORKERS)),-n $(UNIT_WORKERS) --dist loadfile)
 
 test-slow: env
 	$(BIN)/python -m pytest -m slow

@@ -109,29 +109,6 @@ def test_outputs_fit(chapter):
     assert not bad_tags(tags, chapter.stem), f"{chapter.name}: output tags {bad_tags(tags, chapter.stem)}"
 
 
-def test_ref_titles_copies_title_nodes_without_their_document():
-    """book/_ext/ref_titles.py puts a copy of a section title's nodes into every link to it: the
-    copy must not hold the title's document (``copy.deepcopy`` follows ``parent`` and copies the
-    whole page once per link, which blew up the LaTeX build's memory)."""
-    import copy
-    import importlib.util
-
-    from docutils import nodes
-
-    spec = importlib.util.spec_from_file_location("ref_titles", BOOK / "_ext" / "ref_titles.py")
-    ref_titles = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(ref_titles)
-    page = nodes.section()
-    page += nodes.paragraph(text="a long page " * 10_000)
-    title = nodes.title()
-    title += [nodes.Text("The wheel constraints "), nodes.math(text=r"Y\omega = b")]
-    page += title
-    copies = ref_titles._copy_of_title_nodes(title)
-    assert [c.astext() for c in copies] == ["The wheel constraints ", r"Y\omega = b"]
-    assert all(c.parent is None for c in copies)
-    assert copy.deepcopy(title.children[1]).parent is not None     # what the check guards against
-
-
 # --- the PDF (issue 15 section 5): code and outputs as LaTeX typesets them -------------------
 LATEX_TEX = BOOK / "_build" / "latex" / "book.tex"
 _PYG_ESCAPES = {"bs": "\\", "ob": "{", "cb": "}", "us": "_", "sq": "'", "dq": '"', "hy": "-", "lt": "<",

@@ -84,3 +84,20 @@ def test_a_link_copies_the_title_only_not_its_document():
     tracemalloc.stop()
     assert sum(1 for _ in doc.findall(nodes.math)) == 20  # the links were resolved
     assert peak < 500_000, f"resolving 20 links allocated {peak} bytes at peak"
+
+
+def test_copy_of_title_nodes_holds_no_parent():
+    """The helper that copies a title's nodes returns parentless copies of its children
+    (``copy.deepcopy`` follows ``parent``: the check below shows it would copy the page)."""
+    import copy
+
+    ext = _ext()
+    page = nodes.section()
+    page += nodes.paragraph(text="a long page " * 10_000)
+    title = nodes.title()
+    title += [nodes.Text("The wheel constraints "), nodes.math(text=r"Y\omega = b")]
+    page += title
+    copies = ext._copy_of_title_nodes(title)
+    assert [c.astext() for c in copies] == ["The wheel constraints ", r"Y\omega = b"]
+    assert all(c.parent is None for c in copies)
+    assert copy.deepcopy(title.children[1]).parent is not None     # what the check guards against
