@@ -313,7 +313,7 @@ def bench_sweep(n_points: int = 32) -> dict:
     """The sweep's speed-up with 2 workers over 1 (issue 12): the same sweep of ``ohsawa-fig5`` (the
     area rule's loop, integrated; under 2 s a point) on a LocalCluster of 1 and of 2 worker
     processes, one after the other in this run.  The cluster's start-up is inside the time, as a
-    user sees it; the first point of each worker also pays the imports (about 10 s), so the sweep
+    user sees it; the first point of each worker also pays the imports and set-up (about 13 s), so the sweep
     has enough points (32) for the computation, not the start-up, to decide the ratio: with 8, a
     quiet machine measured 0.71."""
     from rollingrobots import sweep
