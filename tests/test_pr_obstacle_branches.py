@@ -125,6 +125,24 @@ def test_stored_trace_has_both_sides_and_the_folds(cache):
     assert s[near].min() < -0.05 < 0.05 < s[near].max()                   # across the straight path
 
 
+def test_family_ending_free_is_the_near_family_by_its_trace(fam, cache):
+    """``family_ending_free(..., "right", leaving="left")`` on the JSON's ``branches`` is the last
+    piece of trace 2 (the near right family) in the cache's own arrays, ending at s = 0.4 (rho +
+    4 eps = 0.2 + 4 * 0.05 by hand); no left family ends at the other free end (the left family's
+    trace starts there), and a bad side names the valid ones."""
+    from rollingrobots.ball.obstacle_results import branch_lists
+
+    brs = [{k: br[k] for k in ("side", "s", "cost", "min_clearance")} for br in branch_lists(cache)]
+    near = obr.family_ending_free(fam, brs, "right", leaving="left")
+    last = int(np.flatnonzero(cache["trace_id"] == 2)[-1])
+    assert near["s"][-1] == pytest.approx(0.4, abs=1e-12)
+    assert near["cost"][-1] == cache["trace_cost"][last] and near["s"][-1] == cache["trace_s"][last]
+    with pytest.raises(LookupError, match="0 left families end at s = -0.4"):
+        obr.family_ending_free(fam, brs, "left", leaving="right")
+    with pytest.raises(ValueError, match="side = 'up'"):
+        obr.family_ending_free(fam, brs, "up", leaving="left")
+
+
 def test_stored_switch_pair_costs_the_same_on_opposite_sides(fam, cache):
     """Re-solved at tolerance 1e-6 from the stored arrays at the stored switch offset: one solution
     passes left, one right, and their costs agree to the secant iteration's 1e-9 (the re-solve from

@@ -450,7 +450,31 @@ def starting_solution(fam: OffsetFamily, warm: dict | None):
     return out["result"]
 
 
-__all__ += ["Trace", "fold_parabola_fit", "starting_solution", "ContinuationError", "NX", "TRACE_TOL",
+def family_ending_free(fam: OffsetFamily, branches: list, side: str, leaving: str) -> dict:
+    """The family of ``side`` in ``branches`` (``pr-obstacle-branches``' JSON ``branches``) whose
+    last point is the free end where the obstacle leaves the path to ``leaving``: s = +s_untouched
+    (``left``) or -s_untouched (``right``), to 1e-12 (the traces stop there exactly).  E.g. the
+    near right family, traced from the mirrored reference, ends as the obstacle leaves to the left.
+    Raises LookupError unless exactly one family does.
+
+    >>> fam = OffsetFamily(BallManeuver.from_json())
+    >>> brs = [{"side": "right", "s": [0.4, 0.2], "cost": [5.9, 9.0]},
+    ...        {"side": "right", "s": [-0.1, 0.4], "cost": [12.0, 5.8]}]
+    >>> family_ending_free(fam, brs, "right", "left")["cost"][-1]
+    5.8
+    """
+    if side not in BRANCH_NAMES or leaving not in ("left", "right"):
+        raise ValueError(f"side = {side!r}, leaving = {leaving!r}: valid are side in {BRANCH_NAMES}, "
+                         "leaving = left or right")
+    end = fam.s_untouched if leaving == "left" else -fam.s_untouched
+    found = [br for br in branches if br["side"] == side and abs(br["s"][-1] - end) < 1e-12]
+    if len(found) != 1:
+        raise LookupError(f"{len(found)} {side} families end at s = {end:g} (the obstacle leaving to the "
+                          f"{leaving}); expected one")
+    return found[0]
+
+
+__all__ += ["Trace", "fold_parabola_fit", "starting_solution", "family_ending_free", "ContinuationError", "NX", "TRACE_TOL",
             "TRACE_KW", "coarse_start", "end_at", "trace_from_checkpoint", "side_code"]
 
 
