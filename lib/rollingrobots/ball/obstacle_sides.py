@@ -166,6 +166,15 @@ def mirrored_reference(man, warm: dict, *, r0: float = 0.02, guess_nodes: int = 
             "path_down": path_down, "plain": down, "solve_seconds": time.perf_counter() - t0, "maneuver": ref}
 
 
+def _mirrored_cached(man, warm: dict) -> dict:
+    """:func:`mirrored_reference` of ``man`` from ``warm`` (the stored solution, thinned), kept per
+    process like :func:`_from_nothing`: a sweep's worker computes the right side's reference once."""
+    key = (man, warm["t"].size, float(warm["y"][0, 1]), float(warm["y"][-1, -1]))
+    if key not in _RIGHT_CACHE:
+        _RIGHT_CACHE[key] = mirrored_reference(man, warm)
+    return _RIGHT_CACHE[key]
+
+
 def _thin(t, y, k: int):
     keep = np.unique(np.r_[np.arange(0, t.size, k), t.size - 1])
     return t[keep], y[:, keep]
@@ -181,6 +190,10 @@ STORED_TOL = 1e-6
 #: the 9 x 9 sweep's corner (0.3, 0.7), issue 12): a count, not a clock, so that a point's result is
 #: the same on any machine and under any load.
 POSITION_ATTEMPTS = 4
+
+#: each guess of the continuation in the obstacle's position is thinned to about this many nodes
+#: before solve_bvp (which refines a mesh but never coarsens it)
+GUESS_NODES = 300
 
 
 def lattice_path(start, goal, h: float) -> list:
@@ -225,7 +238,8 @@ _NODES: dict = {}
 
 def solve_side(man, side: str, target: dict, *, warm: dict | None, step: float = 1.0,
                min_step: float = 1.0 / 32, max_nodes: int = 5000,
-               max_attempts: int | None = POSITION_ATTEMPTS, path_step: float = 0.0) -> dict:
+               max_attempts: int | None = POSITION_ATTEMPTS, path_step: float = 0.0,
+               guess_nodes: int | None = GUESS_NODES) -> dict:
     """The solution of ``side`` at the obstacle ``target`` (``center``, ``radius``, ``height``).
 
     ``man`` is the maneuver with the book's obstacle; ``warm`` the stored solution for it (used for
@@ -252,10 +266,12 @@ def solve_side(man, side: str, target: dict, *, warm: dict | None, step: float =
     k = max(1, int(round((man.bvp_tol / STORED_TOL) ** 0.25)))
     if warm is None:
         out = dict(_from_nothing(ref))
+    elif side == "right":      # mirrored_reference thins the stored mesh itself
+        out = dict(_mirrored_cached(man, warm))
     else:
         t, y = _thin(warm["t"], warm["y"], k)
         warm = {**warm, "t": t, "y": y}
-        out = ref.solve(warm=warm) if side == "left" else dict(_right_from_stored(man, ref, warm))
+        out = ref.solve(warm=warm)
     start = np.r_[ref_center, ob.radius, ob.height]
     goal = np.r_[target["center"], target["radius"], target["height"]]
     at = _with_obstacle(man, goal[:2], goal[2], goal[3])
@@ -266,8 +282,11 @@ def solve_side(man, side: str, target: dict, *, warm: dict | None, step: float =
         def corrector(tau, g):
             v = a + tau * (b - a)
             m = _with_obstacle(man, v[:2], v[2], v[3])
+            tg, yg, pg = g
+            if guess_nodes:
+                tg, yg = _thin(tg, yg, max(1, tg.size // guess_nodes))
             try:
-                res = m.indirect(1.0, *g, max_nodes=max_nodes)
+                res = m.indirect(1.0, tg, yg, pg, max_nodes=max_nodes)
             except BVPSolveError:
                 return g, {"success": False, "cost": float("nan"), "residual": float("inf"), "nodes": 0}
             return (res.x, res.y, res.p), {"success": True, "cost": m.cost(res),
@@ -289,7 +308,7 @@ def solve_side(man, side: str, target: dict, *, warm: dict | None, step: float =
     if not np.array_equal(start, goal):
         res = out["result"]
         sol, prev = (res.x, res.y, res.p), start
-        key0 = (man, side, warm is not None, step, min_step, max_nodes, max_attempts)
+        key0 = (man, side, warm is not None, step, min_step, max_nodes, max_attempts, guess_nodes)
         for w in lattice_path(start, goal, path_step):
             key = (*key0, tuple(prev.tolist()), tuple(w.tolist()))
             found = _NODES.get(key) if path_step else None

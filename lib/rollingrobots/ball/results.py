@@ -544,7 +544,7 @@ def _fig33_one(kind: str, from_scratch: bool, robot: dict | None = None, obstacl
         man = dataclasses.replace(man, bvp_tol=bvp_tol)
     ob = man.obstacles[0]
     target = {"center": ob.center, "radius": ob.radius, "height": ob.height, **(obstacle or {})}
-    warm = None if (from_scratch or robot or side != "left") else bm.load_warm(kind)
+    warm = None if (from_scratch or robot) else bm.load_warm(kind)
     out = obstacle_sides.solve_side(man, side, target, warm=warm, path_step=path_step)
     man = out["maneuver"]
     full = checks_scope == "full"
