@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["SWEEP_DIR", "load_sweep", "load_run", "grid_of", "offset_of", "fold_points", "cheaper_side",
-           "on_perpendicular", "section1_left_cost",
+           "on_perpendicular", "section1_family", "section1_cost", "solved_failed_edges", "NEAR_TRACE",
            "cost_map_figure", "cheaper_side_figure"]
 
 #: the error of a point that a stopped sweep did not finish (see :func:`~rollingrobots.ball.obstacle_map.grid_of`)
@@ -235,22 +235,65 @@ def on_perpendicular(g: dict, man) -> list[tuple[int, int, float]]:
     return sorted(out, key=lambda r: r[2])
 
 
-def section1_left_cost(s) -> np.ndarray | None:
-    """The cost of section 1's family through Fig. 3.3's solution (``pr-obstacle-branches``'
-    stored trace 0 up to its first fold: the path passes left of the obstacle, and near the fold
-    cuts into it) at the offsets ``s``, linearly interpolated between the traced points; NaN
-    outside the traced range; None without the file."""
+#: the ``trace_id`` of section 1's near right family in ``data/pr_obstacle_branches.npz`` (trace 4
+#: of :mod:`~rollingrobots.ball.obstacle_branches_cache`, from the mirrored reference: the right
+#: side's reference of the sweep)
+NEAR_TRACE = 2
+
+
+def section1_family(side: str) -> tuple[np.ndarray, np.ndarray] | None:
+    """The traced points ``(s, cost)`` of section 1's family that the sweep's ``side`` starts on,
+    in increasing s, single-valued in s: for ``left`` the family through Fig. 3.3's solution
+    (trace 0) up to its first fold (s = 0.215: the path passes left, near the fold cutting into
+    the obstacle); for ``right`` the near right family (:data:`NEAR_TRACE`, through the mirrored
+    centre) from its fold (s = -0.262) to its end at s = 0.4, the obstacle leaving to the left
+    (above s = 0.195 it is the branch that the right family traced from s = 0.4 folds into).
+    None without the file."""
     from rollingrobots.ball.obstacle_branches_cache import load_cache
 
+    if side not in ("left", "right"):
+        raise ValueError(f"side = {side!r} is out of range (valid range: side = left or right)")
     cache = load_cache()
     if cache is None:
         return None
-    first = int(cache["fold_index"][0]) if cache["fold_index"].size else cache["trace_s"].size
-    idx = np.arange(first + 1)
-    idx = idx[cache["trace_id"][idx] == 0]
+    tid, folds = cache["trace_id"], [int(i) for i in cache["fold_index"]]
+    if side == "left":
+        idx = np.arange(folds[0] + 1 if folds else tid.size)
+        idx = idx[tid[idx] == 0]
+    else:
+        idx = np.flatnonzero(tid == NEAR_TRACE)
+        idx = idx[idx >= max([f for f in folds if tid[f] == NEAR_TRACE], default=idx[0])]
     ss, cc = cache["trace_s"][idx], cache["trace_cost"][idx]
     order = np.argsort(ss)
-    return np.interp(np.asarray(s, float), ss[order], cc[order], left=np.nan, right=np.nan)
+    if np.any(np.diff(ss[order]) <= 0) or not (np.all(np.diff(ss) > 0) or np.all(np.diff(ss) < 0)):
+        raise ValueError(f"section 1's {side} family is not single-valued in s between its ends")
+    return ss[order], cc[order]
+
+
+def section1_cost(s, side: str = "left") -> np.ndarray | None:
+    """The cost of :func:`section1_family` ``(side)`` at the offsets ``s``, linearly interpolated
+    between the traced points; NaN outside the traced range; None without the file."""
+    fam = section1_family(side)
+    if fam is None:
+        return None
+    return np.interp(np.asarray(s, float), fam[0], fam[1], left=np.nan, right=np.nan)
+
+
+def solved_failed_edges(g: dict) -> list[tuple[tuple, tuple]]:
+    """The grid's estimate of where a side ends: every pair of neighbouring centres (0.05 apart
+    along v_1 or v_2) of which one was solved and the other failed (both computed), as
+    ``((x, y) solved, (x, y) failed)``; the side's fold curve crosses each such edge (or the
+    continuation's budget ran out there: the failed point's error says which)."""
+    ok, done = g["ok"], g["computed"] & ~g["ok"]
+    out = []
+    ny, nx = ok.shape
+    for j in range(ny):
+        for i in range(nx):
+            for dj, di in ((0, 1), (1, 0), (0, -1), (-1, 0)):
+                jj, ii = j + dj, i + di
+                if 0 <= jj < ny and 0 <= ii < nx and ok[j, i] and done[jj, ii]:
+                    out.append(((float(g["x"][i]), float(g["y"][j])), (float(g["x"][ii]), float(g["y"][jj]))))
+    return out
 
 
 def load_run(side: str) -> dict | None:

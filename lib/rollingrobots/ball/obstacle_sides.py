@@ -8,9 +8,10 @@ can be passed on either side of the straight path z_a -> z_b: two local optima o
    obstacle centre (0.55, 0.4) lies right of the straight path seen from z_a, so the path passes
    it on the left); for ``right``, the solution with the centre mirrored across the straight
    path, (0.4, 0.55), which pushes the path to the other side: reached from the stored solution
-   by continuation in the obstacle height down to 0 (no obstacle) and up again at the mirrored
-   centre, or, with ``from_scratch``/another robot, by the pipeline from nothing (direct method,
-   continuation in the height, :meth:`~rollingrobots.ball.ball_maneuver.BallManeuver.solve`) at the mirrored centre;
+   by :func:`mirrored_reference` (continuation in the obstacle height down to 0, no obstacle, then
+   in the radius at the mirrored centre), or, with ``from_scratch``/another robot, by the pipeline
+   from nothing (direct method, continuation in the height,
+   :meth:`~rollingrobots.ball.ball_maneuver.BallManeuver.solve`) at the mirrored centre;
 2. natural-parameter continuation (:func:`rollingrobots.continuation.natural_parameter`,
    ``solve_bvp`` as corrector) from the reference obstacle to the requested one, moving its
    centre, radius and height together along a straight segment (tau = 0 -> 1).
@@ -93,25 +94,6 @@ def _from_nothing(ref) -> dict:
     return ref.solve(warm=None)
 
 
-def _right_from_stored(man, ref, warm: dict) -> dict:
-    """The right side's reference from the stored (left) solution, by solve_bvp alone: the
-    continuation in the obstacle height mu from 1 down to 0 with the book's obstacle (at mu = 0 the
-    obstacle is gone, so the solution is that of every obstacle position), then from 0 up to 1
-    with the mirrored obstacle ``ref``, as :meth:`~rollingrobots.ball.ball_maneuver.BallManeuver.solve` continues from its direct
-    warm start.  Kept per process, like :func:`_from_nothing`."""
-    key = (ref, float(warm["t"].size), float(warm["y"][0, 1]))
-    if key not in _RIGHT_CACHE:
-        from rollingrobots.continuation import natural_parameter
-
-        t0 = time.perf_counter()
-        down, path_down = natural_parameter(man.corrector, (warm["t"], warm["y"], warm["nu"]), 1.0, 0.0, step=0.1,
-                                            min_step=1e-3)
-        (tf, yf, nuf), path_up = natural_parameter(ref.corrector, down, 0.0, 1.0, step=0.1, min_step=1e-3)
-        _RIGHT_CACHE[key] = {"result": ref.indirect(1.0, tf, yf, nuf), "path": path_up,
-                             "solve_seconds": time.perf_counter() - t0}
-    return _RIGHT_CACHE[key]
-
-
 _RIGHT_CACHE: dict = {}
 
 
@@ -131,7 +113,7 @@ def mirrored_reference(man, warm: dict, *, r0: float = 0.02, guess_nodes: int = 
 
     The radius, not the height: at the book's mirrored centre (0.4, 0.55) the plain tracking path
     runs 0.085 inside the obstacle, on its flat top, where a growing height hardly pushes it (the
-    natural continuation in the height of ``_right_from_stored`` stalls at mu = 0.12); a
+    natural continuation in the height, down and up again, stalls at mu = 0.12); a
     growing obstacle at full height pushes it out from the start.  By the maneuver's near-mirror
     symmetry the solution passes the obstacle on the other side.  Returns ``result`` (solve_bvp at
     the full radius from the last guess thinned the same way), ``path`` (the radius leg's steps,
@@ -242,14 +224,16 @@ def solve_side(man, side: str, target: dict, *, warm: dict | None, step: float =
                guess_nodes: int | None = GUESS_NODES) -> dict:
     """The solution of ``side`` at the obstacle ``target`` (``center``, ``radius``, ``height``).
 
-    ``man`` is the maneuver with the book's obstacle; ``warm`` the stored solution for it (used for
-    ``left`` only; ``None`` runs the pipeline from nothing).  A looser ``man.bvp_tol`` than the
+    ``man`` is the maneuver with the book's obstacle; ``warm`` the stored solution for it (the
+    left side's reference; the right side's is :func:`mirrored_reference` from it, once per
+    process; ``None`` runs the pipeline from nothing).  A looser ``man.bvp_tol`` than the
     stored 1e-6 thins the reference's mesh first (collocation error ~ h^4: every k-th node,
     k = (tol / 1e-6)^(1/4)), so a sweep at tolerance 1e-4 solves on a third of the nodes.  The
     obstacle moves from the reference to the target through the waypoints of
     :func:`~rollingrobots.ball.obstacle_sides.lattice_path` (``path_step`` 0: in one straight segment); on each segment the
     continuation tries its end at once (``step`` 1 of the segment), halving the step after a
-    failure, for at most ``max_attempts`` attempts (:data:`~rollingrobots.ball.obstacle_sides.POSITION_ATTEMPTS`).  The solution
+    failure, for at most ``max_attempts`` attempts (:data:`~rollingrobots.ball.obstacle_sides.POSITION_ATTEMPTS`), each from
+    the last solution thinned to about ``guess_nodes`` nodes (:data:`GUESS_NODES`).  The solution
     at the target is a last ``solve_bvp`` from the last waypoint's.  Returns ``solve``'s dict
     (``result`` at the target, ``path`` of the continuation in the obstacle height,
     ``solve_seconds``) plus ``maneuver`` (``man`` with the target obstacle), ``reference_center``
