@@ -6,9 +6,11 @@ this module starts on 127.0.0.1 (``dask scheduler`` / ``dask worker`` subprocess
 afterwards -- with a point that fails cleanly (a value out of range); every point's numbers are
 compared with what ``reproduce ID --set ... --json`` prints (a separate process), key by key,
 exactly, except wall-clock timings.  The stored Fig. 3.3 cost map (``data/sweeps/``) is checked
-by recomputing two of its points from the pipeline (one per side; the right side's reference is
-computed from nothing, the left one's from the stored warm start that
-``test_pr_fig33.py::test_whole_pipeline_from_nothing_reaches_the_stored_solution`` proves).
+by recomputing two of its points from the pipeline (one per side, both from the stored warm start
+that ``test_pr_fig33.py::test_whole_pipeline_from_nothing_reaches_the_stored_solution`` proves:
+the right side's reference by ``mirrored_reference``, as section 1's near family, whose first
+steps ``test_pr_obstacle_branches.py::test_near_family_from_the_mirrored_reference`` checks),
+and by comparing each side on section 1's line with section 1's traces.
 """
 
 import json
@@ -193,7 +195,8 @@ def test_stored_fig33_points_are_what_the_pipeline_computes(side):
     the solved point nearest the side's reference that needed a continuation step.  The left
     side starts from the stored warm start, which
     ``test_pr_fig33.py::test_whole_pipeline_from_nothing_reaches_the_stored_solution`` reproduces
-    from nothing; the right side's reference is continued from it in the obstacle height.
+    from nothing; the right side's reference is ``mirrored_reference`` from it (the height down
+    to no obstacle, the radius up at the mirrored centre).
     Tolerances: the cost to 1e-7 relative and the clearance to 1e-6 (the same code on another
     machine may round differently; on this one they are equal)."""
     from rollingrobots import registry
@@ -211,6 +214,46 @@ def test_stored_fig33_points_are_what_the_pipeline_computes(side):
     assert abs(a["cost"] - b["cost"]) <= 1e-7 * abs(b["cost"])
     np.testing.assert_allclose(a["min_clearance"], b["min_clearance"], atol=1e-6)
     assert abs(a["cost"] - 9.682) > 0.01           # the obstacle moved: not Fig. 3.3's cost
+
+
+def test_the_sweeps_right_side_is_section_1s_near_family_through_the_0195_fold():
+    """The right side of the stored sweep starts from section 1's near right family's reference
+    (the mirrored centre) and, on section 1's line (the perpendicular through Fig. 3.3's centre),
+    stays on that family: at every solved centre there its cost is that of section 1's near
+    right family (trace 2, pseudo-arclength in s: another continuation, sharing the TPBVP's
+    right-hand side and solve_bvp) together with the branch beyond trace 1's fold at s = 0.1946,
+    to 1 % (both at tolerance 1e-4, section 1's linearly interpolated between points up to
+    0.03 apart).  That branch is the near family: trace 1's points after its fold agree with
+    trace 2's where both have points (0.26 <= s <= 0.37) to 1 %, and the far branch (trace 1
+    before its fold) costs at least 5 % less there, so the 1 % decides the branch."""
+    from rollingrobots.ball import obstacle_map
+    from rollingrobots.ball.ball_maneuver import BallManeuver
+    from rollingrobots.ball.obstacle_branches_cache import load_cache
+
+    stored = _stored("right")
+    assert stored is not None, "the stored right-side sweep is missing (data/sweeps/pr-fig3.3/right/)"
+    cache = load_cache()
+    tid, S, C = cache["trace_id"], cache["trace_s"], cache["trace_cost"]
+    f1 = [int(f) for f in cache["fold_index"] if tid[f] == 1]
+    assert len(f1) == 1 and S[f1[0]] == pytest.approx(0.1946, abs=1e-4)
+    one = np.flatnonzero(tid == 1)
+    pre, post = one[one <= f1[0]], one[one >= f1[0]]
+    near = np.flatnonzero(tid == obstacle_map.NEAR_TRACE)
+    near = near[near >= max(int(f) for f in cache["fold_index"] if tid[f] == obstacle_map.NEAR_TRACE)]
+    both = (S[post] >= 0.26) & (S[post] <= S[near].max())
+    o = np.argsort(S[near])
+    c_near = np.interp(S[post][both], S[near][o], C[near][o])
+    assert both.sum() >= 4
+    np.testing.assert_allclose(C[post][both], c_near, rtol=1e-2)
+    op = np.argsort(S[pre])
+    c_far = np.interp(S[post][both], S[pre][op], C[pre][op])
+    assert np.all(c_far < 0.95 * C[post][both])
+    man = BallManeuver.from_json(kind="tanh")
+    g = {"right": obstacle_map.grid_of(stored)}
+    rows = [r for r in obstacle_map.perpendicular_costs(g, man) if r["right_status"] == "solved"]
+    assert len(rows) >= 4, rows
+    for r in rows:
+        assert r["right"] == pytest.approx(r["right_section1"], rel=1e-2), r
 
 
 def test_a_stored_failed_fig33_point_fails_again_with_its_message():

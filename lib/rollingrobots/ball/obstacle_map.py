@@ -23,6 +23,7 @@ import numpy as np
 
 __all__ = ["SWEEP_DIR", "load_sweep", "load_run", "grid_of", "offset_of", "fold_points", "cheaper_side",
            "on_perpendicular", "section1_family", "section1_cost", "solved_failed_edges", "NEAR_TRACE",
+           "section1_switch", "perpendicular_costs", "sweep_benchmark",
            "cost_map_figure", "cheaper_side_figure"]
 
 #: the error of a point that a stopped sweep did not finish (see :func:`~rollingrobots.ball.obstacle_map.grid_of`)
@@ -215,6 +216,10 @@ def cheaper_side_figure(grids: dict, man, folds: list | None = None):
     ax.plot(X[one], Y[one], "o", mfc="none", mec="crimson", ms=9, label="only one side solved")
     none = ~c["ok"] & c["computed"]
     ax.plot(X[none], Y[none], "x", color="crimson", ms=6, mew=1.5, label="neither side solved")
+    if lw.any() and rw.any():
+        ax.contour(X, Y, np.ma.masked_invalid(c["which"]), levels=[0.5], colors="deepskyblue",
+                   linewidths=2.0)
+        ax.plot([], [], "-", color="deepskyblue", lw=2.0, label="the cheaper side switches")
     if not c["computed"].all():
         ax.plot(X[~c["computed"]], Y[~c["computed"]], ".", color="0.6", ms=4,
                 label="not computed on both sides")
@@ -243,12 +248,14 @@ NEAR_TRACE = 2
 
 def section1_family(side: str) -> tuple[np.ndarray, np.ndarray] | None:
     """The traced points ``(s, cost)`` of section 1's family that the sweep's ``side`` starts on,
-    in increasing s, single-valued in s: for ``left`` the family through Fig. 3.3's solution
+    in increasing s, single-valued in s.  ``left``: the family through Fig. 3.3's solution
     (trace 0) up to its first fold (s = 0.215: the path passes left, near the fold cutting into
-    the obstacle); for ``right`` the near right family (:data:`NEAR_TRACE`, through the mirrored
-    centre) from its fold (s = -0.262) to its end at s = 0.4, the obstacle leaving to the left
-    (above s = 0.195 it is the branch that the right family traced from s = 0.4 folds into).
-    None without the file."""
+    the obstacle).  ``right``: the near right family (:data:`NEAR_TRACE`, through the mirrored
+    centre) from its fold (s = -0.262) to its end at s = 0.4, the obstacle leaving to the left;
+    above the fold of trace 1 (the right family traced from s = 0.4, folding at s = 0.195) it is
+    the branch that trace 1 folds into, and there trace 1's points after its fold are used with
+    trace 2's (trace 2 has none between s = 0.175 and 0.252; the two agree where both have points,
+    ``tests/test_sweep.py``).  None without the file."""
     from rollingrobots.ball.obstacle_branches_cache import load_cache
 
     if side not in ("left", "right"):
@@ -257,15 +264,23 @@ def section1_family(side: str) -> tuple[np.ndarray, np.ndarray] | None:
     if cache is None:
         return None
     tid, folds = cache["trace_id"], [int(i) for i in cache["fold_index"]]
+    S, C = cache["trace_s"], cache["trace_cost"]
     if side == "left":
         idx = np.arange(folds[0] + 1 if folds else tid.size)
         idx = idx[tid[idx] == 0]
+        ss, cc = S[idx], C[idx]
     else:
-        idx = np.flatnonzero(tid == NEAR_TRACE)
-        idx = idx[idx >= max([f for f in folds if tid[f] == NEAR_TRACE], default=idx[0])]
-    ss, cc = cache["trace_s"][idx], cache["trace_cost"][idx]
+        near = np.flatnonzero(tid == NEAR_TRACE)
+        near = near[near >= max([f for f in folds if tid[f] == NEAR_TRACE], default=near[0])]
+        f1 = [f for f in folds if tid[f] == 1]
+        post = np.flatnonzero(tid == 1)
+        post = post[post >= f1[0]] if f1 else post[:0]
+        if post.size:
+            keep = (S[near] < S[post].min()) | (S[near] > S[post].max())
+            near = near[keep]
+        ss, cc = np.r_[S[near], S[post]], np.r_[C[near], C[post]]
     order = np.argsort(ss)
-    if np.any(np.diff(ss[order]) <= 0) or not (np.all(np.diff(ss) > 0) or np.all(np.diff(ss) < 0)):
+    if np.any(np.diff(ss[order]) <= 0):
         raise ValueError(f"section 1's {side} family is not single-valued in s between its ends")
     return ss[order], cc[order]
 
@@ -277,6 +292,37 @@ def section1_cost(s, side: str = "left") -> np.ndarray | None:
     if fam is None:
         return None
     return np.interp(np.asarray(s, float), fam[0], fam[1], left=np.nan, right=np.nan)
+
+
+def section1_switch() -> float | None:
+    """Section 1's switch offset (``pr-obstacle-branches``' ``switch_offset``: where its left family
+    and its near right family cost the same, by the secant iteration at tolerance 1e-6), read from
+    its stored traces; None without the file."""
+    from rollingrobots.ball.obstacle_branches_cache import load_cache
+
+    cache = load_cache()
+    return None if cache is None or "switch_s" not in cache else float(cache["switch_s"])
+
+
+def perpendicular_costs(grids: dict, man) -> list[dict]:
+    """On each grid centre of the perpendicular through Fig. 3.3's centre
+    (:func:`~rollingrobots.ball.obstacle_map.on_perpendicular`), in increasing s: ``center``,
+    ``s``, and per side the sweep's cost (NaN where not solved), the side's ``status`` (``solved``,
+    ``not reached``, ``not computed``) and section 1's cost of the family it starts on
+    (:func:`section1_cost`, NaN beyond it)."""
+    g0 = next(iter(grids.values()))
+    out = []
+    for i, j, s in on_perpendicular(g0, man):
+        row = {"center": (float(g0["x"][i]), float(g0["y"][j])), "s": s}
+        for side, g in grids.items():
+            ok = bool(g["ok"][j, i])
+            row[side] = float(g["cost"][j, i]) if ok else float("nan")
+            row[f"{side}_status"] = ("solved" if ok else "not reached" if g["computed"][j, i]
+                                     else "not computed")
+            c1 = section1_cost([s], side)
+            row[f"{side}_section1"] = float("nan") if c1 is None else float(c1[0])
+        out.append(row)
+    return out
 
 
 def solved_failed_edges(g: dict) -> list[tuple[tuple, tuple]]:
@@ -296,10 +342,21 @@ def solved_failed_edges(g: dict) -> list[tuple[tuple, tuple]]:
     return out
 
 
+def sweep_benchmark() -> dict | None:
+    """The sweep's speed-up benchmark of ``make bench`` (``tools/bench.py``'s ``bench_sweep``: the
+    same sweep on a LocalCluster of 1 and of 2 workers, one after the other in one run), the
+    ``sweep`` entry of ``data/benchmarks/bench.json``, or None."""
+    from rollingrobots import paths
+
+    path = paths.data_dir() / "benchmarks" / "bench.json"
+    return json.loads(path.read_text()).get("sweep") if path.is_file() else None
+
+
 def load_run(side: str) -> dict | None:
     """How the stored sweep of ``side`` was run (``data/sweeps/pr-fig3.3/SIDE/run.json``: the
-    command, ``wall_seconds`` and ``cpu_seconds`` measured around it by ``/usr/bin/time``, the
-    machine's load average at its start and stop), or None."""
+    command, ``wall_seconds`` and ``cpu_seconds`` measured around it (``tools/stored_sweep.py``:
+    ``getrusage`` of the command's processes), the machine's load average at its start and
+    stop), or None."""
     from rollingrobots import paths
 
     path = paths.data_dir() / SWEEP_DIR / side / "run.json"
