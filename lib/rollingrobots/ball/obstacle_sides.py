@@ -178,27 +178,31 @@ POSITION_ATTEMPTS = 4
 GUESS_NODES = 300
 
 
-def lattice_path(start, goal, h: float) -> list:
+def lattice_path(start, goal, h: float, first_axis: int = 0) -> list:
     """The waypoints of the continuation in the obstacle from ``start`` to ``goal`` (4-vectors:
     centre v_1, v_2, radius, height), the goal last.
 
     ``h`` = 0: the goal alone (the straight segment).  ``h`` > 0: the centre's first coordinate
-    moves first, in equal steps of at most ``h``, then the second, then radius and height
-    together in one segment.  Waypoints are rounded to 1e-9, so that on a grid of spacing ``h``
+    moves first (``first_axis`` 0; 1: the second first), in equal steps of at most ``h``, then the
+    other, then radius and height together in one segment.  Waypoints are rounded to 1e-9, so that on a grid of spacing ``h``
     through ``start`` every waypoint is a grid node and two targets' paths share their nodes
     (each node has one predecessor: the paths form a tree rooted at ``start``).
 
     >>> path = lattice_path([0.55, 0.4, 0.2, 20], [0.45, 0.5, 0.2, 20], 0.05)
     >>> [w[:2].tolist() for w in path]
     [[0.5, 0.4], [0.45, 0.4], [0.45, 0.45], [0.45, 0.5]]
+    >>> [w[:2].tolist() for w in lattice_path([0.55, 0.4, 0.2, 20], [0.45, 0.5, 0.2, 20], 0.05, 1)]
+    [[0.55, 0.45], [0.55, 0.5], [0.5, 0.5], [0.45, 0.5]]
     """
+    if first_axis not in (0, 1):
+        raise ValueError(f"first_axis = {first_axis!r} is out of range (valid range: 0 or 1)")
     start, goal = np.asarray(start, float), np.asarray(goal, float)
     if h == 0:
         return [goal]
     if not h > 0:
         raise ValueError(f"path_step = {h!r} is out of range (valid range: path_step >= 0)")
     out, cur = [], start.copy()
-    for axis in (0, 1):
+    for axis in (first_axis, 1 - first_axis):
         d = goal[axis] - cur[axis]
         n = int(np.ceil(abs(d) / h - 1e-9))
         base = cur.copy()
@@ -291,25 +295,43 @@ def solve_side(man, side: str, target: dict, *, warm: dict | None, step: float =
 
     if not np.array_equal(start, goal):
         res = out["result"]
-        sol, prev = (res.x, res.y, res.p), start
         key0 = (man, side, warm is not None, step, min_step, max_nodes, max_attempts, guess_nodes)
-        for w in lattice_path(start, goal, path_step):
-            key = (*key0, tuple(prev.tolist()), tuple(w.tolist()))
-            found = _NODES.get(key) if path_step else None
-            if found is None:
-                found = segment(prev, w, sol)
-                if path_step:
-                    _NODES[key] = found
-            done, lost = found
-            if lost is not None:
-                raise SideLost(f"the {side}-side solution could not be continued from the obstacle at "
-                               f"({start[0]:.4g}, {start[1]:.4g}) to ({goal[0]:.4g}, {goal[1]:.4g}): {lost}: the "
-                               f"side's solution ends between there and the segment's end (a fold), or needs "
-                               f"more steps than the budget")
-            sol, records = done
-            position_path += records
-            prev = w
-        tf, yf, nuf = sol
+
+        def walk(route):
+            sol, prev, records_all = (res.x, res.y, res.p), start, []
+            for w in route:
+                key = (*key0, tuple(prev.tolist()), tuple(w.tolist()))
+                found = _NODES.get(key) if path_step else None
+                if found is None:
+                    found = segment(prev, w, sol)
+                    if path_step:
+                        _NODES[key] = found
+                done, lost = found
+                if lost is not None:
+                    return None, lost
+                sol, records = done
+                records_all += records
+                prev = w
+            return (sol, records_all), None
+
+        routes = [lattice_path(start, goal, path_step)]
+        if path_step:     # the other lattice route, v_2 first, only where the first is lost
+            other = lattice_path(start, goal, path_step, first_axis=1)
+            if len(other) != len(routes[0]) or any(not np.array_equal(a, b) for a, b in zip(other, routes[0])):
+                routes.append(other)
+        losts = []
+        for route in routes:
+            walked, lost = walk(route)
+            if walked is not None:
+                break
+            losts.append(lost)
+        if walked is None:
+            via = "" if len(losts) == 1 else f"; along v_2 first: {losts[1]}"
+            raise SideLost(f"the {side}-side solution could not be continued from the obstacle at "
+                           f"({start[0]:.4g}, {start[1]:.4g}) to ({goal[0]:.4g}, {goal[1]:.4g}): {losts[0]}{via}: the "
+                           f"side's solution ends between there and the segment's end (a fold), or needs "
+                           f"more steps than the budget")
+        (tf, yf, nuf), position_path = walked
         out = {**out, "result": at.indirect(1.0, tf, yf, nuf, max_nodes=max_nodes)}
     out["solve_seconds"] = out["solve_seconds"] + time.perf_counter() - t0   # the reference, then the continuation
     return {**out, "maneuver": at, "reference_center": ref_center.tolist(), "position_path": position_path}
