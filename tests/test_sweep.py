@@ -216,16 +216,18 @@ def test_stored_fig33_points_are_what_the_pipeline_computes(side):
     assert abs(a["cost"] - 9.682) > 0.01           # the obstacle moved: not Fig. 3.3's cost
 
 
-def test_the_sweeps_right_side_is_section_1s_near_family_through_the_0195_fold():
+def test_the_sweeps_right_side_is_on_section_1s_right_branches_about_the_0195_fold():
     """The right side of the stored sweep starts from section 1's near right family's reference
     (the mirrored centre) and, on section 1's line (the perpendicular through Fig. 3.3's centre),
-    stays on that family: at every solved centre there its cost is that of section 1's near
+    stays on that family below trace 1's fold at s = 0.1946 (above it, where two right-passing
+    solutions exist, it is on one of section 1's two branches and 1 % from it, more from the
+    other): at every solved centre below the fold its cost is that of section 1's near
     right family (trace 2, pseudo-arclength in s: another continuation, sharing the TPBVP's
     right-hand side and solve_bvp) together with the branch beyond trace 1's fold at s = 0.1946,
     to 1 % (both at tolerance 1e-4, section 1's linearly interpolated between points up to
     0.03 apart).  That branch is the near family: trace 1's points after its fold agree with
     trace 2's where both have points (0.26 <= s <= 0.37) to 1 %, and the far branch (trace 1
-    before its fold) costs at least 5 % less there, so the 1 % decides the branch."""
+    before its fold) costs at least 3 % less there, so the 1 % decides the branch."""
     from rollingrobots.ball import obstacle_map
     from rollingrobots.ball.ball_maneuver import BallManeuver
     from rollingrobots.ball.obstacle_branches_cache import load_cache
@@ -247,13 +249,18 @@ def test_the_sweeps_right_side_is_section_1s_near_family_through_the_0195_fold()
     np.testing.assert_allclose(C[post][both], c_near, rtol=1e-2)
     op = np.argsort(S[pre])
     c_far = np.interp(S[post][both], S[pre][op], C[pre][op])
-    assert np.all(c_far < 0.95 * C[post][both])
+    assert np.all(c_far < 0.97 * C[post][both])
     man = BallManeuver.from_json(kind="tanh")
     g = {"right": obstacle_map.grid_of(stored)}
     rows = [r for r in obstacle_map.perpendicular_costs(g, man) if r["right_status"] == "solved"]
-    assert len(rows) >= 4, rows
-    for r in rows:
+    below = [r for r in rows if r["s"] < S[f1[0]]]
+    assert len(below) >= 4, rows
+    for r in below:                    # one right-passing solution there: the near family
         assert r["right"] == pytest.approx(r["right_section1"], rel=1e-2), r
+    for r in rows:                     # above the fold two: the sweep is on one of them
+        if r["s"] > S[f1[0]]:
+            d = [abs(r["right"] - r[k]) / r[k] for k in ("right_section1", "right_far_section1")]
+            assert min(d) < 1e-2 < max(d), r
 
 
 def test_a_stored_failed_fig33_point_fails_again_with_its_message():

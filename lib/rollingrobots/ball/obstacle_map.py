@@ -23,7 +23,7 @@ import numpy as np
 
 __all__ = ["SWEEP_DIR", "load_sweep", "load_run", "grid_of", "offset_of", "fold_points", "cheaper_side",
            "on_perpendicular", "section1_family", "section1_cost", "solved_failed_edges", "NEAR_TRACE",
-           "section1_switch", "perpendicular_costs", "sweep_benchmark",
+           "section1_switch", "perpendicular_costs", "sweep_benchmark", "section1_far_right",
            "cost_map_figure", "cheaper_side_figure"]
 
 #: the error of a point that a stopped sweep did not finish (see :func:`~rollingrobots.ball.obstacle_map.grid_of`)
@@ -294,6 +294,25 @@ def section1_cost(s, side: str = "left") -> np.ndarray | None:
     return np.interp(np.asarray(s, float), fam[0], fam[1], left=np.nan, right=np.nan)
 
 
+def section1_far_right() -> tuple[np.ndarray, np.ndarray] | None:
+    """Section 1's other right branch above the fold at s = 0.195: the right family traced from
+    s = 0.4 (trace 1) up to that fold, ``(s, cost)`` in increasing s (at s > 0.195 two
+    right-passing solutions exist: this one and the near family of :func:`section1_family`).
+    None without the file."""
+    from rollingrobots.ball.obstacle_branches_cache import load_cache
+
+    cache = load_cache()
+    if cache is None:
+        return None
+    tid = cache["trace_id"]
+    f1 = [int(f) for f in cache["fold_index"] if tid[f] == 1]
+    idx = np.flatnonzero(tid == 1)
+    idx = idx[idx <= f1[0]] if f1 else idx
+    ss, cc = cache["trace_s"][idx], cache["trace_cost"][idx]
+    order = np.argsort(ss)
+    return ss[order], cc[order]
+
+
 def section1_switch() -> float | None:
     """Section 1's switch offset (``pr-obstacle-branches``' ``switch_offset``: where its left family
     and its near right family cost the same, by the secant iteration at tolerance 1e-6), read from
@@ -309,7 +328,8 @@ def perpendicular_costs(grids: dict, man) -> list[dict]:
     (:func:`~rollingrobots.ball.obstacle_map.on_perpendicular`), in increasing s: ``center``,
     ``s``, and per side the sweep's cost (NaN where not solved), the side's ``status`` (``solved``,
     ``not reached``, ``not computed``) and section 1's cost of the family it starts on
-    (:func:`section1_cost`, NaN beyond it)."""
+    (:func:`section1_cost`, NaN beyond it); ``right_far_section1``: section 1's other right
+    branch (:func:`section1_far_right`, NaN below its fold at s = 0.195)."""
     g0 = next(iter(grids.values()))
     out = []
     for i, j, s in on_perpendicular(g0, man):
@@ -321,6 +341,9 @@ def perpendicular_costs(grids: dict, man) -> list[dict]:
                                      else "not computed")
             c1 = section1_cost([s], side)
             row[f"{side}_section1"] = float("nan") if c1 is None else float(c1[0])
+        far = section1_far_right()
+        row["right_far_section1"] = (float("nan") if far is None else
+                                     float(np.interp(s, *far, left=np.nan, right=np.nan)))
         out.append(row)
     return out
 
