@@ -206,7 +206,10 @@ def test_stored_fig33_points_are_what_the_pipeline_computes(side):
     if stored is None:
         pytest.skip(f"no stored {side}-side sweep")
     ok = [p for p in stored["points"] if p["ok"] and p["numbers"]["position_steps"] >= 1]
-    p = _near(ok, ok[0]["numbers"]["reference_center"])
+    ref = ok[0]["numbers"]["reference_center"]
+    # not the reference's own centre (the grid's 0.5499999999999999 is 1e-16 from Fig. 3.3's 0.55)
+    ok = [p for p in ok if np.hypot(p["set"]["obstacle_x"] - ref[0], p["set"]["obstacle_y"] - ref[1]) > 1e-6]
+    p = _near(ok, ref)
     obstacle_sides._NODES.clear()
     a, b = registry.reproduce(stored["id"], **p["set"]).numbers, p["numbers"]
     assert a["side_taken"] == b["side_taken"] and a["obstacle"] == b["obstacle"]
