@@ -22,7 +22,8 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["SWEEP_DIR", "load_sweep", "load_run", "grid_of", "offset_of", "fold_points", "cheaper_side",
-           "on_perpendicular", "section1_left_cost",
+           "on_perpendicular", "section1_family", "section1_cost", "solved_failed_edges", "NEAR_TRACE",
+           "section1_switch", "perpendicular_costs", "sweep_benchmark", "section1_far_right",
            "cost_map_figure", "cheaper_side_figure"]
 
 #: the error of a point that a stopped sweep did not finish (see :func:`~rollingrobots.ball.obstacle_map.grid_of`)
@@ -215,6 +216,10 @@ def cheaper_side_figure(grids: dict, man, folds: list | None = None):
     ax.plot(X[one], Y[one], "o", mfc="none", mec="crimson", ms=9, label="only one side solved")
     none = ~c["ok"] & c["computed"]
     ax.plot(X[none], Y[none], "x", color="crimson", ms=6, mew=1.5, label="neither side solved")
+    if lw.any() and rw.any():
+        ax.contour(X, Y, np.ma.masked_invalid(c["which"]), levels=[0.5], colors="deepskyblue",
+                   linewidths=2.0)
+        ax.plot([], [], "-", color="deepskyblue", lw=2.0, label="the cheaper side switches")
     if not c["computed"].all():
         ax.plot(X[~c["computed"]], Y[~c["computed"]], ".", color="0.6", ms=4,
                 label="not computed on both sides")
@@ -235,28 +240,146 @@ def on_perpendicular(g: dict, man) -> list[tuple[int, int, float]]:
     return sorted(out, key=lambda r: r[2])
 
 
-def section1_left_cost(s) -> np.ndarray | None:
-    """The cost of section 1's family through Fig. 3.3's solution (``pr-obstacle-branches``'
-    stored trace 0 up to its first fold: the path passes left of the obstacle, and near the fold
-    cuts into it) at the offsets ``s``, linearly interpolated between the traced points; NaN
-    outside the traced range; None without the file."""
+#: the ``trace_id`` of section 1's near right family in ``data/pr_obstacle_branches.npz`` (trace 4
+#: of :mod:`~rollingrobots.ball.obstacle_branches_cache`, from the mirrored reference: the right
+#: side's reference of the sweep)
+NEAR_TRACE = 2
+
+
+def section1_family(side: str) -> tuple[np.ndarray, np.ndarray] | None:
+    """The traced points ``(s, cost)`` of section 1's family that the sweep's ``side`` starts on,
+    in increasing s, single-valued in s.  ``left``: the family through Fig. 3.3's solution
+    (trace 0) up to its first fold (s = 0.215: the path passes left, near the fold cutting into
+    the obstacle).  ``right``: the near right family (:data:`NEAR_TRACE`, through the mirrored
+    centre) from its fold (s = -0.262) to its end at s = 0.4, the obstacle leaving to the left;
+    above the fold of trace 1 (the right family traced from s = 0.4, folding at s = 0.195) it is
+    the branch that trace 1 folds into, and there trace 1's points after its fold are used with
+    trace 2's (trace 2 has none between s = 0.175 and 0.252; the two agree where both have points,
+    ``tests/test_sweep.py``).  None without the file."""
+    from rollingrobots.ball.obstacle_branches_cache import load_cache
+
+    if side not in ("left", "right"):
+        raise ValueError(f"side = {side!r} is out of range (valid range: side = left or right)")
+    cache = load_cache()
+    if cache is None:
+        return None
+    tid, folds = cache["trace_id"], [int(i) for i in cache["fold_index"]]
+    S, C = cache["trace_s"], cache["trace_cost"]
+    if side == "left":
+        idx = np.arange(folds[0] + 1 if folds else tid.size)
+        idx = idx[tid[idx] == 0]
+        ss, cc = S[idx], C[idx]
+    else:
+        near = np.flatnonzero(tid == NEAR_TRACE)
+        near = near[near >= max([f for f in folds if tid[f] == NEAR_TRACE], default=near[0])]
+        f1 = [f for f in folds if tid[f] == 1]
+        post = np.flatnonzero(tid == 1)
+        post = post[post >= f1[0]] if f1 else post[:0]
+        if post.size:
+            keep = (S[near] < S[post].min()) | (S[near] > S[post].max())
+            near = near[keep]
+        ss, cc = np.r_[S[near], S[post]], np.r_[C[near], C[post]]
+    order = np.argsort(ss)
+    if np.any(np.diff(ss[order]) <= 0):
+        raise ValueError(f"section 1's {side} family is not single-valued in s between its ends")
+    return ss[order], cc[order]
+
+
+def section1_cost(s, side: str = "left") -> np.ndarray | None:
+    """The cost of :func:`section1_family` ``(side)`` at the offsets ``s``, linearly interpolated
+    between the traced points; NaN outside the traced range; None without the file."""
+    fam = section1_family(side)
+    if fam is None:
+        return None
+    return np.interp(np.asarray(s, float), fam[0], fam[1], left=np.nan, right=np.nan)
+
+
+def section1_far_right() -> tuple[np.ndarray, np.ndarray] | None:
+    """Section 1's other right branch above the fold at s = 0.195: the right family traced from
+    s = 0.4 (trace 1) up to that fold, ``(s, cost)`` in increasing s (at s > 0.195 two
+    right-passing solutions exist: this one and the near family of :func:`section1_family`).
+    None without the file."""
     from rollingrobots.ball.obstacle_branches_cache import load_cache
 
     cache = load_cache()
     if cache is None:
         return None
-    first = int(cache["fold_index"][0]) if cache["fold_index"].size else cache["trace_s"].size
-    idx = np.arange(first + 1)
-    idx = idx[cache["trace_id"][idx] == 0]
+    tid = cache["trace_id"]
+    f1 = [int(f) for f in cache["fold_index"] if tid[f] == 1]
+    idx = np.flatnonzero(tid == 1)
+    idx = idx[idx <= f1[0]] if f1 else idx
     ss, cc = cache["trace_s"][idx], cache["trace_cost"][idx]
     order = np.argsort(ss)
-    return np.interp(np.asarray(s, float), ss[order], cc[order], left=np.nan, right=np.nan)
+    return ss[order], cc[order]
+
+
+def section1_switch() -> float | None:
+    """Section 1's switch offset (``pr-obstacle-branches``' ``switch_offset``: where its left family
+    and its near right family cost the same, by the secant iteration at tolerance 1e-6), read from
+    its stored traces; None without the file."""
+    from rollingrobots.ball.obstacle_branches_cache import load_cache
+
+    cache = load_cache()
+    return None if cache is None or "switch_s" not in cache else float(cache["switch_s"])
+
+
+def perpendicular_costs(grids: dict, man) -> list[dict]:
+    """On each grid centre of the perpendicular through Fig. 3.3's centre
+    (:func:`~rollingrobots.ball.obstacle_map.on_perpendicular`), in increasing s: ``center``,
+    ``s``, and per side the sweep's cost (NaN where not solved), the side's ``status`` (``solved``,
+    ``not reached``, ``not computed``) and section 1's cost of the family it starts on
+    (:func:`section1_cost`, NaN beyond it); ``right_far_section1``: section 1's other right
+    branch (:func:`section1_far_right`, NaN below its fold at s = 0.195)."""
+    g0 = next(iter(grids.values()))
+    out = []
+    for i, j, s in on_perpendicular(g0, man):
+        row = {"center": (float(g0["x"][i]), float(g0["y"][j])), "s": s}
+        for side, g in grids.items():
+            ok = bool(g["ok"][j, i])
+            row[side] = float(g["cost"][j, i]) if ok else float("nan")
+            row[f"{side}_status"] = ("solved" if ok else "not reached" if g["computed"][j, i]
+                                     else "not computed")
+            c1 = section1_cost([s], side)
+            row[f"{side}_section1"] = float("nan") if c1 is None else float(c1[0])
+        far = section1_far_right()
+        row["right_far_section1"] = (float("nan") if far is None else
+                                     float(np.interp(s, *far, left=np.nan, right=np.nan)))
+        out.append(row)
+    return out
+
+
+def solved_failed_edges(g: dict) -> list[tuple[tuple, tuple]]:
+    """The grid's estimate of where a side ends: every pair of neighbouring centres (0.05 apart
+    along v_1 or v_2) of which one was solved and the other failed (both computed), as
+    ``((x, y) solved, (x, y) failed)``; the side's fold curve crosses each such edge (or the
+    continuation's budget ran out there: the failed point's error says which)."""
+    ok, done = g["ok"], g["computed"] & ~g["ok"]
+    out = []
+    ny, nx = ok.shape
+    for j in range(ny):
+        for i in range(nx):
+            for dj, di in ((0, 1), (1, 0), (0, -1), (-1, 0)):
+                jj, ii = j + dj, i + di
+                if 0 <= jj < ny and 0 <= ii < nx and ok[j, i] and done[jj, ii]:
+                    out.append(((float(g["x"][i]), float(g["y"][j])), (float(g["x"][ii]), float(g["y"][jj]))))
+    return out
+
+
+def sweep_benchmark() -> dict | None:
+    """The sweep's speed-up benchmark of ``make bench`` (``tools/bench.py``'s ``bench_sweep``: the
+    same sweep on a LocalCluster of 1 and of 2 workers, one after the other in one run), the
+    ``sweep`` entry of ``data/benchmarks/bench.json``, or None."""
+    from rollingrobots import paths
+
+    path = paths.data_dir() / "benchmarks" / "bench.json"
+    return json.loads(path.read_text()).get("sweep") if path.is_file() else None
 
 
 def load_run(side: str) -> dict | None:
     """How the stored sweep of ``side`` was run (``data/sweeps/pr-fig3.3/SIDE/run.json``: the
-    command, ``wall_seconds`` and ``cpu_seconds`` measured around it by ``/usr/bin/time``, the
-    machine's load average at its start and stop), or None."""
+    command, ``wall_seconds`` and ``cpu_seconds`` measured around it (``tools/stored_sweep.py``:
+    ``getrusage`` of the command's processes), the machine's load average at its start and
+    stop), or None."""
     from rollingrobots import paths
 
     path = paths.data_dir() / SWEEP_DIR / side / "run.json"

@@ -8,9 +8,10 @@ can be passed on either side of the straight path z_a -> z_b: two local optima o
    obstacle centre (0.55, 0.4) lies right of the straight path seen from z_a, so the path passes
    it on the left); for ``right``, the solution with the centre mirrored across the straight
    path, (0.4, 0.55), which pushes the path to the other side: reached from the stored solution
-   by continuation in the obstacle height down to 0 (no obstacle) and up again at the mirrored
-   centre, or, with ``from_scratch``/another robot, by the pipeline from nothing (direct method,
-   continuation in the height, :meth:`~rollingrobots.ball.ball_maneuver.BallManeuver.solve`) at the mirrored centre;
+   by :func:`mirrored_reference` (continuation in the obstacle height down to 0, no obstacle, then
+   in the radius at the mirrored centre), or, with ``from_scratch``/another robot, by the pipeline
+   from nothing (direct method, continuation in the height,
+   :meth:`~rollingrobots.ball.ball_maneuver.BallManeuver.solve`) at the mirrored centre;
 2. natural-parameter continuation (:func:`rollingrobots.continuation.natural_parameter`,
    ``solve_bvp`` as corrector) from the reference obstacle to the requested one, moving its
    centre, radius and height together along a straight segment (tau = 0 -> 1).
@@ -93,25 +94,6 @@ def _from_nothing(ref) -> dict:
     return ref.solve(warm=None)
 
 
-def _right_from_stored(man, ref, warm: dict) -> dict:
-    """The right side's reference from the stored (left) solution, by solve_bvp alone: the
-    continuation in the obstacle height mu from 1 down to 0 with the book's obstacle (at mu = 0 the
-    obstacle is gone, so the solution is that of every obstacle position), then from 0 up to 1
-    with the mirrored obstacle ``ref``, as :meth:`~rollingrobots.ball.ball_maneuver.BallManeuver.solve` continues from its direct
-    warm start.  Kept per process, like :func:`_from_nothing`."""
-    key = (ref, float(warm["t"].size), float(warm["y"][0, 1]))
-    if key not in _RIGHT_CACHE:
-        from rollingrobots.continuation import natural_parameter
-
-        t0 = time.perf_counter()
-        down, path_down = natural_parameter(man.corrector, (warm["t"], warm["y"], warm["nu"]), 1.0, 0.0, step=0.1,
-                                            min_step=1e-3)
-        (tf, yf, nuf), path_up = natural_parameter(ref.corrector, down, 0.0, 1.0, step=0.1, min_step=1e-3)
-        _RIGHT_CACHE[key] = {"result": ref.indirect(1.0, tf, yf, nuf), "path": path_up,
-                             "solve_seconds": time.perf_counter() - t0}
-    return _RIGHT_CACHE[key]
-
-
 _RIGHT_CACHE: dict = {}
 
 
@@ -131,7 +113,7 @@ def mirrored_reference(man, warm: dict, *, r0: float = 0.02, guess_nodes: int = 
 
     The radius, not the height: at the book's mirrored centre (0.4, 0.55) the plain tracking path
     runs 0.085 inside the obstacle, on its flat top, where a growing height hardly pushes it (the
-    natural continuation in the height of ``_right_from_stored`` stalls at mu = 0.12); a
+    natural continuation in the height, down and up again, stalls at mu = 0.12); a
     growing obstacle at full height pushes it out from the start.  By the maneuver's near-mirror
     symmetry the solution passes the obstacle on the other side.  Returns ``result`` (solve_bvp at
     the full radius from the last guess thinned the same way), ``path`` (the radius leg's steps,
@@ -166,6 +148,15 @@ def mirrored_reference(man, warm: dict, *, r0: float = 0.02, guess_nodes: int = 
             "path_down": path_down, "plain": down, "solve_seconds": time.perf_counter() - t0, "maneuver": ref}
 
 
+def _mirrored_cached(man, warm: dict) -> dict:
+    """:func:`mirrored_reference` of ``man`` from ``warm`` (the stored solution, thinned), kept per
+    process like :func:`_from_nothing`: a sweep's worker computes the right side's reference once."""
+    key = (man, warm["t"].size, float(warm["y"][0, 1]), float(warm["y"][-1, -1]))
+    if key not in _RIGHT_CACHE:
+        _RIGHT_CACHE[key] = mirrored_reference(man, warm)
+    return _RIGHT_CACHE[key]
+
+
 def _thin(t, y, k: int):
     keep = np.unique(np.r_[np.arange(0, t.size, k), t.size - 1])
     return t[keep], y[:, keep]
@@ -182,28 +173,36 @@ STORED_TOL = 1e-6
 #: the same on any machine and under any load.
 POSITION_ATTEMPTS = 4
 
+#: each guess of the continuation in the obstacle's position is thinned to about this many nodes
+#: before solve_bvp (which refines a mesh but never coarsens it)
+GUESS_NODES = 300
 
-def lattice_path(start, goal, h: float) -> list:
+
+def lattice_path(start, goal, h: float, first_axis: int = 0) -> list:
     """The waypoints of the continuation in the obstacle from ``start`` to ``goal`` (4-vectors:
     centre v_1, v_2, radius, height), the goal last.
 
     ``h`` = 0: the goal alone (the straight segment).  ``h`` > 0: the centre's first coordinate
-    moves first, in equal steps of at most ``h``, then the second, then radius and height
-    together in one segment.  Waypoints are rounded to 1e-9, so that on a grid of spacing ``h``
+    moves first (``first_axis`` 0; 1: the second first), in equal steps of at most ``h``, then the
+    other, then radius and height together in one segment.  Waypoints are rounded to 1e-9, so that on a grid of spacing ``h``
     through ``start`` every waypoint is a grid node and two targets' paths share their nodes
     (each node has one predecessor: the paths form a tree rooted at ``start``).
 
     >>> path = lattice_path([0.55, 0.4, 0.2, 20], [0.45, 0.5, 0.2, 20], 0.05)
     >>> [w[:2].tolist() for w in path]
     [[0.5, 0.4], [0.45, 0.4], [0.45, 0.45], [0.45, 0.5]]
+    >>> [w[:2].tolist() for w in lattice_path([0.55, 0.4, 0.2, 20], [0.45, 0.5, 0.2, 20], 0.05, 1)]
+    [[0.55, 0.45], [0.55, 0.5], [0.5, 0.5], [0.45, 0.5]]
     """
+    if first_axis not in (0, 1):
+        raise ValueError(f"first_axis = {first_axis!r} is out of range (valid range: 0 or 1)")
     start, goal = np.asarray(start, float), np.asarray(goal, float)
     if h == 0:
         return [goal]
     if not h > 0:
         raise ValueError(f"path_step = {h!r} is out of range (valid range: path_step >= 0)")
     out, cur = [], start.copy()
-    for axis in (0, 1):
+    for axis in (first_axis, 1 - first_axis):
         d = goal[axis] - cur[axis]
         n = int(np.ceil(abs(d) / h - 1e-9))
         base = cur.copy()
@@ -225,17 +224,20 @@ _NODES: dict = {}
 
 def solve_side(man, side: str, target: dict, *, warm: dict | None, step: float = 1.0,
                min_step: float = 1.0 / 32, max_nodes: int = 5000,
-               max_attempts: int | None = POSITION_ATTEMPTS, path_step: float = 0.0) -> dict:
+               max_attempts: int | None = POSITION_ATTEMPTS, path_step: float = 0.0,
+               guess_nodes: int | None = GUESS_NODES) -> dict:
     """The solution of ``side`` at the obstacle ``target`` (``center``, ``radius``, ``height``).
 
-    ``man`` is the maneuver with the book's obstacle; ``warm`` the stored solution for it (used for
-    ``left`` only; ``None`` runs the pipeline from nothing).  A looser ``man.bvp_tol`` than the
+    ``man`` is the maneuver with the book's obstacle; ``warm`` the stored solution for it (the
+    left side's reference; the right side's is :func:`mirrored_reference` from it, once per
+    process; ``None`` runs the pipeline from nothing).  A looser ``man.bvp_tol`` than the
     stored 1e-6 thins the reference's mesh first (collocation error ~ h^4: every k-th node,
     k = (tol / 1e-6)^(1/4)), so a sweep at tolerance 1e-4 solves on a third of the nodes.  The
     obstacle moves from the reference to the target through the waypoints of
     :func:`~rollingrobots.ball.obstacle_sides.lattice_path` (``path_step`` 0: in one straight segment); on each segment the
     continuation tries its end at once (``step`` 1 of the segment), halving the step after a
-    failure, for at most ``max_attempts`` attempts (:data:`~rollingrobots.ball.obstacle_sides.POSITION_ATTEMPTS`).  The solution
+    failure, for at most ``max_attempts`` attempts (:data:`~rollingrobots.ball.obstacle_sides.POSITION_ATTEMPTS`), each from
+    the last solution thinned to about ``guess_nodes`` nodes (:data:`GUESS_NODES`).  The solution
     at the target is a last ``solve_bvp`` from the last waypoint's.  Returns ``solve``'s dict
     (``result`` at the target, ``path`` of the continuation in the obstacle height,
     ``solve_seconds``) plus ``maneuver`` (``man`` with the target obstacle), ``reference_center``
@@ -252,10 +254,12 @@ def solve_side(man, side: str, target: dict, *, warm: dict | None, step: float =
     k = max(1, int(round((man.bvp_tol / STORED_TOL) ** 0.25)))
     if warm is None:
         out = dict(_from_nothing(ref))
+    elif side == "right":      # mirrored_reference thins the stored mesh itself
+        out = dict(_mirrored_cached(man, warm))
     else:
         t, y = _thin(warm["t"], warm["y"], k)
         warm = {**warm, "t": t, "y": y}
-        out = ref.solve(warm=warm) if side == "left" else dict(_right_from_stored(man, ref, warm))
+        out = ref.solve(warm=warm)
     start = np.r_[ref_center, ob.radius, ob.height]
     goal = np.r_[target["center"], target["radius"], target["height"]]
     at = _with_obstacle(man, goal[:2], goal[2], goal[3])
@@ -266,8 +270,11 @@ def solve_side(man, side: str, target: dict, *, warm: dict | None, step: float =
         def corrector(tau, g):
             v = a + tau * (b - a)
             m = _with_obstacle(man, v[:2], v[2], v[3])
+            tg, yg, pg = g
+            if guess_nodes:
+                tg, yg = _thin(tg, yg, max(1, tg.size // guess_nodes))
             try:
-                res = m.indirect(1.0, *g, max_nodes=max_nodes)
+                res = m.indirect(1.0, tg, yg, pg, max_nodes=max_nodes)
             except BVPSolveError:
                 return g, {"success": False, "cost": float("nan"), "residual": float("inf"), "nodes": 0}
             return (res.x, res.y, res.p), {"success": True, "cost": m.cost(res),
@@ -288,25 +295,43 @@ def solve_side(man, side: str, target: dict, *, warm: dict | None, step: float =
 
     if not np.array_equal(start, goal):
         res = out["result"]
-        sol, prev = (res.x, res.y, res.p), start
-        key0 = (man, side, warm is not None, step, min_step, max_nodes, max_attempts)
-        for w in lattice_path(start, goal, path_step):
-            key = (*key0, tuple(prev.tolist()), tuple(w.tolist()))
-            found = _NODES.get(key) if path_step else None
-            if found is None:
-                found = segment(prev, w, sol)
-                if path_step:
-                    _NODES[key] = found
-            done, lost = found
-            if lost is not None:
-                raise SideLost(f"the {side}-side solution could not be continued from the obstacle at "
-                               f"({start[0]:.4g}, {start[1]:.4g}) to ({goal[0]:.4g}, {goal[1]:.4g}): {lost}: the "
-                               f"side's solution ends between there and the segment's end (a fold), or needs "
-                               f"more steps than the budget")
-            sol, records = done
-            position_path += records
-            prev = w
-        tf, yf, nuf = sol
+        key0 = (man, side, warm is not None, step, min_step, max_nodes, max_attempts, guess_nodes)
+
+        def walk(route):
+            sol, prev, records_all = (res.x, res.y, res.p), start, []
+            for w in route:
+                key = (*key0, tuple(prev.tolist()), tuple(w.tolist()))
+                found = _NODES.get(key) if path_step else None
+                if found is None:
+                    found = segment(prev, w, sol)
+                    if path_step:
+                        _NODES[key] = found
+                done, lost = found
+                if lost is not None:
+                    return None, lost
+                sol, records = done
+                records_all += records
+                prev = w
+            return (sol, records_all), None
+
+        routes = [lattice_path(start, goal, path_step)]
+        if path_step:     # the other lattice route, v_2 first, only where the first is lost
+            other = lattice_path(start, goal, path_step, first_axis=1)
+            if len(other) != len(routes[0]) or any(not np.array_equal(a, b) for a, b in zip(other, routes[0])):
+                routes.append(other)
+        losts = []
+        for route in routes:
+            walked, lost = walk(route)
+            if walked is not None:
+                break
+            losts.append(lost)
+        if walked is None:
+            via = "" if len(losts) == 1 else f"; along v_2 first: {losts[1]}"
+            raise SideLost(f"the {side}-side solution could not be continued from the obstacle at "
+                           f"({start[0]:.4g}, {start[1]:.4g}) to ({goal[0]:.4g}, {goal[1]:.4g}): {losts[0]}{via}: the "
+                           f"side's solution ends between there and the segment's end (a fold), or needs "
+                           f"more steps than the budget")
+        (tf, yf, nuf), position_path = walked
         out = {**out, "result": at.indirect(1.0, tf, yf, nuf, max_nodes=max_nodes)}
     out["solve_seconds"] = out["solve_seconds"] + time.perf_counter() - t0   # the reference, then the continuation
     return {**out, "maneuver": at, "reference_center": ref_center.tolist(), "position_path": position_path}
