@@ -163,15 +163,24 @@ bench: env
 	$(BIN)/python tools/bench.py --out data/benchmarks/bench.json
 
 # --- mutation testing (not part of make test) -----------------------------------
-# mutmut over the numerical core ([mutmut] in setup.cfg), niced, one worker; incremental
-# (results kept in build/mutation/). MODULES narrows it, e.g. make mutation MODULES="so3 liegroup".
 # Writes the per-module scores to data/benchmarks/mutation.json (shown by the benchmarks chapter).
-# A full run is many CPU hours: by default each module runs a seeded random sample of SAMPLE mutants
-# (score with its 95 % binomial interval); SAMPLE= (empty) runs every mutant.
-SAMPLE ?= 40
+# Two runners (tools/mutation.py's docstring): RUNNER=direct (the default, the one that finishes on
+# this machine) runs a seeded random sample of SAMPLE mutants per module, each against its module's
+# own test file(s) only (tools/mutation.py OWN_TESTS; a lower bound of mutmut's score), one at a time,
+# niced, the modules taking turns; UNTIL=HH:MM (UTC) starts no mutant after that time.
+# RUNNER=mutmut runs mutmut itself over [mutmut] in setup.cfg (incremental, results kept in
+# build/mutation/; its traced stats pass of the whole selection alone took > 45 min here);
+# SAMPLE= (empty) then runs every mutant.  MODULES narrows either, e.g. MODULES="so3 liegroup".
+RUNNER ?= direct
+SAMPLE ?= 20
 SEED ?= 1
+UNTIL ?=
 mutation: env
+ifeq ($(RUNNER),mutmut)
 	$(BIN)/python tools/mutation.py run $(if $(SAMPLE),--sample $(SAMPLE) --seed $(SEED)) $(MODULES)
+else
+	$(BIN)/python tools/mutation.py direct --sample $(or $(SAMPLE),20) --seed $(SEED) $(if $(UNTIL),--until $(UNTIL)) $(MODULES)
+endif
 	$(BIN)/python tools/mutation.py report
 
 clean:

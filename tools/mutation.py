@@ -1,8 +1,19 @@
 """Mutation testing of the numerical core (``make mutation``, issue 10 item 7).
 
-    .venv/bin/python tools/mutation.py run [MODULE ...]     # e.g. so3 liegroup; default: every module
+    .venv/bin/python tools/mutation.py direct --sample 20 --seed 1 [--until HH:MM] [MODULE ...]
+    .venv/bin/python tools/mutation.py run [MODULE ...]     # mutmut itself; default: every module
     .venv/bin/python tools/mutation.py run --sample 40 --seed 1 [MODULE ...]   # 40 random mutants each
     .venv/bin/python tools/mutation.py report               # write data/benchmarks/mutation.json
+
+Two runners.  ``direct`` (``make mutation``, the default: the one that finishes on the 2-core machine)
+activates each sampled mutant as mutmut does and runs only its module's own test file(s)
+(``OWN_TESTS``) on it, ``pytest -x``, one mutant at a time, niced, with a timeout of
+``TIMEOUT(clean)`` = max(60 s, 5 x the clean run time of that selection; a timed-out mutant counts as
+caught, as mutmut counts it).  Its score is a lower bound of mutmut's (mutmut may run more tests on a
+mutant).  ``run`` (``make mutation RUNNER=mutmut``) runs mutmut itself, whose first step, a traced
+stats run of the whole test selection, took over 45 min on the loaded machine.  ``report`` merges
+both, and adds an estimate for the whole scope (``stratified_estimate``: the modules as strata,
+weighted by their mutant populations, with a normal-approximation and a conservative 95 % interval).
 
 A full run of every module is many CPU hours.  ``--sample N`` runs, per module, a uniform random
 sample of N of its mutants (without replacement: the first N of the sorted mutant names shuffled by
@@ -90,11 +101,8 @@ def generate() -> None:
 def draw_sample(module: str, names: list[str], n: int, seed: int) -> list[str]:
     """A uniform random sample of ``n`` of ``names`` (all of them if there are at most ``n``),
     reproducible from ``seed`` and the module's name."""
-    import random
-
-    order = sorted(names)
-    random.Random(f"{seed}:{module}").shuffle(order)    # the first n of one shuffle: a larger n extends
-    return sorted(order[:n])                            # the sample (earlier kills carry over)
+    return sorted(shuffle_order(module, names, seed)[:n])   # the first n of one shuffle: a larger n
+    # extends the sample (earlier kills carry over)
 
 
 def clopper_pearson(k: int, n: int, level: float = 0.95) -> tuple[float, float]:
@@ -107,6 +115,51 @@ def clopper_pearson(k: int, n: int, level: float = 0.95) -> tuple[float, float]:
     lo = 0.0 if k == 0 else float(beta.ppf(a, k, n - k + 1))
     hi = 1.0 if k == n else float(beta.ppf(1 - a, k + 1, n - k))
     return lo, hi
+
+
+def stratified_estimate(strata: list[tuple[int, int, int, bool]], level: float = 0.95) -> dict:
+    """The killed fraction of the whole scope estimated from per-module runs (stratified sampling, the
+    strata being the modules): ``strata`` holds, per module, (population N_h, killed k_h, non-equivalent
+    mutants run m_h, exact) with ``exact`` for a module run fully.  The estimate is sum_h W_h k_h / m_h
+    with the weights W_h = N_h / sum N (each module's mutant population).  Two 95 % intervals:
+
+    - ``ci95_normal``: the normal approximation of the stratified estimator, its variance
+      sum_h W_h^2 p~_h (1 - p~_h) / (m_h + 4) (1 - m_h / N_h) with the Agresti--Coull adjusted
+      p~_h = (k_h + 2) / (m_h + 4) (a module whose sample killed every mutant still contributes
+      variance), clipped to [0, 1];
+    - ``ci95_conservative``: sum_h W_h [lo_h, hi_h] with each sampled module's Clopper--Pearson interval
+      at level 1 - 0.05 / H (H sampled modules): by Bonferroni's inequality it holds with probability
+      at least 95 %, whatever the dependence (wide: it assumes every module at its worst at once).
+
+    >>> r = stratified_estimate([(100, 10, 10, False), (300, 270, 300, True)])
+    >>> round(r["estimate"], 4)        # 0.25 * 1.0 + 0.75 * 0.9
+    0.925
+    >>> [round(x, 4) for x in r["ci95_conservative"]]   # 0.25 * 0.025 ** (1 / 10) + 0.675 (k = n)
+    [0.8479, 0.925]
+    """
+    from scipy.stats import norm
+
+    total = sum(n for n, _, m, _ in strata if m)
+    sampled = [x for x in strata if x[2] and not x[3]]
+    z = float(norm.ppf(0.5 + level / 2))
+    est = var = lo_c = hi_c = 0.0
+    for n, k, m, exact in strata:
+        if not m:
+            continue
+        w = n / total
+        est += w * k / m
+        if exact:
+            lo_c += w * k / m
+            hi_c += w * k / m
+            continue
+        pt = (k + 2) / (m + 4)
+        var += w * w * pt * (1 - pt) / (m + 4) * max(0.0, 1 - m / n)
+        lo, hi = clopper_pearson(k, m, 1 - (1 - level) / len(sampled))
+        lo_c += w * lo
+        hi_c += w * hi
+    sd = var ** 0.5
+    return {"estimate": est, "ci95_normal": [max(0.0, est - z * sd), min(1.0, est + z * sd)],
+            "ci95_conservative": [lo_c, min(1.0, hi_c)], "weights": "mutant population of each module"}
 
 
 def _function_of(mutant: str) -> str:
@@ -204,29 +257,105 @@ def run(modules: list[str], sample: int | None = None, seed: int = 1, clean_run:
 
 
 DIRECT = STAGE / "direct.json"
-# the unit test file(s) of each module's own paper section / concept, for ``direct``
+CLEAN = STAGE / "clean_seconds.json"
+TIMES = STAGE / "direct_times.json"      # wall and CPU time of each direct run
+# the unit test file(s) of each module's own paper section / concept, for ``direct``: the module's own
+# test module where it has one, else the test module of the paper section that exercises it.  The clean
+# (unmutated) run time of each selection is measured once per staging (build/mutation/clean_seconds.json)
+# and sets the per-mutant timeout, TIMEOUT(clean) below.
 OWN_TESTS = {
+    "rollingrobots.so3": ["tests/test_so3.py"],
+    "rollingrobots.liegroup": ["tests/test_liegroup.py"],
+    "rollingrobots.liegroup_adaptive": ["tests/test_liegroup_adaptive.py"],
     "rollingrobots.continuation": ["tests/test_continuation.py"],
-    "rollingrobots.ball.dynamics": ["tests/test_pr_dynamics.py"],
+    # without the nine re-derivations of the committed generated modules (about 20 s each; 170 s of the
+    # file's first 15 tests): the fast tests exercise the same printers on small expressions
+    "rollingrobots.codegen": ["tests/test_codegen.py", "-k", "not committed_generated_module"],
+    # the disk maneuver of Putkaradze & Rogers (2018) sec. 5 is direct.py's only client
+    "rollingrobots.direct": ["tests/test_pr_disk_maneuver.py"],
     "rollingrobots.sphero.model": ["tests/test_ohsawa_kinematics.py"],
-    "rollingrobots.codegen": ["tests/test_codegen.py"],
+    "rollingrobots.sphero.holonomy": ["tests/test_ohsawa_geometry.py"],
+    "rollingrobots.sphero.extremals": ["tests/test_ohsawa_optimal.py"],
+    "rollingrobots.ball.dynamics": ["tests/test_pr_dynamics.py"],
     "rollingrobots.ball.rails": ["tests/test_pr_rails.py"],
+    "rollingrobots.ball.paths": ["tests/test_pr_paths.py"],
+    # newton_euler is the independent check of dynamics: test_pr_dynamics compares the two
+    "rollingrobots.ball.newton_euler": ["tests/test_pr_dynamics.py"],
+    "rollingrobots.ball.disk_tpbvp": ["tests/test_pr_disk_control.py"],
+    "rollingrobots.ball.ball_tpbvp": ["tests/test_pr_ball_control.py"],
+    "rollingrobots.yoke.simulate": ["tests/test_fiori_simulations.py"],
+    "rollingrobots.yoke.simulations": ["tests/test_fiori_simulations.py"],
+    "rollingrobots.yoke.lagrange_dalembert": ["tests/test_fiori_equations.py"],
+    "rollingrobots.yoke.inertia_operator": ["tests/test_fiori_matrix_calculus.py"],
+    "rollingrobots.yoke.invariants": ["tests/test_fiori_euler_poincare.py"],
 }
 
 
-def run_direct(modules: list[str], sample: int, seed: int, timeout: float = 900.0, out: Path = DIRECT,
-               restage: bool = True) -> int:
+def TIMEOUT(clean: float) -> float:
+    """The per-mutant timeout of a selection whose clean run took ``clean`` seconds: a mutant that makes
+    its tests run five times as long (at least a minute) is taken to hang, and counts as caught
+    ('timeout'), as mutmut counts it."""
+    return max(60.0, 5.0 * clean)
+
+
+def shuffle_order(module: str, names: list[str], seed: int) -> list[str]:
+    """Every one of ``names`` in the seeded random order whose first n are ``draw_sample``'s sample of n."""
+    import random
+
+    order = sorted(names)
+    random.Random(f"{seed}:{module}").shuffle(order)
+    return order
+
+
+def _pytest(tests: list[str], mutant: str, timeout: float | None) -> str:
+    env = {**os.environ, "ROLLINGROBOTS_FAST": "1", "MPLBACKEND": "Agg", "PYTHONPATH": "src",
+           "MUTANT_UNDER_TEST": mutant}
+    env.pop("ROLLINGROBOTS_DATA", None)
+    try:
+        rc = subprocess.call(["nice", "-n", "5", sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider",
+                              "-m", "not slow", *tests], cwd=STAGE / "mutants", env=env,
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        return "timeout"
+    return {0: "survived", 1: "killed", 5: "no tests"}.get(rc, "suspicious")
+
+
+def clean_seconds(tests: list[str]) -> float:
+    """The wall time of one clean (no mutant active) run of ``tests`` in build/mutation/mutants, measured
+    once per staging; raises if the clean run fails (a mutant could not be told from a broken test)."""
+    key = " ".join(tests)
+    known = json.loads(CLEAN.read_text()) if CLEAN.exists() else {}
+    if key not in known:
+        t0 = time.perf_counter()
+        status = _pytest(tests, "", None)
+        if status != "survived":
+            raise RuntimeError(f"the clean run of {key} did not pass ({status}): fix it before mutating")
+        known[key] = round(time.perf_counter() - t0, 1)
+        CLEAN.write_text(json.dumps(known, indent=0))
+        print(f"clean run of {key}: {known[key]} s", flush=True)
+    return known[key]
+
+
+def run_direct(modules: list[str], sample: int, seed: int, out: Path = DIRECT, restage: bool = True,
+               until: str | None = None, only: list[str] | None = None) -> int:
     """Run a sample of mutants without mutmut's stats collection (a traced run of the whole test
     selection, which on a loaded machine takes longer than a session): each mutant is activated as
-    mutmut does (``MUTANT_UNDER_TEST``) and only the module's own test file (``OWN_TESTS``) is run on
-    it, ``pytest -x``.  Those are a subset of the tests mutmut would run, so a survivor here may be
-    killed by another test file: the score is a lower bound of mutmut's.  Results go to
-    build/mutation/direct.json (mutant -> status; ``--out direct-2.json`` for a second run alongside),
-    which ``report`` merges (every build/mutation/direct*.json) and names."""
+    mutmut does (``MUTANT_UNDER_TEST``) and only the module's own test file(s) (``OWN_TESTS``) are run
+    on it, ``pytest -x``, with the timeout ``TIMEOUT`` of the selection's clean run time.  Those are a
+    subset of the tests mutmut would run, so a survivor here may be killed by another test file: the
+    score is a lower bound of mutmut's.  The modules take turns, each in its seeded sample order
+    (``shuffle_order``), so a run stopped early (``until``, a UTC time HH:MM after which no mutant is
+    started) leaves every module a uniform random sample of about the same size.  ``only`` re-runs
+    the named mutants (e.g. survivors after a test was added).  Results go to build/mutation/direct.json
+    (mutant -> status; ``--out direct-2.json`` for a second run alongside), which ``report`` merges
+    (every build/mutation/direct*.json) and names."""
     wanted = [m if m.startswith("rollingrobots.") else f"rollingrobots.{m}" for m in modules] or list(OWN_TESTS)
     unknown = [m for m in wanted if m not in OWN_TESTS]
     if unknown:
         print(f"error: no own test file known for {unknown}; valid: {', '.join(OWN_TESTS)}", file=sys.stderr)
+        return 2
+    if sample < 1:
+        print(f"error: --sample {sample} is out of range (valid range: >= 1)", file=sys.stderr)
         return 2
     if restage:                              # not while another direct run is testing in build/mutation/mutants
         stage()
@@ -234,32 +363,47 @@ def run_direct(modules: list[str], sample: int, seed: int, timeout: float = 900.
         for name in ("tests", "data"):       # mutmut copies them into mutants/ only when it runs
             shutil.rmtree(STAGE / "mutants" / name, ignore_errors=True)
             shutil.copytree(STAGE / name, STAGE / "mutants" / name, ignore=shutil.ignore_patterns("__pycache__"))
+        CLEAN.unlink(missing_ok=True)        # the tests may have changed: measure the clean runs again
     equivalent = set(json.loads(EQUIVALENT.read_text())["equivalent"]) if EQUIVALENT.exists() else set()
     done = json.loads(out.read_text()) if out.exists() else {}
     samples = json.loads(SAMPLES.read_text()) if SAMPLES.exists() else {}
     when = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
-    todo = []
+    queues = []
     for m in wanted:
         meta = STAGE / "mutants" / "src" / (m.replace(".", "/") + ".py.meta")
         population = list(json.loads(meta.read_text())["exit_code_by_key"])
-        chosen = draw_sample(m, population, sample, seed)
-        samples[m] = {"when": when, "seed": seed, "size": len(chosen), "of": len(population), "names": chosen,
+        chosen = shuffle_order(m, population, seed)[:sample]
+        rec = samples.get(m, {})
+        samples[m] = {"when": when if rec.get("seed") != seed or not rec.get("runner", "").startswith("direct")
+                      else rec["when"], "seed": seed, "size": len(chosen), "of": len(population),
+                      "names": sorted(chosen), "direct_tests": OWN_TESTS[m],
                       "runner": "direct: " + " ".join(OWN_TESTS[m]) + " only (pytest -x), not mutmut's selection"}
-        todo += [(m, k) for k in chosen if k not in equivalent and done.get(k, {}).get("status") != "killed"]
+        if only is not None:
+            queues.append([(m, k) for k in chosen if k in only])
+        else:
+            queues.append([(m, k) for k in chosen if k not in equivalent and done.get(k, {}).get("status") != "killed"])
     SAMPLES.write_text(json.dumps(samples, indent=0))
-    env = {**os.environ, "ROLLINGROBOTS_FAST": "1", "MPLBACKEND": "Agg", "PYTHONPATH": "src"}
-    env.pop("ROLLINGROBOTS_DATA", None)
+    todo = [q[i] for i in range(max(map(len, queues), default=0)) for q in queues if i < len(q)]   # turns
+    stop = None
+    if until:
+        hh, mm = map(int, until.split(":"))
+        now = datetime.datetime.now(datetime.timezone.utc)
+        stop = now.replace(hour=hh, minute=mm, second=0, microsecond=0)
+        if stop < now:
+            stop += datetime.timedelta(days=1)
     for i, (m, k) in enumerate(todo):
+        if stop and datetime.datetime.now(datetime.timezone.utc) >= stop:
+            print(f"stopped at {until} UTC with {len(todo) - i} mutants left", flush=True)
+            break
+        clean = clean_seconds(OWN_TESTS[m])
+        timeout = TIMEOUT(clean)
+        samples[m].update(clean_seconds=clean, timeout_seconds=timeout)
+        SAMPLES.write_text(json.dumps(samples, indent=0))
         t0 = time.perf_counter()
-        try:
-            rc = subprocess.call(["nice", "-n", "5", sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider",
-                                  "-m", "not slow", *OWN_TESTS[m]], cwd=STAGE / "mutants",
-                                 env={**env, "MUTANT_UNDER_TEST": k}, stdout=subprocess.DEVNULL,
-                                 stderr=subprocess.DEVNULL, timeout=timeout)
-            status = {0: "survived", 1: "killed", 5: "no tests"}.get(rc, "suspicious")
-        except subprocess.TimeoutExpired:
-            status = "timeout"
-        done[k] = {"status": status, "tests": OWN_TESTS[m], "seconds": round(time.perf_counter() - t0)}
+        status = _pytest(OWN_TESTS[m], k, timeout)
+        done[k] = {"status": status, "tests": OWN_TESTS[m], "seconds": round(time.perf_counter() - t0),
+                   "timeout_seconds": timeout,
+                   "when": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")}
         out.write_text(json.dumps(done, indent=0))
         print(f"[{i + 1}/{len(todo)}] {k}: {status} ({done[k]['seconds']} s)", flush=True)
     return 0
@@ -279,6 +423,49 @@ def _results() -> dict[str, dict[str, str]]:
     return out
 
 
+def _module_record(statuses: dict, population: dict, rec: dict | None, equivalent: dict, full_when,
+                   prefix_note: str | None) -> dict:
+    """The counts, score and interval of one module's run (full, or the sample ``statuses``)."""
+    counts = Counter(statuses.values())
+    checked = {k: s for k, s in statuses.items() if s != "not checked"}
+    eq = sorted(k for k, s in checked.items() if s == "survived" and k in equivalent)
+    # judged equivalent by analysis and not run (each would cost every covering test)
+    eq_not_run = sorted(k for k, s in statuses.items() if s == "not checked" and k in equivalent)
+    survivors = sorted(k for k, s in checked.items() if s in ("survived", "suspicious") and k not in equivalent)
+    no_tests = sorted(k for k, s in checked.items() if s == "no tests")
+    killed = counts["killed"] + counts["timeout"]      # a mutant that hangs the tests is caught
+    non_equivalent = killed + len(survivors) + len(no_tests)
+    complete = len(checked) + len(eq_not_run) == len(statuses)
+    sampled = bool(rec and rec["size"] < len(population))
+    if sampled:
+        what, when = ("sample" if complete else "partial sample"), rec["when"]
+    else:
+        what, when = ("full" if complete else "partial"), (rec or {}).get("when") or full_when
+    lo, hi = clopper_pearson(killed, non_equivalent) if non_equivalent else (None, None)
+    out = {
+        "run": complete, "what": what, "when": when,
+        "runner": (rec or {}).get("runner", "mutmut run (the tests of the [mutmut] selection that call the function)"),
+        "sample_size": len(statuses) if what.endswith("sample") else None,
+        "seed": rec["seed"] if what.endswith("sample") else None,
+        "mutants": len(population),
+        "checked": len(checked), "equivalent_not_run": len(eq_not_run),
+        "killed": counts["killed"], "timeout": counts["timeout"], "survived": len(survivors),
+        "equivalent": len(eq), "no_tests": len(no_tests),
+        "score": killed / non_equivalent if non_equivalent else None,
+        "ci95": [lo, hi] if non_equivalent else None,
+        "survivors": survivors,
+        "no_tests_mutants": no_tests,
+        "equivalent_mutants": {k: equivalent[k] for k in eq + eq_not_run},
+        "equivalent_not_run_mutants": eq_not_run,
+    }
+    if rec and rec.get("direct_tests"):
+        out.update(tests=rec["direct_tests"], clean_seconds=rec.get("clean_seconds"),
+                   timeout_seconds=rec.get("timeout_seconds"))
+    if prefix_note:
+        out["sample_note"] = prefix_note
+    return out
+
+
 def report() -> dict:
     """Per module: what was run (``"full"``, ``"sample"`` or a non-random ``"partial"`` remainder of an
     interrupted run), the counts, and the killed fraction of the non-equivalent mutants with its 95 %
@@ -293,53 +480,54 @@ def report() -> dict:
     for module in configured_modules():
         population = results.get(module, {})
         rec = samples.get(module)
-        if rec and rec["size"] < len(population):
+        rec_direct = bool(rec and rec.get("runner", "").startswith("direct"))
+        prefix_note = None
+        if rec_direct and rec["size"] < len(population):
+            # the longest run prefix of the seeded order: itself a uniform random sample (a run stopped
+            # early, or a sample being extended, never counts a mutant beyond it)
+            order = shuffle_order(module, list(population), rec["seed"])[:rec["size"]]
+            n = 0
+            while n < len(order) and (population.get(order[n], "not checked") != "not checked"
+                                      or order[n] in equivalent):
+                n += 1
+            statuses = {k: population[k] for k in order[:n]}
+            if n < rec["size"]:
+                prefix_note = f"{n} of the planned {rec['size']} run"
+        elif rec and rec["size"] < len(population):
             statuses = {k: population.get(k, "not checked") for k in rec["names"]}
         else:
             statuses = population
-        counts = Counter(statuses.values())
         checked = {k: s for k, s in statuses.items() if s != "not checked"}
-        if not checked:
-            before = previous.get("modules", {}).get(module, {})
-            if before.get("carried_from") and before.get("run"):
-                # a full run of an earlier session, kept with its provenance (never re-labelled as this run's)
-                import re
+        before = previous.get("modules", {}).get(module, {})
+        if before.get("carried_from") and before.get("run"):
+            # a full run of an earlier session, kept with its provenance (never re-labelled as this run's);
+            # a sample of this session is shown beside it
+            import re
 
-                stamp = re.search(r"\d{4}-\d{2}-\d{2}T\d{2}:\d{2}", before["carried_from"])
-                modules[module] = {**before, "what": "full (carried)",
-                                   "when": before.get("when") or (stamp.group(0) if stamp else None)}
-                continue
+            stamp = re.search(r"\d{4}-\d{2}-\d{2}T\d{2}:\d{2}", before["carried_from"])
+            modules[module] = {**{k: v for k, v in before.items() if k != "direct_sample"},
+                               "what": "full (carried)",
+                               "when": before.get("when") or (stamp.group(0) if stamp else None)}
+            if checked:
+                modules[module]["direct_sample"] = _module_record(statuses, population, rec, equivalent,
+                                                                  full_when.get(module), prefix_note)
+            continue
+        if not checked:
             modules[module] = {"run": False, "mutants": len(population)}
             continue
-        eq = sorted(k for k, s in checked.items() if s == "survived" and k in equivalent)
-        # judged equivalent by analysis and not run (each would cost every covering test)
-        eq_not_run = sorted(k for k, s in statuses.items() if s == "not checked" and k in equivalent)
-        survivors = sorted(k for k, s in checked.items() if s in ("survived", "suspicious") and k not in equivalent)
-        no_tests = sorted(k for k, s in checked.items() if s == "no tests")
-        killed = counts["killed"] + counts["timeout"]      # a mutant that hangs the tests is caught
-        non_equivalent = killed + len(survivors) + len(no_tests)
-        complete = len(checked) + len(eq_not_run) == len(statuses)
-        if rec and rec["size"] < len(population):
-            what, when = ("sample" if complete else "partial sample"), rec["when"]
-        else:
-            what, when = ("full" if complete else "partial"), (rec or {}).get("when") or full_when.get(module)
-        lo, hi = clopper_pearson(killed, non_equivalent) if non_equivalent else (None, None)
-        modules[module] = {
-            "run": complete, "what": what, "when": when,
-            "runner": (rec or {}).get("runner", "mutmut run (the tests of the [mutmut] selection that call the function)"),
-            "sample_size": len(statuses) if what.endswith("sample") else None,
-            "seed": rec["seed"] if what.endswith("sample") else None,
-            "mutants": len(population),
-            "checked": len(checked), "equivalent_not_run": len(eq_not_run),
-            "killed": counts["killed"], "timeout": counts["timeout"], "survived": len(survivors),
-            "equivalent": len(eq), "no_tests": len(no_tests),
-            "score": killed / non_equivalent if non_equivalent else None,
-            "ci95": [lo, hi] if non_equivalent else None,
-            "survivors": survivors,
-            "no_tests_mutants": no_tests,
-            "equivalent_mutants": {k: equivalent[k] for k in eq + eq_not_run},
-            "equivalent_not_run_mutants": eq_not_run,
-        }
+        modules[module] = _module_record(statuses, population, rec, equivalent, full_when.get(module), prefix_note)
+    strata = []
+    for m, r in modules.items():
+        if r.get("checked") and r.get("score") is not None:
+            caught = r["killed"] + r["timeout"]
+            strata.append((m, r["mutants"], caught, caught + r["survived"] + r["no_tests"],
+                           r["what"].startswith("full")))
+    estimate = {**stratified_estimate([x[1:] for x in strata]),
+                "modules": len(strata), "of": len(modules),
+                "from": {m: ("full" if exact else "sample") for m, *_, exact in strata},
+                "note": ("each module enters with its full run where there is one (mutmut's runner), else "
+                         "with its sample (the direct runner: a lower bound of mutmut's score); a module "
+                         "without a run is missing from the estimate")} if strata else None
     run_modules = [m for m, r in modules.items() if r.get("checked")]
     tot = {k: sum(modules[m].get(k, 0) for m in run_modules) for k in ("killed", "timeout", "survived", "equivalent",
                                                                          "no_tests", "checked")}
@@ -355,14 +543,19 @@ def report() -> dict:
                   "score is an estimate, given with its exact 95 % binomial interval); a kill from an "
                   "earlier run is carried over while its function is unchanged and tests were only added; "
                   "mutants judged equivalent by analysis may be left unrun (each would cost every "
-                  "covering test)"),
+                  "covering test); the direct runner runs each mutant against its module's own test "
+                  "file(s) only (a lower bound of mutmut's score) with a timeout of max(60 s, 5 x the "
+                  "clean run time of that selection), and a mutant that times out counts as caught, "
+                  "as mutmut counts it (a mutant that makes the tests hang is detected)"),
         "target": 0.9,
         "modules": modules,
         "not_run": [m for m, r in modules.items() if not r.get("checked")],
         "partially_run": [m for m, r in modules.items() if r.get("checked") and not r["run"]],
         "sampled": [m for m, r in modules.items() if r.get("what") == "sample"],
         "total": {**tot, "score": caught / denom if denom else None,
-                  "note": "sum over the modules in this file (sampled, full, carried alike): not an estimate for the scope"},
+                  "note": "sum over the modules in this file (sampled, full, carried alike): not an estimate "
+                          "for the scope (that is 'estimate')"},
+        "estimate": estimate,
         "run_seconds": previous.get("run_seconds", {}),
     }
     if previous.get("session_note"):
@@ -390,8 +583,11 @@ def main(argv=None) -> int:
     d = sub.add_parser("direct", help="run a sample of mutants against each module's own test file only "
                                       "(no mutmut stats collection; a lower bound of mutmut's score)")
     d.add_argument("modules", nargs="*")
-    d.add_argument("--sample", type=int, required=True, metavar="N")
+    d.add_argument("--sample", type=int, required=True, metavar="N", help="mutants per module (its seeded order)")
     d.add_argument("--seed", type=int, default=1)
+    d.add_argument("--until", metavar="HH:MM", help="start no mutant after this UTC time (the modules take "
+                                                     "turns, so each keeps a uniform sample)")
+    d.add_argument("--only", nargs="+", metavar="MUTANT", help="re-run just these mutants of the sample")
     d.add_argument("--out", default="direct.json", help="results file in build/mutation/ (default direct.json)")
     d.add_argument("--no-stage", action="store_true", help="use the staged mutants as they are (for a second run "
                                                            "alongside one that is testing them)")
@@ -406,7 +602,17 @@ def main(argv=None) -> int:
             OUT.write_text(json.dumps(data, indent=2) + "\n")
         return rc
     if args.cmd == "direct":
-        return run_direct(args.modules, args.sample, args.seed, out=STAGE / args.out, restage=not args.no_stage)
+        t0, c0 = time.perf_counter(), os.times()
+        rc = run_direct(args.modules, args.sample, args.seed, out=STAGE / args.out, restage=not args.no_stage,
+                        until=args.until, only=args.only)
+        c1 = os.times()
+        times = json.loads(TIMES.read_text()) if TIMES.exists() else []
+        times.append({"cmd": "direct " + " ".join(argv if argv is not None else sys.argv[2:]),
+                      "wall_seconds": round(time.perf_counter() - t0),
+                      "cpu_seconds": round(c1.children_user + c1.children_system - c0.children_user
+                                           - c0.children_system)})
+        TIMES.write_text(json.dumps(times, indent=0))
+        return rc
     snapshot()
     data = report()
     OUT.parent.mkdir(parents=True, exist_ok=True)
