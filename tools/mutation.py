@@ -274,27 +274,41 @@ OWN_TESTS = {
     # the disk maneuver of Putkaradze & Rogers (2018) sec. 5 is direct.py's only client
     "rollingrobots.direct": ["tests/test_pr_disk_maneuver.py"],
     "rollingrobots.sphero.model": ["tests/test_ohsawa_kinematics.py"],
-    "rollingrobots.sphero.holonomy": ["tests/test_ohsawa_geometry.py"],
+    # the holonomy half of the file (sec. 5): its first half, the symbolic curvature, bracket and rank
+    # checks of sec. 4, takes minutes and calls no holonomy function
+    "rollingrobots.sphero.holonomy": ["tests/test_ohsawa_geometry.py", "-k", "area_rule or stokes or open_loops or "
+                                      "holonomy or beta_two_pi or composed_loops or pure_rotation or example51"],
     "rollingrobots.sphero.extremals": ["tests/test_ohsawa_optimal.py"],
-    "rollingrobots.ball.dynamics": ["tests/test_pr_dynamics.py"],
+    # without the SymPy re-derivations of (2.3) and (2.6)-(2.8) (most of the file's 90 s), which check the
+    # derivation, not the numerical module
+    "rollingrobots.ball.dynamics": ["tests/test_pr_dynamics.py", "-k", "not step_by_step and not disk_derived"],
     "rollingrobots.ball.rails": ["tests/test_pr_rails.py"],
     "rollingrobots.ball.paths": ["tests/test_pr_paths.py"],
     # newton_euler is the independent check of dynamics: test_pr_dynamics compares the two
-    "rollingrobots.ball.newton_euler": ["tests/test_pr_dynamics.py"],
-    "rollingrobots.ball.disk_tpbvp": ["tests/test_pr_disk_control.py"],
-    "rollingrobots.ball.ball_tpbvp": ["tests/test_pr_ball_control.py"],
+    "rollingrobots.ball.newton_euler": ["tests/test_pr_dynamics.py", "tests/test_pr_rails.py", "-k",
+                                        "newton_euler or disk_2_6"],
+    # the disk and ball TPBVPs without the SymPy checks of their derivation (regularity, the structured
+    # costate rows): those test ball/disk_control, not the numerical problem classes
+    "rollingrobots.ball.disk_tpbvp": ["tests/test_pr_disk_control.py", "-k",
+                                      "not derivation_is_regular and not structured_costate"],
+    "rollingrobots.ball.ball_tpbvp": ["tests/test_pr_ball_control.py", "-k", "not derivation_is_regular and not "
+                                      "direct_model_is_the_derivations and not costate_theta_blocks"],
     "rollingrobots.yoke.simulate": ["tests/test_fiori_simulations.py"],
     "rollingrobots.yoke.simulations": ["tests/test_fiori_simulations.py"],
     "rollingrobots.yoke.lagrange_dalembert": ["tests/test_fiori_equations.py"],
-    "rollingrobots.yoke.inertia_operator": ["tests/test_fiori_matrix_calculus.py"],
-    "rollingrobots.yoke.invariants": ["tests/test_fiori_euler_poincare.py"],
+    "rollingrobots.yoke.inertia_operator": ["tests/test_fiori_variations.py"],
+    # the tests of the file that call invariants (the others check the Euler-Poincare derivation)
+    "rollingrobots.yoke.invariants": ["tests/test_fiori_euler_poincare.py", "-k",
+                                      "contact_angular_momentum_balance or equilibria"],
 }
 
 
 def TIMEOUT(clean: float) -> float:
-    """The per-mutant timeout of a selection whose clean run took ``clean`` seconds: a mutant that makes
-    its tests run five times as long (at least a minute) is taken to hang, and counts as caught
-    ('timeout'), as mutmut counts it."""
+    """The per-mutant timeout of a selection whose clean run took ``clean`` seconds (wall time, at most
+    its CPU time on an idle machine): a mutant whose test process uses five times as much CPU time (at
+    least a minute) is taken to hang, and counts as caught ('timeout'), as mutmut counts it.  It is a
+    limit on CPU time (RLIMIT_CPU), not on wall time, so a loaded machine cannot turn a slow survivor
+    into a timeout; a wall limit of 20 times as much is the last resort."""
     return max(60.0, 5.0 * clean)
 
 
@@ -311,13 +325,20 @@ def _pytest(tests: list[str], mutant: str, timeout: float | None) -> str:
     env = {**os.environ, "ROLLINGROBOTS_FAST": "1", "MPLBACKEND": "Agg", "PYTHONPATH": "src",
            "MUTANT_UNDER_TEST": mutant}
     env.pop("ROLLINGROBOTS_DATA", None)
+    def limit_cpu():                # the timeout is on CPU time: a loaded machine cannot cause one
+        import resource
+
+        resource.setrlimit(resource.RLIMIT_CPU, (int(timeout), int(timeout) + 5))
+
     try:
         rc = subprocess.call(["nice", "-n", "5", sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider",
                               "-m", "not slow", *tests], cwd=STAGE / "mutants", env=env,
-                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=timeout)
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                             preexec_fn=limit_cpu if timeout else None,
+                             timeout=None if timeout is None else 20 * timeout)   # wall: a last resort
     except subprocess.TimeoutExpired:
         return "timeout"
-    return {0: "survived", 1: "killed", 5: "no tests"}.get(rc, "suspicious")
+    return {0: "survived", 1: "killed", 5: "no tests", -24: "timeout", 152: "timeout"}.get(rc, "suspicious")
 
 
 def clean_seconds(tests: list[str]) -> float:
@@ -544,8 +565,8 @@ def report() -> dict:
                   "earlier run is carried over while its function is unchanged and tests were only added; "
                   "mutants judged equivalent by analysis may be left unrun (each would cost every "
                   "covering test); the direct runner runs each mutant against its module's own test "
-                  "file(s) only (a lower bound of mutmut's score) with a timeout of max(60 s, 5 x the "
-                  "clean run time of that selection), and a mutant that times out counts as caught, "
+                  "file(s) only (a lower bound of mutmut's score) with a limit on CPU time of max(60 s, 5 x "
+                  "the clean run time of that selection), and a mutant that times out counts as caught, "
                   "as mutmut counts it (a mutant that makes the tests hang is detected)"),
         "target": 0.9,
         "modules": modules,
