@@ -323,3 +323,35 @@ def test_pseudo_arclength_with_the_bratu_eigenvalue_as_unknown_parameter():
         assert sol.p[0] == pytest.approx(exact_p(mu), rel=1e-5)
     ps = [sol.p[0] for sol, _ in recorded]
     assert max(ps) == pytest.approx(MU_C, rel=2e-2) and ps[-1] < max(ps)   # p passed its maximum
+
+
+def test_pseudo_arclength_halves_the_step_at_a_wall_until_it_stalls():
+    """A corrector that cannot converge beyond mu = 0.6 (the Bratu equations give NaN there): after each
+    failed attempt the arclength step is halved, so the run stops with 'stalled' after
+    log2(ds / ds_min) failures at most, its last converged mu below the wall (mutation testing, issue 10
+    item 7: a step reset to a constant instead of halved never stalls)."""
+    base = _bratu()
+
+    def fun(t, y, p, mu):
+        return base.fun(t, y, p, mu) * (np.nan if mu > 0.6 else 1.0)
+
+    fam = BVPFamily(fun, base.bc, base.fun_jac, base.bc_jac, k=0, cost=base.cost)
+    failures = []
+
+    def progress(msg):
+        failures.extend(["x"] if "FAILED" in msg else [])
+        if len(failures) > 200:
+            raise RuntimeError("the step does not shrink after failures")
+
+    t, y = np.linspace(0, 1, 11), np.zeros((2, 11))
+    with pytest.raises(ContinuationError, match="stalled") as exc:
+        pseudo_arclength(fam, t, y, None, 0.5, 2.0, ds=0.05, ds_min=1e-3, ds_max=0.05, progress=progress)
+    assert 0.5 < exc.value.last_mu <= 0.6
+    # each failure halves the step; a success grows it by 1.5 at most: the failures since the last success
+    # are at most log2(ds_max / ds_min) + 1
+    fails_at_end = 0
+    for r in reversed(exc.value.path):
+        if r.accepted:
+            break
+        fails_at_end += 1
+    assert 1 <= fails_at_end <= int(np.log2(0.05 / 1e-3)) + 1

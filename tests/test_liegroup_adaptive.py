@@ -179,6 +179,18 @@ def test_dexpinv_exact_inverts_dexp_at_small_and_large_angles(rng):
             assert np.allclose(dexp(th) @ np.array(dexpinv_exact(th, a)), a, rtol=0, atol=1e-13), (scale, th)
 
 
+def test_dexpinv_exact_takes_plain_sequences(rng):
+    """Theta and A given as lists or tuples (the branch that is not an ndarray's .tolist()) give the
+    same exact inverse: dexp_Theta applied to it returns A (mutation testing, issue 10 item 7)."""
+    for scale in (1e-2, 1.5):
+        th, a = rng.normal(size=3), rng.normal(size=3)
+        th *= scale / np.linalg.norm(th)
+        K, n = so3.hat(th), np.linalg.norm(th)
+        dexp = np.eye(3) + (1 - np.cos(n)) / n**2 * K + (n - np.sin(n)) / n**3 * K @ K
+        for args in ((list(th), list(a)), (tuple(th), tuple(a)), (th, list(a)), (list(th), a)):
+            assert np.allclose(dexp @ np.array(dexpinv_exact(*args)), a, rtol=0, atol=1e-12), args
+
+
 def test_scalar_exponentials_match_so3(rng):
     for scale in (1e-5, 1e-3, 1.0, 3.0):
         a = rng.normal(size=3)

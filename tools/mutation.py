@@ -271,8 +271,9 @@ OWN_TESTS = {
     # without the nine re-derivations of the committed generated modules (about 20 s each; 170 s of the
     # file's first 15 tests): the fast tests exercise the same printers on small expressions
     "rollingrobots.codegen": ["tests/test_codegen.py", "-k", "not committed_generated_module"],
-    # the disk maneuver of Putkaradze & Rogers (2018) sec. 5 is direct.py's only client
-    "rollingrobots.direct": ["tests/test_pr_disk_maneuver.py"],
+    # its own test (the double integrator solved by hand) and the disk maneuver of Putkaradze & Rogers
+    # (2018) sec. 5
+    "rollingrobots.direct": ["tests/test_direct.py", "tests/test_pr_disk_maneuver.py"],
     "rollingrobots.sphero.model": ["tests/test_ohsawa_kinematics.py"],
     # the holonomy half of the file (sec. 5): its first half, the symbolic curvature, bracket and rank
     # checks of sec. 4, takes minutes and calls no holonomy function

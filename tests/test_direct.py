@@ -1,0 +1,65 @@
+"""Direct transcription (rollingrobots.direct) on the minimum-effort double integrator, solved by hand.
+
+x1' = x2, x2' = u, J = int_0^1 u^2 / 2 dt, x(0) = (0, 0), x(1) = (1, 0).  Pontryagin: H = l1 x2 + l2 u
++ u^2 / 2, u = -l2, l1' = 0, l2' = -l1, so u is linear in t; the boundary conditions give
+u = 6 - 12 t, x1 = 3 t^2 - 2 t^3, x2 = 6 t - 6 t^2, J = 6, and the costate l = (-12, 12 t - 6).
+With bounds on the velocity or the control the optimum must respect them, and they bind (the
+unbounded optimum violates them), so the cost rises above 6.
+
+Independence: the hand solution above; nothing is shared with direct.py but CasADi and IPOPT.
+Tolerances: the trapezoidal discretization is second order (the control at the two end nodes only first
+order: it is compared at the interior nodes); at N = 80 intervals the measured errors are 6e-4 of the
+cost, 6e-5 in x1, 6e-4 of |u| and of |l|, and halving h divides them by about 4 (measured orders
+1.88-1.99, asserted in (1.8, 2.2)).  IPOPT may overstep a bound by its relaxation 1e-8 (relative).
+"""
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from rollingrobots.direct import costate_estimate, solve_trapezoidal
+
+
+def _solve(n, x_bounds=None, u_bounds=None, reverse=False):
+    x, u, w = ca.SX.sym("x", 2), ca.SX.sym("u", 1), ca.SX.sym("w", 0)
+    start, end = (1.0, 0.0) if reverse else (0.0, 1.0)
+    return solve_trapezoidal(f=ca.vertcat(x[1], u), L=0.5 * u**2, x=x, u=u, w=w, t=np.linspace(0, 1, n + 1),
+                             boundary=lambda xa, xb: ca.vertcat(xa[0] - start, xa[1], xb[0] - end, xb[1]),
+                             x_bounds=x_bounds, u_bounds=u_bounds, tol=1e-12)
+
+
+def _errors(sol):
+    t = sol["t"]
+    lam = costate_estimate(sol)
+    return (abs(sol["cost"] - 6.0),
+            np.max(np.abs(sol["x"][:, 0] - (3 * t**2 - 2 * t**3))),
+            np.max(np.abs(sol["u"][1:-1, 0] - (6 - 12 * t[1:-1]))),     # the end nodes' u: first order
+            np.max(np.abs(lam - np.column_stack([-12.0 + 0 * t, 12 * t - 6]))))
+
+
+def test_double_integrator_converges_to_the_hand_solution_at_second_order():
+    errs = np.array([_errors(_solve(n)) for n in (20, 40, 80)])
+    assert np.all(errs[-1] < [2e-3 * 6, 1e-3, 1e-2 * 6, 1e-2 * 12])
+    for k in range(errs.shape[1]):
+        orders = np.log2(errs[:-1, k] / errs[1:, k])
+        assert np.all((orders > 1.8) & (orders < 2.2)), (k, errs[:, k])
+
+
+@pytest.mark.parametrize("reverse", [False, True])
+def test_velocity_bounds_hold_and_bind(reverse):
+    """|x2| <= 1.2 (the free optimum peaks at 1.5): an upper bound going forward, a lower one backward."""
+    big = np.inf
+    bounds = ([-big, -1.2], [big, big]) if reverse else ([-big, -big], [big, 1.2])
+    sol = _solve(40, x_bounds=bounds, reverse=reverse)
+    v = sol["x"][:, 1] * (-1 if reverse else 1)
+    assert v.max() <= 1.2 + 1e-7 and v.max() > 1.2 - 1e-6
+    assert sol["cost"] > 6.0 * 1.05
+    assert abs(sol["x"][-1, 0] - (0.0 if reverse else 1.0)) < 1e-9
+
+
+def test_control_bounds_hold_and_bind_on_both_sides():
+    """|u| <= 5 (the free optimum runs from 6 down to -6): both bounds bind."""
+    sol = _solve(40, u_bounds=([-5.0], [5.0]))
+    u = sol["u"][:, 0]
+    assert -5.0 - 1e-7 <= u.min() < -5.0 + 1e-6 and 5.0 - 1e-6 < u.max() <= 5.0 + 1e-7
+    assert sol["cost"] > 6.0
