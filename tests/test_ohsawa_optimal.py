@@ -102,6 +102,14 @@ def test_failed_hypothesis_is_reported_not_computed():
         extremals.exact_extremal(P, THM61_CASES["hypothesis fails"], np.linspace(0, 1, 5))
 
 
+@pytest.mark.parametrize("t", [[0.0, 0.5, 0.5, 1.0], [0.0, 1.0, 0.5], [0.1, 0.5, 1.0], [0.0], [[0.0, 1.0]]])
+def test_exact_extremal_refuses_a_grid_that_is_not_strictly_increasing_from_0(t):
+    """A repeated node, a decreasing one, a grid not starting at 0, a single node or a 2-D grid: each is
+    refused with the rule (mutation testing, issue 10 item 7: the repeated node slipped through)."""
+    with pytest.raises(ValueError, match="increasing 1-D grid starting at 0"):
+        extremals.exact_extremal(P, THM61_CASES["oscillating"], np.array(t))
+
+
 def test_example_63_least_cost_extremal_from_the_direct_transcription():
     direct = extremals.direct_transcription(P, N=30, n_starts=2)
     sol = extremals.shoot(P, direct["costate_guess"])
