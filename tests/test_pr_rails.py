@@ -13,7 +13,7 @@ from rollingrobots.ball import dynamics, newton_euler
 from rollingrobots.ball.ball_tpbvp import BallProblem
 from rollingrobots.ball.disk_tpbvp import DiskProblem
 from rollingrobots.ball.parameters import BallParameters
-from rollingrobots.ball.rails import CurveRail, ellipse, figure_eight, rail_from_dict
+from rollingrobots.ball.rails import CircularRail, CurveRail, ellipse, figure_eight, rail_from_dict
 
 RAILS = [ellipse([0.1, 0.0, -0.1], 0.6, 0.3, [1, 0, 0], [0, 0, 1]),
          figure_eight([0.0, 0.05, 0.0], 0.5, 0.4, [0, 1, 0], [0, 0, 1]),
@@ -29,6 +29,26 @@ def test_derivatives_by_central_differences(rail, rng):
         fd = (-rail.derivative(th + 2 * h, k) + 8 * rail.derivative(th + h, k) - 8 * rail.derivative(th - h, k)
               + rail.derivative(th - 2 * h, k)) / (12 * h)
         np.testing.assert_allclose(rail.derivative(th, k + 1), fd, atol=1e-9)
+
+
+@pytest.mark.parametrize("rail", RAILS + [CircularRail(center=[0.05, -0.1, 0.2], radius=0.5, u=[1, 0, 0],
+                                                      v=[0, 0.6, 0.8])],
+                         ids=["ellipse", "figure_eight", "expression", "circle"])
+def test_derivative_with_given_trig_functions_by_central_differences(rail, rng):
+    """derivative_with (the form CasADi's symbolic theta uses), given NumPy's cos and sin: order 0 is the
+    rail zeta itself, and each order is the central difference of the one below (mutation testing,
+    issue 10 item 7: a wrong phase shift of the circle's derivatives went unseen)."""
+    th = rng.uniform(0, 2 * np.pi, 7)
+    h = 1e-3
+
+    def d(t, k):
+        # a constant entry comes back as a scalar
+        return np.stack(np.broadcast_arrays(*rail.derivative_with(t, k, np.cos, np.sin)), axis=-1)
+
+    np.testing.assert_allclose(d(th, 0), rail.zeta(th), atol=1e-14)
+    for k in range(3):
+        fd = (-d(th + 2 * h, k) + 8 * d(th + h, k) - 8 * d(th - h, k) + d(th - 2 * h, k)) / (12 * h)
+        np.testing.assert_allclose(d(th, k + 1), fd, atol=1e-9)
 
 
 @pytest.mark.parametrize("rail", RAILS, ids=["ellipse", "figure_eight", "expression"])

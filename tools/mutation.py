@@ -284,7 +284,10 @@ OWN_TESTS = {
     # derivation, not the numerical module
     "rollingrobots.ball.dynamics": ["tests/test_pr_dynamics.py", "-k", "not step_by_step and not disk_derived"],
     "rollingrobots.ball.rails": ["tests/test_pr_rails.py"],
-    "rollingrobots.ball.paths": ["tests/test_pr_paths.py"],
+    # with the central-difference check of the obstacle potential's derivatives, the one test that calls
+    # obstacle_derivatives (the ball's obstacle TPBVP uses them)
+    "rollingrobots.ball.paths": ["tests/test_pr_paths.py",
+                                 "tests/test_pr_ball_control.py::test_obstacle_derivatives_by_central_differences"],
     # newton_euler is the independent check of dynamics: test_pr_dynamics compares the two
     "rollingrobots.ball.newton_euler": ["tests/test_pr_dynamics.py", "tests/test_pr_rails.py", "-k",
                                         "newton_euler or disk_2_6"],
