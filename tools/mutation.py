@@ -268,9 +268,9 @@ OWN_TESTS = {
     "rollingrobots.liegroup": ["tests/test_liegroup.py"],
     "rollingrobots.liegroup_adaptive": ["tests/test_liegroup_adaptive.py"],
     "rollingrobots.continuation": ["tests/test_continuation.py"],
-    # without the nine re-derivations of the committed generated modules (about 20 s each; 170 s of the
-    # file's first 15 tests): the fast tests exercise the same printers on small expressions
-    "rollingrobots.codegen": ["tests/test_codegen.py", "-k", "not committed_generated_module"],
+    # of the nine re-derivations of the committed generated modules (about 20 s each) only the one with a
+    # CasADi backend: the fast tests exercise the printers on small expressions
+    "rollingrobots.codegen": ["tests/test_codegen.py", "-k", "not committed_generated_module or yoke_casadi"],
     # its own test (the double integrator solved by hand) and the disk maneuver of Putkaradze & Rogers
     # (2018) sec. 5
     "rollingrobots.direct": ["tests/test_direct.py", "tests/test_pr_disk_maneuver.py"],
