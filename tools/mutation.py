@@ -424,9 +424,12 @@ def run_direct(modules: list[str], sample: int, seed: int, out: Path = DIRECT, r
         timeout = TIMEOUT(clean)
         samples[m].update(clean_seconds=clean, timeout_seconds=timeout)
         SAMPLES.write_text(json.dumps(samples, indent=0))
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), os.times()
         status = _pytest(OWN_TESTS[m], k, timeout)
+        c1 = os.times()
         done[k] = {"status": status, "tests": OWN_TESTS[m], "seconds": round(time.perf_counter() - t0),
+                   "cpu_seconds": round(c1.children_user + c1.children_system - c0.children_user
+                                        - c0.children_system, 1),
                    "timeout_seconds": timeout,
                    "when": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")}
         out.write_text(json.dumps(done, indent=0))
