@@ -131,6 +131,22 @@ def test_obstacle_derivatives_by_central_differences(rng):
         paths.obstacle_derivatives([0.4, 0.5], (0.4, 0.5), 0.2, 1.0)
 
 
+def test_obstacles_add_their_potential_at_the_ball_position_to_cost_and_hamiltonian(rng):
+    """(3.45): the obstacles enter the running cost L (and so H^ = L + lambda . f of (3.64)) only as
+    sum_j V_j(z) at the ball's position z = (x, y), the last two entries of x; the same problem without
+    obstacles differs by exactly that (mutation testing, issue 10 item 7: a slice of y reaching past z
+    went unseen)."""
+    import dataclasses
+
+    y = _random_y(rng)
+    free = dataclasses.replace(PROB, obstacles=())
+    z = y[NX - 2:NX].T
+    V = sum(paths.obstacle_potential(z, ob.center, ob.radius, ob.height, kind=ob.kind, eps=ob.eps) for ob in OBST)
+    assert np.all(V[:2] > 0.01)                      # the first two nodes lie inside the obstacles
+    np.testing.assert_allclose(PROB.running_cost(y) - free.running_cost(y), V, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(PROB.regular_hamiltonian(y) - free.regular_hamiltonian(y), V, rtol=1e-9, atol=1e-9)
+
+
 TARGETS = np.r_[np.zeros(3), np.zeros(3), [1.0, 0, 0, 0], np.zeros(3), [0.0, 0.0], [0.01, -0.02], np.zeros(3),
                 np.zeros(3), [1.0, 1.0]]
 
