@@ -299,7 +299,10 @@ OWN_TESTS = {
                                       "direct_model_is_the_derivations and not costate_theta_blocks"],
     "rollingrobots.yoke.simulate": ["tests/test_fiori_simulations.py"],
     "rollingrobots.yoke.simulations": ["tests/test_fiori_simulations.py"],
-    "rollingrobots.yoke.lagrange_dalembert": ["tests/test_fiori_equations.py"],
+    # with the re-derivation of the committed yoke_equations module, the check of codegen_functions
+    "rollingrobots.yoke.lagrange_dalembert": [
+        "tests/test_fiori_equations.py",
+        "tests/test_codegen.py::test_committed_generated_module_is_what_the_derivation_produces[yoke_equations]"],
     "rollingrobots.yoke.inertia_operator": ["tests/test_fiori_variations.py"],
     # the tests of the file that call invariants (the others check the Euler-Poincare derivation)
     "rollingrobots.yoke.invariants": ["tests/test_fiori_euler_poincare.py", "-k",
@@ -544,6 +547,13 @@ def report() -> dict:
             modules[module] = {"run": False, "mutants": len(population)}
             continue
         modules[module] = _module_record(statuses, population, rec, equivalent, full_when.get(module), prefix_note)
+    direct_runs = {k: v for f in sorted(STAGE.glob("direct*.json")) for k, v in json.loads(f.read_text()).items()}
+    clean = json.loads(CLEAN.read_text()) if CLEAN.exists() else {}
+    direct_time = {"wall_seconds": sum(v.get("seconds", 0) for v in direct_runs.values()) + round(sum(clean.values())),
+                   "cpu_seconds": round(sum(v.get("cpu_seconds", 0) for v in direct_runs.values())),
+                   "mutant_runs": len(direct_runs), "clean_runs_seconds": round(sum(clean.values())),
+                   "note": "the last verdict's run of each mutant (re-runs after a test was added replace earlier "
+                           "ones) plus the clean runs of the current staging; CPU time only where recorded"}
     strata = []
     for m, r in modules.items():
         if r.get("checked") and r.get("score") is not None:
@@ -585,6 +595,7 @@ def report() -> dict:
                           "for the scope (that is 'estimate')"},
         "estimate": estimate,
         "run_seconds": previous.get("run_seconds", {}),
+        "direct_run_time": direct_time,
     }
     if previous.get("session_note"):
         out["session_note"] = previous["session_note"]
