@@ -303,7 +303,11 @@ OWN_TESTS = {
     "rollingrobots.yoke.lagrange_dalembert": [
         "tests/test_fiori_equations.py",
         "tests/test_codegen.py::test_committed_generated_module_is_what_the_derivation_produces[yoke_equations]"],
-    "rollingrobots.yoke.inertia_operator": ["tests/test_fiori_variations.py"],
+    # Lemma 1 on (so(3))^3, with the two tests elsewhere that call the operator: Appendix C's inversion
+    # against a direct solve, and (99) against the generated operator and the kinetic energy
+    "rollingrobots.yoke.inertia_operator": [
+        "tests/test_fiori_variations.py", "tests/test_fiori_lagrangian.py::test_inertia_operator_lemma1_and_appendix_c",
+        "tests/test_fiori_euler_poincare.py::test_generated_operator_equals_the_printed_99_and_gives_the_kinetic_energy"],
     # the tests of the file that call invariants (the others check the Euler-Poincare derivation)
     "rollingrobots.yoke.invariants": ["tests/test_fiori_euler_poincare.py", "-k",
                                       "contact_angular_momentum_balance or equilibria"],
