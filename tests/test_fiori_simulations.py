@@ -162,6 +162,28 @@ def test_adaptive_rkmk_against_dop853_on_simulation_3():
     assert np.max(np.abs(np.einsum("nij,nkj->nik", R, R) - np.eye(3))) < 1e-12
 
 
+def test_dop853_counts_the_evaluations_of_every_segment():
+    """simulate_dop853's ``nfev`` is the number of right-hand-side evaluations over all segments between
+    the switching times, counted here by the torque schedule, which every evaluation calls once
+    (mutation testing, issue 10 item 7: a count of the last segment only went unseen)."""
+    from rollingrobots.yoke.simulate import simulate_dop853
+
+    p, _, k = _sec52()
+
+    class Tau:
+        switch_times = (0.0, 0.3, 0.7)
+        calls = 0
+
+        def __call__(self, t):
+            self.calls += 1
+            return (0.05, 0.0) if t < 0.3 else ((-0.05, 0.02) if t < 0.7 else (0.0, 0.0))
+
+    tau = Tau()
+    d = simulate_dop853(p, np.eye(3), 0.0, 0.0, T=1.0, n_steps=10, k=k, tau=tau, record_energy=False, rtol=1e-8,
+                        atol=1e-10)
+    assert d["nfev"] == tau.calls > 3 * 13        # three segments, each at least DOP853's 13 per step
+
+
 def test_pairing_setting_is_validated_and_reported():
     from rollingrobots import registry, settable
 
