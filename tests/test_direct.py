@@ -63,3 +63,12 @@ def test_control_bounds_hold_and_bind_on_both_sides():
     u = sol["u"][:, 0]
     assert -5.0 - 1e-7 <= u.min() < -5.0 + 1e-6 and 5.0 - 1e-6 < u.max() <= 5.0 + 1e-7
     assert sol["cost"] > 6.0
+
+
+def test_an_infeasible_problem_raises_with_ipopts_status():
+    """|x2| <= 0.5 cannot cover the distance 1 in unit time: IPOPT reports infeasibility, and the solver
+    raises with that status and the constraint violation instead of returning a point."""
+    from rollingrobots.direct import DirectTranscriptionError
+
+    with pytest.raises(DirectTranscriptionError, match="Infeasible"):
+        _solve(20, x_bounds=([-np.inf, -np.inf], [np.inf, 0.5]))
