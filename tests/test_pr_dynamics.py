@@ -98,6 +98,21 @@ def test_normal_force_equals_the_vertical_contact_force(rng):
     assert np.isfinite(N)
 
 
+def test_a_vertical_external_force_carries_part_of_the_weight(rng):
+    """The vertical momentum balance N + F_e3 - M g = M e3 . a_CM: at rest (no rates, no accelerations)
+    N = M g - F_e3, and in any motion an upward pull F_e3 lowers N by exactly F_e3 (mutation testing,
+    issue 10 item 7: the sign of F_e went unseen, every test had F_e3 = 0)."""
+    L = so3.expm_so3(rng.normal(size=3))
+    zero = np.zeros(3)
+    for F in (0.7, -1.3):
+        assert dynamics.normal_force(BALL, L[2], zero, zero, rng.uniform(0, 6, 3), zero, zero, F) == \
+            pytest.approx(BALL.M * BALL.g - F, rel=1e-12)
+    W, th, thd, thdd = rng.normal(size=3), rng.uniform(0, 6, 3), rng.normal(size=3), rng.normal(size=3)
+    Wd = dynamics.omega_dot(BALL, L[2], W, th, thd, thdd)
+    N0 = dynamics.normal_force(BALL, L[2], W, Wd, th, thd, thdd)
+    assert dynamics.normal_force(BALL, L[2], W, Wd, th, thd, thdd, 2.5) == pytest.approx(N0 - 2.5, rel=1e-12)
+
+
 def test_free_export_has_the_documented_arrays(tmp_path):
     from rollingrobots import registry
 
