@@ -110,6 +110,16 @@ def test_exact_extremal_refuses_a_grid_that_is_not_strictly_increasing_from_0(t)
         extremals.exact_extremal(P, THM61_CASES["oscillating"], np.array(t))
 
 
+def test_multistart_skips_a_start_outside_theorem_61():
+    """A start whose closed-form flow does not exist (the hypothesis of Theorem 6.1 fails there) is a
+    failed start of the many-start search, not an error: alone, it yields no extremal (mutation testing,
+    issue 10 item 7: the residual returned for such a start could be broken unseen)."""
+    bad = np.asarray(THM61_CASES["hypothesis fails"], float)[4:]
+    with pytest.raises(extremals.HypothesisError):
+        extremals._endpoint_exact(P, bad, 10.0, np.zeros(4))
+    assert extremals.find_extremals(P, n_starts=0, extra_guesses=[bad]) == []
+
+
 def test_example_63_least_cost_extremal_from_the_direct_transcription():
     direct = extremals.direct_transcription(P, N=30, n_starts=2)
     sol = extremals.shoot(P, direct["costate_guess"])

@@ -25,6 +25,16 @@ def test_derivation_is_regular():
     assert d["H_uu"].free_symbols == set(d["symbols"]["gamma"])
 
 
+def test_without_a_desired_path_the_disk_tracks_the_origin(rng):
+    """z_d omitted means the desired path z_d = 0 (the signatures' default), the same for the right-hand
+    side, its Jacobian, the control and H^, so a solve that gives none of them z_d is consistent (mutation
+    testing, issue 10 item 7: every test passed z_d explicitly)."""
+    y = _random_y(rng)
+    for method in (PROB.rhs, PROB.jacobian, PROB.control, PROB.regular_hamiltonian):
+        np.testing.assert_array_equal(method(y), method(y, 0.0))
+    assert not np.allclose(PROB.rhs(y), PROB.rhs(y, 0.4))      # z_d does enter
+
+
 def test_state_equation_matches_the_uncontrolled_disk(rng):
     """x' = f(x, pi): its phi'' component is kappa of (2.6) evaluated at u = pi (dynamics.disk_phi_ddot)."""
     y = _random_y(rng)
