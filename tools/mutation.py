@@ -258,7 +258,7 @@ def run(modules: list[str], sample: int | None = None, seed: int = 1, clean_run:
 
 DIRECT = STAGE / "direct.json"
 CLEAN = STAGE / "clean_seconds.json"
-TIMES = STAGE / "direct_times.json"      # wall and CPU time of each direct run
+TIMES = STAGE / "times_of_direct_runs.json"   # wall and CPU time of each direct run (not direct*.json)
 # the unit test file(s) of each module's own paper section / concept, for ``direct``: the module's own
 # test module where it has one, else the test module of the paper section that exercises it.  The clean
 # (unmutated) run time of each selection is measured once per staging (build/mutation/clean_seconds.json)
