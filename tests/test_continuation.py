@@ -355,3 +355,20 @@ def test_pseudo_arclength_halves_the_step_at_a_wall_until_it_stalls():
             break
         fails_at_end += 1
     assert 1 <= fails_at_end <= int(np.log2(0.05 / 1e-3)) + 1
+
+
+def test_pseudo_arclength_reports_a_failed_final_correction_with_where_it_stopped():
+    """The path crosses mu_stop = 0.8, but the corrector cannot solve at mu_stop itself (the equations give
+    NaN exactly there): the error says so, with the converged mu nearest mu_stop and the attempts so far
+    (mutation testing, issue 10 item 7)."""
+    base = _bratu()
+
+    def fun(t, y, p, mu):
+        return base.fun(t, y, p, mu) * (np.nan if mu == 0.8 else 1.0)
+
+    fam = BVPFamily(fun, base.bc, base.fun_jac, base.bc_jac, k=0, cost=base.cost)
+    t, y = np.linspace(0, 1, 11), np.zeros((2, 11))
+    with pytest.raises(ContinuationError, match="final correction at mu = 0.8") as exc:
+        pseudo_arclength(fam, t, y, None, 0.5, 0.8, ds=0.1)
+    assert isinstance(exc.value.last_mu, float) and 0.7 < exc.value.last_mu < 0.9
+    assert len(exc.value.path) >= 3 and all(r.accepted for r in exc.value.path)
