@@ -184,6 +184,18 @@ def test_dop853_counts_the_evaluations_of_every_segment():
     assert d["nfev"] == tau.calls > 3 * 13        # three segments, each at least DOP853's 13 per step
 
 
+def test_rule_111_records_the_energy_of_each_state():
+    """Released at rest from theta_P = 0.3 (R_S = I, theta_Y = 0): the recorded E(0) is the pendulum's
+    potential alone, U = m_P g e_z . R_P c_P = -m_P g l cos(0.3) / 2 (Lagrangian's U, its constant 0), and
+    without friction or torques the first-order rule keeps E within 1e-3 over 0.2 s at dt = 1e-3
+    (measured 6.6e-4) (mutation testing, issue 10 item 7: the energy record was never checked)."""
+    p, _, _ = _sec52()
+    out = S.rule_111(p, np.eye(3), 0.0, 0.3, dt=1e-3, n_steps=200, k=(0.0, 0.0, 0.0), tau=lambda t: (0.0, 0.0))
+    E = out["energy"]
+    assert E[0] == pytest.approx(-p.m_P * p.g * p.l * np.cos(0.3) / 2, rel=1e-12)
+    assert np.all(np.isfinite(E)) and np.ptp(E) < 1e-3
+
+
 def test_pairing_setting_is_validated_and_reported():
     from rollingrobots import registry, settable
 
