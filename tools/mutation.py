@@ -603,6 +603,8 @@ def report() -> dict:
     }
     if previous.get("session_note"):
         out["session_note"] = previous["session_note"]
+    if previous.get("estimate_before_new_tests"):       # written by hand from the runs' first verdicts
+        out["estimate_before_new_tests"] = previous["estimate_before_new_tests"]
     return out
 
 
