@@ -494,8 +494,12 @@ def _module_record(statuses: dict, population: dict, rec: dict | None, equivalen
         "equivalent_not_run_mutants": eq_not_run,
     }
     if rec and rec.get("direct_tests"):
-        out.update(tests=rec["direct_tests"], clean_seconds=rec.get("clean_seconds"),
-                   timeout_seconds=rec.get("timeout_seconds"))
+        # the clean run of the selection as measured for this staging (a run that tested no mutant of the
+        # module, e.g. --only of another, does not carry it in the sample record)
+        clean = (json.loads(CLEAN.read_text()) if CLEAN.exists() else {}).get(" ".join(rec["direct_tests"]),
+                                                                            rec.get("clean_seconds"))
+        out.update(tests=rec["direct_tests"], clean_seconds=clean,
+                   timeout_seconds=TIMEOUT(clean) if clean is not None else None)
     if prefix_note:
         out["sample_note"] = prefix_note
     return out
