@@ -102,6 +102,24 @@ def test_failed_hypothesis_is_reported_not_computed():
         extremals.exact_extremal(P, THM61_CASES["hypothesis fails"], np.linspace(0, 1, 5))
 
 
+@pytest.mark.parametrize("t", [[0.0, 0.5, 0.5, 1.0], [0.0, 1.0, 0.5], [0.1, 0.5, 1.0], [0.0], [[0.0, 1.0]]])
+def test_exact_extremal_refuses_a_grid_that_is_not_strictly_increasing_from_0(t):
+    """A repeated node, a decreasing one, a grid not starting at 0, a single node or a 2-D grid: each is
+    refused with the rule (mutation testing, issue 10 item 7: the repeated node slipped through)."""
+    with pytest.raises(ValueError, match="increasing 1-D grid starting at 0"):
+        extremals.exact_extremal(P, THM61_CASES["oscillating"], np.array(t))
+
+
+def test_multistart_skips_a_start_outside_theorem_61():
+    """A start whose closed-form flow does not exist (the hypothesis of Theorem 6.1 fails there) is a
+    failed start of the many-start search, not an error: alone, it yields no extremal (mutation testing,
+    issue 10 item 7: the residual returned for such a start could be broken unseen)."""
+    bad = np.asarray(THM61_CASES["hypothesis fails"], float)[4:]
+    with pytest.raises(extremals.HypothesisError):
+        extremals._endpoint_exact(P, bad, 10.0, np.zeros(4))
+    assert extremals.find_extremals(P, n_starts=0, extra_guesses=[bad]) == []
+
+
 def test_example_63_least_cost_extremal_from_the_direct_transcription():
     direct = extremals.direct_transcription(P, N=30, n_starts=2)
     sol = extremals.shoot(P, direct["costate_guess"])
