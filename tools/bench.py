@@ -470,8 +470,10 @@ def bench_toolkit(serial_baseline: bool = True, test_suite: bool = True, env: bo
         out["rebuild_unchanged"] = _pipeline_build(book, jobs=2)
         save(out)
         chapter = book / "chapters" / "ohsawa_kinematics.md"
-        chapter.write_text(chapter.read_text().replace("```{code-cell} ipython3\n",
-                                                       "```{code-cell} ipython3\n# benchmark edit\n", 1))
+        # a comment in the first code cell, after its option lines (``:tags: ...``): a changed cell is
+        # a cache miss, so the chapter is executed again (a line before the options breaks the cell)
+        chapter.write_text(re.sub(r"(```\{code-cell\} ipython3\n(?::[^\n]*\n)*)", r"\1# benchmark edit\n",
+                                  chapter.read_text(), count=1))
         out["incremental_rebuild"] = dict(_pipeline_build(book, jobs=2), edited="chapters/ohsawa_kinematics")
         save(out)
         t_pdf, log_pdf, use_pdf = _timed([str(Path(py).parent / "jupyter-book"), "build", str(book), "--builder", "pdflatex",
