@@ -184,14 +184,16 @@ def lattice_path(start, goal, h: float, first_axis: int = 0) -> list:
 
     ``h`` = 0: the goal alone (the straight segment).  ``h`` > 0: the centre's first coordinate
     moves first (``first_axis`` 0; 1: the second first), in equal steps of at most ``h``, then the
-    other, then radius and height together in one segment.  Waypoints are rounded to 1e-9, so that on a grid of spacing ``h``
-    through ``start`` every waypoint is a grid node and two targets' paths share their nodes
-    (each node has one predecessor: the paths form a tree rooted at ``start``).
+    other, then radius and height together in one segment.  Waypoints are rounded to 1e-9, so
+    that on a grid of spacing ``h`` through ``start`` every waypoint is a grid node and two
+    targets' paths share their nodes (each node has one predecessor: the paths form a tree rooted
+    at ``start``).
 
     >>> path = lattice_path([0.55, 0.4, 0.2, 20], [0.45, 0.5, 0.2, 20], 0.05)
     >>> [w[:2].tolist() for w in path]
     [[0.5, 0.4], [0.45, 0.4], [0.45, 0.45], [0.45, 0.5]]
-    >>> [w[:2].tolist() for w in lattice_path([0.55, 0.4, 0.2, 20], [0.45, 0.5, 0.2, 20], 0.05, 1)]
+    >>> path = lattice_path([0.55, 0.4, 0.2, 20], [0.45, 0.5, 0.2, 20], 0.05, first_axis=1)
+    >>> [w[:2].tolist() for w in path]
     [[0.55, 0.45], [0.55, 0.5], [0.5, 0.5], [0.45, 0.5]]
     """
     if first_axis not in (0, 1):
