@@ -312,14 +312,16 @@ ENTRIES: list[Entry] = [
        "re-created with the book's parameters", chapter="chapters/pr_obstacle_branches",
        label="sec-pr-obstacle-branches", run="rollingrobots.ball.obstacle_results:branches",
        reason="an extension of Fig. 3.3 on the book's maneuver (data/pr_ball_obstacles.json): the paper shows "
-              "one solution; the families and folds are the book's (the switch offset was not found on the "
-              "traced families)",
+              "one solution; the families, folds and switch are the book's, and the switch is the traced "
+              "kind of extremal's: a second kind, found from a cold start, is cheaper on the right there",
        criteria=(C("a fold found by the continuation is a fold of the BVP: the determinant of its collocation "
                    "Jacobian at fixed s changes sign across it", "pr_obstacle_branches:folds_det_sign_changes"),
                  C("the stationarity of the Hamiltonian in the control on the verified members",
                    "pr_obstacle_branches:max_abs_H_u"),
                  C("re-simulating the optimal controls with the hand-written (2.3) retraces the paths",
-                   "pr_obstacle_branches:max_resimulation"))),
+                   "pr_obstacle_branches:max_resimulation"),
+                 C("the direct method from a cold start on each side reaches the switch pair (the largest "
+                   "distance between its paths and the indirect ones)", "pr_obstacle_branches:pair_cold_max_z_difference"))),
     _e("pr-obstacle-course", "putkaradze-rogers", "(3.45) with three obstacles, (3.65)",
        "An obstacle course: a gap threaded, a second turn", "re-created with the book's parameters",
        chapter="chapters/pr_obstacle_branches", label="sec-pr-obstacle-course",

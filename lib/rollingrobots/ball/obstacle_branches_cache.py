@@ -3,8 +3,8 @@ run one after another -- the first side through its folds and the other side fro
 (:func:`trace_all`, assembled by :func:`first_traces_cache`), then the other side near the
 straight path from the mirrored reference (:func:`trace_near`, appended with the switch by
 :func:`add_near`) -- with the members the chapter checks and the points around each fold
-(:func:`compute_cache` does both), and the direct method from a cold guess on one side
-(:func:`side_guess`, :func:`cold_side`).
+(:func:`compute_cache` does both).  The direct method from a cold start on one side is
+:mod:`~rollingrobots.ball.obstacle_cold`.
 
 ``python -m rollingrobots.ball.obstacle_branches_cache [--near-only] [--store]`` runs it from the
 stored Fig. 3.3 solution and writes ``data/pr_obstacle_branches.npz``.
@@ -17,68 +17,13 @@ from dataclasses import replace
 
 import numpy as np
 
-from rollingrobots.ball.ball_maneuver import NX, BallManeuver
+from rollingrobots.ball.ball_maneuver import BallManeuver
 from rollingrobots.ball.obstacle_branches import (BRANCH_NAMES, TRACE_KW, TRACE_TOL, OffsetFamily, Trace,
                                                   coarse_start, side_of, starting_solution, switch_offset, trace)
 from rollingrobots.continuation import BVPSolveError
 
-__all__ = ["side_guess", "cold_side", "trace_all", "trace_near", "near_reference", "NEAR_KW", "joined", "compute_cache", "first_traces_cache",
+__all__ = ["trace_all", "trace_near", "near_reference", "NEAR_KW", "joined", "compute_cache", "first_traces_cache",
            "add_near", "strip_near", "store_cache", "load_cache", "CACHE_FILE", "FIGURE_OFFSETS"]
-
-
-# -- the direct method from a cold guess on one side ---------------------------------------------
-
-
-def side_guess(fam: OffsetFamily, s: float, side: str, intervals: int, margin: float = 0.1) -> dict:
-    """A guess that knows only the side: the GC on the straight line at constant speed plus a
-    half-sine bump along n whose peak passes the obstacle's edge by ``margin`` on ``side``, the ball
-    rolling along it without slipping (spatial angular velocity (-z_2', z_1', 0)/r, the versor
-    integrated from q_a, Omega = Lambda^T omega), the masses at rest at their initial angles and
-    zero controls.  (A guess at rest, q = q_a and Omega = 0 under a moving GC, violates the rolling
-    constraint so badly that IPOPT's first iterations forget which side it was on.)"""
-    from rollingrobots import so3
-
-    man = fam.man
-    N = int(intervals)
-    t = np.linspace(man.a, man.b, N + 1)
-    x = np.zeros((N + 1, NX))
-    x[:, :3] = man.theta_a
-    sig = (t - man.a) / (man.b - man.a)
-    peak = s + {"left": 1.0, "right": -1.0}[side] * (fam.obstacle.radius + margin)
-    z = (np.asarray(man.z_a) + np.outer(sig, np.subtract(man.z_b, man.z_a))
-         + np.outer(peak * np.sin(np.pi * sig), fam.n))
-    zd = np.gradient(z, t, axis=0)
-    w = np.column_stack([-zd[:, 1], zd[:, 0], np.zeros(N + 1)]) / man.robot.r
-    q = np.zeros((N + 1, 4))
-    q[0] = man.q_a
-    for k in range(N):                       # exact rotation over each interval at its mean rate
-        wm = 0.5 * (w[k] + w[k + 1]) * (t[k + 1] - t[k])
-        ang = np.linalg.norm(wm)
-        dq = np.r_[np.cos(ang / 2), (np.sin(ang / 2) / ang) * wm if ang > 0 else np.zeros(3)]
-        q[k + 1] = so3.quat_multiply(dq, q[k])
-    R = so3.quat_to_rot(q)
-    x[:, 6:10] = q
-    x[:, 10:13] = np.einsum("nji,nj->ni", R, w)
-    x[:, 13:15] = z
-    return {"t": t, "x": x, "u": np.zeros((N + 1, 3))}
-
-
-def cold_side(fam: OffsetFamily, s: float, side: str, res_indirect) -> dict:
-    """The direct method at offset s from :func:`side_guess` on ``direct_intervals`` (150)
-    intervals: its cost (above the indirect one by the trapezoidal O(h^2) error, about 1e-3), the
-    side it took, and its largest distance from the indirect solution's GC path."""
-    man = fam.at(s)
-    N = man.direct_intervals
-    t0 = time.perf_counter()
-    sol = man.direct(1.0, N, guess=side_guess(fam, s, side, N))
-    seconds = time.perf_counter() - t0
-    tt = sol["t"]
-    z = sol["x"][:, 13:15]
-    d = z - np.asarray(fam.center(s))
-    k = int(np.argmin(np.linalg.norm(d, axis=1)))
-    return {"cost_direct_cold": sol["cost"], "direct_intervals": N, "side": "left" if d[k] @ fam.n > 0 else "right",
-            "max_z_difference_cold_vs_indirect": float(np.max(np.abs(z - res_indirect.sol(tt)[13:15].T))),
-            "direct_cold_iterations": sol["iterations"], "direct_cold_seconds": seconds}
 
 
 # -- the cache: the traced families and the solutions the chapter re-solves ----------------------

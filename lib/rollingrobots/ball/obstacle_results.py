@@ -312,6 +312,7 @@ def branches(*, fast: bool = False, robot: dict | None = None, **settings) -> Re
     from rollingrobots.ball import ball_maneuver as bm
     from rollingrobots.ball import obstacle_branches as obr
     from rollingrobots.ball import obstacle_branches_cache as obc
+    from rollingrobots.ball import obstacle_cold as ocold
 
     unknown = set(settings) - {"from_scratch", *BRANCH_DEFAULTS}
     if unknown:
@@ -355,7 +356,9 @@ def branches(*, fast: bool = False, robot: dict | None = None, **settings) -> Re
         v["side"], v["cost"], v["s"] = obr.side_of(fam, s, r)[0], fam.at(s).cost(r), s
         checks[name] = v
         meshes[name] = bm.mesh_refinement(fam.at(s), {"result": r})
-    cold = {side: obc.cold_side(fam, s_at, side, sw[side]) for side in ("left", "right")}
+    cold = {side: ocold.public(ocold.cold_side(fam, s_at, side, sw[side])) for side in ("left", "right")}
+    other = ocold.other_kind(fam, s_at, sw)
+    other_results = other.pop("_results")
     solve_seconds = time.perf_counter() - t0
     switch = {"s": s_sw if has_switch else None, "cost_left": cost_sw["left"] if has_switch else None,
               "cost_right": cost_sw["right"] if has_switch else None}
@@ -375,6 +378,7 @@ def branches(*, fast: bool = False, robot: dict | None = None, **settings) -> Re
                           if k != "samples"} for name, c in checks.items()},
         "mesh_refinement": meshes,
         "cold_start": cold,
+        "other_kind": other,
         "trace": {"points": int(cache["trace_s"].size), "tol": float(cache["trace_tol"]),
                   "max_residual": float(np.max(cache["trace_residual"])),
                   "max_abs_H_u": float(np.max(cache["trace_max_abs_H_u"])),
@@ -407,7 +411,8 @@ def branches(*, fast: bool = False, robot: dict | None = None, **settings) -> Re
     figures = {"bifurcation": bifurcation_figure(brs, folds, switch),
                "paths": paths_figure(fam, cache, offsets,
                                      {"s": s_sw, **sw} if has_switch else None),
-               "clearance": clearance_figure(brs, folds)}
+               "clearance": clearance_figure(brs, folds),
+               "kinds": ocold.kinds_figure(fam, s_at, sw, other_results)}
     data = {"trace_s": cache["trace_s"], "trace_cost": cache["trace_cost"],
             "trace_min_clearance": cache["trace_min_clearance"], "trace_branch": cache["trace_branch"],
             "fold_s": np.array([f["s"] for f in folds]),

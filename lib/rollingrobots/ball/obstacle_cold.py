@@ -1,0 +1,236 @@
+"""The ball's obstacle problem from a cold start on each side (issue 12 sec. 1): the direct method
+(CasADi/IPOPT) reaches the pair at the switch with no help from the indirect solutions, and a second
+kind of extremal with its own switch.
+
+:func:`cold_side` runs natural-parameter continuation in the offset s *within the direct method*:
+from an obstacle that just touches the straight path on the other side, solved from a guess that
+knows no solution, to s.  From the pipeline's own first guess (rest on the desired path) it reaches
+the kind of extremal the traces of :mod:`~rollingrobots.ball.obstacle_branches` follow; from the
+constant-speed guess of ``pr-fig3.3``'s cold start it reaches another kind, whose masses turn
+otherwise (net turns about -0.7 to -1.0, +0.8 to +1.1, -1.7 against +0.1 to +0.25, +0.2, -0.5).
+:func:`indirect_from_cold` makes an extremal of (3.65) from a direct solution, and
+:func:`kind_switch` finds where that kind's two sides cost the same.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from rollingrobots.ball.ball_maneuver import BallManeuver, net_turns
+from rollingrobots.ball.obstacle_branches import OffsetFamily, switch_offset
+
+__all__ = ["COLD_GUESSES", "cold_side", "indirect_from_cold", "kind_switch", "plain_extremal", "other_kind",
+           "public", "kinds_figure"]
+
+COLD_GUESSES = ("desired path", "constant speed")
+
+
+def cold_side(fam: OffsetFamily, s: float, side: str, res_indirect=None, *, steps: int = 4,
+              guess: str = "desired path") -> dict:
+    """The direct method at offset s from a cold start that knows only the side: the obstacle is put
+    where it just touches the straight path on the *other* side (s_0 = -s_untouched to pass left,
+    +s_untouched to pass right; :attr:`~rollingrobots.ball.obstacle_branches.OffsetFamily.s_untouched`), IPOPT solves there on
+    ``direct_intervals`` (150) intervals from a guess that knows no solution, and the centre then
+    moves to s in ``steps`` equal steps, each solve started from the last.  This is natural-parameter
+    continuation within the direct method: no indirect solution, costate or pseudo-arclength step
+    enters it, so it checks the traced families independently.
+
+    ``guess`` is the guess at s_0: ``"desired path"`` is the pipeline's own first guess
+    (:meth:`~rollingrobots.ball.ball_maneuver.BallManeuver.direct` with no guess: rest, the masses at their initial angles, the GC on
+    the desired path z_d(t)); ``"constant speed"`` is :meth:`~rollingrobots.ball.ball_maneuver.BallManeuver.cold_guess` (the same, but
+    the GC on the straight line at constant speed), which IPOPT takes to another kind of extremal
+    (the masses turning otherwise: ``net_turns_cold``).
+
+    Returns the cost at s, the side taken, the masses' net turns, the costs along the way and, given
+    the indirect solution ``res_indirect`` of that side, the largest distance of the two GC paths.
+    (A guess at s itself -- the straight line through an obstacle on it, or a bump around one side --
+    let IPOPT forget the side: both such starts at the switch ended left, at costs 29.1 and 30.3.)
+
+    >>> fam = OffsetFamily(BallManeuver.from_json())
+    >>> cold_side(fam, 0.0, "up")
+    Traceback (most recent call last):
+    ...
+    ValueError: side must be 'left' or 'right'; got 'up'
+    """
+    if side not in ("left", "right"):
+        raise ValueError(f"side must be 'left' or 'right'; got {side!r}")
+    if guess not in COLD_GUESSES:
+        raise ValueError(f"guess must be one of {COLD_GUESSES}; got {guess!r}")
+    if int(steps) < 1:
+        raise ValueError(f"steps must be >= 1; got {steps}")
+    s0 = (-1.0 if side == "left" else 1.0) * fam.s_untouched
+    N = fam.man.direct_intervals
+    t0 = time.perf_counter()
+    m = fam.at(s0)
+    sol = start = m.direct(1.0, N, guess=None if guess == "desired path" else m.cold_guess(N))
+    path = [(s0, sol["cost"])]
+    iterations = [sol["iterations"]]
+    for sk in np.linspace(s0, s, int(steps) + 1)[1:]:
+        sol = fam.at(sk).direct(1.0, N, guess={"t": sol["t"], "x": sol["x"], "u": sol["u"]})
+        path.append((float(sk), sol["cost"]))
+        iterations.append(sol["iterations"])
+    seconds = time.perf_counter() - t0
+    z = sol["x"][:, 13:15]
+    d = z - np.asarray(fam.center(s))
+    k = int(np.argmin(np.linalg.norm(d, axis=1)))
+    out = {"cost_direct_cold": sol["cost"], "direct_intervals": N, "guess": guess,
+           "side": "left" if d[k] @ fam.n > 0 else "right", "start_offset": s0,
+           "steps_s": [p[0] for p in path], "steps_cost": [p[1] for p in path],
+           "net_turns_cold": net_turns(sol["x"].T), "direct_cold_iterations": iterations,
+           "direct_cold_seconds": seconds, "solution": sol, "start": start}
+    if res_indirect is not None:
+        out["max_z_difference_cold_vs_indirect"] = float(np.max(np.abs(z - res_indirect.sol(sol["t"])[13:15].T)))
+        out["net_turns_indirect"] = net_turns(res_indirect.sol(sol["t"]))
+    return out
+
+
+def indirect_from_cold(fam: OffsetFamily, s: float, cold: dict):
+    """solve_bvp at s started from a :func:`cold_side` solution (the costate from IPOPT's defect
+    multipliers): the extremal of (3.65) the cold start lies next to."""
+    sol = cold["solution"]
+    man = fam.at(s)
+    y0 = np.vstack([sol["x"].T, sol["lambda"].T])
+    return man.indirect(1.0, sol["t"], y0, man.nu_estimate(1.0, y0[:, -1]))
+
+
+def plain_extremal(fam: OffsetFamily, cold: dict):
+    """The plain tracking problem (no obstacle, mu = 0) from a :func:`cold_side` start: IPOPT at
+    mu = 0 from the solution at the start offset (where the obstacle barely touches the path), then
+    solve_bvp from it.  Returns (direct solution, solve_bvp result); the result's cost is
+    ``BallManeuver.cost`` at mu = 0."""
+    man = fam.man
+    s0 = cold["start"]
+    sol = man.direct(0.0, man.direct_intervals, guess={"t": s0["t"], "x": s0["x"], "u": s0["u"]})
+    y0 = np.vstack([sol["x"].T, sol["lambda"].T])
+    res = man.indirect(0.0, sol["t"], y0, man.nu_estimate(0.0, y0[:, -1]))
+    return sol, res
+
+
+def _thinned(res, max_nodes: int = 300):
+    # solve_bvp refines a mesh but never coarsens it: a guess carried along s is thinned first
+    step = max(1, int(np.ceil(res.x.size / max_nodes)))
+    keep = np.unique(np.r_[np.arange(0, res.x.size, step), res.x.size - 1])
+    return res.x[keep], res.y[:, keep], res.p
+
+
+def kind_switch(fam: OffsetFamily, s: float, left, right, *, step: float = 0.01, max_steps: int = 30,
+                say=None) -> dict:
+    """Where one kind of extremal costs the same on both sides: from its left and right solve_bvp
+    solutions ``left``, ``right`` at s, both are carried along s in steps of ``step`` (natural
+    parameter, each solve from the last, thinned) towards the side the dearer one gets cheaper on --
+    a left-passing path gets cheaper as the obstacle moves right (s decreases), a right-passing one
+    as it moves left -- until J_left - J_right changes sign; then the secant iteration of
+    :func:`~rollingrobots.ball.obstacle_branches.switch_offset` on the carried solutions.  Raises
+    RuntimeError, naming the last offset reached, if no sign change comes within ``max_steps``."""
+    if not step > 0:
+        raise ValueError(f"step must be > 0; got {step}")
+    cost = {side: [fam.at(s).cost(r)] for side, r in (("left", left), ("right", right))}
+    sols = {"left": [left], "right": [right]}
+    ss = [float(s)]
+    sign = -1.0 if cost["left"][0] > cost["right"][0] else 1.0
+    for _ in range(int(max_steps)):
+        if np.sign(cost["left"][-1] - cost["right"][-1]) != np.sign(cost["left"][0] - cost["right"][0]):
+            break
+        sk = ss[-1] + sign * step
+        for side in ("left", "right"):
+            r = fam.solve_at(sk, *_thinned(sols[side][-1]))
+            sols[side].append(r)
+            cost[side].append(fam.at(sk).cost(r))
+        ss.append(float(sk))
+        if say:
+            say(f"  s = {sk:.4f}: left {cost['left'][-1]:.6g}, right {cost['right'][-1]:.6g}")
+    else:
+        raise RuntimeError(f"the two sides' costs did not cross within {max_steps} steps of {step} from s = {s:.4g} "
+                           f"(last s = {ss[-1]:.4g}: left {cost['left'][-1]:.6g}, right {cost['right'][-1]:.6g})")
+
+    def family(side):
+        def guess(sq):
+            k = int(np.argmin(np.abs(np.array(ss) - sq)))
+            return _thinned(sols[side][k])
+        return {"s": ss, "cost": cost[side], "guess": guess}
+
+    sw = switch_offset(fam, family("left"), family("right"), say=say)
+    return {**sw, "steps_s": ss, "steps_cost_left": cost["left"], "steps_cost_right": cost["right"]}
+
+
+def public(cold: dict) -> dict:
+    """A :func:`cold_side` record without its solutions (for the JSON numbers)."""
+    return {k: v for k, v in cold.items() if k not in ("solution", "start")}
+
+
+def other_kind(fam: OffsetFamily, s: float, pair: dict, say=None) -> dict:
+    """The second kind of extremal at offset s, against the traced ``pair`` ({"left": result,
+    "right": result} at s): :func:`cold_side` from the constant-speed guess on each side, the
+    extremal of (3.65) next to each (:func:`indirect_from_cold`, with its H_u check), that kind's
+    own switch (:func:`kind_switch`), the plain tracking extremal each side's cold start began
+    near (:func:`plain_extremal`), and the switch of the cheapest known extremal of each side
+    (the cheaper of the traced and the other kind at s, carried along s by :func:`kind_switch`)."""
+    from rollingrobots.ball import ball_maneuver as bm
+    from rollingrobots.ball.obstacle_branches import side_of
+
+    man = fam.at(s)
+    cold = {side: cold_side(fam, s, side, guess="constant speed") for side in ("left", "right")}
+    ind, checks = {}, {}
+    for side in ("left", "right"):
+        r = ind[side] = indirect_from_cold(fam, s, cold[side])
+        v = bm.verify(man, {"result": r}, integrations=False)
+        checks[side] = {"cost": man.cost(r), "max_abs_H_u": v["max_abs_H_u"], "min_clearance": v["min_clearance"][0],
+                        "lateral": side_of(fam, s, r)[0], "net_turns": net_turns(r.y),
+                        "max_bvp_residual": float(np.max(r.rms_residuals))}
+    own = kind_switch(fam, s, ind["left"], ind["right"], say=say)
+    plain = {}
+    for side in ("left", "right"):
+        d, r = plain_extremal(fam, cold[side])
+        plain[side] = {"cost_direct": d["cost"], "cost_indirect": fam.man.cost(r), "net_turns": net_turns(r.y)}
+    traced = {side: man.cost(pair[side]) for side in ("left", "right")}
+    best = {side: ("traced" if traced[side] <= checks[side]["cost"] else "other kind") for side in ("left", "right")}
+    pick = {side: pair[side] if best[side] == "traced" else ind[side] for side in ("left", "right")}
+    cheapest = kind_switch(fam, s, pick["left"], pick["right"], say=say)
+    # "_results" (the other kind's solve_bvp results) is for kinds_figure, not for the JSON numbers
+    return {"_results": ind, "cold_start": {side: public(c) for side, c in cold.items()}, "extremals": checks,
+            "switch": {k: own[k] for k in ("s", "cost_left", "cost_right", "iterations")},
+            "plain": plain,
+            "cheapest": {"kinds": best, **{k: cheapest[k] for k in ("s", "cost_left", "cost_right", "iterations")}}}
+
+
+def kinds_figure(fam: OffsetFamily, s: float, pair: dict, other: dict):
+    """At offset s: the GC paths of the traced pair and of the other kind's two extremals (left
+    panel), and the three masses' angles theta_i(t) - theta_i(a) of the two right-passing ones
+    (right panel), where the kinds differ."""
+    from matplotlib.figure import Figure
+
+    man = fam.man
+    tt = np.linspace(man.a, man.b, 801)
+    fig = Figure(figsize=(10, 4.4), layout="constrained")
+    ax, bx = fig.subplots(1, 2, width_ratios=[1, 1.4])
+    ang = np.linspace(0, 2 * np.pi, 200)
+    c = fam.center(s)
+    ax.fill(c[0] + fam.obstacle.radius * np.cos(ang), c[1] + fam.obstacle.radius * np.sin(ang),
+            color="crimson", alpha=0.3, label="obstacle")
+    zd = man.z_d(tt)
+    ax.plot(zd[:, 0], zd[:, 1], "k:", lw=1, label="desired path (3.42)")
+    colours = {"left": "tab:blue", "right": "tab:orange"}
+    for kind, sols, style in (("traced", pair, "-"), ("other kind", other, "--")):
+        for side in ("left", "right"):
+            r = sols[side]
+            z = r.sol(tt)[13:15]
+            ax.plot(z[0], z[1], style, color=colours[side], lw=2,
+                    label=f"{kind}, passes {side} (J = {fam.at(s).cost(r):.2f})")
+    ax.set_aspect("equal")
+    ax.set_xlabel("$z_1$ (radii)")
+    ax.set_ylabel("$z_2$ (radii)")
+    ax.set_title(f"s = {s:+.4f}")
+    ax.legend(fontsize=7, loc="upper left")
+    for kind, r, style in (("traced", pair["right"], "-"), ("other kind", other["right"], "--")):
+        th = r.sol(tt)[:3]
+        for i, col in enumerate(("tab:green", "tab:purple", "tab:brown")):
+            bx.plot(tt, (th[i] - th[i, 0]) / (2 * np.pi), style, color=col, lw=1.8,
+                    label=rf"$\theta_{i + 1}$, {kind}")
+    bx.axhline(0, color="k", lw=0.5)
+    bx.set_xlabel("t")
+    bx.set_ylabel(r"$(\theta_i(t) - \theta_i(a))/2\pi$ (turns)")
+    bx.set_title("the masses of the two right-passing extremals")
+    bx.legend(fontsize=7, ncol=2)
+    return fig
