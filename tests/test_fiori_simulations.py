@@ -45,6 +45,23 @@ def test_attitudes_stay_in_SO3():
         assert np.max(np.abs(np.einsum("nij,nkj->nik", R, R) - np.eye(3))) < 1e-12
 
 
+def test_run_gives_the_joint_rotations_by_hand():
+    # the yoke's and the pendulum's attitudes that run() adds are the rotations about the x and the
+    # y axis by their joint angles (Sec. 2 of the paper), written out here by hand
+    s = S.run("fiori-sim3", "rule111", fast=True)
+    tY, tP = np.asarray(s["theta_Y"]), np.asarray(s["theta_P"])
+    assert np.ptp(tY) > 1e-3 and np.ptp(tP) > 1e-3          # both joints moved
+    c, d = np.cos(tY), np.sin(tY)
+    one, zero = np.ones_like(tY), np.zeros_like(tY)
+    RY = np.stack([np.stack([one, zero, zero], -1), np.stack([zero, c, -d], -1),
+                   np.stack([zero, d, c], -1)], -2)
+    c, d = np.cos(tP), np.sin(tP)
+    RP = np.stack([np.stack([c, zero, d], -1), np.stack([zero, one, zero], -1),
+                   np.stack([-d, zero, c], -1)], -2)
+    np.testing.assert_allclose(np.asarray(s["R_Y"]), RY, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(np.asarray(s["R_P"]), RP, rtol=0, atol=1e-15)
+
+
 def test_export_has_the_documented_arrays(tmp_path):
     from rollingrobots import registry
 

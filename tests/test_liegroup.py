@@ -100,3 +100,23 @@ def test_dexpinv_series_against_the_exact_inverse(rng):
             exact = np.linalg.solve(dexp(s * d), a)
             ratios.append(np.linalg.norm(dexpinv_so3(s * d, a) - exact) / s**4)
         assert max(ratios) < 2 * np.linalg.norm(a) / 720 + 1e-6
+
+
+def test_rkmk4_one_step_is_simpsons_rule_for_a_time_dependent_rate_about_a_fixed_axis():
+    # About a fixed axis a, hat(w) commutes with itself at every time: with w = g(t) a the exact
+    # solution is R(t) = expm(theta(t) a) R0, theta = integral of g, every commutator of dexp^{-1}
+    # vanishes, and one RKMK4 step reduces to classical RK4 on theta' = g(t): Simpson's rule, exact
+    # for a cubic g.  The same holds for y' = v(t).  So one step (n_steps = 1 is valid) over [0, 1]
+    # must give the exact result to rounding -- and only if f is called at t, t + h/2 and t + h.
+    a = np.array([0.36, -0.48, 0.8])                       # a unit axis, genuinely 3-D
+    g = lambda t: 1.0 + 2.0 * t - 3.0 * t**2 + 4.0 * t**3   # integral over [0, 1]: 1 + 1 - 1 + 1 = 2
+    f = lambda t, R, y: (g(t) * a, np.array([3.0 * t**2, np.cos(0.0 * t)]))
+    t, R, y = rkmk4(f, (0.0, 1.0), R0, np.zeros(2), n_steps=1)
+    assert t.tolist() == [0.0, 1.0]
+    np.testing.assert_allclose(R[-1], so3.expm_so3(2.0 * a) @ R0, rtol=0, atol=1e-14)
+    np.testing.assert_allclose(y[-1], [1.0, 1.0], rtol=0, atol=1e-14)
+    # a quartic rate is not integrated exactly by Simpson's rule: the check can tell
+    g4 = lambda t: 5.0 * t**4
+    t, R, y = rkmk4(lambda t, R, y: (g4(t) * a, np.zeros(1)), (0.0, 1.0), R0, np.zeros(1), n_steps=1)
+    err = np.linalg.norm(R[-1] - so3.expm_so3(1.0 * a) @ R0)
+    assert 1e-3 < err < 0.1        # Simpson's error for 5 t^4 on one interval: 1/24 in theta

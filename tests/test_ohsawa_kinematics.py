@@ -249,3 +249,14 @@ def test_schematic_is_drawn_from_the_parameters():
     assert pts == {(0.5, -0.6), (-0.5, -0.6)}
     with pytest.raises(ValueError, match="psi"):
         drawing.schematic(q, psi=np.nan)
+
+
+def test_constant_control_is_vectorized_over_t():
+    from rollingrobots.sphero.model import constant_control
+
+    u = constant_control(0.3, -1.2)
+    assert np.asarray(u(2.5)).shape == (2,)
+    t = np.linspace(0.0, 1.0, 7).reshape(7, 1)             # any shape of t: one (u1, u2) per time
+    U = u(t)
+    assert U.shape == (7, 1, 2)
+    assert np.all(U[..., 0] == 0.3) and np.all(U[..., 1] == -1.2)

@@ -122,6 +122,8 @@ def test_multistart_skips_a_start_outside_theorem_61():
 
 def test_example_63_least_cost_extremal_from_the_direct_transcription():
     direct = extremals.direct_transcription(P, N=30, n_starts=2)
+    # the piecewise-constant controls sit at the midpoints of 30 equal intervals of [0, T = 10]
+    np.testing.assert_allclose(direct["t_mid"], (np.arange(30) + 0.5) * 10 / 30, rtol=0, atol=1e-12)
     sol = extremals.shoot(P, direct["costate_guess"])
     assert sol["residual"] < 1e-9
     assert sol["cost"] <= direct["cost"]
