@@ -160,12 +160,14 @@ def _norm(grids):
     return Normalize(vmin=float(finite.min()), vmax=float(finite.max()))
 
 
-def cost_map_figure(grids: dict, man, folds: list | None = None):
+def cost_map_figure(grids: dict, man, folds: list | None = None, edges: list | None = None):
     """One panel per side followed: the cost (colour, ), the side the path passes the
     obstacle on (markers), the points where the side could not be followed (crosses), the edge of
     the side's solved region (the contour of solved/not solved at 1/2, between grid points: the
     grid's estimate of that side's fold curve), the section-1 folds (diamonds), the line
-    z_a -> z_b and Fig. 3.3's obstacle centre."""
+    z_a -> z_b and Fig. 3.3's obstacle centre; given ``edges`` (the decisions of
+    :mod:`~rollingrobots.ball.obstacle_edges`), the folds traced on the grid's edges (dots) and the
+    failed centres that the edge's trace reached (squares)."""
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(4.6 * len(grids) + 1.2, 5.6), layout="constrained")
@@ -187,6 +189,13 @@ def cost_map_figure(grids: dict, man, folds: list | None = None):
         ax.plot(X[lost], Y[lost], "x", color="crimson", ms=6, mew=1.5, label="side not reached")
         if not done.all():
             ax.plot(X[~done], Y[~done], ".", color="0.6", ms=4, label="not computed (sweep stopped)")
+        if edges:
+            fe = [e["fold_center"] for e in edges if e["side"] == side and e["verdict"] == "fold"]
+            re_ = [e["failed"] for e in edges if e["side"] == side and e["verdict"] == "reached"]
+            ax.plot([c[0] for c in fe], [c[1] for c in fe], "o", color="cyan", mec="k", ms=5,
+                    label="fold traced on a grid edge")
+            ax.plot([c[0] for c in re_], [c[1] for c in re_], "s", mfc="none", mec="lime", mew=1.8, ms=10,
+                    label="failed centre reached by the edge's trace")
         _decorate(ax, g, man, folds)
         ax.set_title(f"side = {side}")
     fig.colorbar(mesh, ax=list(axes), label="cost $J$ (nondimensional)")
