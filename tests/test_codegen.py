@@ -153,3 +153,18 @@ def test_casadi_backend_matches_lambdify(rng):
     for _ in range(5):
         p, s = rng.normal(size=2), rng.normal()
         np.testing.assert_allclose(np.array(F(p, s)), ref(*p, s), rtol=1e-14, atol=1e-15)
+
+
+def test_docstring_lists_the_argument_order_and_keeps_the_extra_doc():
+    # the generated callables document the order of every argument's entries (PyDy's convention):
+    # a caller packs p and R by reading them, so each must be there, with the summary and the note
+    x, y = sp.symbols("x y")
+    R = sp.Matrix(2, 2, sp.symbols("r11 r12 r21 r22"))
+    fn = codegen.Function("f", [codegen.Argument("p", [x, y], "a point"), codegen.Argument("R", R)],
+                          R * sp.Matrix([x, y]), "The summary line.", extra_doc="A note on the derivation.")
+    doc = _compile([fn])["f"].__doc__
+    assert doc.lstrip().startswith("The summary line.")
+    assert "(x, y) -- a point" in doc
+    assert "[[r11, r12], [r21, r22]]" in doc
+    assert "R : array_like, shape (..., 2, 2)" in doc and "ndarray, shape (..., 2)" in doc
+    assert doc.rstrip().endswith("A note on the derivation.")

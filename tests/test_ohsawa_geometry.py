@@ -228,6 +228,12 @@ def test_composed_loops_reach_the_stored_target():
             R, phi, x = tr.R[-1], tr.phi[-1], tr.x[-1]
     np.testing.assert_allclose(x, steer["x_target"], atol=1e-6)
     np.testing.assert_allclose(R, R_star, atol=1e-6)
+    # the stored warm start is a cache, not the answer: from a guess 1e-3 away on every loop size the
+    # least squares converges again (5 equations, 6 sizes: to a nearby member of a curve of solutions)
+    again, resid2 = holonomy.steer_by_loops(PAPER, steer["x_target"], R_star,
+                                            guess=np.asarray(steer["warm_start"]) + 1e-3)
+    assert resid2 < 1e-8
+    assert np.max(np.abs(again - sizes)) < 0.01
 
 
 def test_area_rule_closed_form_keeps_its_digits_for_a_wide_track():

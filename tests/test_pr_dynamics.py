@@ -54,6 +54,19 @@ def test_disk_2_6_matches_the_planar_ball(rng):
         assert abs(Wd[0]) < 1e-12 and abs(Wd[2]) < 1e-12
 
 
+def test_disk_2_6_is_vectorized_over_a_batch_of_states(rng):
+    # the maneuver code evaluates (2.6) on every mesh node at once: a batch of states must give, row
+    # by row, what the single states give (each checked against Newton-Euler above)
+    n = 6
+    phi, phid = rng.uniform(-np.pi, np.pi, n), rng.normal(size=n)
+    th, thd, thdd = rng.uniform(0, 2 * np.pi, (n, 2)), rng.normal(size=(n, 2)), rng.normal(size=(n, 2))
+    batch = dynamics.disk_phi_ddot(DISK, phi, phid, th, thd, thdd)
+    assert batch.shape == (n,)
+    one = [dynamics.disk_phi_ddot(DISK, phi[i], phid[i], th[i], thd[i], thdd[i]) for i in range(n)]
+    np.testing.assert_allclose(batch, one, rtol=1e-13, atol=1e-13)
+    assert np.ptp(batch) > 1e-3                       # the states differ, and so do their phi''
+
+
 def test_disk_2_8_position_from_the_rolling_condition():
     """z = z_a - r (phi - phi_a): the planar ball's centre moves by -r dphi."""
     motion = dynamics.ramped_motion([1.0, -0.5], [0.0, 1.0])

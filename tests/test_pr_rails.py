@@ -78,6 +78,9 @@ def test_bad_rails_are_rejected():
         ellipse([0, 0, 0], -0.1, 0.3, [1, 0, 0], [0, 1, 0])
     with pytest.raises(ValueError, match="orthonormal"):
         figure_eight([0, 0, 0], 0.2, 0.3, [1, 0, 0], [1, 1, 0])
+    # the circle's error names the offending vectors (the book's rule: an error names the value)
+    with pytest.raises(ValueError, match=r"u = \[1\.0, 0\.0, 0\.0\], v = \[0\.6, 0\.8, 0\.0\] must be orthonormal"):
+        CircularRail(center=(0.0, 0.0, 0.0), radius=0.5, u=(1.0, 0.0, 0.0), v=(0.6, 0.8, 0.0))
     with pytest.raises(ValueError, match="other than theta"):
         CurveRail(["cos(theta)", "sin(phi)", "0"], description={})
     with pytest.raises(ValueError, match="unknown"):
