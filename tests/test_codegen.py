@@ -168,3 +168,20 @@ def test_docstring_lists_the_argument_order_and_keeps_the_extra_doc():
     assert "[[r11, r12], [r21, r22]]" in doc
     assert "R : array_like, shape (..., 2, 2)" in doc and "ndarray, shape (..., 2)" in doc
     assert doc.rstrip().endswith("A note on the derivation.")
+
+
+def test_scalar_backend_with_common_subexpressions(rng):
+    # repeated subexpressions become CSE temporaries in both backends: the scalar one must define
+    # them too (the example above has none)
+    x, y = sp.symbols("x y")
+    c = sp.sin(x) * sp.exp(y)
+    M = sp.Matrix([c**2 + c, sp.cos(c) * c, 1 / (1 + c**2)])
+    fn = codegen.Function("g", [codegen.Argument("p", [x, y])], M, "doc", scalar=True)
+    src = codegen.render_module("test", "tests", [fn])
+    assert "_c0 = " in src.split("def g_scalar")[1]     # the scalar body has a CSE temporary
+    ns = _compile([fn])
+    for _ in range(5):
+        p = rng.normal(size=2)
+        np.testing.assert_allclose(ns["g_scalar"](p), ns["g"](p), rtol=1e-14, atol=0)
+        np.testing.assert_allclose(ns["g"](p), np.array(M.subs({x: p[0], y: p[1]}), float).ravel(),
+                                   rtol=1e-13)
