@@ -31,16 +31,18 @@ def cold_side(fam: OffsetFamily, s: float, side: str, res_indirect=None, *, step
               guess: str = "desired path") -> dict:
     """The direct method at offset s from a cold start that knows only the side: the obstacle is put
     where it just touches the straight path on the *other* side (s_0 = -s_untouched to pass left,
-    +s_untouched to pass right; :attr:`~rollingrobots.ball.obstacle_branches.OffsetFamily.s_untouched`), IPOPT solves there on
+    +s_untouched to pass right;
+    :attr:`~rollingrobots.ball.obstacle_branches.OffsetFamily.s_untouched`), IPOPT solves there on
     ``direct_intervals`` (150) intervals from a guess that knows no solution, and the centre then
     moves to s in ``steps`` equal steps, each solve started from the last.  This is natural-parameter
     continuation within the direct method: no indirect solution, costate or pseudo-arclength step
     enters it, so it checks the traced families independently.
 
     ``guess`` is the guess at s_0: ``"desired path"`` is the pipeline's own first guess
-    (:meth:`~rollingrobots.ball.ball_maneuver.BallManeuver.direct` with no guess: rest, the masses at their initial angles, the GC on
-    the desired path z_d(t)); ``"constant speed"`` is :meth:`~rollingrobots.ball.ball_maneuver.BallManeuver.cold_guess` (the same, but
-    the GC on the straight line at constant speed), which IPOPT takes to another kind of extremal
+    (:meth:`~rollingrobots.ball.ball_maneuver.BallManeuver.direct` with no guess: rest, the masses
+    at their initial angles, the GC on the desired path z_d(t)); ``"constant speed"`` is
+    :meth:`~rollingrobots.ball.ball_maneuver.BallManeuver.cold_guess` (the same, but the GC on the
+    straight line at constant speed), which IPOPT takes to another kind of extremal
     (the masses turning otherwise: ``net_turns_cold``).
 
     Returns the cost at s, the side taken, the masses' net turns, the costs along the way and, given
@@ -190,7 +192,8 @@ def other_kind(fam: OffsetFamily, s: float, pair: dict, say=None) -> dict:
     cheapest = kind_switch(fam, s, pick["left"], pick["right"], say=say)
     # "_results" (the other kind's solve_bvp results) is for kinds_figure, not for the JSON numbers
     return {"_results": ind, "cold_start": {side: public(c) for side, c in cold.items()}, "extremals": checks,
-            "switch": {k: own[k] for k in ("s", "cost_left", "cost_right", "iterations")},
+            "switch": {k: own[k] for k in ("s", "cost_left", "cost_right", "iterations", "steps_s", "steps_cost_left",
+                                           "steps_cost_right")},
             "plain": plain,
             "cheapest": {"kinds": best, **{k: cheapest[k] for k in ("s", "cost_left", "cost_right", "iterations")}}}
 

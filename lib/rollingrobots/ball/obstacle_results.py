@@ -214,7 +214,10 @@ def fold_checks(fam, cache) -> list[dict]:
     return out
 
 
-def bifurcation_figure(branches, folds, switch):
+def bifurcation_figure(branches, folds, switch, other=None):
+    """Cost against s of every traced family, the folds and the switch; given ``other`` (the
+    ``other_kind`` numbers), that kind's two sides as carried to its switch (dashed), its switch
+    and the switch of the cheapest solutions found."""
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(9, 5), layout="constrained")
@@ -231,6 +234,27 @@ def bifurcation_figure(branches, folds, switch):
                     xytext=(8, -24), fontsize=8)
     if switch["s"] is not None:
         ax.plot(switch["s"], switch["cost_left"], "*", color="gold", mec="k", ms=14, label="switch (equal costs)")
+    if other is not None:
+        sw, ch = other["switch"], other["cheapest"]
+        # the switches lie within 0.035 of each other: an inset shows them apart
+        axins = ax.inset_axes([0.33, 0.55, 0.24, 0.4])
+        for a, big in ((ax, True), (axins, False)):
+            if not big:
+                for br in branches:
+                    a.plot(br["s"], br["cost"], ".-", color=BRANCH_COLORS[br["side"]], ms=3)
+                a.plot(switch["s"], switch["cost_left"], "*", color="gold", mec="k", ms=12)
+            for side in ("left", "right"):
+                a.plot(sw["steps_s"], sw[f"steps_cost_{side}"], "o--", color=BRANCH_COLORS[side], lw=1.5, ms=3,
+                       label=f"second kind, passes {side}" if big else None)
+            a.plot(sw["s"], sw["cost_left"], "D", color="gold", mec="k", ms=8,
+                   label="the second kind's switch" if big else None)
+            a.plot(ch["s"], ch["cost_left"], "*", color="lime", mec="k", ms=14 if big else 12,
+                   label="switch of the cheapest solutions found" if big else None)
+        axins.set_xlim(-0.045, 0.015)
+        axins.set_ylim(12.5, 17.5)
+        axins.tick_params(labelsize=7)
+        axins.set_title("near the switches", fontsize=8)
+        ax.indicate_inset_zoom(axins, edgecolor="0.4")
     ax.set_xlabel(r"obstacle offset $s$ (radii; $s > 0$: obstacle left of the straight path)")
     ax.set_ylabel("cost $J$ (3.40) (nondimensional)")
     ax.set_title("the TPBVP's solutions as the obstacle moves across the path")
@@ -408,7 +432,7 @@ def branches(*, fast: bool = False, robot: dict | None = None, **settings) -> Re
         export.update(arr)
     export["obstacle_center"] = np.array(fam.center(s_at))
     export["params"] = _params_json(man_sw)
-    figures = {"bifurcation": bifurcation_figure(brs, folds, switch),
+    figures = {"bifurcation": bifurcation_figure(brs, folds, switch, other),
                "paths": paths_figure(fam, cache, offsets,
                                      {"s": s_sw, **sw} if has_switch else None),
                "clearance": clearance_figure(brs, folds),
