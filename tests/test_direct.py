@@ -45,6 +45,18 @@ def test_double_integrator_converges_to_the_hand_solution_at_second_order():
         assert np.all((orders > 1.8) & (orders < 2.2)), (k, errs[:, k])
 
 
+def test_reported_seconds_and_iterations_are_the_solves():
+    # the result reports its own solve: its time lies within the time measured around the call (not
+    # a speed target: any machine passes), and IPOPT took at least one iteration
+    import time
+
+    t0 = time.perf_counter()
+    sol = _solve(20)
+    elapsed = time.perf_counter() - t0
+    assert 0.0 < sol["seconds"] <= elapsed
+    assert sol["iterations"] >= 1
+
+
 @pytest.mark.parametrize("reverse", [False, True])
 def test_velocity_bounds_hold_and_bind(reverse):
     """|x2| <= 1.2 (the free optimum peaks at 1.5): an upper bound going forward, a lower one backward."""
