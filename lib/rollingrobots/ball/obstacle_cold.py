@@ -48,7 +48,8 @@ def cold_side(fam: OffsetFamily, s: float, side: str, res_indirect=None, *, step
     Returns the cost at s, the side taken, the masses' net turns, the costs along the way and, given
     the indirect solution ``res_indirect`` of that side, the largest distance of the two GC paths.
     (A guess at s itself -- the straight line through an obstacle on it, or a bump around one side --
-    let IPOPT forget the side: both such starts at the switch ended left, at costs 29.1 and 30.3.)
+    let IPOPT forget the side: an earlier version's two such starts at the switch both ended left,
+    at dearer extremals.)
 
     >>> fam = OffsetFamily(BallManeuver.from_json())
     >>> cold_side(fam, 0.0, "up")
