@@ -28,6 +28,7 @@ from pathlib import Path
 from urllib.parse import urlparse
 
 SKIP = {"genindex.html", "search.html", "prf-prf.html"}
+SCREENSHOT_TIMEOUT_MS = 300_000
 MATHJAX_WAIT = """
 async () => {
   const maths = Array.from(document.querySelectorAll('.math'));
@@ -123,6 +124,7 @@ def main(argv=None) -> int:
                 return route.abort()
 
             page.route("**/*", _route)
+            page.set_default_timeout(SCREENSHOT_TIMEOUT_MS)      # a loaded machine is slow, not wrong
             page.goto(f"{base}/{rel}", wait_until="load")
             res = page.evaluate(MATHJAX_WAIT)
             if not res.get("ok"):
@@ -140,6 +142,9 @@ def main(argv=None) -> int:
                 elif args.list_wide_math:
                     notes = wide_tex
             shot = shots / (rel.replace("/", "__").removesuffix(".html") + ".png")
+            # the API reference is a long page: on a loaded 2-core machine (the PDF build runs beside this
+            # check) its full-page screenshot took over Playwright's default 30 s; the screenshot is
+            # evidence to look at, not a speed target
             page.screenshot(path=str(shot), full_page=True)
             page.close()
             status = "ok" if not problems else "FAIL"
