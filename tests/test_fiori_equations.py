@@ -59,3 +59,24 @@ def test_equilibria_4_3():
         assert np.allclose(a["Omega_S_dot"], 0, atol=1e-12) and abs(a["theta_P_ddot"]) < 1e-12
     a = LD.accelerations(P, np.eye(3), 0.0, np.pi / 4, np.zeros(3), 0.0, 0.0)
     assert abs(a["theta_P_ddot"]) > 1.0
+
+
+@pytest.mark.parametrize("k,tau", [((0.0, 0.0, 0.0), (0.0, 0.0)), ((0.08, 0.02, 0.05), (0.5, -0.2))])
+def test_accelerations_satisfy_the_power_balance_at_a_state(k, tau):
+    # dE/dt along the motion that LD.accelerations gives, by a central difference of E (the body
+    # frame: R_S' = R_S hat(Omega_S)), equals the power of the torques minus the friction's:
+    # tau . theta' - k_S |Omega_S|^2 - k_Y theta_Y'^2 - k_P theta_P'^2 (zero without them)
+    R, tY, tP = so3.expm_so3([0.3, -0.2, 0.1]), 0.2, 0.5
+    W, dY, dP = np.array([0.1, -0.3, 0.2]), 0.5, -0.4
+    acc = LD.accelerations(P, R, tY, tP, W, dY, dP, k=k, tau=tau)
+    h = 1e-5
+
+    def E_at(sgn):
+        return LD.energy(P, R @ so3.expm_so3(sgn * h * W), tY + sgn * h * dY, tP + sgn * h * dP,
+                         W + sgn * h * acc["Omega_S_dot"], dY + sgn * h * acc["theta_Y_ddot"],
+                         dP + sgn * h * acc["theta_P_ddot"])
+
+    dEdt = (E_at(1) - E_at(-1)) / (2 * h)
+    power = tau[0] * dY + tau[1] * dP - k[0] * W @ W - k[1] * dY**2 - k[2] * dP**2
+    assert abs(dEdt - power) < 1e-6
+    assert np.linalg.norm(acc["Omega_S_dot"]) > 1e-2             # the state does accelerate

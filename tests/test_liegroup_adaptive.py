@@ -217,3 +217,22 @@ def test_bad_input_and_failure_are_reported():
         rkmk_adaptive(nan_f, (0.0, T), R0, W0)
     with pytest.raises(RuntimeError, match="max_steps"):
         rkmk_adaptive(_f, (0.0, T), R0, W0, rtol=1e-12, atol=1e-12, max_steps=5)
+
+
+def test_dexpinv_exact_to_rounding_at_its_series_boundary():
+    # just below |Theta|^2 = 1e-6 the series c = 1/12 + t^2/720 + t^4/30240 replaces
+    # (1 - (t/2) cot(t/2)) / t^2; against 40-digit mpmath the result is exact to rounding (a wrong
+    # sign of the t^2 term would be 3.5e-15 off)
+    import mpmath as mp
+
+    mp.mp.dps = 40
+    theta = np.array([0.6e-3, -0.5e-3, 0.55e-3])          # |Theta|^2 = 9.1e-7
+    a = np.array([1.0, 1.2, 0.0])                         # perpendicular to Theta: c matters most
+    t = mp.sqrt(sum(mp.mpf(x) ** 2 for x in theta))
+    c = (1 - (t / 2) * mp.cot(t / 2)) / t**2
+    T, A = [mp.mpf(x) for x in theta], [mp.mpf(x) for x in a]
+    c1 = [T[1] * A[2] - T[2] * A[1], T[2] * A[0] - T[0] * A[2], T[0] * A[1] - T[1] * A[0]]
+    c2 = [T[1] * c1[2] - T[2] * c1[1], T[2] * c1[0] - T[0] * c1[2], T[0] * c1[1] - T[1] * c1[0]]
+    ref = np.array([float(A[i] - c1[i] / 2 + c * c2[i]) for i in range(3)])
+    got = np.array(dexpinv_exact(theta, a))
+    assert np.max(np.abs(got - ref)) < 5e-16

@@ -313,3 +313,14 @@ def test_errors_name_the_argument_and_the_value():
         so3.is_rotation(np.eye(2))
     with pytest.raises(ValueError, match=r"max \| \|q\| - 1 \| = 0\.01 "):
         so3.quat_to_rot([1.01, 0.0, 0.0, 0.0])
+
+
+def test_expm_of_zero_and_of_tiny_angles_is_finite_and_exact():
+    # the series branch below |a| = 1e-4: at a = 0 Rodrigues' coefficients are 0/0, and just above
+    # zero (1 - cos t)/t^2 loses every digit to cancellation; the series keeps both exact
+    assert np.array_equal(so3.expm_so3(np.zeros(3)), np.eye(3))
+    a = np.array([3e-9, -4e-9, 1.2e-8])
+    K = so3.hat(a)
+    np.testing.assert_allclose(so3.expm_so3(a), np.eye(3) + K + K @ K / 2, rtol=0, atol=1e-22)
+    batch = so3.expm_so3(np.array([[0.0, 0.0, 0.0], [0.3, -0.2, 0.5]]))
+    assert np.all(np.isfinite(batch)) and np.allclose(batch[1], expm(so3.hat([0.3, -0.2, 0.5])))
