@@ -124,6 +124,15 @@ def test_example_63_least_cost_extremal_from_the_direct_transcription():
     direct = extremals.direct_transcription(P, N=30, n_starts=2)
     # the piecewise-constant controls sit at the midpoints of 30 equal intervals of [0, T = 10]
     np.testing.assert_allclose(direct["t_mid"], (np.arange(30) + 0.5) * 10 / 30, rtol=0, atol=1e-12)
+    # and they are feasible: the wheels turn by phi_T, and (9) integrated by DOP853 under them (one
+    # constant control per interval, edge to edge) ends at x_T
+    U, dt = direct["u"], 10 / 30
+    np.testing.assert_allclose(U.sum(axis=0) * dt, [10 * np.pi, 10 * np.pi], rtol=0, atol=1e-7)
+    phi, x, q = np.zeros(2), np.zeros(2), (1.0, 0.0, 0.0, 0.0)
+    for u in U:
+        tr = model.simulate(P, model.constant_control(*u), T=dt, n_samples=2, phi0=phi, x0=x, quat0=q)
+        phi, x, q = tr.phi[-1], tr.x[-1], tuple(tr.quat[-1])
+    np.testing.assert_allclose(x, [1.0, 1.0], rtol=0, atol=1e-6)
     sol = extremals.shoot(P, direct["costate_guess"])
     assert sol["residual"] < 1e-9
     assert sol["cost"] <= direct["cost"]

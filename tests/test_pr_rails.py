@@ -135,3 +135,19 @@ def test_disk_controlled_equations_with_elliptic_rails(rng):
     with pytest.raises(ValueError, match="leaves the body e1-e3 plane"):
         raw["rails"][0] = figure_eight([0, 0, 0], 0.3, 0.3, [1, 0, 0], [0, 1, 0]).to_dict()
         DiskProblem(BallParameters.from_dict(raw), gamma=(1, 1))
+
+
+def test_circle_derivatives_by_central_differences_and_its_farthest_point_by_sampling():
+    # a tilted circle off the body's centre, its centre with components along u and v
+    u = np.array([1.0, 2.0, 2.0]) / 3.0
+    v = np.array([2.0, 1.0, -2.0]) / 3.0
+    rail = CircularRail(center=(0.2, 0.1, 0.15), radius=0.45, u=tuple(u), v=tuple(v))
+    th, h = np.linspace(0.0, 2 * np.pi, 9), 1e-3
+    for k in (1, 2, 3, 4):
+        # d^k zeta by a central difference of d^(k-1) zeta: O(h^2) = 1e-7 relative
+        fd = (rail.derivative(th + h, k - 1) - rail.derivative(th - h, k - 1)) / (2 * h)
+        np.testing.assert_allclose(rail.derivative(th, k), fd, rtol=0, atol=1e-7)
+    grid = np.linspace(0.0, 2 * np.pi, 200001)
+    brute = np.max(np.linalg.norm(rail.zeta(grid), axis=-1))
+    assert rail.max_distance_from_center() == pytest.approx(brute, abs=1e-9)
+    assert brute > np.linalg.norm(rail.center) + 0.3               # the offset matters here
