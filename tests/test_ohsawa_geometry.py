@@ -317,3 +317,11 @@ def test_named_larc_closed_form_is_the_closed_form(rng):
     for _ in range(5):
         par = rng.uniform(0.3, 2.0, 6)
         assert in_P(*par, poly(*par)) == pytest.approx(whole(*par), rel=1e-12)
+
+
+def test_a_loop_with_one_zero_length_edge_is_refused():
+    # one repeated corner in an otherwise proper loop: the holonomy of an edge needs a direction
+    square = [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0), (0.0, 0.0)]
+    assert holonomy.validate_loop(square).shape == (5, 2)
+    with pytest.raises(ValueError, match="repeated corner"):
+        holonomy.validate_loop(square[:2] + [(1.0, 0.0)] + square[2:])
