@@ -319,7 +319,7 @@ def test_named_larc_closed_form_is_the_closed_form(rng):
         assert in_P(*par, poly(*par)) == pytest.approx(whole(*par), rel=1e-12)
 
 
-def test_a_loop_with_one_zero_length_edge_is_refused():
+def test_holonomy_input_refuses_a_loop_with_one_zero_length_edge():
     # one repeated corner in an otherwise proper loop: the holonomy of an edge needs a direction
     square = [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0), (0.0, 0.0)]
     assert holonomy.validate_loop(square).shape == (5, 2)

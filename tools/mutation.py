@@ -607,8 +607,9 @@ def report() -> dict:
     }
     if previous.get("session_note"):
         out["session_note"] = previous["session_note"]
-    if previous.get("estimate_before_new_tests"):       # written by hand from the runs' first verdicts
-        out["estimate_before_new_tests"] = previous["estimate_before_new_tests"]
+    for key in ("estimate_before_new_tests", "estimate_later_part"):   # written by hand from first verdicts
+        if previous.get(key):
+            out[key] = previous[key]
     return out
 
 
