@@ -111,11 +111,13 @@ def plain_extremal(fam: OffsetFamily, cold: dict):
     return sol, res
 
 
-def _thinned(res, max_nodes: int = 300):
+def _thinned(res):
     # solve_bvp refines a mesh but never coarsens it: a guess carried along s is thinned first
-    step = max(1, int(np.ceil(res.x.size / max_nodes)))
-    keep = np.unique(np.r_[np.arange(0, res.x.size, step), res.x.size - 1])
-    return res.x[keep], res.y[:, keep], res.p
+    # (to about 300 nodes, as the sweep's guesses: obstacle_sides.GUESS_NODES)
+    from rollingrobots.ball.obstacle_branches_cache import _subsample
+    from rollingrobots.ball.obstacle_sides import GUESS_NODES
+
+    return _subsample(res, max_nodes=GUESS_NODES)
 
 
 def kind_switch(fam: OffsetFamily, s: float, left, right, *, step: float = 0.01, max_steps: int = 30,
