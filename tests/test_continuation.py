@@ -203,6 +203,21 @@ def test_pseudo_arclength_failures_raise_with_where_they_stopped():
         pseudo_arclength(fam, t, y, None, 3.5, 5.0, first_step=1.0, max_nodes=200)
 
 
+@pytest.mark.parametrize("bad, name", [({"first_step": 0.0}, "first_step"), ({"first_step": -0.01}, "first_step"),
+                                       ({"ds_min": 0.0}, "ds_min"), ({"ds": 1e-5}, "ds"),
+                                       ({"ds_max": float("inf")}, "ds_max"), ({"max_steps": 0}, "max_steps"),
+                                       ({"folds_before_stop": -1}, "folds_before_stop")])
+def test_pseudo_arclength_refuses_steps_that_cannot_form_a_secant(bad, name):
+    """A zero first step would give two starting solutions that differ by rounding only, and a secant
+    (tangent) of noise; a zero minimum step, the same later on.  Each bad setting is refused before any
+    solve, naming itself and its valid range (the corrected points of a valid run are at least ds_min
+    apart, so the guard against coinciding points in the loop is then never reached)."""
+    fam = _bratu()
+    t, y = np.linspace(0, 1, 11), np.zeros((2, 11))
+    with pytest.raises(ValueError, match=rf"^{name} = .* is out of range \(valid range: "):
+        pseudo_arclength(fam, t, y, None, 0.5, 1.0, **bad)
+
+
 def test_natural_parameter_follows_the_lower_branch_with_the_documented_step_rule():
     """Up and down the lower branch: the end value is the exact one; the steps in mu grow by ``grow`` after a
     success (capped at max_step), never overshoot mu1, and every attempt is recorded."""

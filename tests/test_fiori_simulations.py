@@ -159,6 +159,21 @@ def test_rest_positions_match_their_closed_forms():
     assert abs(early["physical"] - early["trace"]) > 0.01
 
 
+def test_rest_speed_is_the_speed_at_T_whatever_the_output_grid():
+    """``speed_end`` is the robot's speed at the final time T.  At T = 1 s, long before rest, it is far from 0
+    (so the rest bound of the test above can fail for a robot still moving) and the same for 10 and 13
+    output samples (the integration steps onto T either way; the samples before T differ, and the yoke's
+    pitch rate, which dominates simulation 1's speed then, changes by a third between them); at rest (60 s)
+    it is smaller (mutation testing, issue 10 item 7: a rate read one sample before T went unseen)."""
+    from rollingrobots.yoke.simulations import rest_positions
+
+    a, b = rest_positions(1.0, n_out=10), rest_positions(1.0, n_out=13)
+    for pairing in ("physical", "trace"):
+        assert a[pairing]["speed_end"] > 0.1
+        assert abs(a[pairing]["speed_end"] - b[pairing]["speed_end"]) < 1e-9 * a[pairing]["speed_end"]
+    assert rest_positions(60.0, n_out=10)["trace"]["speed_end"] < a["trace"]["speed_end"] / 10
+
+
 def test_adaptive_rkmk_against_dop853_on_simulation_3():
     """Piecewise-constant torques: the adaptive RKMK (rtol 1e-10) and SciPy's DOP853 on the vector form
     (rtol 1e-12), both stepping onto the switching times, agree in q to 1e-9 m over 6 s (they share the

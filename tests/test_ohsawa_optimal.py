@@ -141,6 +141,44 @@ def test_example_63_least_cost_extremal_from_the_direct_transcription():
     assert extremals.pendulum_constants(P, sol["z0"])["case"] == "oscillating"
 
 
+def test_direct_transcription_with_no_feasible_start_raises():
+    """On one interval the wheel constraints fix the constant control, hence x(T): any other x_T is
+    infeasible, and no start may be returned as an optimum (mutation testing, issue 10 item 7: an
+    infeasible first start was accepted unseen)."""
+    with pytest.raises(RuntimeError, match="no feasible optimum in 1 starts"):
+        extremals.direct_transcription(P, N=1, x_T=(5.0, 5.0), n_starts=1)
+
+
+def test_multistart_at_other_wheel_angles_meets_them():
+    """Example 6.3's search at wheel angles phi_T = (6 pi, 8 pi) instead of (10 pi, 10 pi), seeded by the
+    direct transcription at those angles: the extremal found meets phi_T and x_T under the closed-form
+    flow of Theorem 6.1 (the search's first stage uses it too, but not the DOP853 flow of the shooting that
+    certifies the result), and is no dearer than the
+    piecewise-constant optimum it was seeded from (mutation testing, issue 10 item 7: the search could
+    have certified every extremal against the default angles)."""
+    phi_T = (6 * np.pi, 8 * np.pi)
+    direct = extremals.direct_transcription(P, N=30, n_starts=2, phi_T=phi_T)
+    found = extremals.find_extremals(P, n_starts=0, extra_guesses=[direct["costate_guess"]], phi_T=phi_T)
+    assert len(found) == 1
+    sol = found[0]
+    end = extremals.exact_extremal(P, sol["z0"], np.linspace(0.0, 10.0, 401))
+    np.testing.assert_allclose([*end["phi"][-1], *end["x"][-1]], [*phi_T, 1.0, 1.0], rtol=0, atol=1e-7)
+    assert sol["cost"] <= direct["cost"]
+
+
+def test_a_failed_integration_says_where_it_stopped(monkeypatch):
+    """When DOP853 gives up, the error names the time reached and SciPy's reason.  No finite start with
+    valid parameters has been found on which DOP853 fails, so SciPy's failure is simulated here: this
+    checks the reporting only, not when a failure happens (mutation testing, issue 10 item 7)."""
+    from types import SimpleNamespace
+
+    failed = SimpleNamespace(success=False, t=np.array([0.0, 3.25]), message="Required step size is less than "
+                             "spacing between numbers.")
+    monkeypatch.setattr(extremals, "solve_ivp", lambda *a, **k: failed)
+    with pytest.raises(RuntimeError, match=r"integration of \(24\) failed at t = 3.25: Required step size"):
+        extremals.integrate_extremal(P, THM61_CASES["oscillating"], np.linspace(0.0, 10.0, 5))
+
+
 def test_shooting_failure_raises_with_residual():
     with pytest.raises(RuntimeError, match="residual"):
         extremals.shoot(P, [0.0, 0.0, 0.0, 0.0], T=10.0, tol=1e-30)

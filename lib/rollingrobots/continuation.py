@@ -205,11 +205,36 @@ def pseudo_arclength(fam: BVPFamily, t, y, p, mu0: float, mu_stop: float, *, ds:
     at mu_stop exactly).  Returns (solve_bvp result at mu_stop, path of :class:`ArclengthStep`, folds).
     Raises :class:`ContinuationError` with the last converged mu and residual when it cannot go on.
     """
+    _check_arclength_steps(ds=ds, ds_min=ds_min, ds_max=ds_max, first_step=first_step, max_steps=max_steps,
+                           folds_before_stop=folds_before_stop)
     # the bar counts corrector solves; its postfix is the last step, parameter and residual
     with _bar(desc="pseudo-arclength", unit="step") as bar:
         return _pseudo_arclength(fam, t, y, p, mu0, mu_stop, ds=ds, ds_min=ds_min, ds_max=ds_max,
                                  first_step=first_step, folds_before_stop=folds_before_stop,
                                  max_steps=max_steps, tol=tol, max_nodes=max_nodes, progress=progress, bar=bar)
+
+
+def _check_arclength_steps(*, ds, ds_min, ds_max, first_step, max_steps, folds_before_stop) -> None:
+    """Refuse step settings under which the secant cannot be formed.  Every corrected point lies on the
+    hyperplane at distance h >= ds_min along the unit secant from the last one, so consecutive points are
+    at least ds_min apart, and the first two at least first_step: both must be positive (a zero first
+    step gives two solutions that differ by rounding only, and a secant of noise).
+
+    >>> _check_arclength_steps(ds=0.1, ds_min=1e-4, ds_max=1.0, first_step=0.0, max_steps=10, folds_before_stop=0)
+    Traceback (most recent call last):
+    ...
+    ValueError: first_step = 0.0 is out of range (valid range: a finite number > 0)
+    """
+    for name, value in (("ds_min", ds_min), ("first_step", first_step)):
+        if not (np.isfinite(value) and value > 0):
+            raise ValueError(f"{name} = {value!r} is out of range (valid range: a finite number > 0)")
+    for name, value in (("ds", ds), ("ds_max", ds_max)):
+        if not (np.isfinite(value) and value >= ds_min):
+            raise ValueError(f"{name} = {value!r} is out of range "
+                             f"(valid range: a finite number >= ds_min = {ds_min!r})")
+    for name, value, least in (("max_steps", max_steps, 1), ("folds_before_stop", folds_before_stop, 0)):
+        if not (isinstance(value, (int, np.integer)) and value >= least):
+            raise ValueError(f"{name} = {value!r} is out of range (valid range: an integer >= {least})")
 
 
 def _pseudo_arclength(fam, t, y, p, mu0, mu_stop, *, ds, ds_min, ds_max, first_step, folds_before_stop,
