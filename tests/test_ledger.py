@@ -106,60 +106,54 @@ def test_required_items_spelling():
         ledger.required_items("ball")
 
 
-@pytest.mark.skipif(not (SEEDS / "001_d2b232ec5325cebf.txt").is_file(), reason="seed texts not next to the repo")
-def test_ohsawa_equations_are_the_tags_of_the_seed_text():
-    """The Ohsawa equation rows are exactly the numbers the extraction prints as tags (\\tag{n} or a
-    trailing (n) after a display), read independently of the hand-made list."""
-    text = (SEEDS / "001_d2b232ec5325cebf.txt").read_text()
-    tags = set(re.findall(r"\\tag\{(\d+[a-z]?)\}", text))
-    tags |= set(re.findall(r"^\s*\$*\s*\((\d+[a-z]?)\)\.?\s*$", text, flags=re.M))
-    tags |= set(re.findall(r"\$\s*\((\d+[a-z]?)\)\.?\s*$", text, flags=re.M))   # "... $$ (23)." on one line
-    eqs = [i for i in ledger.required_items("ohsawa") if i.startswith("(")]
-    assert {f"({t})" for t in tags} == set(eqs)
+# --- the rows against the papers' own numbering ---------------------------------------------
+# data/ledger/seed_numbers.json holds what each seed text numbers (read from the text by
+# ledger.numbers_in_seed_text, independently of the hand-made list of required items); the first
+# tests run everywhere (CI has no seed texts), the last checks the file against the texts where
+# they are present.
 
 
-@pytest.mark.skipif(not (SEEDS / "002_d4a82f518efe5628.txt").is_file(), reason="seed texts not next to the repo")
-def test_fiori_equations_are_the_tags_of_the_seed_text():
-    """The Fiori equation rows are exactly the numbers the extraction prints as display tags
-    (``\\quad (n) $$`` at the end of a display), read independently of the hand-made list."""
-    text = (SEEDS / "002_d4a82f518efe5628.txt").read_text()
-    tags = set(re.findall(r"\\quad\s*\((\d+[a-z]?)\)\s*\$\$", text))
-    eqs = [i for i in ledger.required_items("fiori") if i.startswith("(")]
-    assert {f"({t})" for t in tags} == set(eqs)
+@pytest.mark.parametrize("paper", ledger.PAPERS)
+def test_equation_rows_are_the_numbers_the_seed_text_prints(paper):
+    """Ohsawa: the tags (\\tag{n} or a trailing (n) after a display); Fiori: the display tags; Putkaradze
+    & Rogers: every number of Secs. 2-3 and Appendices A-B the text prints (a tag, at the end of a display,
+    or cited), plus the two whose labels the extraction lost between printed neighbours: (A.38) between
+    (A.37) and (A.39), (A.69) between (A.68) and (A.70)."""
+    printed = set(ledger.seed_numbers()[paper]["equations"])
+    lost = set(ledger.LOST_LABELS.get(paper, ()))
+    assert not lost & printed                                # lost indeed (else the list is stale)
+    if paper == "pr":
+        assert {"(A.37)", "(A.39)", "(A.68)", "(A.70)"} <= printed
+    eqs = [i for i in ledger.required_items(paper) if i.startswith("(")]
+    assert printed | lost == set(eqs)
 
 
-@pytest.mark.skipif(not (SEEDS / "000_6da31587c16a6a24.txt").is_file(), reason="seed texts not next to the repo")
-def test_pr_equations_are_the_numbers_of_the_seed_text():
-    """The Putkaradze & Rogers rows are exactly the equation numbers of Secs. 2-3 and Appendices A-B that
-    the extraction prints (as a tag, at the end of a display, or cited in the text), plus the two whose
-    labels the extraction lost between printed neighbours: (A.38) between (A.37) and (A.39), (A.69)
-    between (A.68) and (A.70)."""
-    text = (SEEDS / "000_6da31587c16a6a24.txt").read_text()
-    nums = set(re.findall(r"\(([23AB]\.\d+)\)", text)) | set(re.findall(r"\\tag\{([23AB]\.\d+)\}", text))
-    lost = {"A.38", "A.69"}
-    assert not lost & nums                                   # lost indeed (else this list is stale)
-    assert {"A.37", "A.39", "A.68", "A.70"} <= nums
-    eqs = [i for i in ledger.required_items("pr") if i.startswith("(")]
-    assert {f"({t})" for t in nums | lost} == set(eqs)
-
-
-@pytest.mark.parametrize("paper, seed", [("ohsawa", "001_d2b232ec5325cebf.txt"), ("pr", "000_6da31587c16a6a24.txt"),
-                                         ("fiori", "002_d4a82f518efe5628.txt")])
-def test_figure_theorem_lemma_example_rows_are_those_of_the_seed_text(paper, seed):
+@pytest.mark.parametrize("paper", ledger.PAPERS)
+def test_figure_theorem_lemma_example_rows_are_those_of_the_seed_text(paper):
     """Every figure, theorem, lemma, proposition and example the extraction numbers is a row, and no row names
-    one it does not: read from the text (``Fig. n``, ``Figure n.m``, ``Theorem n.m`` ...), minus those that
-    cite other works (Ohsawa's "Proposition 4" of Kelly and Murray, "Proposition 1.6", "Proposition 2.9.12"
-    and "Theorem 2.1.9" of the cited books; P&R's "Example 6.12" of a cited book)."""
-    if not (SEEDS / seed).is_file():
-        pytest.skip("seed texts not next to the repo")
-    text = (SEEDS / seed).read_text()
-    found = {f"Fig. {n}" for n in re.findall(r"\b(?:Fig\.|Figure)\s*(\d+(?:\.\d+)?)(?<!\.)", text)}
-    found |= {f"{kind} {n.rstrip('.')}" for kind, n in
-              re.findall(r"\b(Theorem|Lemma|Proposition|Corollary|Example)\s+(\d+(?:\.\d+)*)", text)}
-    cited = {"Proposition 4", "Proposition 1.6", "Proposition 2.9.12", "Theorem 2.1.9", "Example 6.12"}
+    one it does not, minus those that cite other works (ledger.CITED: Ohsawa's "Proposition 4" of Kelly and
+    Murray, "Proposition 1.6", "Proposition 2.9.12" and "Theorem 2.1.9" of the cited books; P&R's
+    "Example 6.12" of a cited book)."""
+    found = set(ledger.seed_numbers()[paper]["named"])
     rows = {i for i in ledger.required_items(paper) if i.split()[0] in
             ("Fig.", "Theorem", "Lemma", "Proposition", "Corollary", "Example") and not i.endswith("(proof)")}
-    assert found - cited == rows
+    assert found - set(ledger.CITED) == rows
+
+
+@pytest.mark.parametrize("paper", ledger.PAPERS)
+def test_stored_seed_numbers_are_what_the_seed_text_prints(paper):
+    """The stored numbers are those of the seed text itself, of the same SHA-256 (skipped where the seed
+    texts are not next to the repository: then the two tests above rest on the stored file)."""
+    import hashlib
+
+    stored = ledger.seed_numbers()[paper]
+    assert stored["seed"] == ledger.SEED_FILES[paper]
+    f = SEEDS / stored["seed"]
+    if not f.is_file():
+        pytest.skip("seed texts not next to the repo")
+    data = f.read_bytes()
+    assert hashlib.sha256(data).hexdigest() == stored["sha256"]
+    assert {k: stored[k] for k in ("equations", "named")} == ledger.numbers_in_seed_text(paper, data.decode())
 
 
 # --- the validator can fail ---------------------------------------------------------------

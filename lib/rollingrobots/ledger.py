@@ -59,7 +59,7 @@ from rollingrobots import paths
 
 __all__ = ["PAPERS", "PAPER_TITLES", "VERDICTS", "ROW_KEYS", "LedgerError", "required_items",
            "ledger_path", "check_data", "load", "load_all", "counts", "to_json", "table",
-           "errata_labels", "myst_page"]
+           "errata_labels", "myst_page", "SEED_FILES", "numbers_in_seed_text", "seed_numbers"]
 
 PAPERS = ("ohsawa", "pr", "fiori")
 PAPER_TITLES = {
@@ -112,6 +112,54 @@ def _check_paper(paper: str) -> str:
     if paper not in PAPERS:
         raise LedgerError(f"unknown paper {paper!r}; valid papers: {', '.join(PAPERS)}")
     return paper
+
+
+# The seed texts the required items were read from (shared/seeds/README.md), and what the extraction numbers
+# in each: data/ledger/seed_numbers.json stores it with each text's SHA-256 (``python tools/seed_numbers.py``),
+# so that CI, which has no seed texts, still checks the rows against the papers' own numbering
+SEED_FILES = {"ohsawa": "001_d2b232ec5325cebf.txt", "pr": "000_6da31587c16a6a24.txt",
+              "fiori": "002_d4a82f518efe5628.txt"}
+# numbered items of cited works the texts mention: Ohsawa's "Proposition 4" (Kelly and Murray),
+# "Proposition 1.6", "Proposition 2.9.12" and "Theorem 2.1.9" of cited books; P&R's "Example 6.12"
+CITED = ("Proposition 4", "Proposition 1.6", "Proposition 2.9.12", "Theorem 2.1.9", "Example 6.12")
+# P&R equations whose labels the extraction lost between printed neighbours
+LOST_LABELS = {"pr": ("(A.38)", "(A.69)")}
+
+
+def numbers_in_seed_text(paper: str, text: str) -> dict:
+    """The equation numbers and the named items (figures, theorems, lemmas, propositions, corollaries,
+    examples) that one paper's extracted text prints, read from the text alone, sorted:
+    ``{"equations": ["(1)", ...], "named": ["Fig. 1", "Theorem 4.1", ...]}``.
+
+    Equations: Ohsawa's tags (``\\tag{n}`` or a trailing ``(n)`` after a display), Fiori's display
+    tags (``\\quad (n) $$``), every P&R number of Secs. 2-3 and Appendices A-B (a tag, at the end of
+    a display, or cited in the text).  Named items: ``Fig. n``/``Figure n.m``, ``Theorem n.m`` ...
+
+    >>> numbers_in_seed_text("fiori", r"$$ a = b \\quad (7) $$ as Fig. 2 and Lemma 1 show")
+    {'equations': ['(7)'], 'named': ['Fig. 2', 'Lemma 1']}
+    """
+    _check_paper(paper)
+    if paper == "ohsawa":
+        tags = set(re.findall(r"\\tag\{(\d+[a-z]?)\}", text))
+        tags |= set(re.findall(r"^\s*\$*\s*\((\d+[a-z]?)\)\.?\s*$", text, flags=re.M))
+        tags |= set(re.findall(r"\$\s*\((\d+[a-z]?)\)\.?\s*$", text, flags=re.M))   # "... $$ (23)." on one line
+    elif paper == "fiori":
+        tags = set(re.findall(r"\\quad\s*\((\d+[a-z]?)\)\s*\$\$", text))
+    else:
+        tags = set(re.findall(r"\(([23AB]\.\d+)\)", text)) | set(re.findall(r"\\tag\{([23AB]\.\d+)\}", text))
+    named = {f"Fig. {n}" for n in re.findall(r"\b(?:Fig\.|Figure)\s*(\d+(?:\.\d+)?)(?<!\.)", text)}
+    named |= {f"{kind} {n.rstrip('.')}" for kind, n in
+              re.findall(r"\b(Theorem|Lemma|Proposition|Corollary|Example)\s+(\d+(?:\.\d+)*)", text)}
+    return {"equations": sorted(f"({t})" for t in tags), "named": sorted(named)}
+
+
+def seed_numbers(root: Path | None = None) -> dict:
+    """data/ledger/seed_numbers.json: per paper, its seed file, the file's SHA-256, and
+    :func:`numbers_in_seed_text` of it (written by ``python tools/seed_numbers.py SEEDS_DIR``)."""
+    path = Path(root if root is not None else paths.data_dir() / "ledger") / "seed_numbers.json"
+    if not path.is_file():
+        raise LedgerError(f"{path} is missing: write it with python tools/seed_numbers.py SEEDS_DIR")
+    return json.loads(path.read_text())
 
 
 def required_items(paper: str) -> list[str]:
