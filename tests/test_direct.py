@@ -57,6 +57,23 @@ def test_reported_seconds_and_iterations_are_the_solves():
     assert sol["iterations"] >= 1
 
 
+def test_the_guess_is_where_ipopt_starts_node_by_node():
+    """x' = u (two states, two controls), J = int (u1^2 - 1)^2 + (u2^2 - 1)^2 dt, x(0) = 0, x(1) free: every
+    control with u1, u2 in {-1, +1} at each node is a global minimum (J = 0).  Started exactly at u = (+1, -1)
+    (and the states it gives), IPOPT must stay there: the guess reaches the solver as given, each node's
+    controls together (mutation testing, issue 10 item 7: a guess laid out in the wrong order went unseen,
+    since a convex test problem converges from anywhere)."""
+    x, u, w = ca.SX.sym("x", 2), ca.SX.sym("u", 2), ca.SX.sym("w", 0)
+    t = np.linspace(0, 1, 21)
+    u_guess = np.column_stack([np.ones(21), -np.ones(21)])
+    sol = solve_trapezoidal(f=ca.vertcat(u[0], u[1]), L=(u[0]**2 - 1) ** 2 + (u[1]**2 - 1) ** 2, x=x, u=u, w=w,
+                            t=t, boundary=lambda xa, xb: ca.vertcat(xa[0], xa[1]),
+                            x_guess=np.column_stack([t, -t]), u_guess=u_guess, tol=1e-12)
+    assert sol["cost"] < 1e-12
+    np.testing.assert_allclose(sol["u"], u_guess, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(sol["x"][-1], [1.0, -1.0], rtol=0, atol=1e-9)
+
+
 @pytest.mark.parametrize("reverse", [False, True])
 def test_velocity_bounds_hold_and_bind(reverse):
     """|x2| <= 1.2 (the free optimum peaks at 1.5): an upper bound going forward, a lower one backward."""

@@ -140,6 +140,17 @@ def test_continuous_extension_between_steps(pair):
     assert np.array_equal(at_ends.R, plain.R[::3]) and np.array_equal(at_ends.y, plain.y[::3])
 
 
+def test_output_times_that_start_after_t0():
+    """t_eval from 0.5 to T (not from t0 = 0): every requested time is output, the first one too, and
+    agrees with the reference (mutation testing, issue 10 item 7: a first output time after t0 could be
+    dropped unseen; the other tests start their output at t0)."""
+    t_eval = np.linspace(0.5, T, 351)
+    out = rkmk_adaptive(_f, (0.0, T), R0, W0, rtol=1e-9, atol=1e-9, t_eval=t_eval)
+    Rr, Wr = _reference(t_eval=t_eval)
+    assert np.array_equal(out.t, t_eval)
+    assert _err(out.R, out.y, Rr, Wr) < 50e-9
+
+
 def test_steps_land_on_switching_times_and_see_each_segment_from_inside():
     """y' = 1 before s1 = 0.3137, -2 on [s1, s2 = 2.71), 0.5 after: with steps onto s1, s2 and stages at a
     segment's end taken from inside, y is piecewise linear and exact to rounding; the attitude spins at

@@ -78,6 +78,19 @@ def test_spin_solution_matches_printed_6_7():
     assert sp.simplify(spin["dpsi"] - printed.eq7()) == 0
 
 
+def test_trajectory_exports_every_array_it_holds():
+    """``as_arrays`` (what ``reproduce ... --export`` writes) is every array field of the trajectory, the
+    arrays themselves, and nothing else (mutation testing, issue 10 item 7: no test called it)."""
+    import dataclasses
+
+    P = model.SpheroParameters.paper()
+    tr = model.simulate(P, model.constant_control(1.0, 0.5), T=1.0, n_samples=5)
+    out = tr.as_arrays()
+    fields = [f.name for f in dataclasses.fields(tr) if f.name != "params"]
+    assert list(out) == fields
+    assert all(out[k] is getattr(tr, k) and isinstance(out[k], np.ndarray) and len(out[k]) == 5 for k in fields)
+
+
 # --- 2. numerical derivatives -----------------------------------------------------
 
 

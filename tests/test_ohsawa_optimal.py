@@ -141,6 +141,22 @@ def test_example_63_least_cost_extremal_from_the_direct_transcription():
     assert extremals.pendulum_constants(P, sol["z0"])["case"] == "oscillating"
 
 
+def test_costate_guess_of_the_direct_transcription_is_near_the_extremal():
+    """The costate guess is fitted to the piecewise-constant optimum by u1 + u2 = 2 sigma_1 - (r rho / h)(p1 sin
+    psi - p2 cos psi) along it (Sec. 6.2, psi = c (phi1 - phi2)): it lies within 1 % of the extremal's p and
+    15 % of its gamma(0) that shooting certifies from it (measured: 0.6 % and 10 % at N = 30), and that
+    extremal is the one of the mirror pair the controls are near, gamma1(0) - gamma2(0) = u1(0) - u2(0) of
+    the same sign (mutation testing, issue 10 item 7: a wrong heading in the fit went unseen because the
+    shooting converged anyway, to the mirror)."""
+    direct = extremals.direct_transcription(P, N=30, n_starts=2)
+    sol = extremals.shoot(P, direct["costate_guess"])
+    guess, exact = direct["costate_guess"], sol["z0"][4:]
+    assert np.max(np.abs(guess[2:] - exact[2:]) / np.abs(exact[2:])) < 0.01
+    assert np.max(np.abs(guess[:2] - exact[:2]) / np.abs(exact[:2])) < 0.15
+    U = direct["u"]
+    assert np.sign(exact[0] - exact[1]) == np.sign(U[0, 0] - U[0, 1]) != 0
+
+
 def test_direct_transcription_with_no_feasible_start_raises():
     """On one interval the wheel constraints fix the constant control, hence x(T): any other x_T is
     infeasible, and no start may be returned as an optimum (mutation testing, issue 10 item 7: an

@@ -203,6 +203,14 @@ def test_bad_problem_is_rejected():
         Obstacle((0, 0), 0.1, 1.0, kind="gauss")
 
 
+@pytest.mark.parametrize("name", ["alpha", "beta", "delta"])
+def test_a_negative_weight_is_refused_with_its_value(name):
+    """The weights of (3.49) must be >= 0: a negative one is refused with its name, value and range
+    (mutation testing, issue 10 item 7: the message's value could be broken unseen)."""
+    with pytest.raises(ValueError, match=rf"^{name} = -0.25 is out of range \(valid range: >= 0\)$"):
+        BallProblem(BALL, gamma=(1.0, 1.0, 1.0), **{name: -0.25})
+
+
 def test_costate_theta_blocks_match_the_generated_rows():
     """(BC.2)-(BC.5): the theta and theta' blocks built from derivation.derive_ball (derived from the
     kinematics, in Gamma) against the generated rhs_partial rows (SymPy on the printed (3.36), in

@@ -42,6 +42,17 @@ def test_log_inverts_exp_including_near_pi(rng):
     np.testing.assert_allclose(so3.expm_so3(so3.logm_so3(R)), R, atol=1e-6)
 
 
+def test_log_of_the_identity_whose_trace_rounds_above_three():
+    """Q Q^T for a rotation Q is the identity up to rounding, and its computed trace can exceed 3 (by 4.4e-16
+    here, so (tr R - 1) / 2 > 1 and arccos of it is nan): the log is still finite, and 0 to rounding
+    (mutation testing, issue 10 item 7: the clip of the cosine at 1 was not tested)."""
+    Q = so3.expm_so3(2.0 * np.random.default_rng(0).normal(size=(4, 3))[3])
+    R = Q @ Q.T
+    assert np.trace(R) > 3.0                          # the case itself (else this test checks nothing)
+    a = so3.logm_so3(R)
+    assert np.all(np.isfinite(a)) and np.max(np.abs(a)) < 1e-15
+
+
 def test_quaternion_round_trip_and_homomorphism(rng):
     q = rng.normal(size=(40, 4))
     q /= np.linalg.norm(q, axis=1, keepdims=True)
