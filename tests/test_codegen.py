@@ -73,6 +73,17 @@ def test_unbound_symbols_are_refused():
         codegen.Function("g", [codegen.Argument("x", x)], x + y, "doc")
 
 
+def test_an_undefined_function_is_refused_when_the_code_is_generated():
+    """An undefined function f has no NumPy, math or CasADi translation: generation stops and names it,
+    instead of writing a call to a name the generated module does not define, which would fail only when
+    the function is called (mutation testing, issue 10 item 7: allowing unknown functions went unseen)."""
+    x = sp.symbols("x")
+    fn = codegen.Function("g", [codegen.Argument("x", x)], sp.Matrix([sp.Function("f")(x) + 1]), "doc")
+    for render in (codegen.render_module, codegen.render_casadi_module):
+        with pytest.raises(NotImplementedError, match="Unsupported by .*: f"):
+            render("doc", "tests", [fn])
+
+
 def test_generated_modules_import_no_sympy():
     """Only NumPy, the standard library's math (the scalar backend) and the runtime helpers; CasADi for
     the CasADi modules (`*_casadi`, rendered by render_casadi_module)."""

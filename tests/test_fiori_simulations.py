@@ -62,6 +62,17 @@ def test_run_gives_the_joint_rotations_by_hand():
     np.testing.assert_allclose(np.asarray(s["R_P"]), RP, rtol=0, atol=1e-15)
 
 
+def test_run_reports_the_energy_balance_from_the_initial_energy():
+    """run()'s energy-balance residual E(t) - E(0) + (dissipated - work)(t) stays at the adaptive
+    integrator's tolerance (measured 2.4e-11) over simulation 1, whose energy moves by 0.29 J in all and by
+    4.4e-5 J in its first step: a balance taken from any other reference energy is off by at least that
+    (mutation testing, issue 10 item 7: the residual from E at the first step went unseen)."""
+    s = S.run("fiori-sim1", "rkmk-adaptive", fast=True)
+    E, res = np.asarray(s["energy"]), np.asarray(s["energy_balance_residual"])
+    assert np.ptp(E) > 0.1 and abs(E[1] - E[0]) > 1e-5          # the energy moved, from the first step on
+    assert np.max(np.abs(res)) < 1e-9, np.max(np.abs(res))
+
+
 def test_export_has_the_documented_arrays(tmp_path):
     from rollingrobots import registry
 
@@ -192,6 +203,22 @@ def test_adaptive_rkmk_against_dop853_on_simulation_3():
     assert set(tau.switch_times[1:]) <= set(a["stats"]["t_steps"].tolist())
     R = a["R_S"]
     assert np.max(np.abs(np.einsum("nij,nkj->nik", R, R) - np.eye(3))) < 1e-12
+
+
+def test_dop853_without_a_torque_schedule_is_the_torque_free_run():
+    """simulate_dop853's default torque (a plain function, zero, with no switching times) gives the run of
+    the empty torque schedule, sample for sample (mutation testing, issue 10 item 7: the default torque
+    was never used, and a plain function without ``switch_times`` was not tried)."""
+    from rollingrobots.yoke.simulate import simulate_dop853
+
+    p, raw, k = _sec52()
+    cfg = raw["simulations"]["fiori-sim2"]
+    kw = dict(T=0.5, n_steps=10, k=k, record_energy=False, rtol=1e-10, atol=1e-12)
+    plain = simulate_dop853(p, np.eye(3), cfg["theta_Y0"], cfg["theta_P0"], **kw)
+    sched = simulate_dop853(p, np.eye(3), cfg["theta_Y0"], cfg["theta_P0"], tau=S.torque_schedule([]), **kw)
+    assert np.ptp(plain["theta_Y"]) > 0.1 and np.ptp(plain["q"][:, 1]) > 1e-3   # the yoke swung, the shell rolled
+    for name in ("R_S", "theta_Y", "omega_S", "q"):
+        np.testing.assert_array_equal(plain[name], sched[name])
 
 
 def test_dop853_counts_the_evaluations_of_every_segment():

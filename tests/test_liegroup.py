@@ -18,6 +18,7 @@ the global error of a fourth-order method falls by 16 per halving; the observed 
 """
 
 import numpy as np
+import pytest
 from scipy.integrate import solve_ivp
 
 from rollingrobots import so3
@@ -120,3 +121,13 @@ def test_rkmk4_one_step_is_simpsons_rule_for_a_time_dependent_rate_about_a_fixed
     t, R, y = rkmk4(lambda t, R, y: (g4(t) * a, np.zeros(1)), (0.0, 1.0), R0, np.zeros(1), n_steps=1)
     err = np.linalg.norm(R[-1] - so3.expm_so3(1.0 * a) @ R0)
     assert 1e-3 < err < 0.1        # Simpson's error for 5 t^4 on one interval: 1/24 in theta
+
+
+def test_rkmk4_refuses_a_span_that_does_not_move_forward():
+    """t_span with t1 <= t0 or a non-finite end is refused with the value and the rule, before any step:
+    an empty span would return a constant solution with a zero step, and a reversed one would step back
+    in time (mutation testing, issue 10 item 7: the empty span slipped through)."""
+    f = lambda t, R, y: (np.zeros(3), np.zeros(1))
+    for span in [(1.0, 1.0), (1.0, 0.0), (0.0, np.inf), (np.nan, 1.0)]:
+        with pytest.raises(ValueError, match=r"t_span = .* is out of range \(valid: finite t0 < t1\)"):
+            rkmk4(f, span, np.eye(3), np.zeros(1), n_steps=4)

@@ -182,6 +182,19 @@ def test_holonomy_does_not_depend_on_the_time_parametrization():
     np.testing.assert_allclose(b["displacement"], a["displacement"], atol=1e-9)
 
 
+def test_holonomy_traversal_ends_on_the_last_corner_with_any_warp():
+    """phi' = u integrates exactly under RKMK4 (Simpson's rule on each step), and the warp's
+    cos(2 pi tau) sums to zero over an edge's equally spaced steps, so every traversal ends on the
+    loop's last corner to rounding, and ``phi_end_error`` reports that end (mutation testing, issue 10
+    item 7: the reported error was read one step before the end, and no test read it)."""
+    loop = holonomy.rectangle_loop(4.0, 7.0)
+    for warp in (0.0, 0.8):
+        tr = holonomy.traverse(PAPER, loop, warp=warp)
+        assert np.ptp(tr["phi"][:, 0]) > 3.9 and np.ptp(tr["phi"][:, 1]) > 6.9      # the wheels went round
+        np.testing.assert_allclose(tr["phi"][-1], loop[-1], rtol=0, atol=1e-12)
+        assert tr["phi_end_error"] < 1e-12, tr["phi_end_error"]
+
+
 @pytest.mark.parametrize("J_over_Is, angle", [(5.0, 0.0), (5.5, np.pi * 0.3 / 0.75), (3.0, 0.0)])
 def test_beta_two_pi_over_c_pure_rotation(J_over_Is, angle):
     """x(T) = x(0) always; R_T = identity for integer J/I_s, exp(-alpha rho/h e1^) for J/I_s = k + 1/2."""

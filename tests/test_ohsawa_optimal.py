@@ -102,6 +102,17 @@ def test_failed_hypothesis_is_reported_not_computed():
         extremals.exact_extremal(P, THM61_CASES["hypothesis fails"], np.linspace(0, 1, 5))
 
 
+def test_a_missing_entry_of_z0_is_refused_with_the_rule():
+    """A None in z0 (a JSON null, say) is not a number: it is refused with the rule and the value it was
+    given, as a NaN is, and not with NumPy's TypeError of an object array (mutation testing, issue 10
+    item 7: z0 was not converted to floats before the check)."""
+    z0 = [0.0, 0.0, 0.0, 0.0, 0.3, -0.2, None, 1.0]
+    for call in (lambda: extremals.integrate_extremal(P, z0, np.linspace(0, 1, 3)),
+                 lambda: extremals.pendulum_constants(P, z0)):
+        with pytest.raises(ValueError, match=r"z0 must be 8 finite numbers .* got \[0.0, .*None, 1.0\]"):
+            call()
+
+
 @pytest.mark.parametrize("t", [[0.0, 0.5, 0.5, 1.0], [0.0, 1.0, 0.5], [0.1, 0.5, 1.0], [0.0], [[0.0, 1.0]]])
 def test_exact_extremal_refuses_a_grid_that_is_not_strictly_increasing_from_0(t):
     """A repeated node, a decreasing one, a grid not starting at 0, a single node or a 2-D grid: each is

@@ -81,6 +81,10 @@ def test_bad_rails_are_rejected():
     # the circle's error names the offending vectors (the book's rule: an error names the value)
     with pytest.raises(ValueError, match=r"u = \[1\.0, 0\.0, 0\.0\], v = \[0\.6, 0\.8, 0\.0\] must be orthonormal"):
         CircularRail(center=(0.0, 0.0, 0.0), radius=0.5, u=(1.0, 0.0, 0.0), v=(0.6, 0.8, 0.0))
+    # a circle's radius is refused with its value and the range, as every other setting is
+    for radius in (0.0, -0.5, float("nan")):
+        with pytest.raises(ValueError, match=rf"rail radius = {radius} is out of range \(valid range: radius > 0\)"):
+            CircularRail(center=(0.0, 0.0, 0.0), radius=radius, u=(1.0, 0.0, 0.0), v=(0.0, 1.0, 0.0))
     with pytest.raises(ValueError, match="other than theta"):
         CurveRail(["cos(theta)", "sin(phi)", "0"], description={})
     with pytest.raises(ValueError, match="unknown"):
