@@ -46,3 +46,7 @@ def test_obstacle_functions():
         paths.obstacle_potential(c, c, 0.3, 1.0, kind="cubic")
     with pytest.raises(ValueError, match="eps = 0 is out of range"):
         paths.sigmoid(0.0, 0)
+    # a radius that is not positive is refused with its value and the range, as eps is
+    for radius in (0.0, -0.3, float("nan")):
+        with pytest.raises(ValueError, match=rf"obstacle radius = {radius} is out of range \(valid range: > 0\)"):
+            paths.obstacle_potential(c, c, radius, 1.0)

@@ -31,6 +31,18 @@ def test_derivatives_by_central_differences(rail, rng):
         np.testing.assert_allclose(rail.derivative(th, k + 1), fd, atol=1e-9)
 
 
+def test_figure_eight_is_the_lemniscate_of_its_docstring():
+    """zeta = c + a sin(theta) u + b sin(theta) cos(theta) v, written out by hand at the four points
+    theta = pi/4 + k pi/2 where its lobes are widest, c + (+-a/sqrt 2) u + (+-b/2) v: the first lobe is
+    on the side of +v (mutation testing, issue 10 item 7: the mirror image in v went unseen, since the
+    derivative and round-trip tests hold for it as well)."""
+    c, u, v = np.array([0.0, 0.05, 0.0]), np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, 1.0])
+    rail = figure_eight(c, 0.5, 0.4, u, v)
+    for k, (su, sv) in enumerate([(1, 1), (1, -1), (-1, 1), (-1, -1)]):
+        th = np.pi / 4 + k * np.pi / 2
+        np.testing.assert_allclose(rail.zeta(th), c + su * 0.5 / np.sqrt(2) * u + sv * 0.4 / 2 * v, atol=1e-15)
+
+
 @pytest.mark.parametrize("rail", RAILS + [CircularRail(center=[0.05, -0.1, 0.2], radius=0.5, u=[1, 0, 0],
                                                       v=[0, 0.6, 0.8])],
                          ids=["ellipse", "figure_eight", "expression", "circle"])

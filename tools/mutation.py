@@ -9,9 +9,10 @@ Two runners.  ``direct`` (``make mutation``, the default: the one that finishes 
 activates each sampled mutant as mutmut does and runs only its module's own test file(s)
 (``OWN_TESTS``) on it, ``pytest -x``, one mutant at a time, niced, with a timeout of
 ``TIMEOUT(clean)`` = max(60 s, 5 x the clean run time of that selection; a timed-out mutant counts as
-caught, as mutmut counts it).  Its score is a lower bound of mutmut's (mutmut may run more tests on a
-mutant).  ``run`` (``make mutation RUNNER=mutmut``) runs mutmut itself, whose first step, a traced
-stats run of the whole test selection, took over 45 min on the loaded machine.  ``report`` merges
+caught, as mutmut counts it, and so does one whose test process dies of a segmentation fault).  Its
+score is a lower bound of mutmut's (mutmut may run more tests on a mutant).  ``run`` (``make mutation
+RUNNER=mutmut``) runs mutmut itself, whose first step, a traced stats run of the whole test selection,
+took over 45 min on the loaded machine.  ``report`` merges
 both, and adds an estimate for the whole scope (``stratified_estimate``: the modules as strata,
 weighted by their mutant populations, with a normal-approximation and a conservative 95 % interval).
 
@@ -290,7 +291,10 @@ def _pytest(tests: list[str], mutant: str, timeout: float | None) -> str:
                              timeout=None if timeout is None else 20 * timeout)   # wall: a last resort
     except subprocess.TimeoutExpired:
         return "timeout"
-    return {0: "survived", 1: "killed", 5: "no tests", -24: "timeout", 152: "timeout"}.get(rc, "suspicious")
+    # a test process killed by SIGSEGV (-11; mutmut's "segfault", e.g. a CasADi callback handed a wrong
+    # name) has failed the run: the mutant is detected, and counts as killed
+    return {0: "survived", 1: "killed", -11: "killed", 5: "no tests", -24: "timeout",
+            152: "timeout"}.get(rc, "suspicious")
 
 
 def clean_seconds(tests: list[str]) -> float:

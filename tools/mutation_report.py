@@ -225,7 +225,8 @@ def report() -> dict:
                   "covering test); the direct runner runs each mutant against its module's own test "
                   "file(s) only (a lower bound of mutmut's score) with a limit on CPU time of max(60 s, 5 x "
                   "the clean run time of that selection), and a mutant that times out counts as caught, "
-                  "as mutmut counts it (a mutant that makes the tests hang is detected)"),
+                  "as mutmut counts it (a mutant that makes the tests hang is detected), as does one whose tests "
+                  "crash with a segmentation fault"),
         "target": 0.9,
         "modules": modules,
         "not_run": [m for m, r in modules.items() if not r.get("checked")],
