@@ -73,6 +73,19 @@ def test_run_reports_the_energy_balance_from_the_initial_energy():
     assert np.max(np.abs(res)) < 1e-9, np.max(np.abs(res))
 
 
+def test_every_integrator_of_run_applies_the_torques():
+    """Simulation 3 starts at rest and moves only by its torques (the yoke's from t = 0 to 0.8 s): with each
+    of run()'s integrators the yoke turns by 0.138 rad in the first second, and the three agree, RKMK4 with
+    the adaptive RKMK to its fourth-order error (measured 2.5e-9 rad) and rule (111) to its first-order
+    error (measured 8.5e-3 rad, 6 % of the motion) (mutation testing, issue 10 item 7: the RKMK
+    integrators' runs without the torques went unseen; the torque tests called simulate directly)."""
+    runs = {integ: np.asarray(S.run("fiori-sim3", integ, fast=True)["theta_Y"]) for integ in S.INTEGRATORS}
+    ref = runs["rkmk-adaptive"]
+    assert np.ptp(ref) > 0.1
+    assert np.max(np.abs(runs["rkmk4"] - ref)) < 1e-7
+    assert np.max(np.abs(runs["rule111"] - ref)) < 0.1 * np.ptp(ref)
+
+
 def test_export_has_the_documented_arrays(tmp_path):
     from rollingrobots import registry
 

@@ -151,6 +151,19 @@ def test_output_times_that_start_after_t0():
     assert _err(out.R, out.y, Rr, Wr) < 50e-9
 
 
+def test_a_repeated_output_time_is_output_twice():
+    """t_eval need only be sorted, as the docstring says (SciPy's solve_ivp, the reference here, wants it
+    strictly increasing): a time listed twice is output twice, with the same state both times (mutation
+    testing, issue 10 item 7: a rule refusing repeated times went unseen)."""
+    t_eval = np.array([0.0, 0.5, 0.5, 1.0])
+    out = rkmk_adaptive(_f, (0.0, T), R0, W0, rtol=1e-9, atol=1e-9, t_eval=t_eval)
+    assert np.array_equal(out.t, t_eval)
+    np.testing.assert_array_equal(out.R[1], out.R[2])
+    np.testing.assert_array_equal(out.y[1], out.y[2])
+    Rr, Wr = _reference(t_eval=np.unique(t_eval))
+    assert _err(np.delete(out.R, 2, 0), np.delete(out.y, 2, 0), Rr, Wr) < 50e-9
+
+
 def test_steps_land_on_switching_times_and_see_each_segment_from_inside():
     """y' = 1 before s1 = 0.3137, -2 on [s1, s2 = 2.71), 0.5 after: with steps onto s1, s2 and stages at a
     segment's end taken from inside, y is piecewise linear and exact to rounding; the attitude spins at

@@ -182,10 +182,13 @@ def test_multistart_at_other_wheel_angles_meets_them():
     flow of Theorem 6.1 (the search's first stage uses it too, but not the DOP853 flow of the shooting that
     certifies the result), and is no dearer than the
     piecewise-constant optimum it was seeded from (mutation testing, issue 10 item 7: the search could
-    have certified every extremal against the default angles)."""
+    have certified every extremal against the default angles; a start that reaches an extremal already
+    found must not count it again)."""
     phi_T = (6 * np.pi, 8 * np.pi)
     direct = extremals.direct_transcription(P, N=30, n_starts=2, phi_T=phi_T)
-    found = extremals.find_extremals(P, n_starts=0, extra_guesses=[direct["costate_guess"]], phi_T=phi_T)
+    # a second start next to the first reaches the same extremal, and the search counts it once
+    g = np.asarray(direct["costate_guess"])
+    found = extremals.find_extremals(P, n_starts=0, extra_guesses=[g, g * (1 + 1e-4)], phi_T=phi_T)
     assert len(found) == 1
     sol = found[0]
     end = extremals.exact_extremal(P, sol["z0"], np.linspace(0.0, 10.0, 401))

@@ -210,8 +210,9 @@ def rkmk_adaptive(f, t_span, R0, y0, *, rtol: float = 1e-8, atol: float = 1e-10,
 
     ``rtol``, ``atol``: tolerances of the local error, in SciPy's scaled RMS norm (the rotation's
     chart components are scaled by ``atol + rtol``, the others by ``atol + rtol |y|``).
-    ``t_eval``: sorted output times inside ``t_span`` (by the 7th-order continuous extension in the
-    step's chart; a time that is a step's end is that step's end value); default: every step's end.
+    ``t_eval``: sorted output times inside ``t_span`` (non-decreasing: a time listed twice is output
+    twice; by the 7th-order continuous extension in the step's chart; a time that is a step's end is that
+    step's end value); default: every step's end.
     ``switch_times``: times where ``f`` may jump; every one inside ``t_span`` is a step's end.
     ``pair``: ``"DOP853"`` (order 8, error estimators of orders 5 and 3, 7th-order continuous extension
     at three more evaluations per step with output inside) or ``"RK45"`` (Dormand--Prince 5(4), 4th-order
