@@ -126,6 +126,18 @@ def test_scalar_backend_matches_the_vectorized_one(rng):
         ns["f_scalar"](np.zeros(2, complex), 1.0)
 
 
+def test_scalar_backend_of_a_scalar_expression(rng):
+    """A scalar expression (output shape ()) has a scalar backend too, giving the NumPy function's number
+    (mutation testing, issue 10 item 7: every function with a scalar backend had matrix output)."""
+    x, y, a = sp.symbols("x y a")
+    ns = _compile([codegen.Function("h", [codegen.Argument("p", [x, y]), codegen.Argument("a", a)],
+                                    a * sp.cos(x) * sp.exp(y) + sp.sqrt(1 + x**2), "doc", scalar=True)])
+    for _ in range(5):
+        p, a_ = rng.normal(size=2), float(rng.normal())
+        out = ns["h_scalar"](p, a_)
+        assert np.shape(out) == () and out == pytest.approx(float(ns["h"](p, a_)), rel=1e-14)
+
+
 def test_committed_scalar_backends_match_their_vectorized_functions(rng):
     import importlib
     import inspect

@@ -218,6 +218,18 @@ def test_pseudo_arclength_refuses_steps_that_cannot_form_a_secant(bad, name):
         pseudo_arclength(fam, t, y, None, 0.5, 1.0, **bad)
 
 
+def test_pseudo_arclength_takes_a_constant_step_at_the_edge_of_the_range():
+    """ds = ds_min = ds_max (a constant step, the edge of the valid range ds, ds_max >= ds_min) is accepted:
+    after the first step every step is 0.05 of arclength, and the path crosses mu_stop (mutation testing,
+    issue 10 item 7: a strict bound refusing the edge went unseen)."""
+    fam = _bratu()
+    t, y = np.linspace(0, 1, 11), np.zeros((2, 11))
+    sol, path, folds = pseudo_arclength(fam, t, y, None, 0.5, 1.0, ds=0.05, ds_min=0.05, ds_max=0.05)
+    assert sol.status == 0 and folds == []
+    np.testing.assert_allclose(np.diff([st.s for st in path[2:]]), 0.05, rtol=1e-12)
+    assert path[-2].mu < 1.0 <= path[-1].mu
+
+
 def test_natural_parameter_follows_the_lower_branch_with_the_documented_step_rule():
     """Up and down the lower branch: the end value is the exact one; the steps in mu grow by ``grow`` after a
     success (capped at max_step), never overshoot mu1, and every attempt is recorded."""

@@ -218,6 +218,36 @@ def test_adaptive_rkmk_against_dop853_on_simulation_3():
     assert np.max(np.abs(np.einsum("nij,nkj->nik", R, R) - np.eye(3))) < 1e-12
 
 
+def test_the_progress_bar_shows_the_simulated_fraction_of_T(monkeypatch):
+    """With a bar drawn (a terminal; forced here), simulate's bar stands at floor(t n_steps / T) whenever
+    the right-hand side is evaluated at time t (the torque schedule, called once per evaluation, reads it),
+    and ends at n_steps, for a horizon T != 1 (mutation testing, issue 10 item 7: the tests' stderr is no
+    terminal, so no test had drawn the bar)."""
+    from rollingrobots import progress
+    from rollingrobots.yoke import simulate as sim
+
+    bars, seen = [], []
+
+    def recorded(*args, **kwargs):
+        bars.append(progress.progress(*args, **kwargs))
+        return bars[-1]
+
+    def tau(t):
+        seen.append((t, bars[0].n))
+        return (0.0, 0.0)
+
+    monkeypatch.setattr(progress, "enabled", lambda: True)
+    monkeypatch.setattr(sim, "_bar", recorded)
+    p, raw, k = _sec52()
+    cfg = raw["simulations"]["fiori-sim2"]
+    T, n = 2.5, 20
+    sim.simulate(p, np.eye(3), cfg["theta_Y0"], cfg["theta_P0"], T=T, n_steps=n, k=k, tau=tau, record_energy=False)
+    t, shown = np.array(seen).T
+    assert t.max() == pytest.approx(T) and len(t) >= 4 * n          # RKMK4: four stages a step
+    np.testing.assert_array_equal(shown, np.minimum(np.floor(t * n / T + 1e-9), n))
+    assert bars[0].n == n
+
+
 def test_dop853_without_a_torque_schedule_is_the_torque_free_run():
     """simulate_dop853's default torque (a plain function, zero, with no switching times) gives the run of
     the empty torque schedule, sample for sample (mutation testing, issue 10 item 7: the default torque

@@ -97,6 +97,15 @@ def test_pendulum_equation_31_holds_along_the_solution(case):
     np.testing.assert_allclose(vdot**2, 2 * (k["E"] + k["A"] * np.cos(vt)), rtol=1e-6, atol=1e-10)
 
 
+def test_separatrix_motion_is_refused_not_computed():
+    """E = A is the pendulum's separatrix (an infinite period), which the elliptic formulas of Sec. 6.4 do
+    not cover: it is refused with E and A, as the class HypothesisError documents (mutation testing,
+    issue 10 item 7: a guard testing E = -A instead went unseen)."""
+    for E in (1.0, 1.0 + 1e-14):
+        with pytest.raises(extremals.HypothesisError, match="separatrix motion"):
+            extremals._vartheta({"E": E, "A": 1.0, "vartheta0": 0.3, "vartheta_dot0": 0.5}, np.linspace(0, 1, 5))
+
+
 def test_failed_hypothesis_is_reported_not_computed():
     with pytest.raises(extremals.HypothesisError, match=r"a - 2\(sqrt H - sigma_1\) = -5.96 <= 0"):
         extremals.exact_extremal(P, THM61_CASES["hypothesis fails"], np.linspace(0, 1, 5))
@@ -194,6 +203,19 @@ def test_multistart_at_other_wheel_angles_meets_them():
     end = extremals.exact_extremal(P, sol["z0"], np.linspace(0.0, 10.0, 401))
     np.testing.assert_allclose([*end["phi"][-1], *end["x"][-1]], [*phi_T, 1.0, 1.0], rtol=0, atol=1e-7)
     assert sol["cost"] <= direct["cost"]
+
+
+def test_random_starts_of_the_search_reach_extremals_that_meet_the_ends():
+    """Example 6.3's random starts (gamma(0) about the mean wheel rate, p ~ N(0, 15^2)), not only the
+    seeded ones: the extremals found from 8 of them are distinct, sorted by cost, and meet phi_T and x_T
+    under the closed-form flow (mutation testing, issue 10 item 7: no test drew a random start)."""
+    found = extremals.find_extremals(P, n_starts=8, seed=3)
+    assert len(found) >= 1
+    assert [f["cost"] for f in found] == sorted(f["cost"] for f in found)
+    for f in found:
+        end = extremals.exact_extremal(P, f["z0"], np.linspace(0.0, 10.0, 401))
+        np.testing.assert_allclose([*end["phi"][-1], *end["x"][-1]], [10 * np.pi, 10 * np.pi, 1.0, 1.0],
+                                   rtol=0, atol=1e-7)
 
 
 def test_a_failed_integration_says_where_it_stopped(monkeypatch):

@@ -201,6 +201,8 @@ def test_bad_problem_is_rejected():
         BallProblem(BallParameters.from_json("pr_disk_two_rails.json"), gamma=(1, 1, 1))
     with pytest.raises(ValueError, match="kind"):
         Obstacle((0, 0), 0.1, 1.0, kind="gauss")
+    with pytest.raises(ValueError, match=r"^obstacle center = \[0.1, 0.2, 0.3\] must have 2 components$"):
+        Obstacle((0.1, 0.2, 0.3), 0.1, 1.0)
 
 
 @pytest.mark.parametrize("name", ["alpha", "beta", "delta"])
