@@ -125,3 +125,17 @@ def test_the_progress_bar_follows_ipopts_iterations(monkeypatch):
     np.testing.assert_allclose(shown["x"], plain["x"], rtol=0, atol=1e-12)
     assert bars[0].n == plain["iterations"] + 1
     assert f"cost {plain['cost']:.6g}, violation" in bars[0].postfix, bars[0].postfix
+
+
+def test_costate_estimate_follows_its_rule_at_the_nodes():
+    """costate_estimate by hand on multipliers mu = -t^2 at the midpoints of a uniform mesh of 10 intervals
+    (lambda = -mu): an interior node averages its two midpoints, t^2 + h^2/4; the end nodes extrapolate the
+    line through the two nearest midpoints, t^2 - 3h^2/4 at both ends (-0.0075 at t = 0, 0.9925 at t = 1),
+    the smallest error of any two-midpoint line (mutation testing, issue 10 item 7: the line through the
+    first and the third midpoint, off by -5h^2/4, went unseen: the double integrator's costate is linear)."""
+    t = np.linspace(0.0, 1.0, 11)
+    h, tm = 0.1, 0.5 * (t[1:] + t[:-1])
+    lam = costate_estimate({"t": t, "mu": -np.column_stack([tm**2, 2 * tm**2])})
+    want = np.r_[-0.75 * h**2, t[1:-1] ** 2 + h**2 / 4, 1.0 - 0.75 * h**2]
+    np.testing.assert_allclose(lam[:, 0], want, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(lam[:, 1], 2 * want, rtol=0, atol=1e-15)

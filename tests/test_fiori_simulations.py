@@ -75,15 +75,23 @@ def test_run_reports_the_energy_balance_from_the_initial_energy():
 
 def test_every_integrator_of_run_applies_the_torques():
     """Simulation 3 starts at rest and moves only by its torques (the yoke's from t = 0 to 0.8 s): with each
-    of run()'s integrators the yoke turns by 0.138 rad in the first second, and the three agree, RKMK4 with
-    the adaptive RKMK to its fourth-order error (measured 2.5e-9 rad) and rule (111) to its first-order
-    error (measured 8.5e-3 rad, 6 % of the motion) (mutation testing, issue 10 item 7: the RKMK
-    integrators' runs without the torques went unseen; the torque tests called simulate directly)."""
-    runs = {integ: np.asarray(S.run("fiori-sim3", integ, fast=True)["theta_Y"]) for integ in S.INTEGRATORS}
-    ref = runs["rkmk-adaptive"]
+    of run()'s integrators (fast mode: 1000 steps of 10 ms) the yoke turns by 0.138 rad in all, and the
+    three agree, RKMK4 with the adaptive RKMK to its fourth-order error (measured 2.5e-9 rad) and rule
+    (111) to its first-order error (measured 8.5e-3 rad, 6 % of the motion); so does rule (111)'s record
+    of the energy dissipated minus the motors' work (measured 2.2e-3 J off, where the yoke's motor alone
+    does 4.3e-3 J in its first 0.8 s) (mutation testing, issue 10 item 7: the RKMK integrators' runs
+    without the torques, and rule (111) counting the yoke motor's work with the wrong sign, went unseen;
+    the torque tests called simulate directly)."""
+    runs = {integ: S.run("fiori-sim3", integ, fast=True) for integ in S.INTEGRATORS}
+    ref = np.asarray(runs["rkmk-adaptive"]["theta_Y"])
     assert np.ptp(ref) > 0.1
-    assert np.max(np.abs(runs["rkmk4"] - ref)) < 1e-7
-    assert np.max(np.abs(runs["rule111"] - ref)) < 0.1 * np.ptp(ref)
+    assert np.max(np.abs(np.asarray(runs["rkmk4"]["theta_Y"]) - ref)) < 1e-7
+    assert np.max(np.abs(np.asarray(runs["rule111"]["theta_Y"]) - ref)) < 0.1 * np.ptp(ref)
+    t = np.asarray(runs["rkmk-adaptive"]["t"])
+    motor_work = 0.05 * (ref[np.searchsorted(t, 0.8)] - ref[0])          # tau_Y = 0.05 N m on [0, 0.8]
+    D = {integ: np.asarray(r["dissipated_minus_work"]) for integ, r in runs.items()}
+    assert motor_work > 4e-3
+    assert np.max(np.abs(D["rule111"] - D["rkmk-adaptive"])) < 0.75 * motor_work
 
 
 def test_export_has_the_documented_arrays(tmp_path):
@@ -245,7 +253,26 @@ def test_the_progress_bar_shows_the_simulated_fraction_of_T(monkeypatch):
     t, shown = np.array(seen).T
     assert t.max() == pytest.approx(T) and len(t) >= 4 * n          # RKMK4: four stages a step
     np.testing.assert_array_equal(shown, np.minimum(np.floor(t * n / T + 1e-9), n))
-    assert bars[0].n == n
+    assert bars[0].n == n and "rkmk4" in bars[0].desc                  # the bar names the integrator
+
+
+def test_the_equations_setting_reaches_every_segment(monkeypatch):
+    """simulate(equations="lagrange-dalembert") integrates the book's independent equations on every segment
+    between simulation 3's torque switches, never the default (110): each right-hand side asks the
+    derivation for the chosen equations (the two agree to 1e-15, so only asking can tell) (mutation
+    testing, issue 10 item 7: the segments of fixed-step RKMK4 dropped the setting unseen)."""
+    from rollingrobots.yoke import simulate as sim
+
+    asked, derivation = [], sim.derivation
+    monkeypatch.setattr(sim, "derivation", lambda equations: (asked.append(equations), derivation(equations))[1])
+    p, raw, k = _sec52()
+    tau = S.torque_schedule(raw["simulations"]["fiori-sim3"]["torques"])
+    for method in ("rkmk4", "adaptive"):
+        asked.clear()
+        s = sim.simulate(p, np.eye(3), 0.0, 0.0, T=2.0, n_steps=40, k=k, tau=tau, method=method,
+                         equations="lagrange-dalembert")
+        assert np.ptp(s["theta_Y"]) > 1e-3
+        assert len(asked) >= 2 and set(asked) == {"lagrange-dalembert"}, (method, asked)
 
 
 def test_dop853_without_a_torque_schedule_is_the_torque_free_run():
