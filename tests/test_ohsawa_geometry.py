@@ -195,6 +195,36 @@ def test_holonomy_traversal_ends_on_the_last_corner_with_any_warp():
         assert tr["phi_end_error"] < 1e-12, tr["phi_end_error"]
 
 
+def test_holonomy_traversal_attitudes_at_every_output_time_by_dop853():
+    """The whole attitude history of a traversal, not only its end: (9) integrated edge by edge as a
+    12-dimensional ODE (R' = hat(w) R, x' = v, flattened) by SciPy's DOP853 at the traversal's own
+    output times agrees with RKMK4's R and x at every one of them, one attitude per time (mutation
+    testing, issue 10 item 7: a history that dropped an attitude per edge, misaligned with t, went unseen;
+    the other tests read R_T only)."""
+    p = PAPER.as_array()
+    loop = holonomy.rectangle_loop(2.0, 3.0)
+    tr = holonomy.traverse(PAPER, loop, steps_per_unit_time=80)
+    assert len(tr["R"]) == len(tr["t"]) == len(tr["x"])
+    R, x, t_start = np.eye(3), np.zeros(2), 0.0
+    for k in range(len(loop) - 1):
+        dphi = loop[k + 1] - loop[k]
+        duration = float(np.sum(np.abs(dphi)))
+        u = dphi / duration
+
+        def rhs(t, z):
+            phi = loop[k] + (t - t_start) * u
+            w, v = gen.angular_velocity(phi, u, p), gen.center_velocity(phi, u, p)
+            return np.r_[(so3.hat(w) @ z[:9].reshape(3, 3)).ravel(), v]
+
+        on = (tr["t"] > t_start + 1e-12) & (tr["t"] <= t_start + duration + 1e-12)
+        sol = solve_ivp(rhs, (t_start, t_start + duration), np.r_[R.ravel(), x], method="DOP853",
+                        t_eval=tr["t"][on], rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(sol.y[:9].T.reshape(-1, 3, 3), tr["R"][on], rtol=0, atol=1e-8)
+        np.testing.assert_allclose(sol.y[9:].T, tr["x"][on], rtol=0, atol=1e-8)
+        R, x, t_start = sol.y[:9, -1].reshape(3, 3), sol.y[9:, -1], t_start + duration
+    assert np.linalg.norm(tr["R_T"] - np.eye(3)) > 0.1               # the loop turned the ball
+
+
 @pytest.mark.parametrize("J_over_Is, angle", [(5.0, 0.0), (5.5, np.pi * 0.3 / 0.75), (3.0, 0.0)])
 def test_beta_two_pi_over_c_pure_rotation(J_over_Is, angle):
     """x(T) = x(0) always; R_T = identity for integer J/I_s, exp(-alpha rho/h e1^) for J/I_s = k + 1/2."""
