@@ -230,6 +230,38 @@ def test_pseudo_arclength_takes_a_constant_step_at_the_edge_of_the_range():
     assert path[-2].mu < 1.0 <= path[-1].mu
 
 
+def test_solve_bvp_checked_uses_the_jacobians_it_is_given():
+    """The analytic Jacobians passed to solve_bvp_checked reach solve_bvp: both are called, and the
+    solution is the one found without them, to the tolerance (mutation testing, issue 10 item 7: a dropped
+    fun_jac, which solve_bvp silently replaces by finite differences, went unseen)."""
+    from rollingrobots.continuation import solve_bvp_checked
+
+    calls = {"fun_jac": 0, "bc_jac": 0}
+    mu = 1.0
+
+    def fun(x, y):                         # Bratu: y'' + mu e^y = 0, y(0) = y(1) = 0
+        return np.vstack([y[1], -mu * np.exp(y[0])])
+
+    def fun_jac(x, y):
+        calls["fun_jac"] += 1
+        J = np.zeros((2, 2, x.size))
+        J[0, 1], J[1, 0] = 1.0, -mu * np.exp(y[0])
+        return J
+
+    def bc_jac(ya, yb):
+        calls["bc_jac"] += 1
+        return np.array([[1.0, 0.0], [0.0, 0.0]]), np.array([[0.0, 0.0], [1.0, 0.0]])
+
+    bc = lambda ya, yb: np.array([ya[0], yb[0]])
+    t, y = np.linspace(0, 1, 11), np.zeros((2, 11))
+    with_jac = solve_bvp_checked(fun, bc, t, y, None, fun_jac=fun_jac, bc_jac=bc_jac, tol=1e-8, max_nodes=1000,
+                                 where="Bratu")
+    plain = solve_bvp_checked(fun, bc, t, y, None, tol=1e-8, max_nodes=1000, where="Bratu")
+    assert calls["fun_jac"] >= 1 and calls["bc_jac"] >= 1
+    assert np.max(np.abs(with_jac.sol(t) - plain.sol(t))) < 1e-6
+    assert np.max(np.abs(with_jac.sol(t)[0])) > 0.1                # the solution is not the guess
+
+
 def test_natural_parameter_follows_the_lower_branch_with_the_documented_step_rule():
     """Up and down the lower branch: the end value is the exact one; the steps in mu grow by ``grow`` after a
     success (capped at max_step), never overshoot mu1, and every attempt is recorded."""

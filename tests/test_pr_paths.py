@@ -17,6 +17,19 @@ def test_corrected_cubic_has_the_claimed_end_properties(a_e, b_e):
     np.testing.assert_allclose((zp - zm) / (2 * h), 0.0, atol=1e-6)
 
 
+@pytest.mark.parametrize("a_e, b_e", [(0.0, 2.0), (1.0, 3.5), (-0.5, 0.25)])
+def test_corrected_cubic_derivative_is_its_derivative(a_e, b_e):
+    """The corrected cubic's derivative (derivative=True) against central differences of the cubic, and
+    zero at both ends a_e and b_e (mutation testing, issue 10 item 7: with a_e = 0, the only start the
+    tests used, a_e b_e = a_e / b_e = 0, so a wrong product term went unseen)."""
+    t = np.linspace(a_e - 1.0, b_e + 1.0, 9)
+    h = 1e-6
+    num = (paths.cubic(t + h, a_e, b_e, printed=False) - paths.cubic(t - h, a_e, b_e, printed=False)) / (2 * h)
+    np.testing.assert_allclose(paths.cubic(t, a_e, b_e, printed=False, derivative=True), num, atol=1e-8)
+    np.testing.assert_allclose(paths.cubic(np.array([a_e, b_e]), a_e, b_e, printed=False, derivative=True), 0.0,
+                               atol=1e-15)
+
+
 def test_printed_cubic_derivative_is_the_printed_formula():
     t = np.linspace(-1, 3, 9)
     h = 1e-6
