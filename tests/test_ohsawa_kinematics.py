@@ -273,3 +273,12 @@ def test_constant_control_is_vectorized_over_t():
     U = u(t)
     assert U.shape == (7, 1, 2)
     assert np.all(U[..., 0] == 0.3) and np.all(U[..., 1] == -1.2)
+
+
+def test_constant_control_at_integer_times_keeps_its_values():
+    """u(t) = (u1, u2) at an integer time or grid too: the controls are not truncated to integers (NumPy's
+    full_like takes the dtype of t), scalar or batch (mutation testing, issue 10 item 7: no test called a
+    control at integer times)."""
+    u = model.constant_control(0.5, -1.5)
+    np.testing.assert_array_equal(u(0), [0.5, -1.5])
+    np.testing.assert_array_equal(u(np.arange(3)), [[0.5, -1.5]] * 3)

@@ -197,8 +197,10 @@ def test_multistart_at_other_wheel_angles_meets_them():
     direct = extremals.direct_transcription(P, N=30, n_starts=2, phi_T=phi_T)
     # a second start next to the first reaches the same extremal, and the search counts it once
     g = np.asarray(direct["costate_guess"])
-    found = extremals.find_extremals(P, n_starts=0, extra_guesses=[g, g * (1 + 1e-4)], phi_T=phi_T)
-    assert len(found) == 1
+    seen = []                                 # the progress callback: (starts done, starts, extremals found)
+    found = extremals.find_extremals(P, n_starts=0, extra_guesses=[g, g * (1 + 1e-4)], phi_T=phi_T,
+                                     progress=lambda *a: seen.append(a))
+    assert len(found) == 1 and seen == [(1, 2, 1), (2, 2, 1)]
     sol = found[0]
     end = extremals.exact_extremal(P, sol["z0"], np.linspace(0.0, 10.0, 401))
     np.testing.assert_allclose([*end["phi"][-1], *end["x"][-1]], [*phi_T, 1.0, 1.0], rtol=0, atol=1e-7)
