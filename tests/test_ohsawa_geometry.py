@@ -195,6 +195,18 @@ def test_holonomy_traversal_ends_on_the_last_corner_with_any_warp():
         assert tr["phi_end_error"] < 1e-12, tr["phi_end_error"]
 
 
+def test_holonomy_displacement_does_not_depend_on_the_start():
+    """(9) does not involve x: a loop started at x0 = (3, -2) moves the ball by the same displacement as from
+    the origin, and ends at x0 plus it (mutation testing, issue 10 item 7: from the origin, the default, the
+    end point and the displacement coincide, so a sum in place of the difference went unseen)."""
+    loop = holonomy.rectangle_loop(2.0, 3.0)
+    home = holonomy.traverse(PAPER, loop)
+    away = holonomy.traverse(PAPER, loop, x0=(3.0, -2.0))
+    assert np.linalg.norm(home["displacement"]) > 0.01
+    np.testing.assert_allclose(away["displacement"], home["displacement"], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(away["x"][-1], np.array([3.0, -2.0]) + home["displacement"], rtol=0, atol=1e-12)
+
+
 def test_holonomy_traversal_attitudes_at_every_output_time_by_dop853():
     """The whole attitude history of a traversal, not only its end: (9) integrated edge by edge as a
     12-dimensional ODE (R' = hat(w) R, x' = v, flattened) by SciPy's DOP853 at the traversal's own
