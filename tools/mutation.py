@@ -161,7 +161,7 @@ def run(modules: list[str], sample: int | None = None, seed: int = 1, clean_run:
     # the mutants of the wanted modules minus those an earlier run killed (function unchanged) and
     # the survivors judged equivalent (re-running them costs every covering test, and cannot kill them)
     carried = _carried_kills()
-    equivalent = set(json.loads(EQUIVALENT.read_text())["equivalent"]) if EQUIVALENT.exists() else set()
+    equivalent = set(equivalent_judgments())
     if sample is not None and sample < 1:
         print(f"error: --sample {sample} is out of range (valid range: >= 1)", file=sys.stderr)
         return 2
@@ -265,6 +265,21 @@ def TIMEOUT(clean: float) -> float:
     return max(60.0, 5.0 * clean)
 
 
+def equivalent_judgments() -> dict[str, str]:
+    """Mutant -> the reason it is judged equivalent (tools/mutation_equivalent.json; empty without it)."""
+    return json.loads(EQUIVALENT.read_text())["equivalent"] if EQUIVALENT.exists() else {}
+
+
+def run_prefix(order: list[str], counted) -> list[str]:
+    """The longest prefix of the seeded ``order`` whose every mutant ``counted`` accepts (run, or judged
+    equivalent and so skipped by the runner): itself a uniform random sample (a run stopped early, or a
+    sample being extended, never counts a mutant beyond it)."""
+    n = 0
+    while n < len(order) and counted(order[n]):
+        n += 1
+    return order[:n]
+
+
 def shuffle_order(module: str, names: list[str], seed: int) -> list[str]:
     """Every one of ``names`` in the seeded random order whose first n are ``draw_sample``'s sample of n."""
     import random
@@ -341,7 +356,7 @@ def run_direct(modules: list[str], sample: int, seed: int, out: Path = DIRECT, r
             shutil.rmtree(STAGE / "mutants" / name, ignore_errors=True)
             shutil.copytree(STAGE / name, STAGE / "mutants" / name, ignore=shutil.ignore_patterns("__pycache__"))
         CLEAN.unlink(missing_ok=True)        # the tests may have changed: measure the clean runs again
-    equivalent = set(json.loads(EQUIVALENT.read_text())["equivalent"]) if EQUIVALENT.exists() else set()
+    equivalent = set(equivalent_judgments())
     done = json.loads(out.read_text()) if out.exists() else {}
     samples = json.loads(SAMPLES.read_text()) if SAMPLES.exists() else {}
     when = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")

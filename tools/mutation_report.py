@@ -17,8 +17,8 @@ import datetime
 import json
 from collections import Counter
 
-from mutation import (CLEAN, EQUIVALENT, OUT, OWN_TESTS, SAMPLES, STAGE, STATUS, TIMEOUT, _carried, _module_of,
-                      configured_modules, shuffle_order)
+from mutation import (CLEAN, OUT, OWN_TESTS, SAMPLES, STAGE, STATUS, TIMEOUT, _carried, _module_of,
+                      configured_modules, equivalent_judgments, run_prefix, shuffle_order)
 
 def clopper_pearson(k: int, n: int, level: float = 0.95) -> tuple[float, float]:
     """Exact binomial confidence interval of a proportion k / n (Clopper & Pearson 1934)."""
@@ -143,7 +143,7 @@ def report() -> dict:
     interrupted run), the counts, and the killed fraction of the non-equivalent mutants with its 95 %
     Clopper--Pearson interval.  A mutant no unit test of the selection calls ('no tests') is not
     killed: it counts in the denominator."""
-    equivalent = json.loads(EQUIVALENT.read_text())["equivalent"] if EQUIVALENT.exists() else {}
+    equivalent = equivalent_judgments()
     results = _results()
     samples = json.loads(SAMPLES.read_text()) if SAMPLES.exists() else {}
     full_when = samples.get("_full", {})
@@ -155,15 +155,10 @@ def report() -> dict:
         rec_direct = bool(rec and rec.get("runner", "").startswith("direct"))
         prefix_note = None
         if rec_direct and rec["size"] < len(population):
-            # the longest run prefix of the seeded order: itself a uniform random sample (a run stopped
-            # early, or a sample being extended, never counts a mutant beyond it)
             order = shuffle_order(module, list(population), rec["seed"])[:rec["size"]]
-            n = 0
-            while n < len(order) and (population.get(order[n], "not checked") != "not checked"
-                                      or order[n] in equivalent):
-                n += 1
-            statuses = {k: population[k] for k in order[:n]}
-            if n < rec["size"]:
+            run = run_prefix(order, lambda k: population.get(k, "not checked") != "not checked" or k in equivalent)
+            statuses = {k: population[k] for k in run}
+            if (n := len(run)) < rec["size"]:
                 prefix_note = f"{n} of the planned {rec['size']} run"
         elif rec and rec["size"] < len(population):
             statuses = {k: population.get(k, "not checked") for k in rec["names"]}
@@ -254,17 +249,13 @@ def part_estimate(verdicts: dict, seed: int, sample: int) -> dict:
     equivalent counts as run: the runner skips it), itself a uniform random sample.  Against the current
     staging (build/mutation/mutants), which must be the one the verdicts were run on: a changed function
     renumbers its mutants."""
-    equivalent = set(json.loads(EQUIVALENT.read_text())["equivalent"]) if EQUIVALENT.exists() else set()
+    equivalent = set(equivalent_judgments())
     strata, per = [], {}
     for m in OWN_TESTS:
         meta = STAGE / "mutants" / "src" / (m.replace(".", "/") + ".py.meta")
         population = list(json.loads(meta.read_text())["exit_code_by_key"])
         order = shuffle_order(m, population, seed)[:sample]
-        run = []
-        for k in order:
-            if k not in verdicts and k not in equivalent:
-                break
-            run.append(k)
+        run = run_prefix(order, lambda k: k in verdicts or k in equivalent)
         caught = [k for k in run if k not in equivalent and verdicts[k]["status"] in ("killed", "timeout")]
         survivors = [k for k in run if k not in equivalent and k not in caught]
         per[m.removeprefix("rollingrobots.")] = {"run": len(run), "killed": len(caught),
