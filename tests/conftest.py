@@ -13,6 +13,26 @@ def rng():
     return np.random.default_rng(20261213)
 
 
+@pytest.fixture
+def drawn_bars(monkeypatch):
+    """``drawn_bars(module)``: progress bars forced on, as on a terminal (the tests' stderr is none), and
+    every bar ``module`` makes through its ``_bar`` recorded in the list returned, to read its count,
+    description and postfix."""
+    from rollingrobots import progress
+
+    def draw(module):
+        bars = []
+
+        def recorded(*args, **kwargs):
+            bars.append(progress.progress(*args, **kwargs))
+            return bars[-1]
+
+        monkeypatch.setattr(progress, "enabled", lambda: True)
+        monkeypatch.setattr(module, "_bar", recorded)
+        return bars
+    return draw
+
+
 def pytest_terminal_summary(terminalreporter):
     """One line per chapter: which mode tests/test_chapters.py checked (issue 10 item 4)."""
     rows = []

@@ -103,23 +103,16 @@ def test_an_infeasible_problem_raises_with_ipopts_status():
         _solve(20, x_bounds=([-np.inf, -np.inf], [np.inf, 0.5]))
 
 
-def test_the_progress_bar_follows_ipopts_iterations(monkeypatch):
+def test_the_progress_bar_follows_ipopts_iterations(drawn_bars):
     """With a bar drawn (a terminal; forced here), IPOPT reports each iteration to it through a CasADi
     callback that reads the cost and the constraints by their names: the bar counts IPOPT's iterations
     (and its starting point) and ends showing the final cost, and the solution is the one found without
     a bar (mutation testing, issue 10 item 7: the tests' stderr is no terminal, so no test had ever drawn
     the bar)."""
-    from rollingrobots import direct, progress
+    from rollingrobots import direct
 
     plain = _solve(20)
-    bars = []
-
-    def recorded(*args, **kwargs):
-        bars.append(progress.progress(*args, **kwargs))
-        return bars[-1]
-
-    monkeypatch.setattr(progress, "enabled", lambda: True)
-    monkeypatch.setattr(direct, "_bar", recorded)
+    bars = drawn_bars(direct)
     shown = _solve(20)
     assert shown["iterations"] == plain["iterations"] >= 1
     np.testing.assert_allclose(shown["x"], plain["x"], rtol=0, atol=1e-12)

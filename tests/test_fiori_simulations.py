@@ -226,26 +226,19 @@ def test_adaptive_rkmk_against_dop853_on_simulation_3():
     assert np.max(np.abs(np.einsum("nij,nkj->nik", R, R) - np.eye(3))) < 1e-12
 
 
-def test_the_progress_bar_shows_the_simulated_fraction_of_T(monkeypatch):
+def test_the_progress_bar_shows_the_simulated_fraction_of_T(drawn_bars):
     """With a bar drawn (a terminal; forced here), simulate's bar stands at floor(t n_steps / T) whenever
     the right-hand side is evaluated at time t (the torque schedule, called once per evaluation, reads it),
     and ends at n_steps, for a horizon T != 1 (mutation testing, issue 10 item 7: the tests' stderr is no
     terminal, so no test had drawn the bar)."""
-    from rollingrobots import progress
     from rollingrobots.yoke import simulate as sim
 
-    bars, seen = [], []
-
-    def recorded(*args, **kwargs):
-        bars.append(progress.progress(*args, **kwargs))
-        return bars[-1]
+    bars, seen = drawn_bars(sim), []
 
     def tau(t):
         seen.append((t, bars[0].n))
         return (0.0, 0.0)
 
-    monkeypatch.setattr(progress, "enabled", lambda: True)
-    monkeypatch.setattr(sim, "_bar", recorded)
     p, raw, k = _sec52()
     cfg = raw["simulations"]["fiori-sim2"]
     T, n = 2.5, 20
