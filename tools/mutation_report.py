@@ -17,8 +17,9 @@ import datetime
 import json
 from collections import Counter
 
-from mutation import (CLEAN, OUT, OWN_TESTS, SAMPLES, STAGE, STATUS, TIMEOUT, _carried, _module_of,
-                      configured_modules, equivalent_judgments, run_prefix, shuffle_order)
+from mutation_common import (CLEAN, OUT, OWN_TESTS, SAMPLES, STAGE, STATUS, TIMEOUT, _carried, _module_of,
+                             configured_modules, equivalent_judgments, run_prefix, shuffle_order)
+
 
 def clopper_pearson(k: int, n: int, level: float = 0.95) -> tuple[float, float]:
     """Exact binomial confidence interval of a proportion k / n (Clopper & Pearson 1934)."""
