@@ -80,10 +80,13 @@ def test_verdict_rules(paper):
     """The rules again, on the loaded rows (load() enforces them; this names the row that breaks one)."""
     for r in ledger.load(paper)["items"]:
         assert r["verdict"] in ledger.VERDICTS, r
-        if r["verdict"] == "reproduced":
+        if r["verdict"] in ("reproduced", "statement reproduced, proof flawed", "printed slip, paper or extraction",
+                            "re-created with the book's parameters"):
             assert r["evidence"], r
-        if r["verdict"] == "erratum":
+        if r["verdict"] in ("erratum", "statement reproduced, proof flawed", "printed slip, paper or extraction"):
             assert r["errata"], r
+        if r["verdict"] == "re-created with the book's parameters":
+            assert r["note"].strip(), r
         if r["verdict"] in ("definition", "not checked"):
             assert r["note"].strip(), r
 
@@ -176,6 +179,20 @@ def test_validator_accepts_a_good_file():
     (lambda d: d["items"][1].update(verdict="maybe"), r"item '\(2\)': verdict 'maybe' is not one of"),
     (lambda d: d["items"][1].update(verdict="reproduced"), r"item '\(2\)': 'reproduced' needs evidence"),
     (lambda d: d["items"][1].update(verdict="erratum"), r"item '\(2\)': 'erratum' needs an errata label"),
+    # the three kinds between reproduced and erratum: evidence, and the errata entry or the book's parameters
+    (lambda d: d["items"][1].update(verdict="statement reproduced, proof flawed", evidence=["ohsawa-thm4.1"]),
+     r"item '\(2\)': 'statement reproduced, proof flawed' needs an errata label"),
+    (lambda d: d["items"][1].update(verdict="statement reproduced, proof flawed", errata="errata-ohsawa-thm41"),
+     r"item '\(2\)': 'statement reproduced, proof flawed' needs evidence"),
+    (lambda d: d["items"][1].update(verdict="printed slip, paper or extraction", evidence=["ohsawa-fig5"]),
+     r"item '\(2\)': 'printed slip, paper or extraction' needs an errata label"),
+    (lambda d: d["items"][1].update(verdict="printed slip, paper or extraction", errata="errata-ohsawa-eq24"),
+     r"item '\(2\)': 'printed slip, paper or extraction' needs evidence"),
+    (lambda d: d["items"][1].update(verdict="re-created with the book's parameters", note=""),
+     r"item '\(2\)': \"re-created with the book's parameters\" needs evidence"),
+    (lambda d: d["items"][1].update(verdict="re-created with the book's parameters", note="",
+                                    evidence=["pr-fig3.3"]),
+     r"item '\(2\)': \"re-created with the book's parameters\" needs a note naming the book's parameters"),
     (lambda d: d["items"][1].update(note=" "), r"item '\(2\)': 'definition' needs a note"),
     (lambda d: d["items"][1].update(verdict="not checked", note=""), r"item '\(2\)': 'not checked' needs a reason"),
     (lambda d: d["items"][1].update(evidence=["tests/test_x.py:test_y"]), r"is not a pytest node id"),
@@ -260,7 +277,8 @@ def test_cli_table_lists_rows_and_counts():
     assert res.returncode == 0, res.stderr
     c = ledger.counts([ledger.load("ohsawa")])["ohsawa"]
     assert "ohsawa: " + ", ".join(f"{n} {v}" for v, n in c.items()) in res.stdout
-    assert re.search(r"^\(24\)\s+erratum\s+errata-ohsawa-eq24", res.stdout, flags=re.M)
+    assert re.search(r"^\(24\)\s+printed slip, paper or extraction\s+errata-ohsawa-eq24", res.stdout,
+                     flags=re.M)
 
 
 def test_cli_rejects_an_unknown_paper_with_exit_2():

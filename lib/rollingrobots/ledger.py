@@ -14,12 +14,23 @@ One JSON file per paper, ``data/ledger/<paper>.json``::
 * ``verdict``, one of :data:`VERDICTS`:
 
   - ``reproduced``: ``evidence`` is not empty (tests that run in CI, registry ids);
+  - ``statement reproduced, proof flawed``: ``evidence`` reproduces the statement, and
+    ``errata`` names the entry that says where the printed proof (or the argument the item
+    rests on) fails;
+  - ``printed slip, paper or extraction``: ``evidence`` reproduces the item once a slip of
+    one mark (a dot, prime, sign, letter or row) is corrected, and ``errata`` names the entry
+    that says the text cannot tell the paper's slip from the extraction's;
+  - ``re-created with the book's parameters``: the item cannot be run as printed (its
+    parameters are not given, or its task is out of the model's reach); ``evidence``
+    recomputes it with the book's own, and ``note`` says which;
   - ``erratum``: ``errata`` is a label ``(label)=`` of ``book/errata.md``;
   - ``definition``: notation, a definition or a restatement; ``note`` names what;
   - ``not checked``: ``note`` gives the reason;
 
+  :data:`VERDICT_MEANINGS` says what each means to a reader (the ledger page prints it);
+
 * ``errata``: ``null`` or one errata label (allowed with any verdict, required for
-  ``erratum``);
+  ``erratum``, ``statement reproduced, proof flawed`` and ``printed slip, paper or extraction``);
 * ``evidence``: pytest node ids (``tests/FILE.py::test_name`` or
   ``tests/FILE.py::test_name[param]``) and/or registry ids;
 * ``note``: a string (may be empty for ``reproduced`` and ``erratum``).
@@ -57,7 +68,8 @@ from pathlib import Path
 
 from rollingrobots import paths
 
-__all__ = ["PAPERS", "PAPER_TITLES", "VERDICTS", "ROW_KEYS", "LedgerError", "required_items",
+__all__ = ["PAPERS", "PAPER_TITLES", "VERDICTS", "VERDICT_MEANINGS", "NEEDS_ERRATA", "NEEDS_EVIDENCE",
+           "ROW_KEYS", "LedgerError", "required_items",
            "ledger_path", "check_data", "load", "load_all", "counts", "to_json", "table",
            "errata_labels", "myst_page", "SEED_FILES", "numbers_in_seed_text", "seed_numbers"]
 
@@ -69,7 +81,33 @@ PAPER_TITLES = {
     "fiori": "Fiori, *Lie-group modeling and simulation of a spherical robot ... rolling over a flat "
              "surface without slipping*",
 }
-VERDICTS = ("reproduced", "erratum", "definition", "not checked")
+VERDICTS = ("reproduced", "statement reproduced, proof flawed", "printed slip, paper or extraction",
+            "re-created with the book's parameters", "erratum", "definition", "not checked")
+#: What each verdict tells a reader (the ledger page and the Reproducing chapter print these).
+#: The three between "reproduced" and "erratum" say what a bare "erratum" or "reproduced" hid: a
+#: true statement proved wrongly, a slip that may be the text extraction's rather than the
+#: paper's, a result that could only be run with the book's own parameters.
+VERDICT_MEANINGS = {
+    "reproduced": "the evidence (tests that run in CI, registry ids) recomputes the item as printed",
+    "statement reproduced, proof flawed": "the statement holds (the evidence recomputes it), but the printed "
+                                          "proof, or the argument the item rests on, does not establish it; "
+                                          "the errata entry says where it fails",
+    "printed slip, paper or extraction": "the item as printed is wrong by one mark (a lost dot, a prime, a "
+                                         "sign, a letter, a row) and right once it is corrected, which the "
+                                         "evidence checks; the errata entry says where, and that the text "
+                                         "cannot tell the paper's slip from the text extraction's",
+    "re-created with the book's parameters": "the item cannot be run as printed (its parameters are not "
+                                             "given, or its task is out of the model's reach); the evidence "
+                                             "recomputes it with the book's own, which the note names",
+    "erratum": "the derivation disagrees with the printed item, and not by a slip the extraction could "
+               "have made; the errata entry says how",
+    "definition": "notation, a definition or a restatement (the note names which)",
+    "not checked": "the note gives the reason",
+}
+#: Verdicts that need an errata label, and verdicts that need evidence.
+NEEDS_ERRATA = ("statement reproduced, proof flawed", "printed slip, paper or extraction", "erratum")
+NEEDS_EVIDENCE = ("reproduced", "statement reproduced, proof flawed", "printed slip, paper or extraction",
+                  "re-created with the book's parameters")
 ROW_KEYS = ("item", "verdict", "errata", "evidence", "note")
 
 _NODE_ID = re.compile(r"^tests/[A-Za-z0-9_/]+\.py::[A-Za-z_][A-Za-z0-9_]*(\[.+\])?$")
@@ -242,10 +280,12 @@ def check_data(data, paper: str, *, source: str = "<data>", registry_ids: set[st
                 out.append(f"{where}: evidence {e!r} is neither a pytest node id nor a registry id")
         if len(set(evidence)) != len(evidence):
             out.append(f"{where}: evidence lists an id twice")
-        if verdict == "reproduced" and not evidence:
-            out.append(f"{where}: 'reproduced' needs evidence (pytest node ids or registry ids)")
-        if verdict == "erratum" and not errata:
-            out.append(f"{where}: 'erratum' needs an errata label of book/errata.md")
+        if verdict in NEEDS_EVIDENCE and not evidence:
+            out.append(f"{where}: {verdict!r} needs evidence (pytest node ids or registry ids)")
+        if verdict in NEEDS_ERRATA and not errata:
+            out.append(f"{where}: {verdict!r} needs an errata label of book/errata.md")
+        if verdict == "re-created with the book's parameters" and not note.strip():
+            out.append(f"{where}: {verdict!r} needs a note naming the book's parameters")
         if verdict == "definition" and not note.strip():
             out.append(f"{where}: 'definition' needs a note naming what it defines or restates")
         if verdict == "not checked" and not note.strip():
@@ -350,10 +390,10 @@ def myst_page(*, root: Path | None = None) -> str:
         "build. It has one row for every numbered equation of each paper, every theorem, lemma,",
         "example and figure, and a row of its own for each printed proof. The verdicts:",
         "",
-        "- *reproduced*: the evidence (tests that run in CI, registry ids) recomputes the item;",
-        "- *erratum*: the derivation disagrees with the printed item; the errata entry says how;",
-        "- *definition*: notation, a definition or a restatement (the note names which);",
-        "- *not checked*: the note gives the reason.",
+        *[f"- *{v}*: {m}{'.' if v == VERDICTS[-1] else ';'}" for v, m in VERDICT_MEANINGS.items()],
+        "",
+        "A registry id's status on {doc}`the status page <status>` follows from the verdicts of the",
+        "items it covers, by the rule stated there and in {ref}`sec-reproducing-statuses`.",
         "",
         "Evidence is a pytest node id (`tests/FILE.py::test`, run by `make test`) or a registry id",
         "(`python -m rollingrobots reproduce ID`, see {ref}`sec-reproducing`).",
