@@ -7,6 +7,44 @@ from scipy.linalg import expm
 from rollingrobots import so3
 from rollingrobots.liegroup import dexpinv_so3
 
+U = np.finfo(float).eps / 2                                           # the unit roundoff, 2^-53
+
+
+def _log_tolerance(a):
+    """Elementwise bound on logm_so3(R) - a for R the rounded exp(hat(a)).
+
+    R's entries carry their rounding (U of entries of size <= 1), and the log reads them through
+    sums and differences, then atan2, a norm, a division and a product (one U each): at most about
+    6 U of the result, 8 U allowed.  That bound is relative to each component a_k, except for the
+    part of the axis that comes out of a cancellation: below pi/2 the skew part sin(t) n of an
+    entry is read beside its symmetric part (1 - cos t) n_k n_j, above pi/2 the other way round,
+    so a component gets the absolute rounding min(tan(t/2), cot(t/2)) |a| on top.  Near 0 and near
+    pi that factor vanishes and the bound is elementwise relative: 8 ulps of each component."""
+    a = np.asarray(a, float)
+    t = np.linalg.norm(a, axis=-1, keepdims=True)
+    half = np.abs(np.tan(t / 2))                                     # t may round just above pi
+    cross = np.where(t > 0, np.minimum(half, 1 / np.where(half > 0, half, 1.0)), 0.0)
+    return 8 * U * (np.abs(a) + cross * t)
+
+
+def _mp_rodrigues(a):
+    """exp(hat(a)) to 40 digits (Rodrigues' formula in mpmath), with the elementwise size of its
+    terms |I| + |sin(t)/t K| + |(1 - cos t)/t^2 K^2| and t |dR/dt| at a fixed axis, as floats."""
+    import mpmath as mp
+
+    with mp.workdps(40):
+        x = [mp.mpf(float(v)) for v in a]
+        t = mp.sqrt(sum(v * v for v in x))
+        K = mp.matrix([[0, -x[2], x[1]], [x[2], 0, -x[0]], [-x[1], x[0], 0]])
+        if t == 0:
+            return np.eye(3), np.eye(3), np.zeros((3, 3))
+        sK, cKK = mp.sin(t) / t * K, (1 - mp.cos(t)) / t**2 * K * K
+        N = K / t
+        dR = -mp.sin(t) * mp.eye(3) + mp.cos(t) * N + mp.sin(t) * (mp.eye(3) + N * N)
+        f = lambda M: np.array(M.tolist(), dtype=float)  # noqa: E731  (rounds each entry once)
+        return f(mp.eye(3) + sK + cKK), np.eye(3) + np.abs(f(sK)) + np.abs(f(cKK)), float(t) * np.abs(f(dR))
+
+
 
 def test_hat_is_cross_product(rng):
     a, b = rng.normal(size=(2, 50, 3))
@@ -33,13 +71,18 @@ def test_exponential_is_a_one_parameter_group(rng):
     assert so3.is_rotation(so3.expm_so3(rng.normal(size=(10, 3)))).all()
 
 
-def test_log_inverts_exp_including_near_pi(rng):
-    a = rng.normal(size=(30, 3))
-    a = a / np.linalg.norm(a, axis=1, keepdims=True) * rng.uniform(0, np.pi - 1e-3, size=(30, 1))
-    np.testing.assert_allclose(so3.logm_so3(so3.expm_so3(a)), a, atol=1e-9)
-    axis = np.array([0.0, 0.6, 0.8])
-    R = so3.expm_so3((np.pi - 1e-6) * axis)
-    np.testing.assert_allclose(so3.expm_so3(so3.logm_so3(R)), R, atol=1e-6)
+def test_log_inverts_exp_at_every_angle_including_pi(rng):
+    """Uniform angles over the whole of [0, pi], through the library's own expm, elementwise.
+    The tolerance is _log_tolerance's (see there): a few ulps of each component, plus R's rounding
+    for a component much smaller than |a| at middle angles."""
+    n = rng.normal(size=(400, 3))
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    theta = np.concatenate([rng.uniform(0, np.pi, size=395), [0.0, np.pi / 2, np.pi - 1e-3,
+                                                               np.nextafter(np.pi, 0), np.pi]])
+    a = theta[:, None] * n
+    got = so3.logm_so3(so3.expm_so3(a))
+    got[-1] *= np.sign(got[-1] @ a[-1])                             # at pi: +-a, the same rotation
+    assert np.all(np.abs(got - a) <= _log_tolerance(a)), np.max(np.abs(got - a) / _log_tolerance(a))
 
 
 def test_log_of_the_identity_whose_trace_rounds_above_three():
@@ -183,12 +226,14 @@ def test_vectorized_over_leading_axes(rng):
 
 
 def test_log_of_half_turns_about_any_axis(rng):
-    """At theta = pi the trace can round below -1; the angle must stay pi, not NaN."""
+    """At theta = pi the trace can round below -1; the angle must stay pi, not NaN, and the vector is
+    +-a elementwise (the skew part is sin(pi) = 1.2e-16 plus rounding: its sign is noise)."""
     n = rng.normal(size=(50, 3))
     n /= np.linalg.norm(n, axis=1, keepdims=True)
-    a = so3.logm_so3(so3.expm_so3(np.pi * n))
-    np.testing.assert_allclose(np.linalg.norm(a, axis=1), np.pi, atol=1e-7)
-    np.testing.assert_allclose(so3.expm_so3(a), so3.expm_so3(np.pi * n), atol=1e-7)
+    a = np.pi * n
+    got = so3.logm_so3(so3.expm_so3(a))
+    got *= np.sign(np.sum(got * a, axis=1))[:, None]
+    assert np.all(np.abs(got - a) <= _log_tolerance(a))
 
 
 def test_logm_tolerance_and_shape_errors():
@@ -205,8 +250,10 @@ def test_rodrigues_coefficients_near_zero_against_the_exact_functions(theta, rng
     """exp(K) - I = (sin t / t) K + ((1 - cos t) / t^2) K^2 with the coefficients evaluated stably
     (sinc, and 2 sin^2(t/2) / t^2): the Taylor branch below 1e-4 and the closed branch above must
     both match to 1e-12 relative, which a wrong coefficient of sin(t)/t's series (an O(t^2) error)
-    cannot.  (The t^2 term of (1 - cos t)/t^2 changes R by less than 1e-19 below t = 1e-4: under
-    the rounding of R's entries, so no test in double precision can see it.)"""
+    cannot.  (The t^2 term of (1 - cos t)/t^2 changes R's entries by about t^4/24 n_k n_j, 1e-18
+    below t = 1e-4: hundreds of ulps of an off-diagonal entry of size t, which this test's
+    tolerance, relative to the largest entry, cannot see; test_expm_against_mpmath_elementwise
+    does.)"""
     n = rng.normal(size=3)
     a = theta * n / np.linalg.norm(n)
     K = so3.hat(a)
@@ -272,13 +319,13 @@ def test_rkmk4_euclidean_stages_are_fourth_order_when_coupled_to_the_rotation():
 def test_log_of_exact_half_turns_and_of_rotations_just_short_of_pi():
     """At theta = pi exactly the skew part vanishes and the axis comes from R + I = 2 n n^T; just short
     of pi the axis's sign must follow the skew part (whichever row of R + I gave the axis)."""
-    for R in (np.diag([1.0, -1.0, -1.0]), np.diag([-1.0, 1.0, -1.0]), np.diag([-1.0, -1.0, 1.0])):
-        a = so3.logm_so3(R)
-        np.testing.assert_allclose(np.linalg.norm(a), np.pi, atol=1e-12)
-        np.testing.assert_allclose(so3.expm_so3(a), R, atol=1e-12)
+    for k, R in enumerate((np.diag([1.0, -1.0, -1.0]), np.diag([-1.0, 1.0, -1.0]), np.diag([-1.0, -1.0, 1.0]))):
+        np.testing.assert_array_equal(so3.logm_so3(R), np.pi * np.eye(3)[k])    # the sign rule: +e_k
     for axis in ([0.0, 0.6, -0.8], [-0.6, 0.0, 0.8], [0.48, -0.6, -0.64], [-1.0, 0.0, 0.0]):
-        a = (np.pi - 1e-5) * np.array(axis) / np.linalg.norm(axis)
-        np.testing.assert_allclose(so3.logm_so3(so3.expm_so3(a)), a, atol=1e-4)
+        for eps in (1e-3, 1.0001e-4, 0.9999e-4, 1e-5, 1e-9):      # 1e-4: the old branch threshold
+            a = (np.pi - eps) * np.array(axis) / np.linalg.norm(axis)
+            got = so3.logm_so3(so3.expm_so3(a))
+            assert np.all(np.abs(got - a) <= _log_tolerance(a)), (axis, eps, got - a)
 
 
 def test_sin_coefficient_of_the_series_branch_to_a_few_ulps(rng):
@@ -335,3 +382,68 @@ def test_expm_of_zero_and_of_tiny_angles_is_finite_and_exact():
     np.testing.assert_allclose(so3.expm_so3(a), np.eye(3) + K + K @ K / 2, rtol=0, atol=1e-22)
     batch = so3.expm_so3(np.array([[0.0, 0.0, 0.0], [0.3, -0.2, 0.5]]))
     assert np.all(np.isfinite(batch)) and np.allclose(batch[1], expm(so3.hat([0.3, -0.2, 0.5])))
+
+
+# --- against 40-digit mpmath: logm through pi, expm near 0 and near pi ---------------------------------
+
+
+EPS_TO_PI = [1e-2, 1e-3, 1.0001e-4, 0.9999e-4, 1e-5, 1e-6, 1e-8, 1e-10, 1e-12, 1e-14]
+SMALL_ANGLES = [1e-2, 1.1e-4, 0.9e-4, 1e-5, 1.1e-6, 0.9e-6, 1e-7, 1e-8, 1e-12]
+
+
+def _axes(seed, k=5):
+    n = np.random.default_rng(seed).normal(size=(k, 3))
+    return n / np.linalg.norm(n, axis=1, keepdims=True)
+
+
+@pytest.mark.parametrize("eps", EPS_TO_PI)
+def test_logm_near_pi_against_mpmath_elementwise(eps):
+    """R is exp(hat(a)) at 40 digits, rounded once per entry, for t = |a| = pi - eps: its log is a
+    to 8 ulps of each component (_log_tolerance; near pi its cross term is eps/2 |a|).  The branch
+    that read the axis from (R + I)/2 below eps = 1e-4 was off by about eps (9.8e-5 at 0.9999e-4):
+    hundreds of billions of ulps."""
+    for a in (np.pi - eps) * _axes(int(1 / eps) % 2**32):
+        R = _mp_rodrigues(a)[0]
+        got = so3.logm_so3(R)
+        assert np.all(np.abs(got - a) <= _log_tolerance(a)), (a, (got - a) / a / U)
+
+
+def test_logm_at_pi_against_mpmath_elementwise():
+    """At |a| = pi (the double nearest pi) the skew part of R is sin(pi) n = 1.2e-16 n plus rounding, so
+    the log is +-a, each to 8 ulps; exactly symmetric half-turns follow the stated sign rule."""
+    for a in np.pi * _axes(7, 10):
+        got = so3.logm_so3(_mp_rodrigues(a)[0])
+        got *= np.sign(got @ a)
+        assert np.all(np.abs(got - a) <= _log_tolerance(a)), (a, (got - a) / a / U)
+    # exactly symmetric R = 2 n n^T - I: the sign rule makes the largest component positive (the
+    # first one on a tie), whichever sign n had
+    for n, want in (([0.0, -0.6, -0.8], [0.0, 0.6, 0.8]), ([-1.0, 1.0, 0.0], [1.0, -1.0, 0.0]),
+                    ([0.48, -0.6, -0.64], [-0.48, 0.6, 0.64])):
+        n, want = np.array(n) / np.linalg.norm(n), np.array(want) / np.linalg.norm(want)
+        R = 2 * np.outer(n, n) - np.eye(3)
+        got = so3.logm_so3(R)
+        assert np.all(np.abs(got - np.pi * want) <= 8 * U * np.pi), (n, got)
+
+
+@pytest.mark.parametrize("theta", SMALL_ANGLES)
+def test_logm_of_small_rotations_against_mpmath_elementwise(theta):
+    """Small angles, where the old code returned the skew part itself below t = 1e-6 (off by t^2/6
+    relative: 1.2e3 ulps at t = 0.9e-6)."""
+    for a in theta * _axes(int(1 / theta) % 2**32 + 1):
+        got = so3.logm_so3(_mp_rodrigues(a)[0])
+        assert np.all(np.abs(got - a) <= _log_tolerance(a)), (a, (got - a) / a / U)
+
+
+@pytest.mark.parametrize("theta", [np.pi - e for e in EPS_TO_PI] + [np.pi, 3.0, 2.0, 1.0, 0.3] + SMALL_ANGLES)
+def test_expm_against_mpmath_elementwise(theta):
+    """Each entry of expm_so3(a) within 8 ulps of the size of its terms (|I| + |sin(t)/t K| +
+    |(1 - cos t)/t^2 K^2|; a sum of three rounded terms carries a few ulps of that), plus 8 ulps of
+    t |dR/dt|: the angle t = sqrt(a . a) is itself rounded (two ulps: the sum of squares and the
+    root), which near pi moves the small entries (those where 2 n_k n_j and sin(t) n_m are both
+    small) by up to 1e4 ulps of their own size.  The closed form of (1 - cos t)/t^2 lost up to 3e5
+    ulps just above the series (t = 1.1e-4) before it was written with the half angle; and the t^2
+    term of its series moves the off-diagonal entries by hundreds of ulps at t = 0.9e-4."""
+    for a in theta * _axes(int(theta * 1e6) % 2**32 + 2):
+        exact, size, dtheta = _mp_rodrigues(a)
+        err = np.abs(so3.expm_so3(a) - exact)
+        assert np.all(err <= 8 * U * (size + dtheta)), (a, np.max(err / (size + dtheta)) / U)

@@ -104,45 +104,68 @@ def expm_so3(a) -> np.ndarray:
     theta = np.sqrt(theta2)
     small = np.abs(theta) < 1e-4
     safe = np.where(small, 1.0, theta)
-    # sin(t)/t and (1 - cos t)/t^2 with their Taylor series near zero
+    # sin(t)/t and (1 - cos t)/t^2 with their Taylor series near zero.  Above the series,
+    # (1 - cos t)/t^2 is evaluated as (1/2) (sin(t/2) / (t/2))^2: 1 - cos t cancels (at
+    # t = 1.1e-4 it keeps 8 digits, and R's off-diagonal entries lost up to 3e5 ulps of their
+    # size against 40-digit Rodrigues), the half-angle form does not.
     s = np.where(small, 1.0 - theta2 / 6.0 + theta2**2 / 120.0, np.sin(safe) / safe)
-    c = np.where(small, 0.5 - theta2 / 24.0 + theta2**2 / 720.0, (1.0 - np.cos(safe)) / safe**2)
+    half = np.sin(safe / 2.0) / (safe / 2.0)
+    c = np.where(small, 0.5 - theta2 / 24.0 + theta2**2 / 720.0, 0.5 * half * half)
     K = hat(a)
     eye = np.broadcast_to(np.eye(3), K.shape)
     return eye + s[..., None, None] * K + c[..., None, None] * (K @ K)
 
 
 def logm_so3(R, *, atol: float = 1e-8) -> np.ndarray:
-    """Rotation vector ``a`` with ``expm_so3(a) = R`` and |a| <= pi.
+    """Rotation vector ``a`` with ``expm_so3(a) = R`` and |a| <= pi (inverse of Rodrigues).
+
+    With R = cos t I + sin t N + (1 - cos t) n n^T (N = hat(n), |n| = 1):
+
+    * the angle is t = atan2(|w|, (tr R - 1)/2), w = vee((R - R^T)/2) = sin(t) n.  Unlike
+      arccos of the cosine, it keeps t to a few ulps near 0 and near pi;
+    * for t <= pi/2 the axis is w/|w|; for t > pi/2 (cos t < 0) it is read from
+      (R + R^T)/2 - cos(t) I = (1 - cos t) n n^T, the column of largest diagonal entry,
+      normalised, whose rounding is relative to 1 - cos t instead of to sin t; its sign is
+      that of the skew part w.
+
+    So logm_so3(expm_so3(a)) = a to a few ulps, elementwise, for every |a| < pi (a
+    component much smaller than |a| gets an absolute error of a few ulps of
+    min(tan(t/2), cot(t/2)) |a|: R's rounding, relative to its O(1) entries).
+
+    At a half-turn the skew part is zero (or rounding only) and a and -a are the same
+    rotation.  Rule: the sign follows w wherever w . n != 0; where it is exactly zero
+    (as for diag(1, -1, -1)) the component of n with the largest diagonal entry of
+    R + R^T (the largest |n_k|, the first of equal ones) is positive.  So
+    logm_so3(expm_so3(a)) = +-a at |a| = pi.
 
     >>> import numpy as np
     >>> np.allclose(logm_so3(expm_so3([0.1, 0.2, -0.3])), [0.1, 0.2, -0.3])
     True
+    >>> logm_so3(np.diag([-1.0, 1.0, -1.0])) / np.pi      # a half-turn about e2: +e2
+    array([0., 1., 0.])
     """
     R = _matrices(R, "R")
     if not np.all(is_rotation(R, atol=atol)):
         raise ValueError("R is not a rotation matrix (R^T R != I or det R != 1)")
-    cos_t = np.clip((np.trace(R, axis1=-2, axis2=-1) - 1.0) / 2.0, -1.0, 1.0)
-    theta = np.arccos(cos_t)
-    skew = 0.5 * (R - np.swapaxes(R, -1, -2))
-    w = np.stack([skew[..., 2, 1], skew[..., 0, 2], skew[..., 1, 0]], axis=-1)
-    sin_t = np.sin(theta)
-    out = np.empty(R.shape[:-2] + (3,))
-    small = theta < 1e-6
-    near_pi = np.pi - theta < 1e-4
-    regular = ~small & ~near_pi
-    out[small] = w[small]
-    out[regular] = (theta[regular] / sin_t[regular])[..., None] * w[regular]
-    if np.any(near_pi):
-        # Near pi, sin(theta) ~ 0: read the axis from R + I = 2 n n^T (+ O(pi - theta)).
-        B = (R[near_pi] + np.eye(3)) / 2.0
-        idx = np.argmax(np.diagonal(B, axis1=-2, axis2=-1), axis=-1)
-        n = np.take_along_axis(B, idx[..., None, None], axis=-2)[..., 0, :]
-        n = n / np.linalg.norm(n, axis=-1, keepdims=True)
-        sign = np.sign(np.sum(n * w[near_pi], axis=-1))
-        sign[sign == 0] = 1.0
-        out[near_pi] = (sign * theta[near_pi])[..., None] * n
-    return out
+    w = 0.5 * np.stack([R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0],
+                        R[..., 1, 0] - R[..., 0, 1]], axis=-1)
+    sin_t = np.linalg.norm(w, axis=-1)
+    # no clip needed: atan2 is defined for a cosine that rounds beyond [-1, 1]
+    cos_t = 0.5 * (np.trace(R, axis1=-2, axis2=-1) - 1.0)
+    theta = np.arctan2(sin_t, cos_t)
+    # w / |w|; where w = 0 (R = I, or an exact half-turn handled below) the axis is 0
+    n = w / np.where(sin_t > 0, sin_t, 1.0)[..., None]
+    obtuse = cos_t < 0
+    if np.any(obtuse):
+        # for t > pi/2, 1 - cos t > sin t: the symmetric part gives the better axis
+        B = 0.5 * (R[obtuse] + np.swapaxes(R[obtuse], -1, -2))
+        B = B - cos_t[obtuse][..., None, None] * np.eye(3)        # (1 - cos t) n n^T
+        j = np.argmax(np.diagonal(B, axis1=-2, axis2=-1), axis=-1)
+        col = np.take_along_axis(B, j[..., None, None], axis=-1)[..., 0]   # (1 - cos t) n_j n
+        m = col / np.linalg.norm(col, axis=-1, keepdims=True)     # n with n_j > 0
+        flip = np.sum(m * w[obtuse], axis=-1) < 0
+        n[obtuse] = np.where(flip[..., None], -m, m)
+    return theta[..., None] * n
 
 
 def quat_to_rot(q) -> np.ndarray:
