@@ -48,8 +48,11 @@ lock:
 # jupyter-cache keys a chapter on its own code cells only; a change in lib/ or data/
 # must re-execute every chapter, so the cache is dropped when their hash changes. The hash is taken
 # once, when make starts (:=), so the stamp written after the build names what the build executed.
-LIBHASH := $(shell find lib data -type f \( -name '*.py' -o -name '*.json' -o -name '*.npz' \) \
-            -not -path '*/__pycache__/*' | LC_ALL=C sort | xargs cat | sha256sum | cut -c1-16)
+# environment.lock comes last: notebooks executed in an older environment must not pass for current.
+# tools/execute_chapter.py's lib_hash() is the same hash (tests/test_lib_hash.py compares the two).
+LIBHASH := $(shell { find lib data -type f \( -name '*.py' -o -name '*.json' -o -name '*.npz' \) \
+            -not -path '*/__pycache__/*' | LC_ALL=C sort; echo environment.lock; } | xargs cat \
+            | sha256sum | cut -c1-16)
 CACHE   := $(BOOK)/_build/.jupyter_cache
 # Notebooks executed at once ahead of Sphinx (tools/execute_book.py: the chapters of _toc.yml that
 # the cache lacks, longest first, into the same jupyter-cache; Sphinx then executes nothing).

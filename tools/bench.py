@@ -430,14 +430,13 @@ def _copy_book(tmp: Path) -> Path:
 
 def _seed_build(src: Path, dst: Path) -> None:
     """Replace ``dst`` (this tree's book/_build) by the build ``src`` and stamp it with the hash of
-    lib/ and data/ the Makefile computes (LIBHASH), so that ``make html`` keeps its cache."""
+    lib/, data/ and environment.lock the Makefile computes (LIBHASH), so that ``make html`` keeps its cache."""
     shutil.rmtree(dst, ignore_errors=True)
     shutil.copytree(src, dst, symlinks=True)
-    libhash = subprocess.run(
-        "find lib data -type f \\( -name '*.py' -o -name '*.json' -o -name '*.npz' \\) -not -path '*/__pycache__/*'"
-        " | LC_ALL=C sort | xargs cat | sha256sum | cut -c1-16", shell=True, cwd=ROOT, check=True,
-        capture_output=True, text=True).stdout.strip()
-    (dst / ".lib-hash").write_text(libhash + "\n")
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from execute_chapter import lib_hash        # the one Python copy of the Makefile's LIBHASH
+
+    (dst / ".lib-hash").write_text(lib_hash() + "\n")
 
 
 def bench_toolkit(serial_baseline: bool = True, test_suite: bool = True, env: bool = True, save=None) -> dict:

@@ -5,7 +5,7 @@
 Each chapter runs in full mode (``ROLLINGROBOTS_FAST=0``, as in ``make html``) unless ``--fast``;
 the executed notebook goes where the build leaves it (``book/_build/jupyter_execute/chapters/``),
 so ``tests/test_page_layout.py`` and ``tests/test_chapters.py`` check it.  In full mode the stamp
-``book/_build/.lib-hash`` is set to the current hash of lib/ and data/ (the Makefile's), which lets
+``book/_build/.lib-hash`` is set to the current hash of lib/, data/ and environment.lock (the Makefile's), which lets
 ``make unit`` use these notebooks as long as lib/, data/ and the chapter's code are unchanged.
 A cell error exits 1 naming the cell.
 """
@@ -29,11 +29,12 @@ BUILD = ROOT / "book" / "_build"
 
 
 def lib_hash() -> str:
-    """The Makefile's LIBHASH: sha256 of lib/ and data/ (*.py, *.json, *.npz) in C sort order."""
+    """The Makefile's LIBHASH: sha256 of lib/ and data/ (*.py, *.json, *.npz) in C sort order, then of
+    environment.lock (so that notebooks executed in an older environment never pass for current)."""
     files = [p for d in ("lib", "data") for p in (ROOT / d).rglob("*")
              if p.is_file() and p.suffix in {".py", ".json", ".npz"} and "__pycache__" not in p.parts]
     h = hashlib.sha256()
-    for p in sorted(files, key=lambda p: str(p.relative_to(ROOT)).encode()):
+    for p in sorted(files, key=lambda p: str(p.relative_to(ROOT)).encode()) + [ROOT / "environment.lock"]:
         h.update(p.read_bytes())
     return h.hexdigest()[:16]
 
