@@ -210,9 +210,10 @@ def _gait() -> list[Setting]:
 
 
 def _obstacle(data_file: str) -> list[Setting]:
-    """The obstacle's centre, radius and height (issue 12's names), defaults from the sigmoid
-    obstacle of ``data_file``.  The centre stays in the square the maneuver crosses, widened by
-    one unit; the radius below 1 (the course is about 1.4 long)."""
+    """The obstacle's centre, radius and height (``obstacle_x``, ``obstacle_y``, ``obstacle_radius``,
+    ``obstacle_height``), defaults from the sigmoid obstacle of ``data_file``.  The centre stays in
+    the square the maneuver crosses, widened by one unit; the radius below 1 (the course is about
+    1.4 long)."""
     from rollingrobots import paths
 
     ob = paths.load_json(data_file)["obstacles"]["tanh"][0]
@@ -253,7 +254,7 @@ NO_SETTINGS = {
 
 
 def _fig33_obstacle() -> list[Setting]:
-    """The obstacle of ``pr-fig3.3`` (``data/pr_ball_obstacles.json``; issue 12's names, shared by every
+    """The obstacle of ``pr-fig3.3`` (``data/pr_ball_obstacles.json``; the same names, shared by every
     id with an obstacle), and the side of it the solution is followed on
     (:mod:`rollingrobots.ball.obstacle_sides`).  Lengths in radii (the model has r = 1)."""
     from rollingrobots import paths

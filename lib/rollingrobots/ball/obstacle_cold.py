@@ -1,4 +1,4 @@
-"""The ball's obstacle problem from a cold start on each side (issue 12 sec. 1): the direct method
+"""The ball's obstacle problem from a cold start on each side: the direct method
 (CasADi/IPOPT) reaches the pair at the switch with no help from the indirect solutions, and a second
 kind of extremal with its own switch.
 

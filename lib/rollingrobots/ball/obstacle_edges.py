@@ -1,5 +1,5 @@
 """Where a side of the cost map ends: pseudo-arclength continuation along the grid edges between a
-solved centre and a failed neighbour (issue 12 sec. 3, the fold curves over the map).
+solved centre and a failed neighbour (the fold curves over the map).
 
 The sweep of ``pr-fig3.3`` (:mod:`~rollingrobots.ball.obstacle_map`) moves the obstacle by natural
 parameter continuation (:func:`~rollingrobots.ball.obstacle_sides.solve_side`), which cannot pass a

@@ -6,8 +6,8 @@ module arranges it on the grid (:func:`~rollingrobots.ball.obstacle_map.grid_of`
 the map of each side (:func:`~rollingrobots.ball.obstacle_map.cost_map_figure`) and of the
 cheaper side (:func:`~rollingrobots.ball.obstacle_map.cheaper_side`,
 :func:`~rollingrobots.ball.obstacle_map.cheaper_side_figure`), and overlays the folds of the
-bifurcation analysis in the offset s (issue 12, section 1;
-:func:`~rollingrobots.ball.obstacle_map.fold_points`) where its stored traces are present.
+bifurcation analysis in the offset s
+(:func:`~rollingrobots.ball.obstacle_map.fold_points`) where its stored traces are present.
 
 >>> # left of z_a -> z_b is positive
 >>> round(offset_of((0.55, 0.4), (0.0, 0.0), (1.0, 1.0)), 12)
@@ -83,7 +83,7 @@ def grid_of(sweep: dict) -> dict:
 
 
 def fold_points(z_a, z_b, book_center) -> list[dict] | None:
-    """The folds of the section-1 analysis (issue 12: the families of the TPBVP (3.65) in the
+    """The folds of the bifurcation analysis (the families of the TPBVP (3.65) in the
     obstacle's offset s, ``pr-obstacle-branches``), as obstacle centres.
 
     Read from the stored traces ``data/pr_obstacle_branches.npz``

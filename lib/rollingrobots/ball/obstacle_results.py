@@ -1,4 +1,4 @@
-"""Registry entries ``pr-obstacle-course`` and ``pr-obstacle-branches`` (issue 12, sections 1-2):
+"""Registry entries ``pr-obstacle-course`` and ``pr-obstacle-branches``:
 the reproductions (numbers, figures, exports) built on :mod:`~rollingrobots.ball.obstacle_course` and
 :mod:`~rollingrobots.ball.obstacle_branches`."""
 

@@ -169,7 +169,7 @@ STORED_TOL = 1e-6
 #: the budget of the continuation in the obstacle's position: corrector attempts (solve_bvp calls,
 #: accepted or not) after the reference.  A point near the reference needs 0-2; one beyond its side's
 #: fold would otherwise halve its step down to ``min_step`` at 5-8 s of CPU an attempt (profiled on
-#: the 9 x 9 sweep's corner (0.3, 0.7), issue 12): a count, not a clock, so that a point's result is
+#: the 9 x 9 sweep's corner (0.3, 0.7)): a count, not a clock, so that a point's result is
 #: the same on any machine and under any load.
 POSITION_ATTEMPTS = 4
 

@@ -1,4 +1,5 @@
-"""SymPy: Pontryagin's principle for the Sphero's full state, attitude included (book, issue 13).
+"""SymPy: Pontryagin's principle for the Sphero's full state, attitude included (the book's
+extension of Sec. 6, where the paper leaves the attitude free).
 
 The problem: minimise int_0^T |u|^2 / 2 dt subject to the kinematics (9) on
 Q = S^1 x S^1 x SO(3) x R^2, i.e. phi' = u, R' = hat(omega) R with the spatial angular

@@ -1,4 +1,5 @@
-"""Registry entry ``ohsawa-optimal-gait``: the cheapest loops for the two targets (book, issue 13).
+"""Registry entry ``ohsawa-optimal-gait``: the cheapest loops for the two targets (the book's
+extension of Sec. 6, where the paper leaves the attitude free).
 
 Targets (the caption's parameters, ``data/ohsawa_parameters.json``):
 
@@ -173,7 +174,7 @@ def optimal_gait(*, fast: bool = False, T_steering: float = T_STEERING, n_starts
     numbers = {"targets": [], "params": p.to_dict()}
     export = {"params": json.dumps(p.to_dict())}
     details = {}
-    n_out = 2001                       # the export's uniform points (issue 13: at least 2001)
+    n_out = 2001                       # the export's uniform points (at least 2001)
     for tg in targets:
         res = solve_target(p, tg, fast=fast, n_starts=n_starts, seed=seed)
         best = res["found"][0]
