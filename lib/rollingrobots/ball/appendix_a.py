@@ -28,7 +28,20 @@ import numpy as np
 from rollingrobots.ball import paths
 from rollingrobots.ball.parameters import BallParameters
 
-__all__ = ["DiskState", "audit_disk", "FORMULAS"]
+__all__ = ["DiskState", "audit_disk", "FORMULAS", "STATUS_RTOL"]
+
+#: The audits label a formula "agrees" when its largest relative error over the random states is
+#: below this, "typo" otherwise.  Its size: the symbolic references agree to rounding (<= 1e-14);
+#: the central differences (h = 1e-6) carry a rounding error ~eps |f| / (h |f'|), largest where a
+#: derivative is small against its function (measured up to 2.7e-8, (A.25); truncation h^2 ~ 1e-12).
+#: 1e-6 leaves a factor of about 40 above that, and is far below the slips of the extraction, which
+#: change a formula by a relative O(1) ((A.15) and (A.64) as extracted: 10 and 2.8).
+STATUS_RTOL = 1e-6
+
+
+def status(max_rel_error: float, tol: float | None = None) -> str:
+    """"agrees" below ``tol`` (default :data:`STATUS_RTOL`, read at call time), else "typo"."""
+    return "agrees" if max_rel_error < (STATUS_RTOL if tol is None else tol) else "typo"
 
 
 class DiskState:
@@ -215,12 +228,12 @@ def _rel(a, b) -> float:
     return float(np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-300))
 
 
-def audit_disk(p: BallParameters, n_points: int = 20, seed: int = 0, tol: float = 1e-6) -> list[dict]:
+def audit_disk(p: BallParameters, n_points: int = 20, seed: int = 0, tol: float | None = None) -> list[dict]:
     """Compare every transcribed formula of A.1 with its reference at random points.
 
     Returns ``[{"eq", "max_rel_error", "status", "reference"}, ...]``; status "agrees" when the
-    largest relative error is below ``tol`` (central differences with h = 1e-6 resolve ~1e-9),
-    otherwise "typo".  (A.15) appears twice: as extracted, and as read against (A.8).
+    largest relative error is below ``tol`` (default :data:`STATUS_RTOL`, which says where its size
+    comes from), otherwise "typo".  (A.15) appears twice: as extracted, and as read against (A.8).
     """
     import sympy as sp
 
@@ -310,7 +323,7 @@ def audit_disk(p: BallParameters, n_points: int = 20, seed: int = 0, tol: float 
     out = []
     for eq, e in errs.items():
         worst = max(e)
-        out.append({"eq": eq, "max_rel_error": worst, "status": "agrees" if worst < tol else "typo",
+        out.append({"eq": eq, "max_rel_error": worst, "status": status(worst, tol),
                     "reference": refs.get(eq, "central differences of the transcribed parent formula")})
     return out
 
@@ -551,8 +564,9 @@ FORMULAS_BALL = ["A.30", "A.32", "A.33", "A.34", "A.38", "A.39", "A.40", "A.45",
                  "A.70", "A.71"]
 
 
-def audit_ball(p: BallParameters, n_points: int = 10, seed: int = 0, tol: float = 1e-6) -> list[dict]:
-    """Every transcribed formula of A.2 against its reference (see the table in the book's chapter)."""
+def audit_ball(p: BallParameters, n_points: int = 10, seed: int = 0, tol: float | None = None) -> list[dict]:
+    """Every transcribed formula of A.2 against its reference (see the table in the book's chapter);
+    status "agrees" below ``tol`` (default :data:`STATUS_RTOL`), otherwise "typo"."""
     from rollingrobots import so3
     from rollingrobots.ball import dynamics
     from rollingrobots.ball.ball_tpbvp import BallProblem, Obstacle
@@ -666,7 +680,7 @@ def audit_ball(p: BallParameters, n_points: int = 10, seed: int = 0, tol: float 
             np.column_stack([cd("q", j) for j in range(4)]),
             "central differences of (2.3); formula reconstructed from its last line")
     order = FORMULAS_BALL[:FORMULAS_BALL.index("A.64") + 1] + ["A.64 (read)"] + FORMULAS_BALL[FORMULAS_BALL.index("A.64") + 1:]
-    return [{"eq": eq, "max_rel_error": max(errs[eq]), "status": "agrees" if max(errs[eq]) < tol else "typo",
+    return [{"eq": eq, "max_rel_error": max(errs[eq]), "status": status(max(errs[eq]), tol),
              "reference": refs[eq]} for eq in order]
 
 
@@ -1065,9 +1079,9 @@ def side_by_side_markdown(rows: list[dict]) -> str:
     for r in rows:
         eq = r["eq"]
         base = eq.split(" ")[0]
-        status = "agrees" if r["status"] == "agrees" else "**differs**"
+        verdict = "agrees" if r["status"] == "agrees" else "**differs**"
         out.append(f"**({base})**{' ' + eq[len(base):].strip() if eq != base else ''}: "
-                   f"max. relative error {r['max_rel_error']:.1e} against {r['reference']}: {status}.")
+                   f"max. relative error {r['max_rel_error']:.1e} against {r['reference']}: {verdict}.")
         if base not in shown:
             out.append("\n*Printed (as extracted):*\n")
             out.append(_display(printed[base], tag=base))

@@ -91,7 +91,7 @@ def course(*, fast: bool = False, robot: dict | None = None, **settings) -> Repr
 
     from rollingrobots.ball import ball_maneuver as bm
     from rollingrobots.ball import obstacle_course as oc
-    from rollingrobots.ball.results import continuation_figure
+    from rollingrobots.ball.results import continuation_figure, lower_local_optimum
 
     unknown = set(settings) - {"from_scratch"}
     if unknown:
@@ -124,7 +124,7 @@ def course(*, fast: bool = False, robot: dict | None = None, **settings) -> Repr
         "obstacle_function": "(3.46) sigmoid",
         **{k: cold[k] for k in ("cost_direct_cold", "cost_direct_cold_fine", "cost_direct_cold_extrapolated",
                                 "cost_indirect_from_cold")},
-        "lower_local_optimum": "cold start" if cold["cost_indirect_from_cold"] < cost else "continuation",
+        "lower_local_optimum": lower_local_optimum(cold["cost_indirect_from_cold"], cost),
         "cold_start": cold,
         "course": turns,
     }

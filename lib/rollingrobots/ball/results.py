@@ -9,6 +9,29 @@ from rollingrobots.ball import dynamics
 from rollingrobots.ball.parameters import BallParameters
 from rollingrobots.registry import Reproduction
 
+#: The printed cubic's claims hold when the value (or central-difference velocity) misses its target
+#: by less than this times max(1, |z_b - z_a|).  Its size: the values are polynomial evaluations,
+#: exact to rounding (measured 0); the velocity's central difference with h = 1e-6 (b_e - a_e) has a
+#: rounding error ~eps |z| / h ~ 2e-10 |z| / (b_e - a_e) and a truncation error ~h^2 ~ 1e-12; the
+#: failing claims miss by O(1) (measured velocities 3, 15 and 45 where 0 is claimed).
+PATH_CLAIM_TOL = 1e-6
+
+#: Two extremals' costs count as ordered (``lower_local_optimum``) only when they differ by more
+#: than this relative to the larger; closer, the label is "tie".  Its size: each cost is an integral
+#: over a solve_bvp solution at relative tolerance 1e-6 (ball) or 1e-8 (disk); loosening it a
+#: hundredfold moves the cost by 1e-6 relative at most (the chapters' mesh-refinement key numbers;
+#: measured 9e-8 on the obstacle course), so 1e-4 is 100 times the cost's own uncertainty.  The
+#: extremals compared so far differ by 5 % to 50 %.
+COST_ORDER_RTOL = 1e-4
+
+
+def lower_local_optimum(cost_cold: float, cost_continuation: float) -> str:
+    """Which extremal is cheaper: "cold start", "continuation", or "tie" when their costs differ by
+    no more than :data:`COST_ORDER_RTOL` (read at call time) relative to the larger."""
+    if abs(cost_cold - cost_continuation) <= COST_ORDER_RTOL * max(abs(cost_cold), abs(cost_continuation)):
+        return "tie"
+    return "cold start" if cost_cold < cost_continuation else "continuation"
+
 #: The demonstration of the dynamics chapter: the three masses spin up to these rates.
 FREE_RATES = (1.0, -0.7, 0.5)
 FREE_PHASES = (-np.pi / 2, -np.pi / 2, 0.0)
@@ -97,7 +120,7 @@ def _path_claims(z_a, z_b, a_e, b_e):
 
     h = 1e-6 * (b_e - a_e)
     vel = lambda t: (zt(t + h) - zt(t - h)) / (2 * h)  # noqa: E731  central difference
-    tol = 1e-6 * max(1.0, float(np.max(np.abs(np.asarray(z_b, float) - np.asarray(z_a, float)))))
+    tol = PATH_CLAIM_TOL * max(1.0, float(np.max(np.abs(np.asarray(z_b, float) - np.asarray(z_a, float)))))
     return {
         "z_tilde(a_e) = z_a": bool(np.allclose(zt(a_e), z_a, atol=tol)),
         "z_tilde'(a_e) = 0": bool(np.allclose(vel(a_e), 0.0, atol=tol)),
@@ -321,7 +344,7 @@ def disk_tracking(*, fast: bool = False, robot: dict | None = None, **settings) 
         "cost_direct_cold": cold["cost_direct_cold"], "cost_direct_cold_fine": cold["cost_direct_cold_fine"],
         "cost_direct_cold_extrapolated": cold["cost_direct_cold_extrapolated"],
         "cost_indirect_from_cold": cold["cost_indirect_from_cold"],
-        "lower_local_optimum": "cold start" if cold["cost_indirect_from_cold"] < cost else "continuation",
+        "lower_local_optimum": lower_local_optimum(cold["cost_indirect_from_cold"], cost),
         "direct_intervals": [man.direct_intervals, 2 * man.direct_intervals],
         "max_bvp_residual": checks["max_bvp_residual"], "max_abs_H_u": checks["max_abs_H_u"],
         "min_normal_force": checks["min_normal_force"], "z_final": checks["z_final"],
@@ -632,8 +655,7 @@ def fig33(*, fast: bool = False, robot: dict | None = None, **settings) -> Repro
         cold = bm.cold_comparison(man_k, out_k)
         numbers_k.update({key: cold[key] for key in ("cost_direct_cold", "cost_direct_cold_fine",
                                                      "cost_direct_cold_extrapolated", "cost_indirect_from_cold")})
-        numbers_k["lower_local_optimum"] = ("cold start" if cold["cost_indirect_from_cold"] < numbers_k["cost"]
-                                            else "continuation")
+        numbers_k["lower_local_optimum"] = lower_local_optimum(cold["cost_indirect_from_cold"], numbers_k["cost"])
         numbers_k["cold_start"] = cold
     man, out, checks, numbers = runs[first]
     numbers = dict(numbers)

@@ -338,6 +338,20 @@ AUDIT_EQUATIONS = {
 }
 
 
+#: The audit of Sec. 4.1 (and ``fiori-eom``'s two rows of (105)) labels a formula "agrees" when its
+#: largest relative error over the samples is below this, "differs" otherwise.  Its size: each row
+#: evaluates one expression two ways (printed, by hand; derived, by SymPy's matrix calculus, or the
+#: Lagrange-d'Alembert equations), so agreement is to rounding (measured <= 6.4e-14 over 100
+#: samples); 1e-10 leaves a factor 1000 for other states and machines, while the slips found are
+#: O(0.1) or more ((94): 0.14, (105) as printed: 1.4).
+AGREES_RTOL = 1e-10
+
+
+def status(max_rel_error: float) -> str:
+    """"agrees" below :data:`AGREES_RTOL` (read at call time), else "differs"."""
+    return "agrees" if max_rel_error < AGREES_RTOL else "differs"
+
+
 def audit(p, rng, n_samples: int = 20) -> list[dict]:
     """Printed (87)-(95) vs the matrix calculus at random states.
 
@@ -368,7 +382,7 @@ def audit(p, rng, n_samples: int = 20) -> list[dict]:
             AUDIT_EQUATIONS[base] + f", projected {eq.split(' ', 1)[1]}"
         ref = "derivative of the printed (41)" if eq in ("94", "94 corrected", "95") else "the book's Lagrangian"
         rows.append({"eq": f"({base})" + (" " + eq.split(" ", 1)[1] if " " in eq else ""), "quantity": what,
-                     "max_rel_error": float(e), "status": "agrees" if e < 1e-10 else "differs", "reference": ref})
+                     "max_rel_error": float(e), "status": status(float(e)), "reference": ref})
     return rows
 
 

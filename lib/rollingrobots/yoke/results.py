@@ -14,6 +14,34 @@ from rollingrobots.yoke import lagrangian as Lg
 #: Lagrangian only needs generic positive values (any would do; these are of the robot's order).
 AUDIT_PARAMETERS = dict(m_S=1.0, r=0.3, m_b=0.1, b=0.4, m_h=0.15, h=0.35, m_P=2.0, l=0.25)
 
+#: ``fiori-lagrangian`` labels a formula "agrees" when its largest relative error over the samples is
+#: below this, "differs" otherwise.  Its size: every comparison evaluates the same energy two ways and
+#: agrees to rounding (measured <= 1.3e-14 over the 100 samples), except (39), checked by a central
+#: difference with h = 1e-6 whose rounding error is ~eps/h = 2e-10 (measured 1.6e-10; truncation
+#: h^2 ~ 1e-12).  1e-8 sits 60 times above that quotient's error and far below the printed slips,
+#: which are O(1) (measured 1.6 to 5.7).
+LAGRANGIAN_AGREES_RTOL = 1e-8
+
+#: Lemma 1's quadratic form counts as positive definite at a sample when its smallest eigenvalue
+#: exceeds this times its largest.  Its size: ``eigvalsh`` is backward stable, so each computed
+#: eigenvalue of the symmetric 5 x 5 form is within a few n eps |Q|_2 ~ 1e-15 |Q|_2 of the exact
+#: one; 1e-12 is 1000 times that, so a smallest eigenvalue above it is positive beyond rounding
+#: (measured: the smallest ratio over the 200 samples is 5.4e-3).
+POSITIVE_DEFINITE_RTOL = 1e-12
+
+
+def lagrangian_status(max_rel_error: float) -> str:
+    """"agrees" below :data:`LAGRANGIAN_AGREES_RTOL` (read at call time), else "differs"."""
+    return "agrees" if max_rel_error < LAGRANGIAN_AGREES_RTOL else "differs"
+
+
+def positive_definite(Q) -> bool:
+    """Whether the symmetric part of ``Q`` is positive definite beyond rounding: its smallest
+    eigenvalue exceeds :data:`POSITIVE_DEFINITE_RTOL` times its largest in magnitude (Lemma 1 of
+    Fiori's paper, checked at a sample)."""
+    eig = np.linalg.eigvalsh(0.5 * (np.asarray(Q, float) + np.asarray(Q, float).T))
+    return bool(eig[0] > POSITIVE_DEFINITE_RTOL * np.max(np.abs(eig)))
+
 
 def fiori_inertia(*, fast: bool = False, **params) -> Reproduction:
     """``fiori-inertia``: (8)-(17) and the tensors of Sec. 2.3 integrated from the mass distributions."""
@@ -94,7 +122,7 @@ def fiori_lagrangian(*, fast: bool = False, **params) -> Reproduction:
         rel["(39)"].append(float(np.linalg.norm(gdot + OS @ gam) / np.linalg.norm(OS @ gam)))
         rel["(41)"].append(r_(Lg.printed_lc_41(p, gam, tY, tP, OS, dY, dP), l))
     worst = {k: float(max(v)) for k, v in rel.items()}
-    status = {k: ("agrees" if v < 1e-8 else "differs") for k, v in worst.items()}
+    status = {k: lagrangian_status(v) for k, v in worst.items()}
     return Reproduction(numbers={"max_rel_error": worst, "status": status,
                                  "parameters": {**AUDIT_PARAMETERS, **params}})
 
@@ -188,7 +216,7 @@ def fiori_lemma1(*, fast: bool = False, **params) -> Reproduction:
 
     p = Lg.YokeParameters(**{**dict(m_S=2.0, r=0.3, m_b=2.0, b=0.2, m_h=5.0, h=0.5, m_P=1.0, l=0.2), **params})
     rng = np.random.default_rng(3)
-    err101, min_eig, asym, errC, errC_fixed = [], [], [], [], []
+    err101, min_eig, asym, errC, errC_fixed, definite = [], [], [], [], [], []
     for _ in range(20 if fast else 200):
         RS = so3.expm_so3(rng.normal(size=3) * 2)
         g = RS.T @ [0.0, 0.0, 1.0]
@@ -202,6 +230,7 @@ def fiori_lemma1(*, fast: bool = False, **params) -> Reproduction:
         Q = IO.quadratic_form_matrix(B)
         asym.append(float(np.max(np.abs(Q - Q.T))))
         min_eig.append(float(np.linalg.eigvalsh(0.5 * (Q + Q.T)).min()))
+        definite.append(positive_definite(Q))
         x = rng.normal(size=5)
         H, Kk, W = IO._from_coords(IO.linear_map_matrix(B) @ x)
         direct = np.linalg.solve(IO.linear_map_matrix(B), IO._coords(H, Kk, W))
@@ -211,7 +240,7 @@ def fiori_lemma1(*, fast: bool = False, **params) -> Reproduction:
     numbers = {"max_rel_error_101": float(max(err101)), "min_eigenvalue_quadratic_form": float(min(min_eig)),
                "max_asymmetry_quadratic_form": float(max(asym)), "appendix_c_as_printed_max_rel_error": float(max(errC)),
                "appendix_c_corrected_max_rel_error": float(max(errC_fixed)),
-               "lemma1_positive_definite_at_all_samples": bool(min(min_eig) > 0)}
+               "lemma1_positive_definite_at_all_samples": all(definite)}
     return Reproduction(numbers=numbers)
 
 
@@ -305,7 +334,9 @@ def eom_audit_figure(rows):
     ax.set_yticks(range(len(rows)), labels, fontsize=8)
     ax.invert_yaxis()
     ax.set_xscale("log")
-    ax.axvline(1e-10, color="k", ls=":", lw=0.8)
+    from rollingrobots.yoke.euler_poincare import AGREES_RTOL
+
+    ax.axvline(AGREES_RTOL, color="k", ls=":", lw=0.8)
     ax.set_xlabel("max. relative error at random states (green: agrees, red: differs)")
     ax.set_title("Printed (87)-(95) and (105) against the matrix calculus")
     return fig
@@ -342,11 +373,11 @@ def fiori_eom(*, fast: bool = False, **params) -> Reproduction:
         op99.append(np.max(np.abs(J - IO.linear_map_matrix(IO.blocks(p, g, tY, tP)))) / np.max(np.abs(J)))
     e105 = float(max(printed105))
     rows.append({"eq": "(105) as printed", "quantity": "accelerations with J Omega (printed) for Jdot Omega",
-                 "max_rel_error": e105, "status": "agrees" if e105 < 1e-10 else "differs",
+                 "max_rel_error": e105, "status": EP.status(e105),
                  "reference": "the Lagrange-d'Alembert equations"})
     e110 = float(max(route))
     rows.append({"eq": "(105)/(110) with Jdot Omega", "quantity": "accelerations from the matrix calculus",
-                 "max_rel_error": e110, "status": "agrees" if e110 < 1e-10 else "differs",
+                 "max_rel_error": e110, "status": EP.status(e110),
                  "reference": "the Lagrange-d'Alembert equations"})
     numbers = {"formulas": rows, "samples": n,
                "ad_star_derived_equals_bracket": EP.ad_star_rule() == sp.zeros(3, 3),

@@ -1,0 +1,134 @@
+"""Status labels decided in library code: each takes its tolerance from a named constant.
+
+For every label the tests check (a) that the decision flips at the constant (a value just below
+and one at or just past it), and (b) that the library's own results read the constant: set to an
+extreme, every label of a real audit flips, which a hard-coded threshold would not do.  The
+measured errors are also held well away from the constant on both sides, the margin the
+constants' comments claim.  These checks share the decision functions with the code they check
+(that is the point: the label's rule, not its inputs, is under test).
+"""
+
+import numpy as np
+import pytest
+
+from rollingrobots.ball import appendix_a as A
+from rollingrobots.ball import results as BR
+from rollingrobots.ball.parameters import BallParameters
+from rollingrobots.yoke import euler_poincare as EP
+from rollingrobots.yoke import results as YR
+
+BELOW = 1 - 1e-9        # a relative step far above rounding, far below any margin
+
+
+@pytest.mark.parametrize("decide, tol, yes, no", [
+    (YR.lagrangian_status, YR.LAGRANGIAN_AGREES_RTOL, "agrees", "differs"),
+    (EP.status, EP.AGREES_RTOL, "agrees", "differs"),
+    (A.status, A.STATUS_RTOL, "agrees", "typo"),
+])
+def test_agreement_label_flips_at_its_constant(decide, tol, yes, no):
+    assert decide(tol * BELOW) == yes
+    assert decide(tol) == no
+    assert decide(tol / BELOW) == no
+    assert decide(0.0) == yes
+    assert decide(np.inf) == no
+
+
+def test_constants_have_the_sizes_their_provenance_states():
+    """Each constant's comment derives its size; these are the sizes it derives (not read back)."""
+    assert YR.LAGRANGIAN_AGREES_RTOL == 1e-8
+    assert EP.AGREES_RTOL == 1e-10
+    assert A.STATUS_RTOL == 1e-6
+    assert YR.POSITIVE_DEFINITE_RTOL == 1e-12
+    assert BR.COST_ORDER_RTOL == 1e-4
+    assert BR.PATH_CLAIM_TOL == 1e-6
+
+
+def test_appendix_a_status_takes_an_explicit_tolerance():
+    assert A.status(0.5, tol=1.0) == "agrees"
+    assert A.status(0.5, tol=0.5) == "typo"
+
+
+def test_lagrangian_audit_reads_its_constant(monkeypatch):
+    rep = YR.fiori_lagrangian(fast=True)
+    err, st = rep.numbers["max_rel_error"], rep.numbers["status"]
+    # the margin of the constant's comment: agreeing rows 60x below it, slips far above
+    assert max(e for k, e in err.items() if st[k] == "agrees") < YR.LAGRANGIAN_AGREES_RTOL / 20
+    assert min(e for k, e in err.items() if st[k] == "differs") > 1e6 * YR.LAGRANGIAN_AGREES_RTOL
+    assert {k for k, v in st.items() if v == "differs"} == {"(31) as printed", "(34) as printed",
+                                                           "(37) as printed"}
+    monkeypatch.setattr(YR, "LAGRANGIAN_AGREES_RTOL", 0.0)
+    assert set(YR.fiori_lagrangian(fast=True).numbers["status"].values()) == {"differs"}
+    monkeypatch.setattr(YR, "LAGRANGIAN_AGREES_RTOL", np.inf)
+    assert set(YR.fiori_lagrangian(fast=True).numbers["status"].values()) == {"agrees"}
+
+
+def test_euler_poincare_audit_reads_its_constant(monkeypatch):
+    p = YR._sec52_parameters({})
+    rows = EP.audit(p, np.random.default_rng(5), 3)
+    agree = [r["max_rel_error"] for r in rows if r["status"] == "agrees"]
+    differ = [r["max_rel_error"] for r in rows if r["status"] == "differs"]
+    assert [r["eq"] for r in rows if r["status"] == "differs"] == ["(94)"]
+    assert max(agree) < EP.AGREES_RTOL / 100 and min(differ) > 1e6 * EP.AGREES_RTOL
+    monkeypatch.setattr(EP, "AGREES_RTOL", 0.0)
+    assert {r["status"] for r in EP.audit(p, np.random.default_rng(5), 3)} == {"differs"}
+
+
+def test_appendix_a_audit_reads_its_constant(monkeypatch):
+    disk = BallParameters.from_json("pr_disk_two_rails.json")
+    rows = A.audit_disk(disk, n_points=2, seed=1)
+    agree = [r["max_rel_error"] for r in rows if r["status"] == "agrees"]
+    assert [r["eq"] for r in rows if r["status"] == "typo"] == ["A.15"]
+    assert max(agree) < A.STATUS_RTOL / 10
+    # the explicit tolerance and the module constant each decide the label
+    # at a tolerance equal to the worst agreeing error, that row (and only it) joins (A.15)
+    worst = max(agree)
+    at_worst = A.audit_disk(disk, n_points=2, seed=1, tol=worst)
+    assert sorted(r["eq"] for r in at_worst if r["status"] == "typo") == sorted(
+        ["A.15", next(r["eq"] for r in rows if r["max_rel_error"] == worst)])
+    monkeypatch.setattr(A, "STATUS_RTOL", 0.0)
+    assert {r["status"] for r in A.audit_disk(disk, n_points=2, seed=1)} == {"typo"}
+
+
+def test_positive_definite_flips_at_its_constant():
+    tol = YR.POSITIVE_DEFINITE_RTOL
+    assert YR.positive_definite(np.diag([1.0, 0.5, tol * 2]))
+    assert not YR.positive_definite(np.diag([1.0, 0.5, tol / 2]))
+    assert not YR.positive_definite(np.diag([2.0, 1.0, 0.0]))
+    assert not YR.positive_definite(np.diag([1.0, -1e-3]))
+    # the symmetric part decides: an antisymmetric part adds nothing to x^T Q x
+    assert YR.positive_definite(np.array([[1.0, 5.0], [-5.0, 1.0]]))
+    # scale-free: the same form in other units
+    assert YR.positive_definite(1e-20 * np.diag([1.0, 0.5, tol * 2]))
+
+
+def test_lemma1_label_reads_its_constant(monkeypatch):
+    assert YR.fiori_lemma1(fast=True).numbers["lemma1_positive_definite_at_all_samples"]
+    # the smallest eigenvalue ratio over the samples is 5.4e-3: a constant above it flips the label
+    monkeypatch.setattr(YR, "POSITIVE_DEFINITE_RTOL", 1e-2)
+    assert not YR.fiori_lemma1(fast=True).numbers["lemma1_positive_definite_at_all_samples"]
+
+
+def test_lower_local_optimum_orders_costs_beyond_their_accuracy():
+    tol = BR.COST_ORDER_RTOL
+    assert BR.lower_local_optimum(5.443, 8.096) == "cold start"
+    assert BR.lower_local_optimum(10.7, 9.68) == "continuation"
+    assert BR.lower_local_optimum(1.0, 1.0) == "tie"
+    assert BR.lower_local_optimum(1.0 - tol * BELOW, 1.0) == "tie"
+    assert BR.lower_local_optimum(1.0 - 2 * tol, 1.0) == "cold start"
+    assert BR.lower_local_optimum(1.0, 1.0 - 2 * tol) == "continuation"
+
+
+def test_lower_local_optimum_reads_its_constant(monkeypatch):
+    monkeypatch.setattr(BR, "COST_ORDER_RTOL", 0.5)
+    assert BR.lower_local_optimum(5.443, 8.096) == "tie"
+
+
+def test_path_claims_flip_at_their_constant(monkeypatch):
+    """Fig. 3.2's printed cubic: both end values hold, the velocity at a_e misses (3 per unit time)."""
+    claims = BR._path_claims(np.zeros(2), np.ones(2), 0.0, 0.5)
+    assert claims == {"z_tilde(a_e) = z_a": True, "z_tilde'(a_e) = 0": False,
+                      "z_tilde(b_e) = z_b": True, "z_tilde'(b_e) = 0": True}
+    monkeypatch.setattr(BR, "PATH_CLAIM_TOL", 3.0 / BELOW)
+    assert all(BR._path_claims(np.zeros(2), np.ones(2), 0.0, 0.5).values())
+    monkeypatch.setattr(BR, "PATH_CLAIM_TOL", 3.0 * BELOW)
+    assert not BR._path_claims(np.zeros(2), np.ones(2), 0.0, 0.5)["z_tilde'(a_e) = 0"]
