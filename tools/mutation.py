@@ -1,4 +1,4 @@
-"""Mutation testing of the numerical core (``make mutation``, issue 10 item 7).
+"""Mutation testing of the numerical core and the modules that decide status labels (``make mutation``).
 
     .venv/bin/python tools/mutation.py direct --sample 20 --seed 1 [--until HH:MM] [MODULE ...]
     .venv/bin/python tools/mutation.py run [MODULE ...]     # mutmut itself; default: every module
@@ -58,14 +58,44 @@ from mutation_common import (CLEAN, DIRECT, OUT, OWN_TESTS, ROOT, SAMPLES, STAGE
 from mutation_report import part_estimate, report
 
 
-def stage() -> None:
-    """build/mutation/{src,tests,data,pyproject.toml,setup.cfg}: the repository with lib/ as src/."""
+def stage(rev: str | None = None) -> None:
+    """build/mutation/{src,tests,data,pyproject.toml,setup.cfg}: the repository with lib/ as src/; from
+    the working tree, or with ``rev`` from that commit (``git archive``), so that a sample measures a
+    named suite and not whatever is being edited in the checkout.  The commit (or "working tree") is
+    recorded in build/mutation/staged.json."""
+    import tempfile
+
     STAGE.mkdir(parents=True, exist_ok=True)
-    for name, src in (("src", ROOT / "lib"), ("tests", ROOT / "tests"), ("data", ROOT / "data")):
-        shutil.rmtree(STAGE / name, ignore_errors=True)
-        shutil.copytree(src, STAGE / name, ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))
-    shutil.copy2(ROOT / "pyproject.toml", STAGE / "pyproject.toml")     # pytest's settings (markers)
-    shutil.copy2(ROOT / "setup.cfg", STAGE / "setup.cfg")               # mutmut's
+    with tempfile.TemporaryDirectory() as tmp:
+        base = ROOT
+        if rev is not None:
+            commit = subprocess.run(["git", "rev-parse", "--verify", f"{rev}^{{commit}}"], cwd=ROOT,
+                                    capture_output=True, text=True)
+            if commit.returncode != 0:
+                raise SystemExit(f"error: --rev {rev!r} is not a commit of this repository")
+            rev = commit.stdout.strip()
+            archive = subprocess.run(["git", "archive", rev, "lib", "tests", "data", "pyproject.toml", "setup.cfg"],
+                                     cwd=ROOT, capture_output=True, check=True).stdout
+            subprocess.run(["tar", "-x", "-C", tmp], input=archive, check=True)
+            base = Path(tmp)
+        for name, src in (("src", base / "lib"), ("tests", base / "tests"), ("data", base / "data")):
+            shutil.rmtree(STAGE / name, ignore_errors=True)
+            shutil.copytree(src, STAGE / name, ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))
+        shutil.copy2(base / "pyproject.toml", STAGE / "pyproject.toml")     # pytest's settings (markers)
+        shutil.copy2(base / "setup.cfg", STAGE / "setup.cfg")               # mutmut's
+    when = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
+    (STAGE / "staged.json").write_text(json.dumps({"commit": rev or "working tree", "when": when}) + "\n")
+
+
+def stage_for_direct(rev: str | None = None) -> None:
+    """Stage, let mutmut write the mutants, and copy the tests and data beside them (mutmut copies them
+    into mutants/ only when it runs); the clean-run times of an earlier staging are dropped."""
+    stage(rev)
+    generate()
+    for name in ("tests", "data"):
+        shutil.rmtree(STAGE / "mutants" / name, ignore_errors=True)
+        shutil.copytree(STAGE / name, STAGE / "mutants" / name, ignore=shutil.ignore_patterns("__pycache__"))
+    CLEAN.unlink(missing_ok=True)        # the tests may have changed: measure the clean runs again
 
 
 def generate() -> None:
@@ -199,7 +229,7 @@ def clean_seconds(tests: list[str]) -> float:
 
 
 def run_direct(modules: list[str], sample: int, seed: int, out: Path = DIRECT, restage: bool = True,
-               until: str | None = None, only: list[str] | None = None) -> int:
+               until: str | None = None, only: list[str] | None = None, rev: str | None = None) -> int:
     """Run a sample of mutants without mutmut's stats collection (a traced run of the whole test
     selection, which on a loaded machine takes longer than a session): each mutant is activated as
     mutmut does (``MUTANT_UNDER_TEST``) and only the module's own test file(s) (``OWN_TESTS``) are run
@@ -220,13 +250,9 @@ def run_direct(modules: list[str], sample: int, seed: int, out: Path = DIRECT, r
         print(f"error: --sample {sample} is out of range (valid range: >= 1)", file=sys.stderr)
         return 2
     if restage:                              # not while another direct run is testing in build/mutation/mutants
-        stage()
-        generate()
-        for name in ("tests", "data"):       # mutmut copies them into mutants/ only when it runs
-            shutil.rmtree(STAGE / "mutants" / name, ignore_errors=True)
-            shutil.copytree(STAGE / name, STAGE / "mutants" / name, ignore=shutil.ignore_patterns("__pycache__"))
-        CLEAN.unlink(missing_ok=True)        # the tests may have changed: measure the clean runs again
+        stage_for_direct(rev)
     equivalent = set(equivalent_judgments())
+    staged = json.loads((STAGE / "staged.json").read_text()) if (STAGE / "staged.json").exists() else {}
     done = json.loads(out.read_text()) if out.exists() else {}
     samples = json.loads(SAMPLES.read_text()) if SAMPLES.exists() else {}
     when = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
@@ -239,7 +265,8 @@ def run_direct(modules: list[str], sample: int, seed: int, out: Path = DIRECT, r
         samples[m] = {"when": when if rec.get("seed") != seed or not rec.get("runner", "").startswith("direct")
                       else rec["when"], "seed": seed, "size": len(chosen), "of": len(population),
                       "names": sorted(chosen), "direct_tests": OWN_TESTS[m],
-                      "runner": "direct: " + " ".join(OWN_TESTS[m]) + " only (pytest -x), not mutmut's selection"}
+                      "runner": "direct: " + " ".join(OWN_TESTS[m]) + " only (pytest -x), not mutmut's selection",
+                      "staged": staged.get("commit", "unknown")}
         if only is not None:
             queues.append([(m, k) for k in chosen if k in only])
         else:
@@ -296,6 +323,11 @@ def main(argv=None) -> int:
     d.add_argument("--out", default="direct.json", help="results file in build/mutation/ (default direct.json)")
     d.add_argument("--no-stage", action="store_true", help="use the staged mutants as they are (for a second run "
                                                            "alongside one that is testing them)")
+    d.add_argument("--rev", metavar="COMMIT", help="stage lib/, tests/ and data/ of this commit (git archive) "
+                                                   "instead of the working tree")
+    st = sub.add_parser("stage", help="stage and write the mutants for the direct runner (then direct --no-stage), "
+                                      "e.g. to check the equivalence judgments against the mutants first")
+    st.add_argument("--rev", metavar="COMMIT", help="stage this commit (git archive) instead of the working tree")
     sub.add_parser("report", help=f"write {OUT.relative_to(ROOT)}")
     e = sub.add_parser("estimate", help="the stratified estimate of a seeded sample from a frozen copy of the "
                                         f"direct runner's verdicts, stored under its own key in {OUT.name}")
@@ -315,10 +347,13 @@ def main(argv=None) -> int:
             data.setdefault("run_seconds", {})[" ".join(args.modules) or "all"] = round(time.perf_counter() - t0)
             OUT.write_text(json.dumps(data, indent=2) + "\n")
         return rc
+    if args.cmd == "stage":
+        stage_for_direct(args.rev)
+        return 0
     if args.cmd == "direct":
         t0, c0 = time.perf_counter(), os.times()
         rc = run_direct(args.modules, args.sample, args.seed, out=STAGE / args.out, restage=not args.no_stage,
-                        until=args.until, only=args.only)
+                        until=args.until, only=args.only, rev=args.rev)
         c1 = os.times()
         times = json.loads(TIMES.read_text()) if TIMES.exists() else []
         times.append({"cmd": "direct " + " ".join(argv if argv is not None else sys.argv[2:]),

@@ -64,7 +64,14 @@ OWN_TESTS = {
     "rollingrobots.so3": ["tests/test_so3.py"],
     "rollingrobots.liegroup": ["tests/test_liegroup.py"],
     "rollingrobots.liegroup_adaptive": ["tests/test_liegroup_adaptive.py"],
-    "rollingrobots.continuation": ["tests/test_continuation.py"],
+    # with the three obstacle-branch tests whose pseudo-arclength steps must land on the stored trace's
+    # points and fold: they pin the step control (its growth after an easy corrector), which
+    # test_continuation's own problems do not
+    "rollingrobots.continuation": [
+        "tests/test_continuation.py",
+        "tests/test_pr_obstacle_branches.py::test_continuation_from_fig33_lands_on_the_stored_family",
+        "tests/test_pr_obstacle_branches.py::test_near_family_from_the_mirrored_reference",
+        "tests/test_pr_obstacle_branches.py::test_continuation_turns_at_the_stored_fold"],
     # of the nine re-derivations of the committed generated modules (about 20 s each) only the one with a
     # CasADi backend: the fast tests exercise the printers on small expressions
     "rollingrobots.codegen": ["tests/test_codegen.py", "-k", "not committed_generated_module or yoke_casadi"],
@@ -108,6 +115,31 @@ OWN_TESTS = {
     # the tests of the file that call invariants (the others check the Euler-Poincare derivation)
     "rollingrobots.yoke.invariants": ["tests/test_fiori_euler_poincare.py", "-k",
                                       "contact_angular_momentum_balance or equilibria"],
+    # --- the modules that decide status labels and key numbers: the results modules (what the
+    # registry reproduces), Appendix A's audit, the obstacle and gait modules; each with the unit test
+    # file(s) that call it
+    "rollingrobots.yoke.euler_poincare": ["tests/test_fiori_euler_poincare.py"],
+    "rollingrobots.yoke.results": ["tests/test_fiori_lagrangian.py", "tests/test_fiori_optimal.py"],
+    "rollingrobots.yoke.optimal_results": ["tests/test_fiori_optimal.py"],
+    "rollingrobots.sphero.results": ["tests/test_ohsawa_optimal.py"],
+    "rollingrobots.sphero.gait": ["tests/test_ohsawa_optimal_gait.py"],
+    "rollingrobots.sphero.gait_results": ["tests/test_ohsawa_optimal_gait.py"],
+    # no unit test file of its own: the two tests that reproduce its entries (pr-ball-free's export,
+    # pr-disk-free's settings); the rest of it runs only in the chapters
+    "rollingrobots.ball.results": ["tests/test_pr_dynamics.py::test_free_export_has_the_documented_arrays",
+                                   "tests/test_cli.py::test_settings_are_used"],
+    "rollingrobots.ball.appendix_a": ["tests/test_pr_appendix_a.py", "tests/test_ledger_pr_appendix.py"],
+    "rollingrobots.ball.obstacle_results": ["tests/test_pr_obstacle_branches.py"],
+    "rollingrobots.ball.obstacle_branches": ["tests/test_pr_obstacle_branches.py", "tests/test_pr_obstacle_edges.py"],
+    "rollingrobots.ball.obstacle_branches_cache": ["tests/test_pr_obstacle_branches.py"],
+    "rollingrobots.ball.obstacle_course": ["tests/test_pr_obstacle_branches.py"],
+    "rollingrobots.ball.obstacle_edges": ["tests/test_pr_obstacle_edges.py"],
+    "rollingrobots.ball.obstacle_cold": ["tests/test_pr_obstacle_edges.py"],
+    "rollingrobots.ball.obstacle_map": ["tests/test_pr_obstacle_edges.py"],
+    # the sweep tests that call it (the stored Fig. 3.3 points, the right side's branch, a stored
+    # failure, the path step), without the Dask cluster runs
+    "rollingrobots.ball.obstacle_sides": ["tests/test_sweep.py", "-k", "stored_fig33_points or right_side or "
+                                          "stored_failed or path_step"],
 }
 
 
