@@ -1,3 +1,4 @@
+import json
 import os
 
 import numpy as np
@@ -45,3 +46,30 @@ def pytest_terminal_summary(terminalreporter):
         terminalreporter.section("chapters: which mode was checked")
         for name, mode, outcome in sorted(rows):
             terminalreporter.write_line(f"{name}: {mode} [{outcome}]")
+
+
+def pytest_configure(config):
+    # registered here, not in pyproject.toml's markers: the Makefile rebuilds the venv when pyproject.toml
+    # changes (it is an input of the environment), and a marker is no reason to
+    config.addinivalue_line("markers", "ledger(paper, *items, ids=None): the ledger items (data/ledger/PAPER.json) "
+                                       "this test checks; ids= limits them to some instances of a parametrized test")
+
+
+def pytest_collection_finish(session):
+    """With ROLLINGROBOTS_LEDGER_DECLARED=PATH, write every collected test's ``ledger`` markers (as
+    pytest sees them: function, class and module marks, and those of its ``pytest.param``), its
+    callspec id and whether it is slow to PATH as JSON; tests/test_ledger_evidence.py compares them
+    with the ledgers' evidence (rollingrobots.ledger.evidence_disagreements)."""
+    out = os.environ.get("ROLLINGROBOTS_LEDGER_DECLARED")
+    if not out:
+        return
+    rec = {}
+    for item in session.items:
+        callspec = getattr(item, "callspec", None)
+        rec[item.nodeid] = {
+            "markers": [{"args": list(m.args), "kwargs": dict(m.kwargs)} for m in item.iter_markers("ledger")],
+            "param": callspec.id if callspec is not None else None,
+            "slow": item.get_closest_marker("slow") is not None,
+        }
+    with open(out, "w") as f:
+        json.dump(rec, f)

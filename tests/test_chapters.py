@@ -109,6 +109,7 @@ def _check(key, got, spec):
 
 
 @pytest.mark.parametrize("chapter", CHAPTERS, ids=[p.stem for p in CHAPTERS])
+@pytest.mark.ledger("fiori", "Fig. 2", "Fig. 4", ids="fiori_simulations")
 def test_chapter_executes_and_key_numbers_match(chapter, record_property):
     nb, why = _from_build(chapter)
     if nb is None:

@@ -1,0 +1,182 @@
+"""The ledger's evidence is about its item: every test a row names declares the item with
+``@pytest.mark.ledger(paper, item)``, every declaration is named by its row, and the notes cite
+key numbers, registry ids and errata that exist.
+
+The markers are read from pytest's own collection (``pytest --collect-only`` in a subprocess, with
+tests/conftest.py's ``pytest_collection_finish`` writing each collected test's ``ledger`` markers,
+callspec id and slow mark), not from the source text, so that module, class and ``pytest.param``
+marks count as pytest counts them.  The comparison is ``ledger.evidence_disagreements``; the
+planted cases below show it fails both ways.
+"""
+
+import copy
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from rollingrobots import ledger, registry
+from rollingrobots.paths import REPO_ROOT
+
+
+def _collect(root: Path, tmp: Path, *args) -> dict:
+    out = tmp / "declared.json"
+    env = dict(os.environ, ROLLINGROBOTS_FAST="1", MPLBACKEND="Agg", ROLLINGROBOTS_LEDGER_DECLARED=str(out))
+    res = subprocess.run([sys.executable, "-m", "pytest", "--collect-only", "-q", "-p", "no:cacheprovider", *args],
+                         capture_output=True, text=True, cwd=root, env=env)
+    assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
+    return json.loads(out.read_text())
+
+
+@pytest.fixture(scope="module")
+def collection(tmp_path_factory) -> dict:
+    """node id -> {"markers", "param", "slow"} for every test pytest collects in the repository."""
+    rec = _collect(REPO_ROOT, tmp_path_factory.mktemp("collect"))
+    assert "tests/test_ledger_evidence.py::test_ledger_and_markers_agree" in rec   # it saw this file
+    return rec
+
+
+def test_ledger_and_markers_agree(collection):
+    problems = ledger.evidence_disagreements(ledger.load_all(), collection)
+    assert not problems, f"{len(problems)} disagreement(s):\n  " + "\n  ".join(problems)
+
+
+def test_every_declaring_test_declares_an_item_of_a_real_row(collection):
+    """Not vacuous: the markers are there (one per test the ledger names, at least), and pytest saw them."""
+    declared = {n: ledger.declared_items(r["markers"], r["param"], where=n) for n, r in collection.items()}
+    named = {e for lg in ledger.load_all() for r in lg["items"] for e in r["evidence"] if "::" in e}
+    assert named and named <= {n for n, d in declared.items() if d}
+
+
+# --- the comparison fails on planted disagreements ----------------------------------------------
+
+
+def _ledgers():
+    return [ledger.load(p) for p in ledger.PAPERS]
+
+
+def _row(lgs, paper, item):
+    return next(r for lg in lgs if lg["paper"] == paper for r in lg["items"] if r["item"] == item)
+
+
+def _node(paper, *items, param=None, slow=False, **kwargs):
+    return {"markers": [{"args": [paper, *items], "kwargs": kwargs}], "param": param, "slow": slow}
+
+
+T = "tests/test_planted.py::test_a"
+
+
+def _planted(verdict="reproduced", evidence=(T,), node=None):
+    lgs = copy.deepcopy(_ledgers())
+    row = _row(lgs, "pr", "(A.12)")
+    row.update(verdict=verdict, evidence=list(evidence))
+    return lgs, {T: node if node is not None else _node("pr", "(A.12)")}
+
+
+def test_planted_agreement_has_no_problem():
+    lgs, coll = _planted()
+    assert [p for p in ledger.evidence_disagreements(lgs, coll) if T in p or "(A.12)" in p] == []
+
+
+@pytest.mark.parametrize("case, message", [
+    ("evidence does not declare", r"item '\(A.12\)' \(reproduced\): evidence tests/test_planted.py::test_a does not "
+                                  r"declare the item"),
+    ("declared, not named", r"tests/test_planted.py::test_b declares pr \(A.12\) but that row's evidence does not"),
+    ("declared, not checked", r"item '\(A.12\)' \(not checked\): a verdict of 'not checked' takes no test evidence"),
+    ("declared on a not-checked row", r"test_b declares pr \(A.12\), whose verdict 'not checked' takes no test"),
+    ("reproduced without a test", r"item '\(A.12\)' \(reproduced\): names no test as evidence"),
+    ("slow evidence", r"evidence tests/test_planted.py::test_a is a slow test"),
+    ("not collected", r"evidence tests/test_planted.py::test_a is not a collected test"),
+    ("ids exclude the instance", r"evidence tests/test_planted.py::test_a does not declare the item"),
+    ("unknown item", r"test_a: ledger marker item\(s\) \['\(A.72\)'\] are not items of pr"),
+    ("unknown paper", r"test_a: ledger marker paper 'ball' is not one of ohsawa, pr, fiori"),
+    ("ids on a plain test", r"test_a: ledger marker ids=\('x',\) on a test that is not parametrized"),
+    ("unknown keyword", r"test_a: ledger marker keyword\(s\) \['only'\] unknown"),
+])
+def test_planted_disagreement_is_reported(case, message):
+    lgs, coll = _planted()
+    if case == "evidence does not declare":
+        coll[T] = _node("pr", "(A.13)")
+    elif case == "declared, not named":
+        coll["tests/test_planted.py::test_b"] = _node("pr", "(A.12)")
+    elif case == "declared, not checked":
+        _row(lgs, "pr", "(A.12)").update(verdict="not checked")
+    elif case == "declared on a not-checked row":
+        _row(lgs, "pr", "(A.12)").update(verdict="not checked", evidence=[])
+        coll["tests/test_planted.py::test_b"] = _node("pr", "(A.12)")
+    elif case == "reproduced without a test":
+        _row(lgs, "pr", "(A.12)").update(evidence=["pr-appendixA"])
+    elif case == "slow evidence":
+        coll[T]["slow"] = True
+    elif case == "not collected":
+        del coll[T]
+    elif case == "ids exclude the instance":
+        coll[T] = _node("pr", "(A.12)", param="relu4", ids=("tanh",))
+    elif case == "unknown item":
+        coll[T] = _node("pr", "(A.72)")
+    elif case == "unknown paper":
+        coll[T] = _node("ball", "(A.12)")
+    elif case == "ids on a plain test":
+        coll[T] = _node("pr", "(A.12)", ids="x")
+    elif case == "unknown keyword":
+        coll[T] = _node("pr", "(A.12)", only="x")
+    problems = ledger.evidence_disagreements(lgs, coll)
+    assert any(re.search(message, p) for p in problems), problems
+
+
+def test_declared_items_reads_ids_and_several_markers():
+    marks = [{"args": ["pr", "(A.12)", "(A.13)"], "kwargs": {}},
+             {"args": ["ohsawa", "(16)"], "kwargs": {"ids": ["a", "b"]}}]
+    assert ledger.declared_items(marks, "a") == [("pr", "(A.12)"), ("pr", "(A.13)"), ("ohsawa", "(16)")]
+    assert ledger.declared_items(marks, "c") == [("pr", "(A.12)"), ("pr", "(A.13)")]
+    with pytest.raises(ledger.LedgerError, match=r"ledger\(paper, item, \.\.\.\) with strings, got \['pr'\]"):
+        ledger.declared_items([{"args": ["pr"], "kwargs": {}}])
+
+
+PLANTED = '''
+import pytest
+
+pytestmark = pytest.mark.ledger("fiori", "Lemma 1")
+
+
+@pytest.mark.ledger("pr", "(A.12)", "(A.13)")
+def test_a():
+    pass
+
+
+@pytest.mark.ledger("pr", "(A.17)", ids="two")
+@pytest.mark.parametrize("k", [pytest.param(1, id="one", marks=pytest.mark.ledger("pr", "(A.18)")),
+                               pytest.param(2, id="two")])
+def test_p(k):
+    pass
+'''
+
+
+def test_the_conftest_hook_records_markers_as_pytest_collects_them(tmp_path):
+    """End to end on a planted test file, collected with the repository's conftest: module, function,
+    ``pytest.param`` and ``ids=`` marks; then a planted ledger that disagrees fails both ways."""
+    (tmp_path / "tests").mkdir()
+    shutil.copy(REPO_ROOT / "tests" / "conftest.py", tmp_path / "tests" / "conftest.py")
+    (tmp_path / "tests" / "test_planted.py").write_text(PLANTED)
+    (tmp_path / "pytest.ini").write_text("[pytest]\naddopts = --strict-markers\nmarkers =\n    ledger: items\n")
+    rec = _collect(tmp_path, tmp_path)
+    got = {n: ledger.declared_items(r["markers"], r["param"], where=n) for n, r in rec.items()}
+    assert got == {
+        "tests/test_planted.py::test_a": [("pr", "(A.12)"), ("pr", "(A.13)"), ("fiori", "Lemma 1")],
+        "tests/test_planted.py::test_p[one]": [("pr", "(A.18)"), ("fiori", "Lemma 1")],
+        "tests/test_planted.py::test_p[two]": [("pr", "(A.17)"), ("fiori", "Lemma 1")],
+    }
+    lgs = copy.deepcopy(_ledgers())
+    _row(lgs, "pr", "(A.12)")["evidence"] = ["tests/test_planted.py::test_a"]
+    _row(lgs, "pr", "(A.13)")["evidence"] = ["tests/test_planted.py::test_p[one]"]     # declares (A.18)
+    problems = ledger.evidence_disagreements(lgs, rec)
+    assert "data/ledger/pr.json: item '(A.13)' (reproduced): evidence tests/test_planted.py::test_p[one] does " \
+           "not declare the item (@pytest.mark.ledger('pr', '(A.13)') on the test, or other evidence)" in problems
+    assert "tests/test_planted.py::test_a declares pr (A.13) but that row's evidence does not name it" in problems
+    assert "tests/test_planted.py::test_p[two] declares pr (A.17) but that row's evidence does not name it" in problems
+    assert not any("(A.12)" in p for p in problems)
