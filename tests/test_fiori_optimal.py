@@ -61,6 +61,8 @@ def test_reconstruction_against_independent_formulas(rng):
 
 
 @pytest.mark.parametrize("pairing", O.PAIRINGS)
+@pytest.mark.ledger("fiori", "(85)", ids="trace")
+@pytest.mark.ledger("fiori", "(110)", ids="physical")
 def test_control_system_matches_the_simulators_accelerations(rng, pairing):
     """f(x, u) of the transcription (CasADi, ca.solve) against the NumPy accelerations of (110) that the re-simulation
     integrates (np.linalg.solve), with the forces scaled by the pairing factor: 2 for the trace reading."""

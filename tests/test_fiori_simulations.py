@@ -32,12 +32,14 @@ def reference():
 
 @pytest.mark.parametrize("integrator,low,high,steps", [("rule111", 0.8, 1.2, (100, 200, 400)),
                                                        ("rkmk4", 3.5, 4.5, (25, 50, 100))])
+@pytest.mark.ledger("fiori", "(111)", ids="rule111-0.8-1.2-steps0")
 def test_observed_order(reference, integrator, low, high, steps):
     errs = [np.linalg.norm(_final(integrator, n)[0] - reference) for n in steps]
     orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
     assert np.all((orders > low) & (orders < high)), (errs, orders)
 
 
+@pytest.mark.ledger("fiori", "(111)")
 def test_attitudes_stay_in_SO3():
     for integ in ("rkmk4", "rule111"):
         s = _final(integ, 200)[1]
@@ -145,6 +147,7 @@ def _sec52():
     return p, raw, (fr["k_S"], fr["k_Y"], fr["k_P"])
 
 
+@pytest.mark.ledger("fiori", "(85)")
 def test_pairings_differ_exactly_by_the_documented_factor(rng):
     """The trace reading is the physical one with every k and torque doubled (PAIRING_FACTOR["trace"] = 2),
     bit for bit at random states; and it is what the independent Lagrange-d'Alembert equations give with
@@ -170,6 +173,7 @@ def test_pairings_differ_exactly_by_the_documented_factor(rng):
         assert np.max(np.abs(v3[2:7] - v1[2:7])) > 1e-3
 
 
+@pytest.mark.ledger("fiori", "(85)")
 def test_rest_positions_match_their_closed_forms():
     """Simulations 1 and 2 run to rest (300 s): x_inf = -r theta_P(0) k_P/(k_S + k_P), y_inf = r theta_Y(0)
     k_Y/(k_S + k_Y) (the shell angle's momentum balance, by hand in rest_position_closed_form's docstring;

@@ -23,12 +23,14 @@ def rng():
 
 # --- Sec. 2.1: so(3) ---------------------------------------------------------------------------------------
 
+@pytest.mark.ledger("fiori", "(1)")
 def test_cross_product_norm_1():
     """(1): |x x z|^2 = |x|^2 |z|^2 - (x^T z)^2, symbolically."""
     x, z = sp.Matrix(sp.symbols("x1:4", real=True)), sp.Matrix(sp.symbols("z1:4", real=True))
     assert sp.expand(x.cross(z).dot(x.cross(z)) - (x.dot(x) * z.dot(z) - x.dot(z) ** 2)) == 0
 
 
+@pytest.mark.ledger("fiori", "(2)", "(3)")
 def test_hat_map_2_basis_3_and_pairing(rng):
     """(2): [[x]] z = x x z and [[x]] is skew; (3): Sigma_Y, Sigma_P, Sigma_C = [[e_x]], [[e_y]], [[e_z]] are a
     basis, orthogonal under <A, B> = tr(A^T B) = -tr(AB) with norm^2 2; the commutator is skew and
@@ -50,6 +52,7 @@ def test_hat_map_2_basis_3_and_pairing(rng):
     assert np.linalg.matrix_rank(np.array([S.ravel() for S in basis])) == 3
 
 
+@pytest.mark.ledger("fiori", "(4)")
 def test_adjoint_representation_4(rng):
     """(4): Ad_R(Omega) = R Omega R^T is in so(3) and Ad_R [[x]] = [[R x]] (the spatial angular velocity of
     Sec. 2.4's observation and of (37))."""
@@ -59,12 +62,14 @@ def test_adjoint_representation_4(rng):
         assert np.max(np.abs(A + A.T)) < 1e-14 and A == pytest.approx(hat(R @ x), abs=1e-14)
 
 
+@pytest.mark.ledger("fiori", "(5)")
 def test_trace_of_outer_product_5(rng):
     """(5): |x|^2 = tr(x x^T)."""
     x = rng.normal(size=3)
     assert np.trace(np.outer(x, x)) == pytest.approx(x @ x, rel=1e-15)
 
 
+@pytest.mark.ledger("fiori", "(131)")
 def test_projections_131_and_sigma_Y_sigma_P(rng):
     """(131): sigma(M) = sum_k tr(Sigma_k^T M)/2 Sigma_k equals (M - M^T)/2; sigma_Y, sigma_P of (76), (82)
     are orthogonal projectors (idempotent, self-adjoint under the trace pairing, tr(Sigma^T Sigma) = 2)."""
@@ -78,6 +83,7 @@ def test_projections_131_and_sigma_Y_sigma_P(rng):
             assert np.trace(M.sigma_axis(A, S).T @ B) == pytest.approx(np.trace(A.T @ M.sigma_axis(B, S)), abs=1e-13)
 
 
+@pytest.mark.ledger("fiori", "(54)", "(55)")
 def test_diamond_54_and_the_chain_55(rng):
     """(54): a <> b := -sigma(a b^T) = sigma(b a^T). (55): [[a x b]] = [[[a]], [[b]]] (the extraction lost the
     comma of the Lie bracket) = -2 sigma(a b^T) = 2 a <> b holds, but the printed middle member a b^T - b a^T
@@ -94,6 +100,7 @@ def test_diamond_54_and_the_chain_55(rng):
         assert rel(printed_middle, H) == pytest.approx(2.0)                           # = -H: a sign
 
 
+@pytest.mark.ledger("fiori", "(50)", "(117)")
 def test_ad_star_is_the_dual_of_ad(rng):
     """Sec. 2.1 / (50): <ad*_Omega Lambda, Psi> = <Lambda, [Omega, Psi]> gives ad*_Omega Lambda = [Lambda, Omega];
     (117): Ad*_R(X) = R^T X R is the dual of Ad_R."""
@@ -113,6 +120,7 @@ def _cloud(rng, n=7, centred=False):
     return q, m
 
 
+@pytest.mark.ledger("fiori", "(6)", "(7)", "(8)", "(9)", "(10)", "(11)", "(12)", "(13)", "(14)", "(15)")
 def test_kinetic_energy_forms_6_to_15(rng):
     """(6)-(15) for a cloud of point masses (the integrals become sums): K (6) = (7) = w^T J w / 2 with J of
     (8); (9) = (10) with Rdot = R Omega and J^ of (11); (12), (13) relate J and J^; (14) = (7) with
@@ -135,6 +143,7 @@ def test_kinetic_energy_forms_6_to_15(rng):
     assert J == pytest.approx(-sum(mi * hat(qi) @ hat(qi) for qi, mi in zip(q, m)), rel=1e-13)   # (15)
 
 
+@pytest.mark.ledger("fiori", "(16)", "(17)")
 def test_huygens_steiner_16_17(rng):
     """(16): -sum m [[q + p]]^2 expands with cross terms that vanish about the centre of mass; (17):
     J_L = J - m [[p]]^2."""
@@ -148,6 +157,7 @@ def test_huygens_steiner_16_17(rng):
     assert np.max(np.abs(JL - J)) > 0.1                                      # the shift is not trivial
 
 
+@pytest.mark.ledger("fiori", "(12)", "(13)", "(21)", "(24)", "(28)")
 def test_tensors_of_sec_2_3():
     """Sec. 2.3 (the bodies behind (20)-(31)): shell J_S = 2/3 m_S r^2 I, J^_S = j_S/2 I; yoke
     J_Y = diag(j_xx, j_yy, j_xx + j_yy), J^_Y = diag(j_yy, j_xx, 0), m_Y = 2 (m_b + m_h), c_Y = 0; pendulum
@@ -200,6 +210,7 @@ def _energies(f):
     return K, U
 
 
+@pytest.mark.ledger("fiori", "(19)", "(20)", "(22)", "(23)", "(25)")
 def test_shell_and_yoke_kinetic_energy_19_to_25(rng):
     """(19)-(21): K_S = m_S |q'|^2/2 + tr(Omega_S J^_S Omega_S^T)/2 (+ m_S q'^T R_S' c_S, c_S = 0); (22)-(24):
     the six terms of K_Y, with Rdot's by central differences; (25): K_Y = m_Y |q'|^2/2 +
@@ -231,6 +242,7 @@ def test_shell_and_yoke_kinetic_energy_19_to_25(rng):
         assert K["Y"] == pytest.approx(K25, rel=1e-8)
 
 
+@pytest.mark.ledger("fiori", "(26)", "(27)", "(29)", "(30)", "(31)")
 def test_pendulum_kinetic_energy_26_to_31(rng):
     """(26)-(28): the ten terms of (27); as printed, two of them are wrong (the second carries R_Y' for R_Y,
     the last R_P^T R_Y'^T for R_P'^T R_Y^T): erratum (errata-fiori-27); with them corrected (27) is the
@@ -281,6 +293,7 @@ def test_pendulum_kinetic_energy_26_to_31(rng):
         assert max(e) > 1e-2, e
 
 
+@pytest.mark.ledger("fiori", "(32)", "(33)", "(34)", "(36)")
 def test_potential_and_lagrangian_32_to_36(rng):
     """(32): U_P = m_P g e_z^T (q + R_S R_Y R_P c_P) = m_P g (r + e_z^T R_S R_Y R_P c_P); (33)-(35): L = K - U
     with m_R = m_S + m_Y + m_P, U_S, U_Y constant; (34) as printed differs (errata-fiori-31), with
@@ -314,6 +327,7 @@ def test_potential_and_lagrangian_32_to_36(rng):
     assert max(e34) > 1e-2
 
 
+@pytest.mark.ledger("fiori", "(37)", "(38)", "(39)", "(40)", "(41)", "(85)", "(86)", "(109)")
 def test_rolling_constraint_37_to_41_and_86(rng):
     """Rolling without slipping from nothing: the contact point q - r e_z of the shell has zero velocity, so
     q' = (R_S omega) x r e_z = r R_S Omega_S R_S^T e_z = r R_S' gamma ((86), (109)); the printed (37)
@@ -358,6 +372,7 @@ def _d(F, x, h=1e-5):
     return (F(x + h) - F(x - h)) / (2 * h)
 
 
+@pytest.mark.ledger("fiori", "(18)", "(45)", "(46)", "(47)", "(48)", "(49)", "(73)", "(80)")
 def test_tangent_space_18_and_variation_of_Omega_45_to_48_73_80(rng):
     """(18), (45): R^T dR/dt and R^T dR/du are in so(3); (46): both identities; (47):
     dOmega/du - d(delta Omega)/dt = -delta Omega Omega + Omega delta Omega; (48) (and (73), (80), the same
@@ -387,6 +402,7 @@ def test_tangent_space_18_and_variation_of_Omega_45_to_48_73_80(rng):
     assert _d(lambda s: Om(0.4, s), 0.2, 1e-4) == pytest.approx(_d(lambda s: dOm(s, 0.2), 0.4, 1e-4), abs=1e-6)
 
 
+@pytest.mark.ledger("fiori", "(51)", "(52)", "(53)", "(56)")
 def test_variation_of_gamma_51_to_56(rng):
     """(51): dgamma/du = (dR_S/du)^T e_z = -delta Omega_S gamma; (52)-(53): -a^T delta Omega gamma
     = -tr(delta Omega gamma a^T) = -<sigma(a gamma^T), delta Omega>; (56): = -<gamma <> a, delta Omega>."""
@@ -403,6 +419,7 @@ def test_variation_of_gamma_51_to_56(rng):
     assert -np.trace(diamond(gam, a).T @ dO) == pytest.approx(lhs, rel=1e-12)
 
 
+@pytest.mark.ledger("fiori", "(58)", "(59)", "(60)", "(62)", "(63)")
 def test_variation_of_v_57_to_63(rng):
     """(57)-(60) for families R_S(t, u), q(t, u) (any, before the constraint): v = R_S^T dq/dt,
     dv/du = -delta Omega v + R_S^T d2q/dudt (58), d/dt(R_S^T dq/du) = -Omega R_S^T dq/du + R_S^T d2q/dtdu (59),
@@ -434,6 +451,7 @@ def _gl(n=40):
     return 0.5 * (x + 1), 0.5 * w
 
 
+@pytest.mark.ledger("fiori", "(50)", "(64)", "(65)")
 def test_integrations_by_parts_50_64_65(rng):
     """(50): int <A, d(delta Omega)/dt + ad_Omega delta Omega> = int <-A' + ad*_Omega A, delta Omega> for
     delta Omega vanishing at t = 0, 1; (64): the four members for the v-term (the last sigma reads
@@ -464,6 +482,7 @@ def test_integrations_by_parts_50_64_65(rng):
     assert abs(m1) > 1e-2
 
 
+@pytest.mark.ledger("fiori", "(44)")
 def test_variation_of_the_action_44(rng):
     """(44): d/du l along a variation is the sum of the pairings of the fiber derivatives (so(3) parts by
     sigma of the Jacobian, Sec. 2.1) with the variations -- the chain rule with the paper's pairing, for the

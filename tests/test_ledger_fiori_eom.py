@@ -68,6 +68,7 @@ def _residuals(s, acc, k=K_PHYS, tau=TAU):
 
 # --- Sec. 3.5-3.9: the equations of motion along the true motion ---------------------------------------
 
+@pytest.mark.ledger("fiori", "(42)", "(61)", "(66)", "(70)", "(71)", "(75)", "(78)", "(81)", "(84)", "(85)", "Table 1")
 def test_euler_poincare_66_70_71_78_84_hold_along_the_motion(rng):
     """(66) (with dl/dOmega_S, dl/dgamma, dl/dv of the reduced l), (70) (the constrained fiber derivative),
     (71) (with l_c), (78) and (84) (yoke and pendulum), i.e. the first three lines of (85), hold at the true
@@ -84,6 +85,7 @@ def test_euler_poincare_66_70_71_78_84_hold_along_the_motion(rng):
             assert bad[eq] > 1e-4, (eq, bad)
 
 
+@pytest.mark.ledger("fiori", "(75)", "(76)", "(81)", "(82)")
 def test_joint_momenta_and_torques_75_76_81_82(rng):
     """(75), (81): dl/dOmega_Y, dl/dOmega_P at v = r Omega_S gamma equal those of l_c (v does not involve them);
     (76), (82): <dl_c/dR, R delta Omega> = tr((dl_c/dR)^T R delta Omega) = <sigma_Y(R^T dl_c/dR), delta Omega> for
@@ -105,6 +107,7 @@ def test_joint_momenta_and_torques_75_76_81_82(rng):
             assert M.sigma_axis(R.T @ J, S) == pytest.approx(T * S, rel=1e-10, abs=1e-12)
 
 
+@pytest.mark.ledger("fiori", "(67)", "(68)", "(69)")
 def test_first_order_expansions_67_to_69(rng):
     """(67): l_c = l on v = r Omega_S gamma. (68) as printed has no zeroth-order term:
     l_c(Omega + D) - <dl_c/dOmega, D> tends to l_c(Omega), not to 0 (errata-fiori-68); with l_c(Omega) added
@@ -164,6 +167,7 @@ def printed_41(s, p=PAR):
     return out
 
 
+@pytest.mark.ledger("fiori", "(87)", "(88)", "(89)", "(90)", "(91)", "(92)", "(93)", "Table 1")
 def test_printed_derivatives_87_to_93(rng):
     """(87) = dl_c/dOmega_S, (88) = dl/dgamma, (89) = -gamma <> dl/dgamma, (90) = dl/dv, (91) = gamma' <> dl/dv,
     (92) = dl_c/dOmega_Y, (93) = dl_c/dOmega_P, all on the constraint, against complex-step derivatives of the
@@ -178,6 +182,7 @@ def test_printed_derivatives_87_to_93(rng):
             assert rel(P[eq], val) < 1e-10, eq
 
 
+@pytest.mark.ledger("fiori", "(94)", "(95)")
 def test_printed_jacobians_94_95(rng):
     """(94), (95) against the Jacobians of the printed (41) in the entries of R_Y, R_P (complex step): (95)
     agrees; (94)'s third term is wrong (errata-fiori-94), corrected it agrees; the projections
@@ -198,6 +203,7 @@ def test_printed_jacobians_94_95(rng):
     assert max(e94) > 1e-2, e94            # the wrong term scales with theta_P' (observed 3e-4 .. 0.12)
 
 
+@pytest.mark.ledger("fiori", "Table 2")
 def test_table_2_vanishing_conditions(rng):
     """Table 2. (89) vanishes iff R_Y R_P c_P || gamma; (91) vanishes when gamma' = 0, which happens also for a
     shell spinning about the vertical (Omega_S gamma = 0), not only for a still shell. (94), (95) never vanish:
@@ -275,6 +281,7 @@ def J_matrix(s):
     return np.column_stack([coords(*apply_98(B, *from_coords(e))) for e in np.eye(5)])
 
 
+@pytest.mark.ledger("fiori", "(97)", "(98)", "(99)", "(100)", "(101)")
 def test_inertia_operator_96_to_101(rng):
     """(96)-(99): (98) with the blocks (99) maps the angular velocities to the momenta dl_c/dOmega_S,
     dl_c/dOmega_Y, dl_c/dOmega_P (complex-step derivatives of the printed l_c); (100) is the kinetic part of
@@ -306,6 +313,7 @@ def _velocity_columns(s):
     return np.column_stack(cols), masses
 
 
+@pytest.mark.ledger("fiori", "(100)", "Lemma 1", "Lemma 1 (proof)")
 def test_lemma_1_on_its_space_and_not_on_so3_cubed(rng):
     """Lemma 1 on so(3) x span{Sigma_Y} x span{Sigma_P} (where (132)-(133) put the unknowns): the 5 x 5
     operator equals V^T D V / 2 built from the bodies' point velocities, so it is symmetric positive
@@ -334,6 +342,7 @@ def test_lemma_1_on_its_space_and_not_on_so3_cubed(rng):
     assert abs(kc) < 1e-15 and np.linalg.norm(hat(RP @ E_Z)) == pytest.approx(np.sqrt(2))
 
 
+@pytest.mark.ledger("fiori", "Lemma 1 (proof)")
 def test_lemma_1_proof_is_flawed(rng):
     """Lemma 1's proof: (100) is not 'a sum of three non-negative quadratic forms': it has five terms, and the
     fourth, m_P r gamma^T Omega_S^T (Omega_S + Omega_Y + R_Y Omega_P R_Y^T) R_Y R_P c_P, takes both signs
@@ -351,6 +360,7 @@ def _blocks_dot(s, sd):
     return {key: M.d_dt(lambda x: blocks_99(x)[key], s, sd) for key in keys}
 
 
+@pytest.mark.ledger("fiori", "(102)", "(103)", "(104)")
 def test_momentum_rate_102_to_104(rng):
     """(102): along the motion d/dt (Lambda_S, Lambda_Y, Lambda_P) = J Omega' + Jdot Omega with Jdot of (103)
     (the blocks' rates by central differences, R_Y' = R_Y Omega_Y); the printed J Omega' + J Omega differs
@@ -383,6 +393,7 @@ def _forcing(s, k=K_PHYS, tau=TAU):
                  F["T_P"] + 0.5 * (tau[1] - k[2] * s[9])]
 
 
+@pytest.mark.ledger("fiori", "(85)", "(105)", "(109)", "(110)")
 def test_accelerations_105_and_110_from_the_transcription(rng):
     """(105)/(110): Omega' = J^-1 {braces - Jdot Omega} from this file's transcriptions of (89), (91), (98)-(99),
     (103) and the complex-step torques equals the true accelerations; with the printed J Omega for Jdot Omega
@@ -400,6 +411,7 @@ def test_accelerations_105_and_110_from_the_transcription(rng):
     assert min(e105) > 1e-3
 
 
+@pytest.mark.ledger("fiori", "(106)", "(107)", "(108)")
 def test_equilibria_106_to_108(rng):
     """(106)-(108): at rest with R_S R_Y R_P e_z = +-e_z (any heading, any joint angles) the torques of (106)
     vanish -- gamma <> dl/dgamma = 0 and the joint torques are 0, so equilibrium needs zero holding torques --
@@ -423,6 +435,7 @@ def test_equilibria_106_to_108(rng):
 
 # --- Appendices -------------------------------------------------------------------------------------------
 
+@pytest.mark.ledger("fiori", "(70)", "(113)", "(114)")
 def test_appendix_a_112_to_114(rng):
     """(112)-(113): Lambda_S = Lambda_S^f + r gamma <> dl/dv ((70) again); (114): Gamma = Lambda_S - Lambda_S^f
     equals its first line and its second line read without the stray sigma before gamma (the extraction's,
@@ -457,6 +470,7 @@ def _Xbar(s):
     return M.sigma_bar_P(_Xfull(s))
 
 
+@pytest.mark.ledger("fiori", "(116)", "(117)", "(118)", "(119)", "(120)", "(121)", "(122)", "(123)", "(124)")
 def test_appendix_b_115_to_124(rng):
     """(115), (119): l_bar_c(Omega_bar_P = Ad_{R_Y} Omega_P) is l_c; (116)-(117): dl_c/dOmega_P =
     sigma_P(R_Y^T X R_Y) = sigma_P(Ad*_{R_Y} X) for X = dl_bar_c/dOmega_bar_P; (118): X lies in
@@ -500,6 +514,7 @@ def test_appendix_b_115_to_124(rng):
     assert max(eY) > 1e-2 and max(e121) > 1e-2
 
 
+@pytest.mark.ledger("fiori", "(125)", "(126)", "(127)", "(128)", "(129)", "(130)")
 def test_appendix_b_125_to_130(rng):
     """Along the true motion: (125) Omega_bar_P' = Ad_{R_Y}(ad_{Omega_Y} Omega_P + Omega_P') holds, but its
     printed middle member R_Y(Omega_Y' Omega_P - Omega_P Omega_Y')R_Y^T + ... carries spurious dots
@@ -548,6 +563,7 @@ def printed_system_C(B):
     return np.array(rows)
 
 
+@pytest.mark.ledger("fiori", "(98)", "(132)", "(133)", "(134)", "Appendix C")
 def test_appendix_c_132_to_134_and_its_linear_system(rng):
     """(132)-(133): the unknowns in components; (134): the three matrix identities are (98) applied to (133);
     the 5 x 5 system after (134) as printed has entries (2, 4), (3, 4) tr(Sigma_Y^T J_SY Sigma_P),

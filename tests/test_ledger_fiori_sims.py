@@ -34,6 +34,7 @@ def _run(sim_id, T):
     return s, np.arccos(np.clip(-shaft[:, 2], -1, 1)), np.arcsin(np.clip(yoke_y[:, 2], -1, 1))
 
 
+@pytest.mark.ledger("fiori", "Fig. 2", "Fig. 3")
 def test_fig_3_sim1_yoke_still_pendulum_comes_to_rest():
     """Fig. 3 / Sec. 5.3.1: the yoke stays still (theta_Y = 0 exactly, no motion along y), the pendulum shaft,
     tilted pi/4 from -e_z, swings and comes to rest vertical (absolute inclination below 1e-3 rad after 9 s),
@@ -46,6 +47,7 @@ def test_fig_3_sim1_yoke_still_pendulum_comes_to_rest():
     assert np.max(np.abs(s["q"][:, 0])) > 5e-3
 
 
+@pytest.mark.ledger("fiori", "Fig. 4", "Fig. 5")
 def test_fig_5_sim2_pendulum_still_yoke_decays_to_horizontal():
     """Fig. 5 / Sec. 5.3.2: the pendulum stays still in its own frame (theta_P = 0 exactly, no motion along x);
     the yoke frame, tilted pi/4 from the horizon, swings back and forth with a decaying envelope (each 10 s
@@ -81,6 +83,7 @@ def _sim3(integrator, pairing):
 
 @pytest.mark.parametrize("integrator, pairing", [("rkmk-adaptive", "physical"), ("rkmk-adaptive", "trace"),
                                                  ("rule111", "physical")], ids=["physical", "trace", "rule111"])
+@pytest.mark.ledger("fiori", "Fig. 6")
 def test_fig_6_sim3_first_pulse_rolls_straight_along_y_then_one_sided_along_x(integrator, pairing):
     """Fig. 6 / Sec. 5.3.3.  (i) "From t = 0 to t = 0.8 s the motor connected to the yoke exerts a constant
     torque [...] the robot is supposed to roll along a straight path parallel to the y axis": until the
@@ -100,6 +103,7 @@ def test_fig_6_sim3_first_pulse_rolls_straight_along_y_then_one_sided_along_x(in
 
 
 @pytest.mark.parametrize("pairing", ["physical", "trace"])
+@pytest.mark.ledger("fiori", "Fig. 7")
 def test_fig_7_sim3_swinging_dies_out_within_the_100_s_and_moves_the_robot(pairing):
     """Fig. 7 / Sec. 5.3.3: "The chosen overall time-frame of 100 s is sufficient to observe the whole
     dynamics. The net effect of the complex swinging motion of the yoke and of the pendulum along orthogonal

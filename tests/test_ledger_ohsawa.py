@@ -63,6 +63,7 @@ def xdot_9b_printed():
 # --- Section 2: kinematics ------------------------------------------------------------------------
 
 
+@pytest.mark.ledger("ohsawa", "(2)")
 def test_eq2_hat_map_and_the_cross_product_identity():
     """(2) and the identity below it: hat(a) b = a x b = -b x a = -hat(b) a.  Also checks that the
     library's two hat maps (NumPy so3.hat, SymPy symbolic.hat) are the printed matrix (uses the library)."""
@@ -76,6 +77,7 @@ def test_eq2_hat_map_and_the_cross_product_identity():
     np.testing.assert_array_equal(so3.hat(v), nhat(v))
 
 
+@pytest.mark.ledger("ohsawa", "(1)")
 def test_eq1_velocity_of_a_material_point():
     """(1): d/dt (x_c + R qbar) = [x'; 0] + hat(omega) R qbar with hat(omega) = R' R^T, for a random
     rigid motion (R(t) = exp(t hat(a)) exp(t^2 hat(b)) R0), by central differences."""
@@ -99,6 +101,7 @@ def test_eq1_velocity_of_a_material_point():
     assert abs(xdot[2]) < 1e-12 and np.linalg.norm(W) > 0.5     # a real rotation, a flat translation
 
 
+@pytest.mark.ledger("ohsawa", "(3)")
 def test_eq3_ground_no_slip():
     """(3): f(R, omega^, x'; -r R^T e3) = [x'; 0] - r hat(omega) e3 = 0 gives x' = r (omega2, -omega1)."""
     xd = sp.Matrix(sp.symbols("xd1 xd2"))
@@ -122,6 +125,7 @@ def _wheel_system():
     return y1, y2, Y, b
 
 
+@pytest.mark.ledger("ohsawa", "(4)", "(5)")
 def test_eq4_eq5_solve_the_wheel_constraints_exactly():
     """(4)-(5): omega = (Y^T Y)^-1 Y^T b; the six equations are consistent (zero residual), and the
     stacked -hat(y) omega really is omega x y (the identity of (2))."""
@@ -135,6 +139,7 @@ def test_eq4_eq5_solve_the_wheel_constraints_exactly():
     assert zero(sol[2] - eq5)
 
 
+@pytest.mark.ledger("ohsawa", "(6)", "(7)")
 def test_eq6_eq7_spin_constraint_and_c():
     """(6), (7) and c: I_s omega_3 + J psi' = 0 together with (5)."""
     w3 = sp.Symbol("w3")
@@ -146,6 +151,7 @@ def test_eq6_eq7_spin_constraint_and_c():
     assert sp.limit(c, J, 0) == rho / (2 * w)                               # Remark 2.1's limit J/I_s -> 0
 
 
+@pytest.mark.ledger("ohsawa", "(8)")
 def test_eq8_integrates_eq7():
     """(8): psi = c (phi1 - phi2) has derivative (7) along any curve and psi = 0 at phi = 0."""
     t = sp.Symbol("t")
@@ -155,6 +161,7 @@ def test_eq8_integrates_eq7():
     assert psi8.subs({p1: 0, p2: 0}) == 0
 
 
+@pytest.mark.ledger("ohsawa", "(9b)")
 def test_eq9b_from_eq3_eq4_eq6_and_eq8():
     """(9b), both lines: (4) and (6) with psi = c(phi1 - phi2) of (8); x' from (3)."""
     eq4 = -rho / (2 * h) * (df1 + df2) * sp.Matrix([sp.cos(s), sp.sin(s)])
@@ -182,6 +189,7 @@ def _form(phi, R, par, dphi, Rdot, xdot):
     return so3, xdot + AR @ dphi
 
 
+@pytest.mark.ledger("ohsawa", "(11)", "(12)")
 def test_eq12_connection_form_properties():
     """(12)-(14) define a principal connection: (i) ker A_q is the distribution (9); (ii) A is
     equivariant under the right action (10), A(T Phi_g v) = Ad_{g^-1} A(v); (iii) A(xi_Q) = xi for the
@@ -209,6 +217,7 @@ def test_eq12_connection_form_properties():
         assert np.linalg.norm(a_so3) > 0.1                                 # something was compared
 
 
+@pytest.mark.ledger("ohsawa", "(13)", "(14)", "(15)")
 def test_eq13_eq14_eq15_reproduce_eq9b():
     """(15) with the printed (13)-(14): omega = -A_i phi_i', x' = -A_i^{R^2} phi_i' is (9b)."""
     dphi = sp.Matrix([df1, df2])
@@ -227,6 +236,7 @@ def _curvature_from_printed_connection():
     return sp.simplify(B_so3), sp.simplify(B_R2)
 
 
+@pytest.mark.ledger("ohsawa", "(16)", "(17)")
 def test_eq16_eq17_curvature_from_the_printed_connection():
     """(16)-(17) from the structure equation B = dA2/dphi1 - dA1/dphi2 + A1 x A2 (+ for the right
     action), with the printed (13)-(14)."""
@@ -235,6 +245,7 @@ def test_eq16_eq17_curvature_from_the_printed_connection():
     assert zero(B_R2 - c * r * rho / h * sp.Matrix([sp.cos(s), sp.sin(s)]))
 
 
+@pytest.mark.ledger("ohsawa", "Theorem 4.1 (proof)")
 def test_theorem41_proof_span_condition():
     """The proof of Theorem 4.1: each summand's claim holds (A_1, A_2, B span so(3); their R^2 parts span
     R^2) but h_1 + h_2 = span{A_1, A_2, B} has rank 3 in the 5-dimensional g, not 5: three vectors
@@ -249,6 +260,7 @@ def test_theorem41_proof_span_condition():
     assert sp.Matrix.vstack(M_so3, M_R2).rank(simplify=True) == 3
 
 
+@pytest.mark.ledger("ohsawa", "Theorem 4.1")
 def test_theorem41_statement_by_the_rank_condition():
     """Theorem 4.1 (fiber controllability) by Chow--Rashevskii, independently of the library: the
     brackets 1, 2, [1,2], [1,[1,2]], [2,[1,2]], [1,[1,[1,2]]], [1,[1,[1,[1,2]]]] of the fields
@@ -296,6 +308,8 @@ def test_theorem41_statement_by_the_rank_condition():
 
 
 @pytest.mark.parametrize("J_val", [5, sp.Rational(1, 2)], ids=["J5", "J_half"])
+@pytest.mark.ledger("ohsawa", "Example 5.1", "Fig. 5", ids="J5")
+@pytest.mark.ledger("ohsawa", "(18)")
 def test_eq18_stokes_and_the_dropped_factor(J_val):
     """(18): -oint A_i dphi_i equals -int_D B^{R^2} on the rectangle [0, alpha] x [0, beta]
     (counterclockwise), and the last printed line -int_D (cos, sin) lacks the factor c r rho / h of
@@ -336,6 +350,7 @@ def _phi_tilde_forms():
     return At1, At2
 
 
+@pytest.mark.ledger("ohsawa", "(20)")
 def test_eq20_connection_and_curvature_in_the_new_coordinates():
     """(20) and the displays after it: A~_1 = (rho/2h)(cos c phi~2, sin c phi~2, 0), A~_2 = (cJ/I_s) e3,
     and B^{R^2} = -(c r rho / 2h)(cos, sin) dphi~1 ^ dphi~2 (dphi1 ^ dphi2 = -dphi~1 ^ dphi~2 / 2)."""
@@ -385,6 +400,7 @@ def _rotate_along_21(par, al, be, n=400):
     return y[:2], y[2:11].reshape(3, 3), y[11:]
 
 
+@pytest.mark.ledger("ohsawa", "(19)", "(21)", "Fig. 6")
 def test_eq21_control_traverses_the_printed_loop_and_the_holonomy_is_the_printed_product():
     """(21): the control integrates to the printed phi(t) (closing at T = 2(alpha + beta)); along the
     loop, (19) integrated numerically gives the product of the four printed exponentials (Fig. 6's
@@ -418,6 +434,7 @@ def test_eq21_control_traverses_the_printed_loop_and_the_holonomy_is_the_printed
 
 
 @pytest.mark.parametrize("J_over_Is, moves", [(5.0, False), (5.5, True)])
+@pytest.mark.ledger("ohsawa", "(21)")
 def test_sec52_beta_two_pi_over_c(J_over_Is, moves):
     """Sec. 5.2, beta = 2 pi / c: x(T) = x(0) (the area rule), and R_T = I for integer J/I_s (the
     caption's 5): no rotational phase either.  For J/I_s = 5.5 a genuine pure rotation."""
@@ -478,6 +495,7 @@ def _ustar_printed():
     return g1 - k, g2 - k
 
 
+@pytest.mark.ledger("ohsawa", "(23)")
 def test_eq23_hamiltonian_and_optimal_control():
     """u_i* = gamma_i - p . A_i^{R^2} as printed in Sec. 6.2, and (23): H = (u1*^2 + u2*^2)/2."""
     sol, H, _, _ = _pontryagin()
@@ -487,6 +505,7 @@ def test_eq23_hamiltonian_and_optimal_control():
     assert not pzero(H - (us[0] ** 2 + us[1] ** 2))                     # the check can fail
 
 
+@pytest.mark.ledger("ohsawa", "(24)")
 def test_eq24_hamiltons_equations_and_the_sign_of_xdot():
     """(24): the gamma' lines and phi' = u* as printed; the printed x' has the wrong sign:
     dH/dp = -A_i u_i* = +(r rho/2h)(u1* + u2*)(-sin, cos), as in (9b) and in the general form above (24)."""
@@ -506,6 +525,7 @@ def _pb(F, G):
     return sum(F.diff(q) * G.diff(p) - G.diff(q) * F.diff(p) for q, p in zip(Qc, Pc))
 
 
+@pytest.mark.ledger("ohsawa", "(25)", "Theorem 6.1")
 def test_eq25_canonical_coordinates_and_conservation():
     """(25): {phi~_i, sigma_j} = delta_ij, {phi~1, phi~2} = {sigma1, sigma2} = 0, so the change is canonical;
     H in the new coordinates does not depend on phi~1, so sigma1 (hence gamma1 + gamma2) is conserved.
@@ -528,6 +548,7 @@ def _gt():
     return list(_ustar_printed())
 
 
+@pytest.mark.ledger("ohsawa", "(26)")
 def test_eq26_hamiltonian_in_the_shifted_momenta():
     """gamma~_i = gamma_i - (r rho/2h)|p| sin(c phi~2 - delta) and (26): H = gamma~_i^2/2 = ((sum)^2 + (diff)^2)/4."""
     gt = _gt()
@@ -538,6 +559,7 @@ def test_eq26_hamiltonian_in_the_shifted_momenta():
     assert sp.expand((gt[0] ** 2 + gt[1] ** 2) / 2 - ((gt[0] + gt[1]) ** 2 + (gt[0] - gt[1]) ** 2) / 4) == 0
 
 
+@pytest.mark.ledger("ohsawa", "(27a)", "(27b)", "(28)")
 def test_eq27_eq28_angle_theta_and_the_shape_rates():
     """(27a)-(27b): the sum and difference of gamma~ as printed, and (sum)^2 + (diff)^2 = 4H, so theta
     exists; (28): phi~' = (gamma~1 + gamma~2, gamma~1 - gamma~2) from Hamilton's equations."""
@@ -549,6 +571,7 @@ def test_eq27_eq28_angle_theta_and_the_shape_rates():
     assert pzero(sp.Matrix([qdot[0] + qdot[1] - (gt[0] + gt[1]), qdot[0] - qdot[1] - (gt[0] - gt[1])]))
 
 
+@pytest.mark.ledger("ohsawa", "(29a)", "(29b)")
 def test_eq29a_eq29b_the_angle_equation():
     """(29a): theta' = c a cos(c phi~2 - delta), a = r rho |p| / h, from theta = atan2(diff, sum) along
     Hamilton's equations (theta' (S^2 + D^2) = S D' - D S'); the intermediate printed
@@ -572,6 +595,7 @@ def test_eq29a_eq29b_the_angle_equation():
     assert sp.expand(2 * (sH * sp.cos(th) - sg1) + a * sin_from_27a) == 0
 
 
+@pytest.mark.ledger("ohsawa", "(30)", "(31)", "Theorem 6.1 (proof)")
 def test_eq30_eq31_deformation_gives_the_pendulum():
     """(30)-(31): with theta'^2 = c^2 (a^2 - 4 (sqrt H cos theta - sigma1)^2) (from (29a)-(29b)) and
     tan(vartheta/2) = kappa^-1 tan(theta/2), kappa^-2 = (a + 2(sqrt H + sigma1))/(a - 2(sqrt H - sigma1)),
@@ -590,6 +614,7 @@ def test_eq30_eq31_deformation_gives_the_pendulum():
     assert sp.simplify(lhs - 2 * (E + A * cos_vt)) == 0
 
 
+@pytest.mark.ledger("ohsawa", "(30)")
 def test_eq30_second_factor_is_positive_as_claimed():
     """Below (30): "a + 2(sqrt H + sigma1) > 0 follows from (29b)".  Over random states (with H, sigma1,
     a computed from the printed u*), a + 2(sqrt H + sigma1) >= 0 always, with the minimum approached."""
@@ -622,6 +647,7 @@ def _printed_solution(E, A, v0, t, m):
     return 2 * np.arcsin(sn)
 
 
+@pytest.mark.ledger("ohsawa", "Theorem 6.1 (proof)")
 def test_theorem61_proof_cases_modulus_and_branch():
     """Sec. 6.4 after (31).  E > A: vartheta' never vanishes, vartheta *rotates* (the printed "A < E ...
     oscillatory" names the wrong case); the rotating solution is 2 am(F + sqrt((E+A)/2) t | m) with
@@ -652,6 +678,7 @@ def test_theorem61_proof_cases_modulus_and_branch():
 EX63_Z0 = [0.0, 0.0, 0.0, 0.0, 3.463118110643566, 25.97151638897746, -66.0330391040568, -66.03303910419164]
 
 
+@pytest.mark.ledger("ohsawa", "Example 6.3", "Fig. 7")
 def test_example63_extremal_meets_the_boundary_conditions_and_is_the_oscillating_case():
     """Example 6.3: with Hamilton's equations derived here from (23), the candidate reaches
     x(T) = (1, 1), phi(T) = (10 pi, 10 pi) at T = 10; its cost is H T = 1289.39; the hypothesis of
@@ -682,6 +709,7 @@ def test_example63_extremal_meets_the_boundary_conditions_and_is_the_oscillating
     assert reversals == 4, reversals                                     # "several switches"
 
 
+@pytest.mark.ledger("ohsawa", "(28)", "(29a)", "(30)", "(31)", "Theorem 6.1")
 def test_theorem61_reduction_along_the_example63_extremal():
     """Theorem 6.1 along a real extremal (the candidate above, integrated with this file's equations):
     theta = atan2(gamma~1 - gamma~2, gamma~1 + gamma~2) of (27) obeys (29a) and stays in (-pi, pi);

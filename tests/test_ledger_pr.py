@@ -130,6 +130,7 @@ def Lambda_3_1(phi):
 # --- Sec. 2 ----------------------------------------------------------------------------------
 
 
+@pytest.mark.ledger("pr", "(2.4)")
 def test_2_4_hat_squared_is_the_printed_symmetric_matrix():
     """(2.4): hat(v)^2 = hat(v) hat(v) is the printed matrix (= v v^T - |v|^2 I), for symbolic v."""
     v1, v2, v3 = sp.symbols("v1:4", real=True)
@@ -177,6 +178,7 @@ def _balance_with_contact_force(b, Lam, Omega, theta, thetad, thetadd, Fe=np.zer
     return sol[:3], sol[3:]
 
 
+@pytest.mark.ledger("pr", "(2.3)", "(3.36)", "(3.59)", "(B.14)", "(B.15)")
 def test_2_3_by_momentum_balances_with_the_contact_force(rng):
     """(2.3) first line and (B.14)-(B.15): eliminating the contact force from the two balances gives the
     printed Omega'; the rolling constraint enters through the third line of (2.3).  Also (A.32), (3.36),
@@ -195,6 +197,7 @@ def test_2_3_by_momentum_balances_with_the_contact_force(rng):
     assert worst < 1e-10
 
 
+@pytest.mark.ledger("pr", "(2.3)")
 def test_2_3_matches_the_library_and_the_normal_force(rng):
     """The library's (2.3) and N of Remark 3.2.1 against this file's balances (shares the rail data only)."""
     from rollingrobots.ball import dynamics
@@ -214,6 +217,7 @@ def test_2_3_matches_the_library_and_the_normal_force(rng):
     assert N == pytest.approx(lam[2], rel=1e-10)
 
 
+@pytest.mark.ledger("pr", "(2.3)", "(3.35)", "(A.31)")
 def test_2_3_kinematics_quaternion_rate_and_rolling(rng):
     """(2.3) lines 2-3 and (3.35) rows 3 and 5: q' = q Omega# / 2 gives Lambda' = Lambda hat(Omega) for the
     rotation (A.30) of q; z' = (Lambda Omega x r e3)_12 is the velocity for which the material point at
@@ -239,6 +243,7 @@ def test_2_3_kinematics_quaternion_rate_and_rolling(rng):
         assert np.max(np.abs(v_contact)) < 1e-8 and np.linalg.norm(zdot) > 1e-3
 
 
+@pytest.mark.ledger("pr", "(2.6)", "(2.7)", "(2.8)", "(3.21)")
 def test_2_6_2_7_are_the_planar_ball_and_2_8(rng):
     """(2.6)-(2.7) and (3.21)-(3.22): phi'' of the disk is -Omega'_2 of (2.3) at Lambda = (3.1),
     Omega = -phi' e2, with E2 normal to the rails' plane; the motion stays planar (Omega'_1 = Omega'_3 = 0);
@@ -256,6 +261,7 @@ def test_2_6_2_7_are_the_planar_ball_and_2_8(rng):
         assert np.cross(Lam @ W, b.r * e3)[0] == pytest.approx(-b.r * phid, rel=1e-13)
 
 
+@pytest.mark.ledger("pr", "(3.1)", "Fig. 2.2")
 def test_3_1_rotation_of_the_disk():
     """(3.1): Lambda~(phi) is the rotation by phi about -e2: E1 turns counterclockwise from e1 towards e3
     (e2 into the page, Fig. 2.2), and Omega = (Lambda^-1 Lambda')^vee = -phi' e2 (Sec. 2.2)."""
@@ -271,6 +277,7 @@ def test_3_1_rotation_of_the_disk():
 # --- Sec. 3: boundary conditions (3.3)-(3.4), (3.32)-(3.33) -------------------------------
 
 
+@pytest.mark.ledger("pr", "(3.3)", "(3.4)")
 def test_3_3_3_4_rest_is_an_equilibrium_iff_the_CM_is_below_or_above_the_GC(rng):
     """(3.3)-(3.4): with Pi the first spatial component, at rest (phi' = theta' = theta'' = 0) the disk's
     phi'' of (2.6) is -g M Pi / D: zero iff Pi(Lambda~(phi) [sum m_i zeta_i / M]) = 0."""
@@ -291,6 +298,7 @@ def test_3_3_3_4_rest_is_an_equilibrium_iff_the_CM_is_below_or_above_the_GC(rng)
     assert abs(phi_ddot_2_6(b, phi0, 0.0, th, np.zeros(2), np.zeros(2))) < 1e-13
 
 
+@pytest.mark.ledger("pr", "(3.32)", "(3.33)")
 def test_3_32_3_33_rest_is_an_equilibrium_iff_the_CM_is_below_or_above_the_GC(rng):
     """(3.31)-(3.33): with Pi the first two spatial components, at rest Omega' of (2.3) vanishes iff
     Pi([q (sum m_i zeta_i / M)# q^-1]^flat) = 0; the quaternion rotation is Lambda of (A.30)."""
@@ -314,6 +322,7 @@ def test_3_32_3_33_rest_is_an_equilibrium_iff_the_CM_is_below_or_above_the_GC(rn
         assert np.linalg.norm(Wd0) < 1e-12
 
 
+@pytest.mark.ledger("pr", "(3.31)", "(A.30)", "(A.33)")
 def test_3_29_3_31_quaternion_rotation_is_A30_and_A33(rng):
     """(3.29)-(3.31), and the formulas after (3.36): [q v# q^-1]^flat = Lambda v with Lambda of (A.30), and
     Gamma = [q^-1 e3# q]^flat = Lambda^T e3 = (A.33); the rotation of (A.30) is that of Rodrigues."""
@@ -362,6 +371,7 @@ def _disk_sympy(n=2):
                 K27=K27, D=D, H=H, kappa=kappa, n=n)
 
 
+@pytest.mark.ledger("pr", "(3.22)")
 def test_3_22_is_2_7_regrouped():
     """(3.22) collects the theta''_i terms of (2.7): the difference vanishes identically."""
     s = _disk_sympy(2)
@@ -385,6 +395,7 @@ def _numeric(expr, s, rng):
     return complex(out.subs(vals).evalf()).real
 
 
+@pytest.mark.ledger("pr", "(3.20)", "(3.23)", "(3.24)", "(3.25)", "(3.26)", "(3.28)")
 def test_3_23_to_3_26_pontryagin_for_the_disk(rng):
     """(3.20) -> (3.23) H_u, (3.24)-(3.25) H_uu = diag(gamma), (3.26) pi solves H_u = 0, from this file's
     (3.20)-(3.22) by SymPy differentiation (compared at random points with random smooth rails); and the
@@ -414,6 +425,7 @@ def test_3_23_to_3_26_pontryagin_for_the_disk(rng):
         assert abs(_numeric(sp.diff(H, x).subs(sub), s, rng)) > 1e-3
 
 
+@pytest.mark.ledger("pr", "(3.20)")
 def test_3_20_printed_first_row_theta_contradicts_A12():
     """(3.20), (3.35), (A.31) print theta (no dot) as the first block of f; with it, H_theta would carry
     lambda_theta, contradicting the paper's own (A.12) H_theta = lambda_phi' kappa_theta.  With theta' (the
@@ -430,6 +442,7 @@ def test_3_20_printed_first_row_theta_contradicts_A12():
 # --- Sec. 3.2: the ball's Pontryagin conditions (3.58)-(3.63) ---------------------------------
 
 
+@pytest.mark.ledger("pr", "(3.58)", "(3.60)", "(3.61)", "(3.62)", "(3.63)")
 def test_3_58_3_60_to_3_63_pontryagin_for_the_ball(rng):
     """(3.58) (with theta' in the first row), (3.60): d kappa/d theta''_i = A^-1 (m_i s_i x zeta'_i) (kappa is
     affine in u), (3.61)-(3.62) H_uu = diag(gamma), (3.63) pi minimises H; on this file's (2.3)."""
@@ -470,6 +483,7 @@ def test_3_58_3_60_to_3_63_pontryagin_for_the_ball(rng):
         assert l_th.size == 3 and l_q.size == 4 and l_z.size == 2
 
 
+@pytest.mark.ledger("pr", "(3.40)")
 def test_3_40_running_cost_of_the_ball(rng):
     """(3.40): the generated running cost equals this file's transcription, |(Lambda Omega x r e3)_12|^2 with
     Lambda from Rodrigues (shares nothing with the generated code but the parameter layout)."""
@@ -520,6 +534,7 @@ def q_corrected(ae, be):
     return lambda t: -np.asarray(t, float) ** 3 / 3 + 0.5 * (ae + be) * np.asarray(t, float) ** 2 - ae * be * t
 
 
+@pytest.mark.ledger("pr", "(3.12)", "(3.13)", "(3.14)", "(3.15)", "(3.42)")
 def test_3_12_to_3_15_windows():
     """(3.13): S falls from 1 to 0 at 0 (S(0) = 1/2); (3.14)-(3.15): w ~ 1 before a_e, y ~ 1 after b_e;
     (3.12): z_d holds z_a before a_e, follows z~_d between, holds z_b after b_e (any z~_d); and the
@@ -539,6 +554,7 @@ def test_3_12_to_3_15_windows():
         np.testing.assert_allclose(lib_t, zt, atol=1e-12)
 
 
+@pytest.mark.ledger("pr", "(3.16)", "(3.17)", "Fig. 3.1")
 def test_3_16_3_17_printed_cubic_fails_its_claims_and_fig_3_1():
     """(3.16)-(3.17): z~_d(a_e) = z_a and z~_d(b_e) = z_b hold for any q, but z~_d'(a_e) = z~_d'(b_e) = 0 needs
     q'(a_e) = q'(b_e) = 0: the printed q' = -t^2 + (a_e + b_e)/2 - a_e b_e does not vanish there; the corrected
@@ -560,6 +576,7 @@ def test_3_16_3_17_printed_cubic_fails_its_claims_and_fig_3_1():
     assert abs(vel[0]) < 0.02 and abs(vel[-1]) < 0.02 and abs(np.gradient(zt_p, ts)[0]) > 10
 
 
+@pytest.mark.ledger("pr", "(3.42)", "(3.43)", "(3.44)", "Fig. 3.2")
 def test_3_43_3_44_and_fig_3_2():
     """(3.42)-(3.44), Fig. 3.2 (a_e = 0, z_a = (0, 0), b_e = 0.5, z_b = (1, 1)): the printed cubic gives
     q'(a_e) = 1/4 (the ball does not start from rest), q'(b_e) = 0 by coincidence; the corrected cubic starts
@@ -576,6 +593,7 @@ def test_3_43_3_44_and_fig_3_2():
     np.testing.assert_allclose(zt[:, 1], 0.0)
 
 
+@pytest.mark.ledger("pr", "(3.45)", "(3.46)", "(3.47)")
 def test_3_45_to_3_47_obstacle_functions():
     """(3.45)-(3.46): V_j ~ h_j inside the disc |z - v_j| < rho_j, ~ 0 outside; (3.46) is (3.13); (3.47):
     ReLU^4(-y) vanishes outside and is a C^2 cutoff (in fact C^3: the fourth derivative jumps from 24 to 0)."""
@@ -599,6 +617,7 @@ def test_3_45_to_3_47_obstacle_functions():
 # --- (3.28), (3.65): the endpoint conditions, signs included --------------------------------
 
 
+@pytest.mark.ledger("pr", "(3.28)", "(3.65)")
 def test_3_28_3_65_transversality_conditions_on_solvable_problems():
     """The boundary conditions of (3.28)/(3.65) -- H^(a) = G_a, lambda(a) = -G_x(a), H^(b) = -G_b,
     lambda(b) = G_x(b) -- on problems x' = u, L = u^2/2 + delta whose optimum is found by direct minimisation
@@ -630,6 +649,7 @@ def test_3_28_3_65_transversality_conditions_on_solvable_problems():
 # --- (3.19), (3.57): sizes of the multipliers -------------------------------------------------
 
 
+@pytest.mark.ledger("pr", "(3.19)", "(3.57)")
 def test_3_19_3_57_multiplier_sizes():
     """(3.19): xi in R^{2n+2} and nu in R^{n+2+c} match the rows of (3.7), (3.8); (3.57): xi in R^{2n+9},
     nu in R^{n+5+c} match (3.37), (3.38) -- and not the printed nu-vector of (3.57), which has c + n + 2 rows
@@ -671,6 +691,7 @@ def _kinematics(q, W):
     return 0.5 * qmul(q, np.r_[0.0, W])
 
 
+@pytest.mark.ledger("pr", "(3.49)", "(3.50)")
 def test_3_49_3_50_first_dae_is_equivalent_where_q0_is_nonzero(rng):
     """(3.49)-(3.50): along f_1 the derivative of h_1 = |q|^2 is 2 q0 (q0' + q^flat . Omega / 2), so h_1 = 1
     forces q0' = (q Omega# / 2)_0, the first row of (3.35), exactly where q0 != 0.  On an arc with q0 = 0 the
@@ -695,6 +716,7 @@ def test_3_49_3_50_first_dae_is_equivalent_where_q0_is_nonzero(rng):
     assert np.max(np.abs(sol_dae.y[:, -1] - sol_ode.y[:, -1])) > 0.1
 
 
+@pytest.mark.ledger("pr", "(3.52)", "(3.53)", "(3.54)", "(3.55)")
 def test_3_51_to_3_56_second_dae_branch_and_imitator(rng):
     """(3.53)-(3.54): h_2 = |q|^2 = 1 fixes the control q0 only up to sign; the two roots give different f_2
     (q^flat' and kappa through Gamma), and only q0 = +sqrt(1 - |q^flat|^2) on the branch of the initial versor

@@ -39,13 +39,23 @@ def _verdict(row, eq):
         assert row["status"] == "agrees" and row["max_rel_error"] < 1e-6, row
 
 
-@pytest.mark.parametrize("eq", A.FORMULAS + ["A.15 (read against A.8)"])
+# The ledger items each audited formula checks: its own number (the audit's "A.15 (read against A.8)" and
+# "A.64 (read)" are (A.15), (A.64) read), and besides: (A.8) is the K_i of (2.7); the hand H (A.10), (A.38)
+# is H of (3.20), (3.58), and at u = pi the regular Hamiltonian of (3.27), (3.64).
+ALSO = {"A.8": ("(2.7)",), "A.10": ("(3.20)", "(3.27)"), "A.38": ("(3.58)", "(3.64)")}
+
+
+def _declared(eqs):
+    return [pytest.param(eq, marks=pytest.mark.ledger("pr", f"({eq.split()[0]})", *ALSO.get(eq, ()))) for eq in eqs]
+
+
+@pytest.mark.parametrize("eq", _declared(A.FORMULAS + ["A.15 (read against A.8)"]))
 def test_appendix_a1(disk_rows, eq):
     """(A.5)-(A.25), one formula of A.1 (the disk) against its independent reference (see module doc)."""
     _verdict(disk_rows[eq], eq)
 
 
-@pytest.mark.parametrize("eq", A.FORMULAS_BALL + ["A.64 (read)"])
+@pytest.mark.parametrize("eq", _declared(A.FORMULAS_BALL + ["A.64 (read)"]))
 def test_appendix_a2(ball_rows, eq):
     """(A.30)-(A.71), one formula of A.2 (the ball) against its independent reference (see module doc)."""
     _verdict(ball_rows[eq], eq)
@@ -62,6 +72,7 @@ def _hat(v):
     return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
 
 
+@pytest.mark.ledger("pr", "(A.39)", "(A.40)", "(A.41)", "(A.42)", "(A.59)", "(A.61)")
 def test_A39_A41_A42_A59_A61_explicit_matrices(rng):
     """(A.39)/(A.41): Q Omega = q Omega# (this file's quaternion product); (A.40)/(A.42): r Q~ Omega =
     (Lambda Omega x r e3)_12; (A.59): the printed explicit matrices are Q~^T and Q^T; (A.61): the printed
@@ -98,6 +109,7 @@ def test_A39_A41_A42_A59_A61_explicit_matrices(rng):
         np.testing.assert_allclose(2 * N61, dQ.T, atol=1e-8)
 
 
+@pytest.mark.ledger("pr", "(A.63)", "(A.70)", "(A.71)")
 def test_A63_A70_A71_first_and_second_forms(rng):
     """(A.63), (A.70): the first printed form equals twice the second; (A.71): the first form is the audited
     one (test_appendix_a2[A.71]); of its second form rows 1-2 are legible and are half the first form's
@@ -127,6 +139,7 @@ def _disk_state(rng):
                        rng.normal(size=2))
 
 
+@pytest.mark.ledger("pr", "(A.19)", "(A.22)", "(A.25)")
 def test_A19_A22_A25_first_forms(rng):
     """The first printed forms of (A.19), (A.22), (A.25) against central differences of the audit module's
     (A.5)/(A.8) (the parents; their own audit is test_appendix_a1[A.5], [A.8])."""
@@ -169,6 +182,7 @@ def _sym(M):
     return 0.5 * (M + M.T)
 
 
+@pytest.mark.ledger("pr", "(A.64)", "(A.65)", "(A.66)")
 def test_A64_first_form_and_A65_A66(rng):
     """(A.64), first form as extracted: the first brace carries zeta_j'' for zeta_j' (twice) and zeta_j''' for
     zeta_j'' -- off by O(1) against central differences of (2.3) (A.kappa_A32, audited as test_appendix_a2[A.32]);
@@ -206,12 +220,13 @@ def test_A64_first_form_and_A65_A66(rng):
     assert worst_printed > 1e-2
 
 
-def test_A12_A44_row_forms_and_A10_A38_lost_dots(rng):
-    """(A.12), (A.17), (A.44), (A.46): H depends on theta only through kappa, so H_theta = lambda_kappa kappa_theta;
-    the audited column forms (A.13), (A.45) equal -lambda' of the generated TPBVP.  With the extracted
-    lambda_theta^T theta (no dot) of (A.38) and lambda_theta^T u of (A.10), H_theta would gain lambda_theta and H_u
-    would lose lambda_theta': both contradict (A.12)-(A.13), (A.44)-(A.45) and (3.23), (3.60) -- the dots are
-    meant.  errata-pr-extraction."""
+@pytest.mark.ledger("pr", "(A.10)", "(A.38)")
+def test_A10_A38_lost_dots(rng):
+    """(A.38) (and (A.10), printed the same way): with the extracted lambda_theta^T theta (no dot) and
+    lambda_theta^T u for lambda_theta^T theta' and lambda_theta'^T u, H_theta would gain lambda_theta and H_u
+    would lose lambda_theta': central differences of H (A.38) read with the dots give the audited column
+    form (A.45), and read as extracted they differ from it by lambda_theta -- contradicting (A.44)-(A.45)
+    (test_A44_A46_ball_row_forms) and (3.60): the dots are meant.  errata-pr-extraction."""
     s = _ball_state(rng)
     s.lam = rng.normal(size=15)
     lt, ltd = s.lam_parts[0], s.lam_parts[1]
@@ -226,3 +241,220 @@ def test_A12_A44_row_forms_and_A10_A38_lost_dots(rng):
         Hm = (A.H_A38(s.moved(theta=s.theta - e)) - lt @ s.thetad + lt @ (s.theta - e) - ltd @ s.u + lt @ s.u)
         assert (Hp - Hm) / (2 * h) - A.H_theta_A45(s)[i] == pytest.approx(lt[i], rel=1e-6, abs=1e-8)
     assert H_printed != pytest.approx(H)
+
+
+# --- the row forms (A.12), (A.17), (A.44), (A.46), (A.49), (A.54), (A.58), (A.60) ------------------
+# Each printed row form transcribed here from the text, as a 1 x k row: the derivatives of kappa it
+# names (d kappa / d theta, ...) are central differences (h = 1e-6) of the audited parent kappa
+# ((A.5) for the disk, test_appendix_a1[A.5]; (A.32) for the ball, test_appendix_a2[A.32]), the
+# matrices Q (A.41) and Q~ (A.42) are typed from the paper below, and every form is compared with the
+# library's derivation: -lambda' of the generated TPBVP at u = pi, which is H_x at u = pi (H_u = 0
+# there), as a row.  Bound: 1e-6 relative, what central differences with h = 1e-6 of functions of
+# unit scale resolve (their error, h^2 f''' ~ 1e-12, and the rounding, eps / h ~ 1e-10, are far
+# below); a wrong sign or a missing term is an O(1) relative error.
+
+H_CD = 1e-6
+
+
+def _cd(fun, x, h=H_CD):
+    """Central differences of fun at x, one column per component of x: shape fun(x).shape + (len(x),)."""
+    x = np.asarray(x, float)
+    cols = [(np.asarray(fun(x + h * e)) - np.asarray(fun(x - h * e))) / (2 * h) for e in np.eye(len(x))]
+    return np.stack(cols, axis=-1)
+
+
+def _Q_printed(q):
+    """(A.41), as printed."""
+    q0, q1, q2, q3 = q
+    return np.array([[-q1, -q2, -q3], [q0, -q3, q2], [q3, q0, -q1], [-q2, q1, q0]])
+
+
+def _Qt_printed(q):
+    """(A.42), as printed."""
+    q0, q1, q2, q3 = q
+    return np.array([[2 * (q1 * q2 + q0 * q3), 1 - 2 * (q1**2 + q3**2), 2 * (q2 * q3 - q0 * q1)],
+                     [-(1 - 2 * (q2**2 + q3**2)), -2 * (q1 * q2 - q0 * q3), -2 * (q1 * q3 + q0 * q2)]])
+
+
+def _rel_err(got, ref):
+    return float(np.max(np.abs(np.asarray(got) - np.asarray(ref))) / np.max(np.abs(ref)))
+
+
+def _disk_at_pi(rng):
+    """A random disk state, costate and cost at u = pi, and -lambda' of the generated TPBVP there."""
+    from rollingrobots.ball.disk_tpbvp import DiskProblem
+
+    gamma = rng.uniform(0.5, 2.0, 2)
+    prob = DiskProblem(DISK, gamma=tuple(gamma), alpha=rng.uniform(0.5, 2), beta=rng.uniform(0, 1), delta=0.1,
+                       z_a=rng.normal(), phi_a=rng.normal(), Fe1=rng.normal())
+    y = np.r_[rng.uniform(0, 2 * np.pi, 2), rng.normal(size=2), rng.uniform(-np.pi, np.pi), rng.normal(),
+              rng.normal(size=6)]
+    z_d = rng.normal()
+    u = prob.control(y[:, None], z_d)[:, 0]
+    s = A.DiskState(DISK, y[:2], y[2:4], y[4], y[5], u, y[6:], alpha=prob.alpha, beta=prob.beta, z_a=prob.z_a,
+                    phi_a=prob.phi_a, z_d=z_d, Fe1=prob.Fe1, delta=prob.delta)
+    return s, -prob.rhs(y[:, None], z_d)[6:, 0]
+
+
+@pytest.mark.ledger("pr", "(A.12)", "(A.17)")
+def test_A12_A17_disk_row_forms(rng):
+    """(A.12): dH/dtheta = lambda_phi' dkappa/dtheta; (A.17): dH/dtheta' = lambda_theta^T + lambda_phi'
+    dkappa/dtheta' (the lambda_theta of lambda_theta^T theta' in (A.10), no dot: as printed, and right).
+    Both against the generated -lambda', and each is the transpose of the audited column form
+    ((A.13), (A.18): test_appendix_a1)."""
+    worst = 0.0
+    for _ in range(4):
+        s, Hx = _disk_at_pi(rng)
+        lam_theta, lam_phid = s.lam[:2], s.lam[-1]
+        kappa_theta = _cd(lambda th: A.kappa(s.moved(theta=th)), s.theta)[None, :]      # 1 x n
+        kappa_thetad = _cd(lambda td: A.kappa(s.moved(thetad=td)), s.thetad)[None, :]
+        row_12 = lam_phid * kappa_theta
+        row_17 = lam_theta[None, :] + lam_phid * kappa_thetad
+        assert row_12.shape == row_17.shape == (1, 2)
+        for row, ref, column in ((row_12, Hx[:2], A.H_theta(s)), (row_17, Hx[2:4], A.H_thetad(s))):
+            worst = max(worst, _rel_err(row, ref[None, :]))
+            np.testing.assert_allclose(row.T[:, 0], column, rtol=1e-6, atol=1e-9)
+        # dropping lambda_theta^T from (A.17) is an O(1) error: the test sees the term
+        assert _rel_err(lam_phid * kappa_thetad, Hx[None, 2:4]) > 1e-2
+    assert worst < 1e-6
+
+
+def _ball_at_pi(rng, obstacles):
+    """A random ball state (unit versor), costate and cost at u = pi with ``obstacles``, and -lambda'."""
+    from rollingrobots.ball.ball_tpbvp import BallProblem
+
+    q = rng.normal(size=4)
+    q /= np.linalg.norm(q)
+    z = rng.uniform(0.2, 1.0, 2)
+    gamma = rng.uniform(0.5, 2.0, 3)
+    kw = dict(alpha=rng.uniform(0.5, 2), beta=rng.uniform(0.2, 1), delta=0.1, Fe=rng.normal(size=3) * 0.3)
+    obst = obstacles(z)
+    prob = BallProblem(BALL, gamma=tuple(gamma), obstacles=obst, **kw)
+    y = np.r_[rng.uniform(0, 2 * np.pi, 3), rng.normal(size=3), q, rng.normal(size=3), z, rng.normal(size=15)]
+    zd = rng.uniform(0, 1, 2)
+    u = prob.control(y[:, None], zd)[:, 0]
+    s = A.BallState(BALL, y[:3], y[3:6], y[6:10], y[10:13], y[13:15], u, y[15:], gamma=gamma, z_d=zd,
+                    obstacles=obst, **kw)
+    return s, -prob.rhs(y[:, None], zd)[15:, 0]
+
+
+def _no_obstacle(z):
+    return ()
+
+
+@pytest.mark.ledger("pr", "(A.44)", "(A.46)")
+def test_A44_A46_ball_row_forms(rng):
+    """(A.44): dH/dtheta = lambda_Omega^T dkappa/dtheta; (A.46): dH/dtheta' = lambda_theta^T + lambda_Omega^T
+    dkappa/dtheta' (kappa of (A.32), 3 x n derivatives).  Against the generated -lambda'; transposes of the
+    audited (A.45), (A.47)."""
+    worst = 0.0
+    for _ in range(3):
+        s, Hx = _ball_at_pi(rng, _no_obstacle)
+        lam_theta, _, _, lam_W, _ = s.lam_parts
+        kappa_theta = _cd(lambda th: A.kappa_A32(s.moved(theta=th)), s.theta)            # 3 x n
+        kappa_thetad = _cd(lambda td: A.kappa_A32(s.moved(thetad=td)), s.thetad)
+        row_44 = lam_W[None, :] @ kappa_theta
+        row_46 = lam_theta[None, :] + lam_W[None, :] @ kappa_thetad
+        assert row_44.shape == row_46.shape == (1, 3)
+        for row, ref, column in ((row_44, Hx[:3], A.H_theta_A45(s)), (row_46, Hx[3:6], A.H_thetad_A47(s))):
+            worst = max(worst, _rel_err(row, ref[None, :]))
+            np.testing.assert_allclose(row.T[:, 0], column, rtol=1e-6, atol=1e-9)
+        assert _rel_err(lam_W[None, :] @ kappa_thetad, Hx[None, 3:6]) > 1e-2
+    assert worst < 1e-6
+
+
+def _two(kind):
+    """Two obstacles whose discs hold z (so the ReLU^4 terms do not vanish), radii 0.3 and 0.45."""
+    from rollingrobots.ball.ball_tpbvp import Obstacle
+
+    def make(z):
+        return (Obstacle(tuple(z + [0.1, -0.05]), 0.3, 1.5, kind, 0.2),
+                Obstacle(tuple(z + [-0.2, 0.15]), 0.45, 0.8, kind, 0.15))
+    return make
+
+
+@pytest.mark.ledger("pr", "(A.49)", "(A.54)")
+def test_A49_A54_row_forms_of_H_z(rng):
+    """(A.49), S the sigmoid (A.48): dH/dz = alpha (z - z_d)^T - 1/(2 eps) sum_j h_j [1 - tanh^2((rho_j -
+    |z - v_j|)/eps)] (z - v_j)^T / |z - v_j|; (A.54), S = ReLU^4 (A.53): dH/dz = alpha (z - z_d)^T
+    - 4 sum_j h_j [max{0, rho_j - |z - v_j|}]^3 (z - v_j)^T / |z - v_j|; both forms of each, with two
+    obstacles (the sum), against the generated -lambda'.  The printed eps of (A.49) is one eps per
+    obstacle here (each obstacle carries its own)."""
+    worst = {"tanh": 0.0, "relu4": 0.0}
+    for kind in worst:
+        for _ in range(3):
+            s, Hx = _ball_at_pi(rng, _two(kind))
+            z, zd, alpha = s.z, s.z_d, s.alpha
+            first = alpha * (z - zd)[None, :]          # alpha (z - z_d)^T + sum_j dV_j/dz, dV_j/dz by central diff.
+            for ob in s.obstacles:
+                from rollingrobots.ball import paths
+                first = first + _cd(lambda zz: paths.obstacle_potential(zz, ob.center, ob.radius, ob.height,
+                                                                        kind=ob.kind, eps=ob.eps), z)[None, :]
+            second = alpha * (z - zd)[None, :]
+            for ob in s.obstacles:
+                v, rho, h = np.asarray(ob.center), ob.radius, ob.height
+                d = np.linalg.norm(z - v)
+                if kind == "tanh":
+                    second = second - 1 / (2 * ob.eps) * h * (1 - np.tanh((rho - d) / ob.eps) ** 2) * (z - v)[None, :] / d
+                else:
+                    assert d < rho                                        # inside: the term is not zero
+                    second = second - 4 * h * max(0.0, rho - d) ** 3 * (z - v)[None, :] / d
+            for row in (first, second):
+                assert row.shape == (1, 2)
+                worst[kind] = max(worst[kind], _rel_err(row, Hx[None, 13:15]))
+            # the obstacles matter: alpha (z - z_d)^T alone is off by O(1)
+            assert _rel_err(alpha * (z - zd)[None, :], Hx[None, 13:15]) > 1e-2
+    assert worst["tanh"] < 1e-6 and worst["relu4"] < 1e-6, worst
+
+
+@pytest.mark.ledger("pr", "(A.58)")
+def test_A58_row_form_of_H_Omega(rng):
+    """(A.58), both forms: dH/dOmega = beta r^2 (Q~ Omega)^T Q~ + 1/2 lambda_q^T Q + lambda_Omega^T dkappa/dOmega
+    + r lambda_z^T Q~ = r [beta r (Q~ Omega)^T + lambda_z^T] Q~ + 1/2 lambda_q^T Q + lambda_Omega^T dkappa/dOmega,
+    with Q, Q~ as printed in (A.41), (A.42).  Against the generated -lambda'; the transpose of the audited (A.59)."""
+    worst = 0.0
+    for _ in range(3):
+        s, Hx = _ball_at_pi(rng, _no_obstacle)
+        _, _, lam_q, lam_W, lam_z = (v[None, :] for v in s.lam_parts)
+        r, beta, W = BALL.r, s.beta, s.W
+        Q, Qt = _Q_printed(s.q), _Qt_printed(s.q)
+        QtW = (Qt @ W)[None, :]
+        kappa_W = _cd(lambda w: A.kappa_A32(s.moved(W=w)), W)                             # 3 x 3
+        first = beta * r**2 * QtW @ Qt + 0.5 * lam_q @ Q + lam_W @ kappa_W + r * lam_z @ Qt
+        second = r * (beta * r * QtW + lam_z) @ Qt + 0.5 * lam_q @ Q + lam_W @ kappa_W
+        for row in (first, second):
+            assert row.shape == (1, 3)
+            worst = max(worst, _rel_err(row, Hx[None, 10:13]))
+        np.testing.assert_allclose(second.T[:, 0], A.H_Omega_A59(s), rtol=1e-6, atol=1e-9)
+    assert worst < 1e-6
+
+
+@pytest.mark.ledger("pr", "(A.60)")
+def test_A60_row_form_of_H_q(rng):
+    """(A.60), its four forms: beta r^2 / 2 d/dq[(Q~ Omega)^T (Q~ Omega)] + 1/2 lambda_q^T d(Q Omega)/dq
+    + lambda_Omega^T dkappa/dq + r lambda_z^T d(Q~ Omega)/dq; the same with beta r^2 (Q~ Omega)^T d(Q~ Omega)/dq
+    for the first term; [beta r^2 (Q~ Omega)^T + r lambda_z^T] d(Q~ Omega)/dq + ...; r [beta r (Q~ Omega)^T
+    + lambda_z^T] d(Q~ Omega)/dq + ....  The q-derivatives (1 x 4, 2 x 4, 4 x 4, 3 x 4) are central differences
+    of the printed (A.41), (A.42) and of kappa (A.32) in the paper's extension off the unit sphere (the
+    polynomial Lambda of (A.30)), as the generated equations differentiate.  Against the generated -lambda';
+    the transpose of the audited (A.61)."""
+    worst = 0.0
+    for _ in range(3):
+        s, Hx = _ball_at_pi(rng, _no_obstacle)
+        _, _, lam_q, lam_W, lam_z = (v[None, :] for v in s.lam_parts)
+        r, beta, W, q = BALL.r, s.beta, s.W, s.q
+        QtW = (_Qt_printed(q) @ W)[None, :]
+        d_sq = _cd(lambda qq: (_Qt_printed(qq) @ W) @ (_Qt_printed(qq) @ W), q)[None, :]   # 1 x 4
+        d_QtW = _cd(lambda qq: _Qt_printed(qq) @ W, q)                                      # 2 x 4
+        d_QW = _cd(lambda qq: _Q_printed(qq) @ W, q)                                        # 4 x 4
+        kappa_q = _cd(lambda qq: A.kappa_A32(s.moved(q=qq)), q)                            # 3 x 4
+        rest = 0.5 * lam_q @ d_QW + lam_W @ kappa_q
+        forms = [beta * r**2 / 2 * d_sq + rest + r * lam_z @ d_QtW,
+                 beta * r**2 * QtW @ d_QtW + rest + r * lam_z @ d_QtW,
+                 (beta * r**2 * QtW + r * lam_z) @ d_QtW + rest,
+                 r * (beta * r * QtW + lam_z) @ d_QtW + rest]
+        for row in forms:
+            assert row.shape == (1, 4)
+            worst = max(worst, _rel_err(row, Hx[None, 6:10]))
+        np.testing.assert_allclose(forms[-1].T[:, 0], A.H_q_A61(s), rtol=1e-6, atol=1e-9)
+    assert worst < 1e-6

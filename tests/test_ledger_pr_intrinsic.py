@@ -61,6 +61,7 @@ def pair(m, x):
     return m[0] @ x[0] + m[1] @ x[1]
 
 
+@pytest.mark.ledger("pr", "(B.1)")
 def test_B1_semidirect_product_is_the_matrix_product(rng):
     """(B.1): (h1, k1)(h2, k2) = (h1 h2, h1 k2 + k1) is the product of the 4 x 4 matrices; identity (I, 0),
     inverse (h^-1, -h^-1 k); K = R^3 is normal: (h, k)(I, k')(h, k)^-1 = (I, h k')."""
@@ -79,6 +80,7 @@ def test_B1_semidirect_product_is_the_matrix_product(rng):
     np.testing.assert_allclose(conj[1], h @ kp, atol=1e-13)
 
 
+@pytest.mark.ledger("pr", "(B.2)", "(B.3)", "(B.4)")
 def test_B2_B3_B4_velocities_and_body_velocities(rng):
     """(B.2)-(B.3): v_i = d/dt (Lambda xi_i + z0) = Lambda' xi_i + Lambda xi_i' + z0'; after (B.3): alpha = g^-1 g' =
     (Omega, Lambda^-1 z0') and g' xi = g(alpha xi) (linear part); (B.4): the body velocity g^-1 v_i is
@@ -108,6 +110,7 @@ def test_B2_B3_B4_velocities_and_body_velocities(rng):
     np.testing.assert_allclose(L.T @ v, alpha_xi + xid, rtol=1e-8)                        # (B.4)
 
 
+@pytest.mark.ledger("pr", "(B.5)")
 def test_B5_variation_of_the_body_velocity(rng):
     """(B.5): for g(t, s), Omega = g^-1 dg/dt and eta = g^-1 dg/ds satisfy dOmega/ds = deta/dt + ad_Omega eta, with
     ad of (B.12) (first line); and delta V = delta Omega xi for prescribed xi (V is linear in Omega)."""
@@ -131,6 +134,7 @@ def test_B5_variation_of_the_body_velocity(rng):
     np.testing.assert_allclose(se3(a, b), Om(t, s) @ eta(t, s) - eta(t, s) @ Om(t, s), atol=1e-12)
 
 
+@pytest.mark.ledger("pr", "(B.6)", "(B.7)", "(B.13)")
 def test_B6_B7_B13_diamond_operator(rng):
     """(B.13): <u, Omega xi> = u . (alpha x xi + beta) = -<u <> xi, (alpha, beta)> with u <> xi = -(xi x u, u);
     this is the definition (B.7) and the step of (B.6)."""
@@ -141,6 +145,7 @@ def test_B6_B7_B13_diamond_operator(rng):
         assert u @ (np.cross(al, xi) + be) == pytest.approx(al @ np.cross(xi, u) + be @ u, rel=1e-12)
 
 
+@pytest.mark.ledger("pr", "(B.12)")
 def test_B12_printed_coadjoint_action_is_not_the_dual_of_ad(rng):
     """(B.12): ad is the matrix commutator; <ad*_x1 m, x2> = <m, ad_x1 x2> holds for (u x a1 + v x b1, v x a1) and
     fails for the printed (u x a1 + v x b1) . a2 + (u x a1) . b2.  errata-pr-b12."""
@@ -155,6 +160,7 @@ def test_B12_printed_coadjoint_action_is_not_the_dual_of_ad(rng):
     assert worst_ok < 1e-12 and worst_printed > 1e-1
 
 
+@pytest.mark.ledger("pr", "(B.6)", "(B.8)", "(B.12)")
 def test_B8_integration_by_parts_gives_the_coadjoint_equation(rng):
     """(B.6) -> (B.8): for eta vanishing at the ends, int <Pi, eta' + ad_Omega eta> dt = int <-Pi' + ad*_Omega Pi, eta> dt
     (Gauss-Legendre quadrature, exact for these polynomials), so the stationarity condition is (B.8); with the
@@ -190,6 +196,7 @@ def test_B8_integration_by_parts_gives_the_coadjoint_equation(rng):
     assert abs(lhs - rhs_pr) > 1e-3 * abs(lhs)
 
 
+@pytest.mark.ledger("pr", "(B.9)", "(B.10)")
 def test_B9_rolling_is_three_constraints(rng):
     """(B.9)-(B.10): the rolling constraint Y = Omega x s_0 (text before (B.14)) is <alpha^j, (Omega, Y)> = 0 for
     alpha^j = (-s_0 x e_j, e_j), j = 1, 2, 3, of rank 3: it is not the single constraint (B.9) the text says is
@@ -236,6 +243,7 @@ def _omega_dot_from_B11(p, Lam, Omega, theta, thetad, thetadd, adstar):
     return sol[:3], sol[3:]
 
 
+@pytest.mark.ledger("pr", "(2.3)", "(B.8)", "(B.11)", "(B.12)", "(B.14)", "(B.15)")
 def test_B11_B14_B15_give_2_3(rng):
     """(B.8), (B.11), (B.14)-(B.15): the Euler-Poincare-Suslov equations on SE(3), with the coadjoint action dual
     to (B.12)'s ad, gravity as an external force (it breaks the SE(3) invariance (B.8) assumes) and the contact
@@ -261,6 +269,7 @@ def test_B11_B14_B15_give_2_3(rng):
     assert worst_printed > 1e-2
 
 
+@pytest.mark.ledger("pr", "(B.16)")
 def test_B16_integration_by_parts():
     """(B.16): -int <kappa, Pi' - ad*Pi - lambda alpha> = int [<kappa', Pi> + <kappa, ad*Pi + lambda alpha>] - <kappa, Pi>|_a^b,
     by SymPy for polynomial kappa(t), Pi(t) and a polynomial stand-in R(t) for ad*Pi + lambda alpha."""

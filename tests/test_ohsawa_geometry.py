@@ -20,6 +20,8 @@ PAPER = model.SpheroParameters.paper()
 
 
 @pytest.mark.parametrize("name, expr", [("curvature_so3", printed.eq16), ("curvature_r2", printed.eq17)])
+@pytest.mark.ledger("ohsawa", "(16)", ids="curvature_so3-eq16")
+@pytest.mark.ledger("ohsawa", "(17)", ids="curvature_r2-eq17")
 def test_generated_curvature_matches_printed_16_17(name, expr, rng):
     f = sp.lambdify([d.phi1, d.phi2, *d.PARAMETER_ORDER], expr())
     for _ in range(20):
@@ -30,6 +32,7 @@ def test_generated_curvature_matches_printed_16_17(name, expr, rng):
                                    rtol=1e-12, atol=1e-15)
 
 
+@pytest.mark.ledger("ohsawa", "(16)")
 def test_curvature_is_minus_the_bracket_of_horizontal_lifts():
     """B = -A([X1, X2]): the bracket formula and the structure equation agree symbolically."""
     a, W = cv.lie_bracket(cv.horizontal_lift(0), cv.horizontal_lift(1))
@@ -71,11 +74,13 @@ def test_structured_brackets_match_brackets_of_embedded_vector_fields():
         np.testing.assert_allclose(Zv[11:], Wv[3:], atol=1e-14)
 
 
+@pytest.mark.ledger("ohsawa", "Theorem 4.1 (proof)")
 def test_printed_span_condition_has_rank_three_not_five():
     _, rank = cv.span_in_g()
     assert rank == 3
 
 
+@pytest.mark.ledger("ohsawa", "Theorem 4.1")
 def test_larc_rank_seven_everywhere_at_length_five(rng):
     ranks = cv.bracket_ranks(PAPER.as_array(), rng.uniform(-20, 20, 2))
     assert [ranks[n]["rank_TQ"] for n in range(1, 6)] == [2, 3, 5, 6, 7]
@@ -114,6 +119,7 @@ def _hand_closed_form(p, a, b):
 
 
 @pytest.mark.parametrize("a, b, J", [(7 * np.pi, 6 * np.pi, 5.0), (3.0, 11.0, 0.5), (40.0, 2.0, 0.0)])
+@pytest.mark.ledger("ohsawa", "(18)", "Example 5.1", "Fig. 5", ids="3.0-11.0-0.5")
 def test_area_rule_three_ways(a, b, J):
     p = model.SpheroParameters.paper(J=J)
     loop = holonomy.rectangle_loop(a, b)
@@ -123,6 +129,7 @@ def test_area_rule_three_ways(a, b, J):
     np.testing.assert_allclose(holonomy.traverse(p, loop)["displacement"], want, rtol=1e-8, atol=1e-9)
 
 
+@pytest.mark.ledger("ohsawa", "Example 5.1")
 def test_printed_example51_formula_differs_exactly_by_the_spurious_term():
     diff = sp.simplify(cv.area_rule_rectangle()
                        - printed.example51_closed_form().subs({printed.alpha: cv.alpha, printed.beta: cv.beta}))
@@ -249,6 +256,7 @@ def test_beta_two_pi_over_c_pure_rotation(J_over_Is, angle):
         np.testing.assert_allclose(axis, [-1, 0, 0], atol=1e-9)
 
 
+@pytest.mark.ledger("ohsawa", "(21)", "Fig. 6")
 def test_holonomy_matches_quaternion_integration_of_the_kinematics():
     """Traverse with the piecewise-constant control (21) through the generic DOP853 quaternion simulator."""
     a, b = np.pi, 1.5 * np.pi
@@ -263,6 +271,7 @@ def test_holonomy_matches_quaternion_integration_of_the_kinematics():
     np.testing.assert_allclose(x, ref["x"][-1], atol=1e-8)
 
 
+@pytest.mark.ledger("ohsawa", "Theorem 4.1")
 def test_composed_loops_reach_the_stored_target():
     """Constructive controllability: the stored loop sizes reach (R*, x*) under an independent simulation."""
     from rollingrobots import paths

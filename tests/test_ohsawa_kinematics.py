@@ -34,6 +34,7 @@ def _printed(expr):
     ("angular_velocity", printed.eq9b_omega),
     ("center_velocity", printed.eq9b_xdot),
 ])
+@pytest.mark.ledger("ohsawa", "(9b)")
 def test_vector_field_matches_printed_9b(name, printed_expr, rng):
     f_printed = _printed(printed_expr())
     phi, dphi, params = _random_points(rng)
@@ -44,6 +45,8 @@ def test_vector_field_matches_printed_9b(name, printed_expr, rng):
 
 
 @pytest.mark.parametrize("name, printed_expr", [("connection_so3", printed.eq13), ("connection_r2", printed.eq14)])
+@pytest.mark.ledger("ohsawa", "(13)", ids="connection_so3-eq13")
+@pytest.mark.ledger("ohsawa", "(14)", ids="connection_r2-eq14")
 def test_connection_forms_match_printed_13_14(name, printed_expr, rng):
     f_printed = _printed(printed_expr())
     phi, dphi, params = _random_points(rng)
@@ -53,6 +56,7 @@ def test_connection_forms_match_printed_13_14(name, printed_expr, rng):
         np.testing.assert_allclose(got[k], want, rtol=1e-12, atol=1e-14)
 
 
+@pytest.mark.ledger("ohsawa", "(7)", "(8)")
 def test_c_and_heading_match_printed_7_8(rng):
     phi, dphi, params = _random_points(rng)
     c_printed = _printed(printed.c())
@@ -64,6 +68,7 @@ def test_c_and_heading_match_printed_7_8(rng):
     assert gen.coupling_constant(PAPER) == pytest.approx(0.3 / (2 * 0.8 * 6))  # by hand
 
 
+@pytest.mark.ledger("ohsawa", "(4)", "(5)")
 def test_wheel_solution_matches_printed_4_5_and_is_exact():
     sol = d.solve_wheel_constraints()
     assert sp.simplify(sp.Matrix(sol["omega"][:2]) - printed.eq4()) == sp.zeros(2, 1)
@@ -72,6 +77,7 @@ def test_wheel_solution_matches_printed_4_5_and_is_exact():
     assert sp.factor(sol["det_YtY"] - 8 * d.h**2 * d.w**2 * (d.h**2 + d.w**2)) == 0
 
 
+@pytest.mark.ledger("ohsawa", "(6)")
 def test_spin_solution_matches_printed_6_7():
     spin = d.spin_constraint_solution()
     assert sp.simplify(spin["omega3"] - printed.eq6()) == 0
@@ -94,6 +100,7 @@ def test_trajectory_exports_every_array_it_holds():
 # --- 2. numerical derivatives -----------------------------------------------------
 
 
+@pytest.mark.ledger("ohsawa", "(13)", "(14)", "(15)")
 def test_connection_is_minus_the_rate_jacobian_by_complex_step(rng):
     """(15): omega = -A_i phi_i'. Differentiate the generated omega w.r.t. the rates by complex step."""
     phi, dphi, params = _random_points(rng, 10)
@@ -110,6 +117,7 @@ def test_connection_is_minus_the_rate_jacobian_by_complex_step(rng):
         np.testing.assert_allclose(J_r2, -gen.connection_r2(phi[k], params[k]), rtol=1e-13, atol=1e-15)
 
 
+@pytest.mark.ledger("ohsawa", "(7)")
 def test_heading_rate_by_central_difference(rng):
     """(7) from (8): d/dt psi(phi(t)) = c (u1 - u2), psi' taken by central differences."""
     phi, dphi, params = _random_points(rng, 10)
@@ -156,6 +164,7 @@ def _raw_constraint_rhs(p, control):
 
 
 @pytest.mark.parametrize("control", [model.slalom_control(), model.constant_control(2.0, -0.5)])
+@pytest.mark.ledger("ohsawa", "(8)", "(9b)", ids="u0")
 def test_trajectory_matches_raw_constraint_integration(control):
     p = model.SpheroParameters.paper()
     T = 20.0
@@ -226,6 +235,7 @@ def test_two_samples_are_the_ends_of_the_hand_solution():
     np.testing.assert_allclose(traj.x, [[0.0, 0.0], [0.0, p.r * p.rho * 2.0 / p.h]], atol=1e-9)
 
 
+@pytest.mark.ledger("ohsawa", "(10)")
 def test_right_invariance_of_the_rotation():
     """The distribution is invariant under R -> R R0: starting from R0 gives R(t) R0."""
     p = model.SpheroParameters.paper()

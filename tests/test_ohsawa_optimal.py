@@ -17,6 +17,7 @@ def _random_states(rng, n=15):
     return np.column_stack([rng.uniform(-20, 20, (n, 4)), rng.normal(0, 5, (n, 2)), rng.normal(0, 10, (n, 2))])
 
 
+@pytest.mark.ledger("ohsawa", "(23)")
 def test_generated_hamiltonian_and_control_match_printed(rng):
     H_pr = sp.lambdify([*Z, *d.PARAMETER_ORDER], printed.eq23())
     u_pr = sp.lambdify([*Z, *d.PARAMETER_ORDER], printed.u_star())
@@ -26,6 +27,7 @@ def test_generated_hamiltonian_and_control_match_printed(rng):
                                    np.asarray(u_pr(*z, *P.as_array()), float).ravel(), rtol=1e-12, atol=1e-12)
 
 
+@pytest.mark.ledger("ohsawa", "(24)")
 def test_canonical_rhs_matches_printed_24_except_the_xdot_sign(rng):
     rhs_pr = sp.lambdify([*Z, *d.PARAMETER_ORDER], printed.eq24())
     for z in _random_states(rng):
@@ -58,16 +60,19 @@ def test_canonical_jacobian_by_complex_step(rng):
     np.testing.assert_allclose(gopt.canonical_jacobian(z, P.as_array()), J, rtol=1e-12, atol=1e-12)
 
 
+@pytest.mark.ledger("ohsawa", "(23)")
 def test_hamiltonian_is_half_the_squared_control(rng):
     for z in _random_states(rng, 5):
         u = gopt.optimal_control(z, P.as_array())
         assert gopt.hamiltonian(z, P.as_array()) == pytest.approx(0.5 * u @ u, rel=1e-12)
 
 
+@pytest.mark.ledger("ohsawa", "(25)")
 def test_involution():
     assert all(v == 0 for v in optimal.involution_brackets().values())
 
 
+@pytest.mark.ledger("ohsawa", "(25)")
 def test_first_integrals_conserved_along_extremals():
     t = np.linspace(0, 10, 101)
     z = extremals.integrate_extremal(P, THM61_CASES["oscillating"], t)
@@ -77,6 +82,7 @@ def test_first_integrals_conserved_along_extremals():
 
 
 @pytest.mark.parametrize("case", ["oscillating", "rotating"])
+@pytest.mark.ledger("ohsawa", "Theorem 6.1")
 def test_theorem_61_closed_form_matches_integration_to_1e_9(case):
     t = np.linspace(0, 10, 401)
     ex = extremals.exact_extremal(P, THM61_CASES[case], t)
@@ -87,6 +93,7 @@ def test_theorem_61_closed_form_matches_integration_to_1e_9(case):
 
 
 @pytest.mark.parametrize("case", ["oscillating", "rotating"])
+@pytest.mark.ledger("ohsawa", "(31)")
 def test_pendulum_equation_31_holds_along_the_solution(case):
     """vartheta from the elliptic formulas satisfies vartheta'^2 = 2(E + A cos vartheta); check by central differences."""
     k = extremals.pendulum_constants(P, THM61_CASES[case])
@@ -140,6 +147,7 @@ def test_multistart_skips_a_start_outside_theorem_61():
     assert extremals.find_extremals(P, n_starts=0, extra_guesses=[bad]) == []
 
 
+@pytest.mark.ledger("ohsawa", "Example 6.3", "Fig. 7")
 def test_example_63_least_cost_extremal_from_the_direct_transcription():
     direct = extremals.direct_transcription(P, N=30, n_starts=2)
     # the piecewise-constant controls sit at the midpoints of 30 equal intervals of [0, T = 10]
@@ -305,6 +313,7 @@ def test_named_half_angle_forms_are_the_derived_ones(rng):
                                                                        rel=1e-12)
 
 
+@pytest.mark.ledger("ohsawa", "(23)", "(24)")
 def test_registry_entry_integrability_reports_the_xdot_sign_and_the_involution():
     """``ohsawa-integrability`` through the registry (the chapter derives the same with the library's
     functions, so this is where CI runs the entry itself): u* and H agree with the printed (23); of the

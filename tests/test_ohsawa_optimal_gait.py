@@ -54,6 +54,7 @@ def _random_y(rng, n=8):
                             rng.normal(0, 3, (n, 2))])
 
 
+@pytest.mark.ledger("ohsawa", "(13)", "(14)")
 def test_printed_connection_forms_are_the_derived_ones(rng):
     """Precondition of the hand transcription: (13)-(14) as printed equal the derived forms."""
     for y in _random_y(rng, 5):
@@ -171,6 +172,7 @@ def test_fig6_extremal_reaches_the_target_and_resimulates(fig6_solution):
     assert gait_results.rotation_error(np.eye(3), tg["R_target"]) > 0.3
 
 
+@pytest.mark.ledger("ohsawa", "(21)")
 def test_fig6_direct_from_cold_against_indirect_and_the_loop(fig6_solution):
     """The trapezoidal rule's O(h^2) cost error at N = 80 is below 1e-3 relative; the optimum
     beats the paper's loop (21) traversed at constant speed in the same T, (alpha + beta) / 2."""
@@ -182,6 +184,7 @@ def test_fig6_direct_from_cold_against_indirect_and_the_loop(fig6_solution):
     assert isol["cond_single"] > 1e5        # the ill-conditioning the issue predicts (measured ~1e8)
 
 
+@pytest.mark.ledger("ohsawa", "Example 6.3")
 def test_example63_recovered_with_the_attitude_released():
     d63, s63 = gait.solve_from_cold(P, None, [1.0, 1.0], 10.0, phi_T=(10 * np.pi, 10 * np.pi), N=80,
                                     guess_coeffs=(0.0, 0.0, 0.0, 0.0), steps_per_segment=60)

@@ -87,6 +87,7 @@ def test_control_matches_printed_3_63(rng):
             assert PROB.control(y[:, k:k + 1])[i, 0] == pytest.approx(pi_printed, rel=1e-11)
 
 
+@pytest.mark.ledger("pr", "(3.65)")
 def test_tpbvp_is_the_hamiltonian_system_of_the_regular_hamiltonian(rng):
     """x' = H^_lambda, lambda' = -H^_x by central differences of H^(y) (pi, eta, kappa recomputed)."""
     y = _random_y(rng, 3)
@@ -151,6 +152,7 @@ TARGETS = np.r_[np.zeros(3), np.zeros(3), [1.0, 0, 0, 0], np.zeros(3), [0.0, 0.0
                 np.zeros(3), [1.0, 1.0]]
 
 
+@pytest.mark.ledger("pr", "(3.31)", "(3.38)", "(3.57)")
 def test_final_conditions_match_the_paper(rng):
     """psi of (3.38): the CM in the spatial frame translated to the GC, first two components; rest; position."""
     yb = _random_y(rng, 1)[:, 0]

@@ -61,6 +61,7 @@ def test_control_matches_printed_3_26(rng):
         np.testing.assert_allclose(PROB.control(y)[i], pi_printed, rtol=1e-12)
 
 
+@pytest.mark.ledger("pr", "(3.28)")
 def test_tpbvp_is_the_hamiltonian_system_of_the_regular_hamiltonian(rng):
     """x' = H^_lambda, lambda' = -H^_x, by central differences of the generated H^ (rails re-evaluated)."""
     y = _random_y(rng, 3)
@@ -124,6 +125,7 @@ from rollingrobots.generated import disk_control_n2 as gen  # noqa: E402
 TARGETS = np.array([-1.5, -1.6, 0.1, -0.2, 0.05, 0.01, 0.3, -0.1, 1.0, 0.02])
 
 
+@pytest.mark.ledger("pr", "(3.2)", "(3.8)", "(3.19)")
 def test_final_conditions_match_the_paper(rng):
     """psi of (3.8) and lambda(b) - G_x(b) transcribed by hand: Pi, rest, position; G = nu^T psi."""
     yb = _random_y(rng, 1)[:, 0]
@@ -172,6 +174,7 @@ def test_boundary_jacobians_by_central_differences(rng):
     np.testing.assert_allclose(Jb, num, rtol=1e-6, atol=1e-7)
 
 
+@pytest.mark.ledger("pr", "(3.10)")
 def test_running_cost_is_3_10_at_pi(rng):
     y = _random_y(rng)
     zd = rng.normal(size=y.shape[1])

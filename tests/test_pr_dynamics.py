@@ -30,6 +30,7 @@ def _random_ball(rng):
                           rails=tuple(rails))
 
 
+@pytest.mark.ledger("pr", "(2.3)")
 def test_ball_2_3_matches_newton_euler_at_random_states(rng):
     worst = 0.0
     for p in (BALL, _random_ball(rng)):
@@ -67,6 +68,7 @@ def test_disk_2_6_is_vectorized_over_a_batch_of_states(rng):
     assert np.ptp(batch) > 1e-3                       # the states differ, and so do their phi''
 
 
+@pytest.mark.ledger("pr", "(2.8)")
 def test_disk_2_8_position_from_the_rolling_condition():
     """z = z_a - r (phi - phi_a): the planar ball's centre moves by -r dphi."""
     motion = dynamics.ramped_motion([1.0, -0.5], [0.0, 1.0])

@@ -21,6 +21,7 @@ def solved(request):
     return man, out, bm.verify(man, out)
 
 
+@pytest.mark.ledger("pr", "Fig. 3.3", ids="tanh")
 def test_boundary_conditions_and_rest_to_rest(solved):
     """The solver's own conditions (3.37), (3.38), evaluated by the same generated functions that
     solve_bvp imposed: this guards the wiring (targets, end state), not the derivation."""
@@ -33,6 +34,7 @@ def test_boundary_conditions_and_rest_to_rest(solved):
     np.testing.assert_allclose(y0[:15], man.targets[:15], atol=1e-12)
 
 
+@pytest.mark.ledger("pr", "Fig. 3.3", ids="tanh")
 def test_H_u_vanishes_with_the_hand_written_dynamics(solved):
     assert solved[2]["max_abs_H_u"] < 1e-6
 
@@ -43,6 +45,7 @@ def test_costate_reintegration(solved):
     assert solved[2]["costate_reintegration_error"] < 1e-5
 
 
+@pytest.mark.ledger("pr", "Fig. 3.3", ids="tanh")
 def test_uncontrolled_ball_reproduces_the_path(solved):
     assert solved[2]["resimulation_error"] < 1e-6
 
@@ -55,6 +58,7 @@ def test_physics_holds(solved):
     assert np.linalg.norm(q_b - np.asarray(man.q_a)) > 0.1       # the versor did turn: the drift bound is not trivial
 
 
+@pytest.mark.ledger("pr", "(3.47)", ids="relu4")
 def test_clearance_depends_on_the_obstacle_function(solved):
     man, out, v = solved
     if man.obstacles[0].kind == "tanh":
@@ -63,6 +67,7 @@ def test_clearance_depends_on_the_obstacle_function(solved):
         assert -0.1 < v["min_clearance"][0] < 0
 
 
+@pytest.mark.ledger("pr", "Fig. 3.3", ids="tanh")
 def test_cost_agrees_with_the_direct_method(solved):
     """The direct method warm-started from the indirect solution (so it checks the cost, not which
     optimum); its model is the same SymPy derivation translated to CasADi, not the generated code.
@@ -90,6 +95,9 @@ def test_bad_settings_are_rejected():
 
 
 @pytest.mark.parametrize("kind", ["tanh", "relu4"])
+@pytest.mark.ledger("pr", "(3.46)", ids="tanh")
+@pytest.mark.ledger("pr", "Fig. 3.3")
+@pytest.mark.ledger("pr", "(3.47)", ids="relu4")
 def test_whole_pipeline_from_nothing_reaches_the_stored_solution(kind):
     """Issue 10 item 1: CI runs the pipeline from nothing -- direct warm start at obstacle height 0,
     costate from the IPOPT multipliers, continuation in the height with solve_bvp -- and checks that

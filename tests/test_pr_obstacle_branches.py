@@ -166,6 +166,7 @@ def test_stored_switch_pair_costs_the_same_on_opposite_sides(fam, cache):
     assert g[-ds][0] < g[-ds][1] and g[ds][0] > g[ds][1]
 
 
+@pytest.mark.ledger("pr", "(3.65)")
 def test_continuation_from_fig33_lands_on_the_stored_family(fam, cache):
     """From nothing but the Fig. 3.3 solution (reproduced from nothing by test_pr_fig33.py): the
     first three pseudo-arclength steps in s reach the stored trace's points (s and cost; the
@@ -255,6 +256,7 @@ def test_course_pipeline_from_nothing_reaches_the_recorded_first_steps():
     assert got[0.1] > 1.2 * got[0.0]                              # the obstacles did push the path
 
 
+@pytest.mark.ledger("pr", "(3.45)")
 def test_course_stored_solution_threads_the_gap_and_turns_twice():
     """The stored course solution re-solved at full height: it passes between A and B, turns left
     into the gap and right around C, and keeps clear of all three (the sigmoid (3.46))."""
