@@ -5,6 +5,7 @@ import importlib
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,6 +13,7 @@ import pytest
 from rollingrobots import cli, registry, settable
 
 RUNNABLE = [e.id for e in registry.ENTRIES if e.run]
+REPO = Path(__file__).resolve().parents[1]
 
 
 def run(*args, cwd=None):
@@ -25,6 +27,46 @@ def test_list_shows_every_id_with_status():
         assert e.id in res.stdout
     line = next(ln for ln in res.stdout.splitlines() if ln.startswith("ohsawa-kinematics "))
     assert "reproduced" in line and "chapters/ohsawa_kinematics" in line
+
+
+def test_list_json_gives_status_and_ledger_items_and_the_status_follows_by_the_rule():
+    """``list --json``: every id once, the keys of the text table and more, ``ledger_items`` with the
+    verdicts of the ledger files, and each ``status`` the published rule applied to them."""
+    res = run("list", "--json")
+    assert res.returncode == 0, res.stderr
+    out = json.loads(res.stdout)                 # stdout is exactly one JSON object
+    assert [r["id"] for r in out["results"]] == registry.ids()
+    # the rule as reproducing.md states it, by hand
+    assert [(s["verdict"], s["status"]) for s in out["status_rule"]] == [
+        ("not checked", "not yet"), ("erratum", "differs from paper"),
+        ("re-created with the book's parameters", "re-created with the book's parameters"),
+        ("statement reproduced, proof flawed", "statement reproduced, proof flawed"),
+        ("printed slip, paper or extraction", "reproduced up to a printed slip"), ("reproduced", "reproduced")]
+    assert out["status_without_verdicts"] == "not yet"
+    rows = {(paper, r["item"]): r["verdict"] for paper in ("ohsawa", "pr", "fiori")
+            for r in json.loads((REPO / "data" / "ledger" / f"{paper}.json").read_text())["items"]}
+    for r in out["results"]:
+        assert {"id", "paper", "item", "chapter", "status", "ledger_items"} <= set(r), r["id"]
+        assert r["ledger_items"], r["id"]
+        for li in r["ledger_items"]:
+            assert list(li) == ["paper", "item", "verdict"]
+            if li["paper"] == "book":                # the book's own task: no row, counts as re-created
+                assert li["verdict"] == "re-created with the book's parameters" and r["reason"]
+            else:
+                assert li["verdict"] == rows[(li["paper"], li["item"])], (r["id"], li)
+        verdicts = [li["verdict"] for li in r["ledger_items"]]
+        expected = next((s["status"] for s in out["status_rule"] if s["verdict"] in verdicts),
+                        out["status_without_verdicts"])
+        assert r["status"] == expected, r["id"]
+    by_id = {r["id"]: r for r in out["results"]}
+    assert by_id["ohsawa-thm4.1"]["status"] == "statement reproduced, proof flawed"
+    assert by_id["ohsawa-thm4.1"]["ledger_items"] == [
+        {"paper": "ohsawa", "item": "Theorem 4.1", "verdict": "statement reproduced, proof flawed"}]
+    # the text table shows the same status
+    text = run("list").stdout
+    for r in out["results"]:
+        line = next(ln for ln in text.splitlines() if ln.startswith(r["id"] + " "))
+        assert line.rstrip().endswith(r["status"]), line
 
 
 def test_reproduce_json_and_export(tmp_path):
@@ -62,7 +104,7 @@ def test_invalid_parameter_exits_2_naming_it():
 
 def test_not_yet_reproduced_exits_3(monkeypatch, capsys, tmp_path):
     """Every real entry is reproduced by now, so a 'not yet' entry is registered for the test."""
-    pending = registry.Entry("test-pending", "fiori", "Eq. (0)", "a result still to do", "not yet")
+    pending = registry.Entry("test-pending", "fiori", "Eq. (0)", "a result still to do")   # covers no item yet
     monkeypatch.setitem(registry._BY_ID, pending.id, pending)
     assert cli.main(["reproduce", pending.id, "--out", str(tmp_path)]) == 3
     assert "test-pending (Eq. (0)) is not reproduced yet (status: not yet)" in capsys.readouterr().err

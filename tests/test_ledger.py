@@ -248,8 +248,10 @@ def test_page_marks_missing_files_and_counts(tmp_path):
     data["items"][0].update(verdict="erratum", errata="errata-ohsawa-eq24")
     (tmp_path / "ohsawa.json").write_text(json.dumps(data))
     page = ledger.myst_page(root=tmp_path)
-    assert "| ohsawa | 0 | 1 | 47 | 0 | 48 |" in page
-    assert "| pr | -- | -- | -- | -- | no ledger file yet |" in page
+    # columns: reproduced, statement reproduced proof flawed, printed slip, re-created, erratum,
+    # definition, not checked, items
+    assert "| ohsawa | 0 | 0 | 0 | 0 | 1 | 47 | 0 | 48 |" in page
+    assert "| pr | -- | -- | -- | -- | -- | -- | -- | no ledger file yet |" in page
     assert "| (1) | erratum ({ref}`erratum <errata-ohsawa-eq24>`) | test. |" in page
     data["items"][0]["errata"] = None
     (tmp_path / "ohsawa.json").write_text(json.dumps(data))

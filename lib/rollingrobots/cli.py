@@ -1,4 +1,9 @@
-"""Command line: ``python -m rollingrobots list | reproduce ID | sweep ID | status | ledger``.
+"""Command line: ``python -m rollingrobots list [--json] | reproduce ID | sweep ID | status | ledger``.
+
+``list --json`` prints ``{"status_rule": [{"verdict", "status"}, ...], "status_without_verdicts",
+"results": [{"id", "paper", "item", "title", "chapter", "label", "errata", "reason", "status",
+"ledger_items": [{"paper", "item", "verdict"}, ...]}]}``: each ``status`` is the rule applied to its
+``ledger_items`` (:func:`rollingrobots.registry.status_from_verdicts`).
 
 Exit status: 0 success; 2 unknown id, unknown or invalid ``--set`` name (the message names
 it and lists the valid names with their ranges and defaults), or an ``--out``/``--export``
@@ -38,7 +43,22 @@ def _parse_set(items: list[str]) -> dict:
     return out
 
 
+def list_json() -> dict:
+    """What ``list --json`` prints: the rule, then per id its fields, ``status`` and ``ledger_items``
+    (``[{"paper", "item", "verdict"}]``), from which ``status`` follows by the rule."""
+    return {
+        "status_rule": [{"verdict": v, "status": s} for v, s in registry.STATUS_RULE],
+        "status_without_verdicts": registry.STATUS_WITHOUT_VERDICTS,
+        "results": [{"id": e.id, "paper": e.paper, "item": e.item, "title": e.title, "chapter": e.chapter,
+                     "label": e.label, "errata": e.errata, "reason": e.reason, "status": e.status,
+                     "ledger_items": e.ledger_rows()} for e in registry.ENTRIES],
+    }
+
+
 def _cmd_list(args) -> int:
+    if args.json:
+        print(json.dumps(list_json()))
+        return 0
     rows = [(e.id, e.paper, e.item, e.chapter or "--", e.status) for e in registry.ENTRIES]
     head = ("id", "paper", "equation/figure", "chapter", "status")
     widths = [max(len(str(r[i])) for r in rows + [head]) for i in range(len(head))]
@@ -305,7 +325,10 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m rollingrobots",
                                  description="Reproducible results of the rolling-robot book.")
     sub = ap.add_subparsers(dest="cmd", required=True)
-    sub.add_parser("list", help="list every registered result: id, paper, item, chapter, status")
+    ls = sub.add_parser("list", help="list every registered result: id, paper, item, chapter, status")
+    ls.add_argument("--json", action="store_true",
+                    help="print every id with its status and ledger_items ({paper, item, verdict}) as one "
+                         "JSON object on stdout, with the rule that gives the status")
     _add_reproduce_parser(sub)
     _add_sweep_parser(sub)
     st = sub.add_parser("status", help="print the reproduction-status page (MyST Markdown)")
