@@ -101,8 +101,8 @@ VERDICT_MEANINGS = {
     "re-created with the book's parameters": "the item cannot be run as printed (its parameters are not "
                                              "given, or its task is out of the model's reach); the evidence "
                                              "recomputes it with the book's own, which the note names",
-    "erratum": "the derivation disagrees with the printed item, and not by a slip the extraction could "
-               "have made; the errata entry says how",
+    "erratum": "the derivation disagrees with the printed item; the errata entry says how, and why the "
+               "disagreement is not (or not only) a slip the text extraction could have made",
     "definition": "notation, a definition or a restatement (the note names which)",
     "not checked": "the note gives the reason",
 }
