@@ -180,3 +180,83 @@ def test_the_conftest_hook_records_markers_as_pytest_collects_them(tmp_path):
     assert "tests/test_planted.py::test_a declares pr (A.13) but that row's evidence does not name it" in problems
     assert "tests/test_planted.py::test_p[two] declares pr (A.17) but that row's evidence does not name it" in problems
     assert not any("(A.12)" in p for p in problems)
+
+
+# --- notes cite key numbers, registry ids and errata that exist -------------------------------------
+# A note names a key number as "key number(s) a_b, c_d" and, anywhere, as a word of three or more
+# snake_case parts of which two have three letters or more (sim1_max_abs_x; not the symbols l_bar_c,
+# dl_c); such a word must be a key number of tests/expected/, a chapter, a test module or a data file.
+# A registry id (ohsawa-..., pr-..., fiori-...) must be one, an errata label errata-... must resolve.
+
+NAME = re.compile(r"\b[a-z][a-z0-9]*(?:_[a-z0-9]+){2,}\b")
+KEY_PHRASE = re.compile(r"\bkey numbers? ((?:[a-z][a-z0-9_]*)(?:(?:, | and |, and )[a-z][a-z0-9_]*)*)")
+REG_ID = re.compile(r"(?<![A-Za-z0-9-])(?:ohsawa|pr|fiori)-[A-Za-z0-9.-]*[A-Za-z0-9]")
+ERRATA = re.compile(r"\berrata-[a-z0-9.-]*[a-z0-9]")
+
+
+def _key_numbers() -> set:
+    return {k for f in (REPO_ROOT / "tests" / "expected").glob("*.json") for k in json.loads(f.read_text())
+            if not k.startswith("_")}
+
+
+def _known_names() -> set:
+    stems = {p.stem for d in ("book/chapters", "tests", "data") for p in (REPO_ROOT / d).rglob("*")
+             if p.suffix in (".md", ".py", ".json", ".npz")}
+    return _key_numbers() | stems
+
+
+def reference_problems(rows, *, keys, names, ids, labels) -> list[str]:
+    """Each reference of a note (see above) to a key number, registry id or errata label that does not exist."""
+    out = []
+    for paper, r in rows:
+        where = f"data/ledger/{paper}.json: item {r['item']!r}"
+        note = r["note"]
+        for m in KEY_PHRASE.finditer(note):
+            for k in re.split(r", and |, | and ", m.group(1)):
+                if k not in keys:
+                    out.append(f"{where}: the note cites key number {k!r}, which no tests/expected/*.json has")
+        for w in NAME.findall(note):
+            if sum(len(p) >= 3 for p in w.split("_")) >= 2 and w not in names:
+                out.append(f"{where}: the note names {w!r}: no key number, chapter, test module or data file")
+        for rid in REG_ID.findall(ERRATA.sub("", note)):
+            if rid not in ids:
+                out.append(f"{where}: the note cites registry id {rid!r}, which the registry does not have")
+        for lab in ERRATA.findall(note):
+            if lab not in labels:
+                out.append(f"{where}: the note cites {lab!r}, which is no label of book/errata.md")
+    return out
+
+
+def _all_rows():
+    return [(lg["paper"], r) for lg in ledger.load_all() for r in lg["items"]]
+
+
+def test_notes_cite_key_numbers_registry_ids_and_errata_that_exist():
+    rows = _all_rows()
+    problems = reference_problems(rows, keys=_key_numbers(), names=_known_names(), ids=set(registry.ids()),
+                                  labels=ledger.errata_labels())
+    assert not problems, "\n".join(problems)
+    # the check reads what the notes cite: key numbers, registry ids and errata labels are there to read
+    notes = " ".join(r["note"] for _, r in rows)
+    assert KEY_PHRASE.search(notes) and REG_ID.search(ERRATA.sub("", notes)) and ERRATA.search(notes)
+
+
+@pytest.mark.parametrize("note, message", [
+    ("no motion (key numbers sim1_max_abs_y, sim1_moves_along_x_cm)", "key number 'sim1_moves_along_x_cm'"),
+    ("no motion (key number sim1_gone)", "key number 'sim1_gone'"),
+    ("as the stored sim1_no_motion_along_y shows", "names 'sim1_no_motion_along_y': no key number"),
+    ("see pr-fig9.9 for the run", "registry id 'pr-fig9.9'"),
+    ("the entry (errata-pr-nothing)", "'errata-pr-nothing', which is no label"),
+])
+def test_a_stale_reference_in_a_note_is_reported(note, message):
+    row = {"item": "Fig. 2", "note": note}
+    problems = reference_problems([("fiori", row)], keys=_key_numbers(), names=_known_names(),
+                                  ids=set(registry.ids()), labels=ledger.errata_labels())
+    assert any(message in p for p in problems), problems
+
+
+def test_symbols_and_existing_names_are_not_references():
+    row = {"item": "(116)", "note": "l_bar_c(..., Omega_P) and dl_c; data/pr_ball_three_rails.json; "
+                                     "key numbers sim1_max_abs_y and sim1_max_abs_x; fiori-sim1 (errata-fiori-appc)"}
+    assert reference_problems([("fiori", row)], keys=_key_numbers(), names=_known_names(), ids=set(registry.ids()),
+                              labels=ledger.errata_labels()) == []
