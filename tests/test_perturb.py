@@ -70,3 +70,32 @@ def test_bad_values_are_refused_naming_the_value(switch, value, match):
     switch(value)
     with pytest.raises(ValueError, match=rf"ROLLINGROBOTS_PERTURB_GUESS = '{value}' {match}"):
         perturb.perturb_guess(np.ones(2), "test")
+
+
+def test_the_solver_wrappers_pass_their_guess_through_the_switch(switch, monkeypatch):
+    """solve_bvp_checked (every BVP corrector of the ball and the disk) hands scipy the perturbed guess
+    when the switch is on, and the caller's own arrays when it is off."""
+    import scipy.integrate
+
+    from rollingrobots import continuation
+
+    seen = []
+
+    class _Done:
+        status, rms_residuals, x = 0, np.zeros(1), np.zeros(2)
+
+    def fake(fun, bc, t, y, p=None, **kw):
+        seen.append((y, p))
+        return _Done()
+
+    monkeypatch.setattr(scipy.integrate, "solve_bvp", fake)
+    t, y, p = np.linspace(0, 1, 5), np.ones((2, 5)), np.array([2.0])
+    switch(None)
+    continuation.solve_bvp_checked(None, None, t, y, p, tol=1e-6, max_nodes=10, where="test")
+    assert seen[-1][0] is y and seen[-1][1] is p
+    switch("1e-12")
+    continuation.solve_bvp_checked(None, None, t, y, p, tol=1e-6, max_nodes=10, where="test")
+    y2, p2 = seen[-1]
+    assert not np.array_equal(y2, y) and not np.array_equal(p2, p)
+    np.testing.assert_allclose(y2, y, rtol=1e-12, atol=0)
+    np.testing.assert_allclose(p2, p, rtol=1e-12, atol=0)

@@ -25,6 +25,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from rollingrobots.perturb import perturb_guess
 from rollingrobots.progress import progress as _bar
 
 __all__ = ["ContinuationStep", "ContinuationError", "natural_parameter", "BVPFamily", "ArclengthStep",
@@ -41,6 +42,9 @@ def solve_bvp_checked(fun, bc, t, y, p, *, fun_jac=None, bc_jac=None, tol: float
     from scipy.integrate import solve_bvp
 
     kw = dict(fun_jac=fun_jac, bc_jac=bc_jac) if fun_jac is not None else {}
+    # the guess (not the mesh) moves when ROLLINGROBOTS_PERTURB_GUESS is set (make test-portable)
+    y = perturb_guess(y, "solve_bvp_checked y")
+    p = p if p is None else perturb_guess(p, "solve_bvp_checked p")
     res = solve_bvp(fun, bc, t, y, p=p, tol=tol, max_nodes=max_nodes, **kw)
     if res.status != 0:
         resid = float(np.max(res.rms_residuals)) if res.rms_residuals is not None else float("nan")
@@ -171,6 +175,9 @@ def _solve_natural(fam: BVPFamily, t, y, p, mu, tol, max_nodes):
     from scipy.integrate import solve_bvp
 
     k = fam.k
+    # every corrector start, the continuation's first point included (make test-portable's switch)
+    y = perturb_guess(y, "continuation y")
+    p = p if p is None or k == 0 else perturb_guess(p, "continuation p")
     if k == 0:                      # solve_bvp needs at least one parameter slot: carry a dummy
         res = solve_bvp(lambda tt, yy, q: fam.fun(tt, yy, q[:0], mu),
                         lambda ya, yb, q: np.r_[fam.bc(ya, yb, q[:0], mu), q[0]], t, y, p=np.zeros(1),

@@ -30,6 +30,7 @@ import time
 import numpy as np
 import sympy as sp
 
+from rollingrobots.perturb import perturb_guess
 from rollingrobots.progress import progress as _bar
 
 __all__ = ["sympy_to_casadi", "solve_trapezoidal", "costate_estimate", "DirectTranscriptionError"]
@@ -145,6 +146,7 @@ def solve_trapezoidal(*, f, L, x, u, w, t, boundary, W=None, x_guess=None, u_gue
     xg = np.zeros((N1, nx)) if x_guess is None else np.asarray(x_guess, float)
     ug = np.zeros((N1, nu)) if u_guess is None else np.asarray(u_guess, float)
     z0 = np.concatenate([xg.T.reshape(-1, order="F"), ug.T.reshape(-1, order="F")])
+    z0 = perturb_guess(z0, "direct.solve_trapezoidal")     # make test-portable's switch (off: z0 itself)
     lbz, ubz = -np.inf * np.ones(z0.size), np.inf * np.ones(z0.size)
     if x_bounds is not None:
         lbz[: nx * N1] = np.tile(np.asarray(x_bounds[0], float), N1)

@@ -25,6 +25,7 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import root
 
 from rollingrobots.generated import sphero_optimal as gopt
+from rollingrobots.perturb import perturb_guess
 from rollingrobots.progress import progress as _bar
 from rollingrobots.sphero.model import SpheroParameters
 
@@ -193,7 +194,8 @@ def shoot(params: SpheroParameters, guess, *, T: float = 10.0, x_T=(1.0, 1.0), p
         z = integrate_extremal(params, np.concatenate([base, unk]), [0.0, T], rtol=rtol, atol=rtol)
         return z[-1, :4] - target
 
-    res = root(residual, np.asarray(guess, float), method="hybr", options={"xtol": 1e-13, "eps": 1e-10})
+    res = root(residual, perturb_guess(np.asarray(guess, float), "extremals.shoot"), method="hybr",
+               options={"xtol": 1e-13, "eps": 1e-10})
     err = float(np.max(np.abs(res.fun)))
     if not (res.success and err < tol):
         raise RuntimeError(f"shooting did not converge from {np.asarray(guess).tolist()}: residual {err:.3g} "
@@ -234,7 +236,7 @@ def find_extremals(params: SpheroParameters, *, n_starts: int = 60, seed: int = 
                 return _endpoint_exact(params, u, T, base) - target
             except HypothesisError:
                 return np.full(4, 1e3)
-        r = root(F, g, method="hybr")
+        r = root(F, perturb_guess(g, "extremals.find_extremals"), method="hybr")
         if r.success and np.max(np.abs(r.fun)) < 1e-8:
             if not any(np.max(np.abs(r.x - f["z0"][4:])) < 1e-5 for f in found):
                 try:
@@ -283,6 +285,7 @@ def direct_transcription(params: SpheroParameters, *, N: int = 40, T: float = 10
     best = None
     for _ in range(n_starts):
         U0 = np.concatenate([np.full(N, phi_T[0] / T), np.full(N, phi_T[1] / T)]) + rng.normal(0, 20, 2 * N)
+        U0 = perturb_guess(U0, "extremals.direct_transcription")
         res = minimize(lambda U: 0.5 * dt * np.sum(U**2), U0, jac=lambda U: dt * U, constraints=cons,
                        method="SLSQP", options={"maxiter": 500, "ftol": 1e-12})
         viol = max(np.max(np.abs(cf["fun"](res.x))) for cf in cons)

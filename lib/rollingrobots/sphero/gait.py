@@ -32,6 +32,7 @@ from scipy.optimize import least_squares
 from rollingrobots import so3
 from rollingrobots.generated import sphero_gait as gg
 from rollingrobots.liegroup import rkmk4
+from rollingrobots.perturb import perturb_guess
 from rollingrobots.sphero.model import SpheroParameters
 
 __all__ = ["validate_target", "flow", "solve_indirect", "solve_direct", "multistart", "left_jacobian_inv",
@@ -280,6 +281,7 @@ def solve_indirect(params: SpheroParameters, R_target, x_target, T, guess, *, ph
         z0 = np.concatenate([z0, nodes.ravel()])
     if z0.size != prob.nz:
         raise ValueError(f"guess has {z0.size} entries; valid: 7 or {prob.nz} (M = {M})")
+    z0 = perturb_guess(z0, "gait.solve_indirect")          # make test-portable's switch (off: z0 itself)
     F0, _, _ = prob.evaluate(z0, jac=False)
     if not np.all(np.isfinite(F0)):
         raise ShootingError("multiple shooting cannot start: the flow from the guess blows up (residual inf)")
