@@ -17,9 +17,9 @@ One JSON file per paper, ``data/ledger/<paper>.json``::
   - ``statement reproduced, proof flawed``: ``evidence`` reproduces the statement, and
     ``errata`` names the entry that says where the printed proof (or the argument the item
     rests on) fails;
-  - ``printed slip, paper or extraction``: ``evidence`` reproduces the item once a slip of
-    one mark (a dot, prime, sign, letter or row) is corrected, and ``errata`` names the entry
-    that says the text cannot tell the paper's slip from the extraction's;
+  - ``printed slip, paper or extraction``: ``evidence`` reproduces the item once its slips
+    of single marks (dots, primes, signs, letters, rows) are corrected, and ``errata`` names
+    the entry that says the text cannot tell the paper's slip from the extraction's;
   - ``re-created with the book's parameters``: the item cannot be run as printed (its
     parameters are not given, or its task is out of the model's reach); ``evidence``
     recomputes it with the book's own, and ``note`` says which;
@@ -94,8 +94,9 @@ VERDICT_MEANINGS = {
     "statement reproduced, proof flawed": "the statement holds (the evidence recomputes it), but the printed "
                                           "proof, or the argument the item rests on, does not establish it; "
                                           "the errata entry says where it fails",
-    "printed slip, paper or extraction": "the item as printed is wrong by one mark (a lost dot, a prime, a "
-                                         "sign, a letter, a row) and right once it is corrected, which the "
+    "printed slip, paper or extraction": "the item as printed is wrong by slips of single marks (a lost "
+                                         "dot, a prime, a sign, a letter, a row) and right once they are "
+                                         "corrected, which the "
                                          "evidence checks; the errata entry says where, and that the text "
                                          "cannot tell the paper's slip from the text extraction's",
     "re-created with the book's parameters": "the item cannot be run as printed (its parameters are not "

@@ -47,8 +47,8 @@ STATUSES = ("reproduced", "reproduced up to a printed slip", "statement reproduc
 STATUS_MEANINGS = {
     "reproduced": "the paper's own setup (its equations, its parameters, its task) gave the paper's result, "
                   "within the bounds of the criteria listed",
-    "reproduced up to a printed slip": "the paper's result, once a printed slip of one mark (a dot, a prime, "
-                                       "a sign, a row) is corrected that the text cannot tell from a slip of "
+    "reproduced up to a printed slip": "the paper's result, once printed slips of single marks (dots, primes, "
+                                       "signs, rows) are corrected that the text cannot tell from slips of "
                                        "its extraction; the errata entry says where",
     "statement reproduced, proof flawed": "the statement holds within the criteria, but the printed proof (or "
                                           "the argument the result rests on) does not establish it; the "
