@@ -32,7 +32,9 @@ One JSON file per paper, ``data/ledger/<paper>.json``::
 * ``errata``: ``null`` or one errata label (allowed with any verdict, required for
   ``erratum``, ``statement reproduced, proof flawed`` and ``printed slip, paper or extraction``);
 * ``evidence``: pytest node ids (``tests/FILE.py::test_name`` or
-  ``tests/FILE.py::test_name[param]``) and/or registry ids;
+  ``tests/FILE.py::test_name[param]``) and/or registry ids; each test named declares the item
+  with ``@pytest.mark.ledger(paper, item)``, and a verdict other than those of
+  :data:`NO_TEST_NEEDED` names at least one test (:func:`evidence_disagreements`);
 * ``note``: a string (may be empty for ``reproduced`` and ``erratum``).
 
 No other keys, at the top or in a row.  The rows are kept in the order of
@@ -399,7 +401,10 @@ def myst_page(*, root: Path | None = None) -> str:
         "items it covers, by the rule stated there and in {ref}`sec-reproducing-statuses`.",
         "",
         "Evidence is a pytest node id (`tests/FILE.py::test`, run by `make test`) or a registry id",
-        "(`python -m rollingrobots reproduce ID`, see {ref}`sec-reproducing`).",
+        "(`python -m rollingrobots reproduce ID`, see {ref}`sec-reproducing`). Every test named here",
+        "declares the item it checks (`@pytest.mark.ledger(paper, item)`), every test that declares an",
+        "item is named in its row, and every verdict but *definition* and *not checked* names a test:",
+        "`make test` fails where the tests' declarations and this page disagree.",
         "",
         "| paper | " + " | ".join(VERDICTS) + " | items |",
         "|---|" + "---|" * (len(VERDICTS) + 1),
