@@ -32,6 +32,7 @@ from rollingrobots import ledger
 __all__ = ["Entry", "Criterion", "Reproduction", "ENTRIES", "PAPERS", "STATUSES",
            "STATUS_MEANINGS", "STATUS_RULE", "STATUS_WITHOUT_VERDICTS", "BOOK", "BOOK_VERDICT",
            "status_from_verdicts", "status_rule_lines", "MissingLedgerRow", "problems", "check_entries",
+           "L", "BOOK_ITEM", "ledger_line",
            "get", "reproduce", "UnknownResult", "NotReproducedYet"]
 
 PAPERS = {
