@@ -13,16 +13,17 @@ caught, as mutmut counts it, and so does one whose test process dies of a segmen
 score is a lower bound of mutmut's (mutmut may run more tests on a mutant).  ``run`` (``make mutation
 RUNNER=mutmut``) runs mutmut itself, whose first step, a traced stats run of the whole test selection,
 took over 45 min on the loaded machine.  ``report`` merges
-both, and adds an estimate for the whole scope (``stratified_estimate``: the modules as strata,
-weighted by their mutant populations, with a normal-approximation and a conservative 95 % interval).
+both into counts per module.  ``estimate`` gives the figure for the whole scope from the first
+verdicts of one fresh seeded sample (``stratified_estimate``: the modules as strata, weighted by
+their mutant populations, with a normal-approximation and a conservative 95 % interval); only such
+an estimate carries an interval (re-runs after a test was added are not a sample).
 
 A full run of every module is many CPU hours.  ``--sample N`` runs, per module, a uniform random
 sample of N of its mutants (without replacement: the first N of the sorted mutant names shuffled by
 ``random.Random(f"{seed}:{module}")``, so the same seed draws the same sample and a larger N extends
 it); a module with at most N mutants
-runs fully.  ``report`` then gives, per module, the killed fraction of the non-equivalent mutants of
-the sample with its exact (Clopper--Pearson) 95 % binomial confidence interval, and says per module
-what was run (``"full"`` or ``"sample"`` with its size and seed) and when.  The sample drawn is
+runs fully.  ``report`` then gives, per module, the killed fraction of the non-equivalent mutants
+run (with their current verdicts), and says per module what was run (``"full"`` or ``"sample"`` with its size and seed) and when.  The sample drawn is
 recorded in ``build/mutation/samples.json`` (the record of the last sampled run of each module).
 
 ``run`` stages the repository as mutmut 3 expects it (the package under ``src/``: mutmut names a
@@ -34,10 +35,10 @@ functions (and tests) that changed.  The configuration is ``[mutmut]`` in setup.
 the files to mutate, and the unit test files each mutant may run (mutmut runs a mutant only
 against the tests that called its function in a recorded run).
 
-``report`` and ``estimate`` are in tools/mutation_report.py (its docstring); the paths, the scope
-(``OWN_TESTS``) and the sample order that both modules use are in tools/mutation_common.py: the scores per module
-written to ``data/benchmarks/mutation.json``, which the benchmarks chapter shows, and the estimate of
-a sample's first verdicts.
+``report`` (the counts per module written to ``data/benchmarks/mutation.json``, which the benchmarks
+chapter shows) and ``estimate`` (the estimate, with its interval, of a fresh sample's first verdicts)
+are in tools/mutation_report.py (its docstring); the paths, the scope (``OWN_TESTS``) and the sample
+order that both modules use are in tools/mutation_common.py.
 """
 
 from __future__ import annotations
@@ -229,7 +230,8 @@ def clean_seconds(tests: list[str]) -> float:
 
 
 def run_direct(modules: list[str], sample: int, seed: int, out: Path = DIRECT, restage: bool = True,
-               until: str | None = None, only: list[str] | None = None, rev: str | None = None) -> int:
+               until: str | None = None, only: list[str] | None = None, rev: str | None = None,
+               cpu_budget: float | None = None) -> int:
     """Run a sample of mutants without mutmut's stats collection (a traced run of the whole test
     selection, which on a loaded machine takes longer than a session): each mutant is activated as
     mutmut does (``MUTANT_UNDER_TEST``) and only the module's own test file(s) (``OWN_TESTS``) are run
@@ -280,9 +282,16 @@ def run_direct(modules: list[str], sample: int, seed: int, out: Path = DIRECT, r
         stop = now.replace(hour=hh, minute=mm, second=0, microsecond=0)
         if stop < now:
             stop += datetime.timedelta(days=1)
+    c_start = os.times()
     for i, (m, k) in enumerate(todo):
         if stop and datetime.datetime.now(datetime.timezone.utc) >= stop:
             print(f"stopped at {until} UTC with {len(todo) - i} mutants left", flush=True)
+            break
+        c_now = os.times()
+        used = c_now.children_user + c_now.children_system - c_start.children_user - c_start.children_system
+        if cpu_budget is not None and used >= cpu_budget:
+            print(f"stopped after {used:.0f} s of CPU (budget {cpu_budget:.0f} s) with {len(todo) - i} mutants left",
+                  flush=True)
             break
         clean = clean_seconds(OWN_TESTS[m])
         timeout = TIMEOUT(clean)
@@ -320,6 +329,8 @@ def main(argv=None) -> int:
     d.add_argument("--until", metavar="HH:MM", help="start no mutant after this UTC time (the modules take "
                                                      "turns, so each keeps a uniform sample)")
     d.add_argument("--only", nargs="+", metavar="MUTANT", help="re-run just these mutants of the sample")
+    d.add_argument("--cpu-budget", type=float, metavar="SECONDS", help="start no mutant once the test processes "
+                   "have used this much CPU time (the clean runs included); a mutant started before runs to its end")
     d.add_argument("--out", default="direct.json", help="results file in build/mutation/ (default direct.json)")
     d.add_argument("--no-stage", action="store_true", help="use the staged mutants as they are (for a second run "
                                                            "alongside one that is testing them)")
@@ -353,7 +364,7 @@ def main(argv=None) -> int:
     if args.cmd == "direct":
         t0, c0 = time.perf_counter(), os.times()
         rc = run_direct(args.modules, args.sample, args.seed, out=STAGE / args.out, restage=not args.no_stage,
-                        until=args.until, only=args.only, rev=args.rev)
+                        until=args.until, only=args.only, rev=args.rev, cpu_budget=args.cpu_budget)
         c1 = os.times()
         times = json.loads(TIMES.read_text()) if TIMES.exists() else []
         times.append({"cmd": "direct " + " ".join(argv if argv is not None else sys.argv[2:]),
@@ -386,16 +397,17 @@ def main(argv=None) -> int:
     OUT.parent.mkdir(parents=True, exist_ok=True)
     OUT.write_text(json.dumps(data, indent=2) + "\n")
     for m, r in data["modules"].items():
-        if r.get("checked"):
-            ci = f" [{r['ci95'][0]:.2f}, {r['ci95'][1]:.2f}]" if r.get("ci95") else ""
-            print(f"{m:40s} {r.get('what', ''):14s} {r['checked']:4d}/{r['mutants']:4d}  score {r['score']:.3f}{ci}"
-                  f"  killed {r['killed'] + r['timeout']:4d}  survived {r['survived']:3d}"
-                  f"  equivalent {r['equivalent']:3d}  no tests {r['no_tests']:3d}" if r["score"] is not None else m)
+        frac = r.get("killed_fraction")
+        if r.get("checked") and frac is not None:
+            print(f"{m:40s} {r.get('what', ''):14s} {r['checked']:4d}/{r['mutants']:4d}  killed {frac:.3f}"
+                  f" ({r['killed'] + r['timeout']:4d})  survived {r['survived']:3d}"
+                  f"  equivalent {r['equivalent']:3d}  no tests {r['no_tests']:3d}")
         else:
             print(f"{m:40s} not run yet")
     t = data["total"]
-    if t["score"] is not None:
-        print(f"total: {t['score']:.3f} of the non-equivalent mutants killed (target {data['target']})")
+    if t["killed_fraction"] is not None:
+        print(f"total: {t['killed_fraction']:.3f} of the non-equivalent mutants run killed (a count, current "
+              "verdicts; the estimate_* records are the estimates)")
     return 0
 
 

@@ -1,11 +1,12 @@
-"""The record of ``make mutation``: scores per module, the estimate for the whole scope, and the estimate of
-one frozen set of first verdicts (``tools/mutation.py report`` / ``estimate``; the runners are in
-tools/mutation.py, whose docstring says what is run and how).
+"""The record of ``make mutation``: counts per module, and the estimates of frozen first verdicts of fresh
+samples (``tools/mutation.py report`` / ``estimate``; the runners are in tools/mutation.py, whose
+docstring says what is run and how).
 
 ``report`` counts, per module, the mutants killed, survived, without tests and timed out, removes
 the survivors judged equivalent in ``tools/mutation_equivalent.json`` (each with its reason) from
-the denominator, and writes the scores with what was run (and what was not) to
-``data/benchmarks/mutation.json``, which the benchmarks chapter shows.  ``estimate`` computes the
+the denominator, and writes the counts with what was run (and what was not) to
+``data/benchmarks/mutation.json``, which the benchmarks chapter shows.  They are current verdicts:
+a survivor given a test and re-run counts as killed, so they are counts, with no interval.  ``estimate`` computes the
 stratified estimate of a seeded sample from a frozen copy of the direct runner's verdicts (the first
 verdict of each mutant, before any test was added for its survivors: the unbiased estimate of the
 suite that was run) and stores it under a key of its own, which ``report`` keeps.
@@ -94,7 +95,7 @@ def _results() -> dict[str, dict[str, str]]:
 
 def _module_record(statuses: dict, population: dict, rec: dict | None, equivalent: dict, full_when,
                    prefix_note: str | None) -> dict:
-    """The counts, score and interval of one module's run (full, or the sample ``statuses``)."""
+    """The counts and killed fraction of one module's run (full, or the sample ``statuses``)."""
     counts = Counter(statuses.values())
     checked = {k: s for k, s in statuses.items() if s != "not checked"}
     eq = sorted(k for k, s in checked.items() if s == "survived" and k in equivalent)
@@ -110,7 +111,6 @@ def _module_record(statuses: dict, population: dict, rec: dict | None, equivalen
         what, when = ("sample" if complete else "partial sample"), rec["when"]
     else:
         what, when = ("full" if complete else "partial"), (rec or {}).get("when") or full_when
-    lo, hi = clopper_pearson(killed, non_equivalent) if non_equivalent else (None, None)
     out = {
         "run": complete, "what": what, "when": when,
         "runner": (rec or {}).get("runner", "mutmut run (the tests of the [mutmut] selection that call the function)"),
@@ -120,8 +120,10 @@ def _module_record(statuses: dict, population: dict, rec: dict | None, equivalen
         "checked": len(checked), "equivalent_not_run": len(eq_not_run),
         "killed": counts["killed"], "timeout": counts["timeout"], "survived": len(survivors),
         "equivalent": len(eq), "no_tests": len(no_tests),
-        "score": killed / non_equivalent if non_equivalent else None,
-        "ci95": [lo, hi] if non_equivalent else None,
+        # the killed fraction of what was run, with the current verdicts: a count, not an estimate (a
+        # survivor given a test and re-run counts as killed), so no interval; estimates are the estimate_*
+        # records of frozen first verdicts of a fresh sample
+        "killed_fraction": killed / non_equivalent if non_equivalent else None,
         "survivors": survivors,
         "no_tests_mutants": no_tests,
         "equivalent_mutants": {k: equivalent[k] for k in eq + eq_not_run},
@@ -141,8 +143,8 @@ def _module_record(statuses: dict, population: dict, rec: dict | None, equivalen
 
 def report() -> dict:
     """Per module: what was run (``"full"``, ``"sample"`` or a non-random ``"partial"`` remainder of an
-    interrupted run), the counts, and the killed fraction of the non-equivalent mutants with its 95 %
-    Clopper--Pearson interval.  A mutant no unit test of the selection calls ('no tests') is not
+    interrupted run), the counts, and the killed fraction of the non-equivalent mutants run (a count of
+    current verdicts: no interval).  A mutant no unit test of the selection calls ('no tests') is not
     killed: it counts in the denominator."""
     equivalent = equivalent_judgments()
     results = _results()
@@ -191,18 +193,6 @@ def report() -> dict:
                    "mutant_runs": len(direct_runs), "clean_runs_seconds": round(sum(clean.values())),
                    "note": "the last verdict's run of each mutant (re-runs after a test was added replace earlier "
                            "ones) plus the clean runs of the current staging; CPU time only where recorded"}
-    strata = []
-    for m, r in modules.items():
-        if r.get("checked") and r.get("score") is not None:
-            caught = r["killed"] + r["timeout"]
-            strata.append((m, r["mutants"], caught, caught + r["survived"] + r["no_tests"],
-                           r["what"].startswith("full")))
-    estimate = {**stratified_estimate([x[1:] for x in strata]),
-                "modules": len(strata), "of": len(modules),
-                "from": {m: ("full" if exact else "sample") for m, *_, exact in strata},
-                "note": ("each module enters with its full run where there is one (mutmut's runner), else "
-                         "with its sample (the direct runner: a lower bound of mutmut's score); a module "
-                         "without a run is missing from the estimate")} if strata else None
     run_modules = [m for m, r in modules.items() if r.get("checked")]
     tot = {k: sum(modules[m].get(k, 0) for m in run_modules) for k in ("killed", "timeout", "survived", "equivalent",
                                                                          "no_tests", "checked")}
@@ -214,24 +204,24 @@ def report() -> dict:
         "scope": ("string mutations (wrapping a literal in XX, changing its case) are disabled: they change a "
                   "message's spelling, and killing them would take tests that pin spelling; 'no tests' "
                   "mutants sit in functions no unit test of the selection calls, and count as not killed; "
-                  "a module is run fully or on a seeded uniform random sample of its mutants (then its "
-                  "score is an estimate, given with its exact 95 % binomial interval); a kill from an "
+                  "a module is run fully or on a seeded uniform random sample of its mutants; a kill from an "
                   "earlier run is carried over while its function is unchanged and tests were only added; "
                   "mutants judged equivalent by analysis may be left unrun (each would cost every "
-                  "covering test); the direct runner runs each mutant against its module's own test "
+                  "covering test); the per-module counts are current verdicts (a survivor given a test and "
+                  "re-run counts as killed), so they carry no interval: intervals belong to the estimate_* "
+                  "records, each the first verdicts of a fresh seeded sample; the direct runner runs each mutant against its module's own test "
                   "file(s) only (a lower bound of mutmut's score) with a limit on CPU time of max(60 s, 5 x "
                   "the clean run time of that selection), and a mutant that times out counts as caught, "
                   "as mutmut counts it (a mutant that makes the tests hang is detected), as does one whose tests "
                   "crash with a segmentation fault"),
-        "target": 0.9,
         "modules": modules,
         "not_run": [m for m, r in modules.items() if not r.get("checked")],
         "partially_run": [m for m, r in modules.items() if r.get("checked") and not r["run"]],
         "sampled": [m for m, r in modules.items() if r.get("what") == "sample"],
-        "total": {**tot, "score": caught / denom if denom else None,
-                  "note": "sum over the modules in this file (sampled, full, carried alike): not an estimate "
-                          "for the scope (that is 'estimate')"},
-        "estimate": estimate,
+        "total": {**tot, "killed_fraction": caught / denom if denom else None,
+                  "note": "a count: the sum over the modules in this file (sampled, full, carried alike) with "
+                          "their current verdicts, re-runs after a test was added included; not an estimate "
+                          "(the estimate_* records are)"},
         "run_seconds": previous.get("run_seconds", {}),
         "direct_run_time": direct_time,
     }
