@@ -72,4 +72,4 @@ def pytest_collection_finish(session):
             "slow": item.get_closest_marker("slow") is not None,
         }
     with open(out, "w") as f:
-        json.dump(rec, f)
+        json.dump(rec, f, default=repr)      # a marker argument JSON cannot hold is reported, not a crash
