@@ -1,5 +1,8 @@
 import json
 import os
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -73,3 +76,18 @@ def pytest_collection_finish(session):
         }
     with open(out, "w") as f:
         json.dump(rec, f, default=repr)      # a marker argument JSON cannot hold is reported, not a crash
+
+
+@pytest.fixture(scope="session")
+def collection(tmp_path_factory) -> dict:
+    """node id -> {"markers", "param", "slow"} for every test pytest collects in the repository: one
+    ``pytest --collect-only`` in a subprocess with the hook above, shared by the ledger tests."""
+    root = Path(__file__).resolve().parents[1]
+    out = tmp_path_factory.mktemp("collect") / "declared.json"
+    env = dict(os.environ, ROLLINGROBOTS_FAST="1", MPLBACKEND="Agg", ROLLINGROBOTS_LEDGER_DECLARED=str(out))
+    res = subprocess.run([sys.executable, "-m", "pytest", "--collect-only", "-q", "-p", "no:cacheprovider"],
+                         capture_output=True, text=True, cwd=root, env=env)
+    assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
+    rec = json.loads(out.read_text())
+    assert "tests/test_ledger_evidence.py::test_ledger_and_markers_agree" in rec   # it saw the repository's tests
+    return rec

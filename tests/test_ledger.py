@@ -3,11 +3,11 @@ errata label resolving; the validator and the command line tested on bad input.
 
 The per-paper checks are parametrized by paper, so a missing or broken file fails only its own
 cases.  Node ids are checked against the collection of ``make test``'s pytest run
-(``pytest -m "not slow" --collect-only -q``, run once here): a slow test is not evidence.
+(``pytest --collect-only``, run once per session by tests/conftest.py's ``collection``, less the tests
+marked slow): a slow test is not evidence.
 """
 
 import json
-import os
 import re
 import subprocess
 import sys
@@ -29,13 +29,10 @@ def run(*args):
 
 
 @pytest.fixture(scope="module")
-def collected() -> set[str]:
-    """Node ids that ``make test`` runs: pytest's own collection, not a guess from the file names."""
-    env = dict(os.environ, ROLLINGROBOTS_FAST="1", MPLBACKEND="Agg")
-    res = subprocess.run([sys.executable, "-m", "pytest", "-m", "not slow", "--collect-only", "-q",
-                          "-p", "no:cacheprovider"], capture_output=True, text=True, cwd=REPO_ROOT, env=env)
-    assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
-    ids = {ln.strip() for ln in res.stdout.splitlines() if "::" in ln}
+def collected(collection) -> set[str]:
+    """Node ids that ``make test`` runs (``-m "not slow"``): pytest's own collection (tests/conftest.py's
+    ``collection``, shared with tests/test_ledger_evidence.py), not a guess from the file names."""
+    ids = {n for n, rec in collection.items() if not rec["slow"]}
     assert any(i.startswith("tests/test_ledger.py::") for i in ids)   # the collection did see this file
     return ids
 

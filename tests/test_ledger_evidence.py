@@ -33,12 +33,7 @@ def _collect(root: Path, tmp: Path, *args) -> dict:
     return json.loads(out.read_text())
 
 
-@pytest.fixture(scope="module")
-def collection(tmp_path_factory) -> dict:
-    """node id -> {"markers", "param", "slow"} for every test pytest collects in the repository."""
-    rec = _collect(REPO_ROOT, tmp_path_factory.mktemp("collect"))
-    assert "tests/test_ledger_evidence.py::test_ledger_and_markers_agree" in rec   # it saw this file
-    return rec
+# ``collection`` (tests/conftest.py): node id -> {"markers", "param", "slow"} for every collected test
 
 
 def test_ledger_and_markers_agree(collection):
