@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from rollingrobots.ball import appendix_a as A
+from rollingrobots.ball import paths
 from rollingrobots.ball.parameters import BallParameters
 
 DISK = BallParameters.from_json("pr_disk_two_rails.json")
@@ -387,7 +388,6 @@ def test_A49_A54_row_forms_of_H_z(rng):
             z, zd, alpha = s.z, s.z_d, s.alpha
             first = alpha * (z - zd)[None, :]          # alpha (z - z_d)^T + sum_j dV_j/dz, dV_j/dz by central diff.
             for ob in s.obstacles:
-                from rollingrobots.ball import paths
                 first = first + _cd(lambda zz: paths.obstacle_potential(zz, ob.center, ob.radius, ob.height,
                                                                         kind=ob.kind, eps=ob.eps), z)[None, :]
             second = alpha * (z - zd)[None, :]
@@ -395,7 +395,8 @@ def test_A49_A54_row_forms_of_H_z(rng):
                 v, rho, h = np.asarray(ob.center), ob.radius, ob.height
                 d = np.linalg.norm(z - v)
                 if kind == "tanh":
-                    second = second - 1 / (2 * ob.eps) * h * (1 - np.tanh((rho - d) / ob.eps) ** 2) * (z - v)[None, :] / d
+                    sech2 = 1 - np.tanh((rho - d) / ob.eps) ** 2
+                    second = second - 1 / (2 * ob.eps) * h * sech2 * (z - v)[None, :] / d
                 else:
                     assert d < rho                                        # inside: the term is not zero
                     second = second - 4 * h * max(0.0, rho - d) ** 3 * (z - v)[None, :] / d
