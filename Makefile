@@ -12,7 +12,7 @@ BOOK    := book
 HTML    := $(BOOK)/_build/html
 JB      := $(BIN)/jupyter-book
 
-.PHONY: all env lock html status-page ledger-page chapter test unit check-html check-generated generate bench mutation clean distclean chromium reproduce-slow pdf pdf-after-html tex lab api-page
+.PHONY: all env lock html status-page ledger-page chapter test unit check-html check-generated generate bench mutation clean distclean chromium reproduce-slow pdf pdf-after-html tex lab api-page test-portable
 
 all: html
 
@@ -96,7 +96,7 @@ chapter: env
 # then pytest, which also checks the PDF. (The apt installs come first, one at a time.)
 test: html tex chromium
 	$(MAKE) --no-print-directory -j2 pdf-after-html check-html
-	$(MAKE) --no-print-directory unit REQUIRE_FULL=1
+	$(MAKE) --no-print-directory unit REQUIRE_FULL=1 SECOND_CONFIG=1
 	@echo "make test: all checks passed"
 
 # REQUIRE_FULL=1 (make test, which has just built every chapter in full mode): a chapter test that
@@ -105,8 +105,24 @@ test: html tex chromium
 # (--dist loadfile: a module's fixtures are built once, its tests run in their order); UNIT_WORKERS=0
 # runs it in this process (for pdb, or to time one test alone).
 UNIT_WORKERS ?= 2
+# SECOND_CONFIG=1 (make test): CI sees a second configuration at no extra cost.  The chapters' key
+# numbers come from the build's notebooks (default NumPy); the unit tests recompute theirs with
+# NumPy's dispatched SIMD loops switched off (NPY_DISABLE_CPU_FEATURES = every feature group NumPy
+# found on this CPU beyond its baseline, e.g. X86_V3 = AVX2/FMA3: tools/portability.py --simd-groups),
+# so a claim that holds only at one machine's rounding fails here.  OpenBLAS's kernel choice
+# (OPENBLAS_CORETYPE) is left as the machine sets it.
+SIMD_OFF = $(if $(filter 1,$(SECOND_CONFIG)),NPY_DISABLE_CPU_FEATURES="$$($(BIN)/python tools/portability.py --simd-groups)")
 unit: env
-	ROLLINGROBOTS_FAST=1 ROLLINGROBOTS_LIBHASH=$(LIBHASH) ROLLINGROBOTS_REQUIRE_FULL=$(REQUIRE_FULL) MPLBACKEND=Agg $(BIN)/python -m pytest -m "not slow" --durations=12 $(if $(filter-out 0,$(UNIT_WORKERS)),-n $(UNIT_WORKERS) --dist loadfile)
+	$(SIMD_OFF) ROLLINGROBOTS_FAST=1 ROLLINGROBOTS_LIBHASH=$(LIBHASH) ROLLINGROBOTS_REQUIRE_FULL=$(REQUIRE_FULL) MPLBACKEND=Agg $(BIN)/python -m pytest -m "not slow" --durations=12 $(if $(filter-out 0,$(UNIT_WORKERS)),-n $(UNIT_WORKERS) --dist loadfile)
+
+# Every chapter of book/_toc.yml re-executed in full mode under three configurations of the kind
+# another machine brings (NumPy without its SIMD loops, one BLAS thread, every iterative solve's
+# guess moved by 1e-12 relative), every key number checked against tests/expected/ as the chapter
+# tests check it; the spreads go to data/benchmarks/portability.json (the benchmarks chapter shows
+# them), the notebooks to build/portability/.  Not part of make test: three full executions of the
+# book (about 3 x 14 min on 2 cores).  CONFIGS="blas-1-thread" or CHAPTERS="ohsawa_geometry" narrow it.
+test-portable: env
+	nice $(BIN)/python tools/portability.py --jobs $(JOBS) $(if $(CONFIGS),--configs $(CONFIGS)) $(if $(CHAPTERS),--chapters $(CHAPTERS))
 
 test-slow: env
 	$(BIN)/python -m pytest -m slow
