@@ -81,7 +81,8 @@ def test_log_inverts_exp_at_every_angle_including_pi(rng):
                                                                np.nextafter(np.pi, 0), np.pi]])
     a = theta[:, None] * n
     got = so3.logm_so3(so3.expm_so3(a))
-    got[-1] *= np.sign(got[-1] @ a[-1])                             # at pi: +-a, the same rotation
+    # at pi, and at the double below it (sin = 4e-16, R's rounding), the sign is R's rounding: +-a
+    got[-2:] *= np.sign(np.sum(got[-2:] * a[-2:], axis=1))[:, None]
     assert np.all(np.abs(got - a) <= _log_tolerance(a)), np.max(np.abs(got - a) / _log_tolerance(a))
 
 

@@ -128,15 +128,19 @@ def logm_so3(R, *, atol: float = 1e-8) -> np.ndarray:
       normalised, whose rounding is relative to 1 - cos t instead of to sin t; its sign is
       that of the skew part w.
 
-    So logm_so3(expm_so3(a)) = a to a few ulps, elementwise, for every |a| < pi (a
-    component much smaller than |a| gets an absolute error of a few ulps of
-    min(tan(t/2), cot(t/2)) |a|: R's rounding, relative to its O(1) entries).
+    So logm_so3(expm_so3(a)) = a to a few ulps, elementwise, for every |a| < pi but the
+    last ulp or two (below); a component much smaller than |a| gets an absolute error of
+    a few ulps of min(tan(t/2), cot(t/2)) |a|: R's rounding, relative to its O(1)
+    entries.  (Measured against 40-digit mpmath: at most 4.2 ulps of each component for
+    pi - |a| from 1e-2 to 1e-14 and |a| from 1e-2 to 1e-12; tests/test_so3.py.)
 
     At a half-turn the skew part is zero (or rounding only) and a and -a are the same
     rotation.  Rule: the sign follows w wherever w . n != 0; where it is exactly zero
     (as for diag(1, -1, -1)) the component of n with the largest diagonal entry of
     R + R^T (the largest |n_k|, the first of equal ones) is positive.  So
-    logm_so3(expm_so3(a)) = +-a at |a| = pi.
+    logm_so3(expm_so3(a)) = +-a at |a| = pi, and within an ulp or two of pi, where
+    sin|a| (4e-16 at the double below pi) is the size of R's rounding, its sign too is
+    R's rounding (21 of 5000 random axes came back as -a there, none at two ulps).
 
     >>> import numpy as np
     >>> np.allclose(logm_so3(expm_so3([0.1, 0.2, -0.3])), [0.1, 0.2, -0.3])
