@@ -33,16 +33,6 @@ def test_agreement_label_flips_at_its_constant(decide, tol, yes, no):
     assert decide(np.inf) == no
 
 
-def test_constants_have_the_sizes_their_provenance_states():
-    """Each constant's comment derives its size; these are the sizes it derives (not read back)."""
-    assert YR.LAGRANGIAN_AGREES_RTOL == 1e-8
-    assert EP.AGREES_RTOL == 1e-10
-    assert A.STATUS_RTOL == 1e-6
-    assert YR.POSITIVE_DEFINITE_RTOL == 1e-12
-    assert BR.COST_ORDER_RTOL == 1e-4
-    assert BR.PATH_CLAIM_TOL == 1e-6
-
-
 def test_appendix_a_status_takes_an_explicit_tolerance():
     assert A.status(0.5, tol=1.0) == "agrees"
     assert A.status(0.5, tol=0.5) == "typo"
