@@ -292,12 +292,19 @@ def test_composed_loops_reach_the_stored_target():
             R, phi, x = tr.R[-1], tr.phi[-1], tr.x[-1]
     np.testing.assert_allclose(x, steer["x_target"], atol=1e-6)
     np.testing.assert_allclose(R, R_star, atol=1e-6)
-    # the stored warm start is a cache, not the answer: from a guess 1e-3 away on every loop size the
-    # least squares converges again (5 equations, 6 sizes: to a nearby member of a curve of solutions)
-    again, resid2 = holonomy.steer_by_loops(PAPER, steer["x_target"], R_star,
-                                            guess=np.asarray(steer["warm_start"]) + 1e-3)
-    assert resid2 < 1e-8
-    assert np.max(np.abs(again - sizes)) < 0.01
+    # 5 equations, 6 sizes: the rule holds b3 at its guess value, so the root is isolated.  From a guess
+    # 1e-3 away on the five free sizes the solve returns to the same sizes, within what the certificate
+    # bounds (|J^-1| |F|), not merely to a nearby member of the curve of solutions
+    assert sizes[5] == steer["warm_start"][5] == steer["cold_guess"][5]
+    moved = np.asarray(steer["warm_start"]) + np.r_[1e-3 * np.ones(5), 0.0]
+    again, resid2 = holonomy.steer_by_loops(PAPER, steer["x_target"], R_star, guess=moved)
+    assert resid2 < 1e-12 and again[5] == sizes[5]
+    cert = holonomy.steering_certificate(PAPER, steer["x_target"], R_star, again)
+    assert 10 < cert["jacobian_inverse_norm"] < 100          # regular: the root is isolated
+    # each within the Newton bound of the root (at most 1e-10, tests/expected/ohsawa_geometry.json)
+    assert np.max(np.abs(again - sizes)) < 1e-10 + cert["newton_bound"]
+    with pytest.raises(ValueError, match="fixed = 6 is out of range"):
+        holonomy.steer_by_loops(PAPER, steer["x_target"], R_star, guess=moved, fixed=6)
 
 
 def test_area_rule_closed_form_keeps_its_digits_for_a_wide_track():

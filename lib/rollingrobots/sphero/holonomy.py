@@ -28,7 +28,8 @@ from rollingrobots.liegroup import rkmk4
 from rollingrobots.sphero.model import SpheroParameters
 
 __all__ = ["rectangle_loop", "diamond_loop", "validate_loop", "traverse", "stokes_displacement",
-           "rotation_angle_axis", "area_rule_rectangle_stable", "pure_rotation_holonomy"]
+           "rotation_angle_axis", "area_rule_rectangle_stable", "pure_rotation_holonomy", "compose_loops",
+           "steer_by_loops", "steering_certificate", "STEER_FIXED"]
 
 
 def rectangle_loop(alpha: float, beta: float) -> np.ndarray:
@@ -171,29 +172,96 @@ def compose_loops(params: SpheroParameters, sizes, *, steps_per_unit_time: float
     return R, x, runs
 
 
-def steer_by_loops(params: SpheroParameters, x_target, R_target, guess=(6.0, 6.0, 3.0, 3.0, -6.0, 4.0),
-                   tol: float = 1e-8):
-    """Find loop sizes whose composition reaches (R_target, x_target): a constructive use of holonomy.
+STEER_FIXED = 5
+"""Index of the loop size that :func:`steer_by_loops` holds at its guess value: b3, the last
+rectangle's second side.  Of the six sizes it is one whose 5 x 5 complement has a well-conditioned
+Jacobian at the book's target (condition number 15; holding a1 instead gives 130)."""
 
-    Least squares (scipy, trust-region) on the residual (x(T) - x_target, log(R_target^T R_T)).
-    Raises ``RuntimeError`` with the residual when the target is not reached to ``tol``.
-    """
-    from scipy.optimize import least_squares
 
+def _steering_residual(params, x_target, R_target):
     from rollingrobots.so3 import logm_so3
-
-    x_target = np.asarray(x_target, float)
-    R_target = np.asarray(R_target, float)
 
     def residual(sizes):
         R, x, _ = compose_loops(params, sizes)
         return np.concatenate([x - x_target, logm_so3(R_target.T @ R)])
+    return residual
 
-    res = least_squares(residual, np.asarray(guess, float), xtol=1e-14, ftol=1e-14, gtol=1e-14)
+
+def _check_fixed(fixed) -> int:
+    if isinstance(fixed, bool) or not isinstance(fixed, (int, np.integer)) or not 0 <= fixed < 6:
+        raise ValueError(f"fixed = {fixed!r} is out of range (valid range: an integer index 0 <= fixed <= 5 "
+                         "of the six loop sizes)")
+    return int(fixed)
+
+
+def steer_by_loops(params: SpheroParameters, x_target, R_target, guess=(6.0, 6.0, 3.0, 3.0, -6.0, 4.0),
+                   tol: float = 1e-8, *, fixed: int = STEER_FIXED):
+    """Find loop sizes whose composition reaches (R_target, x_target): a constructive use of holonomy.
+
+    The target is 5 equations (x(T) - x_target: 2, log(R_target^T R_T): 3) in the 6 loop sizes of
+    :func:`compose_loops`, so the solutions form a curve, and an unconstrained least squares would
+    stop at a point of it that depends on rounding.  Rule: the size of index ``fixed`` (default
+    :data:`STEER_FIXED`, b3) is held at its value in ``guess``; the other five solve the square
+    5 x 5 system (scipy least squares, trust region), whose root is isolated where its Jacobian is
+    regular (:func:`steering_certificate` bounds the distance to it).  The five free sizes start
+    from ``guess`` (moved by :func:`rollingrobots.perturb.perturb_guess` when its switch is on; the
+    held size never is: it is part of the problem, not of the start).
+    Raises ``RuntimeError`` with the residual when the target is not reached to ``tol``.
+    """
+    from scipy.optimize import least_squares
+
+    from rollingrobots.perturb import perturb_guess
+
+    k = _check_fixed(fixed)
+    start = np.asarray(guess, float)
+    if start.shape != (6,) or not np.all(np.isfinite(start)):
+        raise ValueError(f"guess must be 6 finite loop sizes; got {np.asarray(guess).tolist()}")
+    residual = _steering_residual(params, np.asarray(x_target, float), np.asarray(R_target, float))
+    free = np.arange(6) != k
+
+    def square(z):
+        s = start.copy()
+        s[free] = z
+        return residual(s)
+
+    res = least_squares(square, perturb_guess(start[free], "holonomy.steer_by_loops"),
+                        xtol=1e-14, ftol=1e-14, gtol=1e-14)
     err = float(np.max(np.abs(res.fun)))
     if err > tol:
         raise RuntimeError(f"loops did not reach the target: residual {err:.3g} (tolerance {tol:g})")
-    return res.x, err
+    sizes = start.copy()
+    sizes[free] = res.x
+    return sizes, err
+
+
+def steering_certificate(params: SpheroParameters, x_target, R_target, sizes, *, fixed: int = STEER_FIXED,
+                         step: float = 1e-6) -> dict:
+    """How far ``sizes`` can be from the isolated root of :func:`steer_by_loops`'s square system.
+
+    J is the 5 x 5 Jacobian of the residual F in the five free sizes, by central differences with
+    ``step`` (truncation ~ step^2 = 1e-12 relative: it changes |J^{-1}| by as little).  To first
+    order (Newton's step) the root lies within |J^{-1} F| <= |J^{-1}|_inf |F|_inf of ``sizes``
+    (max norms).  Returns ``residual`` |F|_inf, ``jacobian_inverse_norm``, ``newton_step``
+    |J^{-1} F|_inf, ``newton_bound`` |J^{-1}|_inf |F|_inf and ``condition`` (2-norm).
+    """
+    k = _check_fixed(fixed)
+    s = np.asarray(sizes, float)
+    if s.shape != (6,):
+        raise ValueError(f"sizes must be 6 numbers; got shape {s.shape}")
+    residual = _steering_residual(params, np.asarray(x_target, float), np.asarray(R_target, float))
+    F = residual(s)
+    cols = []
+    for j in (j for j in range(6) if j != k):
+        e = np.zeros(6)
+        e[j] = step
+        cols.append((residual(s + e) - residual(s - e)) / (2 * step))
+    J = np.column_stack(cols)
+    Jinv = np.linalg.inv(J)
+    inv_norm = float(np.linalg.norm(Jinv, np.inf))
+    res = float(np.max(np.abs(F)))
+    return {"residual": res, "jacobian_inverse_norm": inv_norm,
+            "newton_step": float(np.max(np.abs(Jinv @ F))), "newton_bound": inv_norm * res,
+            "condition": float(np.linalg.cond(J))}
 
 
 def pure_rotation_holonomy(params: SpheroParameters, alpha: float) -> np.ndarray:
