@@ -122,3 +122,20 @@ def test_path_claims_flip_at_their_constant(monkeypatch):
     assert all(BR._path_claims(np.zeros(2), np.ones(2), 0.0, 0.5).values())
     monkeypatch.setattr(BR, "PATH_CLAIM_TOL", 3.0 * BELOW)
     assert not BR._path_claims(np.zeros(2), np.ones(2), 0.0, 0.5)["z_tilde'(a_e) = 0"]
+
+
+def test_distinct_extremals_merge_below_their_constant(monkeypatch):
+    """The gait search's count of distinct extremals: costates closer than the constant merge."""
+    from rollingrobots.sphero import gait_results as GR
+
+    z = np.array([1.0, 2.0, -3.0, 0.5, 0.0, 4.0, -1.0])
+    step = np.zeros(7)
+    step[2] = 4.0 * GR.DISTINCT_COSTATE_RTOL          # relative to max |z| = 4
+    near = [{"z": z, "cost": 1.0, "source": "cold"},
+            {"z": z + step * BELOW, "cost": 1.0 + 1e-12, "source": "cache"}]
+    out = GR._distinct(near)
+    assert len(out) == 1 and out[0]["source"] == "cold+cache"
+    far = [{"z": z, "cost": 1.0, "source": "cold"}, {"z": z + step / BELOW, "cost": 2.0, "source": "cache"}]
+    assert [s["source"] for s in GR._distinct(far)] == ["cold", "cache"]
+    monkeypatch.setattr(GR, "DISTINCT_COSTATE_RTOL", 0.0)
+    assert len(GR._distinct(near)) == 2

@@ -29,6 +29,14 @@ from rollingrobots.registry import Reproduction
 from rollingrobots.sphero import gait, holonomy, model
 
 CACHE = "ohsawa_optimal_gait.json"
+
+#: Two extremals are the same (counted once, their ``source`` joined) when their initial costates
+#: differ by less than this relative to the larger.  Its size: two solves of one extremal agree to
+#: the shooting's accuracy (residual 1e-9, amplified by the multiple-shooting Jacobian's
+#: conditioning; the cold start and the stored fig6 extremal merge into "cold+cache" at every
+#: build), while the distinct extremals stored differ by at least 0.58 relative (steering; 0.99
+#: for fig6).  1e-5 lies between the two by orders of magnitude.
+DISTINCT_COSTATE_RTOL = 1e-5
 FIG6_ALPHA, FIG6_BETA = np.pi, 1.5 * np.pi
 T_STEERING = 20.0
 #: The settable entries of the steering target (defaults from data/ohsawa_steering.json).
@@ -81,12 +89,13 @@ def _same_target(entry: dict, tg: dict, p) -> bool:
 
 
 def _distinct(sols: list[dict]) -> list[dict]:
-    """Distinct extremals (initial costates apart by more than 1e-5 relative), cheapest first; a
-    duplicate adds its ``source`` to the one kept (e.g. ``cold+cache``)."""
+    """Distinct extremals (initial costates apart by more than :data:`DISTINCT_COSTATE_RTOL`
+    relative), cheapest first; a duplicate adds its ``source`` to the one kept (e.g. ``cold+cache``)."""
     out: list[dict] = []
     for s in sorted(sols, key=lambda s: s["cost"]):
         k = s["z"][:7]
-        same = [o for o in out if np.max(np.abs(k - o["z"][:7])) < 1e-5 * max(1.0, np.max(np.abs(k)))]
+        same = [o for o in out
+                if np.max(np.abs(k - o["z"][:7])) < DISTINCT_COSTATE_RTOL * max(1.0, np.max(np.abs(k)))]
         if same:
             if s["source"] not in same[0]["source"].split("+"):
                 same[0]["source"] += "+" + s["source"]
