@@ -1,0 +1,461 @@
+"""Second-order conditions of a normal extremal: Legendre, Jacobi fields, conjugate times, Morse index.
+
+The method is the one of Bonnard, Caillau & Trelat, "Second order optimality conditions in the
+smooth case and applications in optimal control", ESAIM: COCV 13 (2007) 207-236 (the COTCOT
+algorithm), for a normal extremal of a *regular* Hamiltonian.  Convention of the book (the
+disk's (3.20)): H(x, p, u) = L(x, u) + p . f(x, u), minimised in u, so the strengthened Legendre
+condition is H_uu > 0 and, with u eliminated, the extremal solves x' = H_p, p' = -H_x.
+
+1. :func:`legendre`: the least eigenvalue of H_uu along the extremal, and where.
+2. :func:`jacobi_fields`: the extremal and its variational equations (dx, dp)' = A (dx, dp), from
+   (dx(0), dp(0)) = (0, I) (a fixed initial point), DOP853 at rtol = atol = 1e-12.  A is the
+   caller's Jacobian of the canonical system (the book's generated one); central differences only
+   when none is given, and the result says so.
+3. :func:`conjugate_times`: the t > 0 where the Jacobi fields meet the end condition, i.e. the
+   zeros of det dx(t)/dp(0) for a fixed end point (BCT07, Def. 2.4); for a partly free end with
+   tangent space V (a projection P onto it) the zeros of det [W^T dx; V^T dp], W spanning V's
+   orthogonal complement (the focal times of a linear end condition with no terminal cost).
+4. The Morse index: the number of conjugate times in (0, T) with multiplicity (the Morse index
+   theorem; BCT07, Sec. 2.3); ``local_minimum`` when Legendre holds strictly and none is in (0, T].
+
+On SO(3) x R^k the state is (R, y), the costate p = (mu, p_y) in R^n, n = 3 + k, and the
+variations are trivialised (R varied as R Exp(xi) for ``"left"``, Exp(xi) R for ``"right"``, the
+Sphero's convention), so the Jacobian is square in the group's dimension (not on R's 9 entries).
+
+No invented roots: near t = 0 the determinant vanishes to high order and its sign is rounding.
+The test uses the matrix with each column j divided by the norm of the whole Jacobi field
+(dx, dp)(t) e_j (the determinant keeps its sign, |det| <= 1), and its smallest singular value
+sigma.  That norm never vanishes (the flow's Jacobian is invertible), so a column that is 0 at a
+conjugate time (n = 1, or a field along an axis) is not blown up to unit length as by its own
+norm, and sigma measures singularity against the field's size, the scale of its integration
+error.  A sign is trusted only where sigma > SIGMA_TOL.  The search starts at t_min, the first point of a geometric grid T 2^-j where sigma >
+SIGMA_TOL (or the caller's t_min, refused if sigma <= SIGMA_TOL there).  Below t_min the matrix is
+singular to rounding and the numbers decide nothing: there the certificate is the theorem that
+under the strengthened Legendre condition the first conjugate time is positive (BCT07, Sec. 2.3),
+and t_min is reported so the caller can compare it with the time scale.  Past t_min a root is a
+sign change refined by brentq, or a minimum of sigma (an even multiplicity, where the sign does
+not change), and it is kept only if sigma falls below SIGMA_TOL there; its multiplicity is the
+number of singular values below MULTIPLICITY_TOL.
+
+>>> import numpy as np
+>>> # harmonic oscillator min int (u^2 - x^2)/2, x' = u: H = -p^2/2 - x^2/2, x' = -p, p' = x
+>>> field = lambda t, x, p: (-p, x)
+>>> A = lambda t, x, p: np.array([[0.0, -1.0], [1.0, 0.0]])
+>>> res = second_order(field, [0.0], [1.0], 7.0, lambda t, x, p: np.eye(1), jacobian=A)
+>>> [round(tc / np.pi, 9) for tc in res.conjugate_times], res.morse_index, res.local_minimum
+([1.0, 2.0], 2, False)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
+
+from rollingrobots.so3 import expm_so3, hat, is_rotation
+
+__all__ = ["RTOL", "ATOL", "FD_STEP", "SIGMA_TOL", "MULTIPLICITY_TOL", "END_RTOL", "LEGENDRE_RTOL",
+           "PROJECTION_TOL", "METHOD", "legendre", "jacobi_fields", "JacobiFlow", "find_conjugate_times",
+           "conjugate_times", "ConjugateSearch", "second_order", "SecondOrder"]
+
+# Tolerances of DOP853 for the extremal and its Jacobi fields: near the double-precision floor,
+# so that the column-scaled Jacobian is known to ~1e-11 over the book's horizons.
+RTOL = 1e-12
+ATOL = 1e-12
+# Central differences of the vector field: h = eps^(1/3) max(1, |z_j|) balances the O(h^2)
+# truncation against the eps/h rounding (Nocedal & Wright, Numerical Optimization, Sec. 8.1).
+FD_STEP = float(np.finfo(float).eps) ** (1.0 / 3.0)
+# A sign of the scaled determinant is trusted, and a conjugate time accepted, by comparing the
+# smallest singular value of the column-scaled Jacobian with this: the matrix is integrated to
+# ~1e-12 (RTOL, ATOL), and 1e-8 leaves four decades for the growth of that error along the flow.
+SIGMA_TOL = 1e-8
+# Multiplicity at a root: singular values below this count.  The vanishing ones are at the
+# integration's accuracy (~1e-11); the others are O(1) (unit columns) unless two conjugate times
+# lie closer than ~1e-6 of each other.
+MULTIPLICITY_TOL = 1e-6
+# A root within END_RTOL T of T is the end point itself (conjugate at T: not counted in the index,
+# but no strict minimum); roots are located to ~1e-11 T, so 1e-9 leaves a margin of 100.
+END_RTOL = 1e-9
+# Strict Legendre: least eigenvalue of H_uu above this fraction of its largest (below it H_uu is
+# singular to the rounding of a generated expression, ~1e-16 relative, with a wide margin).
+LEGENDRE_RTOL = 1e-10
+# A projection P onto the end condition's tangent space: symmetric and idempotent to this.
+PROJECTION_TOL = 1e-10
+METHOD = "Jacobi-field rank test (COTCOT, Bonnard, Caillau & Trelat 2007)"
+_N_GRID = 1000          # uniform search points on [t_min, T], plus DOP853's own steps
+_N_GEOMETRIC = 60       # t_min is sought on T 2^-j, j = 60..1 (down to ~1e-18 T)
+
+
+def _finite(a, name: str) -> np.ndarray:
+    arr = np.asarray(a, dtype=float)
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} = {a!r} is out of range (valid: finite numbers, no NaN or inf)")
+    return arr
+
+
+def _horizon(T) -> float:
+    try:
+        T = float(T)
+    except (TypeError, ValueError):
+        raise ValueError(f"T = {T!r} is out of range (valid: a finite number T > 0)") from None
+    if not (np.isfinite(T) and T > 0):
+        raise ValueError(f"T = {T!r} is out of range (valid: a finite number T > 0)")
+    return T
+
+
+def _eigen_range(H_uu, t_grid):
+    """(least eigenvalue, its t, largest |eigenvalue|) of the symmetric part of H_uu on t_grid."""
+    ts = _finite(t_grid, "t_grid").ravel()
+    if ts.size == 0:
+        raise ValueError("t_grid = [] is out of range (valid: at least one time)")
+    least, where, big = np.inf, float(ts[0]), 0.0
+    for t in ts:
+        H = np.asarray(H_uu(float(t)), dtype=float)
+        H = H.reshape(1, 1) if H.ndim == 0 else H
+        if H.ndim != 2 or H.shape[0] != H.shape[1]:
+            raise ValueError(f"H_uu(t = {t:g}) has shape {H.shape} (valid: a square (m, m) matrix)")
+        _finite(H, f"H_uu(t = {t:g})")
+        lam = np.linalg.eigvalsh(0.5 * (H + H.T))
+        big = max(big, float(np.max(np.abs(lam))))
+        if lam[0] < least:
+            least, where = float(lam[0]), float(t)
+    return least, where, big
+
+
+def legendre(H_uu, t_grid):
+    """The least eigenvalue of H_uu(t) over ``t_grid`` and the t where it is reached.
+
+    The strengthened Legendre condition (BCT07, assumption (A1)) is that it be > 0.
+    ``H_uu`` is a callable of t returning a square symmetric (m, m) matrix.
+
+    >>> import numpy as np
+    >>> legendre(lambda t: np.diag([1.0 + t, 2.0 - t]), np.linspace(0.0, 1.5, 4))
+    (0.5, 1.5)
+    """
+    least, where, _ = _eigen_range(H_uu, t_grid)
+    return least, where
+
+
+@dataclass
+class JacobiFlow:
+    """An extremal and its Jacobi fields on [0, T] (dense output of one DOP853 run).
+
+    ``jacobian`` is ``"caller"`` or ``"central differences"``; ``group`` is None (R^n) or the
+    trivialisation ("left" or "right") of the rotation; ``n`` the dimension of x (and of p).
+    """
+    sol: object
+    T: float
+    n: int
+    group: str | None
+    jacobian: str
+    steps: np.ndarray = None      # DOP853's step times (added to the search grid)
+
+    def state(self, t):
+        """(x, p) at t, or (R, y, p) on SO(3) x R^k."""
+        z = self.sol(t)
+        if self.group is None:
+            return z[:self.n], z[self.n:2 * self.n]
+        return z[:9].reshape(3, 3), z[9:9 + self.n - 3], z[6 + self.n:6 + 2 * self.n]
+
+    def variations(self, t):
+        """(dx(t), dp(t)), each (n, n): column j is the Jacobi field with dp(0) = e_j."""
+        off = 2 * self.n + (6 if self.group else 0)
+        Phi = self.sol(t)[off:].reshape(2 * self.n, self.n)
+        return Phi[:self.n], Phi[self.n:]
+
+
+def _central_jacobian(F, t, R, w, group):
+    """Central differences of (omega, w') or z' in the chart (xi, w) or z, column by column."""
+    m = w.size + (3 if group else 0)
+    A = np.empty((m, m))
+    for j in range(m):
+        if group and j < 3:
+            h = FD_STEP
+            E = [expm_so3(s * h * np.eye(3)[j]) for s in (1.0, -1.0)]
+            Rs = [R @ e for e in E] if group == "left" else [e @ R for e in E]
+            plus, minus = F(t, Rs[0], w), F(t, Rs[1], w)
+        else:
+            k = j - 3 if group else j
+            h = FD_STEP * max(1.0, abs(w[k]))
+            wp, wm = w.copy(), w.copy()
+            wp[k] += h
+            wm[k] -= h
+            plus, minus = F(t, R, wp), F(t, R, wm)
+        A[:, j] = (plus - minus) / (2.0 * h)
+    return A
+
+
+def jacobi_fields(field, x0, p0, T, *, jacobian=None, R0=None, trivialisation="left"):
+    """Integrate the extremal from (x0, p0) and its Jacobi fields from (dx, dp)(0) = (0, I) to T.
+
+    R^n: ``field(t, x, p) -> (x', p')`` (that is (H_p, -H_x)); ``jacobian(t, x, p)`` the (2n, 2n)
+    matrix d(x', p')/d(x, p).  SO(3) x R^k (``R0`` given, ``x0`` = y in R^k, ``p0`` = (mu, p_y) in
+    R^{3+k}): ``field(t, R, y, p) -> (omega, y', p')`` with R' = R hat(omega) (``"left"``) or
+    hat(omega) R (``"right"``), and ``jacobian(t, R, y, p)`` the (2n, 2n) derivative of
+    (omega, y', p') in (xi, y, p), R varied as R Exp(xi) or Exp(xi) R; the chart's own term
+    -/+ hat(omega) xi is added here (BCT07 Sec. 2.2, the linearised canonical system).
+    Without ``jacobian`` it is taken by central differences (:data:`FD_STEP`).
+
+    >>> import numpy as np
+    >>> flow = jacobi_fields(lambda t, x, p: (-p, x), [0.0], [1.0], np.pi / 2)
+    >>> dx, dp = flow.variations(np.pi / 2)
+    >>> round(float(dx[0, 0]), 9), flow.jacobian     # dx = -sin t
+    (-1.0, 'central differences')
+    """
+    T = _horizon(T)
+    p0 = _finite(p0, "p0").ravel()
+    x0 = _finite(x0, "x0").ravel()
+    n = p0.size
+    if R0 is None:
+        if x0.size != n or n == 0:
+            raise ValueError(f"x0 has {x0.size} entries and p0 {n} (valid: the same number, >= 1)")
+        group = None
+        z0 = np.concatenate([x0, p0])
+
+        def F(t, R, w):
+            dx, dp = field(t, w[:n], w[n:])
+            return np.concatenate([np.ravel(dx), np.ravel(dp)])
+    else:
+        if trivialisation not in ("left", "right"):
+            raise ValueError(f"trivialisation = {trivialisation!r} is out of range (valid: 'left', 'right')")
+        R0 = _finite(R0, "R0")
+        if R0.shape != (3, 3) or not is_rotation(R0, atol=1e-9):
+            raise ValueError(f"R0 = {R0.tolist()!r} is out of range (valid: a rotation matrix, 3 x 3)")
+        if x0.size != n - 3:
+            raise ValueError(f"x0 (y) has {x0.size} entries and p0 {n} (valid: len(p0) = 3 + len(y))")
+        group = trivialisation
+        z0 = np.concatenate([R0.ravel(), x0, p0])
+
+        def F(t, R, w):
+            om, dy, dp = field(t, R, w[:n - 3], w[n - 3:])
+            return np.concatenate([np.ravel(om), np.ravel(dy), np.ravel(dp)])
+
+    def rhs(t, Y):
+        if group is None:
+            R, w = None, Y[:2 * n]
+        else:
+            R, w = Y[:9].reshape(3, 3), Y[9:6 + 2 * n]
+        v = F(t, R, w)
+        if jacobian is None:
+            A = _central_jacobian(F, t, R, w, group)
+        elif group is None:
+            A = np.array(jacobian(t, w[:n], w[n:]), dtype=float)
+        else:
+            A = np.array(jacobian(t, R, w[:n - 3], w[n - 3:]), dtype=float)
+        if A.shape != (2 * n, 2 * n):
+            raise ValueError(f"jacobian returned shape {A.shape} (valid: ({2 * n}, {2 * n}))")
+        if not (np.all(np.isfinite(v)) and np.all(np.isfinite(A))):
+            raise ValueError(f"the canonical system is not finite at t = {t!r} (valid: finite "
+                             f"field and Jacobian along the extremal)")
+        Phi = Y[-2 * n * n:].reshape(2 * n, n)
+        if group is None:
+            head = v
+        else:
+            om = v[:3]
+            A[:3, :3] += -hat(om) if group == "left" else hat(om)
+            dR = R @ hat(om) if group == "left" else hat(om) @ R
+            head = np.concatenate([dR.ravel(), v[3:]])
+        return np.concatenate([head, (A @ Phi).ravel()])
+
+    Phi0 = np.vstack([np.zeros((n, n)), np.eye(n)])
+    sol = solve_ivp(rhs, (0.0, T), np.concatenate([z0, Phi0.ravel()]), method="DOP853",
+                    rtol=RTOL, atol=ATOL, dense_output=True)
+    if not sol.success:
+        raise RuntimeError(f"the Jacobi fields did not integrate to T = {T}: {sol.message}")
+    return JacobiFlow(sol=sol.sol, T=T, n=n, group=group, steps=np.asarray(sol.t),
+                      jacobian="caller" if jacobian is not None else "central differences")
+
+
+def _end_spaces(P, n):
+    """(W, V): orthonormal bases of the end tangent space's complement and of the space itself."""
+    if P is None:
+        return np.eye(n), np.zeros((n, 0))
+    P = np.asarray(P, dtype=float)
+    if P.ndim != 2 or P.shape != (n, n):
+        raise ValueError(f"end_projection has shape {P.shape} (valid: a square ({n}, {n}) projection)")
+    _finite(P, "end_projection")
+    if np.max(np.abs(P - P.T)) > PROJECTION_TOL or np.max(np.abs(P @ P - P)) > PROJECTION_TOL:
+        raise ValueError(f"end_projection = {P.tolist()!r} is out of range (valid: P = P^T = P^2 "
+                         f"to {PROJECTION_TOL:g}, the orthogonal projection onto the end tangent space)")
+    lam, Q = np.linalg.eigh(P)
+    return Q[:, lam < 0.5], Q[:, lam >= 0.5]
+
+
+def _golden_minimum(f, a, b, xtol):
+    """Golden-section minimum of a unimodal f on [a, b] to ``xtol``.  Not scipy's bounded Brent:
+    its relative floor sqrt(eps)|x| would leave sigma ~ 1e-8 at an even root (sigma ~ |t - t*|)."""
+    g = (np.sqrt(5.0) - 1.0) / 2.0
+    c, d = b - g * (b - a), a + g * (b - a)
+    fc, fd = f(c), f(d)
+    while b - a > xtol:
+        if fc <= fd:
+            b, d, fd = d, c, fc
+            c = b - g * (b - a)
+            fc = f(c)
+        else:
+            a, c, fc = c, d, fd
+            d = a + g * (b - a)
+            fd = f(d)
+    return 0.5 * (a + b)
+
+
+@dataclass
+class ConjugateSearch:
+    """Conjugate times found in [t_min, T] with their multiplicities, and the scanned curves."""
+    times: tuple
+    multiplicities: tuple
+    t_min: float
+    t: np.ndarray
+    scaled_det: np.ndarray
+    sigma_min: np.ndarray
+
+
+def _scaled(Mt, norms):
+    """(det, singular values) of Mt with column j divided by norms[j] > 0."""
+    Ms = Mt / norms
+    return float(np.linalg.det(Ms)), np.linalg.svd(Ms, compute_uv=False)
+
+
+def find_conjugate_times(M, T, *, scale=None, t_min=None, extra_times=()):
+    """The zeros in [t_min, T] of det M(t), ``M`` a callable of t returning (n, n), without the
+    rounding roots near 0 (see the module's docstring): sign changes of the column-scaled det
+    refined by brentq, minima of its smallest singular value sigma, each kept if sigma < SIGMA_TOL.
+    ``scale(t)``: the n positive column scales (default: the columns' own norms, which suits an M
+    none of whose columns vanishes at a root; :func:`conjugate_times` passes the Jacobi fields').
+
+    >>> import numpy as np
+    >>> M = lambda t: np.diag([t, t**5 * (t - 0.5)])          # zero of order 6 at 0, a root at 0.5
+    >>> s = find_conjugate_times(M, 1.0, scale=lambda t: np.ones(2))
+    >>> [round(x, 12) for x in s.times], s.multiplicities
+    ([0.5], (1,))
+    """
+    T = _horizon(T)
+
+    def ev(t):
+        Mt = np.asarray(M(t), dtype=float)
+        norms = np.linalg.norm(Mt, axis=0) if scale is None else np.asarray(scale(t), dtype=float)
+        if np.any(~np.isfinite(norms)) or np.any(norms <= 0.0):
+            raise ValueError(f"column scales {norms!r} at t = {t!r} (valid: finite and > 0)")
+        return _scaled(Mt, norms)
+
+    def det_s(t):
+        return ev(t)[0]
+
+    def sig(t):
+        return float(ev(t)[1][-1])
+
+    if t_min is None:
+        geo = T * 2.0 ** -np.arange(_N_GEOMETRIC, 0, -1)
+        trusted = [g for g in geo if sig(g) > SIGMA_TOL]
+        if not trusted:
+            raise ValueError(f"the scaled Jacobian is singular (sigma <= {SIGMA_TOL:g}) at every t "
+                             f"in [T 2^-{_N_GEOMETRIC}, T/2]: no trusted sign to start from")
+        t_min = trusted[0]
+    else:
+        t_min = float(t_min)
+        if not (0.0 < t_min < T):
+            raise ValueError(f"t_min = {t_min!r} is out of range (valid: 0 < t_min < T = {T})")
+        if sig(t_min) <= SIGMA_TOL:
+            raise ValueError(f"t_min = {t_min!r}: the scaled Jacobian's smallest singular value there is "
+                             f"{sig(t_min):.3g} <= SIGMA_TOL = {SIGMA_TOL:g}, so its sign is rounding "
+                             f"(valid: a larger t_min, the short arc certified otherwise)")
+    uni = np.linspace(t_min, T, _N_GRID)
+    geo = t_min * 2.0 ** np.arange(0, _N_GEOMETRIC)
+    ts = np.unique(np.concatenate([uni, geo[geo < uni[1]],
+                                   [x for x in extra_times if t_min < x < T]]))
+    vals = [ev(t) for t in ts]
+    d = np.array([v[0] for v in vals])
+    s = np.array([v[1][-1] for v in vals])
+    roots = []
+    flips = set()
+    for k in range(len(ts) - 1):
+        if d[k] * d[k + 1] < 0.0:
+            flips.update((k, k + 1))
+            r = brentq(det_s, ts[k], ts[k + 1], xtol=1e-14 * T, rtol=4 * np.finfo(float).eps)
+            if sig(r) < SIGMA_TOL:
+                roots.append(r)
+    for k in range(1, len(ts)):
+        last = k == len(ts) - 1
+        if k in flips or not (s[k] < s[k - 1] and (last or s[k] <= s[k + 1])):
+            continue
+        if last:
+            r = ts[k]
+        else:
+            r = _golden_minimum(sig, ts[k - 1], ts[k + 1], 1e-14 * T)
+        if sig(r) < SIGMA_TOL:
+            roots.append(float(r))
+    if s[-1] < SIGMA_TOL and not any(abs(r - T) <= END_RTOL * T for r in roots):
+        roots.append(T)
+    roots = sorted(roots)
+    kept = [r for i, r in enumerate(roots) if i == 0 or r - roots[i - 1] > END_RTOL * T]
+    mult = tuple(int(np.sum(ev(r)[1] < MULTIPLICITY_TOL)) for r in kept)
+    return ConjugateSearch(times=tuple(float(r) for r in kept), multiplicities=mult, t_min=float(t_min),
+                           t=ts, scaled_det=d, sigma_min=s)
+
+
+def conjugate_times(flow: JacobiFlow, *, end_projection=None, t_min=None):
+    """Conjugate (fixed end) or focal (``end_projection`` P onto the end tangent space) times
+    of a :class:`JacobiFlow` on [t_min, T]: the zeros of det [W^T dx(t); V^T dp(t)] (BCT07 Def. 2.4).
+
+    >>> import numpy as np
+    >>> flow = jacobi_fields(lambda t, x, p: (-p, x), [0.0], [1.0], 2.0,
+    ...                      jacobian=lambda t, x, p: np.array([[0.0, -1.0], [1.0, 0.0]]))
+    >>> round(conjugate_times(flow, end_projection=np.eye(1)).times[0] / np.pi, 9)   # free end
+    0.5
+    """
+    W, V = _end_spaces(end_projection, flow.n)
+
+    def M(t):
+        dx, dp = flow.variations(t)
+        return np.vstack([W.T @ dx, V.T @ dp])
+
+    def scale(t):      # the whole Jacobi field's norm: never 0 (Phi(t) is invertible)
+        return np.linalg.norm(np.vstack(flow.variations(t)), axis=0)
+
+    return find_conjugate_times(M, flow.T, scale=scale, t_min=t_min, extra_times=flow.steps if flow.steps is not None else ())
+
+
+@dataclass(frozen=True)
+class SecondOrder:
+    """The second-order certificate of one extremal (the fields of the book's ``second_order``)."""
+    method: str
+    legendre_min_eig: float
+    conjugate_times: tuple
+    morse_index: int
+    local_minimum: bool
+    reduced_hessian_negative_eigenvalues: int | None = None
+
+    def as_dict(self) -> dict:
+        """JSON-ready: lists and plain numbers."""
+        return {"method": self.method, "legendre_min_eig": float(self.legendre_min_eig),
+                "conjugate_times": [float(t) for t in self.conjugate_times],
+                "morse_index": int(self.morse_index), "local_minimum": bool(self.local_minimum),
+                "reduced_hessian_negative_eigenvalues": self.reduced_hessian_negative_eigenvalues}
+
+
+def second_order(field, x0, p0, T, H_uu, *, jacobian=None, R0=None, trivialisation="left",
+                 end_projection=None, t_min=None, reduced_hessian_negative_eigenvalues=None):
+    """Legendre, conjugate times in (0, T], Morse index and verdict of the extremal from (x0, p0).
+
+    ``field``, ``jacobian``, ``R0``, ``trivialisation`` as in :func:`jacobi_fields`; ``H_uu``
+    takes the same arguments as ``field`` (it is evaluated along the integrated extremal, at the
+    solver's steps and 200 uniform times); ``end_projection`` and ``t_min`` as in
+    :func:`conjugate_times`; ``reduced_hessian_negative_eigenvalues`` the independent direct
+    check (:mod:`rollingrobots.reduced_hessian`), recorded as given.
+    The index counts conjugate times in (0, T) with multiplicity (BCT07, Sec. 2.3); one at T
+    is listed but not counted, and it rules out a strict minimum.
+    """
+    flow = jacobi_fields(field, x0, p0, T, jacobian=jacobian, R0=R0, trivialisation=trivialisation)
+    T = flow.T
+    grid = np.unique(np.concatenate([flow.steps, np.linspace(0.0, T, 200)]))
+    lam, _, lam_max = _eigen_range(lambda t: H_uu(t, *flow.state(t)), grid)
+    search = conjugate_times(flow, end_projection=end_projection, t_min=t_min)
+    index = sum(m for t, m in zip(search.times, search.multiplicities) if t < T * (1.0 - END_RTOL))
+    strict = lam > LEGENDRE_RTOL * lam_max
+    end = "fixed end" if end_projection is None else "partly free end"
+    return SecondOrder(method=f"{METHOD}; Jacobian: {flow.jacobian}; {end}",
+                       legendre_min_eig=float(lam), conjugate_times=search.times,
+                       morse_index=int(index), local_minimum=bool(strict and not search.times),
+                       reduced_hessian_negative_eigenvalues=reduced_hessian_negative_eigenvalues)
