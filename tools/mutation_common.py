@@ -120,7 +120,8 @@ OWN_TESTS = {
     # file(s) that call it
     "rollingrobots.yoke.euler_poincare": ["tests/test_fiori_euler_poincare.py"],
     "rollingrobots.yoke.results": ["tests/test_fiori_lagrangian.py", "tests/test_fiori_optimal.py"],
-    "rollingrobots.yoke.optimal_results": ["tests/test_fiori_optimal.py"],
+    # the same selection as yoke.results (one clean run for both)
+    "rollingrobots.yoke.optimal_results": ["tests/test_fiori_lagrangian.py", "tests/test_fiori_optimal.py"],
     "rollingrobots.sphero.results": ["tests/test_ohsawa_optimal.py"],
     "rollingrobots.sphero.gait": ["tests/test_ohsawa_optimal_gait.py"],
     "rollingrobots.sphero.gait_results": ["tests/test_ohsawa_optimal_gait.py"],
@@ -130,7 +131,8 @@ OWN_TESTS = {
                                    "tests/test_cli.py::test_settings_are_used"],
     "rollingrobots.ball.appendix_a": ["tests/test_pr_appendix_a.py", "tests/test_ledger_pr_appendix.py"],
     "rollingrobots.ball.obstacle_results": ["tests/test_pr_obstacle_branches.py"],
-    "rollingrobots.ball.obstacle_branches": ["tests/test_pr_obstacle_branches.py", "tests/test_pr_obstacle_edges.py"],
+    # the branch tests only (test_pr_obstacle_edges calls it too, but another 190 s clean run a mutant)
+    "rollingrobots.ball.obstacle_branches": ["tests/test_pr_obstacle_branches.py"],
     "rollingrobots.ball.obstacle_branches_cache": ["tests/test_pr_obstacle_branches.py"],
     "rollingrobots.ball.obstacle_course": ["tests/test_pr_obstacle_branches.py"],
     "rollingrobots.ball.obstacle_edges": ["tests/test_pr_obstacle_edges.py"],

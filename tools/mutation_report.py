@@ -241,21 +241,29 @@ def part_estimate(verdicts: dict, seed: int, sample: int) -> dict:
     staging (build/mutation/mutants), which must be the one the verdicts were run on: a changed function
     renumbers its mutants."""
     equivalent = set(equivalent_judgments())
-    strata, per = [], {}
+    strata, per, used = [], {}, []
     for m in OWN_TESTS:
         meta = STAGE / "mutants" / "src" / (m.replace(".", "/") + ".py.meta")
         population = list(json.loads(meta.read_text())["exit_code_by_key"])
         order = shuffle_order(m, population, seed)[:sample]
         run = run_prefix(order, lambda k: k in verdicts or k in equivalent)
+        used += [k for k in run if k in verdicts]
         caught = [k for k in run if k not in equivalent and verdicts[k]["status"] in ("killed", "timeout")]
         survivors = [k for k in run if k not in equivalent and k not in caught]
         per[m.removeprefix("rollingrobots.")] = {"run": len(run), "killed": len(caught),
                                                  "non_equivalent": len(caught) + len(survivors),
-                                                 "survivors": survivors}
+                                                 "survivors": survivors, "population": len(population)}
         if caught or survivors:
             strata.append((len(population), len(caught), len(caught) + len(survivors), False))
     return {**stratified_estimate(strata), "killed": sum(v["killed"] for v in per.values()),
-            "of": sum(v["non_equivalent"] for v in per.values()), "per_module": per}
+            "of": sum(v["non_equivalent"] for v in per.values()),
+            # the estimate covers the modules with at least one verdict (weighted among themselves)
+            "modules_estimated": len(strata), "modules_in_scope": len(OWN_TESTS),
+            "mutants_in_scope": sum(v["population"] for v in per.values()),
+            "mutants_of_estimated_modules": sum(n for n, *_ in strata),
+            # the CPU time of the mutants' test processes in these verdicts (the clean runs not included)
+            "cpu_seconds_of_mutant_runs": round(sum(verdicts[k].get("cpu_seconds", 0) for k in used)),
+            "per_module": per}
 
 
 def _mutmut_version() -> str:
