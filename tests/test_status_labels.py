@@ -139,3 +139,18 @@ def test_distinct_extremals_merge_below_their_constant(monkeypatch):
     assert [s["source"] for s in GR._distinct(far)] == ["cold", "cache"]
     monkeypatch.setattr(GR, "DISTINCT_COSTATE_RTOL", 0.0)
     assert len(GR._distinct(near)) == 2
+
+
+def test_side_of_point_on_the_line_within_its_constant(monkeypatch):
+    from rollingrobots.ball import obstacle_sides as OS
+
+    tol = OS.ON_LINE_ATOL
+    za, zb = (0.0, 0.0), (1.0, 1.0)            # the sweeps' diagonal: the unit normal is (-1, 1)/sqrt 2
+    off = lambda t: (0.5 - t / np.sqrt(2), 0.5 + t / np.sqrt(2))   # noqa: E731  distance t, left side
+    assert OS.side_of_point((0.55, 0.55), za, zb) == "on the line"
+    assert OS.side_of_point(off(tol * 0.5), za, zb) == "on the line"
+    assert OS.side_of_point(off(tol * 2), za, zb) == "left"
+    assert OS.side_of_point(off(-tol * 2), za, zb) == "right"
+    assert OS.side_of_point(off(0.035), za, zb) == "left"
+    monkeypatch.setattr(OS, "ON_LINE_ATOL", 0.1)
+    assert OS.side_of_point(off(0.035), za, zb) == "on the line"

@@ -43,6 +43,13 @@ __all__ = ["SIDES", "POSITION_ATTEMPTS", "SideLost", "lattice_path", "mirror", "
 
 SIDES = ("left", "right")
 
+#: :func:`side_of_point` labels a point "on the line" when its signed distance from the line is
+#: below this (in the maneuver's length unit, the radius).  Its size: the distance is one cross
+#: product of a unit vector with a difference of coordinates of order 1, exact to a few eps
+#: (~1e-16; the grid centres on the diagonal of the sweeps give 0 or ~1e-17), while the grid's
+#: nearest centres off the line are 0.035 away.  1e-12 lies far between the two.
+ON_LINE_ATOL = 1e-12
+
 
 class SideLost(RuntimeError):
     """The side's solution could not be continued to the requested obstacle (a fold, or the
@@ -62,11 +69,12 @@ def mirror(center, z_a, z_b) -> np.ndarray:
 
 
 def side_of_point(point, z_a, z_b) -> str:
-    """``left`` or ``right`` of the directed line z_a -> z_b (``on the line`` when on it to 1e-12)."""
+    """``left`` or ``right`` of the directed line z_a -> z_b (``on the line`` when within
+    :data:`ON_LINE_ATOL` of it, read at call time)."""
     d = _unit(z_a, z_b)
     w = np.subtract(point, z_a)
     cross = d[0] * w[1] - d[1] * w[0]
-    return "on the line" if abs(cross) < 1e-12 else ("left" if cross > 0 else "right")
+    return "on the line" if abs(cross) < ON_LINE_ATOL else ("left" if cross > 0 else "right")
 
 
 def side_taken(man, res, n: int = 2001) -> str:
