@@ -154,3 +154,15 @@ def test_side_of_point_on_the_line_within_its_constant(monkeypatch):
     assert OS.side_of_point(off(0.035), za, zb) == "left"
     monkeypatch.setattr(OS, "ON_LINE_ATOL", 0.1)
     assert OS.side_of_point(off(0.035), za, zb) == "on the line"
+
+
+def test_cheaper_kind_needs_a_margin_beyond_the_cost_accuracy(monkeypatch):
+    from rollingrobots.ball import obstacle_cold as OC
+
+    tol = BR.COST_ORDER_RTOL
+    assert OC.cheaper_kind(16.50, 13.10) == "other kind"      # the right side at the switch pair
+    assert OC.cheaper_kind(16.50, 16.99) == "traced"          # the left side
+    assert OC.cheaper_kind(1.0, 1.0 - tol * BELOW) == "traced"
+    assert OC.cheaper_kind(1.0, 1.0 - 2 * tol) == "other kind"
+    monkeypatch.setattr(BR, "COST_ORDER_RTOL", 0.5)
+    assert OC.cheaper_kind(16.50, 13.10) == "traced"

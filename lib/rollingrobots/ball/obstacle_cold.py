@@ -165,6 +165,16 @@ def public(cold: dict) -> dict:
     return {k: v for k, v in cold.items() if k not in ("solution", "start")}
 
 
+def cheaper_kind(cost_traced: float, cost_other: float) -> str:
+    """"other kind" when the other kind's extremal is cheaper than the traced one beyond the costs'
+    accuracy (:data:`rollingrobots.ball.results.COST_ORDER_RTOL`, which says where its size comes
+    from, read at call time), else "traced": within it the two cannot be ordered, and the traced
+    kind is kept."""
+    from rollingrobots.ball import results
+
+    return "other kind" if cost_other < cost_traced * (1 - results.COST_ORDER_RTOL) else "traced"
+
+
 def other_kind(fam: OffsetFamily, s: float, pair: dict, say=None) -> dict:
     """The second kind of extremal at offset s, against the traced ``pair`` ({"left": result,
     "right": result} at s): :func:`cold_side` from the constant-speed guess on each side, the
@@ -190,7 +200,7 @@ def other_kind(fam: OffsetFamily, s: float, pair: dict, say=None) -> dict:
         d, r = plain_extremal(fam, cold[side])
         plain[side] = {"cost_direct": d["cost"], "cost_indirect": fam.man.cost(r), "net_turns": net_turns(r.y)}
     traced = {side: man.cost(pair[side]) for side in ("left", "right")}
-    best = {side: ("traced" if traced[side] <= checks[side]["cost"] else "other kind") for side in ("left", "right")}
+    best = {side: cheaper_kind(traced[side], checks[side]["cost"]) for side in ("left", "right")}
     pick = {side: pair[side] if best[side] == "traced" else ind[side] for side in ("left", "right")}
     cheapest = kind_switch(fam, s, pick["left"], pick["right"], say=say)
     # "_results" (the other kind's solve_bvp results) is for kinds_figure, not for the JSON numbers
