@@ -91,7 +91,8 @@ _N_GEOMETRIC = 60       # t_min is sought on T 2^-j, j = 60..1 (down to ~1e-18 T
 def _finite(a, name: str) -> np.ndarray:
     arr = np.asarray(a, dtype=float)
     if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} = {a!r} is out of range (valid: finite numbers, no NaN or inf)")
+        shown = arr.tolist() if arr.size <= 16 else f"an array {arr.shape} with a NaN or inf"
+        raise ValueError(f"{name} = {shown} is out of range (valid: finite numbers, no NaN or inf)")
     return arr
 
 
