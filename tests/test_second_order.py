@@ -110,7 +110,9 @@ def test_oscillator_conjugate_at_the_end_point_is_listed_not_counted_and_no_mini
 def test_oscillator_free_end_focal_times_and_index():
     flow = so.jacobi_fields(osc_field, [0.0], [1.0], 5.0, jacobian=osc_jac)
     s = so.conjugate_times(flow, end_projection=np.eye(1))
-    np.testing.assert_allclose(s.times, [np.pi / 2, 1.5 * np.pi], atol=TOL)
+    # the field with dp(T) = 0 is dx = cos(t - T): zero at t = T - pi/2 - k pi
+    np.testing.assert_allclose(s.times, [5.0 - 1.5 * np.pi, 5.0 - np.pi / 2], atol=TOL)
+    assert s.from_end and s.multiplicities == (1, 1)
     r = so.second_order(osc_field, [0.0], [1.0], 5.0, osc_huu, jacobian=osc_jac,
                         end_projection=np.eye(1))
     assert r.morse_index == 2 and "partly free end" in r.method
@@ -156,6 +158,33 @@ def test_reduced_hessian_free_end_index_matches_the_focal_count(T, index):
     jacobi = so.second_order(osc_field, [0.0], [1.0], T, osc_huu, jacobian=osc_jac,
                              end_projection=np.eye(1)).morse_index
     assert jacobi == index == _oscillator_index(T, 40, x_end=None)
+
+
+def test_free_end_index_is_the_focal_count_when_the_shortened_problems_index_falls():
+    """min int (u^2 - a(t) x^2)/2, x' = u, x(0) = 0, x(T) free, with a = 1 up to t = 2 and -4 after
+    (a logistic switch of width 0.1).  By hand, for the sharp switch: the index is 1 for
+    pi/2 < T < 2 (the free-end oscillator), and for long T it is 0: the late cost int (v'^2 + 4 v^2)/2
+    acts as the Robin condition v'(2) = -2 v(2), whose lowest mode sin(k t) on [0, 2] has
+    k cos 2k + 2 sin 2k = 0 at k > 1 (at k = 1 the left side is 1.40 > 0).  So the problem on
+    [0, t] degenerates twice (its index rises near pi/2 and falls near 2.05): a forward count of
+    those would say 2; the focal count (the module's, backward from T) says 0, as the reduced
+    Hessian of a transcription carrying t as a state does (it shares nothing with the fields)."""
+    a = lambda t: 1.0 - 5.0 / (1.0 + np.exp(-(t - 2.0) / 0.1))
+    field = lambda t, x, p: (-p, a(t) * x)
+    jac = lambda t, x, p: np.array([[0.0, -1.0], [a(t), 0.0]])
+    x, u, tau = ca.SX.sym("x", 1), ca.SX.sym("u", 1), ca.SX.sym("tau", 1)
+    L = (u**2 - (1.0 - 5.0 / (1.0 + ca.exp(-(tau - 2.0) / 0.1))) * x**2) / 2
+    for T, index in ((1.8, 1), (4.0, 0)):
+        flow = so.jacobi_fields(field, [0.0], [1.0], T, jacobian=jac)
+        r = so.second_order(field, [0.0], [1.0], T, osc_huu, jacobian=jac, end_projection=np.eye(1))
+        assert r.morse_index == index
+        shortened = so.find_conjugate_times(lambda t: flow.variations(t)[1], T, scale=lambda t:
+                                            np.linalg.norm(np.vstack(flow.variations(t)), axis=0))
+        assert len(shortened.times) == (1 if T < 2 else 2)
+        tt = np.linspace(0.0, T, 41)
+        d = trapezoidal(f=ca.vertcat(u, 1), L=L, x=ca.vertcat(x, tau), u=u, t=tt,
+                        X=np.column_stack([0 * tt, tt]), U=np.zeros((41, 1)), x_start=[0.0, 0.0])
+        assert negative_eigenvalues(d["H_L"], d["J_g"]) == index
 
 
 def test_reduced_hessian_inertia_by_hand():

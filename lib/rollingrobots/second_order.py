@@ -11,10 +11,9 @@ condition is H_uu > 0 and, with u eliminated, the extremal solves x' = H_p, p' =
    (dx(0), dp(0)) = (0, I) (a fixed initial point), DOP853 at rtol = atol = 1e-12.  A is the
    caller's Jacobian of the canonical system (the book's generated one); central differences only
    when none is given, and the result says so.
-3. :func:`conjugate_times`: the t > 0 where the Jacobi fields meet the end condition, i.e. the
-   zeros of det dx(t)/dp(0) for a fixed end point (BCT07, Def. 2.4); for a partly free end with
-   tangent space V (a projection P onto it) the zeros of det [W^T dx; V^T dp], W spanning V's
-   orthogonal complement (the focal times of a linear end condition with no terminal cost).
+3. :func:`conjugate_times`: for a fixed end point the zeros of det dx(t)/dp(0) for t > 0 (BCT07,
+   Def. 2.4); for a partly free end with tangent space V (a projection P onto it) and no terminal
+   cost, the focal times: the t in (0, T) where a Jacobi field ending in V x V^perp has dx(t) = 0.
 4. The Morse index: the number of conjugate times in (0, T) with multiplicity (the Morse index
    theorem; BCT07, Sec. 2.3); ``local_minimum`` when Legendre holds strictly and none is in (0, T].
 
@@ -160,11 +159,15 @@ class JacobiFlow:
             return z[:self.n], z[self.n:2 * self.n]
         return z[:9].reshape(3, 3), z[9:9 + self.n - 3], z[6 + self.n:6 + 2 * self.n]
 
+    def fundamental(self, t):
+        """The (2n, 2n) fundamental matrix of the variational equations, identity at t = 0."""
+        off = 2 * self.n + (6 if self.group else 0)
+        return self.sol(t)[off:].reshape(2 * self.n, 2 * self.n)
+
     def variations(self, t):
         """(dx(t), dp(t)), each (n, n): column j is the Jacobi field with dp(0) = e_j."""
-        off = 2 * self.n + (6 if self.group else 0)
-        Phi = self.sol(t)[off:].reshape(2 * self.n, self.n)
-        return Phi[:self.n], Phi[self.n:]
+        Phi = self.fundamental(t)
+        return Phi[:self.n, self.n:], Phi[self.n:, self.n:]
 
 
 def _central_jacobian(F, t, R, w, group):
@@ -250,7 +253,7 @@ def jacobi_fields(field, x0, p0, T, *, jacobian=None, R0=None, trivialisation="l
         if not (np.all(np.isfinite(v)) and np.all(np.isfinite(A))):
             raise ValueError(f"the canonical system is not finite at t = {t!r} (valid: finite "
                              f"field and Jacobian along the extremal)")
-        Phi = Y[-2 * n * n:].reshape(2 * n, n)
+        Phi = Y[-4 * n * n:].reshape(2 * n, 2 * n)
         if group is None:
             head = v
         else:
@@ -260,8 +263,8 @@ def jacobi_fields(field, x0, p0, T, *, jacobian=None, R0=None, trivialisation="l
             head = np.concatenate([dR.ravel(), v[3:]])
         return np.concatenate([head, (A @ Phi).ravel()])
 
-    Phi0 = np.vstack([np.zeros((n, n)), np.eye(n)])
-    sol = solve_ivp(rhs, (0.0, T), np.concatenate([z0, Phi0.ravel()]), method="DOP853",
+    # the whole fundamental matrix (the fields from dx(0) = I too): a partly free end needs it
+    sol = solve_ivp(rhs, (0.0, T), np.concatenate([z0, np.eye(2 * n).ravel()]), method="DOP853",
                     rtol=RTOL, atol=ATOL, dense_output=True)
     if not sol.success:
         raise RuntimeError(f"the Jacobi fields did not integrate to T = {T}: {sol.message}")
@@ -311,6 +314,7 @@ class ConjugateSearch:
     t: np.ndarray
     scaled_det: np.ndarray
     sigma_min: np.ndarray
+    from_end: bool = False      # True: searched backward from T, t_min is the arc before T
 
 
 def _scaled(Mt, norms):
@@ -397,25 +401,50 @@ def find_conjugate_times(M, T, *, scale=None, t_min=None, extra_times=()):
 
 
 def conjugate_times(flow: JacobiFlow, *, end_projection=None, t_min=None):
-    """Conjugate (fixed end) or focal (``end_projection`` P onto the end tangent space) times
-    of a :class:`JacobiFlow` on [t_min, T]: the zeros of det [W^T dx(t); V^T dp(t)] (BCT07 Def. 2.4).
+    """Conjugate times (fixed end) or focal times (``end_projection`` P onto the end tangent space V)
+    of a :class:`JacobiFlow`.
+
+    Fixed end: the zeros of det dx(t)/dp(0) on [t_min, T] (BCT07, Def. 2.4).  Partly free end (a
+    linear end condition, no terminal cost): the Morse index theorem counts the focal times of the
+    end condition, the t in (0, T) where a Jacobi field with (dx, dp)(T) in V x V^perp has dx(t) = 0
+    (Milnor, Morse Theory, Thm 15.1 for geodesics to a submanifold); their fields are
+    Phi(t) Phi(T)^-1 B, B spanning V x V^perp, and they are searched backward, s = T - t in
+    [t_min, T], so the uncertified short arc is the one before T.  (The forward test, det of
+    [W^T dx; V^T dp](t), degenerates at each t where the problem on [0, t] does; that count need not
+    be the index when the index of the shortened problem decreases.)  A root at t = 0 backward
+    is listed as T: the end point is focal, the second variation degenerate.
 
     >>> import numpy as np
     >>> flow = jacobi_fields(lambda t, x, p: (-p, x), [0.0], [1.0], 2.0,
     ...                      jacobian=lambda t, x, p: np.array([[0.0, -1.0], [1.0, 0.0]]))
-    >>> round(conjugate_times(flow, end_projection=np.eye(1)).times[0] / np.pi, 9)   # free end
-    0.5
+    >>> round(conjugate_times(flow, end_projection=np.eye(1)).times[0], 9)   # free end: T - pi/2
+    0.429203673
     """
     W, V = _end_spaces(end_projection, flow.n)
+    n, T = flow.n, flow.T
+    steps = flow.steps if flow.steps is not None else ()
+    if end_projection is None:
+        def scale(t):      # the whole Jacobi field's norm: never 0 (Phi(t) is invertible)
+            return np.linalg.norm(np.vstack(flow.variations(t)), axis=0)
 
-    def M(t):
-        dx, dp = flow.variations(t)
-        return np.vstack([W.T @ dx, V.T @ dp])
+        return find_conjugate_times(lambda t: flow.variations(t)[0], T, scale=scale, t_min=t_min,
+                                    extra_times=steps)
+    B = np.zeros((2 * n, n))
+    B[:n, :V.shape[1]], B[n:, V.shape[1]:] = V, W
+    back = np.linalg.solve(flow.fundamental(T), B)
 
-    def scale(t):      # the whole Jacobi field's norm: never 0 (Phi(t) is invertible)
-        return np.linalg.norm(np.vstack(flow.variations(t)), axis=0)
+    def field_at(s):
+        return flow.fundamental(T - s) @ back
 
-    return find_conjugate_times(M, flow.T, scale=scale, t_min=t_min, extra_times=flow.steps if flow.steps is not None else ())
+    search = find_conjugate_times(lambda s: field_at(s)[:n], T, t_min=t_min,
+                                  scale=lambda s: np.linalg.norm(field_at(s), axis=0),
+                                  extra_times=[T - x for x in steps])
+    times = sorted(T - r if r < T * (1.0 - END_RTOL) else T for r in search.times)
+    mult = [m for _, m in sorted(zip([T - r if r < T * (1.0 - END_RTOL) else T for r in search.times],
+                                     search.multiplicities))]
+    return ConjugateSearch(times=tuple(times), multiplicities=tuple(mult), t_min=search.t_min,
+                           t=T - search.t[::-1], scaled_det=search.scaled_det[::-1],
+                           sigma_min=search.sigma_min[::-1], from_end=True)
 
 
 @dataclass(frozen=True)
