@@ -4,15 +4,18 @@ At a KKT point of the transcribed problem  min J(w)  s.t.  g(w) = 0,  the second
 is on the Hessian of the Lagrangian H_L = d^2/dw^2 (J + lambda^T g) restricted to the tangent space
 of the constraints, the null space of J_g = dg/dw: with Z an orthonormal basis of it, the point is a
 strict local minimum when Z^T H_L Z > 0, and the number of negative eigenvalues of Z^T H_L Z is
-the index of the discrete problem (Nocedal & Wright, Numerical Optimization, Thm 12.6 and
-Sec. 16.2).  The transcription is a Ritz discretisation of the second variation, so as the mesh
-is refined that number tends to the Morse index of the extremal, the count of its conjugate
-times in (0, T) that :mod:`rollingrobots.second_order` finds from the Jacobi fields (Bonnard,
-Caillau & Trelat, ESAIM: COCV 13 (2007), Sec. 2.3): the two share no code.
+the index of the discrete problem (Nocedal & Wright, Numerical Optimization, Ch. 12 for the
+second-order conditions, Ch. 16 for the null-space basis).  The transcription's reduced Hessian
+is a discretisation of the second variation, so on a fine enough mesh that number is the Morse
+index of the extremal: the count of conjugate times in (0, T) (focal times for a free end) that
+:mod:`rollingrobots.second_order` finds from the Jacobi fields (Bonnard, Caillau & Trelat,
+ESAIM: COCV 13 (2007)).  The two share no code; ``tests/test_second_order.py`` shows them agree
+from 20 intervals on for the oscillator, coarser meshes counting late.
 
 :func:`trapezoidal` builds, for the hand-solved examples, the trapezoidal transcription of
-:mod:`rollingrobots.direct` (the same defects and cost) with fixed ends, and returns H_L and J_g by
-CasADi's exact derivatives at given node values, with least-squares multipliers.
+:mod:`rollingrobots.direct` (the same defects and cost) with a fixed start and a fixed or free
+end, and returns H_L and J_g by CasADi's exact derivatives at given node values, with
+least-squares multipliers.
 
 >>> import casadi as ca, numpy as np
 >>> x, u = ca.SX.sym("x", 1), ca.SX.sym("u", 1)

@@ -11,11 +11,12 @@ condition is H_uu > 0 and, with u eliminated, the extremal solves x' = H_p, p' =
    (dx(0), dp(0)) = (0, I) (a fixed initial point), DOP853 at rtol = atol = 1e-12.  A is the
    caller's Jacobian of the canonical system (the book's generated one); central differences only
    when none is given, and the result says so.
-3. :func:`conjugate_times`: for a fixed end point the zeros of det dx(t)/dp(0) for t > 0 (BCT07,
-   Def. 2.4); for a partly free end with tangent space V (a projection P onto it) and no terminal
-   cost, the focal times: the t in (0, T) where a Jacobi field ending in V x V^perp has dx(t) = 0.
+3. :func:`conjugate_times`: for a fixed end point the zeros of det dx(t)/dp(0) for t > 0
+   (BCT07's rank test of the extremal flow); for a partly free end with tangent space V (a
+   projection P onto it) and no terminal cost, the focal times: the t in (0, T) where a Jacobi
+   field ending in V x V^perp has dx(t) = 0.
 4. The Morse index: the number of conjugate times in (0, T) with multiplicity (the Morse index
-   theorem; BCT07, Sec. 2.3); ``local_minimum`` when Legendre holds strictly and none is in (0, T].
+   theorem, as in BCT07); ``local_minimum`` when Legendre holds strictly and none is in (0, T].
 
 On SO(3) x R^k the state is (R, y), the costate p = (mu, p_y) in R^n, n = 3 + k, and the
 variations are trivialised (R varied as R Exp(xi) for ``"left"``, Exp(xi) R for ``"right"``, the
@@ -27,11 +28,12 @@ The test uses the matrix with each column j divided by the norm of the whole Jac
 sigma.  That norm never vanishes (the flow's Jacobian is invertible), so a column that is 0 at a
 conjugate time (n = 1, or a field along an axis) is not blown up to unit length as by its own
 norm, and sigma measures singularity against the field's size, the scale of its integration
-error.  A sign is trusted only where sigma > SIGMA_TOL.  The search starts at t_min, the first point of a geometric grid T 2^-j where sigma >
-SIGMA_TOL (or the caller's t_min, refused if sigma <= SIGMA_TOL there).  Below t_min the matrix is
-singular to rounding and the numbers decide nothing: there the certificate is the theorem that
-under the strengthened Legendre condition the first conjugate time is positive (BCT07, Sec. 2.3),
-and t_min is reported so the caller can compare it with the time scale.  Past t_min a root is a
+error.  A sign is trusted only where sigma > SIGMA_TOL.  The search starts at t_min, the first
+point of a geometric grid T 2^-j where sigma > SIGMA_TOL (or the caller's t_min, refused if
+sigma <= SIGMA_TOL there).  Below t_min the matrix is singular to rounding and the numbers
+decide nothing: there the certificate is the theorem that under the strengthened Legendre
+condition the first conjugate time is positive (BCT07), and t_min is reported
+(:class:`ConjugateSearch`) so the caller can compare it with the time scale.  Past t_min a root is a
 sign change refined by brentq, or a minimum of sigma (an even multiplicity, where the sign does
 not change), and it is kept only if sigma falls below SIGMA_TOL there; its multiplicity is the
 number of singular values below MULTIPLICITY_TOL.
@@ -64,7 +66,7 @@ __all__ = ["RTOL", "ATOL", "FD_STEP", "SIGMA_TOL", "MULTIPLICITY_TOL", "END_RTOL
 RTOL = 1e-12
 ATOL = 1e-12
 # Central differences of the vector field: h = eps^(1/3) max(1, |z_j|) balances the O(h^2)
-# truncation against the eps/h rounding (Nocedal & Wright, Numerical Optimization, Sec. 8.1).
+# truncation against the eps/h rounding (Nocedal & Wright, Numerical Optimization, Ch. 8).
 FD_STEP = float(np.finfo(float).eps) ** (1.0 / 3.0)
 # A sign of the scaled determinant is trusted, and a conjugate time accepted, by comparing the
 # smallest singular value of the column-scaled Jacobian with this: the matrix is integrated to
@@ -127,7 +129,7 @@ def _eigen_range(H_uu, t_grid):
 def legendre(H_uu, t_grid):
     """The least eigenvalue of H_uu(t) over ``t_grid`` and the t where it is reached.
 
-    The strengthened Legendre condition (BCT07, assumption (A1)) is that it be > 0.
+    The strengthened Legendre condition (BCT07's standing assumption) is that it be > 0.
     ``H_uu`` is a callable of t returning a square symmetric (m, m) matrix.
 
     >>> import numpy as np
@@ -199,7 +201,7 @@ def jacobi_fields(field, x0, p0, T, *, jacobian=None, R0=None, trivialisation="l
     R^{3+k}): ``field(t, R, y, p) -> (omega, y', p')`` with R' = R hat(omega) (``"left"``) or
     hat(omega) R (``"right"``), and ``jacobian(t, R, y, p)`` the (2n, 2n) derivative of
     (omega, y', p') in (xi, y, p), R varied as R Exp(xi) or Exp(xi) R; the chart's own term
-    -/+ hat(omega) xi is added here (BCT07 Sec. 2.2, the linearised canonical system).
+    -/+ hat(omega) xi is added here (the linearised canonical system of BCT07).
     Without ``jacobian`` it is taken by central differences (:data:`FD_STEP`).
 
     >>> import numpy as np
@@ -404,10 +406,11 @@ def conjugate_times(flow: JacobiFlow, *, end_projection=None, t_min=None):
     """Conjugate times (fixed end) or focal times (``end_projection`` P onto the end tangent space V)
     of a :class:`JacobiFlow`.
 
-    Fixed end: the zeros of det dx(t)/dp(0) on [t_min, T] (BCT07, Def. 2.4).  Partly free end (a
+    Fixed end: the zeros of det dx(t)/dp(0) on [t_min, T] (BCT07).  Partly free end (a
     linear end condition, no terminal cost): the Morse index theorem counts the focal times of the
     end condition, the t in (0, T) where a Jacobi field with (dx, dp)(T) in V x V^perp has dx(t) = 0
-    (Milnor, Morse Theory, Thm 15.1 for geodesics to a submanifold); their fields are
+    (the index theorem with an end manifold: its focal points replace the conjugate points of a
+    fixed end, as for geodesics normal to a submanifold); their fields are
     Phi(t) Phi(T)^-1 B, B spanning V x V^perp, and they are searched backward, s = T - t in
     [t_min, T], so the uncertified short arc is the one before T.  (The forward test, det of
     [W^T dx; V^T dp](t), degenerates at each t where the problem on [0, t] does; that count need not
@@ -439,10 +442,10 @@ def conjugate_times(flow: JacobiFlow, *, end_projection=None, t_min=None):
     search = find_conjugate_times(lambda s: field_at(s)[:n], T, t_min=t_min,
                                   scale=lambda s: np.linalg.norm(field_at(s), axis=0),
                                   extra_times=[T - x for x in steps])
-    times = sorted(T - r if r < T * (1.0 - END_RTOL) else T for r in search.times)
-    mult = [m for _, m in sorted(zip([T - r if r < T * (1.0 - END_RTOL) else T for r in search.times],
-                                     search.multiplicities))]
-    return ConjugateSearch(times=tuple(times), multiplicities=tuple(mult), t_min=search.t_min,
+    found = sorted((T - r if r < T * (1.0 - END_RTOL) else T, m)
+                   for r, m in zip(search.times, search.multiplicities))
+    return ConjugateSearch(times=tuple(t for t, _ in found), multiplicities=tuple(m for _, m in found),
+                           t_min=search.t_min,
                            t=T - search.t[::-1], scaled_det=search.scaled_det[::-1],
                            sigma_min=search.sigma_min[::-1], from_end=True)
 
@@ -474,7 +477,7 @@ def second_order(field, x0, p0, T, H_uu, *, jacobian=None, R0=None, trivialisati
     solver's steps and 200 uniform times); ``end_projection`` and ``t_min`` as in
     :func:`conjugate_times`; ``reduced_hessian_negative_eigenvalues`` the independent direct
     check (:mod:`rollingrobots.reduced_hessian`), recorded as given.
-    The index counts conjugate times in (0, T) with multiplicity (BCT07, Sec. 2.3); one at T
+    The index counts conjugate times in (0, T) with multiplicity (the Morse index theorem); one at T
     is listed but not counted, and it rules out a strict minimum.
     """
     flow = jacobi_fields(field, x0, p0, T, jacobian=jacobian, R0=R0, trivialisation=trivialisation)
