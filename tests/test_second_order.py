@@ -295,6 +295,35 @@ def test_heisenberg_first_conjugate_time_is_2pi_over_pz(pz):
         so.conjugate_times(flow, t_min=1e-4)
 
 
+@pytest.mark.parametrize("frac, index", [(0.8, 0), (1.2, 1), (1.9, 2)])
+def test_heisenberg_reduced_hessian_index_matches_the_conjugate_count(frac, index):
+    """A nonlinear check: T = frac 2 pi/p_z holds 0, 1 or 2 of the conjugate times 2 pi/p_z and
+    8.9868/p_z.  The transcription is evaluated at the extremal sampled at its nodes (not the
+    discrete KKT point: the residual is O(h^2), a quarter when h halves) with least-squares
+    multipliers; the inertia is that of the nearby discrete extremal's as long as no eigenvalue
+    is near 0 (none is within EIG_RTOL here)."""
+    field, jac = _heisenberg()
+    pz, p0 = 2.0, [1.0, 0.3, 2.0]
+    T = frac * 2 * np.pi / pz
+    assert so.second_order(field, [0.0, 0.0, 0.0], p0, T, lambda t, x, p: np.eye(2),
+                           jacobian=jac).morse_index == index
+    flow = so.jacobi_fields(field, [0.0, 0.0, 0.0], p0, T, jacobian=jac)
+    x, u = ca.SX.sym("x", 3), ca.SX.sym("u", 2)
+    f = ca.vertcat(u[0], u[1], (x[0] * u[1] - x[1] * u[0]) / 2)
+    residuals = []
+    for N in (10, 20):
+        tt = np.linspace(0.0, T, N + 1)
+        X = np.array([flow.state(t)[0] for t in tt])
+        P = np.array([flow.state(t)[1] for t in tt])
+        U = -np.column_stack([P[:, 0] - X[:, 1] * P[:, 2] / 2, P[:, 1] + X[:, 0] * P[:, 2] / 2])
+        d = trapezoidal(f=f, L=ca.sumsqr(u) / 2, x=x, u=u, t=tt, X=X, U=U, x_start=[0.0, 0.0, 0.0],
+                        x_end=X[-1])
+        neg, zero, _ = inertia(d["H_L"], d["J_g"])
+        assert (neg, zero) == (index, 0)
+        residuals.append(d["kkt_residual"])
+    assert 3.5 < residuals[0] / residuals[1] < 4.5
+
+
 # ---------------------------------------------------------------- no invented roots
 
 def _planted(root=None):

@@ -338,11 +338,17 @@ def find_conjugate_times(M, T, *, scale=None, t_min=None, extra_times=()):
     >>> [round(x, 12) for x in s.times], s.multiplicities
     ([0.5], (1,))
     """
-    T = _horizon(T)
-
-    def ev(t):
+    def pair(t):
         Mt = np.asarray(M(t), dtype=float)
-        norms = np.linalg.norm(Mt, axis=0) if scale is None else np.asarray(scale(t), dtype=float)
+        return Mt, np.linalg.norm(Mt, axis=0) if scale is None else np.asarray(scale(t), dtype=float)
+
+    return _search(pair, _horizon(T), t_min, extra_times)
+
+
+def _search(pair, T, t_min, extra_times):
+    """:func:`find_conjugate_times` on ``pair(t) -> (M(t), column scales)`` (one evaluation)."""
+    def ev(t):
+        Mt, norms = pair(t)
         if np.any(~np.isfinite(norms)) or np.any(norms <= 0.0):
             raise ValueError(f"column scales {norms!r} at t = {t!r} (valid: finite and > 0)")
         return _scaled(Mt, norms)
@@ -427,21 +433,20 @@ def conjugate_times(flow: JacobiFlow, *, end_projection=None, t_min=None):
     n, T = flow.n, flow.T
     steps = flow.steps if flow.steps is not None else ()
     if end_projection is None:
-        def scale(t):      # the whole Jacobi field's norm: never 0 (Phi(t) is invertible)
-            return np.linalg.norm(np.vstack(flow.variations(t)), axis=0)
+        def forward(t):    # dx(t)/dp(0), and the whole Jacobi fields' norms: never 0 (Phi invertible)
+            J = flow.fundamental(t)[:, n:]
+            return J[:n], np.linalg.norm(J, axis=0)
 
-        return find_conjugate_times(lambda t: flow.variations(t)[0], T, scale=scale, t_min=t_min,
-                                    extra_times=steps)
+        return _search(forward, T, t_min, steps)
     B = np.zeros((2 * n, n))
     B[:n, :V.shape[1]], B[n:, V.shape[1]:] = V, W
     back = np.linalg.solve(flow.fundamental(T), B)
 
-    def field_at(s):
-        return flow.fundamental(T - s) @ back
+    def backward(s):       # the fields ending in V x V^perp, at t = T - s
+        J = flow.fundamental(T - s) @ back
+        return J[:n], np.linalg.norm(J, axis=0)
 
-    search = find_conjugate_times(lambda s: field_at(s)[:n], T, t_min=t_min,
-                                  scale=lambda s: np.linalg.norm(field_at(s), axis=0),
-                                  extra_times=[T - x for x in steps])
+    search = _search(backward, T, t_min, [T - x for x in steps])
     found = sorted((T - r if r < T * (1.0 - END_RTOL) else T, m)
                    for r, m in zip(search.times, search.multiplicities))
     return ConjugateSearch(times=tuple(t for t, _ in found), multiplicities=tuple(m for _, m in found),
