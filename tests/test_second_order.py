@@ -38,7 +38,7 @@ import sympy as sp
 
 from rollingrobots import second_order as so
 from rollingrobots.reduced_hessian import EIG_RTOL, inertia, negative_eigenvalues, trapezoidal
-from rollingrobots.so3 import expm_so3, hat
+from rollingrobots.so3 import expm_so3, hat, logm_so3
 
 TOL = 1e-6
 
@@ -242,28 +242,65 @@ def test_so3_geodesic_conjugate_at_2pi_over_speed_with_multiplicity_two(triv):
     np.testing.assert_allclose(R, R0, atol=1e-9)
 
 
-@pytest.mark.parametrize("triv", ["left", "right"])
-def test_so3_central_differences_in_the_trivialised_chart_match_the_hand_jacobian(triv):
-    """A top: Omega = -mu, mu' = mu x Omega + (R^T e3) x e3.  Varying R as R Exp(xi) gives
-    d(R^T e3) = hat(R^T e3) xi, as Exp(xi) R gives R^T hat(e3) xi; the module's differences must
-    take R's variations in the same chart."""
-    e3 = np.array([0.0, 0.0, 1.0])
+E3 = np.array([0.0, 0.0, 1.0])
 
-    def field(t, R, y, p):
-        return -p, np.zeros(0), np.cross(p, -p) + np.cross(R.T @ e3, e3)
 
+def _top_field(t, R, y, p):
+    """A top: Omega = -mu, mu' = mu x Omega + (R^T e3) x e3."""
+    return -p, np.zeros(0), np.cross(p, -p) + np.cross(R.T @ E3, E3)
+
+
+def _top_jac(triv):
+    """Varying R as R Exp(xi) gives d(R^T e3) = hat(R^T e3) xi, as Exp(xi) R gives R^T hat(e3) xi."""
     def jac(t, R, y, p):
         A = _so3_jac(t, R, y, p)
-        dG = hat(R.T @ e3) if triv == "left" else R.T @ hat(e3)
-        A[3:, :3] = -hat(e3) @ dG                  # d((R^T e3) x e3); d(mu x -mu)/dmu = 0
+        dG = hat(R.T @ E3) if triv == "left" else R.T @ hat(E3)
+        A[3:, :3] = -hat(E3) @ dG                  # d((R^T e3) x e3); d(mu x -mu)/dmu = 0
         return A
+    return jac
 
+
+@pytest.mark.parametrize("triv", ["left", "right"])
+def test_so3_central_differences_in_the_trivialised_chart_match_the_hand_jacobian(triv):
+    """The top's hand Jacobian against the module's central differences: they must take R's
+    variations in the same chart."""
+    field, jac = _top_field, _top_jac(triv)
     R0 = expm_so3([0.5, -0.3, 0.2])
     ex = so.jacobi_fields(field, [], [0.2, 0.4, -1.0], 3.0, jacobian=jac, R0=R0, trivialisation=triv)
     fd = so.jacobi_fields(field, [], [0.2, 0.4, -1.0], 3.0, R0=R0, trivialisation=triv)
     dx, dp = ex.variations(3.0)
     assert np.max(np.abs(dx[:, :3])) > 0.5            # the gravity term does act
     np.testing.assert_allclose(np.vstack(fd.variations(3.0)), np.vstack(ex.variations(3.0)), atol=1e-7)
+
+
+@pytest.mark.parametrize("triv", ["left", "right"])
+def test_so3_jacobi_fields_are_the_derivative_of_the_flow_in_the_chart(triv):
+    """Each column of the fundamental matrix at T against central differences of the extremal
+    itself: start from R0 Exp(+/-eps e_j) (or Exp(+/-eps e_j) R0), or mu0 +/- eps e_j, and read the
+    change of R(T) in the same chart, log(R(T)^T R_eps(T)) (or log(R_eps(T) R(T)^T)).  This checks
+    the chart's own term -/+ hat(omega) xi, which the comparison of Jacobians above cannot see."""
+    field, jac = _top_field, _top_jac(triv)
+    R0, mu0, T, eps = expm_so3([0.5, -0.3, 0.2]), np.array([0.2, 0.4, -1.0]), 2.0, 1e-5
+    Phi = so.jacobi_fields(field, [], mu0, T, jacobian=jac, R0=R0, trivialisation=triv).fundamental(T)
+
+    def end(R_start, mu_start):
+        R, _, mu = so.jacobi_fields(field, [], mu_start, T, jacobian=jac, R0=R_start,
+                                    trivialisation=triv).state(T)
+        return R, mu
+
+    R_T, _ = end(R0, mu0)
+    chart = (lambda R: logm_so3(R_T.T @ R)) if triv == "left" else (lambda R: logm_so3(R @ R_T.T))
+    for j in range(6):
+        ends = []
+        for sgn in (1.0, -1.0):
+            step = sgn * eps * np.eye(3)[j % 3]
+            if j < 3:
+                E = expm_so3(step)
+                ends.append(end(R0 @ E if triv == "left" else E @ R0, mu0))
+            else:
+                ends.append(end(R0, mu0 + step))
+        column = np.concatenate([chart(ends[0][0]) - chart(ends[1][0]), ends[0][1] - ends[1][1]])
+        np.testing.assert_allclose(column / (2 * eps), Phi[:, j], atol=1e-6)
 
 
 # ---------------------------------------------------------------- Heisenberg (Dido)
