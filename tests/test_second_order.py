@@ -436,6 +436,12 @@ def test_bad_input_is_refused_naming_the_value():
         so.jacobi_fields(_so3_field, [], [1.0, 0.0, 0.0], 1.0, R0=2 * np.eye(3))
     with pytest.raises(ValueError, match=r"trivialisation = 'middle' is out of range"):
         so.jacobi_fields(_so3_field, [], [1.0, 0.0, 0.0], 1.0, R0=np.eye(3), trivialisation="middle")
+    with pytest.raises(ValueError, match=r"reduced_hessian_negative_eigenvalues = -1 is out of range"):
+        so.second_order(osc_field, [0.0], [1.0], 2.0, osc_huu, reduced_hessian_negative_eigenvalues=-1)
+    with pytest.raises(ValueError, match=r"t_min = nan is out of range"):
+        so.conjugate_times(flow, t_min=np.nan)
+    with pytest.raises(ValueError, match=r"column scales .* \(valid: finite and > 0\)"):
+        so.find_conjugate_times(lambda t: np.diag([t, t - 0.5]), 1.0)   # a column vanishes at 0.5
     with pytest.raises(ValueError, match=r"H_L \(2, 2\) and J_g \(1, 3\)"):
         inertia(np.eye(2), np.ones((1, 3)))
     with pytest.raises(ValueError, match=r"J_g has a NaN"):

@@ -485,6 +485,10 @@ def second_order(field, x0, p0, T, H_uu, *, jacobian=None, R0=None, trivialisati
     The index counts conjugate times in (0, T) with multiplicity (the Morse index theorem); one at T
     is listed but not counted, and it rules out a strict minimum.
     """
+    rh = reduced_hessian_negative_eigenvalues
+    if rh is not None and (isinstance(rh, bool) or int(rh) != rh or rh < 0):
+        raise ValueError(f"reduced_hessian_negative_eigenvalues = {rh!r} is out of range "
+                         f"(valid: None or an integer >= 0)")
     flow = jacobi_fields(field, x0, p0, T, jacobian=jacobian, R0=R0, trivialisation=trivialisation)
     T = flow.T
     grid = np.unique(np.concatenate([flow.steps, np.linspace(0.0, T, 200)]))
@@ -496,4 +500,4 @@ def second_order(field, x0, p0, T, H_uu, *, jacobian=None, R0=None, trivialisati
     return SecondOrder(method=f"{METHOD}; Jacobian: {flow.jacobian}; {end}",
                        legendre_min_eig=float(lam), conjugate_times=search.times,
                        morse_index=int(index), local_minimum=bool(strict and not search.times),
-                       reduced_hessian_negative_eigenvalues=reduced_hessian_negative_eigenvalues)
+                       reduced_hessian_negative_eigenvalues=None if rh is None else int(rh))
