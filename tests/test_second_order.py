@@ -266,11 +266,12 @@ def test_so3_central_differences_in_the_trivialised_chart_match_the_hand_jacobia
     variations in the same chart."""
     field, jac = _top_field, _top_jac(triv)
     R0 = expm_so3([0.5, -0.3, 0.2])
-    ex = so.jacobi_fields(field, [], [0.2, 0.4, -1.0], 3.0, jacobian=jac, R0=R0, trivialisation=triv)
-    fd = so.jacobi_fields(field, [], [0.2, 0.4, -1.0], 3.0, R0=R0, trivialisation=triv)
-    dx, dp = ex.variations(3.0)
-    assert np.max(np.abs(dx[:, :3])) > 0.5            # the gravity term does act
-    np.testing.assert_allclose(np.vstack(fd.variations(3.0)), np.vstack(ex.variations(3.0)), atol=1e-7)
+    ex = so.jacobi_fields(field, [], [0.2, 0.4, -1.0], 2.0, jacobian=jac, R0=R0, trivialisation=triv)
+    fd = so.jacobi_fields(field, [], [0.2, 0.4, -1.0], 2.0, R0=R0, trivialisation=triv)
+    free = so.jacobi_fields(_so3_field, [], [0.2, 0.4, -1.0], 2.0, jacobian=_so3_jac, R0=R0,
+                            trivialisation=triv)
+    assert np.max(np.abs(ex.fundamental(2.0) - free.fundamental(2.0))) > 0.5   # gravity acts
+    np.testing.assert_allclose(fd.fundamental(2.0), ex.fundamental(2.0), atol=1e-7)
 
 
 @pytest.mark.parametrize("triv", ["left", "right"])
