@@ -421,7 +421,9 @@ def conjugate_times(flow: JacobiFlow, *, end_projection=None, t_min=None):
     [t_min, T], so the uncertified short arc is the one before T.  (The forward test, det of
     [W^T dx; V^T dp](t), degenerates at each t where the problem on [0, t] does; that count need not
     be the index when the index of the shortened problem decreases.)  A root at t = 0 backward
-    is listed as T: the end point is focal, the second variation degenerate.
+    is listed as T: the end point is focal, the second variation degenerate.  Not covered: a
+    terminal cost, a curved end manifold (its second fundamental form against p(T) would enter
+    B), a free initial point.
 
     >>> import numpy as np
     >>> flow = jacobi_fields(lambda t, x, p: (-p, x), [0.0], [1.0], 2.0,
