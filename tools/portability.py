@@ -162,7 +162,9 @@ def check_all(chk, numbers: dict, expected: dict) -> list[str]:
         try:
             chk._check(key, got, spec)
         except AssertionError as exc:
-            fails.append(str(exc).splitlines()[0] if str(exc) else f"{key} failed")
+            # assert_allclose's message starts with a newline: keep every line, named by the key
+            text = " ".join(ln.strip() for ln in str(exc).splitlines() if ln.strip())
+            fails.append(text[:300] if text.startswith(key) else f"{key}: {text[:300]}")
     return fails
 
 
