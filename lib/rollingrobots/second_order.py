@@ -1,8 +1,8 @@
 """Second-order conditions of a normal extremal: Legendre, Jacobi fields, conjugate times, Morse index.
 
 The method is the one of Bonnard, Caillau & Trelat, "Second order optimality conditions in the
-smooth case and applications in optimal control", ESAIM: COCV 13 (2007) 207-236 (the COTCOT
-algorithm), for a normal extremal of a *regular* Hamiltonian.  Convention of the book (the
+smooth case and applications in optimal control", ESAIM: COCV 13 (2007) 207-236 (BCT07 below;
+the COTCOT algorithm), for a normal extremal of a *regular* Hamiltonian.  Convention of the book (the
 disk's (3.20)): H(x, p, u) = L(x, u) + p . f(x, u), minimised in u, so the strengthened Legendre
 condition is H_uu > 0 and, with u eliminated, the extremal solves x' = H_p, p' = -H_x.
 
