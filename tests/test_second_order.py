@@ -26,7 +26,8 @@ Convention H = L + p.f minimised in u (the module's).  The answers:
 Independence: the answers above are by hand; the Jacobians given to the module are SymPy's from the
 Hamiltonians written here (or hand-derived), not the module's central differences, which are
 tested against them.  The reduced Hessian check shares nothing with the Jacobi fields but the
-problem.  Tolerance 1e-6 (the issue's); the module locates roots to ~1e-11.
+problem.  Tolerance 1e-6 on the conjugate times (the module locates them to ~1e-11: measured
+errors 2e-12 for the oscillator and Heisenberg, 9e-10 for the sphere by central differences).
 """
 
 import json
