@@ -95,6 +95,49 @@ def test_sources_fit_and_number_only_by_tag(chapter):
         assert not wide_lines(code), f"{chapter.name}: code lines over {WIDTH}: {wide_lines(code)[:3]}"
 
 
+# A notation page names each of its part's own codes with the chapter that uses it:
+# "(K.$n$) in {doc}`ohsawa_kinematics`".
+LISTED_CODE = re.compile(r"\(([A-Z]+)\.\$n\$\)\s+in\s+\{doc\}`([a-z_]+)`")
+NOTATION_PAGES = {"ohsawa_notation": "ohsawa_", "pr_notation": "pr_", "fiori_notation": "fiori_"}
+
+
+def own_codes_used(text: str, chapter: str) -> set[str]:
+    """The chapter's code if it numbers a display with it: a ``\\tag{CODE.n}`` in the source, or
+    the string ``"CODE.n"`` handed to a display helper (``show(..., eq="K.3")``) in a code cell."""
+    code = CHAPTER_TAGS.get(chapter)
+    if not code:
+        return set()
+    n = rf"{code}\.\d+[a-z]?"
+    used = re.search(rf"\\tag\*?\{{{n}\}}", text) or re.search(rf"[\"']\(?{n}\)?[\"']", text)
+    return {code} if used else set()
+
+
+def listed_codes(text: str) -> dict[str, str]:
+    return {code: chapter for code, chapter in LISTED_CODE.findall(text)}
+
+
+def test_notation_checkers_can_fail():
+    assert own_codes_used(r"x \tag{K.3}", "ohsawa_kinematics") == {"K"}
+    assert own_codes_used('show("u", u, eq="OG.4")', "ohsawa_optimal_gait") == {"OG"}
+    assert own_codes_used(r"see (K.3) and \tag{3}", "ohsawa_kinematics") == set()
+    assert own_codes_used(r"\tag{G.1}", "ohsawa_kinematics") == set()
+    assert listed_codes("(K.$n$) in {doc}`ohsawa_kinematics`, (FO.$n$) in\n{doc}`fiori_x`") \
+        == {"K": "ohsawa_kinematics", "FO": "fiori_x"}
+
+
+@pytest.mark.parametrize("page", sorted(NOTATION_PAGES))
+def test_notation_pages_list_exactly_the_codes_used(page):
+    """The codes a notation page lists, each with its chapter, are exactly those its part's
+    chapters number displays with."""
+    part = NOTATION_PAGES[page]
+    used = {code: p.stem for p in CHAPTERS if p.stem.startswith(part) and p.stem != page
+            for code in own_codes_used(p.read_text(), p.stem)}
+    listed = listed_codes((BOOK / "chapters" / f"{page}.md").read_text())
+    assert used, f"{page}: no chapter of its part numbers a display (the scan is broken)"
+    assert listed == used, (f"{page}: lists {sorted(listed.items())}, the chapters use "
+                            f"{sorted(used.items())}")
+
+
 @pytest.mark.parametrize("chapter", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
 def test_outputs_fit(chapter):
     executed = EXECUTED / f"{chapter.stem}.ipynb"
