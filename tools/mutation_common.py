@@ -61,7 +61,7 @@ TIMES = STAGE / "times_of_direct_runs.json"   # wall and CPU time of each direct
 # (unmutated) run time of each selection is measured once per staging (build/mutation/clean_seconds.json)
 # and sets the per-mutant timeout, TIMEOUT(clean) below.
 OWN_TESTS = {
-    "rollingrobots.so3": ["tests/test_so3.py"],
+    "rollingrobots.so3": ["tests/test_so3.py", "tests/test_so3_exact.py"],
     "rollingrobots.liegroup": ["tests/test_liegroup.py"],
     "rollingrobots.liegroup_adaptive": ["tests/test_liegroup_adaptive.py"],
     # with the three obstacle-branch tests whose pseudo-arclength steps must land on the stored trace's
@@ -87,7 +87,7 @@ OWN_TESTS = {
     # without the SymPy re-derivations of (2.3) and (2.6)-(2.8) (most of the file's 90 s), which check the
     # derivation, not the numerical module
     "rollingrobots.ball.dynamics": ["tests/test_pr_dynamics.py", "-k", "not step_by_step and not disk_derived"],
-    "rollingrobots.ball.rails": ["tests/test_pr_rails.py"],
+    "rollingrobots.ball.rails": ["tests/test_pr_rails.py", "tests/test_pr_rails_names.py"],
     # with the central-difference check of the obstacle potential's derivatives, the one test that calls
     # obstacle_derivatives (the ball's obstacle TPBVP uses them)
     "rollingrobots.ball.paths": ["tests/test_pr_paths.py",
