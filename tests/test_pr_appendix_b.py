@@ -67,7 +67,7 @@ def test_ad_is_the_commutator_and_ad_star_its_dual_not_the_printed_form(rng):
     assert worst_printed > 1e-2
 
 
-@pytest.mark.ledger("pr", "(B.8)", "(B.13)")
+@pytest.mark.ledger("pr", "(B.4)", "(B.8)", "(B.13)")
 def test_B4_B8_Pi_is_the_momenta_and_the_diamond_is_B13(d, rng):
     """(B.13): <u <> xi, (a, b)> = -u . (a x xi + b) (the se(3) action on R^3 of (B.7)); (B.4), (B.8):
     Pi for l = 1/2 Omega . I Omega + 1/2 m_0 |Y0|^2 + 1/2 m_i |V_i|^2, V_i = Omega x xi_i + Y0 + xi_i',

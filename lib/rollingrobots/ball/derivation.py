@@ -1,8 +1,9 @@
 """The ball's equation (2.3) and the disk's (2.6)-(2.8), derived step by step (Putkaradze & Rogers Sec. 2).
 
-The paper recalls (2.3) from its refs. [3, 4] without derivation.  This module derives it with
-SymPy from the balance of angular momentum about the contact point, one step per function result,
-so that a chapter can display each step:
+Sec. 2 of the paper recalls (2.3) from its refs. [3, 4]; its Appendix B rederives it on SE(3)
+(carried out in :mod:`.appendix_b`).  This module derives it with SymPy from the balance of
+angular momentum about the contact point, one step per function result, so that a chapter can
+display each step:
 
 1. kinematics (body frame): for a body vector w(t), Lambda^T d/dt(Lambda w) = w' + Omega x w
    (from Lambda' = Lambda hat(Omega)); Gamma = Lambda^T e3 with e3 fixed gives Gamma' = Gamma x Omega;
