@@ -255,6 +255,13 @@ def run_direct(modules: list[str], sample: int, seed: int, out: Path = DIRECT, r
         stage_for_direct(rev)
     equivalent = set(equivalent_judgments())
     staged = json.loads((STAGE / "staged.json").read_text()) if (STAGE / "staged.json").exists() else {}
+
+    def staged_tests(m: str) -> list[str]:
+        # the module's selection as far as the staging has it: a test file added to OWN_TESTS after the
+        # staged commit is left out (the staged suite is what is measured; the record names the files)
+        return [a for a in OWN_TESTS[m] if not a.startswith("tests/")
+                or (STAGE / "mutants" / a.split("::")[0]).exists()]
+
     done = json.loads(out.read_text()) if out.exists() else {}
     samples = json.loads(SAMPLES.read_text()) if SAMPLES.exists() else {}
     when = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
@@ -266,8 +273,8 @@ def run_direct(modules: list[str], sample: int, seed: int, out: Path = DIRECT, r
         rec = samples.get(m, {})
         samples[m] = {"when": when if rec.get("seed") != seed or not rec.get("runner", "").startswith("direct")
                       else rec["when"], "seed": seed, "size": len(chosen), "of": len(population),
-                      "names": sorted(chosen), "direct_tests": OWN_TESTS[m],
-                      "runner": "direct: " + " ".join(OWN_TESTS[m]) + " only (pytest -x), not mutmut's selection",
+                      "names": sorted(chosen), "direct_tests": staged_tests(m),
+                      "runner": "direct: " + " ".join(staged_tests(m)) + " only (pytest -x), not mutmut's selection",
                       "staged": staged.get("commit", "unknown")}
         if only is not None:
             queues.append([(m, k) for k in chosen if k in only])
@@ -293,14 +300,15 @@ def run_direct(modules: list[str], sample: int, seed: int, out: Path = DIRECT, r
             print(f"stopped after {used:.0f} s of CPU (budget {cpu_budget:.0f} s) with {len(todo) - i} mutants left",
                   flush=True)
             break
-        clean = clean_seconds(OWN_TESTS[m])
+        tests = staged_tests(m)
+        clean = clean_seconds(tests)
         timeout = TIMEOUT(clean)
         samples[m].update(clean_seconds=clean, timeout_seconds=timeout)
         SAMPLES.write_text(json.dumps(samples, indent=0))
         t0, c0 = time.perf_counter(), os.times()
-        status = _pytest(OWN_TESTS[m], k, timeout)
+        status = _pytest(tests, k, timeout)
         c1 = os.times()
-        done[k] = {"status": status, "tests": OWN_TESTS[m], "seconds": round(time.perf_counter() - t0),
+        done[k] = {"status": status, "tests": tests, "seconds": round(time.perf_counter() - t0),
                    "cpu_seconds": round(c1.children_user + c1.children_system - c0.children_user
                                         - c0.children_system, 1),
                    "timeout_seconds": timeout,
