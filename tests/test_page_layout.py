@@ -7,6 +7,8 @@
 - Nothing is numbered by Sphinx (no ``$$ ... $$ (label)``, no ``{math}`` with ``:label:``): every
   number on a page is a ``\\tag``, either the paper's own number or the book's ``(CODE.n)`` with the
   chapter's code from ``rollingrobots.bookutils.CHAPTER_TAGS``.
+- Each part's notation page lists exactly the codes its chapters number displays with, each with
+  its chapter.
 
 The executed notebooks are the ones the book build leaves in ``book/_build/jupyter_execute``
 (``make test`` builds first); without a build those tests fail and say so.
