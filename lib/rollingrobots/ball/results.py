@@ -188,14 +188,14 @@ def obstacles(*, fast: bool = False) -> Reproduction:
         im = ax.pcolormesh(g, g, paths.obstacle_potential(Z, center, rho, h, kind=kind, eps=0.05), shading="auto")
         ax.set_aspect("equal")
         ax.set_title(f"$V_j$ with S of ({'3.46' if kind == 'tanh' else '3.47'})"
-                     + (r", $\epsilon = 0.05$" if kind == "tanh" else ""))
+                     + (r", $\ell_j = 0.05$" if kind == "tanh" else ""))
         ax.set_xlabel("$z_1$ (nondimensional)")
         ax.set_ylabel("$z_2$ (nondimensional)")
         fig.colorbar(im, ax=ax, shrink=0.8, label=r"$V_j(\mathbf{z})$ (units of $h_j$)")
     pts = center + np.stack([rho + d, np.zeros_like(d)], -1)
     for kind, eps in (("tanh", 0.05), ("tanh", 0.01), ("relu4", 0.01)):
         a3.plot(d, paths.obstacle_potential(pts, center, rho, h, kind=kind, eps=eps),
-                label=rf"sigmoid (3.46), $\epsilon = {eps}$" if kind == "tanh" else r"ReLU$^4$ (3.47)")
+                label=rf"sigmoid (3.46), $\ell_j = {eps}$" if kind == "tanh" else r"ReLU$^4$ (3.47)")
     a3.set_xlabel(r"$|\mathbf{z} - \mathbf{v}_j| - \rho_j$ (nondimensional)")
     a3.set_ylabel(r"$V_j$ (units of $h_j$)")
     a3.legend()
