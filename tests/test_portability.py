@@ -58,3 +58,21 @@ def test_make_test_runs_the_unit_suite_under_a_second_configuration():
     assert unit_recipe.split("\n", 2)[1].lstrip().startswith("$(SIMD_OFF) ")
     assert "NPY_DISABLE_CPU_FEATURES" in make.split("\nSIMD_OFF =", 1)[1].split("\n", 1)[0]
     assert "OPENBLAS_CORETYPE=" not in make and "unset OPENBLAS" not in make
+
+
+def test_merge_replaces_only_the_rerun_chapters_and_their_failures(port, tmp_path):
+    import json
+
+    a = {"configurations": {"x": {}}, "chapters": {"ch1": {"keys": {"k": 1}}, "ch2": {"keys": {"k": 2}}},
+         "last_run": {"chapters": ["ch1", "ch2"], "configurations": ["x"], "wall_seconds": 1.0,
+                      "failures": ["x ch1: k bad", "x ch2: k bad"]}}
+    b = {"configurations": {"x": {}}, "chapters": {"ch2": {"keys": {"k": 3}}},
+         "last_run": {"chapters": ["ch2"], "configurations": ["x"], "wall_seconds": 2.0, "failures": []}}
+    out, src = tmp_path / "out.json", tmp_path / "src.json"
+    out.write_text(json.dumps(a))
+    src.write_text(json.dumps(b))
+    assert port.merge(src, out) == 1                      # ch1's failure remains
+    m = json.loads(out.read_text())
+    assert m["chapters"] == {"ch1": {"keys": {"k": 1}}, "ch2": {"keys": {"k": 3}}}
+    assert m["last_run"]["failures"] == ["x ch1: k bad"]
+    assert m["last_run"]["merged"][0]["chapters"] == ["ch2"]

@@ -178,7 +178,13 @@ def main(argv=None) -> int:
     ap.add_argument("--timeout", type=int, default=None, help="seconds per cell (default: _config.yml's)")
     ap.add_argument("--simd-groups", action="store_true",
                     help="print the value of NPY_DISABLE_CPU_FEATURES that simd-baseline sets, and exit")
+    ap.add_argument("--merge", type=Path, default=None, metavar="FILE",
+                    help="merge the chapters of another run's output FILE (e.g. a re-run of some "
+                         "chapters written elsewhere while this file was being written) into --out; "
+                         "executes nothing")
     args = ap.parse_args(argv)
+    if args.merge is not None:
+        return merge(args.merge, args.out)
     if args.simd_groups:
         print(" ".join(simd_groups()))
         return 0
@@ -331,6 +337,25 @@ def write_record(args, chk, old, values, notebooks, chosen, jobs, t0, run_failur
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(record, indent=1, default=_jsonable) + "\n")
     return record
+
+
+def merge(src: Path, out: Path) -> int:
+    """Replace the chapters of ``out`` that ``src`` ran by ``src``'s (values, spreads, failures), and
+    the failures of its last run for those chapters by ``src``'s; exit 1 if any failure remains."""
+    a, b = json.loads(out.read_text()), json.loads(src.read_text())
+    chapters = b["last_run"]["chapters"]
+    for ch in chapters:
+        a["chapters"][ch] = b["chapters"][ch]
+    run = a["last_run"]
+    run["failures"] = [f for f in run["failures"] if f.split(" ", 2)[1].rstrip(":") not in chapters]
+    run["failures"] += b["last_run"]["failures"]
+    run.setdefault("merged", []).append({"chapters": chapters, "configurations": b["last_run"]["configurations"],
+                                         "wall_seconds": b["last_run"]["wall_seconds"]})
+    a["configurations"].update(b["configurations"])
+    out.write_text(json.dumps(a, indent=1) + "\n")
+    print(f"portability: merged {', '.join(chapters)} from {src} into {out}; "
+          f"{len(run['failures'])} failure(s) remain")
+    return 1 if run["failures"] else 0
 
 
 def _jsonable(o):
