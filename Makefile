@@ -120,7 +120,8 @@ unit: env
 # guess moved by 1e-12 relative), every key number checked against tests/expected/ as the chapter
 # tests check it; the spreads go to data/benchmarks/portability.json (the benchmarks chapter shows
 # them), the notebooks to build/portability/.  Not part of make test: three full executions of the
-# book (about 3 x 14 min on 2 cores).  CONFIGS="blas-1-thread" or CHAPTERS="ohsawa_geometry" narrow it.
+# book, 3 x 27 CPU-minutes of notebooks (65 min wall on 2 workers on a 2-core machine shared with
+# other work).  CONFIGS="blas-1-thread" or CHAPTERS="ohsawa_geometry" narrow it.
 test-portable: env
 	nice $(BIN)/python tools/portability.py --jobs $(JOBS) $(if $(CONFIGS),--configs $(CONFIGS)) $(if $(CHAPTERS),--chapters $(CHAPTERS))
 
