@@ -3,7 +3,7 @@
 The appendix rederives (2.3) in intrinsic coordinates g = (Lambda, z0) in SE(3), the body frame's
 origin at m_0's centre of mass (CM).  This module carries out its steps with SymPy, one function
 result per step, in the paper's notation, for m_0 and one generic mass m_i on its rail (the sums
-over i are linear, so one generic term carries the derivation, as in :mod:`.derivation`):
+over i are linear, so one generic term carries the derivation, as in :mod:`rollingrobots.ball.derivation`):
 
 1. (B.4): the reduced Lagrangian l(Omega, Y0, V_i) with V_i = Omega xi_i + xi_i', where
    (Omega, Y0) in se(3) are the body angular and linear velocities of the CM, xi_i = zeta_i - zeta_0
@@ -20,7 +20,7 @@ over i are linear, so one generic term carries the derivation, as in :mod:`.deri
    point to CM) is three constraints, alpha^j = (-s0 x e_j, e_j), so lambda is a 3-vector;
 5. (B.14)-(B.15): the two momentum balances, linear = -lambda and angular = s0 x lambda;
 6. the elimination: s0 x (linear) + (angular) = 0 is free of lambda and linear in Omega', and equals
-   minus the balance (D.6) of :func:`.derivation.derive_ball` (the moment balance about the contact
+   minus the balance (D.6) of :func:`rollingrobots.ball.derivation.derive_ball` (the moment balance about the contact
    point), that is A Omega' - b of (2.3).
 
 Time derivatives use Gamma' = Gamma x Omega and zeta_i^(p)' = theta_i' zeta_i^(p+1) (:func:`d_dt`).
@@ -51,7 +51,7 @@ def _vec(name, sub=None):
 
 
 def symbols_b() -> dict:
-    """The display symbols of :func:`.derivation.display_symbols` plus those of Appendix B: the body
+    """The display symbols of :func:`rollingrobots.ball.derivation.display_symbols` plus those of Appendix B: the body
     linear velocity Y0 of the CM (and its rate), m_0 with zeta_0, the multiplier lambda, the
     variations (Sigma, Psi), the velocity V_i of (B.4) and m_i's position xi_i from the CM.
 
@@ -156,7 +156,7 @@ def derive_appendix_b() -> dict:
     of (B.11), ``Pi_dot`` on the constraint Y0 = Omega x s0, ``angular_balance`` and
     ``linear_balance`` of (B.14), ``lambda_eliminated`` = s0 x linear + angular, ``A``, ``b`` (it
     is A Omega' - b, signs as in (2.3)), ``minus_2_3`` = ``lambda_eliminated`` + (D.6) of
-    :func:`.derivation.derive_ball` summed over m_0 and m_i (zero), the same with the printed
+    :func:`rollingrobots.ball.derivation.derive_ball` summed over m_0 and m_i (zero), the same with the printed
     ad* of (B.12) (``minus_2_3_printed_ad_star``, not zero), and ``multiplier`` = lambda from the
     linear balance (the contact force; lambda . Gamma is the normal force N).
     """
