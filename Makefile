@@ -190,7 +190,7 @@ bench: env
 # Writes the per-module scores to data/benchmarks/mutation.json (shown by the benchmarks chapter).
 # Two runners (tools/mutation.py's docstring): RUNNER=direct (the default, the one that finishes on
 # this machine) runs a seeded random sample of SAMPLE mutants per module, each against its module's
-# own test file(s) only (tools/mutation.py OWN_TESTS; a lower bound of mutmut's score), one at a time,
+# own test file(s) only (tools/mutation_common.py OWN_TESTS; a lower bound of mutmut's score), one at a time,
 # niced, the modules taking turns; UNTIL=HH:MM (UTC) starts no mutant after that time.
 # RUNNER=mutmut runs mutmut itself over [mutmut] in setup.cfg (incremental, results kept in
 # build/mutation/; its traced stats pass of the whole selection alone took > 45 min here);

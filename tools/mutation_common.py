@@ -78,6 +78,10 @@ OWN_TESTS = {
     # its own test (the double integrator solved by hand) and the disk maneuver of Putkaradze & Rogers
     # (2018) sec. 5
     "rollingrobots.direct": ["tests/test_direct.py", "tests/test_pr_disk_maneuver.py"],
+    "rollingrobots.perturb": ["tests/test_perturb.py"],
+    # the second-order conditions: the hand-solved problems (oscillator, sphere, SO(3), Heisenberg)
+    "rollingrobots.second_order": ["tests/test_second_order.py"],
+    "rollingrobots.reduced_hessian": ["tests/test_second_order.py"],
     "rollingrobots.sphero.model": ["tests/test_ohsawa_kinematics.py"],
     # the holonomy half of the file (sec. 5): its first half, the symbolic curvature, bracket and rank
     # checks of sec. 4, takes minutes and calls no holonomy function
