@@ -19,9 +19,12 @@ least-squares multipliers.
 
 >>> import casadi as ca, numpy as np
 >>> x, u = ca.SX.sym("x", 1), ca.SX.sym("u", 1)
->>> def index(T, N=40):        # min int (u^2 - x^2)/2, x' = u, x(0) = x(T) = 0, at x = u = 0
-...     d = trapezoidal(f=u, L=(u**2 - x**2) / 2, x=x, u=u, t=np.linspace(0.0, T, N + 1),
-...                     X=np.zeros((N + 1, 1)), U=np.zeros((N + 1, 1)), x_start=[0.0], x_end=[0.0])
+>>> # min int (u^2 - x^2)/2, x' = u, x(0) = x(T) = 0, at x = u = 0
+>>> def index(T, N=40):
+...     d = trapezoidal(f=u, L=(u**2 - x**2) / 2, x=x, u=u,
+...                     t=np.linspace(0.0, T, N + 1),
+...                     X=np.zeros((N + 1, 1)), U=np.zeros((N + 1, 1)),
+...                     x_start=[0.0], x_end=[0.0])
 ...     return negative_eigenvalues(d["H_L"], d["J_g"])
 >>> [index(T) for T in (2.5, 4.5, 8.0)]     # conjugate times pi, 2 pi: index 0, 1, 2
 [0, 1, 2]
@@ -57,7 +60,8 @@ def inertia(H_L, J_g):
     et al., Numerical Recipes, Sec. 2.6); zero eigenvalues are those within :data:`EIG_RTOL`.
 
     >>> import numpy as np
-    >>> inertia(np.diag([1.0, -1.0]), np.array([[0.0, 1.0]]))     # on ker J_g = span(e1): +1
+    >>> # on ker J_g = span(e1): +1
+    >>> inertia(np.diag([1.0, -1.0]), np.array([[0.0, 1.0]]))
     (0, 0, 1)
     """
     H = _matrix(H_L, "H_L")

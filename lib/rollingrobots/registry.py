@@ -92,7 +92,8 @@ if {v for v, _ in STATUS_RULE} | {"definition"} != set(ledger.VERDICTS) or \
 def status_from_verdicts(verdicts) -> str:
     """The status of an entry whose items have these ledger verdicts (:data:`STATUS_RULE`).
 
-    >>> status_from_verdicts(["reproduced", "definition", "printed slip, paper or extraction"])
+    >>> status_from_verdicts(["reproduced", "definition",
+    ...                       "printed slip, paper or extraction"])
     'reproduced up to a printed slip'
     >>> status_from_verdicts(["definition"])
     'not yet'
@@ -211,8 +212,9 @@ def L(paper: str, *specs: str) -> tuple:
     """Ledger items of ``paper`` spelled as the ledger spells them; ``"(A.5)..(A.71)"`` is every
     required item from the first to the last, in the paper's order.
 
-    >>> L("ohsawa", "(9a)..(10)", "Fig. 6")
-    (('ohsawa', '(9a)'), ('ohsawa', '(9b)'), ('ohsawa', '(9c)'), ('ohsawa', '(10)'), ('ohsawa', 'Fig. 6'))
+    >>> L("ohsawa", "(9a)..(10)", "Fig. 6")  # doctest: +NORMALIZE_WHITESPACE
+    (('ohsawa', '(9a)'), ('ohsawa', '(9b)'), ('ohsawa', '(9c)'), ('ohsawa', '(10)'),
+     ('ohsawa', 'Fig. 6'))
     """
     order = ledger.required_items(paper)
     out = []

@@ -39,11 +39,13 @@ not change), and it is kept only if sigma falls below SIGMA_TOL there; its multi
 number of singular values below MULTIPLICITY_TOL.
 
 >>> import numpy as np
->>> # harmonic oscillator min int (u^2 - x^2)/2, x' = u: H = -p^2/2 - x^2/2, x' = -p, p' = x
+>>> # harmonic oscillator min int (u^2 - x^2)/2, x' = u:
+>>> # H = -p^2/2 - x^2/2, x' = -p, p' = x
 >>> field = lambda t, x, p: (-p, x)
 >>> A = lambda t, x, p: np.array([[0.0, -1.0], [1.0, 0.0]])
 >>> res = second_order(field, [0.0], [1.0], 7.0, lambda t, x, p: np.eye(1), jacobian=A)
->>> [round(tc / np.pi, 9) for tc in res.conjugate_times], res.morse_index, res.local_minimum
+>>> ([round(tc / np.pi, 9) for tc in res.conjugate_times],
+...  res.morse_index, res.local_minimum)
 ([1.0, 2.0], 2, False)
 """
 
@@ -333,7 +335,8 @@ def find_conjugate_times(M, T, *, scale=None, t_min=None, extra_times=()):
     none of whose columns vanishes at a root; :func:`conjugate_times` passes the Jacobi fields').
 
     >>> import numpy as np
-    >>> M = lambda t: np.diag([t, t**5 * (t - 0.5)])          # zero of order 6 at 0, a root at 0.5
+    >>> # zero of order 6 at 0, a root at 0.5
+    >>> M = lambda t: np.diag([t, t**5 * (t - 0.5)])
     >>> s = find_conjugate_times(M, 1.0, scale=lambda t: np.ones(2))
     >>> [round(x, 12) for x in s.times], s.multiplicities
     ([0.5], (1,))
@@ -428,7 +431,8 @@ def conjugate_times(flow: JacobiFlow, *, end_projection=None, t_min=None):
     >>> import numpy as np
     >>> flow = jacobi_fields(lambda t, x, p: (-p, x), [0.0], [1.0], 2.0,
     ...                      jacobian=lambda t, x, p: np.array([[0.0, -1.0], [1.0, 0.0]]))
-    >>> round(conjugate_times(flow, end_projection=np.eye(1)).times[0], 9)   # free end: T - pi/2
+    >>> # free end: T - pi/2
+    >>> round(conjugate_times(flow, end_projection=np.eye(1)).times[0], 9)
     0.429203673
     """
     W, V = _end_spaces(end_projection, flow.n)

@@ -83,7 +83,8 @@ def se3_ad_star(a1, b1, u, v):
     It is (u x a1 + v x b1, v x a1); the printed (B.12) has u x a1 in the second slot.
 
     >>> a1, b1, u, v = (symbols_b()[k] for k in ("Omega", "Y0", "Sigma", "Psi"))
-    >>> [sp.expand(x - y) for x, y in zip(se3_ad_star(a1, b1, u, v), (u.cross(a1) + v.cross(b1), v.cross(a1)))]
+    >>> hand = (u.cross(a1) + v.cross(b1), v.cross(a1))
+    >>> [sp.expand(x - y) for x, y in zip(se3_ad_star(a1, b1, u, v), hand)]
     [Matrix([
     [0],
     [0],
