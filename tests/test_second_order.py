@@ -119,6 +119,38 @@ def test_oscillator_free_end_focal_times_and_index():
     assert r.morse_index == 2 and "partly free end" in r.method
 
 
+@pytest.mark.parametrize("a,T,times", [
+    (1.0, 5.0, [5.0 - np.pi / 2 - np.pi / 4]),
+    (-1.0, 5.0, [5.0 - np.pi / 4 - np.pi, 5.0 - np.pi / 4]),
+    (3.0, 2.0, []),
+])
+def test_oscillator_free_end_with_terminal_cost_focal_times_by_hand(a, T, times):
+    """A terminal cost a x(T)^2/2 with x(T) free: the end condition is dp(T) = a dx(T), the field
+    ending there is dx(t) = cos(T - t) + a sin(T - t) (by hand: dx'' = -dx), zero where
+    T - t = pi/2 + arctan(a) + k pi.  a = 0 is the flat free end above; a = 3 puts the first one at
+    T - t = 2.82 > T = 2: none, index 0."""
+    flow = so.jacobi_fields(osc_field, [0.0], [1.0], T, jacobian=osc_jac)
+    s = so.conjugate_times(flow, end_projection=np.eye(1), end_hessian=[[a]])
+    np.testing.assert_allclose(s.times, times, atol=TOL)
+    r = so.second_order(osc_field, [0.0], [1.0], T, osc_huu, jacobian=osc_jac,
+                        end_projection=np.eye(1), end_hessian=[[a]])
+    assert r.morse_index == len(times) and r.local_minimum == (not times)
+    assert "with an end Hessian" in r.method
+    # the flat end's answer differs (the Hessian is used): T - pi/2 - k pi
+    flat = so.conjugate_times(flow, end_projection=np.eye(1)).times
+    assert not np.allclose(flat[-1:], times[-1:] or [np.inf], atol=1e-3)
+
+
+def test_end_hessian_needs_a_free_end_and_the_right_shape():
+    flow = so.jacobi_fields(osc_field, [0.0], [1.0], 2.0, jacobian=osc_jac)
+    with pytest.raises(ValueError, match="end_hessian given with a fixed end"):
+        so.conjugate_times(flow, end_hessian=[[1.0]])
+    with pytest.raises(ValueError, match=r"end_hessian has shape \(2, 2\) .*square \(1, 1\)"):
+        so.conjugate_times(flow, end_projection=np.eye(1), end_hessian=np.eye(2))
+    with pytest.raises(ValueError, match=r"end_hessian = \[\[nan\]\] is out of range"):
+        so.conjugate_times(flow, end_projection=np.eye(1), end_hessian=[[np.nan]])
+
+
 def test_legendre_failure_rules_out_a_minimum_without_conjugate_times():
     r = so.second_order(osc_field, [0.0], [1.0], 2.0, lambda t, x, p: np.array([[1.0 - t]]),
                         jacobian=osc_jac)

@@ -291,6 +291,14 @@ def _end_spaces(P, n):
     return Q[:, lam < 0.5], Q[:, lam >= 0.5]
 
 
+def _end_hessian(S, n):
+    """The (n, n) end Hessian of :func:`conjugate_times`, checked."""
+    S = np.asarray(S, dtype=float)
+    if S.ndim != 2 or S.shape != (n, n):
+        raise ValueError(f"end_hessian has shape {S.shape} (valid: a square ({n}, {n}) matrix)")
+    return _finite(S, "end_hessian")
+
+
 def _golden_minimum(f, a, b, xtol):
     """Golden-section minimum of a unimodal f on [a, b] to ``xtol``.  Not scipy's bounded Brent:
     its relative floor sqrt(eps)|x| would leave sigma ~ 1e-8 at an even root (sigma ~ |t - t*|)."""
@@ -411,7 +419,7 @@ def _search(pair, T, t_min, extra_times):
                            t=ts, scaled_det=d, sigma_min=s)
 
 
-def conjugate_times(flow: JacobiFlow, *, end_projection=None, t_min=None):
+def conjugate_times(flow: JacobiFlow, *, end_projection=None, t_min=None, end_hessian=None):
     """Conjugate times (fixed end) or focal times (``end_projection`` P onto the end tangent space V)
     of a :class:`JacobiFlow`.
 
@@ -424,9 +432,19 @@ def conjugate_times(flow: JacobiFlow, *, end_projection=None, t_min=None):
     [t_min, T], so the uncertified short arc is the one before T.  (The forward test, det of
     [W^T dx; V^T dp](t), degenerates at each t where the problem on [0, t] does; that count need not
     be the index when the index of the shortened problem decreases.)  A root at t = 0 backward
-    is listed as T: the end point is focal, the second variation degenerate.  Not covered: a
-    terminal cost, a curved end manifold (its second fundamental form against p(T) would enter
-    B), a free initial point.
+    is listed as T: the end point is focal, the second variation degenerate.  Not covered
+    without ``end_hessian``: a terminal cost, a curved end manifold; never: a free initial point.
+
+    ``end_hessian`` S (n, n) (needs ``end_projection``): the end condition of a terminal cost
+    phi(x(T)) or of a curved end manifold {c = 0} with p(T) = grad(nu . c) on it (phi = nu . c,
+    nu the transversality multipliers).  Differentiating that transversality along a family of
+    extremals gives dp(T) = S dx(T) + (a covector vanishing on V), dx(T) in V, with S the
+    derivative of the gradient of phi in the chart of the variations: the fields end in
+    {(v, S v + w): v in V, w in V^perp}, B = [[V, 0], [S V, W]] (S = 0 is the flat end above).
+    On R^n S is phi's Hessian; on SO(3) with trivialised variations it is the derivative of the
+    trivialised gradient along R Exp(xi) (or Exp(xi) R), which is not symmetric: its
+    antisymmetric part is what the trivialised symplectic form needs for that end space to be
+    Lagrangian.  Oscillator, free end, phi = a x^2/2: the focal time is T - pi/2 - arctan(a).
 
     >>> import numpy as np
     >>> flow = jacobi_fields(lambda t, x, p: (-p, x), [0.0], [1.0], 2.0,
@@ -435,6 +453,9 @@ def conjugate_times(flow: JacobiFlow, *, end_projection=None, t_min=None):
     >>> round(conjugate_times(flow, end_projection=np.eye(1)).times[0], 9)
     0.429203673
     """
+    if end_hessian is not None and end_projection is None:
+        raise ValueError("end_hessian given with a fixed end (valid: with end_projection, the "
+                         "tangent space of the end condition that the Hessian acts on)")
     W, V = _end_spaces(end_projection, flow.n)
     n, T = flow.n, flow.T
     steps = flow.steps if flow.steps is not None else ()
@@ -446,6 +467,8 @@ def conjugate_times(flow: JacobiFlow, *, end_projection=None, t_min=None):
         return _search(forward, T, t_min, steps)
     B = np.zeros((2 * n, n))
     B[:n, :V.shape[1]], B[n:, V.shape[1]:] = V, W
+    if end_hessian is not None:
+        B[n:, :V.shape[1]] = _end_hessian(end_hessian, n) @ V
     back = np.linalg.solve(flow.fundamental(T), B)
 
     def backward(s):       # the fields ending in V x V^perp, at t = T - s
@@ -480,13 +503,14 @@ class SecondOrder:
 
 
 def second_order(field, x0, p0, T, H_uu, *, jacobian=None, R0=None, trivialisation="left",
-                 end_projection=None, t_min=None, reduced_hessian_negative_eigenvalues=None):
+                 end_projection=None, t_min=None, reduced_hessian_negative_eigenvalues=None,
+                 end_hessian=None):
     """Legendre, conjugate times in (0, T], Morse index and verdict of the extremal from (x0, p0).
 
     ``field``, ``jacobian``, ``R0``, ``trivialisation`` as in :func:`jacobi_fields`; ``H_uu``
     takes the same arguments as ``field`` (it is evaluated along the integrated extremal, at the
-    solver's steps and 200 uniform times); ``end_projection`` and ``t_min`` as in
-    :func:`conjugate_times`; ``reduced_hessian_negative_eigenvalues`` the independent direct
+    solver's steps and 200 uniform times); ``end_projection``, ``t_min`` and ``end_hessian`` as
+    in :func:`conjugate_times`; ``reduced_hessian_negative_eigenvalues`` the independent direct
     check (:mod:`rollingrobots.reduced_hessian`), recorded as given.
     The index counts conjugate times in (0, T) with multiplicity (the Morse index theorem); one at T
     is listed but not counted, and it rules out a strict minimum.
@@ -499,10 +523,13 @@ def second_order(field, x0, p0, T, H_uu, *, jacobian=None, R0=None, trivialisati
     T = flow.T
     grid = np.unique(np.concatenate([flow.steps, np.linspace(0.0, T, 200)]))
     lam, _, lam_max = _eigen_range(lambda t: H_uu(t, *flow.state(t)), grid)
-    search = conjugate_times(flow, end_projection=end_projection, t_min=t_min)
+    search = conjugate_times(flow, end_projection=end_projection, t_min=t_min,
+                             end_hessian=end_hessian)
     index = sum(m for t, m in zip(search.times, search.multiplicities) if t < T * (1.0 - END_RTOL))
     strict = lam > LEGENDRE_RTOL * lam_max
     end = "fixed end" if end_projection is None else "partly free end"
+    if end_hessian is not None:
+        end += " with an end Hessian"
     return SecondOrder(method=f"{METHOD}; Jacobian: {flow.jacobian}; {end}",
                        legendre_min_eig=float(lam), conjugate_times=search.times,
                        morse_index=int(index), local_minimum=bool(strict and not search.times),
