@@ -10,8 +10,9 @@ import pytest
 from rollingrobots import so3
 from rollingrobots.yoke import lagrangian as Lg
 from rollingrobots.yoke import results
+from rollingrobots.yoke.parameters import AUDIT_PARAMETERS, SEC52, sec52_parameters
 
-P = Lg.YokeParameters(**results.AUDIT_PARAMETERS)
+P = Lg.YokeParameters(**AUDIT_PARAMETERS)
 
 
 def test_inertia_identities_hold():
@@ -67,11 +68,21 @@ def test_constrained_lagrangian_is_the_reduced_one_on_the_constraint(rng):
     assert lc == pytest.approx(Lg.reduced_lagrangian(P, gam, tY, tP, OS, dY, dP, P.r * OS @ gam), rel=1e-12)
 
 
+def test_sec52_values_are_the_papers():
+    # Fiori Sec. 5.2 as printed: shell r = 0.3 m, m_S = 2 kg; yoke b = 0.2 m, h = 0.5 m, single
+    # rods m_b = 2 kg, m_h = 5 kg; pendulum l = 0.2 m, m_P = 1 kg; g = 9.81 m/s^2
+    assert SEC52 == dict(m_S=2.0, r=0.3, m_b=2.0, b=0.2, m_h=5.0, h=0.5, m_P=1.0, l=0.2)
+    p = sec52_parameters({"g": 1.62})
+    assert (p.g, sec52_parameters({}).g, p.m_h) == (1.62, 9.81, 5.0)
+    with pytest.raises(ValueError, match=r"unknown parameter\(s\) \['mass'\]; valid: m_S, r,"):
+        sec52_parameters({"mass": 1.0})
+
+
 def test_bad_parameters_name_the_value():
     with pytest.raises(ValueError, match="m_P = -1"):
-        Lg.YokeParameters(**{**results.AUDIT_PARAMETERS, "m_P": -1})
+        Lg.YokeParameters(**{**AUDIT_PARAMETERS, "m_P": -1})
     with pytest.raises(ValueError, match="exceeds the shell radius"):
-        Lg.YokeParameters(**{**results.AUDIT_PARAMETERS, "l": 1.0})
+        Lg.YokeParameters(**{**AUDIT_PARAMETERS, "l": 1.0})
 
 
 def test_inertia_operator_lemma1_and_appendix_c():

@@ -15,7 +15,7 @@ from rollingrobots.generated import yoke_euler_poincare as NP
 from rollingrobots.yoke import euler_poincare as EP
 from rollingrobots.yoke import optimal as O
 from rollingrobots.yoke.lagrangian import rot_x, rot_y
-from rollingrobots.yoke.results import SEC52
+from rollingrobots.yoke.parameters import SEC52
 from rollingrobots.yoke.lagrangian import YokeParameters
 
 ca = pytest.importorskip("casadi")

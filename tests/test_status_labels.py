@@ -16,6 +16,7 @@ from rollingrobots.ball import results as BR
 from rollingrobots.ball.parameters import BallParameters
 from rollingrobots.yoke import euler_poincare as EP
 from rollingrobots.yoke import results as YR
+from rollingrobots.yoke.parameters import sec52_parameters
 
 BELOW = 1 - 1e-9        # a relative step far above rounding, far below any margin
 
@@ -53,7 +54,7 @@ def test_lagrangian_audit_reads_its_constant(monkeypatch):
 
 
 def test_euler_poincare_audit_reads_its_constant(monkeypatch):
-    p = YR._sec52_parameters({})
+    p = sec52_parameters({})
     rows = EP.audit(p, np.random.default_rng(5), 3)
     agree = [r["max_rel_error"] for r in rows if r["status"] == "agrees"]
     differ = [r["max_rel_error"] for r in rows if r["status"] == "differs"]

@@ -82,7 +82,7 @@ class Maneuver:
 
     def __post_init__(self):
         if self.p is None:
-            from rollingrobots.yoke.results import SEC52
+            from rollingrobots.yoke.parameters import SEC52
 
             self.p = YokeParameters(**SEC52)
         pairing_factor(self.pairing)

@@ -24,11 +24,11 @@ def run(*, fast: bool = False, target_x=DEFAULTS["target_x"], target_y=DEFAULTS[
     overriding Sec. 5.2's values, as for ``fiori-sim1/2/3``; an unknown name or an invalid value
     raises ``ValueError`` naming it."""
     from rollingrobots import paths
-    from rollingrobots.yoke.results import _sec52_parameters
+    from rollingrobots.yoke.parameters import sec52_parameters
 
     raw = paths.load_json("fiori_simulations.json")
     fr = raw["friction"]
-    man = O.Maneuver(target=(target_x, target_y), T=float(T), p=_sec52_parameters(robot),
+    man = O.Maneuver(target=(target_x, target_y), T=float(T), p=sec52_parameters(robot),
                      k=(fr["k_S"], fr["k_Y"], fr["k_P"]), pairing=pairing, tau_max=float(tau_max))
     n = O.intervals_for(man.T, fast)
     sols = O.pipeline(man, n)

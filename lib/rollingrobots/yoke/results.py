@@ -9,10 +9,9 @@ from rollingrobots import so3
 from rollingrobots.registry import Reproduction
 from rollingrobots.yoke import inertia
 from rollingrobots.yoke import lagrangian as Lg
-
-#: The parameter values of Sec. 5.2 are used from the simulations chapter on; the audit of the
-#: Lagrangian only needs generic positive values (any would do; these are of the robot's order).
-AUDIT_PARAMETERS = dict(m_S=1.0, r=0.3, m_b=0.1, b=0.4, m_h=0.15, h=0.35, m_P=2.0, l=0.25)
+# the robot's parameter values live with the model (Sec. 5.2's and the audit's generic ones)
+from rollingrobots.yoke.parameters import AUDIT_PARAMETERS
+from rollingrobots.yoke.parameters import sec52_parameters as _sec52_parameters
 
 #: ``fiori-lagrangian`` labels a formula "agrees" when its largest relative error over the samples is
 #: below this, "differs" otherwise.  Its size: every comparison evaluates the same energy two ways and
@@ -300,17 +299,6 @@ def work_precision_figure(out):
 
 
 # --- Sec. 3-4: the equations of motion by the paper's route -------------------------------------------
-
-SEC52 = dict(m_S=2.0, r=0.3, m_b=2.0, b=0.2, m_h=5.0, h=0.5, m_P=1.0, l=0.2)
-
-
-def _sec52_parameters(params: dict) -> Lg.YokeParameters:
-    """Sec. 5.2's parameters with ``params`` overriding; unknown names and invalid values raise ValueError."""
-    unknown = set(params) - set(SEC52) - {"g"}
-    if unknown:
-        raise ValueError(f"unknown parameter(s) {sorted(unknown)}; valid: {', '.join([*SEC52, 'g'])}")
-    return Lg.YokeParameters(**{**SEC52, **{k: float(v) for k, v in params.items()}})
-
 
 def _random_states(rng, n):
     for _ in range(n):
