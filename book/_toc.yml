@@ -35,6 +35,9 @@ parts:
       - file: chapters/fiori_integrators
       - file: chapters/fiori_simulations
       - file: chapters/fiori_optimal
+  - caption: Across the papers
+    chapters:
+      - file: chapters/second_order
   - caption: Appendices
     chapters:
       - file: errata
