@@ -1,5 +1,5 @@
 """Displays that fit the text column: ``bookutils`` wrapping by rendered width, and the breaking of
-Appendix A's printed formulas (``ball.appendix_a._display``).
+Appendix A's printed formulas (``ball.appendix_a.display._display``).
 
 Whether a display really fits is decided in the browser (``tools/check_html.py --list-wide-math``
 on the built page); these tests check what the breaking must not do: lose or reorder content,
@@ -15,7 +15,7 @@ import pytest
 import sympy as sp
 
 from rollingrobots import bookutils
-from rollingrobots.ball import appendix_a as A
+from rollingrobots.ball.appendix_a import display as A
 from rollingrobots.paths import load_json
 
 # layout-only tokens that breaking adds or removes

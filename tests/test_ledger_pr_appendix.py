@@ -14,7 +14,9 @@ identities in floating point; an extraction error shows as a relative error abov
 import numpy as np
 import pytest
 
-from rollingrobots.ball import appendix_a as A
+from rollingrobots.ball.appendix_a import audit as AU, table as AT
+from rollingrobots.ball.appendix_a import ball as A2       # A.2: the ball's formulas
+from rollingrobots.ball.appendix_a import disk as A1       # A.1: the disk's formulas
 from rollingrobots.ball import paths
 from rollingrobots.ball.parameters import BallParameters
 
@@ -25,12 +27,12 @@ TYPOS = {"A.15", "A.64"}        # errata-pr-a15, errata-pr-a64: the extracted fo
 
 @pytest.fixture(scope="module")
 def disk_rows():
-    return {row["eq"]: row for row in A.audit_disk(DISK, n_points=4, seed=11)}
+    return {row["eq"]: row for row in AU.audit_disk(DISK, n_points=4, seed=11)}
 
 
 @pytest.fixture(scope="module")
 def ball_rows():
-    return {row["eq"]: row for row in A.audit_ball(BALL, n_points=3, seed=11)}
+    return {row["eq"]: row for row in AU.audit_ball(BALL, n_points=3, seed=11)}
 
 
 def _verdict(row, eq):
@@ -50,13 +52,13 @@ def _declared(eqs):
     return [pytest.param(eq, marks=pytest.mark.ledger("pr", f"({eq.split()[0]})", *ALSO.get(eq, ()))) for eq in eqs]
 
 
-@pytest.mark.parametrize("eq", _declared(A.FORMULAS + ["A.15 (read against A.8)"]))
+@pytest.mark.parametrize("eq", _declared(AT.FORMULAS + ["A.15 (read against A.8)"]))
 def test_appendix_a1(disk_rows, eq):
     """(A.5)-(A.25), one formula of A.1 (the disk) against its independent reference (see module doc)."""
     _verdict(disk_rows[eq], eq)
 
 
-@pytest.mark.parametrize("eq", _declared(A.FORMULAS_BALL + ["A.64 (read)"]))
+@pytest.mark.parametrize("eq", _declared(AT.FORMULAS_BALL + ["A.64 (read)"]))
 def test_appendix_a2(ball_rows, eq):
     """(A.30)-(A.71), one formula of A.2 (the ball) against its independent reference (see module doc)."""
     _verdict(ball_rows[eq], eq)
@@ -86,15 +88,15 @@ def test_A39_A41_A42_A59_A61_explicit_matrices(rng):
         W = rng.normal(size=3)
         q0, q1, q2, q3 = q
         W1, W2, W3 = W
-        Qt = A.Qt_A42(q)
-        np.testing.assert_allclose(A.Q_A41(q) @ W, _qmul(q, np.r_[0.0, W]), atol=1e-14)
-        np.testing.assert_allclose(Qt @ W, np.cross(A.Lambda_A30(q) @ W, [0, 0, 1.0])[:2], atol=1e-14)
+        Qt = A2.Qt_A42(q)
+        np.testing.assert_allclose(A2.Q_A41(q) @ W, _qmul(q, np.r_[0.0, W]), atol=1e-14)
+        np.testing.assert_allclose(Qt @ W, np.cross(A2.Lambda_A30(q) @ W, [0, 0, 1.0])[:2], atol=1e-14)
         Qt_T_printed = np.array([[2 * (q1 * q2 + q0 * q3), -(1 - 2 * (q2**2 + q3**2))],
                                  [1 - 2 * (q1**2 + q3**2), -2 * (q1 * q2 - q0 * q3)],
                                  [2 * (q2 * q3 - q0 * q1), -2 * (q1 * q3 + q0 * q2)]])
         Q_T_printed = np.array([[-q1, q0, q3, -q2], [-q2, -q3, q0, q1], [-q3, q2, -q1, q0]])
         np.testing.assert_allclose(Qt_T_printed, Qt.T, atol=1e-15)
-        np.testing.assert_allclose(Q_T_printed, A.Q_A41(q).T, atol=1e-15)
+        np.testing.assert_allclose(Q_T_printed, A2.Q_A41(q).T, atol=1e-15)
         M61 = np.array([[q3 * W1 - q1 * W3, q3 * W2 - q2 * W3],
                         [q2 * W1 - 2 * q1 * W2 - q0 * W3, -q2 * W2 - q3 * W3],
                         [q1 * W1 + q3 * W3, 2 * q2 * W1 - q1 * W2 - q0 * W3],
@@ -102,7 +104,7 @@ def test_A39_A41_A42_A59_A61_explicit_matrices(rng):
         N61 = 0.5 * np.array([[0, W1, W2, W3], [-W1, 0, -W3, W2], [-W2, W3, 0, -W1], [-W3, -W2, W1, 0]])
 
         def qtw(qq):
-            return np.cross(A.Lambda_A30(qq) @ W, [0, 0, 1.0])[:2]
+            return np.cross(A2.Lambda_A30(qq) @ W, [0, 0, 1.0])[:2]
         dQt = np.column_stack([(qtw(q + h * e) - qtw(q - h * e)) / (2 * h) for e in np.eye(4)])
         dQ = np.column_stack([(_qmul(q + h * e, np.r_[0.0, W]) - _qmul(q - h * e, np.r_[0.0, W])) / (2 * h)
                               for e in np.eye(4)])
@@ -125,18 +127,18 @@ def test_A63_A70_A71_first_and_second_forms(rng):
                           2 * q0 * W1 - 4 * q3 * W2 + 2 * q2 * W3],
                          [2 * q3 * W2 - 2 * q2 * W3, -2 * q2 * W2 - 2 * q3 * W3, 4 * q2 * W1 - 2 * q1 * W2 - 2 * q0 * W3,
                           4 * q3 * W1 + 2 * q0 * W2 - 2 * q1 * W3]])
-    np.testing.assert_allclose(first_63, A.dQtW_dq_A63(q, W), atol=1e-15)
+    np.testing.assert_allclose(first_63, A2.dQtW_dq_A63(q, W), atol=1e-15)
     first_70 = np.array([[-2 * q2, 2 * q3, -2 * q0, 2 * q1], [2 * q1, 2 * q0, 2 * q3, 2 * q2], [0, -4 * q1, -4 * q2, 0]])
-    np.testing.assert_allclose(first_70, A.dGamma_dq_A70(q), atol=1e-15)
+    np.testing.assert_allclose(first_70, A2.dGamma_dq_A70(q), atol=1e-15)
     second_71 = 2 * np.array([[q3 * F2 - q2 * F3, q2 * F2 + q3 * F3, -2 * q2 * F1 + q1 * F2 - q0 * F3,
                                -2 * q3 * F1 + q0 * F2 + q1 * F3],
                               [-q3 * F1 + q1 * F3, q2 * F1 - 2 * q1 * F2 + q0 * F3, q1 * F1 + q3 * F3,
                                -q0 * F1 - 2 * q3 * F2 + q2 * F3]])
-    np.testing.assert_allclose(second_71, A.dGammaF_dq_A71(q, F)[:2], atol=1e-15)
+    np.testing.assert_allclose(second_71, A2.dGammaF_dq_A71(q, F)[:2], atol=1e-15)
 
 
 def _disk_state(rng):
-    return A.DiskState(DISK, rng.uniform(0, 6, 2), rng.normal(size=2), rng.uniform(-3, 3), rng.normal(),
+    return A1.DiskState(DISK, rng.uniform(0, 6, 2), rng.normal(size=2), rng.uniform(-3, 3), rng.normal(),
                        rng.normal(size=2))
 
 
@@ -150,32 +152,32 @@ def test_A19_A22_A25_first_forms(rng):
         S, C, r, g = np.sin(s.phi), np.cos(s.phi), DISK.r, DISK.g
         z, z1, z2 = s.Z[0], s.Z[1], s.Z[2]
         pd, td, tdd = s.phid, s.td, s.tdd
-        D = A.D(s)
+        D = A1.D(s)
         first_19 = (s.m / D * ((r * C + z[:, 2]) * (-2 * pd * z1[:, 2] + 2 * td * z2[:, 0])
                                - (r * S + z[:, 0]) * (2 * pd * z1[:, 0] + 2 * td * z2[:, 2])))[1:]
         cd_19 = []
         for i in range(2):
             v = s.thetad.copy()
             v[i] += h
-            kp = A.kappa(s.moved(thetad=v))
+            kp = A1.kappa(s.moved(thetad=v))
             v[i] -= 2 * h
-            cd_19.append((kp - A.kappa(s.moved(thetad=v))) / (2 * h))
+            cd_19.append((kp - A1.kappa(s.moved(thetad=v))) / (2 * h))
         np.testing.assert_allclose(first_19, cd_19, rtol=1e-6, atol=1e-9)
         first_22 = ((g + r * pd**2) * (z[:, 2] * C + z[:, 0] * S)
                     + (-r * S) * (-2 * pd * td * z1[:, 2] + td**2 * z2[:, 0] + tdd * z1[:, 0])
                     - (r * C) * (2 * pd * td * z1[:, 0] + td**2 * z2[:, 2] + tdd * z1[:, 2]))
-        cd_22 = (A.K(s.moved(phi=s.phi + h)) - A.K(s.moved(phi=s.phi - h))) / (2 * h)
+        cd_22 = (A1.K(s.moved(phi=s.phi + h)) - A1.K(s.moved(phi=s.phi - h))) / (2 * h)
         np.testing.assert_allclose(first_22, cd_22, rtol=1e-6, atol=1e-9)
         first_25 = 1 / D * float(s.m @ ((2 * r * pd) * (z[:, 2] * S - z[:, 0] * C)
                                         - 2 * td * ((r * C + z[:, 2]) * z1[:, 2] + (r * S + z[:, 0]) * z1[:, 0])))
-        cd_25 = (A.kappa(s.moved(phid=pd + h)) - A.kappa(s.moved(phid=pd - h))) / (2 * h)
+        cd_25 = (A1.kappa(s.moved(phid=pd + h)) - A1.kappa(s.moved(phid=pd - h))) / (2 * h)
         assert first_25 == pytest.approx(cd_25, rel=1e-6, abs=1e-9)
 
 
 def _ball_state(rng):
     q = rng.normal(size=4)
     q /= np.linalg.norm(q)
-    return A.BallState(BALL, rng.uniform(0, 6, 3), rng.normal(size=3), q, rng.normal(size=3), rng.normal(size=2),
+    return A2.BallState(BALL, rng.uniform(0, 6, 3), rng.normal(size=3), q, rng.normal(size=3), rng.normal(size=2),
                        rng.normal(size=3), Fe=rng.normal(size=3) * 0.3)
 
 
@@ -186,7 +188,7 @@ def _sym(M):
 @pytest.mark.ledger("pr", "(A.64)", "(A.65)", "(A.66)")
 def test_A64_first_form_and_A65_A66(rng):
     """(A.64), first form as extracted: the first brace carries zeta_j'' for zeta_j' (twice) and zeta_j''' for
-    zeta_j'' -- off by O(1) against central differences of (2.3) (A.kappa_A32, audited as test_appendix_a2[A.32]);
+    zeta_j'' -- off by O(1) against central differences of (2.3) (A2.kappa_A32, audited as test_appendix_a2[A.32]);
     read with the primes of (3.36) it equals the read second form.  (A.65)-(A.66): hat(s) hat(z') + hat(z') hat(s)
     = 2 Sym(hat(s) hat(z')), the step between the two forms.  errata-pr-a64."""
     h = 1e-6
@@ -194,7 +196,7 @@ def test_A64_first_form_and_A65_A66(rng):
     for _ in range(3):
         s = _ball_state(rng)
         Ainv = np.linalg.inv(s.A)
-        kap = A.kappa_A32(s)
+        kap = A2.kappa_A32(s)
         for j in range(1, 4):
             Z, W = s.Z, s.W
             Aj = s.m[j] * (_hat(s.s[j]) @ _hat(Z[1][j]) + _hat(Z[1][j]) @ _hat(s.s[j]))
@@ -208,12 +210,12 @@ def test_A64_first_form_and_A65_A66(rng):
                             + s.td[j] ** 2 * Z[3][j] + s.tdd[j] * Z[2][j])
             read = first(s.p.g * s.Gamma + np.cross(W, np.cross(W, Z[0][j]) + 2 * s.td[j] * Z[1][j])
                          + s.td[j] ** 2 * Z[2][j] + s.tdd[j] * Z[1][j])
-            np.testing.assert_allclose(read, A.kappa_theta_A64(s, j), rtol=1e-12, atol=1e-14)
+            np.testing.assert_allclose(read, A2.kappa_theta_A64(s, j), rtol=1e-12, atol=1e-14)
             th = s.theta.copy()
             th[j - 1] += h
-            kp = A.kappa_A32(s.moved(theta=th))
+            kp = A2.kappa_A32(s.moved(theta=th))
             th[j - 1] -= 2 * h
-            cd = (kp - A.kappa_A32(s.moved(theta=th))) / (2 * h)
+            cd = (kp - A2.kappa_A32(s.moved(theta=th))) / (2 * h)
             scale = np.max(np.abs(cd))
             worst_printed = max(worst_printed, np.max(np.abs(printed - cd)) / scale)
             worst_read = max(worst_read, np.max(np.abs(read - cd)) / scale)
@@ -231,16 +233,16 @@ def test_A10_A38_lost_dots(rng):
     s = _ball_state(rng)
     s.lam = rng.normal(size=15)
     lt, ltd = s.lam_parts[0], s.lam_parts[1]
-    H = A.H_A38(s)                                    # with theta' and lambda_theta' (read)
+    H = A2.H_A38(s)                                    # with theta' and lambda_theta' (read)
     H_printed = H - lt @ s.thetad + lt @ s.theta - ltd @ s.u + lt @ s.u
     h = 1e-6
     for i in range(3):
         e = np.eye(3)[i] * h
-        dH = (A.H_A38(s.moved(theta=s.theta + e)) - A.H_A38(s.moved(theta=s.theta - e))) / (2 * h)
-        assert dH == pytest.approx(A.H_theta_A45(s)[i], rel=1e-6, abs=1e-8)
-        Hp = (A.H_A38(s.moved(theta=s.theta + e)) - lt @ s.thetad + lt @ (s.theta + e) - ltd @ s.u + lt @ s.u)
-        Hm = (A.H_A38(s.moved(theta=s.theta - e)) - lt @ s.thetad + lt @ (s.theta - e) - ltd @ s.u + lt @ s.u)
-        assert (Hp - Hm) / (2 * h) - A.H_theta_A45(s)[i] == pytest.approx(lt[i], rel=1e-6, abs=1e-8)
+        dH = (A2.H_A38(s.moved(theta=s.theta + e)) - A2.H_A38(s.moved(theta=s.theta - e))) / (2 * h)
+        assert dH == pytest.approx(A2.H_theta_A45(s)[i], rel=1e-6, abs=1e-8)
+        Hp = (A2.H_A38(s.moved(theta=s.theta + e)) - lt @ s.thetad + lt @ (s.theta + e) - ltd @ s.u + lt @ s.u)
+        Hm = (A2.H_A38(s.moved(theta=s.theta - e)) - lt @ s.thetad + lt @ (s.theta - e) - ltd @ s.u + lt @ s.u)
+        assert (Hp - Hm) / (2 * h) - A2.H_theta_A45(s)[i] == pytest.approx(lt[i], rel=1e-6, abs=1e-8)
     assert H_printed != pytest.approx(H)
 
 
@@ -292,7 +294,7 @@ def _disk_at_pi(rng):
               rng.normal(size=6)]
     z_d = rng.normal()
     u = prob.control(y[:, None], z_d)[:, 0]
-    s = A.DiskState(DISK, y[:2], y[2:4], y[4], y[5], u, y[6:], alpha=prob.alpha, beta=prob.beta, z_a=prob.z_a,
+    s = A1.DiskState(DISK, y[:2], y[2:4], y[4], y[5], u, y[6:], alpha=prob.alpha, beta=prob.beta, z_a=prob.z_a,
                     phi_a=prob.phi_a, z_d=z_d, Fe1=prob.Fe1, delta=prob.delta)
     return s, -prob.rhs(y[:, None], z_d)[6:, 0]
 
@@ -307,12 +309,12 @@ def test_A12_A17_disk_row_forms(rng):
     for _ in range(4):
         s, Hx = _disk_at_pi(rng)
         lam_theta, lam_phid = s.lam[:2], s.lam[-1]
-        kappa_theta = _cd(lambda th: A.kappa(s.moved(theta=th)), s.theta)[None, :]      # 1 x n
-        kappa_thetad = _cd(lambda td: A.kappa(s.moved(thetad=td)), s.thetad)[None, :]
+        kappa_theta = _cd(lambda th: A1.kappa(s.moved(theta=th)), s.theta)[None, :]      # 1 x n
+        kappa_thetad = _cd(lambda td: A1.kappa(s.moved(thetad=td)), s.thetad)[None, :]
         row_12 = lam_phid * kappa_theta
         row_17 = lam_theta[None, :] + lam_phid * kappa_thetad
         assert row_12.shape == row_17.shape == (1, 2)
-        for row, ref, column in ((row_12, Hx[:2], A.H_theta(s)), (row_17, Hx[2:4], A.H_thetad(s))):
+        for row, ref, column in ((row_12, Hx[:2], A1.H_theta(s)), (row_17, Hx[2:4], A1.H_thetad(s))):
             worst = max(worst, _rel_err(row, ref[None, :]))
             np.testing.assert_allclose(row.T[:, 0], column, rtol=1e-6, atol=1e-9)
         # dropping lambda_theta^T from (A.17) is an O(1) error: the test sees the term
@@ -334,7 +336,7 @@ def _ball_at_pi(rng, obstacles):
     y = np.r_[rng.uniform(0, 2 * np.pi, 3), rng.normal(size=3), q, rng.normal(size=3), z, rng.normal(size=15)]
     zd = rng.uniform(0, 1, 2)
     u = prob.control(y[:, None], zd)[:, 0]
-    s = A.BallState(BALL, y[:3], y[3:6], y[6:10], y[10:13], y[13:15], u, y[15:], gamma=gamma, z_d=zd,
+    s = A2.BallState(BALL, y[:3], y[3:6], y[6:10], y[10:13], y[13:15], u, y[15:], gamma=gamma, z_d=zd,
                     obstacles=obst, **kw)
     return s, -prob.rhs(y[:, None], zd)[15:, 0]
 
@@ -352,12 +354,12 @@ def test_A44_A46_ball_row_forms(rng):
     for _ in range(3):
         s, Hx = _ball_at_pi(rng, _no_obstacle)
         lam_theta, _, _, lam_W, _ = s.lam_parts
-        kappa_theta = _cd(lambda th: A.kappa_A32(s.moved(theta=th)), s.theta)            # 3 x n
-        kappa_thetad = _cd(lambda td: A.kappa_A32(s.moved(thetad=td)), s.thetad)
+        kappa_theta = _cd(lambda th: A2.kappa_A32(s.moved(theta=th)), s.theta)            # 3 x n
+        kappa_thetad = _cd(lambda td: A2.kappa_A32(s.moved(thetad=td)), s.thetad)
         row_44 = lam_W[None, :] @ kappa_theta
         row_46 = lam_theta[None, :] + lam_W[None, :] @ kappa_thetad
         assert row_44.shape == row_46.shape == (1, 3)
-        for row, ref, column in ((row_44, Hx[:3], A.H_theta_A45(s)), (row_46, Hx[3:6], A.H_thetad_A47(s))):
+        for row, ref, column in ((row_44, Hx[:3], A2.H_theta_A45(s)), (row_46, Hx[3:6], A2.H_thetad_A47(s))):
             worst = max(worst, _rel_err(row, ref[None, :]))
             np.testing.assert_allclose(row.T[:, 0], column, rtol=1e-6, atol=1e-9)
         assert _rel_err(lam_W[None, :] @ kappa_thetad, Hx[None, 3:6]) > 1e-2
@@ -420,13 +422,13 @@ def test_A58_row_form_of_H_Omega(rng):
         r, beta, W = BALL.r, s.beta, s.W
         Q, Qt = _Q_printed(s.q), _Qt_printed(s.q)
         QtW = (Qt @ W)[None, :]
-        kappa_W = _cd(lambda w: A.kappa_A32(s.moved(W=w)), W)                             # 3 x 3
+        kappa_W = _cd(lambda w: A2.kappa_A32(s.moved(W=w)), W)                             # 3 x 3
         first = beta * r**2 * QtW @ Qt + 0.5 * lam_q @ Q + lam_W @ kappa_W + r * lam_z @ Qt
         second = r * (beta * r * QtW + lam_z) @ Qt + 0.5 * lam_q @ Q + lam_W @ kappa_W
         for row in (first, second):
             assert row.shape == (1, 3)
             worst = max(worst, _rel_err(row, Hx[None, 10:13]))
-        np.testing.assert_allclose(second.T[:, 0], A.H_Omega_A59(s), rtol=1e-6, atol=1e-9)
+        np.testing.assert_allclose(second.T[:, 0], A2.H_Omega_A59(s), rtol=1e-6, atol=1e-9)
     assert worst < 1e-6
 
 
@@ -448,7 +450,7 @@ def test_A60_row_form_of_H_q(rng):
         d_sq = _cd(lambda qq: (_Qt_printed(qq) @ W) @ (_Qt_printed(qq) @ W), q)[None, :]   # 1 x 4
         d_QtW = _cd(lambda qq: _Qt_printed(qq) @ W, q)                                      # 2 x 4
         d_QW = _cd(lambda qq: _Q_printed(qq) @ W, q)                                        # 4 x 4
-        kappa_q = _cd(lambda qq: A.kappa_A32(s.moved(q=qq)), q)                            # 3 x 4
+        kappa_q = _cd(lambda qq: A2.kappa_A32(s.moved(q=qq)), q)                            # 3 x 4
         rest = 0.5 * lam_q @ d_QW + lam_W @ kappa_q
         forms = [beta * r**2 / 2 * d_sq + rest + r * lam_z @ d_QtW,
                  beta * r**2 * QtW @ d_QtW + rest + r * lam_z @ d_QtW,
@@ -457,5 +459,5 @@ def test_A60_row_form_of_H_q(rng):
         for row in forms:
             assert row.shape == (1, 4)
             worst = max(worst, _rel_err(row, Hx[None, 6:10]))
-        np.testing.assert_allclose(forms[-1].T[:, 0], A.H_q_A61(s), rtol=1e-6, atol=1e-9)
+        np.testing.assert_allclose(forms[-1].T[:, 0], A2.H_q_A61(s), rtol=1e-6, atol=1e-9)
     assert worst < 1e-6

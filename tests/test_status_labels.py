@@ -11,7 +11,7 @@ constants' comments claim.  These checks share the decision functions with the c
 import numpy as np
 import pytest
 
-from rollingrobots.ball import appendix_a as A
+from rollingrobots.ball.appendix_a import audit as A
 from rollingrobots.ball import results as BR
 from rollingrobots.ball.parameters import BallParameters
 from rollingrobots.yoke import euler_poincare as EP

@@ -133,7 +133,12 @@ OWN_TESTS = {
     # pr-disk-free's settings); the rest of it runs only in the chapters
     "rollingrobots.ball.results": ["tests/test_pr_dynamics.py::test_free_export_has_the_documented_arrays",
                                    "tests/test_cli.py::test_settings_are_used"],
-    "rollingrobots.ball.appendix_a": ["tests/test_pr_appendix_a.py", "tests/test_ledger_pr_appendix.py"],
+    # Appendix A: the two transcriptions, the audit and the display share one selection (one clean
+    # run), the one of the module they were split from; appendix_a.table is data only, not mutated
+    "rollingrobots.ball.appendix_a.disk": ["tests/test_pr_appendix_a.py", "tests/test_ledger_pr_appendix.py"],
+    "rollingrobots.ball.appendix_a.ball": ["tests/test_pr_appendix_a.py", "tests/test_ledger_pr_appendix.py"],
+    "rollingrobots.ball.appendix_a.audit": ["tests/test_pr_appendix_a.py", "tests/test_ledger_pr_appendix.py"],
+    "rollingrobots.ball.appendix_a.display": ["tests/test_pr_appendix_a.py", "tests/test_ledger_pr_appendix.py"],
     "rollingrobots.ball.obstacle_results": ["tests/test_pr_obstacle_branches.py"],
     # the branch tests only (test_pr_obstacle_edges calls it too, but another 190 s clean run a mutant)
     "rollingrobots.ball.obstacle_branches": ["tests/test_pr_obstacle_branches.py"],

@@ -89,7 +89,7 @@ class BallManeuver:
     # -- model pieces -------------------------------------------------------------------------
 
     def center_of_mass_offset(self, theta, q):
-        from rollingrobots.ball.appendix_a import Lambda_A30
+        from rollingrobots.ball.appendix_a.ball import Lambda_A30
 
         p = self.robot
         m = np.array([p.m0, *p.masses])
@@ -392,7 +392,7 @@ def verify(man: BallManeuver, out: dict, n: int = 2001, *, integrations: bool = 
     s = samples(man, res, n)
     Y, u, tt = s["y"], s["u"], s["t"]
     q, W, z = Y[6:10].T, Y[10:13].T, Y[13:15].T
-    from rollingrobots.ball.appendix_a import Lambda_A30
+    from rollingrobots.ball.appendix_a.ball import Lambda_A30
 
     Lam = np.stack([Lambda_A30(qk) for qk in q])
     Gamma = Lam[:, 2, :]

@@ -430,12 +430,12 @@ def appendix_a(*, fast: bool = False, disk: dict | None = None, ball: dict | Non
 
     ``disk``, ``ball``: overrides of the two robots' parameters (``BallParameters.replace``).
     """
-    from rollingrobots.ball import appendix_a as A
+    from rollingrobots.ball.appendix_a.audit import audit_ball, audit_disk
 
     disk = BallParameters.from_json("pr_disk_two_rails.json").replace(**(disk or {}))
     ball = BallParameters.from_json("pr_ball_three_rails.json").replace(**(ball or {}))
     npts = 10 if fast else 50
-    rows = A.audit_disk(disk, n_points=npts) + A.audit_ball(ball, n_points=npts)
+    rows = audit_disk(disk, n_points=npts) + audit_ball(ball, n_points=npts)
     return Reproduction(numbers={"formulas": rows, "n_points": npts})
 
 
