@@ -6,9 +6,9 @@ tests and the chapters import the values from here, so no model module imports t
 
 - :data:`SEC52`: the masses and sizes of Fiori Sec. 5.2 (r = 0.3 m, m_S = 2 kg; yoke b = 0.2 m,
   h = 0.5 m, single rods m_b = 2 kg, m_h = 5 kg; pendulum l = 0.2 m, m_P = 1 kg), read from
-  ``data/fiori_simulations.json`` (its ``parameters``, where the simulations of Sec. 5.3 read them)
-  without ``g``: the paper's g = 9.81 m/s^2 is :class:`~rollingrobots.yoke.lagrangian.YokeParameters`'
-  default, and a setting may override it.
+  ``data/fiori_simulations.json`` (its ``parameters``, where the simulations of Sec. 5.3 read
+  them) without ``g``: the paper's g = 9.81 m/s^2 is the default of
+  :class:`~rollingrobots.yoke.lagrangian.YokeParameters`, and a setting may override it.
 - :data:`AUDIT_PARAMETERS`: the generic positive values of the audit of the Lagrangian
   (Secs. 2.2-2.7): the identities checked there hold for any values, so these are not the paper's
   (any positive ones with l <= r would do; these are of the robot's order).
@@ -21,8 +21,8 @@ from rollingrobots.yoke import lagrangian as Lg
 
 __all__ = ["SEC52", "AUDIT_PARAMETERS", "sec52_parameters"]
 
-#: Fiori Sec. 5.2's masses [kg] and lengths [m], in :attr:`YokeParameters.ORDER` without ``g``
-#: (``data/fiori_simulations.json``, read once at import).
+#: Fiori Sec. 5.2's masses [kg] and lengths [m], in the order of ``YokeParameters.ORDER``
+#: without ``g`` (``data/fiori_simulations.json``, read once at import).
 SEC52 = {k: float(v) for k, v in paths.load_json("fiori_simulations.json")["parameters"].items()
          if k != "g"}
 
