@@ -14,7 +14,7 @@ continuation in s (:func:`rollingrobots.continuation.pseudo_arclength`, driven b
 carries a family until it ends in a fold, or until the obstacle no longer touches the path (|s|
 beyond rho + 4 eps, where the sigmoid is below 3e-4 of its height on the straight line); from the
 Fig. 3.3 solution it reaches the left family's fold and the family through the obstacle behind it.
-The traces the book stores, and the cold starts, are in :mod:`~rollingrobots.ball.obstacle_branches_cache`.
+The traces the book stores, and the cold starts, are in :mod:`~rollingrobots.ball.obstacle.branches_cache`.
 
 A fold found by the continuation (a sign change of ds/d(arclength), located by a parabola through the
 last three points) is checked independently by :func:`jacobian_sign_and_sigma`: the determinant of

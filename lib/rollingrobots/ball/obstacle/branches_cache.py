@@ -1,12 +1,12 @@
-"""The cache of ``pr-obstacle-branches``: the traces of :mod:`~rollingrobots.ball.obstacle_branches`
+"""The cache of ``pr-obstacle-branches``: the traces of :mod:`~rollingrobots.ball.obstacle.branches`
 run one after another -- the first side through its folds and the other side from its free end
 (:func:`trace_all`, assembled by :func:`first_traces_cache`), then the other side near the
 straight path from the mirrored reference (:func:`trace_near`, appended with the switch by
 :func:`add_near`) -- with the members the chapter checks and the points around each fold
 (:func:`compute_cache` does both).  The direct method from a cold start on one side is
-:mod:`~rollingrobots.ball.obstacle_cold`.
+:mod:`~rollingrobots.ball.obstacle.cold_start`.
 
-``python -m rollingrobots.ball.obstacle_branches_cache [--near-only] [--store]`` runs it from the
+``python -m rollingrobots.ball.obstacle.branches_cache [--near-only] [--store]`` runs it from the
 stored Fig. 3.3 solution and writes ``data/pr_obstacle_branches.npz``.
 """
 
@@ -18,7 +18,7 @@ from dataclasses import replace
 import numpy as np
 
 from rollingrobots.ball.ball_maneuver import BallManeuver
-from rollingrobots.ball.obstacle_branches import (BRANCH_NAMES, TRACE_KW, TRACE_TOL, OffsetFamily, Trace,
+from rollingrobots.ball.obstacle.branches import (BRANCH_NAMES, TRACE_KW, TRACE_TOL, OffsetFamily, Trace,
                                                   coarse_start, side_of, starting_solution, switch_offset, trace)
 from rollingrobots.continuation import BVPSolveError
 
@@ -80,11 +80,11 @@ def trace_all(fam: OffsetFamily, start, *, say=None, max_steps: int = 200) -> tu
 def near_reference(fam: OffsetFamily, start, warm: dict | None = None) -> dict:
     """The reference of trace 4: the solution with the obstacle at the mirrored centre, offset -s0
     (the mirror image of the first side's situation), at ``TRACE_TOL`` by
-    :func:`~rollingrobots.ball.obstacle_sides.mirrored_reference` (the height continuation down to
+    :func:`~rollingrobots.ball.obstacle.sides.mirrored_reference` (the height continuation down to
     no obstacle, then a continuation in the radius at the mirrored centre, which pushes the path to
     the other side) from ``warm`` (the stored Fig. 3.3 solution) or, without it, from ``start``
     (the first side's solution at s0).  Adds ``s``, the reference's offset."""
-    from rollingrobots.ball.obstacle_sides import mirrored_reference
+    from rollingrobots.ball.obstacle.sides import mirrored_reference
 
     warm = warm if warm is not None else {"t": start.x, "y": start.y, "nu": start.p}
     ref = mirrored_reference(replace(fam.man, bvp_tol=TRACE_TOL), warm)
@@ -272,7 +272,7 @@ def add_near(fam: OffsetFamily, arrays: dict, start, *, warm: dict | None = None
     undone, :func:`strip_near`) with trace 4 (:func:`trace_near`, or ``near`` given as its
     result), the other side's family near the straight path, appended as ``trace_id`` 2 (``into``
     reversed, then ``away``, :func:`joined`), its folds, the figure's offsets it adds, and the
-    switch (:func:`~rollingrobots.ball.obstacle_branches.switch_offset`) between the first side up
+    switch (:func:`~rollingrobots.ball.obstacle.branches.switch_offset`) between the first side up
     to its fold and this family between its folds.  ``start`` is the first side's solution at s0,
     ``warm`` the stored one (:func:`near_reference`).
     """
@@ -360,7 +360,7 @@ def load_cache() -> dict | None:
 
 
 def main(argv=None) -> int:
-    """``python -m rollingrobots.ball.obstacle_branches_cache [--near-only] [--store]``: trace the
+    """``python -m rollingrobots.ball.obstacle.branches_cache [--near-only] [--store]``: trace the
     families from the stored Fig. 3.3 solution (data/pr_ball_obstacles_warm.npz) and write the
     cache; with ``--near-only``, keep the stored cache's first three traces and (re)do only trace 4
     and the switch (:func:`add_near`)."""

@@ -5,7 +5,7 @@ kind of extremal with its own switch.
 :func:`cold_side` runs natural-parameter continuation in the offset s *within the direct method*:
 from an obstacle that just touches the straight path on the other side, solved from a guess that
 knows no solution, to s.  From the pipeline's own first guess (rest on the desired path) it reaches
-the kind of extremal the traces of :mod:`~rollingrobots.ball.obstacle_branches` follow; from the
+the kind of extremal the traces of :mod:`~rollingrobots.ball.obstacle.branches` follow; from the
 constant-speed guess of ``pr-fig3.3``'s cold start it reaches another kind, whose masses turn
 otherwise (net turns about -0.7 to -1.0, +0.8 to +1.1, -1.7 against +0.1 to +0.25, +0.2, -0.5).
 :func:`indirect_from_cold` makes an extremal of (3.65) from a direct solution, and
@@ -19,7 +19,7 @@ import time
 import numpy as np
 
 from rollingrobots.ball.ball_maneuver import BallManeuver, net_turns
-from rollingrobots.ball.obstacle_branches import OffsetFamily, switch_offset
+from rollingrobots.ball.obstacle.branches import OffsetFamily, switch_offset
 
 __all__ = ["COLD_GUESSES", "cold_side", "indirect_from_cold", "kind_switch", "plain_extremal", "other_kind",
            "public", "kinds_figure"]
@@ -32,7 +32,7 @@ def cold_side(fam: OffsetFamily, s: float, side: str, res_indirect=None, *, step
     """The direct method at offset s from a cold start that knows only the side: the obstacle is put
     where it just touches the straight path on the *other* side (s_0 = -s_untouched to pass left,
     +s_untouched to pass right;
-    :attr:`~rollingrobots.ball.obstacle_branches.OffsetFamily.s_untouched`), IPOPT solves there on
+    :attr:`~rollingrobots.ball.obstacle.branches.OffsetFamily.s_untouched`), IPOPT solves there on
     ``direct_intervals`` (150) intervals from a guess that knows no solution, and the centre then
     moves to s in ``steps`` equal steps, each solve started from the last.  This is natural-parameter
     continuation within the direct method: no indirect solution, costate or pseudo-arclength step
@@ -113,9 +113,9 @@ def plain_extremal(fam: OffsetFamily, cold: dict):
 
 def _thinned(res):
     # solve_bvp refines a mesh but never coarsens it: a guess carried along s is thinned first
-    # (to about 300 nodes, as the sweep's guesses: obstacle_sides.GUESS_NODES)
-    from rollingrobots.ball.obstacle_branches_cache import _subsample
-    from rollingrobots.ball.obstacle_sides import GUESS_NODES
+    # (to about 300 nodes, as the sweep's guesses: sides.GUESS_NODES)
+    from rollingrobots.ball.obstacle.branches_cache import _subsample
+    from rollingrobots.ball.obstacle.sides import GUESS_NODES
 
     return _subsample(res, max_nodes=GUESS_NODES)
 
@@ -127,7 +127,7 @@ def kind_switch(fam: OffsetFamily, s: float, left, right, *, step: float = 0.01,
     parameter, each solve from the last, thinned) towards the side the dearer one gets cheaper on --
     a left-passing path gets cheaper as the obstacle moves right (s decreases), a right-passing one
     as it moves left -- until J_left - J_right changes sign; then the secant iteration of
-    :func:`~rollingrobots.ball.obstacle_branches.switch_offset` on the carried solutions.  Raises
+    :func:`~rollingrobots.ball.obstacle.branches.switch_offset` on the carried solutions.  Raises
     RuntimeError, naming the last offset reached, if no sign change comes within ``max_steps``."""
     if not step > 0:
         raise ValueError(f"step must be > 0; got {step}")
@@ -183,7 +183,7 @@ def other_kind(fam: OffsetFamily, s: float, pair: dict, say=None) -> dict:
     near (:func:`plain_extremal`), and the switch of the cheapest known extremal of each side
     (the cheaper of the traced and the other kind at s, carried along s by :func:`kind_switch`)."""
     from rollingrobots.ball import ball_maneuver as bm
-    from rollingrobots.ball.obstacle_branches import side_of
+    from rollingrobots.ball.obstacle.branches import side_of
 
     man = fam.at(s)
     cold = {side: cold_side(fam, s, side, guess="constant speed") for side in ("left", "right")}

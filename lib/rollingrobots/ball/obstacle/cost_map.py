@@ -2,12 +2,12 @@
 
 A sweep (``python -m rollingrobots sweep pr-fig3.3 --set obstacle_x=... --set obstacle_y=...
 --set side=...``, :mod:`rollingrobots.sweep`) holds one point per obstacle centre and side; this
-module arranges it on the grid (:func:`~rollingrobots.ball.obstacle_map.grid_of`), draws
-the map of each side (:func:`~rollingrobots.ball.obstacle_map.cost_map_figure`) and of the
-cheaper side (:func:`~rollingrobots.ball.obstacle_map.cheaper_side`,
-:func:`~rollingrobots.ball.obstacle_map.cheaper_side_figure`), and overlays the folds of the
+module arranges it on the grid (:func:`~rollingrobots.ball.obstacle.cost_map.grid_of`), draws
+the map of each side (:func:`~rollingrobots.ball.obstacle.cost_map.cost_map_figure`) and of the
+cheaper side (:func:`~rollingrobots.ball.obstacle.cost_map.cheaper_side`,
+:func:`~rollingrobots.ball.obstacle.cost_map.cheaper_side_figure`), and overlays the folds of the
 bifurcation analysis in the offset s
-(:func:`~rollingrobots.ball.obstacle_map.fold_points`) where its stored traces are present.
+(:func:`~rollingrobots.ball.obstacle.cost_map.fold_points`) where its stored traces are present.
 
 >>> # left of z_a -> z_b is positive
 >>> round(offset_of((0.55, 0.4), (0.0, 0.0), (1.0, 1.0)), 12)
@@ -26,7 +26,7 @@ __all__ = ["SWEEP_DIR", "load_sweep", "load_run", "grid_of", "offset_of", "fold_
            "section1_switch", "perpendicular_costs", "sweep_benchmark", "section1_far_right",
            "cost_map_figure", "cheaper_side_figure"]
 
-#: the error of a point that a stopped sweep did not finish (see :func:`~rollingrobots.ball.obstacle_map.grid_of`)
+#: the error of a point that a stopped sweep did not finish (see :func:`~rollingrobots.ball.obstacle.cost_map.grid_of`)
 NOT_COMPUTED = "NotComputed:"
 
 #: where the chapter's stored sweeps are (one folder per side: ``left/``, ``right/``)
@@ -87,17 +87,17 @@ def fold_points(z_a, z_b, book_center) -> list[dict] | None:
     obstacle's offset s, ``pr-obstacle-branches``), as obstacle centres.
 
     Read from the stored traces ``data/pr_obstacle_branches.npz``
-    (:func:`~rollingrobots.ball.obstacle_branches_cache.load_cache`): for each fold ``k``, its
+    (:func:`~rollingrobots.ball.obstacle.branches_cache.load_cache`): for each fold ``k``, its
     offset ``s`` (the continuation's parabola estimate ``fold_parabola_continuation[k]``), the
     traced point's ``s_traced``, ``cost``, ``branch`` (``left``, ``middle`` or ``right``: how the
     traced point passes the obstacle) and ``trace``, and its ``center``: Fig. 3.3's centre moved
     along the perpendicular to the straight path to offset s (its foot plus s times the left
     normal, as ``OffsetFamily.center``).  These are points on one line through Fig. 3.3's centre,
     not curves: over the plane a side's fold curve is estimated by the edge of its solved region
-    (:func:`~rollingrobots.ball.obstacle_map.cost_map_figure`).  None when the file (or one of
+    (:func:`~rollingrobots.ball.obstacle.cost_map.cost_map_figure`).  None when the file (or one of
     its keys) is not there."""
-    from rollingrobots.ball.obstacle_branches import BRANCH_NAMES
-    from rollingrobots.ball.obstacle_branches_cache import load_cache
+    from rollingrobots.ball.obstacle.branches import BRANCH_NAMES
+    from rollingrobots.ball.obstacle.branches_cache import load_cache
 
     cache = load_cache()
     keys = ("fold_index", "fold_parabola_continuation", "trace_s", "trace_cost", "trace_branch", "trace_id")
@@ -166,7 +166,7 @@ def cost_map_figure(grids: dict, man, folds: list | None = None, edges: list | N
     the side's solved region (the contour of solved/not solved at 1/2, between grid points: the
     grid's estimate of that side's fold curve), the section-1 folds (diamonds), the line
     z_a -> z_b and Fig. 3.3's obstacle centre; given ``edges`` (the decisions of
-    :mod:`~rollingrobots.ball.obstacle_edges`), the folds traced on the grid's edges (dots) and the
+    :mod:`~rollingrobots.ball.obstacle.map_edges`), the folds traced on the grid's edges (dots) and the
     failed centres that the edge's trace reached (squares)."""
     from matplotlib.figure import Figure
 
@@ -206,8 +206,8 @@ def cost_map_figure(grids: dict, man, folds: list | None = None, edges: list | N
 
 def cheaper_side_figure(grids: dict, man, folds: list | None = None):
     """The cheaper of the two sides at each centre
-    (:func:`~rollingrobots.ball.obstacle_map.cheaper_side`): its cost (colour, the same scale as
-    :func:`~rollingrobots.ball.obstacle_map.cost_map_figure`), which side's sweep gave it
+    (:func:`~rollingrobots.ball.obstacle.cost_map.cheaper_side`): its cost (colour, the same scale as
+    :func:`~rollingrobots.ball.obstacle.cost_map.cost_map_figure`), which side's sweep gave it
     (markers), the centres where only one side was solved (ringed), and where neither was
     (crosses)."""
     from matplotlib.figure import Figure
@@ -250,7 +250,7 @@ def on_perpendicular(g: dict, man) -> list[tuple[int, int, float]]:
 
 
 #: the ``trace_id`` of section 1's near right family in ``data/pr_obstacle_branches.npz`` (trace 4
-#: of :mod:`~rollingrobots.ball.obstacle_branches_cache`, from the mirrored reference: the right
+#: of :mod:`~rollingrobots.ball.obstacle.branches_cache`, from the mirrored reference: the right
 #: side's reference of the sweep)
 NEAR_TRACE = 2
 
@@ -265,7 +265,7 @@ def section1_family(side: str) -> tuple[np.ndarray, np.ndarray] | None:
     the branch that trace 1 folds into, and there trace 1's points after its fold are used with
     trace 2's (trace 2 has none between s = 0.175 and 0.252; the two agree where both have points,
     ``tests/test_sweep.py``).  None without the file."""
-    from rollingrobots.ball.obstacle_branches_cache import load_cache
+    from rollingrobots.ball.obstacle.branches_cache import load_cache
 
     if side not in ("left", "right"):
         raise ValueError(f"side = {side!r} is out of range (valid range: side = left or right)")
@@ -308,7 +308,7 @@ def section1_far_right() -> tuple[np.ndarray, np.ndarray] | None:
     s = 0.4 (trace 1) up to that fold, ``(s, cost)`` in increasing s (at s > 0.195 two
     right-passing solutions exist: this one and the near family of :func:`section1_family`).
     None without the file."""
-    from rollingrobots.ball.obstacle_branches_cache import load_cache
+    from rollingrobots.ball.obstacle.branches_cache import load_cache
 
     cache = load_cache()
     if cache is None:
@@ -326,7 +326,7 @@ def section1_switch() -> float | None:
     """Section 1's switch offset (``pr-obstacle-branches``' ``switch_offset``: where its left family
     and its near right family cost the same, by the secant iteration at tolerance 1e-6), read from
     its stored traces; None without the file."""
-    from rollingrobots.ball.obstacle_branches_cache import load_cache
+    from rollingrobots.ball.obstacle.branches_cache import load_cache
 
     cache = load_cache()
     return None if cache is None or "switch_s" not in cache else float(cache["switch_s"])
@@ -334,7 +334,7 @@ def section1_switch() -> float | None:
 
 def perpendicular_costs(grids: dict, man) -> list[dict]:
     """On each grid centre of the perpendicular through Fig. 3.3's centre
-    (:func:`~rollingrobots.ball.obstacle_map.on_perpendicular`), in increasing s: ``center``,
+    (:func:`~rollingrobots.ball.obstacle.cost_map.on_perpendicular`), in increasing s: ``center``,
     ``s``, and per side the sweep's cost (NaN where not solved), the side's ``status`` (``solved``,
     ``not reached``, ``not computed``) and section 1's cost of the family it starts on
     (:func:`section1_cost`, NaN beyond it); ``right_far_section1``: section 1's other right

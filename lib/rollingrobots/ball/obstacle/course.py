@@ -90,7 +90,7 @@ def store_warm(out: dict) -> str:
 
 
 def main(argv=None) -> int:
-    """``python -m rollingrobots.ball.obstacle_course [--store]``: the course's pipeline from nothing."""
+    """``python -m rollingrobots.ball.obstacle.course [--store]``: the course's pipeline from nothing."""
     import argparse
 
     ap = argparse.ArgumentParser(description=main.__doc__)

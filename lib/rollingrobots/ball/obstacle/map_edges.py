@@ -1,12 +1,12 @@
 """Where a side of the cost map ends: pseudo-arclength continuation along the grid edges between a
 solved centre and a failed neighbour (the fold curves over the map).
 
-The sweep of ``pr-fig3.3`` (:mod:`~rollingrobots.ball.obstacle_map`) moves the obstacle by natural
-parameter continuation (:func:`~rollingrobots.ball.obstacle_sides.solve_side`), which cannot pass a
+The sweep of ``pr-fig3.3`` (:mod:`~rollingrobots.ball.obstacle.cost_map`) moves the obstacle by natural
+parameter continuation (:func:`~rollingrobots.ball.obstacle.sides.solve_side`), which cannot pass a
 fold: a centre where a side was lost lies beyond that side's fold, *or* the continuation stalled
 within its budget.  :func:`decide_edge` tells the two apart.  It re-solves the side at the solved
 centre as the sweep did, and traces the solution with the pseudo-arclength continuation of
-section 1 (:func:`~rollingrobots.ball.obstacle_branches.trace`) along the straight line from the
+section 1 (:func:`~rollingrobots.ball.obstacle.branches.trace`) along the straight line from the
 solved centre to the failed one (:class:`LineFamily`: the centre at p + s d, |d| = 1):
 
 - ``"fold"``: s turns before the failed centre: the side's solution ends on the edge, at the
@@ -15,7 +15,7 @@ solved centre to the failed one (:class:`LineFamily`: the centre at p + s d, |d|
   the cost there is ``cost_at_failed``;
 - ``"undecided"``: the trace itself failed (its error is kept).
 
-``python -m rollingrobots.ball.obstacle_edges [--side left|right] [--store]`` decides every edge of
+``python -m rollingrobots.ball.obstacle.map_edges [--side left|right] [--store]`` decides every edge of
 the stored sweeps and writes ``data/sweeps/pr-fig3.3/edges.json``.
 """
 
@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rollingrobots.ball.obstacle_branches import OffsetFamily, fold_parabola_fit, trace
+from rollingrobots.ball.obstacle.branches import OffsetFamily, fold_parabola_fit, trace
 
 __all__ = ["LineFamily", "decide_edge", "decide_all", "EDGES_FILE", "SWEEP_SETTINGS", "FIRST_STEPS", "load_edges"]
 
@@ -46,7 +46,7 @@ SWEEP_SETTINGS = {"bvp_tol": 1e-4, "path_step": 0.05}
 @dataclass(frozen=True)
 class LineFamily(OffsetFamily):
     """The maneuver with its obstacle's centre at ``origin + s * direction`` (``direction`` is
-    normalised): :class:`~rollingrobots.ball.obstacle_branches.OffsetFamily` on any line.
+    normalised): :class:`~rollingrobots.ball.obstacle.branches.OffsetFamily` on any line.
 
     >>> from rollingrobots.ball.ball_maneuver import BallManeuver
     >>> lf = LineFamily(BallManeuver.from_json(), origin=(0.3, 0.5), direction=(0.0, 2.0))
@@ -84,10 +84,10 @@ def decide_edge(side: str, solved, failed, *, warm: dict | None = None, max_step
     point and its neighbours, as a fraction ``fold_fraction`` of h), ``fold_center`` and
     ``fold_cost``; for ``"reached"`` the cost and side at the failed centre."""
     from rollingrobots.ball import ball_maneuver as bm
-    from rollingrobots.ball import obstacle_sides
-    from rollingrobots.ball.obstacle_branches import side_of
+    from rollingrobots.ball.obstacle import sides
+    from rollingrobots.ball.obstacle.branches import side_of
 
-    if side not in obstacle_sides.SIDES:
+    if side not in sides.SIDES:
         raise ValueError(f"side = {side!r} is out of range (valid range: side = left or right)")
     a, b = np.asarray(solved, float), np.asarray(failed, float)
     h = float(np.linalg.norm(b - a))
@@ -96,9 +96,9 @@ def decide_edge(side: str, solved, failed, *, warm: dict | None = None, max_step
     man = dataclasses.replace(bm.BallManeuver.from_json(kind="tanh"), bvp_tol=SWEEP_SETTINGS["bvp_tol"])
     ob = man.obstacles[0]
     t0 = time.perf_counter()
-    out = obstacle_sides.solve_side(man, side, {"center": tuple(a), "radius": ob.radius, "height": ob.height},
-                                    warm=warm if warm is not None else bm.load_warm("tanh"),
-                                    path_step=SWEEP_SETTINGS["path_step"])
+    out = sides.solve_side(man, side, {"center": tuple(a), "radius": ob.radius, "height": ob.height},
+                           warm=warm if warm is not None else bm.load_warm("tanh"),
+                           path_step=SWEEP_SETTINGS["path_step"])
     res = out["result"]
     lf = LineFamily(out["maneuver"], origin=tuple(a), direction=tuple(b - a))
     rec = {"side": side, "solved": a.tolist(), "failed": b.tolist(), "h": h,
@@ -140,8 +140,8 @@ def decide_edge(side: str, solved, failed, *, warm: dict | None = None, max_step
 
 def decide_all(sides=("left", "right"), say=None) -> dict:
     """:func:`decide_edge` on every solved/failed edge of the stored sweeps
-    (:func:`~rollingrobots.ball.obstacle_map.solved_failed_edges`)."""
-    from rollingrobots.ball import obstacle_map as om
+    (:func:`~rollingrobots.ball.obstacle.cost_map.solved_failed_edges`)."""
+    from rollingrobots.ball.obstacle import cost_map as om
     from rollingrobots.progress import progress
 
     todo = []
@@ -175,14 +175,15 @@ def main(argv=None) -> int:
 
     from rollingrobots import paths
 
-    ap = argparse.ArgumentParser(prog="python -m rollingrobots.ball.obstacle_edges", description=__doc__.split("\n")[0])
+    ap = argparse.ArgumentParser(prog="python -m rollingrobots.ball.obstacle.map_edges",
+                                 description=__doc__.split("\n")[0])
     ap.add_argument("--side", choices=("left", "right"), action="append")
     ap.add_argument("--store", action="store_true", help=f"write data/{EDGES_FILE}")
     args = ap.parse_args(argv)
     started = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
     load = os.getloadavg()[0]
     out = decide_all(tuple(args.side or ("left", "right")), say=print)
-    out["run"] = {"command": "python -m rollingrobots.ball.obstacle_edges" + (" --store" if args.store else ""),
+    out["run"] = {"command": "python -m rollingrobots.ball.obstacle.map_edges" + (" --store" if args.store else ""),
                   "started": started, "load_at_start": load, "load_at_stop": os.getloadavg()[0]}
     if args.store:
         p = paths.data_dir() / EDGES_FILE

@@ -1,6 +1,8 @@
-"""Registry entries ``pr-obstacle-course`` and ``pr-obstacle-branches``:
-the reproductions (numbers, figures, exports) built on :mod:`~rollingrobots.ball.obstacle_course` and
-:mod:`~rollingrobots.ball.obstacle_branches`."""
+"""Registry entries ``pr-fig3.3`` (Putkaradze & Rogers Fig. 3.3), ``pr-obstacle-course`` and
+``pr-obstacle-branches``: the reproductions (numbers, figures, exports) built on
+:mod:`~rollingrobots.ball.obstacle.sides`, :mod:`~rollingrobots.ball.obstacle.course` and
+:mod:`~rollingrobots.ball.obstacle.branches`; their figures are drawn by
+:mod:`~rollingrobots.ball.obstacle.figures`."""
 
 from __future__ import annotations
 
@@ -8,9 +10,11 @@ import json
 
 import numpy as np
 
+from rollingrobots.ball.obstacle.figures import (KINDS, bifurcation_figure, clearance_figure,
+                                                continuation_figure, course_figure, fig33_figure,
+                                                paths_figure)
+from rollingrobots.ball.results import lower_local_optimum
 from rollingrobots.registry import Reproduction
-
-BRANCH_COLORS = {"left": "C0", "middle": "C7", "right": "C3"}
 
 
 def _params_json(man) -> str:
@@ -32,53 +36,141 @@ def _export_arrays(man, res, prefix: str = "", n: int = 2001) -> dict:
     return {"t": s["t"], **out}
 
 
-# --- pr-obstacle-course ----------------------------------------------------------------------------
+# --- Fig. 3.3: the ball avoids obstacles ----------------------------------------------------
 
 
-def course_figure(man, checks: dict, turns: dict):
-    from matplotlib.figure import Figure
+def _fig33_one(kind: str, from_scratch: bool, robot: dict | None = None, obstacle: dict | None = None,
+               side: str = "left", checks_scope: str = "full", bvp_tol: float | None = None,
+               path_step: float = 0.0):
+    """One obstacle function of ``pr-fig3.3``: the solution on ``side`` at ``obstacle`` (overrides of
+    the book's ``center``, ``radius``, ``height``), by
+    :func:`~rollingrobots.ball.obstacle.sides.solve_side`; with ``checks_scope`` ``indirect`` only
+    the checks that need no further solve or integration."""
+    import dataclasses
 
-    from rollingrobots.ball.results import _masses_controls_normal_force
+    from rollingrobots.ball import ball_maneuver as bm
+    from rollingrobots.ball.obstacle import sides
 
+    man = bm.BallManeuver.from_json(kind=kind)
+    if robot:       # the stored warm start is for the default robot: another robot starts from nothing
+        man = dataclasses.replace(man, robot=man.robot.replace(**robot))
+    if bvp_tol is not None:
+        man = dataclasses.replace(man, bvp_tol=bvp_tol)
+    ob = man.obstacles[0]
+    target = {"center": ob.center, "radius": ob.radius, "height": ob.height, **(obstacle or {})}
+    warm = None if (from_scratch or robot) else bm.load_warm(kind)
+    out = sides.solve_side(man, side, target, warm=warm, path_step=path_step)
+    man = out["maneuver"]
+    full = checks_scope == "full"
+    checks = bm.verify(man, out, integrations=full)
+    cost = man.cost(out["result"])
+    numbers = {
+        "cost": cost, "min_clearance": checks["min_clearance"],
+        "max_bvp_residual": checks["max_bvp_residual"], "max_abs_H_u": checks["max_abs_H_u"],
+        "min_normal_force": checks["min_normal_force"], "z_final": checks["z_final"],
+        "final_speed": checks["final_speed"],
+        "continuation_steps": sum(1 for r in out["path"] if r.accepted),
+        "solve_seconds": out["solve_seconds"],
+        "from_stored_warm_start": warm is not None,
+        "pipeline_seconds_when_stored": warm["pipeline_seconds"] if warm else None,
+        "obstacle": {"center": list(man.obstacles[0].center), "radius": man.obstacles[0].radius,
+                     "height": man.obstacles[0].height},
+        "side": side, "side_taken": sides.side_taken(man, out["result"]),
+        "reference_center": out["reference_center"],
+        "position_steps": sum(1 for r in out["position_path"] if r["accepted"]),
+        "checks_scope": checks_scope,
+        "checks": {k: v for k, v in checks.items() if k != "samples"},
+        "continuation": [r.as_dict() for r in out["path"]],
+    }
+    if full:
+        direct = bm.direct_comparison(man, out)
+        numbers.update({"cost_direct": direct["cost_direct"], "cost_direct_fine": direct["cost_direct_fine"],
+                        "cost_direct_extrapolated": direct["cost_direct_extrapolated"],
+                        "direct_intervals": direct["direct_intervals"],
+                        "mesh_refinement": bm.mesh_refinement(man, out)})
+    return man, out, checks, numbers
+
+
+SETTINGS_FIG33 = ("relu4", "from_scratch", "obstacle_x", "obstacle_y", "obstacle_radius", "obstacle_height",
+                  "side", "checks", "bvp_tol", "path_step")
+
+
+def fig33(*, fast: bool = False, robot: dict | None = None, **settings) -> Reproduction:
+    """``pr-fig3.3``: both obstacle functions; top-level keys for (3.46), or (3.47) with ``relu4=1``.
+
+    ``from_scratch=1`` re-runs the whole pipeline (direct method, continuation) instead of starting
+    from the stored warm start ``data/pr_ball_obstacles_warm.npz``; ``robot`` (overrides of the
+    ball's parameters) does too, since the warm start is for the default robot.
+
+    ``obstacle_x``, ``obstacle_y``, ``obstacle_radius`` move and resize the obstacle of both
+    functions; ``obstacle_height`` sets the height of the selected function's obstacle (the other
+    keeps its own); ``side`` (``left``, the stored solution's, or ``right``) picks the local optimum
+    followed to that obstacle (:mod:`rollingrobots.ball.obstacle.sides`).  ``checks=indirect``
+    computes only the selected function's solution with the checks that need no further solve
+    (a sweep's point: no direct comparison, cold start, mesh refinement, costate re-integration,
+    re-simulation, other function or figures); the default ``full`` computes everything.
+    ``bvp_tol`` loosens (or tightens) solve_bvp's tolerance (the stored solution is at 1e-6).
+    ``path_step`` h > 0 moves the obstacle from the side's reference along a lattice path of step h
+    (:func:`~rollingrobots.ball.obstacle.sides.lattice_path`; a sweep on a grid of spacing h solves
+    each grid node once per worker), 0 (default) in one straight segment.
+    """
+    unknown = set(settings) - set(SETTINGS_FIG33)
+    if unknown:
+        raise ValueError(f"unknown setting(s) {sorted(unknown)} for pr-fig3.3; valid: {', '.join(SETTINGS_FIG33)}")
+    relu4, from_scratch = settings.get("relu4", 0), settings.get("from_scratch", 0)
+    side, scope = settings.get("side", "left"), settings.get("checks", "full")
+    tol = settings.get("bvp_tol")
+    path_step = settings.get("path_step", 0.0)
+    moved = {}
+    if "obstacle_x" in settings or "obstacle_y" in settings:
+        from rollingrobots.ball import ball_maneuver as bm
+
+        c = bm.BallManeuver.from_json().obstacles[0].center
+        moved["center"] = (settings.get("obstacle_x", c[0]), settings.get("obstacle_y", c[1]))
+    if "obstacle_radius" in settings:
+        moved["radius"] = settings["obstacle_radius"]
+    first = "relu4" if relu4 else "tanh"
+    other = "tanh" if relu4 else "relu4"
+    own = {**moved, **({"height": settings["obstacle_height"]} if "obstacle_height" in settings else {})}
+    if scope == "indirect":
+        man, out, checks, numbers = _fig33_one(first, bool(from_scratch), robot, own, side, scope, tol, path_step)
+        numbers = {"obstacle_function": KINDS[first], **numbers}
+        return Reproduction(numbers=numbers)
+    runs = {k: _fig33_one(k, bool(from_scratch), robot, own if k == first else moved, side, bvp_tol=tol,
+                          path_step=path_step)
+            for k in (first, other)}
+    from rollingrobots.ball import ball_maneuver as bm
+
+    for k, (man_k, out_k, _, numbers_k) in runs.items():
+        # the direct method from a cold guess that knows nothing of the indirect solution
+        cold = bm.cold_comparison(man_k, out_k)
+        numbers_k.update({key: cold[key] for key in ("cost_direct_cold", "cost_direct_cold_fine",
+                                                     "cost_direct_cold_extrapolated", "cost_indirect_from_cold")})
+        numbers_k["lower_local_optimum"] = lower_local_optimum(cold["cost_indirect_from_cold"], numbers_k["cost"])
+        numbers_k["cold_start"] = cold
+    man, out, checks, numbers = runs[first]
+    numbers = dict(numbers)
+    numbers["obstacle_function"] = KINDS[first]
+    numbers["other_obstacle_function"] = {"name": KINDS[other], **runs[other][3]}
     s = checks["samples"]
-    t, Y = s["t"], s["y"]
-    fig = Figure(figsize=(13, 7.5), layout="constrained")
-    (a1, a2, a3), (a4, a5, a6) = fig.subplots(2, 3)
-    a1.plot(s["z_d"][:, 0], s["z_d"][:, 1], "k--", lw=1, label="desired path (3.42)")
-    a1.plot(Y[13], Y[14], lw=2, label="GC path")
-    ang = np.linspace(0, 2 * np.pi, 200)
-    for j, ob in enumerate(man.obstacles):
-        a1.fill(ob.center[0] + ob.radius * np.cos(ang), ob.center[1] + ob.radius * np.sin(ang), color="crimson",
-                alpha=0.3)
-        a1.annotate("ABC"[j], ob.center, ha="center", va="center")
-    for k, tn in enumerate(turns["turns"]):
-        from rollingrobots.ball.obstacle_course import path_coordinates
+    Y = s["y"]
+    export = {"t": s["t"], "theta": Y[:3].T, "theta_dot": Y[3:6].T, "u": s["u"].T, "quat": Y[6:10].T,
+              "Omega": Y[10:13].T, "z": Y[13:15].T, "lambda": Y[15:].T, "params": man.robot.to_json()}
+    figures = {f"fig3.3_{k}": fig33_figure(runs[k][0], runs[k][2], k) for k in runs}
+    for fig in figures.values():        # units: r = g = 1, lengths in radii, times in sqrt(r/g)
+        a1, a2, a3, a4, a5, a6 = fig.axes
+        a1.set_xlabel("$z_1$ (radii)")
+        a1.set_ylabel("$z_2$ (radii)")
+        for ax, ylab in ((a2, r"$\theta_i$ (rad)"), (a3, r"$\ddot\theta_i$ (rad, unit $g/r$)"),
+                         (a4, "$N/(Mg)$"), (a5, "clearance (radii)"), (a6, r"$||\mathfrak{q}| - 1|$")):
+            ax.set_xlabel(r"$t$ (nondimensional, unit $\sqrt{r/g}$)")
+            ax.set_ylabel(ylab)
+    figures["continuation"] = continuation_figure({k: runs[k][1]["path"] for k in runs})
+    return Reproduction(numbers=numbers, figures=figures, data={k: v for k, v in export.items() if k != "params"},
+                        export=export)
 
-        d = np.subtract(man.z_b, man.z_a) / np.linalg.norm(np.subtract(man.z_b, man.z_a))
-        p = np.asarray(man.z_a) + tn["a"] * d + tn["l"] * np.array([-d[1], d[0]])
-        a1.plot(*p, "kv", ms=6, label="turn (extremum of the lateral offset)" if k == 0 else None)
-        del path_coordinates
-    a1.plot(*man.z_a, "go")
-    a1.plot(*man.z_b, "rs")
-    a1.set_aspect("equal")
-    a1.set_xlabel("$z_1$ (radii)")
-    a1.set_ylabel("$z_2$ (radii)")
-    a1.legend(fontsize=8, loc="lower right")
-    a1.set_title("(a) GC path through the course")
-    _masses_controls_normal_force(a2, a3, a4, s, man.robot, 3)
-    for j, ob in enumerate(man.obstacles):
-        a5.plot(t, np.linalg.norm(Y[13:15].T - ob.center, axis=1) - ob.radius, label=f"obstacle {'ABC'[j]}")
-    a5.axhline(0, color="crimson", lw=0.8)
-    a5.set_ylim(-0.05, 0.6)
-    a5.set_title(r"(e) clearance $|z - v_j| - \rho_j$")
-    a5.legend(fontsize=8)
-    a6.semilogy(t, np.abs(np.linalg.norm(Y[6:10], axis=0) - 1) + 1e-17)
-    a6.set_title(r"(f) versor drift $\,||\mathfrak{q}| - 1|$")
-    for ax, ylab in ((a2, r"$\theta_i$ (rad)"), (a3, r"$\ddot\theta_i$ (rad, unit $g/r$)"),
-                     (a4, "$N/(Mg)$"), (a5, "clearance (radii)"), (a6, r"$||\mathfrak{q}| - 1|$")):
-        ax.set_xlabel(r"$t$ (nondimensional, unit $\sqrt{r/g}$)")
-        ax.set_ylabel(ylab)
-    return fig
+
+# --- pr-obstacle-course ----------------------------------------------------------------------------
 
 
 def course(*, fast: bool = False, robot: dict | None = None, **settings) -> Reproduction:
@@ -90,8 +182,7 @@ def course(*, fast: bool = False, robot: dict | None = None, **settings) -> Repr
     import dataclasses
 
     from rollingrobots.ball import ball_maneuver as bm
-    from rollingrobots.ball import obstacle_course as oc
-    from rollingrobots.ball.results import continuation_figure, lower_local_optimum
+    from rollingrobots.ball.obstacle import course as oc
 
     unknown = set(settings) - {"from_scratch"}
     if unknown:
@@ -152,7 +243,7 @@ def branch_lists(cache) -> list[dict]:
     """The traced families as the JSON's ``branches``: each trace cut at its folds (a fold point
     belongs to both families it joins), in the order traced, each named by where most of its
     points pass (``middle``: through the obstacle, a negative clearance)."""
-    from rollingrobots.ball.obstacle_branches import BRANCH_NAMES
+    from rollingrobots.ball.obstacle.branches import BRANCH_NAMES
 
     code, tid = cache["trace_branch"], cache["trace_id"]
     folds = [int(i) for i in cache["fold_index"]]
@@ -179,7 +270,7 @@ def fold_checks(fam, cache) -> list[dict]:
 
     from scipy.interpolate import make_interp_spline
 
-    from rollingrobots.ball import obstacle_branches as obr
+    from rollingrobots.ball.obstacle import branches as obr
 
     code = cache["trace_branch"]
     families = branch_lists(cache)
@@ -214,110 +305,6 @@ def fold_checks(fam, cache) -> list[dict]:
     return out
 
 
-def bifurcation_figure(branches, folds, switch, other=None):
-    """Cost against s of every traced family, the folds and the switch; given ``other`` (the
-    ``other_kind`` numbers), that kind's two sides as carried to its switch (dashed), its switch
-    and the switch of the cheapest solutions found."""
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(9, 5), layout="constrained")
-    ax = fig.subplots()
-    seen = set()
-    for br in branches:
-        lab = None if br["side"] in seen else f"passes {br['side']}" if br["side"] != "middle" else \
-            "through the obstacle (middle)"
-        seen.add(br["side"])
-        ax.plot(br["s"], br["cost"], ".-", color=BRANCH_COLORS[br["side"]], label=lab, ms=3)
-    for k, f in enumerate(folds):
-        ax.plot(f["s"], f["cost"], "kx", ms=10, mew=2, label="fold" if k == 0 else None)
-        ax.annotate(f"fold {k + 1}\ns = {f['s']:.3f}", (f["s"], f["cost"]), textcoords="offset points",
-                    xytext=(8, -24), fontsize=8)
-    if switch["s"] is not None:
-        ax.plot(switch["s"], switch["cost_left"], "*", color="gold", mec="k", ms=14, label="switch (equal costs)")
-    if other is not None:
-        sw, ch = other["switch"], other["cheapest"]
-        # the switches lie within 0.035 of each other: an inset shows them apart
-        axins = ax.inset_axes([0.33, 0.55, 0.24, 0.4])
-        for a, big in ((ax, True), (axins, False)):
-            if not big:
-                for br in branches:
-                    a.plot(br["s"], br["cost"], ".-", color=BRANCH_COLORS[br["side"]], ms=3)
-                a.plot(switch["s"], switch["cost_left"], "*", color="gold", mec="k", ms=12)
-            for side in ("left", "right"):
-                a.plot(sw["steps_s"], sw[f"steps_cost_{side}"], "o--", color=BRANCH_COLORS[side], lw=1.5, ms=3,
-                       label=f"second kind, passes {side}" if big else None)
-            a.plot(sw["s"], sw["cost_left"], "D", color="gold", mec="k", ms=8,
-                   label="the second kind's switch" if big else None)
-            a.plot(ch["s"], ch["cost_left"], "*", color="lime", mec="k", ms=14 if big else 12,
-                   label="switch of the cheapest solutions found" if big else None)
-        axins.set_xlim(-0.045, 0.015)
-        axins.set_ylim(12.5, 17.5)
-        axins.tick_params(labelsize=7)
-        axins.set_title("near the switches", fontsize=8)
-        ax.indicate_inset_zoom(axins, edgecolor="0.4")
-    ax.set_xlabel(r"obstacle offset $s$ (radii; $s > 0$: obstacle left of the straight path)")
-    ax.set_ylabel("cost $J$ (3.40) (nondimensional)")
-    ax.set_title("the TPBVP's solutions as the obstacle moves across the path")
-    ax.legend(fontsize=8)
-    return fig
-
-
-def paths_figure(fam, cache, offsets, switch=None):
-    """The paths of every family stored at each of ``offsets`` (the cache's ``offset{k}_{side}``)
-    and, given ``switch`` (s and both solutions), the left and the right one at the switch."""
-    from matplotlib.figure import Figure
-    from scipy.interpolate import make_interp_spline
-
-    panels = [(s, {side: make_interp_spline(cache[f"offset{k}_{side}_t"], cache[f"offset{k}_{side}_y"][13:15], k=3,
-                                            axis=1)
-                   for side in ("left", "middle", "right") if f"offset{k}_{side}_t" in cache}, f"offset s = {s:+.2f}")
-              for k, s in enumerate(offsets)]
-    if switch is not None:
-        panels.append((switch["s"], {side: (lambda tt, r=switch[side]: r.sol(tt)[13:15]) for side in ("left", "right")},
-                       f"the switch, s = {switch['s']:+.4f}"))
-    fig = Figure(figsize=(3.4 * len(panels) + 0.8, 4.4), layout="constrained")
-    axes = fig.subplots(1, len(panels), sharey=True)
-    ang = np.linspace(0, 2 * np.pi, 200)
-    tt = np.linspace(fam.man.a, fam.man.b, 801)
-    zd = fam.man.z_d(tt)
-    for ax, (s, paths, title) in zip(axes, panels):
-        c = fam.center(s)
-        ax.fill(c[0] + fam.obstacle.radius * np.cos(ang), c[1] + fam.obstacle.radius * np.sin(ang),
-                color="crimson", alpha=0.3, label="obstacle")
-        ax.plot(zd[:, 0], zd[:, 1], "k--", lw=1, label="desired path (3.42)")
-        for side, path in paths.items():
-            z = path(tt)
-            ax.plot(z[0], z[1], color=BRANCH_COLORS[side], lw=2,
-                    label=f"passes {side}" if side != "middle" else "through the obstacle")
-        ax.set_aspect("equal")
-        ax.set_xlabel("$z_1$ (radii)")
-        ax.set_title(title)
-    axes[0].set_ylabel("$z_2$ (radii)")
-    for ax in axes:
-        ax.legend(fontsize=7, loc="upper left")
-    return fig
-
-
-def clearance_figure(branches, folds):
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(9, 4), layout="constrained")
-    ax = fig.subplots()
-    seen = set()
-    for br in branches:
-        ax.plot(br["s"], br["min_clearance"], ".-", ms=3, color=BRANCH_COLORS[br["side"]],
-                label=None if br["side"] in seen else br["side"])
-        seen.add(br["side"])
-    for f in folds:
-        ax.axvline(f["s"], color="k", lw=0.6, ls=":")
-    ax.axhline(0, color="crimson", lw=0.8)
-    ax.set_xlabel(r"obstacle offset $s$ (radii; dotted: the folds)")
-    ax.set_ylabel(r"least clearance $\min_t |z - v| - \rho$ (radii)")
-    ax.set_title("clearance along each family (below 0: the path enters the obstacle)")
-    ax.legend(fontsize=8)
-    return fig
-
-
 BRANCH_DEFAULTS = {"obstacle_x": None, "obstacle_y": None, "obstacle_radius": None, "obstacle_height": None}
 
 
@@ -334,9 +321,9 @@ def branches(*, fast: bool = False, robot: dict | None = None, **settings) -> Re
     import time
 
     from rollingrobots.ball import ball_maneuver as bm
-    from rollingrobots.ball import obstacle_branches as obr
-    from rollingrobots.ball import obstacle_branches_cache as obc
-    from rollingrobots.ball import obstacle_cold as ocold
+    from rollingrobots.ball.obstacle import branches as obr
+    from rollingrobots.ball.obstacle import branches_cache as obc
+    from rollingrobots.ball.obstacle import cold_start as ocold
 
     unknown = set(settings) - {"from_scratch", *BRANCH_DEFAULTS}
     if unknown:

@@ -244,9 +244,9 @@ def solve_side(man, side: str, target: dict, *, warm: dict | None, step: float =
     stored 1e-6 thins the reference's mesh first (collocation error ~ h^4: every k-th node,
     k = (tol / 1e-6)^(1/4)), so a sweep at tolerance 1e-4 solves on a third of the nodes.  The
     obstacle moves from the reference to the target through the waypoints of
-    :func:`~rollingrobots.ball.obstacle_sides.lattice_path` (``path_step`` 0: in one straight segment); on each segment the
+    :func:`~rollingrobots.ball.obstacle.sides.lattice_path` (``path_step`` 0: in one straight segment); on each segment the
     continuation tries its end at once (``step`` 1 of the segment), halving the step after a
-    failure, for at most ``max_attempts`` attempts (:data:`~rollingrobots.ball.obstacle_sides.POSITION_ATTEMPTS`), each from
+    failure, for at most ``max_attempts`` attempts (:data:`~rollingrobots.ball.obstacle.sides.POSITION_ATTEMPTS`), each from
     the last solution thinned to about ``guess_nodes`` nodes (:data:`GUESS_NODES`).  The solution
     at the target is a last ``solve_bvp`` from the last waypoint's.  Returns ``solve``'s dict
     (``result`` at the target, ``path`` of the continuation in the obstacle height,

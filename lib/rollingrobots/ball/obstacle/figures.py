@@ -1,0 +1,222 @@
+"""The figures of ``pr-fig3.3`` (Putkaradze & Rogers Fig. 3.3), ``pr-obstacle-course`` and
+``pr-obstacle-branches``, drawn from what :mod:`~rollingrobots.ball.obstacle.results` computed
+(solutions, checks, continuation paths, traced families); nothing here solves."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from rollingrobots.ball.results import _masses_controls_normal_force
+
+#: the two obstacle functions of Fig. 3.3, as the figures and the numbers (``obstacle_function``) name them
+KINDS = {"tanh": "(3.46) sigmoid", "relu4": "(3.47) ReLU$^4$"}
+
+#: the colour of each side's family in the figures of ``pr-obstacle-branches``
+BRANCH_COLORS = {"left": "C0", "middle": "C7", "right": "C3"}
+
+
+def fig33_figure(man, checks: dict, kind: str):
+    from matplotlib.figure import Figure
+
+    s = checks["samples"]
+    t, Y = s["t"], s["y"]
+    fig = Figure(figsize=(13, 7.5), layout="constrained")
+    (a1, a2, a3), (a4, a5, a6) = fig.subplots(2, 3)
+    a1.plot(s["z_d"][:, 0], s["z_d"][:, 1], "k--", lw=1, label="desired path (3.42)")
+    a1.plot(Y[13], Y[14], lw=2, label="GC path")
+    ang = np.linspace(0, 2 * np.pi, 200)
+    for j, ob in enumerate(man.obstacles):
+        a1.fill(ob.center[0] + ob.radius * np.cos(ang), ob.center[1] + ob.radius * np.sin(ang), color="crimson",
+                alpha=0.3, label="obstacle" if j == 0 else None)
+    a1.plot(*man.z_a, "go")
+    a1.plot(*man.z_b, "rs")
+    a1.set_aspect("equal")
+    a1.set_xlabel("$z_1$ (nondimensional, units of $r$)")
+    a1.set_ylabel("$z_2$ (nondimensional)")
+    a1.legend(fontsize=8)
+    a1.set_title(f"(a) GC path, obstacle {KINDS[kind]}")
+    _masses_controls_normal_force(a2, a3, a4, s, man.robot, 3)
+    for j, ob in enumerate(man.obstacles):
+        a5.plot(t, np.linalg.norm(Y[13:15].T - ob.center, axis=1) - ob.radius, label=f"obstacle {j + 1}")
+    a5.axhline(0, color="crimson", lw=0.8)
+    a5.set_title(r"(e) clearance $|z - v_j| - \rho_j$")
+    a5.set_xlabel(r"$t$ (nondimensional, units of $\sqrt{r/g}$)")
+    a5.set_ylabel("clearance (radii; < 0 inside)")
+    a5.legend(fontsize=8)
+    a6.semilogy(t, np.abs(np.linalg.norm(Y[6:10], axis=0) - 1) + 1e-17)
+    a6.set_title(r"(f) versor drift $\,||\mathfrak{q}| - 1|$")
+    a6.set_xlabel(r"$t$ (nondimensional, units of $\sqrt{r/g}$)")
+    a6.set_ylabel(r"$||\mathfrak{q}| - 1|$ (nondimensional)")
+    return fig
+
+
+def continuation_figure(paths_by_kind: dict):
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(10, 3.8), layout="constrained")
+    a1, a2 = fig.subplots(1, 2)
+    for kind, path in paths_by_kind.items():
+        acc = [r for r in path if r.accepted]
+        rej = [r for r in path if not r.accepted]
+        a1.plot([r.mu for r in acc], [r.cost for r in acc], "o-", label=KINDS[kind])
+        a2.plot([r.mu for r in acc], [r.nodes for r in acc], "o-", label=KINDS[kind])
+        if rej:
+            a1.plot([r.mu for r in rej], [acc[0].cost] * len(rej), "x", color="crimson")
+    a1.set_xlabel(r"$\mu$ (obstacle height / full height)")
+    a1.set_ylabel("cost $J$ (nondimensional)")
+    a1.set_title("continuation path (crosses: rejected steps)")
+    a2.set_xlabel(r"$\mu$")
+    a2.set_ylabel("mesh nodes")
+    a2.set_title("mesh size along the path")
+    for ax in (a1, a2):
+        ax.legend(fontsize=8)
+    return fig
+
+
+def course_figure(man, checks: dict, turns: dict):
+    from matplotlib.figure import Figure
+
+
+    s = checks["samples"]
+    t, Y = s["t"], s["y"]
+    fig = Figure(figsize=(13, 7.5), layout="constrained")
+    (a1, a2, a3), (a4, a5, a6) = fig.subplots(2, 3)
+    a1.plot(s["z_d"][:, 0], s["z_d"][:, 1], "k--", lw=1, label="desired path (3.42)")
+    a1.plot(Y[13], Y[14], lw=2, label="GC path")
+    ang = np.linspace(0, 2 * np.pi, 200)
+    for j, ob in enumerate(man.obstacles):
+        a1.fill(ob.center[0] + ob.radius * np.cos(ang), ob.center[1] + ob.radius * np.sin(ang), color="crimson",
+                alpha=0.3)
+        a1.annotate("ABC"[j], ob.center, ha="center", va="center")
+    for k, tn in enumerate(turns["turns"]):
+        from rollingrobots.ball.obstacle.course import path_coordinates
+
+        d = np.subtract(man.z_b, man.z_a) / np.linalg.norm(np.subtract(man.z_b, man.z_a))
+        p = np.asarray(man.z_a) + tn["a"] * d + tn["l"] * np.array([-d[1], d[0]])
+        a1.plot(*p, "kv", ms=6, label="turn (extremum of the lateral offset)" if k == 0 else None)
+        del path_coordinates
+    a1.plot(*man.z_a, "go")
+    a1.plot(*man.z_b, "rs")
+    a1.set_aspect("equal")
+    a1.set_xlabel("$z_1$ (radii)")
+    a1.set_ylabel("$z_2$ (radii)")
+    a1.legend(fontsize=8, loc="lower right")
+    a1.set_title("(a) GC path through the course")
+    _masses_controls_normal_force(a2, a3, a4, s, man.robot, 3)
+    for j, ob in enumerate(man.obstacles):
+        a5.plot(t, np.linalg.norm(Y[13:15].T - ob.center, axis=1) - ob.radius, label=f"obstacle {'ABC'[j]}")
+    a5.axhline(0, color="crimson", lw=0.8)
+    a5.set_ylim(-0.05, 0.6)
+    a5.set_title(r"(e) clearance $|z - v_j| - \rho_j$")
+    a5.legend(fontsize=8)
+    a6.semilogy(t, np.abs(np.linalg.norm(Y[6:10], axis=0) - 1) + 1e-17)
+    a6.set_title(r"(f) versor drift $\,||\mathfrak{q}| - 1|$")
+    for ax, ylab in ((a2, r"$\theta_i$ (rad)"), (a3, r"$\ddot\theta_i$ (rad, unit $g/r$)"),
+                     (a4, "$N/(Mg)$"), (a5, "clearance (radii)"), (a6, r"$||\mathfrak{q}| - 1|$")):
+        ax.set_xlabel(r"$t$ (nondimensional, unit $\sqrt{r/g}$)")
+        ax.set_ylabel(ylab)
+    return fig
+
+
+def bifurcation_figure(branches, folds, switch, other=None):
+    """Cost against s of every traced family, the folds and the switch; given ``other`` (the
+    ``other_kind`` numbers), that kind's two sides as carried to its switch (dashed), its switch
+    and the switch of the cheapest solutions found."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(9, 5), layout="constrained")
+    ax = fig.subplots()
+    seen = set()
+    for br in branches:
+        lab = None if br["side"] in seen else f"passes {br['side']}" if br["side"] != "middle" else \
+            "through the obstacle (middle)"
+        seen.add(br["side"])
+        ax.plot(br["s"], br["cost"], ".-", color=BRANCH_COLORS[br["side"]], label=lab, ms=3)
+    for k, f in enumerate(folds):
+        ax.plot(f["s"], f["cost"], "kx", ms=10, mew=2, label="fold" if k == 0 else None)
+        ax.annotate(f"fold {k + 1}\ns = {f['s']:.3f}", (f["s"], f["cost"]), textcoords="offset points",
+                    xytext=(8, -24), fontsize=8)
+    if switch["s"] is not None:
+        ax.plot(switch["s"], switch["cost_left"], "*", color="gold", mec="k", ms=14, label="switch (equal costs)")
+    if other is not None:
+        sw, ch = other["switch"], other["cheapest"]
+        # the switches lie within 0.035 of each other: an inset shows them apart
+        axins = ax.inset_axes([0.33, 0.55, 0.24, 0.4])
+        for a, big in ((ax, True), (axins, False)):
+            if not big:
+                for br in branches:
+                    a.plot(br["s"], br["cost"], ".-", color=BRANCH_COLORS[br["side"]], ms=3)
+                a.plot(switch["s"], switch["cost_left"], "*", color="gold", mec="k", ms=12)
+            for side in ("left", "right"):
+                a.plot(sw["steps_s"], sw[f"steps_cost_{side}"], "o--", color=BRANCH_COLORS[side], lw=1.5, ms=3,
+                       label=f"second kind, passes {side}" if big else None)
+            a.plot(sw["s"], sw["cost_left"], "D", color="gold", mec="k", ms=8,
+                   label="the second kind's switch" if big else None)
+            a.plot(ch["s"], ch["cost_left"], "*", color="lime", mec="k", ms=14 if big else 12,
+                   label="switch of the cheapest solutions found" if big else None)
+        axins.set_xlim(-0.045, 0.015)
+        axins.set_ylim(12.5, 17.5)
+        axins.tick_params(labelsize=7)
+        axins.set_title("near the switches", fontsize=8)
+        ax.indicate_inset_zoom(axins, edgecolor="0.4")
+    ax.set_xlabel(r"obstacle offset $s$ (radii; $s > 0$: obstacle left of the straight path)")
+    ax.set_ylabel("cost $J$ (3.40) (nondimensional)")
+    ax.set_title("the TPBVP's solutions as the obstacle moves across the path")
+    ax.legend(fontsize=8)
+    return fig
+
+
+def paths_figure(fam, cache, offsets, switch=None):
+    """The paths of every family stored at each of ``offsets`` (the cache's ``offset{k}_{side}``)
+    and, given ``switch`` (s and both solutions), the left and the right one at the switch."""
+    from matplotlib.figure import Figure
+    from scipy.interpolate import make_interp_spline
+
+    panels = [(s, {side: make_interp_spline(cache[f"offset{k}_{side}_t"], cache[f"offset{k}_{side}_y"][13:15], k=3,
+                                            axis=1)
+                   for side in ("left", "middle", "right") if f"offset{k}_{side}_t" in cache}, f"offset s = {s:+.2f}")
+              for k, s in enumerate(offsets)]
+    if switch is not None:
+        panels.append((switch["s"], {side: (lambda tt, r=switch[side]: r.sol(tt)[13:15]) for side in ("left", "right")},
+                       f"the switch, s = {switch['s']:+.4f}"))
+    fig = Figure(figsize=(3.4 * len(panels) + 0.8, 4.4), layout="constrained")
+    axes = fig.subplots(1, len(panels), sharey=True)
+    ang = np.linspace(0, 2 * np.pi, 200)
+    tt = np.linspace(fam.man.a, fam.man.b, 801)
+    zd = fam.man.z_d(tt)
+    for ax, (s, paths, title) in zip(axes, panels):
+        c = fam.center(s)
+        ax.fill(c[0] + fam.obstacle.radius * np.cos(ang), c[1] + fam.obstacle.radius * np.sin(ang),
+                color="crimson", alpha=0.3, label="obstacle")
+        ax.plot(zd[:, 0], zd[:, 1], "k--", lw=1, label="desired path (3.42)")
+        for side, path in paths.items():
+            z = path(tt)
+            ax.plot(z[0], z[1], color=BRANCH_COLORS[side], lw=2,
+                    label=f"passes {side}" if side != "middle" else "through the obstacle")
+        ax.set_aspect("equal")
+        ax.set_xlabel("$z_1$ (radii)")
+        ax.set_title(title)
+    axes[0].set_ylabel("$z_2$ (radii)")
+    for ax in axes:
+        ax.legend(fontsize=7, loc="upper left")
+    return fig
+
+
+def clearance_figure(branches, folds):
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(9, 4), layout="constrained")
+    ax = fig.subplots()
+    seen = set()
+    for br in branches:
+        ax.plot(br["s"], br["min_clearance"], ".-", ms=3, color=BRANCH_COLORS[br["side"]],
+                label=None if br["side"] in seen else br["side"])
+        seen.add(br["side"])
+    for f in folds:
+        ax.axvline(f["s"], color="k", lw=0.6, ls=":")
+    ax.axhline(0, color="crimson", lw=0.8)
+    ax.set_xlabel(r"obstacle offset $s$ (radii; dotted: the folds)")
+    ax.set_ylabel(r"least clearance $\min_t |z - v| - \rho$ (radii)")
+    ax.set_title("clearance along each family (below 0: the path enters the obstacle)")
+    ax.legend(fontsize=8)
+    return fig
