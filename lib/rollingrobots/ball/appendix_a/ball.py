@@ -146,7 +146,8 @@ class BallState:
 
 
 def kappa_A32(s: BallState):
-    """(A.32): kappa = Omega', restating (3.36): the ball's equation of motion (2.3) solved for Omega'."""
+    """(A.32): kappa = Omega', restating (3.36): the ball's equation of motion (2.3) solved for
+    Omega'."""
     I = np.diag(s.p.d)
     b = _cross(s.W, I @ s.W) + s.p.r * _cross(s.GammaF, s.Gamma)
     for i in range(s.n + 1):
@@ -155,7 +156,8 @@ def kappa_A32(s: BallState):
 
 
 def H_A38(s: BallState):
-    """(A.38), its lambda_theta^T theta and lambda_theta^T u read as lambda_theta^T theta' and lambda_theta'^T u."""
+    """(A.38), its lambda_theta^T theta and lambda_theta^T u read as lambda_theta^T theta' and
+    lambda_theta'^T u."""
     lt, ltd, lq, lW, lz = s.lam_parts
     Qt, Q = Qt_A42(s.q), Q_A41(s.q)
     V = sum(paths.obstacle_potential(s.z, ob.center, ob.radius, ob.height, kind=ob.kind, eps=ob.eps)

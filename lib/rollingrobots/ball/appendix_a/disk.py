@@ -4,8 +4,8 @@ Each function is one printed formula, written in NumPy from the text (not from t
 derivation), for one mass i or summed over i = 0..n as printed; its docstring names the formula.
 :mod:`rollingrobots.ball.appendix_a.audit` compares each with an independent reference.
 
-Rails are circles (:class:`~rollingrobots.ball.rails.CircularRail`); ``Z[k]`` below is d^k zeta / d theta^k, shape (n + 1, 3)
-including the static mass m_0 (whose derivatives vanish).
+Rails are circles (:class:`~rollingrobots.ball.rails.CircularRail`); ``Z[k]`` below is
+d^k zeta / d theta^k, shape (n + 1, 3), including the static mass m_0 (whose derivatives vanish).
 
 Reading the extraction: in (A.15) the text's primes are garbled (for instance zeta''''_{i,3}, and
 the same order of derivative on all three terms of a bracket); ``K_theta_printed`` transcribes the

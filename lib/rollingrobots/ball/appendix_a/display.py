@@ -361,8 +361,9 @@ def _display(blocks: list[str], tag: str | None = None) -> str:
 def side_by_side_markdown(rows: list[dict]) -> str:
     """Markdown for the chapter: per audited row its error and status, the printed formula as the
     text extraction gives it (``data/pr_appendix_a_printed.json``) and, where the audit finds it
-    wrong, the derived formula (:data:`rollingrobots.ball.appendix_a.table.DERIVED_LATEX`).  The printed display carries the paper's
-    number; a formula audited twice (as extracted and as read) is printed once."""
+    wrong, the derived formula (:data:`rollingrobots.ball.appendix_a.table.DERIVED_LATEX`).  The
+    printed display carries the paper's number; a formula audited twice (as extracted and as read)
+    is printed once."""
     from rollingrobots.paths import load_json
 
     printed = load_json("pr_appendix_a_printed.json")
