@@ -10,9 +10,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rollingrobots import cli, registry, settable
+from rollingrobots import catalogue, cli, registry, settable
 
-RUNNABLE = [e.id for e in registry.ENTRIES if e.run]
+RUNNABLE = [e.id for e in catalogue.ENTRIES if e.run]
 REPO = Path(__file__).resolve().parents[1]
 
 
@@ -23,7 +23,7 @@ def run(*args, cwd=None):
 def test_list_shows_every_id_with_status():
     res = run("list")
     assert res.returncode == 0
-    for e in registry.ENTRIES:
+    for e in catalogue.ENTRIES:
         assert e.id in res.stdout
     line = next(ln for ln in res.stdout.splitlines() if ln.startswith("ohsawa-kinematics "))
     assert "reproduced" in line and "chapters/ohsawa_kinematics" in line
@@ -35,7 +35,7 @@ def test_list_json_gives_status_and_ledger_items_and_the_status_follows_by_the_r
     res = run("list", "--json")
     assert res.returncode == 0, res.stderr
     out = json.loads(res.stdout)                 # stdout is exactly one JSON object
-    assert [r["id"] for r in out["results"]] == registry.ids()
+    assert [r["id"] for r in out["results"]] == catalogue.ids()
     # the rule as reproducing.md states it, by hand
     assert [(s["verdict"], s["status"]) for s in out["status_rule"]] == [
         ("not checked", "not yet"), ("erratum", "differs from paper"),
@@ -90,7 +90,7 @@ def test_unknown_id_exits_2_and_lists_valid_ids():
     res = run("reproduce", "no-such-id")
     assert res.returncode == 2
     assert "unknown result id 'no-such-id'" in res.stderr
-    assert all(i in res.stderr for i in registry.ids())
+    assert all(i in res.stderr for i in catalogue.ids())
 
 
 def test_invalid_parameter_exits_2_naming_it():
@@ -105,7 +105,7 @@ def test_invalid_parameter_exits_2_naming_it():
 def test_not_yet_reproduced_exits_3(monkeypatch, capsys, tmp_path):
     """Every real entry is reproduced by now, so a 'not yet' entry is registered for the test."""
     pending = registry.Entry("test-pending", "fiori", "Eq. (0)", "a result still to do")   # covers no item yet
-    monkeypatch.setitem(registry._BY_ID, pending.id, pending)
+    monkeypatch.setitem(catalogue._REGISTRY._by_id, pending.id, pending)
     assert cli.main(["reproduce", pending.id, "--out", str(tmp_path)]) == 3
     assert "test-pending (Eq. (0)) is not reproduced yet (status: not yet)" in capsys.readouterr().err
     assert not (tmp_path / pending.id).exists()          # nothing written for a result that does not run
@@ -129,9 +129,9 @@ def test_unknown_setting_exits_2_and_lists_the_valid_names(result_id, capsys, tm
     err = capsys.readouterr().err
     assert f"unknown parameter(s) ['zz'] for {result_id}" in err
     assert "Traceback" not in err
-    names = settable.settings_for(result_id)
+    names = catalogue.settings_for(result_id)
     if not names:
-        assert "takes no settings" in err and settable.NO_SETTINGS[result_id] in err
+        assert "takes no settings" in err and catalogue.NO_SETTINGS[result_id] in err
     for s in names:
         row = next((ln for ln in err.splitlines() if ln.split()[:1] == [s.name]), None)
         assert row is not None, f"{s.name} missing from the list"
@@ -148,7 +148,7 @@ def test_help_lists_the_settable_names(result_id, capsys):
     assert exc.value.code == 0
     out = capsys.readouterr().out
     assert "--set NAME=VALUE" in out
-    names = settable.settings_for(result_id)
+    names = catalogue.settings_for(result_id)
     if not names:
         assert f"{result_id} takes no --set settings" in out
     for s in names:
@@ -159,17 +159,17 @@ def test_help_lists_the_settable_names(result_id, capsys):
 
 @pytest.mark.parametrize("result_id", RUNNABLE)
 def test_every_setting_reaches_the_run_function(result_id):
-    """Each settable name, converted by ``settable.validate``, binds to the run function's signature
+    """Each settable name, converted by ``catalogue.validate``, binds to the run function's signature
     (so none can leak a TypeError), and values outside the declared range are refused."""
-    entry = registry.get(result_id)
+    entry = catalogue.get(result_id)
     module, func = entry.run.split(":")
     sig = inspect.signature(getattr(importlib.import_module(module), func))
-    for s in settable.settings_for(result_id):
-        kwargs = settable.validate(result_id, {s.name: s.default})
+    for s in catalogue.settings_for(result_id):
+        kwargs = catalogue.validate(result_id, {s.name: s.default})
         sig.bind(fast=True, **kwargs)
         if s.low is not None:
             with pytest.raises(ValueError, match=rf"{s.name} = .* is out of range \(valid range: "):
-                settable.validate(result_id, {s.name: s.low - (0 if not s.low_inclusive else 1)})
+                catalogue.validate(result_id, {s.name: s.low - (0 if not s.low_inclusive else 1)})
 
 
 @pytest.mark.parametrize("result_id", RUNNABLE)
@@ -188,16 +188,16 @@ def test_unwritable_out_and_export_exit_2_with_one_line(result_id, capsys, tmp_p
 def test_settings_are_used():
     """A setting changes what is computed: c of (7) follows rho (hand: c = rho I_s / (2 w (I_s + J)));
     the disk's and the yoke's parameters reach the models."""
-    rep = registry.reproduce("ohsawa-kinematics", fast=True, rho=0.25)
+    rep = catalogue.reproduce("ohsawa-kinematics", fast=True, rho=0.25)
     assert rep.numbers["c"] == pytest.approx(0.25 * 1.0 / (2 * 0.8 * 6.0), rel=1e-14)
-    rep = registry.reproduce("pr-disk-free", fast=True, m1=0.2, d2=0.6)
+    rep = catalogue.reproduce("pr-disk-free", fast=True, m1=0.2, d2=0.6)
     assert rep.numbers["params"]["masses"] == [0.2, 0.1] and rep.numbers["params"]["d"] == [0.3, 0.6, 0.3]
-    rep = registry.reproduce("fiori-lagrangian", fast=True, m_P=3.0)
+    rep = catalogue.reproduce("fiori-lagrangian", fast=True, m_P=3.0)
     assert rep.numbers["parameters"]["m_P"] == 3.0
 
 
 def test_fiori_simulation_takes_the_models_parameters():
     """Simulation 2 with a heavier pendulum ends elsewhere (the robot's parameters reach the integrator)."""
-    base = registry.reproduce("fiori-sim2", fast=True).numbers["q_final"]
-    heavy = registry.reproduce("fiori-sim2", fast=True, m_P=2.0).numbers["q_final"]
+    base = catalogue.reproduce("fiori-sim2", fast=True).numbers["q_final"]
+    heavy = catalogue.reproduce("fiori-sim2", fast=True, m_P=2.0).numbers["q_final"]
     assert abs(heavy[1] - base[1]) > 1e-4

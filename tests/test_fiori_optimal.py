@@ -10,7 +10,7 @@ import json
 import numpy as np
 import pytest
 
-from rollingrobots import cli, registry, settable, so3
+from rollingrobots import catalogue, cli, settable, so3
 from rollingrobots.generated import yoke_euler_poincare as NP
 from rollingrobots.yoke import euler_poincare as EP
 from rollingrobots.yoke import optimal as O
@@ -170,18 +170,18 @@ def test_settings_are_validated(setting, value, message, tmp_path, capsys):
 
 
 def test_settings_reach_the_maneuver():
-    kw = settable.validate("fiori-optimal", {"target_x": 0.1, "T": 5, "pairing": "trace", "tau_max": 2})
+    kw = catalogue.validate("fiori-optimal", {"target_x": 0.1, "T": 5, "pairing": "trace", "tau_max": 2})
     assert kw == {"target_x": 0.1, "T": 5.0, "pairing": "trace", "tau_max": 2.0}
-    assert registry.get("fiori-optimal").chapter == "chapters/fiori_optimal"
+    assert catalogue.get("fiori-optimal").chapter == "chapters/fiori_optimal"
 
 
 def test_the_robots_parameters_reach_the_maneuver(monkeypatch):
     """Issue 10 item 6: fiori-optimal depends on the yoke model, so it takes that model's parameters
     (Fiori Sec. 2.3, defaults Sec. 5.2) as fiori-sim1/2/3 do; they reach the Maneuver's robot (the
     pipeline is stopped before any solve), and the model's own checks refuse an impossible robot."""
-    names = [s.name for s in settable.settings_for("fiori-optimal")]
+    names = [s.name for s in catalogue.settings_for("fiori-optimal")]
     assert names[:9] == list(YokeParameters.ORDER)
-    assert settable.validate("fiori-optimal", {"m_P": 2.0, "l": 0.25}) == {"m_P": 2.0, "l": 0.25}
+    assert catalogue.validate("fiori-optimal", {"m_P": 2.0, "l": 0.25}) == {"m_P": 2.0, "l": 0.25}
     from rollingrobots.yoke import optimal_results as OR
 
     seen = {}
@@ -195,12 +195,12 @@ def test_the_robots_parameters_reach_the_maneuver(monkeypatch):
 
     monkeypatch.setattr(OR.O, "pipeline", stop)
     with pytest.raises(Stop):
-        registry.reproduce("fiori-optimal", fast=True, m_P=2.0, l=0.25, target_x=0.1)
+        catalogue.reproduce("fiori-optimal", fast=True, m_P=2.0, l=0.25, target_x=0.1)
     p = seen["man"].p
     assert (p.m_P, p.l, p.r, p.m_S) == (2.0, 0.25, SEC52["r"], SEC52["m_S"])
     assert seen["man"].target == (0.1, 0.1)
     with pytest.raises(ValueError, match="pendulum length l = 0.5 exceeds the shell radius r = 0.3"):
-        registry.reproduce("fiori-optimal", fast=True, l=0.5)
+        catalogue.reproduce("fiori-optimal", fast=True, l=0.5)
 
 
 def test_cli_bad_robot_parameter_exits_2(tmp_path, capsys):

@@ -97,16 +97,16 @@ def test_every_integrator_of_run_applies_the_torques():
 
 
 def test_export_has_the_documented_arrays(tmp_path):
-    from rollingrobots import registry
+    from rollingrobots import catalogue
 
-    rep = registry.reproduce("fiori-sim2", fast=True)
+    rep = catalogue.reproduce("fiori-sim2", fast=True)
     for key in ("t", "R_S", "R_Y", "R_P", "omega_S", "theta_Y", "theta_P", "theta_Y_dot", "theta_P_dot", "q", "params"):
         assert key in rep.export, key
     assert rep.export["R_S"].shape[1:] == (3, 3) and np.max(np.diff(rep.export["t"])) <= 0.01 + 1e-12
     assert set(rep.numbers) >= {"q_final", "max_abs_x", "max_abs_y", "theta_Y_final", "theta_P_final",
                                 "max_energy_balance_residual", "integrator"}
     assert rep.numbers["integrator"] == "rkmk-adaptive"
-    assert registry.reproduce("fiori-sim2", fast=True, rule111=1).numbers["integrator"] == "rule111"
+    assert catalogue.reproduce("fiori-sim2", fast=True, rule111=1).numbers["integrator"] == "rule111"
 
 
 def test_bad_requests_are_rejected():
@@ -323,14 +323,14 @@ def test_rule_111_records_the_energy_of_each_state():
 
 
 def test_pairing_setting_is_validated_and_reported():
-    from rollingrobots import registry, settable
+    from rollingrobots import catalogue, settable
 
     for sid in ("fiori-sim1", "fiori-sim2", "fiori-sim3"):
-        assert settable.validate(sid, {"pairing": "trace"}) == {"pairing": "trace"}
+        assert catalogue.validate(sid, {"pairing": "trace"}) == {"pairing": "trace"}
         with pytest.raises(ValueError, match="physical or trace"):
-            settable.validate(sid, {"pairing": "matrix"})
+            catalogue.validate(sid, {"pairing": "matrix"})
     with pytest.raises(ValueError, match="physical, trace"):
         S.run("fiori-sim1", pairing="matrix")
-    rep = registry.reproduce("fiori-sim2", fast=True, pairing="trace")
+    rep = catalogue.reproduce("fiori-sim2", fast=True, pairing="trace")
     assert rep.numbers["pairing"] == "trace" and '"pairing": "trace"' in rep.export["params"]
-    assert registry.reproduce("fiori-sim2", fast=True).numbers["pairing"] == "physical"
+    assert catalogue.reproduce("fiori-sim2", fast=True).numbers["pairing"] == "physical"

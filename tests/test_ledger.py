@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-from rollingrobots import ledger, registry
+from rollingrobots import catalogue, ledger
 from rollingrobots.paths import REPO_ROOT
 
 # The seed texts sit next to the repository (shared/seeds beside main/, or two levels up from a work tree).
@@ -61,7 +61,7 @@ def test_evidence_node_ids_are_collected_by_make_test(paper, collected):
 @pytest.mark.parametrize("paper", ledger.PAPERS)
 def test_evidence_registry_ids_exist(paper):
     rows = ledger.load(paper)["items"]
-    unknown = [(r["item"], e) for r in rows for e in r["evidence"] if "::" not in e and e not in registry.ids()]
+    unknown = [(r["item"], e) for r in rows for e in r["evidence"] if "::" not in e and e not in catalogue.ids()]
     assert not unknown, f"data/ledger/{paper}.json: unknown registry ids {unknown}"
 
 

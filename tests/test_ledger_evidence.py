@@ -20,7 +20,7 @@ from pathlib import Path
 
 import pytest
 
-from rollingrobots import ledger, registry
+from rollingrobots import catalogue, ledger
 from rollingrobots.paths import REPO_ROOT
 
 
@@ -228,7 +228,7 @@ def _all_rows():
 
 def test_notes_cite_key_numbers_registry_ids_and_errata_that_exist():
     rows = _all_rows()
-    problems = reference_problems(rows, keys=_key_numbers(), names=_known_names(), ids=set(registry.ids()),
+    problems = reference_problems(rows, keys=_key_numbers(), names=_known_names(), ids=set(catalogue.ids()),
                                   labels=ledger.errata_labels())
     assert not problems, "\n".join(problems)
     # the check reads what the notes cite: key numbers, registry ids and errata labels are there to read
@@ -246,12 +246,12 @@ def test_notes_cite_key_numbers_registry_ids_and_errata_that_exist():
 def test_a_stale_reference_in_a_note_is_reported(note, message):
     row = {"item": "Fig. 2", "note": note}
     problems = reference_problems([("fiori", row)], keys=_key_numbers(), names=_known_names(),
-                                  ids=set(registry.ids()), labels=ledger.errata_labels())
+                                  ids=set(catalogue.ids()), labels=ledger.errata_labels())
     assert any(message in p for p in problems), problems
 
 
 def test_symbols_and_existing_names_are_not_references():
     row = {"item": "(116)", "note": "l_bar_c(..., Omega_P) and dl_c; data/pr_ball_three_rails.json; "
                                      "key numbers sim1_max_abs_y and sim1_max_abs_x; fiori-sim1 (errata-fiori-appc)"}
-    assert reference_problems([("fiori", row)], keys=_key_numbers(), names=_known_names(), ids=set(registry.ids()),
+    assert reference_problems([("fiori", row)], keys=_key_numbers(), names=_known_names(), ids=set(catalogue.ids()),
                               labels=ledger.errata_labels()) == []

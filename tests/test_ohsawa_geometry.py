@@ -311,9 +311,9 @@ def test_area_rule_closed_form_keeps_its_digits_for_a_wide_track():
     """Issue 10 item 6: ``ohsawa-fig5 --set w=1e9``.  The sum form of Example 5.1 cancels to 0 for
     x_1 (c ~ 2e-11); the product form (G.10) must agree with the Lie-group integration of (9),
     which shares no code with either closed form."""
-    from rollingrobots import registry
+    from rollingrobots import catalogue
 
-    n = registry.reproduce("ohsawa-fig5", fast=True, w=1e9).numbers
+    n = catalogue.reproduce("ohsawa-fig5", fast=True, w=1e9).numbers
     ode, closed = np.array(n["displacement_ode"]), np.array(n["displacement_closed_form"])
     assert abs(ode[0]) > 1e-9                                  # the centre did move
     assert closed[0] == pytest.approx(ode[0], rel=1e-6)

@@ -320,9 +320,9 @@ def test_registry_entry_integrability_reports_the_xdot_sign_and_the_involution()
     printed (24) exactly the two x' components differ (their sign, errata-ohsawa-eq24); the six brackets of
     F1..F4 vanish.  Shares optimal.pontryagin with the tests above; the expectations are the paper's
     claims and the erratum, not the code's output."""
-    from rollingrobots import registry
+    from rollingrobots import catalogue
 
-    n = registry.reproduce("ohsawa-integrability", fast=True).numbers
+    n = catalogue.reproduce("ohsawa-integrability", fast=True).numbers
     assert n["u_star_agrees"] is True and n["H_agrees_with_23"] is True
     assert n["eq24_components_differing"] == ["x1'", "x2'"]
     assert set(n["eq24_components_agreeing"]) == {"phi1'", "phi2'", "gamma1'", "gamma2'", "p1'", "p2'"}

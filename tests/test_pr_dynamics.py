@@ -129,9 +129,9 @@ def test_a_vertical_external_force_carries_part_of_the_weight(rng):
 
 
 def test_free_export_has_the_documented_arrays(tmp_path):
-    from rollingrobots import registry
+    from rollingrobots import catalogue
 
-    rep = registry.reproduce("pr-ball-free", fast=True)
+    rep = catalogue.reproduce("pr-ball-free", fast=True)
     e = rep.export
     n = len(e["t"])
     assert np.max(np.diff(e["t"])) <= 0.01 + 1e-12

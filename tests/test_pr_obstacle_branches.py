@@ -274,13 +274,13 @@ def test_course_stored_solution_threads_the_gap_and_turns_twice():
 
 
 def test_bad_obstacle_settings_are_refused():
-    from rollingrobots import settable
+    from rollingrobots import catalogue
 
     for name, bad in (("obstacle_radius", 0.0), ("obstacle_radius", 1.5), ("obstacle_height", -1.0),
                       ("obstacle_x", 5.0), ("obstacle_y", -3.0)):
         with pytest.raises(ValueError, match=rf"{name} = .* is out of range \(valid range: "):
-            settable.validate("pr-obstacle-branches", {name: bad})
-    assert settable.validate("pr-obstacle-branches", {"obstacle_x": 0.6}) == {"obstacle_x": 0.6}
+            catalogue.validate("pr-obstacle-branches", {name: bad})
+    assert catalogue.validate("pr-obstacle-branches", {"obstacle_x": 0.6}) == {"obstacle_x": 0.6}
 
 
 def test_joined_traces_by_hand():

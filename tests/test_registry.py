@@ -5,7 +5,7 @@ from pathlib import Path
 
 import pytest
 
-from rollingrobots import registry
+from rollingrobots import catalogue, registry
 
 BOOK = Path(__file__).resolve().parents[1] / "book"
 
@@ -15,7 +15,7 @@ def _labels(path: Path) -> set:
 
 
 def test_every_reproduced_entry_points_at_a_real_section():
-    for e in registry.ENTRIES:
+    for e in catalogue.ENTRIES:
         if e.status == "not yet":
             continue
         chapter = BOOK / f"{e.chapter}.md"
@@ -25,21 +25,21 @@ def test_every_reproduced_entry_points_at_a_real_section():
 
 def test_every_errata_label_exists():
     errata = _labels(BOOK / "errata.md")
-    for e in registry.ENTRIES:
+    for e in catalogue.ENTRIES:
         if e.errata:
             assert e.errata in errata, f"{e.id}: errata label {e.errata} missing from errata.md"
 
 
 def test_status_page_lists_every_entry_once():
-    page = registry.status_page_myst()
-    for e in registry.ENTRIES:
+    page = catalogue.status_page_myst()
+    for e in catalogue.ENTRIES:
         assert page.count(f"| `{e.id}` |") == 1
 
 
 def test_the_chapter_calls_the_registry_function():
     """The book, the CLI and the tests share one implementation: the chapter reproduces through the registry."""
     text = (BOOK / "chapters/ohsawa_kinematics.md").read_text()
-    assert 'registry.reproduce("ohsawa-kinematics")' in text
+    assert 'catalogue.reproduce("ohsawa-kinematics")' in text
 
 
 EXPECTED = Path(__file__).resolve().parent / "expected"
@@ -50,7 +50,7 @@ def test_every_status_rests_on_declared_criteria_that_resolve():
     unit test together with the bound it states; the chapter tests and the unit suite enforce them in CI."""
     import json
 
-    for e in registry.ENTRIES:
+    for e in catalogue.ENTRIES:
         if e.status == "not yet":
             continue
         assert e.criteria, f"{e.id}: no criteria"
@@ -73,9 +73,9 @@ def test_the_rescaled_results_say_so():
     fiori-sim3 is no longer among them: its Fig. 6 is an erratum (an L, not a T, under both readings)."""
     recreated = "re-created with the book's parameters"
     for rid in ("pr-disk-tracking", "pr-fig3.3"):
-        e = registry.get(rid)
+        e = catalogue.get(rid)
         assert e.status == recreated and e.reason
-    sim3 = registry.get("fiori-sim3")
+    sim3 = catalogue.get("fiori-sim3")
     assert sim3.status == "differs from paper" and sim3.errata == "errata-fiori-fig6" and not sim3.reason
     crit = (registry.Criterion("c", "fiori_equations:max_rel_error_101"),)
     no_reason = registry.Entry("x", "putkaradze-rogers", "Fig. 3.3", "t", ledger_items=registry.L("pr", "Fig. 3.3"),
@@ -88,12 +88,12 @@ def test_the_rescaled_results_say_so():
 
 
 def test_status_page_documents_statuses_and_criteria():
-    page = registry.status_page_myst()
+    page = catalogue.status_page_myst()
     for status, meaning in registry.STATUS_MEANINGS.items():
         assert f"- *{status}*: {meaning}." in page
     for line in registry.status_rule_lines():
         assert line in page
-    for e in registry.ENTRIES:
+    for e in catalogue.ENTRIES:
         for c in e.criteria:
             assert f"  - {c.claim}: {c.describe()}" in page
         if e.reason:
@@ -182,7 +182,7 @@ def test_the_rule_is_the_stated_one_and_names_an_unknown_verdict():
 def test_every_status_is_the_rule_applied_to_its_ledger_items():
     """No status is written by hand: each is the rule applied to the verdicts the ledger files give its items."""
     rows = _ledger_files()
-    for e in registry.ENTRIES:
+    for e in catalogue.ENTRIES:
         verdicts = [registry.BOOK_VERDICT if paper == registry.BOOK else rows[(paper, item)]["verdict"]
                     for paper, item in e.ledger_items]
         assert e.status == _hand_status(verdicts), e.id
@@ -192,12 +192,12 @@ def test_every_status_is_the_rule_applied_to_its_ledger_items():
 def test_every_registry_entry_covers_ledger_rows():
     """Every id covers at least one item of a paper, and every item it names has a row in data/ledger/."""
     rows = _ledger_files()
-    for e in registry.ENTRIES:
+    for e in catalogue.ENTRIES:
         papers = [(p, i) for p, i in e.ledger_items if p != registry.BOOK]
         assert papers, f"{e.id}: covers no item of the papers' ledgers"
         missing = [pi for pi in papers if pi not in rows]
         assert not missing, f"{e.id}: items without a ledger row: {missing}"
-    assert registry.check_entries() == []
+    assert catalogue.check_entries() == []
 
 
 def test_an_entry_whose_item_has_no_ledger_row_fails(monkeypatch):
@@ -205,7 +205,7 @@ def test_an_entry_whose_item_has_no_ledger_row_fails(monkeypatch):
     item, and the status page refuses to print."""
     rows = dict(registry._ledger_rows())
     del rows[("ohsawa", "Theorem 4.1")]
-    e = registry.get("ohsawa-thm4.1")
+    e = catalogue.get("ohsawa-thm4.1")
     with pytest.raises(registry.MissingLedgerRow, match=r"ohsawa-thm4.1: item 'Theorem 4.1' has no row in "
                                                         r"data/ledger/ohsawa.json"):
         e.ledger_rows(rows)
@@ -214,7 +214,7 @@ def test_an_entry_whose_item_has_no_ledger_row_fails(monkeypatch):
     with pytest.raises(registry.MissingLedgerRow):
         e.status
     with pytest.raises(RuntimeError, match=r"item 'Theorem 4.1' has no row"):
-        registry.status_page_myst()
+        catalogue.status_page_myst()
     with pytest.raises(ValueError, match=r"'Theorem 9.9' is not an item of ohsawa"):
         registry.L("ohsawa", "Theorem 9.9")
     with pytest.raises(ValueError, match=r"'\(99\)' is not an item of the ohsawa ledger"):
@@ -223,7 +223,7 @@ def test_an_entry_whose_item_has_no_ledger_row_fails(monkeypatch):
 
 def test_an_entry_that_differs_names_the_errata_of_one_of_its_items():
     rows = dict(registry._ledger_rows())
-    e = registry.get("ohsawa-fig5")                       # Example 5.1 and Fig. 5: errata-ohsawa-ex51
+    e = catalogue.get("ohsawa-fig5")                       # Example 5.1 and Fig. 5: errata-ohsawa-ex51
     assert registry.problems(e, rows) == []
     from dataclasses import replace
 
@@ -250,11 +250,11 @@ def _page_blocks(page: str) -> dict:
 def test_status_page_and_ledger_agree_on_every_item():
     """Read from the generated page text: every id lists each of its items with the verdict the ledger file
     gives it, and the status the page shows (table and list) is the rule applied to those verdicts."""
-    page = registry.status_page_myst()
+    page = catalogue.status_page_myst()
     blocks = _page_blocks(page)
-    assert set(blocks) == set(registry.ids())
+    assert set(blocks) == set(catalogue.ids())
     rows = _ledger_files()
-    for e in registry.ENTRIES:
+    for e in catalogue.ENTRIES:
         table_status, list_status, items = blocks[e.id]
         expected = {}
         for paper, item in e.ledger_items:
@@ -267,7 +267,7 @@ def test_status_page_and_ledger_agree_on_every_item():
     # the four items whose statuses and verdicts disagreed before (issue 22): now one source
     for rid, item in (("ohsawa-thm4.1", "Theorem 4.1"), ("ohsawa-fig6", "Fig. 6"), ("ohsawa-ex6.3", "Example 6.3"),
                       ("fiori-lemma1", "Lemma 1")):
-        paper = registry.get(rid).ledger_items[0][0]
+        paper = catalogue.get(rid).ledger_items[0][0]
         assert blocks[rid][2][item] == rows[(paper, item)]["verdict"]
 
 
@@ -276,6 +276,6 @@ def test_every_entry_is_run_in_ci():
     some test calls ``reproduce("ID"`` (the chapters run in full mode in the build, the tests in fast mode)."""
     texts = [p.read_text() for p in sorted((BOOK / "chapters").glob("*.md"))]
     texts += [p.read_text() for p in sorted(Path(__file__).resolve().parent.glob("test_*.py"))]
-    never = [e.id for e in registry.ENTRIES if e.run and not any(
+    never = [e.id for e in catalogue.ENTRIES if e.run and not any(
         re.search(r"reproduce\(\s*[\"']" + re.escape(e.id) + r"[\"']", t) for t in texts)]
     assert not never, f"registry ids that no chapter and no test reproduces: {never}"

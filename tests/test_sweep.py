@@ -190,7 +190,7 @@ def _near(points, center):
 @pytest.mark.parametrize("side", SIDES)
 def test_stored_fig33_points_are_what_the_pipeline_computes(side):
     """A stored point of the chapter's cost map (data/sweeps/pr-fig3.3/SIDE/), recomputed here by
-    ``registry.reproduce`` with the point's settings -- the call the sweep's task makes, in a
+    ``catalogue.reproduce`` with the point's settings -- the call the sweep's task makes, in a
     process that has solved no lattice node before (the sweep's worker had, for other points):
     the solved point nearest the side's reference that needed a continuation step.  The left
     side starts from the stored warm start, which
@@ -199,7 +199,7 @@ def test_stored_fig33_points_are_what_the_pipeline_computes(side):
     to no obstacle, the radius up at the mirrored centre).
     Tolerances: the cost to 1e-7 relative and the clearance to 1e-6 (the same code on another
     machine may round differently; on this one they are equal)."""
-    from rollingrobots import registry
+    from rollingrobots import catalogue
     from rollingrobots.ball import obstacle_sides
 
     stored = _stored(side)
@@ -211,7 +211,7 @@ def test_stored_fig33_points_are_what_the_pipeline_computes(side):
     ok = [p for p in ok if np.hypot(p["set"]["obstacle_x"] - ref[0], p["set"]["obstacle_y"] - ref[1]) > 1e-6]
     p = _near(ok, ref)
     obstacle_sides._NODES.clear()
-    a, b = registry.reproduce(stored["id"], **p["set"]).numbers, p["numbers"]
+    a, b = catalogue.reproduce(stored["id"], **p["set"]).numbers, p["numbers"]
     assert a["side_taken"] == b["side_taken"] and a["obstacle"] == b["obstacle"]
     assert a["position_steps"] == b["position_steps"]
     assert abs(a["cost"] - b["cost"]) <= 1e-7 * abs(b["cost"])
@@ -271,7 +271,7 @@ def test_a_stored_failed_fig33_point_fails_again_with_its_message():
     lost on the way, :class:`~rollingrobots.ball.obstacle_sides.SideLost`; not a point that a
     stopped sweep did not run, ``NotComputed``), recomputed in a fresh process state: it fails
     again, with the stored error text."""
-    from rollingrobots import registry
+    from rollingrobots import catalogue
     from rollingrobots.ball import obstacle_sides
 
     stored = _stored("left")
@@ -284,7 +284,7 @@ def test_a_stored_failed_fig33_point_fails_again_with_its_message():
     assert p["error"].startswith("SideLost: the left-side solution could not be continued"), p["error"]
     obstacle_sides._NODES.clear()
     with pytest.raises(obstacle_sides.SideLost) as exc:
-        registry.reproduce(stored["id"], **p["set"])
+        catalogue.reproduce(stored["id"], **p["set"])
     assert f"SideLost: {exc.value}" == p["error"]
 
 
@@ -295,7 +295,7 @@ def test_path_step_is_validated_and_its_lattice_path_is_the_grid():
     from rollingrobots.ball import obstacle_sides
 
     with pytest.raises(ValueError, match=r"path_step = -0.1 is out of range \(valid range: path_step >= 0"):
-        settable.validate("pr-fig3.3", {"path_step": -0.1})
+        catalogue.validate("pr-fig3.3", {"path_step": -0.1})
     path = obstacle_sides.lattice_path([0.55, 0.4, 0.2, 20.0], [0.35000000000000003, 0.3, 0.2, 20.0], 0.05)
     assert [w[:2].tolist() for w in path] == [[0.5, 0.4], [0.45, 0.4], [0.4, 0.4], [0.35, 0.4], [0.35, 0.35],
                                               [0.35, 0.3]]

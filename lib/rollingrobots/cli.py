@@ -3,7 +3,7 @@
 ``list --json`` prints ``{"status_rule": [{"verdict", "status"}, ...], "status_without_verdicts",
 "results": [{"id", "paper", "item", "title", "chapter", "label", "errata", "reason", "status",
 "ledger_items": [{"paper", "item", "verdict"}, ...]}]}``: each ``status`` is the rule applied to its
-``ledger_items`` (:func:`rollingrobots.registry.status_from_verdicts`).
+``ledger_items`` (:func:`rollingrobots.registry.status_from_verdicts`; the entries are :mod:`rollingrobots.catalogue`'s).
 
 Exit status: 0 success; 2 unknown id, unknown or invalid ``--set`` name (the message names
 it and lists the valid names with their ranges and defaults), or an ``--out``/``--export``
@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rollingrobots import registry
+from rollingrobots import catalogue, registry
 
 
 def _parse_set(items: list[str]) -> dict:
@@ -51,7 +51,7 @@ def list_json() -> dict:
         "status_without_verdicts": registry.STATUS_WITHOUT_VERDICTS,
         "results": [{"id": e.id, "paper": e.paper, "item": e.item, "title": e.title, "chapter": e.chapter,
                      "label": e.label, "errata": e.errata, "reason": e.reason, "status": e.status,
-                     "ledger_items": e.ledger_rows()} for e in registry.ENTRIES],
+                     "ledger_items": e.ledger_rows()} for e in catalogue.ENTRIES],
     }
 
 
@@ -59,7 +59,7 @@ def _cmd_list(args) -> int:
     if args.json:
         print(json.dumps(list_json()))
         return 0
-    rows = [(e.id, e.paper, e.item, e.chapter or "--", e.status) for e in registry.ENTRIES]
+    rows = [(e.id, e.paper, e.item, e.chapter or "--", e.status) for e in catalogue.ENTRIES]
     head = ("id", "paper", "equation/figure", "chapter", "status")
     widths = [max(len(str(r[i])) for r in rows + [head]) for i in range(len(head))]
     fmt = "  ".join(f"{{:<{w}}}" for w in widths)
@@ -104,9 +104,9 @@ def _cmd_reproduce(args) -> int:
     from rollingrobots.direct import DirectTranscriptionError
 
     try:
-        entry = registry.get(args.id)
+        entry = catalogue.get(args.id)
     except registry.UnknownResult as exc:
-        print(f"error: {exc}. Valid ids:\n  " + "\n  ".join(registry.ids()), file=sys.stderr)
+        print(f"error: {exc}. Valid ids:\n  " + "\n  ".join(catalogue.ids()), file=sys.stderr)
         return 2
     if args.quiet:
         from rollingrobots.progress import QUIET_ENV
@@ -119,8 +119,8 @@ def _cmd_reproduce(args) -> int:
     try:
         params = _parse_set(args.set)
         if entry.run is None:
-            registry.reproduce(entry.id)                   # raises NotReproducedYet, the registry's message
-        settable.validate(entry.id, params)                # bad settings fail before anything is written
+            catalogue.reproduce(entry.id)                   # raises NotReproducedYet, the registry's message
+        catalogue.validate(entry.id, params)                # bad settings fail before anything is written
         # bad paths are refused before the (possibly long) computation
         for what, path, why in (("--out", out, _writable_folder(out)),
                                 ("--export", export, _writable_file(export) if export else None)):
@@ -132,7 +132,7 @@ def _cmd_reproduce(args) -> int:
         matplotlib.use("Agg")  # the CLI only writes files; never needs a display
         print(f"reproducing {entry.id} ({entry.item}) ...", file=sys.stderr)
         t0 = time.perf_counter()
-        rep = registry.reproduce(entry.id, fast=args.fast or None, **params)
+        rep = catalogue.reproduce(entry.id, fast=args.fast or None, **params)
     except registry.NotReproducedYet as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 3
@@ -184,8 +184,8 @@ class _ReproduceHelp(argparse.Action):
 
         parser.print_help()
         result_id = getattr(namespace, "id", None)
-        if result_id in registry.ids():
-            print("\n" + settable.describe(result_id))
+        if result_id in catalogue.ids():
+            print("\n" + catalogue.describe(result_id))
         else:
             print("\nreproduce ID --help lists the names --set accepts for ID.")
         parser.exit()
@@ -210,9 +210,9 @@ def _cmd_sweep(args) -> int:
     from rollingrobots import settable, sweep
 
     try:
-        entry = registry.get(args.id)
+        entry = catalogue.get(args.id)
     except registry.UnknownResult as exc:
-        print(f"error: {exc}. Valid ids:\n  " + "\n  ".join(registry.ids()), file=sys.stderr)
+        print(f"error: {exc}. Valid ids:\n  " + "\n  ".join(catalogue.ids()), file=sys.stderr)
         return 2
     if entry.run is None:
         print(f"error: {entry.id} ({entry.item}) is not reproduced yet (status: {entry.status})", file=sys.stderr)
@@ -285,7 +285,7 @@ def _add_sweep_parser(sub) -> None:
 
 
 def _cmd_status(args) -> int:
-    text = registry.status_page_myst()
+    text = catalogue.status_page_myst()
     if args.output:
         out = Path(args.output)
         # rewrite only on change, so Sphinx does not re-read an unchanged page
@@ -313,7 +313,7 @@ def _cmd_ledger(args) -> int:
             else:
                 print(text, end="")
             return 0
-        ledgers = ledger.load_all([args.paper] if args.paper else None)
+        ledgers = ledger.load_all([args.paper] if args.paper else None, registry_ids=set(catalogue.ids()))
     except ledger.LedgerError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1

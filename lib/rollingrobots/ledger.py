@@ -215,22 +215,23 @@ def ledger_path(paper: str, root: Path | None = None) -> Path:
     return Path(root if root is not None else paths.data_dir() / "ledger") / f"{_check_paper(paper)}.json"
 
 
-def _registry_ids() -> set[str]:
-    from rollingrobots import registry
-
-    return set(registry.ids())
+#: How a registry id is spelled (``ohsawa-fig5``, ``pr-appendixA``, ``fiori-sim1``): what an evidence
+#: string that is not a node id must look like when the caller gives no list of ids.
+_REGISTRY_ID = re.compile(r"^(ohsawa|pr|fiori)-[A-Za-z0-9.-]+$")
 
 
 def check_data(data, paper: str, *, source: str = "<data>", registry_ids: set[str] | None = None) -> list[str]:
     """Every problem of one paper's ledger data (parsed JSON), each naming ``source``, the item and the rule.
 
     Checks the shape, the verdict rules, the spelling of evidence (node ids must look like
-    ``tests/FILE.py::name[...]``; anything else must be a registry id) and the coverage:
+    ``tests/FILE.py::name[...]``; anything else must be a registry id: one of ``registry_ids``
+    when given, else spelled like one -- the ledger sits below the registry, so the catalogue's
+    callers pass its ids, :func:`rollingrobots.catalogue.ids`) and the coverage:
     every required item exactly once, nothing else.  Does not check that node ids are
     collected or that errata labels resolve (``tests/test_ledger.py`` does).
     """
     _check_paper(paper)
-    ids = _registry_ids() if registry_ids is None else registry_ids
+    is_id = _REGISTRY_ID.match if registry_ids is None else registry_ids.__contains__
     out = []
     if not isinstance(data, dict):
         return [f"{source}: the top level must be an object {{\"paper\": ..., \"items\": [...]}}"]
@@ -281,7 +282,7 @@ def check_data(data, paper: str, *, source: str = "<data>", registry_ids: set[st
             if "::" in e or e.startswith("tests/"):
                 if not _NODE_ID.match(e):
                     out.append(f"{where}: evidence {e!r} is not a pytest node id tests/FILE.py::test[...]")
-            elif e not in ids:
+            elif not is_id(e):
                 out.append(f"{where}: evidence {e!r} is neither a pytest node id nor a registry id")
         if len(set(evidence)) != len(evidence):
             out.append(f"{where}: evidence lists an id twice")
@@ -304,8 +305,9 @@ def check_data(data, paper: str, *, source: str = "<data>", registry_ids: set[st
     return out
 
 
-def load(paper: str, *, root: Path | None = None) -> dict:
-    """The validated ledger of ``paper``, rows in the paper's order; :class:`LedgerError` lists every problem."""
+def load(paper: str, *, root: Path | None = None, registry_ids: set[str] | None = None) -> dict:
+    """The validated ledger of ``paper``, rows in the paper's order; :class:`LedgerError` lists every problem
+    (``registry_ids``: the ids evidence may name, :func:`check_data`)."""
     path = ledger_path(paper, root)
     if not path.is_file():
         raise LedgerError(f"{path}: ledger file of {paper!r} not found")
@@ -313,7 +315,7 @@ def load(paper: str, *, root: Path | None = None) -> dict:
         data = json.loads(path.read_text())
     except json.JSONDecodeError as exc:
         raise LedgerError(f"{path}: not valid JSON: {exc}") from None
-    problems = check_data(data, paper, source=str(path))
+    problems = check_data(data, paper, source=str(path), registry_ids=registry_ids)
     if problems:
         raise LedgerError(f"{len(problems)} problem(s) in the ledger:\n  " + "\n  ".join(problems))
     order = {item: k for k, item in enumerate(_REQUIRED[paper])}
@@ -321,14 +323,15 @@ def load(paper: str, *, root: Path | None = None) -> dict:
     return {"paper": paper, "items": [{k: row[k] for k in ROW_KEYS} for row in rows]}
 
 
-def load_all(papers=None, *, root: Path | None = None, allow_missing: bool = False) -> list[dict]:
+def load_all(papers=None, *, root: Path | None = None, allow_missing: bool = False,
+             registry_ids: set[str] | None = None) -> list[dict]:
     """The ledgers of ``papers`` (default: all three).  ``allow_missing`` skips absent files
     (they are reported by the page); a present but invalid file always raises."""
     out = []
     for paper in papers or PAPERS:
         if allow_missing and not ledger_path(paper, root).is_file():
             continue
-        out.append(load(paper, root=root))
+        out.append(load(paper, root=root, registry_ids=registry_ids))
     return out
 
 

@@ -1,7 +1,7 @@
 """Parameter sweeps on Dask distributed: ``python -m rollingrobots sweep ID --set NAME=START:STOP:N ...``.
 
 A sweep is the grid of every combination of its axes (the product of the ``--set`` axes, the
-first axis varying slowest).  Each grid point is one call of :func:`rollingrobots.registry.reproduce`
+first axis varying slowest).  Each grid point is one call of :func:`rollingrobots.catalogue.reproduce`
 with that point's settings -- exactly what ``reproduce ID --set NAME=VALUE ...`` computes -- run as
 one task on a Dask cluster: a ``distributed.LocalCluster`` on this machine by default (embedded,
 nothing to start), or an existing cluster at ``--scheduler tcp://host:port``.  The scheduling,
@@ -88,7 +88,7 @@ def parse_axis(item: str) -> tuple[str, list]:
 def parse_axes(result_id: str, items: list[str]) -> dict:
     """Every ``--set`` axis of a sweep of ``result_id``, each name checked against the id's settings
     (:mod:`rollingrobots.settable`): an unknown or repeated name raises :class:`AxisError`."""
-    from rollingrobots import settable
+    from rollingrobots import catalogue, settable
 
     if not items:
         raise AxisError("a sweep needs at least one --set NAME=START:STOP:N or NAME=V1,V2,... axis")
@@ -98,11 +98,11 @@ def parse_axes(result_id: str, items: list[str]) -> dict:
         if name in axes:
             raise AxisError(f"--set {name} is given twice; give each axis once")
         axes[name] = values
-    known = {s.name for s in settable.settings_for(result_id)}
+    known = {s.name for s in catalogue.settings_for(result_id)}
     unknown = sorted(set(axes) - known)
     if unknown:
         try:
-            settable.validate(result_id, {k: axes[k][0] for k in unknown})
+            catalogue.validate(result_id, {k: axes[k][0] for k in unknown})
         except settable.UnknownSetting as exc:
             raise AxisError(str(exc)) from None
     return axes
@@ -115,7 +115,7 @@ def grid(axes: dict) -> list[dict]:
 
 
 def run_point(result_id: str, settings: dict, fast: bool) -> dict:
-    """One grid point, as a Dask task: ``registry.reproduce(result_id, fast=fast, **settings)``.
+    """One grid point, as a Dask task: ``catalogue.reproduce(result_id, fast=fast, **settings)``.
 
     Returns ``{"set": settings, "ok": True, "numbers": ...}`` or, if anything raised,
     ``{"set": settings, "ok": False, "error": "Type: message"}``.  The numbers go through JSON
@@ -127,10 +127,10 @@ def run_point(result_id: str, settings: dict, fast: bool) -> dict:
 
     matplotlib.use("Agg")            # figures are built but never shown
     os.environ.setdefault("ROLLINGROBOTS_QUIET", "1")   # no bars from inside a worker
-    from rollingrobots import registry
+    from rollingrobots import catalogue
 
     try:
-        rep = registry.reproduce(result_id, fast=fast, **settings)
+        rep = catalogue.reproduce(result_id, fast=fast, **settings)
         return {"set": settings, "ok": True, "numbers": json.loads(json.dumps(rep.numbers))}
     except Exception as exc:   # noqa: BLE001 -- one bad point never loses the sweep: its error is recorded
         return {"set": settings, "ok": False, "error": _error_text(exc)}
