@@ -4,7 +4,7 @@ Each :class:`~rollingrobots.registry.Entry` names its run function in
 :mod:`rollingrobots.yoke.results` or :mod:`rollingrobots.yoke.optimal_results`, the ledger items
 it covers, the criteria its status rests on, and its settings: the robot's parameters (Fiori
 Sec. 2.3; Sec. 5.2's values from ``data/fiori_simulations.json`` or the Lagrangian audit's generic
-ones, :data:`rollingrobots.yoke.parameters.AUDIT_PARAMETERS`, read when asked), the simulations'
+ones, ``AUDIT_PARAMETERS`` of :mod:`rollingrobots.yoke.parameters`, read when asked), the simulations'
 integrator and torque pairing, and the optimal maneuver's target.  :mod:`rollingrobots.catalogue`
 collects them.
 
