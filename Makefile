@@ -56,7 +56,8 @@ LIBHASH := $(shell { find lib data -type f \( -name '*.py' -o -name '*.json' -o 
 CACHE   := $(BOOK)/_build/.jupyter_cache
 # Notebooks executed at once ahead of Sphinx (tools/execute_book.py: the chapters of _toc.yml that
 # the cache lacks, longest first, into the same jupyter-cache; Sphinx then executes nothing).
-JOBS    ?= 2
+# One kernel per core (nproc; 2 where it is missing), so a reader with more cores gains.
+JOBS    ?= $(shell nproc 2>/dev/null || echo 2)
 
 html: env status-page ledger-page api-page
 	@mkdir -p $(BOOK)/_build

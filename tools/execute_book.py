@@ -145,7 +145,7 @@ def write_executed(book: Path, cache, md_config) -> int:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--jobs", type=int, default=int(os.environ.get("BOOK_JOBS", 2)))
+    ap.add_argument("--jobs", type=int, default=int(os.environ.get("BOOK_JOBS", len(os.sched_getaffinity(0)))))
     ap.add_argument("--book", type=Path, default=BOOK, help="the book's folder (default: book/)")
     ap.add_argument("--cache", type=Path, default=None, help="default: BOOK/_build/.jupyter_cache")
     ap.add_argument("--timeout", type=int, default=None, help="seconds per cell (default: _config.yml's)")
