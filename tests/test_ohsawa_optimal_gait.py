@@ -227,3 +227,97 @@ def test_json_keys_and_export_layout(tmp_path):
             assert data[f"{n}_{k}"].shape == (t.shape[0],) + shape
         assert np.all(so3.is_rotation(data[f"{n}_R"]))
     assert set(json.loads(str(data["params"]))) == {"r", "rho", "h", "w", "I_s", "J"}
+
+
+# --- second order: Jacobi fields on SO(3) x R^4 and the direct transcription's reduced Hessian ---
+
+def _stored(name):
+    from rollingrobots import paths
+
+    return paths.load_json(gait_results.CACHE)[name]
+
+
+def test_jacobi_fields_are_the_shooting_sensitivities():
+    """The module's layout (permuted generated Jacobians, R varied as Exp(xi) R, DOP853) against the
+    shooting's own variational equations (gait.flow: RKMK4 on 2000 steps, the generated order, the
+    left perturbation eta of the attitude): dx(T)/dp(0) and dp(T)/dp(0) of the fig6 extremal on
+    T = 2, and R(T).  RKMK4's error at h = 1e-3 is ~1e-10 of entries up to ~1e3."""
+    from rollingrobots import second_order as so
+    from rollingrobots.sphero import gait_second_order as gso
+
+    z = np.asarray(_stored("fig6")["extremals"][0]["z"][:7])
+    T = 2.0
+    f, A, _ = gso.canonical_system(P)
+    flow = so.jacobi_fields(f, np.zeros(4), np.concatenate([z[2:5], z[0:2], z[5:7]]), T, jacobian=A,
+                            R0=np.eye(3), trivialisation="right")
+    Phi = flow.fundamental(T)[:, 7:]
+    fl = gait.flow(P, np.concatenate([[0, 0, 0, 0], z]), T, 2000, sensitivity=True)
+    cols = gso.PERM[4:]                   # module costate (mu, gamma, p) -> generated indices
+    ref = np.concatenate([fl["Seta"][0][:, cols], fl["Sy"][0][:, cols][gso.PERM]])
+    scale = np.max(np.abs(ref))
+    assert scale > 10.0                   # the fields grow: the comparison is not of zeros
+    np.testing.assert_allclose(Phi, ref, rtol=0, atol=1e-8 * scale)
+    np.testing.assert_allclose(flow.state(T)[0], fl["Q"][-1, 0], atol=1e-9)
+
+
+def test_transcription_is_the_direct_solvers_nlp(fig6_solution):
+    """The NLP written in gait_second_order is solve_direct's: at IPOPT's solution (N = 80, tol
+    1e-9) its KKT residual is IPOPT's accuracy, while at the sampled continuous extremal on the
+    same mesh it is O(h^2) ~ 1e-2: a different end condition or cost would leave the first large."""
+    from rollingrobots.reduced_hessian import inertia
+    from rollingrobots.sphero import gait_second_order as gso
+
+    tg, dsol, isol = fig6_solution
+    d = gso.transcription_hessian(P, tg["R_target"], tg["x_target"], dsol["t"], dsol["x"], dsol["u"])
+    assert d["constraint_residual"] < 1e-8 and d["kkt_residual"] < 1e-6
+    t, X, U = gso._nodes(P, isol, 80)
+    assert gso.transcription_hessian(P, tg["R_target"], tg["x_target"], t, X, U)["kkt_residual"] > 1e-3
+    red = d["reduced"]
+    assert red.shape == (2 * 80 - 5, 2 * 80 - 5)         # 10 (N + 1) unknowns, 8 N + 15 constraints
+    assert inertia(red, np.zeros((0, red.shape[0])))[:2] == (0, 0)   # at IPOPT's point, too
+
+
+def test_fig6_extremal_is_a_local_minimum_by_both_checks(fig6_solution):
+    """Indirect and direct agree on index 0: no conjugate time where the sign is trusted (from T/2
+    at the latest), T not conjugate, and no negative eigenvalue of the reduced Hessian on 40 and 80
+    intervals, its least eigenvalue a steady 3 % of the largest (0.038, 0.032, 0.029 on 20, 40, 80
+    measured); the KKT residual of the sampled extremal falls as h^2 (ratio 4 from 40 to 80)."""
+    from rollingrobots import second_order as so
+    from rollingrobots.sphero import gait_second_order as gso
+
+    tg, dsol, isol = fig6_solution
+    c = gso.certify(P, isol, fast=True)
+    s, j, r = c.second_order, c.jacobi, c.direct
+    assert set(s) == {"method", "legendre_min_eig", "conjugate_times", "morse_index", "local_minimum",
+                      "reduced_hessian_negative_eigenvalues"}
+    assert s["legendre_min_eig"] == pytest.approx(1.0, abs=1e-12)      # H_uu = I, by hand
+    assert s["conjugate_times"] == [] and s["morse_index"] == 0
+    assert r["meshes"] == [40, 80] and r["negative"] == [0, 0] and r["zero"] == [0, 0]
+    assert s["reduced_hessian_negative_eigenvalues"] == 0 and s["local_minimum"] is True
+    assert j["t_min"] <= tg["T"] / 2 and j["scaled_det_sign"] == 1
+    # the module's default SIGMA_TOL would trust nothing here: sigma(T) is below it, yet far above
+    # the measured error
+    assert 100 * j["sigma_tol"] < j["sigma_min_at_T"] < so.SIGMA_TOL
+    assert all(0.02 < q < 0.05 for q in r["least_eigenvalue_ratio"])
+    assert 3.0 < r["kkt_residual"][0] / r["kkt_residual"][1] < 5.0
+
+
+def test_past_its_first_conjugate_time_both_checks_count_one():
+    """The fig6 extremal continued to 1.5 T (its end state the new target, phi(T) != 0): the Jacobi
+    fields meet a sign change near t = 19.50 (1.24 T; 19.4983 measured), and the reduced Hessian
+    of the transcription on [0, 1.5 T], which shares nothing with them, has exactly one negative
+    eigenvalue on 40 and 80 intervals.  The checks can see a conjugate time of this system."""
+    from rollingrobots.sphero import gait_second_order as gso
+
+    stored = _stored("fig6")
+    z, T = np.asarray(stored["extremals"][0]["z"][:7]), 1.5 * stored["T"]
+    fl = gait.flow(P, np.concatenate([[0, 0, 0, 0], z]), T, 2000)
+    yT = fl["y"][-1, 0]
+    sol = {"z": z, "T": T, "R_target": fl["Q"][-1, 0], "x_target": yT[2:4], "phi_T": yT[0:2],
+           "M": 8, "steps_per_segment": 120}
+    c = gso.certify(P, sol, fast=True)
+    assert len(c.second_order["conjugate_times"]) == 1
+    assert c.second_order["conjugate_times"][0] == pytest.approx(19.4983, abs=1e-3)
+    assert c.jacobi["multiplicities"] == [1] and c.second_order["morse_index"] == 1
+    assert c.direct["negative"] == [1, 1]
+    assert c.second_order["local_minimum"] is False

@@ -480,3 +480,18 @@ def test_bad_input_is_refused_naming_the_value():
         inertia(np.eye(2), np.ones((1, 3)))
     with pytest.raises(ValueError, match=r"J_g has a NaN"):
         inertia(np.eye(2), [[np.nan, 0.0]])
+
+
+def test_jacobi_fields_tolerances_are_the_callers_and_checked():
+    """rtol/atol (an added option): the oscillator's field dx = -sin t at T = 5 pi/2 (hand) is met
+    to the tolerance asked, so the difference of two runs estimates the coarser one's error."""
+    errs = {}
+    for tol in (1e-6, 1e-12):
+        flow = so.jacobi_fields(osc_field, [0.0], [1.0], 2.5 * np.pi, jacobian=osc_jac, rtol=tol, atol=tol)
+        errs[tol] = abs(float(flow.variations(2.5 * np.pi)[0][0, 0]) + 1.0)
+    assert errs[1e-12] < 1e-10 < errs[1e-6] < 1e-4
+    for bad in (0.0, 1.0, np.nan, True, "1e-9"):
+        with pytest.raises(ValueError, match=r"rtol = .* is out of range \(valid: None or a number in \(0, 1\)\)"):
+            so.jacobi_fields(osc_field, [0.0], [1.0], 1.0, rtol=bad)
+    with pytest.raises(ValueError, match=r"atol = -1.0 is out of range"):
+        so.jacobi_fields(osc_field, [0.0], [1.0], 1.0, atol=-1.0)

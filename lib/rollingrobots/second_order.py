@@ -195,7 +195,8 @@ def _central_jacobian(F, t, R, w, group):
     return A
 
 
-def jacobi_fields(field, x0, p0, T, *, jacobian=None, R0=None, trivialisation="left"):
+def jacobi_fields(field, x0, p0, T, *, jacobian=None, R0=None, trivialisation="left", rtol=None,
+                  atol=None):
     """Integrate the extremal from (x0, p0) and its Jacobi fields from (dx, dp)(0) = (0, I) to T.
 
     R^n: ``field(t, x, p) -> (x', p')`` (that is (H_p, -H_x)); ``jacobian(t, x, p)`` the (2n, 2n)
@@ -205,6 +206,8 @@ def jacobi_fields(field, x0, p0, T, *, jacobian=None, R0=None, trivialisation="l
     (omega, y', p') in (xi, y, p), R varied as R Exp(xi) or Exp(xi) R; the chart's own term
     -/+ hat(omega) xi is added here (the linearised canonical system of BCT07).
     Without ``jacobian`` it is taken by central differences (:data:`FD_STEP`).
+    ``rtol``, ``atol``: DOP853's tolerances instead of :data:`RTOL`, :data:`ATOL` (each a finite
+    number in (0, 1)); two runs at different tolerances estimate the fields' integration error.
 
     >>> import numpy as np
     >>> flow = jacobi_fields(lambda t, x, p: (-p, x), [0.0], [1.0], np.pi / 2)
@@ -213,6 +216,9 @@ def jacobi_fields(field, x0, p0, T, *, jacobian=None, R0=None, trivialisation="l
     (-1.0, 'central differences')
     """
     T = _horizon(T)
+    for name, tol in (("rtol", rtol), ("atol", atol)):
+        if tol is not None and not (isinstance(tol, (int, float)) and 0.0 < tol < 1.0):
+            raise ValueError(f"{name} = {tol!r} is out of range (valid: None or a number in (0, 1))")
     p0 = _finite(p0, "p0").ravel()
     x0 = _finite(x0, "x0").ravel()
     n = p0.size
@@ -269,7 +275,8 @@ def jacobi_fields(field, x0, p0, T, *, jacobian=None, R0=None, trivialisation="l
 
     # the whole fundamental matrix (the fields from dx(0) = I too): a partly free end needs it
     sol = solve_ivp(rhs, (0.0, T), np.concatenate([z0, np.eye(2 * n).ravel()]), method="DOP853",
-                    rtol=RTOL, atol=ATOL, dense_output=True)
+                    rtol=RTOL if rtol is None else rtol, atol=ATOL if atol is None else atol,
+                    dense_output=True)
     if not sol.success:
         raise RuntimeError(f"the Jacobi fields did not integrate to T = {T}: {sol.message}")
     return JacobiFlow(sol=sol.sol, T=T, n=n, group=group, steps=np.asarray(sol.t),

@@ -12,7 +12,13 @@ Targets (the caption's parameters, ``data/ohsawa_parameters.json``):
 What is recomputed every run (CI included): for each target, the direct transcription from the
 cold guess (a circle in the shape plane), the multiple-shooting solve it warm-starts, and the
 re-certification by shooting of every extremal stored in ``data/ohsawa_optimal_gait.json`` (the
-multistart cache; :func:`store` rewrites it, ``--set n_starts=K`` re-runs the multistart instead).
+multistart cache; :func:`store` rewrites it, ``--set n_starts=K`` re-runs the multistart instead),
+and the second-order certificate of every extremal found
+(:func:`rollingrobots.sphero.gait_second_order.certify`: Jacobi fields on SO(3) x R^4 and the
+reduced Hessian of the direct transcription on two meshes).  Each target's ``second_order`` is its
+least-cost extremal's; each element of its ``extremals`` carries its own, and
+``second_order_checks`` the least-cost one's details (trusted start of the Jacobi test, measured
+integration error, the reduced Hessian's inertia and KKT residual per mesh).
 """
 
 from __future__ import annotations
@@ -26,7 +32,7 @@ from scipy.interpolate import CubicSpline
 from rollingrobots import paths, so3
 from rollingrobots.generated import sphero_kinematics as gen
 from rollingrobots.registry import Reproduction
-from rollingrobots.sphero import gait, holonomy, model
+from rollingrobots.sphero import gait, gait_second_order, holonomy, model
 
 CACHE = "ohsawa_optimal_gait.json"
 
@@ -189,6 +195,10 @@ def optimal_gait(*, fast: bool = False, T_steering: float = T_STEERING, n_starts
         best = res["found"][0]
         ex = gait.extremal_path(p, best, n_points=2001)
         rs = resimulate(p, ex["t"], ex["u"], tg["T"])
+        from rollingrobots.progress import progress
+
+        certs = [gait_second_order.certify(p, s, fast=fast)
+                 for s in progress(res["found"], total=len(res["found"]), desc=f"second order {tg['name']}")]
         name = tg["name"]
         loop_cost = tg["loop_length"] ** 2 / (2 * tg["T"])
         numbers["targets"].append({
@@ -211,8 +221,10 @@ def optimal_gait(*, fast: bool = False, T_steering: float = T_STEERING, n_starts
             "quat_norm_drift_direct": res["direct"]["quat_norm_drift"],
             "direct_N": len(res["direct"]["t"]) - 1, "shooting_M": best["M"],
             "steps_per_segment": best["steps_per_segment"], "n_stored_extremals": res["n_stored"],
-            "extremals": [{"cost": s["cost"], "z": s["z"][:7].tolist(), "source": s["source"]}
-                          for s in res["found"]],
+            "extremals": [{"cost": s["cost"], "z": s["z"][:7].tolist(), "source": s["source"],
+                           "second_order": c.second_order} for s, c in zip(res["found"], certs)],
+            "second_order": certs[0].second_order,
+            "second_order_checks": certs[0].checks(),
         })
         t_u, u_u = gait.resample(ex["t"], ex["u"], n_out)
         export[f"{name}_t"] = t_u
