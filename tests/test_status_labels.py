@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from rollingrobots.ball.appendix_a import audit as A
+from rollingrobots.ball import cost_order as CO
 from rollingrobots.ball import results as BR
 from rollingrobots.ball.parameters import BallParameters
 from rollingrobots.yoke import euler_poincare as EP
@@ -100,18 +101,18 @@ def test_lemma1_label_reads_its_constant(monkeypatch):
 
 
 def test_lower_local_optimum_orders_costs_beyond_their_accuracy():
-    tol = BR.COST_ORDER_RTOL
-    assert BR.lower_local_optimum(5.443, 8.096) == "cold start"
-    assert BR.lower_local_optimum(10.7, 9.68) == "continuation"
-    assert BR.lower_local_optimum(1.0, 1.0) == "tie"
-    assert BR.lower_local_optimum(1.0 - tol * BELOW, 1.0) == "tie"
-    assert BR.lower_local_optimum(1.0 - 2 * tol, 1.0) == "cold start"
-    assert BR.lower_local_optimum(1.0, 1.0 - 2 * tol) == "continuation"
+    tol = CO.COST_ORDER_RTOL
+    assert CO.lower_local_optimum(5.443, 8.096) == "cold start"
+    assert CO.lower_local_optimum(10.7, 9.68) == "continuation"
+    assert CO.lower_local_optimum(1.0, 1.0) == "tie"
+    assert CO.lower_local_optimum(1.0 - tol * BELOW, 1.0) == "tie"
+    assert CO.lower_local_optimum(1.0 - 2 * tol, 1.0) == "cold start"
+    assert CO.lower_local_optimum(1.0, 1.0 - 2 * tol) == "continuation"
 
 
 def test_lower_local_optimum_reads_its_constant(monkeypatch):
-    monkeypatch.setattr(BR, "COST_ORDER_RTOL", 0.5)
-    assert BR.lower_local_optimum(5.443, 8.096) == "tie"
+    monkeypatch.setattr(CO, "COST_ORDER_RTOL", 0.5)
+    assert CO.lower_local_optimum(5.443, 8.096) == "tie"
 
 
 def test_path_claims_flip_at_their_constant(monkeypatch):
@@ -143,7 +144,7 @@ def test_distinct_extremals_merge_below_their_constant(monkeypatch):
 
 
 def test_side_of_point_on_the_line_within_its_constant(monkeypatch):
-    from rollingrobots.ball import obstacle_sides as OS
+    from rollingrobots.ball.obstacle import sides as OS
 
     tol = OS.ON_LINE_ATOL
     za, zb = (0.0, 0.0), (1.0, 1.0)            # the sweeps' diagonal: the unit normal is (-1, 1)/sqrt 2
@@ -158,12 +159,12 @@ def test_side_of_point_on_the_line_within_its_constant(monkeypatch):
 
 
 def test_cheaper_kind_needs_a_margin_beyond_the_cost_accuracy(monkeypatch):
-    from rollingrobots.ball import obstacle_cold as OC
+    from rollingrobots.ball.obstacle import cold_start as OC
 
-    tol = BR.COST_ORDER_RTOL
+    tol = CO.COST_ORDER_RTOL
     assert OC.cheaper_kind(16.50, 13.10) == "other kind"      # the right side at the switch pair
     assert OC.cheaper_kind(16.50, 16.99) == "traced"          # the left side
     assert OC.cheaper_kind(1.0, 1.0 - tol * BELOW) == "traced"
     assert OC.cheaper_kind(1.0, 1.0 - 2 * tol) == "other kind"
-    monkeypatch.setattr(BR, "COST_ORDER_RTOL", 0.5)
+    monkeypatch.setattr(CO, "COST_ORDER_RTOL", 0.5)
     assert OC.cheaper_kind(16.50, 13.10) == "traced"

@@ -8,6 +8,8 @@ import numpy as np
 
 from rollingrobots import so3
 from rollingrobots.ball import dynamics
+from rollingrobots.ball.cost_order import lower_local_optimum
+from rollingrobots.ball.maneuver_figures import masses_controls_normal_force
 from rollingrobots.ball.parameters import BallParameters
 from rollingrobots.registry import Reproduction
 
@@ -17,22 +19,6 @@ from rollingrobots.registry import Reproduction
 #: rounding error ~eps |z| / h ~ 2e-10 |z| / (b_e - a_e) and a truncation error ~h^2 ~ 1e-12; the
 #: failing claims miss by O(1) (measured velocities 3, 15 and 45 where 0 is claimed).
 PATH_CLAIM_TOL = 1e-6
-
-#: Two extremals' costs count as ordered (``lower_local_optimum``) only when they differ by more
-#: than this relative to the larger; closer, the label is "tie".  Its size: each cost is an integral
-#: over a solve_bvp solution at relative tolerance 1e-6 (ball) or 1e-8 (disk); loosening it a
-#: hundredfold moves the cost by 1e-6 relative at most (the chapters' mesh-refinement key numbers;
-#: measured 9e-8 on the obstacle course), so 1e-4 is 100 times the cost's own uncertainty.  The
-#: extremals compared so far differ by 5 % to 50 %.
-COST_ORDER_RTOL = 1e-4
-
-
-def lower_local_optimum(cost_cold: float, cost_continuation: float) -> str:
-    """Which extremal is cheaper: "cold start", "continuation", or "tie" when their costs differ by
-    no more than :data:`COST_ORDER_RTOL` (read at call time) relative to the larger."""
-    if abs(cost_cold - cost_continuation) <= COST_ORDER_RTOL * max(abs(cost_cold), abs(cost_continuation)):
-        return "tie"
-    return "cold start" if cost_cold < cost_continuation else "continuation"
 
 #: The demonstration of the dynamics chapter: the three masses spin up to these rates.
 FREE_RATES = (1.0, -0.7, 0.5)
@@ -259,27 +245,6 @@ def animate_ball(sim: dict, p: BallParameters, n_frames: int = 40, obstacles=())
 # --- Sec. 3.1: the disk's optimal maneuver ---------------------------------------------
 
 
-def _masses_controls_normal_force(a2, a3, a4, s, robot, n: int, control_is_pi: bool = False):
-    """Panels (b)-(d) shared by the maneuver figures: mass angles, controls, normal force N/(Mg)."""
-    t, Y = s["t"], s["y"]
-    for i in range(n):
-        a2.plot(t, Y[i], label=rf"$\theta_{i + 1}$")
-        label = rf"$\ddot\theta_{i + 1} = \pi_{i + 1}$" if control_is_pi else rf"$\ddot\theta_{i + 1}$"
-        a3.plot(t, s["u"][i], label=label)
-    a2.set_title(r"(b) control masses $\theta_i(t)$")
-    a3.set_title(r"(c) controls $\ddot\theta_i(t)$")
-    a2.set_ylabel(r"$\theta_i$ (rad)")
-    a3.set_ylabel(r"$\ddot\theta_i$ (rad, units of $g/r$)")
-    for ax in (a2, a3):
-        ax.set_xlabel(r"$t$ (nondimensional, units of $\sqrt{r/g}$)")
-        ax.legend(fontsize=8)
-    a4.plot(t, s["normal_force"] / (robot.M * robot.g))
-    a4.axhline(0, color="k", lw=0.5)
-    a4.set_xlabel(r"$t$ (nondimensional, units of $\sqrt{r/g}$)")
-    a4.set_ylabel(r"$N/(Mg)$ (ratio)")
-    a4.set_title(r"(d) normal force $N/(Mg)$")
-
-
 def disk_tracking_figure(man, out: dict, checks: dict):
     from matplotlib.figure import Figure
 
@@ -295,7 +260,7 @@ def disk_tracking_figure(man, out: dict, checks: dict):
     a1.set_ylabel("$z$ (radii)")
     a1.set_title("(a) GC position vs desired path")
     a1.legend(fontsize=8)
-    _masses_controls_normal_force(a2, a3, a4, s, man.robot, n, control_is_pi=True)
+    masses_controls_normal_force(a2, a3, a4, s, man.robot, n, control_is_pi=True)
     a5.plot(t, man.z(Y[2 * n]) - s["z_d"])
     a5.set_xlabel(r"$t$ (nondimensional, units of $\sqrt{r/g}$)")
     a5.set_ylabel("$z - z_d$ (radii)")
@@ -486,13 +451,3 @@ def ball_controlled(*, fast: bool = False, **settings) -> Reproduction:
                "max_abs_q_dot_q": float(np.max(np.abs(np.sum(y[6:10] * rhs[6:10], 0)))),
                "tpbvp_dimension": int(y.shape[0]), "n_states": N}
     return Reproduction(numbers=numbers)
-
-
-def __getattr__(name: str):
-    # transitional: the registry still names rollingrobots.ball.results:fig33 until the catalogue
-    # names rollingrobots.ball.obstacle.results:fig33 (imported lazily: that module imports this one)
-    if name in ("fig33", "SETTINGS_FIG33", "KINDS"):
-        from rollingrobots.ball.obstacle import results as obstacle_results
-
-        return getattr(obstacle_results, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

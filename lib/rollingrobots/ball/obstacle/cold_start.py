@@ -167,12 +167,12 @@ def public(cold: dict) -> dict:
 
 def cheaper_kind(cost_traced: float, cost_other: float) -> str:
     """"other kind" when the other kind's extremal is cheaper than the traced one beyond the costs'
-    accuracy (:data:`rollingrobots.ball.results.COST_ORDER_RTOL`, which says where its size comes
+    accuracy (:data:`rollingrobots.ball.cost_order.COST_ORDER_RTOL`, which says where its size comes
     from, read at call time), else "traced": within it the two cannot be ordered, and the traced
     kind is kept."""
-    from rollingrobots.ball import results
+    from rollingrobots.ball import cost_order
 
-    return "other kind" if cost_other < cost_traced * (1 - results.COST_ORDER_RTOL) else "traced"
+    return "other kind" if cost_other < cost_traced * (1 - cost_order.COST_ORDER_RTOL) else "traced"
 
 
 def other_kind(fam: OffsetFamily, s: float, pair: dict, say=None) -> dict:

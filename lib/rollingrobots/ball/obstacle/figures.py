@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from rollingrobots.ball.results import _masses_controls_normal_force
+from rollingrobots.ball.maneuver_figures import masses_controls_normal_force
 
 #: the two obstacle functions of Fig. 3.3, as the figures and the numbers (``obstacle_function``) name them
 KINDS = {"tanh": "(3.46) sigmoid", "relu4": "(3.47) ReLU$^4$"}
@@ -35,7 +35,7 @@ def fig33_figure(man, checks: dict, kind: str):
     a1.set_ylabel("$z_2$ (nondimensional)")
     a1.legend(fontsize=8)
     a1.set_title(f"(a) GC path, obstacle {KINDS[kind]}")
-    _masses_controls_normal_force(a2, a3, a4, s, man.robot, 3)
+    masses_controls_normal_force(a2, a3, a4, s, man.robot, 3)
     for j, ob in enumerate(man.obstacles):
         a5.plot(t, np.linalg.norm(Y[13:15].T - ob.center, axis=1) - ob.radius, label=f"obstacle {j + 1}")
     a5.axhline(0, color="crimson", lw=0.8)
@@ -102,7 +102,7 @@ def course_figure(man, checks: dict, turns: dict):
     a1.set_ylabel("$z_2$ (radii)")
     a1.legend(fontsize=8, loc="lower right")
     a1.set_title("(a) GC path through the course")
-    _masses_controls_normal_force(a2, a3, a4, s, man.robot, 3)
+    masses_controls_normal_force(a2, a3, a4, s, man.robot, 3)
     for j, ob in enumerate(man.obstacles):
         a5.plot(t, np.linalg.norm(Y[13:15].T - ob.center, axis=1) - ob.radius, label=f"obstacle {'ABC'[j]}")
     a5.axhline(0, color="crimson", lw=0.8)

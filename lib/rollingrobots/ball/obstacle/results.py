@@ -13,7 +13,7 @@ import numpy as np
 from rollingrobots.ball.obstacle.figures import (KINDS, bifurcation_figure, clearance_figure,
                                                 continuation_figure, course_figure, fig33_figure,
                                                 paths_figure)
-from rollingrobots.ball.results import lower_local_optimum
+from rollingrobots.ball.cost_order import lower_local_optimum
 from rollingrobots.registry import Reproduction
 
 
