@@ -340,11 +340,22 @@ def thm61(*, fast: bool = False, **params) -> Reproduction:
     return Reproduction(numbers={"t_final": float(t[-1]), "cases": cases, "params": p.to_dict()})
 
 
+def _certificate(cert: dict) -> dict:
+    """The interface's keys of one Example 6.3 extremal (``conjugate_times``, ``morse_index``,
+    ``local_minimum``) and the evidence behind them, from :func:`rollingrobots.sphero.conjugate.certify`."""
+    keys = ("conjugate_times", "morse_index", "local_minimum", "legendre_min_eig", "t_min",
+            "conjugate_times_forward", "t_min_forward", "morse_index_forward",
+            "reduced_hessian_negative_eigenvalues", "method")
+    out = {k: cert[k] for k in keys}
+    out["reduced_hessian"] = [{"N": d["N"], "negative": d["negative"]} for d in cert["reduced_hessian"]]
+    return out
+
+
 def example63(*, fast: bool = False, **params) -> Reproduction:
     """``ohsawa-ex6.3``: the boundary-value problem of Example 6.3 and Fig. 7."""
     from matplotlib.figure import Figure
 
-    from rollingrobots.sphero import extremals
+    from rollingrobots.sphero import conjugate, extremals
 
     p = model.SpheroParameters.paper(**params)
     T = 10.0
@@ -353,6 +364,8 @@ def example63(*, fast: bool = False, **params) -> Reproduction:
     if not found:
         raise RuntimeError("no extremal of Example 6.3 found")
     best = found[0]
+    # second order: focal times of the free attitude, Morse index, the reduced Hessian's check
+    certs = [conjugate.certify(p, f["z0"], T=T) for f in found]
     t = np.linspace(0.0, T, 2001 if not fast else 401)
     num = extremals.integrate_extremal(p, best["z0"], t)
     exact = extremals.exact_extremal(p, best["z0"], t)
@@ -370,7 +383,8 @@ def example63(*, fast: bool = False, **params) -> Reproduction:
         "endpoint_error": float(np.max(np.abs(num[-1, :4] - target))),
         "n_extremals_found": len(found),
         "extremals": [{"cost": f["cost"], "gamma0": f["gamma0"].tolist(), "p": f["p"].tolist(),
-                       "case": f["constants"]["case"]} for f in found],
+                       "case": f["constants"]["case"], **_certificate(c)}
+                      for f, c in zip(found, certs)],
         "direct_transcription_cost": direct["cost"], "direct_transcription_N": direct["N"],
         "max_abs_exact_minus_ode": float(max(np.max(np.abs(exact["phi"] - num[:, :2])),
                                              np.max(np.abs(exact["x"] - num[:, 2:4])))),
