@@ -62,7 +62,7 @@ def pytest_collection_finish(session):
     """With ROLLINGROBOTS_LEDGER_DECLARED=PATH, write every collected test's ``ledger`` markers (as
     pytest sees them: function, class and module marks, and those of its ``pytest.param``), its
     callspec id and whether it is slow to PATH as JSON; tests/test_ledger_evidence.py compares them
-    with the ledgers' evidence (rollingrobots.ledger.evidence_disagreements)."""
+    with the ledgers' evidence (rollingrobots.ledger_evidence.evidence_disagreements)."""
     out = os.environ.get("ROLLINGROBOTS_LEDGER_DECLARED")
     if not out:
         return

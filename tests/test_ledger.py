@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-from rollingrobots import catalogue, ledger
+from rollingrobots import catalogue, ledger, ledger_page
 from rollingrobots.paths import REPO_ROOT
 
 # The seed texts sit next to the repository (shared/seeds beside main/, or two levels up from a work tree).
@@ -39,7 +39,7 @@ def collected(collection) -> set[str]:
 
 @pytest.fixture(scope="module")
 def labels() -> set[str]:
-    return ledger.errata_labels()
+    return ledger_page.errata_labels()
 
 
 # --- each paper's file ------------------------------------------------------------------
@@ -236,15 +236,15 @@ def test_rows_come_back_in_the_papers_order(tmp_path):
 def test_errata_labels_are_read_from_the_label_lines(tmp_path):
     f = tmp_path / "errata.md"
     f.write_text("(errata)=\n# E\n(errata-a)=\n### A\nsee (errata-b)= inline, not a label\n")
-    assert ledger.errata_labels(f) == {"errata", "errata-a"}
-    assert "errata-ohsawa-eq24" in ledger.errata_labels()
+    assert ledger_page.errata_labels(f) == {"errata", "errata-a"}
+    assert "errata-ohsawa-eq24" in ledger_page.errata_labels()
 
 
 def test_page_marks_missing_files_and_counts(tmp_path):
     data = _good()
     data["items"][0].update(verdict="erratum", errata="errata-ohsawa-eq24")
     (tmp_path / "ohsawa.json").write_text(json.dumps(data))
-    page = ledger.myst_page(root=tmp_path)
+    page = ledger_page.myst_page(root=tmp_path)
     # columns: reproduced, statement reproduced proof flawed, printed slip, re-created, erratum,
     # definition, not checked, items
     assert "| ohsawa | 0 | 0 | 0 | 0 | 1 | 47 | 0 | 48 |" in page
@@ -253,7 +253,7 @@ def test_page_marks_missing_files_and_counts(tmp_path):
     data["items"][0]["errata"] = None
     (tmp_path / "ohsawa.json").write_text(json.dumps(data))
     with pytest.raises(ledger.LedgerError, match="'erratum' needs an errata label"):
-        ledger.myst_page(root=tmp_path)
+        ledger_page.myst_page(root=tmp_path)
 
 
 # --- the command line -------------------------------------------------------------------
@@ -274,7 +274,7 @@ def test_cli_json_is_exactly_the_documented_object():
 def test_cli_table_lists_rows_and_counts():
     res = run("ledger", "--paper", "ohsawa")
     assert res.returncode == 0, res.stderr
-    c = ledger.counts([ledger.load("ohsawa")])["ohsawa"]
+    c = ledger_page.counts([ledger.load("ohsawa")])["ohsawa"]
     assert "ohsawa: " + ", ".join(f"{n} {v}" for v, n in c.items()) in res.stdout
     assert re.search(r"^\(24\)\s+printed slip, paper or extraction\s+errata-ohsawa-eq24", res.stdout,
                      flags=re.M)

@@ -5,7 +5,7 @@ key numbers, registry ids and errata that exist.
 The markers are read from pytest's own collection (``pytest --collect-only`` in a subprocess, with
 tests/conftest.py's ``pytest_collection_finish`` writing each collected test's ``ledger`` markers,
 callspec id and slow mark), not from the source text, so that module, class and ``pytest.param``
-marks count as pytest counts them.  The comparison is ``ledger.evidence_disagreements``; the
+marks count as pytest counts them.  The comparison is ``ledger_evidence.evidence_disagreements``; the
 planted cases below show it fails both ways.
 """
 
@@ -20,7 +20,7 @@ from pathlib import Path
 
 import pytest
 
-from rollingrobots import catalogue, ledger
+from rollingrobots import catalogue, ledger, ledger_evidence, ledger_page
 from rollingrobots.paths import REPO_ROOT
 
 
@@ -37,13 +37,13 @@ def _collect(root: Path, tmp: Path, *args) -> dict:
 
 
 def test_ledger_and_markers_agree(collection):
-    problems = ledger.evidence_disagreements(ledger.load_all(), collection)
+    problems = ledger_evidence.evidence_disagreements(ledger.load_all(), collection)
     assert not problems, f"{len(problems)} disagreement(s):\n  " + "\n  ".join(problems)
 
 
 def test_every_declaring_test_declares_an_item_of_a_real_row(collection):
     """Not vacuous: the markers are there (one per test the ledger names, at least), and pytest saw them."""
-    declared = {n: ledger.declared_items(r["markers"], r["param"], where=n) for n, r in collection.items()}
+    declared = {n: ledger_evidence.declared_items(r["markers"], r["param"], where=n) for n, r in collection.items()}
     named = {e for lg in ledger.load_all() for r in lg["items"] for e in r["evidence"] if "::" in e}
     assert named and named <= {n for n, d in declared.items() if d}
 
@@ -75,7 +75,7 @@ def _planted(verdict="reproduced", evidence=(T,), node=None):
 
 def test_planted_agreement_has_no_problem():
     lgs, coll = _planted()
-    assert [p for p in ledger.evidence_disagreements(lgs, coll) if T in p or "(A.12)" in p] == []
+    assert [p for p in ledger_evidence.evidence_disagreements(lgs, coll) if T in p or "(A.12)" in p] == []
 
 
 @pytest.mark.parametrize("case, message", [
@@ -120,17 +120,17 @@ def test_planted_disagreement_is_reported(case, message):
         coll[T] = _node("pr", "(A.12)", ids="x")
     elif case == "unknown keyword":
         coll[T] = _node("pr", "(A.12)", only="x")
-    problems = ledger.evidence_disagreements(lgs, coll)
+    problems = ledger_evidence.evidence_disagreements(lgs, coll)
     assert any(re.search(message, p) for p in problems), problems
 
 
 def test_declared_items_reads_ids_and_several_markers():
     marks = [{"args": ["pr", "(A.12)", "(A.13)"], "kwargs": {}},
              {"args": ["ohsawa", "(16)"], "kwargs": {"ids": ["a", "b"]}}]
-    assert ledger.declared_items(marks, "a") == [("pr", "(A.12)"), ("pr", "(A.13)"), ("ohsawa", "(16)")]
-    assert ledger.declared_items(marks, "c") == [("pr", "(A.12)"), ("pr", "(A.13)")]
+    assert ledger_evidence.declared_items(marks, "a") == [("pr", "(A.12)"), ("pr", "(A.13)"), ("ohsawa", "(16)")]
+    assert ledger_evidence.declared_items(marks, "c") == [("pr", "(A.12)"), ("pr", "(A.13)")]
     with pytest.raises(ledger.LedgerError, match=r"ledger\(paper, item, \.\.\.\) with strings, got \['pr'\]"):
-        ledger.declared_items([{"args": ["pr"], "kwargs": {}}])
+        ledger_evidence.declared_items([{"args": ["pr"], "kwargs": {}}])
 
 
 PLANTED = '''
@@ -160,7 +160,7 @@ def test_the_conftest_hook_records_markers_as_pytest_collects_them(tmp_path):
     (tmp_path / "tests" / "test_planted.py").write_text(PLANTED)
     (tmp_path / "pytest.ini").write_text("[pytest]\naddopts = --strict-markers\nmarkers =\n    ledger: items\n")
     rec = _collect(tmp_path, tmp_path)
-    got = {n: ledger.declared_items(r["markers"], r["param"], where=n) for n, r in rec.items()}
+    got = {n: ledger_evidence.declared_items(r["markers"], r["param"], where=n) for n, r in rec.items()}
     assert got == {
         "tests/test_planted.py::test_a": [("pr", "(A.12)"), ("pr", "(A.13)"), ("fiori", "Lemma 1")],
         "tests/test_planted.py::test_p[one]": [("pr", "(A.18)"), ("fiori", "Lemma 1")],
@@ -169,7 +169,7 @@ def test_the_conftest_hook_records_markers_as_pytest_collects_them(tmp_path):
     lgs = copy.deepcopy(_ledgers())
     _row(lgs, "pr", "(A.12)")["evidence"] = ["tests/test_planted.py::test_a"]
     _row(lgs, "pr", "(A.13)")["evidence"] = ["tests/test_planted.py::test_p[one]"]     # declares (A.18)
-    problems = ledger.evidence_disagreements(lgs, rec)
+    problems = ledger_evidence.evidence_disagreements(lgs, rec)
     assert "data/ledger/pr.json: item '(A.13)' (reproduced): evidence tests/test_planted.py::test_p[one] does " \
            "not declare the item (@pytest.mark.ledger('pr', '(A.13)') on the test, or other evidence)" in problems
     assert "tests/test_planted.py::test_a declares pr (A.13) but that row's evidence does not name it" in problems
@@ -229,7 +229,7 @@ def _all_rows():
 def test_notes_cite_key_numbers_registry_ids_and_errata_that_exist():
     rows = _all_rows()
     problems = reference_problems(rows, keys=_key_numbers(), names=_known_names(), ids=set(catalogue.ids()),
-                                  labels=ledger.errata_labels())
+                                  labels=ledger_page.errata_labels())
     assert not problems, "\n".join(problems)
     # the check reads what the notes cite: key numbers, registry ids and errata labels are there to read
     notes = " ".join(r["note"] for _, r in rows)
@@ -246,7 +246,7 @@ def test_notes_cite_key_numbers_registry_ids_and_errata_that_exist():
 def test_a_stale_reference_in_a_note_is_reported(note, message):
     row = {"item": "Fig. 2", "note": note}
     problems = reference_problems([("fiori", row)], keys=_key_numbers(), names=_known_names(),
-                                  ids=set(catalogue.ids()), labels=ledger.errata_labels())
+                                  ids=set(catalogue.ids()), labels=ledger_page.errata_labels())
     assert any(message in p for p in problems), problems
 
 
@@ -254,4 +254,4 @@ def test_symbols_and_existing_names_are_not_references():
     row = {"item": "(116)", "note": "l_bar_c(..., Omega_P) and dl_c; data/pr_ball_three_rails.json; "
                                      "key numbers sim1_max_abs_y and sim1_max_abs_x; fiori-sim1 (errata-fiori-appc)"}
     assert reference_problems([("fiori", row)], keys=_key_numbers(), names=_known_names(), ids=set(catalogue.ids()),
-                              labels=ledger.errata_labels()) == []
+                              labels=ledger_page.errata_labels()) == []

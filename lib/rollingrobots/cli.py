@@ -298,14 +298,14 @@ def _cmd_status(args) -> int:
 
 def _cmd_ledger(args) -> int:
     """The ledger of verdicts (data/ledger/*.json): a table, ``--json``, or the book page ``--myst``."""
-    from rollingrobots import ledger
+    from rollingrobots import ledger, ledger_page
 
     if args.paper is not None and args.paper not in ledger.PAPERS:
         print(f"error: unknown paper {args.paper!r}; valid papers: {', '.join(ledger.PAPERS)}", file=sys.stderr)
         return 2
     try:
         if args.myst:
-            text = ledger.myst_page() + "\n"
+            text = ledger_page.myst_page() + "\n"
             if args.output:
                 out = Path(args.output)
                 if not out.exists() or out.read_text() != text:   # unchanged page: Sphinx need not re-read it
@@ -317,7 +317,7 @@ def _cmd_ledger(args) -> int:
     except ledger.LedgerError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
-    print(json.dumps(ledger.to_json(ledgers)) if args.json else ledger.table(ledgers))
+    print(json.dumps(ledger_page.to_json(ledgers)) if args.json else ledger_page.table(ledgers))
     return 0
 
 

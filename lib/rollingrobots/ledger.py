@@ -34,11 +34,15 @@ One JSON file per paper, ``data/ledger/<paper>.json``::
 * ``evidence``: pytest node ids (``tests/FILE.py::test_name`` or
   ``tests/FILE.py::test_name[param]``) and/or registry ids; each test named declares the item
   with ``@pytest.mark.ledger(paper, item)``, and a verdict other than those of
-  :data:`NO_TEST_NEEDED` names at least one test (:func:`evidence_disagreements`);
+  :data:`rollingrobots.ledger_evidence.NO_TEST_NEEDED` names at least one test
+  (:func:`rollingrobots.ledger_evidence.evidence_disagreements`);
 * ``note``: a string (may be empty for ``reproduced`` and ``erratum``).
 
 No other keys, at the top or in a row.  The rows are kept in the order of
 :func:`required_items` (the paper's order) when loaded, whatever the file's order.
+This module is the format and its checks; :mod:`rollingrobots.ledger_page` renders the
+ledger (the table, ``--json``, the book's page) and :mod:`rollingrobots.ledger_evidence`
+compares it with the tests' ``ledger`` markers.
 
 The required items are derived from the seed texts (``shared/seeds``), read by hand:
 
@@ -72,10 +76,8 @@ from rollingrobots import paths
 
 __all__ = ["PAPERS", "PAPER_TITLES", "VERDICTS", "VERDICT_MEANINGS", "NEEDS_ERRATA", "NEEDS_EVIDENCE",
            "ROW_KEYS", "LedgerError", "required_items",
-           "ledger_path", "check_data", "load", "load_all", "counts", "to_json", "table",
-           "errata_labels", "myst_page", "SEED_FILES", "numbers_in_seed_text", "seed_numbers",
-           "NO_TEST_EVIDENCE", "NO_TEST_NEEDED", "takes_test_evidence", "declared_items",
-           "evidence_disagreements"]
+           "ledger_path", "check_data", "load", "load_all", "SEED_FILES", "numbers_in_seed_text",
+           "seed_numbers"]
 
 PAPERS = ("ohsawa", "pr", "fiori")
 PAPER_TITLES = {
@@ -332,221 +334,4 @@ def load_all(papers=None, *, root: Path | None = None, allow_missing: bool = Fal
         if allow_missing and not ledger_path(paper, root).is_file():
             continue
         out.append(load(paper, root=root, registry_ids=registry_ids))
-    return out
-
-
-def counts(ledgers: list[dict]) -> dict:
-    """paper -> {verdict: number of rows} (every verdict present, zeros included)."""
-    return {lg["paper"]: {v: sum(r["verdict"] == v for r in lg["items"]) for v in VERDICTS} for lg in ledgers}
-
-
-def to_json(ledgers: list[dict]) -> dict:
-    """What ``ledger --json`` prints: ``{"papers": [{"paper": ..., "items": [...]}]}``."""
-    return {"papers": [{"paper": lg["paper"], "items": lg["items"]} for lg in ledgers]}
-
-
-def table(ledgers: list[dict]) -> str:
-    """A plain-text table per paper and the counts (``ledger`` without ``--json``)."""
-    lines = []
-    for lg in ledgers:
-        rows = [(r["item"], r["verdict"], r["errata"] or "--", ", ".join(r["evidence"]) or "--",
-                 r["note"] or "") for r in lg["items"]]
-        head = ("item", "verdict", "errata", "evidence", "note")
-        widths = [max(len(x[i]) for x in rows + [head]) for i in range(4)]
-        fmt = "  ".join(f"{{:<{w}}}" for w in widths) + "  {}"
-        lines += [f"{lg['paper']}: {len(rows)} items", fmt.format(*head),
-                  fmt.format(*("-" * w for w in widths), "----")]
-        lines += [fmt.format(*r).rstrip() for r in rows]
-        lines.append("")
-    for paper, c in counts(ledgers).items():
-        lines.append(f"{paper}: " + ", ".join(f"{n} {v}" for v, n in c.items()))
-    return "\n".join(lines)
-
-
-def errata_labels(path: Path | None = None) -> set[str]:
-    """The labels ``(label)=`` of ``book/errata.md``."""
-    path = Path(path) if path is not None else paths.REPO_ROOT / "book" / "errata.md"
-    return set(re.findall(r"^\(([^)\s]+)\)=\s*$", path.read_text(), flags=re.M))
-
-
-def _cell(text: str) -> str:
-    return text.replace("|", r"\|").replace("\n", " ")
-
-
-def _evidence(e: str) -> str:
-    """A node id as its test name and file (``test_x[p]`` in ``test_file.py``), a registry id as is.
-
-    >>> _evidence("tests/test_so3.py::test_hat[a]"), _evidence("pr-fig3.3")
-    ('`test_hat[a]` (test_so3)', '`pr-fig3.3`')
-    """
-    if "::" in e:
-        path, name = e.split("::", 1)
-        return f"`{name}` ({Path(path).stem})"
-    return f"`{e}`"
-
-
-def myst_page(*, root: Path | None = None) -> str:
-    """The book's ledger page (MyST Markdown), generated at every build (``make ledger-page``)."""
-    ledgers = load_all(root=root, allow_missing=True)
-    present = {lg["paper"] for lg in ledgers}
-    c = counts(ledgers)
-    lines = [
-        "(ledger)=",
-        "# Ledger: a verdict for every numbered item",
-        "",
-        "This page is generated from `data/ledger/*.json` (`python -m rollingrobots ledger`) at every",
-        "build. It has one row for every numbered equation of each paper, every theorem, lemma,",
-        "example and figure, and a row of its own for each printed proof. The verdicts:",
-        "",
-        *[f"- *{v}*: {m}{'.' if v == VERDICTS[-1] else ';'}" for v, m in VERDICT_MEANINGS.items()],
-        "",
-        "A registry id's status on {doc}`the status page <status>` follows from the verdicts of the",
-        "items it covers, by the rule stated there and in {ref}`sec-reproducing-statuses`.",
-        "",
-        "Evidence is a pytest node id (`tests/FILE.py::test`, run by `make test`) or a registry id",
-        "(`python -m rollingrobots reproduce ID`, see {ref}`sec-reproducing`). Every test named here",
-        "declares the item it checks (`@pytest.mark.ledger(paper, item)`), every test that declares an",
-        "item is named in its row, and every verdict but *definition* and *not checked* names a test:",
-        "`make test` fails where the tests' declarations and this page disagree.",
-        "",
-        "| paper | " + " | ".join(VERDICTS) + " | items |",
-        "|---|" + "---|" * (len(VERDICTS) + 1),
-    ]
-    for paper in PAPERS:
-        if paper in present:
-            lines.append(f"| {paper} | " + " | ".join(str(c[paper][v]) for v in VERDICTS)
-                         + f" | {sum(c[paper].values())} |")
-        else:
-            lines.append(f"| {paper} | " + " | ".join("--" for _ in VERDICTS) + " | no ledger file yet |")
-    lines.append("")
-    for paper in PAPERS:
-        lines += [f"## {PAPER_TITLES[paper]}", ""]
-        lg = next((x for x in ledgers if x["paper"] == paper), None)
-        if lg is None:
-            lines += [f"There is no ledger file for this paper yet (`data/ledger/{paper}.json`).", ""]
-            continue
-        # three columns so the table fits the text column: the erratum goes with the verdict, the
-        # evidence (test names, their files, registry ids) with the note
-        lines += ["| item | verdict | note and evidence |", "|---|---|---|"]
-        for r in lg["items"]:
-            verdict = r["verdict"] + (f" ({{ref}}`erratum <{r['errata']}>`)" if r["errata"] else "")
-            ev = "; ".join(_evidence(e) for e in r["evidence"])
-            note = _cell(r["note"]).strip()
-            if note and note[-1] not in ".;:!?)":
-                note += "."
-            both = " ".join(x for x in (note, f"Evidence: {ev}." if ev else "") if x) or "--"
-            lines.append(f"| {r['item']} | {verdict} | {both} |")
-        lines.append("")
-    return "\n".join(lines)
-
-
-# --- evidence that is about its item: the ``ledger`` test marker ---------------------------------
-#
-# A test declares the items it checks with ``@pytest.mark.ledger(paper, item, ...)`` (several markers
-# for several papers); ``ids=`` (one callspec id or a tuple of them) restricts a declaration to some
-# instances of a parametrized test, so that a decorator line suffices where the parameter list is
-# not the test author's to change.  tests/conftest.py records every collected test's markers
-# (:func:`declared_items` reads them) and tests/test_ledger_evidence.py compares them with the
-# ledgers by :func:`evidence_disagreements`, both ways.
-
-#: Verdicts whose evidence may not be a test: a test that checks an item makes it checked.
-NO_TEST_EVIDENCE = ("not checked",)
-#: Verdicts that may go without a test: a definition restates, "not checked" says why not.  Every
-#: other verdict (``reproduced``, ``erratum`` and any kind added later) is a claim about a computation
-#: and names at least one test that declares the item.
-NO_TEST_NEEDED = ("definition", "not checked")
-
-
-def takes_test_evidence(verdict: str) -> bool:
-    """Whether a row of this verdict may name tests as evidence (and so be declared by a test).
-
-    >>> takes_test_evidence("reproduced"), takes_test_evidence("not checked")
-    (True, False)
-    """
-    return verdict not in NO_TEST_EVIDENCE
-
-
-def declared_items(markers, param_id: str | None = None, *, where: str = "<test>") -> list[tuple[str, str]]:
-    """The ``(paper, item)`` pairs a test declares, from its ``ledger`` markers.
-
-    ``markers``: ``[{"args": [paper, item, ...], "kwargs": {...}}, ...]`` as recorded at collection;
-    ``param_id``: the test's callspec id (``None`` if not parametrized).  A marker with ``ids=``
-    applies only to the instances whose id is listed.  Bad markers raise :class:`LedgerError`
-    naming ``where`` and the value.
-
-    >>> declared_items([{"args": ["pr", "(A.12)", "(A.13)"], "kwargs": {}}])
-    [('pr', '(A.12)'), ('pr', '(A.13)')]
-    >>> declared_items([{"args": ["pr", "Fig. 3.3"], "kwargs": {"ids": "tanh"}}], "relu4")
-    []
-    """
-    out = []
-    for m in markers:
-        args, kwargs = list(m.get("args", ())), dict(m.get("kwargs", {}))
-        unknown = set(kwargs) - {"ids"}
-        if unknown:
-            raise LedgerError(f"{where}: ledger marker keyword(s) {sorted(unknown)} unknown (allowed: ids)")
-        if len(args) < 2 or not all(isinstance(a, str) for a in args):
-            raise LedgerError(f"{where}: a ledger marker is ledger(paper, item, ...) with strings, got {args!r}")
-        paper, items = args[0], args[1:]
-        if paper not in PAPERS:
-            raise LedgerError(f"{where}: ledger marker paper {paper!r} is not one of {', '.join(PAPERS)}")
-        bad = [i for i in items if i not in _REQUIRED[paper]]
-        if bad:
-            raise LedgerError(f"{where}: ledger marker item(s) {bad} are not items of {paper} (spell them as "
-                              f"the ledger does, e.g. {_REQUIRED[paper][0]!r})")
-        if "ids" in kwargs:
-            ids = kwargs["ids"]
-            ids = (ids,) if isinstance(ids, str) else tuple(ids)
-            if param_id is None:
-                raise LedgerError(f"{where}: ledger marker ids={ids!r} on a test that is not parametrized")
-            if param_id not in ids:
-                continue
-        out += [(paper, i) for i in items if (paper, i) not in out]
-    return out
-
-
-def evidence_disagreements(ledgers: list[dict], collected: dict) -> list[str]:
-    """Where the ledgers' test evidence and the tests' declared items disagree, both ways.
-
-    ``collected``: node id -> ``{"markers": [...], "param": callspec id or None, "slow": bool}`` for
-    every collected test (what tests/conftest.py records).  A problem is
-
-    * a row's evidence naming a test that is not collected, is slow, or does not declare the item;
-    * a test declaring an item whose row does not name it, or whose verdict takes no test evidence;
-    * a marker that is malformed or names no item of the paper;
-    * a row whose verdict needs a test (any but :data:`NO_TEST_NEEDED`) without one in its evidence.
-    """
-    rows = {(lg["paper"], r["item"]): r for lg in ledgers for r in lg["items"]}
-    papers = {lg["paper"] for lg in ledgers}
-    out, declared = [], {}
-    for node, rec in collected.items():
-        try:
-            declared[node] = declared_items(rec.get("markers", ()), rec.get("param"), where=node)
-        except LedgerError as exc:
-            out.append(str(exc))
-            declared[node] = []
-    for (paper, item), r in rows.items():
-        tests = [e for e in r["evidence"] if "::" in e]
-        where = f"data/ledger/{paper}.json: item {item!r} ({r['verdict']})"
-        if tests and not takes_test_evidence(r["verdict"]):
-            out.append(f"{where}: a verdict of {r['verdict']!r} takes no test evidence, got {tests}")
-        if r["verdict"] not in NO_TEST_NEEDED and not tests:
-            out.append(f"{where}: names no test as evidence (a test that declares the item)")
-        for e in tests:
-            if e not in collected:
-                out.append(f"{where}: evidence {e} is not a collected test")
-            elif collected[e].get("slow"):
-                out.append(f"{where}: evidence {e} is a slow test (make test does not run it)")
-            elif (paper, item) not in declared[e]:
-                out.append(f"{where}: evidence {e} does not declare the item "
-                           f"(@pytest.mark.ledger({paper!r}, {item!r}) on the test, or other evidence)")
-    for node, pairs in declared.items():
-        for paper, item in pairs:
-            if paper not in papers:
-                continue
-            r = rows[(paper, item)]
-            if not takes_test_evidence(r["verdict"]):
-                out.append(f"{node} declares {paper} {item}, whose verdict {r['verdict']!r} takes no test evidence")
-            elif node not in r["evidence"]:
-                out.append(f"{node} declares {paper} {item} but that row's evidence does not name it")
     return out

@@ -1,0 +1,119 @@
+"""The ledger rendered: the counts, ``ledger --json``, the plain table and the book's ledger page.
+
+The data and its checks are :mod:`rollingrobots.ledger`'s; this module only presents them.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+from rollingrobots import paths
+from rollingrobots.ledger import PAPER_TITLES, PAPERS, VERDICT_MEANINGS, VERDICTS, load_all
+
+__all__ = ["counts", "to_json", "table", "errata_labels", "myst_page"]
+
+
+def counts(ledgers: list[dict]) -> dict:
+    """paper -> {verdict: number of rows} (every verdict present, zeros included)."""
+    return {lg["paper"]: {v: sum(r["verdict"] == v for r in lg["items"]) for v in VERDICTS} for lg in ledgers}
+
+
+def to_json(ledgers: list[dict]) -> dict:
+    """What ``ledger --json`` prints: ``{"papers": [{"paper": ..., "items": [...]}]}``."""
+    return {"papers": [{"paper": lg["paper"], "items": lg["items"]} for lg in ledgers]}
+
+
+def table(ledgers: list[dict]) -> str:
+    """A plain-text table per paper and the counts (``ledger`` without ``--json``)."""
+    lines = []
+    for lg in ledgers:
+        rows = [(r["item"], r["verdict"], r["errata"] or "--", ", ".join(r["evidence"]) or "--",
+                 r["note"] or "") for r in lg["items"]]
+        head = ("item", "verdict", "errata", "evidence", "note")
+        widths = [max(len(x[i]) for x in rows + [head]) for i in range(4)]
+        fmt = "  ".join(f"{{:<{w}}}" for w in widths) + "  {}"
+        lines += [f"{lg['paper']}: {len(rows)} items", fmt.format(*head),
+                  fmt.format(*("-" * w for w in widths), "----")]
+        lines += [fmt.format(*r).rstrip() for r in rows]
+        lines.append("")
+    for paper, c in counts(ledgers).items():
+        lines.append(f"{paper}: " + ", ".join(f"{n} {v}" for v, n in c.items()))
+    return "\n".join(lines)
+
+
+def errata_labels(path: Path | None = None) -> set[str]:
+    """The labels ``(label)=`` of ``book/errata.md``."""
+    path = Path(path) if path is not None else paths.REPO_ROOT / "book" / "errata.md"
+    return set(re.findall(r"^\(([^)\s]+)\)=\s*$", path.read_text(), flags=re.M))
+
+
+def _cell(text: str) -> str:
+    return text.replace("|", r"\|").replace("\n", " ")
+
+
+def _evidence(e: str) -> str:
+    """A node id as its test name and file (``test_x[p]`` in ``test_file.py``), a registry id as is.
+
+    >>> _evidence("tests/test_so3.py::test_hat[a]"), _evidence("pr-fig3.3")
+    ('`test_hat[a]` (test_so3)', '`pr-fig3.3`')
+    """
+    if "::" in e:
+        path, name = e.split("::", 1)
+        return f"`{name}` ({Path(path).stem})"
+    return f"`{e}`"
+
+
+def myst_page(*, root: Path | None = None) -> str:
+    """The book's ledger page (MyST Markdown), generated at every build (``make ledger-page``)."""
+    ledgers = load_all(root=root, allow_missing=True)
+    present = {lg["paper"] for lg in ledgers}
+    c = counts(ledgers)
+    lines = [
+        "(ledger)=",
+        "# Ledger: a verdict for every numbered item",
+        "",
+        "This page is generated from `data/ledger/*.json` (`python -m rollingrobots ledger`) at every",
+        "build. It has one row for every numbered equation of each paper, every theorem, lemma,",
+        "example and figure, and a row of its own for each printed proof. The verdicts:",
+        "",
+        *[f"- *{v}*: {m}{'.' if v == VERDICTS[-1] else ';'}" for v, m in VERDICT_MEANINGS.items()],
+        "",
+        "A registry id's status on {doc}`the status page <status>` follows from the verdicts of the",
+        "items it covers, by the rule stated there and in {ref}`sec-reproducing-statuses`.",
+        "",
+        "Evidence is a pytest node id (`tests/FILE.py::test`, run by `make test`) or a registry id",
+        "(`python -m rollingrobots reproduce ID`, see {ref}`sec-reproducing`). Every test named here",
+        "declares the item it checks (`@pytest.mark.ledger(paper, item)`), every test that declares an",
+        "item is named in its row, and every verdict but *definition* and *not checked* names a test:",
+        "`make test` fails where the tests' declarations and this page disagree.",
+        "",
+        "| paper | " + " | ".join(VERDICTS) + " | items |",
+        "|---|" + "---|" * (len(VERDICTS) + 1),
+    ]
+    for paper in PAPERS:
+        if paper in present:
+            lines.append(f"| {paper} | " + " | ".join(str(c[paper][v]) for v in VERDICTS)
+                         + f" | {sum(c[paper].values())} |")
+        else:
+            lines.append(f"| {paper} | " + " | ".join("--" for _ in VERDICTS) + " | no ledger file yet |")
+    lines.append("")
+    for paper in PAPERS:
+        lines += [f"## {PAPER_TITLES[paper]}", ""]
+        lg = next((x for x in ledgers if x["paper"] == paper), None)
+        if lg is None:
+            lines += [f"There is no ledger file for this paper yet (`data/ledger/{paper}.json`).", ""]
+            continue
+        # three columns so the table fits the text column: the erratum goes with the verdict, the
+        # evidence (test names, their files, registry ids) with the note
+        lines += ["| item | verdict | note and evidence |", "|---|---|---|"]
+        for r in lg["items"]:
+            verdict = r["verdict"] + (f" ({{ref}}`erratum <{r['errata']}>`)" if r["errata"] else "")
+            ev = "; ".join(_evidence(e) for e in r["evidence"])
+            note = _cell(r["note"]).strip()
+            if note and note[-1] not in ".;:!?)":
+                note += "."
+            both = " ".join(x for x in (note, f"Evidence: {ev}." if ev else "") if x) or "--"
+            lines.append(f"| {r['item']} | {verdict} | {both} |")
+        lines.append("")
+    return "\n".join(lines)
