@@ -328,3 +328,152 @@ def test_registry_entry_integrability_reports_the_xdot_sign_and_the_involution()
     assert set(n["eq24_components_agreeing"]) == {"phi1'", "phi2'", "gamma1'", "gamma2'", "p1'", "p2'"}
     assert sorted(n["poisson_brackets"]) == ["{F1,F2}", "{F1,F3}", "{F1,F4}", "{F2,F3}", "{F2,F4}", "{F3,F4}"]
     assert set(n["poisson_brackets"].values()) == {"0"}
+
+
+# --- second order: focal times of the free attitude, Morse index (sphero/conjugate.py) ---------
+
+# 10-digit costates (gamma(0), p) of two extremals of the full multistart, polished by shooting:
+# the least-cost one and the third cheapest (cost ~1312.77)
+LEAST_COST = [3.4631181148, 25.9715163905, -66.0330390984, -66.0330390984]
+THIRD = [16.3262576546, 13.9386296213, -95.0900084399, -18.6859113752]
+
+
+@pytest.fixture(scope="module")
+def third_extremal():
+    return extremals.shoot(P, THIRD)["z0"]
+
+
+def test_closed_form_connections_are_the_generated_ones_and_their_derivatives(rng):
+    from rollingrobots.generated import sphero_kinematics as gkin
+    from rollingrobots.sphero import conjugate
+
+    pa = P.as_array()
+    for phi in rng.uniform(-30, 30, (5, 2)):
+        Aso, AR, dAso, dAR = conjugate._connections(phi, pa)
+        np.testing.assert_allclose(Aso, gkin.connection_so3(phi, pa), rtol=0, atol=1e-14)
+        np.testing.assert_allclose(AR, gkin.connection_r2(phi, pa), rtol=0, atol=1e-14)
+        for k in range(2):     # complex step of the generated forms: exact to rounding
+            ph = phi.astype(complex)
+            ph[k] += 1e-30j
+            np.testing.assert_allclose(dAso[k], gkin.connection_so3(ph, pa).imag / 1e-30, atol=1e-14)
+            np.testing.assert_allclose(dAR[k], gkin.connection_r2(ph, pa).imag / 1e-30, atol=1e-14)
+
+
+def test_full_field_at_mu_zero_is_the_generated_canonical_system_and_rotation(rng):
+    from rollingrobots.generated import sphero_kinematics as gkin
+    from rollingrobots.sphero import conjugate
+
+    F, pa = conjugate.full_field(P), P.as_array()
+    for z in _random_states(rng, 5):
+        om, qd, Pd = F(0.0, np.eye(3), z[:4], np.concatenate([np.zeros(3), z[4:]]))
+        rhs = gopt.canonical_rhs(z, pa)
+        np.testing.assert_allclose(np.concatenate([qd, Pd[3:]]), rhs, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(Pd[:3], 0.0, atol=0)              # mu stays 0
+        np.testing.assert_allclose(om, gkin.angular_velocity(z[:2], gopt.optimal_control(z, pa), pa),
+                                   rtol=1e-12, atol=1e-12)
+
+
+def test_full_jacobian_matches_central_differences_of_the_full_field(rng):
+    from rollingrobots import second_order as so
+    from rollingrobots.sphero import conjugate
+
+    F, Jf = conjugate.full_field(P), conjugate.full_jacobian(P)
+
+    def flat(t, R, w):
+        return np.concatenate([np.ravel(a) for a in F(t, R, w[:4], w[4:])])
+
+    for z in _random_states(rng, 4):
+        w = np.concatenate([z[:4], np.zeros(3), z[4:]])
+        A = Jf(0.0, np.eye(3), w[:4], w[4:])
+        fd = so._central_jacobian(flat, 0.0, np.eye(3), w, "right")
+        # central differences at h ~ 6e-6 |z|: truncation and rounding ~1e-9 relative
+        np.testing.assert_allclose(A, fd, rtol=0, atol=1e-6 * max(1.0, np.max(np.abs(A))))
+    with pytest.raises(ValueError, match="mu = .* out of range"):
+        Jf(0.0, np.eye(3), w[:4], np.concatenate([[1e-3, 0, 0], z[4:]]))
+
+
+def test_transcription_dynamics_are_the_generated_centre_velocity(rng):
+    from rollingrobots.generated import sphero_kinematics as gkin
+    from rollingrobots.sphero import conjugate
+
+    node = conjugate._node_functions(*P.as_array())
+    for x, u in zip(rng.uniform(-20, 20, (5, 4)), rng.normal(0, 5, (5, 2))):
+        f = np.array(node(x, u, np.zeros(4))[0]).ravel()
+        np.testing.assert_allclose(f[:2], u, atol=0)
+        np.testing.assert_allclose(f[2:], gkin.center_velocity(x[:2], u, P.as_array()), rtol=1e-13,
+                                   atol=1e-14)
+
+
+def test_structured_reduced_hessian_is_casadis_trapezoidal_one(third_extremal):
+    """The block assembly and the tangent basis of sphero/conjugate against the generic
+    rollingrobots.reduced_hessian.trapezoidal (CasADi's exact Hessian, SVD null space)."""
+    import casadi as ca
+    from scipy.linalg import block_diag
+
+    from rollingrobots import reduced_hessian as rh
+    from rollingrobots.sphero import conjugate
+
+    N = 16
+    t = np.linspace(0.0, 10.0, N + 1)
+    zt = extremals.integrate_extremal(P, third_extremal, t)
+    U = gopt.optimal_control(zt, P.as_array())
+    mine = conjugate.transcription_kkt(P, t, zt[:, :4], U)
+    x, u = ca.SX.sym("x", 4), ca.SX.sym("u", 2)
+    k, psi = P.r * P.rho / (2 * P.h), P.c * (x[0] - x[1])
+    f = ca.vertcat(u[0], u[1], -k * ca.sin(psi) * (u[0] + u[1]), k * ca.cos(psi) * (u[0] + u[1]))
+    ref = rh.trapezoidal(f=f, L=(u[0] ** 2 + u[1] ** 2) / 2, x=x, u=u, t=t, X=zt[:, :4], U=U,
+                         x_start=zt[0, :4], x_end=zt[-1, :4])
+    order = np.concatenate([[4 * j + i for i in range(4)] + [4 * (N + 1) + 2 * j, 4 * (N + 1) + 2 * j + 1]
+                            for j in range(N + 1)])
+    H = ref["H_L"][np.ix_(order, order)]
+    np.testing.assert_allclose(block_diag(*mine["blocks"]), H, rtol=0, atol=1e-10 * np.max(np.abs(H)))
+    assert conjugate.reduced_hessian_index(P, third_extremal, N)["inertia"] == list(
+        rh.inertia(ref["H_L"], ref["J_g"]))
+
+
+def test_focal_times_of_the_free_attitude_are_the_reduced_problems(third_extremal):
+    """The whole problem on SO(3) x R^4 (attitude free at T) against the reduced (24) with fixed
+    ends and the generated Jacobian only: backward (focal) and forward (conjugate) times agree,
+    and the index is 1 both ways and by the reduced Hessian on two meshes."""
+    from rollingrobots import second_order as so
+    from rollingrobots.sphero import conjugate
+
+    z0, pa = third_extremal, P.as_array()
+    red = so.jacobi_fields(lambda t, x, q: np.split(gopt.canonical_rhs(np.concatenate([x, q]), pa), 2),
+                           z0[:4], z0[4:], 10.0,
+                           jacobian=lambda t, x, q: gopt.canonical_jacobian(np.concatenate([x, q]), pa))
+    back = so.conjugate_times(red, end_projection=np.zeros((4, 4))).times
+    fwd = so.conjugate_times(red).times
+    cert = conjugate.certify(P, z0)
+    assert len(back) == len(fwd) == 1
+    np.testing.assert_allclose(cert["conjugate_times"], back, rtol=0, atol=1e-8)
+    np.testing.assert_allclose(cert["conjugate_times_forward"], fwd, rtol=0, atol=1e-8)
+    assert cert["morse_index"] == cert["morse_index_forward"] == 1
+    assert [d["negative"] for d in cert["reduced_hessian"]] == [1, 1]
+    assert cert["local_minimum"] is False
+    assert 0.0 < cert["t_min"] < 10.0 and cert["legendre_min_eig"] == 1.0
+
+
+def test_least_cost_extremal_is_a_local_minimum():
+    from rollingrobots.sphero import conjugate
+
+    z0 = extremals.shoot(P, LEAST_COST)["z0"]
+    cert = conjugate.certify(P, z0)
+    assert cert["conjugate_times"] == [] and cert["conjugate_times_forward"] == []
+    assert cert["morse_index"] == 0 and cert["local_minimum"] is True
+    assert [d["negative"] for d in cert["reduced_hessian"]] == [0, 0]
+    curves = conjugate.jacobi_curves(P, z0)
+    assert curves["t"].shape == curves["scaled_det"].shape == curves["sigma_min"].shape
+    trusted = curves["t"] <= 10.0 - curves["t_min"]
+    assert np.all(curves["sigma_min"][trusted] > 1e-8)       # SIGMA_TOL: no focal time there
+
+
+def test_second_order_refuses_bad_input():
+    from rollingrobots.sphero import conjugate
+
+    with pytest.raises(ValueError, match=r"z0 = .* out of range"):
+        conjugate.certify(P, [0.0] * 7)
+    with pytest.raises(ValueError, match=r"N = 1 is out of range"):
+        conjugate.reduced_hessian_index(P, [0.0, 0, 0, 0] + LEAST_COST, 1)
+    with pytest.raises(TypeError, match="SpheroParameters"):
+        conjugate.full_field({"r": 1.0})
