@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 
 from rollingrobots.ball import ball_maneuver as bm
-from rollingrobots.ball import obstacle_branches as obr
-from rollingrobots.ball import obstacle_branches_cache as obc
-from rollingrobots.ball import obstacle_course as oc
+from rollingrobots.ball.obstacle import branches as obr
+from rollingrobots.ball.obstacle import branches_cache as obc
+from rollingrobots.ball.obstacle import course as oc
 
 
 @pytest.fixture(scope="module")
@@ -26,7 +26,7 @@ def fam():
 @pytest.fixture(scope="module")
 def cache():
     c = obc.load_cache()
-    assert c is not None, "the stored cache is missing: python -m rollingrobots.ball.obstacle_branches_cache --store"
+    assert c is not None, "the stored cache is missing: python -m rollingrobots.ball.obstacle.branches_cache --store"
     return c
 
 
@@ -130,7 +130,7 @@ def test_family_ending_free_is_the_near_family_by_its_trace(fam, cache):
     piece of trace 2 (the near right family) in the cache's own arrays, ending at s = 0.4 (rho +
     4 eps = 0.2 + 4 * 0.05 by hand); no left family ends at the other free end (the left family's
     trace starts there), and a bad side names the valid ones."""
-    from rollingrobots.ball.obstacle_results import branch_lists
+    from rollingrobots.ball.obstacle.results import branch_lists
 
     brs = [{k: br[k] for k in ("side", "s", "cost", "min_clearance")} for br in branch_lists(cache)]
     near = obr.family_ending_free(fam, brs, "right", leaving="left")
@@ -186,7 +186,7 @@ def test_continuation_from_fig33_lands_on_the_stored_family(fam, cache):
 def test_near_family_from_the_mirrored_reference(fam, cache):
     """Trace 4 from nothing but the stored Fig. 3.3 solution (reproduced from nothing by
     test_pr_fig33.py): the height continuation down to no obstacle and the radius continuation at
-    the mirrored centre (obstacle_branches_cache.near_reference, at the traces' tolerance) reach
+    the mirrored centre (rollingrobots.ball.obstacle.branches_cache.near_reference, at the traces' tolerance) reach
     the stored reference -- its offset is -s0 (the mirror image (0.4, 0.55) of (0.55, 0.4), by
     hand), its cost and the costs recorded along the radius continuation are the stored ones, and
     it passes right -- and
@@ -284,7 +284,7 @@ def test_bad_obstacle_settings_are_refused():
 
 
 def test_joined_traces_by_hand():
-    """Two traces from one point as one (obstacle_branches_cache.joined): the first reversed
+    """Two traces from one point as one (rollingrobots.ball.obstacle.branches_cache.joined): the first reversed
     without its start, then the second; arclength negative along the first; a turning point of
     each re-indexed (by hand: back turns at its index 2 of 4 -> joined index 1, fwd at 1 -> 4)."""
     def tr(s, folds):

@@ -1,5 +1,5 @@
 """Where a side of the cost map ends (issue 12 sec. 3): the cold starts of
-rollingrobots.ball.obstacle_cold and the edge decisions of rollingrobots.ball.obstacle_edges.
+rollingrobots.ball.obstacle.cold_start and the edge decisions of rollingrobots.ball.obstacle.map_edges.
 
 The chapter pr_obstacle_branches computes the cold starts and the second kind of extremal in every
 build (its key numbers are in tests/expected/pr_obstacle_branches.json); here are their input
@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 
 from rollingrobots.ball import ball_maneuver as bm
-from rollingrobots.ball import obstacle_branches as obr
-from rollingrobots.ball import obstacle_cold as ocold
-from rollingrobots.ball import obstacle_edges as oe
+from rollingrobots.ball.obstacle import branches as obr
+from rollingrobots.ball.obstacle import cold_start as ocold
+from rollingrobots.ball.obstacle import map_edges as oe
 
 
 @pytest.fixture(scope="module")
@@ -50,11 +50,11 @@ def test_bad_edges_and_cold_starts_are_refused(fam):
 
 
 def test_stored_edges_cover_every_solved_failed_pair():
-    from rollingrobots.ball import obstacle_map as om
+    from rollingrobots.ball.obstacle import cost_map as om
 
     stored = oe.load_edges()
     assert stored is not None, ("data/sweeps/pr-fig3.3/edges.json is missing: "
-                                "python -m rollingrobots.ball.obstacle_edges --store")
+                                "python -m rollingrobots.ball.obstacle.map_edges --store")
     for side in ("left", "right"):
         want = {(tuple(np.round(a, 9)), tuple(np.round(b, 9)))
                 for a, b in om.solved_failed_edges(om.grid_of(om.load_sweep(side)))}

@@ -178,9 +178,9 @@ SIDES = ("left", "right")
 
 
 def _stored(side):
-    from rollingrobots.ball import obstacle_map
+    from rollingrobots.ball.obstacle import cost_map
 
-    return obstacle_map.load_sweep(side)
+    return cost_map.load_sweep(side)
 
 
 def _near(points, center):
@@ -200,7 +200,7 @@ def test_stored_fig33_points_are_what_the_pipeline_computes(side):
     Tolerances: the cost to 1e-7 relative and the clearance to 1e-6 (the same code on another
     machine may round differently; on this one they are equal)."""
     from rollingrobots import catalogue
-    from rollingrobots.ball import obstacle_sides
+    from rollingrobots.ball.obstacle import sides
 
     stored = _stored(side)
     if stored is None:
@@ -210,7 +210,7 @@ def test_stored_fig33_points_are_what_the_pipeline_computes(side):
     # not the reference's own centre (the grid's 0.5499999999999999 is 1e-16 from Fig. 3.3's 0.55)
     ok = [p for p in ok if np.hypot(p["set"]["obstacle_x"] - ref[0], p["set"]["obstacle_y"] - ref[1]) > 1e-6]
     p = _near(ok, ref)
-    obstacle_sides._NODES.clear()
+    sides._NODES.clear()
     a, b = catalogue.reproduce(stored["id"], **p["set"]).numbers, p["numbers"]
     assert a["side_taken"] == b["side_taken"] and a["obstacle"] == b["obstacle"]
     assert a["position_steps"] == b["position_steps"]
@@ -231,9 +231,9 @@ def test_the_sweeps_right_side_is_on_section_1s_right_branches_about_the_0195_fo
     0.03 apart).  That branch is the near family: trace 1's points after its fold agree with
     trace 2's where both have points (0.26 <= s <= 0.37) to 1 %, and the far branch (trace 1
     before its fold) costs at least 3 % less there, so the 1 % decides the branch."""
-    from rollingrobots.ball import obstacle_map
+    from rollingrobots.ball.obstacle import cost_map
     from rollingrobots.ball.ball_maneuver import BallManeuver
-    from rollingrobots.ball.obstacle_branches_cache import load_cache
+    from rollingrobots.ball.obstacle.branches_cache import load_cache
 
     stored = _stored("right")
     assert stored is not None, "the stored right-side sweep is missing (data/sweeps/pr-fig3.3/right/)"
@@ -243,8 +243,8 @@ def test_the_sweeps_right_side_is_on_section_1s_right_branches_about_the_0195_fo
     assert len(f1) == 1 and S[f1[0]] == pytest.approx(0.1946, abs=1e-4)
     one = np.flatnonzero(tid == 1)
     pre, post = one[one <= f1[0]], one[one >= f1[0]]
-    near = np.flatnonzero(tid == obstacle_map.NEAR_TRACE)
-    near = near[near >= max(int(f) for f in cache["fold_index"] if tid[f] == obstacle_map.NEAR_TRACE)]
+    near = np.flatnonzero(tid == cost_map.NEAR_TRACE)
+    near = near[near >= max(int(f) for f in cache["fold_index"] if tid[f] == cost_map.NEAR_TRACE)]
     both = (S[post] >= 0.26) & (S[post] <= S[near].max())
     o = np.argsort(S[near])
     c_near = np.interp(S[post][both], S[near][o], C[near][o])
@@ -254,8 +254,8 @@ def test_the_sweeps_right_side_is_on_section_1s_right_branches_about_the_0195_fo
     c_far = np.interp(S[post][both], S[pre][op], C[pre][op])
     assert np.all(c_far < 0.97 * C[post][both])
     man = BallManeuver.from_json(kind="tanh")
-    g = {"right": obstacle_map.grid_of(stored)}
-    rows = [r for r in obstacle_map.perpendicular_costs(g, man) if r["right_status"] == "solved"]
+    g = {"right": cost_map.grid_of(stored)}
+    rows = [r for r in cost_map.perpendicular_costs(g, man) if r["right_status"] == "solved"]
     below = [r for r in rows if r["s"] < S[f1[0]]]
     assert len(below) >= 4, rows
     for r in below:                    # one right-passing solution there: the near family
@@ -268,11 +268,11 @@ def test_the_sweeps_right_side_is_on_section_1s_right_branches_about_the_0195_fo
 
 def test_a_stored_failed_fig33_point_fails_again_with_its_message():
     """The failed point of the stored left-side sweep nearest its reference (a side's solution
-    lost on the way, :class:`~rollingrobots.ball.obstacle_sides.SideLost`; not a point that a
+    lost on the way, :class:`~rollingrobots.ball.obstacle.sides.SideLost`; not a point that a
     stopped sweep did not run, ``NotComputed``), recomputed in a fresh process state: it fails
     again, with the stored error text."""
     from rollingrobots import catalogue
-    from rollingrobots.ball import obstacle_sides
+    from rollingrobots.ball.obstacle import sides
 
     stored = _stored("left")
     if stored is None:
@@ -282,8 +282,8 @@ def test_a_stored_failed_fig33_point_fails_again_with_its_message():
         pytest.skip("every point of the stored left-side sweep was solved")
     p = _near(failed, (0.55, 0.4))
     assert p["error"].startswith("SideLost: the left-side solution could not be continued"), p["error"]
-    obstacle_sides._NODES.clear()
-    with pytest.raises(obstacle_sides.SideLost) as exc:
+    sides._NODES.clear()
+    with pytest.raises(sides.SideLost) as exc:
         catalogue.reproduce(stored["id"], **p["set"])
     assert f"SideLost: {exc.value}" == p["error"]
 
@@ -292,12 +292,12 @@ def test_path_step_is_validated_and_its_lattice_path_is_the_grid():
     """``path_step`` (pr-fig3.3) rejects a negative value naming the range; the lattice path
     from Fig. 3.3's centre walks v_1, then v_2, through the 0.05 grid's nodes (by hand)."""
     from rollingrobots import settable
-    from rollingrobots.ball import obstacle_sides
+    from rollingrobots.ball.obstacle import sides
 
     with pytest.raises(ValueError, match=r"path_step = -0.1 is out of range \(valid range: path_step >= 0"):
         catalogue.validate("pr-fig3.3", {"path_step": -0.1})
-    path = obstacle_sides.lattice_path([0.55, 0.4, 0.2, 20.0], [0.35000000000000003, 0.3, 0.2, 20.0], 0.05)
+    path = sides.lattice_path([0.55, 0.4, 0.2, 20.0], [0.35000000000000003, 0.3, 0.2, 20.0], 0.05)
     assert [w[:2].tolist() for w in path] == [[0.5, 0.4], [0.45, 0.4], [0.4, 0.4], [0.35, 0.4], [0.35, 0.35],
                                               [0.35, 0.3]]
-    assert [w[:2].tolist() for w in obstacle_sides.lattice_path([0.55, 0.4, 0.2, 20.0], [0.3, 0.7, 0.2, 20.0],
+    assert [w[:2].tolist() for w in sides.lattice_path([0.55, 0.4, 0.2, 20.0], [0.3, 0.7, 0.2, 20.0],
                                                                  0.0)] == [[0.3, 0.7]]

@@ -14,6 +14,8 @@ generated at every build, like the status and ledger pages, and not committed.
 True
 >>> any(m.rsplit(".", 1)[-1].startswith("_") for m in mods)
 False
+>>> [t for t, pred in PARTS if pred("rollingrobots.ball.obstacle.sides")][0]
+"Putkaradze & Rogers: the ball's obstacle problem (rollingrobots.ball.obstacle)"
 """
 
 from __future__ import annotations
@@ -32,6 +34,9 @@ def _shared(m: str) -> bool:
 
 PARTS = [("Shared core", _shared),
          ("Ohsawa: the Sphero (rollingrobots.sphero)", lambda m: m.startswith("rollingrobots.sphero")),
+         # the obstacle package before the rest of rollingrobots.ball, which would take it too
+         ("Putkaradze & Rogers: the ball's obstacle problem (rollingrobots.ball.obstacle)",
+          lambda m: m == "rollingrobots.ball.obstacle" or m.startswith("rollingrobots.ball.obstacle.")),
          ("Putkaradze & Rogers: the ball and the disk (rollingrobots.ball)", lambda m: m.startswith("rollingrobots.ball")),
          ("Fiori: the yoke-pendulum robot (rollingrobots.yoke)", lambda m: m.startswith("rollingrobots.yoke")),
          ("Generated modules (rollingrobots.generated)", lambda m: m.startswith("rollingrobots.generated"))]

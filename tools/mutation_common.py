@@ -135,21 +135,25 @@ OWN_TESTS = {
                                    "tests/test_cli.py::test_settings_are_used"],
     # Appendix A: the two transcriptions, the audit and the display share one selection (one clean
     # run), the one of the module they were split from; appendix_a.table is data only, not mutated
+    # the label that orders two extremals' costs (it decides lower_local_optimum and the
+    # obstacle problem's cheaper kind): the tests of its rule and of its constant
+    "rollingrobots.ball.cost_order": ["tests/test_status_labels.py", "-k",
+                                      "lower_local_optimum or cheaper_kind"],
     "rollingrobots.ball.appendix_a.disk": ["tests/test_pr_appendix_a.py", "tests/test_ledger_pr_appendix.py"],
     "rollingrobots.ball.appendix_a.ball": ["tests/test_pr_appendix_a.py", "tests/test_ledger_pr_appendix.py"],
     "rollingrobots.ball.appendix_a.audit": ["tests/test_pr_appendix_a.py", "tests/test_ledger_pr_appendix.py"],
     "rollingrobots.ball.appendix_a.display": ["tests/test_pr_appendix_a.py", "tests/test_ledger_pr_appendix.py"],
-    "rollingrobots.ball.obstacle_results": ["tests/test_pr_obstacle_branches.py"],
+    "rollingrobots.ball.obstacle.results": ["tests/test_pr_obstacle_branches.py"],
     # the branch tests only (test_pr_obstacle_edges calls it too, but another 190 s clean run a mutant)
-    "rollingrobots.ball.obstacle_branches": ["tests/test_pr_obstacle_branches.py"],
-    "rollingrobots.ball.obstacle_branches_cache": ["tests/test_pr_obstacle_branches.py"],
-    "rollingrobots.ball.obstacle_course": ["tests/test_pr_obstacle_branches.py"],
-    "rollingrobots.ball.obstacle_edges": ["tests/test_pr_obstacle_edges.py"],
-    "rollingrobots.ball.obstacle_cold": ["tests/test_pr_obstacle_edges.py"],
-    "rollingrobots.ball.obstacle_map": ["tests/test_pr_obstacle_edges.py"],
+    "rollingrobots.ball.obstacle.branches": ["tests/test_pr_obstacle_branches.py"],
+    "rollingrobots.ball.obstacle.branches_cache": ["tests/test_pr_obstacle_branches.py"],
+    "rollingrobots.ball.obstacle.course": ["tests/test_pr_obstacle_branches.py"],
+    "rollingrobots.ball.obstacle.map_edges": ["tests/test_pr_obstacle_edges.py"],
+    "rollingrobots.ball.obstacle.cold_start": ["tests/test_pr_obstacle_edges.py"],
+    "rollingrobots.ball.obstacle.cost_map": ["tests/test_pr_obstacle_edges.py"],
     # the sweep tests that call it (the stored Fig. 3.3 points, the right side's branch, a stored
     # failure, the path step), without the Dask cluster runs
-    "rollingrobots.ball.obstacle_sides": ["tests/test_sweep.py", "-k", "stored_fig33_points or right_side or "
+    "rollingrobots.ball.obstacle.sides": ["tests/test_sweep.py", "-k", "stored_fig33_points or right_side or "
                                           "stored_failed or path_step"],
 }
 

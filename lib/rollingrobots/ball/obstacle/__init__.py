@@ -10,4 +10,5 @@ term (3.45) of (3.46) or (3.47)) and the book's continuations of it in the obsta
 - :mod:`~rollingrobots.ball.obstacle.map_edges`: where a side of the cost map ends, traced along the grid's edges.
 - :mod:`~rollingrobots.ball.obstacle.figures`: the figures of the three results below.
 - :mod:`~rollingrobots.ball.obstacle.results`: ``pr-fig3.3``, ``pr-obstacle-course``, ``pr-obstacle-branches``.
+- :mod:`~rollingrobots.ball.obstacle.entries`: their registry entries, criteria and ``--set`` settings.
 """

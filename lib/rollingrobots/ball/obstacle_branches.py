@@ -1,7 +1,0 @@
-"""Moved to :mod:`rollingrobots.ball.obstacle.branches`; this alias goes when the catalogue names the new path."""
-
-import sys
-
-from rollingrobots.ball.obstacle import branches as _moved
-
-sys.modules[__name__] = _moved
