@@ -12,9 +12,11 @@ import numpy as np
 import pytest
 
 from rollingrobots.ball import disk_control, dynamics
+from rollingrobots.ball import disk_second_order as dso
 from rollingrobots.ball.disk_maneuver import BVPSolveError, DiskManeuver, cold_comparison, mesh_refinement, verify
 from rollingrobots.continuation import ContinuationError, natural_parameter
 from rollingrobots.direct import sympy_to_casadi
+from rollingrobots.reduced_hessian import inertia
 
 MAN = DiskManeuver.from_json()
 
@@ -23,6 +25,22 @@ MAN = DiskManeuver.from_json()
 def solved():
     out = MAN.solve()
     return out, verify(MAN, out)
+
+
+@pytest.fixture(scope="module")
+def cold(solved):
+    return cold_comparison(MAN, solved[0])
+
+
+@pytest.fixture(scope="module")
+def certificates(solved, cold):
+    """The second-order certificate of both extremals, each on the two meshes of its direct
+    solutions (200 and 400 intervals)."""
+    out = solved[0]
+    fine = MAN.direct(MAN.alpha, 2 * MAN.direct_intervals, guess=out["direct"])
+    return {"continuation": dso.certificate(MAN, out["result"], [out["direct"], fine]),
+            "cold start": dso.certificate(MAN, cold["result_from_cold"],
+                                          [cold["direct_cold"], cold["direct_cold_fine"]])}
 
 
 def test_boundary_conditions_and_collocation(solved):
@@ -71,19 +89,18 @@ def test_direct_and_indirect_costs_agree(solved):
     assert (4 * fine["cost"] - out["direct"]["cost"]) / 3 == pytest.approx(J, rel=1e-4)
 
 
-def test_cold_direct_start_converges_to_an_extremal_of_3_28(solved):
+def test_cold_direct_start_converges_to_an_extremal_of_3_28(solved, cold):
     """Issue 10 item 1: the direct method started cold (rest, straight line; it knows nothing of any
     indirect solution) at the final alpha, on the same mesh pair (200, 400 intervals).
 
     Its two costs converge as h^2 (ratio of the errors 3.5-4.5) to the cost of the extremal that
     solve_bvp reaches from the cold solution, which passes the independent checks of ``verify``.
-    The cold start lands on another local optimum than the continuation (different mass motions);
-    its cost is lower (the chapter's key numbers hold both).  Not independent: the direct method's
+    The cold start lands on another extremal than the continuation (different mass motions);
+    its cost is lower (the chapter's key numbers hold both; both are local minima, below).  Not independent: the direct method's
     dynamics and the generated TPBVP come from the same SymPy derivation of (2.6) (the H_u and
     re-simulation checks use the hand-written (2.6)).
     """
-    out, _ = solved
-    c = cold_comparison(MAN, out)
+    c = cold
     J = c["cost_indirect_from_cold"]
     ratio = (c["cost_direct_cold"] - J) / (c["cost_direct_cold_fine"] - J)
     assert 3.5 < ratio < 4.5
@@ -93,6 +110,90 @@ def test_cold_direct_start_converges_to_an_extremal_of_3_28(solved):
     assert v["min_normal_force"] > 0
     # another extremal, not the continuation's seen again: the masses move differently
     assert np.max(np.abs(np.subtract(c["net_turns_cold"], c["net_turns_continuation"]))) > 0.5
+
+
+@pytest.mark.parametrize("name", ["continuation", "cold start"])
+def test_both_extremals_are_local_minima_by_jacobi_fields_and_by_the_reduced_hessian(certificates, name):
+    """Indirect: strengthened Legendre (H_uu = diag(gamma), least eigenvalue min gamma = 1 by
+    (3.25)), no focal time of the end condition (3.8) in [t_min, b] backward, index 0.  Direct,
+    sharing only the problem: the transcription's reduced Hessian has no negative and no zero
+    eigenvalue on 200 and 400 intervals, its least eigenvalue a fixed fraction of the largest
+    (measured 0.142 and 0.079, moving < 1 % between the meshes: far from EIG_RTOL = 1e-10), at
+    IPOPT's solution (KKT residual of the least-squares multipliers ~1e-13 measured, 1e-8
+    allowed: IPOPT's tolerance is 1e-9).  The re-integrated extremal stays on the BVP solution
+    (5e-10 and 1e-9 measured at b; 1e-6 allowed: the BVP's own tolerance is 1e-8 relative)."""
+    c = certificates[name]
+    so = c["second_order"]
+    assert so["legendre_min_eig"] == pytest.approx(min(MAN.gamma), abs=1e-12)
+    assert so["conjugate_times"] == [] and so["morse_index"] == 0 and so["local_minimum"] is True
+    assert so["reduced_hessian_negative_eigenvalues"] == 0 and c["indirect_direct_agree"]
+    meshes = c["reduced_hessian"]
+    assert [m["intervals"] for m in meshes] == [200, 400]
+    assert [(m["negative"], m["zero"]) for m in meshes] == [(0, 0), (0, 0)]
+    assert all(m["kkt_residual"] < 1e-8 for m in meshes)
+    rel = [m["least_eigenvalue_relative"] for m in meshes]
+    assert min(rel) > 1e-3 and abs(rel[0] - rel[1]) < 0.05 * rel[1]
+    assert c["reintegration_error"] < 1e-6
+    # the short arc before b left to the theorem (strengthened Legendre): T 2^-4 measured
+    assert 0 < c["focal_search_t_min"] <= (MAN.b - MAN.a) / 8
+    assert c["end_tangent_dimension"] == 1
+
+
+def test_the_end_condition_needs_its_curvature_term(certificates):
+    """Without S = (nu . psi)_xx (the flat end: fields ending in V x V^perp) each extremal would
+    have one focal time in (a, b), index 1: a verdict the reduced Hessian, which differentiates
+    the constraint Pi = Delta_b itself, contradicts (0 negative eigenvalues above).  S on the end
+    tangent is positive (2.09 and 1.64 measured)."""
+    for c in certificates.values():
+        flat = c["flat_end_focal_times"]
+        assert len(flat) == 1 and MAN.a < flat[0] < MAN.b
+        assert c["end_hessian_on_tangent"] > 0.5
+
+
+def test_end_hessian_is_nu1_times_the_hand_written_hessian_of_pi(solved):
+    """S from the generated final_conditions_jacobian against central second differences of Pi
+    written here from the rails ((3.8): Pi = (cos phi sum m_i zeta_i1 - sin phi sum m_i zeta_i3)/M,
+    the other rows of psi are linear, so S = nu_1 Pi_xx in (theta_1, theta_2, phi) and 0
+    elsewhere).  Step 1e-4: truncation ~1e-8 and rounding ~1e-8 in Pi_xx, times |nu_1| ~ 120."""
+    res = solved[0]["result"]
+    yb, nu = res.y[:, -1], res.p
+    S = dso.end_condition(MAN, yb, nu)["S"]
+    p = MAN.robot
+    m = np.array([p.m0, *p.masses])
+
+    def Pi(q):                                  # q = (theta_1, theta_2, phi)
+        z1 = [p.zeta0[0]] + [float(rail.zeta(np.array([q[i]]))[0, 0]) for i, rail in enumerate(p.rails)]
+        z3 = [p.zeta0[2]] + [float(rail.zeta(np.array([q[i]]))[0, 2]) for i, rail in enumerate(p.rails)]
+        return (np.cos(q[2]) * np.dot(m, z1) - np.sin(q[2]) * np.dot(m, z3)) / m.sum()
+
+    q0, h, E = np.array([yb[0], yb[1], yb[4]]), 1e-4, np.eye(3)
+    hess = np.array([[(Pi(q0 + h * (E[i] + E[j])) - Pi(q0 + h * (E[i] - E[j])) - Pi(q0 - h * (E[i] - E[j]))
+                       + Pi(q0 - h * (E[i] + E[j]))) / (4 * h * h) for j in range(3)] for i in range(3)])
+    idx = [0, 1, 4]
+    np.testing.assert_allclose(S[np.ix_(idx, idx)], nu[0] * hess, atol=1e-5)
+    rest = np.ones(6, bool)
+    rest[idx] = False
+    assert np.max(np.abs(S[rest])) == 0.0 and np.max(np.abs(S[:, rest])) == 0.0
+    assert np.max(np.abs(S)) > 1.0                       # the curvature is there
+
+
+def test_reduced_hessian_by_elimination_is_the_dense_null_space_one(solved):
+    """The elimination (sparse LU of the states' Jacobian) against rollingrobots.reduced_hessian's
+    SVD null space on a coarse mesh (30 intervals, warm-started from the 200-interval solution):
+    the same inertia, and the same least eigenvalue relative to the largest (congruence keeps the
+    pencil's eigenvalues those of the orthonormal basis; they agree to 1e-8)."""
+    small = MAN.direct(MAN.alpha, 30, guess=solved[0]["direct"])
+    elim = dso.reduced_hessian_inertia(MAN, small)
+    d = dso.transcription_hessian(MAN, small)
+    Jg, grad = d["J_g"].toarray(), d["grad"]
+    mult = -np.linalg.lstsq(Jg.T, grad, rcond=None)[0]
+    H = d["H_L"](mult).toarray()
+    assert inertia(H, Jg) == (elim["negative"], elim["zero"], elim["positive"]) == (0, 0, 57)
+    _, s, Vt = np.linalg.svd(Jg)
+    Z = Vt[int(np.sum(s > max(Jg.shape) * np.finfo(float).eps * s[0])):].T
+    lam = np.linalg.eigvalsh(Z.T @ H @ Z)
+    assert elim["least_eigenvalue_relative"] == pytest.approx(lam[0] / np.max(np.abs(lam)), abs=1e-8)
+    assert elim["kkt_residual"] < 1e-8
 
 
 def test_mesh_refinement_converges(solved):

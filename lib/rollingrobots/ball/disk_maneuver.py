@@ -1,5 +1,7 @@
 """The disk's optimal maneuver (Putkaradze & Rogers Sec. 3.1): direct warm start, indirect TPBVP, continuation.
 
+The extremals it finds are certified (second-order conditions) by :mod:`rollingrobots.ball.disk_second_order`.
+
 Pipeline (:meth:`DiskManeuver.solve`):
 
 1. direct transcription (:mod:`rollingrobots.direct`, trapezoidal collocation + IPOPT) at the weak
@@ -106,12 +108,18 @@ class DiskManeuver:
 
     # -- direct transcription ----------------------------------------------------------------
 
-    def direct(self, alpha: float, intervals: int | None = None, guess: dict | None = None) -> dict:
-        """Trapezoidal collocation of (3.18) at tracking weight ``alpha`` (IPOPT through CasADi)."""
+    def casadi_model(self, alpha: float) -> dict:
+        """(3.18) at tracking weight ``alpha`` as CasADi expressions, for the direct transcription.
+
+        Returns ``f``, ``L`` (SX of the symbols ``x`` (2n + 2), ``u`` (n), ``w`` (1, the desired
+        position z_d)) and ``boundary(x_a, x_b)``, the equalities (3.7), (3.8): the SymPy
+        derivation of :mod:`rollingrobots.ball.disk_control` translated, not a second model.
+        :meth:`direct` solves it; :mod:`rollingrobots.ball.disk_second_order` differentiates it.
+        """
         import casadi as ca
 
         from rollingrobots.ball import disk_control
-        from rollingrobots.direct import costate_estimate, solve_trapezoidal, sympy_to_casadi
+        from rollingrobots.direct import sympy_to_casadi
 
         p, n = self.robot, self.robot.n
         d = disk_control.derive(n)
@@ -144,6 +152,15 @@ class DiskManeuver:
                                   [*(xb[i] for i in range(2 * n + 2)), *prob.vector, *tg, *zb_vals])
             return ca.vertcat(sig, psi)
 
+        return {"f": f, "L": L, "x": x, "u": u, "w": w, "boundary": boundary}
+
+    def direct(self, alpha: float, intervals: int | None = None, guess: dict | None = None) -> dict:
+        """Trapezoidal collocation of (3.18) at tracking weight ``alpha`` (IPOPT through CasADi)."""
+        from rollingrobots.direct import costate_estimate, solve_trapezoidal
+
+        p, n = self.robot, self.robot.n
+        model = self.casadi_model(alpha)
+        f, L, x, u, w, boundary = (model[k] for k in ("f", "L", "x", "u", "w", "boundary"))
         N = int(intervals or self.direct_intervals)
         t = np.linspace(self.a, self.b, N + 1)
         if guess is None:                      # masses resting, disk rolling along the desired path
@@ -380,8 +397,10 @@ def cold_comparison(man: DiskManeuver, out: dict) -> dict:
     Returns the two costs, their Richardson extrapolation (the trapezoidal cost error is O(h^2)),
     and the extremal of (3.28) that solve_bvp reaches from the cold direct solution (its costate
     from the IPOPT multipliers): its cost, the checks of :func:`verify`, and the masses' net turns,
-    beside those of the continuation's extremal ``out``.  When the two extremals differ, the
-    cold start found another local optimum; the lower cost says which is better.
+    beside those of the continuation's extremal ``out``; ``direct_cold`` and ``direct_cold_fine``
+    the two direct solutions (for the reduced Hessian of :mod:`rollingrobots.ball.disk_second_order`).
+    When the two extremals differ, the cold start found another extremal; the lower cost says
+    which is cheaper, the second-order certificate whether each is a local minimum.
     """
     N1, N2 = man.direct_intervals, 2 * man.direct_intervals
     t0 = time.perf_counter()
@@ -403,7 +422,7 @@ def cold_comparison(man: DiskManeuver, out: dict) -> dict:
             "max_phi_difference": float(np.max(np.abs(checks["samples"]["y"][2 * man.robot.n]
                                                       - y_cont[2 * man.robot.n]))),
             "checks_from_cold": {k: v for k, v in checks.items() if k != "samples"},
-            "result_from_cold": res, "direct_cold": coarse}
+            "result_from_cold": res, "direct_cold": coarse, "direct_cold_fine": fine}
 
 
 def gravity_acceleration_cap(robot: BallParameters, n_grid: int = 73) -> dict:

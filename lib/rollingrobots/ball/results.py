@@ -285,12 +285,19 @@ def disk_tracking(*, fast: bool = False, robot: dict | None = None, **settings) 
     Re-created with the book's parameters (1 radius in 10 time units instead of Fig. 3.1's 10 in 2,
     out of reach of two 0.1 masses; data/pr_disk_tracking.json).  Besides the pipeline's extremal,
     the direct method is started cold (rest, straight line) at the final alpha on the same mesh pair;
-    the extremal of (3.28) it leads to is reported beside the pipeline's.
+    the extremal of (3.28) it leads to is reported beside the pipeline's.  Both are certified
+    (:func:`rollingrobots.ball.disk_second_order.certificate`: Jacobi fields with the end condition
+    of (3.8), and the reduced Hessian of the transcription on both meshes); ``extremals`` lists
+    them with their certificates, and the headline (``headline_extremal``, ``cost_headline``,
+    ``second_order``) is the cheapest certified local minimum (the cheapest extremal if none is,
+    ``headline_certified`` False).  ``cost_indirect`` stays the continuation's extremal.
     ``robot``: overrides of the disk's parameters (``BallParameters.replace``); ``settings``: of the maneuver.
     """
     import dataclasses
+    import time
 
     from rollingrobots.ball.disk_maneuver import DiskManeuver, cold_comparison, mesh_refinement, verify
+    from rollingrobots.ball.disk_second_order import certificate
 
     man = DiskManeuver.from_json(**settings)
     if robot:
@@ -303,6 +310,17 @@ def disk_tracking(*, fast: bool = False, robot: dict | None = None, **settings) 
     res = out["result"]
     cost = man.cost(res)
     richardson = (4 * fine["cost"] - out["direct"]["cost"]) / 3      # trapezoidal cost error is O(h^2)
+    t_cert = time.perf_counter()
+    extremals = []
+    for name, r, directs, J, turns in (
+            ("continuation", res, [out["direct"], fine], cost, cold["net_turns_continuation"]),
+            ("cold start", cold["result_from_cold"], [cold["direct_cold"], cold["direct_cold_fine"]],
+             cold["cost_indirect_from_cold"], cold["net_turns_cold"])):
+        c = certificate(man, r, directs)
+        extremals.append({"name": name, "cost": J, "net_turns": turns, "second_order": c.pop("second_order"),
+                          "certificate": c})
+    certified = [e for e in extremals if e["second_order"]["local_minimum"]]
+    headline = min(certified or extremals, key=lambda e: e["cost"])
     s = checks.pop("samples")
     n = man.robot.n
     numbers = {
@@ -317,7 +335,11 @@ def disk_tracking(*, fast: bool = False, robot: dict | None = None, **settings) 
         "min_normal_force": checks["min_normal_force"], "z_final": checks["z_final"],
         "solve_seconds": out["solve_seconds"],
         "checks": checks, "mesh_refinement": mesh,
-        "cold_start": {k: v for k, v in cold.items() if k not in ("result_from_cold", "direct_cold")},
+        "cold_start": {k: v for k, v in cold.items() if k not in ("result_from_cold", "direct_cold",
+                                                                   "direct_cold_fine")},
+        "headline_extremal": headline["name"], "cost_headline": headline["cost"],
+        "headline_certified": bool(certified), "second_order": headline["second_order"],
+        "extremals": extremals, "second_order_seconds": time.perf_counter() - t_cert,
         "continuation": [p.as_dict() | {"alpha": man.alpha_at(p.mu)} for p in out["path"]],
         "settings": {k: getattr(man, k) for k in ("a", "b", "z_a", "z_b", "a_e", "b_e", "eps", "gamma",
                                                      "alpha_start", "alpha", "beta", "delta", "bvp_tol")},
