@@ -222,7 +222,8 @@ def optimal_gait(*, fast: bool = False, T_steering: float = T_STEERING, n_starts
             "direct_N": len(res["direct"]["t"]) - 1, "shooting_M": best["M"],
             "steps_per_segment": best["steps_per_segment"], "n_stored_extremals": res["n_stored"],
             "extremals": [{"cost": s["cost"], "z": s["z"][:7].tolist(), "source": s["source"],
-                           "second_order": c.second_order} for s, c in zip(res["found"], certs)],
+                           "second_order": c.second_order, "second_order_checks": c.checks()}
+                          for s, c in zip(res["found"], certs)],
             "second_order": certs[0].second_order,
             "second_order_checks": certs[0].checks(),
         })

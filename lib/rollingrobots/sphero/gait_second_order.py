@@ -28,9 +28,10 @@ largest 2-norm difference of the two scaled matrices on 200 uniform times.  By W
 sigma of the exact matrix differs from the computed one by at most the error's 2-norm; the
 difference of the runs estimates the error of the coarser run, and the finer run, whose sigma is
 used, is about RTOL / RTOL_FINE = 45 times more accurate (DOP853's error is proportional to its
-tolerance): that ratio is the margin.  :func:`rollingrobots.second_order.find_conjugate_times` takes it through its column
-scales: the fields' norms times sigma_tol / SIGMA_TOL, a change of units that turns "sigma >
-SIGMA_TOL" into "sigma > sigma_tol" (and the multiplicity threshold with it).  Below the first
+tolerance): that ratio is the margin.  :func:`rollingrobots.second_order.find_conjugate_times`
+takes it through its column scales: the fields' norms times sigma_tol / SIGMA_TOL, a change of
+units that turns "sigma > SIGMA_TOL" into "sigma > sigma_tol" (and the multiplicity threshold,
+100 times it, with it).  Below the first
 trusted time t_min the Jacobi fields decide nothing; there the certificate is the direct check:
 
 * the reduced Hessian (:mod:`rollingrobots.reduced_hessian`) of the gait's own transcription
