@@ -219,6 +219,17 @@ def test_json_keys_and_export_layout(tmp_path):
         assert keys <= set(t)
         assert np.asarray(t["R_target"]).shape == (3, 3) and len(t["x_target"]) == 2
     assert "ex63_recovered_cost" in numbers
+    # the second-order interface: each target (and each of its extremals) has its own, the top none
+    so_keys = {"method", "legendre_min_eig", "conjugate_times", "morse_index", "local_minimum",
+               "reduced_hessian_negative_eigenvalues"}
+    assert "second_order" not in numbers
+    for t in numbers["targets"]:
+        assert set(t["second_order"]) == so_keys
+        assert t["second_order"] == t["extremals"][0]["second_order"]      # the least-cost one's
+        assert all(set(e["second_order"]) == so_keys for e in t["extremals"])
+        assert isinstance(t["second_order"]["morse_index"], int)
+        assert isinstance(t["second_order"]["local_minimum"], bool)
+        assert isinstance(t["second_order"]["conjugate_times"], list)
     data = np.load(out)
     for n in ("fig6", "steering"):
         t = data[f"{n}_t"]
