@@ -10,8 +10,9 @@ problem (:mod:`rollingrobots.second_order` for the method, Bonnard, Caillau & Tr
    min gamma_i.  The Jacobi fields are the variational equations of (3.28) with the generated
    Jacobian ``tpbvp_jacobian`` (no finite differences), integrated from the fixed initial state
    (3.7) along the extremal re-integrated from (x(a), lambda(a)) of the BVP solution.
-2. **Direct (reduced Hessian).**  The trapezoidal transcription of :meth:`DiskManeuver.direct`
-   (the same CasADi model, :meth:`DiskManeuver.casadi_model`) at IPOPT's solution: the exact
+2. **Direct (reduced Hessian).**  The trapezoidal transcription of
+   :meth:`rollingrobots.ball.disk_maneuver.DiskManeuver.direct` (the same CasADi model,
+   :meth:`rollingrobots.ball.disk_maneuver.DiskManeuver.casadi_model`) at IPOPT's solution: the exact
    Hessian of its Lagrangian on the null space of the constraint Jacobian; its negative
    eigenvalues are the index of the discrete problem (:mod:`rollingrobots.reduced_hessian`), on
    two meshes.
@@ -126,10 +127,11 @@ def jacobi_certificate(man, y0, yb, nu, *, alpha=None, end_hessian=True):
 
 
 def transcription_hessian(man, sol, alpha=None) -> dict:
-    """The trapezoidal transcription of :meth:`DiskManeuver.direct` at the direct solution ``sol``
-    (its ``t``, ``x``, ``u``), differentiated exactly by CasADi: the same defects, cost and
-    boundary equalities as :func:`rollingrobots.direct.solve_trapezoidal`, variables ordered as
-    there (X node by node, then U).  Returns ``grad`` (of J), ``J_g`` and a function ``H_L(lam)``
+    """The trapezoidal transcription of :meth:`rollingrobots.ball.disk_maneuver.DiskManeuver.direct`
+    at the direct solution ``sol`` (its ``t``, ``x``, ``u``), differentiated exactly by CasADi:
+    the same defects, cost and boundary equalities as
+    :func:`rollingrobots.direct.solve_trapezoidal`, variables ordered as there (X node by node,
+    then U).  Returns ``grad`` (of J), ``J_g`` and a function ``H_L(lam)``
     (the Lagrangian's Hessian at multipliers lam), all sparse (scipy CSC)."""
     import casadi as ca
 
@@ -171,7 +173,7 @@ def reduced_hessian_inertia(man, sol, alpha=None) -> dict:
     solve grad J + J_g^T lam = 0 the same way: lam_f (the five of (3.8)) by least squares on the
     reduced gradient, the others from J_X^T; ``kkt_residual`` is the largest left over, of the
     order of IPOPT's tolerance at its solution.  Eigenvalues within
-    :data:`rollingrobots.reduced_hessian.EIG_RTOL` of the largest count as zero.
+    ``rollingrobots.reduced_hessian.EIG_RTOL`` of the largest count as zero.
     """
     from scipy.linalg import eigh
     from scipy.sparse.linalg import splu
