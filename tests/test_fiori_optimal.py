@@ -223,3 +223,113 @@ def test_export_layout(small):
     assert params["pairing"] == "physical" and params["m_P"] == 1.0 and params["k_S"] == 0.08
     # the exported torques at the nodes are the solution's
     np.testing.assert_allclose(np.interp(r["main"]["t"], ex["t"], ex["tau_P"]), r["main"]["u"][:, 1], atol=1e-12)
+
+
+# ------------------------------------------------ Pontryagin on the Lie group, second-order check
+def test_canonical_system_on_the_lie_group_against_the_transcription(small):
+    """rollingrobots.yoke.optimal_indirect: with IPOPT's costates trivialised (mu_i = lambda_q .
+    q * (0, e_i) / 2), u* = -g_u^T p / 2 is IPOPT's torque at the interior nodes (H_u = 0 holds
+    there with node-averaged costates), y' = H_p is the transcription's f at u* (the same generated
+    (110)), and the CasADi Jacobian of (omega, y', mu', p') in (xi, y, mu, p) is the central
+    differences of the field in the left-trivialised chart (rollingrobots.second_order's own, an
+    independent derivative) to 1e-6 of its size."""
+    from rollingrobots import direct
+    from rollingrobots import second_order as so
+    from rollingrobots.yoke import optimal_indirect as OI
+
+    man, r = small
+    sol = r["main"]
+    cs = OI.canonical_system(man)
+    lam = direct.costate_estimate(sol)
+    x, u, f, _ = O.control_system(man)
+    F = ca.Function("f", [x, u], [f])
+    field, _, H_uu = OI._callbacks(man)
+    umax = np.max(np.abs(sol["u"]))
+    for k in (5, 20, 35):
+        q = sol["x"][k, :4] / np.linalg.norm(sol["x"][k, :4])
+        y, p = sol["x"][k, 4:], OI._trivialise(q, lam[k])
+        us = np.asarray(cs["u"](q, y, p[:3], p[3:])).ravel()
+        np.testing.assert_allclose(us, sol["u"][k], atol=1e-6 * umax)
+        R = so3.quat_to_rot(q)
+        om, dy, _ = field(0.0, R, y, p)
+        np.testing.assert_allclose(dy, np.asarray(F(np.r_[q, y], us)).ravel()[4:], atol=1e-12)
+        np.testing.assert_allclose(om, y[2:5])
+        np.testing.assert_allclose(H_uu(0.0, R, y, p), 2.0 * np.eye(2), atol=1e-12)
+
+        def Fw(t, R, w):
+            return np.concatenate(field(t, R, w[:OI.NY], w[OI.NY:]))
+
+        A_fd = so._central_jacobian(Fw, 0.0, R, np.r_[y, p], "left")
+        A = np.asarray(cs["jacobian"](q, y, p[:3], p[3:]))
+        assert np.max(np.abs(A - A_fd)) < 1e-6 * np.max(np.abs(A))
+
+
+def test_end_condition_jacobian_in_the_trivialised_chart(small):
+    """C = dc/d(xi, y) of the 9 end conditions against central differences of c along R Exp(xi)
+    (so3.expm_so3) and y; its null space is 3-dimensional: the free attitude and joint angles."""
+    from rollingrobots.yoke import optimal_indirect as OI
+
+    man, r = small
+    cs = OI.canonical_system(man)
+    X = r["main"]["x"][-1]
+    q, y = X[:4] / np.linalg.norm(X[:4]), X[4:]
+    Cm = np.asarray(cs["C"](q, y))
+    h = 1e-6
+    R = so3.quat_to_rot(q)
+    for j in range(12):
+        if j < 3:
+            qs = [so3.rot_to_quat(R @ so3.expm_so3(s * h * np.eye(3)[j])) for s in (1, -1)]
+            ys = [y, y]
+        else:
+            qs = [q, q]
+            ys = [y + s * h * np.eye(9)[j - 3] for s in (1, -1)]
+        col = (np.asarray(cs["end"](qs[0], ys[0])) - np.asarray(cs["end"](qs[1], ys[1]))).ravel() / (2 * h)
+        np.testing.assert_allclose(Cm[:, j], col, atol=1e-8)
+    assert np.linalg.matrix_rank(Cm) == 9
+
+
+def test_reduced_hessian_by_state_elimination_matches_the_svd_inertia():
+    """The yoke transcription's reduced Hessian inertia by eliminating the states
+    (optimal_indirect.reduced_hessian_inertia) against rollingrobots.reduced_hessian.inertia on the
+    whole constraint Jacobian (its SVD null basis), both from an independent assembly here of the
+    NLP of rollingrobots.direct (defects, boundary, cost) with least-squares multipliers, on a
+    small mesh; and the counts say a minimum of the discrete problem (index 0)."""
+    from rollingrobots import reduced_hessian as RH
+    from rollingrobots.yoke import optimal_indirect as OI
+
+    man = O.Maneuver(target=(0.02, 0.01), T=4.0, k=K)     # peak torque ~0.15 N m: bound inactive
+    sol = O.solve(man, 16, "path")
+    assert np.max(np.abs(sol["u"])) < 0.5 * man.tau_max
+    x, u, f, L = O.control_system(man)
+    t = sol["t"]
+    n1 = t.size
+    Xs, Us = ca.SX.sym("X", O.NX, n1), ca.SX.sym("U", O.NU, n1)
+    Ff, Lf = ca.Function("f", [x, u], [f]), ca.Function("L", [x, u], [L])
+    J, g = 0, []
+    for k in range(n1 - 1):
+        hk = t[k + 1] - t[k]
+        g.append(Xs[:, k + 1] - Xs[:, k] - 0.5 * hk * (Ff(Xs[:, k], Us[:, k]) + Ff(Xs[:, k + 1], Us[:, k + 1])))
+        J += 0.5 * hk * (Lf(Xs[:, k], Us[:, k]) + Lf(Xs[:, k + 1], Us[:, k + 1]))
+    g.append(O._boundary(man)(Xs[:, 0], Xs[:, -1]))
+    g = ca.vertcat(*g)
+    w = ca.vertcat(ca.reshape(Xs, -1, 1), ca.reshape(Us, -1, 1))
+    lam = ca.SX.sym("lam", g.numel())
+    fun = ca.Function("kkt", [w, lam], [ca.gradient(J, w), ca.jacobian(g, w),
+                                        ca.hessian(J + ca.dot(lam, g), w)[0]])
+    w0 = np.concatenate([sol["x"].T.ravel(order="F"), sol["u"].T.ravel(order="F")])
+    grad, Jg, _ = (np.array(a) for a in fun(w0, np.zeros(g.numel())))
+    mult = -np.linalg.lstsq(Jg.T, grad.ravel(), rcond=None)[0]
+    assert np.max(np.abs(grad.ravel() + Jg.T @ mult)) < 1e-7        # a KKT point (IPOPT tol 1e-10)
+    HL = np.array(fun(w0, mult)[2])
+    direct_counts = RH.inertia(HL, Jg)
+    mine = OI.reduced_hessian_inertia(man, sol)
+    assert (mine["negative"], mine["zero"], mine["positive"]) == direct_counts
+    assert mine["dimension"] == 2 * n1 - 9 == sum(direct_counts)
+    assert direct_counts[0] == 0
+    # the eliminated basis is a null basis of the whole Jacobian (rows reordered node by node)
+    Z = OI._eliminated_basis(OI._transcription_blocks(man, sol))
+    perm = np.r_[[np.r_[O.NX * k + np.arange(O.NX), O.NX * n1 + O.NU * k + np.arange(O.NU)]
+                  for k in range(n1)]].ravel()
+    Zw = np.zeros_like(Z)
+    Zw[perm] = Z
+    assert np.max(np.abs(Jg @ Zw)) < 1e-10 * np.max(np.abs(Zw))

@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["EIG_RTOL", "inertia", "negative_eigenvalues", "trapezoidal"]
+__all__ = ["EIG_RTOL", "inertia", "inertia_in_basis", "negative_eigenvalues", "trapezoidal"]
 
 # An eigenvalue of Z^T H_L Z with |lambda| <= EIG_RTOL max|lambda| counts as zero.  H_L is CasADi's
 # exact Hessian and Z an SVD basis, so the reduced Hessian is exact to ~1e-14 relative; its
@@ -77,6 +77,28 @@ def inertia(H_L, J_g):
     if Z.shape[1] == 0:
         return 0, 0, 0
     lam = np.linalg.eigvalsh(Z.T @ (0.5 * (H + H.T)) @ Z)
+    tol = EIG_RTOL * max(float(np.max(np.abs(lam))), np.finfo(float).tiny)
+    return int(np.sum(lam < -tol)), int(np.sum(np.abs(lam) <= tol)), int(np.sum(lam > tol))
+
+
+def inertia_in_basis(H_reduced):
+    """(negative, zero, positive) eigenvalue counts of a reduced Hessian Z^T H_L Z that the caller
+    formed with its own basis Z of ker J_g (full column rank, not necessarily orthonormal: e.g. by
+    eliminating the states of a transcription, cheaper than :func:`inertia`'s SVD on a fine mesh).
+    By Sylvester's law of inertia the counts do not depend on the basis; zero is within
+    :data:`EIG_RTOL` of the largest |eigenvalue|, as in :func:`inertia`.
+
+    >>> import numpy as np
+    >>> Z = np.array([[2.0], [0.0]])         # ker [0, 1] with a basis of length 2
+    >>> inertia_in_basis(Z.T @ np.diag([-1.0, 5.0]) @ Z)
+    (1, 0, 0)
+    """
+    Hr = _matrix(H_reduced, "H_reduced")
+    if Hr.shape[0] != Hr.shape[1]:
+        raise ValueError(f"H_reduced has shape {Hr.shape} (valid: square (m, m))")
+    if Hr.shape[0] == 0:
+        return 0, 0, 0
+    lam = np.linalg.eigvalsh(0.5 * (Hr + Hr.T))
     tol = EIG_RTOL * max(float(np.max(np.abs(lam))), np.finfo(float).tiny)
     return int(np.sum(lam < -tol)), int(np.sum(np.abs(lam) <= tol)), int(np.sum(lam > tol))
 

@@ -6,6 +6,7 @@ import numpy as np
 
 from rollingrobots.registry import Reproduction
 from rollingrobots.yoke import optimal as O
+from rollingrobots.yoke import optimal_indirect as OI
 
 __all__ = ["fiori_optimal", "DEFAULTS", "maneuver_figure", "verification_figure", "run", "motor_work"]
 
@@ -36,6 +37,8 @@ def run(*, fast: bool = False, target_x=DEFAULTS["target_x"], target_y=DEFAULTS[
     sim = O.resimulate(man, main, O.resimulation_steps(n, RESIM_STEPS))
     sim_fine = O.resimulate(man, fine, O.resimulation_steps(2 * n, RESIM_STEPS // 2))
     opt, opt_fine = O.optimality(man, main), O.optimality(man, fine)
+    # the direct second-order check on both meshes (the transcription's reduced Hessian inertia)
+    rh, rh_fine = OI.reduced_hessian_inertia(man, main), OI.reduced_hessian_inertia(man, fine)
     w = np.einsum("ij,j->i", sim["R_S"][-1], sim["omega_S"][-1])
     numbers = {
         "pairing": man.pairing, "target": list(man.target), "T": man.T,
@@ -57,6 +60,10 @@ def run(*, fast: bool = False, target_x=DEFAULTS["target_x"], target_y=DEFAULTS[
         "max_constraint_violation": main["max_violation"], "tau_max": man.tau_max,
         "motor_work": float(motor_work(man, main, sim)[-1]),
         "friction_loss": float(motor_work(man, main, sim)[-1] + sim["dissipated_minus_work"][-1]),
+        # beyond the interface of second_order (the Jacobi-field half is not done): the reduced
+        # Hessian's inertia (negative, zero, positive) on N and 2N intervals
+        "reduced_hessian_inertia": [rh["negative"], rh["zero"], rh["positive"]],
+        "reduced_hessian_inertia_fine": [rh_fine["negative"], rh_fine["zero"], rh_fine["positive"]],
     }
     return {"maneuver": man, "solutions": sols, "sim": sim, "optimality": opt, "numbers": numbers,
             "n_intervals": n}

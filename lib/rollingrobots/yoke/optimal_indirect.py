@@ -1,0 +1,276 @@
+"""Pontryagin on the Lie group for the yoke robot's least-effort maneuver, and its second-order check.
+
+The direct method (:mod:`rollingrobots.yoke.optimal`, trapezoidal collocation of Fiori's (110) with
+the shell's attitude as a quaternion) gives a KKT point; this module has the indirect method's
+canonical system on the Lie group and the direct second-order check.
+
+**The canonical equations.**  The state is (R, y): the shell's attitude R = R_S in SO(3) and
+y = (theta_Y, theta_P, omega_S (3), theta_Y', theta_P', x, y) in R^9, with R' = R [[omega_S]] and
+y' = g(R, y, u) ((110) solved for the accelerations, and the rolling constraint; g depends on R
+through gamma = R^T e_z and through w = R omega_S).  The costate is left-trivialised, as the book's
+Lie-group integrators trivialise the velocity: mu in R^3 pairs with xi in R Exp(xi), p in R^9 with
+dy.  With H(R, y, mu, p, u) = |u|^2 + mu . omega_S + p . g(R, y, u) (normal extremal, minimised in u),
+Pontryagin's principle on T*SO(3) x T*R^9 reads
+
+    R' = R [[omega_S]],    y' = H_p,
+    mu' = mu x omega_S - D_R H,       D_R H . xi = d/ds H(R Exp(s xi), ...) at s = 0,
+    p'  = -H_y,
+
+(the Euler-Poincare form of the costate equation: ad*_omega mu = mu x omega, as for the heavy top's
+Pi' = Pi x Omega + m g l Gamma x chi), with u eliminated by H_u = 2 u + g_u^T p = 0: g is affine in
+u (the torques enter (110) linearly, through Q), so u* = -g_u^T p / 2 and H_uu = 2 I (the strengthened
+Legendre condition holds with least eigenvalue 2 in either pairing of (85)).  That elimination is
+valid while the motors' bound |tau| <= tau_max is inactive (the book's maneuver peaks at 0.12 of
+0.5 N m).  With an active bound the minimiser is u* = clip(-g_u^T p / 2, -tau_max, tau_max) (H is
+separable in the two torques), the extremal has saturated arcs and switching times, the
+Hamiltonian is no longer smooth, and neither a shooting on this system nor the Jacobi fields of a
+regular Hamiltonian apply (the second variation then lives on the unsaturated arcs).
+
+**The ends.**  At t = 0 everything is fixed (R = I, y = 0).  At T the maneuver fixes rest and the
+position, c(R, y) = (omega_S, theta_Y', theta_P', x - x_T, y - y_T, (R R_Y R_P e_z)_{x,y}) = 0
+(9 conditions, the pendulum hanging), and leaves free what these allow: a 3-dimensional end
+manifold M in the (R, theta_Y, theta_P) directions (the shell's attitude and heading, with the joint
+angles that keep the pendulum plumb).  Transversality: (mu, p)(T) = C^T nu, C = dc in the
+trivialised chart (9 x 12, ``canonical_system(man)["C"]``), nu in R^9.  The Jacobi fields of the
+focal test end in the tangent space V = ker C and, differentiating the transversality along a
+family of extremals, dp(T) = S dx(T) + C^T dnu with S = d/dx [C(x)^T nu] in the chart of the
+variations (R varied as R Exp(xi); ``canonical_system(man)["S"]``): the ``end_hessian`` of
+:func:`rollingrobots.second_order.conjugate_times`, whose group block is not symmetric.
+
+The costates of IPOPT's multipliers (lambda = -mu of the defects,
+:func:`rollingrobots.direct.costate_estimate`) map to the trivialisation by
+mu_i = lambda_q . (q * (0, e_i)) / 2 (:func:`costates_from_multipliers`).  The Jacobian of the
+canonical system is CasADi's exact derivative of the generated (110)
+(:mod:`rollingrobots.generated.yoke_casadi`), with the trivialised chart taken through the
+quaternion q * e(xi), e(xi) = (1 - |xi|^2/8, xi/2), exact to second order at xi = 0 (what first and
+second derivatives there need).
+
+**The direct second-order check**, :func:`reduced_hessian_inertia`: the inertia of the
+transcription's Hessian of the Lagrangian on the null space of its constraint Jacobian (Nocedal &
+Wright, Ch. 12), with the basis from eliminating the states (the defects fix X given u) and then
+the 9 end rows; Sylvester's law of inertia makes the count the basis's.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from rollingrobots import so3
+from rollingrobots.yoke import optimal as O
+
+__all__ = ["NY", "canonical_system", "costates_from_multipliers", "reduced_hessian_inertia"]
+
+NY = 9                   # y = (theta_Y, theta_P, omega_S, theta_Y', theta_P', x, y)
+N = 3 + NY               # the group's dimension plus y's: the Jacobi fields' chart
+
+
+def _qmul(a, b):
+    """Hamilton product (scalar first) of CasADi or NumPy quaternions: R(a * b) = R(a) R(b)."""
+    import casadi as ca
+
+    return ca.vertcat(a[0] * b[0] - ca.dot(a[1:4], b[1:4]),
+                      a[0] * b[1:4] + b[0] * a[1:4] + ca.cross(a[1:4], b[1:4]))
+
+
+def _near_identity(v):
+    """The quaternion of Exp(v) to second order, (1 - |v|^2/8, v/2): its value and first and second
+    derivatives at v = 0 are Exp's."""
+    import casadi as ca
+
+    return ca.vertcat(1 - ca.dot(v, v) / 8, v / 2)
+
+
+def canonical_system(man: O.Maneuver) -> dict:
+    """CasADi functions of (q, y, mu, p) (q any unit quaternion of R): ``field`` (omega, y', mu', p')
+    (24), ``jacobian`` its derivative in (xi, y, mu, p) (24 x 24, R varied as R Exp(xi)), ``u``
+    u* = -g_u^T p / 2, ``H`` the Hamiltonian at u*, ``H_uu``; of (q, y): ``end`` c (9) and ``C``
+    its derivative (9 x 12); of (q, y, nu): ``S`` = d/d(xi, y) [C^T nu] (12 x 12)."""
+    if "canonical" in man._cache:
+        return man._cache["canonical"]
+    import casadi as ca
+
+    from rollingrobots.generated import yoke_casadi as C
+
+    x, u, f, L = O.control_system(man)
+    F = ca.Function("F", [x, u], [f, L])
+    q, eta, xi = ca.SX.sym("q", 4), ca.SX.sym("eta", 3), ca.SX.sym("xi", 3)
+    y, mu, p, nu = ca.SX.sym("y", NY), ca.SX.sym("mu", 3), ca.SX.sym("p", NY), ca.SX.sym("nu", 9)
+    zero3 = ca.DM.zeros(3)
+    qq = _qmul(_qmul(q, _near_identity(eta)), _near_identity(xi))   # R Exp(eta) Exp(xi)
+    fx, Lx = F(ca.vertcat(qq, y), u)
+    H = Lx + ca.dot(mu, y[2:5]) + ca.dot(p, fx[4:13])
+    # H is quadratic in u (L = |u|^2, g affine in u), so its Taylor polynomial at u = 0 is H itself
+    # and u* = -H_uu^-1 H_u(0) is exact; H* is built from it without substituting u* into g
+    H_uu = ca.substitute(ca.hessian(H, u)[0], u, ca.DM.zeros(2))
+    H_u0 = ca.substitute(ca.gradient(H, u), u, ca.DM.zeros(2))
+    ustar = -ca.solve(H_uu, H_u0)
+    Hs = ca.substitute(H, u, ca.DM.zeros(2)) + 0.5 * ca.dot(H_u0, ustar)
+    grad = ca.substitute(ca.gradient(Hs, ca.vertcat(xi, y, mu, p)), xi, zero3)
+    omega = y[2:5]
+    # (omega, y' = H_p, mu' = mu x omega - D_R H, p' = -H_y)
+    field = ca.vertcat(omega, grad[15:24], ca.cross(mu, omega) - grad[0:3], -grad[3:12])
+    jac = ca.substitute(ca.jacobian(field, ca.vertcat(eta, y, mu, p)), eta, zero3)
+
+    def sub0(e):
+        return ca.substitute(ca.substitute(e, xi, zero3), eta, zero3)
+
+    def at0(e):
+        return ca.substitute(e, xi, zero3)
+    args = [q, y, mu, p]
+    xT, yT = man.target
+    c = ca.vertcat(y[2:7], y[7] - xT, y[8] - yT, C.pendulum_axis(qq, y[0:2])[0:2])
+    Cj = ca.jacobian(c, ca.vertcat(xi, y))
+    grad_nu = at0(ca.gradient(ca.dot(nu, c), ca.vertcat(xi, y)))
+    S = ca.substitute(ca.jacobian(grad_nu, ca.vertcat(eta, y)), eta, zero3)
+    out = {
+        "field": ca.Function("field", args, [sub0(field)]),
+        "field_and_jacobian": ca.Function("field_and_jacobian", args, [sub0(field), jac]),
+        "jacobian": ca.Function("jacobian", args, [jac]),
+        "u": ca.Function("u", args, [sub0(ustar)]),
+        "H": ca.Function("H", args, [sub0(Hs)]),
+        "H_uu": ca.Function("H_uu", args, [sub0(H_uu)]),
+        "end": ca.Function("end", [q, y], [sub0(c)]),
+        "C": ca.Function("C", [q, y], [sub0(Cj)]),
+        "S": ca.Function("S", [q, y, nu], [S]),
+    }
+    man._cache["canonical"] = out
+    return out
+
+
+def _quat(R):
+    return so3.rot_to_quat(np.asarray(R), atol=1e-6)
+
+
+def _callbacks(man):
+    """(field, jacobian, H_uu) in the calling convention of :mod:`rollingrobots.second_order`.
+    The field and its Jacobian come from one CasADi call; the Jacobian is kept for the call with
+    the same arguments that :func:`rollingrobots.second_order.jacobi_fields` makes next."""
+    cs = canonical_system(man)
+    last = {}
+
+    def key(t, R, y, p):
+        return (t, np.asarray(R).tobytes(), np.asarray(y).tobytes(), np.asarray(p).tobytes())
+
+    def field(t, R, y, p):
+        v, J = cs["field_and_jacobian"](_quat(R), y, p[:3], p[3:])
+        last["key"], last["J"] = key(t, R, y, p), np.asarray(J)
+        v = np.asarray(v).ravel()
+        return v[:3], v[3:3 + NY], v[3 + NY:]
+
+    def jacobian(t, R, y, p):
+        if last.get("key") == key(t, R, y, p):
+            return last["J"]
+        return np.asarray(cs["jacobian"](_quat(R), y, p[:3], p[3:]))
+
+    def H_uu(t, R, y, p):
+        return np.asarray(cs["H_uu"](_quat(R), y, p[:3], p[3:]))
+
+    return field, jacobian, H_uu
+
+
+def _trivialise(q, lam):
+    """The left-trivialised (mu, p) of the transcription's costate lambda (13) at the quaternion q:
+    mu_i = lambda_q . dq/dxi_i, dq/dxi_i = q * (0, e_i) / 2."""
+    q = np.asarray(q, float) / np.linalg.norm(q)
+    dq = np.column_stack([so3.quat_multiply(q, np.r_[0.0, e]) / 2 for e in np.eye(3)])
+    return np.r_[dq.T @ lam[:4], lam[4:13]]
+
+
+def costates_from_multipliers(sol: dict) -> tuple:
+    """(mu, p) at t = 0 and at T (12 each) from IPOPT's defect multipliers (lambda = -mu at the
+    midpoints, extrapolated to the ends by :func:`rollingrobots.direct.costate_estimate`)."""
+    from rollingrobots import direct
+
+    lam = direct.costate_estimate(sol)
+    X = sol["x"]
+    return _trivialise(X[0, :4], lam[0]), _trivialise(X[-1, :4], lam[-1])
+
+
+def _transcription_blocks(man: O.Maneuver, sol: dict) -> dict:
+    """The trapezoidal transcription of :func:`rollingrobots.yoke.optimal.solve` at ``sol``: per node
+    the Hessian of the Lagrangian in (X_k, u_k) (15 x 15; it is block diagonal: every term of the
+    cost and of the defects is a sum of functions of one node), the dynamics' Jacobians
+    A_k = F_x, B_k = F_u, and the end rows' Jacobian at X_N with their multipliers (least squares
+    from the stationarity in X_N; IPOPT's own are not returned)."""
+    import casadi as ca
+
+    from rollingrobots.generated import yoke_casadi as C
+
+    x, u, f, L = O.control_system(man)
+    w, lam, xb, nub = ca.SX.sym("w"), ca.SX.sym("lam", O.NX), ca.SX.sym("xb", O.NX), ca.SX.sym("nu", 9)
+    xu = ca.vertcat(x, u)
+    node = ca.Function("node", [x, u, w, lam],
+                       [ca.hessian(w * L - ca.dot(lam, f), xu)[0], ca.jacobian(f, x), ca.jacobian(f, u),
+                        ca.gradient(w * L, x)])
+    xT, yT = man.target
+    end = ca.vertcat(xb[6:11], xb[11] - xT, xb[12] - yT, C.pendulum_axis(xb[0:4], xb[4:6])[0:2])
+    endf = ca.Function("end", [xb, nub], [ca.jacobian(end, xb), ca.hessian(ca.dot(nub, end), xb)[0]])
+    t, X, U, mu = sol["t"], sol["x"], sol["u"], np.asarray(sol["mu"])
+    h = np.diff(t)
+    n1 = t.size
+    hl, hr = np.r_[0.0, h], np.r_[h, 0.0]
+    wts = 0.5 * (hl + hr)                                   # the trapezoidal cost's node weights
+    mu_l = np.vstack([np.zeros(O.NX), mu])                 # the defect left of node k (none at 0)
+    mu_r = np.vstack([mu, np.zeros(O.NX)])
+    lam_node = 0.5 * (hl[:, None] * mu_l + hr[:, None] * mu_r)
+    out = node.map(n1)(X.T, U.T, wts[None, :], lam_node.T)
+    Hn = np.array(out[0]).reshape(15, n1, 15).transpose(1, 0, 2)
+    A = np.array(out[1]).reshape(O.NX, n1, O.NX).transpose(1, 0, 2)
+    B = np.array(out[2]).reshape(O.NX, n1, O.NU).transpose(1, 0, 2)
+    Lx = np.array(out[3]).T
+    Bend, _ = (np.array(a) for a in endf(X[-1], np.zeros(9)))
+    # stationarity in X_N: w_N L_x + mu_{N-1}^T (I - h/2 A_N) + Bend^T nu = 0
+    rhs = -(Lx[-1] + mu[-1] - 0.5 * h[-1] * A[-1].T @ mu[-1])
+    nu = np.linalg.lstsq(Bend.T, rhs, rcond=None)[0]
+    _, Hend = (np.array(a) for a in endf(X[-1], nu))
+    Hn[-1, :O.NX, :O.NX] += Hend
+    return {"H": Hn, "A": A, "B": B, "end_jacobian": Bend, "nu": nu, "h": h,
+            "end_stationarity": float(np.max(np.abs(Bend.T @ nu - rhs)))}
+
+
+def _eliminated_basis(blocks: dict) -> np.ndarray:
+    """A basis (15 (N+1) x 2 (N+1) - 9, rows node by node: X_k then u_k) of the null space of the
+    transcription's constraint Jacobian: the linearised defects give dX_{k+1} from dX_k, du_k and
+    du_{k+1} (I - h/2 A_{k+1} is invertible for the mesh's h), dX_0 = 0 fixes the start, and an
+    orthonormal null basis of the end rows on the du's is the last step."""
+    A, B, h = blocks["A"], blocks["B"], blocks["h"]
+    n1, nx, nu = A.shape[0], O.NX, O.NU
+    m = nu * n1
+    dX = np.zeros((n1, nx, m))
+    eye = np.eye(nx)
+    for k in range(n1 - 1):
+        rhs = (eye + 0.5 * h[k] * A[k]) @ dX[k]
+        rhs[:, nu * k:nu * (k + 1)] += 0.5 * h[k] * B[k]
+        rhs[:, nu * (k + 1):nu * (k + 2)] += 0.5 * h[k] * B[k + 1]
+        dX[k + 1] = np.linalg.solve(eye - 0.5 * h[k] * A[k + 1], rhs)
+    dU = np.eye(m).reshape(n1, nu, m)
+    Z1 = np.concatenate([dX, dU], axis=1)                   # (n1, 15, m)
+    E = blocks["end_jacobian"] @ dX[-1]
+    _, s, Vt = np.linalg.svd(E)
+    Nb = Vt[int(np.sum(s > max(E.shape) * np.finfo(float).eps * s[0])):].T
+    return (Z1 @ Nb).reshape(n1 * (nx + nu), Nb.shape[1])
+
+
+def reduced_hessian_inertia(man: O.Maneuver, sol: dict) -> dict:
+    """(negative, zero, positive) eigenvalue counts of the transcription's reduced Hessian at ``sol``
+    (:func:`rollingrobots.reduced_hessian.inertia_in_basis` on the basis of :func:`_eliminated_basis`;
+    the count does not depend on the basis, Sylvester's law of inertia), its least eigenvalue
+    relative to the largest, and the size of the null space."""
+    from rollingrobots import reduced_hessian as RH
+
+    peak = float(np.max(np.abs(sol["u"])))
+    if peak >= man.tau_max * (1.0 - 1e-6):
+        raise ValueError(f"the solution's largest torque {peak:.6g} is at the motors' bound tau_max = "
+                         f"{man.tau_max:g} (valid: an inactive bound; the reduced Hessian here has no "
+                         f"bound multipliers, an active bound's would restrict the null space)")
+    blocks = _transcription_blocks(man, sol)
+    Z = _eliminated_basis(blocks)
+    Hn = blocks["H"]
+    n1 = Hn.shape[0]
+    Zn = Z.reshape(n1, 15, Z.shape[1])
+    HZ = np.einsum("kij,kjm->kim", Hn, Zn).reshape(Z.shape)
+    neg, zero, pos = RH.inertia_in_basis(Z.T @ HZ)
+    return {"negative": neg, "zero": zero, "positive": pos, "dimension": Z.shape[1],
+            "end_stationarity": blocks["end_stationarity"]}
+
+
