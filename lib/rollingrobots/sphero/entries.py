@@ -147,10 +147,14 @@ ENTRIES: list[Entry] = [
        criteria=(C("the least-cost extremal reaches the target", "ohsawa_optimal:ex63_endpoint_error"),
                  C("the exact solution against the integrated extremal", "ohsawa_optimal:ex63_exact_minus_ode"),
                  C("the shooting cost is not above the direct transcription's",
-                   "ohsawa_optimal:ex63_direct_minus_extremal_cost")),
+                   "ohsawa_optimal:ex63_direct_minus_extremal_cost"),
+                 C("the cheapest extremal found is a strict local minimum: the strengthened Legendre condition, "
+                   "no focal time of the free attitude in (0, T], Morse index 0 (the reduced Hessian of the direct "
+                   "transcription agrees)", "ohsawa_optimal:ex63_cheapest_local_minimum"),
+                 C("its Morse index", "ohsawa_optimal:ex63_cheapest_morse_index")),
        settings=sphero_settings),
     Entry("ohsawa-optimal-gait", "ohsawa", "Sec. 6 extended to Q (book)",
-       "The cheapest loops: least-effort control of position and attitude",
+       "The least-cost loops found: least-effort control of position and attitude",
        ledger_items=BOOK_ITEM("least-effort loops to a full state of Q") + L("ohsawa", "(22)"),
        chapter="chapters/ohsawa_optimal_gait", label="sec-ohsawa-gait-results",
        run="rollingrobots.sphero.gait_results:optimal_gait",
@@ -158,9 +162,14 @@ ENTRIES: list[Entry] = [
               "targets (the holonomy of the Fig. 6 loop, the steering target of the geometry chapter) and the "
               "steering horizon T = 20 are the book's",
        criteria=(C("the least-cost extremal of the fig6 target reaches R_target", "ohsawa_optimal_gait:fig6_endpoint_error_R"),
-                 C("the optimum costs less than the paper's loop (21) in the same T",
+                 C("the least-cost extremal found costs less than the paper's loop (21) in the same T",
                    "ohsawa_optimal_gait:fig6_cost_over_loop_cost"),
                  C("with the attitude released the machinery recovers Example 6.3's least cost",
-                   "ohsawa_optimal_gait:ex63_recovered_cost")),
+                   "ohsawa_optimal_gait:ex63_recovered_cost"),
+                 C("each target's least-cost extremal is a strict local minimum: no conjugate time in (0, T], "
+                   "index 0 by the Jacobi fields", "ohsawa_optimal_gait:fig6_local_minimum"),
+                 C("the same for the steering target", "ohsawa_optimal_gait:steering_local_minimum"),
+                 C("the reduced Hessian of the gait's transcription has no negative eigenvalue at any extremal "
+                   "found, on two meshes", "ohsawa_optimal_gait:max_reduced_hessian_negative")),
        settings=_gait_settings),
 ]

@@ -92,7 +92,7 @@ ENTRIES: list[Entry] = [
        reason="the figure's parameters are not in the paper (they are in the authors' later numerical paper, "
               "not available here): the book chose the robot, the horizon T = 10 (the figure's T = 0.5 needs "
               "accelerations 200 times beyond the masses' reach) and the obstacles (data/pr_ball_obstacles.json)",
-       criteria=(C("re-simulating the optimal controls with the hand-written (2.3) retraces the path", "pr_obstacle_avoidance:tanh_resimulation"),
+       criteria=(C("re-simulating the extremal's controls with the hand-written (2.3) retraces the path", "pr_obstacle_avoidance:tanh_resimulation"),
                  C("the stationarity of the Hamiltonian in the control", "pr_obstacle_avoidance:tanh_max_abs_H_u"),
                  C("the sigmoid obstacle is avoided (the least clearance stays positive)",
                    "pr_obstacle_avoidance:tanh_min_clearance"),
@@ -111,7 +111,7 @@ ENTRIES: list[Entry] = [
                    "Jacobian at fixed s changes sign across it", "pr_obstacle_branches:folds_det_sign_changes"),
                  C("the stationarity of the Hamiltonian in the control on the verified members",
                    "pr_obstacle_branches:max_abs_H_u"),
-                 C("re-simulating the optimal controls with the hand-written (2.3) retraces the paths",
+                 C("re-simulating the extremal's controls with the hand-written (2.3) retraces the paths",
                    "pr_obstacle_branches:max_resimulation"),
                  C("the direct method from a cold start on each side reaches the switch pair (the largest "
                    "distance between its paths and the indirect ones)", "pr_obstacle_branches:pair_cold_max_z_difference")),
@@ -123,7 +123,7 @@ ENTRIES: list[Entry] = [
        run="rollingrobots.ball.obstacle.results:course",
        reason="the paper sums (3.45) over K obstacles but solves none with K > 1: the course is the book's "
               "(data/pr_ball_obstacle_course.json)",
-       criteria=(C("re-simulating the optimal controls with the hand-written (2.3) retraces the path",
+       criteria=(C("re-simulating the extremal's controls with the hand-written (2.3) retraces the path",
                    "pr_obstacle_branches:course_resimulation"),
                  C("the stationarity of the Hamiltonian in the control", "pr_obstacle_branches:course_max_abs_H_u"),
                  C("the path threads the gap between A and B", "pr_obstacle_branches:course_threads_gap"),
