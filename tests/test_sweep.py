@@ -291,7 +291,7 @@ def test_a_stored_failed_fig33_point_fails_again_with_its_message():
 def test_path_step_is_validated_and_its_lattice_path_is_the_grid():
     """``path_step`` (pr-fig3.3) rejects a negative value naming the range; the lattice path
     from Fig. 3.3's centre walks v_1, then v_2, through the 0.05 grid's nodes (by hand)."""
-    from rollingrobots import settable
+    from rollingrobots import catalogue
     from rollingrobots.ball.obstacle import sides
 
     with pytest.raises(ValueError, match=r"path_step = -0.1 is out of range \(valid range: path_step >= 0"):
