@@ -160,7 +160,9 @@ ENTRIES: list[Entry] = [
                  C("the headline is the cheapest certified local minimum found: no focal time in (0, T] with the "
                    "final-state weight's curvature, index 0", "pr_disk_maneuver:headline_local_minimum"),
                  C("the transcription's reduced Hessian has no negative eigenvalue at either extremal, on two "
-                   "meshes", "pr_disk_maneuver:reduced_hessian_negative_by_extremal_and_mesh")),
+                   "meshes", "pr_disk_maneuver:reduced_hessian_negative_by_extremal_and_mesh"),
+                 C("the gap between the headline's indirect cost and its Richardson-extrapolated direct cost (both "
+                   "meshes on the same extremal)", "pr_disk_maneuver:cold_relative_gap_extrapolated")),
        settings=_disk_tracking_settings),
     Entry("pr-ball-controlled", "putkaradze-rogers", "Eqs. (3.34)-(3.65)", "Controlled equations of the ball",
        ledger_items=L("pr", "(3.34)..(3.65)"),
