@@ -333,3 +333,26 @@ def test_reduced_hessian_by_state_elimination_matches_the_svd_inertia():
     Zw = np.zeros_like(Z)
     Zw[perm] = Z
     assert np.max(np.abs(Jg @ Zw)) < 1e-10 * np.max(np.abs(Zw))
+
+
+
+def test_multiple_shooting_confirms_the_direct_maneuver(small):
+    """The indirect confirmation on the small maneuver (T = 4 s): multiple shooting of the Lie-group
+    canonical system from IPOPT's costates converges (Newton, residual <= 1e-9), the extremal's
+    cost agrees with the direct ones within the mesh error, the Richardson value of N and 2N
+    much closer than either (the two meshes found the same extremal), its torques stay inside the
+    bound, and its Hamiltonian is constant (an autonomous system: a check of the canonical
+    equations that the shooting does not impose)."""
+    from rollingrobots.yoke import optimal_indirect as OI
+
+    man, r = small
+    main, fine = r["main"], r["fine"]
+    shot = OI.shoot(man, main, segments=8)
+    assert shot["history"][-1] <= 1e-9 < shot["history"][0]
+    ind = OI.confirm(man, shot)
+    J = ind["cost_indirect"]
+    rich = (4 * fine["cost"] - main["cost"]) / 3
+    assert abs(main["cost"] - J) < 2.0 * abs(main["cost"] - fine["cost"])
+    assert abs(rich - J) < 0.2 * abs(main["cost"] - fine["cost"])
+    assert ind["max_abs_tau"] < man.tau_max
+    assert ind["hamiltonian_spread"] < 1e-9 * abs(ind["hamiltonian"])

@@ -45,6 +45,17 @@ canonical system is CasADi's exact derivative of the generated (110)
 quaternion q * e(xi), e(xi) = (1 - |xi|^2/8, xi/2), exact to second order at xi = 0 (what first and
 second derivatives there need).
 
+**The indirect confirmation**, :func:`shoot` and :func:`confirm`: one shooting over the 10 s is
+ill-conditioned (the friction damps the state, so the adjoint grows and the multipliers' small
+errors at t = 0 blow up by T); multiple shooting on 20 intervals, unknowns p(0), the state and
+costate at the inner nodes (R_j = R^_j Exp(xi_j)) and nu, equations the jumps at the nodes, the
+9 end conditions and the transversality, Newton with each interval's Jacobi fields as the
+Jacobian, from IPOPT's states and costates: on the book's task 3 steps to a residual of 8e-14.
+The Jacobi-field certificate (focal times) is not computed: composed over the intervals, the
+backward fields of the focal test lose their accuracy (the scales spread over many decades, the
+rank test's least singular value falls to 1e-11 and reports spurious focal times), so the
+second-order verdict rests on the direct check alone for now.
+
 **The direct second-order check**, :func:`reduced_hessian_inertia`: the inertia of the
 transcription's Hessian of the Lagrangian on the null space of its constraint Jacobian (Nocedal &
 Wright, Ch. 12), with the basis from eliminating the states (the defects fix X given u) and then
@@ -58,7 +69,8 @@ import numpy as np
 from rollingrobots import so3
 from rollingrobots.yoke import optimal as O
 
-__all__ = ["NY", "canonical_system", "costates_from_multipliers", "reduced_hessian_inertia"]
+__all__ = ["NY", "canonical_system", "costates_from_multipliers", "reduced_hessian_inertia", "shoot",
+           "confirm"]
 
 NY = 9                   # y = (theta_Y, theta_P, omega_S, theta_Y', theta_P', x, y)
 N = 3 + NY               # the group's dimension plus y's: the Jacobi fields' chart
@@ -274,3 +286,139 @@ def reduced_hessian_inertia(man: O.Maneuver, sol: dict) -> dict:
             "end_stationarity": blocks["end_stationarity"]}
 
 
+
+def _orthonormal(R):
+    """The rotation nearest R (polar factor): the products of Newton's updates drift by rounding."""
+    U, _, Vt = np.linalg.svd(R)
+    return U @ Vt
+
+
+class _Chain:
+    """The Jacobi flow of a multiple-shooting extremal on [0, T] for
+    :func:`rollingrobots.second_order.conjugate_times`: segment j's flow times the product of the
+    earlier segments' fundamental matrices (the charts agree at the nodes, where R is continuous)."""
+
+    def __init__(self, flows, nodes):
+        self.flows, self.nodes = flows, np.asarray(nodes, float)
+        self.n, self.T, self.group, self.jacobian = N, float(nodes[-1]), "left", "caller"
+        self.steps = np.concatenate([nodes[j] + f.steps for j, f in enumerate(flows)])
+        self.before = [np.eye(2 * N)]
+        for f in flows[:-1]:
+            self.before.append(f.fundamental(f.T) @ self.before[-1])
+
+    def _segment(self, t):
+        j = int(np.clip(np.searchsorted(self.nodes, t, side="right") - 1, 0, len(self.flows) - 1))
+        return j, float(np.clip(t - self.nodes[j], 0.0, self.flows[j].T))
+
+    def state(self, t):
+        j, s = self._segment(t)
+        return self.flows[j].state(s)
+
+    def fundamental(self, t):
+        j, s = self._segment(t)
+        return self.flows[j].fundamental(s) @ self.before[j]
+
+    def variations(self, t):
+        Phi = self.fundamental(t)
+        return Phi[:N, N:], Phi[N:, N:]
+
+
+def shoot(man: O.Maneuver, sol: dict, segments: int = 20, tol: float = 1e-9, max_iter: int = 10):
+    """Multiple shooting of (M.6) on ``segments`` equal intervals, from the states and trivialised
+    costates of ``sol`` at the nodes (IPOPT's multipliers): unknowns p(0), (xi_j, y_j, mu_j, p_j)
+    at the interior nodes (R_j = R^_j Exp(xi_j)) and nu; residuals the jumps at the nodes and the 21
+    end equations; Newton with the segments' Jacobi fields.  Returns the :class:`_Chain` flow, p(0),
+    nu, the residual history."""
+    from rollingrobots import direct
+    from rollingrobots import second_order as so
+
+    field, jacobian, _ = _callbacks(man)
+    cs = canonical_system(man)
+    T = man.T
+    nodes = np.linspace(0.0, T, segments + 1)
+    lam = direct.costate_estimate(sol)
+    X = sol["x"]
+
+    def at(t):
+        k = int(np.argmin(np.abs(sol["t"] - t)))
+        q = X[k, :4] / np.linalg.norm(X[k, :4])
+        return so3.quat_to_rot(q), X[k, 4:].copy(), _trivialise(q, lam[k])
+
+    start = [at(t) for t in nodes[:-1]]
+    Rs = [np.eye(3)] + [s[0] for s in start[1:]]
+    ys = [np.zeros(NY)] + [s[1] for s in start[1:]]
+    ps = [s[2] for s in start]
+    XT = X[-1]
+    pT_guess = _trivialise(XT[:4], lam[-1])
+    nu = np.linalg.lstsq(np.asarray(cs["C"](XT[:4] / np.linalg.norm(XT[:4]), XT[4:])).T, pT_guess,
+                         rcond=None)[0]
+    M = segments
+    nz = N + 2 * N * (M - 1) + 9
+    history = []
+    for it in range(max_iter + 1):
+        flows = [so.jacobi_fields(field, ys[j], ps[j], nodes[j + 1] - nodes[j], jacobian=jacobian,
+                                  R0=_orthonormal(Rs[j]))
+                 for j in range(M)]
+        r = np.zeros(nz)
+        Jm = np.zeros((nz, nz))
+
+        def col(j):        # columns of node j's unknowns: p(0) at j = 0, else (xi, y, mu, p)
+            return slice(0, N) if j == 0 else slice(N + 2 * N * (j - 1), N + 2 * N * j)
+
+        for j in range(M):
+            Re, ye, pe = flows[j].state(flows[j].T)
+            Phi = flows[j].fundamental(flows[j].T)
+            A = Phi[:, N:] if j == 0 else Phi
+            if j < M - 1:
+                rows = slice(2 * N * j, 2 * N * (j + 1))
+                r[rows] = np.r_[so3.logm_so3(Rs[j + 1].T @ Re), ye - ys[j + 1], pe - ps[j + 1]]
+                Jm[rows, col(j)] = A
+                Jm[rows, col(j + 1)] = -np.eye(2 * N)
+            else:
+                q = _quat(Re)
+                c = np.asarray(cs["end"](q, ye)).ravel()
+                Cm = np.asarray(cs["C"](q, ye))
+                S = np.asarray(cs["S"](q, ye, nu))
+                rows = slice(2 * N * (M - 1), nz)
+                r[rows] = np.r_[c, pe - Cm.T @ nu]
+                Jm[rows, col(j)] = np.r_[Cm @ A[:N], A[N:] - S @ A[:N]]
+                Jm[2 * N * (M - 1) + 9:, nz - 9:] = -Cm.T
+        history.append(float(np.max(np.abs(r))))
+        if history[-1] <= tol or it == max_iter:
+            break
+        dz = np.linalg.solve(Jm, -r)
+        ps[0] = ps[0] + dz[:N]
+        for j in range(1, M):
+            d = dz[col(j)]
+            Rs[j] = Rs[j] @ so3.expm_so3(d[:3])
+            ys[j], ps[j] = ys[j] + d[3:N], ps[j] + d[N:]
+        nu = nu + dz[nz - 9:]
+    if history[-1] > tol:
+        raise RuntimeError(f"the multiple shooting of the yoke maneuver did not converge in {max_iter} "
+                           f"Newton steps: residual {history[-1]:.3e} > {tol:g} (history "
+                           f"{', '.join(f'{h:.2e}' for h in history)})")
+    return {"flow": _Chain(flows, nodes), "p0": ps[0], "nu": nu, "history": history, "nodes": nodes}
+
+
+
+def confirm(man: O.Maneuver, shot: dict) -> dict:
+    """The indirect confirmation from :func:`shoot`'s extremal: its cost (Simpson on 4001 points of
+    the dense output, error ~(T/4000)^4, far below the mesh's), its largest torque (u* is H's
+    minimiser only while it stays inside the bound), and the Hamiltonian's mean and spread (constant
+    along an extremal of an autonomous system: a check of the canonical equations that the
+    shooting does not impose)."""
+    from scipy.integrate import simpson
+
+    cs = canonical_system(man)
+    flow, T = shot["flow"], man.T
+    t = np.linspace(0.0, T, 4001)
+    args = [(_quat(Rk), yk, pk[:3], pk[3:]) for Rk, yk, pk in (flow.state(s) for s in t)]
+    u = np.array([np.asarray(cs["u"](*a)).ravel() for a in args])
+    H = np.array([float(cs["H"](*a)) for a in args])
+    peak = float(np.max(np.abs(u)))
+    if peak >= man.tau_max:
+        raise ValueError(f"the extremal's largest torque {peak:.4g} reaches the motors' bound tau_max = "
+                         f"{man.tau_max:g} (valid: an inactive bound, where u* = -g_u^T p / 2 minimises H)")
+    return {"cost_indirect": float(simpson(np.sum(u**2, axis=1), x=t)), "max_abs_tau": peak,
+            "hamiltonian": float(np.mean(H)), "hamiltonian_spread": float(np.ptp(H)),
+            "shooting_residual": shot["history"][-1], "newton_steps": len(shot["history"]) - 1}

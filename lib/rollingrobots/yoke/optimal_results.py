@@ -37,8 +37,13 @@ def run(*, fast: bool = False, target_x=DEFAULTS["target_x"], target_y=DEFAULTS[
     sim = O.resimulate(man, main, O.resimulation_steps(n, RESIM_STEPS))
     sim_fine = O.resimulate(man, fine, O.resimulation_steps(2 * n, RESIM_STEPS // 2))
     opt, opt_fine = O.optimality(man, main), O.optimality(man, fine)
-    # the direct second-order check on both meshes (the transcription's reduced Hessian inertia)
-    rh, rh_fine = OI.reduced_hessian_inertia(man, main), OI.reduced_hessian_inertia(man, fine)
+    # Pontryagin on the Lie group: multiple shooting from IPOPT's costates; the direct
+    # second-order check on both meshes (the transcription's reduced Hessian inertia)
+    # (both assume the motor bound inactive: with it active, as for a short T, they are skipped)
+    active = max(float(np.max(np.abs(s["u"]))) for s in (main, fine)) >= man.tau_max * (1 - 1e-6)
+    ind = None if active else OI.confirm(man, OI.shoot(man, main))
+    rh, rh_fine = (None, None) if active else (OI.reduced_hessian_inertia(man, main),
+                                               OI.reduced_hessian_inertia(man, fine))
     w = np.einsum("ij,j->i", sim["R_S"][-1], sim["omega_S"][-1])
     numbers = {
         "pairing": man.pairing, "target": list(man.target), "T": man.T,
@@ -60,10 +65,16 @@ def run(*, fast: bool = False, target_x=DEFAULTS["target_x"], target_y=DEFAULTS[
         "max_constraint_violation": main["max_violation"], "tau_max": man.tau_max,
         "motor_work": float(motor_work(man, main, sim)[-1]),
         "friction_loss": float(motor_work(man, main, sim)[-1] + sim["dissipated_minus_work"][-1]),
-        # beyond the interface of second_order (the Jacobi-field half is not done): the reduced
-        # Hessian's inertia (negative, zero, positive) on N and 2N intervals
-        "reduced_hessian_inertia": [rh["negative"], rh["zero"], rh["positive"]],
-        "reduced_hessian_inertia_fine": [rh_fine["negative"], rh_fine["zero"], rh_fine["positive"]],
+        "cost_indirect": None if active else ind["cost_indirect"],
+        # beyond the interface: the shooting's checks and the reduced Hessian's inertia
+        # (negative, zero, positive) on N and 2N intervals (second_order's Jacobi-field half is
+        # not done: the backward fields over 10 s lose their accuracy, see the chapter)
+        "indirect": ({"skipped": "the motor bound is active"} if active else
+                     {k: ind[k] for k in ("shooting_residual", "newton_steps", "max_abs_tau",
+                                          "hamiltonian", "hamiltonian_spread")}),
+        "reduced_hessian_inertia": None if active else [rh["negative"], rh["zero"], rh["positive"]],
+        "reduced_hessian_inertia_fine": (None if active else
+                                         [rh_fine["negative"], rh_fine["zero"], rh_fine["positive"]]),
     }
     return {"maneuver": man, "solutions": sols, "sim": sim, "optimality": opt, "numbers": numbers,
             "n_intervals": n}
