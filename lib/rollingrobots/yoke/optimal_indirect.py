@@ -45,9 +45,10 @@ canonical system is CasADi's exact derivative of the generated (110)
 quaternion q * e(xi), e(xi) = (1 - |xi|^2/8, xi/2), exact to second order at xi = 0 (what first and
 second derivatives there need).
 
-**The indirect confirmation**, :func:`shoot` and :func:`confirm`: one shooting over the 10 s is
-ill-conditioned (the friction damps the state, so the adjoint grows and the multipliers' small
-errors at t = 0 blow up by T); multiple shooting on 20 intervals, unknowns p(0), the state and
+**The indirect confirmation**, :func:`shoot` and :func:`confirm`: a single shooting over the 10 s
+did not get going (integrated from the multipliers' costates, the extremal had not reached T after
+minutes; presumably the friction, which damps the state, makes the adjoint grow and magnifies the
+multipliers' small errors at t = 0); multiple shooting on 20 intervals, unknowns p(0), the state and
 costate at the inner nodes (R_j = R^_j Exp(xi_j)) and nu, equations the jumps at the nodes, the
 9 end conditions and the transversality, Newton with each interval's Jacobi fields as the
 Jacobian, from IPOPT's states and costates: on the book's task 3 steps to a residual of 8e-14.
