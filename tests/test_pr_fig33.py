@@ -134,3 +134,87 @@ def test_pseudo_arclength_continuation_reaches_the_same_solution():
         out = man.solve(method="arclength")
         warm = man.solve(warm=bm.load_warm(kind))
         assert man.cost(out["result"]) == pytest.approx(man.cost(warm["result"]), rel=1e-6)
+
+
+# --- second order: which of the extremals are minima (lib/rollingrobots/ball/obstacle/second_order.py) ---
+
+
+def test_the_costate_along_the_versor_is_invisible(solved):
+    """Why the Jacobi fields are taken in the chart of the unit sphere: (3.65) depends on
+    lambda_q only through its part tangent at q (q' = Q(q) Omega / 2 with Q(q)^T q = 0), so
+    adding c q to lambda_q leaves x' unchanged at every node, and the Jacobian maps the gauge field
+    (0, (0, q, 0)) to its own time derivative (0, (0, q', 0)): a Jacobi field with dx = 0, which
+    makes det dx/dlambda(0) vanish identically in R^15.  By hand: the rhs at a shifted costate,
+    the Jacobian against the field's derivative, to rounding."""
+    from rollingrobots.ball.obstacle import second_order as bso
+
+    man, out, _ = solved
+    res = out["result"]
+    prob = man.problem(1.0)
+    t = np.linspace(man.a, man.b, 7)
+    y = res.sol(t)
+    shifted = y.copy()
+    shifted[15 + 6:15 + 10] += 0.3 * y[6:10]
+    zd = man.z_d(t)
+    np.testing.assert_allclose(prob.rhs(shifted, zd)[:15], prob.rhs(y, zd)[:15], rtol=0, atol=1e-10)
+    J = prob.jacobian(y, zd)
+    gauge = np.zeros_like(y)
+    gauge[15 + 6:15 + 10] = y[6:10]
+    d_gauge = np.zeros_like(y)
+    d_gauge[15 + 6:15 + 10] = prob.rhs(y, zd)[6:10]
+    np.testing.assert_allclose(np.einsum("ijn,jn->in", J, gauge), d_gauge, rtol=0, atol=1e-9)
+    # the chart: an orthonormal basis of q^perp at every node
+    for q in y[6:10].T:
+        Q = bso.tangent_basis(q)
+        np.testing.assert_allclose(Q.T @ Q, np.eye(3), atol=1e-14)
+        np.testing.assert_allclose(Q.T @ q, 0.0, atol=1e-14)
+
+
+@pytest.fixture(scope="module")
+def certificates(solved):
+    from rollingrobots.ball.obstacle import second_order as bso
+
+    man, out, _ = solved
+    return man, bso.certificate(man, out["result"])
+
+
+@pytest.mark.ledger("pr", "Fig. 3.3", ids="tanh")
+def test_the_extremal_is_a_local_minimum_by_both_checks(certificates):
+    """The continuation's extremal of each obstacle function: strict Legendre (H_uu = diag(gamma),
+    least eigenvalue min gamma), no focal time of the end condition (3.38) past the search's
+    uncertified arc, so Morse index 0; and the independent check, the reduced Hessian of the
+    trapezoidal transcription at IPOPT's solution on 75 and 150 intervals, has no negative (and no
+    zero) eigenvalue on either mesh.  The flat end (without the Hessian of nu . psi) is computed
+    beside it; the KKT residual says the direct solutions are KKT points (IPOPT's tol 1e-9)."""
+    man, c = certificates
+    so = c["second_order"]
+    assert so["legendre_min_eig"] == pytest.approx(min(man.gamma)) and so["legendre_min_eig"] > 0
+    assert so["conjugate_times"] == [] and so["morse_index"] == 0
+    assert [m["negative"] for m in c["reduced_hessian"]] == [0, 0]
+    assert [m["zero"] for m in c["reduced_hessian"]] == [0, 0]
+    assert [m["intervals"] for m in c["reduced_hessian"]] == [75, 150]
+    assert all(m["kkt_residual"] < 1e-6 for m in c["reduced_hessian"])
+    assert c["indirect_direct_agree"] and so["local_minimum"]
+    assert so["reduced_hessian_negative_eigenvalues"] == 0
+    # the end space: 14 (the sphere) - 10 conditions (3.38)
+    assert c["end_tangent_dimension"] == 4
+    # the focal search decides everything outside an arc before b shorter than half the horizon
+    assert c["focal_search_t_min"] < 0.5 * (man.b - man.a)
+
+
+def test_no_richardson_value_between_two_extremals():
+    """cold_numbers keeps the Richardson value only when the two meshes' paths agree within
+    SAME_EXTREMAL_Z_TOL: by hand, J_150 = 4, J_300 = 1 give (4 - 4) / 3 = 0 for paths 1e-4 apart,
+    None for paths 0.14 apart (Fig. 3.3's cold start: two different extremals)."""
+    from rollingrobots.ball.obstacle.results import SAME_EXTREMAL_Z_TOL, cold_numbers
+
+    base = {"cost_direct_cold": 4.0, "cost_direct_cold_fine": 1.0, "cost_direct_cold_extrapolated": 0.0,
+            "cost_indirect_from_cold": 3.9}
+    same = cold_numbers({**base, "max_z_difference_cold_meshes": 1e-4})
+    assert same["cost_direct_cold_extrapolated"] == 0.0 and same["cold_meshes_same_extremal"]
+    other = dict(base, max_z_difference_cold_meshes=0.14)
+    got = cold_numbers(other)
+    assert got["cost_direct_cold_extrapolated"] is None and not got["cold_meshes_same_extremal"]
+    assert other["cost_direct_cold_extrapolated"] is None      # the nested record too
+    assert got["cost_direct_cold"] == 4.0 and got["cost_direct_cold_fine"] == 1.0
+    assert 5e-4 < SAME_EXTREMAL_Z_TOL < 0.12

@@ -220,3 +220,44 @@ def clearance_figure(branches, folds):
     ax.set_title("clearance along each family (below 0: the path enters the obstacle)")
     ax.legend(fontsize=8)
     return fig
+
+
+#: a colour per Morse index (0: local minimum), the others in order of the index
+INDEX_COLORS = ("tab:green", "tab:orange", "tab:purple", "tab:brown")
+
+
+def morse_index_figure(branches, families, folds=None, switch=None, other=None):
+    """The bifurcation diagram (cost against the obstacle's offset s) coloured by Morse index:
+    each traced family (``branches``, the JSON's ``branches``) as a grey line, the members whose
+    index the Jacobi test computed (``families``, the JSON's ``second_order.families``) as dots
+    coloured by their index, the folds (``folds``) as crosses, the switch (``switch``: s and the
+    two costs) as the Maxwell point, and the second kind's two extremals (``other``: s, costs and
+    indices) as diamonds.  Also drawn by the chapter on second-order conditions."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(9, 5), layout="constrained")
+    ax = fig.subplots()
+    for k, br in enumerate(branches):
+        ax.plot(br["s"], br["cost"], "-", color="0.75", lw=1.5, zorder=1,
+                label="traced families" if k == 0 else None)
+    seen = set()
+    for f in families:
+        for s, c, i in zip(f["s"], f["cost"], f["morse_index"]):
+            col = INDEX_COLORS[min(int(i), len(INDEX_COLORS) - 1)]
+            ax.plot(s, c, "o", color=col, mec="k", mew=0.5, ms=7, zorder=3,
+                    label=None if i in seen else f"Morse index {i}")
+            seen.add(i)
+    for k, f in enumerate(folds or []):
+        ax.plot(f["s"], f["cost"], "kx", ms=9, mew=2, zorder=2, label="fold" if k == 0 else None)
+    if switch and switch.get("s") is not None:
+        ax.plot(switch["s"], switch["cost_left"], "*", color="gold", mec="k", ms=15, zorder=4,
+                label="Maxwell point (switch: two minima, equal cost)")
+    for k, o in enumerate(other or []):
+        col = INDEX_COLORS[min(int(o["morse_index"]), len(INDEX_COLORS) - 1)]
+        ax.plot(o["s"], o["cost"], "D", color=col, mec="k", ms=8, zorder=4,
+                label="second kind" if k == 0 else None)
+    ax.set_xlabel(r"obstacle offset $s$ (radii; $s > 0$: obstacle left of the straight path)")
+    ax.set_ylabel("cost $J$ (3.40) (nondimensional)")
+    ax.set_title("the traced extremals coloured by Morse index (Jacobi fields)")
+    ax.legend(fontsize=8)
+    return fig

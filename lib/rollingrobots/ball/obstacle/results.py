@@ -16,6 +16,31 @@ from rollingrobots.ball.obstacle.figures import (KINDS, bifurcation_figure, clea
 from rollingrobots.ball.cost_order import lower_local_optimum
 from rollingrobots.registry import Reproduction
 
+#: Two direct solutions of one problem on 150 and 300 intervals are taken for the same extremal
+#: when their GC paths differ by at most this (max |z_150 - z_300| at the 150 nodes, radii), and
+#: only then is their Richardson value reported.  The same extremal differs by the trapezoidal
+#: O(h^2) error: 2.6e-4 and 5.0e-4 radii measured between a 150-interval direct solution and the
+#: indirect one at the switch pair (tests/expected/pr_obstacle_branches.json,
+#: pair_cold_max_z_difference); different extremals of these problems differ by the detour scale
+#: (0.12 to 0.16 radii measured between the cold starts' two meshes of Fig. 3.3 and the course).
+#: 1e-2 lies a factor 20 above the first and 10 below the second.
+SAME_EXTREMAL_Z_TOL = 1e-2
+
+
+def cold_numbers(cold: dict) -> dict:
+    """The cold start's top-level keys: its costs on both meshes, the extremal solve_bvp reaches
+    from the coarse one, and ``cost_direct_cold_extrapolated`` -- the Richardson value
+    (4 J_300 - J_150) / 3 only when both meshes found the same extremal (their paths within
+    :data:`SAME_EXTREMAL_Z_TOL`), else None: an extrapolation between two extremals is the value
+    of none of them.  ``cold_meshes_same_extremal`` says which; ``cold`` (the output of
+    :func:`~rollingrobots.ball.ball_maneuver.cold_comparison`) is updated the same way."""
+    same = bool(cold["max_z_difference_cold_meshes"] <= SAME_EXTREMAL_Z_TOL)
+    cold["cold_meshes_same_extremal"] = same       # the nested ``cold_start`` says it too
+    if not same:
+        cold["cost_direct_cold_extrapolated"] = None
+    return {k: cold[k] for k in ("cost_direct_cold", "cost_direct_cold_fine", "cost_direct_cold_extrapolated",
+                                 "cold_meshes_same_extremal", "cost_indirect_from_cold")}
+
 
 def _params_json(man) -> str:
     """``pr-ball-free``'s params (the robot) plus the obstacles."""
@@ -88,7 +113,18 @@ def _fig33_one(kind: str, from_scratch: bool, robot: dict | None = None, obstacl
                         "cost_direct_extrapolated": direct["cost_direct_extrapolated"],
                         "direct_intervals": direct["direct_intervals"],
                         "mesh_refinement": bm.mesh_refinement(man, out)})
+        numbers.update(_second_order_keys(man, out["result"]))
     return man, out, checks, numbers
+
+
+def _second_order_keys(man, res) -> dict:
+    """``second_order`` (the interface's fields) of the extremal ``res`` and its details
+    (:func:`rollingrobots.ball.obstacle.second_order.certificate`: the focal search's uncertified
+    arc, the flat end's focal times, the reduced Hessian on each mesh, seconds)."""
+    from rollingrobots.ball.obstacle import second_order as bso
+
+    cert = bso.certificate(man, res)
+    return {"second_order": cert.pop("second_order"), "second_order_details": cert}
 
 
 SETTINGS_FIG33 = ("relu4", "from_scratch", "obstacle_x", "obstacle_y", "obstacle_radius", "obstacle_height",
@@ -144,8 +180,7 @@ def fig33(*, fast: bool = False, robot: dict | None = None, **settings) -> Repro
     for k, (man_k, out_k, _, numbers_k) in runs.items():
         # the direct method from a cold guess that knows nothing of the indirect solution
         cold = bm.cold_comparison(man_k, out_k)
-        numbers_k.update({key: cold[key] for key in ("cost_direct_cold", "cost_direct_cold_fine",
-                                                     "cost_direct_cold_extrapolated", "cost_indirect_from_cold")})
+        numbers_k.update(cold_numbers(cold))
         numbers_k["lower_local_optimum"] = lower_local_optimum(cold["cost_indirect_from_cold"], numbers_k["cost"])
         numbers_k["cold_start"] = cold
     man, out, checks, numbers = runs[first]
@@ -213,8 +248,7 @@ def course(*, fast: bool = False, robot: dict | None = None, **settings) -> Repr
         "checks": {k: v for k, v in checks.items() if k != "samples"}, "mesh_refinement": mesh,
         "continuation": [r.as_dict() for r in out["path"]],
         "obstacle_function": "(3.46) sigmoid",
-        **{k: cold[k] for k in ("cost_direct_cold", "cost_direct_cold_fine", "cost_direct_cold_extrapolated",
-                                "cost_indirect_from_cold")},
+        **cold_numbers(cold),
         "lower_local_optimum": lower_local_optimum(cold["cost_indirect_from_cold"], cost),
         "cold_start": cold,
         "course": turns,

@@ -1,0 +1,531 @@
+"""Second-order certificate of the ball's obstacle extremals (Putkaradze & Rogers (3.65), Fig. 3.3).
+
+An extremal of the TPBVP (3.65) satisfies Pontryagin's first-order conditions; whether it is a
+local minimum of (3.40) is answered here twice, by means that share only the problem
+(:mod:`rollingrobots.second_order` for the method, Bonnard, Caillau & Trelat, ESAIM: COCV 13
+(2007), BCT07 below):
+
+1. **Indirect (Jacobi fields).**  H_uu = diag(gamma) ((3.61)-(3.62); ``ball_control.derive``
+   checks it symbolically), so the strengthened Legendre condition holds with least eigenvalue
+   min gamma_i.  The Jacobi fields are the variational equations of (3.65) with the chain-rule
+   Jacobian of :meth:`~rollingrobots.ball.ball_tpbvp.BallProblem.jacobian` (generated pieces, no
+   finite differences), integrated from the fixed initial state (3.37) along the BVP solution
+   itself by fourth-order Magnus steps on its mesh (:func:`magnus_fields`; DOP853 from y(a), the
+   shared :func:`rollingrobots.second_order.jacobi_fields`, gives the same search to 5 digits and
+   is kept as ``method="dop853"``).
+
+**Not yet trustworthy on the traced families.**  The column-scaled fields' least singular value
+is ~2e-8 along the whole horizon even at Fig. 3.3's minima (a factor 2 above SIGMA_TOL), and the
+search's uncertified arc before b is 1.25 of 10 time units.  On members of the traced families of
+``pr-obstacle-branches`` its minima dip below SIGMA_TOL and are counted as roots: indices 5 and 7
+beside a fold whose other side has 0 and 2, against the rule that a fold changes the index by one.
+A symplectic rescaling of the chart (x -> D x, lambda -> D^-1 lambda) is needed before
+:func:`branch_certificates` means anything; Fig. 3.3's verdicts rest on the agreement with the
+reduced Hessian on two meshes.
+2. **Direct (reduced Hessian).**  The trapezoidal transcription of
+   :meth:`~rollingrobots.ball.ball_maneuver.BallManeuver.direct` (the same CasADi model) at IPOPT's
+   solution: the exact Hessian of its Lagrangian on the null space of the constraint Jacobian;
+   its negative eigenvalues are the index of the discrete problem
+   (:mod:`rollingrobots.reduced_hessian`), on two meshes.
+
+**The attitude: quaternions, projected.**  (3.65) is written in the versor q in R^4 (x in R^15,
+lambda in R^15), not on SO(3).  Every solution keeps |q| (q' = q Omega/2 is tangent to the sphere
+for any q), so the linearised flow keeps q . dq = 0, and dq(0) = 0 (the fixed start) gives
+dq(t) tangent to the unit sphere for all t.  And the Hamiltonian depends on lambda_q only through
+its part tangent at q (Q(q)^T q = 0 in q' = Q(q) Omega / 2), so the field (dx, dlambda) = (0,
+(0, q(t), 0)) is a Jacobi field for every t: in R^15, det dx(t)/dlambda(0) vanishes identically.
+The fields are therefore taken on the sphere's tangent space: dq = Q_t xi, dlambda_q -> Q_t^T
+dlambda_q, with Q_t (4 x 3) an orthonormal basis of q(t)^perp; the 30 x 30 fundamental matrix of
+the embedded system becomes the 28 x 28 one of the chart, P(t) Phi(t) L(0) (L the lift at q_a,
+P(t) the projection at q(t)).  It is well defined: the lift's choice of dlambda_q along q adds
+the gauge field, which P(t) annihilates.  The pairing dlambda_q . dq = (Q^T dlambda_q) . (Q^T dq)
+for tangent dq, so the chart keeps the symplectic form and the index theorem applies in it.
+
+**The end condition.**  The initial state is fixed (3.37); at t = b the ten conditions psi = 0 of
+(3.38) (the centre of mass over the contact point, Pi = Delta_b, two; theta', Omega, z fixed)
+leave a four-dimensional set of admissible end states on the unit sphere (14 - 10: the three
+mass angles and the attitude, on the level set of Pi), curved (Pi is quadratic in q and
+nonlinear in theta).  With G_b = nu . psi ((3.57); the cost (3.40) has no terminal term), the
+second variation of J along variations keeping (3.37), (3.38) to first order is
+
+    d^2 J = int_a^b (dx, du)^T H_(x,u)(x,u) (dx, du) dt + dx(b)^T G_b,xx dx(b),
+    dx' = f_x dx + f_u du,  dx(a) = 0,  psi_x dx(b) = 0,
+
+and the boundary term of its first variation gives the natural condition at b: fields with
+dx(b) in V = ker psi_x (tangent to the sphere) and dlambda(b) - G_b,xx dx(b) in V^perp, the graph
+of S = P G_b,xx P^T over V in the chart (the embedding's coordinates are linear, so G_b,xx needs no
+curvature term of the sphere: the quaternion's radial direction is not a variation here).  The
+focal times are the t in (0, b) where such a field has dx(t) = 0 (the index theorem with an end
+manifold).  S is read from the generated ``final_conditions_jacobian``: its rows lambda - G_x
+differentiated in x(b) are -G_b,xx exactly.  The flat end (S = 0) is kept as
+``flat_end_focal_times`` to show that the term matters.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from rollingrobots import second_order as so
+from rollingrobots.generated import ball_control_n3 as gen
+from rollingrobots.reduced_hessian import inertia
+
+__all__ = ["NX", "Q_SLICE", "MAGNUS_SUBSTEPS", "REDUCED_HESSIAN_INTERVALS", "tangent_basis", "chart_maps",
+           "MagnusFlow", "magnus_fields", "canonical_system", "end_condition", "ChartFlow",
+           "jacobi_certificate", "transcription_hessian", "reduced_hessian_inertia", "direct_solutions",
+           "certificate", "jacobi_index", "stored_members", "family_of", "branch_certificates",
+           "families", "load_branches"]
+
+NX = 15                    # (theta, theta', q, Omega, z) of (3.35)
+Q_SLICE = slice(6, 10)     # the versor q in x (and lambda_q in lambda)
+N_CHART = NX - 1           # on the unit sphere: 14
+
+
+def tangent_basis(q) -> np.ndarray:
+    """An orthonormal basis (4, 3) of the tangent space q^perp of the unit sphere at the versor q
+    (the last three columns of the Householder reflection that maps e0 to q/|q|).
+
+    >>> import numpy as np
+    >>> Q = tangent_basis([0.6, 0.0, 0.8, 0.0])
+    >>> bool(np.allclose(Q.T @ Q, np.eye(3))), bool(np.allclose(Q.T @ [0.6, 0.0, 0.8, 0.0], 0))
+    (True, True)
+    """
+    q = np.asarray(q, dtype=float)
+    q = q / np.linalg.norm(q)
+    e = np.zeros(4)
+    e[0] = 1.0
+    v = e - q if q[0] < 0 else e + q      # the better-conditioned of the two reflections
+    Hh = np.eye(4) - 2.0 * np.outer(v, v) / (v @ v)
+    return Hh[:, 1:]
+
+
+def chart_maps(q):
+    """(lift (15, 14), projection (14, 15)) of one of x or lambda at the versor q: the chart of
+    the unit sphere's tangent space in the q block, the identity elsewhere."""
+    Q = tangent_basis(q)
+    lift = np.zeros((NX, N_CHART))
+    lift[:6, :6] = np.eye(6)
+    lift[Q_SLICE, 6:9] = Q
+    lift[10:, 9:] = np.eye(5)
+    return lift, lift.T
+
+
+class ChartFlow(so.JacobiFlow):
+    """A :class:`~rollingrobots.second_order.JacobiFlow` of (3.65) in R^30 (``flow``: DOP853's or
+    :class:`MagnusFlow`) seen in the chart of the sphere's tangent space: ``fundamental(t)`` is
+    the 28 x 28 matrix P(t) Phi(t) L(0)."""
+
+    def __init__(self, flow: so.JacobiFlow):
+        super().__init__(sol=flow.sol, T=flow.T, n=N_CHART, group=None, jacobian=flow.jacobian,
+                         steps=flow.steps)
+        self.embedded = flow
+        L0, _ = chart_maps(flow.state(0.0)[0][Q_SLICE])
+        self._lift0 = np.block([[L0, np.zeros_like(L0)], [np.zeros_like(L0), L0]])
+
+    def state(self, t):
+        return self.embedded.state(t)[:2] if isinstance(self.embedded, MagnusFlow) else \
+            (self.sol(t)[:NX], self.sol(t)[NX:2 * NX])
+
+    def projection(self, t) -> np.ndarray:
+        """P(t) (28, 30): the chart at q(t) for both x and lambda."""
+        _, P = chart_maps(self.state(t)[0][Q_SLICE])
+        return np.block([[P, np.zeros_like(P)], [np.zeros_like(P), P]])
+
+    def fundamental(self, t):
+        return self.projection(t) @ self.embedded.fundamental(t) @ self._lift0
+
+
+#: sub-intervals of every interval of the BVP's mesh on which :func:`magnus_fields` integrates
+#: the Jacobi fields.  Measured on Fig. 3.3's sigmoid extremal (767 nodes): Phi(b) with 2 and 4
+#: sub-steps differs by 2.7e-10 of its largest entry, and the focal search's least sigma past
+#: t_min is 2.39397e-8 with 2 sub-steps as with DOP853 at rtol = atol = 1e-12 (the same t_min,
+#: no focal time either way): 2 keeps the error far below SIGMA_TOL = 1e-8 at half the cost
+MAGNUS_SUBSTEPS = 2
+
+
+class MagnusFlow(so.JacobiFlow):
+    """The Jacobi fields of (3.65) along a solve_bvp solution, in R^30, by the fourth-order Magnus
+    integrator on a fixed grid (:func:`magnus_fields`): ``fundamental(t)`` by cubic Hermite
+    interpolation between the grid's nodes (Phi' = A Phi at both ends), of the same order."""
+
+    def __init__(self, t, Phi, dPhi, sol, a, mesh):
+        # the search's extra points (``steps``): the BVP's mesh, not every sub-step (the uniform
+        # 1000 points of the search come on top)
+        super().__init__(sol=sol, T=float(t[-1]), n=NX, group=None,
+                         jacobian="chain rule through the generated pieces (BallProblem.jacobian)",
+                         steps=np.asarray(mesh) - a)
+        self._t, self._Phi, self._dPhi, self._a = np.asarray(t), Phi, dPhi, a
+
+    def state(self, t):
+        z = self.sol(self._a + t)
+        return z[:NX], z[NX:2 * NX]
+
+    def fundamental(self, t):
+        k = int(np.clip(np.searchsorted(self._t, t) - 1, 0, self._t.size - 2))
+        h = self._t[k + 1] - self._t[k]
+        x = (t - self._t[k]) / h
+        h00, h10 = 2 * x**3 - 3 * x**2 + 1, x**3 - 2 * x**2 + x
+        h01, h11 = -2 * x**3 + 3 * x**2, x**3 - x**2
+        return (h00 * self._Phi[k] + h10 * h * self._dPhi[k] + h01 * self._Phi[k + 1]
+                + h11 * h * self._dPhi[k + 1])
+
+
+def magnus_fields(man, res, *, mu: float = 1.0, substeps: int = MAGNUS_SUBSTEPS) -> MagnusFlow:
+    """The fundamental matrix of the variational equations of (3.65) along the solve_bvp solution
+    ``res`` (its own x(t), lambda(t): no re-integration of the extremal, whose forward flow is
+    unstable), from Phi(0) = I, by the fourth-order Magnus method (Iserles & Norsett, Proc. R. Soc.
+    A 455 (1999); two Gauss points: Omega = h/2 (A1 + A2) + sqrt(3) h^2/12 [A2, A1], Phi_{k+1} =
+    exp(Omega) Phi_k) on the BVP's mesh with every interval cut into ``substeps``.  The Jacobian A
+    is :meth:`BallProblem.jacobian` evaluated at all the grid's points in one vectorised call,
+    which is what makes this a second rather than the minutes of an adaptive integrator calling
+    it point by point (:func:`rollingrobots.second_order.jacobi_fields`, used by
+    :func:`jacobi_certificate` with ``method="dop853"``)."""
+    from scipy.linalg import expm
+
+    prob = man.problem(mu)
+    mesh = np.asarray(res.x, dtype=float)
+    frac = np.arange(substeps) / substeps
+    t = np.concatenate([(mesh[:-1, None] + np.diff(mesh)[:, None] * frac).ravel(), mesh[-1:]])
+    h = np.diff(t)
+    c = np.sqrt(3.0) / 6.0
+    pts = np.concatenate([t, t[:-1] + (0.5 - c) * h, t[:-1] + (0.5 + c) * h])
+    A = np.moveaxis(prob.jacobian(res.sol(pts), man.z_d(pts)), -1, 0)
+    n = t.size
+    An, A1, A2 = A[:n], A[n:2 * n - 1], A[2 * n - 1:]
+    Om = 0.5 * h[:, None, None] * (A1 + A2) + (np.sqrt(3.0) / 12.0) * h[:, None, None] ** 2 * (
+        A2 @ A1 - A1 @ A2)
+    E = expm(Om)
+    Phi = np.empty((n, 2 * NX, 2 * NX))
+    Phi[0] = np.eye(2 * NX)
+    for k in range(n - 1):
+        Phi[k + 1] = E[k] @ Phi[k]
+    return MagnusFlow(t - man.a, Phi, An @ Phi, res.sol, man.a, mesh)
+
+
+def canonical_system(man, mu: float = 1.0):
+    """(field, jacobian) of (3.65) at obstacle height ``mu`` in the calling convention of
+    :func:`rollingrobots.second_order.jacobi_fields` (x in R^15, p = lambda, the time s = t - a)."""
+    prob = man.problem(mu)
+
+    def field(s, x, p):
+        v = prob.rhs(np.concatenate([x, p])[:, None], man.z_d(np.array([man.a + s])))[:, 0]
+        return v[:NX], v[NX:]
+
+    def jacobian(s, x, p):
+        return prob.jacobian(np.concatenate([x, p])[:, None], man.z_d(np.array([man.a + s])))[:, :, 0]
+
+    return field, jacobian
+
+
+def end_condition(man, yb, nu, mu: float = 1.0) -> dict:
+    """The end condition of the Jacobi fields in the chart at y(b) = (x(b), lambda(b)), multipliers nu.
+
+    ``psi_x`` (the Jacobian of (3.38) in R^15), ``V`` (an orthonormal basis of its kernel in the
+    chart), ``P`` = V V^T, ``S`` = P G_b,xx P^T (the Hessian of nu . psi, projected), from
+    ``final_conditions_jacobian``.
+    """
+    prob = man.problem(mu)
+    k = len(nu)
+    yb = np.asarray(yb, dtype=float)
+    Z = prob.rails_at(yb[:3][None])
+    Jb = gen.final_conditions_jacobian(yb, np.asarray(nu, float), Z[0][0], Z[1][0], Z[2][0],
+                                       prob.vector, man.targets)
+    psi_x, G = Jb[:k, :NX], -Jb[k:k + NX, :NX]
+    lift, proj = chart_maps(yb[Q_SLICE])
+    A = psi_x @ lift
+    _, s, Vt = np.linalg.svd(A)
+    rank = int(np.sum(s > max(A.shape) * np.finfo(float).eps * s[0]))
+    V = Vt[rank:].T
+    S = proj @ (0.5 * (G + G.T)) @ lift
+    return {"psi_x": psi_x, "V": V, "P": V @ V.T, "S": S, "rank": rank,
+            "G_asymmetry": float(np.max(np.abs(G - G.T)))}
+
+
+def jacobi_certificate(man, res, *, mu: float = 1.0, end_hessian: bool = True, method: str = "magnus",
+                       substeps: int = MAGNUS_SUBSTEPS):
+    """(chart flow, focal search, end condition) of the solve_bvp extremal ``res``.
+
+    ``method`` ``"magnus"`` (:func:`magnus_fields`, about a second) or ``"dop853"``
+    (:func:`rollingrobots.second_order.jacobi_fields` from y(a), rtol = atol = 1e-12, minutes:
+    the shared machinery's own integration, the check of the first).  ``end_hessian=False`` drops
+    S (the flat end): the wrong end condition, for comparison only.
+    """
+    if method not in ("magnus", "dop853"):
+        raise ValueError(f"method = {method!r} is out of range (valid: 'magnus', 'dop853')")
+    y0, yb = res.y[:, 0], res.y[:, -1]
+    end = end_condition(man, yb, res.p, mu)
+    if method == "magnus":
+        flow = ChartFlow(magnus_fields(man, res, mu=mu, substeps=substeps))
+    else:
+        field, jac = canonical_system(man, mu)
+        flow = ChartFlow(so.jacobi_fields(field, y0[:NX], y0[NX:], man.b - man.a, jacobian=jac))
+    search = so.conjugate_times(flow, end_projection=end["P"],
+                                end_hessian=end["S"] if end_hessian else None)
+    return flow, search, end
+
+
+def transcription_hessian(man, sol, mu: float = 1.0) -> dict:
+    """H_L and J_g of the trapezoidal transcription of :meth:`BallManeuver.direct` at the direct
+    solution ``sol`` (its ``t``, ``x``, ``u``): the same defects, cost and boundary equalities as
+    :func:`rollingrobots.direct.solve_trapezoidal`, differentiated exactly by CasADi; the
+    multipliers by least squares (``kkt_residual`` is what is left, of the order of IPOPT's
+    tolerance at its solution)."""
+    import casadi as ca
+
+    from rollingrobots.ball.ball_maneuver import _casadi_model
+
+    prob = man.problem(mu)
+    Ff, Lf0, sig_f, psi_f = _casadi_model(man.robot)
+    par = ca.DM(prob.vector)
+    tg = ca.DM(man.targets)
+    x, u, w = ca.SX.sym("x", NX), ca.SX.sym("u", 3), ca.SX.sym("w", 2)
+    V = 0
+    for ob in prob.obstacles:        # as in BallManeuver.direct
+        dist = ca.sqrt((x[13] - ob.center[0]) ** 2 + (x[14] - ob.center[1]) ** 2)
+        V += ob.height * (0.5 * (1 + ca.tanh(-(dist - ob.radius) / ob.eps)) if ob.kind == "tanh"
+                          else ca.fmax(0, ob.radius - dist) ** 4)
+    t = np.asarray(sol["t"], dtype=float)
+    N1 = t.size
+    F = ca.Function("f", [x, u, w], [Ff(x, u, w, par)]).map(N1)
+    Lf = ca.Function("L", [x, u, w], [Lf0(x, u, w, par, V)]).map(N1)
+    X, U = ca.MX.sym("X", NX, N1), ca.MX.sym("U", 3, N1)
+    Wd = ca.DM(np.asarray(man.z_d(t)).T)
+    h = ca.DM(np.diff(t)).T
+    FX, LX = F(X, U, Wd), Lf(X, U, Wd)
+    defects = X[:, 1:] - X[:, :-1] - 0.5 * ca.repmat(h, NX, 1) * (FX[:, :-1] + FX[:, 1:])
+    J = ca.sum2(0.5 * h * (LX[:, :-1] + LX[:, 1:]))
+    g = ca.vertcat(ca.reshape(defects, -1, 1), sig_f(X[:, 0], tg), psi_f(X[:, -1], tg, par))
+    z = ca.vertcat(ca.reshape(X, -1, 1), ca.reshape(U, -1, 1))
+    lam = ca.MX.sym("lam", g.numel())
+    fun = ca.Function("kkt", [z, lam], [ca.gradient(J, z), ca.jacobian(g, z),
+                                        ca.hessian(J + ca.dot(lam, g), z)[0]])
+    z0 = np.concatenate([np.asarray(sol["x"]).ravel(), np.asarray(sol["u"]).ravel()])
+    grad, Jg, _ = (np.array(a) for a in fun(z0, np.zeros(g.numel())))
+    mult = -np.linalg.lstsq(Jg.T, grad.ravel(), rcond=None)[0]
+    HL = np.array(fun(z0, mult)[2])
+    return {"H_L": HL, "J_g": Jg, "multipliers": mult,
+            "kkt_residual": float(np.max(np.abs(grad.ravel() + Jg.T @ mult)))}
+
+
+def reduced_hessian_inertia(man, sol, mu: float = 1.0) -> dict:
+    """Inertia (negative, zero, positive) of the transcription's reduced Hessian at ``sol``, the
+    KKT residual and the mesh (intervals)."""
+    d = transcription_hessian(man, sol, mu)
+    neg, zero, pos = inertia(d["H_L"], d["J_g"])
+    return {"intervals": int(len(sol["t"]) - 1), "negative": neg, "zero": zero, "positive": pos,
+            "kkt_residual": d["kkt_residual"]}
+
+
+#: the meshes (intervals) of the reduced-Hessian check: the book's direct mesh (150,
+#: BallManeuver.direct_intervals) and its half; a dense SVD of the constraint Jacobian on 300
+#: intervals (4525 x 5418) costs minutes, and two meshes show whether the count changes
+REDUCED_HESSIAN_INTERVALS = (75, 150)
+
+
+def direct_solutions(man, res, intervals=REDUCED_HESSIAN_INTERVALS, mu: float = 1.0) -> list:
+    """The direct method at obstacle height ``mu`` warm-started from the extremal ``res`` on each
+    mesh (as :func:`~rollingrobots.ball.ball_maneuver.direct_comparison`): the KKT points whose
+    reduced Hessians are counted."""
+    out = []
+    for N in intervals:
+        t = np.linspace(man.a, man.b, int(N) + 1)
+        Y = res.sol(t)
+        guess = {"t": t, "x": Y[:NX].T, "u": man.problem(mu).control(Y, man.z_d(t)).T}
+        out.append(man.direct(mu, int(N), guess=guess))
+    return out
+
+
+def certificate(man, res, directs=None, *, mu: float = 1.0) -> dict:
+    """Both checks of one extremal: ``res`` the solve_bvp result, ``directs`` the direct solutions
+    (two meshes at least; default :func:`direct_solutions`) at the same extremal.  Returns
+    ``second_order`` (the interface's fields; ``reduced_hessian_negative_eigenvalues`` is the finest
+    mesh's count, and ``local_minimum`` needs the two checks to agree on every mesh) and the
+    details: ``t_min`` of the focal search (the arc [b - t_min, b] where the scaled fields are
+    singular to rounding, certified by the theorem and by the reduced Hessian only), the least
+    ``sigma_min`` past it, the flat end's focal times, the reduced Hessian on each mesh, seconds.
+    """
+    t0 = time.perf_counter()
+    flow, search, end = jacobi_certificate(man, res, mu=mu)
+    legendre = float(np.min(man.gamma))          # H_uu = diag(gamma), constant (3.61)-(3.62)
+    flat = so.conjugate_times(flow, end_projection=end["P"]).times
+    jacobi_seconds = time.perf_counter() - t0
+    t1 = time.perf_counter()
+    if directs is None:
+        directs = direct_solutions(man, res, mu=mu)
+    meshes = [reduced_hessian_inertia(man, d, mu) for d in directs]
+    for m, d in zip(meshes, directs):
+        m["cost_direct"] = float(d["cost"])
+    rh_seconds = time.perf_counter() - t1
+    index = sum(m for t, m in zip(search.times, search.multiplicities)
+                if t < flow.T * (1.0 - so.END_RTOL))
+    agree = all(m["negative"] == index and m["zero"] == 0 for m in meshes)
+    strict = legendre > so.LEGENDRE_RTOL * float(np.max(man.gamma))
+    local_min = bool(strict and not search.times and agree)
+    past = search.t <= flow.T - search.t_min
+    return {
+        "second_order": {
+            "method": (f"{so.METHOD}; Jacobian: chain rule through the generated pieces of (3.65) "
+                       f"(BallProblem.jacobian); quaternion fields projected on the unit sphere's "
+                       f"tangent space (14 + 14); partly free end with an end Hessian (the curvature "
+                       f"of (3.38) against lambda(b)); reduced Hessian of the trapezoidal transcription "
+                       f"on {', '.join(str(m['intervals']) for m in meshes)} intervals"),
+            "legendre_min_eig": legendre,
+            "conjugate_times": [float(t + man.a) for t in search.times],
+            "morse_index": int(index), "local_minimum": local_min,
+            "reduced_hessian_negative_eigenvalues": int(meshes[-1]["negative"])},
+        "cost": float(man.cost(res)),
+        "indirect_direct_agree": bool(agree),
+        "focal_search_t_min": float(search.t_min),
+        "sigma_min_past_t_min": float(np.min(search.sigma_min[past])),
+        "flat_end_focal_times": [float(t + man.a) for t in flat],
+        "end_tangent_dimension": int(end["V"].shape[1]),
+        "reduced_hessian": meshes,
+        "jacobi_seconds": jacobi_seconds, "reduced_hessian_seconds": rh_seconds,
+    }
+
+
+def jacobi_index(man, res, *, mu: float = 1.0) -> dict:
+    """The indirect certificate alone (no direct solve): cost, focal times (in t), multiplicities,
+    Morse index, the search's uncertified arc ``t_min`` before b, the flat end's focal times."""
+    flow, search, end = jacobi_certificate(man, res, mu=mu)
+    index = sum(m for t, m in zip(search.times, search.multiplicities)
+                if t < flow.T * (1.0 - so.END_RTOL))
+    flat = so.conjugate_times(flow, end_projection=end["P"]).times
+    return {"cost": float(man.cost(res)), "focal_times": [float(t + man.a) for t in search.times],
+            "multiplicities": [int(m) for m in search.multiplicities], "morse_index": int(index),
+            "t_min": float(search.t_min), "flat_end_focal_times": [float(t + man.a) for t in flat]}
+
+
+# --- the traced families of pr-obstacle-branches -----------------------------------------------
+
+#: the stored file of the families' indices (written by ``--store``, read by the run function)
+BRANCHES_FILE = "pr_obstacle_branches_second_order.json"
+#: a stored member is placed on the traced family whose cost, interpolated linearly in s between
+#: the two trace points around it, is closest to its own; the family's pieces are monotone in s
+#: between folds, and the linear interpolation's error on the trace's spacing is below 2 % of the
+#: cost (measured on the stored traces: neighbouring points differ by < 8 % and the cost is
+#: smooth), while distinct families at one s differ by 10 % or more (the cheapest pair: 5.22
+#: and 5.88 at s = 0.4)
+FAMILY_MATCH_RTOL = 0.02
+
+
+def stored_members(cache) -> list:
+    """(key, s) of every solution stored in the branches cache: the points beside each fold
+    (``fold{k}_0``, ``fold{k}_2``: trace indices i - 1, i + 1 of the fold i; the point at the fold
+    is degenerate by construction and left out), before each fold (``prefold{k}``), the middle
+    solution, the switch pair and the figure's offsets."""
+    keys = []
+    for k, i in enumerate(int(i) for i in cache["fold_index"]):
+        keys += [(f"fold{k}_0", float(cache["trace_s"][i - 1])), (f"fold{k}_2", float(cache["trace_s"][i + 1]))]
+    keys += [(f"prefold{k}", float(cache[f"prefold{k}_s"])) for k in range(len(cache["fold_index"]))
+             if f"prefold{k}_t" in cache]
+    if "middle_t" in cache:
+        keys.append(("middle", float(cache["middle_s"])))
+    if np.isfinite(float(cache["switch_s"])):
+        keys += [(f"switch_{side}", float(cache["switch_s"])) for side in ("left", "right")]
+    for k, s in enumerate(cache["figure_offsets"]):
+        keys += [(f"offset{k}_{side}", float(s)) for side in ("left", "middle", "right")
+                 if f"offset{k}_{side}_t" in cache]
+    return keys
+
+
+def family_of(families, s: float, cost: float):
+    """(index into ``families`` (``branch_lists``), relative cost mismatch) of the family a member
+    at (s, cost) lies on, or (None, mismatch) when none is within :data:`FAMILY_MATCH_RTOL`."""
+    best, err = None, np.inf
+    for j, br in enumerate(families):
+        ss, cc = np.asarray(br["s"]), np.asarray(br["cost"])
+        if not (min(ss) - 1e-9 <= s <= max(ss) + 1e-9):
+            continue
+        order = np.argsort(ss)
+        e = abs(float(np.interp(s, ss[order], cc[order])) - cost) / cost
+        if e < err:
+            best, err = j, e
+    return (best if err <= FAMILY_MATCH_RTOL else None), float(err)
+
+
+def branch_certificates(fam, cache, keys=None, say=None) -> dict:
+    """The Jacobi index of each stored member (:func:`stored_members`), re-solved from the cache by
+    solve_bvp at the traces' tolerance: key -> :func:`jacobi_index` plus s, side, seconds."""
+    from rollingrobots.ball.obstacle.branches import side_of
+
+    out = {}
+    for key, s in (stored_members(cache) if keys is None else keys):
+        t0 = time.perf_counter()
+        man = fam.at(s)
+        res = man.indirect(1.0, cache[f"{key}_t"], cache[f"{key}_y"], cache[f"{key}_nu"])
+        res.mu = 1.0
+        out[key] = {"s": float(s), **jacobi_index(man, res), "lateral": float(side_of(fam, s, res)[0]),
+                    "seconds": time.perf_counter() - t0}
+        if say:
+            say(f"{key}: s = {s:.4f}, cost {out[key]['cost']:.4f}, index {out[key]['morse_index']}")
+    return out
+
+
+def families(branches, members: dict) -> list:
+    """``second_order.families``: per traced family (``branch_lists``, in their order) its name
+    (side and trace), and the arrays s, cost, morse_index at the stored members on it, ordered along
+    the family -- a subsample of the family's points (the solutions of the others are not stored)."""
+    placed = {}
+    for key, m in members.items():
+        j, _ = family_of(branches, m["s"], m["cost"])
+        if j is not None:
+            placed.setdefault(j, []).append((key, m))
+    out = []
+    for j, br in enumerate(branches):
+        got = placed.get(j, [])
+        ss = np.asarray(br["s"])
+        # along the family: by position of the nearest trace point, then by s in its direction
+        pos = [int(np.argmin(np.abs(ss - m["s"]) + np.abs(np.asarray(br["cost"]) - m["cost"]) / m["cost"]))
+               for _, m in got]
+        got = [g for _, g in sorted(zip(pos, got), key=lambda pg: pg[0])]
+        out.append({"name": f"{br['side']} (trace {br['trace'] + 1})", "side": br["side"],
+                    "trace": int(br["trace"]), "members": [k for k, _ in got],
+                    "s": [m["s"] for _, m in got], "cost": [m["cost"] for _, m in got],
+                    "morse_index": [m["morse_index"] for _, m in got]})
+    return out
+
+
+def load_branches(file: str = BRANCHES_FILE) -> dict | None:
+    """The stored members' certificates (:func:`branch_certificates`), or None."""
+    from rollingrobots import paths as rr_paths
+
+    p = rr_paths.data_dir() / file
+    if not p.is_file():
+        return None
+    import json
+
+    return json.loads(p.read_text())
+
+
+def main(argv=None) -> int:
+    """``python -m rollingrobots.ball.obstacle.second_order --store``: the Jacobi index of every
+    solution stored in data/pr_obstacle_branches.npz, written to data/ (a few minutes)."""
+    import argparse
+    import json
+
+    from rollingrobots import paths as rr_paths
+    from rollingrobots.ball.ball_maneuver import BallManeuver
+    from rollingrobots.ball.obstacle.branches import OffsetFamily
+    from rollingrobots.ball.obstacle.branches_cache import load_cache
+
+    ap = argparse.ArgumentParser(description=main.__doc__)
+    ap.add_argument("--store", action="store_true", help=f"write data/{BRANCHES_FILE}")
+    args = ap.parse_args(argv)
+    fam = OffsetFamily(BallManeuver.from_json(kind="tanh"))
+    members = branch_certificates(fam, load_cache(), say=lambda m: print(m, flush=True))
+    if args.store:
+        p = rr_paths.data_dir() / BRANCHES_FILE
+        p.write_text(json.dumps({"_about": "Jacobi-field Morse index of every solution stored in "
+                                           "pr_obstacle_branches.npz (rollingrobots.ball.obstacle."
+                                           "second_order.branch_certificates)", "members": members},
+                                indent=1) + "\n")
+        print("wrote", p)
+    return 0
+
+
+if __name__ == "__main__":
+    import sys
+
+    sys.exit(main())
