@@ -252,6 +252,8 @@ def course(*, fast: bool = False, robot: dict | None = None, **settings) -> Repr
         "lower_local_optimum": lower_local_optimum(cold["cost_indirect_from_cold"], cost),
         "cold_start": cold,
         "course": turns,
+        # the continuation's extremal (the headline); the cold start's cheaper one is not certified here
+        **_second_order_keys(man, out["result"]),
     }
     Y = s["y"]
     export = {"t": s["t"], "theta": Y[:3].T, "theta_dot": Y[3:6].T, "u": s["u"].T, "quat": Y[6:10].T,
