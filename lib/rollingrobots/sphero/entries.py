@@ -144,14 +144,16 @@ ENTRIES: list[Entry] = [
        ledger_items=L("ohsawa", "Example 6.3", "Fig. 7"),
        chapter="chapters/ohsawa_optimal", label="sec-ohsawa-ex63", errata="errata-ohsawa-thm61",
        run="rollingrobots.sphero.results:example63",
-       criteria=(C("the least-cost extremal reaches the target", "ohsawa_optimal:ex63_endpoint_error"),
+       criteria=(C("the cheapest extremal found reaches the target", "ohsawa_optimal:ex63_endpoint_error"),
                  C("the exact solution against the integrated extremal", "ohsawa_optimal:ex63_exact_minus_ode"),
                  C("the shooting cost is not above the direct transcription's",
                    "ohsawa_optimal:ex63_direct_minus_extremal_cost"),
                  C("the cheapest extremal found is a strict local minimum: the strengthened Legendre condition, "
                    "no focal time of the free attitude in (0, T], Morse index 0 (the reduced Hessian of the direct "
                    "transcription agrees)", "ohsawa_optimal:ex63_cheapest_local_minimum"),
-                 C("its Morse index", "ohsawa_optimal:ex63_cheapest_morse_index")),
+                 C("its Morse index", "ohsawa_optimal:ex63_cheapest_morse_index"),
+                 C("the Jacobi fields and the reduced Hessian give the same index on every extremal found",
+                   "ohsawa_optimal:ex63_index_disagreements")),
        settings=sphero_settings),
     Entry("ohsawa-optimal-gait", "ohsawa", "Sec. 6 extended to Q (book)",
        "The least-cost loops found: least-effort control of position and attitude",
@@ -161,7 +163,7 @@ ENTRIES: list[Entry] = [
        reason="the paper poses only the problem with the attitude free (Sec. 6); the full-state problem, its two "
               "targets (the holonomy of the Fig. 6 loop, the steering target of the geometry chapter) and the "
               "steering horizon T = 20 are the book's",
-       criteria=(C("the least-cost extremal of the fig6 target reaches R_target", "ohsawa_optimal_gait:fig6_endpoint_error_R"),
+       criteria=(C("the cheapest extremal found of the fig6 target reaches R_target", "ohsawa_optimal_gait:fig6_endpoint_error_R"),
                  C("the least-cost extremal found costs less than the paper's loop (21) in the same T",
                    "ohsawa_optimal_gait:fig6_cost_over_loop_cost"),
                  C("with the attitude released the machinery recovers Example 6.3's least cost",
