@@ -283,8 +283,15 @@ def store(*, n_starts: int = 10, seed: int = 0) -> None:
 # --- figures -------------------------------------------------------------------------------------
 
 def loops_figure(p, details: dict):
-    """Each target's optimal loop (and the other extremals, thin) over the curvature map, with its
-    reference loops dashed: a panel per target, colour = the first component of B^{R^2}."""
+    """Each target's optimal loop (and the other extremals, thin) in the shape plane, with its
+    reference loops dashed, over the heading psi = c (phi1 - phi2) of Ohsawa (8): a panel per
+    target.
+
+    The background is psi and not a component of the curvature: by (17) the translational
+    curvature B^{R^2} = |B^{R^2}| (cos psi, sin psi) has a constant magnitude, so a component
+    of it varies little over the loops (psi stays within about 75 degrees), while psi is all of its variation
+    (and of B^so(3), (16), which turns with the same angle).  The magnitude is in the title.
+    """
     from matplotlib.figure import Figure
 
     from rollingrobots.generated import sphero_geometry as geo
@@ -298,11 +305,21 @@ def loops_figure(p, details: dict):
         lo, hi = allp.min(axis=0) - 1.0, allp.max(axis=0) + 1.0
         g1, g2 = np.linspace(lo[0], hi[0], 240), np.linspace(lo[1], hi[1], 240)
         P1, P2 = np.meshgrid(g1, g2)
-        B = geo.curvature_r2(np.stack([P1, P2], -1), p.as_array())[..., 0]
-        vmax = float(np.max(np.abs(B)))
-        im = ax.pcolormesh(P1, P2, B, cmap="RdBu_r", vmin=-vmax, vmax=vmax, shading="auto")
-        for lname, c in dt["target"]["loops"].items():
-            ax.plot(c[:, 0], c[:, 1], "--", lw=1.2, label=f"{lname} (reference)")
+        psi_deg = np.degrees(p.c * (P1 - P2))      # Ohsawa (8), c of (7)
+        B = geo.curvature_r2(np.stack([P1, P2], -1), p.as_array())
+        B_norm = np.linalg.norm(B, axis=-1)
+        # the drawn angle is B's direction: a check of (17) at every pixel, not decoration
+        psi = np.radians(psi_deg)
+        if not np.allclose(B / B_norm[..., None], np.stack([np.cos(psi), np.sin(psi)], -1), atol=1e-9):
+            raise RuntimeError("the curvature B^{R^2} does not point along the heading psi")
+        vmax = float(np.max(np.abs(psi_deg)))
+        im = ax.pcolormesh(P1, P2, psi_deg, cmap="RdBu_r", vmin=-vmax, vmax=vmax, shading="auto")
+        levels = np.arange(-180.0, 181.0, 10.0)
+        levels = levels[(levels > psi_deg.min()) & (levels < psi_deg.max())]
+        cs = ax.contour(P1, P2, psi_deg, levels=levels, colors="0.35", linewidths=0.5)
+        ax.clabel(cs, fmt="%d°", fontsize=6)
+        for lname, lc in dt["target"]["loops"].items():
+            ax.plot(lc[:, 0], lc[:, 1], "--", lw=1.2, label=f"{lname} (reference)")
         for k, o in enumerate(others):
             ax.plot(o[:, 0], o[:, 1], lw=0.8, color="tab:orange", label="other extremals" if k == 0 else None)
         ax.plot(ph[:, 0], ph[:, 1], lw=2.2, color="k", label="least-cost extremal")
@@ -310,10 +327,14 @@ def loops_figure(p, details: dict):
         ax.set_aspect("equal")
         ax.set_xlabel(r"$\varphi_1$ [rad]")
         ax.set_ylabel(r"$\varphi_2$ [rad]")
-        ax.set_title(f"target {name}")
+        if np.ptp(B_norm) > 1e-12 * B_norm.max():       # (17): the title's "constant"
+            raise RuntimeError(f"|B^{{R^2}}| varies by {np.ptp(B_norm):.1e} over the panel")
+        ax.set_title(f"target {name}: " + r"$|\mathbf{B}^{\mathbb{R}^2}|$"
+                     + f" = {float(B_norm.max()):.4f} (constant)")
         ax.legend(fontsize=7, loc="best")
         cb = fig.colorbar(im, ax=ax, shrink=0.7)
-        cb.set_label(r"$(\mathbf{B}^{\mathbb{R}^2})_1(\varphi)$ (nondimensional, per rad$^2$)")
+        cb.set_label(r"heading $\psi = c(\varphi_1-\varphi_2)$, the direction of "
+                     r"$\mathbf{B}^{\mathbb{R}^2}$ [deg]")
     return fig
 
 
