@@ -29,7 +29,7 @@ from urllib.parse import urlparse
 
 SKIP = {"genindex.html", "search.html", "prf-prf.html"}
 SCREENSHOT_TIMEOUT_MS = 300_000
-MATHJAX_WAIT = """
+MATHJAX_WAIT = r"""
 async () => {
   const maths = Array.from(document.querySelectorAll('.math'));
   // Sphinx includes MathJax only on pages that have math
