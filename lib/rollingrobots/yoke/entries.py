@@ -155,16 +155,23 @@ ENTRIES: list[Entry] = [
                    "fiori_simulations:rule111_over_adaptive_balance_residual_min")),
        settings=_simulation_settings),
     Entry("fiori-optimal", "fiori", "Sec. 5.2 robot, (110) (the book's addition)",
-       "Optimal rest-to-rest maneuver: minimum torque effort to a target",
+       "A rest-to-rest maneuver of least torque effort to a target: an extremal, confirmed indirectly",
        ledger_items=BOOK_ITEM("a rest-to-rest maneuver of least torque effort") + L("fiori", "(110)"),
        chapter="chapters/fiori_optimal", label="sec-fiori-optimal", run="rollingrobots.yoke.optimal_results:fiori_optimal",
        reason="the paper has no optimal control (Sec. 5.3 only simulates open-loop torques): the book chose the "
               "task, target (0.20, 0.10) m in T = 10 s from rest to rest, with Sec. 5.2's robot and friction",
-       criteria=(C("re-simulating the optimal torques with the adaptive RKMK retraces the collocated path",
+       criteria=(C("re-simulating the extremal's torques with the adaptive RKMK retraces the collocated path",
                    "fiori_optimal:resimulation_error"),
                  C("Pontryagin's H_u with the costates from IPOPT's multipliers (relative L2 norm)",
                    "fiori_optimal:optimality_residual"),
                  C("the cost on a twice finer mesh (relative change)", "fiori_optimal:cost_refinement_relative"),
-                 C("a solve from the resting robot finds the same cost", "fiori_optimal:cost_cold_relative")),
+                 C("a solve from the resting robot finds the same cost", "fiori_optimal:cost_cold_relative"),
+                 C("Pontryagin's principle on the Lie group, by multiple shooting from IPOPT's costates, reaches "
+                   "an extremal whose cost equals the direct one within the mesh error",
+                   "fiori_optimal:cost_indirect_relative"),
+                 C("the shooting residual of that extremal", "fiori_optimal:shooting_residual"),
+                 C("the transcription's reduced Hessian has no negative eigenvalue on N and 2N intervals (the "
+                   "Jacobi-field half of the certificate is not done: no local-minimum claim for the continuous "
+                   "problem)", "fiori_optimal:reduced_hessian_negative_fine")),
        settings=_optimal_settings),
 ]
