@@ -10,6 +10,10 @@ BIN     := $(VENV)/bin
 STAMP   := $(VENV)/.lock-stamp
 BOOK    := book
 HTML    := $(BOOK)/_build/html
+# Matplotlib's font cache lives with the environment: the user-wide one may have been written by
+# another checkout's matplotlib and lack this one's fonts (every figure then prints findfont
+# warnings into the chapters' outputs).
+export MPLCONFIGDIR := $(CURDIR)/$(VENV)/matplotlib
 JB      := $(BIN)/jupyter-book
 
 .PHONY: all env lock html status-page ledger-page chapter test unit check-html check-generated generate bench mutation clean distclean chromium reproduce-slow pdf pdf-after-html tex lab api-page test-portable
@@ -63,6 +67,7 @@ html: env status-page ledger-page api-page
 	@mkdir -p $(BOOK)/_build
 	@if [ "$$(cat $(BOOK)/_build/.lib-hash 2>/dev/null)" != "$(LIBHASH)" ]; then \
 	    echo "lib/ or data/ changed: dropping the execution cache and the doctrees (so Sphinx re-reads, and re-executes, every chapter)"; rm -rf $(CACHE) $(BOOK)/_build/.doctrees; fi
+	@$(BIN)/python -c "import matplotlib.font_manager"   # the font cache, before any kernel needs it
 	$(BIN)/python tools/execute_book.py --jobs $(JOBS) --cache $(CACHE)
 	$(JB) build $(BOOK) -n -W --keep-going
 	$(BIN)/python tools/execute_book.py --write-executed --cache $(CACHE)
