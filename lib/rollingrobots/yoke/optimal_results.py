@@ -75,9 +75,33 @@ def run(*, fast: bool = False, target_x=DEFAULTS["target_x"], target_y=DEFAULTS[
         "reduced_hessian_inertia": None if active else [rh["negative"], rh["zero"], rh["positive"]],
         "reduced_hessian_inertia_fine": (None if active else
                                          [rh_fine["negative"], rh_fine["zero"], rh_fine["positive"]]),
+        "second_order": None if active else _second_order(man, rh, rh_fine),
     }
     return {"maneuver": man, "solutions": sols, "sim": sim, "optimality": opt, "numbers": numbers,
             "n_intervals": n}
+
+
+#: How fiori-optimal's second-order verdict is reached: only the direct half of the certificate.
+SECOND_ORDER_METHOD = ("reduced Hessian of the trapezoidal transcription on N and 2N intervals; the "
+                       "Jacobi-field test of the continuous problem is not certified (its backward fields "
+                       "lose their accuracy over the horizon), so no conjugate time or index is reported")
+
+
+def _second_order(man, rh, rh_fine) -> dict:
+    """The interface's ``second_order`` for the headline: Legendre from the canonical system's H_uu
+    (constant, 2 I: the torques enter (110) linearly and the cost is quadratic in them), the
+    reduced Hessian's negative eigenvalues on N intervals (the same count on 2N is required for the
+    count to be reported), and no Jacobi-field verdict: ``conjugate_times`` and ``morse_index`` are
+    None and ``local_minimum`` is False (not certified for the continuous problem)."""
+    import casadi as ca
+
+    H_uu = OI.canonical_system(man)["H_uu"]
+    args = [np.zeros(H_uu.size_in(i)) for i in range(H_uu.n_in())]
+    args[0] = np.r_[1.0, np.zeros(args[0].size - 1)].reshape(args[0].shape)   # the unit quaternion
+    eig = float(np.min(np.linalg.eigvalsh(np.asarray(ca.DM(H_uu(*args))))))
+    negative = rh["negative"] if rh["negative"] == rh_fine["negative"] else None
+    return {"method": SECOND_ORDER_METHOD, "legendre_min_eig": eig, "conjugate_times": None,
+            "morse_index": None, "local_minimum": False, "reduced_hessian_negative_eigenvalues": negative}
 
 
 def motor_work(man, sol, sim):
