@@ -150,9 +150,10 @@ ENTRIES: list[Entry] = [
        ledger_items=BOOK_ITEM("a rest-to-rest maneuver of the disk within its reach") + L("pr", "(3.28)"),
        chapter="chapters/pr_disk_maneuver", label="sec-pr-disk-tracking",
        run="rollingrobots.ball.results:disk_tracking",
-       reason="Fig. 3.1's path (10 radii in 2 time units) is out of the disk's reach (its masses bound the "
-              "angular acceleration near 0.1); the book moves it 1 radius in 10 time units along the same "
-              "path shape (data/pr_disk_tracking.json)",
+       reason="Fig. 3.1's path (10 radii in 2 time units) is far beyond what gravity's torque on the masses' "
+              "offset centre of mass gives at rest (angular acceleration about 0.086; a heuristic that leaves "
+              "out the masses' reaction torques, and no solve at Fig. 3.1's parameters was tried); the book "
+              "moves it 1 radius in 10 time units along the same path shape (data/pr_disk_tracking.json)",
        criteria=(C("re-simulating the extremal's controls retraces the solution", "pr_disk_maneuver:resimulation_error"),
                  C("the stationarity of the Hamiltonian in the control", "pr_disk_maneuver:max_abs_H_u"),
                  C("the gap between the indirect cost and the Richardson-extrapolated direct cost",

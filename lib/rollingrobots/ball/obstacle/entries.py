@@ -90,8 +90,11 @@ ENTRIES: list[Entry] = [
        chapter="chapters/pr_obstacle_avoidance", label="sec-pr-fig33",
        run="rollingrobots.ball.obstacle.results:fig33",
        reason="the figure's parameters are not in the paper (they are in the authors' later numerical paper, "
-              "not available here): the book chose the robot, the horizon T = 10 (the figure's T = 0.5 needs "
-              "accelerations 200 times beyond the masses' reach) and the obstacles (data/pr_ball_obstacles.json)",
+              "not available here): the book chose the robot, the horizon T = 10 and the obstacles "
+              "(data/pr_ball_obstacles.json); the paper gives no horizon for Fig. 3.3 (T = 0.5 is Fig. 3.2's "
+              "desired path), and by a heuristic (gravity's torque on the displaced centre of mass at rest, "
+              "leaving out the masses' reaction torques) T = 0.5 would need about 200 times the acceleration "
+              "gravity gives",
        criteria=(C("re-simulating the extremal's controls with the hand-written (2.3) retraces the path", "pr_obstacle_avoidance:tanh_resimulation"),
                  C("the stationarity of the Hamiltonian in the control", "pr_obstacle_avoidance:tanh_max_abs_H_u"),
                  C("the sigmoid obstacle is avoided (the least clearance stays positive)",
