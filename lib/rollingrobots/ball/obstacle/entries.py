@@ -52,7 +52,7 @@ def _fig33_obstacle() -> list[Setting]:
             positive("obstacle_radius", ob["radius"], "obstacle radius for the GC (radii), both functions"),
             positive("obstacle_height", ob["height"], "height of the selected function's obstacle "
                                                       "(default 20 for (3.46); (3.47) keeps 1e6 unless set)"),
-            Setting("side", "left", "the local optimum followed: left (the stored solution's side of the "
+            Setting("side", "left", "the extremal followed: left (the stored solution's side of the "
                                     "obstacle, seen from z_a) or right", kind="choice", choices=("left", "right")),
             Setting("checks", "full", "full (every check, both functions, figures) or indirect (the selected "
                                       "function's solution and its residual checks: a sweep's point)",
@@ -100,7 +100,14 @@ ENTRIES: list[Entry] = [
                  C("the sigmoid obstacle is avoided (the least clearance stays positive)",
                    "pr_obstacle_avoidance:tanh_min_clearance"),
                  C("the gap between the indirect cost and the extrapolated direct cost",
-                   "pr_obstacle_avoidance:tanh_direct_extrapolated_gap")),
+                   "pr_obstacle_avoidance:tanh_direct_extrapolated_gap"),
+                 C("the sigmoid obstacle's extremal is a strict local minimum: no focal time past the short arc "
+                   "before b, index 0", "pr_obstacle_avoidance:tanh_local_minimum"),
+                 C("the same for the cutoff (3.47)", "pr_obstacle_avoidance:relu4_local_minimum"),
+                 C("the transcription's reduced Hessian has no negative eigenvalue (sigmoid, 75 and 150 intervals)",
+                   "pr_obstacle_avoidance:tanh_reduced_hessian_negative_150"),
+                 C("the cold start's two meshes reach different extremals, so no Richardson value is formed",
+                   "pr_obstacle_avoidance:tanh_cold_meshes_same_extremal")),
        settings=_fig33_settings),
     Entry("pr-obstacle-branches", "putkaradze-rogers", "Fig. 3.3 extended, (3.46), (3.65)",
        "Both sides of the obstacle: the families in the obstacle's offset, their folds, the switch",
