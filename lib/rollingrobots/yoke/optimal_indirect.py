@@ -266,7 +266,7 @@ def _eliminated_basis(blocks: dict) -> np.ndarray:
 
 def reduced_hessian_inertia(man: O.Maneuver, sol: dict) -> dict:
     """(negative, zero, positive) eigenvalue counts of the transcription's reduced Hessian at ``sol``
-    (:func:`rollingrobots.reduced_hessian.inertia_in_basis` on the basis of :func:`_eliminated_basis`;
+    (:func:`rollingrobots.reduced_hessian.inertia_in_basis` on the basis of ``_eliminated_basis``;
     the count does not depend on the basis, Sylvester's law of inertia), its least eigenvalue
     relative to the largest, and the size of the null space."""
     from rollingrobots import reduced_hessian as RH
@@ -328,7 +328,7 @@ def shoot(man: O.Maneuver, sol: dict, segments: int = 20, tol: float = 1e-9, max
     """Multiple shooting of (M.6) on ``segments`` equal intervals, from the states and trivialised
     costates of ``sol`` at the nodes (IPOPT's multipliers): unknowns p(0), (xi_j, y_j, mu_j, p_j)
     at the interior nodes (R_j = R^_j Exp(xi_j)) and nu; residuals the jumps at the nodes and the 21
-    end equations; Newton with the segments' Jacobi fields.  Returns the :class:`_Chain` flow, p(0),
+    end equations; Newton with the segments' Jacobi fields.  Returns the ``_Chain`` flow, p(0),
     nu, the residual history."""
     from rollingrobots import direct
     from rollingrobots import second_order as so
