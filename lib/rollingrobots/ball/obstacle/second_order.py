@@ -14,14 +14,15 @@ local minimum of (3.40) is answered here twice, by means that share only the pro
    shared :func:`rollingrobots.second_order.jacobi_fields`, gives the same search to 5 digits and
    is kept as ``method="dop853"``).
 
-**Not yet trustworthy on the traced families.**  The column-scaled fields' least singular value
-is ~2e-8 along the whole horizon even at Fig. 3.3's minima (a factor 2 above SIGMA_TOL), and the
-search's uncertified arc before b is 1.25 of 10 time units.  On members of the traced families of
-``pr-obstacle-branches`` its minima dip below SIGMA_TOL and are counted as roots: indices 5 and 7
-beside a fold whose other side has 0 and 2, against the rule that a fold changes the index by one.
-A symplectic rescaling of the chart (x -> D x, lambda -> D^-1 lambda) is needed before
-:func:`branch_certificates` means anything; Fig. 3.3's verdicts rest on the agreement with the
-reduced Hessian on two meshes.
+   **Not yet trustworthy on the traced families.**  The column-scaled fields' least singular
+   value is ~2e-8 along the whole horizon even at Fig. 3.3's minima (a factor 2 above
+   SIGMA_TOL), and the search's uncertified arc before b is 1.25 of 10 time units.  On members
+   of the traced families of ``pr-obstacle-branches`` its minima dip below SIGMA_TOL and are
+   counted as roots: indices 5 and 7 beside a fold whose other side has 0 and 2, against the
+   rule that a fold changes the index by one.  A symplectic rescaling of the chart (x -> D x,
+   lambda -> D^-1 lambda) is needed before :func:`branch_certificates` means anything; Fig.
+   3.3's verdicts rest on the agreement with the reduced Hessian on two meshes.
+
 2. **Direct (reduced Hessian).**  The trapezoidal transcription of
    :meth:`~rollingrobots.ball.ball_maneuver.BallManeuver.direct` (the same CasADi model) at IPOPT's
    solution: the exact Hessian of its Lagrangian on the null space of the constraint Jacobian;
@@ -177,9 +178,9 @@ def magnus_fields(man, res, *, mu: float = 1.0, substeps: int = MAGNUS_SUBSTEPS)
     unstable), from Phi(0) = I, by the fourth-order Magnus method (Iserles & Norsett, Proc. R. Soc.
     A 455 (1999); two Gauss points: Omega = h/2 (A1 + A2) + sqrt(3) h^2/12 [A2, A1], Phi_{k+1} =
     exp(Omega) Phi_k) on the BVP's mesh with every interval cut into ``substeps``.  The Jacobian A
-    is :meth:`BallProblem.jacobian` evaluated at all the grid's points in one vectorised call,
-    which is what makes this a second rather than the minutes of an adaptive integrator calling
-    it point by point (:func:`rollingrobots.second_order.jacobi_fields`, used by
+    is :meth:`rollingrobots.ball.ball_tpbvp.BallProblem.jacobian` evaluated at all the grid's
+    points in one vectorised call, which is what makes this a second rather than the minutes of an
+    adaptive integrator calling it point by point (:func:`rollingrobots.second_order.jacobi_fields`, used by
     :func:`jacobi_certificate` with ``method="dop853"``)."""
     from scipy.linalg import expm
 
@@ -266,7 +267,8 @@ def jacobi_certificate(man, res, *, mu: float = 1.0, end_hessian: bool = True, m
 
 
 def transcription_hessian(man, sol, mu: float = 1.0) -> dict:
-    """H_L and J_g of the trapezoidal transcription of :meth:`BallManeuver.direct` at the direct
+    """H_L and J_g of the trapezoidal transcription of
+    :meth:`rollingrobots.ball.ball_maneuver.BallManeuver.direct` at the direct
     solution ``sol`` (its ``t``, ``x``, ``u``): the same defects, cost and boundary equalities as
     :func:`rollingrobots.direct.solve_trapezoidal`, differentiated exactly by CasADi; the
     multipliers by least squares (``kkt_residual`` is what is left, of the order of IPOPT's
