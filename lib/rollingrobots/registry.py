@@ -355,8 +355,9 @@ class Registry:
 
     :mod:`rollingrobots.catalogue` makes the one of the book from every model's entries.
 
-    >>> reg = Registry([Entry("ohsawa-example", "ohsawa", "Theorem 4.1", "an example",
-    ...                       ledger_items=L("ohsawa", "Theorem 4.1"), no_settings="an example")])
+    >>> e = Entry("ohsawa-example", "ohsawa", "Theorem 4.1", "an example",
+    ...           ledger_items=L("ohsawa", "Theorem 4.1"), no_settings="an example")
+    >>> reg = Registry([e])
     >>> reg.ids()
     ['ohsawa-example']
     >>> reg.get("no-such-id")
