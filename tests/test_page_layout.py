@@ -177,6 +177,36 @@ def verbatim_lines(tex: str) -> list[str]:
     return out
 
 
+LIB = Path(__file__).resolve().parents[1] / "lib" / "rollingrobots"
+DOCTEST_LINE = re.compile(r"^\s*((?:>>>|\.\.\.)(?: .*)?)$")
+DOCTEST_FLAGS = re.compile(r"\s*# doctest:.*$")
+
+
+def wide_doctest_lines(text: str, width: int = WIDTH) -> list[str]:
+    """The docstring example lines (``>>>`` and ``...``, indentation removed, doctest flags dropped
+    as Sphinx's trim_doctest_flags drops them) wider than ``width``."""
+    out = []
+    for line in text.splitlines():
+        m = DOCTEST_LINE.match(line)
+        if m and len(DOCTEST_FLAGS.sub("", m.group(1))) > width:
+            out.append(m.group(1))
+    return out
+
+
+def test_doctest_width_check_can_fail():
+    assert wide_doctest_lines("    >>> " + "x" * 90) == [">>> " + "x" * 90]
+    assert wide_doctest_lines("    >>> f(1)  # doctest: +ELLIPSIS" + " " * 80) == []
+
+
+def test_library_docstring_examples_fit():
+    """The library's docstring examples reach the PDF's API appendix; checked here at the source, so a
+    wide one fails the unit suite without a PDF build (test_pdf_code_and_outputs_fit checks the PDF)."""
+    files = sorted(LIB.rglob("*.py"))
+    assert len(files) > 50, f"only {len(files)} library files found under {LIB}"
+    wide = {f"{p.relative_to(LIB)}": w for p in files if (w := wide_doctest_lines(p.read_text()))}
+    assert not wide, f"docstring example lines over {WIDTH} columns: {wide}"
+
+
 def test_pdf_width_check_can_fail():
     """The PDF check below sees a Pygments-escaped line one column too wide, and not one that fits."""
     wide = "\\PYG{n}{x}" + "\\PYGZus{}" * (WIDTH - 1)

@@ -227,7 +227,8 @@ def _check_arclength_steps(*, ds, ds_min, ds_max, first_step, max_steps, folds_b
     at least ds_min apart, and the first two at least first_step: both must be positive (a zero first
     step gives two solutions that differ by rounding only, and a secant of noise).
 
-    >>> _check_arclength_steps(ds=0.1, ds_min=1e-4, ds_max=1.0, first_step=0.0, max_steps=10, folds_before_stop=0)
+    >>> _check_arclength_steps(ds=0.1, ds_min=1e-4, ds_max=1.0, first_step=0.0,
+    ...                        max_steps=10, folds_before_stop=0)
     Traceback (most recent call last):
     ...
     ValueError: first_step = 0.0 is out of range (valid range: a finite number > 0)

@@ -88,8 +88,9 @@ def tangent_basis(q) -> np.ndarray:
     (the last three columns of the Householder reflection that maps e0 to q/|q|).
 
     >>> import numpy as np
-    >>> Q = tangent_basis([0.6, 0.0, 0.8, 0.0])
-    >>> bool(np.allclose(Q.T @ Q, np.eye(3))), bool(np.allclose(Q.T @ [0.6, 0.0, 0.8, 0.0], 0))
+    >>> q = [0.6, 0.0, 0.8, 0.0]
+    >>> Q = tangent_basis(q)
+    >>> bool(np.allclose(Q.T @ Q, np.eye(3))), bool(np.allclose(Q.T @ q, 0))
     (True, True)
     """
     q = np.asarray(q, dtype=float)
