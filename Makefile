@@ -14,16 +14,24 @@ HTML    := $(BOOK)/_build/html
 # another checkout's matplotlib and lack this one's fonts (every figure then prints findfont
 # warnings into the chapters' outputs).
 export MPLCONFIGDIR := $(CURDIR)/$(VENV)/matplotlib
+# Python writes each module's bytecode at its first import and reads it after; with
+# PYTHONDONTWRITEBYTECODE set (some machines set it) every process -- each chapter's kernel, each
+# test worker, each CLI call of the tests -- compiles SymPy, SciPy, Matplotlib and CasADi's Python
+# from source again: 17 s against 5 s for one `import` of them, measured on this project's machine.
+# The bytecode goes to __pycache__ folders of the environment and of lib/ (ignored by git and by
+# LIBHASH).
+unexport PYTHONDONTWRITEBYTECODE
 JB      := $(BIN)/jupyter-book
 
-.PHONY: all env lock html status-page ledger-page chapter test unit check-html check-generated generate bench mutation clean distclean chromium reproduce-slow pdf pdf-after-html tex lab api-page test-portable
+.PHONY: all env lock html status-page ledger-page chapter test unit check-html check-generated generate bench profile mutation clean distclean chromium reproduce-slow pdf pdf-after-html tex lab api-page test-portable
 
 all: html
 
 # --- environment ------------------------------------------------------------
 # The venv is rebuilt from scratch whenever environment.lock changes
 # (the stamp is older than the lock), so it never drifts from the lock. --no-compile: Python
-# writes the bytecode of a module when it is first imported, not of every installed file.
+# writes the bytecode of a module when it is first imported (see PYTHONDONTWRITEBYTECODE above),
+# not of every installed file.
 env: $(STAMP)
 
 $(STAMP): environment.lock pyproject.toml
@@ -191,6 +199,14 @@ check-generated: env
 # --- benchmarks --------------------------------------------------------------
 bench: env
 	$(BIN)/python tools/bench.py --out data/benchmarks/bench.json
+
+# Where each chapter's time goes: `make profile LABEL=before CHAPTERS="book/chapters/X.md ..."`
+# runs them under cProfile and writes their main items to data/benchmarks/profile.json (the
+# benchmarks chapter shows them); without CHAPTERS, every chapter.
+LABEL    ?= after
+CHAPTERS ?= $(wildcard $(BOOK)/chapters/*.md)
+profile: env
+	$(BIN)/python tools/profile_chapter.py $(CHAPTERS) --label $(LABEL)
 
 # --- mutation testing (not part of make test) -----------------------------------
 # Writes the per-module scores to data/benchmarks/mutation.json (shown by the benchmarks chapter).
