@@ -200,13 +200,13 @@ check-generated: env
 bench: env
 	$(BIN)/python tools/bench.py --out data/benchmarks/bench.json
 
-# Where each chapter's time goes: `make profile LABEL=before CHAPTERS="book/chapters/X.md ..."`
+# Where each chapter's time goes: `make profile LABEL=before PROFILE="book/chapters/X.md ..."`
 # runs them under cProfile and writes their main items to data/benchmarks/profile.json (the
-# benchmarks chapter shows them); without CHAPTERS, every chapter.
-LABEL    ?= after
-CHAPTERS ?= $(wildcard $(BOOK)/chapters/*.md)
+# benchmarks chapter shows them); without PROFILE, every chapter.
+LABEL   ?= after
+PROFILE ?= $(wildcard $(BOOK)/chapters/*.md)
 profile: env
-	$(BIN)/python tools/profile_chapter.py $(CHAPTERS) --label $(LABEL)
+	$(BIN)/python tools/profile_chapter.py $(PROFILE) --label $(LABEL)
 
 # --- mutation testing (not part of make test) -----------------------------------
 # Writes the per-module scores to data/benchmarks/mutation.json (shown by the benchmarks chapter).
