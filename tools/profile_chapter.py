@@ -11,7 +11,8 @@ seconds, the commit, the load average when it started, and two lists of the prof
 
 * ``self``: the functions with the largest own time (where the interpreter spent it);
 * ``library``: the ``rollingrobots`` functions with the largest cumulative time (which of the
-  book's computations it was spent for).
+  book's computations it was spent for), leaving out the dispatch that wraps them all (the
+  catalogue, the registry, the results entries, the page helpers).
 
 The profiler's overhead makes every number larger than without it (Python-heavy code most):
 compare labels measured the same way, and wall times in one run only.  Nothing is asserted.
@@ -35,6 +36,10 @@ from nbclient import NotebookClient
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "data" / "benchmarks" / "profile.json"
+
+# the catalogue's dispatch and the page helpers wrap every computation: listed, they would hide
+# which computation the time went to
+GLUE = {"registry.py", "catalogue.py", "bookutils.py", "results.py", "entries.py"}
 
 START = """import cProfile as _rr_cprofile, time as _rr_time
 _rr_cpu0, _rr_wall0 = _rr_time.process_time(), _rr_time.perf_counter()
@@ -60,7 +65,8 @@ def main_items(stats_file: str, top: int) -> dict:
     st = pstats.Stats(stats_file)
     rows = [(key, cc, nc, tt, ct) for key, (cc, nc, tt, ct, _) in st.stats.items()]
     own = sorted(rows, key=lambda r: -r[3])[:top]
-    lib = sorted((r for r in rows if "rollingrobots" in r[0][0]), key=lambda r: -r[4])[:top]
+    lib = sorted((r for r in rows if "rollingrobots" in r[0][0] and r[0][2] != "<module>"
+                  and Path(r[0][0]).name not in GLUE), key=lambda r: -r[4])[:top]
     return {"self": [{"where": _where(r[0]), "calls": r[2], "self_s": round(r[3], 2)} for r in own],
             "library": [{"where": _where(r[0]), "calls": r[2], "cumulative_s": round(r[4], 2)}
                         for r in lib]}
