@@ -301,3 +301,70 @@ def test_joined_traces_by_hand():
     assert j.folds == [1, 5] and [j.s[f] for f in j.folds] == [-2.0, 2.0]
     assert j.fold_parabola == [-1.5, 2.5] and j.seconds == 2.0
     assert j.results == j.s and j.cost == [10 * v for v in j.s]
+
+
+def _toy_family(n: int = 61):
+    """The critical points of J(x; s) = x^4/4 - x^2/2 - s x traced in x in [-1.6, 1.6]: s = x^3 - x,
+    folds where ds/dx = 3 x^2 - 1 = 0 (x = -+1/sqrt 3), index 1 where J'' = 3 x^2 - 1 < 0 (by
+    hand: the middle branch is the local maximum), cut at the folds as branch_lists cuts a trace."""
+    x = np.linspace(-1.6, 1.6, n)
+    s = x**3 - x
+    folds = obr.turning_points(s)
+    cuts = [0] + folds + [n - 1]
+    fams = [{"side": "left", "index": list(range(a, b + 1)), "s": s[a:b + 1].tolist(),
+             "cost": (x[a:b + 1] ** 4 / 4 - x[a:b + 1] ** 2 / 2 - s[a:b + 1] * x[a:b + 1]).tolist()}
+            for a, b in zip(cuts[:-1], cuts[1:])]
+    return x, s, folds, fams
+
+
+def test_index_propagation_rule_on_a_fold_pair_by_hand():
+    """The rule of family_indices on a family whose index is known by hand (_toy_family): read
+    at the planned point of each piece (index_points: at least INDEX_FOLD_DISTANCE points from
+    its folds), propagated along it, the index is J'''s count at every traced point except the
+    folds themselves (where J'' = 0), and the fold check passes; one wrong count raises."""
+    x, s, folds, fams = _toy_family()
+    assert len(folds) == 2 and len(fams) == 3
+    positions = {f"p{k}": (p, float(s[p])) for k, p in enumerate((1, folds[0] + 1, folds[1] + 1))}
+    plan = obr.index_points(fams, folds, positions)
+    counted = []
+    for pt in plan:
+        q = pt["walk"][-1] if pt["walk"] else int(pt["position"])
+        assert min(abs(q - f) for f in folds) >= obr.INDEX_FOLD_DISTANCE
+        counted.append(int(3 * x[q] ** 2 - 1 < 0))
+    assert counted == [0, 1, 0]
+    checks = obr.fold_index_changes(fams, folds, counted)
+    assert [c["change"] for c in checks] == [1, -1] and [c["families"] for c in checks] == [[0, 1], [1, 2]]
+    for br, i in zip(fams, counted):
+        inner = [p for p in br["index"] if p not in folds]
+        assert all(int(3 * x[p] ** 2 - 1 < 0) == i for p in inner)
+    with pytest.raises(obr.FoldIndexError, match="index 1 before, 3 after"):
+        obr.fold_index_changes(fams, folds, [0, 1, 3])
+
+
+def test_index_plan_on_the_stored_families(cache):
+    """Where family_indices reads the index of each stored family (no solving): a member at least
+    INDEX_FOLD_DISTANCE traced points from the family's fold(s), or the family's farthest point
+    when it is shorter (the two stubs past a turn, 3 points), and the switch pair placed on the
+    left family before its fold and on the near right family (trace 3) -- by hand from the cache."""
+    from rollingrobots.ball.obstacle.results import branch_lists
+
+    brs = branch_lists(cache)
+    folds = [int(i) for i in cache["fold_index"]]
+    s = float(cache["switch_s"])
+    cost = 16.5004067                                      # tests/expected: switch_cost_left
+    jl, pl = obr.place_member(brs, "left", s, cost)
+    jr, pr = obr.place_member(brs, "right", s, cost)
+    assert (brs[jl]["trace"], brs[jl]["index"][-1]) == (0, folds[0])
+    assert brs[jr]["trace"] == 2 and brs[jr]["index"][0] == folds[3]
+    plan = obr.index_points(brs, folds, obr.stored_positions(cache),
+                            {jl: ("switch_left", pl), jr: ("switch_right", pr)})
+    assert len(plan) == len(brs) == 7
+    for pt, br in zip(plan, brs):
+        q = pt["walk"][-1] if pt["walk"] else pt["position"]
+        ends = [f for f in (br["index"][0], br["index"][-1]) if f in folds]
+        farthest = max(min(abs(p - f) for f in ends) for p in br["index"])
+        assert min(abs(q - f) for f in ends) >= min(obr.INDEX_FOLD_DISTANCE, farthest)
+    assert [pt["key"] for pt in plan][:2] == ["switch_left", "middle"] and plan[-1]["key"] == "switch_right"
+    # the fold check joins the families a fold cuts a trace into
+    checks = obr.fold_index_changes(brs, folds, [0, 1, 2, 0, 1, 2, 1])
+    assert [c["families"] for c in checks] == [[0, 1], [1, 2], [3, 4], [5, 6]]

@@ -34,7 +34,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["EIG_RTOL", "inertia", "inertia_in_basis", "negative_eigenvalues", "trapezoidal"]
+__all__ = ["EIG_RTOL", "inertia", "inertia_in_basis", "inertia_kkt", "negative_eigenvalues",
+           "trapezoidal"]
 
 # An eigenvalue of Z^T H_L Z with |lambda| <= EIG_RTOL max|lambda| counts as zero.  H_L is CasADi's
 # exact Hessian and Z an SVD basis, so the reduced Hessian is exact to ~1e-14 relative; its
@@ -101,6 +102,58 @@ def inertia_in_basis(H_reduced):
     lam = np.linalg.eigvalsh(0.5 * (Hr + Hr.T))
     tol = EIG_RTOL * max(float(np.max(np.abs(lam))), np.finfo(float).tiny)
     return int(np.sum(lam < -tol)), int(np.sum(np.abs(lam) <= tol)), int(np.sum(lam > tol))
+
+
+def inertia_kkt(H_L, J_g):
+    """(negative, zero, positive) eigenvalue counts of the reduced Hessian Z^T H_L Z, as
+    :func:`inertia`, from the inertia of the KKT matrix K = [[H_L, J_g^T], [J_g, 0]] instead of a
+    null-space basis: for J_g (m, n) of full row rank m, In(K) = In(Z^T H_L Z) + (m, 0, m)
+    (Gould, Math. Programming 32 (1985); Nocedal & Wright, Numerical Optimization, Thm. 16.3).
+    K of a transcription is sparse with a narrow band once its rows are put in reverse
+    Cuthill-McKee order (a symmetric permutation, which keeps the inertia: Sylvester), so its
+    eigenvalues come from LAPACK's banded symmetric solver in O(n b^2) instead of the SVD's
+    O(n^3): seconds on meshes where :func:`inertia` takes minutes.  Zero is within
+    :data:`EIG_RTOL` of the largest |eigenvalue| of K.  Raises ValueError when J_g is not of full
+    row rank (the shift by m needs it), naming its rank.
+
+    >>> import numpy as np
+    >>> inertia_kkt(np.diag([1.0, -1.0]), np.array([[0.0, 1.0]]))      # on span(e1): +1
+    (0, 0, 1)
+    >>> inertia_kkt(np.diag([-1.0, -1.0, 2.0]), np.array([[1.0, 0.0, 0.0]]))
+    (1, 0, 1)
+    """
+    from scipy import sparse
+    from scipy.linalg import eigvals_banded
+    from scipy.sparse.csgraph import reverse_cuthill_mckee
+
+    H = _matrix(H_L, "H_L")
+    J = _matrix(J_g, "J_g")
+    n, m = H.shape[0], J.shape[0]
+    if H.shape[0] != H.shape[1] or J.shape[1] != n:
+        raise ValueError(f"H_L {H.shape} and J_g {J.shape} (valid: H_L (m, m), J_g (k, m))")
+    Js = sparse.csr_matrix(J)
+    if m:
+        from scipy.sparse.linalg import splu
+
+        # full row rank: J J^T is then nonsingular (its sparse LU has no zero pivot)
+        lu = splu(sparse.csc_matrix(Js @ Js.T), permc_spec="COLAMD")
+        piv = np.abs(lu.U.diagonal())
+        if piv.min() <= max(m, n) * np.finfo(float).eps * piv.max():
+            raise ValueError(f"J_g ({m} x {n}) is rank deficient (least pivot of J J^T "
+                             f"{piv.min():.3g}, largest {piv.max():.3g}): inertia_kkt needs "
+                             f"full row rank; use inertia")
+    K = sparse.bmat([[sparse.csr_matrix(0.5 * (H + H.T)), Js.T], [Js, None]], format="csr")
+    p = reverse_cuthill_mckee(K, symmetric_mode=True)
+    Kp = K[p][:, p].tocoo()
+    low = Kp.row - Kp.col
+    b = int(max(low.max(initial=0), 0))
+    band = np.zeros((b + 1, n + m))
+    keep = low >= 0
+    band[low[keep], Kp.col[keep]] = Kp.data[keep]
+    lam = eigvals_banded(band, lower=True)
+    tol = EIG_RTOL * max(float(np.max(np.abs(lam))), np.finfo(float).tiny)
+    neg, zero, pos = int(np.sum(lam < -tol)), int(np.sum(np.abs(lam) <= tol)), int(np.sum(lam > tol))
+    return neg - m, zero, pos - m
 
 
 def negative_eigenvalues(H_L, J_g) -> int:

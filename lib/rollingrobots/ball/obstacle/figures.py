@@ -226,38 +226,41 @@ def clearance_figure(branches, folds):
 INDEX_COLORS = ("tab:green", "tab:orange", "tab:purple", "tab:brown")
 
 
-def morse_index_figure(branches, families, folds=None, switch=None, other=None):
+def morse_index_figure(families, folds=None, maxwell=None, index_points=None):
     """The bifurcation diagram (cost against the obstacle's offset s) coloured by Morse index:
-    each traced family (``branches``, the JSON's ``branches``) as a grey line, the members whose
-    index the Jacobi test computed (``families``, the JSON's ``second_order.families``) as dots
-    coloured by their index, the folds (``folds``) as crosses, the switch (``switch``: s and the
-    two costs) as the Maxwell point, and the second kind's two extremals (``other``: s, costs and
-    indices) as diamonds.  Also drawn by the chapter on second-order conditions."""
+    each family of ``families`` (the JSON's ``second_order.families``: the traced ones solid, the
+    second kind's dashed) in the colour of its index, the points where the index was counted
+    (``index_points``: s, cost) as circles, the folds (``folds``: s, cost) as crosses, and the
+    pair at the switch (``maxwell``: s, both costs and indices) as a star.  Drawn by
+    ``pr-obstacle-branches`` and by the chapter on second-order conditions."""
     from matplotlib.figure import Figure
+
+    def colour(i):
+        return INDEX_COLORS[min(int(i), len(INDEX_COLORS) - 1)]
 
     fig = Figure(figsize=(9, 5), layout="constrained")
     ax = fig.subplots()
-    for k, br in enumerate(branches):
-        ax.plot(br["s"], br["cost"], "-", color="0.75", lw=1.5, zorder=1,
-                label="traced families" if k == 0 else None)
     seen = set()
     for f in families:
-        for s, c, i in zip(f["s"], f["cost"], f["morse_index"]):
-            col = INDEX_COLORS[min(int(i), len(INDEX_COLORS) - 1)]
-            ax.plot(s, c, "o", color=col, mec="k", mew=0.5, ms=7, zorder=3,
-                    label=None if i in seen else f"Morse index {i}")
-            seen.add(i)
+        i = int(f["morse_index"][0])
+        second = f["name"].startswith("second kind")
+        lab = None if (i, second) in seen else f"index {i}" + (", second kind" if second else "")
+        seen.add((i, second))
+        ax.plot(f["s"], f["cost"], "--" if second else "-", color=colour(i), lw=1.3 if second else 2.2,
+                label=lab, zorder=2)
+    for k, p in enumerate(index_points or []):
+        ax.plot(p["s"], p["cost"], "o", mfc="none", mec="k", ms=7, zorder=3,
+                label="index counted here" if k == 0 else None)
     for k, f in enumerate(folds or []):
-        ax.plot(f["s"], f["cost"], "kx", ms=9, mew=2, zorder=2, label="fold" if k == 0 else None)
-    if switch and switch.get("s") is not None:
-        ax.plot(switch["s"], switch["cost_left"], "*", color="gold", mec="k", ms=15, zorder=4,
-                label="Maxwell point (switch: two minima, equal cost)")
-    for k, o in enumerate(other or []):
-        col = INDEX_COLORS[min(int(o["morse_index"]), len(INDEX_COLORS) - 1)]
-        ax.plot(o["s"], o["cost"], "D", color=col, mec="k", ms=8, zorder=4,
-                label="second kind" if k == 0 else None)
+        ax.plot(f["s"], f["cost"], "kx", ms=9, mew=2, zorder=4, label="fold" if k == 0 else None)
+    if maxwell:
+        both = maxwell["two_local_minima"]
+        ax.plot(maxwell["s"], maxwell["cost_left"], "*", color="gold", mec="k", ms=15, zorder=5,
+                label=("switch: two local minima of equal cost (Maxwell point)" if both else
+                       f"switch: equal costs, indices {maxwell['morse_index_left']} (left) and "
+                       f"{maxwell['morse_index_right']} (right)"))
     ax.set_xlabel(r"obstacle offset $s$ (radii; $s > 0$: obstacle left of the straight path)")
     ax.set_ylabel("cost $J$ (3.40) (nondimensional)")
-    ax.set_title("the traced extremals coloured by Morse index (Jacobi fields)")
+    ax.set_title("the obstacle problem's extremals coloured by Morse index (reduced Hessian)")
     ax.legend(fontsize=8)
     return fig
