@@ -368,3 +368,29 @@ def test_index_plan_on_the_stored_families(cache):
     # the fold check joins the families a fold cuts a trace into
     checks = obr.fold_index_changes(brs, folds, [0, 1, 2, 0, 1, 2, 1])
     assert [c["families"] for c in checks] == [[0, 1], [1, 2], [3, 4], [5, 6]]
+
+
+def test_kkt_inertia_equals_the_null_space_count():
+    """rollingrobots.reduced_hessian.inertia_kkt (the KKT matrix's banded eigenvalues, shifted by
+    the number of constraints) against inertia (an SVD basis of ker J_g) on random symmetric
+    H_L and sparse full-rank J_g: the same (negative, zero, positive), by Sylvester's law; and
+    the oscillator's transcription on 40 intervals, index k for k pi < T (hand)."""
+    import casadi as ca
+
+    from rollingrobots import reduced_hessian as rh
+
+    rng = np.random.default_rng(0)
+    for _ in range(30):
+        n = int(rng.integers(5, 40))
+        m = int(rng.integers(0, n - 1))
+        A = rng.normal(size=(n, n))
+        J = rng.normal(size=(m, n)) * (rng.random((m, n)) < 0.4)
+        J[np.arange(m), rng.permutation(n)[:m]] += 3.0
+        assert rh.inertia_kkt(A + A.T, J) == rh.inertia(A + A.T, J)
+    x, u = ca.SX.sym("x", 1), ca.SX.sym("u", 1)
+    for T, k in ((2.5, 0), (4.5, 1), (8.0, 2)):
+        d = rh.trapezoidal(f=u, L=(u**2 - x**2) / 2, x=x, u=u, t=np.linspace(0.0, T, 41),
+                           X=np.zeros((41, 1)), U=np.zeros((41, 1)), x_start=[0.0], x_end=[0.0])
+        assert rh.inertia_kkt(d["H_L"], d["J_g"])[0] == k
+    with pytest.raises(ValueError, match="rank deficient"):
+        rh.inertia_kkt(np.eye(3), np.array([[1.0, 0.0, 0.0], [2.0, 0.0, 0.0]]))

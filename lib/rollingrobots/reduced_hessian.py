@@ -136,8 +136,10 @@ def inertia_kkt(H_L, J_g):
         from scipy.sparse.linalg import splu
 
         # full row rank: J J^T is then nonsingular (its sparse LU has no zero pivot)
-        lu = splu(sparse.csc_matrix(Js @ Js.T), permc_spec="COLAMD")
-        piv = np.abs(lu.U.diagonal())
+        try:
+            piv = np.abs(splu(sparse.csc_matrix(Js @ Js.T), permc_spec="COLAMD").U.diagonal())
+        except RuntimeError:                  # SuperLU: "Factor is exactly singular"
+            piv = np.zeros(1)
         if piv.min() <= max(m, n) * np.finfo(float).eps * piv.max():
             raise ValueError(f"J_g ({m} x {n}) is rank deficient (least pivot of J J^T "
                              f"{piv.min():.3g}, largest {piv.max():.3g}): inertia_kkt needs "
