@@ -273,7 +273,157 @@ def transcription_hessian(man, sol, mu: float = 1.0) -> dict:
     solution ``sol`` (its ``t``, ``x``, ``u``): the same defects, cost and boundary equalities as
     :func:`rollingrobots.direct.solve_trapezoidal`, differentiated exactly by CasADi; the
     multipliers by least squares (``kkt_residual`` is what is left, of the order of IPOPT's
-    tolerance at its solution)."""
+    tolerance at its solution).  Assembled node by node (f and L at t_k depend on (x_k, u_k)
+    alone), dense: 0.12 s against 10.4 s for CasADi's Hessian of the whole MX graph on 75
+    intervals, the same H_L to 1e-12 of its largest entry (measured on Fig. 3.3's sigmoid)."""
+    d = _transcription_sparse(man, sol, mu)
+    return {"H_L": d["H_L"].toarray(), "J_g": d["J_g"].toarray(), "multipliers": d["multipliers"],
+            "kkt_residual": d["kkt_residual"]}
+
+
+def _transcription_sparse(man, sol, mu: float = 1.0) -> dict:
+    """H_L, J_g (scipy.sparse CSR), the gradient of the cost and the least-squares multipliers of
+    the trapezoidal transcription at ``sol``, assembled node by node (see
+    :func:`transcription_hessian`, which returns them dense)."""
+    import casadi as ca
+    from scipy import sparse
+    from scipy.sparse.linalg import splu
+
+    from rollingrobots.ball.ball_maneuver import _casadi_model
+
+    prob = man.problem(mu)
+    Ff, Lf0, sig_f, psi_f = _casadi_model(man.robot)
+    par = ca.DM(prob.vector)
+    tg = ca.DM(man.targets)
+    x, u, w = ca.SX.sym("x", NX), ca.SX.sym("u", 3), ca.SX.sym("w", 2)
+    V = 0
+    for ob in prob.obstacles:        # as in BallManeuver.direct
+        dist = ca.sqrt((x[13] - ob.center[0]) ** 2 + (x[14] - ob.center[1]) ** 2)
+        V += ob.height * (0.5 * (1 + ca.tanh(-(dist - ob.radius) / ob.eps)) if ob.kind == "tanh"
+                          else ca.fmax(0, ob.radius - dist) ** 4)
+    t = np.asarray(sol["t"], dtype=float)
+    N1, nu = t.size, 3
+    nz = (NX + nu) * N1
+    xu = ca.vertcat(x, u)
+    f, L = Ff(x, u, w, par), Lf0(x, u, w, par, V)
+    c, wl = ca.SX.sym("c", NX), ca.SX.sym("wl")
+    # every node's share: f and L depend on (x_k, u_k, z_d(t_k)) alone, so the transcription's
+    # Jacobian is banded and the Lagrangian's Hessian block diagonal in (x_k, u_k), plus the
+    # boundary conditions' Hessians at the two ends
+    node = ca.Function("node", [x, u, w, c, wl],
+                       [ca.jacobian(f, xu), ca.gradient(L, xu), ca.hessian(wl * L + ca.dot(c, f), xu)[0]])
+    nodes = node.map(N1)
+    Xs, Us = np.asarray(sol["x"], float), np.asarray(sol["u"], float)
+    Wd = np.asarray(man.z_d(t), float)
+    h = np.diff(t)
+    wk = np.zeros(N1)
+    wk[:-1] += 0.5 * h
+    wk[1:] += 0.5 * h
+    Fxu, gL, _ = (np.asarray(a) for a in nodes(Xs.T, Us.T, Wd.T, np.zeros((NX, N1)), np.zeros((1, N1))))
+    Fxu = Fxu.reshape(NX, N1, NX + nu).transpose(1, 0, 2)        # (N1, NX, NX + nu)
+    gL = gL.reshape(NX + nu, N1).T
+    ix = np.arange(NX * N1).reshape(N1, NX)                      # z = (X by node, U by node)
+    iu = NX * N1 + np.arange(nu * N1).reshape(N1, nu)
+    ixu = np.hstack([ix, iu])                                    # (N1, NX + nu)
+    # defects d_k = x_{k+1} - x_k - h_k/2 (f_k + f_{k+1}): rows NX k + i
+    rows, cols, vals = [], [], []
+    E = np.hstack([np.eye(NX), np.zeros((NX, nu))])
+    for side, sign in ((0, -1.0), (1, 1.0)):
+        blk = sign * E[None] - 0.5 * h[:, None, None] * Fxu[side:N1 - 1 + side]     # (N, NX, NX+nu)
+        r = np.broadcast_to((NX * np.arange(N1 - 1))[:, None, None] + np.arange(NX)[None, :, None], blk.shape)
+        cc = np.broadcast_to(ixu[side:N1 - 1 + side][:, None, :], blk.shape)
+        rows.append(r.ravel()), cols.append(cc.ravel()), vals.append(blk.ravel())
+    xs = ca.SX.sym("xs", NX)
+    lam_s, lam_p = ca.SX.sym("ls", NX), ca.SX.sym("lp", 10)
+    sig_e, psi_e = sig_f(xs, tg), psi_f(xs, tg, par)
+    n_sig, n_psi = sig_e.numel(), psi_e.numel()
+    ends = ca.Function("ends", [xs, lam_s, lam_p],
+                       [ca.jacobian(sig_e, xs), ca.jacobian(psi_e, xs),
+                        ca.hessian(ca.dot(lam_s[:n_sig], sig_e), xs)[0],
+                        ca.hessian(ca.dot(lam_p[:n_psi], psi_e), xs)[0]])
+    Js0, Jp0, _, _ = (np.asarray(a) for a in ends(Xs[0], np.zeros(NX), np.zeros(10)))
+    _, JpN, _, _ = (np.asarray(a) for a in ends(Xs[-1], np.zeros(NX), np.zeros(10)))
+    r0 = NX * (N1 - 1)
+    for blk, r_off, node_k in ((Js0, r0, 0), (JpN, r0 + n_sig, N1 - 1)):
+        rr, cc = np.meshgrid(np.arange(blk.shape[0]), np.arange(NX), indexing="ij")
+        rows.append(r_off + rr.ravel()), cols.append(ix[node_k][cc.ravel()]), vals.append(blk.ravel())
+    m = r0 + n_sig + n_psi
+    Jg = sparse.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(m, nz))
+    grad = np.zeros(nz)
+    np.add.at(grad, ixu.ravel(), (wk[:, None] * gL).ravel())
+    # least-squares multipliers of Jg^T lam = -grad: the semi-normal equations (Jg Jg^T) lam =
+    # -Jg grad by the sparse LU, corrected twice (Bjorck's corrected semi-normal equations: the
+    # least-squares solution to the accuracy of a QR solve when Jg is not too ill-conditioned)
+    lu = splu(sparse.csc_matrix(Jg @ Jg.T))
+    mult = lu.solve(-(Jg @ grad))
+    for _ in range(2):
+        mult = mult + lu.solve(Jg @ (-grad - Jg.T @ mult))
+    lam_d = mult[:r0].reshape(N1 - 1, NX)
+    ck = np.zeros((N1, NX))
+    ck[:-1] -= 0.5 * h[:, None] * lam_d
+    ck[1:] -= 0.5 * h[:, None] * lam_d
+    _, _, Hn = (np.asarray(a) for a in nodes(Xs.T, Us.T, Wd.T, ck.T, wk[None]))
+    Hn = Hn.reshape(NX + nu, N1, NX + nu).transpose(1, 0, 2)     # (N1, NX+nu, NX+nu)
+    ls = np.zeros(NX)
+    ls[:n_sig] = mult[r0:r0 + n_sig]
+    lp = np.zeros(10)
+    lp[:n_psi] = mult[r0 + n_sig:]
+    Hs0 = np.asarray(ends(Xs[0], ls, lp)[2])
+    HpN = np.asarray(ends(Xs[-1], ls, lp)[3])
+    hr = [np.broadcast_to(ixu[:, :, None], Hn.shape).ravel(), ix[0].repeat(NX), ix[-1].repeat(NX)]
+    hc = [np.broadcast_to(ixu[:, None, :], Hn.shape).ravel(), np.tile(ix[0], NX), np.tile(ix[-1], NX)]
+    HL = sparse.csr_matrix((np.concatenate([Hn.ravel(), Hs0.ravel(), HpN.ravel()]),
+                            (np.concatenate(hr), np.concatenate(hc))), shape=(nz, nz))
+    return {"H_L": HL, "J_g": Jg, "grad": grad, "multipliers": mult, "state_columns": ix.ravel(),
+            "state_rows": np.arange(r0 + n_sig),
+            "kkt_residual": float(np.max(np.abs(grad + Jg.T @ mult)))}
+
+
+def _inertia_eliminated(H_L, J_g, rows, cols) -> tuple:
+    """:func:`rollingrobots.reduced_hessian.inertia` of (H_L, J_g) (sparse) with the null space of
+    J_g by elimination instead of a dense SVD: the unknowns ``cols`` (the states) are solved for
+    from the rows ``rows`` (the defects and the initial conditions: a square, block-bidiagonal,
+    nonsingular block, by the sparse LU) in terms of the others (the controls), the remaining rows
+    (the end conditions) leave the null space of a small dense matrix (SVD, with numpy's rank rule
+    as ``inertia``), and the basis is orthonormalised by QR.  Z^T H_L Z with Z orthonormal has the
+    same eigenvalues for every orthonormal basis of ker J_g, so the counts, zero within
+    :data:`rollingrobots.reduced_hessian.EIG_RTOL` of the largest, are ``inertia``'s."""
+    from scipy import sparse
+    from scipy.sparse.linalg import splu
+
+    from rollingrobots.reduced_hessian import EIG_RTOL
+
+    J = sparse.csr_matrix(J_g)
+    n = J.shape[1]
+    cols, rows = np.asarray(cols), np.asarray(rows)
+    free = np.setdiff1d(np.arange(n), cols)
+    other = np.setdiff1d(np.arange(J.shape[0]), rows)
+    Jr, Jo = J[rows], J[other]
+    if rows.size != cols.size:
+        raise ValueError(f"rows ({rows.size}) and cols ({cols.size}) must make a square block")
+    M = -splu(sparse.csc_matrix(Jr[:, cols])).solve(Jr[:, free].toarray())   # d states = M d controls
+    C = Jo[:, cols] @ M + Jo[:, free].toarray()
+    if C.shape[0]:
+        _, s, Vt = np.linalg.svd(C)
+        rank = int(np.sum(s > max(C.shape) * np.finfo(float).eps * (s[0] if s.size else 0.0)))
+        K = Vt[rank:].T
+    else:
+        K = np.eye(free.size)
+    if K.shape[1] == 0:
+        return 0, 0, 0
+    Z = np.zeros((n, K.shape[1]))
+    Z[cols], Z[free] = M @ K, K
+    Q = np.linalg.qr(Z)[0]
+    Hs = sparse.csr_matrix(H_L)
+    lam = np.linalg.eigvalsh(Q.T @ (0.5 * (Hs @ Q + Hs.T @ Q)))
+    tol = EIG_RTOL * max(float(np.max(np.abs(lam))), np.finfo(float).tiny)
+    return int(np.sum(lam < -tol)), int(np.sum(np.abs(lam) <= tol)), int(np.sum(lam > tol))
+
+
+def _transcription_hessian_graph(man, sol, mu: float = 1.0) -> dict:
+    """:func:`transcription_hessian` by CasADi's exact Hessian of the whole NLP graph and a dense
+    least-squares solve for the multipliers (the construction before the node-by-node assembly;
+    seconds on 75 intervals, kept for the test that the two agree)."""
     import casadi as ca
 
     from rollingrobots.ball.ball_maneuver import _casadi_model
@@ -314,8 +464,10 @@ def transcription_hessian(man, sol, mu: float = 1.0) -> dict:
 def reduced_hessian_inertia(man, sol, mu: float = 1.0) -> dict:
     """Inertia (negative, zero, positive) of the transcription's reduced Hessian at ``sol``, the
     KKT residual and the mesh (intervals)."""
-    d = transcription_hessian(man, sol, mu)
-    neg, zero, pos = inertia(d["H_L"], d["J_g"])
+    d = _transcription_sparse(man, sol, mu)
+    # the null space by eliminating the states (the defects and initial conditions determine them
+    # from the controls): inertia's counts without its dense SVD of J_g, minutes on 150 intervals
+    neg, zero, pos = _inertia_eliminated(d["H_L"], d["J_g"], d["state_rows"], d["state_columns"])
     return {"intervals": int(len(sol["t"]) - 1), "negative": neg, "zero": zero, "positive": pos,
             "kkt_residual": d["kkt_residual"]}
 
