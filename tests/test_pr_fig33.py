@@ -218,3 +218,20 @@ def test_no_richardson_value_between_two_extremals():
     assert other["cost_direct_cold_extrapolated"] is None      # the nested record too
     assert got["cost_direct_cold"] == 4.0 and got["cost_direct_cold_fine"] == 1.0
     assert 5e-4 < SAME_EXTREMAL_Z_TOL < 0.12
+
+
+def test_the_headline_is_the_cheapest_certified_local_minimum():
+    """cheapest_certified by hand (the headline rule of pr-obstacle-course and of the extremals
+    at Fig. 3.3's obstacle, as pr-disk-tracking's): of a certified extremal at cost 10.6, an
+    uncertified one at 9.0 and a certified one at 10.0 the headline is the last, certified; with
+    none certified it is the cheapest (9.0), and headline_certified says it is not a minimum."""
+    from rollingrobots.ball.obstacle.results import cheapest_certified
+
+    def ext(name, cost, minimum):
+        return {"name": name, "cost": cost, "second_order": {"local_minimum": minimum, "tag": name}}
+
+    got = cheapest_certified([ext("a", 10.6, True), ext("b", 9.0, False), ext("c", 10.0, True)])
+    assert (got["headline_extremal"], got["cost_headline"], got["headline_certified"]) == ("c", 10.0, True)
+    assert got["second_order"]["tag"] == "c"
+    none = cheapest_certified([ext("a", 10.6, False), ext("b", 9.0, False)])
+    assert (none["headline_extremal"], none["cost_headline"], none["headline_certified"]) == ("b", 9.0, False)

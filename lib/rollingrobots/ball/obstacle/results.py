@@ -127,6 +127,24 @@ def _second_order_keys(man, res) -> dict:
     return {"second_order": cert.pop("second_order"), "second_order_details": cert}
 
 
+def cheapest_certified(extremals: list) -> dict:
+    """The headline of a list of certified extremals (each with ``name``, ``cost`` and
+    ``second_order``): the cheapest certified local minimum, or the cheapest extremal when none is
+    certified.  Returns ``headline_extremal`` (its name), ``cost_headline``, ``headline_certified``
+    and ``second_order`` (the headline's), as ``pr-disk-tracking`` reports them.
+
+    >>> so = {"local_minimum": True}
+    >>> es = [{"name": "a", "cost": 2.0, "second_order": so},
+    ...       {"name": "b", "cost": 1.0, "second_order": {"local_minimum": False}}]
+    >>> {k: v for k, v in cheapest_certified(es).items() if k != "second_order"}
+    {'headline_extremal': 'a', 'cost_headline': 2.0, 'headline_certified': True}
+    """
+    certified = [e for e in extremals if e["second_order"]["local_minimum"]]
+    head = min(certified or extremals, key=lambda e: e["cost"])
+    return {"headline_extremal": head["name"], "cost_headline": head["cost"],
+            "headline_certified": bool(certified), "second_order": head["second_order"]}
+
+
 SETTINGS_FIG33 = ("relu4", "from_scratch", "obstacle_x", "obstacle_y", "obstacle_radius", "obstacle_height",
                   "side", "checks", "bvp_tol", "path_step")
 
@@ -209,14 +227,28 @@ def fig33(*, fast: bool = False, robot: dict | None = None, **settings) -> Repro
 
 
 def course(*, fast: bool = False, robot: dict | None = None, **settings) -> Reproduction:
-    """``pr-obstacle-course``: Fig. 3.3's pipeline, checks, keys and export on three obstacles.
+    """``pr-obstacle-course``: Fig. 3.3's pipeline, checks and keys on three obstacles.
+
+    Besides the continuation's extremal (``cost``, ``checks``, ``course``: its keys, as Fig.
+    3.3's), the extremal that solve_bvp reaches from the cold start's 150-interval direct solution
+    (:func:`~rollingrobots.ball.obstacle.course.cold_extremal`; its cost is
+    ``cost_indirect_from_cold``) is certified too
+    (:func:`rollingrobots.ball.obstacle.second_order.certificate`: Jacobi fields and the reduced
+    Hessian on two meshes).  ``extremals`` lists both with their certificates, passage of the gap
+    and clearances, and the headline (``headline_extremal``, ``cost_headline``,
+    ``headline_certified``, ``second_order`` and ``second_order_details``) is the cheapest certified
+    local minimum (the cheapest extremal if none is; :func:`cheapest_certified`), as in
+    ``pr-disk-tracking``.  The export and the figure are the headline's
+    (``export_extremal`` names it; the figure's panel (a) shows the other path dotted).
 
     ``from_scratch=1`` runs the whole pipeline instead of re-solving from the stored
     ``data/pr_obstacle_course_warm.npz``; a changed robot does too.
     """
     import dataclasses
+    import time
 
     from rollingrobots.ball import ball_maneuver as bm
+    from rollingrobots.ball.cost_order import COST_ORDER_RTOL
     from rollingrobots.ball.obstacle import course as oc
 
     unknown = set(settings) - {"from_scratch"}
@@ -234,6 +266,25 @@ def course(*, fast: bool = False, robot: dict | None = None, **settings) -> Repr
     cost = man.cost(out["result"])
     s = checks["samples"]
     turns = oc.gap_and_turns(man, s["y"][13:15].T)
+    # both extremals certified; the headline is the cheapest certified local minimum
+    t_cert = time.perf_counter()
+    _, res_cold = oc.cold_extremal(man)
+    if not abs(man.cost(res_cold) - cold["cost_indirect_from_cold"]) <= COST_ORDER_RTOL * man.cost(res_cold):
+        raise RuntimeError(f"the cold extremal re-solved costs {man.cost(res_cold):.8g}, the cold "
+                           f"comparison's {cold['cost_indirect_from_cold']:.8g}: not the same extremal")
+    checks_cold = bm.verify(man, {"result": res_cold}, integrations=False)
+    extremals, samples = [], {}
+    for name, r, v in (("continuation", out["result"], checks), ("cold start", res_cold, checks_cold)):
+        so_keys = _second_order_keys(man, r)
+        samples[name] = v
+        extremals.append({"name": name, "cost": man.cost(r), "net_turns": bm.net_turns(r.y),
+                          "min_clearance": v["min_clearance"], "max_abs_H_u": v["max_abs_H_u"],
+                          "max_bvp_residual": v["max_bvp_residual"],
+                          "course": oc.gap_and_turns(man, v["samples"]["y"][13:15].T),
+                          "second_order": so_keys["second_order"],
+                          "certificate": so_keys["second_order_details"]})
+    head = cheapest_certified(extremals)
+    head_entry = next(e for e in extremals if e["name"] == head["headline_extremal"])
     numbers = {
         "cost": cost, "cost_direct": direct["cost_direct"], "min_clearance": checks["min_clearance"],
         "max_bvp_residual": checks["max_bvp_residual"], "max_abs_H_u": checks["max_abs_H_u"],
@@ -252,15 +303,25 @@ def course(*, fast: bool = False, robot: dict | None = None, **settings) -> Repr
         "lower_local_optimum": lower_local_optimum(cold["cost_indirect_from_cold"], cost),
         "cold_start": cold,
         "course": turns,
-        # the continuation's extremal (the headline); the cold start's cheaper one is not certified here
-        **_second_order_keys(man, out["result"]),
+        # the headline: the cheapest certified local minimum of the two extremals
+        **head, "second_order_details": head_entry["certificate"],
+        "extremals": extremals, "export_extremal": head["headline_extremal"],
+        "second_order_seconds": time.perf_counter() - t_cert,
     }
-    Y = s["y"]
-    export = {"t": s["t"], "theta": Y[:3].T, "theta_dot": Y[3:6].T, "u": s["u"].T, "quat": Y[6:10].T,
-              "Omega": Y[10:13].T, "z": Y[13:15].T, "lambda": Y[15:].T,
+    s_head = samples[head["headline_extremal"]]["samples"]
+    Y = s_head["y"]
+    export = {"t": s_head["t"], "theta": Y[:3].T, "theta_dot": Y[3:6].T, "u": s_head["u"].T,
+              "quat": Y[6:10].T, "Omega": Y[10:13].T, "z": Y[13:15].T, "lambda": Y[15:].T,
               "obstacle_center": np.array([o.center for o in man.obstacles]), "params": _params_json(man)}
-    figures = {"course": course_figure(man, checks, turns),
-               "continuation": continuation_figure({"tanh": out["path"]})}
+    fig = course_figure(man, samples[head["headline_extremal"]], head_entry["course"])
+    a1 = fig.axes[0]
+    a1.lines[1].set_label(f"GC path, {head['headline_extremal']} extremal (the headline)")
+    for e in extremals:
+        if e["name"] != head["headline_extremal"]:
+            zo = samples[e["name"]]["samples"]["y"][13:15]
+            a1.plot(zo[0], zo[1], ":", color="0.35", lw=1.5, label=f"GC path, {e['name']} extremal")
+    a1.legend(fontsize=8, loc="lower right")
+    figures = {"course": fig, "continuation": continuation_figure({"tanh": out["path"]})}
     return Reproduction(numbers=numbers, figures=figures,
                         data={k: v for k, v in export.items() if k != "params"}, export=export)
 
