@@ -392,6 +392,30 @@ def test_full_jacobian_matches_central_differences_of_the_full_field(rng):
         Jf(0.0, np.eye(3), w[:4], np.concatenate([[1e-3, 0, 0], z[4:]]))
 
 
+def test_compiled_system_is_the_full_field_and_jacobian_at_mu_zero(rng):
+    """conjugate.compiled_system (what certify integrates) against the NumPy full_field and
+    full_jacobian (generated (q, p) block): the same A, chart term included, to rounding, and
+    the same fundamental matrix after DOP853 on [0, 2] (same steps: ~1e-12 of entries ~10)."""
+    from rollingrobots import second_order as so
+    from rollingrobots.so3 import hat
+    from rollingrobots.sphero import conjugate
+
+    F, Jf, C = conjugate.full_field(P), conjugate.full_jacobian(P), conjugate.compiled_system(P)
+    for z in _random_states(rng, 4):
+        w = np.concatenate([z[:4], np.zeros(3), z[4:]])
+        A = Jf(0.0, np.eye(3), w[:4], w[4:]).copy()
+        A[:3, :3] += hat(F(0.0, np.eye(3), w[:4], w[4:])[0])         # right-trivialised chart
+        np.testing.assert_allclose(C.jacobian_at(w, np.eye(3)), A, rtol=0,
+                                   atol=1e-13 * max(1.0, np.max(np.abs(A))))
+    z0 = np.array(THM61_CASES["oscillating"])
+    P0 = np.concatenate([np.zeros(3), z0[4:]])
+    ref = so.jacobi_fields(F, z0[:4], P0, 2.0, jacobian=Jf, R0=np.eye(3), trivialisation="right")
+    new = so.jacobi_fields(C, z0[:4], P0, 2.0, R0=np.eye(3), trivialisation="right")
+    Phi = ref.fundamental(2.0)
+    assert np.max(np.abs(Phi - np.eye(14))) > 1.0
+    np.testing.assert_allclose(new.fundamental(2.0), Phi, rtol=0, atol=1e-9 * np.max(np.abs(Phi)))
+
+
 def test_transcription_dynamics_are_the_generated_centre_velocity(rng):
     from rollingrobots.generated import sphero_kinematics as gkin
     from rollingrobots.sphero import conjugate

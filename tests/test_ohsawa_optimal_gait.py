@@ -271,6 +271,34 @@ def test_jacobi_fields_are_the_shooting_sensitivities():
     np.testing.assert_allclose(flow.state(T)[0], fl["Q"][-1, 0], atol=1e-9)
 
 
+def test_compiled_system_is_the_generated_gait_system(rng):
+    """jacobi_certificate integrates conjugate.compiled_system; at states with mu != 0 and any
+    attitude its field and Jacobian (right-trivialised chart term included) are the generated
+    ones of canonical_system (permuted), to rounding of entries up to ~1e2."""
+    from rollingrobots import second_order as so
+    from rollingrobots.sphero import conjugate
+    from rollingrobots.sphero import gait_second_order as gso
+
+    f, A, _ = gso.canonical_system(P)
+    C = conjugate.compiled_system(P)
+    for y in _random_y(rng, 5):
+        yy, pp = y[:4], np.concatenate([y[6:9], y[4:6], y[9:11]])     # module order (mu, gamma, p)
+        R = so3.expm_so3(rng.normal(size=3))
+        om, dy, dp = f(0.0, R, yy, pp)
+        ref = A(0.0, R, yy, pp).copy()
+        ref[:3, :3] += so3.hat(om)
+        scale = max(1.0, np.max(np.abs(ref)))
+        np.testing.assert_allclose(C.jacobian_at(np.concatenate([yy, pp]), R), ref, rtol=0,
+                                   atol=1e-13 * scale)
+        Y = np.concatenate([R.ravel(), yy, pp, np.eye(14).ravel()])
+        d = C.rhs(0.0, Y)
+        np.testing.assert_allclose(d[:9], (so3.hat(om) @ R).ravel(), rtol=0, atol=1e-13 * scale)
+        np.testing.assert_allclose(d[9:20], np.concatenate([dy, dp]), rtol=0, atol=1e-13 * scale)
+        np.testing.assert_allclose(d[20:].reshape(14, 14), ref, rtol=0, atol=1e-13 * scale)
+    assert so.jacobi_fields(C, np.zeros(4), np.ones(7), 0.1, R0=np.eye(3),
+                            trivialisation="right").jacobian == "compiled (CasADi)"
+
+
 def test_transcription_is_the_direct_solvers_nlp(fig6_solution):
     """The NLP written in gait_second_order is solve_direct's: at IPOPT's solution (N = 80, tol
     1e-9) its KKT residual is IPOPT's accuracy, while at the sampled continuous extremal on the

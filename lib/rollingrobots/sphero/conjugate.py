@@ -34,6 +34,9 @@ quadratic in (q, p) and carries mu vanishes); the blocks in mu and xi are the cl
 above, with the connection forms and their derivatives in closed form (checked against the
 generated ``connection_so3`` and ``connection_r2`` by complex step in the tests).
 The Jacobian is evaluated only at mu = 0 (the extremal's) and refuses any other point.
+:func:`certify` integrates the same system compiled (:func:`compiled_system`: the closed form of
+:func:`full_field` in CasADi symbols, its exact Jacobian and the variational equations in one
+call; tests check it against :func:`full_jacobian` and the generated gait Jacobians).
 
 Near t = 0 the Jacobi matrix of this sub-Riemannian problem (two controls, four states,
 growth vector (2, 3, 4)) vanishes to order 1 + 1 + 3 + 5 = 10: its sign there is rounding.
@@ -62,7 +65,8 @@ from rollingrobots.so3 import hat
 from rollingrobots.sphero.model import SpheroParameters
 
 __all__ = ["T", "END_PROJECTION", "MESHES", "legendre_matrix", "full_field", "full_jacobian",
-           "certify", "jacobi_curves", "transcription_kkt", "reduced_hessian_index"]
+           "compiled_system", "certify", "jacobi_curves", "transcription_kkt",
+           "reduced_hessian_index"]
 
 T = 10.0                  # Example 6.3's horizon
 # V: the attitude directions xi of the state (xi, phi1, phi2, x1, x2), free at T
@@ -167,10 +171,49 @@ def full_jacobian(params: SpheroParameters):
     return jac
 
 
+def _field_sx(pa):
+    """:func:`full_field` in CasADi symbols (the same closed forms of :func:`_connections`), for
+    :func:`rollingrobots.second_order.compile_system`."""
+    import casadi as ca
+
+    r, rho, h, w, I_s, J = (float(v) for v in pa)
+    k, kR, j = rho / (2.0 * h), r * rho / (2.0 * h), J * rho / (2.0 * w * (I_s + J))
+    c = I_s * rho / (2.0 * w * (I_s + J))
+
+    def field(R, q, P):
+        mu, gam, pp = P[:3], P[3:5], P[5:7]
+        psi = c * (q[0] - q[1])
+        cs, sn = ca.cos(psi), ca.sin(psi)
+        Aso = ca.vertcat(ca.horzcat(k * cs, k * cs), ca.horzcat(k * sn, k * sn), ca.horzcat(j, -j))
+        AR = ca.vertcat(ca.horzcat(kR * sn, kR * sn), ca.horzcat(-kR * cs, -kR * cs))
+        dso = ca.vertcat(ca.horzcat(-k * sn, -k * sn), ca.horzcat(k * cs, k * cs), ca.horzcat(0, 0))
+        dR = ca.vertcat(ca.horzcat(kR * cs, kR * cs), ca.horzcat(kR * sn, kR * sn))
+        b = gam - AR.T @ pp - Aso.T @ mu
+        om = -Aso @ b
+        gd = [ca.dot(b, s_ * (dR.T @ pp + dso.T @ mu)) for s_ in (c, -c)]
+        return om, ca.vertcat(b, -AR @ b), ca.vertcat(ca.cross(om, mu), gd[0], gd[1], 0.0, 0.0)
+    return field
+
+
+@lru_cache(maxsize=8)
+def _compiled(pa: tuple):
+    return so.compile_system(_field_sx(pa), 7, group="SO3", trivialisation="right")
+
+
+def compiled_system(params: SpheroParameters):
+    """The canonical system of :func:`full_field` with its variational equations, compiled
+    (:func:`rollingrobots.second_order.compile_system`, CasADi's exact Jacobian at every mu, not
+    only at mu = 0; the tests check it against :func:`full_jacobian` and against the generated
+    Jacobians of :mod:`rollingrobots.generated.sphero_gait`).  The Jacobi fields of
+    :func:`certify` integrate it: the same DOP853 run as with the NumPy field and Jacobian, about
+    eight times less CPU."""
+    return _compiled(tuple(float(v) for v in _params(params)))
+
+
 def _flow(params, z0, T_):
     z0 = _z0(z0)
-    return so.jacobi_fields(full_field(params), z0[:4], np.concatenate([np.zeros(3), z0[4:]]), T_,
-                            jacobian=full_jacobian(params), R0=np.eye(3), trivialisation="right")
+    return so.jacobi_fields(compiled_system(params), z0[:4], np.concatenate([np.zeros(3), z0[4:]]),
+                            T_, R0=np.eye(3), trivialisation="right")
 
 
 def _t_min(flow) -> float:
@@ -310,8 +353,11 @@ def _tangent_basis(Df, h):
         dX.append(np.linalg.solve(I4 - 0.5 * h[k] * Df[k + 1][:, :4], rhs))
     _, s, Vt = np.linalg.svd(dX[-1])
     null = Vt[int(np.sum(s > mu * np.finfo(float).eps * s[0])):].T     # numpy's rank rule
-    Z = np.vstack([np.vstack([dX[k] @ null, null[2 * k:2 * k + 2]]) for k in range(N1)])
-    return np.linalg.qr(Z)[0]
+    # node k's rows (dX_k null, dU_k): one product for all states, interleaved node by node
+    Z = np.empty((N1, 6, null.shape[1]))
+    Z[:, :4] = (np.vstack(dX) @ null).reshape(N1, 4, -1)
+    Z[:, 4:] = null.reshape(N1, 2, -1)
+    return np.linalg.qr(Z.reshape(6 * N1, -1))[0]
 
 
 def reduced_hessian_index(params: SpheroParameters, z0, N: int, *, T: float = T) -> dict:
@@ -325,12 +371,35 @@ def reduced_hessian_index(params: SpheroParameters, z0, N: int, *, T: float = T)
         raise ValueError(f"N = {N!r} is out of range (valid: an integer >= 2)")
     z0 = _z0(z0)
     t = np.linspace(0.0, T, int(N) + 1)
-    zt = extremals.integrate_extremal(params, z0, t)
+    return _reduced_hessian(params, t, extremals.integrate_extremal(params, z0, t))
+
+
+def _reduced_hessian(params, t, zt) -> dict:
+    """:func:`reduced_hessian_index` at the extremal sampled as zt (N + 1, 8) at the nodes t."""
+    N = t.size - 1
     d = transcription_kkt(params, t, zt[:, :4], gopt.optimal_control(zt, _params(params)))
     Z = _tangent_basis(d["Df"], d["h"])
-    red = sum(Z[6 * k:6 * k + 6].T @ B @ Z[6 * k:6 * k + 6] for k, B in enumerate(d["blocks"]))
-    inert = rh.inertia(red, np.zeros((0, red.shape[0])))
+    # Z^T H_L Z with H_L block diagonal: the node blocks applied in one batched product, then
+    # one matrix product (not N + 1 rank-6 products: each a BLAS call of its own)
+    BZ = np.matmul(np.array(d["blocks"]), Z.reshape(len(d["blocks"]), 6, -1))
+    red = Z.T @ BZ.reshape(Z.shape)
+    inert = rh.inertia_in_basis(red)          # Z is orthonormal: the same counts as rh.inertia
     return {"N": int(N), "negative": inert[0], "inertia": list(inert), "kkt_residual": d["kkt_residual"]}
+
+
+def _reduced_hessians(params, z0, T_, meshes) -> list:
+    """:func:`reduced_hessian_index` on each mesh, the extremal integrated once: DOP853's steps
+    do not depend on its output times, so the samples on the finest mesh that divides by the
+    others are the ones each mesh's own run would give."""
+    from rollingrobots.sphero import extremals
+
+    meshes = [int(N) for N in meshes]
+    finest = max(meshes)
+    if any(N < 2 or finest % N for N in meshes):
+        return [reduced_hessian_index(params, z0, N, T=T_) for N in meshes]
+    t = np.linspace(0.0, T_, finest + 1)
+    zt = extremals.integrate_extremal(params, _z0(z0), t)
+    return [_reduced_hessian(params, t[::finest // N], zt[::finest // N]) for N in meshes]
 
 
 def certify(params: SpheroParameters, z0, *, T: float = T, meshes=MESHES) -> dict:
@@ -351,10 +420,11 @@ def certify(params: SpheroParameters, z0, *, T: float = T, meshes=MESHES) -> dic
     lam_max = float(np.max(np.abs(np.linalg.eigvalsh(H))))
     times = curves["focal_times"]
     index = sum(m for t, m in zip(times, curves["multiplicities"]) if t < flow.T * (1.0 - so.END_RTOL))
-    direct = [reduced_hessian_index(params, z0, N, T=T) for N in meshes]
+    direct = _reduced_hessians(params, z0, T, meshes)
     cert = so.SecondOrder(
-        method=f"{so.METHOD}; Jacobian: generated (q, p) block, closed-form attitude blocks; "
-               f"partly free end (attitude free at T)",
+        method=f"{so.METHOD}; Jacobian: CasADi's derivative of the closed-form canonical system "
+               f"(compiled; equal to the generated (q, p) block and the closed-form attitude "
+               f"blocks); partly free end (attitude free at T)",
         legendre_min_eig=lam, conjugate_times=tuple(times), morse_index=int(index),
         local_minimum=bool(lam > so.LEGENDRE_RTOL * lam_max and not times),
         reduced_hessian_negative_eigenvalues=direct[-1]["negative"]).as_dict()

@@ -12,7 +12,11 @@ x(T) given), so the test is for conjugate times (Bonnard, Caillau & Trelat, ESAI
   :func:`rollingrobots.sphero.gait.flow`), so dx(t)/dp(0) is 7 x 7, in the group's dimension;
 * the Jacobian of the canonical system is the generated one (dg/dy and d omega*/dy of
   :mod:`rollingrobots.generated.sphero_gait`, permuted to that order; nothing depends on R, the
-  chart's own term hat(omega*) xi is added by :func:`rollingrobots.second_order.jacobi_fields`);
+  chart's own term hat(omega*) xi is added by :func:`rollingrobots.second_order.jacobi_fields`)
+  in :func:`canonical_system`; :func:`jacobi_certificate` integrates the same system compiled,
+  :func:`rollingrobots.sphero.conjugate.compiled_system` (the closed form of Example 6.3's
+  canonical system on SO(3) x R^4, with mu free; ``tests/test_ohsawa_optimal_gait.py`` checks
+  its field and Jacobian against these generated ones);
 * the strengthened Legendre condition: the dynamics (9) are linear in u and L = |u|^2/2, so in
   the minimising convention of the module H_uu = I (minus the Hessian -I of Ohsawa's H_c, which
   :func:`rollingrobots.sphero.gait_derivation.maximising_control` checks symbolically): least
@@ -143,10 +147,15 @@ def jacobi_certificate(params: SpheroParameters, z7, T: float) -> dict:
     ``sigma_min_trusted`` (least sigma on [t_min, T]), ``scaled_det_sign`` (+1/-1 if constant on
     [t_min, T], else 0), the scanned ``t``, ``sigma_min``, ``scaled_det``, and ``seconds``.
     """
+    from rollingrobots.sphero import conjugate
+
     t0 = time.perf_counter()
-    field, jac, huu = canonical_system(params)
+    huu = canonical_system(params)[2]
     y0, p0 = _initial(z7)
-    runs = [so.jacobi_fields(field, y0, p0, T, jacobian=jac, R0=np.eye(3), trivialisation="right",
+    # the same canonical system compiled (conjugate.compiled_system: CasADi's exact Jacobian of
+    # the closed form; the tests check it against the generated one of canonical_system)
+    compiled = conjugate.compiled_system(params)
+    runs = [so.jacobi_fields(compiled, y0, p0, T, R0=np.eye(3), trivialisation="right",
                              rtol=rt, atol=rt) for rt in (RTOL_FINE, so.RTOL)]
     fine = runs[0]
     grid = np.linspace(0.0, T, _N_ERROR_GRID + 1)[1:]
