@@ -336,7 +336,16 @@ def test_reduced_hessian_by_state_elimination_matches_the_svd_inertia():
 
 
 
-def test_multiple_shooting_confirms_the_direct_maneuver(small):
+@pytest.fixture(scope="module")
+def small_shot(small):
+    """The small maneuver's extremal by multiple shooting on 8 intervals from IPOPT's costates."""
+    from rollingrobots.yoke import optimal_indirect as OI
+
+    man, r = small
+    return OI.shoot(man, r["main"], segments=8)
+
+
+def test_multiple_shooting_confirms_the_direct_maneuver(small, small_shot):
     """The indirect confirmation on the small maneuver (T = 4 s): multiple shooting of the Lie-group
     canonical system from IPOPT's costates converges (Newton, residual <= 1e-9), the extremal's
     cost agrees with the direct ones within the mesh error, the Richardson value of N and 2N
@@ -347,7 +356,7 @@ def test_multiple_shooting_confirms_the_direct_maneuver(small):
 
     man, r = small
     main, fine = r["main"], r["fine"]
-    shot = OI.shoot(man, main, segments=8)
+    shot = small_shot
     assert shot["history"][-1] <= 1e-9 < shot["history"][0]
     ind = OI.confirm(man, shot)
     J = ind["cost_indirect"]
@@ -356,3 +365,32 @@ def test_multiple_shooting_confirms_the_direct_maneuver(small):
     assert abs(rich - J) < 0.2 * abs(main["cost"] - fine["cost"])
     assert ind["max_abs_tau"] < man.tau_max
     assert ind["hamiltonian_spread"] < 1e-9 * abs(ind["hamiltonian"])
+
+
+def test_riccati_certificate_of_the_shot_extremal(small, small_shot):
+    """The Jacobi half of the second-order check (optimal_indirect.riccati_certificate) on the
+    small maneuver.  By hand, the end plane must be Lagrangian for the left-trivialised symplectic
+    form of T*SO(3) x T*R^9: for dp = K dx, K - K^T = hat(mu) (+) 0; the CasADi S (the
+    derivative of the trivialised C^T nu) has that antisymmetric part at T with mu(T) = the
+    shooting's.  The Riccati solution from the penalised end S + c C^T C (c = 1e2) stays bounded
+    on [0, T] (no focal time, index 0), keeps the plane
+    Lagrangian at t = 0 (not imposed by the integration), and the test can fail: a negative
+    penalty makes leaving the end manifold a gain, the second variation indefinite, and K must
+    blow up inside [0, T]."""
+    from rollingrobots.yoke import optimal_indirect as OI
+
+    man, _ = small
+    cs = OI.canonical_system(man)
+    R, y, p = small_shot["flow"].state(man.T)
+    q = OI._quat(R)
+    S = np.asarray(cs["S"](q, y, small_shot["nu"]))
+    expected = np.zeros((12, 12))
+    expected[:3, :3] = so3.hat(p[:3])
+    assert np.max(np.abs(p[:3])) > 1e-3                        # the check is not 0 = 0
+    np.testing.assert_allclose(S - S.T, expected, atol=1e-10 * np.max(np.abs(S)))
+    cert = OI.riccati_certificate(man, small_shot, penalties=(1e2,))
+    assert cert["certified"] and cert["runs"][0]["bounded"]
+    assert cert["runs"][0]["lagrangian_defect"] < 1e-9
+    assert cert["end_lagrangian_defect"] < 1e-10
+    bad = OI.riccati_certificate(man, small_shot, penalties=(-1e4,))
+    assert not bad["certified"] and 0.0 < bad["runs"][0]["blow_up_time"] < man.T

@@ -42,7 +42,8 @@ from rollingrobots.yoke.lagrangian import YokeParameters
 
 __all__ = ["PAIRINGS", "pairing_factor", "Maneuver", "ManeuverFailed", "control_system", "solve", "pipeline",
            "resimulate", "optimality", "intervals_for", "resimulation_steps", "export_arrays",
-           "compare_with_numpy", "guess", "torque_function", "resimulation_error"]
+           "compare_with_numpy", "guess", "torque_function", "resimulation_error", "horizon_costs",
+           "local_exponents", "damped_double_integrator_exponent"]
 
 PAIRINGS = ("physical", "trace")
 NX, NU = 13, 2
@@ -309,3 +310,60 @@ def resimulation_steps(n_intervals: int, least_per_interval: int = 10) -> int:
     (10, 25)
     """
     return max(least_per_interval, -(-2000 // n_intervals))
+
+
+def horizon_costs(horizons, *, target=(0.20, 0.10), k=(0.08, 0.02, 0.05), p=None,
+                  fast: bool = False) -> list:
+    """The least effort J(T) of the maneuver for each horizon T (s), each on
+    :func:`intervals_for`'s mesh (h = 0.05 s; ``fast``: 0.125 s) by the same mesh sequencing as
+    :func:`pipeline` (a quarter of the intervals from the straight-line guess, then all): a list
+    of dicts {"T", "cost", "peak_torque", "n_intervals"}."""
+    out = []
+    for T in horizons:
+        man = Maneuver(target=target, T=float(T), p=p, k=k)
+        n = intervals_for(man.T, fast)
+        sol = solve(man, n, solve(man, max(4, n // 4), "path"))
+        out.append({"T": man.T, "cost": float(sol["cost"]),
+                    "peak_torque": float(np.max(np.abs(sol["u"]))), "n_intervals": n})
+    return out
+
+
+def local_exponents(T, J):
+    """(T_mid, p): the local exponent p = -d log J / d log T between consecutive horizons (so that
+    J ~ T^-p), by differences of the logarithms, at the geometric midpoints T_mid.
+
+    >>> T = np.array([1.0, 2.0, 4.0])
+    >>> [float(x) for x in local_exponents(T, 5.0 * T**-3)[1]]
+    [3.0, 3.0]
+    """
+    T, J = np.asarray(T, float), np.asarray(J, float)
+    if T.ndim != 1 or T.shape != J.shape or T.size < 2 or np.any(np.diff(T) <= 0) or np.any(J <= 0):
+        raise ValueError(f"T = {T.tolist()!r}, J = {J.tolist()!r} are out of range (valid: two or "
+                         f"more increasing horizons with positive costs)")
+    lt, lj = np.log(T), np.log(J)
+    return np.exp(0.5 * (lt[1:] + lt[:-1])), -np.diff(lj) / np.diff(lt)
+
+
+def damped_double_integrator_exponent(T_over_tau: float) -> float:
+    """The local exponent -d log J / d log T of the least effort J = min int u^2 dt of a
+    rest-to-rest move of m x'' + c x' = u (any distance), at T / tau, tau = m / c: 3 for
+    T << tau (inertia dominates, J = 12 m^2 d^2 / T^3), 1 for T >> tau (friction dominates,
+    J -> c^2 d^2 / T).  J = z^T W(T)^-1 z, z = (d, 0), with the controllability Gramian of
+    (x, v)' = (v, -v + u) (time in units of tau) in closed form, e^{As} B = (1 - e^-s, e^-s):
+    W_11 = T - 2 (1 - e^-T) + (1 - e^-2T)/2, W_12 = (1 - e^-T) - (1 - e^-2T)/2,
+    W_22 = (1 - e^-2T)/2, so J = W_22 / det W; differentiated by central differences in log T.
+
+    >>> [round(damped_double_integrator_exponent(x), 3) for x in (1e-2, 1.0, 1e3)]
+    [3.0, 2.819, 1.002]
+    """
+    x = float(T_over_tau)
+    if not (np.isfinite(x) and x > 0):
+        raise ValueError(f"T_over_tau = {T_over_tau!r} is out of range (valid: a finite number > 0)")
+
+    def cost(T):
+        a, b = -np.expm1(-T), -np.expm1(-2 * T)
+        w11, w12, w22 = T - 2 * a + b / 2, a - b / 2, b / 2
+        return w22 / (w11 * w22 - w12**2)
+
+    e = 1e-3
+    return float(-(np.log(cost(x * np.exp(e))) - np.log(cost(x * np.exp(-e)))) / (2 * e))

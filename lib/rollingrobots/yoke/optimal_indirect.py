@@ -1,4 +1,4 @@
-"""Pontryagin on the Lie group for the yoke robot's least-effort maneuver, and its second-order check.
+"""Pontryagin on the Lie group for the yoke robot's least-effort maneuver, and its second-order checks.
 
 The direct method (:mod:`rollingrobots.yoke.optimal`, trapezoidal collocation of Fiori's (110) with
 the shell's attitude as a quaternion) gives a KKT point; this module has the indirect method's
@@ -52,10 +52,22 @@ multipliers' small errors at t = 0); multiple shooting on 20 intervals, unknowns
 costate at the inner nodes (R_j = R^_j Exp(xi_j)) and nu, equations the jumps at the nodes, the
 9 end conditions and the transversality, Newton with each interval's Jacobi fields as the
 Jacobian, from IPOPT's states and costates: on the book's task 3 steps to a residual of 8e-14.
-The Jacobi-field certificate (focal times) is not computed: composed over the intervals, the
-backward fields of the focal test lose their accuracy (the scales spread over many decades, the
-rank test's least singular value falls to 1e-11 and reports spurious focal times), so the
-second-order verdict rests on the direct check alone for now.
+
+**The Jacobi half of the second-order check**, :func:`riccati_certificate`.  The rank test of
+the Jacobi fields (:func:`rollingrobots.second_order.conjugate_times`) fails here: composed over
+the intervals, the backward fields lose their independence (each interval's fundamental matrix
+has a condition number of ~4e5, the product over 20 of them ~1e111: the friction damps the
+state and makes the costate grow), the least singular value falls to 1e-11 and the test
+reports spurious focal times.  The plane the fields span is well defined all the same, and its
+graph dp = K dx solves the matrix Riccati equation, integrated backward from the end
+(:func:`rollingrobots.second_order.riccati`), which carries the plane and not a basis of it.
+The end manifold enters as the penalised end K(T) = S + c_pen C^T C: the second variation with
+that terminal term equals the constrained one on the end's tangent space, so a bounded K on
+[0, T] for one c_pen certifies that the constrained second variation is positive definite: no
+focal time in (0, T], Morse index 0 (the argument is in that function's docstring).  The
+plane must be Lagrangian for the left-trivialised symplectic form, K - K^T = hat(mu) (+) 0: S
+from CasADi satisfies it at T to rounding (the antisymmetric part of S is what makes it so),
+and the integrated K keeps it (a check the integration does not impose).
 
 **The direct second-order check**, :func:`reduced_hessian_inertia`: the inertia of the
 transcription's Hessian of the Lagrangian on the null space of its constraint Jacobian (Nocedal &
@@ -71,7 +83,7 @@ from rollingrobots import so3
 from rollingrobots.yoke import optimal as O
 
 __all__ = ["NY", "canonical_system", "costates_from_multipliers", "reduced_hessian_inertia", "shoot",
-           "confirm"]
+           "confirm", "RICCATI_PENALTIES", "riccati_certificate"]
 
 NY = 9                   # y = (theta_Y, theta_P, omega_S, theta_Y', theta_P', x, y)
 N = 3 + NY               # the group's dimension plus y's: the Jacobi fields' chart
@@ -423,3 +435,57 @@ def confirm(man: O.Maneuver, shot: dict) -> dict:
     return {"cost_indirect": float(simpson(np.sum(u**2, axis=1), x=t)), "max_abs_tau": peak,
             "hamiltonian": float(np.mean(H)), "hamiltonian_spread": float(np.ptp(H)),
             "shooting_residual": shot["history"][-1], "newton_steps": len(shot["history"]) - 1}
+
+
+#: The penalties c_pen of the Riccati certificate's end plane K(T) = S + c_pen C^T C
+#: (:func:`riccati_certificate`).  C's rows are O(1) (|C| <= 1: the end conditions in rad, m and
+#: rad/s), so c_pen compares with the second variation's own O(1) end curvature (J ~ 0.05 over a
+#: path of 0.2 m).  Measured on the book's task: c_pen = 1 leaves the penalised end's directions
+#: too cheap and K blows up at t = 7.47 s (a focal time of the penalised problem, not of the
+#: constrained one: kept to show that the test can fail); 1e2 and 1e4 stay bounded.  One bounded
+#: c_pen certifies; the next, a hundred times harder, shows the verdict does not hinge on it.
+RICCATI_PENALTIES = (1.0, 1e2, 1e4)
+
+
+def riccati_certificate(man: O.Maneuver, shot: dict, penalties=RICCATI_PENALTIES, *, rtol=None,
+                        atol=None) -> dict:
+    """The Jacobi half of the second-order check of :func:`shoot`'s extremal: the Riccati equation
+    of the accessory problem (:func:`rollingrobots.second_order.riccati`) integrated backward
+    from the penalised end K(T) = S + c_pen C^T C (S, C at the extremal's end and its nu,
+    :func:`canonical_system`), for each penalty, stopping at the shooting's nodes.  Bounded on
+    [0, T] for one c_pen: no focal time of the end condition in (0, T], Morse index 0 (the
+    certificate of the function's docstring; strict Legendre, H_uu = 2 I, holds while the bound
+    is inactive).  Also the Lagrangian defect: the plane stays Lagrangian for the trivialised
+    symplectic form, K - K^T = hat(mu) (+) 0 (mu the extremal's), which the integration does not
+    impose; its largest deviation over the steps is reported relative to |K|."""
+    from rollingrobots import second_order as so
+
+    field, jacobian, _ = _callbacks(man)
+    cs = canonical_system(man)
+    flow, T = shot["flow"], man.T
+    A = so.accessory_matrix(flow, field, jacobian)
+    R, y, p = flow.state(T)
+    q = _quat(R)
+    S = np.asarray(cs["S"](q, y, shot["nu"]))
+    Cm = np.asarray(cs["C"](q, y))
+    runs = []
+    for c in penalties:
+        K_T = S + float(c) * Cm.T @ Cm
+        sol = so.riccati(A, T, K_T, breakpoints=shot["nodes"][1:-1], rtol=rtol, atol=atol)
+        run = {"penalty": float(c), "bounded": sol.bounded, "blow_up_time": sol.blow_up_time,
+               "max_norm_over_end_norm": float(np.max(sol.norm) / np.linalg.norm(K_T)),
+               "t": sol.t, "norm": sol.norm}
+        if sol.bounded:
+            mu0 = flow.state(0.0)[2][:3]
+            J = np.zeros((N, N))
+            J[:3, :3] = so3.hat(mu0)
+            run["lagrangian_defect"] = float(np.max(np.abs(sol.K0 - sol.K0.T - J))
+                                             / np.linalg.norm(sol.K0))
+            run["K0"] = sol.K0
+        runs.append(run)
+    K_T0 = S - S.T
+    mu_T = p[:3]
+    end_defect = float(np.max(np.abs(K_T0[:3, :3] - so3.hat(mu_T))) + np.max(np.abs(K_T0[3:, :]))
+                       + np.max(np.abs(K_T0[:3, 3:])))
+    return {"runs": runs, "certified": any(r["bounded"] for r in runs),
+            "end_lagrangian_defect": end_defect / max(1.0, float(np.linalg.norm(S)))}

@@ -8,7 +8,8 @@ from rollingrobots.registry import Reproduction
 from rollingrobots.yoke import optimal as O
 from rollingrobots.yoke import optimal_indirect as OI
 
-__all__ = ["fiori_optimal", "DEFAULTS", "maneuver_figure", "verification_figure", "run", "motor_work"]
+__all__ = ["fiori_optimal", "DEFAULTS", "maneuver_figure", "verification_figure", "riccati_figure", "run",
+           "motor_work"]
 
 #: the book's task: a target that needs both joints, and the horizon (book/chapters/fiori_optimal.md)
 DEFAULTS = {"target_x": 0.20, "target_y": 0.10, "T": 10.0, "pairing": "physical", "tau_max": 0.5}
@@ -41,7 +42,10 @@ def run(*, fast: bool = False, target_x=DEFAULTS["target_x"], target_y=DEFAULTS[
     # second-order check on both meshes (the transcription's reduced Hessian inertia)
     # (both assume the motor bound inactive: with it active, as for a short T, they are skipped)
     active = max(float(np.max(np.abs(s["u"]))) for s in (main, fine)) >= man.tau_max * (1 - 1e-6)
-    ind = None if active else OI.confirm(man, OI.shoot(man, main))
+    shot = None if active else OI.shoot(man, main)
+    ind = None if active else OI.confirm(man, shot)
+    # the Jacobi half: the accessory problem's Riccati equation backward from the penalised end
+    ric = None if active else OI.riccati_certificate(man, shot)
     rh, rh_fine = (None, None) if active else (OI.reduced_hessian_inertia(man, main),
                                                OI.reduced_hessian_inertia(man, fine))
     w = np.einsum("ij,j->i", sim["R_S"][-1], sim["omega_S"][-1])
@@ -66,42 +70,87 @@ def run(*, fast: bool = False, target_x=DEFAULTS["target_x"], target_y=DEFAULTS[
         "motor_work": float(motor_work(man, main, sim)[-1]),
         "friction_loss": float(motor_work(man, main, sim)[-1] + sim["dissipated_minus_work"][-1]),
         "cost_indirect": None if active else ind["cost_indirect"],
-        # beyond the interface: the shooting's checks and the reduced Hessian's inertia
-        # (negative, zero, positive) on N and 2N intervals (second_order's Jacobi-field half is
-        # not done: the backward fields over 10 s lose their accuracy, see the chapter)
+        # beyond the interface: the shooting's checks, the Riccati test for each penalty and
+        # the reduced Hessian's inertia (negative, zero, positive) on N and 2N intervals
         "indirect": ({"skipped": "the motor bound is active"} if active else
                      {k: ind[k] for k in ("shooting_residual", "newton_steps", "max_abs_tau",
                                           "hamiltonian", "hamiltonian_spread")}),
         "reduced_hessian_inertia": None if active else [rh["negative"], rh["zero"], rh["positive"]],
         "reduced_hessian_inertia_fine": (None if active else
                                          [rh_fine["negative"], rh_fine["zero"], rh_fine["positive"]]),
-        "second_order": None if active else _second_order(man, rh, rh_fine),
+        "riccati": None if active else _riccati_numbers(ric),
+        "second_order": None if active else _second_order(man, rh, rh_fine, ric),
     }
     return {"maneuver": man, "solutions": sols, "sim": sim, "optimality": opt, "numbers": numbers,
-            "n_intervals": n}
+            "n_intervals": n, "riccati": ric}
 
 
-#: How fiori-optimal's second-order verdict is reached: only the direct half of the certificate.
-SECOND_ORDER_METHOD = ("reduced Hessian of the trapezoidal transcription on N and 2N intervals; the "
-                       "Jacobi-field test of the continuous problem is not certified (its backward fields "
-                       "lose their accuracy over the horizon), so no conjugate time or index is reported")
+def _riccati_numbers(ric) -> dict:
+    """The JSON part of :func:`rollingrobots.yoke.optimal_indirect.riccati_certificate`: per
+    penalty, bounded or the blow-up time, and the largest |K| over |K(T)|; the Lagrangian defects
+    at t = 0 (largest over the bounded runs) and at T."""
+    runs = ric["runs"]
+    bounded = [r for r in runs if r["bounded"]]
+    return {"penalties": [r["penalty"] for r in runs], "bounded": [r["bounded"] for r in runs],
+            "blow_up_time": [r["blow_up_time"] for r in runs],
+            "max_norm_over_end_norm": [r["max_norm_over_end_norm"] for r in runs],
+            "lagrangian_defect": max((r["lagrangian_defect"] for r in bounded), default=None),
+            "end_lagrangian_defect": ric["end_lagrangian_defect"], "certified": ric["certified"]}
 
 
-def _second_order(man, rh, rh_fine) -> dict:
+#: How fiori-optimal's second-order verdict is reached: both halves of the certificate.
+SECOND_ORDER_METHOD = ("Riccati equation of the accessory problem on SO(3) x R^9, backward from the "
+                       "penalised end S + c C^T C (bounded on [0, T]: no focal time, index 0; "
+                       "second_order.riccati, blow-up at RICCATI_BLOWUP); reduced Hessian of the "
+                       "trapezoidal transcription on N and 2N intervals")
+
+
+def _second_order(man, rh, rh_fine, ric) -> dict:
     """The interface's ``second_order`` for the headline: Legendre from the canonical system's H_uu
-    (constant, 2 I: the torques enter (110) linearly and the cost is quadratic in them), the
-    reduced Hessian's negative eigenvalues on N intervals (the same count on 2N is required for the
-    count to be reported), and no Jacobi-field verdict: ``conjugate_times`` and ``morse_index`` are
-    None and ``local_minimum`` is False (not certified for the continuous problem)."""
+    (constant, 2 I: the torques enter (110) linearly and the cost is quadratic in them); the Jacobi
+    half from the Riccati test (a bounded solution for one penalty: no focal time in (0, T], index
+    0; ``conjugate_times`` and ``morse_index`` are None when no penalty gives one, the test then
+    deciding nothing); the reduced Hessian's negative eigenvalues on N intervals (reported only
+    when 2N gives the same count).  ``local_minimum``: strict Legendre
+    (:data:`rollingrobots.second_order.LEGENDRE_RTOL`), the Riccati certificate
+    (:data:`rollingrobots.second_order.RICCATI_BLOWUP`), and both indices 0: they agree."""
     import casadi as ca
+
+    from rollingrobots import second_order as so
 
     H_uu = OI.canonical_system(man)["H_uu"]
     args = [np.zeros(H_uu.size_in(i)) for i in range(H_uu.n_in())]
     args[0] = np.r_[1.0, np.zeros(args[0].size - 1)].reshape(args[0].shape)   # the unit quaternion
-    eig = float(np.min(np.linalg.eigvalsh(np.asarray(ca.DM(H_uu(*args))))))
+    lam = np.linalg.eigvalsh(np.asarray(ca.DM(H_uu(*args))))
     negative = rh["negative"] if rh["negative"] == rh_fine["negative"] else None
-    return {"method": SECOND_ORDER_METHOD, "legendre_min_eig": eig, "conjugate_times": None,
-            "morse_index": None, "local_minimum": False, "reduced_hessian_negative_eigenvalues": negative}
+    certified = bool(ric["certified"])
+    strict = float(lam[0]) > so.LEGENDRE_RTOL * float(np.max(np.abs(lam)))
+    return {"method": SECOND_ORDER_METHOD, "legendre_min_eig": float(lam[0]),
+            "conjugate_times": [] if certified else None, "morse_index": 0 if certified else None,
+            "local_minimum": bool(strict and certified and negative == 0),
+            "reduced_hessian_negative_eigenvalues": negative}
+
+
+def riccati_figure(res: dict):
+    """|K(t)| of the Riccati test for each penalty, on a log scale, with the blow-up bound."""
+    from matplotlib.figure import Figure
+
+    from rollingrobots import second_order as so
+
+    fig = Figure(figsize=(8.5, 3.6), layout="constrained")
+    ax = fig.subplots()
+    for k, r in enumerate(res["riccati"]["runs"]):
+        end = r["norm"][0]
+        what = (f"blows up at t = {r['blow_up_time']:.2f} s" if not r["bounded"]
+                else "bounded on [0, T]")
+        ax.semilogy(r["t"], r["norm"] / end, color=f"C{k}",
+                    label=f"$c_{{pen}}$ = {r['penalty']:g}: {what}")
+    ax.axhline(so.RICCATI_BLOWUP, color="0.5", ls=":", label="blow-up bound (RICCATI_BLOWUP)")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel(r"$|K(t)|_F\, /\, |K(T)|_F$")
+    ax.set_title("Riccati test of the accessory problem, backward from the penalised end")
+    ax.legend(fontsize=8, loc="center left")
+    return fig
 
 
 def motor_work(man, sol, sim):
@@ -187,5 +236,7 @@ def fiori_optimal(*, fast: bool = False, **settings) -> Reproduction:
                               "n_intervals": res["n_intervals"]})
     return Reproduction(numbers=res["numbers"],
                         figures={"fiori-optimal": maneuver_figure(res),
-                                 "fiori-optimal-verification": verification_figure(res)},
+                                 "fiori-optimal-verification": verification_figure(res),
+                                 **({} if res["riccati"] is None else
+                                    {"fiori-optimal-riccati": riccati_figure(res)})},
                         data={k: v for k, v in export.items() if k != "params"}, export=export)
