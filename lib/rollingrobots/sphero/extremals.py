@@ -19,6 +19,8 @@ follow by quadrature of explicit functions of t (Gauss--Legendre panels).
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 from scipy import special
 from scipy.integrate import solve_ivp
@@ -44,13 +46,40 @@ def _z(z0) -> np.ndarray:
     return z
 
 
+@lru_cache(maxsize=8)
+def _compiled_rhs(pa: tuple):
+    """(24) as one compiled CasADi call: the closed form of
+    :func:`rollingrobots.sphero.conjugate.full_field` at mu = 0 (the attitude's costate, zero
+    along every extremal of (22)), which ``tests/test_ohsawa_optimal.py`` checks against the
+    generated ``canonical_rhs``.  CasADi's buffer interface reads and writes two arrays in place:
+    ~5 us a call against ~300 us for the generated NumPy function on one point."""
+    import casadi as ca
+
+    from rollingrobots.sphero.conjugate import _field_sx
+
+    z = ca.SX.sym("z", 8)
+    _, qd, Pd = _field_sx(pa)(None, z[:4], ca.vertcat(ca.SX.zeros(3), z[4:]))
+    fn = ca.Function("canonical_rhs", [z], [ca.vertcat(qd, Pd[3:])])
+    arg, res = np.zeros(8), np.zeros(8)
+    buf, evaluate = fn.buffer()
+    buf.set_arg(0, memoryview(arg))
+    buf.set_res(0, memoryview(res))
+
+    def rhs(_, y):
+        arg[:] = y
+        evaluate()
+        return res.copy()
+    rhs.keep = (fn, buf)            # the buffer refers to the function: keep both alive
+    return rhs
+
+
 def integrate_extremal(params: SpheroParameters, z0, t, *, rtol: float = 1e-12, atol: float = 1e-13):
-    """Integrate the canonical equations (24) with DOP853 and the generated Jacobian; returns z(t) (N, 8)."""
+    """Integrate the canonical equations (24) with DOP853 (the compiled closed form of
+    ``_compiled_rhs``, equal to the generated ``canonical_rhs``); returns z(t) (N, 8)."""
     z0 = _z(z0)
     t = np.asarray(t, float)
-    p = params.as_array()
-    sol = solve_ivp(lambda _, z: gopt.canonical_rhs(z, p), (t[0], t[-1]), z0, method="DOP853", t_eval=t,
-                    rtol=rtol, atol=atol)
+    rhs = _compiled_rhs(tuple(float(v) for v in params.as_array()))
+    sol = solve_ivp(rhs, (t[0], t[-1]), z0, method="DOP853", t_eval=t, rtol=rtol, atol=atol)
     if not sol.success:
         raise RuntimeError(f"integration of (24) failed at t = {sol.t[-1]:.6g}: {sol.message}")
     return sol.y.T
