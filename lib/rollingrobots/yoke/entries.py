@@ -155,7 +155,8 @@ ENTRIES: list[Entry] = [
                    "fiori_simulations:rule111_over_adaptive_balance_residual_min")),
        settings=_simulation_settings),
     Entry("fiori-optimal", "fiori", "Sec. 5.2 robot, (110) (the book's addition)",
-       "A rest-to-rest maneuver of least torque effort to a target: an extremal, confirmed indirectly",
+       "A rest-to-rest maneuver of least torque effort to a target: a strict local minimum, confirmed "
+       "indirectly",
        ledger_items=BOOK_ITEM("a rest-to-rest maneuver of least torque effort") + L("fiori", "(110)"),
        chapter="chapters/fiori_optimal", label="sec-fiori-optimal", run="rollingrobots.yoke.optimal_results:fiori_optimal",
        reason="the paper has no optimal control (Sec. 5.3 only simulates open-loop torques): the book chose the "
@@ -170,8 +171,11 @@ ENTRIES: list[Entry] = [
                    "an extremal whose cost equals the direct one within the mesh error",
                    "fiori_optimal:cost_indirect_relative"),
                  C("the shooting residual of that extremal", "fiori_optimal:shooting_residual"),
-                 C("the transcription's reduced Hessian has no negative eigenvalue on N and 2N intervals (the "
-                   "Jacobi-field half of the certificate is not done: no local-minimum claim for the continuous "
-                   "problem)", "fiori_optimal:reduced_hessian_negative_fine")),
+                 C("the transcription's reduced Hessian has no negative eigenvalue on N and 2N intervals",
+                   "fiori_optimal:reduced_hessian_negative_fine"),
+                 C("the Riccati equation of the accessory problem stays bounded on [0, T] from the penalised "
+                   "end for two penalties (no focal time, Morse index 0)", "fiori_optimal:riccati_bounded_count"),
+                 C("Legendre strict, no conjugate time and both indices 0: a strict local minimum",
+                   "fiori_optimal:local_minimum")),
        settings=_optimal_settings),
 ]
