@@ -21,8 +21,8 @@ import numpy as np
 from rollingrobots.ball.ball_maneuver import BallManeuver, net_turns
 from rollingrobots.ball.obstacle.branches import OffsetFamily, switch_offset
 
-__all__ = ["COLD_GUESSES", "cold_side", "indirect_from_cold", "kind_switch", "plain_extremal", "other_kind",
-           "public", "kinds_figure"]
+__all__ = ["COLD_GUESSES", "cold_side", "indirect_from_cold", "kind_switch", "plain_extremal", "kind_at",
+           "other_kind", "public", "kinds_figure"]
 
 COLD_GUESSES = ("desired path", "constant speed")
 
@@ -175,18 +175,18 @@ def cheaper_kind(cost_traced: float, cost_other: float) -> str:
     return "other kind" if cost_other < cost_traced * (1 - cost_order.COST_ORDER_RTOL) else "traced"
 
 
-def other_kind(fam: OffsetFamily, s: float, pair: dict, say=None) -> dict:
-    """The second kind of extremal at offset s, against the traced ``pair`` ({"left": result,
-    "right": result} at s): :func:`cold_side` from the constant-speed guess on each side, the
-    extremal of (3.65) next to each (:func:`indirect_from_cold`, with its H_u check), that kind's
-    own switch (:func:`kind_switch`), the plain tracking extremal each side's cold start began
-    near (:func:`plain_extremal`), and the switch of the cheapest known extremal of each side
-    (the cheaper of the traced and the other kind at s, carried along s by :func:`kind_switch`)."""
+def kind_at(fam: OffsetFamily, s: float, guess: str = "constant speed") -> dict:
+    """The extremals one cold guess reaches at offset s, one per side: :func:`cold_side` from
+    ``guess`` on each side, then the extremal of (3.65) next to each (:func:`indirect_from_cold`)
+    with its checks that need no integration (H_u with the hand-written (2.3), the clearance, the
+    side it passes, the masses' net turns, solve_bvp's residual).  Returns ``cold`` (the
+    :func:`cold_side` records, solutions included), ``results`` (side -> solve_bvp result) and
+    ``extremals`` (side -> checks)."""
     from rollingrobots.ball import ball_maneuver as bm
     from rollingrobots.ball.obstacle.branches import side_of
 
     man = fam.at(s)
-    cold = {side: cold_side(fam, s, side, guess="constant speed") for side in ("left", "right")}
+    cold = {side: cold_side(fam, s, side, guess=guess) for side in ("left", "right")}
     ind, checks = {}, {}
     for side in ("left", "right"):
         r = ind[side] = indirect_from_cold(fam, s, cold[side])
@@ -194,6 +194,19 @@ def other_kind(fam: OffsetFamily, s: float, pair: dict, say=None) -> dict:
         checks[side] = {"cost": man.cost(r), "max_abs_H_u": v["max_abs_H_u"], "min_clearance": v["min_clearance"][0],
                         "lateral": side_of(fam, s, r)[0], "net_turns": net_turns(r.y),
                         "max_bvp_residual": float(np.max(r.rms_residuals))}
+    return {"cold": cold, "results": ind, "extremals": checks}
+
+
+def other_kind(fam: OffsetFamily, s: float, pair: dict, say=None) -> dict:
+    """The second kind of extremal at offset s, against the traced ``pair`` ({"left": result,
+    "right": result} at s): :func:`cold_side` from the constant-speed guess on each side, the
+    extremal of (3.65) next to each (:func:`kind_at`, with its H_u check), that kind's
+    own switch (:func:`kind_switch`), the plain tracking extremal each side's cold start began
+    near (:func:`plain_extremal`), and the switch of the cheapest known extremal of each side
+    (the cheaper of the traced and the other kind at s, carried along s by :func:`kind_switch`)."""
+    man = fam.at(s)
+    found = kind_at(fam, s, "constant speed")
+    cold, ind, checks = found["cold"], found["results"], found["extremals"]
     own = kind_switch(fam, s, ind["left"], ind["right"], say=say)
     plain = {}
     for side in ("left", "right"):

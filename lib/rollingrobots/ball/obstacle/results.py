@@ -145,6 +145,52 @@ def cheapest_certified(extremals: list) -> dict:
             "headline_certified": bool(certified), "second_order": head["second_order"]}
 
 
+def other_kind_at_fig33(man, numbers: dict | None = None) -> dict:
+    """The second kind of extremal at the obstacle of ``man`` (Fig. 3.3's sigmoid by default):
+    the constant-speed cold start of :func:`rollingrobots.ball.obstacle.cold_start.kind_at` on
+    each side at that obstacle's offset (``pr-obstacle-branches`` runs it at its switch), each
+    extremal reached certified (:func:`rollingrobots.ball.obstacle.second_order.certificate`).
+    Also the plain tracking extremal (no obstacle) that solve_bvp reaches from the left cold
+    start's first solve (:func:`~rollingrobots.ball.obstacle.cold_start.plain_extremal`), to set
+    beside the plain extremal the height continuation starts from.  Returns the offset, the cold
+    starts, ``extremals`` (name, kind, side, cost, checks, ``second_order`` and its details), the
+    plain cost and the headline keys of :func:`cheapest_certified` over ``extremals``.  Given
+    ``numbers`` (``pr-fig3.3``'s numbers of the same obstacle and function, full checks), the
+    continuation's extremal comes first in ``extremals``, with its own certificate.  The book's
+    chapter calls it beside ``pr-fig3.3`` (a cell of its own: its cold starts and certificates
+    take about as long again)."""
+    import time
+
+    from rollingrobots.ball.obstacle import cold_start as ocold
+    from rollingrobots.ball.obstacle import second_order as bso
+    from rollingrobots.ball.obstacle.branches import OffsetFamily
+
+    t0 = time.perf_counter()
+    fam = OffsetFamily(man)
+    s = fam.offset_of(man.obstacles[0].center)
+    found = ocold.kind_at(fam, s, "constant speed")
+    at = fam.at(s)
+    extremals = []
+    for sd in ("left", "right"):
+        r, c = found["results"][sd], found["cold"][sd]
+        cert = bso.certificate(at, r)
+        extremals.append({"name": f"other kind, {sd}", "kind": "other kind", "side": c["side"],
+                          "cost": found["extremals"][sd]["cost"], "cost_direct_cold": c["cost_direct_cold"],
+                          **{k: v for k, v in found["extremals"][sd].items() if k != "cost"},
+                          "second_order": cert.pop("second_order"), "second_order_details": cert})
+    _, plain = ocold.plain_extremal(fam, found["cold"]["left"])
+    if numbers is not None:
+        extremals.insert(0, {"name": f"continuation, {numbers['side']}", "kind": "traced",
+                             "side": numbers["side_taken"], "cost": numbers["cost"],
+                             "max_abs_H_u": numbers["max_abs_H_u"],
+                             "net_turns": numbers["cold_start"]["net_turns_indirect"],
+                             "second_order": numbers["second_order"],
+                             "second_order_details": numbers["second_order_details"]})
+    return {"offset": s, "cold_start": {sd: ocold.public(c) for sd, c in found["cold"].items()},
+            "extremals": extremals, "plain_cost_next_to_cold_start": float(fam.man.cost(plain)),
+            **cheapest_certified(extremals), "seconds": time.perf_counter() - t0}
+
+
 SETTINGS_FIG33 = ("relu4", "from_scratch", "obstacle_x", "obstacle_y", "obstacle_radius", "obstacle_height",
                   "side", "checks", "bvp_tol", "path_step")
 
