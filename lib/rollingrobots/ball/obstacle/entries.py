@@ -107,7 +107,10 @@ ENTRIES: list[Entry] = [
                  C("the transcription's reduced Hessian has no negative eigenvalue (sigmoid, 75 and 150 intervals)",
                    "pr_obstacle_avoidance:tanh_reduced_hessian_negative_150"),
                  C("the cold start's two meshes reach different extremals, so no Richardson value is formed",
-                   "pr_obstacle_avoidance:tanh_cold_meshes_same_extremal")),
+                   "pr_obstacle_avoidance:tanh_cold_meshes_same_extremal"),
+                 C("at the sigmoid obstacle the second kind of extremal (both sides) is a certified local minimum "
+                   "and dearer: the cheapest certified local minimum found is the continuation's",
+                   "pr_obstacle_avoidance:tanh_headline_extremal")),
        settings=_fig33_settings),
     Entry("pr-obstacle-branches", "putkaradze-rogers", "Fig. 3.3 extended, (3.46), (3.65)",
        "Both sides of the obstacle: the families in the obstacle's offset, their folds, the switch",
@@ -138,6 +141,10 @@ ENTRIES: list[Entry] = [
                  C("the stationarity of the Hamiltonian in the control", "pr_obstacle_branches:course_max_abs_H_u"),
                  C("the path threads the gap between A and B", "pr_obstacle_branches:course_threads_gap"),
                  C("the gap between the indirect cost and the extrapolated direct cost",
-                   "pr_obstacle_branches:course_direct_extrapolated_gap")),
+                   "pr_obstacle_branches:course_direct_extrapolated_gap"),
+                 C("the headline is the cheapest certified local minimum found: both extremals (the "
+                   "continuation's and the cold start's) have no focal time past the short arc before b, index "
+                   "0, and no negative reduced-Hessian eigenvalue on 75 and 150 intervals",
+                   "pr_obstacle_branches:course_headline_extremal")),
        settings=_course_settings),
 ]
