@@ -500,17 +500,18 @@ __all__ += ["INDEX_FOLD_DISTANCE", "TRACE_MATCH_RTOL", "FoldIndexError", "stored
 #: The index of a family is read at one point of it at least this many traced points from the
 #: fold(s) that end it (or, on a family the trace stops sooner, at its point farthest from the
 #: fold).  At the fold itself the second variation is singular (a zero eigenvalue of the reduced
-#: Hessian); six points are 0.016 to 0.04 in s from the folds of the stored traces, where the
-#: two families a fold joins differ in cost by 0.2 to 0.6 %
-#: and the reduced Hessian has no zero eigenvalue on either mesh.
+#: Hessian).  On the stored traces six points lie 0.016 to 0.1 in s from a fold (the two stubs
+#: traced past a turn reach 0.03 and 0.003 only).  The distance is a choice, not a label's
+#: tolerance: what certifies a reading is the reduced Hessian itself, the same count on both
+#: meshes and no eigenvalue within ``EIG_RTOL`` of zero (:func:`family_indices` raises otherwise).
 INDEX_FOLD_DISTANCE = 6
 
 #: A solution re-solved at a traced point's s (at the maneuver's tolerance 1e-6, from the last one)
 #: is that point's when the costs agree to this.  The traces are at tolerance 1e-4
-#: (``TRACE_TOL``): re-solving the stored members moves their costs by 1e-6 to 1e-5 relative
-#: (measured along the walks of :func:`index_points`), while the other family of a fold at the
-#: same s differs by 0.2 % or more six points from it (the closest pair, fold 4's): 1e-3 lies
-#: between the two.
+#: (``TRACE_TOL``), yet a re-solved traced point costs what the trace recorded to 8e-10 to
+#: 1.3e-9 relative (measured along the walks of :func:`family_indices` on the stored traces),
+#: while the other family of a fold at the same s differs by 0.2 % or more a few points from
+#: it: 1e-3 lies far from both.
 TRACE_MATCH_RTOL = 1e-3
 
 
@@ -668,9 +669,11 @@ def direct_index(man, res, mu: float = 1.0) -> dict:
     ``reduced_hessian`` per mesh, ``sigma_min_past_t_min``), with the reduced Hessian's inertia
     from the KKT matrix (:func:`rollingrobots.reduced_hessian.inertia_kkt`: the same counts as
     the certificate's SVD basis, by Sylvester's law; measured equal, (0, 0, 218), on the switch
-    pair's 75-interval transcription in 1.4 s of CPU against 15.7 s) on the meshes
-    ``REDUCED_HESSIAN_INTERVALS`` (75, 150) of the direct solutions next to ``res``, and the
-    Jacobi-field focal search beside it."""
+    pair's 75-interval transcription in 1.4 s of CPU against 15.7 s) of the trapezoidal
+    transcription at ``res`` itself sampled on the meshes ``REDUCED_HESSIAN_INTERVALS`` (75, 150)
+    (multipliers by least squares; ``kkt_residual`` is the O(h^2) left over), and the
+    Jacobi-field focal search beside it.  Unlike the certificate it starts no IPOPT solve,
+    which from a saddle would slide to a nearby minimum."""
     from rollingrobots import second_order as so
     from rollingrobots.ball.obstacle import second_order as bso
     from rollingrobots.reduced_hessian import inertia_kkt
@@ -679,11 +682,17 @@ def direct_index(man, res, mu: float = 1.0) -> dict:
     index = sum(m for t, m in zip(search.times, search.multiplicities) if t < flow.T * (1.0 - so.END_RTOL))
     past = search.t <= flow.T - search.t_min
     meshes = []
-    for d in bso.direct_solutions(man, res, mu=mu):
+    for N in bso.REDUCED_HESSIAN_INTERVALS:
+        # the extremal itself sampled on the mesh, not IPOPT's solution started from it: IPOPT
+        # minimises, and from a saddle (index >= 1) it slides to a nearby minimum (measured: on
+        # the family through the obstacle its KKT point had index 0 where the Jacobi fields count 1)
+        t = np.linspace(man.a, man.b, int(N) + 1)
+        Y = res.sol(t)
+        d = {"t": t, "x": Y[:bso.NX].T, "u": man.problem(mu).control(Y, man.z_d(t)).T}
         h = bso.transcription_hessian(man, d, mu)
         neg, zero, pos = inertia_kkt(h["H_L"], h["J_g"])
-        meshes.append({"intervals": int(len(d["t"]) - 1), "negative": neg, "zero": zero, "positive": pos,
-                       "kkt_residual": h["kkt_residual"], "cost_direct": float(d["cost"])})
+        meshes.append({"intervals": int(N), "negative": neg, "zero": zero, "positive": pos,
+                       "kkt_residual": h["kkt_residual"]})
     return {"cost": float(man.cost(res)), "reduced_hessian": meshes,
             "sigma_min_past_t_min": float(np.min(search.sigma_min[past])),
             "second_order": {"morse_index": int(index), "conjugate_times": [float(t + man.a) for t in search.times],
@@ -763,7 +772,7 @@ def family_indices(fam: OffsetFamily, cache, families, *, members: dict | None =
                        "trace_position": pt["position"] if not walked else float(walked[-1]["trace_point"]),
                        "walk": walked, "morse_index": counts[0],
                        "reduced_hessian": [{k: m[k] for k in ("intervals", "negative", "zero", "positive",
-                                                              "kkt_residual", "cost_direct")} for m in rh],
+                                                              "kkt_residual")} for m in rh],
                        "jacobi_index": int(so["morse_index"]), "jacobi_focal_times": so["conjugate_times"],
                        "jacobi_agrees": bool(so["morse_index"] == counts[0]),
                        "jacobi_sigma_min_past_t_min": cert["sigma_min_past_t_min"],
