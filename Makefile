@@ -21,6 +21,14 @@ export MPLCONFIGDIR := $(CURDIR)/$(VENV)/matplotlib
 # The bytecode goes to __pycache__ folders of the environment and of lib/ (ignored by git and by
 # LIBHASH).
 unexport PYTHONDONTWRITEBYTECODE
+# One BLAS thread a process: the build runs JOBS kernels at once and the unit suite UNIT_WORKERS
+# workers, a core each; OpenBLAS's own threads on top spin against each other (one reduced-Hessian
+# call of Example 6.3: 8.8 s CPU with the default threads, 0.33 s with one, on this project's
+# 2-core machine under load). Set them in the environment to override. The key numbers' bounds
+# cover both (make test-portable's blas-1-thread configuration against the default threads).
+export OPENBLAS_NUM_THREADS ?= 1
+export OMP_NUM_THREADS ?= 1
+export MKL_NUM_THREADS ?= 1
 JB      := $(BIN)/jupyter-book
 
 .PHONY: all env lock html status-page ledger-page chapter test unit check-html check-generated generate bench profile mutation clean distclean chromium reproduce-slow pdf pdf-after-html tex lab api-page test-portable
@@ -135,9 +143,10 @@ unit: env
 # tests check it; the spreads go to data/benchmarks/portability.json (the benchmarks chapter shows
 # them), the notebooks to build/portability/.  Not part of make test: three full executions of the
 # book, 3 x 27 CPU-minutes of notebooks (65 min wall on 2 workers on a 2-core machine shared with
-# other work).  CONFIGS="blas-1-thread" or CHAPTERS="ohsawa_geometry" narrow it.
+# other work).  CONFIGS="blas-1-thread" or CHAPTERS="ohsawa_geometry" narrow it.  It runs with the
+# machine's default BLAS threads (one per core), so that blas-1-thread is a second configuration.
 test-portable: env
-	nice $(BIN)/python tools/portability.py --jobs $(JOBS) $(if $(CONFIGS),--configs $(CONFIGS)) $(if $(CHAPTERS),--chapters $(CHAPTERS))
+	env -u OPENBLAS_NUM_THREADS -u OMP_NUM_THREADS -u MKL_NUM_THREADS nice $(BIN)/python tools/portability.py --jobs $(JOBS) $(if $(CONFIGS),--configs $(CONFIGS)) $(if $(CHAPTERS),--chapters $(CHAPTERS))
 
 test-slow: env
 	$(BIN)/python -m pytest -m slow

@@ -46,6 +46,8 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     os.environ["ROLLINGROBOTS_FAST"] = "1" if args.fast else "0"
     os.environ.setdefault("MPLBACKEND", "Agg")
+    for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(var, "1")         # as the Makefile sets them for the build's kernels
     status = 0
     for chapter in args.chapters:
         chapter = chapter.resolve()

@@ -78,8 +78,11 @@ def profile(chapter: Path, top: int, fast: bool) -> dict:
         stats = str(Path(tmp) / "chapter.prof")
         nb.cells.insert(0, nbformat.v4.new_code_cell(START))
         nb.cells.append(nbformat.v4.new_code_cell(STOP.format(stats=stats)))
+        # one BLAS thread, as the Makefile sets it for the build's kernels (unless set already)
+        blas = {v: os.environ.get(v, "1") for v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS",
+                                                     "MKL_NUM_THREADS")}
         env = dict(os.environ, ROLLINGROBOTS_FAST="1" if fast else "0",
-                   MPLBACKEND="agg", PYTHONPATH=str(ROOT / "lib"))
+                   MPLBACKEND="agg", PYTHONPATH=str(ROOT / "lib"), **blas)
         os.environ.update(env)
         load = os.getloadavg()[0]
         NotebookClient(nb, timeout=3600, kernel_name="python3",
