@@ -119,50 +119,82 @@ def course_figure(man, checks: dict, turns: dict):
 
 
 def bifurcation_figure(branches, folds, switch, other=None):
-    """Cost against s of every traced family, the folds and the switch; given ``other`` (the
-    ``other_kind`` numbers), that kind's two sides as carried to its switch (dashed), its switch
-    and the switch of the cheapest solutions found."""
+    """Cost against the offset s of every traced family, its folds and the traced kind's switch:
+    where each family of the TPBVP (3.65) exists and where it ends.  ``other`` (the
+    ``other_kind`` numbers) is accepted for the callers' sake and not drawn: the second kind and
+    the three switches near s = 0 are ``switches_figure``'s, one message per figure."""
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(9, 5), layout="constrained")
     ax = fig.subplots()
+    names = {"left": "passes left", "right": "passes right", "middle": "through the obstacle"}
     seen = set()
     for br in branches:
-        lab = None if br["side"] in seen else f"passes {br['side']}" if br["side"] != "middle" else \
-            "through the obstacle (middle)"
+        lab = None if br["side"] in seen else names[br["side"]]
         seen.add(br["side"])
         ax.plot(br["s"], br["cost"], ".-", color=BRANCH_COLORS[br["side"]], label=lab, ms=3)
     for k, f in enumerate(folds):
         ax.plot(f["s"], f["cost"], "kx", ms=10, mew=2, label="fold" if k == 0 else None)
-        ax.annotate(f"fold {k + 1}\ns = {f['s']:.3f}", (f["s"], f["cost"]), textcoords="offset points",
-                    xytext=(8, -24), fontsize=8)
+        ax.annotate(f"fold {k + 1}\ns = {f['s']:.3f}", (f["s"], f["cost"]),
+                    textcoords="offset points", xytext=(8, -24), fontsize=8)
     if switch["s"] is not None:
-        ax.plot(switch["s"], switch["cost_left"], "*", color="gold", mec="k", ms=14, label="switch (equal costs)")
-    if other is not None:
-        sw, ch = other["switch"], other["cheapest"]
-        # the switches lie within 0.035 of each other: an inset shows them apart
-        axins = ax.inset_axes([0.33, 0.55, 0.24, 0.4])
-        for a, big in ((ax, True), (axins, False)):
-            if not big:
-                for br in branches:
-                    a.plot(br["s"], br["cost"], ".-", color=BRANCH_COLORS[br["side"]], ms=3)
-                a.plot(switch["s"], switch["cost_left"], "*", color="gold", mec="k", ms=12)
-            for side in ("left", "right"):
-                a.plot(sw["steps_s"], sw[f"steps_cost_{side}"], "o--", color=BRANCH_COLORS[side], lw=1.5, ms=3,
-                       label=f"second kind, passes {side}" if big else None)
-            a.plot(sw["s"], sw["cost_left"], "D", color="gold", mec="k", ms=8,
-                   label="the second kind's switch" if big else None)
-            a.plot(ch["s"], ch["cost_left"], "*", color="lime", mec="k", ms=14 if big else 12,
-                   label="switch of the cheapest solutions found" if big else None)
-        axins.set_xlim(-0.045, 0.015)
-        axins.set_ylim(12.5, 17.5)
-        axins.tick_params(labelsize=7)
-        axins.set_title("near the switches", fontsize=8)
-        ax.indicate_inset_zoom(axins, edgecolor="0.4")
+        ax.plot(switch["s"], switch["cost_left"], "*", color="gold", mec="k", ms=14,
+                label="switch (equal costs)")
     ax.set_xlabel(r"obstacle offset $s$ (radii; $s > 0$: obstacle left of the straight path)")
     ax.set_ylabel("cost $J$ (3.40) (nondimensional)")
-    ax.set_title("the TPBVP's solutions as the obstacle moves across the path")
+    ax.set_title("the traced families of the TPBVP (3.65) as the obstacle moves across the path")
     ax.legend(fontsize=8)
+    return fig
+
+
+def switches_figure(branches, switch, other, window=(-0.07, 0.04)):
+    """Near s = 0: the traced kind (solid) and the second kind (dashed) on each side, carried
+    from the pair's offset to the second kind's switch, and the three switches -- the traced
+    kind's, the second kind's and that of the cheapest solutions found (``other["cheapest"]``).
+    ``window`` is the range of s drawn; the costs are those of ``branches`` (the traced families)
+    and of ``other["switch"]`` (the second kind's steps)."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(9, 4.6), layout="constrained")
+    ax = fig.subplots()
+    lo, hi = window
+    names = {"left": "passes left", "right": "passes right"}
+    seen = set()
+    costs = []
+    for br in branches:
+        if br["side"] not in names:
+            continue
+        s, c = np.asarray(br["s"], float), np.asarray(br["cost"], float)
+        keep = (s >= lo) & (s <= hi)
+        if not keep.any():
+            continue
+        lab = None if br["side"] in seen else f"{names[br['side']]}, the traced kind"
+        seen.add(br["side"])
+        ax.plot(s[keep], c[keep], ".-", color=BRANCH_COLORS[br["side"]], ms=4, label=lab)
+        costs += list(c[keep])
+    sw, ch = other["switch"], other["cheapest"]
+    for side in names:
+        c = np.asarray(sw[f"steps_cost_{side}"], float)
+        ax.plot(sw["steps_s"], c, "o--", color=BRANCH_COLORS[side], ms=4, lw=1.5,
+                label=f"{names[side]}, the second kind")
+        costs += list(c)
+    marks = [(switch["s"], switch["cost_left"], "*", "gold", "the traced kind's switch"),
+             (sw["s"], sw["cost_left"], "D", "gold", "the second kind's switch"),
+             (ch["s"], ch["cost_left"], "*", "lime", "switch of the cheapest found")]
+    for k, (s, c, m, col, text) in enumerate(marks):
+        if s is None:
+            continue
+        ax.plot(s, c, m, color=col, mec="k", ms=14 if m == "*" else 9, zorder=4)
+        ax.annotate(f"{text}\ns = {s:+.4f}", (s, c), textcoords="offset points",
+                    xytext=((14, 10), (-120, -30), (-10, 28))[k], fontsize=8,
+                    arrowprops={"arrowstyle": "-", "color": "0.4", "lw": 0.8})
+    ax.set_xlim(lo, hi)
+    span = max(costs) - min(costs)
+    ax.set_ylim(min(costs) - 0.1 * span, max(costs) + 0.1 * span)
+    ax.set_xlabel(r"obstacle offset $s$ (radii; $s > 0$: obstacle left of the straight path)")
+    ax.set_ylabel("cost $J$ (3.40) (nondimensional)")
+    ax.set_title("near the straight path: two kinds of extremal on each side, three switches")
+    ax.legend(fontsize=8, loc="upper left")
     return fig
 
 
