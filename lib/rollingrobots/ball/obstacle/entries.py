@@ -127,7 +127,12 @@ ENTRIES: list[Entry] = [
                  C("re-simulating the extremal's controls with the hand-written (2.3) retraces the paths",
                    "pr_obstacle_branches:max_resimulation"),
                  C("the direct method from a cold start on each side reaches the switch pair (the largest "
-                   "distance between its paths and the indirect ones)", "pr_obstacle_branches:pair_cold_max_z_difference")),
+                   "distance between its paths and the indirect ones)", "pr_obstacle_branches:pair_cold_max_z_difference"),
+                 C("the Morse index of every traced family, read by the reduced Hessian at the extremal on 75 and "
+                   "150 intervals, changes by exactly one across each fold",
+                   "second_order:obstacle_fold_index_changes"),
+                 C("the switch pair are two local minima (index 0) of equal cost: a Maxwell point",
+                   "second_order:obstacle_switch_indices")),
        settings=_branches_settings),
     Entry("pr-obstacle-course", "putkaradze-rogers", "(3.45) with three obstacles, (3.65)",
        "An obstacle course: a gap threaded, a second turn",
