@@ -37,6 +37,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
+from rollingrobots import riccati as ric
 from rollingrobots import second_order as so
 from rollingrobots.reduced_hessian import EIG_RTOL, inertia, negative_eigenvalues, trapezoidal
 from rollingrobots.so3 import expm_so3, hat, logm_so3
@@ -505,7 +506,7 @@ def test_riccati_blows_up_at_the_oscillators_focal_time_by_hand(a):
     from K(T) = a, so K(t) = tan(t - T + arctan a) (by hand), which blows up where
     T - t = pi/2 + arctan(a): the focal time of the test above."""
     T = 5.0
-    sol = so.riccati(lambda t: osc_jac(t, None, None), T, [[a]])
+    sol = ric.riccati(lambda t: osc_jac(t, None, None), T, [[a]])
     assert not sol.bounded
     assert abs(sol.blow_up_time - (T - np.pi / 2 - np.arctan(a))) < TOL
 
@@ -516,7 +517,7 @@ def test_riccati_penalised_fixed_end_blows_up_at_the_conjugate_time_pi(T):
     arctan(c), which tends to T - pi as c grows: the conjugate time pi of the fixed problem
     (conjugate pairs are pi apart) appears as the blow-up, backward from T."""
     for c in (1e3, 1e9):
-        sol = so.riccati(lambda t: osc_jac(t, None, None), T, [[c]])
+        sol = ric.riccati(lambda t: osc_jac(t, None, None), T, [[c]])
         assert abs((T - sol.blow_up_time) - (np.pi / 2 + np.arctan(c))) < TOL
     assert abs((T - sol.blow_up_time) - np.pi) < TOL
 
@@ -526,12 +527,12 @@ def test_riccati_bounded_below_the_conjugate_time_certifies_and_matches_by_hand(
     finite on [0, T] (the certificate: index 0, a strict minimum, as second_order says there), and
     K(0) = tan(arctan(c) - T) by hand; with the module's oscillator verdict for T = 3."""
     T, c = 3.0, 1e3
-    sol = so.riccati(lambda t: osc_jac(t, None, None), T, [[c]])
+    sol = ric.riccati(lambda t: osc_jac(t, None, None), T, [[c]])
     assert sol.bounded and sol.t[0] == T and sol.t[-1] == 0.0
     assert sol.K0[0, 0] == pytest.approx(np.tan(np.arctan(c) - T), rel=1e-8)
     assert so.second_order(osc_field, [0.0], [1.0], T, osc_huu, jacobian=osc_jac).local_minimum
     # the breakpoints split the integration, not the answer
-    cut = so.riccati(lambda t: osc_jac(t, None, None), T, [[c]], breakpoints=[0.7, 2.2])
+    cut = ric.riccati(lambda t: osc_jac(t, None, None), T, [[c]], breakpoints=[0.7, 2.2])
     assert cut.K0[0, 0] == pytest.approx(sol.K0[0, 0], rel=1e-9)
 
 
@@ -550,24 +551,24 @@ def test_riccati_on_so3_blows_up_at_2pi_over_speed_with_the_end_hessian(triv):
     T = 1.2 * 2 * np.pi / speed
     flow = so.jacobi_fields(_so3_field, [], mu, T, jacobian=_so3_jac, R0=expm_so3([0.4, 0.1, -0.2]),
                             trivialisation=triv)
-    A = so.accessory_matrix(flow, _so3_field, _so3_jac)
+    A = ric.accessory_matrix(flow, _so3_field, _so3_jac)
     sign = 1.0 if triv == "left" else -1.0
     np.testing.assert_allclose(A(0.3)[:3, :3], -sign * hat(-mu), atol=1e-12)   # omega = -mu
     for c in (1e2, 1e3):
-        sol = so.riccati(A, T, sign * hat(mu) / 2 + c * np.eye(3))
+        sol = ric.riccati(A, T, sign * hat(mu) / 2 + c * np.eye(3))
         assert abs((T - sol.blow_up_time) - 2 * np.pi / speed) < 2.0 / c
-    assert so.riccati(A, T, 1e2 * np.eye(3)).bounded
+    assert ric.riccati(A, T, 1e2 * np.eye(3)).bounded
 
 
 def test_riccati_refuses_bad_input_naming_the_value():
     A = lambda t: osc_jac(t, None, None)       # noqa: E731
     with pytest.raises(ValueError, match=r"K_T has shape \(2,\) \(valid: a square"):
-        so.riccati(A, 1.0, [1.0, 2.0])
+        ric.riccati(A, 1.0, [1.0, 2.0])
     with pytest.raises(ValueError, match=r"A\(t = 1\) has shape \(2, 2\) \(valid: \(4, 4\)\)"):
-        so.riccati(A, 1.0, np.eye(2))
+        ric.riccati(A, 1.0, np.eye(2))
     with pytest.raises(ValueError, match=r"breakpoints = \[1.5\] are out of range"):
-        so.riccati(A, 1.0, [[1.0]], breakpoints=[1.5])
+        ric.riccati(A, 1.0, [[1.0]], breakpoints=[1.5])
     with pytest.raises(ValueError, match=r"T = -1.0 is out of range"):
-        so.riccati(A, -1.0, [[1.0]])
+        ric.riccati(A, -1.0, [[1.0]])
     with pytest.raises(ValueError, match=r"K_T = \[\[nan\]\] is out of range"):
-        so.riccati(A, 1.0, [[np.nan]])
+        ric.riccati(A, 1.0, [[np.nan]])

@@ -1,4 +1,5 @@
-"""The compiled option of rollingrobots.second_order (compile_system): the same Jacobi fields as
+"""The compiled option of rollingrobots.second_order (rollingrobots.second_order_compiled):
+the same Jacobi fields as
 the NumPy field and Jacobian, on R^n and on SO(3) x R^k in both trivialisations.
 
 The references are the hand-written systems of tests/test_second_order.py: the oscillator
@@ -13,13 +14,14 @@ import numpy as np
 import pytest
 
 from rollingrobots import second_order as so
+from rollingrobots.second_order_compiled import compile_system
 from rollingrobots.so3 import expm_so3, hat
 
 E3 = np.array([0.0, 0.0, 1.0])
 
 
 def test_oscillator_compiled_conjugate_times_are_k_pi():
-    sys_ = so.compile_system(lambda x, p: (-p, x), 1)
+    sys_ = compile_system(lambda x, p: (-p, x), 1)
     flow = so.jacobi_fields(sys_, [0.0], [1.0], 7.0)
     assert flow.jacobian == "compiled (CasADi)"
     s = so.conjugate_times(flow)
@@ -51,7 +53,7 @@ def test_top_compiled_fields_are_the_hand_jacobians(triv):
     R0, mu0 = expm_so3([0.5, -0.3, 0.2]), [0.2, 0.4, -1.0]
     ref = so.jacobi_fields(_top_field, [], mu0, 2.0, jacobian=_top_jac(triv), R0=R0,
                            trivialisation=triv)
-    sys_ = so.compile_system(_top_sx, 3, group="SO3", trivialisation=triv)
+    sys_ = compile_system(_top_sx, 3, group="SO3", trivialisation=triv)
     new = so.jacobi_fields(sys_, [], mu0, 2.0, R0=R0, trivialisation=triv)
     for t in (0.7, 2.0):
         Phi = ref.fundamental(t)
@@ -66,7 +68,7 @@ def test_top_compiled_fields_are_the_hand_jacobians(triv):
 
 
 def test_compiled_refuses_bad_input_naming_the_value():
-    sys_ = so.compile_system(lambda x, p: (-p, x), 1)
+    sys_ = compile_system(lambda x, p: (-p, x), 1)
     with pytest.raises(ValueError, match="jacobian given with a compiled system"):
         so.jacobi_fields(sys_, [0.0], [1.0], 1.0, jacobian=lambda t, x, p: np.eye(2))
     with pytest.raises(ValueError, match="R0 given"):
@@ -75,14 +77,14 @@ def test_compiled_refuses_bad_input_naming_the_value():
         so.jacobi_fields(sys_, [0.0], [1.0, 2.0], 1.0)
     with pytest.raises(ValueError, match="T = -1"):
         so.jacobi_fields(sys_, [0.0], [1.0], -1.0)
-    top = so.compile_system(_top_sx, 3, group="SO3", trivialisation="left")
+    top = compile_system(_top_sx, 3, group="SO3", trivialisation="left")
     with pytest.raises(ValueError, match="trivialisation = 'right' is out of range"):
         so.jacobi_fields(top, [], [0.1, 0.2, 0.3], 1.0, R0=np.eye(3), trivialisation="right")
     with pytest.raises(ValueError, match="R0 = None is out of range"):
         so.jacobi_fields(top, [], [0.1, 0.2, 0.3], 1.0, trivialisation="left")
     with pytest.raises(ValueError, match="n = 0 is out of range"):
-        so.compile_system(lambda x, p: (-p, x), 0)
+        compile_system(lambda x, p: (-p, x), 0)
     with pytest.raises(ValueError, match="group = 'SE3' is out of range"):
-        so.compile_system(_top_sx, 3, group="SE3")
+        compile_system(_top_sx, 3, group="SE3")
     with pytest.raises(ValueError, match="field returned"):
-        so.compile_system(lambda x, p: (-p, ca.vertcat(x, x)), 1)
+        compile_system(lambda x, p: (-p, ca.vertcat(x, x)), 1)

@@ -60,6 +60,7 @@ import numpy as np
 
 from rollingrobots import reduced_hessian as rh
 from rollingrobots import second_order as so
+from rollingrobots import second_order_compiled as soc
 from rollingrobots.generated import sphero_optimal as gopt
 from rollingrobots.so3 import hat
 from rollingrobots.sphero.model import SpheroParameters
@@ -171,38 +172,16 @@ def full_jacobian(params: SpheroParameters):
     return jac
 
 
-def _field_sx(pa):
-    """:func:`full_field` in CasADi symbols (the same closed forms of :func:`_connections`), for
-    :func:`rollingrobots.second_order.compile_system`."""
-    import casadi as ca
-
-    r, rho, h, w, I_s, J = (float(v) for v in pa)
-    k, kR, j = rho / (2.0 * h), r * rho / (2.0 * h), J * rho / (2.0 * w * (I_s + J))
-    c = I_s * rho / (2.0 * w * (I_s + J))
-
-    def field(R, q, P):
-        mu, gam, pp = P[:3], P[3:5], P[5:7]
-        psi = c * (q[0] - q[1])
-        cs, sn = ca.cos(psi), ca.sin(psi)
-        Aso = ca.vertcat(ca.horzcat(k * cs, k * cs), ca.horzcat(k * sn, k * sn), ca.horzcat(j, -j))
-        AR = ca.vertcat(ca.horzcat(kR * sn, kR * sn), ca.horzcat(-kR * cs, -kR * cs))
-        dso = ca.vertcat(ca.horzcat(-k * sn, -k * sn), ca.horzcat(k * cs, k * cs), ca.horzcat(0, 0))
-        dR = ca.vertcat(ca.horzcat(kR * cs, kR * cs), ca.horzcat(kR * sn, kR * sn))
-        b = gam - AR.T @ pp - Aso.T @ mu
-        om = -Aso @ b
-        gd = [ca.dot(b, s_ * (dR.T @ pp + dso.T @ mu)) for s_ in (c, -c)]
-        return om, ca.vertcat(b, -AR @ b), ca.vertcat(ca.cross(om, mu), gd[0], gd[1], 0.0, 0.0)
-    return field
-
-
 @lru_cache(maxsize=8)
 def _compiled(pa: tuple):
-    return so.compile_system(_field_sx(pa), 7, group="SO3", trivialisation="right")
+    from rollingrobots.sphero.extremals import _field_sx
+
+    return soc.compile_system(_field_sx(pa), 7, group="SO3", trivialisation="right")
 
 
 def compiled_system(params: SpheroParameters):
     """The canonical system of :func:`full_field` with its variational equations, compiled
-    (:func:`rollingrobots.second_order.compile_system`, CasADi's exact Jacobian at every mu, not
+    (:func:`rollingrobots.second_order_compiled.compile_system`, CasADi's exact Jacobian at every mu, not
     only at mu = 0; the tests check it against :func:`full_jacobian` and against the generated
     Jacobians of :mod:`rollingrobots.generated.sphero_gait`).  The Jacobi fields of
     :func:`certify` integrate it: the same DOP853 run as with the NumPy field and Jacobian, about

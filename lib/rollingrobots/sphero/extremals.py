@@ -46,6 +46,32 @@ def _z(z0) -> np.ndarray:
     return z
 
 
+def _field_sx(pa):
+    """:func:`rollingrobots.sphero.conjugate.full_field` in CasADi symbols (the same closed forms
+    as its ``_connections``), for :func:`rollingrobots.second_order_compiled.compile_system` and for the
+    compiled flow of (24) here.  It lives here, below the conjugate-point module, so that the flow
+    of the extremals needs nothing of the second-order layer above it."""
+    import casadi as ca
+
+    r, rho, h, w, I_s, J = (float(v) for v in pa)
+    k, kR, j = rho / (2.0 * h), r * rho / (2.0 * h), J * rho / (2.0 * w * (I_s + J))
+    c = I_s * rho / (2.0 * w * (I_s + J))
+
+    def field(R, q, P):
+        mu, gam, pp = P[:3], P[3:5], P[5:7]
+        psi = c * (q[0] - q[1])
+        cs, sn = ca.cos(psi), ca.sin(psi)
+        Aso = ca.vertcat(ca.horzcat(k * cs, k * cs), ca.horzcat(k * sn, k * sn), ca.horzcat(j, -j))
+        AR = ca.vertcat(ca.horzcat(kR * sn, kR * sn), ca.horzcat(-kR * cs, -kR * cs))
+        dso = ca.vertcat(ca.horzcat(-k * sn, -k * sn), ca.horzcat(k * cs, k * cs), ca.horzcat(0, 0))
+        dR = ca.vertcat(ca.horzcat(kR * cs, kR * cs), ca.horzcat(kR * sn, kR * sn))
+        b = gam - AR.T @ pp - Aso.T @ mu
+        om = -Aso @ b
+        gd = [ca.dot(b, s_ * (dR.T @ pp + dso.T @ mu)) for s_ in (c, -c)]
+        return om, ca.vertcat(b, -AR @ b), ca.vertcat(ca.cross(om, mu), gd[0], gd[1], 0.0, 0.0)
+    return field
+
+
 @lru_cache(maxsize=8)
 def _compiled_rhs(pa: tuple):
     """(24) as one compiled CasADi call: the closed form of
@@ -54,8 +80,6 @@ def _compiled_rhs(pa: tuple):
     generated ``canonical_rhs``.  CasADi's buffer interface reads and writes two arrays in place:
     ~5 us a call against ~300 us for the generated NumPy function on one point."""
     import casadi as ca
-
-    from rollingrobots.sphero.conjugate import _field_sx
 
     z = ca.SX.sym("z", 8)
     _, qd, Pd = _field_sx(pa)(None, z[:4], ca.vertcat(ca.SX.zeros(3), z[4:]))

@@ -60,7 +60,7 @@ has a condition number of ~4e5, the product over 20 of them ~1e111: the friction
 state and makes the costate grow), the least singular value falls to 1e-11 and the test
 reports spurious focal times.  The plane the fields span is well defined all the same, and its
 graph dp = K dx solves the matrix Riccati equation, integrated backward from the end
-(:func:`rollingrobots.second_order.riccati`), which carries the plane and not a basis of it.
+(:func:`rollingrobots.riccati.riccati`), which carries the plane and not a basis of it.
 The end manifold enters as the penalised end K(T) = S + c_pen C^T C: the second variation with
 that terminal term equals the constrained one on the end's tangent space, so a bounded K on
 [0, T] for one c_pen certifies that the constrained second variation is positive definite: no
@@ -450,7 +450,7 @@ RICCATI_PENALTIES = (1.0, 1e2, 1e4)
 def riccati_certificate(man: O.Maneuver, shot: dict, penalties=RICCATI_PENALTIES, *, rtol=None,
                         atol=None) -> dict:
     """The Jacobi half of the second-order check of :func:`shoot`'s extremal: the Riccati equation
-    of the accessory problem (:func:`rollingrobots.second_order.riccati`) integrated backward
+    of the accessory problem (:func:`rollingrobots.riccati.riccati`) integrated backward
     from the penalised end K(T) = S + c_pen C^T C (S, C at the extremal's end and its nu,
     :func:`canonical_system`), for each penalty, stopping at the shooting's nodes.  Bounded on
     [0, T] for one c_pen: no focal time of the end condition in (0, T], Morse index 0 (the
@@ -458,12 +458,13 @@ def riccati_certificate(man: O.Maneuver, shot: dict, penalties=RICCATI_PENALTIES
     is inactive).  Also the Lagrangian defect: the plane stays Lagrangian for the trivialised
     symplectic form, K - K^T = hat(mu) (+) 0 (mu the extremal's), which the integration does not
     impose; its largest deviation over the steps is reported relative to |K|."""
+    from rollingrobots import riccati as ric
     from rollingrobots import second_order as so
 
     field, jacobian, _ = _callbacks(man)
     cs = canonical_system(man)
     flow, T = shot["flow"], man.T
-    A = so.accessory_matrix(flow, field, jacobian)
+    A = ric.accessory_matrix(flow, field, jacobian)
     R, y, p = flow.state(T)
     q = _quat(R)
     S = np.asarray(cs["S"](q, y, shot["nu"]))
@@ -471,7 +472,7 @@ def riccati_certificate(man: O.Maneuver, shot: dict, penalties=RICCATI_PENALTIES
     runs = []
     for c in penalties:
         K_T = S + float(c) * Cm.T @ Cm
-        sol = so.riccati(A, T, K_T, breakpoints=shot["nodes"][1:-1], rtol=rtol, atol=atol)
+        sol = ric.riccati(A, T, K_T, breakpoints=shot["nodes"][1:-1], rtol=rtol, atol=atol)
         run = {"penalty": float(c), "bounded": sol.bounded, "blow_up_time": sol.blow_up_time,
                "max_norm_over_end_norm": float(np.max(sol.norm) / np.linalg.norm(K_T)),
                "t": sol.t, "norm": sol.norm}

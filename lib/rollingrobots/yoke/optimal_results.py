@@ -101,7 +101,7 @@ def _riccati_numbers(ric) -> dict:
 #: How fiori-optimal's second-order verdict is reached: both halves of the certificate.
 SECOND_ORDER_METHOD = ("Riccati equation of the accessory problem on SO(3) x R^9, backward from the "
                        "penalised end S + c C^T C (bounded on [0, T]: no focal time, index 0; "
-                       "second_order.riccati, blow-up at RICCATI_BLOWUP); reduced Hessian of the "
+                       "rollingrobots.riccati, blow-up at RICCATI_BLOWUP); reduced Hessian of the "
                        "trapezoidal transcription on N and 2N intervals")
 
 
@@ -113,7 +113,7 @@ def _second_order(man, rh, rh_fine, ric) -> dict:
     deciding nothing); the reduced Hessian's negative eigenvalues on N intervals (reported only
     when 2N gives the same count).  ``local_minimum``: strict Legendre
     (:data:`rollingrobots.second_order.LEGENDRE_RTOL`), the Riccati certificate
-    (:data:`rollingrobots.second_order.RICCATI_BLOWUP`), and both indices 0: they agree."""
+    (:data:`rollingrobots.riccati.RICCATI_BLOWUP`), and both indices 0: they agree."""
     import casadi as ca
 
     from rollingrobots import second_order as so
@@ -135,7 +135,7 @@ def riccati_figure(res: dict):
     """|K(t)| of the Riccati test for each penalty, on a log scale, with the blow-up bound."""
     from matplotlib.figure import Figure
 
-    from rollingrobots import second_order as so
+    from rollingrobots.riccati import RICCATI_BLOWUP
 
     fig = Figure(figsize=(8.5, 3.6), layout="constrained")
     ax = fig.subplots()
@@ -145,7 +145,7 @@ def riccati_figure(res: dict):
                 else "bounded on [0, T]")
         ax.semilogy(r["t"], r["norm"] / end, color=f"C{k}",
                     label=f"$c_{{pen}}$ = {r['penalty']:g}: {what}")
-    ax.axhline(so.RICCATI_BLOWUP, color="0.5", ls=":", label="blow-up bound (RICCATI_BLOWUP)")
+    ax.axhline(RICCATI_BLOWUP, color="0.5", ls=":", label="blow-up bound (RICCATI_BLOWUP)")
     ax.set_xlabel("t [s]")
     ax.set_ylabel(r"$|K(t)|_F\, /\, |K(T)|_F$")
     ax.set_title("Riccati test of the accessory problem, backward from the penalised end")
