@@ -14,6 +14,7 @@ import pytest
 
 from rollingrobots.ball import ball_maneuver as bm
 from rollingrobots.ball.obstacle import branches as obr
+from rollingrobots.ball.obstacle import family_index as ofi
 from rollingrobots.ball.obstacle import branches_cache as obc
 from rollingrobots.ball.obstacle import course as oc
 
@@ -325,20 +326,20 @@ def test_index_propagation_rule_on_a_fold_pair_by_hand():
     x, s, folds, fams = _toy_family()
     assert len(folds) == 2 and len(fams) == 3
     positions = {f"p{k}": (p, float(s[p])) for k, p in enumerate((1, folds[0] + 1, folds[1] + 1))}
-    plan = obr.index_points(fams, folds, positions)
+    plan = ofi.index_points(fams, folds, positions)
     counted = []
     for pt in plan:
         q = pt["walk"][-1] if pt["walk"] else int(pt["position"])
-        assert min(abs(q - f) for f in folds) >= obr.INDEX_FOLD_DISTANCE
+        assert min(abs(q - f) for f in folds) >= ofi.INDEX_FOLD_DISTANCE
         counted.append(int(3 * x[q] ** 2 - 1 < 0))
     assert counted == [0, 1, 0]
-    checks = obr.fold_index_changes(fams, folds, counted)
+    checks = ofi.fold_index_changes(fams, folds, counted)
     assert [c["change"] for c in checks] == [1, -1] and [c["families"] for c in checks] == [[0, 1], [1, 2]]
     for br, i in zip(fams, counted):
         inner = [p for p in br["index"] if p not in folds]
         assert all(int(3 * x[p] ** 2 - 1 < 0) == i for p in inner)
-    with pytest.raises(obr.FoldIndexError, match="index 1 before, 3 after"):
-        obr.fold_index_changes(fams, folds, [0, 1, 3])
+    with pytest.raises(ofi.FoldIndexError, match="index 1 before, 3 after"):
+        ofi.fold_index_changes(fams, folds, [0, 1, 3])
 
 
 def test_index_plan_on_the_stored_families(cache):
@@ -352,21 +353,21 @@ def test_index_plan_on_the_stored_families(cache):
     folds = [int(i) for i in cache["fold_index"]]
     s = float(cache["switch_s"])
     cost = 16.5004067                                      # tests/expected: switch_cost_left
-    jl, pl = obr.place_member(brs, "left", s, cost)
-    jr, pr = obr.place_member(brs, "right", s, cost)
+    jl, pl = ofi.place_member(brs, "left", s, cost)
+    jr, pr = ofi.place_member(brs, "right", s, cost)
     assert (brs[jl]["trace"], brs[jl]["index"][-1]) == (0, folds[0])
     assert brs[jr]["trace"] == 2 and brs[jr]["index"][0] == folds[3]
-    plan = obr.index_points(brs, folds, obr.stored_positions(cache),
+    plan = ofi.index_points(brs, folds, ofi.stored_positions(cache),
                             {jl: ("switch_left", pl), jr: ("switch_right", pr)})
     assert len(plan) == len(brs) == 7
     for pt, br in zip(plan, brs):
         q = pt["walk"][-1] if pt["walk"] else pt["position"]
         ends = [f for f in (br["index"][0], br["index"][-1]) if f in folds]
         farthest = max(min(abs(p - f) for f in ends) for p in br["index"])
-        assert min(abs(q - f) for f in ends) >= min(obr.INDEX_FOLD_DISTANCE, farthest)
+        assert min(abs(q - f) for f in ends) >= min(ofi.INDEX_FOLD_DISTANCE, farthest)
     assert [pt["key"] for pt in plan][:2] == ["switch_left", "middle"] and plan[-1]["key"] == "switch_right"
     # the fold check joins the families a fold cuts a trace into
-    checks = obr.fold_index_changes(brs, folds, [0, 1, 2, 0, 1, 2, 1])
+    checks = ofi.fold_index_changes(brs, folds, [0, 1, 2, 0, 1, 2, 1])
     assert [c["families"] for c in checks] == [[0, 1], [1, 2], [3, 4], [5, 6]]
 
 

@@ -448,60 +448,6 @@ def fold_checks(fam, cache) -> list[dict]:
     return out
 
 
-def branch_second_order(fam, cache, brs, s_at, pair, other, other_results, at_switch=True) -> dict:
-    """``pr-obstacle-branches``' ``second_order``: the Morse index along every traced family
-    (:func:`rollingrobots.ball.obstacle.branches.family_indices`: read at one point of each by the
-    reduced Hessian on two meshes, the Jacobi count beside it, propagated between the folds and
-    checked to change by one at each), then the second kind's two extremals at the pair's offset
-    ``s_at`` (``other_results``; certified likewise), each as a family over the offsets its sides
-    were carried to (``other["switch"]``'s steps, which start at ``s_at``), and ``maxwell``: the
-    pair ``pair`` (the switch when ``at_switch``), its cost difference and both indices.
-    ``families`` lists the traced ones, then the second kind's."""
-    import time
-
-    from rollingrobots.ball.obstacle import branches as obr
-
-    name = "switch" if at_switch else "pair"
-    got = obr.family_indices(fam, cache, brs, members={f"{name}_{side}": (side, s_at, pair[side])
-                                                       for side in ("left", "right")})
-    t0 = time.process_time()
-    at = fam.at(s_at)
-    second, points = [], []
-    for side in ("left", "right"):
-        cert = obr.direct_index(at, other_results[side])
-        rh = cert["reduced_hessian"]
-        counts = [int(m["negative"]) for m in rh]
-        if len(set(counts)) != 1 or any(m["zero"] for m in rh):
-            raise RuntimeError(f"the second kind's {side} extremal at s = {s_at:.6g}: the reduced "
-                               f"Hessian's negative eigenvalues {counts}, zero ones "
-                               f"{[m['zero'] for m in rh]}: no index can be read")
-        so = cert["second_order"]
-        sw = other["switch"]
-        second.append({"name": f"second kind, passes {side}", "s": list(sw["steps_s"]),
-                       "cost": list(sw[f"steps_cost_{side}"]), "morse_index": [counts[0]] * len(sw["steps_s"])})
-        points.append({"family": len(brs) + len(points), "member": f"second kind, {side}", "s": float(s_at),
-                       "cost": float(cert["cost"]), "morse_index": counts[0],
-                       "reduced_hessian": [{k: m[k] for k in ("intervals", "negative", "zero", "positive",
-                                                              "kkt_residual")} for m in rh],
-                       "jacobi_index": int(so["morse_index"]), "jacobi_focal_times": so["conjugate_times"],
-                       "jacobi_agrees": bool(so["morse_index"] == counts[0]),
-                       "jacobi_sigma_min_past_t_min": cert["sigma_min_past_t_min"],
-                       "legendre_min_eig": so["legendre_min_eig"], "walk": []})
-    pts = {p["member"]: p for p in got["index_points"]}
-    idx = {side: pts[f"{name}_{side}"]["morse_index"] if f"{name}_{side}" in pts else
-           got["families"][obr.place_member(brs, side, s_at, at.cost(pair[side]))[0]]["morse_index"][0]
-           for side in ("left", "right")}
-    cost = {side: float(at.cost(pair[side])) for side in ("left", "right")}
-    maxwell = {"s": float(s_at), "at_switch": bool(at_switch), "cost_left": cost["left"], "cost_right": cost["right"],
-               "cost_difference": cost["left"] - cost["right"],
-               "morse_index_left": int(idx["left"]), "morse_index_right": int(idx["right"]),
-               "two_local_minima": bool(idx["left"] == 0 and idx["right"] == 0)}
-    return {"families": got["families"] + second, "index_points": got["index_points"] + points,
-            "folds": got["folds"], "maxwell": maxwell,
-            "certificates": len(got["index_points"]) + len(points),
-            "cpu_seconds": got["cpu_seconds"] + time.process_time() - t0}
-
-
 BRANCH_DEFAULTS = {"obstacle_x": None, "obstacle_y": None, "obstacle_radius": None, "obstacle_height": None}
 
 
@@ -569,7 +515,9 @@ def branches(*, fast: bool = False, robot: dict | None = None, **settings) -> Re
     other = ocold.other_kind(fam, s_at, sw)
     other_results = other.pop("_results")
     solve_seconds = time.perf_counter() - t0
-    second_order = branch_second_order(fam, cache, brs, s_at, sw, other, other_results, has_switch)
+    from rollingrobots.ball.obstacle import family_index as ofi
+
+    second_order = ofi.branch_second_order(fam, cache, brs, s_at, sw, other, other_results, has_switch)
     switch = {"s": s_sw if has_switch else None, "cost_left": cost_sw["left"] if has_switch else None,
               "cost_right": cost_sw["right"] if has_switch else None}
     numbers = {

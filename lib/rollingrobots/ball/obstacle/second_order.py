@@ -14,14 +14,13 @@ local minimum of (3.40) is answered here twice, by means that share only the pro
    shared :func:`rollingrobots.second_order.jacobi_fields`, gives the same search to 5 digits and
    is kept as ``method="dop853"``).
 
-   **Not yet trustworthy on the traced families.**  The column-scaled fields' least singular
-   value is ~2e-8 along the whole horizon even at Fig. 3.3's minima (a factor 2 above
-   SIGMA_TOL), and the search's uncertified arc before b is 1.25 of 10 time units.  On members
-   of the traced families of ``pr-obstacle-branches`` its minima dip below SIGMA_TOL and are
-   counted as roots: indices 5 and 7 beside a fold whose other side has 0 and 2, against the
-   rule that a fold changes the index by one.  A symplectic rescaling of the chart (x -> D x,
-   lambda -> D^-1 lambda) is needed before :func:`branch_certificates` means anything; Fig.
-   3.3's verdicts rest on the agreement with the reduced Hessian on two meshes.
+   **Not trustworthy near the folds of the traced families.**  The column-scaled fields' least
+   singular value is ~2e-8 along the whole horizon even at Fig. 3.3's minima (a factor 2 above
+   SIGMA_TOL), and the search's uncertified arc before b is 1.25 of 10 time units; on members
+   of ``pr-obstacle-branches``' families near a fold its minima dip below SIGMA_TOL and are
+   counted as roots.  Fig. 3.3's verdicts rest on the agreement with the reduced Hessian on two
+   meshes, and the families' indices on the reduced Hessian at the extremal and the fold rule
+   (:func:`rollingrobots.ball.obstacle.family_index.family_indices`).
 
 2. **Direct (reduced Hessian).**  The trapezoidal transcription of
    :meth:`~rollingrobots.ball.ball_maneuver.BallManeuver.direct` (the same CasADi model) at IPOPT's
@@ -75,8 +74,7 @@ from rollingrobots.reduced_hessian import inertia
 __all__ = ["NX", "Q_SLICE", "MAGNUS_SUBSTEPS", "REDUCED_HESSIAN_INTERVALS", "tangent_basis", "chart_maps",
            "MagnusFlow", "magnus_fields", "canonical_system", "end_condition", "ChartFlow",
            "jacobi_certificate", "transcription_hessian", "reduced_hessian_inertia", "direct_solutions",
-           "certificate", "jacobi_index", "stored_members", "family_of", "branch_certificates",
-           "families", "load_branches"]
+           "certificate", "jacobi_index"]
 
 NX = 15                    # (theta, theta', q, Omega, z) of (3.35)
 Q_SLICE = slice(6, 10)     # the versor q in x (and lambda_q in lambda)
@@ -550,137 +548,3 @@ def jacobi_index(man, res, *, mu: float = 1.0) -> dict:
     return {"cost": float(man.cost(res)), "focal_times": [float(t + man.a) for t in search.times],
             "multiplicities": [int(m) for m in search.multiplicities], "morse_index": int(index),
             "t_min": float(search.t_min), "flat_end_focal_times": [float(t + man.a) for t in flat]}
-
-
-# --- the traced families of pr-obstacle-branches -----------------------------------------------
-
-#: the stored file of the families' indices (written by ``--store``, read by the run function)
-BRANCHES_FILE = "pr_obstacle_branches_second_order.json"
-#: a stored member is placed on the traced family whose cost, interpolated linearly in s between
-#: the two trace points around it, is closest to its own; the family's pieces are monotone in s
-#: between folds, and the linear interpolation's error on the trace's spacing is below 2 % of the
-#: cost (measured on the stored traces: neighbouring points differ by < 8 % and the cost is
-#: smooth), while distinct families at one s differ by 10 % or more (the cheapest pair: 5.22
-#: and 5.88 at s = 0.4)
-FAMILY_MATCH_RTOL = 0.02
-
-
-def stored_members(cache) -> list:
-    """(key, s) of every solution stored in the branches cache: the points beside each fold
-    (``fold{k}_0``, ``fold{k}_2``: trace indices i - 1, i + 1 of the fold i; the point at the fold
-    is degenerate by construction and left out), before each fold (``prefold{k}``), the middle
-    solution, the switch pair and the figure's offsets."""
-    keys = []
-    for k, i in enumerate(int(i) for i in cache["fold_index"]):
-        keys += [(f"fold{k}_0", float(cache["trace_s"][i - 1])), (f"fold{k}_2", float(cache["trace_s"][i + 1]))]
-    keys += [(f"prefold{k}", float(cache[f"prefold{k}_s"])) for k in range(len(cache["fold_index"]))
-             if f"prefold{k}_t" in cache]
-    if "middle_t" in cache:
-        keys.append(("middle", float(cache["middle_s"])))
-    if np.isfinite(float(cache["switch_s"])):
-        keys += [(f"switch_{side}", float(cache["switch_s"])) for side in ("left", "right")]
-    for k, s in enumerate(cache["figure_offsets"]):
-        keys += [(f"offset{k}_{side}", float(s)) for side in ("left", "middle", "right")
-                 if f"offset{k}_{side}_t" in cache]
-    return keys
-
-
-def family_of(families, s: float, cost: float):
-    """(index into ``families`` (``branch_lists``), relative cost mismatch) of the family a member
-    at (s, cost) lies on, or (None, mismatch) when none is within :data:`FAMILY_MATCH_RTOL`."""
-    best, err = None, np.inf
-    for j, br in enumerate(families):
-        ss, cc = np.asarray(br["s"]), np.asarray(br["cost"])
-        if not (min(ss) - 1e-9 <= s <= max(ss) + 1e-9):
-            continue
-        order = np.argsort(ss)
-        e = abs(float(np.interp(s, ss[order], cc[order])) - cost) / cost
-        if e < err:
-            best, err = j, e
-    return (best if err <= FAMILY_MATCH_RTOL else None), float(err)
-
-
-def branch_certificates(fam, cache, keys=None, say=None) -> dict:
-    """The Jacobi index of each stored member (:func:`stored_members`), re-solved from the cache by
-    solve_bvp at the traces' tolerance: key -> :func:`jacobi_index` plus s, side, seconds."""
-    from rollingrobots.ball.obstacle.branches import side_of
-
-    out = {}
-    for key, s in (stored_members(cache) if keys is None else keys):
-        t0 = time.perf_counter()
-        man = fam.at(s)
-        res = man.indirect(1.0, cache[f"{key}_t"], cache[f"{key}_y"], cache[f"{key}_nu"])
-        res.mu = 1.0
-        out[key] = {"s": float(s), **jacobi_index(man, res), "lateral": float(side_of(fam, s, res)[0]),
-                    "seconds": time.perf_counter() - t0}
-        if say:
-            say(f"{key}: s = {s:.4f}, cost {out[key]['cost']:.4f}, index {out[key]['morse_index']}")
-    return out
-
-
-def families(branches, members: dict) -> list:
-    """``second_order.families``: per traced family (``branch_lists``, in their order) its name
-    (side and trace), and the arrays s, cost, morse_index at the stored members on it, ordered along
-    the family -- a subsample of the family's points (the solutions of the others are not stored)."""
-    placed = {}
-    for key, m in members.items():
-        j, _ = family_of(branches, m["s"], m["cost"])
-        if j is not None:
-            placed.setdefault(j, []).append((key, m))
-    out = []
-    for j, br in enumerate(branches):
-        got = placed.get(j, [])
-        ss = np.asarray(br["s"])
-        # along the family: by position of the nearest trace point, then by s in its direction
-        pos = [int(np.argmin(np.abs(ss - m["s"]) + np.abs(np.asarray(br["cost"]) - m["cost"]) / m["cost"]))
-               for _, m in got]
-        got = [g for _, g in sorted(zip(pos, got), key=lambda pg: pg[0])]
-        out.append({"name": f"{br['side']} (trace {br['trace'] + 1})", "side": br["side"],
-                    "trace": int(br["trace"]), "members": [k for k, _ in got],
-                    "s": [m["s"] for _, m in got], "cost": [m["cost"] for _, m in got],
-                    "morse_index": [m["morse_index"] for _, m in got]})
-    return out
-
-
-def load_branches(file: str = BRANCHES_FILE) -> dict | None:
-    """The stored members' certificates (:func:`branch_certificates`), or None."""
-    from rollingrobots import paths as rr_paths
-
-    p = rr_paths.data_dir() / file
-    if not p.is_file():
-        return None
-    import json
-
-    return json.loads(p.read_text())
-
-
-def main(argv=None) -> int:
-    """``python -m rollingrobots.ball.obstacle.second_order --store``: the Jacobi index of every
-    solution stored in data/pr_obstacle_branches.npz, written to data/ (a few minutes)."""
-    import argparse
-    import json
-
-    from rollingrobots import paths as rr_paths
-    from rollingrobots.ball.ball_maneuver import BallManeuver
-    from rollingrobots.ball.obstacle.branches import OffsetFamily
-    from rollingrobots.ball.obstacle.branches_cache import load_cache
-
-    ap = argparse.ArgumentParser(description=main.__doc__)
-    ap.add_argument("--store", action="store_true", help=f"write data/{BRANCHES_FILE}")
-    args = ap.parse_args(argv)
-    fam = OffsetFamily(BallManeuver.from_json(kind="tanh"))
-    members = branch_certificates(fam, load_cache(), say=lambda m: print(m, flush=True))
-    if args.store:
-        p = rr_paths.data_dir() / BRANCHES_FILE
-        p.write_text(json.dumps({"_about": "Jacobi-field Morse index of every solution stored in "
-                                           "pr_obstacle_branches.npz (rollingrobots.ball.obstacle."
-                                           "second_order.branch_certificates)", "members": members},
-                                indent=1) + "\n")
-        print("wrote", p)
-    return 0
-
-
-if __name__ == "__main__":
-    import sys
-
-    sys.exit(main())
