@@ -99,6 +99,13 @@ def _finite(a, name: str) -> np.ndarray:
     return arr
 
 
+def _check_tolerances(rtol, atol) -> None:
+    """DOP853's ``rtol``, ``atol`` of :func:`jacobi_fields`: None or a number in (0, 1)."""
+    for name, tol in (("rtol", rtol), ("atol", atol)):
+        if tol is not None and not (isinstance(tol, (int, float)) and 0.0 < tol < 1.0):
+            raise ValueError(f"{name} = {tol!r} is out of range (valid: None or a number in (0, 1))")
+
+
 def _horizon(T) -> float:
     try:
         T = float(T)
@@ -221,9 +228,7 @@ def jacobi_fields(field, x0, p0, T, *, jacobian=None, R0=None, trivialisation="l
         return field.compiled_jacobi_fields(x0, p0, T, jacobian=jacobian, R0=R0,
                                             trivialisation=trivialisation, rtol=rtol, atol=atol)
     T = _horizon(T)
-    for name, tol in (("rtol", rtol), ("atol", atol)):
-        if tol is not None and not (isinstance(tol, (int, float)) and 0.0 < tol < 1.0):
-            raise ValueError(f"{name} = {tol!r} is out of range (valid: None or a number in (0, 1))")
+    _check_tolerances(rtol, atol)
     p0 = _finite(p0, "p0").ravel()
     x0 = _finite(x0, "x0").ravel()
     n = p0.size

@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from rollingrobots.second_order import ATOL, RTOL, JacobiFlow, _finite, _horizon
+from rollingrobots.second_order import ATOL, RTOL, JacobiFlow, _check_tolerances, _finite, _horizon
 from rollingrobots.so3 import is_rotation
 
 __all__ = ["CompiledSystem", "compile_system"]
@@ -124,9 +124,7 @@ def _compiled_fields(system: CompiledSystem, x0, p0, T, *, jacobian, R0, trivial
         raise ValueError("jacobian given with a compiled system (valid: None; its Jacobian is "
                          "compiled with it)")
     T = _horizon(T)
-    for name, tol in (("rtol", rtol), ("atol", atol)):
-        if tol is not None and not (isinstance(tol, (int, float)) and 0.0 < tol < 1.0):
-            raise ValueError(f"{name} = {tol!r} is out of range (valid: None or a number in (0, 1))")
+    _check_tolerances(rtol, atol)
     p0 = _finite(p0, "p0").ravel()
     x0 = _finite(x0, "x0").ravel()
     n = system.n

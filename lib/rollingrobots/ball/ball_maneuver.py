@@ -35,6 +35,20 @@ NY = 30
 NNU = 10
 
 
+def potential_sx(prob, x):
+    """The obstacles' potential (3.45) with (3.46) or (3.47) at the state symbols ``x`` (the
+    contact point z = x[13:15]), in CasADi symbols: the direct transcription's and the reduced
+    Hessian's (``rollingrobots.ball.obstacle.second_order``)."""
+    import casadi as ca
+
+    V = 0
+    for ob in prob.obstacles:
+        dist = ca.sqrt((x[13] - ob.center[0]) ** 2 + (x[14] - ob.center[1]) ** 2)
+        V += ob.height * (0.5 * (1 + ca.tanh(-(dist - ob.radius) / ob.eps)) if ob.kind == "tanh"
+                          else ca.fmax(0, ob.radius - dist) ** 4)
+    return V
+
+
 @dataclass(frozen=True)
 class BallManeuver:
     robot: BallParameters
@@ -123,11 +137,7 @@ class BallManeuver:
         par = ca.DM(prob.vector)
         tg = ca.DM(self.targets)
         x, u, w = ca.SX.sym("x", NX), ca.SX.sym("u", 3), ca.SX.sym("w", 2)
-        V = 0
-        for ob in prob.obstacles:
-            dist = ca.sqrt((x[13] - ob.center[0]) ** 2 + (x[14] - ob.center[1]) ** 2)
-            V += ob.height * (0.5 * (1 + ca.tanh(-(dist - ob.radius) / ob.eps)) if ob.kind == "tanh"
-                              else ca.fmax(0, ob.radius - dist) ** 4)
+        V = potential_sx(prob, x)
         N = int(intervals or self.direct_intervals)
         t = np.linspace(self.a, self.b, N + 1)
         if guess is None:                 # masses at rest, no rotation, the GC on the desired path

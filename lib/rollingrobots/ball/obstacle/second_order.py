@@ -287,18 +287,14 @@ def _transcription_sparse(man, sol, mu: float = 1.0) -> dict:
     from scipy import sparse
     from scipy.sparse.linalg import splu
 
-    from rollingrobots.ball.ball_maneuver import _casadi_model
+    from rollingrobots.ball.ball_maneuver import _casadi_model, potential_sx
 
     prob = man.problem(mu)
     Ff, Lf0, sig_f, psi_f = _casadi_model(man.robot)
     par = ca.DM(prob.vector)
     tg = ca.DM(man.targets)
     x, u, w = ca.SX.sym("x", NX), ca.SX.sym("u", 3), ca.SX.sym("w", 2)
-    V = 0
-    for ob in prob.obstacles:        # as in BallManeuver.direct
-        dist = ca.sqrt((x[13] - ob.center[0]) ** 2 + (x[14] - ob.center[1]) ** 2)
-        V += ob.height * (0.5 * (1 + ca.tanh(-(dist - ob.radius) / ob.eps)) if ob.kind == "tanh"
-                          else ca.fmax(0, ob.radius - dist) ** 4)
+    V = potential_sx(prob, x)
     t = np.asarray(sol["t"], dtype=float)
     N1, nu = t.size, 3
     nz = (NX + nu) * N1
@@ -424,18 +420,14 @@ def _transcription_hessian_graph(man, sol, mu: float = 1.0) -> dict:
     seconds on 75 intervals, kept for the test that the two agree)."""
     import casadi as ca
 
-    from rollingrobots.ball.ball_maneuver import _casadi_model
+    from rollingrobots.ball.ball_maneuver import _casadi_model, potential_sx
 
     prob = man.problem(mu)
     Ff, Lf0, sig_f, psi_f = _casadi_model(man.robot)
     par = ca.DM(prob.vector)
     tg = ca.DM(man.targets)
     x, u, w = ca.SX.sym("x", NX), ca.SX.sym("u", 3), ca.SX.sym("w", 2)
-    V = 0
-    for ob in prob.obstacles:        # as in BallManeuver.direct
-        dist = ca.sqrt((x[13] - ob.center[0]) ** 2 + (x[14] - ob.center[1]) ** 2)
-        V += ob.height * (0.5 * (1 + ca.tanh(-(dist - ob.radius) / ob.eps)) if ob.kind == "tanh"
-                          else ca.fmax(0, ob.radius - dist) ** 4)
+    V = potential_sx(prob, x)
     t = np.asarray(sol["t"], dtype=float)
     N1 = t.size
     F = ca.Function("f", [x, u, w], [Ff(x, u, w, par)]).map(N1)
