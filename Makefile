@@ -145,7 +145,7 @@ unit: env
 # book, 3 x 27 CPU-minutes of notebooks (65 min wall on 2 workers on a 2-core machine shared with
 # other work).  CONFIGS="blas-1-thread" or CHAPTERS="ohsawa_geometry" narrow it.  It runs with the
 # machine's default BLAS threads (one per core), so that blas-1-thread is a second configuration.
-test-portable: env
+test-portable: env status-page ledger-page api-page
 	env -u OPENBLAS_NUM_THREADS -u OMP_NUM_THREADS -u MKL_NUM_THREADS nice $(BIN)/python tools/portability.py --jobs $(JOBS) $(if $(CONFIGS),--configs $(CONFIGS)) $(if $(CHAPTERS),--chapters $(CHAPTERS))
 
 test-slow: env
