@@ -145,7 +145,7 @@ def _decorate(ax, g, man, folds):
     ax.plot(*man.obstacles[0].center, "*", color="red", ms=12, mec="k", label="Fig. 3.3's obstacle")
     if folds:
         ax.plot([f["center"][0] for f in folds], [f["center"][1] for f in folds], "D", color="magenta",
-                mec="k", ms=7, label="folds in s (section 1)")
+                mec="k", ms=7, label="folds traced in s (obstacle branches)")
     ax.set_xlim(g["x"][0] - 0.03, g["x"][-1] + 0.03)
     ax.set_ylim(g["y"][0] - 0.03, g["y"][-1] + 0.03)
     ax.set_aspect("equal")
@@ -241,7 +241,7 @@ def cheaper_side_figure(grids: dict, man, folds: list | None = None):
 
 def on_perpendicular(g: dict, man) -> list[tuple[int, int, float]]:
     """The grid's centres on the perpendicular to the straight path through Fig. 3.3's centre
-    (the line of section 1's offsets s): ``(i, j, s)`` with ``s`` by (OS.1), in increasing s."""
+    (the line of the offsets s of ``pr-obstacle-branches``): ``(i, j, s)`` with ``s`` by (OS.1), in increasing s."""
     d = np.subtract(man.z_b, man.z_a) / np.linalg.norm(np.subtract(man.z_b, man.z_a))
     c = np.asarray(man.obstacles[0].center, float)
     out = [(i, j, offset_of((x, y), man.z_a, man.z_b)) for j, y in enumerate(g["y"]) for i, x in enumerate(g["x"])
@@ -249,14 +249,14 @@ def on_perpendicular(g: dict, man) -> list[tuple[int, int, float]]:
     return sorted(out, key=lambda r: r[2])
 
 
-#: the ``trace_id`` of section 1's near right family in ``data/pr_obstacle_branches.npz`` (trace 4
+#: the ``trace_id`` of ``pr-obstacle-branches``' near right family in ``data/pr_obstacle_branches.npz`` (trace 4
 #: of :mod:`~rollingrobots.ball.obstacle.branches_cache`, from the mirrored reference: the right
 #: side's reference of the sweep)
 NEAR_TRACE = 2
 
 
 def section1_family(side: str) -> tuple[np.ndarray, np.ndarray] | None:
-    """The traced points ``(s, cost)`` of section 1's family that the sweep's ``side`` starts on,
+    """The traced points ``(s, cost)`` of ``pr-obstacle-branches``' family that the sweep's ``side`` starts on,
     in increasing s, single-valued in s.  ``left``: the family through Fig. 3.3's solution
     (trace 0) up to its first fold (s = 0.215: the path passes left, near the fold cutting into
     the obstacle).  ``right``: the near right family (:data:`NEAR_TRACE`, through the mirrored
@@ -290,7 +290,7 @@ def section1_family(side: str) -> tuple[np.ndarray, np.ndarray] | None:
         ss, cc = np.r_[S[near], S[post]], np.r_[C[near], C[post]]
     order = np.argsort(ss)
     if np.any(np.diff(ss[order]) <= 0):
-        raise ValueError(f"section 1's {side} family is not single-valued in s between its ends")
+        raise ValueError(f"the traced {side} family of pr-obstacle-branches is not single-valued in s between its ends")
     return ss[order], cc[order]
 
 
@@ -304,7 +304,7 @@ def section1_cost(s, side: str = "left") -> np.ndarray | None:
 
 
 def section1_far_right() -> tuple[np.ndarray, np.ndarray] | None:
-    """Section 1's other right branch above the fold at s = 0.195: the right family traced from
+    """``pr-obstacle-branches``' other right branch above the fold at s = 0.195: the right family traced from
     s = 0.4 (trace 1) up to that fold, ``(s, cost)`` in increasing s (at s > 0.195 two
     right-passing solutions exist: this one and the near family of :func:`section1_family`).
     None without the file."""
@@ -323,7 +323,7 @@ def section1_far_right() -> tuple[np.ndarray, np.ndarray] | None:
 
 
 def section1_switch() -> float | None:
-    """Section 1's switch offset (``pr-obstacle-branches``' ``switch_offset``: where its left family
+    """The traced switch offset (``pr-obstacle-branches``' ``switch_offset``: where its left family
     and its near right family cost the same, by the secant iteration at tolerance 1e-6), read from
     its stored traces; None without the file."""
     from rollingrobots.ball.obstacle.branches_cache import load_cache
@@ -336,8 +336,8 @@ def perpendicular_costs(grids: dict, man) -> list[dict]:
     """On each grid centre of the perpendicular through Fig. 3.3's centre
     (:func:`~rollingrobots.ball.obstacle.cost_map.on_perpendicular`), in increasing s: ``center``,
     ``s``, and per side the sweep's cost (NaN where not solved), the side's ``status`` (``solved``,
-    ``not reached``, ``not computed``) and section 1's cost of the family it starts on
-    (:func:`section1_cost`, NaN beyond it); ``right_far_section1``: section 1's other right
+    ``not reached``, ``not computed``) and the traced cost of the family it starts on
+    (:func:`section1_cost`, NaN beyond it); ``right_far_section1``: the traces' other right
     branch (:func:`section1_far_right`, NaN below its fold at s = 0.195)."""
     g0 = next(iter(grids.values()))
     out = []

@@ -6,7 +6,7 @@ parameter continuation (:func:`~rollingrobots.ball.obstacle.sides.solve_side`), 
 fold: a centre where a side was lost lies beyond that side's fold, *or* the continuation stalled
 within its budget.  :func:`decide_edge` tells the two apart.  It re-solves the side at the solved
 centre as the sweep did, and traces the solution with the pseudo-arclength continuation of
-section 1 (:func:`~rollingrobots.ball.obstacle.branches.trace`) along the straight line from the
+``pr-obstacle-branches`` (:func:`~rollingrobots.ball.obstacle.branches.trace`) along the straight line from the
 solved centre to the failed one (:class:`LineFamily`: the centre at p + s d, |d| = 1):
 
 - ``"fold"``: s turns before the failed centre: the side's solution ends on the edge, at the
@@ -106,7 +106,8 @@ def decide_edge(side: str, solved, failed, *, warm: dict | None = None, max_step
     errors = []
     for first_step in FIRST_STEPS:
         try:
-            # steps shorter than section 1's (ds 3, ds_max 12 in the norm (OB.2)): the edge is 0.05 long,
+            # steps shorter than the traces' of pr-obstacle-branches
+            # (ds 3, ds_max 12 in the norm (OB.2)): the edge is 0.05 long,
             # and the fold's parabola needs points on both of its sides
             tr = trace(lf, res.x, res.y, res.p, 0.0, h, tol=SWEEP_SETTINGS["bvp_tol"], ds=1.0, ds_max=3.0,
                        first_step=first_step, stop_turns=1, after_turn=2, max_steps=max_steps, max_nodes=3000,
