@@ -156,7 +156,7 @@ ENTRIES: list[Entry] = [
                    "ohsawa_optimal:ex63_index_disagreements")),
        settings=sphero_settings),
     Entry("ohsawa-optimal-gait", "ohsawa", "Sec. 6 extended to Q (book)",
-       "The least-cost loops found: least-effort control of position and attitude",
+       "The cheapest certified loops found: least-effort control of position and attitude",
        ledger_items=BOOK_ITEM("least-effort loops to a full state of Q") + L("ohsawa", "(22)"),
        chapter="chapters/ohsawa_optimal_gait", label="sec-ohsawa-gait-results",
        run="rollingrobots.sphero.gait_results:optimal_gait",
