@@ -17,7 +17,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from rollingrobots.direct import costate_estimate, solve_trapezoidal
+from rollingrobots.direct import SAME_EXTREMAL_PATH_TOL, costate_estimate, richardson, solve_trapezoidal
 
 
 def _solve(n, x_bounds=None, u_bounds=None, reverse=False):
@@ -132,3 +132,89 @@ def test_costate_estimate_follows_its_rule_at_the_nodes():
     want = np.r_[-0.75 * h**2, t[1:-1] ** 2 + h**2 / 4, 1.0 - 0.75 * h**2]
     np.testing.assert_allclose(lam[:, 0], want, rtol=0, atol=1e-15)
     np.testing.assert_allclose(lam[:, 1], 2 * want, rtol=0, atol=1e-15)
+
+
+# --- Richardson extrapolation only between two meshes of one extremal ------------------------
+
+def _paths(n1, n2, shift=0.0, flip=False):
+    """x = sin(pi t) on a coarse and a fine mesh of [0, 1]; the fine one shifted by ``shift``
+    (a discretization error) or mirrored (another extremal, 2 apart at t = 1/2)."""
+    t1, t2 = np.linspace(0, 1, n1 + 1), np.linspace(0, 1, n2 + 1)
+    x2 = (-1 if flip else 1) * np.sin(np.pi * t2) + shift
+    return (t1, np.sin(np.pi * t1)), (t2, x2)
+
+
+def test_richardson_of_one_extremal_removes_the_h2_term():
+    """J(h) = 1 + 8 h^2 by hand on 10 and 20 intervals: J = 1.08 and 1.02, and
+    (4 * 1.02 - 1.08) / 3 = 1 exactly; paths 1e-4 apart (an O(h^2) error) are one extremal."""
+    got = richardson((1.08, 1.02), _paths(10, 20, shift=1e-4))
+    assert got["same_extremal"] is True
+    assert got["extrapolated"] == pytest.approx(1.0, abs=1e-13)
+    assert got["path_difference"] == pytest.approx(1e-4, rel=1e-9)
+
+
+def test_richardson_between_two_extremals_is_none_with_the_paths_difference():
+    """The same costs on mirrored paths (2 apart at t = 1/2, a node of both meshes): no value, and
+    the difference is reported; the formula would have given 1.0 here."""
+    got = richardson((1.08, 1.02), _paths(10, 20, flip=True))
+    assert got["extrapolated"] is None and got["same_extremal"] is False
+    assert got["path_difference"] == pytest.approx(2.0, rel=1e-12)
+
+
+def test_richardson_decides_at_the_tolerance():
+    """Just within SAME_EXTREMAL_PATH_TOL: a value; just beyond: None (an explicit tol too)."""
+    within = richardson((1.08, 1.02), _paths(10, 20, shift=0.99 * SAME_EXTREMAL_PATH_TOL))
+    beyond = richardson((1.08, 1.02), _paths(10, 20, shift=1.01 * SAME_EXTREMAL_PATH_TOL))
+    assert within["extrapolated"] is not None and beyond["extrapolated"] is None
+    assert richardson((1.08, 1.02), _paths(10, 20, shift=0.5), tol=1.0)["same_extremal"]
+
+
+def test_richardson_tolerance_separates_the_measured_differences():
+    """The constant's provenance: same-extremal meshes differ by <= 2.2e-3 (the trapezoidal
+    O(h^2) error, largest measured: the disk's masses' angles between 200 and 400 intervals),
+    different extremals by >= 0.117 (the course's cold start's two meshes, radii); the tolerance
+    must lie between, a factor 5 or more from each."""
+    assert 5 * 2.2e-3 <= SAME_EXTREMAL_PATH_TOL <= 0.117 / 5
+
+
+def test_richardson_on_non_nested_meshes_uses_the_mesh_ratio():
+    """10 and 15 intervals, r = 1.5: J(h) = 1 + 8 h^2 gives 1.08 and 1 + 8 / 225; by hand
+    (r^2 J_fine - J_coarse) / (r^2 - 1) = 1.  The fine path is interpolated to the coarse nodes:
+    sin(pi t) at 10 nodes against its linear interpolant from 16 differs by < 2e-2."""
+    c2 = 1 + 8 / 225
+    got = richardson((1.08, c2), _paths(10, 15), tol=0.05)
+    assert got["extrapolated"] == pytest.approx(1.0, abs=1e-12)
+    assert 0 < got["path_difference"] < 2e-2
+
+
+@pytest.mark.parametrize("costs, paths, kw, match", [
+    ((1.0, 1.0), _paths(20, 10), {}, "second finer"),
+    ((1.0, 1.0), ((np.linspace(0, 1, 11), np.zeros(11)), (np.linspace(0, 2, 21), np.zeros(21))), {},
+     "same interval"),
+    ((1.0, 1.0), ((np.linspace(0, 1, 11), np.zeros(10)), (np.linspace(0, 1, 21), np.zeros(21))), {},
+     "rows on 11 nodes"),
+    ((1.0, 1.0), ((np.linspace(0, 1, 11), np.zeros((11, 2))), (np.linspace(0, 1, 21), np.zeros(21))), {},
+     "compare 2 and 1 coordinates"),
+    ((1.0, 1.0), _paths(10, 20), {"tol": 0.0}, r"tol = 0.0 is out of range"),
+    ((1.0, 1.0), _paths(10, 20), {"order": 0}, r"order = 0 is out of range"),
+])
+def test_richardson_rejects_bad_input_naming_the_value(costs, paths, kw, match):
+    with pytest.raises(ValueError, match=match):
+        richardson(costs, paths, **kw)
+
+
+def test_no_richardson_formula_outside_the_shared_rule():
+    """Every extrapolation between two meshes goes through direct.richardson, which compares the
+    paths first: the library holds no other (4 J_fine - J_coarse) / 3."""
+    import re
+    from pathlib import Path
+
+    import rollingrobots
+
+    pattern = re.compile(r"\(\s*4\s*\*[^()\n]*\w+[^()\n]*-[^()\n]*\)\s*/\s*3\b")
+    root = Path(rollingrobots.__file__).parent
+    hits = [f"{p.relative_to(root)}:{i}" for p in root.rglob("*.py") if p.name != "direct.py"
+            for i, line in enumerate(p.read_text().splitlines(), 1) if pattern.search(line)]
+    assert not hits, hits
+    assert pattern.search('"x": (4 * costs[N2] - costs[N1]) / 3,')       # the guard sees the old form
+    assert pattern.search("(4 * fine[\"cost\"] - coarse[\"cost\"]) / 3")

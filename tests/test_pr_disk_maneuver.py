@@ -13,7 +13,8 @@ import pytest
 
 from rollingrobots.ball import disk_control, dynamics
 from rollingrobots.ball import disk_second_order as dso
-from rollingrobots.ball.disk_maneuver import BVPSolveError, DiskManeuver, cold_comparison, mesh_refinement, verify
+from rollingrobots.ball.disk_maneuver import (BVPSolveError, DiskManeuver, cold_comparison, direct_richardson,
+                                              mesh_refinement, verify)
 from rollingrobots.continuation import ContinuationError, natural_parameter
 from rollingrobots.direct import sympy_to_casadi
 from rollingrobots.reduced_hessian import inertia
@@ -86,7 +87,32 @@ def test_direct_and_indirect_costs_agree(solved):
     # the trapezoidal error is O(h^2): halving h divides it by about 4
     ratio = (out["direct"]["cost"] - J) / (fine["cost"] - J)
     assert 3.5 < ratio < 4.5
-    assert (4 * fine["cost"] - out["direct"]["cost"]) / 3 == pytest.approx(J, rel=1e-4)
+    rich = direct_richardson(MAN, out["direct"], fine)
+    assert rich["same_extremal"]            # one extremal on both meshes: the value exists
+    assert rich["extrapolated"] == pytest.approx(J, rel=1e-4)
+
+
+def test_the_disks_meshes_are_compared_in_the_masses_angles_and_phi():
+    """direct_richardson compares theta_1..theta_n and phi (columns 0..n-1 and 2n), not the
+    velocities: by hand, J = 4 and 1 on 200 and 400 intervals give (4 - 4) / 3 = 0 when the
+    configurations agree to 1e-4 (velocities 1 apart), None when one mass swings the other way
+    (theta_1 0.5 rad apart at mid-horizon, phi the same: another extremal, the GC on one path)."""
+    n = MAN.robot.n
+
+    def sol(N, dtheta=0.0, dvel=0.0):
+        t = np.linspace(MAN.a, MAN.b, N + 1)
+        x = np.zeros((N + 1, 2 * n + 2)) + dvel
+        s_ = np.sin(np.pi * (t - MAN.a) / (MAN.b - MAN.a))
+        x[:, :n] = s_[:, None]
+        x[:, 0] += dtheta * s_
+        x[:, 2 * n] = t
+        return {"t": t, "x": x, "cost": 4.0 if N == 200 else 1.0}
+
+    coarse = sol(200)
+    one = direct_richardson(MAN, coarse, sol(400, dtheta=1e-4, dvel=1.0))
+    assert one["same_extremal"] and one["extrapolated"] == pytest.approx(0.0, abs=1e-14)
+    two = direct_richardson(MAN, coarse, sol(400, dtheta=-0.5))
+    assert two["extrapolated"] is None and two["path_difference"] == pytest.approx(0.5, rel=1e-9)
 
 
 def test_cold_direct_start_converges_to_an_extremal_of_3_28(solved, cold):
@@ -104,6 +130,7 @@ def test_cold_direct_start_converges_to_an_extremal_of_3_28(solved, cold):
     J = c["cost_indirect_from_cold"]
     ratio = (c["cost_direct_cold"] - J) / (c["cost_direct_cold_fine"] - J)
     assert 3.5 < ratio < 4.5
+    assert c["cold_meshes_same_extremal"] and c["max_path_difference_cold_meshes"] < 1e-2
     assert c["cost_direct_cold_extrapolated"] == pytest.approx(J, rel=1e-4)
     v = c["checks_from_cold"]
     assert v["bc_residual"] < 1e-10 and v["max_abs_H_u"] < 1e-6 and v["resimulation_error"] < 1e-6

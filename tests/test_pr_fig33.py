@@ -76,6 +76,9 @@ def test_cost_agrees_with_the_direct_method(solved):
     J = man.cost(out["result"])
     d = bm.direct_comparison(man, out)
     assert d["cost_direct"] == pytest.approx(J, rel=5e-3)
+    # both meshes on the indirect solution's extremal (GC paths 1.5e-4 and 1.7e-4 radii apart
+    # measured, the O(h^2) error), so the Richardson value exists and lands on J
+    assert d["direct_meshes_same_extremal"] and d["max_z_difference_direct_meshes"] < 1e-3
     assert d["cost_direct_extrapolated"] == pytest.approx(J, rel=1e-4)
 
 
@@ -203,21 +206,40 @@ def test_the_extremal_is_a_local_minimum_by_both_checks(certificates):
 
 
 def test_no_richardson_value_between_two_extremals():
-    """cold_numbers keeps the Richardson value only when the two meshes' paths agree within
-    SAME_EXTREMAL_Z_TOL: by hand, J_150 = 4, J_300 = 1 give (4 - 4) / 3 = 0 for paths 1e-4 apart,
-    None for paths 0.14 apart (Fig. 3.3's cold start: two different extremals)."""
-    from rollingrobots.ball.obstacle.results import SAME_EXTREMAL_Z_TOL, cold_numbers
+    """direct_comparison (the direct method on 150 and 300 intervals) compares the meshes by their
+    GC paths z (columns 13:15 of the state) through direct.richardson, run here on stand-in
+    solutions: by hand, J_150 = 4, J_300 = 1 give (4 - 4) / 3 = 0 for GC paths 1e-4 apart even
+    when the other coordinates differ by 1 (the path decides, not the masses' angles), and None
+    with the difference for GC paths 0.14 apart (Fig. 3.3's cold start: two different extremals).
+    cold_numbers passes the decision on unchanged."""
+    from types import SimpleNamespace
 
-    base = {"cost_direct_cold": 4.0, "cost_direct_cold_fine": 1.0, "cost_direct_cold_extrapolated": 0.0,
-            "cost_indirect_from_cold": 3.9}
-    same = cold_numbers({**base, "max_z_difference_cold_meshes": 1e-4})
-    assert same["cost_direct_cold_extrapolated"] == 0.0 and same["cold_meshes_same_extremal"]
-    other = dict(base, max_z_difference_cold_meshes=0.14)
-    got = cold_numbers(other)
-    assert got["cost_direct_cold_extrapolated"] is None and not got["cold_meshes_same_extremal"]
-    assert other["cost_direct_cold_extrapolated"] is None      # the nested record too
+    from rollingrobots.ball.obstacle.results import cold_numbers
+
+    def sol(n, dz=0.0, dother=0.0):
+        t = np.linspace(0.0, 10.0, n + 1)
+        x = np.zeros((n + 1, bm.NX)) + dother
+        x[:, 13], x[:, 14] = t / 10, 0.1 * np.sin(np.pi * t / 10) + dz
+        return {"t": t, "x": x, "cost": 4.0 if n == 150 else 1.0}
+
+    def comparison(**fine):
+        man = SimpleNamespace(direct_intervals=150, a=0.0, b=10.0, z_d=lambda t: t,
+                              problem=lambda mu: SimpleNamespace(control=lambda Y, zd: np.zeros((3, Y.shape[1]))),
+                              direct=lambda mu, N, guess: sol(N, **(fine if N == 300 else {})))
+        out = {"result": SimpleNamespace(sol=lambda t: np.zeros((bm.NY, np.size(t))))}
+        return bm.direct_comparison(man, out)
+
+    same = comparison(dz=1e-4, dother=1.0)
+    assert same["cost_direct_extrapolated"] == pytest.approx(0.0, abs=1e-14) and same["direct_meshes_same_extremal"]
+    other = comparison(dz=0.14)
+    assert other["cost_direct_extrapolated"] is None and not other["direct_meshes_same_extremal"]
+    assert other["max_z_difference_direct_meshes"] == pytest.approx(0.14, rel=1e-9)
+    assert (other["cost_direct"], other["cost_direct_fine"]) == (4.0, 1.0)     # each mesh's own cost stays
+    cold = {"cost_direct_cold": 4.0, "cost_direct_cold_fine": 1.0, "cost_indirect_from_cold": 3.9,
+            "cost_direct_cold_extrapolated": None, "cold_meshes_same_extremal": False}
+    got = cold_numbers(cold)
+    assert got["cost_direct_cold_extrapolated"] is None and got["cold_meshes_same_extremal"] is False
     assert got["cost_direct_cold"] == 4.0 and got["cost_direct_cold_fine"] == 1.0
-    assert 5e-4 < SAME_EXTREMAL_Z_TOL < 0.12
 
 
 def test_the_headline_is_the_cheapest_certified_local_minimum():

@@ -33,7 +33,25 @@ import sympy as sp
 from rollingrobots.perturb import perturb_guess
 from rollingrobots.progress import progress as _bar
 
-__all__ = ["sympy_to_casadi", "solve_trapezoidal", "costate_estimate", "DirectTranscriptionError"]
+__all__ = ["sympy_to_casadi", "solve_trapezoidal", "costate_estimate", "DirectTranscriptionError",
+           "richardson", "mesh_richardson", "SAME_EXTREMAL_PATH_TOL"]
+
+#: Two direct solutions of one problem on a coarse and a finer mesh are taken for the same
+#: extremal when their paths (the compared coordinates, at the coarse nodes) differ by at most
+#: this, and only then does :func:`richardson` form their extrapolated cost.  Units: those of the
+#: compared coordinates, all of order 1 here -- the ball's GC position in radii, the disk's
+#: angles in radians.  The same extremal on two meshes differs by the trapezoidal O(h^2) error,
+#: measured on the book's meshes: 1.5e-4, 1.7e-4 and 1.9e-4 radii between 150 and 300 intervals
+#: at Fig. 3.3's obstacle (relu4, tanh) and on the course (warm starts); 2.6e-4 and 5.0e-4
+#: radii between 150 intervals and the indirect solution at the obstacle's switch pair
+#: (tests/expected/pr_obstacle_branches.json, pair_cold_max_z_difference); 2.2e-3 / 1.8e-3 rad
+#: in the masses' angles between the disk's 200 and 400 intervals (warm / cold start).
+#: Different extremals differ by their detour or their motions: 0.117 to 0.16 radii between the
+#: cold starts' two meshes at Fig. 3.3's obstacle and on the course, 6.6 rad in the masses'
+#: angles between the disk's two extremals.  2e-2 lies a factor 9 above the largest
+#: same-extremal difference and 6 below the smallest different-extremal one.  A mesh much
+#: coarser than the book's raises the same extremal's difference as h^2: pass ``tol`` then.
+SAME_EXTREMAL_PATH_TOL = 2e-2
 
 
 class DirectTranscriptionError(RuntimeError):
@@ -191,3 +209,60 @@ def _extrapolated(t, tm, vals):
             slope = (vals[i1, k] - vals[i0, k]) / (tm[i1] - tm[i0])
             out[end, k] = vals[i0, k] + slope * (t[end] - tm[i0])
     return out
+
+
+def richardson(costs, paths, *, order: int = 2, tol: float = SAME_EXTREMAL_PATH_TOL) -> dict:
+    """The Richardson value of one problem's costs on two meshes -- only if both found one extremal.
+
+    ``costs`` = (J_coarse, J_fine); ``paths`` = ((t_coarse, X_coarse), (t_fine, X_fine)), the
+    uniform mesh nodes and the compared coordinates X at them (one row per node).  The fine path
+    is interpolated linearly to the coarse nodes (exact at nested meshes) and its largest
+    distance from the coarse one is ``path_difference``.  Within ``tol`` the two are one extremal
+    and the cost error C h^order of the scheme (order 2: the trapezoidal rule of
+    :func:`solve_trapezoidal`) is removed: with r = h_coarse / h_fine,
+    ``extrapolated`` = (r^order J_fine - J_coarse) / (r^order - 1), (4 J_fine - J_coarse) / 3 at
+    r = 2.  Beyond ``tol`` the meshes reached different extremals and an extrapolation between
+    them is the value of none: ``extrapolated`` is None, and each mesh's cost stands on its own.
+    Returns ``extrapolated``, ``same_extremal`` and ``path_difference``.
+
+    >>> t1, t2 = np.linspace(0, 1, 11), np.linspace(0, 1, 21)
+    >>> one = richardson((1.04, 1.01), ((t1, np.sin(t1)), (t2, np.sin(t2) + 1e-4)))
+    >>> round(one["extrapolated"], 12), one["same_extremal"]      # (4 * 1.01 - 1.04) / 3
+    (1.0, True)
+    >>> two = richardson((1.04, 1.01), ((t1, np.sin(t1)), (t2, -np.sin(t2))))
+    >>> two["extrapolated"], two["same_extremal"], round(two["path_difference"], 4)
+    (None, False, 1.6829)
+    """
+    if not tol > 0:
+        raise ValueError(f"tol = {tol} is out of range (valid range: > 0)")
+    if int(order) != order or order < 1:
+        raise ValueError(f"order = {order} is out of range (valid: integer >= 1)")
+    (t1, X1), (t2, X2) = ((np.asarray(t, float), np.asarray(X, float)) for t, X in paths)
+    X1, X2 = (X.reshape(X.shape[0], -1) for X in (X1, X2))
+    for t, X in ((t1, X1), (t2, X2)):
+        if t.ndim != 1 or t.size < 2 or X.shape[0] != t.size:
+            raise ValueError(f"a path has {X.shape[0]} rows on {t.size} nodes "
+                             "(valid: one row per node, >= 2 nodes)")
+    if X1.shape[1] != X2.shape[1]:
+        raise ValueError(f"the paths compare {X1.shape[1]} and {X2.shape[1]} coordinates (valid: the same)")
+    if not (np.isclose(t1[0], t2[0]) and np.isclose(t1[-1], t2[-1])):
+        raise ValueError(f"the meshes span [{t1[0]}, {t1[-1]}] and [{t2[0]}, {t2[-1]}] "
+                         "(valid: the same interval)")
+    r = (t2.size - 1) / (t1.size - 1)           # h_coarse / h_fine on uniform meshes
+    if not r > 1:
+        raise ValueError(f"the second mesh has {t2.size - 1} intervals, the first {t1.size - 1} "
+                         "(valid: the second finer)")
+    X2_at_1 = np.column_stack([np.interp(t1, t2, X2[:, k]) for k in range(X2.shape[1])])
+    diff = float(np.max(np.abs(X1 - X2_at_1)))
+    same = bool(diff <= tol)                    # a NaN difference is not the same extremal
+    c1, c2 = (float(c) for c in costs)
+    value = (r**order * c2 - c1) / (r**order - 1) if same else None
+    return {"extrapolated": value, "same_extremal": same, "path_difference": diff}
+
+
+def mesh_richardson(coarse: dict, fine: dict, columns, **kw) -> dict:
+    """:func:`richardson` of two solutions of :func:`solve_trapezoidal` (``t``, ``x``, ``cost``),
+    their paths compared in the state ``columns`` (an index list or a slice); ``kw`` as
+    :func:`richardson`'s."""
+    return richardson((coarse["cost"], fine["cost"]),
+                      ((coarse["t"], coarse["x"][:, columns]), (fine["t"], fine["x"][:, columns])), **kw)

@@ -26,6 +26,7 @@ from rollingrobots.ball import paths
 from rollingrobots.ball.ball_tpbvp import BallProblem, Obstacle
 from rollingrobots.ball.parameters import BallParameters
 from rollingrobots.continuation import BVPSolveError, solve_bvp_checked
+from rollingrobots.direct import mesh_richardson
 from rollingrobots.generated import ball_control_n3 as gen
 
 __all__ = ["BallManeuver", "BVPSolveError", "cold_comparison", "pipeline_vs_stored"]
@@ -464,17 +465,18 @@ def mesh_refinement(man: BallManeuver, out: dict, factor: float = 100.0) -> dict
 
 
 def direct_comparison(man: BallManeuver, out: dict) -> dict:
-    """The direct method at full height, warm-started from the indirect solution, on N and 2N intervals."""
-    res = out["result"]
-    costs = {}
-    for N in (man.direct_intervals, 2 * man.direct_intervals):
-        t = np.linspace(man.a, man.b, N + 1)
-        Y = res.sol(t)
-        guess = {"t": t, "x": Y[:NX].T, "u": man.problem(1.0).control(Y, man.z_d(t)).T}
-        costs[N] = man.direct(1.0, N, guess=guess)["cost"]
+    """The direct method at full height, warm-started from the indirect solution, on N and 2N intervals;
+    ``cost_direct_extrapolated`` is null when their GC paths show two extremals (as :func:`cold_comparison`)."""
     N1, N2 = man.direct_intervals, 2 * man.direct_intervals
-    return {"cost_direct": costs[N1], "cost_direct_fine": costs[N2],
-            "cost_direct_extrapolated": (4 * costs[N2] - costs[N1]) / 3, "direct_intervals": [N1, N2]}
+    sols = {}
+    for N in (N1, N2):
+        t = np.linspace(man.a, man.b, N + 1)
+        Y = out["result"].sol(t)
+        sols[N] = man.direct(1.0, N, guess={"t": t, "x": Y[:NX].T, "u": man.problem(1.0).control(Y, man.z_d(t)).T})
+    rich = mesh_richardson(sols[N1], sols[N2], slice(13, 15))       # the GC paths z decide
+    return {"cost_direct": sols[N1]["cost"], "cost_direct_fine": sols[N2]["cost"], "direct_intervals": [N1, N2],
+            "cost_direct_extrapolated": rich["extrapolated"], "direct_meshes_same_extremal": rich["same_extremal"],
+            "max_z_difference_direct_meshes": rich["path_difference"]}
 
 
 def net_turns(x) -> list:
@@ -486,8 +488,8 @@ def cold_comparison(man: BallManeuver, out: dict) -> dict:
     """The direct method at full height from :meth:`BallManeuver.cold_guess` on N and 2N intervals.
 
     A check of the indirect solution that does not start from it.  Returns both
-    costs and their Richardson extrapolation (meaningful only when both meshes find the same local
-    optimum: ``max_z_difference_cold_meshes`` says whether they do), and the extremal of (3.65) that
+    costs and their Richardson value by :func:`rollingrobots.direct.richardson` (null when the GC paths
+    differ by ``max_z_difference_cold_meshes`` radii beyond its tolerance: two extremals), and the extremal of (3.65)
     solve_bvp reaches from the coarse cold solution (costate from the IPOPT multipliers): its cost
     and H_u check, so that a different cost is shown to be another extremal, not a poor iterate.
     """
@@ -496,21 +498,20 @@ def cold_comparison(man: BallManeuver, out: dict) -> dict:
     sols = {N: man.direct(1.0, N, guess=man.cold_guess(N)) for N in (N1, N2)}
     seconds = time.perf_counter() - t0
     c1, c2 = sols[N1]["cost"], sols[N2]["cost"]
+    rich = mesh_richardson(sols[N1], sols[N2], slice(13, 15))       # the GC paths z decide
     tt = sols[N1]["t"]
-    z2 = np.column_stack([np.interp(tt, sols[N2]["t"], sols[N2]["x"][:, 13 + k]) for k in range(2)])
     z_ind = out["result"].sol(tt)[13:15].T
     y0 = np.vstack([sols[N1]["x"].T, sols[N1]["lambda"].T])
     res = man.indirect(1.0, tt, y0, man.nu_estimate(1.0, y0[:, -1]))
     checks = verify(man, {"result": res}, integrations=False)
-    return {"cost_direct_cold": c1, "cost_direct_cold_fine": c2, "cost_direct_cold_extrapolated": (4 * c2 - c1) / 3,
+    return {"cost_direct_cold": c1, "cost_direct_cold_fine": c2, "cost_direct_cold_extrapolated": rich["extrapolated"],
             "direct_cold_iterations": [sols[N1]["iterations"], sols[N2]["iterations"]],
-            "direct_cold_seconds": seconds,
-            "max_z_difference_cold_meshes": float(np.max(np.abs(sols[N1]["x"][:, 13:15] - z2))),
+            "direct_cold_seconds": seconds, "cold_meshes_same_extremal": rich["same_extremal"],
             "max_z_difference_cold_vs_indirect": float(np.max(np.abs(sols[N1]["x"][:, 13:15] - z_ind))),
             "net_turns_cold": [net_turns(sols[N]["x"].T) for N in (N1, N2)],
             "net_turns_indirect": net_turns(out["result"].y),
             "cost_indirect_from_cold": man.cost(res),
-            "max_abs_H_u_from_cold": checks["max_abs_H_u"],
+            "max_abs_H_u_from_cold": checks["max_abs_H_u"], "max_z_difference_cold_meshes": rich["path_difference"],
             "min_clearance_from_cold": checks["min_clearance"]}
 
 

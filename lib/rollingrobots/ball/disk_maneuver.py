@@ -29,7 +29,7 @@ from rollingrobots.ball.parameters import BallParameters
 from rollingrobots.continuation import BVPSolveError, solve_bvp_checked
 from rollingrobots.generated import disk_control_n2 as gen
 
-__all__ = ["DiskManeuver", "BVPSolveError", "verify", "cold_comparison", "net_turns",
+__all__ = ["DiskManeuver", "BVPSolveError", "verify", "cold_comparison", "direct_richardson", "net_turns",
            "gravity_acceleration_cap"]
 
 
@@ -391,11 +391,24 @@ def net_turns(man: DiskManeuver, x) -> list:
     return ((np.asarray(x)[:n, -1] - np.asarray(x)[:n, 0]) / (2 * np.pi)).tolist()
 
 
+def direct_richardson(man: DiskManeuver, coarse: dict, fine: dict) -> dict:
+    """:func:`rollingrobots.direct.richardson` of two direct solutions of :meth:`DiskManeuver.direct`
+    on nested meshes, their paths compared in the configuration: the masses' angles theta_i and
+    the disk's phi (radians), which tell two extremals apart when the GC follows the same path
+    (the cold start's extremal and the continuation's differ in how the masses move)."""
+    from rollingrobots.direct import mesh_richardson
+
+    return mesh_richardson(coarse, fine, [*range(man.robot.n), 2 * man.robot.n])
+
+
 def cold_comparison(man: DiskManeuver, out: dict) -> dict:
     """The direct method from the cold guess at the final alpha on N and 2N intervals.
 
-    Returns the two costs, their Richardson extrapolation (the trapezoidal cost error is O(h^2)),
-    and the extremal of (3.28) that solve_bvp reaches from the cold direct solution (its costate
+    Returns the two costs, ``cost_direct_cold_extrapolated`` (their Richardson value by
+    :func:`rollingrobots.direct.richardson`, the trapezoidal cost error being O(h^2): null when the
+    two meshes reached different extremals, ``cold_meshes_same_extremal`` false, with the
+    configuration paths' difference in ``max_path_difference_cold_meshes``), and the extremal of
+    (3.28) that solve_bvp reaches from the cold direct solution (its costate
     from the IPOPT multipliers): its cost, the checks of :func:`verify`, and the masses' net turns,
     beside those of the continuation's extremal ``out``; ``direct_cold`` and ``direct_cold_fine``
     the two direct solutions (for the reduced Hessian of :mod:`rollingrobots.ball.disk_second_order`).
@@ -407,13 +420,16 @@ def cold_comparison(man: DiskManeuver, out: dict) -> dict:
     coarse = man.direct_cold(man.alpha, N1)
     fine = man.direct_cold(man.alpha, N2)
     seconds = time.perf_counter() - t0
+    rich = direct_richardson(man, coarse, fine)
     y0 = np.vstack([coarse["x"].T, coarse["lambda"].T])
     res = man.indirect(man.alpha, coarse["t"], y0, man.nu_estimate(man.alpha, y0[:, -1]))
     checks = verify(man, {"result": res})
     tt = checks["samples"]["t"]
     y_cont = out["result"].sol(tt)
     return {"cost_direct_cold": coarse["cost"], "cost_direct_cold_fine": fine["cost"],
-            "cost_direct_cold_extrapolated": (4 * fine["cost"] - coarse["cost"]) / 3,
+            "cost_direct_cold_extrapolated": rich["extrapolated"],
+            "cold_meshes_same_extremal": rich["same_extremal"],
+            "max_path_difference_cold_meshes": rich["path_difference"],
             "direct_cold_iterations": [coarse["iterations"], fine["iterations"]],
             "direct_cold_seconds": seconds,
             "cost_indirect_from_cold": man.cost(res),

@@ -291,12 +291,17 @@ def disk_tracking(*, fast: bool = False, robot: dict | None = None, **settings) 
     them with their certificates, and the headline (``headline_extremal``, ``cost_headline``,
     ``second_order``) is the cheapest certified local minimum (the cheapest extremal if none is,
     ``headline_certified`` False).  ``cost_indirect`` stays the continuation's extremal.
+    ``cost_direct_extrapolated`` and ``cost_direct_cold_extrapolated`` are Richardson values of
+    one extremal on two meshes (:func:`rollingrobots.ball.disk_maneuver.direct_richardson`): null
+    when the meshes reached different extremals, with the paths' difference in
+    ``max_path_difference_direct_meshes`` and ``max_path_difference_cold_meshes``.
     ``robot``: overrides of the disk's parameters (``BallParameters.replace``); ``settings``: of the maneuver.
     """
     import dataclasses
     import time
 
-    from rollingrobots.ball.disk_maneuver import DiskManeuver, cold_comparison, mesh_refinement, verify
+    from rollingrobots.ball.disk_maneuver import (DiskManeuver, cold_comparison, direct_richardson,
+                                                  mesh_refinement, verify)
     from rollingrobots.ball.disk_second_order import certificate
 
     man = DiskManeuver.from_json(**settings)
@@ -309,7 +314,7 @@ def disk_tracking(*, fast: bool = False, robot: dict | None = None, **settings) 
     cold = cold_comparison(man, out)
     res = out["result"]
     cost = man.cost(res)
-    richardson = (4 * fine["cost"] - out["direct"]["cost"]) / 3      # trapezoidal cost error is O(h^2)
+    richardson = direct_richardson(man, out["direct"], fine)    # null across two extremals
     t_cert = time.perf_counter()
     extremals = []
     for name, r, directs, J, turns in (
@@ -325,9 +330,13 @@ def disk_tracking(*, fast: bool = False, robot: dict | None = None, **settings) 
     n = man.robot.n
     numbers = {
         "cost_indirect": cost, "cost_direct": out["direct"]["cost"],
-        "cost_direct_fine": fine["cost"], "cost_direct_extrapolated": richardson,
+        "cost_direct_fine": fine["cost"], "cost_direct_extrapolated": richardson["extrapolated"],
+        "direct_meshes_same_extremal": richardson["same_extremal"],
+        "max_path_difference_direct_meshes": richardson["path_difference"],
         "cost_direct_cold": cold["cost_direct_cold"], "cost_direct_cold_fine": cold["cost_direct_cold_fine"],
         "cost_direct_cold_extrapolated": cold["cost_direct_cold_extrapolated"],
+        "cold_meshes_same_extremal": cold["cold_meshes_same_extremal"],
+        "max_path_difference_cold_meshes": cold["max_path_difference_cold_meshes"],
         "cost_indirect_from_cold": cold["cost_indirect_from_cold"],
         "lower_local_optimum": lower_local_optimum(cold["cost_indirect_from_cold"], cost),
         "direct_intervals": [man.direct_intervals, 2 * man.direct_intervals],

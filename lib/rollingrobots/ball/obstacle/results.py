@@ -16,28 +16,14 @@ from rollingrobots.ball.obstacle.figures import (KINDS, bifurcation_figure, clea
 from rollingrobots.ball.cost_order import lower_local_optimum
 from rollingrobots.registry import Reproduction
 
-#: Two direct solutions of one problem on 150 and 300 intervals are taken for the same extremal
-#: when their GC paths differ by at most this (max |z_150 - z_300| at the 150 nodes, radii), and
-#: only then is their Richardson value reported.  The same extremal differs by the trapezoidal
-#: O(h^2) error: 2.6e-4 and 5.0e-4 radii measured between a 150-interval direct solution and the
-#: indirect one at the switch pair (tests/expected/pr_obstacle_branches.json,
-#: pair_cold_max_z_difference); different extremals of these problems differ by the detour scale
-#: (0.12 to 0.16 radii measured between the cold starts' two meshes of Fig. 3.3 and the course).
-#: 1e-2 lies a factor 20 above the first and 10 below the second.
-SAME_EXTREMAL_Z_TOL = 1e-2
-
-
 def cold_numbers(cold: dict) -> dict:
     """The cold start's top-level keys: its costs on both meshes, the extremal solve_bvp reaches
-    from the coarse one, and ``cost_direct_cold_extrapolated`` -- the Richardson value
-    (4 J_300 - J_150) / 3 only when both meshes found the same extremal (their paths within
-    :data:`SAME_EXTREMAL_Z_TOL`), else None: an extrapolation between two extremals is the value
-    of none of them.  ``cold_meshes_same_extremal`` says which; ``cold`` (the output of
-    :func:`~rollingrobots.ball.ball_maneuver.cold_comparison`) is updated the same way."""
-    same = bool(cold["max_z_difference_cold_meshes"] <= SAME_EXTREMAL_Z_TOL)
-    cold["cold_meshes_same_extremal"] = same       # the nested ``cold_start`` says it too
-    if not same:
-        cold["cost_direct_cold_extrapolated"] = None
+    from the coarse one, ``cost_direct_cold_extrapolated`` and ``cold_meshes_same_extremal``, as
+    :func:`~rollingrobots.ball.ball_maneuver.cold_comparison` decided them by
+    :func:`rollingrobots.direct.richardson`: the Richardson value (4 J_300 - J_150) / 3 only when
+    both meshes found the same extremal (their GC paths within
+    :data:`rollingrobots.direct.SAME_EXTREMAL_PATH_TOL`), else null -- an extrapolation between
+    two extremals is the value of none of them."""
     return {k: cold[k] for k in ("cost_direct_cold", "cost_direct_cold_fine", "cost_direct_cold_extrapolated",
                                  "cold_meshes_same_extremal", "cost_indirect_from_cold")}
 
@@ -111,6 +97,8 @@ def _fig33_one(kind: str, from_scratch: bool, robot: dict | None = None, obstacl
         direct = bm.direct_comparison(man, out)
         numbers.update({"cost_direct": direct["cost_direct"], "cost_direct_fine": direct["cost_direct_fine"],
                         "cost_direct_extrapolated": direct["cost_direct_extrapolated"],
+                        "direct_meshes_same_extremal": direct["direct_meshes_same_extremal"],
+                        "max_z_difference_direct_meshes": direct["max_z_difference_direct_meshes"],
                         "direct_intervals": direct["direct_intervals"],
                         "mesh_refinement": bm.mesh_refinement(man, out)})
         numbers.update(_second_order_keys(man, out["result"]))
@@ -341,6 +329,8 @@ def course(*, fast: bool = False, robot: dict | None = None, **settings) -> Repr
         "from_stored_warm_start": warm is not None,
         "pipeline_seconds_when_stored": warm["pipeline_seconds"] if warm else None,
         "cost_direct_fine": direct["cost_direct_fine"], "cost_direct_extrapolated": direct["cost_direct_extrapolated"],
+        "direct_meshes_same_extremal": direct["direct_meshes_same_extremal"],
+        "max_z_difference_direct_meshes": direct["max_z_difference_direct_meshes"],
         "direct_intervals": direct["direct_intervals"],
         "checks": {k: v for k, v in checks.items() if k != "samples"}, "mesh_refinement": mesh,
         "continuation": [r.as_dict() for r in out["path"]],
