@@ -396,3 +396,65 @@ def test_holonomy_input_refuses_a_loop_with_one_zero_length_edge():
     assert holonomy.validate_loop(square).shape == (5, 2)
     with pytest.raises(ValueError, match="repeated corner"):
         holonomy.validate_loop(square[:2] + [(1.0, 0.0)] + square[2:])
+
+
+# --- the side-by-side traversal (the steering solve's finite differences) against the one-loop path
+
+
+def test_batched_rkmk4_equals_rkmk4_problem_by_problem():
+    """rkmk4_batch on three problems with their own spans and starts is rkmk4 on each (same steps)."""
+    p = PAPER.as_array()
+    rates = np.array([[0.6, -0.4], [-0.2, 0.9], [0.5, 0.5]])
+    t0, t1 = np.array([0.0, 1.5, -2.0]), np.array([2.0, 2.5, 1.0])
+    R0 = so3.expm_so3([[0.1, 0.2, 0.3], [0.0, 0.0, 0.0], [-1.0, 0.5, 2.0]])
+    y0 = np.array([[0.1, 0.2], [1.0, -1.0], [0.0, 3.0]])
+    fb = lambda t, R, y: (gen.angular_velocity(y, rates * np.cos(t)[:, None], p), rates * np.cos(t)[:, None])
+    tb, Rb, yb = liegroup.rkmk4_batch(fb, t0, t1, R0, y0, 7)
+    for b in range(3):
+        f = lambda t, R, y: (gen.angular_velocity(y, rates[b] * np.cos(t), p), rates[b] * np.cos(t))
+        t, R, y = liegroup.rkmk4(f, (t0[b], t1[b]), R0[b], y0[b], 7)
+        np.testing.assert_allclose(tb[:, b], t, rtol=0, atol=1e-15)
+        np.testing.assert_allclose(Rb[:, b], R, rtol=0, atol=1e-14)
+        np.testing.assert_allclose(yb[:, b], y, rtol=0, atol=1e-14)
+        assert np.linalg.norm(R[-1] - R0[b]) > 0.1                      # it did rotate
+    with pytest.raises(ValueError, match="out of range"):
+        liegroup.rkmk4_batch(fb, t1, t0, R0, y0, 7)
+
+
+def test_traverse_ends_equals_traverse_loop_by_loop():
+    """Loops of different sizes (so different step counts on some edges, grouped apart), a warp,
+    and starts away from the identity: every end state is traverse's to rounding."""
+    loops = np.stack([holonomy.rectangle_loop(2.0, 1.0), holonomy.rectangle_loop(2.0 + 1e-7, 1.0),
+                      holonomy.diamond_loop(1.0, 3.0), holonomy.rectangle_loop(-1.5, 0.7)])
+    R0 = so3.expm_so3([[0.0, 0.0, 0.0], [0.3, 0.0, -0.2], [0.0, 1.0, 0.0], [0.5, 0.5, 0.5]])
+    x0 = np.array([[0.0, 0.0], [1.0, 2.0], [-1.0, 0.0], [0.0, 0.5]])
+    for warp in (0.0, 0.6):
+        R, x = holonomy.traverse_ends(PAPER, loops, steps_per_unit_time=6.0, warp=warp, R0=R0, x0=x0)
+        for b in range(len(loops)):
+            tr = holonomy.traverse(PAPER, loops[b], steps_per_unit_time=6.0, warp=warp, R0=R0[b], x0=x0[b])
+            np.testing.assert_allclose(R[b], tr["R_T"], rtol=0, atol=1e-14)
+            np.testing.assert_allclose(x[b], tr["x"][-1], rtol=0, atol=1e-14)
+            assert np.linalg.norm(tr["R_T"] - R0[b]) > 1e-2
+    with pytest.raises(ValueError, match="warp = 1.0 is out of range"):
+        holonomy.traverse_ends(PAPER, loops, warp=1.0)
+
+
+def test_batched_steering_residual_equals_the_one_loop_residual():
+    """The residual the steering solve and its certificate evaluate side by side, at a point, at
+    its finite-difference neighbours and at a row that skips the middle loop (a zero size), is
+    the one-row residual through compose_loops, row by row."""
+    from rollingrobots import paths
+
+    steer = paths.load_json("ohsawa_steering.json")
+    R_star = so3.expm_so3(steer["R_target_rotation_vector"])
+    s = np.array([2.0, 1.5, 1.0, -1.2, -1.5, 1.0])
+    S = np.stack([s, s + 1e-6 * np.eye(6)[0], s - 1e-6 * np.eye(6)[3], np.r_[s[:2], 0.0, s[3:]]])
+    many = holonomy._steering_residuals(PAPER, np.asarray(steer["x_target"]), R_star)(S)
+    one = holonomy._steering_residual(PAPER, np.asarray(steer["x_target"]), R_star)
+    for row, val in zip(S, many):
+        np.testing.assert_allclose(val, one(row), rtol=0, atol=1e-13)
+    R, x = holonomy.compose_loops_ends(PAPER, S)
+    R1, x1, runs = holonomy.compose_loops(PAPER, S[3])
+    assert len(runs) == 2
+    np.testing.assert_allclose(R[3], R1, rtol=0, atol=1e-14)
+    np.testing.assert_allclose(x[3], x1, rtol=0, atol=1e-14)

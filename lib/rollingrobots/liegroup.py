@@ -19,7 +19,7 @@ import numpy as np
 
 from rollingrobots.so3 import expm_so3
 
-__all__ = ["dexpinv_so3", "rkmk4"]
+__all__ = ["dexpinv_so3", "rkmk4", "rkmk4_batch"]
 
 
 def dexpinv_so3(omega, a):
@@ -59,5 +59,61 @@ def rkmk4(f, t_span, R0, y0, n_steps: int):
         K4 = h * dexpinv_so3(K3, w4)
         R = expm_so3((K1 + 2 * K2 + 2 * K3 + K4) / 6.0) @ R
         y = y + h / 6.0 * (v1 + 2 * v2 + 2 * v3 + v4)
+        Rs[n + 1], ys[n + 1] = R, y
+    return ts, Rs, ys
+
+
+def rkmk4_batch(f, t0, t1, R0, y0, n_steps: int):
+    """:func:`rkmk4` for B problems, each on its own time span, in one pass of ``n_steps`` steps.
+
+    ``t0``, ``t1`` of shape (B,), ``R0`` (B, 3, 3), ``y0`` (B, m); ``f(t, R, y)`` receives ``t``
+    of shape (B,) and returns (B, 3) and (B, m).  Returns ``t`` (n+1, B), ``R`` (n+1, B, 3, 3),
+    ``y`` (n+1, B, m).  Problem b takes the steps of ``rkmk4(f_b, (t0[b], t1[b]), ...)`` with
+    the same operations in the same order, elementwise over the stack, so its result is the
+    same to rounding (the stacked matrix products may round differently, by an ulp or so); one
+    call costs about as much Python as one problem, which is the point: a finite-difference
+    Jacobian integrates its columns' problems side by side.
+
+    >>> import numpy as np
+    >>> # spins about e3 at rate 1 over quarter and half turns
+    >>> f = lambda t, R, y: (np.tile([0.0, 0.0, 1.0], (len(t), 1)), np.ones((len(t), 1)))
+    >>> t, R, y = rkmk4_batch(f, [0.0, 0.0], [np.pi / 2, np.pi], np.stack([np.eye(3)] * 2),
+    ...                       np.zeros((2, 1)), n_steps=8)
+    >>> np.round(R[-1] @ [1.0, 0.0, 0.0], 12) + 0.0
+    array([[ 0.,  1.,  0.],
+           [-1.,  0.,  0.]])
+    """
+    if int(n_steps) != n_steps or n_steps < 1:
+        raise ValueError(f"n_steps = {n_steps!r} is out of range (valid range: integer >= 1)")
+    t0 = np.asarray(t0, float)
+    t1 = np.asarray(t1, float)
+    if t0.ndim != 1 or t0.shape != t1.shape:
+        raise ValueError(f"t0 and t1 must be 1-D of one length; got shapes {t0.shape}, {t1.shape}")
+    if not (np.all(np.isfinite(t0)) and np.all(np.isfinite(t1)) and np.all(t1 > t0)):
+        raise ValueError(f"t0, t1 = {t0.tolist()}, {t1.tolist()} are out of range "
+                         "(valid: finite t0 < t1 elementwise)")
+    R = np.asarray(R0, float)
+    y = np.asarray(y0, float)
+    B = len(t0)
+    if R.shape != (B, 3, 3) or y.ndim != 2 or len(y) != B:
+        raise ValueError(f"R0 must be ({B}, 3, 3) and y0 ({B}, m); got {R.shape} and {y.shape}")
+    h = (t1 - t0) / n_steps
+    ts = t0 + h * np.arange(n_steps + 1)[:, None]
+    hc, h2, h6 = h[:, None], (h / 2)[:, None], (h / 6.0)[:, None]
+    Rs = np.empty((n_steps + 1,) + R.shape)
+    ys = np.empty((n_steps + 1,) + y.shape)
+    Rs[0], ys[0] = R, y
+    for n in range(n_steps):
+        t = ts[n]
+        w1, v1 = f(t, R, y)
+        K1 = hc * w1
+        w2, v2 = f(t + h / 2, expm_so3(K1 / 2) @ R, y + h2 * v1)
+        K2 = hc * dexpinv_so3(K1 / 2, w2)
+        w3, v3 = f(t + h / 2, expm_so3(K2 / 2) @ R, y + h2 * v2)
+        K3 = hc * dexpinv_so3(K2 / 2, w3)
+        w4, v4 = f(t + h, expm_so3(K3) @ R, y + hc * v3)
+        K4 = hc * dexpinv_so3(K3, w4)
+        R = expm_so3((K1 + 2 * K2 + 2 * K3 + K4) / 6.0) @ R
+        y = y + h6 * (v1 + 2 * v2 + 2 * v3 + v4)
         Rs[n + 1], ys[n + 1] = R, y
     return ts, Rs, ys

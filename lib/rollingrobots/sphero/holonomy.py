@@ -24,12 +24,12 @@ from scipy import integrate
 
 from rollingrobots.generated import sphero_geometry as geo
 from rollingrobots.generated import sphero_kinematics as gen
-from rollingrobots.liegroup import rkmk4
+from rollingrobots.liegroup import rkmk4, rkmk4_batch
 from rollingrobots.sphero.model import SpheroParameters
 
-__all__ = ["rectangle_loop", "diamond_loop", "validate_loop", "traverse", "stokes_displacement",
-           "rotation_angle_axis", "area_rule_rectangle_stable", "pure_rotation_holonomy", "compose_loops",
-           "steer_by_loops", "steering_certificate", "STEER_FIXED"]
+__all__ = ["rectangle_loop", "diamond_loop", "validate_loop", "traverse", "traverse_ends",
+           "stokes_displacement", "rotation_angle_axis", "area_rule_rectangle_stable", "pure_rotation_holonomy",
+           "compose_loops", "compose_loops_ends", "steer_by_loops", "steering_certificate", "STEER_FIXED"]
 
 
 def rectangle_loop(alpha: float, beta: float) -> np.ndarray:
@@ -97,6 +97,47 @@ def traverse(params: SpheroParameters, corners, *, steps_per_unit_time: float = 
     Rall = np.concatenate(Rs)
     return {"t": t, "phi": Y[:, :2], "x": Y[:, 2:], "R": Rall, "R_T": Rall[-1],
             "displacement": Y[-1, 2:] - Y[0, 2:], "phi_end_error": float(np.max(np.abs(Y[-1, :2] - c[-1])))}
+
+
+def traverse_ends(params: SpheroParameters, loops, *, steps_per_unit_time: float = 20.0, warp: float = 0.0,
+                  R0=None, x0=None):
+    """End states of :func:`traverse` for B loops with the same number of corners, integrated side by side.
+
+    ``loops`` is (B, n, 2), ``R0`` (B, 3, 3) and ``x0`` (B, 2) (identity and origin by default).
+    Every loop takes the steps :func:`traverse` takes (the same count per edge, the same
+    operations, :func:`rollingrobots.liegroup.rkmk4_batch` over the loops whose edge has that
+    count), so each result equals ``traverse``'s to rounding; one call costs about the Python of
+    one loop.  Returns ``R_T`` (B, 3, 3) and ``x_T`` (B, 2).
+    """
+    cs = np.asarray(loops, float)
+    if cs.ndim != 3 or len(cs) < 1:
+        raise ValueError(f"loops must be a (B >= 1, n, 2) array; got shape {cs.shape}")
+    cs = np.stack([validate_loop(c) for c in cs])
+    if not (0.0 <= warp < 1.0):
+        raise ValueError(f"warp = {warp!r} is out of range (valid range: 0 <= warp < 1)")
+    B = len(cs)
+    p = params.as_array()
+    R = np.broadcast_to(np.eye(3), (B, 3, 3)).copy() if R0 is None else np.array(R0, float).reshape(B, 3, 3)
+    xs = np.zeros((B, 2)) if x0 is None else np.array(x0, float).reshape(B, 2)
+    y = np.concatenate([cs[:, 0], xs], axis=1)
+    t_now = np.zeros(B)
+    for k in range(cs.shape[1] - 1):
+        dphi = cs[:, k + 1] - cs[:, k]
+        duration = np.sum(np.abs(dphi), axis=1)
+        n = np.maximum(4, np.ceil(steps_per_unit_time * duration).astype(int))
+        for m in np.unique(n):
+            idx = np.flatnonzero(n == m)
+            dp, du, ts0 = dphi[idx], duration[idx], t_now[idx]
+
+            def f(t, R_, y_, dp=dp, du=du, ts0=ts0):
+                tau = (t - ts0) / du
+                u = dp / du[:, None] * (1.0 + warp * np.cos(2 * np.pi * tau))[:, None]
+                phi = y_[:, :2]
+                return gen.angular_velocity(phi, u, p), np.concatenate([u, gen.center_velocity(phi, u, p)], axis=1)
+
+            t, Rk, yk = rkmk4_batch(f, ts0, ts0 + du, R[idx], y[idx], int(m))
+            R[idx], y[idx], t_now[idx] = Rk[-1], yk[-1], t[-1]
+    return R, y[:, 2:]
 
 
 def stokes_displacement(params: SpheroParameters, corners, *, epsabs: float = 1e-11, epsrel: float = 1e-11):
@@ -172,6 +213,29 @@ def compose_loops(params: SpheroParameters, sizes, *, steps_per_unit_time: float
     return R, x, runs
 
 
+def compose_loops_ends(params: SpheroParameters, sizes, *, steps_per_unit_time: float = 4.0):
+    """The net (R_T, x(T)) of :func:`compose_loops` for B rows of six sizes, by :func:`traverse_ends`.
+
+    ``sizes`` is (B, 6); returns ``R`` (B, 3, 3) and ``x`` (B, 2), each row equal to
+    ``compose_loops``'s to rounding (the same loops, skipped by the same rule, the same steps).
+    """
+    S = np.asarray(sizes, float)
+    if S.ndim != 2 or S.shape[1] != 6:
+        raise ValueError(f"sizes must be a (B, 6) array (two per loop); got shape {S.shape}")
+    B = len(S)
+    R, x = np.broadcast_to(np.eye(3), (B, 3, 3)).copy(), np.zeros((B, 2))
+    for j, kind in enumerate(("rect", "diamond", "rect")):
+        a, b = S[:, 2 * j], S[:, 2 * j + 1]
+        idx = np.flatnonzero(~((np.abs(a) < 1e-9) | (np.abs(b) < 1e-9)))
+        if len(idx) == 0:
+            continue
+        make = rectangle_loop if kind == "rect" else diamond_loop
+        corners = np.stack([make(a[i], b[i]) for i in idx])
+        R[idx], x[idx] = traverse_ends(params, corners, steps_per_unit_time=steps_per_unit_time,
+                                       R0=R[idx], x0=x[idx])
+    return R, x
+
+
 STEER_FIXED = 5
 """Index of the loop size that :func:`steer_by_loops` holds at its guess value: b3, the last
 rectangle's second side.  Of the six sizes it is one whose 5 x 5 complement has a well-conditioned
@@ -179,12 +243,23 @@ Jacobian at the book's target (condition number 15; holding a1 instead gives 130
 
 
 def _steering_residual(params, x_target, R_target):
+    """The residual of one row of sizes by :func:`compose_loops` (the reference the tests compare with)."""
     from rollingrobots.so3 import logm_so3
 
     def residual(sizes):
         R, x, _ = compose_loops(params, sizes)
         return np.concatenate([x - x_target, logm_so3(R_target.T @ R)])
     return residual
+
+
+def _steering_residuals(params, x_target, R_target):
+    """The residual of B rows of sizes (B, 6) -> (B, 5) at once, by :func:`compose_loops_ends`."""
+    from rollingrobots.so3 import logm_so3
+
+    def residuals(S):
+        R, x = compose_loops_ends(params, S)
+        return np.concatenate([x - x_target, logm_so3(R_target.T @ R)], axis=1)
+    return residuals
 
 
 def _check_fixed(fixed) -> int:
@@ -216,16 +291,24 @@ def steer_by_loops(params: SpheroParameters, x_target, R_target, guess=(6.0, 6.0
     start = np.asarray(guess, float)
     if start.shape != (6,) or not np.all(np.isfinite(start)):
         raise ValueError(f"guess must be 6 finite loop sizes; got {np.asarray(guess).tolist()}")
-    residual = _steering_residual(params, np.asarray(x_target, float), np.asarray(R_target, float))
+    residuals = _steering_residuals(params, np.asarray(x_target, float), np.asarray(R_target, float))
     free = np.arange(6) != k
 
+    def full(Z):
+        S = np.tile(start, (len(Z), 1))
+        S[:, free] = Z
+        return S
+
     def square(z):
-        s = start.copy()
-        s[free] = z
-        return residual(s)
+        return residuals(full(np.asarray(z, float)[None]))[0]
+
+    def columns(_fun, points):
+        # scipy's forward differences ('2-point', its steps) ask for the residual at the five
+        # shifted points through ``workers``: integrate them side by side, not one after another
+        return list(residuals(full(np.array(list(points), float))))
 
     res = least_squares(square, perturb_guess(start[free], "holonomy.steer_by_loops"),
-                        xtol=1e-14, ftol=1e-14, gtol=1e-14)
+                        xtol=1e-14, ftol=1e-14, gtol=1e-14, workers=columns)
     err = float(np.max(np.abs(res.fun)))
     if err > tol:
         raise RuntimeError(f"loops did not reach the target: residual {err:.3g} (tolerance {tol:g})")
@@ -248,14 +331,12 @@ def steering_certificate(params: SpheroParameters, x_target, R_target, sizes, *,
     s = np.asarray(sizes, float)
     if s.shape != (6,):
         raise ValueError(f"sizes must be 6 numbers; got shape {s.shape}")
-    residual = _steering_residual(params, np.asarray(x_target, float), np.asarray(R_target, float))
-    F = residual(s)
-    cols = []
-    for j in (j for j in range(6) if j != k):
-        e = np.zeros(6)
-        e[j] = step
-        cols.append((residual(s + e) - residual(s - e)) / (2 * step))
-    J = np.column_stack(cols)
+    residuals = _steering_residuals(params, np.asarray(x_target, float), np.asarray(R_target, float))
+    # F and the ten shifted points of the central differences, integrated side by side
+    E = step * np.eye(6)[[j for j in range(6) if j != k]]
+    vals = residuals(np.concatenate([s[None], s + E, s - E]))
+    F = vals[0]
+    J = ((vals[1:6] - vals[6:11]) / (2 * step)).T
     Jinv = np.linalg.inv(J)
     inv_norm = float(np.linalg.norm(Jinv, np.inf))
     res = float(np.max(np.abs(F)))
