@@ -7,6 +7,7 @@ The printed LaTeX is ``data/pr_appendix_a_printed.json``, the derived forms
 only: a row too wide for the text column is broken before a top-level relation or + / - sign, a
 ``\\left...\\right`` group wider than a line is opened, and a matrix too wide is printed by
 groups of its columns; no symbol is added, dropped or reordered (``tests/test_display_width.py``).
+``error_figure`` draws the audit's errors against the status threshold.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ import re
 
 from rollingrobots.ball.appendix_a.table import DERIVED_LATEX
 
-__all__ = ["side_by_side_markdown"]
+__all__ = ["side_by_side_markdown", "error_figure", "ERROR_FLOOR"]
 
 
 def _break_latex(line: str, width: int = 60) -> list[str]:
@@ -387,3 +388,44 @@ def side_by_side_markdown(rows: list[dict]) -> str:
             out.append("\n*Derived:* see the row read against its neighbours below.")
         out.append("")
     return "\n".join(out)
+
+
+#: Where ``error_figure`` draws a formula whose error is exactly 0 (an identity checked at random
+#: vectors, (A.65)): below the smallest nonzero error of the audit (about 1e-16, rounding), so
+#: that the log scale can show it.
+ERROR_FLOOR = 1e-17
+
+
+def error_figure(rows: list[dict], tol: float | None = None):
+    """The largest relative error of each audited formula (``rows``: the ``formulas`` of
+    ``pr-appendixA``), in the order of Appendix A, on a log scale, with the status threshold
+    ``tol`` (default :data:`rollingrobots.ball.appendix_a.audit.STATUS_RTOL`).  Circles: the
+    references by central differences, whose rounding sets a floor near 1e-8; squares: the exact
+    references (SymPy, generated code, geometry, identities), at rounding.  The formulas above the
+    threshold are labelled."""
+    from matplotlib.figure import Figure
+
+    from rollingrobots.ball.appendix_a import audit
+
+    tol = audit.STATUS_RTOL if tol is None else tol
+    fig = Figure(figsize=(10, 4.2), layout="constrained")
+    ax = fig.subplots()
+    x = list(range(len(rows)))
+    err = [max(float(r["max_rel_error"]), ERROR_FLOOR) for r in rows]
+    by_cd = ["central differences" in r["reference"] for r in rows]
+    for cd, marker, label in ((True, "o", "reference by central differences (h = 1e-6)"),
+                              (False, "s", "exact reference (SymPy, generated code, geometry)")):
+        xs = [k for k in x if by_cd[k] == cd]
+        ax.semilogy(xs, [err[k] for k in xs], marker, ls="none", ms=6, label=label)
+    ax.axhline(tol, color="crimson", ls="--", lw=1, label=f"status threshold {tol:g}")
+    for k, r in enumerate(rows):
+        if r["status"] != "agrees":
+            ax.annotate(f"({r['eq']}) as extracted", (k, err[k]), textcoords="offset points",
+                        xytext=(6, -4), fontsize=8)
+    ax.set_xticks(x, [r["eq"].replace(" (read against A.8)", " read").replace(" (read)", " read")
+                      for r in rows], rotation=90, fontsize=7)
+    ax.set_xlabel("formula of Appendix A (A.1: the disk, A.2: the ball)")
+    ax.set_ylabel("largest relative error at random states")
+    ax.set_ylim(ERROR_FLOOR / 3, 1e2)
+    fig.legend(fontsize=8, loc="outside lower center", ncol=3)
+    return fig
