@@ -193,6 +193,38 @@ def test_direct_transcription_with_no_feasible_start_raises():
         extremals.direct_transcription(P, N=1, x_T=(5.0, 5.0), n_starts=1)
 
 
+def test_direct_transcription_jacobian_against_quadrature_of_15():
+    """The analytic constraint Jacobian SLSQP is given equals central differences of x(T) computed
+    independently: (15), x' = K (u1 + u2) (-sin psi, cos psi), by 20-node Gauss-Legendre quadrature on
+    each interval (no closed form, so no cancellation where om = c (u1 - u2) is small).  Controls at
+    random, with some intervals of om ~ 1e-7 and one of om = 0 (the closed form's series branches).
+    Tolerance 1e-8: the differences' truncation (step 1e-5, ~1e-10) and rounding (1e-16 / 1e-5 ~ 1e-11)
+    on entries of size ~0.1; the Jacobian's own series error is below 1e-13 relative."""
+    N, T = 12, 10.0
+    dt, c, K = T / N, P.c, P.r * P.rho / (2 * P.h)
+    tau, wts = np.polynomial.legendre.leggauss(20)
+    tau, wts = (tau + 1) * dt / 2, wts * dt / 2
+
+    def x_quad(U):
+        u1, u2 = U[:N], U[N:]
+        om = c * (u1 - u2)
+        psi0 = np.concatenate([[0.0], np.cumsum(om * dt)])[:-1]
+        psi = psi0[:, None] + om[:, None] * tau
+        return K * np.array([np.sum((u1 + u2) * (-np.sin(psi) @ wts)), np.sum((u1 + u2) * (np.cos(psi) @ wts))])
+
+    rng = np.random.default_rng(3)
+    U = np.pi + rng.normal(0, 4, 2 * N)
+    U[N:N + 3] = U[:3] + np.array([1e-7, -3e-7, 0.0]) / c
+    J = extremals._direct_endpoint_jacobian(U, N, dt, c, K)
+    # the value's closed form (cos psi1 - cos psi0) / om cancels for small om: ~1e-16 / |om| = 1e-9 here
+    np.testing.assert_allclose(extremals._direct_endpoint(U, N, dt, c, K), x_quad(U), rtol=0, atol=1e-8)
+    h = 1e-5
+    E = h * np.eye(2 * N)
+    ref = np.column_stack([(x_quad(U + e) - x_quad(U - e)) / (2 * h) for e in E])
+    assert np.max(np.abs(ref)) > 0.05
+    np.testing.assert_allclose(J, ref, rtol=0, atol=1e-8)
+
+
 def test_multistart_at_other_wheel_angles_meets_them():
     """Example 6.3's search at wheel angles phi_T = (6 pi, 8 pi) instead of (10 pi, 10 pi), seeded by the
     direct transcription at those angles: the extremal found meets phi_T and x_T under the closed-form

@@ -307,12 +307,65 @@ def find_extremals(params: SpheroParameters, *, n_starts: int = 60, seed: int = 
     return sorted(found, key=lambda s: s["cost"])
 
 
+def _direct_endpoint(U, N: int, dt: float, c: float, K: float) -> np.ndarray:
+    """x(T) of the direct transcription: piecewise-constant (u1, u2) = (U[:N], U[N:]) on N intervals.
+
+    On an interval the heading psi = c (phi1 - phi2) is linear in t, so x' = K (u1 + u2)
+    (-sin psi, cos psi) (Ohsawa (15)) integrates in closed form.
+    """
+    u1, u2 = U[:N], U[N:]
+    om = c * (u1 - u2)
+    psi0 = np.concatenate([[0.0], np.cumsum(om * dt)])[:-1]
+    small = np.abs(om) < 1e-9
+    oms = np.where(small, 1.0, om)
+    I1 = np.where(small, -np.sin(psi0) * dt, (np.cos(psi0 + om * dt) - np.cos(psi0)) / oms)
+    I2 = np.where(small, np.cos(psi0) * dt, (np.sin(psi0 + om * dt) - np.sin(psi0)) / oms)
+    return K * np.array([np.sum((u1 + u2) * I1), np.sum((u1 + u2) * I2)])
+
+
+def _direct_endpoint_jacobian(U, N: int, dt: float, c: float, K: float) -> np.ndarray:
+    """d x(T) / dU (2 x 2N) of :func:`_direct_endpoint`, by the chain rule through its closed form.
+
+    With s = u1 + u2, om = c (u1 - u2), psi0_i = dt sum_{j<i} om_j and
+    I_i = int_0^dt (-sin, cos)(psi0_i + om_i tau) dtau:  dI_i/dpsi0_i = (-I2_i, I1_i) and
+    dI_i/dom_i = -int_0^dt tau (cos, sin)(psi0_i + om_i tau) dtau, whose closed form
+    (-(dt sin psi1 + I1)/om, (dt cos psi1 - I2)/om) cancels for small om dt; there (below 1e-4)
+    its Taylor series to om^2 is used (remainder (om dt)^3 / 15 relative, < 1e-13).
+    x = K sum_i s_i I_i, so dx/du1_m = K (I_m + c s_m dI_m/dom_m + c dt sum_{i>m} s_i dI_i/dpsi0_i)
+    and dx/du2_m the same with -c.  Replaces SLSQP's forward differences (2N + 1 evaluations a
+    Jacobian, each with a relative error ~1e-8).
+    """
+    u1, u2 = U[:N], U[N:]
+    s = u1 + u2
+    om = c * (u1 - u2)
+    psi0 = np.concatenate([[0.0], np.cumsum(om * dt)])[:-1]
+    psi1 = psi0 + om * dt
+    small = np.abs(om) < 1e-9
+    oms = np.where(small, 1.0, om)
+    I1 = np.where(small, -np.sin(psi0) * dt, (np.cos(psi1) - np.cos(psi0)) / oms)
+    I2 = np.where(small, np.cos(psi0) * dt, (np.sin(psi1) - np.sin(psi0)) / oms)
+    series = np.abs(om * dt) < 1e-4
+    c0, s0 = np.cos(psi0), np.sin(psi0)
+    # int_0^dt tau cos(psi0 + om tau) and int_0^dt tau sin(psi0 + om tau), to om^2
+    tc = c0 * dt**2 / 2 - om * s0 * dt**3 / 3 - om**2 * c0 * dt**4 / 8
+    ts = s0 * dt**2 / 2 + om * c0 * dt**3 / 3 - om**2 * s0 * dt**4 / 8
+    dI1_dom = np.where(series, -tc, -(dt * np.sin(psi1) + I1) / np.where(series, 1.0, om))
+    dI2_dom = np.where(series, -ts, (dt * np.cos(psi1) - I2) / np.where(series, 1.0, om))
+    G = np.stack([s * -I2, s * I1])                       # s_i dI_i/dpsi0_i, (2, N)
+    tail = np.cumsum(G[:, ::-1], axis=1)[:, ::-1] - G     # sum over i > m
+    I = np.stack([I1, I2])
+    dom = c * s * np.stack([dI1_dom, dI2_dom])
+    return K * np.concatenate([I + dom + c * dt * tail, I - dom - c * dt * tail], axis=1)
+
+
 def direct_transcription(params: SpheroParameters, *, N: int = 40, T: float = 10.0, x_T=(1.0, 1.0),
                          phi_T=(10 * np.pi, 10 * np.pi), n_starts: int = 4, seed: int = 0) -> dict:
     """Piecewise-constant controls on N intervals, exact dynamics per interval, SLSQP (the seeding step).
 
     On an interval with constant u the heading psi is linear in t, so x(T) is a sum of
-    closed-form integrals; the wheel constraints are linear.  Returns the cheapest local
+    closed-form integrals; the wheel constraints are linear.  SLSQP gets both constraints'
+    Jacobians exactly (``_direct_endpoint_jacobian``, and the wheels' constant one),
+    not by forward differences.  Returns the cheapest local
     optimum found (``u`` (N, 2), ``cost``) and a costate guess (gamma(0), p) fitted to it:
     along an extremal u1 + u2 = 2 sigma_1 - (r rho / h)(p1 sin psi - p2 cos psi) and
     gamma1(0) - gamma2(0) = u1(0) - u2(0) (Sec. 6.2).
@@ -322,18 +375,11 @@ def direct_transcription(params: SpheroParameters, *, N: int = 40, T: float = 10
     c, K = params.c, params.r * params.rho / (2 * params.h)
     dt = T / N
 
-    def xT(U):
-        u1, u2 = U[:N], U[N:]
-        om = c * (u1 - u2)
-        psi0 = np.concatenate([[0.0], np.cumsum(om * dt)])[:-1]
-        small = np.abs(om) < 1e-9
-        oms = np.where(small, 1.0, om)
-        I1 = np.where(small, -np.sin(psi0) * dt, (np.cos(psi0 + om * dt) - np.cos(psi0)) / oms)
-        I2 = np.where(small, np.cos(psi0) * dt, (np.sin(psi0 + om * dt) - np.sin(psi0)) / oms)
-        return K * np.array([np.sum((u1 + u2) * I1), np.sum((u1 + u2) * I2)])
-
-    cons = [{"type": "eq", "fun": lambda U: np.array([U[:N].sum() * dt - phi_T[0], U[N:].sum() * dt - phi_T[1]])},
-            {"type": "eq", "fun": lambda U: xT(U) - np.asarray(x_T, float)}]
+    wheels = np.kron(np.eye(2), np.full((1, N), dt))       # the linear wheel constraints' Jacobian
+    cons = [{"type": "eq", "fun": lambda U: np.array([U[:N].sum() * dt - phi_T[0], U[N:].sum() * dt - phi_T[1]]),
+             "jac": lambda U: wheels},
+            {"type": "eq", "fun": lambda U: _direct_endpoint(U, N, dt, c, K) - np.asarray(x_T, float),
+             "jac": lambda U: _direct_endpoint_jacobian(U, N, dt, c, K)}]
     rng = np.random.default_rng(seed)
     best = None
     for _ in range(n_starts):
