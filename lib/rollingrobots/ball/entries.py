@@ -182,7 +182,7 @@ ENTRIES: list[Entry] = [
        chapter="chapters/pr_appendix_a", label="sec-pr-appendix-a", errata="errata-pr-a15",
        run="rollingrobots.ball.results:appendix_a",
        criteria=(C("the printed (A.15) against the derivation (a formula 'agrees' when its largest relative "
-                   "error at random points is below 1e-8)", "pr_appendix_a:A.15"),
+                   "error at random points is below appendix_a.audit.STATUS_RTOL = 1e-6)", "pr_appendix_a:A.15"),
                  C("the printed (A.64) against the derivation", "pr_appendix_a:A.64"),
                  C("(A.15)'s error as extracted", "tests/test_pr_appendix_a.py::test_A15_as_extracted_is_wrong",
                    "largest relative error > 1e-2")),

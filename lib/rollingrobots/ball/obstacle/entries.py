@@ -94,7 +94,8 @@ ENTRIES: list[Entry] = [
               "(data/pr_ball_obstacles.json); the paper gives no horizon for Fig. 3.3 (T = 0.5 is Fig. 3.2's "
               "desired path), and by a heuristic (gravity's torque on the displaced centre of mass at rest, "
               "leaving out the masses' reaction torques) T = 0.5 would need about 200 times the acceleration "
-              "gravity gives",
+              "gravity gives (the book has not solved at T = 0.5; orthogonal rails cannot all move the centre "
+              "of mass the same way, which the heuristic also ignores)",
        criteria=(C("re-simulating the extremal's controls with the hand-written (2.3) retraces the path", "pr_obstacle_avoidance:tanh_resimulation"),
                  C("the stationarity of the Hamiltonian in the control", "pr_obstacle_avoidance:tanh_max_abs_H_u"),
                  C("the sigmoid obstacle is avoided (the least clearance stays positive)",
