@@ -8,9 +8,9 @@ compared with what ``reproduce ID --set ... --json`` prints (a separate process)
 exactly, except wall-clock timings.  The stored Fig. 3.3 cost map (``data/sweeps/``) is checked
 by recomputing two of its points from the pipeline (one per side, both from the stored warm start
 that ``test_pr_fig33.py::test_whole_pipeline_from_nothing_reaches_the_stored_solution`` proves:
-the right side's reference by ``mirrored_reference``, as section 1's near family, whose first
+the right side's reference by ``mirrored_reference``, as the branches chapter's near family, whose first
 steps ``test_pr_obstacle_branches.py::test_near_family_from_the_mirrored_reference`` checks),
-and by comparing each side on section 1's line with section 1's traces.
+and by comparing each side on the branches chapter's line with the branches chapter's traces.
 """
 
 import json
@@ -220,14 +220,14 @@ def test_stored_fig33_points_are_what_the_pipeline_computes(side):
 
 
 def test_the_sweeps_right_side_is_on_section_1s_right_branches_about_the_0195_fold():
-    """The right side of the stored sweep starts from section 1's near right family's reference
-    (the mirrored centre) and, on section 1's line (the perpendicular through Fig. 3.3's centre),
+    """The right side of the stored sweep starts from the branches chapter's near right family's reference
+    (the mirrored centre) and, on the branches chapter's line (the perpendicular through Fig. 3.3's centre),
     stays on that family below trace 1's fold at s = 0.1946 (above it, where two right-passing
-    solutions exist, it is on one of section 1's two branches and 1 % from it, more from the
-    other): at every solved centre below the fold its cost is that of section 1's near
+    solutions exist, it is on one of the branches chapter's two branches and 1 % from it, more from the
+    other): at every solved centre below the fold its cost is that of the branches chapter's near
     right family (trace 2, pseudo-arclength in s: another continuation, sharing the TPBVP's
     right-hand side and solve_bvp) together with the branch beyond trace 1's fold at s = 0.1946,
-    to 1 % (both at tolerance 1e-4, section 1's linearly interpolated between points up to
+    to 1 % (both at tolerance 1e-4, the branches chapter's linearly interpolated between points up to
     0.03 apart).  That branch is the near family: trace 1's points after its fold agree with
     trace 2's where both have points (0.26 <= s <= 0.37) to 1 %, and the far branch (trace 1
     before its fold) costs at least 3 % less there, so the 1 % decides the branch."""
