@@ -200,14 +200,25 @@ def direct_index(man, res, mu: float = 1.0) -> dict:
     transcription at ``res`` itself sampled on the meshes ``REDUCED_HESSIAN_INTERVALS`` (75, 150)
     (multipliers by least squares; ``kkt_residual`` is the O(h^2) left over), and the
     Jacobi-field focal search beside it.  Unlike the certificate it starts no IPOPT solve,
-    which from a saddle would slide to a nearby minimum."""
+    which from a saddle would slide to a nearby minimum.
+
+    The Jacobi count (``second_order``'s ``morse_index``, ``conjugate_times``) is the Maslov
+    count of the same fields (:func:`rollingrobots.ball.obstacle.maslov_fields.maslov_fields`:
+    orthonormal frames stepped backward, eigenvalue -1 crossings of W, scale-free); the rank
+    test's count of :func:`rollingrobots.ball.obstacle.second_order.jacobi_certificate` is kept
+    beside it (``rank_test``), since on the families it over-counts multiplicity: its fields
+    Phi(t) Phi(b)^-1 B are nearly parallel (cond Phi(b) up to 3e13), so at a simple focal time
+    singular values of 6e-8 to 1e-6 lie below MULTIPLICITY_TOL (measured on the two stubs past
+    a turn: 4 + 2 and 3 where each time is simple)."""
     from rollingrobots import second_order as so
+    from rollingrobots.ball.obstacle import maslov_fields as omf
     from rollingrobots.ball.obstacle import second_order as bso
     from rollingrobots.reduced_hessian import inertia_kkt
 
     flow, search, _ = bso.jacobi_certificate(man, res, mu=mu)
     index = sum(m for t, m in zip(search.times, search.multiplicities) if t < flow.T * (1.0 - so.END_RTOL))
     past = search.t <= flow.T - search.t_min
+    mas = omf.maslov_fields(man, res, mu=mu, flow=flow.embedded)
     meshes = []
     for N in bso.REDUCED_HESSIAN_INTERVALS:
         # the extremal itself sampled on the mesh, not IPOPT's solution started from it: IPOPT
@@ -222,8 +233,32 @@ def direct_index(man, res, mu: float = 1.0) -> dict:
                        "kkt_residual": h["kkt_residual"]})
     return {"cost": float(man.cost(res)), "reduced_hessian": meshes,
             "sigma_min_past_t_min": float(np.min(search.sigma_min[past])),
-            "second_order": {"morse_index": int(index), "conjugate_times": [float(t + man.a) for t in search.times],
-                             "legendre_min_eig": float(np.min(man.gamma))}}
+            "second_order": {"morse_index": mas["morse_index"], "conjugate_times": mas["focal_times"],
+                             "legendre_min_eig": float(np.min(man.gamma))},
+            "maslov": {k: mas[k] for k in ("focal_times", "multiplicities", "directions", "start",
+                                           "sigma_min_past_start", "isotropy")},
+            "rank_test": {"morse_index": int(index), "focal_times": [float(t + man.a) for t in search.times],
+                          "multiplicities": [int(m) for m in search.multiplicities],
+                          "t_min": float(search.t_min)}}
+
+
+def _jacobi_part(cert, index: int) -> dict:
+    """The Jacobi count of a reading (:func:`direct_index`'s ``cert``) beside the reduced
+    Hessian's ``index``: the Maslov count and, for the record, the rank test's."""
+    so, mas, rank = cert["second_order"], cert.get("maslov"), cert.get("rank_test")
+    out = {"jacobi_index": int(so["morse_index"]), "jacobi_focal_times": so["conjugate_times"],
+           "jacobi_agrees": bool(so["morse_index"] == index),
+           "jacobi_sigma_min_past_t_min": cert["sigma_min_past_t_min"],
+           "legendre_min_eig": so["legendre_min_eig"]}
+    if mas is not None:
+        out.update({"jacobi_method": "Maslov count", "jacobi_multiplicities": mas["multiplicities"],
+                    "jacobi_directions": mas["directions"], "jacobi_start": mas["start"],
+                    "jacobi_sigma_min_past_start": mas["sigma_min_past_start"],
+                    "jacobi_isotropy": mas["isotropy"]})
+    if rank is not None:
+        out.update({"rank_test_index": rank["morse_index"], "rank_test_focal_times": rank["focal_times"],
+                    "rank_test_multiplicities": rank["multiplicities"]})
+    return out
 
 
 def family_indices(fam: OffsetFamily, cache, families, *, members: dict | None = None, certify=None,
@@ -300,11 +335,7 @@ def family_indices(fam: OffsetFamily, cache, families, *, members: dict | None =
                        "walk": walked, "morse_index": counts[0],
                        "reduced_hessian": [{k: m[k] for k in ("intervals", "negative", "zero", "positive",
                                                               "kkt_residual")} for m in rh],
-                       "jacobi_index": int(so["morse_index"]), "jacobi_focal_times": so["conjugate_times"],
-                       "jacobi_agrees": bool(so["morse_index"] == counts[0]),
-                       "jacobi_sigma_min_past_t_min": cert["sigma_min_past_t_min"],
-                       "legendre_min_eig": so["legendre_min_eig"],
-                       "cpu_seconds": time.process_time() - t0})
+                       **_jacobi_part(cert, counts[0]), "cpu_seconds": time.process_time() - t0})
         say(f"family {j} ({families[j]['side']}): index {counts[0]} at s = {s:.4f} (reduced Hessian "
             f"{counts}, Jacobi {so['morse_index']}), {points[-1]['cpu_seconds']:.0f} s CPU")
     indices = [pt["morse_index"] for pt in sorted(points, key=lambda p: p["family"])]
@@ -339,7 +370,6 @@ def branch_second_order(fam, cache, brs, s_at, pair, other, other_results, at_sw
             raise RuntimeError(f"the second kind's {side} extremal at s = {s_at:.6g}: the reduced "
                                f"Hessian's negative eigenvalues {counts}, zero ones "
                                f"{[m['zero'] for m in rh]}: no index can be read")
-        so = cert["second_order"]
         sw = other["switch"]
         second.append({"name": f"second kind, passes {side}", "s": list(sw["steps_s"]),
                        "cost": list(sw[f"steps_cost_{side}"]), "morse_index": [counts[0]] * len(sw["steps_s"])})
@@ -347,10 +377,7 @@ def branch_second_order(fam, cache, brs, s_at, pair, other, other_results, at_sw
                        "cost": float(cert["cost"]), "morse_index": counts[0],
                        "reduced_hessian": [{k: m[k] for k in ("intervals", "negative", "zero", "positive",
                                                               "kkt_residual")} for m in rh],
-                       "jacobi_index": int(so["morse_index"]), "jacobi_focal_times": so["conjugate_times"],
-                       "jacobi_agrees": bool(so["morse_index"] == counts[0]),
-                       "jacobi_sigma_min_past_t_min": cert["sigma_min_past_t_min"],
-                       "legendre_min_eig": so["legendre_min_eig"], "walk": []})
+                       **_jacobi_part(cert, counts[0]), "walk": []})
     pts = {p["member"]: p for p in got["index_points"]}
     idx = {side: pts[f"{name}_{side}"]["morse_index"] if f"{name}_{side}" in pts else
            got["families"][place_member(brs, side, s_at, at.cost(pair[side]))[0]]["morse_index"][0]

@@ -14,13 +14,16 @@ local minimum of (3.40) is answered here twice, by means that share only the pro
    shared :func:`rollingrobots.second_order.jacobi_fields`, gives the same search to 5 digits and
    is kept as ``method="dop853"``).
 
-   **Not trustworthy near the folds of the traced families.**  The column-scaled fields' least
-   singular value is ~2e-8 along the whole horizon even at Fig. 3.3's minima (a factor 2 above
-   SIGMA_TOL), and the search's uncertified arc before b is 1.25 of 10 time units; on members
-   of ``pr-obstacle-branches``' families near a fold its minima dip below SIGMA_TOL and are
-   counted as roots.  Fig. 3.3's verdicts rest on the agreement with the reduced Hessian on two
-   meshes, and the families' indices on the reduced Hessian at the extremal and the fold rule
-   (:func:`rollingrobots.ball.obstacle.family_index.family_indices`).
+   **The rank test over-counts multiplicity on the traced families.**  The fields ending in the
+   end plane are Phi(t) Phi(b)^-1 B, and cond Phi(b) reaches 1e10 to 3e13 on the members of
+   ``pr-obstacle-branches``' families (measured), so the column-scaled fields' least singular
+   value past t_min is 1e-10 to 1e-7, and at a simple focal time further singular values
+   of 6e-8 to 1e-6 fall below MULTIPLICITY_TOL (the two stubs past a turn: 4 + 2 and 3 where
+   each focal time is simple).  The focal times it finds are right (to 4 digits, against the
+   Maslov count).  :func:`rollingrobots.ball.obstacle.maslov_fields.maslov_fields` counts the
+   same fields by their Maslov index (orthonormal frames stepped backward, no Phi(b)^-1), which
+   :func:`rollingrobots.ball.obstacle.family_index.direct_index` uses; Fig. 3.3's verdicts rest
+   on this rank test and its agreement with the reduced Hessian on two meshes.
 
 2. **Direct (reduced Hessian).**  The trapezoidal transcription of
    :meth:`~rollingrobots.ball.ball_maneuver.BallManeuver.direct` (the same CasADi model) at IPOPT's
@@ -149,13 +152,16 @@ class MagnusFlow(so.JacobiFlow):
     integrator on a fixed grid (:func:`magnus_fields`): ``fundamental(t)`` by cubic Hermite
     interpolation between the grid's nodes (Phi' = A Phi at both ends), of the same order."""
 
-    def __init__(self, t, Phi, dPhi, sol, a, mesh):
+    def __init__(self, t, Phi, dPhi, sol, a, mesh, exponents=None):
         # the search's extra points (``steps``): the BVP's mesh, not every sub-step (the uniform
         # 1000 points of the search come on top)
         super().__init__(sol=sol, T=float(t[-1]), n=NX, group=None,
                          jacobian="chain rule through the generated pieces (BallProblem.jacobian)",
                          steps=np.asarray(mesh) - a)
         self._t, self._Phi, self._dPhi, self._a = np.asarray(t), Phi, dPhi, a
+        # the Magnus exponents Omega_k of the grid's steps (Phi_{k+1} = exp(Omega_k) Phi_k): the
+        # Maslov count (:func:`maslov_fields`) steps its frame backward by exp(-Omega_k)
+        self.exponents = exponents
 
     def state(self, t):
         z = self.sol(self._a + t)
@@ -200,7 +206,7 @@ def magnus_fields(man, res, *, mu: float = 1.0, substeps: int = MAGNUS_SUBSTEPS)
     Phi[0] = np.eye(2 * NX)
     for k in range(n - 1):
         Phi[k + 1] = E[k] @ Phi[k]
-    return MagnusFlow(t - man.a, Phi, An @ Phi, res.sol, man.a, mesh)
+    return MagnusFlow(t - man.a, Phi, An @ Phi, res.sol, man.a, mesh, exponents=Om)
 
 
 def canonical_system(man, mu: float = 1.0):
