@@ -64,10 +64,11 @@ def rkmk4(f, t_span, R0, y0, n_steps: int):
 
 
 def rkmk4_batch(f, t0, t1, R0, y0, n_steps: int):
-    """:func:`rkmk4` for B problems, each on its own time span, in one pass of ``n_steps`` steps.
+    """:func:`rkmk4` (the RKMK4 of Ohsawa (9a)'s R' = hat(omega) R) for B problems, each on its own span.
 
-    ``t0``, ``t1`` of shape (B,), ``R0`` (B, 3, 3), ``y0`` (B, m); ``f(t, R, y)`` receives ``t``
-    of shape (B,) and returns (B, 3) and (B, m).  Returns ``t`` (n+1, B), ``R`` (n+1, B, 3, 3),
+    ``n_steps`` steps each; ``t0``, ``t1`` of shape (B,), ``R0`` (B, 3, 3), ``y0`` (B, m);
+    ``f(t, R, y)`` receives ``t`` of shape (B,) and returns (B, 3) and (B, m).
+    Returns ``t`` (n+1, B), ``R`` (n+1, B, 3, 3),
     ``y`` (n+1, B, m).  Problem b takes the steps of ``rkmk4(f_b, (t0[b], t1[b]), ...)`` with
     the same operations in the same order, elementwise over the stack, so its result is the
     same to rounding (the stacked matrix products may round differently, by an ulp or so); one

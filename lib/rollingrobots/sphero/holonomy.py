@@ -101,7 +101,7 @@ def traverse(params: SpheroParameters, corners, *, steps_per_unit_time: float = 
 
 def traverse_ends(params: SpheroParameters, loops, *, steps_per_unit_time: float = 20.0, warp: float = 0.0,
                   R0=None, x0=None):
-    """End states of :func:`traverse` for B loops with the same number of corners, integrated side by side.
+    """End states of :func:`traverse` ((9) of Ohsawa along each loop) for B loops of one corner count.
 
     ``loops`` is (B, n, 2), ``R0`` (B, 3, 3) and ``x0`` (B, 2) (identity and origin by default).
     Every loop takes the steps :func:`traverse` takes (the same count per edge, the same
@@ -214,7 +214,7 @@ def compose_loops(params: SpheroParameters, sizes, *, steps_per_unit_time: float
 
 
 def compose_loops_ends(params: SpheroParameters, sizes, *, steps_per_unit_time: float = 4.0):
-    """The net (R_T, x(T)) of :func:`compose_loops` for B rows of six sizes, by :func:`traverse_ends`.
+    """The net (R_T, x(T)) of :func:`compose_loops` (Ohsawa Sec. 5's loops composed) for B rows of sizes.
 
     ``sizes`` is (B, 6); returns ``R`` (B, 3, 3) and ``x`` (B, 2), each row equal to
     ``compose_loops``'s to rounding (the same loops, skipped by the same rule, the same steps).
