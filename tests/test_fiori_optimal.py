@@ -360,7 +360,12 @@ def test_multiple_shooting_confirms_the_direct_maneuver(small, small_shot):
     assert shot["history"][-1] <= 1e-9 < shot["history"][0]
     ind = OI.confirm(man, shot)
     J = ind["cost_indirect"]
-    rich = (4 * fine["cost"] - main["cost"]) / 3
+    from rollingrobots.direct import mesh_richardson
+    from rollingrobots.yoke.optimal_results import SHELL_PATH
+
+    richardson = mesh_richardson(main, fine, SHELL_PATH)       # compares the shell's paths first
+    assert richardson["same_extremal"], richardson["path_difference"]
+    rich = richardson["extrapolated"]
     assert abs(main["cost"] - J) < 2.0 * abs(main["cost"] - fine["cost"])
     assert abs(rich - J) < 0.2 * abs(main["cost"] - fine["cost"])
     assert ind["max_abs_tau"] < man.tau_max

@@ -39,16 +39,18 @@ __all__ = ["sympy_to_casadi", "solve_trapezoidal", "costate_estimate", "DirectTr
 #: Two direct solutions of one problem on a coarse and a finer mesh are taken for the same
 #: extremal when their paths (the compared coordinates, at the coarse nodes) differ by at most
 #: this, and only then does :func:`richardson` form their extrapolated cost.  Units: those of the
-#: compared coordinates, all of order 1 here -- the ball's GC position in radii, the disk's
-#: angles in radians.  The same extremal on two meshes differs by the trapezoidal O(h^2) error,
+#: compared coordinates -- the ball's GC position in radii, the disk's angles in radians, the
+#: yoke's shell versor (unitless) and position (m, on a path 0.22 m long).  The same extremal on two meshes differs by the trapezoidal O(h^2) error,
 #: measured on the book's meshes: 1.5e-4, 1.7e-4 and 1.9e-4 radii between 150 and 300 intervals
 #: at Fig. 3.3's obstacle (relu4, tanh) and on the course (warm starts); 2.6e-4 and 5.0e-4
 #: radii between 150 intervals and the indirect solution at the obstacle's switch pair
 #: (tests/expected/pr_obstacle_branches.json, pair_cold_max_z_difference); 2.2e-3 / 1.8e-3 rad
-#: in the masses' angles between the disk's 200 and 400 intervals (warm / cold start).
+#: in the masses' angles between the disk's 200 and 400 intervals (warm / cold start); 1.0e-4
+#: and 4.9e-4 in the yoke's shell path between fiori-optimal's 200 / 400 and 80 / 160 intervals.
 #: Different extremals differ by their detour or their motions: 0.117 to 0.16 radii between the
 #: cold starts' two meshes at Fig. 3.3's obstacle and on the course, 6.6 rad in the masses'
-#: angles between the disk's two extremals.  2e-2 lies a factor 9 above the largest
+#: angles between the disk's two extremals (no second extremal of the yoke's task has been
+#: found to measure).  2e-2 lies a factor 9 above the largest
 #: same-extremal difference and 6 below the smallest different-extremal one.  A mesh much
 #: coarser than the book's raises the same extremal's difference as h^2: pass ``tol`` then.
 SAME_EXTREMAL_PATH_TOL = 2e-2

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from rollingrobots.direct import mesh_richardson
 from rollingrobots.registry import Reproduction
 from rollingrobots.yoke import optimal as O
 from rollingrobots.yoke import optimal_indirect as OI
@@ -16,6 +17,12 @@ DEFAULTS = {"target_x": 0.20, "target_y": 0.10, "T": 10.0, "pairing": "physical"
 #: least output points per collocation interval in the re-simulation (h = 0.005 s at 20 intervals per
 #: second); the finer mesh's torques get half as many per (shorter) interval, the same step
 RESIM_STEPS = 10
+#: The shell's configuration in the state x of :mod:`rollingrobots.yoke.optimal` (its versor q and
+#: its position x, y): the path :func:`rollingrobots.direct.richardson` compares between the two
+#: meshes before it extrapolates their costs (measured 1.0e-4 apart on 200 / 400 intervals, 4.9e-4
+#: on fast mode's 80 / 160; the pendulum's angles, 3.0e-3 and 1.5e-2 rad, would leave fast mode
+#: no margin below the tolerance 2e-2)
+SHELL_PATH = [0, 1, 2, 3, 11, 12]
 
 
 def run(*, fast: bool = False, target_x=DEFAULTS["target_x"], target_y=DEFAULTS["target_y"], T=DEFAULTS["T"],
@@ -49,9 +56,12 @@ def run(*, fast: bool = False, target_x=DEFAULTS["target_x"], target_y=DEFAULTS[
     rh, rh_fine = (None, None) if active else (OI.reduced_hessian_inertia(man, main),
                                                OI.reduced_hessian_inertia(man, fine))
     w = np.einsum("ij,j->i", sim["R_S"][-1], sim["omega_S"][-1])
+    rich = mesh_richardson(main, fine, SHELL_PATH)       # null if the meshes found two extremals
     numbers = {
         "pairing": man.pairing, "target": list(man.target), "T": man.T,
         "cost": main["cost"], "cost_fine": fine["cost"], "cost_direct_cold": sols["cold"]["cost"],
+        "cost_extrapolated": rich["extrapolated"], "meshes_same_extremal": rich["same_extremal"],
+        "max_path_difference_meshes": rich["path_difference"],
         "q_final": sim["q"][-1].tolist(),
         "final_speed": float(man.p.r * np.hypot(w[0], w[1])),
         "max_abs_tau_Y": float(np.max(np.abs(main["u"][:, 0]))),
