@@ -395,3 +395,33 @@ def test_kkt_inertia_equals_the_null_space_count():
         assert rh.inertia_kkt(d["H_L"], d["J_g"])[0] == k
     with pytest.raises(ValueError, match="rank deficient"):
         rh.inertia_kkt(np.eye(3), np.array([[1.0, 0.0, 0.0], [2.0, 0.0, 0.0]]))
+
+
+@pytest.mark.slow
+def test_maslov_count_agrees_with_the_reduced_hessian_on_the_stub_of_trace_4(fam, cache):
+    """The short piece of trace 4 before its fold (read at prefold3, one traced point re-solved):
+    the Jacobi fields' Maslov count (direct_index's second_order) and the reduced Hessian on 75
+    and 150 intervals share only the problem and must give the same index (the Morse index
+    theorem); the focal time is simple and its crossing has the Legendre sign (-1 scanning
+    backward).  The rank test counted 3 here (multiplicity of nearly parallel fields)."""
+    from rollingrobots.ball.obstacle.results import branch_lists
+
+    brs = branch_lists(cache)
+    folds = [int(i) for i in cache["fold_index"]]
+    positions = ofi.stored_positions(cache)
+    plan = [p for p in ofi.index_points(brs, folds, positions) if p["key"] == "prefold3"]
+    assert len(plan) == 1
+    q0 = positions["prefold3"][0]
+    res = fam.solve_at(float(cache["trace_s"][q0]), cache["prefold3_t"], cache["prefold3_y"],
+                       cache["prefold3_nu"])
+    s = float(cache["trace_s"][q0])
+    for q in plan[0]["walk"]:
+        s = float(cache["trace_s"][q])
+        res = fam.solve_at(s, res.x, res.y, res.p)
+    res.mu = 1.0
+    cert = ofi.direct_index(fam.at(s), res)
+    counts = [m["negative"] for m in cert["reduced_hessian"]]
+    assert counts[0] == counts[1] and all(m["zero"] == 0 for m in cert["reduced_hessian"])
+    assert cert["second_order"]["morse_index"] == counts[0]
+    assert set(cert["maslov"]["multiplicities"]) <= {1} and set(cert["maslov"]["directions"]) <= {-1}
+    assert cert["maslov"]["isotropy"] < 1e-9
