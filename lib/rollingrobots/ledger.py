@@ -21,7 +21,7 @@ One JSON file per paper, ``data/ledger/<paper>.json``::
     of single marks (dots, primes, signs, letters, rows) are corrected, and ``errata`` names
     the entry that says the text cannot tell the paper's slip from the extraction's;
   - ``re-created with the book's parameters``: the item cannot be run as printed (its
-    parameters are not given, or its task is out of the model's reach); ``evidence``
+    parameters are not given, or its task is judged out of the model's reach); ``evidence``
     recomputes it with the book's own, and ``note`` says which;
   - ``erratum``: ``errata`` is a label ``(label)=`` of ``book/errata.md``;
   - ``definition``: notation, a definition or a restatement; ``note`` names what;
@@ -104,8 +104,8 @@ VERDICT_MEANINGS = {
                                          "evidence checks; the errata entry says where, and that the text "
                                          "cannot tell the paper's slip from the text extraction's",
     "re-created with the book's parameters": "the item cannot be run as printed (its parameters are not "
-                                             "given, or its task is out of the model's reach); the evidence "
-                                             "recomputes it with the book's own, which the note names",
+                                             "given, or its task is judged out of the model's reach, by the argument "
+                                             "the note gives); the evidence recomputes it with the book's own, which the note names",
     "erratum": "the derivation disagrees with the printed item; the errata entry says how, and why the "
                "disagreement is not (or not only) a slip the text extraction could have made",
     "definition": "notation, a definition or a restatement (the note names which)",

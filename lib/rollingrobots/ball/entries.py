@@ -152,7 +152,9 @@ ENTRIES: list[Entry] = [
        run="rollingrobots.ball.results:disk_tracking",
        reason="Fig. 3.1's path (10 radii in 2 time units) is far beyond what gravity's torque on the masses' "
               "offset centre of mass gives at rest (angular acceleration about 0.086; a heuristic that leaves "
-              "out the masses' reaction torques, and no solve at Fig. 3.1's parameters was tried); the book "
+              "out the masses' reaction torques; the direct method's first step tried at Fig. 3.1's parameters, "
+              "b = b_e = 2 and z_b = 10, stops at IPOPT's iteration limit with the dynamics violated: "
+              "evidence, not proof); the book "
               "moves it 1 radius in 10 time units along the same path shape (data/pr_disk_tracking.json)",
        criteria=(C("re-simulating the extremal's controls retraces the solution", "pr_disk_maneuver:resimulation_error"),
                  C("the stationarity of the Hamiltonian in the control", "pr_disk_maneuver:max_abs_H_u"),
