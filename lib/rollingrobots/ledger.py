@@ -105,7 +105,8 @@ VERDICT_MEANINGS = {
                                          "cannot tell the paper's slip from the text extraction's",
     "re-created with the book's parameters": "the item cannot be run as printed (its parameters are not "
                                              "given, or its task is judged out of the model's reach, by the argument "
-                                             "the note gives); the evidence recomputes it with the book's own, which the note names",
+                                             "the note gives); the evidence recomputes it with the book's own, "
+                                             "which the note names",
     "erratum": "the derivation disagrees with the printed item; the errata entry says how, and why the "
                "disagreement is not (or not only) a slip the text extraction could have made",
     "definition": "notation, a definition or a restatement (the note names which)",

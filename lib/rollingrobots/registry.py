@@ -60,8 +60,8 @@ STATUS_MEANINGS = {
     "re-created with the book's parameters": "the paper's result could not be run as printed (parameters "
                                              "missing, a task judged out of the model's reach by the argument the "
                                              "reason gives, an ambiguous setup), or the paper poses no such task: "
-                                             "the book chose its own and says why (the reason); the criteria then hold for the book's "
-                                             "setup",
+                                             "the book chose its own and says why (the reason); the criteria then "
+                                             "hold for the book's setup",
     "differs from paper": "the book's derivation disagrees with the printed paper; the criteria quantify the "
                           "disagreement and the errata entry says where and why",
     "not yet": "registered, not yet reproduced",
