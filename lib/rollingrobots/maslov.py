@@ -58,13 +58,15 @@ __all__ = ["START_TOL", "ISOTROPY_TOL", "MAX_STEP_ANGLE", "END_TOL", "METHOD", "
 # The search starts where every eigen-angle of W is this far from -1 in |cos(theta/2)| (the
 # smallest singular value of the orthonormal frame's X): there the degenerate plane of the start
 # (dx = 0 at t = 0, or the end plane's vertical part at T) has left the vertical.  The frame is
-# known to ~1e-12 (the fields' integration error), so 1e-9 leaves three decades, and a crossing
+# known to ~1e-12 (DOP853 at 1e-12; the obstacle's Magnus frames on 2 and 4 sub-steps differ by
+# 5e-13 in sigma, measured on the stub of trace 4), so 1e-9 leaves three decades, and a crossing
 # that close to the start is the short arc that the theorem certifies (BCT07: under the
 # strengthened Legendre condition the first conjugate time is positive).
 START_TOL = 1e-9
 # An orthonormal frame of a Lagrangian plane in canonical coordinates has X^T Y symmetric; the
-# integration keeps it to ~1e-11 (measured 1e-13 to 3e-11 on the book's extremals); above 1e-6
-# the coordinates are not canonical or the fields are wrong, and W is not unitary.
+# integration keeps it to ~1e-11 (measured 2e-13 to 2.5e-12 on the obstacle's readings, below
+# 1e-12 on the oscillator); above 1e-6 the coordinates are not canonical or the fields are
+# wrong, and W is not unitary.
 ISOTROPY_TOL = 1e-6
 # Largest eigen-angle of W_k^H W_{k+1} accepted on one grid interval before it is halved: the
 # winding formula needs the motion of det W over the step to be that sum (it is, below pi/n);
