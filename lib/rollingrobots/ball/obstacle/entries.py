@@ -107,8 +107,9 @@ ENTRIES: list[Entry] = [
                  C("the same for the cutoff (3.47)", "pr_obstacle_avoidance:relu4_local_minimum"),
                  C("the transcription's reduced Hessian has no negative eigenvalue (sigmoid, 75 and 150 intervals)",
                    "pr_obstacle_avoidance:tanh_reduced_hessian_negative_150"),
-                 C("the cold start's two meshes reach different extremals, so no Richardson value is formed",
-                   "pr_obstacle_avoidance:tanh_cold_meshes_same_extremal"),
+                 C("a Richardson value of the cold start's two meshes only when their paths agree (which "
+                   "extremals the cold start reaches, rounding decides)",
+                   "pr_obstacle_avoidance:tanh_cold_richardson_follows_paths"),
                  C("at the sigmoid obstacle the second kind of extremal (both sides) is a certified local minimum "
                    "and dearer: the cheapest certified local minimum found is the continuation's",
                    "pr_obstacle_avoidance:tanh_headline_extremal")),
