@@ -57,7 +57,7 @@ CHAPTER_TAGS = {
     "pr_overview": "PO", "pr_dynamics": "D", "pr_paths": "P", "pr_disk_control": "DC",
     "pr_disk_maneuver": "DM", "pr_ball_control": "BC", "pr_obstacle_avoidance": "OA",
     "pr_appendix_a": "AA", "pr_obstacle_branches": "OB", "pr_obstacle_sweeps": "OS",
-    "fiori_overview": "FO", "fiori_lagrangian": "L",
+    "fiori_lagrangian": "L",
     "fiori_equations": "E", "fiori_integrators": "I", "fiori_simulations": "S", "fiori_optimal": "M",
     "benchmarks": "BM", "reproducing": "R",
 }

@@ -283,7 +283,7 @@ def disk_tracking(*, fast: bool = False, robot: dict | None = None, **settings) 
     """``pr-disk-tracking``: the disk's rest-to-rest maneuver along the Fig. 3.1 path, direct + indirect.
 
     Re-created with the book's parameters (1 radius in 10 time units instead of Fig. 3.1's 10 in 2,
-    out of reach of two 0.1 masses; data/pr_disk_tracking.json).  Besides the pipeline's extremal,
+    far too fast for two 0.1 masses by a heuristic, gravity's torque at rest; data/pr_disk_tracking.json).  Besides the pipeline's extremal,
     the direct method is started cold (rest, straight line) at the final alpha on the same mesh pair;
     the extremal of (3.28) it leads to is reported beside the pipeline's.  Both are certified
     (:func:`rollingrobots.ball.disk_second_order.certificate`: Jacobi fields with the end condition
