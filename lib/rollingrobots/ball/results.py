@@ -363,11 +363,14 @@ def disk_tracking(*, fast: bool = False, robot: dict | None = None, **settings) 
     yc = cold["result_from_cold"].sol(s["t"])
     a1.plot(s["t"], man.z(yc[2 * n]), ":", color="C3", lw=1.5, label="$z$ (extremal from the cold start)")
     a1.legend(fontsize=8)
+    uc = man.problem(cold["result_from_cold"].alpha).control(yc, s["z_d"])
     for i in range(n):
         a2.plot(s["t"], yc[i], ":", color=f"C{i}", lw=1)
+        a3.plot(s["t"], uc[i], ":", color=f"C{i}", lw=1)
+    a5.plot(s["t"], man.z(yc[2 * n]) - s["z_d"], ":", color="C3", lw=1.5)
     tlabel = r"$t$ (nondimensional, unit $\sqrt{r/g}$)"
     for ax, ylab in ((a1, "$z$ (radii)"), (a2, r"$\theta_i$ (rad; dotted: cold start)"),
-                     (a3, r"$\ddot\theta_i$ (rad, unit $g/r$)"), (a4, "$N/(Mg)$"), (a5, "$z - z_d$ (radii)")):
+                     (a3, r"$\ddot\theta_i$ (rad, unit $g/r$; dotted: cold start)"), (a4, "$N/(Mg)$"), (a5, "$z - z_d$ (radii)")):
         ax.set_xlabel(tlabel)
         ax.set_ylabel(ylab)
     return Reproduction(numbers=numbers, figures={"disk_tracking": fig},
