@@ -294,5 +294,6 @@ def morse_index_figure(families, folds=None, maxwell=None, index_points=None):
     ax.set_xlabel(r"obstacle offset $s$ (radii; $s > 0$: obstacle left of the straight path)")
     ax.set_ylabel("cost $J$ (3.40) (nondimensional)")
     ax.set_title("the obstacle problem's extremals coloured by Morse index (reduced Hessian)")
-    ax.legend(fontsize=8)
+    # outside the axes: inside, it covered the short stubs past the folds
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     return fig
