@@ -322,7 +322,7 @@ def loops_figure(p, details: dict):
             ax.plot(lc[:, 0], lc[:, 1], "--", lw=1.2, label=f"{lname} (reference)")
         for k, o in enumerate(others):
             ax.plot(o[:, 0], o[:, 1], lw=0.8, color="tab:orange", label="other extremals" if k == 0 else None)
-        ax.plot(ph[:, 0], ph[:, 1], lw=2.2, color="k", label="least-cost extremal")
+        ax.plot(ph[:, 0], ph[:, 1], lw=2.2, color="k", label="cheapest extremal found")
         ax.plot(0, 0, "ko")
         ax.set_aspect("equal")
         ax.set_xlabel(r"$\varphi_1$ [rad]")

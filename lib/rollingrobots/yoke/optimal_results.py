@@ -192,7 +192,7 @@ def maneuver_figure(res: dict):
     a2.plot(main["t"], main["u"][:, 1], label=r"$\tau_P$ (pendulum)")
     a2.set_xlabel("t [s]")
     a2.set_ylabel(f"torque [{unit}]")
-    a2.set_title("(b) optimal motor torques")
+    a2.set_title("(b) motor torques")
     a2.legend(fontsize=8)
     a3.plot(sim["t"], sim["theta_Y"], label=r"$\theta_Y$")
     a3.plot(sim["t"], sim["theta_P"], label=r"$\theta_P$")
