@@ -63,6 +63,8 @@ def run(*, fast: bool = False, target_x=DEFAULTS["target_x"], target_y=DEFAULTS[
         "cost_extrapolated": rich["extrapolated"], "meshes_same_extremal": rich["same_extremal"],
         "max_path_difference_meshes": rich["path_difference"],
         "q_final": sim["q"][-1].tolist(),
+        # the joint angles at T (the pendulum hangs plumb in the rolled shell, not at zero)
+        "final_joint_angles": [float(sim["theta_Y"][-1]), float(sim["theta_P"][-1])],
         "final_speed": float(man.p.r * np.hypot(w[0], w[1])),
         "max_abs_tau_Y": float(np.max(np.abs(main["u"][:, 0]))),
         "max_abs_tau_P": float(np.max(np.abs(main["u"][:, 1]))),
