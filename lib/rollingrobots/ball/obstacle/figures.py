@@ -89,18 +89,16 @@ def course_figure(man, checks: dict, turns: dict):
                 alpha=0.3)
         a1.annotate("ABC"[j], ob.center, ha="center", va="center")
     for k, tn in enumerate(turns["turns"]):
-        from rollingrobots.ball.obstacle.course import path_coordinates
-
         d = np.subtract(man.z_b, man.z_a) / np.linalg.norm(np.subtract(man.z_b, man.z_a))
         p = np.asarray(man.z_a) + tn["a"] * d + tn["l"] * np.array([-d[1], d[0]])
         a1.plot(*p, "kv", ms=6, label="turn (extremum of the lateral offset)" if k == 0 else None)
-        del path_coordinates
     a1.plot(*man.z_a, "go")
     a1.plot(*man.z_b, "rs")
     a1.set_aspect("equal")
     a1.set_xlabel("$z_1$ (radii)")
     a1.set_ylabel("$z_2$ (radii)")
-    a1.legend(fontsize=8, loc="lower right")
+    # below the axes: inside, it covered the path's start
+    a1.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.2))
     a1.set_title("(a) GC path through the course")
     masses_controls_normal_force(a2, a3, a4, s, man.robot, 3)
     for j, ob in enumerate(man.obstacles):
