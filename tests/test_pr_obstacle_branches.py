@@ -128,7 +128,8 @@ def test_stored_trace_has_both_sides_and_the_folds(cache):
 
 def test_family_ending_free_is_the_near_family_by_its_trace(fam, cache):
     """``family_ending_free(..., "right", leaving="left")`` on the JSON's ``branches`` is the last
-    piece of trace 2 (the near right family) in the cache's own arrays, ending at s = 0.4 (rho +
+    piece of trace 2 (where the near right family's trace, past its landing on the family past
+    fold 3, ends) in the cache's own arrays, ending at s = 0.4 (rho +
     4 eps = 0.2 + 4 * 0.05 by hand); no left family ends at the other free end (the left family's
     trace starts there), and a bad side names the valid ones."""
     from rollingrobots.ball.obstacle.results import branch_lists
@@ -359,16 +360,43 @@ def test_index_plan_on_the_stored_families(cache):
     assert brs[jr]["trace"] == 2 and brs[jr]["index"][0] == folds[3]
     plan = ofi.index_points(brs, folds, ofi.stored_positions(cache),
                             {jl: ("switch_left", pl), jr: ("switch_right", pr)})
-    assert len(plan) == len(brs) == 7
-    for pt, br in zip(plan, brs):
+    # eight pieces, seven readings: the near family's last piece lands on the family past fold 3
+    assert len(brs) == 8 and len(plan) == 7 and [pt["family"] for pt in plan] == [0, 1, 2, 3, 4, 5, 6]
+    for pt in plan:
+        br = brs[pt["family"]]
         q = pt["walk"][-1] if pt["walk"] else pt["position"]
         ends = [f for f in (br["index"][0], br["index"][-1]) if f in folds]
         farthest = max(min(abs(p - f) for f in ends) for p in br["index"])
         assert min(abs(q - f) for f in ends) >= min(ofi.INDEX_FOLD_DISTANCE, farthest)
     assert [pt["key"] for pt in plan][:2] == ["switch_left", "middle"] and plan[-1]["key"] == "switch_right"
     # the fold check joins the families a fold cuts a trace into
-    checks = ofi.fold_index_changes(brs, folds, [0, 1, 2, 0, 1, 2, 1])
+    checks = ofi.fold_index_changes(brs, folds, [0, 1, 2, 0, 1, 2, 1, 1])
     assert [c["families"] for c in checks] == [[0, 1], [1, 2], [3, 4], [5, 6]]
+
+
+def test_near_family_trace_lands_on_the_family_past_fold_3(cache):
+    """Trace 4 (the near right family) steps from s = 0.1755 to 0.2516 in one continuation step
+    and from there runs on the extremals trace 3 traced past fold 3: branch_lists cuts its last
+    piece off with lands_on = that family, so the index read on the near family (at the switch)
+    is not carried to them.  Checked from the cache's arrays: each landed point's cost against
+    the family past fold 3 interpolated in s (where it was traced), and the points before the
+    step outside that family's range."""
+    from rollingrobots.ball.obstacle.results import branch_lists
+
+    brs = branch_lists(cache)
+    folds = [int(i) for i in cache["fold_index"]]
+    past3 = next(j for j, b in enumerate(brs) if b["index"][0] == folds[2])
+    landed = [b for b in brs if "lands_on" in b]
+    assert len(landed) == 1 and landed[0]["lands_on"] == past3 and landed[0]["trace"] == 2
+    near = next(b for b in brs if b["trace"] == 2 and b["index"][-1] == landed[0]["index"][0] - 1)
+    assert near["index"][0] == folds[3] and near["s"][-1] < min(brs[past3]["s"])
+    s3, c3 = np.asarray(brs[past3]["s"]), np.asarray(brs[past3]["cost"])
+    order = np.argsort(s3)
+    inside = [(s, c) for s, c in zip(landed[0]["s"], landed[0]["cost"]) if s <= s3.max()]
+    assert len(inside) >= 4
+    for s, c in inside:
+        assert abs(np.interp(s, s3[order], c3[order]) - c) <= ofi.FAMILY_MATCH_RTOL * c
+    assert landed[0]["s"][-1] == pytest.approx(0.4, abs=1e-12)
 
 
 def test_kkt_inertia_equals_the_null_space_count():

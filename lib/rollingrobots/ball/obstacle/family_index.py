@@ -15,7 +15,8 @@ from rollingrobots.ball.obstacle.branches import OffsetFamily
 
 
 __all__ = ["INDEX_FOLD_DISTANCE", "TRACE_MATCH_RTOL", "FoldIndexError", "stored_positions",
-            "index_points", "fold_index_changes", "FAMILY_MATCH_RTOL", "place_member", "direct_index",
+            "index_points", "fold_index_changes", "FAMILY_MATCH_RTOL", "place_member", "split_landings",
+            "direct_index",
             "family_indices", "branch_second_order"]
 
 #: The index of a family is read at one point of it at least this many traced points from the
@@ -88,6 +89,8 @@ def index_points(families, folds, positions: dict, extra: dict | None = None,
     extra = extra or {}
     out = []
     for j, br in enumerate(families):
+        if "lands_on" in br:          # another family's extremals: read there, not here
+            continue
         idx = list(br["index"])
         ends = _fold_ends(br, folds)
 
@@ -158,6 +161,26 @@ def fold_index_changes(families, folds, indices) -> list[dict]:
 FAMILY_MATCH_RTOL = 0.02
 
 
+def _matches(families, side: str, s: float, cost: float) -> tuple[list, list]:
+    """The families of ``side`` (not a piece that lands on another, ``lands_on``) whose cost,
+    interpolated linearly in s between two traced points around s, agrees with ``cost`` to
+    ``FAMILY_MATCH_RTOL``: (family number, fractional trace index) each, and the costs seen."""
+    found, seen = [], []
+    for j, br in enumerate(families):
+        ss, cc = np.asarray(br["s"], float), np.asarray(br["cost"], float)
+        if br["side"] != side or "lands_on" in br or not (ss.min() <= s <= ss.max()):
+            continue
+        for k in range(ss.size - 1):
+            lo, hi = sorted((ss[k], ss[k + 1]))
+            if lo <= s <= hi and hi > lo:
+                w = (s - ss[k]) / (ss[k + 1] - ss[k])
+                c = cc[k] + w * (cc[k + 1] - cc[k])
+                seen.append(f"family {j}: {c:.6g}")
+                if abs(c - cost) <= FAMILY_MATCH_RTOL * cost:
+                    found.append((j, float(br["index"][k] + w)))
+    return found, seen
+
+
 def place_member(families, side: str, s: float, cost: float) -> tuple[int, float]:
     """(family number, fractional trace index) of a solution at (s, cost) that passes on ``side``
     and lies between traced points (e.g. the switch pair): the family of that side whose cost,
@@ -171,23 +194,56 @@ def place_member(families, side: str, s: float, cost: float) -> tuple[int, float
     >>> place_member(fams, "left", 0.15, 2.5)
     (0, 1.5)
     """
-    found, seen = [], []
-    for j, br in enumerate(families):
-        ss, cc = np.asarray(br["s"], float), np.asarray(br["cost"], float)
-        if br["side"] != side or not (ss.min() <= s <= ss.max()):
-            continue
-        for k in range(ss.size - 1):
-            lo, hi = sorted((ss[k], ss[k + 1]))
-            if lo <= s <= hi and hi > lo:
-                w = (s - ss[k]) / (ss[k + 1] - ss[k])
-                c = cc[k] + w * (cc[k + 1] - cc[k])
-                seen.append(f"family {j}: {c:.6g}")
-                if abs(c - cost) <= FAMILY_MATCH_RTOL * cost:
-                    found.append((j, float(br["index"][k] + w)))
+    found, seen = _matches(families, side, s, cost)
     if len(found) != 1:
         raise LookupError(f"{len(found)} traced {side} families pass (s, cost) = ({s:.6g}, {cost:.6g}) to "
                           f"{FAMILY_MATCH_RTOL:g}; interpolated costs there: {', '.join(seen) or 'none'}")
     return found[0]
+
+
+def split_landings(families) -> list[dict]:
+    """``families`` (each with its ``trace``, ``side``, ``s``, ``cost``, ``index``) with every
+    piece of a later trace cut where it lands on a family an earlier trace traced: from its first
+    point that lies on such a family (same side, cost within ``FAMILY_MATCH_RTOL`` of that
+    family's, interpolated in s, as :func:`place_member` places a solution) to the piece's end,
+    the points are a piece of their own with ``lands_on`` (the number, in the returned list, of
+    the family they lie on).  A continuation step from a point of a family stays on it, so the
+    rest of the piece continues the family it landed on, also beyond that family's traced range.
+    Such a piece carries no index reading of its own: its extremals are that family's.  Raises
+    LookupError when a point lies on two earlier families at once (near their fold: no cost
+    tells them apart).
+
+    Why: a pseudo-arclength step can be long enough to leave one family for another (the near
+    right family's trace steps from s = 0.1755 to 0.2516 onto the family past fold 3); an index
+    read on the first must not be carried to the second's extremals.
+
+    >>> fams = [{"trace": 0, "side": "right", "index": [0, 1, 2], "s": [0.2, 0.3, 0.4],
+    ...          "cost": [7.0, 6.0, 5.9]},
+    ...         {"trace": 1, "side": "right", "index": [3, 4, 5], "s": [0.1, 0.25, 0.35],
+    ...          "cost": [8.0, 6.5, 5.95]}]
+    >>> [(f["index"], f.get("lands_on")) for f in split_landings(fams)]
+    [([0, 1, 2], None), ([3], None), ([4, 5], 0)]
+    """
+    out = []
+    for br in families:
+        earlier = [(j, f) for j, f in enumerate(out) if f["trace"] < br["trace"] and "lands_on" not in f]
+        cut = None
+        for k, (s, c) in enumerate(zip(br["s"], br["cost"])):
+            found, _ = _matches([f for _, f in earlier], br["side"], float(s), float(c))
+            if len(found) > 1:
+                raise LookupError(f"trace point {br['index'][k]} (s = {s:.6g}, cost {c:.6g}) lies on "
+                                  f"{len(found)} earlier families at once")
+            if found:
+                cut = (k, earlier[found[0][0]][0])
+                break
+        if cut is None:
+            out.append(br)
+            continue
+        k, onto = cut
+        if k > 0:
+            out.append({key: (v[:k] if isinstance(v, list) else v) for key, v in br.items()})
+        out.append({**{key: (v[k:] if isinstance(v, list) else v) for key, v in br.items()}, "lands_on": onto})
+    return out
 
 
 def direct_index(man, res, mu: float = 1.0) -> dict:
@@ -338,10 +394,13 @@ def family_indices(fam: OffsetFamily, cache, families, *, members: dict | None =
                        **_jacobi_part(cert, counts[0]), "cpu_seconds": time.process_time() - t0})
         say(f"family {j} ({families[j]['side']}): index {counts[0]} at s = {s:.4f} (reduced Hessian "
             f"{counts}, Jacobi {so['morse_index']}), {points[-1]['cpu_seconds']:.0f} s CPU")
-    indices = [pt["morse_index"] for pt in sorted(points, key=lambda p: p["family"])]
+    read = {pt["family"]: pt["morse_index"] for pt in points}
+    indices = [read[br.get("lands_on", j)] for j, br in enumerate(families)]
     checks = fold_index_changes(families, folds, indices)
-    out = [{"name": f"{br['side']} (trace {int(br['trace']) + 1}, points {br['index'][0]}-{br['index'][-1]})",
-            "s": list(br["s"]), "cost": list(br["cost"]), "morse_index": [indices[j]] * len(br["s"])}
+    out = [{"name": f"{br['side']} (trace {int(br['trace']) + 1}, points {br['index'][0]}-{br['index'][-1]}"
+                    + (f", on family {br['lands_on'] + 1}'s extremals)" if "lands_on" in br else ")"),
+            "s": list(br["s"]), "cost": list(br["cost"]), "morse_index": [indices[j]] * len(br["s"]),
+            **({"lands_on": br["lands_on"]} if "lands_on" in br else {})}
            for j, br in enumerate(families)]
     return {"families": out, "index_points": points, "folds": checks,
             "cpu_seconds": time.process_time() - t_all}

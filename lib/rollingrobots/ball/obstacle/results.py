@@ -375,7 +375,9 @@ def _sol_from(fam, s, cache, key):
 def branch_lists(cache) -> list[dict]:
     """The traced families as the JSON's ``branches``: each trace cut at its folds (a fold point
     belongs to both families it joins), in the order traced, each named by where most of its
-    points pass (``middle``: through the obstacle, a negative clearance)."""
+    points pass (``middle``: through the obstacle, a negative clearance); a piece of a later
+    trace that lands on an earlier trace's family is cut off there, with ``lands_on``
+    (:func:`~rollingrobots.ball.obstacle.family_index.split_landings`)."""
     from rollingrobots.ball.obstacle.branches import BRANCH_NAMES
 
     code, tid = cache["trace_branch"], cache["trace_id"]
@@ -391,7 +393,9 @@ def branch_lists(cache) -> list[dict]:
                         "min_clearance": cache["trace_min_clearance"][sl].tolist(),
                         "lateral": cache["trace_lateral"][sl].tolist(), "index": list(range(lo, hi + 1)),
                         "trace": int(t)})
-    return out
+    from rollingrobots.ball.obstacle.family_index import split_landings
+
+    return split_landings(out)
 
 
 def fold_checks(fam, cache) -> list[dict]:
@@ -512,7 +516,8 @@ def branches(*, fast: bool = False, robot: dict | None = None, **settings) -> Re
               "cost_right": cost_sw["right"] if has_switch else None}
     numbers = {
         "offsets": cache["figure_offsets"].tolist(),
-        "branches": [{k: br[k] for k in ("side", "s", "cost", "min_clearance")} for br in brs],
+        "branches": [{k: br[k] for k in ("side", "s", "cost", "min_clearance", "lands_on") if k in br}
+                     for br in brs],
         "folds": [{k: f[k] for k in ("s", "cost", "branch")} for f in folds],
         "switch_offset": switch["s"], "switch_cost_left": switch["cost_left"],
         "switch_cost_right": switch["cost_right"],
