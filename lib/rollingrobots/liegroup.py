@@ -44,23 +44,7 @@ def rkmk4(f, t_span, R0, y0, n_steps: int):
     ts = t0 + h * np.arange(n_steps + 1)
     R = np.asarray(R0, float)
     y = np.asarray(y0, float)
-    Rs = np.empty((n_steps + 1,) + R.shape)
-    ys = np.empty((n_steps + 1,) + y.shape)
-    Rs[0], ys[0] = R, y
-    for n in range(n_steps):
-        t = ts[n]
-        w1, v1 = f(t, R, y)
-        K1 = h * w1
-        w2, v2 = f(t + h / 2, expm_so3(K1 / 2) @ R, y + h / 2 * v1)
-        K2 = h * dexpinv_so3(K1 / 2, w2)
-        w3, v3 = f(t + h / 2, expm_so3(K2 / 2) @ R, y + h / 2 * v2)
-        K3 = h * dexpinv_so3(K2 / 2, w3)
-        w4, v4 = f(t + h, expm_so3(K3) @ R, y + h * v3)
-        K4 = h * dexpinv_so3(K3, w4)
-        R = expm_so3((K1 + 2 * K2 + 2 * K3 + K4) / 6.0) @ R
-        y = y + h / 6.0 * (v1 + 2 * v2 + 2 * v3 + v4)
-        Rs[n + 1], ys[n + 1] = R, y
-    return ts, Rs, ys
+    return (ts,) + _steps(f, ts, h, h, R, y)
 
 
 def rkmk4_batch(f, t0, t1, R0, y0, n_steps: int):
@@ -100,7 +84,18 @@ def rkmk4_batch(f, t0, t1, R0, y0, n_steps: int):
         raise ValueError(f"R0 must be ({B}, 3, 3) and y0 ({B}, m); got {R.shape} and {y.shape}")
     h = (t1 - t0) / n_steps
     ts = t0 + h * np.arange(n_steps + 1)[:, None]
-    hc, h2, h6 = h[:, None], (h / 2)[:, None], (h / 6.0)[:, None]
+    return (ts,) + _steps(f, ts, h, h[:, None], R, y)
+
+
+def _steps(f, ts, h, hc, R, y):
+    """The RKMK4 steps on the grid ``ts`` (:func:`rkmk4`'s loop, shared with :func:`rkmk4_batch`).
+
+    ``h`` advances the times (a scalar, or (B,) per problem); ``hc`` multiplies the increments
+    (``h`` itself, or ``h[:, None]`` against the (B, .) stacks).  The operations are those of
+    the single-problem loop in the same order ((h/2) v, (h/6) sum), so a batch's problem b
+    rounds as the single problem does, up to the stacked products.
+    """
+    n_steps = len(ts) - 1
     Rs = np.empty((n_steps + 1,) + R.shape)
     ys = np.empty((n_steps + 1,) + y.shape)
     Rs[0], ys[0] = R, y
@@ -108,13 +103,13 @@ def rkmk4_batch(f, t0, t1, R0, y0, n_steps: int):
         t = ts[n]
         w1, v1 = f(t, R, y)
         K1 = hc * w1
-        w2, v2 = f(t + h / 2, expm_so3(K1 / 2) @ R, y + h2 * v1)
+        w2, v2 = f(t + h / 2, expm_so3(K1 / 2) @ R, y + hc / 2 * v1)
         K2 = hc * dexpinv_so3(K1 / 2, w2)
-        w3, v3 = f(t + h / 2, expm_so3(K2 / 2) @ R, y + h2 * v2)
+        w3, v3 = f(t + h / 2, expm_so3(K2 / 2) @ R, y + hc / 2 * v2)
         K3 = hc * dexpinv_so3(K2 / 2, w3)
         w4, v4 = f(t + h, expm_so3(K3) @ R, y + hc * v3)
         K4 = hc * dexpinv_so3(K3, w4)
         R = expm_so3((K1 + 2 * K2 + 2 * K3 + K4) / 6.0) @ R
-        y = y + h6 * (v1 + 2 * v2 + 2 * v3 + v4)
+        y = y + hc / 6.0 * (v1 + 2 * v2 + 2 * v3 + v4)
         Rs[n + 1], ys[n + 1] = R, y
-    return ts, Rs, ys
+    return Rs, ys
