@@ -58,10 +58,10 @@ STATUS_MEANINGS = {
                                           "the argument the result rests on) does not establish it; the "
                                           "errata entry says where it fails",
     "re-created with the book's parameters": "the paper's result could not be run as printed (parameters "
-                                             "missing, a task judged out of the model's reach by the argument the "
-                                             "reason gives, an ambiguous setup), or the paper poses no such task: "
-                                             "the book chose its own and says why (the reason); the criteria then "
-                                             "hold for the book's setup",
+                                             "missing, a task judged out of the model's reach by the "
+                                             "heuristic argument the reason gives, an ambiguous setup), or "
+                                             "the paper poses no such task: the book chose its own and says "
+                                             "why (the reason); the criteria then hold for the book's setup",
     "differs from paper": "the book's derivation disagrees with the printed paper; the criteria quantify the "
                           "disagreement and the errata entry says where and why",
     "not yet": "registered, not yet reproduced",

@@ -259,12 +259,14 @@ def section1_family(side: str) -> tuple[np.ndarray, np.ndarray] | None:
     """The traced points ``(s, cost)`` of ``pr-obstacle-branches``' family that the sweep's ``side`` starts on,
     in increasing s, single-valued in s.  ``left``: the family through Fig. 3.3's solution
     (trace 0) up to its first fold (s = 0.215: the path passes left, near the fold cutting into
-    the obstacle).  ``right``: the near right family (:data:`NEAR_TRACE`, through the mirrored
-    centre) from its fold (s = -0.262) to its end at s = 0.4, the obstacle leaving to the left;
-    above the fold of trace 1 (the right family traced from s = 0.4, folding at s = 0.195) it is
-    the branch that trace 1 folds into, and there trace 1's points after its fold are used with
-    trace 2's (trace 2 has none between s = 0.175 and 0.252; the two agree where both have points,
-    ``tests/test_sweep.py``).  None without the file."""
+    the obstacle).  ``right``: the trace through the mirrored centre (:data:`NEAR_TRACE`)
+    from its fold (s = -0.262) to its end at s = 0.4, the obstacle leaving to the left.  Up to
+    s = 0.1755 that is the near right family; its next step lands on the branch that trace 1 (the
+    right family traced from s = 0.4, folding at s = 0.195) folds into, stepping over the near
+    family's own fold at s = 0.1978 (``family_index.split_landings``,
+    ``tests/test_pr_obstacle_near_fold.py``), so above trace 1's fold this is that branch, and
+    trace 1's points after its fold are used with trace 2's (trace 2 has none between s = 0.175
+    and 0.252; the two agree where both have points, ``tests/test_sweep.py``).  None without the file."""
     from rollingrobots.ball.obstacle.branches_cache import load_cache
 
     if side not in ("left", "right"):
