@@ -395,7 +395,7 @@ def controls_figure(details: dict):
         ax.plot(ex["t"], ex["u"][:, 1], label=r"$u_2 = \dot\varphi_2$")
         ax.set_xlabel("$t$ (nondimensional)")
         ax.set_ylabel("wheel rate [rad per unit time]")
-        ax.set_title(f"target {name}: optimal control")
+        ax.set_title(f"target {name}: control of the cheapest extremal found")
         ax.legend()
     return fig
 

@@ -393,7 +393,7 @@ def example63(*, fast: bool = False, **params) -> Reproduction:
     }
     fig = Figure(figsize=(11, 4.6), layout="constrained")
     ax1, ax2 = fig.subplots(1, 2)
-    ax1.plot(num[:, 0], num[:, 1], lw=2, label="optimal wheel path")
+    ax1.plot(num[:, 0], num[:, 1], lw=2, label="wheel path, cheapest extremal found")
     ax1.plot(elastica[:, 0], elastica[:, 1], "--", label=r"Euler elastica: tangent angle $\vartheta$ of (30) instead of $\theta$")
     ax1.plot(0, 0, "go")
     ax1.plot(10 * np.pi, 10 * np.pi, "rs")
