@@ -52,6 +52,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rollingrobots.second_order import trusted_start
+
 __all__ = ["START_TOL", "ISOTROPY_TOL", "MAX_STEP_ANGLE", "END_TOL", "METHOD", "orthonormal_frame",
            "unitary_of", "MaslovSearch", "maslov_search", "flow_frame", "maslov_conjugate_times"]
 
@@ -78,7 +80,6 @@ END_TOL = 1e-9
 METHOD = ("Maslov index of the Jacobi fields' Lagrangian plane (orthonormal frame; eigenvalue -1 "
           "of W = (X + iY)(X - iY)^-1, BCT07)")
 _N_GRID = 1000          # uniform scan points, plus the caller's grid
-_N_GEOMETRIC = 60       # the start is sought on L 2^-j, j = 60..1
 _MAX_HALVINGS = 40
 
 
@@ -167,20 +168,9 @@ def maslov_search(frame, L, *, grid=(), start=None, n_uniform: int = _N_GRID,
             cache[u] = unitary_of(frame(u))
         return cache[u]
 
-    if start is None:
-        geo = L * 2.0 ** -np.arange(_N_GEOMETRIC, 0, -1)
-        ok = [g for g in geo if ev(g)[2] > START_TOL]
-        if not ok:
-            raise ValueError(f"the plane meets the vertical (sigma <= START_TOL = {START_TOL:g}) at "
-                             f"every u in [L 2^-{_N_GEOMETRIC}, L/2]: no start")
-        start = ok[0]
-    else:
-        start = float(start)
-        if not (0.0 < start < L):
-            raise ValueError(f"start = {start!r} is out of range (valid: 0 < start < L = {L})")
-        if ev(start)[2] <= START_TOL:
-            raise ValueError(f"start = {start!r}: X's least singular value there is {ev(start)[2]:.3g}"
-                             f" <= START_TOL = {START_TOL:g} (valid: a start off the vertical)")
+    start = trusted_start(L, lambda u: ev(u)[2], START_TOL, start, name="start",
+                          measure="X's least singular value", tol_name="START_TOL",
+                          why="the plane meets the vertical; valid: a start off it")
     if isinstance(n_uniform, bool) or not isinstance(n_uniform, (int, np.integer)) or n_uniform < 0:
         raise ValueError(f"n_uniform = {n_uniform!r} is out of range (valid: an integer >= 0)")
     us = np.unique(np.concatenate([[start, L], np.linspace(start, L, int(n_uniform)),

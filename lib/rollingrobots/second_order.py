@@ -61,7 +61,7 @@ from rollingrobots.so3 import expm_so3, hat, is_rotation
 
 __all__ = ["RTOL", "ATOL", "FD_STEP", "SIGMA_TOL", "MULTIPLICITY_TOL", "END_RTOL", "LEGENDRE_RTOL",
            "PROJECTION_TOL", "METHOD", "legendre", "jacobi_fields", "JacobiFlow", "find_conjugate_times",
-           "conjugate_times", "ConjugateSearch", "second_order", "SecondOrder"]
+           "conjugate_times", "ConjugateSearch", "second_order", "SecondOrder", "trusted_start"]
 
 # Tolerances of DOP853 for the extremal and its Jacobi fields: near the double-precision floor,
 # so that the column-scaled Jacobian is known to ~1e-11 over the book's horizons.
@@ -373,6 +373,36 @@ def find_conjugate_times(M, T, *, scale=None, t_min=None, extra_times=()):
     return _search(pair, _horizon(T), t_min, extra_times)
 
 
+def trusted_start(L: float, value, tol: float, given=None, *, name: str, measure: str,
+                  why: str, tol_name: str, length_name: str = "L") -> float:
+    """The start of a scan on (0, L]: the first u = L 2^-j (j = 60..1, smallest first) with
+    ``value(u) > tol``, or ``given`` after checking it (0 < given < L and value(given) > tol).
+    Shared by :func:`find_conjugate_times` (``t_min``: the scaled Jacobian's least singular
+    value against :data:`SIGMA_TOL`) and :func:`rollingrobots.maslov.maslov_search` (``start``: X's
+    least singular value against ``maslov.START_TOL``); ``name``, ``measure``, ``why`` and ``tol_name``
+    make the errors say which.
+
+    >>> trusted_start(1.0, lambda u: u, 0.1, name="t_min", measure="u", why="", tol_name="TOL")
+    0.125
+    """
+    if given is None:
+        for g in L * 2.0 ** -np.arange(_N_GEOMETRIC, 0, -1):
+            if value(g) > tol:
+                return float(g)
+        raise ValueError(f"{measure} is <= {tol_name} = {tol:g} at every point of "
+                         f"[L 2^-{_N_GEOMETRIC}, L/2] "
+                         f"(L = {L:g}): no trusted start ({why})")
+    given = float(given)
+    if not (0.0 < given < L):
+        raise ValueError(f"{name} = {given!r} is out of range "
+                         f"(valid: 0 < {name} < {length_name} = {L})")
+    v = value(given)
+    if v <= tol:
+        raise ValueError(f"{name} = {given!r}: {measure} there is {v:.3g} <= {tol_name} = {tol:g} "
+                         f"({why})")
+    return given
+
+
 def _search(pair, T, t_min, extra_times):
     """:func:`find_conjugate_times` on ``pair(t) -> (M(t), column scales)`` (one evaluation)."""
     def ev(t):
@@ -387,21 +417,10 @@ def _search(pair, T, t_min, extra_times):
     def sig(t):
         return float(ev(t)[1][-1])
 
-    if t_min is None:
-        geo = T * 2.0 ** -np.arange(_N_GEOMETRIC, 0, -1)
-        trusted = [g for g in geo if sig(g) > SIGMA_TOL]
-        if not trusted:
-            raise ValueError(f"the scaled Jacobian is singular (sigma <= {SIGMA_TOL:g}) at every t "
-                             f"in [T 2^-{_N_GEOMETRIC}, T/2]: no trusted sign to start from")
-        t_min = trusted[0]
-    else:
-        t_min = float(t_min)
-        if not (0.0 < t_min < T):
-            raise ValueError(f"t_min = {t_min!r} is out of range (valid: 0 < t_min < T = {T})")
-        if sig(t_min) <= SIGMA_TOL:
-            raise ValueError(f"t_min = {t_min!r}: the scaled Jacobian's smallest singular value there is "
-                             f"{sig(t_min):.3g} <= SIGMA_TOL = {SIGMA_TOL:g}, so its sign is rounding "
-                             f"(valid: a larger t_min, the short arc certified otherwise)")
+    t_min = trusted_start(T, sig, SIGMA_TOL, t_min, name="t_min", measure="the scaled Jacobian's "
+                          "smallest singular value", why="its sign is rounding below it; valid: a "
+                          "larger t_min, the short arc certified otherwise", tol_name="SIGMA_TOL",
+                          length_name="T")
     uni = np.linspace(t_min, T, _N_GRID)
     geo = t_min * 2.0 ** np.arange(0, _N_GEOMETRIC)
     ts = np.unique(np.concatenate([uni, geo[geo < uni[1]],
