@@ -156,8 +156,9 @@ def riccati_figure(res: dict):
         what = (f"blows up at t = {r['blow_up_time']:.2f} s" if not r["bounded"]
                 else "bounded on [0, T]")
         ax.semilogy(r["t"], r["norm"] / end, color=f"C{k}",
-                    label=f"$c_{{pen}}$ = {r['penalty']:g}: {what}")
-    ax.axhline(RICCATI_BLOWUP, color="0.5", ls=":", label="blow-up bound (RICCATI_BLOWUP)")
+                    label=f"$c$ = {r['penalty']:g}: {what}")
+    ax.axhline(RICCATI_BLOWUP, color="0.5", ls=":",
+               label=rf"blow-up bound, $10^{{{np.log10(RICCATI_BLOWUP):.0f}}}$")
     ax.set_xlabel("t [s]")
     ax.set_ylabel(r"$|K(t)|_F\, /\, |K(T)|_F$")
     ax.set_title("Riccati test of the accessory problem, backward from the penalised end")

@@ -281,17 +281,21 @@ def work_precision_figure(out):
 
     fig = Figure(figsize=(10, 4), layout="constrained")
     a1, a2 = fig.subplots(1, 2)
-    for m, lab in (("rule111", "rule (111)"), ("rkmk4", "RKMK4")):
-        n, e, s = map(np.array, zip(*out[m]))
+    # the cost that does not depend on the machine: evaluations of (110), one per step of rule (111),
+    # four per step of RKMK4 (simulation 2 has no torque switches, so one segment)
+    for m, lab, per_step in (("rule111", "rule (111)", 1), ("rkmk4", "RKMK4", 4)):
+        n, e = (np.array([row[i] for row in out[m]]) for i in (0, 1))
         a1.loglog(1.0 / n, e, "o-", label=lab)
-        a2.loglog(s, e, "o-", label=lab)
+        a2.loglog(per_step * n, e, "o-", label=lab)
     h = np.array([1 / 1600, 1 / 50])
     a1.loglog(h, 2e1 * h, "k:", lw=0.8, label="slope 1")
     a1.loglog(h, 5e1 * h**4, "k--", lw=0.8, label="slope 4")
+    err_label = r"error at $t = 1$ s, $|\Delta(x, y, \theta_Y, \omega_S)|$ (m, rad, rad/s)"
     a1.set_xlabel("step T [s]")
-    a1.set_ylabel("error at t = 1 s")
+    a1.set_ylabel(err_label)
     a1.set_title("convergence")
-    a2.set_xlabel("wall time [s]")
+    a2.set_xlabel("evaluations of (110)")
+    a2.set_ylabel(err_label)
     a2.set_title("work-precision")
     for ax in (a1, a2):
         ax.legend(fontsize=8)
@@ -439,6 +443,7 @@ def fiori_equilibria(*, fast: bool = False, **params) -> Reproduction:
     a2.semilogy(up["t"], 1e-9 * np.cosh(np.sqrt(-w2_up) * up["t"]), "k:", label="hand: cosh")
     a2.set_title(f"upright: growth rate {rate_sim:.4f} 1/s (hand {np.sqrt(-w2_up):.4f})")
     a2.set_xlabel("t [s]")
+    a2.set_ylabel(r"$|\theta_P|$, distance from upright [rad]")
     a2.legend(fontsize=8)
     numbers = {"max_abs_acceleration_at_108": float(max(at_eq)), "max_asymmetry_107_at_108": float(max(sym107)),
                "min_abs_acceleration_with_holding_torque": float(min(held)),
