@@ -50,6 +50,39 @@ _rr_profile.dump_stats({stats!r})
 print({{"cpu": _rr_time.process_time() - _rr_cpu0, "wall": _rr_time.perf_counter() - _rr_wall0}})"""
 
 
+# Two records compare when the larger of their loads at the start is at most this factor times the
+# smaller.  CPU seconds under a load above the number of cores include threads that spin while they
+# wait for one, so a pair measured under very different loads shows the load as much as the code.
+# A heuristic, not a measured bound: the load at the start is a 1-minute average read once, so only a
+# coarse match is asked for.
+SIMILAR_LOAD_FACTOR = 1.5
+
+
+def comparable(before: dict, after: dict, factor: float = SIMILAR_LOAD_FACTOR) -> bool:
+    """Whether two records of one chapter were measured at a similar load (``SIMILAR_LOAD_FACTOR``).
+
+    >>> comparable({"load_average_at_start": 16.18}, {"load_average_at_start": 16.87})
+    True
+    >>> comparable({"load_average_at_start": 4.46}, {"load_average_at_start": 16.87})
+    False
+    """
+    a, b = sorted((before["load_average_at_start"], after["load_average_at_start"]))
+    return b <= factor * a
+
+
+def cpu_ratio(before: dict, after: dict) -> str:
+    """``before``'s CPU seconds over ``after``'s (``"1.09x"``) if the two compare, else why not.
+
+    >>> cpu_ratio({"cpu_seconds": 503.4, "load_average_at_start": 4.46},
+    ...           {"cpu_seconds": 341.8, "load_average_at_start": 16.87})
+    'not comparable: loads 4.46 and 16.87'
+    """
+    if not comparable(before, after):
+        return (f"not comparable: loads {before['load_average_at_start']:.2f} and "
+                f"{after['load_average_at_start']:.2f}")
+    return f"{before['cpu_seconds'] / after['cpu_seconds']:.2f}x"
+
+
 def _where(key) -> str:
     """``module-path:line(function)`` shortened to the part under site-packages or lib/."""
     path, line, name = key

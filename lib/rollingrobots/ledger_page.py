@@ -64,6 +64,26 @@ def _evidence(e: str) -> str:
     return f"`{e}`"
 
 
+def _evidence_list(evidence: list[str]) -> str:
+    """A row's evidence for its table cell: one entry alone inline, several one to a line.
+
+    The line breaks are HTML (``<br>``), which the PDF drops; the spaces and the ``;`` between the
+    entries stay in both.  A long list then reads as a column of test names instead of a paragraph of them.
+
+    >>> _evidence_list(["ohsawa-fig5"])
+    'Evidence: `ohsawa-fig5`.'
+    >>> _evidence_list(["ohsawa-fig5", "tests/test_so3.py::test_hat"])
+    'Evidence: <br>`ohsawa-fig5`; <br>`test_hat` (test_so3).'
+    >>> _evidence_list([])
+    ''
+    """
+    if not evidence:
+        return ""
+    if len(evidence) == 1:
+        return f"Evidence: {_evidence(evidence[0])}."
+    return "Evidence: <br>" + "; <br>".join(_evidence(e) for e in evidence) + "."
+
+
 def myst_page(*, root: Path | None = None) -> str:
     """The book's ledger page (MyST Markdown), generated at every build (``make ledger-page``)."""
     ledgers = load_all(root=root, allow_missing=True)
@@ -117,11 +137,13 @@ def myst_page(*, root: Path | None = None) -> str:
         lines += ["| item | verdict | note and evidence |", "|---|---|---|"]
         for r in lg["items"]:
             verdict = r["verdict"] + (f" ({{ref}}`erratum <{r['errata']}>`)" if r["errata"] else "")
-            ev = "; ".join(_evidence(e) for e in r["evidence"])
             note = _cell(r["note"]).strip()
             if note and note[-1] not in ".;:!?)":
                 note += "."
-            both = " ".join(x for x in (note, f"Evidence: {ev}." if ev else "") if x) or "--"
+            ev = _evidence_list(r["evidence"])
+            # several entries start on a line of their own, below the note
+            sep = " <br>" if note and len(r["evidence"]) > 1 else " "
+            both = sep.join(x for x in (note, ev) if x) or "--"
             lines.append(f"| {r['item']} | {verdict} | {both} |")
         lines.append("")
     return "\n".join(lines)
