@@ -382,7 +382,8 @@ def trusted_start(L: float, value, tol: float, given=None, *, name: str, measure
     least singular value against ``maslov.START_TOL``); ``name``, ``measure``, ``why`` and ``tol_name``
     make the errors say which.
 
-    >>> trusted_start(1.0, lambda u: u, 0.1, name="t_min", measure="u", why="", tol_name="TOL")
+    >>> trusted_start(1.0, lambda u: u, 0.1, name="t_min", measure="u", why="",
+    ...               tol_name="TOL")
     0.125
     """
     if given is None:
