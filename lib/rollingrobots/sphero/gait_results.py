@@ -283,7 +283,7 @@ def store(*, n_starts: int = 10, seed: int = 0) -> None:
 # --- figures -------------------------------------------------------------------------------------
 
 def loops_figure(p, details: dict):
-    """Each target's optimal loop (and the other extremals, thin) in the shape plane, with its
+    """Each target's cheapest loop found (and the other extremals, thin) in the shape plane, with its
     reference loops dashed, over the heading psi = c (phi1 - phi2) of Ohsawa (8): a panel per
     target.
 
@@ -359,7 +359,8 @@ def attitude_figure(details: dict):
         ax.set_ylabel("$Y$")
         ax.set_zlabel("$Z$")
         ax.set_box_aspect((1, 1, 1))
-        ax.set_title(f"target {name}: body axes (circles: R = I, stars: R_target)")
+        ax.set_title(f"target {name}: body axes (circles: $R = I$, "
+                     + r"stars: $R_{\rm target}$)")
         ax.legend(fontsize=8, loc="upper left")
     return fig
 
@@ -373,8 +374,8 @@ def centre_figure(details: dict):
     for ax, (name, dt) in zip(axes, details.items()):
         x = dt["extremal"]["x"]
         ax.plot(x[:, 0], x[:, 1], lw=2)
-        ax.plot(0, 0, "go", label="x(0)")
-        ax.plot(*dt["target"]["x_target"], "r*", ms=12, label="x_target")
+        ax.plot(0, 0, "go", label=r"$\mathbf{x}(0)$")
+        ax.plot(*dt["target"]["x_target"], "r*", ms=12, label=r"$\mathbf{x}_{\rm target}$")
         ax.set_aspect("equal", adjustable="datalim")
         ax.set_xlabel("$x_1$ (nondimensional, units of $r$)")
         ax.set_ylabel("$x_2$ (nondimensional)")
