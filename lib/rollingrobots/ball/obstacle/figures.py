@@ -139,7 +139,7 @@ def bifurcation_figure(branches, folds, switch, other=None):
         ax.plot(switch["s"], switch["cost_left"], "*", color="gold", mec="k", ms=14,
                 label="switch (equal costs)")
     ax.set_xlabel(r"obstacle offset $s$ (radii; $s > 0$: obstacle left of the straight path)")
-    ax.set_ylabel("cost $J$ (3.40) (nondimensional)")
+    ax.set_ylabel("cost $J$ (3.41) (nondimensional)")
     ax.set_title("the traced families of the TPBVP (3.65) as the obstacle moves across the path")
     ax.legend(fontsize=8)
     return fig
@@ -190,7 +190,7 @@ def switches_figure(branches, switch, other, window=(-0.07, 0.04)):
     span = max(costs) - min(costs)
     ax.set_ylim(min(costs) - 0.1 * span, max(costs) + 0.1 * span)
     ax.set_xlabel(r"obstacle offset $s$ (radii; $s > 0$: obstacle left of the straight path)")
-    ax.set_ylabel("cost $J$ (3.40) (nondimensional)")
+    ax.set_ylabel("cost $J$ (3.41) (nondimensional)")
     ax.set_title("near the straight path: two kinds of extremal on each side, three switches")
     ax.legend(fontsize=8, loc="upper left")
     return fig
@@ -290,7 +290,7 @@ def morse_index_figure(families, folds=None, maxwell=None, index_points=None):
                        f"switch: equal costs, indices {maxwell['morse_index_left']} (left) and "
                        f"{maxwell['morse_index_right']} (right)"))
     ax.set_xlabel(r"obstacle offset $s$ (radii; $s > 0$: obstacle left of the straight path)")
-    ax.set_ylabel("cost $J$ (3.40) (nondimensional)")
+    ax.set_ylabel("cost $J$ (3.41) (nondimensional)")
     ax.set_title("the obstacle problem's extremals coloured by Morse index (reduced Hessian)")
     # outside the axes: inside, it covered the short stubs past the folds
     ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
