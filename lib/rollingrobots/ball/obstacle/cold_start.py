@@ -258,7 +258,7 @@ def kinds_figure(fam: OffsetFamily, s: float, pair: dict, other: dict):
             bx.plot(tt, (th[i] - th[i, 0]) / (2 * np.pi), style, color=col, lw=1.8,
                     label=rf"$\theta_{i + 1}$, {kind}")
     bx.axhline(0, color="k", lw=0.5)
-    bx.set_xlabel("t")
+    bx.set_xlabel(r"$t$ (nondimensional, unit $\sqrt{r/g}$)")
     bx.set_ylabel(r"$(\theta_i(t) - \theta_i(a))/2\pi$ (turns)")
     bx.set_title("the masses of the two right-passing extremals")
     bx.legend(fontsize=7, ncol=2)
