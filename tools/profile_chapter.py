@@ -105,10 +105,10 @@ def main_items(stats_file: str, top: int) -> dict:
                         for r in lib]}
 
 
-def profile(chapter: Path, top: int, fast: bool) -> dict:
+def profile(chapter: Path, top: int, fast: bool, keep: Path | None = None) -> dict:
     nb = jupytext.read(chapter)
     with tempfile.TemporaryDirectory() as tmp:
-        stats = str(Path(tmp) / "chapter.prof")
+        stats = str((keep or Path(tmp)) / f"{chapter.stem}.prof")
         nb.cells.insert(0, nbformat.v4.new_code_cell(START))
         nb.cells.append(nbformat.v4.new_code_cell(STOP.format(stats=stats)))
         # one BLAS thread, as the Makefile sets it for the build's kernels (unless set already)
@@ -137,13 +137,17 @@ def main(argv=None) -> int:
     ap.add_argument("--top", type=int, default=12, help="items per list (default: 12)")
     ap.add_argument("--fast", action="store_true", help="fast mode (ROLLINGROBOTS_FAST=1)")
     ap.add_argument("--out", type=Path, default=OUT, help=f"JSON file (default: {OUT.relative_to(ROOT)})")
+    ap.add_argument("--stats", type=Path, default=None,
+                    help="keep each chapter's cProfile statistics as DIR/NAME.prof (pstats reads them)")
     args = ap.parse_args(argv)
+    if args.stats is not None:
+        args.stats.mkdir(parents=True, exist_ok=True)
     for ch in args.chapters:
         if not ch.is_file():
             ap.error(f"{ch} is not a chapter file (give book/chapters/NAME.md)")
     notebooks = [ch for ch in args.chapters if ch.read_text().startswith("---\njupytext:")]
     for ch in notebooks:
-        rec = profile(ch.resolve(), args.top, args.fast)
+        rec = profile(ch.resolve(), args.top, args.fast, args.stats)
         data = json.loads(args.out.read_text()) if args.out.exists() else {}
         data.setdefault(ch.stem, {})[args.label] = rec
         args.out.write_text(json.dumps(data, indent=1, sort_keys=True) + "\n")

@@ -117,7 +117,8 @@ def sympy_to_casadi(exprs, symbols, values):
 
 
 def solve_trapezoidal(*, f, L, x, u, w, t, boundary, W=None, x_guess=None, u_guess=None, x_bounds=None,
-                      u_bounds=None, tol: float = 1e-9, max_iter: int = 500, verbose: bool = False) -> dict:
+                      u_bounds=None, tol: float = 1e-9, max_iter: int = 500, verbose: bool = False,
+                      derivatives: str = "structured", p=None, P=None) -> dict:
     """Solve the transcribed problem with IPOPT.
 
     Parameters
@@ -127,6 +128,15 @@ def solve_trapezoidal(*, f, L, x, u, w, t, boundary, W=None, x_guess=None, u_gue
     boundary : callable (x_0, x_N) -> CasADi column of equalities.
     x_guess (N + 1, nx), u_guess (N + 1, nu) : initial guess (default zeros).
     x_bounds, u_bounds : optional (lower, upper) arrays of length nx / nu.
+    p, P : optional CasADi SX parameters that ``f`` and ``L`` depend on, and their values (the
+        same at every node).  Numbers that change from solve to solve (an obstacle's centre, say)
+        passed this way leave f and L the same functions, so that what is compiled for them
+        (:mod:`rollingrobots.compiled`) serves every solve.
+    derivatives : ``"structured"`` (default) gives IPOPT the constraint Jacobian and the
+        Lagrangian's Hessian assembled node by node from CasADi's derivatives of f and L
+        (:func:`rollingrobots.direct_derivatives.structured_derivatives`: the same numbers up to
+        rounding, a few times cheaper to evaluate); ``"casadi"`` lets CasADi differentiate the
+        whole transcription itself (the reference the tests compare with).
 
     Returns a dict with ``t``, ``x`` (N+1, nx), ``u`` (N+1, nu), ``cost``, ``mu`` (N, nx) defect
     multipliers, ``iterations``, ``seconds``, ``max_violation``.  Raises :class:`DirectTranscriptionError`
@@ -137,9 +147,16 @@ def solve_trapezoidal(*, f, L, x, u, w, t, boundary, W=None, x_guess=None, u_gue
     t = np.asarray(t, float)
     if t.ndim != 1 or t.size < 3 or np.any(np.diff(t) <= 0):
         raise ValueError(f"t must be at least 3 increasing nodes; got shape {t.shape}")
+    if derivatives not in ("structured", "casadi"):
+        raise ValueError(f"derivatives must be 'structured' or 'casadi'; got {derivatives!r}")
     N1 = t.size
     nx, nu, nw = x.numel(), u.numel(), w.numel()
     W = np.zeros((N1, nw)) if W is None else np.asarray(W, float).reshape(N1, nw)
+    if p is not None:            # the parameters as per-node inputs that do not change along t
+        P = np.asarray(P, float).ravel()
+        if P.size != p.numel():
+            raise ValueError(f"P has {P.size} values for the {p.numel()} parameters p")
+        w, W, nw = ca.vertcat(w, p), np.hstack([W, np.tile(P, (N1, 1))]), nw + p.numel()
     F = ca.Function("f", [x, u, w], [f]).map(N1)
     Lf = ca.Function("L", [x, u, w], [L]).map(N1)
     # MX decision variables with the mapped dynamics as one function node: the NLP's derivatives are
@@ -159,6 +176,11 @@ def solve_trapezoidal(*, f, L, x, u, w, t, boundary, W=None, x_guess=None, u_gue
     # IPOPT's return status below; CasADi's one-line warning for it landed in the chapters' outputs
     opts = {"ipopt.tol": tol, "ipopt.max_iter": max_iter, "ipopt.print_level": 5 if verbose else 0,
             "print_time": False, "ipopt.sb": "yes", "show_eval_warnings": bool(verbose)}
+    if derivatives == "structured":
+        from rollingrobots.direct_derivatives import structured_derivatives
+
+        opts["jac_g"], opts["hess_lag"] = structured_derivatives(
+            f=f, L=L, x=x, u=u, w=w, t=t, W=W, boundary=boundary, X=X, U=U, z=z, g=g)
     bar = _bar(total=max_iter, desc="direct transcription (IPOPT)", unit="iter")
     if not bar.disable:       # the callback costs a little per iteration: only when a bar is drawn
         opts["iteration_callback"] = _IterationBar(z.numel(), g.numel(), bar)

@@ -25,6 +25,7 @@ from rollingrobots import paths as rr_paths
 from rollingrobots.ball import paths
 from rollingrobots.ball.ball_tpbvp import BallProblem, Obstacle
 from rollingrobots.ball.parameters import BallParameters
+from rollingrobots.ball.potential_casadi import obstacle_values, potential_sx
 from rollingrobots.continuation import BVPSolveError, solve_bvp_checked
 from rollingrobots.direct import mesh_richardson
 from rollingrobots.generated import ball_control_n3 as gen
@@ -34,20 +35,6 @@ __all__ = ["BallManeuver", "BVPSolveError", "cold_comparison", "pipeline_vs_stor
 NX = 15
 NY = 30
 NNU = 10
-
-
-def potential_sx(prob, x):
-    """The obstacles' potential (3.45) with (3.46) or (3.47) at the state symbols ``x`` (the
-    contact point z = x[13:15]), in CasADi symbols: the direct transcription's and the reduced
-    Hessian's (``rollingrobots.ball.obstacle.second_order``)."""
-    import casadi as ca
-
-    V = 0
-    for ob in prob.obstacles:
-        dist = ca.sqrt((x[13] - ob.center[0]) ** 2 + (x[14] - ob.center[1]) ** 2)
-        V += ob.height * (0.5 * (1 + ca.tanh(-(dist - ob.radius) / ob.eps)) if ob.kind == "tanh"
-                          else ca.fmax(0, ob.radius - dist) ** 4)
-    return V
 
 
 @dataclass(frozen=True)
@@ -135,10 +122,14 @@ class BallManeuver:
 
         prob = self.problem(mu)
         F, Lf, sig_f, psi_f = _casadi_model(self.robot)
-        par = ca.DM(prob.vector)
         tg = ca.DM(self.targets)
         x, u, w = ca.SX.sym("x", NX), ca.SX.sym("u", 3), ca.SX.sym("w", 2)
-        V = potential_sx(prob, x)
+        # the model's parameters and the obstacles' as symbols (values P): f and L are then the
+        # same functions at every obstacle and mu, and are compiled once (rollingrobots.compiled)
+        par = ca.SX.sym("par", len(prob.vector))
+        q = ca.SX.sym("q", 5 * len(prob.obstacles))
+        V = potential_sx(prob, x, q)
+        P = np.concatenate([np.asarray(prob.vector, float), obstacle_values(prob)])
         N = int(intervals or self.direct_intervals)
         t = np.linspace(self.a, self.b, N + 1)
         if guess is None:                 # masses at rest, no rotation, the GC on the desired path
@@ -151,8 +142,9 @@ class BallManeuver:
             xg = np.column_stack([np.interp(t, guess["t"], guess["x"][:, k]) for k in range(NX)])
             ug = np.column_stack([np.interp(t, guess["t"], guess["u"][:, k]) for k in range(3)])
         sol = solve_trapezoidal(f=F(x, u, w, par), L=Lf(x, u, w, par, V), x=x, u=u, w=w, t=t, W=self.z_d(t),
-                                boundary=lambda xa, xb: ca.vertcat(sig_f(xa, tg), psi_f(xb, tg, par)),
-                                x_guess=xg, u_guess=ug, max_iter=1000)
+                                boundary=lambda xa, xb: ca.vertcat(sig_f(xa, tg), psi_f(xb, tg,
+                                                                                    ca.DM(prob.vector))),
+                                x_guess=xg, u_guess=ug, max_iter=1000, p=ca.vertcat(par, q), P=P)
         sol["lambda"] = costate_estimate(sol)
         sol["mu"] = mu
         return sol
