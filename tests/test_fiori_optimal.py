@@ -399,3 +399,38 @@ def test_riccati_certificate_of_the_shot_extremal(small, small_shot):
     assert cert["end_lagrangian_defect"] < 1e-10
     bad = OI.riccati_certificate(man, small_shot, penalties=(-1e4,))
     assert not bad["certified"] and 0.0 < bad["runs"][0]["blow_up_time"] < man.T
+
+
+def test_buffered_callbacks_give_the_casadi_dm_path_bitwise(small):
+    """The fast path of the Jacobi fields' and the Riccati equation's right-hand sides
+    (optimal_indirect._quat_fast, the buffer interface of _Buffered, the Jacobian-only
+    _accessory_callbacks; confirm's u* and H* through _Buffered) returns exactly
+    (tolerance 0) what the CasADi calls with DM arguments and so3.rot_to_quat return, on
+    rotations that are exact or 1e-9 off (as an integrated R is), in all four of Shepperd's
+    branches; a matrix that is no rotation still raises so3's error."""
+    from rollingrobots.yoke import optimal_indirect as OI
+
+    man, _ = small
+    cs = OI.canonical_system(man)
+    field, jacobian, _ = OI._callbacks(man)
+    om_only, jac_only = OI._accessory_callbacks(man)
+    rng = np.random.default_rng(3)
+    branches = set()
+    for k in range(80):
+        R = so3.expm_so3(rng.normal(size=3) * (0.3 if k < 10 else 2.5))
+        R = R + (k % 2) * 1e-9 * rng.normal(size=(3, 3))
+        y, p = rng.normal(size=OI.NY), rng.normal(size=3 + OI.NY)
+        q = OI._quat(R)
+        branches.add(int(np.argmax([np.trace(R), *np.diag(R)])))
+        assert np.array_equal(OI._quat_fast(R), q)
+        v, J = (np.asarray(a) for a in cs["field_and_jacobian"](q, y, p[:3], p[3:]))
+        assert np.array_equal(np.concatenate(field(0.0, R, y, p)), v.ravel())
+        assert np.array_equal(jacobian(0.0, R, y, p), J)
+        assert np.array_equal(jac_only(0.0, R, y, p), J)
+        assert np.array_equal(om_only(0.0, R, y, p)[0], v.ravel()[:3])
+        for name in ("u", "H"):                               # confirm's two functions
+            got = OI._Buffered(cs[name])(OI._quat_fast(R), y, p[:3], p[3:])[0]
+            assert np.array_equal(got, np.asarray(cs[name](q, y, p[:3], p[3:])))
+    assert branches == {0, 1, 2, 3}
+    with pytest.raises(ValueError, match="not a rotation"):
+        OI._quat_fast(2.0 * np.eye(3))

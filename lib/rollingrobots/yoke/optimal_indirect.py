@@ -77,6 +77,8 @@ the 9 end rows; Sylvester's law of inertia makes the count the basis's.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from rollingrobots import so3
@@ -166,31 +168,109 @@ def _quat(R):
     return so3.rot_to_quat(np.asarray(R), atol=1e-6)
 
 
+def _quat_fast(R):
+    """:func:`_quat` of one matrix (the same check, ``so3.rot_to_quat``'s Shepperd formulas in the
+    same order, so the same float64 quaternion), on Python floats: the right-hand sides of the
+    Jacobi fields and of the Riccati equation need it ~50 000 times, where the array version's
+    ~50 us a call were a tenth of the fiori_optimal chapter."""
+    (a, b, c), (d, e, f), (g, h, i) = np.asarray(R, dtype=float).tolist()
+    gram = (a * a + d * d + g * g - 1.0, b * b + e * e + h * h - 1.0, c * c + f * f + i * i - 1.0,
+            a * b + d * e + g * h, a * c + d * f + g * i, b * c + e * f + h * i)
+    det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+    if not (max(abs(v) for v in gram) <= 1e-6 and abs(det - 1.0) <= 1e-6):
+        return _quat(R)                            # raises so3's error (or decides the rounding)
+    tr = a + e + i
+    k = max(range(4), key=(tr, a, e, i).__getitem__)    # the first largest, as numpy's argmax
+    if k == 0:
+        s = math.sqrt(1.0 + tr) * 2.0
+        q = (0.25 * s, (h - f) / s, (c - g) / s, (d - b) / s)
+    elif k == 1:
+        s = math.sqrt(1.0 + a - e - i) * 2.0
+        q = ((h - f) / s, 0.25 * s, (b + d) / s, (c + g) / s)
+    elif k == 2:
+        s = math.sqrt(1.0 + e - a - i) * 2.0
+        q = ((c - g) / s, (b + d) / s, 0.25 * s, (f + h) / s)
+    else:
+        s = math.sqrt(1.0 + i - a - e) * 2.0
+        q = ((d - b) / s, (c + g) / s, (f + h) / s, 0.25 * s)
+    return np.array(q) if q[0] >= 0 else -np.array(q)
+
+
+class _Buffered:
+    """A CasADi Function of (q, y, mu, p) called through its buffer interface
+    (``Function.buffer()``, as :class:`rollingrobots.second_order_compiled.CompiledSystem`): the
+    arguments are copied into arrays it reads and the outputs read from arrays it writes, without
+    the conversion to and from ``casadi.DM`` (~80 us of the field's ~100 us a call).  Each output
+    is returned dense (a new array), as ``np.asarray(DM)`` returns it: the same numbers."""
+
+    def __init__(self, fn):
+        self._args = [np.zeros(fn.nnz_in(k)) for k in range(fn.n_in())]
+        self._res = [np.zeros(fn.nnz_out(k)) for k in range(fn.n_out())]
+        self._buffer, self._evaluate = fn.buffer()
+        for k, a in enumerate(self._args):
+            self._buffer.set_arg(k, memoryview(a))
+        for k, r in enumerate(self._res):
+            self._buffer.set_res(k, memoryview(r))
+        self._scatter = []
+        for k in range(fn.n_out()):
+            sp = fn.sparsity_out(k)
+            rows, cols = (np.asarray(v) for v in sp.get_triplet())
+            self._scatter.append(((sp.size1(), sp.size2()), rows, cols))
+
+    def __call__(self, *args):
+        for a, v in zip(self._args, args):
+            a[:] = np.ravel(v)
+        self._evaluate()
+        out = []
+        for r, (shape, rows, cols) in zip(self._res, self._scatter):
+            M = np.zeros(shape)
+            M[rows, cols] = r
+            out.append(M)
+        return out
+
+
 def _callbacks(man):
     """(field, jacobian, H_uu) in the calling convention of :mod:`rollingrobots.second_order`.
     The field and its Jacobian come from one CasADi call; the Jacobian is kept for the call with
     the same arguments that :func:`rollingrobots.second_order.jacobi_fields` makes next."""
     cs = canonical_system(man)
+    both, jac = _Buffered(cs["field_and_jacobian"]), _Buffered(cs["jacobian"])
     last = {}
 
     def key(t, R, y, p):
         return (t, np.asarray(R).tobytes(), np.asarray(y).tobytes(), np.asarray(p).tobytes())
 
     def field(t, R, y, p):
-        v, J = cs["field_and_jacobian"](_quat(R), y, p[:3], p[3:])
-        last["key"], last["J"] = key(t, R, y, p), np.asarray(J)
-        v = np.asarray(v).ravel()
+        v, J = both(_quat_fast(R), y, p[:3], p[3:])
+        last["key"], last["J"] = key(t, R, y, p), J
+        v = v.ravel()
         return v[:3], v[3:3 + NY], v[3 + NY:]
 
     def jacobian(t, R, y, p):
         if last.get("key") == key(t, R, y, p):
             return last["J"]
-        return np.asarray(cs["jacobian"](_quat(R), y, p[:3], p[3:]))
+        return jac(_quat_fast(R), y, p[:3], p[3:])[0]
 
     def H_uu(t, R, y, p):
         return np.asarray(cs["H_uu"](_quat(R), y, p[:3], p[3:]))
 
     return field, jacobian, H_uu
+
+
+def _accessory_callbacks(man):
+    """(field, jacobian) for :func:`rollingrobots.riccati.accessory_matrix`, which takes only
+    omega from the field: omega is y's omega_S (the field's first entries are y[2:5] itself), so
+    the Jacobian alone is evaluated, once per right-hand side of the Riccati equation."""
+    cs = canonical_system(man)
+    jac = _Buffered(cs["jacobian"])
+
+    def field(t, R, y, p):
+        return np.asarray(y)[2:5], None, None
+
+    def jacobian(t, R, y, p):
+        return jac(_quat_fast(R), y, p[:3], p[3:])[0]
+
+    return field, jacobian
 
 
 def _trivialise(q, lam):
@@ -425,9 +505,10 @@ def confirm(man: O.Maneuver, shot: dict) -> dict:
     cs = canonical_system(man)
     flow, T = shot["flow"], man.T
     t = np.linspace(0.0, T, 4001)
-    args = [(_quat(Rk), yk, pk[:3], pk[3:]) for Rk, yk, pk in (flow.state(s) for s in t)]
-    u = np.array([np.asarray(cs["u"](*a)).ravel() for a in args])
-    H = np.array([float(cs["H"](*a)) for a in args])
+    args = [(_quat_fast(Rk), yk, pk[:3], pk[3:]) for Rk, yk, pk in (flow.state(s) for s in t)]
+    u_at, H_at = _Buffered(cs["u"]), _Buffered(cs["H"])
+    u = np.array([u_at(*a)[0].ravel() for a in args])
+    H = np.array([float(H_at(*a)[0][0, 0]) for a in args])
     peak = float(np.max(np.abs(u)))
     if peak >= man.tau_max:
         raise ValueError(f"the extremal's largest torque {peak:.4g} reaches the motors' bound tau_max = "
@@ -461,7 +542,7 @@ def riccati_certificate(man: O.Maneuver, shot: dict, penalties=RICCATI_PENALTIES
     from rollingrobots import riccati as ric
     from rollingrobots import second_order as so
 
-    field, jacobian, _ = _callbacks(man)
+    field, jacobian = _accessory_callbacks(man)
     cs = canonical_system(man)
     flow, T = shot["flow"], man.T
     A = ric.accessory_matrix(flow, field, jacobian)
