@@ -533,3 +533,50 @@ def test_second_order_refuses_bad_input():
         conjugate.reduced_hessian_index(P, [0.0, 0, 0, 0] + LEAST_COST, 1)
     with pytest.raises(TypeError, match="SpheroParameters"):
         conjugate.full_field({"r": 1.0})
+
+
+@pytest.mark.parametrize("case", ["oscillating", "rotating"])
+def test_multistart_endpoint_is_the_last_point_of_the_exact_extremal(case):
+    """The multistart's endpoint (no theta, vartheta on the grid) is exact_extremal's last point:
+    the same quadrature, bit for bit."""
+    z0 = np.asarray(THM61_CASES[case], float)
+    end = extremals._endpoint_exact(P, z0[4:], 10.0, z0[:4])
+    full = extremals.exact_extremal(P, z0, np.linspace(0.0, 10.0, 401))
+    np.testing.assert_array_equal(end, np.concatenate([full["phi"][-1], full["x"][-1]]))
+
+
+def test_random_point_check_of_notation_evaluates_as_sympy_N_does():
+    """notation._at_points (lambdified mpmath, 40 digits) against sp.N(subs, 30) on an
+    expression with the trig functions, roots and parameters of the derivations, and _same's
+    verdicts: true for an identity expand does not settle, false for a perturbed one."""
+    import random
+
+    from rollingrobots.sphero import notation as N
+
+    e = (sp.sin(d.phi1 - d.phi2) ** 2 * d.rho / (d.w * (d.I_s + d.J)) + sp.sqrt(d.h) * sp.cos(d.phi1)
+         - sp.atan(d.J / d.r))
+    syms = sorted(e.free_symbols, key=str)
+    rnd = random.Random(1)
+    pts = [[sp.Rational(rnd.randint(11, 97), 37) for _ in syms] for _ in range(4)]
+    got = N._at_points(e, syms, pts)
+    want = [complex(sp.N(e.subs(dict(zip(syms, pt))), 30)) for pt in pts]
+    np.testing.assert_allclose(got, want, rtol=1e-25, atol=0)
+    ident = sp.sin(d.phi1 + d.phi2) - sp.sin(d.phi1) * sp.cos(d.phi2) - sp.cos(d.phi1) * sp.sin(d.phi2)
+    assert sp.expand(ident) != 0 and N._same(ident, sp.Integer(0))
+    assert not N._same(ident + 1e-6 * d.rho, sp.Integer(0))
+
+
+def test_angle_equations_check_fails_for_a_wrong_closed_form(monkeypatch):
+    """angle_equations compares the derived expressions with the claimed closed forms in raw
+    terms (pendulum._raw); a wrong claim (theta' with sin for cos) is caught."""
+    from rollingrobots.sphero import pendulum as pd
+
+    raw = pd._raw
+    monkeypatch.setattr(pd, "_raw", lambda e: raw(e.replace(sp.cos, sp.sin)))
+    pd.angle_equations.cache_clear()
+    try:
+        assert not pd.angle_equations()["ok"]
+    finally:
+        monkeypatch.setattr(pd, "_raw", raw)
+        pd.angle_equations.cache_clear()
+    assert pd.angle_equations()["ok"]

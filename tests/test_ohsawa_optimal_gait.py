@@ -360,3 +360,20 @@ def test_past_its_first_conjugate_time_both_checks_count_one():
     assert c.jacobi["multiplicities"] == [1] and c.second_order["morse_index"] == 1
     assert c.direct["negative"] == [1, 1]
     assert c.second_order["local_minimum"] is False
+
+
+def test_cancellation_check_agrees_with_simplify_and_refuses_nonzero():
+    """gait_derivation._cancels (numerator of together, expanded) says 0 only for 0: on the
+    released-attitude differences it agrees with sp.simplify (which the check replaces), and a
+    perturbed difference is not 0 for it nor for _zero."""
+    from rollingrobots.sphero import optimal
+
+    pm = optimal.pontryagin()
+    mc = gait_derivation.maximising_control()
+    zero = {s: 0 for s in gait_derivation.MU}
+    diff = mc["u_star"].subs(zero) - pm["u_star"]
+    assert all(gait_derivation._cancels(e) for e in diff)
+    assert sp.simplify(diff) == sp.zeros(2, 1)
+    assert gait_derivation._simplified(diff) == sp.simplify(diff)
+    bad = diff[0] + sp.sin(d.phi1) ** 2 + sp.cos(d.phi1) ** 2 - 1 + d.rho / 10**6
+    assert not gait_derivation._cancels(bad) and not gait_derivation._zero(bad)

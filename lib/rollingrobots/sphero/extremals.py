@@ -182,9 +182,17 @@ def _theta_of_vartheta(vt, vtd, kappa):
     return th, vtd * dth
 
 
+@lru_cache(maxsize=4)
+def _leggauss(order: int):
+    """Gauss--Legendre nodes and weights (``leggauss``, an eigenvalue problem: computed once)."""
+    x, wts = np.polynomial.legendre.leggauss(order)
+    x.flags.writeable = wts.flags.writeable = False
+    return x, wts
+
+
 def _gauss_cumulative(f, t: np.ndarray, order: int = 12) -> np.ndarray:
     """int_{t0}^{t_j} f for every grid point, Gauss--Legendre of ``order`` on each panel [t_j, t_{j+1}]."""
-    x, wts = np.polynomial.legendre.leggauss(order)
+    x, wts = _leggauss(order)
     a, b = t[:-1], t[1:]
     nodes = (a[:, None] + b[:, None]) / 2 + (b - a)[:, None] / 2 * x[None, :]
     vals = f(nodes)                                  # (panels, order, ...)
@@ -198,6 +206,12 @@ def exact_extremal(params: SpheroParameters, z0, t) -> dict:
     Raises :class:`HypothesisError` when a - 2(sqrt H - sigma_1) <= 0 (the change of variable
     (30) does not exist) or on the separatrix E = A.
     """
+    return _exact(params, z0, t, grid_angles=True)
+
+
+def _exact(params: SpheroParameters, z0, t, grid_angles: bool) -> dict:
+    """:func:`exact_extremal`; ``grid_angles=False`` leaves out theta, vartheta on the grid
+    (the multistart needs only phi(T), x(T): the same quadrature, one elliptic call less)."""
     z0 = _z(z0)
     t = np.asarray(t, float)
     if t.ndim != 1 or len(t) < 2 or np.any(np.diff(t) <= 0) or t[0] != 0:
@@ -225,6 +239,8 @@ def exact_extremal(params: SpheroParameters, z0, t) -> dict:
     phi_cap = np.array([z0[0] + z0[1], z0[0] - z0[1]]) + integ[:, :2]
     phi = np.stack([(phi_cap[:, 0] + phi_cap[:, 1]) / 2, (phi_cap[:, 0] - phi_cap[:, 1]) / 2], axis=1)
     x = z0[2:4] + integ[:, 2:]
+    if not grid_angles:
+        return {"t": t, "phi": phi, "x": x, "constants": k}
     th, thd, vt = angles(t)
     return {"t": t, "phi": phi, "x": x, "theta": th, "vartheta": vt, "constants": k}
 
@@ -260,7 +276,7 @@ def shoot(params: SpheroParameters, guess, *, T: float = 10.0, x_T=(1.0, 1.0), p
 
 def _endpoint_exact(params, unk, T, base):
     z0 = np.concatenate([base, unk])
-    sol = exact_extremal(params, z0, np.linspace(0.0, T, 401))
+    sol = _exact(params, z0, np.linspace(0.0, T, 401), grid_angles=False)
     return np.concatenate([sol["phi"][-1], sol["x"][-1]])
 
 

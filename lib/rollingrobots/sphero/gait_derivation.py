@@ -62,6 +62,29 @@ LATEX_NAMES = {**d.LATEX_NAMES, gamma1: r"\gamma_1", gamma2: r"\gamma_2", mu1: r
                u1: "u_1", u2: "u_2"}
 
 
+def _cancels(expr) -> bool:
+    """expr is 0 as a rational function of its symbols and sines, cosines (numerator of
+    ``together`` expanded): exact, and a few hundredths of a second where ``simplify`` of the same
+    differences took seconds.  False only means "not shown this way"."""
+    return sp.expand(sp.numer(sp.together(expr))) == 0
+
+
+def _zero(expr) -> bool:
+    """expr == 0 (scalar or matrix, entrywise): :func:`_cancels` first, ``symbolic.is_zero``
+    (simplify) only for an entry it leaves; the same verdict, an entry that cancels is 0."""
+    if isinstance(expr, sp.MatrixBase):
+        return all(_zero(e) for e in expr)
+    return _cancels(expr) or symbolic.is_zero(expr)
+
+
+def _simplified(expr):
+    """``sp.simplify(expr)``, entrywise for a matrix, except that an entry :func:`_cancels` shows
+    to be 0 is that 0 (what simplify returns for it, reached without simplify's search)."""
+    if isinstance(expr, sp.MatrixBase):
+        return expr.applyfunc(_simplified)
+    return sp.Integer(0) if _cancels(expr) else sp.simplify(expr)
+
+
 @lru_cache(maxsize=None)
 def control_hamiltonian():
     """H_c(phi, gamma, mu, p; u) and the pieces of (9)/(15) it is made of (step 1)."""
@@ -81,18 +104,18 @@ def maximising_control():
     ch = control_hamiltonian()
     Hc = ch["Hc"]
     hess = sp.hessian(Hc, list(U))
-    if sp.simplify(hess + sp.eye(2)) != sp.zeros(2, 2):
+    if not _zero(hess + sp.eye(2)):
         raise RuntimeError(f"H_c is not -|u|^2/2 + linear in u: Hessian {hess}")
     grad = sp.Matrix([sp.diff(Hc, ui) for ui in U])
     sol = sp.solve(list(grad), list(U), dict=True)[0]
     ustar = sp.Matrix([sol[u1], sol[u2]])
     closed = GAMMA - ch["A_so3"].T * MU - ch["A_R2"].T * P
-    if not symbolic.is_zero(ustar - closed):
+    if not _zero(ustar - closed):
         raise RuntimeError("u* is not gamma - A^so3 T mu - A^R2 T p")
     # H in the compact form |u*|^2 / 2 (its derivatives then keep the chain-rule structure, and the
     # generated code evaluates u* once), checked against H_c(u*) expanded
     H = (closed.T * closed)[0] / 2
-    if not symbolic.is_zero(sp.expand(Hc.subs(sol) - H)):
+    if not _zero(Hc.subs(sol) - H):
         raise RuntimeError("H_c(u*) != |u*|^2 / 2")
     return {"u_star": closed, "H": H, "u_star_solved": ustar}
 
@@ -176,10 +199,10 @@ def released_attitude_check() -> dict:
     mc = maximising_control()
     ce = costate_equations()
     full = sp.Matrix.vstack(ce["phi_dot"], ce["x_dot"], ce["gamma_dot"], ce["p_dot"]).subs(zero)
-    out = {"u*": sp.simplify(mc["u_star"].subs(zero) - pm["u_star"]),
-           "H": sp.simplify(mc["H"].subs(zero) - pm["H"]),
-           "(24)": sp.simplify(full - pm["rhs"]),
-           "mu'": sp.simplify(ce["mu_dot"].subs(zero))}
+    out = {"u*": _simplified(mc["u_star"].subs(zero) - pm["u_star"]),
+           "H": _simplified(mc["H"].subs(zero) - pm["H"]),
+           "(24)": _simplified(full - pm["rhs"]),
+           "mu'": _simplified(ce["mu_dot"].subs(zero))}
     return out
 
 

@@ -92,8 +92,11 @@ def to_paper(expr, rational: bool = False):
 
 
 def _same(x, y, trials: int = 3) -> bool:
-    """x == y: exactly if simplify says so, else at random points to 1e-10 (trig identities that
-    simplify does not find, e.g. products of sines of psi and delta)."""
+    """x == y: exactly if expand says so, else at random points to 1e-10 (trig identities that
+    expand does not find, e.g. products of sines of psi and delta).
+
+    The random points are rationals p/37; x - y and y are evaluated there by
+    :func:`_at_points` (40-digit mpmath, at least the 30 digits of ``sp.N(.., 30)``)."""
     diff = sp.sympify(x - y)
     if diff == 0 or sp.expand(diff) == 0:
         return True
@@ -101,11 +104,25 @@ def _same(x, y, trials: int = 3) -> bool:
 
     rnd = random.Random(0)
     syms = sorted(diff.free_symbols, key=str)
-    for _ in range(trials):
-        vals = {s: sp.Rational(rnd.randint(11, 97), 37) for s in syms}
-        if abs(complex(sp.N(diff.subs(vals), 30))) > 1e-10 * (1 + abs(complex(sp.N(y.subs(vals), 30)))):
+    points = [[sp.Rational(rnd.randint(11, 97), 37) for _ in syms] for _ in range(trials)]
+    for dv, yv in zip(_at_points(diff, syms, points), _at_points(sp.sympify(y), syms, points)):
+        if abs(dv) > 1e-10 * (1 + abs(yv)):
             return False
     return True
+
+
+def _at_points(expr, syms, points, dps: int = 40):
+    """complex(expr) at each point (values of ``syms``): one lambdified mpmath function at ``dps``
+    digits; substituting into a long expression and ``evalf`` cost ~1 s a point there, this ~3 ms.
+    Falls back to ``sp.N(expr.subs(..), 30)`` for what mpmath cannot evaluate."""
+    import mpmath
+
+    try:
+        f = sp.lambdify(syms, expr, "mpmath")
+        with mpmath.workdps(dps):
+            return [complex(f(*[mpmath.mpf(int(q.p)) / int(q.q) for q in pt])) for pt in points]
+    except (TypeError, ValueError, NameError, AttributeError, ZeroDivisionError):
+        return [complex(sp.N(expr.subs(dict(zip(syms, pt))), 30)) for pt in points]
 
 
 #: LaTeX names of every symbol the Ohsawa chapters display (no ``phid``, ``thetad_1``).

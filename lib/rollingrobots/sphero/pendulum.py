@@ -121,38 +121,42 @@ def hamiltonian_26() -> dict:
     return {"H": form, "Phi_dot": sp.Matrix([gt1 + gt2, gt1 - gt2]), "ok": ok}
 
 
+def _raw(claimed):
+    """A closed form in the paper's notation (c, Phi2, a) written out in the raw parameters and
+    wheel angles, as the derived expressions are (inverse of :func:`_polar` up to the polar p)."""
+    return N.from_paper(claimed.subs(a, d.r * d.rho * pnorm / d.h)).subs(Phi2, d.phi1 - d.phi2)
+
+
 @lru_cache(maxsize=None)
 def angle_equations() -> dict:
-    """(27)-(29): the angle theta, its rate theta' (29a) derived along (24), and (29b)."""
+    """(27)-(29): the angle theta, its rate theta' (29a) derived along (24), and (29b).
+
+    Each derived expression (in polar p, raw parameters) is compared with the claimed closed
+    form written out in the same raw terms (:func:`_raw`); the derived side is not first put
+    into the paper's notation (:func:`notation.to_paper`), whose simplification of these long
+    rational functions cost ~20 s and was shown nowhere: the check is the same identity."""
     u = optimal.pontryagin()["u_star"]
     s, dlt = u[0] + u[1], u[0] - u[1]
-    # (27): gamma~_1 + gamma~_2 = 2 sigma_1 - a sin(c phi_2 - delta), gamma~_1 - gamma~_2 = 2 sigma_2
+    pol = {optimal.p1: pnorm * sp.cos(delta), optimal.p2: pnorm * sp.sin(delta)}
     a_def = d.r * d.rho * pnorm / d.h
-    sum27 = _polar(s)
+    # (27): gamma~_1 + gamma~_2 = 2 sigma_1 - a sin(c phi_2 - delta), gamma~_1 - gamma~_2 = 2 sigma_2
+    sum27 = s.subs(pol)
     claimed_sum = 2 * sigma1 - a * sp.sin(N.C * Phi2 - delta)
-    chk = N.from_paper((sum27 - claimed_sum.subs(a, a_def)).subs(
-        sigma1, (optimal.gamma1 + optimal.gamma2) / 2).subs(Phi2, d.phi1 - d.phi2))
+    chk = sum27 - _raw(claimed_sum).subs(sigma1, (optimal.gamma1 + optimal.gamma2) / 2)
     ok = _zero(chk) and _zero(dlt - (optimal.gamma1 - optimal.gamma2))
     # d/dt (gamma~_1 - gamma~_2) along (24): the paper's intermediate step
-    ddt_diff = _polar(_ddt(dlt))
     claimed_ddt_diff = N.C * a * (gt1 + gt2) * sp.cos(N.C * Phi2 - delta)
-    chk2 = N.from_paper((ddt_diff - claimed_ddt_diff.subs({a: a_def, gt1 + gt2: sum27})
-                         .subs(gt1, sum27 - gt2)).subs(Phi2, d.phi1 - d.phi2))
-    ok = ok and _zero(chk2)
+    ok = ok and _zero(_ddt(dlt).subs(pol) - _raw(claimed_ddt_diff).subs(gt1, sum27 - gt2))
     # cot theta = (gamma~_1 + gamma~_2) / (gamma~_1 - gamma~_2), so theta' = -sin^2(theta) d/dt cot theta
     cot = s / dlt
     sin2 = dlt**2 / (s**2 + dlt**2)                        # (27): sin theta = dlt / (2 sqrt H)
     ddt_cot = _ddt(cot)
-    th_dot_paper = _polar(-sin2 * ddt_cot)
     claimed = N.C * a * sp.cos(N.C * Phi2 - delta)
-    chk3 = N.from_paper((th_dot_paper - claimed.subs(a, a_def)).subs(Phi2, d.phi1 - d.phi2))
-    ok = ok and _zero(chk3)
+    ok = ok and _zero((-sin2 * ddt_cot).subs(pol) - _raw(claimed))
     # the paper's form of d/dt cot theta: -(4H / (gamma~_1 - gamma~_2)^2) c a cos(c phi_2 - delta)
     claimed_cot = -4 * H / (gt1 - gt2) ** 2 * N.C * a * sp.cos(N.C * Phi2 - delta)
-    pol = {optimal.p1: pnorm * sp.cos(delta), optimal.p2: pnorm * sp.sin(delta)}
-    chk4 = N.from_paper((_polar(ddt_cot) - claimed_cot.subs({a: a_def, H: (s**2 + dlt**2).subs(pol) / 4})
-                         .subs({gt1: dlt.subs(pol), gt2: 0})).subs(Phi2, d.phi1 - d.phi2))
-    ok = ok and _zero(chk4)
+    ok = ok and _zero(ddt_cot.subs(pol) - _raw(claimed_cot).subs(
+        {H: (s**2 + dlt**2).subs(pol) / 4}).subs({gt1: dlt.subs(pol), gt2: 0}))
     return {
         "eq27a": sp.Eq(gt1 + gt2, claimed_sum), "eq27a_rhs": 2 * sp.sqrt(H) * sp.cos(theta),
         "eq27b": sp.Eq(gt1 - gt2, 2 * sigma2), "eq27b_rhs": 2 * sp.sqrt(H) * sp.sin(theta),
