@@ -26,6 +26,8 @@ them: z = (x_0, ..., x_N, u_0, ..., u_N), g = (d_0, ..., d_{N-1}, b).
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 from scipy import sparse
 
@@ -64,6 +66,58 @@ def _placed(rows, cols, weights, sources, shape, n_sources, upper=False):
     return sp, ca.DM(A)
 
 
+def _indices(nx, nu, N1):
+    """(node(k), ends): the z-indices of (x_k, u_k) at node k, and of (x_0, x_N)."""
+    def node(k):
+        return np.concatenate([k * nx + np.arange(nx), nx * N1 + k * nu + np.arange(nu)]).astype(np.int64)
+
+    return node, np.concatenate([np.arange(nx), (N1 - 1) * nx + np.arange(nx)]).astype(np.int64)
+
+
+@lru_cache(maxsize=16)
+def _jacobian_layout(nx, nu, h, dr, dc, nb, br, bc):
+    """(sparsity, A) of the constraint Jacobian: its nonzeros are A @ (df/d(x, u) at each node's
+    nonzeros, 1, the boundary Jacobian's nonzeros).  The same for every solve on one mesh (kept)."""
+    h, dr, dc, br, bc = (np.asarray(v) for v in (h, dr, dc, br, bc))
+    N = h.size
+    N1, ndf = N + 1, dr.size
+    node, ends = _indices(nx, nu, N1)
+    rows, cols, wts, src = [], [], [], []
+    one = ndf * N1                                # the index of the constant 1 in the sources
+    for k in range(N):
+        r0 = k * nx
+        for j, sgn in ((k, -1.0), (k + 1, 1.0)):             # +-I from x_{k+1} - x_k
+            rows.append(r0 + np.arange(nx)), cols.append(j * nx + np.arange(nx))
+            wts.append(np.full(nx, sgn)), src.append(np.full(nx, one))
+            # -h_k/2 df/d(x, u) at node j
+            rows.append(r0 + dr), cols.append(node(j)[dc])
+            wts.append(np.full(ndf, -0.5 * h[k])), src.append(j * ndf + np.arange(ndf))
+    rows.append(nx * N + br), cols.append(ends[bc])
+    wts.append(np.ones(br.size)), src.append(one + 1 + np.arange(br.size))
+    return _placed(np.concatenate(rows), np.concatenate(cols), np.concatenate(wts),
+                   np.concatenate(src), (nx * N + nb, nx * N1 + nu * N1), one + 1 + br.size)
+
+
+@lru_cache(maxsize=16)
+def _hessian_layout(nx, nu, N1, hr, hc, hbr, hbc):
+    """(sparsity, B) of the Lagrangian's Hessian (upper triangle): its nonzeros are B @ (each
+    node's Hessian nonzeros, the boundary term's).  The same for every solve on one mesh (kept)."""
+    hr, hc, hbr, hbc = (np.asarray(v, np.int64) for v in (hr, hc, hbr, hbc))
+    nh = hr.size
+    node, ends = _indices(nx, nu, N1)
+    rows, cols, wts, src = [], [], [], []
+    for k in range(N1):
+        rows.append(node(k)[hr]), cols.append(node(k)[hc])
+        wts.append(np.ones(nh)), src.append(k * nh + np.arange(nh))
+    rows.append(ends[hbr]), cols.append(ends[hbc])
+    wts.append(np.ones(hbr.size)), src.append(nh * N1 + np.arange(hbr.size))
+    # a node's triangle keeps its order in z (x_k before u_k, x_0 before x_N), so its entries
+    # land in the upper triangle; the filter only guards that
+    nz = nx * N1 + nu * N1
+    return _placed(np.concatenate(rows), np.concatenate(cols), np.concatenate(wts),
+                   np.concatenate(src), (nz, nz), nh * N1 + hbr.size, upper=True)
+
+
 def structured_derivatives(*, f, L, x, u, w, t, W, boundary, X, U, z, g):
     """``jac_g`` and ``hess_lag`` Functions for :func:`casadi.nlpsol` (its options of those names)
     of the transcription with dynamics ``f`` and running cost ``L`` (SX expressions of ``x``,
@@ -84,44 +138,19 @@ def structured_derivatives(*, f, L, x, u, w, t, W, boundary, X, U, z, g):
     xu = ca.vertcat(x, u)
     Wdm = ca.DM(np.asarray(W, float).reshape(N1, nw).T)
 
-    def ix(k):                                   # z-indices of x_k
-        return k * nx + np.arange(nx)
-
-    def node(k):                                 # z-indices of (x_k, u_k), a node's variables
-        return np.concatenate([ix(k), nx * N1 + k * nu + np.arange(nu)]).astype(np.int64)
-
-    ends = np.concatenate([ix(0), ix(N)]).astype(np.int64)      # z-indices of (x_0, x_N)
-
     # --- constraint Jacobian: the defects' blocks from df/d(x, u) at each node ----------------
     Df = ca.jacobian(f, xu)
-    dsp = Df.sparsity()
-    dr, dc = np.array(dsp.get_triplet()[0], np.int64), np.array(dsp.get_triplet()[1], np.int64)
-    ndf = dr.size
+    dr, dc = Df.sparsity().get_triplet()
     Dmap = jit(ca.Function("df", [x, u, w], [_nonzeros(Df)])).map(N1)
-    rows, cols, wts, src = [], [], [], []
-    one = ndf * N1                                # the index of the constant 1 in the sources
-    for k in range(N):
-        r0 = k * nx
-        for j, sgn in ((k, -1.0), (k + 1, 1.0)):             # +-I from x_{k+1} - x_k
-            rows.append(r0 + np.arange(nx)), cols.append(ix(j))
-            wts.append(np.full(nx, sgn)), src.append(np.full(nx, one))
-            # -h_k/2 df/d(x, u) at node j
-            rows.append(r0 + dr), cols.append(node(j)[dc])
-            wts.append(np.full(ndf, -0.5 * h[k])), src.append(j * ndf + np.arange(ndf))
     # the boundary rows, from the boundary function's own Jacobian in (x_0, x_N) (MX: the
     # callable is written for the MX variables of rollingrobots.direct)
     xa, xb = ca.MX.sym("xa", nx), ca.MX.sym("xb", nx)
     bnd = boundary(xa, xb)
     nb = bnd.numel()
     Jb = ca.jacobian(bnd, ca.vertcat(xa, xb))
-    bsp = Jb.sparsity()
-    br, bc = np.array(bsp.get_triplet()[0], np.int64), np.array(bsp.get_triplet()[1], np.int64)
+    br, bc = Jb.sparsity().get_triplet()
     Jb_fun = ca.Function("jb", [xa, xb], [_nonzeros(Jb)])
-    rows.append(nx * N + br), cols.append(ends[bc])
-    wts.append(np.ones(br.size)), src.append(one + 1 + np.arange(br.size))
-    n_src = one + 1 + br.size
-    jsp, A = _placed(np.concatenate(rows), np.concatenate(cols), np.concatenate(wts),
-                     np.concatenate(src), (nx * N + nb, nz), n_src)
+    jsp, A = _jacobian_layout(nx, nu, tuple(h), tuple(dr), tuple(dc), nb, tuple(br), tuple(bc))
     zs, ps = ca.MX.sym("x", nz), ca.MX.sym("p", 0)
     Xz = ca.reshape(zs[: nx * N1], nx, N1)
     Uz = ca.reshape(zs[nx * N1:], nu, N1)
@@ -133,25 +162,13 @@ def structured_derivatives(*, f, L, x, u, w, t, W, boundary, X, U, z, g):
     # --- Lagrangian Hessian: one node function, the boundary term apart ----------------------
     a, vk = ca.SX.sym("a"), ca.SX.sym("v", nx)
     Hn = ca.triu(ca.hessian(a * L + ca.dot(vk, f), xu)[0])
-    hsp = Hn.sparsity()
-    hr, hc = np.array(hsp.get_triplet()[0], np.int64), np.array(hsp.get_triplet()[1], np.int64)
-    nh = hr.size
+    hr, hc = Hn.sparsity().get_triplet()
     Hmap = jit(ca.Function("hn", [x, u, w, a, vk], [_nonzeros(Hn)])).map(N1)
-    rows, cols, wts, src = [], [], [], []
-    for k in range(N1):
-        rows.append(node(k)[hr]), cols.append(node(k)[hc])
-        wts.append(np.ones(nh)), src.append(k * nh + np.arange(nh))
     lb = ca.MX.sym("lb", nb)
     Hb = ca.triu(ca.hessian(ca.dot(lb, bnd), ca.vertcat(xa, xb))[0])
-    hbsp = Hb.sparsity()
-    hbr, hbc = np.array(hbsp.get_triplet()[0], np.int64), np.array(hbsp.get_triplet()[1], np.int64)
+    hbr, hbc = Hb.sparsity().get_triplet()
     Hb_fun = ca.Function("hb", [xa, xb, lb], [_nonzeros(Hb)])
-    rows.append(ends[hbr]), cols.append(ends[hbc])
-    wts.append(np.ones(hbr.size)), src.append(nh * N1 + np.arange(hbr.size))
-    # a node's triangle keeps its order in z (x_k before u_k, x_0 before x_N), so its entries
-    # land in the upper triangle; the filter only guards that
-    hsp_all, B = _placed(np.concatenate(rows), np.concatenate(cols), np.concatenate(wts),
-                         np.concatenate(src), (nz, nz), nh * N1 + hbr.size, upper=True)
+    hsp_all, B = _hessian_layout(nx, nu, N1, tuple(hr), tuple(hc), tuple(hbr), tuple(hbc))
     lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", nx * N + nb)
     M = ca.reshape(lam_g[: nx * N], nx, N)
     Mh = M * ca.repmat(ca.DM(h).T, nx, 1)
