@@ -453,3 +453,26 @@ def test_maslov_count_agrees_with_the_reduced_hessian_on_the_stub_of_trace_4(fam
     assert cert["second_order"]["morse_index"] == counts[0]
     assert set(cert["maslov"]["multiplicities"]) <= {1} and set(cert["maslov"]["directions"]) <= {-1}
     assert cert["maslov"]["isotropy"] < 1e-9
+
+
+def test_eliminated_inertia_equals_the_kkt_inertia_on_a_saddle(fam, cache):
+    """The reduced Hessian's inertia that family_index.direct_index reads (second_order's
+    elimination of the states: eigenvalues of Z^T H_L Z, Z orthonormal) against the KKT matrix's
+    (rollingrobots.reduced_hessian.inertia_kkt, Sylvester's law): the same counts on the
+    transcription of the stored member halfway between folds 1 and 2 (index 1: the family
+    between those folds is a saddle of the traced kind), sampled on 75 intervals."""
+    from scipy.interpolate import CubicSpline
+
+    from rollingrobots.ball.obstacle import second_order as bso
+    from rollingrobots import reduced_hessian as rh
+
+    s = float(cache["middle_s"])
+    man = fam.at(s)
+    t = np.linspace(man.a, man.b, 76)
+    Y = CubicSpline(cache["middle_t"], cache["middle_y"], axis=1)(t)
+    d = {"t": t, "x": Y[:bso.NX].T, "u": man.problem(1.0).control(Y, man.z_d(t)).T}
+    h = bso._transcription_sparse(man, d, 1.0)
+    elim = bso._inertia_eliminated(h["H_L"], h["J_g"], h["state_rows"], h["state_columns"])
+    kkt = rh.inertia_kkt(h["H_L"].toarray(), h["J_g"].toarray())
+    assert elim == kkt
+    assert elim[0] == 1 and elim[1] == 0

@@ -250,9 +250,12 @@ def direct_index(man, res, mu: float = 1.0) -> dict:
     """The second-order counts of the extremal ``res`` of ``man`` in the form of
     :func:`rollingrobots.ball.obstacle.second_order.certificate` (``cost``, ``second_order``,
     ``reduced_hessian`` per mesh, ``sigma_min_past_t_min``), with the reduced Hessian's inertia
-    from the KKT matrix (:func:`rollingrobots.reduced_hessian.inertia_kkt`: the same counts as
-    the certificate's SVD basis, by Sylvester's law; measured equal, (0, 0, 218), on the switch
-    pair's 75-interval transcription in 1.4 s of CPU against 15.7 s) of the trapezoidal
+    by the certificate's own elimination of the states
+    (:func:`rollingrobots.ball.obstacle.second_order.reduced_hessian_inertia`'s null space of the
+    constraint Jacobian: the eigenvalues of Z^T H_L Z for an orthonormal basis Z; the KKT
+    matrix's inertia, :func:`rollingrobots.reduced_hessian.inertia_kkt`, gives the same counts by
+    Sylvester's law, measured (0, 0, 218) and (0, 0, 443) at Fig. 3.3's sigmoid on 75 and 150
+    intervals, 0.06 s and 0.29 s against 0.66 s and 2.4 s of CPU) of the trapezoidal
     transcription at ``res`` itself sampled on the meshes ``REDUCED_HESSIAN_INTERVALS`` (75, 150)
     (multipliers by least squares; ``kkt_residual`` is the O(h^2) left over), and the
     Jacobi-field focal search beside it.  Unlike the certificate it starts no IPOPT solve,
@@ -269,7 +272,6 @@ def direct_index(man, res, mu: float = 1.0) -> dict:
     from rollingrobots import second_order as so
     from rollingrobots.ball.obstacle import maslov_fields as omf
     from rollingrobots.ball.obstacle import second_order as bso
-    from rollingrobots.reduced_hessian import inertia_kkt
 
     flow, search, _ = bso.jacobi_certificate(man, res, mu=mu)
     index = sum(m for t, m in zip(search.times, search.multiplicities) if t < flow.T * (1.0 - so.END_RTOL))
@@ -283,8 +285,8 @@ def direct_index(man, res, mu: float = 1.0) -> dict:
         t = np.linspace(man.a, man.b, int(N) + 1)
         Y = res.sol(t)
         d = {"t": t, "x": Y[:bso.NX].T, "u": man.problem(mu).control(Y, man.z_d(t)).T}
-        h = bso.transcription_hessian(man, d, mu)
-        neg, zero, pos = inertia_kkt(h["H_L"], h["J_g"])
+        h = bso._transcription_sparse(man, d, mu)
+        neg, zero, pos = bso._inertia_eliminated(h["H_L"], h["J_g"], h["state_rows"], h["state_columns"])
         meshes.append({"intervals": int(N), "negative": neg, "zero": zero, "positive": pos,
                        "kkt_residual": h["kkt_residual"]})
     return {"cost": float(man.cost(res)), "reduced_hessian": meshes,
