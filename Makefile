@@ -31,7 +31,7 @@ export OMP_NUM_THREADS ?= 1
 export MKL_NUM_THREADS ?= 1
 JB      := $(BIN)/jupyter-book
 
-.PHONY: all env lock html status-page ledger-page chapter test unit check-html check-generated generate bench profile mutation clean distclean chromium reproduce-slow pdf pdf-after-html tex lab api-page test-portable
+.PHONY: all env lock html status-page ledger-page chapter test unit check-html check-generated generate bench bench-chapters profile mutation clean distclean chromium reproduce-slow pdf pdf-after-html tex lab api-page test-portable
 
 all: html
 
@@ -208,6 +208,12 @@ check-generated: env
 # --- benchmarks --------------------------------------------------------------
 bench: env
 	$(BIN)/python tools/bench.py --out data/benchmarks/bench.json
+
+# A build's kernel seconds per chapter under a label: `make bench-chapters LABEL=after` after
+# `make html` on a fresh clone of an idle machine (data/benchmarks/chapter_seconds.json; the
+# benchmarks chapter sets the labels side by side)
+bench-chapters: env
+	$(BIN)/python tools/chapter_seconds.py --label $(LABEL) --jobs $(JOBS) $(if $(NOTE),--note "$(NOTE)")
 
 # Where each chapter's time goes: `make profile LABEL=before PROFILE="book/chapters/X.md ..."`
 # runs them under cProfile and writes their main items to data/benchmarks/profile.json (the
