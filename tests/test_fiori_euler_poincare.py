@@ -213,3 +213,30 @@ def test_symbolic_transcription_of_87_92_93_matches_the_numeric_one(rng):
         np.testing.assert_allclose(np.ravel(v87), vee(pr["87"]), rtol=1e-12, atol=1e-14)
         assert v92 == pytest.approx(pr["92"][2, 1], rel=1e-12, abs=1e-14)
         assert v93 == pytest.approx(pr["93"][0, 2], rel=1e-12, abs=1e-14)
+
+
+@pytest.mark.parametrize("form", ["book", "printed"])
+def test_derivatives_on_the_axes_equal_the_free_matrix_route(form):
+    """EP.derive puts the other matrices on the joint axes before it differentiates the
+    constrained Lagrangian in one matrix's entries (a speed-up); the result is the same SymPy
+    expression (structural equality, tolerance 0) as differentiating the Lagrangian of five free
+    matrices and substituting afterwards, for the shell's fiber derivative (87) and (95)'s
+    Jacobian in R_P (the others are built the same way; the generated module, compared by
+    ``make check-generated``, covers them all)."""
+    import sympy as sp
+
+    free, gam, v, w, (tY, tP, dY, dP), par, _ = EP._symbols()
+    OS, OY, OP, RY, RP = (free[n] for n in ("OS", "OY", "OP", "RY", "RP"))
+    ell = EP.reduced_lagrangian_matrix(form)
+    ell_c = ell.subs({v[i]: (par[1] * OS * gam)[i] for i in range(3)})
+    RYv = sp.Matrix([[1, 0, 0], [0, sp.cos(tY), -sp.sin(tY)], [0, sp.sin(tY), sp.cos(tY)]])
+    RPv = sp.Matrix([[sp.cos(tP), 0, sp.sin(tP)], [0, 1, 0], [-sp.sin(tP), 0, sp.cos(tP)]])
+    on_axes = {}
+    for M, val in ((OS, EP._hat(w)), (OY, dY * EP.SIG["Y"]), (OP, dP * EP.SIG["P"]), (RY, RYv),
+                   (RP, RPv)):
+        on_axes.update({M[i, j]: val[i, j] for i in range(3) for j in range(3)})
+    d = EP.derive(form)
+    old_S = sp.Matrix(EP._sigma(EP._jacobian_matrix(ell_c, OS))).xreplace(on_axes)
+    old_RP = sp.Matrix(EP._jacobian_matrix(ell_c, RP)).xreplace(on_axes)
+    assert d["Lambda_S"] == old_S
+    assert d["dlc_dRP"] == old_RP

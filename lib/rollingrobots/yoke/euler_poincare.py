@@ -158,20 +158,29 @@ def derive(form: str = "book") -> dict:
     ell = reduced_lagrangian_matrix(form)
     on_v = {v[i]: (r * OS * gam)[i] for i in range(3)}
     ell_c = ell.subs(on_v)                                                       # (40)
-    raw = {
-        "Lambda_S": _sigma(_jacobian_matrix(ell_c, OS)),
-        "Lambda_Y": _sigma_axis(_jacobian_matrix(ell_c, OY), SIG["Y"]),
-        "Lambda_P": _sigma_axis(_jacobian_matrix(ell_c, OP), SIG["P"]),
-        "dl_dgamma": sp.Matrix([sp.diff(ell, s) for s in gam]).subs(on_v),
-        "dl_dv": sp.Matrix([sp.diff(ell, s) for s in v]).subs(on_v),
-        "dlc_dRY": _jacobian_matrix(ell_c, RY),
-        "dlc_dRP": _jacobian_matrix(ell_c, RP),
-    }
     RYv = sp.Matrix([[1, 0, 0], [0, sp.cos(tY), -sp.sin(tY)], [0, sp.sin(tY), sp.cos(tY)]])
     RPv = sp.Matrix([[sp.cos(tP), 0, sp.sin(tP)], [0, 1, 0], [-sp.sin(tP), 0, sp.cos(tP)]])
-    on_axes = {}
-    for M, val in ((OS, _hat(w)), (OY, dY * SIG["Y"]), (OP, dP * SIG["P"]), (RY, RYv), (RP, RPv)):
-        on_axes.update({M[i, j]: val[i, j] for i in range(3) for j in range(3)})
+    axes = {id(M): {M[i, j]: val[i, j] for i in range(3) for j in range(3)}
+            for M, val in ((OS, _hat(w)), (OY, dY * SIG["Y"]), (OP, dP * SIG["P"]), (RY, RYv),
+                           (RP, RPv))}
+    on_axes = {s: e for sub in axes.values() for s, e in sub.items()}
+
+    def jacobian_on_axes(M):
+        # the other matrices are put on the joint axes before differentiating in M's entries
+        # (they are constants for that derivative): the same SymPy expressions after the
+        # substitution below (tests/test_fiori_euler_poincare.py compares them), in ~1/3 of
+        # the time of differentiating the free-matrix Lagrangian 45 times
+        rest = {s: e for key, sub in axes.items() if key != id(M) for s, e in sub.items()}
+        return _jacobian_matrix(ell_c.xreplace(rest), M)
+    raw = {
+        "Lambda_S": _sigma(jacobian_on_axes(OS)),
+        "Lambda_Y": _sigma_axis(jacobian_on_axes(OY), SIG["Y"]),
+        "Lambda_P": _sigma_axis(jacobian_on_axes(OP), SIG["P"]),
+        "dl_dgamma": sp.Matrix([sp.diff(ell, s) for s in gam]).subs(on_v),
+        "dl_dv": sp.Matrix([sp.diff(ell, s) for s in v]).subs(on_v),
+        "dlc_dRY": jacobian_on_axes(RY),
+        "dlc_dRP": jacobian_on_axes(RP),
+    }
     d = {k: sp.Matrix(val).xreplace(on_axes) for k, val in raw.items()}
     OSv = _hat(w)
     gdot = -OSv * gam                                                            # (39)
