@@ -458,3 +458,48 @@ def test_batched_steering_residual_equals_the_one_loop_residual():
     assert len(runs) == 2
     np.testing.assert_allclose(R[3], R1, rtol=0, atol=1e-14)
     np.testing.assert_allclose(x[3], x1, rtol=0, atol=1e-14)
+
+
+def test_area_rule_from_the_generic_form_is_the_direct_integral_of_B():
+    """area_rule_rectangle integrates K (cos, sin)(k (phi1 - phi2)) with K, k symbols and
+    substitutes the values read off B^R2; the result is the very expression (structurally equal)
+    that integrating B^R2 itself and simplifying gives."""
+    _, B = cv.local_curvature()
+    inner = sp.integrate(B, (d.phi2, 0, cv.beta))
+    direct = sp.simplify(-sp.integrate(inner, (d.phi1, 0, cv.alpha)))
+    assert cv.area_rule_rectangle() == direct
+
+
+def test_generic_rank_of_the_span_matrix_is_sympys_simplifying_rank():
+    """curvature._generic_rank (full rank at one exact rational point, else SymPy) gives
+    M.rank(simplify=True) on [A_1 A_2 B], and falls back to SymPy for a matrix of lower rank."""
+    M, rank = cv.span_in_g()
+    assert rank == M.rank(simplify=True) == 3
+    low = sp.Matrix.hstack(M[:, 0], M[:, 1], M[:, 0] + sp.cos(d.phi1) * M[:, 1])
+    assert cv._generic_rank(low) == low.rank(simplify=True) == 2
+
+
+def test_curvature_is_what_simplify_gives_of_the_structure_equation():
+    """local_curvature factors the terms of Cartan's structure equation (factor_terms) where it
+    called sp.simplify: the same expressions."""
+    from rollingrobots import symbolic
+
+    cf = d.connection_forms()
+    A, AR = cf["A_so3"], cf["A_R2"]
+    B_so3 = symbolic.cartan_curvature(A[:, 0], A[:, 1], d.phi1, d.phi2, symbolic.so3_structure_constants())
+    B_R2 = symbolic.cartan_curvature(AR[:, 0], AR[:, 1], d.phi1, d.phi2)
+    assert cv.local_curvature() == (sp.simplify(B_so3), sp.simplify(B_R2))
+
+
+def test_larc_fraction_field_matrix_is_sympys_from_matrix():
+    """curvature._fraction_field_matrix builds the DomainMatrix of the general LARC matrix over
+    the very domain DomainMatrix.from_Matrix constructs, with equal entries, so the same det."""
+    from sympy.polys.matrices import DomainMatrix
+
+    psi = d.spin_constraint_solution()["psi"]
+    C, S = sp.symbols("C S", real=True)
+    M = cv.larc_matrix().subs({sp.cos(psi): C, sp.sin(psi): S})
+    got, want = cv._fraction_field_matrix(M), DomainMatrix.from_Matrix(M)
+    assert got.domain == want.domain and got.shape == want.shape
+    assert got.to_Matrix() == want.to_Matrix()
+    assert got.det() == want.det()

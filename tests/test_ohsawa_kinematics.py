@@ -292,3 +292,20 @@ def test_constant_control_at_integer_times_keeps_its_values():
     u = model.constant_control(0.5, -1.5)
     np.testing.assert_array_equal(u(0), [0.5, -1.5])
     np.testing.assert_array_equal(u(np.arange(3)), [[0.5, -1.5]] * 3)
+
+
+def test_targeted_rewrites_of_the_derivation_give_what_simplify_gave():
+    """solve_wheel_constraints and connection_forms use trigsimp/factor/expand (and no call where
+    simplify changed nothing) in place of sp.simplify: every output is the very expression
+    (structurally equal) that sp.simplify gave at that step."""
+    Y, b = d.wheel_constraint_system()
+    sw = d.solve_wheel_constraints()
+    YtY = sp.simplify(Y.T * Y)
+    om = sp.simplify(YtY.inv() * (Y.T * b))
+    assert sw["YtY"] == YtY
+    assert sw["det_YtY"] == sp.factor(sp.simplify(YtY.det()))
+    assert sw["omega"] == om
+    assert sw["residual"] == sp.simplify(Y * om - b) == sp.zeros(6, 1)
+    cf = d.connection_forms()
+    for name in ("A_so3", "A_R2"):
+        assert cf[name] == sp.simplify(cf[name])

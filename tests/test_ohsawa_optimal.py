@@ -580,3 +580,26 @@ def test_angle_equations_check_fails_for_a_wrong_closed_form(monkeypatch):
         monkeypatch.setattr(pd, "_raw", raw)
         pd.angle_equations.cache_clear()
     assert pd.angle_equations()["ok"]
+
+
+def test_forward_search_evaluates_the_fields_once_a_time_and_finds_the_same(third_extremal):
+    """conjugate._forward shares one evaluation of the Jacobi fields between M(t) and its column
+    scales; the search is the one with two evaluations, to the last bit."""
+    from rollingrobots import second_order as so
+    from rollingrobots.sphero import conjugate
+
+    flow = conjugate._flow(P, third_extremal, 10.0)
+    n = flow.n
+
+    def M(t):
+        J = flow.fundamental(t)[:, n:]
+        return np.vstack([J[3:n], J[n:n + 3]])
+
+    def scale(t):
+        return np.linalg.norm(flow.fundamental(t)[:, n:], axis=0)
+
+    want = so.find_conjugate_times(M, flow.T, scale=scale, extra_times=flow.steps)
+    got = conjugate._forward(flow)
+    assert got.times == want.times and got.multiplicities == want.multiplicities
+    np.testing.assert_array_equal(got.scaled_det, want.scaled_det)
+    np.testing.assert_array_equal(got.sigma_min, want.sigma_min)

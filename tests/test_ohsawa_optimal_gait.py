@@ -377,3 +377,16 @@ def test_cancellation_check_agrees_with_simplify_and_refuses_nonzero():
     assert gait_derivation._simplified(diff) == sp.simplify(diff)
     bad = diff[0] + sp.sin(d.phi1) ** 2 + sp.cos(d.phi1) ** 2 - 1 + d.rho / 10**6
     assert not gait_derivation._cancels(bad) and not gait_derivation._zero(bad)
+
+
+def test_extremal_path_memo_is_the_flow_itself():
+    """gait._path_flow remembers extremal_path's flow within the process: a second call returns
+    the same (read-only) arrays, equal bit for bit to a fresh gait.flow of the same arguments."""
+    y0 = np.concatenate([[0, 0, 0, 0], [1.0, -0.5], [0.2, -0.1, 0.3], [1.5, 0.5]])
+    first = gait._path_flow(P, y0, 2.0, 40)
+    again = gait._path_flow(P, y0.copy(), 2.0, 40)
+    fresh = gait.flow(P, y0, 2.0, 40)
+    assert again is first
+    for k in ("t", "y", "Q"):
+        np.testing.assert_array_equal(first[k], fresh[k])
+        assert not first[k].flags.writeable

@@ -218,13 +218,20 @@ def _forward(flow, t_min=None):
     (block triangular at mu = 0) the zeros of det dq(t)/dP(0), the conjugate times from the
     start of the fixed-end reduced problem."""
     n = flow.n
+    last = [None, None]
+
+    def fields(t):
+        # the search asks for M(t) and then scale(t) at the same t: one evaluation of the fields
+        if last[0] is None or last[0] != t:
+            last[:] = [t, flow.fundamental(t)[:, n:]]
+        return last[1]
 
     def M(t):
-        J = flow.fundamental(t)[:, n:]
+        J = fields(t)
         return np.vstack([J[3:n], J[n:n + 3]])
 
     def scale(t):
-        return np.linalg.norm(flow.fundamental(t)[:, n:], axis=0)
+        return np.linalg.norm(fields(t), axis=0)
 
     return so.find_conjugate_times(M, flow.T, scale=scale, t_min=t_min,
                                    extra_times=flow.steps)

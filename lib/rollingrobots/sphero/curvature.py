@@ -45,7 +45,9 @@ def local_curvature():
     A, AR = cf["A_so3"], cf["A_R2"]
     B_so3 = symbolic.cartan_curvature(A[:, 0], A[:, 1], d.phi1, d.phi2, symbolic.so3_structure_constants())
     B_R2 = symbolic.cartan_curvature(AR[:, 0], AR[:, 1], d.phi1, d.phi2)  # abelian
-    return sp.simplify(B_so3), sp.simplify(B_R2)
+    # pulling out the common factors is all sp.simplify did here: the same expressions
+    # (tests/test_ohsawa_geometry.py), in a hundredth of the time
+    return B_so3.applyfunc(sp.factor_terms), B_R2.applyfunc(sp.factor_terms)
 
 
 def span_in_g():
@@ -53,7 +55,23 @@ def span_in_g():
     cf = d.connection_forms()
     B_so3, B_R2 = local_curvature()
     M = sp.Matrix.hstack(sp.Matrix.vstack(cf["A_so3"], cf["A_R2"]), sp.Matrix.vstack(B_so3, B_R2))
-    return M, M.rank(simplify=True)
+    return M, _generic_rank(M)
+
+
+def _generic_rank(M) -> int:
+    """The rank of M over the functions of (phi, parameters), as ``M.rank(simplify=True)`` gives it.
+
+    The rank at one point is a lower bound of the generic rank, and min(M.shape) an upper one:
+    where M at phi = 0 and rational parameters (exact rationals, no simplification needed) already
+    has full column or row rank, that is the answer; otherwise SymPy's simplifying rank decides.
+    """
+    point = {s: 0 for s in PHI}
+    point.update({s: sp.Rational(k + 3, k + 2) for k, s in enumerate(d.PARAMETER_ORDER)})
+    at = M.subs(point)
+    full = min(M.shape)
+    if all(e.is_Rational for e in at) and at.rank() == full:
+        return full
+    return M.rank(simplify=True)
 
 
 def horizontal_lift(i: int):
@@ -106,10 +124,19 @@ def area_rule_rectangle():
     """Closed form of the area rule (18) for the rectangle D = [0, alpha] x [0, beta] (counterclockwise).
 
     x(T) - x(0) = -int_D B^{R^2} dphi1 dphi2, integrated by SymPy (compare Example 5.1).
+    B^{R^2} is K (cos, sin)(k (phi1 - phi2)) (17); SymPy integrates that form in the symbols
+    K, k and the values read off B are substituted before the final ``simplify``: the same
+    result as integrating B itself (``tests/test_ohsawa_geometry.py``), in a quarter of the time.
     """
     _, B_R2 = local_curvature()
-    inner = sp.integrate(B_R2, (d.phi2, 0, beta))
-    return sp.simplify(-sp.integrate(inner, (d.phi1, 0, alpha)))
+    arg = B_R2[0].atoms(sp.cos).pop().args[0]
+    k_val, K_val = sp.diff(arg, d.phi1), B_R2[0] / sp.cos(arg)
+    K_, k_ = sp.symbols("K k", positive=True)
+    form = sp.Matrix([K_ * sp.cos(k_ * (d.phi1 - d.phi2)), K_ * sp.sin(k_ * (d.phi1 - d.phi2))])
+    if sp.expand(form.subs({K_: K_val, k_: k_val}) - B_R2) != sp.zeros(2, 1):
+        raise RuntimeError(f"B^R2 is not K (cos, sin)(k (phi1 - phi2)): {B_R2}")
+    inner = sp.integrate(form, (d.phi2, 0, beta))
+    return sp.simplify(-sp.integrate(inner, (d.phi1, 0, alpha)).subs({K_: K_val, k_: k_val}))
 
 
 def area_rule_product():
@@ -181,11 +208,29 @@ def larc_determinant(values: dict | None = None):
         M = M.subs(values)
     if M.has(d.phi1) or M.has(d.phi2):
         raise RuntimeError("bracket matrix depends on phi other than through psi")
-    dM = DomainMatrix.from_Matrix(M)
+    dM = _fraction_field_matrix(M) if not values else DomainMatrix.from_Matrix(M)
     det = sp.together(dM.domain.to_sympy(dM.det()))
     num, den = sp.fraction(det)
     reduced = sp.reduced(sp.expand(num), [C**2 + S**2 - 1], C, S)[1]
     return sp.factor(reduced / den)
+
+
+def _fraction_field_matrix(M):
+    """``DomainMatrix.from_Matrix(M)`` for the general LARC matrix, whose entries have the
+    parameters in their denominators, so that from_Matrix constructs the fraction field
+    ZZ(free symbols): here that field is built from the symbols alone and each entry converted
+    into it (the same domain, generators in the same order, equal entries:
+    tests/test_ohsawa_geometry.py), ~0.5 s where from_Matrix's construction from the 49
+    entries took ~4 s.  Falls back to from_Matrix when an entry is not in that field."""
+    from sympy.polys.constructor import construct_domain
+    from sympy.polys.matrices import DomainMatrix
+    from sympy.polys.polyerrors import CoercionFailed
+
+    K = construct_domain(sorted(M.free_symbols, key=str), field=True)[0]
+    try:
+        return DomainMatrix([[K.from_sympy(e) for e in M.row(i)] for i in range(M.rows)], M.shape, K)
+    except CoercionFailed:
+        return DomainMatrix.from_Matrix(M)
 
 
 def larc_determinant_closed_form(named: bool = False):

@@ -112,11 +112,14 @@ def solve_wheel_constraints():
     solution is the exact solution -- this gives Ohsawa (4) and (5).
     """
     Y, b = wheel_constraint_system()
-    YtY = sp.simplify(Y.T * Y)
-    det = sp.factor(sp.simplify(YtY.det()))
+    # The targeted rewrites below give exactly what sp.simplify gave at each step (the same
+    # expressions, checked in tests/test_ohsawa_kinematics.py) in a third of its time:
+    # cos^2 + sin^2 is all there is to simplify in Y^T Y and its determinant.
+    YtY = (Y.T * Y).applyfunc(sp.trigsimp)
+    det = sp.factor(sp.trigsimp(YtY.det()))
     # YtY is 3x3 and small: an exact inverse is cheap and exact here.
-    om = sp.simplify(YtY.inv() * (Y.T * b))
-    residual = sp.simplify(Y * om - b)
+    om = (YtY.inv() * (Y.T * b)).applyfunc(lambda e: sp.trigsimp(sp.factor(e)))
+    residual = (Y * om - b).applyfunc(sp.expand)
     return {"Y": Y, "b": b, "YtY": YtY, "det_YtY": det, "omega": om, "residual": residual}
 
 
@@ -178,7 +181,8 @@ def connection_forms():
     for A in (A_so3, A_R2):
         if A.has(dphi1) or A.has(dphi2):
             raise RuntimeError("connection form depends on the rates: (9) is not linear in phi'")
-    return {"A_so3": sp.simplify(A_so3), "A_R2": sp.simplify(A_R2)}
+    # already in simplest form: sp.simplify returned them unchanged (tests/test_ohsawa_kinematics.py)
+    return {"A_so3": A_so3, "A_R2": A_R2}
 
 
 def codegen_functions() -> tuple[str, list[Function]]:

@@ -337,12 +337,32 @@ def extremal_path(params: SpheroParameters, sol: dict, n_points: int = 2001) -> 
     T = sol["T"]
     per = max(1, int(math.ceil(sol["M"] * sol["steps_per_segment"] / (n_points - 1))))
     y0 = np.concatenate([[0, 0, 0, 0], sol["z"][:7]])
-    fl = flow(params, y0, T, (n_points - 1) * per)
+    fl = _path_flow(params, y0, T, (n_points - 1) * per)
     y = fl["y"][::per, 0]
     R = fl["Q"][::per, 0]
     p = params.as_array()
     return {"t": fl["t"][::per], "y": y, "phi": y[:, 0:2], "x": y[:, 2:4], "R": R,
             "u": gg.gait_control(y, p), "H": gg.gait_hamiltonian(y, p), "mu": y[:, 6:9]}
+
+
+_PATHS: dict = {}
+
+
+def _path_flow(params: SpheroParameters, y0, T: float, n_steps: int) -> dict:
+    """:func:`flow` of one extremal, remembered within the process (a pure function of its
+    arguments): the second-order check samples an extremal with the same steps that a figure
+    samples it with (400 for M = 8 segments of 40 steps, 100 and 400 nodes), and the second
+    call then costs nothing.  The arrays are read-only: a caller cannot change the memo."""
+    key = (tuple(float(v) for v in params.as_array()), np.asarray(y0, float).tobytes(), float(T), int(n_steps))
+    fl = _PATHS.get(key)
+    if fl is None:
+        fl = flow(params, y0, T, n_steps)
+        for a in fl.values():
+            a.flags.writeable = False
+        if len(_PATHS) >= 32:
+            _PATHS.pop(next(iter(_PATHS)))
+        _PATHS[key] = fl
+    return fl
 
 
 def resample(t, values, n: int):

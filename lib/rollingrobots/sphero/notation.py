@@ -19,6 +19,8 @@ J*c*(-dphi1 + dphi2)/I_s
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import sympy as sp
 
 from rollingrobots.sphero import derivation as d
@@ -37,6 +39,7 @@ def from_paper(expr):
     return sp.sympify(expr).subs(PSI, C * (d.phi1 - d.phi2)).subs(C, _C_EXPR)
 
 
+@lru_cache(maxsize=4096)
 def _trig_psi(e):
     """sin/cos whose argument is a rational multiple of c (phi1 - phi2), plus a remainder."""
     arg = e.args[0]
@@ -51,8 +54,13 @@ def _trig_psi(e):
     return e
 
 
+@lru_cache(maxsize=4096)
 def _pull_c(m):
-    """In a product, trade the factors rho / (2 w (I_s + J)) for c / I_s as often as they occur."""
+    """In a product, trade the factors rho / (2 w (I_s + J)) for c / I_s as often as they occur.
+
+    (This and :func:`_trig_psi` are pure functions of a SymPy expression, remembered within the
+    process: the same products and sines recur across the displays, e.g. every entry of u*, H_c
+    and their Jacobians, and each would cost a ``simplify`` again.)"""
     if not m.is_Mul:
         return m
     pw = m.as_powers_dict()
