@@ -460,3 +460,20 @@ def test_jacobian_from_the_hessian_matches_the_jacobian_of_the_field(small):
         v, J = (np.asarray(a) for a in cs["field_and_jacobian"](*args))
         assert np.max(np.abs(J - J_ref)) <= 1e-13 * np.max(np.abs(J_ref))
         assert np.array_equal(v, np.asarray(cs["field"](*args)))
+
+
+def test_attitude_rate_residual_by_reduction_equals_the_simplified_one():
+    """ocp_model.attitude_rate_residual reduces the numerators modulo |q|^2 - 1 (a speed-up);
+    the route it replaced (q0 = sqrt(1 - q1^2 - q2^2 - q3^2), then simplify) gives the same
+    matrix (structural equality, tolerance 0): zero, as (M.3) states."""
+    import sympy as sp
+
+    from rollingrobots.symbolic import hat
+    from rollingrobots.yoke import ocp_model as M
+
+    q, w = M.quaternion_symbols(), sp.Matrix(sp.symbols("w1:4", real=True))
+    R, qd = M.attitude(q), M.quaternion_rate(q, w)
+    Rdot = sp.Matrix(3, 3, lambda i, j: sum(sp.diff(R[i, j], q[k]) * qd[k] for k in range(4)))
+    old = sp.simplify((Rdot - R * hat(w)).subs(q[0], sp.sqrt(1 - q[1]**2 - q[2]**2 - q[3]**2)))
+    new = M.attitude_rate_residual()
+    assert new == old and new.is_zero_matrix
