@@ -603,3 +603,14 @@ def test_forward_search_evaluates_the_fields_once_a_time_and_finds_the_same(thir
     assert got.times == want.times and got.multiplicities == want.multiplicities
     np.testing.assert_array_equal(got.scaled_det, want.scaled_det)
     np.testing.assert_array_equal(got.sigma_min, want.sigma_min)
+
+
+def test_derived_24_in_u_star_is_what_simplify_gives():
+    """optimal.rhs_in_u_star (expand, then to_paper) is the chapter's former
+    to_paper(simplify(rhs with gamma_i = u*_i + shift)), the same expressions entry by entry."""
+    from rollingrobots.sphero.notation import to_paper
+
+    U = sp.symbols(r"u_1^\\star u_2^\\star", real=True)
+    rhs = optimal.pontryagin()["rhs"].subs(optimal.u_star_shift(U), simultaneous=True)
+    old = to_paper(sp.simplify(rhs))
+    assert optimal.rhs_in_u_star(U) == old

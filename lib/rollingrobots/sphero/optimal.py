@@ -20,7 +20,8 @@ import sympy as sp
 from rollingrobots import symbolic
 from rollingrobots.sphero import derivation as d
 
-__all__ = ["Q", "P", "pontryagin", "involution_brackets", "codegen_functions"]
+__all__ = ["Q", "P", "pontryagin", "involution_brackets", "u_star_shift", "rhs_in_u_star",
+           "codegen_functions"]
 
 x1, x2 = sp.symbols("x1 x2", real=True)
 gamma1, gamma2, p1, p2 = sp.symbols("gamma1 gamma2 p1 p2", real=True)
@@ -62,6 +63,25 @@ def involution_brackets() -> dict:
         for j in range(i + 1, 4):
             out[f"{{{names[i]},{names[j]}}}"] = sp.simplify(symbolic.poisson_bracket(F[names[i]], F[names[j]], Q, P))
     return out
+
+
+def u_star_shift(U) -> dict:
+    """gamma_i -> U_i + (gamma_i - u*_i): the costates written with the symbols U = (u*_1, u*_2);
+    the shift gamma_i - u*_i is free of gamma (Sec. 6.2)."""
+    pm = pontryagin()
+    return {g: U_i + sp.simplify(g - u) for g, U_i, u in zip((gamma1, gamma2), U, pm["u_star"])}
+
+
+def rhs_in_u_star(U):
+    """The derived (24) with u*_i kept as the symbols ``U``, in the paper's notation: exactly
+    ``to_paper(sp.simplify(rhs.subs(u_star_shift(U))))`` (tests/test_ohsawa_optimal.py), whose
+    simplify of the four trigonometric entries took ~6 s.  Once gamma is written with u*, each
+    entry is a sum of products that ``expand`` collects, and ``to_paper`` factors it as simplify's
+    result (the printed (24), already factored, is not: there simplify is kept)."""
+    from rollingrobots.sphero.notation import to_paper
+
+    f = pontryagin()["rhs"].subs(u_star_shift(U), simultaneous=True)
+    return to_paper(f.applyfunc(sp.expand))
 
 
 def codegen_functions():
