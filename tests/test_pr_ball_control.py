@@ -104,8 +104,9 @@ def test_tpbvp_is_the_hamiltonian_system_of_the_regular_hamiltonian(rng):
             np.testing.assert_allclose(rhs[k - NX], dH, rtol=1e-6, atol=1e-6, err_msg=f"x'_{k - NX}")
 
 
-def test_jacobian_by_central_differences(rng):
-    y = _random_y(rng, 3)
+@pytest.mark.parametrize("N", [3, 6])      # point by point (scalar backends) and vectorised
+def test_jacobian_by_central_differences(rng, N):
+    y = _random_y(rng, N)
     zd = (0.3, 0.6)
     J = PROB.jacobian(y, zd)
     h = 1e-6
@@ -114,6 +115,22 @@ def test_jacobian_by_central_differences(rng):
         e[k] = h
         num = (PROB.rhs(y + e, zd) - PROB.rhs(y - e, zd)) / (2 * h)
         np.testing.assert_allclose(J[:, k, :], num, rtol=1e-6, atol=2e-6, err_msg=f"column {k}")
+
+
+def test_scalar_backends_point_by_point_equal_the_vectorised_call(rng):
+    """BallProblem evaluates the generated pieces point by point by their scalar backends at a few
+    nodes (ball_tpbvp.SCALAR_NODES) and vectorised above: at 6 points at once (vectorised) and
+    one at a time (scalar), rhs, Jacobian, control and Omega' agree to rounding."""
+    from rollingrobots.ball import ball_tpbvp
+
+    N = ball_tpbvp.SCALAR_NODES + 2
+    y = _random_y(rng, N)
+    zd = rng.uniform(0.0, 1.0, (N, 2))
+    for name in ("rhs", "jacobian", "control", "omega_dot"):
+        whole = getattr(PROB, name)(y, zd)
+        one = np.stack([getattr(PROB, name)(y[:, k:k + 1], zd[k:k + 1])[..., 0] for k in range(N)], -1)
+        assert np.abs(whole).max() > 0
+        np.testing.assert_allclose(one, whole, rtol=0, atol=1e-12 * np.abs(whole).max(), err_msg=name)
 
 
 def test_obstacle_derivatives_by_central_differences(rng):

@@ -27,6 +27,24 @@ __all__ = ["BallProblem", "Obstacle"]
 
 N_MASSES = 3
 
+#: At most this many nodes, the generated pieces are evaluated point by point by their scalar
+#: backends (``gen.<name>_scalar``, plain Python floats): at a handful of points NumPy's
+#: per-operation overhead dominates, and the Jacobian's vectorised call at 2 points cost 6.6 ms
+#: against about 1 ms point by point (measured on the Magnus steps of the focal search).  The
+#: same expressions, equal to rounding (tests/test_pr_ball_control.py).
+SCALAR_NODES = 4
+
+
+def _gen(name: str, par, *args):
+    """``gen.<name>(*args)`` (``args`` with the nodes first, ``par`` the parameter vector, placed
+    where it stands among them as the object ``par``), point by point by its scalar backend when
+    there are at most :data:`SCALAR_NODES` nodes."""
+    N = args[0].shape[0]
+    if N > SCALAR_NODES:
+        return getattr(gen, name)(*args)
+    f = getattr(gen, f"{name}_scalar")
+    return np.stack([f(*(a if a is par else a[k] for a in args)) for k in range(N)])
+
 
 @dataclass(frozen=True)
 class Obstacle:
@@ -79,8 +97,11 @@ class BallProblem:
     def rails_at(self, theta) -> list:
         """Z0..Z4, each (N, n, 3): derivatives of each rail at theta (N, n)."""
         theta = np.atleast_2d(theta)
-        return [np.stack([rail.derivative(theta[:, i], k) for i, rail in enumerate(self.params.rails)], 1)
-                for k in range(5)]
+        # a rail with all its derivatives at once (cos and sin once) where it has them
+        per_rail = [rail.derivatives(theta[:, i], 5) if hasattr(rail, "derivatives")
+                    else [rail.derivative(theta[:, i], k) for k in range(5)]
+                    for i, rail in enumerate(self.params.rails)]
+        return [np.stack([d[k] for d in per_rail], 1) for k in range(5)]
 
     def potential(self, z):
         """V, grad V, hess V (as (11, 12, 22)) of the obstacles at z (N, 2)."""
@@ -100,11 +121,11 @@ class BallProblem:
     def _solve(self, Y, Z):
         """A, eta, pi, b, kappa at the nodes."""
         par = self.vector
-        A = gen.inertia_matrix(Y, Z[0], par)
+        A = _gen("inertia_matrix", par, Y, Z[0], par)
         lam_W = Y[:, self.nx + 2 * self.n + 4: self.nx + 2 * self.n + 7]
         eta = np.linalg.solve(A, lam_W[..., None])[..., 0]
-        pi = gen.optimal_control(Y, eta, Z[0], Z[1], par)
-        b = gen.torque(Y, pi, Z[0], Z[1], Z[2], par)
+        pi = _gen("optimal_control", par, Y, eta, Z[0], Z[1], par)
+        b = _gen("torque", par, Y, pi, Z[0], Z[1], Z[2], par)
         kappa = np.linalg.solve(A, b[..., None])[..., 0]
         return A, eta, pi, b, kappa
 
@@ -113,7 +134,8 @@ class BallProblem:
         Y, Z, zd = self._nodes(y, z_d)
         A, eta, pi, b, kappa = self._solve(Y, Z)
         _, Vz, _ = self.potential(Y[:, 2 * self.n + 7: 2 * self.n + 9])
-        return gen.tpbvp_rhs_partial(Y, pi, eta, kappa, *Z[:4], self.vector, zd, Vz).T
+        par = self.vector
+        return _gen("tpbvp_rhs_partial", par, Y, pi, eta, kappa, *Z[:4], par, zd, Vz).T
 
     def jacobian(self, y, z_d=(0.0, 0.0)):
         """d rhs / d y at every node, (ny, ny, N), by the chain rule through pi, eta, kappa."""
@@ -122,15 +144,15 @@ class BallProblem:
         A, eta, pi, b, kappa = self._solve(Y, Z)
         _, Vz, Vzz = self.potential(Y[:, 2 * self.n + 7: 2 * self.n + 9])
         ny, n = 2 * self.nx, self.n
-        P = gen.tpbvp_rhs_partial_jacobian(Y, pi, eta, kappa, *Z, par, zd, Vz, Vzz)
+        P = _gen("tpbvp_rhs_partial_jacobian", par, Y, pi, eta, kappa, *Z, par, zd, Vz, Vzz)
         P_y, P_u, P_eta, P_kap = P[..., :ny], P[..., ny:ny + n], P[..., ny + n:ny + n + 3], P[..., ny + n + 3:]
-        A_y = gen.inertia_matrix_jacobian(Y, Z[0], Z[1], par).reshape(len(Y), 3, 3, ny)
+        A_y = _gen("inertia_matrix_jacobian", par, Y, Z[0], Z[1], par).reshape(len(Y), 3, 3, ny)
         E = np.zeros((3, ny))
         E[:, self.nx + 2 * n + 4: self.nx + 2 * n + 7] = np.eye(3)
         deta = np.linalg.solve(A, E - np.einsum("nikj,nk->nij", A_y, eta))
-        PI = gen.optimal_control_jacobian(Y, eta, Z[0], Z[1], Z[2], par)
+        PI = _gen("optimal_control_jacobian", par, Y, eta, Z[0], Z[1], Z[2], par)
         dpi = PI[..., :ny] + PI[..., ny:] @ deta
-        B = gen.torque_jacobian(Y, pi, *Z[:4], par)
+        B = _gen("torque_jacobian", par, Y, pi, *Z[:4], par)
         dkap = np.linalg.solve(A, B[..., :ny] + B[..., ny:] @ dpi - np.einsum("nikj,nk->nij", A_y, kappa))
         J = P_y + P_u @ dpi + P_eta @ deta + P_kap @ dkap
         return np.moveaxis(J, 0, -1)

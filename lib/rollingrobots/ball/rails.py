@@ -73,6 +73,30 @@ class CircularRail:
         cycle = {1: self.dzeta, 2: self.ddzeta, 3: self.dddzeta, 0: lambda th: self.zeta(th) - np.asarray(self.center)}
         return cycle[k % 4](theta)
 
+    def derivatives(self, theta, count: int) -> list:
+        """[d^k zeta / d theta^k for k < count], as :meth:`derivative` gives them one by one (the
+        same operations: cos and sin computed once and their signs cycled).
+
+        >>> rail = CircularRail(center=[0.1, -0.3, 0.2], radius=0.5, u=[0.6, 0.8, 0],
+        ...                     v=[0, 0, 1])
+        >>> th = np.linspace(0.0, 3.0, 7)
+        >>> ds = rail.derivatives(th, 9)
+        >>> all(np.array_equal(d, rail.derivative(th, k)) for k, d in enumerate(ds))
+        True
+        """
+        th = np.asarray(theta, float)[..., None]
+        c, s = np.cos(th), np.sin(th)
+        u, v, ctr = np.asarray(self.u), np.asarray(self.v), np.asarray(self.center)
+        # (cos, sin) -> (-sin, cos) -> (-cos, -sin) -> (sin, -cos): the period-4 cycle
+        pairs = [(c, s), (-s, c), (-c, -s), (s, -c)]
+        out = []
+        for k in range(int(count)):
+            a, b = pairs[k % 4]
+            d = self.radius * (a * u + b * v)
+            # k = 4, 8, ...: derivative() takes zeta - center, rounding included
+            out.append(d + ctr if k == 0 else (d + ctr) - ctr if k % 4 == 0 else d)
+        return out
+
     def derivative_with(self, theta, k: int, cos, sin):
         """d^k zeta / d theta^k written with the given ``cos``/``sin`` (e.g. CasADi's, for symbolic theta).
 
