@@ -58,17 +58,23 @@ def _system(p_json: str):
                 rules2[L[i, j].diff(t, 2)] = Ldd[i, j]
         for k in range(2):
             rules2[z[k].diff(t, 2)] = zdd[k]
-        expr = expr.subs(rules2)
+        # xreplace: each rule's left side is a subtree of expr exactly as written (Derivative and
+        # function objects), so a structural replacement does what subs did, without subs'
+        # matching (most of this derivation's time); second derivatives before first ones
+        expr = expr.xreplace(rules2)
         rules1 = {L[i, j].diff(t): Ld[i, j] for i in range(3) for j in range(3)}
         rules1.update({z[k].diff(t): zdot[k] for k in range(2)})
-        expr = expr.subs(rules1)
+        expr = expr.xreplace(rules1)
         # now only W', W, th'', th', th, L remain (W' may appear from Ldd and zdd)
-        expr = expr.subs({th[i].diff(t, 2): thdds[i] for i in range(n)})
-        expr = expr.subs({th[i].diff(t): thds[i] for i in range(n)})
-        expr = expr.subs({W[k].diff(t): Wds[k] for k in range(3)})
-        expr = expr.subs({th[i]: ths[i] for i in range(n)})
-        expr = expr.subs({W[k]: Ws[k] for k in range(3)})
-        expr = expr.subs({L[i, j]: Ls[i, j] for i in range(3) for j in range(3)})
+        expr = expr.xreplace({th[i].diff(t, 2): thdds[i] for i in range(n)})
+        expr = expr.xreplace({th[i].diff(t): thds[i] for i in range(n)})
+        expr = expr.xreplace({W[k].diff(t): Wds[k] for k in range(3)})
+        expr = expr.xreplace({th[i]: ths[i] for i in range(n)})
+        expr = expr.xreplace({W[k]: Ws[k] for k in range(3)})
+        expr = expr.xreplace({L[i, j]: Ls[i, j] for i in range(3) for j in range(3)})
+        if expr.has(sp.Derivative) or any(expr.has(f) for f in (*th, *W, *L, z[0], z[1])):
+            raise RuntimeError("a derivative or a function of t is left after the kinematic "
+                               "substitutions (a rule's left side did not occur as written)")
         return expr
 
     zetas = [sp.Matrix([sp.nsimplify(x) for x in p.zeta0])] + [rail.sympy(th[i]) for i, rail in enumerate(p.rails)]
