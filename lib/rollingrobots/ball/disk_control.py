@@ -108,11 +108,13 @@ def derive(n: int) -> dict:
     H_hat = H.subs(sub_pi)                                                                                    # (3.27)
 
     def to_symbols(e):
-        """Derivative(zeta_i(theta_i), theta_i, k) -> Z symbols (highest order first)."""
+        """Derivative(zeta_i(theta_i), theta_i, k) -> Z symbols (highest order first).  By
+        xreplace: the derivatives and the rails' functions occur in e exactly as written, so the
+        structural replacement does what subs did, without its matching (most of derive's time)."""
         for i in range(n):
             for k in (4, 3, 2, 1):
-                e = e.subs({sp.diff(F1[i], th[i], k): Zs[i][k][0], sp.diff(F3[i], th[i], k): Zs[i][k][1]})
-            e = e.subs({F1[i]: Zs[i][0][0], F3[i]: Zs[i][0][1]})
+                e = e.xreplace({sp.diff(F1[i], th[i], k): Zs[i][k][0], sp.diff(F3[i], th[i], k): Zs[i][k][1]})
+            e = e.xreplace({F1[i]: Zs[i][0][0], F3[i]: Zs[i][0][1]})
         return e
 
     y = x + list(lam)
