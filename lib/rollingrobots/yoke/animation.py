@@ -12,7 +12,10 @@ def animate_robot(sim: dict, p, n_frames: int = 40):
     from matplotlib.animation import FuncAnimation
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(5, 5), dpi=72, layout="constrained")
+    # fixed margins, no layout engine: with one, every frame's savefig draws the figure twice
+    # (once to lay it out), and the one 3-D axes never moves
+    fig = Figure(figsize=(5, 5), dpi=72)
+    fig.subplots_adjust(left=0.02, right=0.93, bottom=0.06, top=0.95)
     ax = fig.add_subplot(projection="3d")
     idx = np.linspace(0, len(sim["t"]) - 1, n_frames).astype(int)
     s = np.linspace(0, 2 * np.pi, 60)
