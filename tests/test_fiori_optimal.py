@@ -436,6 +436,32 @@ def test_buffered_callbacks_give_the_casadi_dm_path_bitwise(small):
         OI._quat_fast(2.0 * np.eye(3))
 
 
+def test_jacobian_from_the_hessian_matches_the_jacobian_of_the_field(small):
+    """canonical_system's Jacobian, assembled from H*'s Hessian with the BCH term hat(g) / 2 in
+    the group block (optimal_indirect._jacobian_from_hessian), is CasADi's Jacobian of the
+    field itself (the construction it replaced) to 1e-13 of its largest entry at random
+    states and costates; the fused call's field is the field function's, bit for bit."""
+    from rollingrobots.yoke import optimal_indirect as OI
+
+    man, _ = small
+    cs = OI.canonical_system(man)
+    q, xi = ca.SX.sym("q", 4), ca.SX.sym("xi", 3)
+    y, mu, p = ca.SX.sym("y", OI.NY), ca.SX.sym("mu", 3), ca.SX.sym("p", OI.NY)
+    R_exp = OI._qmul(q, OI._near_identity(xi))
+    # the field in the chart R Exp(xi), by the field function itself, differentiated by CasADi
+    f_xi = cs["field"](R_exp, y, mu, p)
+    direct = ca.substitute(ca.jacobian(f_xi, ca.vertcat(xi, y, mu, p)), xi, ca.DM.zeros(3))
+    ref = ca.Function("ref", [q, y, mu, p], [direct])
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        args = [so3.rot_to_quat(so3.expm_so3(rng.normal(size=3))), rng.normal(size=OI.NY),
+                rng.normal(size=3), rng.normal(size=OI.NY)]
+        J_ref = np.asarray(ref(*args))
+        v, J = (np.asarray(a) for a in cs["field_and_jacobian"](*args))
+        assert np.max(np.abs(J - J_ref)) <= 1e-13 * np.max(np.abs(J_ref))
+        assert np.array_equal(v, np.asarray(cs["field"](*args)))
+
+
 def test_attitude_rate_residual_by_reduction_equals_the_simplified_one():
     """ocp_model.attitude_rate_residual reduces the numerators modulo |q|^2 - 1 (a speed-up);
     the route it replaced (q0 = sqrt(1 - q1^2 - q2^2 - q3^2), then simplify) gives the same
