@@ -132,9 +132,10 @@ def angle_equations() -> dict:
     """(27)-(29): the angle theta, its rate theta' (29a) derived along (24), and (29b).
 
     Each derived expression (in polar p, raw parameters) is compared with the claimed closed
-    form written out in the same raw terms (:func:`_raw`); the derived side is not first put
-    into the paper's notation (:func:`notation.to_paper`), whose simplification of these long
-    rational functions cost ~20 s and was shown nowhere: the check is the same identity."""
+    form written out in the same raw terms (``_raw``); the derived side is not first put
+    into the paper's notation (:func:`rollingrobots.sphero.notation.to_paper`), whose
+    simplification of these long rational functions cost ~20 s and was shown nowhere: the
+    check is the same identity."""
     u = optimal.pontryagin()["u_star"]
     s, dlt = u[0] + u[1], u[0] - u[1]
     pol = {optimal.p1: pnorm * sp.cos(delta), optimal.p2: pnorm * sp.sin(delta)}
