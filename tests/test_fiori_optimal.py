@@ -10,7 +10,7 @@ import json
 import numpy as np
 import pytest
 
-from rollingrobots import catalogue, cli, settable, so3
+from rollingrobots import catalogue, cli, compiled, settable, so3
 from rollingrobots.generated import yoke_euler_poincare as NP
 from rollingrobots.yoke import euler_poincare as EP
 from rollingrobots.yoke import optimal as O
@@ -403,8 +403,8 @@ def test_riccati_certificate_of_the_shot_extremal(small, small_shot):
 
 def test_buffered_callbacks_give_the_casadi_dm_path_bitwise(small):
     """The fast path of the Jacobi fields' and the Riccati equation's right-hand sides
-    (optimal_indirect._quat_fast, the buffer interface of _Buffered, the Jacobian-only
-    _accessory_callbacks; confirm's u* and H* through _Buffered) returns exactly
+    (optimal_indirect._quat_fast, the buffer interface of rollingrobots.compiled.Buffered, the
+    Jacobian-only _accessory_callbacks; confirm's u* and H* through Buffered) returns exactly
     (tolerance 0) what the CasADi calls with DM arguments and so3.rot_to_quat return, on
     rotations that are exact or 1e-9 off (as an integrated R is), in all four of Shepperd's
     branches; a matrix that is no rotation still raises so3's error."""
@@ -429,7 +429,7 @@ def test_buffered_callbacks_give_the_casadi_dm_path_bitwise(small):
         assert np.array_equal(jac_only(0.0, R, y, p), J)
         assert np.array_equal(om_only(0.0, R, y, p)[0], v.ravel()[:3])
         for name in ("u", "H"):                               # confirm's two functions
-            got = OI._Buffered(cs[name])(OI._quat_fast(R), y, p[:3], p[3:])[0]
+            got = compiled.Buffered(cs[name])(OI._quat_fast(R), y, p[:3], p[3:])[0]
             assert np.array_equal(got, np.asarray(cs[name](q, y, p[:3], p[3:])))
     assert branches == {0, 1, 2, 3}
     with pytest.raises(ValueError, match="not a rotation"):

@@ -1,4 +1,5 @@
-"""CasADi functions compiled to machine code, where a C compiler is at hand.
+"""CasADi functions compiled to machine code, where a C compiler is at hand, and called without
+the conversion to CasADi's matrix type (:class:`Buffered`).
 
 CasADi evaluates an SX function in its virtual machine, a few nanoseconds an instruction; the
 same function written out as C (CasADi's code generator) and compiled runs several times faster
@@ -21,7 +22,9 @@ import os
 import shutil
 import tempfile
 
-__all__ = ["jit", "compiler", "JIT_FLAGS"]
+import numpy as np
+
+__all__ = ["jit", "compiler", "JIT_FLAGS", "Buffered"]
 
 #: Optimisation of the compiled code.  -O0 compiles the ball's node Hessian in about 2 s and runs
 #: it 4 times faster than the virtual machine; -O1 runs 11 times faster but compiles for 10 s,
@@ -79,3 +82,52 @@ def jit(function):
              "jit_options": {"compiler": cc, "flags": list(JIT_FLAGS), "cleanup": False,
                              "directory": _directory[0] + os.sep}})
     return _compiled[key]
+
+
+class Buffered:
+    """A CasADi Function called through its buffer interface (``Function.buffer()``): the
+    arguments are copied into arrays it reads and the outputs read from arrays it writes, without
+    the conversion to and from ``casadi.DM`` (~80 us a call, against the few microseconds to
+    tens of microseconds of work of the book's small right-hand sides).  ``f(*args)`` returns each
+    output dense (a new array, as ``np.asarray(DM)`` gives it: the same numbers);
+    ``f.nonzeros(*args)`` each output's structural nonzeros (new 1-D arrays), which for a dense
+    column is the column itself.
+
+    >>> import casadi as ca, numpy as np
+    >>> x = ca.SX.sym("x", 2)
+    >>> f = ca.Function("f", [x], [ca.vertcat(x[0] * x[1], ca.sin(x[0])), ca.diag(x)])
+    >>> b = Buffered(f)
+    >>> all(np.array_equal(u, np.asarray(v)) for u, v in zip(b([0.5, 2.0]), f([0.5, 2.0])))
+    True
+    >>> b.nonzeros([0.5, 2.0])[1]
+    array([0.5, 2. ])
+    """
+
+    def __init__(self, fn):
+        self.function = fn                       # the buffer refers to it: keep it alive
+        self._args = [np.zeros(fn.nnz_in(k)) for k in range(fn.n_in())]
+        self._res = [np.zeros(fn.nnz_out(k)) for k in range(fn.n_out())]
+        self._buffer, self._evaluate = fn.buffer()
+        for k, a in enumerate(self._args):
+            self._buffer.set_arg(k, memoryview(a))
+        for k, r in enumerate(self._res):
+            self._buffer.set_res(k, memoryview(r))
+        self._scatter = []
+        for k in range(fn.n_out()):
+            sp = fn.sparsity_out(k)
+            rows, cols = (np.asarray(v) for v in sp.get_triplet())
+            self._scatter.append(((sp.size1(), sp.size2()), rows, cols))
+
+    def nonzeros(self, *args) -> list:
+        for a, v in zip(self._args, args):
+            a[:] = np.ravel(v)
+        self._evaluate()
+        return [r.copy() for r in self._res]
+
+    def __call__(self, *args) -> list:
+        out = []
+        for r, (shape, rows, cols) in zip(self.nonzeros(*args), self._scatter):
+            M = np.zeros(shape)
+            M[rows, cols] = r
+            out.append(M)
+        return out

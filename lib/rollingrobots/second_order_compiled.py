@@ -8,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from rollingrobots.compiled import Buffered
 from rollingrobots.second_order import ATOL, RTOL, JacobiFlow, _check_tolerances, _finite, _horizon
 from rollingrobots.so3 import is_rotation
 
@@ -27,19 +28,13 @@ class CompiledSystem:
 
     def __init__(self, function, jacobian_function, n: int, group):
         self.function, self.jacobian_function, self.n, self.group = function, jacobian_function, n, group
-        # CasADi's buffer interface: the call reads and writes these arrays in place, without
-        # the conversion to and from its matrix type (~80 us a call, against ~30 us of work)
-        self._arg = np.zeros(function.nnz_in(0))
-        self._res = np.zeros(function.nnz_out(0))
-        self._buffer, self._evaluate = function.buffer()
-        self._buffer.set_arg(0, memoryview(self._arg))
-        self._buffer.set_res(0, memoryview(self._res))
+        # CasADi's buffer interface, without the conversion to and from its matrix type (~80 us
+        # a call, against ~30 us of work)
+        self._call = Buffered(function)
 
     def rhs(self, t, Y):
         """Y' at Y (a new array; t unused: the book's canonical systems are autonomous)."""
-        self._arg[:] = Y
-        self._evaluate()
-        return self._res.copy()
+        return self._call.nonzeros(Y)[0]
 
     def compiled_jacobi_fields(self, x0, p0, T, **options) -> JacobiFlow:
         """:func:`rollingrobots.second_order.jacobi_fields` of this system (it calls this)."""

@@ -82,6 +82,7 @@ import math
 import numpy as np
 
 from rollingrobots import so3
+from rollingrobots.compiled import Buffered
 from rollingrobots.yoke import optimal as O
 
 __all__ = ["NY", "canonical_system", "costates_from_multipliers", "reduced_hessian_inertia", "shoot",
@@ -222,45 +223,12 @@ def _quat_fast(R):
     return np.array(q) if q[0] >= 0 else -np.array(q)
 
 
-class _Buffered:
-    """A CasADi Function of (q, y, mu, p) called through its buffer interface
-    (``Function.buffer()``, as :class:`rollingrobots.second_order_compiled.CompiledSystem`): the
-    arguments are copied into arrays it reads and the outputs read from arrays it writes, without
-    the conversion to and from ``casadi.DM`` (~80 us of the field's ~100 us a call).  Each output
-    is returned dense (a new array), as ``np.asarray(DM)`` returns it: the same numbers."""
-
-    def __init__(self, fn):
-        self._args = [np.zeros(fn.nnz_in(k)) for k in range(fn.n_in())]
-        self._res = [np.zeros(fn.nnz_out(k)) for k in range(fn.n_out())]
-        self._buffer, self._evaluate = fn.buffer()
-        for k, a in enumerate(self._args):
-            self._buffer.set_arg(k, memoryview(a))
-        for k, r in enumerate(self._res):
-            self._buffer.set_res(k, memoryview(r))
-        self._scatter = []
-        for k in range(fn.n_out()):
-            sp = fn.sparsity_out(k)
-            rows, cols = (np.asarray(v) for v in sp.get_triplet())
-            self._scatter.append(((sp.size1(), sp.size2()), rows, cols))
-
-    def __call__(self, *args):
-        for a, v in zip(self._args, args):
-            a[:] = np.ravel(v)
-        self._evaluate()
-        out = []
-        for r, (shape, rows, cols) in zip(self._res, self._scatter):
-            M = np.zeros(shape)
-            M[rows, cols] = r
-            out.append(M)
-        return out
-
-
 def _callbacks(man):
     """(field, jacobian, H_uu) in the calling convention of :mod:`rollingrobots.second_order`.
     The field and its Jacobian come from one CasADi call; the Jacobian is kept for the call with
     the same arguments that :func:`rollingrobots.second_order.jacobi_fields` makes next."""
     cs = canonical_system(man)
-    both, jac = _Buffered(cs["field_and_jacobian"]), _Buffered(cs["jacobian"])
+    both, jac = Buffered(cs["field_and_jacobian"]), Buffered(cs["jacobian"])
     last = {}
 
     def key(t, R, y, p):
@@ -288,7 +256,7 @@ def _accessory_callbacks(man):
     omega from the field: omega is y's omega_S (the field's first entries are y[2:5] itself), so
     the Jacobian alone is evaluated, once per right-hand side of the Riccati equation."""
     cs = canonical_system(man)
-    jac = _Buffered(cs["jacobian"])
+    jac = Buffered(cs["jacobian"])
 
     def field(t, R, y, p):
         return np.asarray(y)[2:5], None, None
@@ -532,7 +500,7 @@ def confirm(man: O.Maneuver, shot: dict) -> dict:
     flow, T = shot["flow"], man.T
     t = np.linspace(0.0, T, 4001)
     args = [(_quat_fast(Rk), yk, pk[:3], pk[3:]) for Rk, yk, pk in (flow.state(s) for s in t)]
-    u_at, H_at = _Buffered(cs["u"]), _Buffered(cs["H"])
+    u_at, H_at = Buffered(cs["u"]), Buffered(cs["H"])
     u = np.array([u_at(*a)[0].ravel() for a in args])
     H = np.array([float(H_at(*a)[0][0, 0]) for a in args])
     peak = float(np.max(np.abs(u)))

@@ -285,10 +285,7 @@ def direct_index(man, res, mu: float = 1.0) -> dict:
         t = np.linspace(man.a, man.b, int(N) + 1)
         Y = res.sol(t)
         d = {"t": t, "x": Y[:bso.NX].T, "u": man.problem(mu).control(Y, man.z_d(t)).T}
-        h = bso._transcription_sparse(man, d, mu)
-        neg, zero, pos = bso._inertia_eliminated(h["H_L"], h["J_g"], h["state_rows"], h["state_columns"])
-        meshes.append({"intervals": int(N), "negative": neg, "zero": zero, "positive": pos,
-                       "kkt_residual": h["kkt_residual"]})
+        meshes.append(bso.reduced_hessian_inertia(man, d, mu))
     return {"cost": float(man.cost(res)), "reduced_hessian": meshes,
             "sigma_min_past_t_min": float(np.min(search.sigma_min[past])),
             "second_order": {"morse_index": mas["morse_index"], "conjugate_times": mas["focal_times"],
