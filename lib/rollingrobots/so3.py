@@ -25,6 +25,8 @@ array([0., 1., 0.])
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 __all__ = [
@@ -34,6 +36,7 @@ __all__ = [
     "logm_so3",
     "quat_to_rot",
     "rot_to_quat",
+    "rot_to_quat_one",
     "quat_multiply",
     "is_rotation",
 ]
@@ -244,6 +247,41 @@ def rot_to_quat(R, *, atol: float = 1e-8) -> np.ndarray:
                              (Rm[:, 1, 2] + Rm[:, 2, 1]) / s, 0.25 * s], -1)
     q = np.where(q[..., :1] < 0, -q, q)
     return q
+
+
+
+def rot_to_quat_one(R, *, atol: float = 1e-8) -> np.ndarray:
+    """:func:`rot_to_quat` of one matrix on Python floats: Shepperd's formulas in the same order,
+    so the same float64 quaternion, without NumPy's per-operation cost (~50 us a call for the
+    array version).  A matrix that is not a rotation to ``atol`` goes to :func:`rot_to_quat`,
+    which raises (or decides a borderline case) as for an array.
+
+    >>> import numpy as np
+    >>> R = expm_so3([0.3, -1.2, 2.9])
+    >>> bool(np.array_equal(rot_to_quat_one(R), rot_to_quat(R)))
+    True
+    """
+    (a, b, c), (d, e, f), (g, h, i) = np.asarray(R, dtype=float).tolist()
+    gram = (a * a + d * d + g * g - 1.0, b * b + e * e + h * h - 1.0, c * c + f * f + i * i - 1.0,
+            a * b + d * e + g * h, a * c + d * f + g * i, b * c + e * f + h * i)
+    det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+    if not (max(abs(v) for v in gram) <= atol and abs(det - 1.0) <= atol):
+        return rot_to_quat(R, atol=atol)
+    tr = a + e + i
+    k = max(range(4), key=(tr, a, e, i).__getitem__)    # the first largest, as numpy's argmax
+    if k == 0:
+        s = math.sqrt(1.0 + tr) * 2.0
+        q = (0.25 * s, (h - f) / s, (c - g) / s, (d - b) / s)
+    elif k == 1:
+        s = math.sqrt(1.0 + a - e - i) * 2.0
+        q = ((h - f) / s, 0.25 * s, (b + d) / s, (c + g) / s)
+    elif k == 2:
+        s = math.sqrt(1.0 + e - a - i) * 2.0
+        q = ((c - g) / s, (b + d) / s, 0.25 * s, (f + h) / s)
+    else:
+        s = math.sqrt(1.0 + i - a - e) * 2.0
+        q = ((d - b) / s, (c + g) / s, (f + h) / s, 0.25 * s)
+    return np.array(q) if q[0] >= 0 else -np.array(q)
 
 
 def quat_multiply(p, q) -> np.ndarray:

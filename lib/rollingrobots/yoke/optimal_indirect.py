@@ -77,8 +77,6 @@ the 9 end rows; Sylvester's law of inertia makes the count the basis's.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from rollingrobots import so3
@@ -196,31 +194,11 @@ def _quat(R):
 
 
 def _quat_fast(R):
-    """:func:`_quat` of one matrix (the same check, ``so3.rot_to_quat``'s Shepperd formulas in the
-    same order, so the same float64 quaternion), on Python floats: the right-hand sides of the
-    Jacobi fields and of the Riccati equation need it ~50 000 times, where the array version's
-    ~50 us a call were a tenth of the fiori_optimal chapter."""
-    (a, b, c), (d, e, f), (g, h, i) = np.asarray(R, dtype=float).tolist()
-    gram = (a * a + d * d + g * g - 1.0, b * b + e * e + h * h - 1.0, c * c + f * f + i * i - 1.0,
-            a * b + d * e + g * h, a * c + d * f + g * i, b * c + e * f + h * i)
-    det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
-    if not (max(abs(v) for v in gram) <= 1e-6 and abs(det - 1.0) <= 1e-6):
-        return _quat(R)                            # raises so3's error (or decides the rounding)
-    tr = a + e + i
-    k = max(range(4), key=(tr, a, e, i).__getitem__)    # the first largest, as numpy's argmax
-    if k == 0:
-        s = math.sqrt(1.0 + tr) * 2.0
-        q = (0.25 * s, (h - f) / s, (c - g) / s, (d - b) / s)
-    elif k == 1:
-        s = math.sqrt(1.0 + a - e - i) * 2.0
-        q = ((h - f) / s, 0.25 * s, (b + d) / s, (c + g) / s)
-    elif k == 2:
-        s = math.sqrt(1.0 + e - a - i) * 2.0
-        q = ((c - g) / s, (b + d) / s, 0.25 * s, (f + h) / s)
-    else:
-        s = math.sqrt(1.0 + i - a - e) * 2.0
-        q = ((d - b) / s, (c + g) / s, (f + h) / s, 0.25 * s)
-    return np.array(q) if q[0] >= 0 else -np.array(q)
+    """:func:`_quat` of one matrix on Python floats (:func:`rollingrobots.so3.rot_to_quat_one`,
+    the same float64 quaternion): the right-hand sides of the Jacobi fields and of the Riccati
+    equation need it ~50 000 times, where the array version's ~50 us a call were a tenth of the
+    fiori_optimal chapter."""
+    return so3.rot_to_quat_one(R, atol=1e-6)
 
 
 def _callbacks(man):
