@@ -178,6 +178,31 @@ def test_casadi_backend_matches_lambdify(rng):
         np.testing.assert_allclose(np.array(F(p, s)), ref(*p, s), rtol=1e-14, atol=1e-15)
 
 
+def test_committed_ball_casadi_module_matches_the_numpy_module(rng):
+    """ball_control_n3_casadi and ball_control_n3 render the same derivation (and the same CSE)
+    for CasADi and for NumPy: every CasADi function, evaluated by CasADi's virtual machine at a
+    random point, gives the NumPy function's numbers at that point to rounding."""
+    import inspect
+
+    casadi = pytest.importorskip("casadi")
+    from rollingrobots.generated import ball_control_n3 as num
+    from rollingrobots.generated import ball_control_n3_casadi as cas
+
+    shapes = {"y": (30,), "params": (21,), "u": (3,), "eta": (3,), "kappa": (3,), "z_d": (2,),
+              "V_z": (2,), "V_zz": (3,), **{f"Z{k}": (3, 3) for k in range(5)}}
+    assert len(cas.__all__) == 8
+    for name in cas.__all__:
+        args = list(inspect.signature(getattr(cas, name)).parameters)
+        assert args == list(inspect.signature(getattr(num, name)).parameters), name
+        vals = [rng.uniform(-1.0, 1.0, shapes[a]) for a in args]
+        xs = [casadi.SX.sym(a, int(np.prod(shapes[a]))) for a in args]
+        F = casadi.Function(name, xs, [getattr(cas, name)(*xs)])
+        got = np.array(F(*(v.ravel() for v in vals)))
+        ref = np.asarray(getattr(num, name)(*vals)).reshape(got.shape)
+        assert np.abs(ref).max() > 0, name
+        np.testing.assert_allclose(got, ref, rtol=0, atol=1e-13 * np.abs(ref).max(), err_msg=name)
+
+
 def test_docstring_lists_the_argument_order_and_keeps_the_extra_doc():
     # the generated callables document the order of every argument's entries (PyDy's convention):
     # a caller packs p and R by reading them, so each must be there, with the summary and the note

@@ -180,10 +180,18 @@ def _local_names(fn: Function) -> dict:
     return names
 
 
+#: CSE results by the entries they were computed from: a derivation rendered twice in one process
+#: (the NumPy module and the CasADi module of the same functions) pays for its CSE once
+_cse_done: dict = {}
+
+
 def _cse(fn: Function):
     # One joint CSE over every output entry: shared subterms (the cos/sin of the
     # wheel angles, the inverse-inertia products...) are computed once.
-    return sp.cse(list(fn.matrix), symbols=sp.numbered_symbols("_c"), optimizations="basic")
+    entries = tuple(fn.matrix)
+    if entries not in _cse_done:
+        _cse_done[entries] = sp.cse(list(entries), symbols=sp.numbered_symbols("_c"), optimizations="basic")
+    return _cse_done[entries]
 
 
 def _render_scalar(fn: Function, replacements, reduced) -> str:

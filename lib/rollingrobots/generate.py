@@ -30,6 +30,8 @@ TARGETS = {
     # CasADi expressions (name ends in ``_casadi``: rendered by render_casadi_module from the
     # derivation's ``casadi_functions()``), for the direct transcription of fiori-optimal
     "yoke_casadi": "rollingrobots.yoke.ocp_model",
+    # the ball TPBVP's node functions, compiled by rollingrobots.ball.ball_tpbvp
+    "ball_control_n3_casadi": "rollingrobots.ball.ball_control",
 }
 
 GENERATED_DIR = Path(__file__).resolve().parent / "generated"

@@ -39,8 +39,8 @@ import sympy as sp
 
 from rollingrobots.codegen import Argument, Function
 
-__all__ = ["derive", "derive_model", "codegen_functions", "rotation_matrix", "costate_theta_blocks",
-           "latex_names"]
+__all__ = ["derive", "derive_model", "codegen_functions", "casadi_functions", "NODE_FUNCTIONS", "rotation_matrix",
+           "costate_theta_blocks", "latex_names"]
 
 
 def rotation_matrix(q) -> sp.Matrix:
@@ -293,6 +293,21 @@ def codegen_functions(n: int = 3):
     return (f"Controlled equations of the rolling ball with {n} masses, Putkaradze & Rogers (3.34)-(3.65).\n\n"
             "kappa = A^{-1} b and eta = A^{-1} lambda_Omega are computed numerically by "
             "rollingrobots.ball.ball_tpbvp (never inverted symbolically).", fns)
+
+
+#: what the TPBVP evaluates at every node and every Newton iteration: these also go to the CasADi
+#: module :mod:`rollingrobots.generated.ball_control_n3_casadi`, which
+#: :class:`rollingrobots.ball.ball_tpbvp.BallProblem` compiles (:mod:`rollingrobots.compiled`)
+NODE_FUNCTIONS = ("inertia_matrix", "inertia_matrix_jacobian", "torque", "torque_jacobian", "optimal_control",
+                  "optimal_control_jacobian", "tpbvp_rhs_partial", "tpbvp_rhs_partial_jacobian")
+
+
+def casadi_functions(n: int = 3):
+    """What :mod:`rollingrobots.generated.ball_control_n3_casadi` contains: the functions of
+    :data:`NODE_FUNCTIONS`, the same expressions (and the same CSE) as the NumPy module."""
+    doc, fns = codegen_functions(n)
+    return (doc + "\n\nThe TPBVP's node functions as CasADi expressions, compiled by "
+            "rollingrobots.ball.ball_tpbvp.", [f for f in fns if f.name in NODE_FUNCTIONS])
 
 
 def costate_theta_blocks(n_points: int = 5, seed: int = 0) -> dict:
