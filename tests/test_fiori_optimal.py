@@ -436,6 +436,30 @@ def test_buffered_callbacks_give_the_casadi_dm_path_bitwise(small):
         OI._quat_fast(2.0 * np.eye(3))
 
 
+def test_compiled_field_and_jacobian_equal_the_virtual_machines_bitwise(small):
+    """optimal_indirect._field_and_jacobian (compiled by rollingrobots.compiled.jit, one per
+    maneuver) returns exactly (tolerance 0) what CasADi's virtual machine returns for the field
+    and for the Jacobian-only function the Riccati equation called before; the Jacobi fields'
+    jacobian callback at arguments other than the last field's (no kept Jacobian) too."""
+    from rollingrobots.yoke import optimal_indirect as OI
+
+    man, _ = small
+    cs = OI.canonical_system(man)
+    fj = OI._field_and_jacobian(man)
+    assert OI._field_and_jacobian(man) is fj                      # compiled once per maneuver
+    field, jacobian, _ = OI._callbacks(man)
+    rng = np.random.default_rng(11)
+    for k in range(40):
+        R = so3.expm_so3(rng.normal(size=3))
+        y, p = rng.normal(size=OI.NY), rng.normal(size=3 + OI.NY)
+        q = OI._quat(R)
+        v, J = fj(q, y, p[:3], p[3:])
+        assert np.array_equal(v, np.asarray(cs["field"](q, y, p[:3], p[3:])))
+        assert np.array_equal(J, np.asarray(cs["jacobian"](q, y, p[:3], p[3:])))
+        field(1.0, R, y, p)
+        assert np.array_equal(jacobian(0.0, R, y, p), J)           # not the kept one: t differs
+
+
 def test_jacobian_from_the_hessian_matches_the_jacobian_of_the_field(small):
     """canonical_system's Jacobian, assembled from H*'s Hessian with the BCH term hat(g) / 2 in
     the group block (optimal_indirect._jacobian_from_hessian), is CasADi's Jacobian of the
@@ -477,3 +501,61 @@ def test_attitude_rate_residual_by_reduction_equals_the_simplified_one():
     old = sp.simplify((Rdot - R * hat(w)).subs(q[0], sp.sqrt(1 - q[1]**2 - q[2]**2 - q[3]**2)))
     new = M.attitude_rate_residual()
     assert new == old and new.is_zero_matrix
+
+
+def test_animation_frames_equal_those_of_the_clearing_version():
+    """yoke.animation.animate_robot moves its artists at each frame; the frames are the same
+    pixels as those of the version that cleared the axes and drew everything anew (its draw is
+    copied here as the reference), on a rolling, swinging robot."""
+    import matplotlib
+    matplotlib.use("Agg")
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from rollingrobots.yoke.animation import animate_robot
+
+    p = YokeParameters(**SEC52)
+    t = np.linspace(0.0, 10.0, 120)
+    sim = {"t": t, "q": np.c_[0.2 * np.sin(t / 3), 0.01 * t, np.full(t.size, p.r)],
+           "R_S": np.stack([so3.expm_so3([0.1 * s, 0.3 * s, 0.05 * s]) for s in t]),
+           "R_Y": np.stack([rot_x(0.5 * np.sin(s)) for s in t]),
+           "R_P": np.stack([rot_y(0.7 * np.cos(2 * s)) for s in t])}
+    anim = animate_robot(sim, p, n_frames=4)
+    ref = animate_robot(sim, p, n_frames=4)
+    ax = ref._fig.axes[0]
+    idx = np.linspace(0, len(t) - 1, 4).astype(int)
+    s = np.linspace(0, 2 * np.pi, 60)
+    circles = [np.stack([np.cos(s), np.sin(s), 0 * s], -1), np.stack([np.cos(s), 0 * s, np.sin(s)], -1),
+               np.stack([0 * s, np.cos(s), np.sin(s)], -1)]
+    corners = np.array([[p.h / 2, p.b / 2, 0], [-p.h / 2, p.b / 2, 0], [-p.h / 2, -p.b / 2, 0],
+                        [p.h / 2, -p.b / 2, 0], [p.h / 2, p.b / 2, 0]])
+    span = 1.6 * p.r
+
+    def clearing_draw(k):
+        ax.cla()
+        j = idx[k]
+        c = np.asarray(sim["q"][j], float)
+        RS, RSY = sim["R_S"][j], sim["R_S"][j] @ sim["R_Y"][j]
+        for circ in circles:
+            pts = c + p.r * circ @ RS.T
+            ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], color="0.65", lw=0.8)
+        yk = c + corners @ RSY.T
+        ax.plot(yk[:, 0], yk[:, 1], yk[:, 2], color="C0", lw=2)
+        tip = c + RSY @ sim["R_P"][j] @ np.array([0.0, 0.0, -p.l])
+        ax.plot([c[0], tip[0]], [c[1], tip[1]], [c[2], tip[2]], color="C3", lw=3)
+        ax.scatter(*tip, color="C3", s=25)
+        trail = np.asarray(sim["q"][: j + 1])
+        trail = trail[np.all(np.abs(trail[:, :2] - c[:2]) <= span, axis=1)]
+        ax.plot(trail[:, 0], trail[:, 1], 0 * trail[:, 0], "k", lw=1)
+        ax.set_xlim(c[0] - span, c[0] + span)
+        ax.set_ylim(c[1] - span, c[1] + span)
+        ax.set_zlim(0, 2 * span)
+        ax.set_box_aspect((1, 1, 1))
+        ax.set_title(f"t = {sim['t'][j]:.1f} s")
+
+    for k in range(4):
+        anim._func(k)
+        clearing_draw(k)
+        got, want = FigureCanvasAgg(anim._fig), FigureCanvasAgg(ref._fig)
+        got.draw()
+        want.draw()
+        assert np.array_equal(np.asarray(got.buffer_rgba()), np.asarray(want.buffer_rgba())), k

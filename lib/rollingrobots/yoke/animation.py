@@ -25,22 +25,31 @@ def animate_robot(sim: dict, p, n_frames: int = 40):
                         [p.h / 2, p.b / 2, 0]])
     span = 1.6 * p.r
 
+    # the artists are made once and moved at each frame (not ax.cla() and drawn anew: clearing
+    # made the 3-D axes build its ticks, panes and labels again for every frame, most of a
+    # frame's time); drawn in the same order with the same styles, the frames are the same
+    # pixels (tests/test_fiori_optimal.py compares them with the clearing version's)
+    rims = [ax.plot([], [], [], color="0.65", lw=0.8)[0] for _ in circles]
+    yoke, = ax.plot([], [], [], color="C0", lw=2)
+    rod, = ax.plot([], [], [], color="C3", lw=3)
+    bob = ax.scatter([0.0], [0.0], [0.0], color="C3", s=25)
+    path, = ax.plot([], [], [], "k", lw=1)
+
     def draw(k):
-        ax.cla()
         j = idx[k]
         c = np.asarray(sim["q"][j], float)
         RS, RSY = sim["R_S"][j], sim["R_S"][j] @ sim["R_Y"][j]
-        for circ in circles:
+        for rim, circ in zip(rims, circles):
             pts = c + p.r * circ @ RS.T
-            ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], color="0.65", lw=0.8)
+            rim.set_data_3d(pts[:, 0], pts[:, 1], pts[:, 2])
         yk = c + corners @ RSY.T
-        ax.plot(yk[:, 0], yk[:, 1], yk[:, 2], color="C0", lw=2)
+        yoke.set_data_3d(yk[:, 0], yk[:, 1], yk[:, 2])
         tip = c + RSY @ sim["R_P"][j] @ np.array([0.0, 0.0, -p.l])
-        ax.plot([c[0], tip[0]], [c[1], tip[1]], [c[2], tip[2]], color="C3", lw=3)
-        ax.scatter(*tip, color="C3", s=25)
+        rod.set_data_3d([c[0], tip[0]], [c[1], tip[1]], [c[2], tip[2]])
+        bob._offsets3d = ([tip[0]], [tip[1]], [tip[2]])
         trail = np.asarray(sim["q"][: j + 1])
         trail = trail[np.all(np.abs(trail[:, :2] - c[:2]) <= span, axis=1)]
-        ax.plot(trail[:, 0], trail[:, 1], 0 * trail[:, 0], "k", lw=1)
+        path.set_data_3d(trail[:, 0], trail[:, 1], 0 * trail[:, 0])
         ax.set_xlim(c[0] - span, c[0] + span)
         ax.set_ylim(c[1] - span, c[1] + span)
         ax.set_zlim(0, 2 * span)

@@ -80,7 +80,7 @@ from __future__ import annotations
 import numpy as np
 
 from rollingrobots import so3
-from rollingrobots.compiled import Buffered
+from rollingrobots.compiled import Buffered, jit
 from rollingrobots.yoke import optimal as O
 
 __all__ = ["NY", "canonical_system", "costates_from_multipliers", "reduced_hessian_inertia", "shoot",
@@ -201,12 +201,34 @@ def _quat_fast(R):
     return so3.rot_to_quat_one(R, atol=1e-6)
 
 
+def _field_and_jacobian(man):
+    """``canonical_system(man)["field_and_jacobian"]`` compiled (:func:`rollingrobots.compiled.jit`:
+    the same operations in the same order, so the same numbers) and called through
+    :class:`~rollingrobots.compiled.Buffered`; one per maneuver.  The Jacobi fields of
+    :func:`shoot` and the Riccati equation of :func:`riccati_certificate` call it ~50 000 times:
+    ~0.7 ms a call in CasADi's virtual machine (41 000 instructions), ~0.15 ms compiled, after a
+    few seconds of compiling, once.  The Riccati equation takes its Jacobian too: the same SX
+    nodes as the ``jacobian`` function's, hence the same numbers, and one compile, not two.
+
+    >>> man = O.Maneuver()
+    >>> vm = Buffered(canonical_system(man)["field_and_jacobian"])
+    >>> q, y, mu, p = [1.0, 0, 0, 0], np.full(NY, 0.1), [0.1, -0.2, 0.3], np.ones(NY)
+    >>> fast = _field_and_jacobian(man)(q, y, mu, p)
+    >>> all(np.array_equal(a, b) for a, b in zip(fast, vm(q, y, mu, p)))
+    True
+    """
+    if "field_and_jacobian" not in man._cache:
+        man._cache["field_and_jacobian"] = Buffered(jit(canonical_system(man)["field_and_jacobian"]))
+    return man._cache["field_and_jacobian"]
+
+
 def _callbacks(man):
     """(field, jacobian, H_uu) in the calling convention of :mod:`rollingrobots.second_order`.
-    The field and its Jacobian come from one CasADi call; the Jacobian is kept for the call with
-    the same arguments that :func:`rollingrobots.second_order.jacobi_fields` makes next."""
+    The field and its Jacobian come from one compiled call (:func:`_field_and_jacobian`); the
+    Jacobian is kept for the call with the same arguments that
+    :func:`rollingrobots.second_order.jacobi_fields` makes next."""
     cs = canonical_system(man)
-    both, jac = Buffered(cs["field_and_jacobian"]), Buffered(cs["jacobian"])
+    both = _field_and_jacobian(man)
     last = {}
 
     def key(t, R, y, p):
@@ -221,7 +243,7 @@ def _callbacks(man):
     def jacobian(t, R, y, p):
         if last.get("key") == key(t, R, y, p):
             return last["J"]
-        return jac(_quat_fast(R), y, p[:3], p[3:])[0]
+        return both(_quat_fast(R), y, p[:3], p[3:])[1]
 
     def H_uu(t, R, y, p):
         return np.asarray(cs["H_uu"](_quat(R), y, p[:3], p[3:]))
@@ -232,15 +254,15 @@ def _callbacks(man):
 def _accessory_callbacks(man):
     """(field, jacobian) for :func:`rollingrobots.riccati.accessory_matrix`, which takes only
     omega from the field: omega is y's omega_S (the field's first entries are y[2:5] itself), so
-    the Jacobian alone is evaluated, once per right-hand side of the Riccati equation."""
-    cs = canonical_system(man)
-    jac = Buffered(cs["jacobian"])
+    only the Jacobian of the compiled :func:`_field_and_jacobian` is used, once per right-hand
+    side of the Riccati equation."""
+    both = _field_and_jacobian(man)
 
     def field(t, R, y, p):
         return np.asarray(y)[2:5], None, None
 
     def jacobian(t, R, y, p):
-        return jac(_quat_fast(R), y, p[:3], p[3:])[0]
+        return both(_quat_fast(R), y, p[:3], p[3:])[1]
 
     return field, jacobian
 
