@@ -487,6 +487,34 @@ def test_structured_reduced_hessian_is_casadis_trapezoidal_one(third_extremal):
         rh.inertia(ref["H_L"], ref["J_g"]))
 
 
+def test_mapped_transcription_blocks_equal_the_node_by_node_ones_bitwise(third_extremal):
+    """transcription_kkt evaluates CasADi's node function at all nodes in one mapped call: the
+    Jacobians Df and the blocks of H_L are exactly (tolerance 0) those of one call a node (the
+    assembly it replaced), with the same least-squares multipliers."""
+    from rollingrobots.sphero import conjugate
+
+    N = 20
+    t = np.linspace(0.0, 10.0, N + 1)
+    zt = extremals.integrate_extremal(P, third_extremal, t)
+    U = gopt.optimal_control(zt, P.as_array())
+    got = conjugate.transcription_kkt(P, t, zt[:, :4], U)
+    node = conjugate._node_functions(*P.as_array())
+    h, lam = np.diff(t), got["multipliers"][8:].reshape(N, 4)
+    wt = np.zeros(N + 1)
+    wt[:-1] += 0.5 * h
+    wt[1:] += 0.5 * h
+    for k in range(N + 1):
+        assert np.array_equal(got["Df"][k], np.array(node(zt[k, :4], U[k], np.zeros(4))[1]))
+        comb = np.zeros(4)
+        if k > 0:
+            comb += -0.5 * h[k - 1] * lam[k - 1]
+        if k < N:
+            comb += -0.5 * h[k] * lam[k]
+        blk = np.array(node(zt[k, :4], U[k], comb)[2])
+        blk[4:, 4:] += wt[k] * np.eye(2)
+        assert np.array_equal(got["blocks"][k], blk), k
+
+
 def test_focal_times_of_the_free_attitude_are_the_reduced_problems(third_extremal):
     """The whole problem on SO(3) x R^4 (attitude free at T) against the reduced (24) with fixed
     ends and the generated Jacobian only: backward (focal) and forward (conjugate) times agree,

@@ -279,17 +279,24 @@ def transcription_kkt(params: SpheroParameters, t, X, U) -> dict:
     of :func:`rollingrobots.reduced_hessian.trapezoidal`, variables ordered node by node,
     (x_k, u_k)), assembled from its structure: each defect couples two nodes and is affine in
     neither, so H_L is block diagonal, node k's block h-weighted grad^2 L minus
-    (h/2)(lam_{k-1} + lam_k) . grad^2 f (``blocks``).  Least-squares multipliers, as there."""
+    (h/2)(lam_{k-1} + lam_k) . grad^2 f (``blocks``).  Least-squares multipliers, as there.
+
+    >>> from rollingrobots.sphero import extremals
+    >>> P = SpheroParameters.paper()
+    >>> t = np.linspace(0.0, 1.0, 5)
+    >>> z = extremals.integrate_extremal(P, [0, 0, 0, 0, 1.0, 2.0, 0.5, -0.5], t)
+    >>> d = transcription_kkt(P, t, z[:, :4], gopt.optimal_control(z, P.as_array()))
+    >>> len(d["blocks"]), d["blocks"][0].shape, d["J_g"].shape
+    (5, (6, 6), (24, 30))
+    """
     t = np.asarray(t, float)
     N1 = t.size
     X, U = np.reshape(X, (N1, 4)), np.reshape(U, (N1, 2))
-    node = _node_functions(*_params(params))
+    # every node in one call of the mapped function (the same instructions per node as node by
+    # node, so the same numbers, without ~2N calls of CasADi's DM interface)
+    nodes = _node_functions(*_params(params)).map(N1)
     h = np.diff(t)
-    fs, Df = [], []
-    for k in range(N1):
-        fk, Dk, _ = node(X[k], U[k], np.zeros(4))
-        fs.append(np.array(fk).ravel())
-        Df.append(np.array(Dk))
+    Df = list(np.asarray(nodes(X.T, U.T, np.zeros((4, N1)))[1]).reshape(4, N1, 6).transpose(1, 0, 2))
     m = 6 * N1
     Jg = np.zeros((8 + 4 * (N1 - 1), m))
     Jg[0:4, 0:4] = np.eye(4)
@@ -311,16 +318,13 @@ def transcription_kkt(params: SpheroParameters, t, X, U) -> dict:
     Js = csr_matrix(Jg)          # banded: the normal equations are sparse, unlike a dense lstsq
     mult = -spsolve((Js @ Js.T).tocsc(), Js @ grad)
     lam = mult[8:].reshape(N1 - 1, 4)
-    blocks = []
-    for k in range(N1):
-        comb = np.zeros(4)
-        if k > 0:
-            comb += -0.5 * h[k - 1] * lam[k - 1]
-        if k < N1 - 1:
-            comb += -0.5 * h[k] * lam[k]
-        blk = np.array(node(X[k], U[k], comb)[2])
-        blk[4:, 4:] += wt[k] * np.eye(2)
-        blocks.append(blk)
+    comb = np.zeros((N1, 4))
+    comb[1:] += -0.5 * h[:, None] * lam            # node k's lam_{k-1} term, then its lam_k term
+    comb[:-1] += -0.5 * h[:, None] * lam
+    blocks = np.asarray(nodes(X.T, U.T, comb.T)[2]).reshape(6, N1, 6).transpose(1, 0, 2).copy()
+    blocks[:, 4, 4] += wt
+    blocks[:, 5, 5] += wt
+    blocks = list(blocks)
     return {"blocks": blocks, "Df": Df, "h": h, "J_g": Jg, "multipliers": mult,
             "kkt_residual": float(np.max(np.abs(grad + Jg.T @ mult)))}
 

@@ -205,6 +205,12 @@ def exact_extremal(params: SpheroParameters, z0, t) -> dict:
 
     Raises :class:`HypothesisError` when a - 2(sqrt H - sigma_1) <= 0 (the change of variable
     (30) does not exist) or on the separatrix E = A.
+
+    >>> P = SpheroParameters.paper()
+    >>> z0 = [0, 0, 0, 0, 3.4631181148, 25.9715163905, -66.0330390984, -66.0330390984]
+    >>> sol = exact_extremal(P, z0, np.linspace(0.0, 10.0, 401))    # Example 6.3
+    >>> np.round(sol["x"][-1], 6).tolist(), np.round(sol["phi"][-1] / np.pi, 6).tolist()
+    ([1.0, 1.0], [10.0, 10.0])
     """
     return _exact(params, z0, t, grid_angles=True)
 
@@ -225,12 +231,13 @@ def _exact(params: SpheroParameters, z0, t, grid_angles: bool) -> dict:
 
     def rates(tt):
         th, thd, _ = angles(tt)
+        cos_th = np.cos(th)                            # once: (29b) and (28) both need it
         # (29): sin(c phi2 - delta), cos(c phi2 - delta) in closed form, hence psi = c phi2
-        s_ = -2 * (sH * np.cos(th) - sigma1) / a
+        s_ = -2 * (sH * cos_th - sigma1) / a
         c_ = thd / (c * a)
         sin_psi = s_ * np.cos(delta) + c_ * np.sin(delta)
         cos_psi = c_ * np.cos(delta) - s_ * np.sin(delta)
-        phid1 = 2 * sH * np.cos(th)                    # (28), = u1 + u2
+        phid1 = 2 * sH * cos_th                        # (28), = u1 + u2
         phid2 = 2 * sH * np.sin(th)
         kx = params.r * params.rho / (2 * params.h) * phid1
         return np.stack([phid1, phid2, -kx * sin_psi, kx * cos_psi], axis=-1)

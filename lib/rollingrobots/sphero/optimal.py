@@ -67,9 +67,23 @@ def involution_brackets() -> dict:
 
 def u_star_shift(U) -> dict:
     """gamma_i -> U_i + (gamma_i - u*_i): the costates written with the symbols U = (u*_1, u*_2);
-    the shift gamma_i - u*_i is free of gamma (Sec. 6.2)."""
+    the shift gamma_i - u*_i is free of gamma (Sec. 6.2).  The two shifts are simplified once per
+    process (:func:`_shifts`; a chapter asks for them and :func:`rhs_in_u_star` again, each
+    simplify ~1 s); a new dict each call.
+
+    >>> U = sp.symbols("U1 U2", real=True)
+    >>> sh, back = u_star_shift(U), dict(zip(U, pontryagin()["u_star"]))
+    >>> [sp.simplify(sh[g].subs(back) - g) for g in (gamma1, gamma2)]
+    [0, 0]
+    """
+    return {g: U_i + s for g, U_i, s in zip((gamma1, gamma2), U, _shifts())}
+
+
+@lru_cache(maxsize=None)
+def _shifts() -> tuple:
+    """(simplify(gamma_1 - u*_1), simplify(gamma_2 - u*_2)), free of gamma and of U."""
     pm = pontryagin()
-    return {g: U_i + sp.simplify(g - u) for g, U_i, u in zip((gamma1, gamma2), U, pm["u_star"])}
+    return tuple(sp.simplify(g - u) for g, u in zip((gamma1, gamma2), pm["u_star"]))
 
 
 def rhs_in_u_star(U):
