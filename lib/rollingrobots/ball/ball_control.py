@@ -36,6 +36,7 @@ import time
 from functools import lru_cache
 
 import sympy as sp
+from sympy.ntheory.multinomial import multinomial_coefficients_iterator
 
 from rollingrobots.codegen import Argument, Function
 
@@ -60,6 +61,105 @@ def _quat_mul(p, q):
     p0, pv = p[0], sp.Matrix(p[1:])
     q0, qv = q[0], sp.Matrix(q[1:])
     return [p0 * q0 - pv.dot(qv), *(p0 * qv + q0 * pv + pv.cross(qv))]
+
+
+class _Diff:
+    """``sp.diff(e, v)`` for a Symbol ``v``, the same expression, memoised by (e, v).
+
+    SymPy's ``Derivative`` recomputes ``free_symbols`` of every subexpression it visits, asks
+    whether each partial result ``is_zero`` and walks it to canonicalise derivatives, which makes
+    the TPBVP's second derivatives (``jac_partial``) quadratic in the size of Phi_x. This does
+    what SymPy 1.14 does for the node types of :func:`_derive` (Add: ``Add._eval_derivative``;
+    Mul: the Leibniz rule of ``Mul._eval_derivative_n_times`` at n = 1; Pow:
+    ``Pow._eval_derivative``), with the free symbols cached; anything else (rails
+    zeta_i(theta_i), their Derivatives, atoms) goes to ``e.diff(v)``. The only shortcut: a
+    Leibniz term whose differentiated factor has zero derivative is 0 (SymPy's Mul gives 0 there
+    unless a factor is infinite; none is). ``_derive``'s outputs are checked equal (``==``) to
+    plain ``sp.diff`` for n = 1, 2, 3 and the generated modules byte-identical.
+
+    >>> t, w = sp.symbols("t w", real=True)
+    >>> e = (w * sp.Function("zeta")(t) + t**2) ** 2 / (1 + w * t)
+    >>> _Diff()(e, t) == sp.diff(e, t) and _Diff()(e, w) == sp.diff(e, w)
+    True
+    """
+
+    def __init__(self):
+        self._free, self._memo = {}, {}
+
+    def free(self, e):
+        fs = self._free.get(e)
+        if fs is None:
+            t = type(e)
+            if t is sp.Add or t is sp.Mul or t is sp.Pow:
+                fs = frozenset().union(*(self.free(a) for a in e.args))
+            else:
+                fs = frozenset(e.free_symbols)
+            self._free[e] = fs
+        return fs
+
+    def __call__(self, e, v):
+        key = (e, v)
+        d = self._memo.get(key)
+        if d is not None:
+            return d
+        t = type(e)
+        if v not in self.free(e):
+            d = sp.S.Zero
+        elif t is sp.Add:
+            d = sp.Add(*[self(a, v) for a in e.args])
+        elif t is sp.Mul:
+            args, terms = e.args, []
+            for kvals, c in multinomial_coefficients_iterator(len(args), 1):
+                i = kvals.index(1)
+                da = self(args[i], v)
+                terms.append(c * (sp.Mul(*args[:i], da, *args[i + 1:]) if da is not sp.S.Zero else da))
+            d = sp.Add(*terms)
+        elif t is sp.Pow:
+            base, ex = e.args
+            d = e * (self(ex, v) * sp.log(base) + self(base, v) * ex / base)
+        else:
+            d = e.diff(v)
+        self._memo[key] = d
+        return d
+
+    def jacobian(self, M, X):
+        """``M.jacobian(X)`` for a column ``M``: the same entries, ``M[j].diff(X[i])``."""
+        assert M.shape[1] == 1
+        return sp.Matrix(M.shape[0], len(X), lambda j, i: self(M[j], X[i]))
+
+
+class _XReplace:
+    """``e.xreplace(rule)`` (``Basic._xreplace``: rebuild a node when a rule fired below it),
+    memoised over the subexpressions that the entries of the derivation's matrices share."""
+
+    def __init__(self, rule: dict):
+        self._rule, self._memo = rule, {}
+
+    def _xr(self, e):
+        hit = self._memo.get(e)
+        if hit is None:
+            if e in self._rule:
+                hit = self._rule[e], True
+            else:
+                args, changed = [], False
+                for a in e.args:
+                    a_new, a_changed = self._xr(a)
+                    args.append(a_new)
+                    changed |= a_changed
+                hit = (e.func(*args), True) if changed else (e, False)
+            self._memo[e] = hit
+        return hit
+
+    def __call__(self, e):
+        if isinstance(e, sp.MatrixBase):
+            return e.applyfunc(lambda x: self._xr(x)[0])
+        return self._xr(e)[0]
+
+
+def _dot(a, b):
+    """``(Matrix(a).T * Matrix(b))[0]``: the Add of the products a_k * b_k with both factors nonzero,
+    what ``sdm_matmul_exraw`` builds for entries without infinities."""
+    return sp.Add(*[ak * bk for ak, bk in zip(a, b) if ak != 0 and bk != 0])
 
 
 @lru_cache(maxsize=None)
@@ -164,8 +264,7 @@ def _derive(n: int, tpbvp: bool) -> dict:
                 subs[sp.Derivative(F[i][c], (th[i], k))] = Zs[i][k][c]
             subs[F[i][c]] = Zs[i][0][c]
 
-    def to_symbols(e):
-        return e.xreplace(subs)
+    to_symbols = _XReplace(subs)                                                               # e.xreplace(subs)
 
     symbols = dict(theta=th, thetad=thd, q=q, Omega=W, z=z, u=u, lam=lam, eta=eta, kappa=kap, r=r, g=g, d=dd,
                    m=m, zeta0=z0, gamma=gam, alpha=alpha, beta=beta, delta=delta, Fe=Fe, z_d=zd, V=V, V_z=Vz,
@@ -175,9 +274,13 @@ def _derive(n: int, tpbvp: bool) -> dict:
         return {"symbols": symbols, "x": x, "A": to_symbols(A), "b": to_symbols(b), "f": to_symbols(f),
                 "L": to_symbols(L), "Gamma": Gam, "zdot": zdot, "cm": to_symbols(cm), "sigma": sigma,
                 "psi": to_symbols(psi)}
-    Phi = L + (sp.Matrix(lam).T * f)[0] + (sp.Matrix(eta).T * (b - A * kv))[0]
-    H_u = sp.Matrix([sp.diff(Phi, ui) for ui in u])                                           # (3.60)
-    H_uu = sp.simplify(H_u.jacobian(u))                                                       # (3.61)-(3.62)
+    # lambda^T f and eta^T (b - A kappa) as the Matrix product forms them, without its test
+    # 0 * entry == 0 (for infinities) that cost an assumption query on every large entry
+    Akv = sp.Matrix([_dot(A.row(i), kv) for i in range(3)])
+    Phi = L + _dot(lam, f) + _dot(eta, b - Akv)
+    D = _Diff()                                                                                # sp.diff, memoised
+    H_u = sp.Matrix([D(Phi, ui) for ui in u])                                                  # (3.60)
+    H_uu = sp.simplify(D.jacobian(H_u, u))                                                     # (3.61)-(3.62)
     if H_uu != sp.diag(*gam):
         raise RuntimeError(f"H_uu is not diag(gamma): {H_uu}")
     pi = sp.Matrix([-H_u.subs({ui: 0 for ui in u})[i] / gam[i] for i in range(n)])           # (3.63)
@@ -185,11 +288,11 @@ def _derive(n: int, tpbvp: bool) -> dict:
     # obstacles: V(z) is an input; its z-derivatives come as V_z, V_zz (chain rule by hand: L is
     # linear in V, so d/dz V = V_z and d/dz V_z = V_zz)
     def d_state(expr, var):
-        e = sp.diff(expr, var)
+        e = D(expr, var)
         if var in z:
             k = z.index(var)
-            e += sp.diff(expr, V) * Vz[k]
-            e += sum(sp.diff(expr, Vz[j]) * (Vzz[0] if j == k == 0 else Vzz[2] if j == k == 1 else Vzz[1])
+            e += D(expr, V) * Vz[k]
+            e += sum(D(expr, Vz[j]) * (Vzz[0] if j == k == 0 else Vzz[2] if j == k == 1 else Vzz[1])
                      for j in range(2))
         return e
 
@@ -197,16 +300,16 @@ def _derive(n: int, tpbvp: bool) -> dict:
     rhs_partial = sp.Matrix.vstack(f, -Phi_x)                                                  # (3.65), u, eta, kappa free
     y = [*x, *lam]
     jac_vars = [*y, *u, *eta, *kap]
-    jac_partial = sp.Matrix([[d_state(e, v) if v in z else sp.diff(e, v) for v in jac_vars] for e in rhs_partial])
-    A_y = sp.Matrix([[sp.diff(A[k], v) for v in y] for k in range(9)])                       # (9, ny)
-    b_yu = b.jacobian([*y, *u])
-    pi_yeta = pi.jacobian([*y, *eta])
+    jac_partial = sp.Matrix([[d_state(e, v) if v in z else D(e, v) for v in jac_vars] for e in rhs_partial])
+    A_y = sp.Matrix([[D(A[k], v) for v in y] for k in range(9)])                               # (9, ny)
+    b_yu = D.jacobian(b, [*y, *u])
+    pi_yeta = D.jacobian(pi, [*y, *eta])
     Phi_hat = Phi                                                                              # H^ at u = pi (numerically)
 
     G_b = (sp.Matrix(nu).T * psi)[0]                                                           # (3.57)
-    G_xb = sp.Matrix([sp.diff(G_b, xi) for xi in x])
+    G_xb = sp.Matrix([D(G_b, xi) for xi in x])
     final = sp.Matrix.vstack(psi, sp.Matrix(lam) - G_xb)                                       # (3.65)
-    final_jac = sp.Matrix.hstack(final.jacobian(y), final.jacobian(nu))
+    final_jac = sp.Matrix.hstack(D.jacobian(final, y), D.jacobian(final, nu))
 
     out = {
         "symbols": symbols,
