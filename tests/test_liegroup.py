@@ -131,3 +131,30 @@ def test_rkmk4_refuses_a_span_that_does_not_move_forward():
     for span in [(1.0, 1.0), (1.0, 0.0), (0.0, np.inf), (np.nan, 1.0)]:
         with pytest.raises(ValueError, match=r"t_span = .* is out of range \(valid: finite t0 < t1\)"):
             rkmk4(f, span, np.eye(3), np.zeros(1), n_steps=4)
+
+
+def test_row_by_row_and_array_paths_agree_and_dexpinv_is_the_cross_product_series(monkeypatch):
+    """rkmk4 does the so(3) work on Python floats for up to ROWS_IN_PYTHON problems and on arrays
+    above: the same formula, so the same steps to rounding; and dexpinv_so3 (whose cross products
+    are written by index) equals the series with np.cross (an independent implementation) to the
+    last bit."""
+    from rollingrobots import liegroup
+
+    rng = np.random.default_rng(3)
+    o, a = rng.normal(size=(50, 3)), rng.normal(size=(50, 3))
+    c1 = np.cross(o, a)
+    np.testing.assert_array_equal(dexpinv_so3(o, a), a - 0.5 * c1 + np.cross(o, c1) / 12.0)
+    np.testing.assert_array_equal(liegroup._dexpinv_one(*o[0], *a[0]), dexpinv_so3(o[0], a[0]))
+    W0s = W0 + 0.3 * rng.normal(size=(6, 3))
+    R0s = so3.expm_so3(rng.normal(size=(6, 3)))
+    f = lambda t, R, W: (np.einsum("...ij,...j->...i", R, W), _euler(W))
+    _, R_rows, W_rows = rkmk4(f, (0.0, T), R0s, W0s, n_steps=80)
+    monkeypatch.setattr(liegroup, "ROWS_IN_PYTHON", 0)
+    _, R_arr, W_arr = rkmk4(f, (0.0, T), R0s, W0s, n_steps=80)
+    np.testing.assert_allclose(R_rows, R_arr, rtol=0, atol=1e-14)
+    np.testing.assert_allclose(W_rows, W_arr, rtol=0, atol=1e-14)
+    monkeypatch.setattr(liegroup, "ROWS_IN_PYTHON", 24)
+    for b in range(6):                                   # one problem at a time: the same steps
+        _, R1, W1 = rkmk4(f, (0.0, T), R0s[b], W0s[b], n_steps=80)
+        np.testing.assert_allclose(R1, R_rows[:, b], rtol=0, atol=1e-14)
+        np.testing.assert_allclose(W1, W_rows[:, b], rtol=0, atol=1e-14)

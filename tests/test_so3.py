@@ -448,3 +448,45 @@ def test_expm_against_mpmath_elementwise(theta):
         exact, size, dtheta = _mp_rodrigues(a)
         err = np.abs(so3.expm_so3(a) - exact)
         assert np.all(err <= 8 * U * (size + dtheta)), (a, np.max(err / (size + dtheta)) / U)
+
+
+@pytest.mark.parametrize("theta", [np.pi - e for e in EPS_TO_PI] + [np.pi, 3.0, 2.0, 1.0, 0.3] + SMALL_ANGLES)
+def test_closed_form_rodrigues_rows_and_one_against_mpmath_elementwise(theta):
+    """expm_so3_rows (arrays, the integrators' batches) and expm_so3_one (Python floats, one
+    vector) write hat(a)^2 as a a^T - |a|^2 I instead of a matrix product: the same bound as
+    expm_so3 against 40-digit Rodrigues, and the two agree with each other to the last bit
+    but for the sine's rounding (NumPy's and libm's may differ by an ulp)."""
+    axes = theta * _axes(int(theta * 1e6) % 2**32 + 2)
+    rows = so3.expm_so3_rows(np.asarray(axes, float))
+    for a, R_rows in zip(axes, rows):
+        exact, size, dtheta = _mp_rodrigues(a)
+        R_one = np.array(so3.expm_so3_one(*map(float, a)))
+        for R in (R_rows, R_one):
+            err = np.abs(R - exact)
+            assert np.all(err <= 8 * U * (size + dtheta)), (a, np.max(err / (size + dtheta)) / U)
+        assert np.all(np.abs(R_rows - R_one) <= 4 * U), a
+
+
+def test_closed_form_rodrigues_against_scipy_expm_and_at_its_edges():
+    """Against scipy.linalg.expm of hat(a) (Pade, an independent method) on random vectors of
+    every size from 1e-8 to 1e2, stacked (..., 3) shapes, the series' threshold, and overflow
+    (NaN, as expm_so3)."""
+    rng = np.random.default_rng(11)
+    a = rng.normal(size=(200, 3)) * 10.0 ** rng.uniform(-8, 2, size=(200, 1))
+    a[:4] = [[1e-4, 0, 0], [np.nextafter(1e-4, 0), 0, 0], [0, 0, 0], [0, 0, -np.pi]]
+    want = np.array([expm(so3.hat(v)) for v in a])
+    rows = so3.expm_so3_rows(a)
+    one = np.array([so3.expm_so3_one(*v) for v in a.tolist()])
+    # the angle's rounding (an ulp of |a|) moves R by about that much, and Pade's scaling and
+    # squaring has its own: expm_so3 itself is 1.1e-14 (1 + |a|) from it here, so is this
+    tol = 3e-14 * (1.0 + np.linalg.norm(a, axis=1))[:, None, None]
+    assert np.all(np.abs(so3.expm_so3(a) - want) <= tol)
+    for R in (rows, one):
+        assert np.all(np.abs(R - want) <= tol)
+        assert np.max(np.abs(np.einsum("nij,nkj->nik", R, R) - np.eye(3))) < 1e-14
+    assert so3.expm_so3_rows(a.reshape(20, 10, 3)).shape == (20, 10, 3, 3)
+    np.testing.assert_array_equal(so3.expm_so3_rows(a.reshape(20, 10, 3)).reshape(200, 3, 3), rows)
+    with np.errstate(all="ignore"):
+        assert np.isnan(so3.expm_so3_rows(np.array([[1e300, 0.0, 0.0]]))).all()
+    assert np.isnan(so3.expm_so3_one(1e300, 0.0, 0.0)).all()
+    assert np.isnan(so3.expm_so3_one(np.nan, 0.0, 0.0)).all()

@@ -33,6 +33,8 @@ __all__ = [
     "hat",
     "vee",
     "expm_so3",
+    "expm_so3_rows",
+    "expm_so3_one",
     "logm_so3",
     "quat_to_rot",
     "rot_to_quat",
@@ -117,6 +119,76 @@ def expm_so3(a) -> np.ndarray:
     K = hat(a)
     eye = np.broadcast_to(np.eye(3), K.shape)
     return eye + s[..., None, None] * K + c[..., None, None] * (K @ K)
+
+
+# the flattened hat(a) as a[..., _HAT_INDEX] * _HAT_SIGN: [0, -a3, a2, a3, 0, -a1, -a2, a1, 0]
+_HAT_INDEX = np.array([0, 2, 1, 2, 0, 0, 1, 0, 0])
+_HAT_SIGN = np.array([0.0, -1.0, 1.0, 1.0, 0.0, -1.0, -1.0, 1.0, 0.0])
+_EYE_FLAT = np.eye(3).ravel()
+
+
+def expm_so3_rows(a) -> np.ndarray:
+    """Rodrigues' formula for a float array ``a`` of shape (..., 3), without :func:`expm_so3`'s
+    checks and its matrix product: exp(hat(a)) = (s hat(a) + c a a^T) + (1 - c |a|^2) I, with
+    s = sin(t)/t and c = (1 - cos t)/t^2 (t = |a|) from the same series and half-angle forms.
+    hat(a)^2 = a a^T - |a|^2 I (Marsden--Ratiu (9.2.7)'s cross product twice), so this is
+    :func:`expm_so3` up to rounding (a few ulps of 1); it is for the inner loops of integrators
+    (:mod:`rollingrobots.liegroup`), where expm_so3's checks and ``hat`` cost more than the
+    formula.  ``a`` must already be a float array (no conversion is made).
+
+    >>> import numpy as np
+    >>> a = np.array([[0.3, -0.2, 0.5], [0.0, 0.0, np.pi / 2], [1e-6, 0.0, 0.0]])
+    >>> bool(np.allclose(expm_so3_rows(a), expm_so3(a), rtol=0, atol=1e-15))
+    True
+    """
+    theta2 = np.sum(a * a, axis=-1)
+    theta = np.sqrt(theta2)
+    if theta.size and theta.min() < 1e-4:
+        # the series below 1e-4 (np.where costs ~5 us a call: only where some angle is that small)
+        small = theta < 1e-4
+        safe = np.where(small, 1.0, theta)
+        half = np.sin(safe / 2.0) / (safe / 2.0)
+        s = np.where(small, 1.0 - theta2 / 6.0 + theta2 * theta2 / 120.0, np.sin(safe) / safe)
+        c = np.where(small, 0.5 - theta2 / 24.0 + theta2 * theta2 / 720.0, 0.5 * half * half)
+    else:
+        half = np.sin(theta / 2.0) / (theta / 2.0)
+        s = np.sin(theta) / theta
+        c = 0.5 * half * half
+    outer = (a[..., :, None] * a[..., None, :]).reshape(a.shape[:-1] + (9,))
+    E = (s[..., None] * (a[..., _HAT_INDEX] * _HAT_SIGN) + c[..., None] * outer
+         + (1.0 - c * theta2)[..., None] * _EYE_FLAT)
+    return E.reshape(a.shape[:-1] + (3, 3))
+
+
+def expm_so3_one(x: float, y: float, z: float) -> list:
+    """:func:`expm_so3_rows` of one vector (x, y, z) on Python floats: the same formula in the
+    same order, as a nested list (rows), without NumPy's per-operation cost (~40 us a call for
+    the array version, ~2 us here); for single-problem integrators.
+
+    >>> import numpy as np
+    >>> a = [0.3, -1.2, 2.9]
+    >>> bool(np.allclose(expm_so3_one(*a), expm_so3(a), rtol=0, atol=1e-15))
+    True
+    >>> bool(np.isnan(expm_so3_one(1e300, 0.0, 0.0)).all())     # overflow: NaN, as expm_so3
+    True
+    """
+    theta2 = x * x + y * y + z * z
+    theta = math.sqrt(theta2)
+    if theta < 1e-4:
+        s = 1.0 - theta2 / 6.0 + theta2 * theta2 / 120.0
+        c = 0.5 - theta2 / 24.0 + theta2 * theta2 / 720.0
+    elif theta == math.inf:
+        s = c = math.nan            # as np.sin(inf) (math.sin raises): a blown-up flow stays NaN
+    else:
+        s = math.sin(theta) / theta
+        half = math.sin(theta / 2.0) / (theta / 2.0)
+        c = 0.5 * half * half
+    d = 1.0 - c * theta2
+    sx, sy, sz = s * x, s * y, s * z
+    cxy, cxz, cyz = c * (x * y), c * (x * z), c * (y * z)
+    return [[c * (x * x) + d, -sz + cxy, sy + cxz],
+            [sz + cxy, c * (y * y) + d, -sx + cyz],
+            [-sy + cxz, sx + cyz, c * (z * z) + d]]
 
 
 def logm_so3(R, *, atol: float = 1e-8) -> np.ndarray:
