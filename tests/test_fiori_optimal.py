@@ -335,6 +335,36 @@ def test_reduced_hessian_by_state_elimination_matches_the_svd_inertia():
     assert np.max(np.abs(Jg @ Zw)) < 1e-10 * np.max(np.abs(Zw))
 
 
+def test_eliminated_basis_on_leading_blocks_is_the_dense_one(small):
+    """optimal_indirect._eliminated_basis works on the leading (nonzero) columns of each node's
+    dX (dX_k depends on du_0 .. du_k alone): the basis equals the dense computation it replaced
+    (all columns, Z1 @ Nb) to rounding, and the inertia it gives is the same."""
+    from rollingrobots import reduced_hessian as RH
+    from rollingrobots.yoke import optimal_indirect as OI
+
+    man, sols = small
+    blocks = OI._transcription_blocks(man, sols["main"])
+    A, B, h = blocks["A"], blocks["B"], blocks["h"]
+    n1, nx, nu = A.shape[0], O.NX, O.NU
+    m, eye = nu * n1, np.eye(nx)
+    dX = np.zeros((n1, nx, m))
+    for k in range(n1 - 1):
+        rhs = (eye + 0.5 * h[k] * A[k]) @ dX[k]
+        rhs[:, nu * k:nu * (k + 1)] += 0.5 * h[k] * B[k]
+        rhs[:, nu * (k + 1):nu * (k + 2)] += 0.5 * h[k] * B[k + 1]
+        dX[k + 1] = np.linalg.solve(eye - 0.5 * h[k] * A[k + 1], rhs)
+    E = blocks["end_jacobian"] @ dX[-1]
+    _, s, Vt = np.linalg.svd(E)
+    Nb = Vt[int(np.sum(s > max(E.shape) * np.finfo(float).eps * s[0])):].T
+    dense = (np.concatenate([dX, np.eye(m).reshape(n1, nu, m)], axis=1) @ Nb).reshape(-1, Nb.shape[1])
+    Z = OI._eliminated_basis(blocks)
+    np.testing.assert_allclose(Z, dense, rtol=0, atol=1e-12 * np.max(np.abs(dense)))
+    H = blocks["H"]
+    red = [Y.T @ np.einsum("kij,kjm->kim", H, Y.reshape(n1, 15, -1)).reshape(Y.shape)
+           for Y in (Z, dense)]
+    assert RH.inertia_in_basis(red[0]) == RH.inertia_in_basis(red[1])
+
+
 
 @pytest.fixture(scope="module")
 def small_shot(small):

@@ -331,23 +331,37 @@ def _eliminated_basis(blocks: dict) -> np.ndarray:
     """A basis (15 (N+1) x 2 (N+1) - 9, rows node by node: X_k then u_k) of the null space of the
     transcription's constraint Jacobian: the linearised defects give dX_{k+1} from dX_k, du_k and
     du_{k+1} (I - h/2 A_{k+1} is invertible for the mesh's h), dX_0 = 0 fixes the start, and an
-    orthonormal null basis of the end rows on the du's is the last step."""
+    orthonormal null basis of the end rows on the du's is the last step.
+
+    >>> rng, n1 = np.random.default_rng(0), 6
+    >>> b = {"A": 0.1 * rng.normal(size=(n1, 13, 13)), "B": rng.normal(size=(n1, 13, 2)),
+    ...      "h": np.full(n1 - 1, 0.5), "end_jacobian": rng.normal(size=(9, 13))}
+    >>> Z = _eliminated_basis(b)                  # the end rows see dX_N = Z[-15:-2]
+    >>> Z.shape, bool(np.max(np.abs(b["end_jacobian"] @ Z[-15:-2])) < 1e-12)
+    ((90, 3), True)
+    """
     A, B, h = blocks["A"], blocks["B"], blocks["h"]
     n1, nx, nu = A.shape[0], O.NX, O.NU
     m = nu * n1
     dX = np.zeros((n1, nx, m))
     eye = np.eye(nx)
+    # dX_{k+1} depends on du_0 .. du_{k+1} alone: its columns past nu (k + 2) stay zero, so each
+    # step (and each node's product with the null basis below) works on that leading block only
     for k in range(n1 - 1):
-        rhs = (eye + 0.5 * h[k] * A[k]) @ dX[k]
+        c = nu * (k + 2)
+        rhs = (eye + 0.5 * h[k] * A[k]) @ dX[k, :, :c]
         rhs[:, nu * k:nu * (k + 1)] += 0.5 * h[k] * B[k]
-        rhs[:, nu * (k + 1):nu * (k + 2)] += 0.5 * h[k] * B[k + 1]
-        dX[k + 1] = np.linalg.solve(eye - 0.5 * h[k] * A[k + 1], rhs)
-    dU = np.eye(m).reshape(n1, nu, m)
-    Z1 = np.concatenate([dX, dU], axis=1)                   # (n1, 15, m)
+        rhs[:, nu * (k + 1):c] += 0.5 * h[k] * B[k + 1]
+        dX[k + 1, :, :c] = np.linalg.solve(eye - 0.5 * h[k] * A[k + 1], rhs)
     E = blocks["end_jacobian"] @ dX[-1]
     _, s, Vt = np.linalg.svd(E)
     Nb = Vt[int(np.sum(s > max(E.shape) * np.finfo(float).eps * s[0])):].T
-    return (Z1 @ Nb).reshape(n1 * (nx + nu), Nb.shape[1])
+    Z = np.empty((n1, nx + nu, Nb.shape[1]))
+    for k in range(n1):
+        c = nu * (k + 1)
+        Z[k, :nx] = dX[k, :, :c] @ Nb[:c]
+    Z[:, nx:] = Nb.reshape(n1, nu, -1)                      # du_k: the identity's rows of Nb
+    return Z.reshape(n1 * (nx + nu), Nb.shape[1])
 
 
 def reduced_hessian_inertia(man: O.Maneuver, sol: dict) -> dict:
