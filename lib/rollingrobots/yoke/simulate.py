@@ -101,9 +101,34 @@ def right_hand_side(p, *, k=(0.0, 0.0, 0.0), tau=lambda t: (0.0, 0.0), pairing: 
     return f
 
 
-def _result(p, t, R, Y, energy):
-    E = np.full(len(t), np.nan) if energy is None else \
-        np.array([energy(p, R[i], Y[i, 0], Y[i, 1], Y[i, 2:5], Y[i, 5], Y[i, 6]) for i in range(len(t))])
+def energies(p, R, Y, equations: str = "paper") -> np.ndarray:
+    """E(t) along a run: R (m, 3, 3) and Y (m, >= 7) as in the module docstring.  The paper's E (101)
+    is evaluated for all m states in one call of the generated array function (the same expression
+    as :func:`rollingrobots.yoke.euler_poincare.energy`, whose scalar form a loop would call m times);
+    the Lagrange-d'Alembert one state by state.
+
+    >>> from rollingrobots.yoke.lagrangian import YokeParameters
+    >>> p = YokeParameters(m_S=2, r=0.3, m_b=2, b=0.2, m_h=5, h=0.5, m_P=1, l=0.2)
+    >>> R = np.stack([np.eye(3), np.diag([1.0, -1.0, -1.0])])
+    >>> Y = np.array([[0.1, 0.2, 0.3, -0.1, 0.2, 0.5, -0.4], [0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 2.0]])
+    >>> one = [EP.energy(p, R[i].T @ E_Z, *Y[i, :2], Y[i, 2:5], *Y[i, 5:7]) for i in range(2)]
+    >>> bool(np.allclose(energies(p, R, Y), one, rtol=1e-14, atol=0))
+    True
+    >>> # the independent Lagrange-d'Alembert route's energy at the same states
+    >>> bool(np.allclose(energies(p, R, Y), energies(p, R, Y, "lagrange-dalembert"), rtol=1e-13, atol=0))
+    True
+    """
+    from rollingrobots.generated import yoke_euler_poincare as gen
+
+    if equations == "paper":
+        gamma = R[:, 2, :]                                   # R^T e_z, row by row
+        return gen.energy(np.concatenate([gamma, Y[:, :7]], axis=1), p.as_array())
+    energy = derivation(equations)[1]
+    return np.array([energy(p, R[i], Y[i, 0], Y[i, 1], Y[i, 2:5], Y[i, 5], Y[i, 6]) for i in range(len(R))])
+
+
+def _result(p, t, R, Y, equations):
+    E = np.full(len(t), np.nan) if equations is None else energies(p, R, Y, equations)
     return {"t": t, "R_S": R, "theta_Y": Y[:, 0], "theta_P": Y[:, 1], "omega_S": Y[:, 2:5], "theta_Y_dot": Y[:, 5],
             "theta_P_dot": Y[:, 6], "q": np.column_stack([Y[:, 7:9], np.full(len(t), p.r)]), "energy": E,
             "dissipated_minus_work": Y[:, 9]}
@@ -156,7 +181,7 @@ def simulate_dop853(p, R0, theta_Y0, theta_P0, Omega_S0=(0.0, 0.0, 0.0), thd_Y0=
         ts.append(inside), zs.append(sol.y.T[:len(inside)])
     t, Z = np.concatenate(ts), np.concatenate(zs)
     R = Z[:, :9].reshape(-1, 3, 3)
-    out = _result(p, t, R, Z[:, 9:], derivation(equations)[1] if record_energy else None)
+    out = _result(p, t, R, Z[:, 9:], equations if record_energy else None)
     out["nfev"] = nfev
     return out
 
@@ -182,7 +207,8 @@ def simulate(p, R0, theta_Y0, theta_P0, Omega_S0=(0.0, 0.0, 0.0), thd_Y0=0.0, th
     if method not in METHODS:
         raise ValueError(f"method = {method!r} is out of range (valid: {', '.join(METHODS)})")
     effective_forces(k, (0.0, 0.0), pairing)                 # validates the pairing
-    energy = derivation(equations)[1] if record_energy else None
+    derivation(equations)                                    # validates the equations
+    energy = equations if record_energy else None            # what _result evaluates E(t) by
     cuts = sorted({0.0, float(T), *(float(c) for c in getattr(tau, "switch_times", ()) if 0.0 < c < T)})
     y0 = np.r_[theta_Y0, theta_P0, np.asarray(Omega_S0, float), thd_Y0, thd_P0, xy0, 0.0]
     R0 = np.asarray(R0, float)

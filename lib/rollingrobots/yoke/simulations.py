@@ -22,7 +22,7 @@ from rollingrobots import paths as rr_paths
 from rollingrobots import so3
 from rollingrobots.progress import progress as _bar
 from rollingrobots.yoke.lagrangian import YokeParameters, rot_x, rot_y
-from rollingrobots.yoke.simulate import PAIRINGS, derivation, effective_forces, simulate
+from rollingrobots.yoke.simulate import E_Z, PAIRINGS, derivation, effective_forces, simulate
 
 __all__ = ["load", "torque_schedule", "run", "rule_111", "rest_positions", "rest_position_closed_form"]
 
@@ -62,7 +62,7 @@ def rule_111(p, R0, theta_Y0, theta_P0, *, dt: float, n_steps: int, k, tau, reco
     acc, energy = derivation(equations)
     k, _ = effective_forces(k, (0.0, 0.0), pairing)
     c = effective_forces((0.0, 0.0, 0.0), (1.0, 1.0), pairing)[1][0]
-    R = np.asarray(R0, float)
+    R = np.array(R0, float)                 # a copy: the output holds it
     tY, tP, W, dY, dP = float(theta_Y0), float(theta_P0), np.zeros(3), 0.0, 0.0
     q = np.array([0.0, 0.0, p.r])
     work = 0.0
@@ -74,14 +74,17 @@ def rule_111(p, R0, theta_Y0, theta_P0, *, dt: float, n_steps: int, k, tau, reco
                          ("theta_P_dot", dP), ("q", q),
                          ("energy", energy(p, R, tY, tP, W, dY, dP) if record_energy else np.nan),
                          ("dissipated_minus_work", work)):
-            out[key].append(np.array(val, copy=True))
+            out[key].append(val)         # every value is a new object each step: no copy needed
         if n == n_steps:
             break
         tq = tuple(c * x for x in tau(t))
         a = acc(p, R, tY, tP, W, dY, dP, k, tq)
         work += dt * (k[0] * W @ W + k[1] * dY**2 + k[2] * dP**2 - tq[0] * dY - tq[1] * dP)
-        qdot = p.r * (R @ so3.hat(W) @ R.T) @ np.array([0.0, 0.0, 1.0])
-        R, q = R @ so3.expm_so3(dt * W), q + dt * qdot
+        w0, w1, w2 = W.tolist()
+        hatW = np.array([[0.0, -w2, w1], [w2, 0.0, -w0], [-w1, w0, 0.0]])      # so3.hat(W), unchecked
+        qdot = p.r * (R @ hatW @ R.T) @ E_Z
+        # Rodrigues on floats (so3.expm_so3_one: expm_so3's formula, ~30 us less a step)
+        R, q = R @ np.array(so3.expm_so3_one(dt * w0, dt * w1, dt * w2)), q + dt * qdot
         tY, tP = tY + dt * dY, tP + dt * dP
         W, dY, dP = W + dt * a["Omega_S_dot"], dY + dt * a["theta_Y_ddot"], dP + dt * a["theta_P_ddot"]
     res = {key: np.array(v) for key, v in out.items()}
