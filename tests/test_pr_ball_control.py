@@ -117,15 +117,57 @@ def test_jacobian_by_central_differences(rng, N):
         np.testing.assert_allclose(J[:, k, :], num, rtol=1e-6, atol=2e-6, err_msg=f"column {k}")
 
 
-def test_scalar_backends_point_by_point_equal_the_vectorised_call(rng):
-    """BallProblem evaluates the generated pieces point by point by their scalar backends at a few
-    nodes (ball_tpbvp.SCALAR_NODES) and vectorised above: at 6 points at once (vectorised) and
-    one at a time (scalar), rhs, Jacobian, control and Omega' agree to rounding."""
+def test_compiled_node_functions_equal_the_numpy_module(rng):
+    """BallProblem evaluates the generated pieces from their CasADi transcription, compiled and
+    mapped over the nodes (ball_tpbvp._gen).  Against the NumPy module's vectorised functions
+    (another backend of the same expressions and the same CSE: it shares the derivation, not the
+    evaluation) every piece agrees to rounding at 7 random nodes, and so do the right-hand side
+    and its Jacobian assembled from them; and one node at a time (a map of 1) gives what the map
+    of 7 gives, so rhs, Jacobian, control and Omega' do not depend on how many nodes are
+    evaluated together."""
     from rollingrobots.ball import ball_tpbvp
 
-    N = ball_tpbvp.SCALAR_NODES + 2
+    N = 7
+    Y = rng.uniform(-1.0, 1.0, (N, 30))
+    Z = [rng.uniform(-1.0, 1.0, (N, 3, 3)) for _ in range(5)]
+    par = PROB.vector
+    u, eta, kap, zd, Vz = (rng.uniform(-1.0, 1.0, (N, k)) for k in (3, 3, 3, 2, 2))
+    Vzz = rng.uniform(-1.0, 1.0, (N, 3))
+    cases = {"inertia_matrix": (Y, Z[0], par), "inertia_matrix_jacobian": (Y, Z[0], Z[1], par),
+             "torque": (Y, u, *Z[:3], par), "torque_jacobian": (Y, u, *Z[:4], par),
+             "optimal_control": (Y, eta, Z[0], Z[1], par),
+             "optimal_control_jacobian": (Y, eta, *Z[:3], par),
+             "tpbvp_rhs_partial": (Y, u, eta, kap, *Z[:4], par, zd, Vz),
+             "tpbvp_rhs_partial_jacobian": (Y, u, eta, kap, *Z, par, zd, Vz, Vzz)}
+    assert set(cases) == set(ball_control.NODE_FUNCTIONS)
+    for name, args in cases.items():
+        ref = getattr(gen, name)(*args)
+        got = ball_tpbvp._gen(name, *args)
+        assert got.shape == ref.shape and np.abs(ref).max() > 0, name
+        np.testing.assert_allclose(got, ref, rtol=0, atol=1e-13 * np.abs(ref).max(), err_msg=name)
     y = _random_y(rng, N)
-    zd = rng.uniform(0.0, 1.0, (N, 2))
+    # rhs and Jacobian are one compiled function each (ball_tpbvp._node_system, 3x3 solves by
+    # minors); here they are assembled from the NumPy module with LAPACK's solves instead
+    Y, Z, _ = PROB._nodes(y, zd)
+    _, Vz, Vzz = PROB.potential(Y[:, 13:15])
+    A = gen.inertia_matrix(Y, Z[0], par)
+    eta = np.linalg.solve(A, Y[:, 25:28, None])[..., 0]
+    pi = gen.optimal_control(Y, eta, Z[0], Z[1], par)
+    kappa = np.linalg.solve(A, gen.torque(Y, pi, *Z[:3], par)[..., None])[..., 0]
+    rhs = gen.tpbvp_rhs_partial(Y, pi, eta, kappa, *Z[:4], par, zd, Vz).T
+    P = gen.tpbvp_rhs_partial_jacobian(Y, pi, eta, kappa, *Z, par, zd, Vz, Vzz)
+    A_y = gen.inertia_matrix_jacobian(Y, Z[0], Z[1], par).reshape(N, 3, 3, 30)
+    E = np.zeros((3, 30))
+    E[:, 25:28] = np.eye(3)
+    deta = np.linalg.solve(A, E - np.einsum("nikj,nk->nij", A_y, eta))
+    PI = gen.optimal_control_jacobian(Y, eta, *Z[:3], par)
+    dpi = PI[..., :30] + PI[..., 30:] @ deta
+    B = gen.torque_jacobian(Y, pi, *Z[:4], par)
+    dkap = np.linalg.solve(A, B[..., :30] + B[..., 30:] @ dpi - np.einsum("nikj,nk->nij", A_y, kappa))
+    jac = np.moveaxis(P[..., :30] + P[..., 30:33] @ dpi + P[..., 33:36] @ deta + P[..., 36:] @ dkap, 0, -1)
+    for name, ref in (("rhs", rhs), ("jacobian", jac)):
+        np.testing.assert_allclose(getattr(PROB, name)(y, zd), ref, rtol=0, atol=1e-12 * np.abs(ref).max(),
+                                   err_msg=name)
     for name in ("rhs", "jacobian", "control", "omega_dot"):
         whole = getattr(PROB, name)(y, zd)
         one = np.stack([getattr(PROB, name)(y[:, k:k + 1], zd[k:k + 1])[..., 0] for k in range(N)], -1)

@@ -21,10 +21,11 @@ import hashlib
 import os
 import shutil
 import tempfile
+import threading
 
 import numpy as np
 
-__all__ = ["jit", "compiler", "JIT_FLAGS", "Buffered"]
+__all__ = ["jit", "compiler", "JIT_FLAGS", "Buffered", "NodeMap"]
 
 #: Optimisation of the compiled code.  -O0 compiles the ball's node Hessian in about 2 s and runs
 #: it 4 times faster than the virtual machine; -O1 runs 11 times faster but compiles for 10 s,
@@ -130,4 +131,59 @@ class Buffered:
             M = np.zeros(shape)
             M[rows, cols] = r
             out.append(M)
+        return out
+
+
+class NodeMap:
+    """A CasADi Function of columns (one output) evaluated at N nodes: compiled (:func:`jit`),
+    mapped over the nodes (``Function.map``: a loop in C, no Python loop over nodes) and called
+    through :class:`Buffered`.  ``shared`` names the inputs that are the same at every node (a
+    parameter vector), passed once.
+
+    ``f(N, *args)``: ``args[k]`` of shape (N, n_k) (any shape whose rows are the nodes, flattened
+    row by row) or, if shared, (n_k,); returns the output (N, m), row k the output at node k.
+
+    The maps have sizes 1, 2, 4, ..., :data:`LARGEST_MAP` nodes, and N nodes go through the
+    binary decomposition of N (300 = 256 + 32 + 8 + 4): a map and its buffers made for every N
+    that an adapting mesh brings cost more to set up (milliseconds) than the calls themselves.
+
+    >>> import casadi as ca, numpy as np
+    >>> x, p = ca.SX.sym("x", 2), ca.SX.sym("p")
+    >>> F = ca.Function("f", [x, p], [ca.vertcat(p * x[0] * x[1], x[0] + x[1])])
+    >>> f = NodeMap(F, shared=[1])
+    >>> f(3, np.arange(6.0).reshape(3, 2), [2.0])
+    array([[ 0.,  1.],
+           [12.,  5.],
+           [40.,  9.]])
+    """
+
+    #: the largest map (nodes per call); more nodes take several calls
+    LARGEST_MAP = 256
+
+    def __init__(self, function, shared=()):
+        if function.n_out() != 1 or any(function.size2_in(k) != 1 for k in range(function.n_in())):
+            raise ValueError(f"NodeMap: {function.name()} must take columns and return one output")
+        self.function = jit(function)
+        self.shared = sorted(shared)
+        self.m = function.nnz_out(0)
+        # the buffers of a map are written at every call: one set per thread
+        self._local = threading.local()
+
+    def _map(self, size: int) -> Buffered:
+        maps = self._local.__dict__.setdefault("maps", {})
+        if size not in maps:
+            maps[size] = Buffered(self.function.map(f"{self.function.name()}_{size}", "serial", size,
+                                                    self.shared, []))
+        return maps[size]
+
+    def __call__(self, N: int, *args) -> np.ndarray:
+        rows = [np.ravel(a) if k in self.shared else np.reshape(a, (N, -1)) for k, a in enumerate(args)]
+        out = np.empty((N, self.m))
+        start = 0
+        while start < N:
+            size = min(self.LARGEST_MAP, 1 << ((N - start).bit_length() - 1))
+            part = self._map(size).nonzeros(*(a if k in self.shared else a[start:start + size]
+                                              for k, a in enumerate(rows)))[0]
+            out[start:start + size] = part.reshape(size, self.m)
+            start += size
         return out

@@ -346,13 +346,6 @@ def _args(d: dict, n: int):
     return y, Z, par, u, eta, kap, path, V, Vz, Vzz, tg, nu
 
 
-#: the TPBVP's pieces also get a scalar backend (``<name>_scalar``: one point in plain Python),
-#: which :class:`rollingrobots.ball.ball_tpbvp.BallProblem` uses at a few points at a time (a
-#: Magnus step between two of the focal search's grid points, the costate re-integration's
-#: steps), where NumPy's per-operation overhead made the vectorised call cost milliseconds
-PER_POINT = True
-
-
 def codegen_functions(n: int = 3):
     """What :mod:`rollingrobots.generated.ball_control_n3` contains (the ball with ``n`` masses)."""
     d = derive(n)
@@ -361,27 +354,19 @@ def codegen_functions(n: int = 3):
     ya = Argument("ya", d["y"], "y at t = a")
     yb = Argument("yb", d["y"], "y at t = b")
     fns = [
-        Function("inertia_matrix", [y, Z[0], par], d["A"], "A = sum_i m_i hat(s_i)^2 - I of (3.36).", src,
-                 scalar=PER_POINT),
+        Function("inertia_matrix", [y, Z[0], par], d["A"], "A = sum_i m_i hat(s_i)^2 - I of (3.36).", src),
         Function("inertia_matrix_jacobian", [y, Z[0], Z[1], par], d["A_y"],
-                 "d A / d y, rows the entries of A in row-major order (theta through the rails included).", src,
-                 scalar=PER_POINT),
-        Function("torque", [y, u, Z[0], Z[1], Z[2], par], d["b"], "b of (3.36): kappa = A^{-1} b.", src,
-                 scalar=PER_POINT),
-        Function("torque_jacobian", [y, u, Z[0], Z[1], Z[2], Z[3], par], d["b_yu"], "d b / d (y, u).", src,
-                 scalar=PER_POINT),
+                 "d A / d y, rows the entries of A in row-major order (theta through the rails included).", src),
+        Function("torque", [y, u, Z[0], Z[1], Z[2], par], d["b"], "b of (3.36): kappa = A^{-1} b.", src),
+        Function("torque_jacobian", [y, u, Z[0], Z[1], Z[2], Z[3], par], d["b_yu"], "d b / d (y, u).", src),
         Function("optimal_control", [y, eta, Z[0], Z[1], par], d["pi"],
-                 "pi of (3.63) with lambda_Omega^T A^{-1} written as eta^T.", src,
-                 scalar=PER_POINT),
+                 "pi of (3.63) with lambda_Omega^T A^{-1} written as eta^T.", src),
         Function("optimal_control_jacobian", [y, eta, Z[0], Z[1], Z[2], par], d["pi_yeta"],
-                 "d pi / d (y, eta).", src,
-                 scalar=PER_POINT),
+                 "d pi / d (y, eta).", src),
         Function("tpbvp_rhs_partial", [y, u, eta, kap, Z[0], Z[1], Z[2], Z[3], par, path, Vz],
-                 d["rhs_partial"], "(f, -Phi_x) of (3.65) at given u, eta, kappa (u = pi etc. by the caller).", src,
-                 scalar=PER_POINT),
+                 d["rhs_partial"], "(f, -Phi_x) of (3.65) at given u, eta, kappa (u = pi etc. by the caller).", src),
         Function("tpbvp_rhs_partial_jacobian", [y, u, eta, kap, Z[0], Z[1], Z[2], Z[3], Z[4], par, path, Vz, Vzz],
-                 d["jac_partial"], "d tpbvp_rhs_partial / d (y, u, eta, kappa).", src,
-                 scalar=PER_POINT),
+                 d["jac_partial"], "d tpbvp_rhs_partial / d (y, u, eta, kappa).", src),
         Function("hamiltonian", [y, u, eta, kap, Z[0], Z[1], Z[2], par, path, V], d["Phi"],
                  "Phi = H + eta.(b - A kappa): the Hamiltonian (3.58) at consistent eta, kappa; H^ (3.64) at u = pi.",
                  src),

@@ -11,39 +11,110 @@ The Jacobian d(x', lambda')/dy is assembled by the chain rule through pi, eta, k
 implicit rule for the two solves: d eta = A^{-1}(d lambda_Omega - dA eta), d kappa =
 A^{-1}(db - dA kappa) -- see :mod:`rollingrobots.ball.ball_control` for why this is H_x.
 Arrays follow ``scipy.integrate.solve_bvp``: y of shape (2(2n+9), N).
+
+The generated pieces 1-4 are evaluated from their CasADi transcription
+(:mod:`rollingrobots.generated.ball_control_n3_casadi`, the same expressions and common
+subexpressions as the NumPy module), compiled once per process and mapped over the nodes
+(:class:`rollingrobots.compiled.NodeMap`); the two 3x3 solves and the chain rule stay in NumPy.
 """
 
 from __future__ import annotations
 
+import inspect
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 
 from rollingrobots.ball import paths
 from rollingrobots.ball.parameters import BallParameters
+from rollingrobots.compiled import NodeMap
 from rollingrobots.generated import ball_control_n3 as gen
+from rollingrobots.generated import ball_control_n3_casadi as gen_casadi
 
 __all__ = ["BallProblem", "Obstacle"]
 
 N_MASSES = 3
 
-#: At most this many nodes, the generated pieces are evaluated point by point by their scalar
-#: backends (``gen.<name>_scalar``, plain Python floats): at a handful of points NumPy's
-#: per-operation overhead dominates, and the Jacobian's vectorised call at 2 points cost 6.6 ms
-#: against about 1 ms point by point (measured on the Magnus steps of the focal search).  The
-#: same expressions, equal to rounding (tests/test_pr_ball_control.py).
-SCALAR_NODES = 4
+#: the sizes of the node functions' arguments (the ball with N_MASSES masses), by argument name
+_SIZES = {"y": 2 * (2 * N_MASSES + 9), "params": 12 + 3 * N_MASSES, "u": N_MASSES, "eta": 3, "kappa": 3,
+          "z_d": 2, "V_z": 2, "V_zz": 3, **{f"Z{k}": 3 * N_MASSES for k in range(5)}}
 
 
-def _gen(name: str, par, *args):
-    """``gen.<name>(*args)`` (``args`` with the nodes first, ``par`` the parameter vector, placed
-    where it stands among them as the object ``par``), point by point by its scalar backend when
-    there are at most :data:`SCALAR_NODES` nodes."""
+@lru_cache(maxsize=None)
+def _node_function(name: str):
+    """``gen_casadi.<name>`` as a :class:`rollingrobots.compiled.NodeMap` (compiled once per
+    process) and its output shape.  The same expressions and CSE as ``gen.<name>``, evaluated in
+    C: at the few hundred nodes of a mesh NumPy's per-operation overhead made the generated
+    Jacobian cost 5 ms a call, and a single point 0.24 ms in plain Python, against 2 ms and
+    0.02 ms compiled (measured on this machine; equal to rounding, tests/test_pr_ball_control.py)."""
+    import casadi as ca
+
+    f = getattr(gen_casadi, name)
+    names = list(inspect.signature(f).parameters)
+    xs = [ca.SX.sym(a, _SIZES[a]) for a in names]
+    out = f(*xs)
+    shape = (out.shape[0],) if out.shape[1] == 1 else out.shape
+    # row by row, as the NumPy module lays out its matrices
+    F = ca.Function(name, xs, [ca.densify(ca.vec(out.T))], names, [name])
+    return NodeMap(F, shared=[names.index("params")]), shape
+
+
+def _gen(name: str, *args):
+    """``gen.<name>(*args)`` (arrays with the nodes first; ``params`` one vector), compiled."""
+    fn, shape = _node_function(name)
     N = args[0].shape[0]
-    if N > SCALAR_NODES:
-        return getattr(gen, name)(*args)
-    f = getattr(gen, f"{name}_scalar")
-    return np.stack([f(*(a if a is par else a[k] for a in args)) for k in range(N)])
+    return fn(N, *args).reshape(N, *shape)
+
+
+@lru_cache(maxsize=None)
+def _node_system(which: str) -> NodeMap:
+    """(3.65) at one node, ``which`` = "rhs" (its 2(2n+9) entries) or "jacobian" (d rhs / d y, row
+    by row), as one compiled CasADi function of y, Z0..Z3 (Z0..Z4 for the Jacobian), params,
+    z_d, V_z (and V_zz): steps 1-4 of the module's recipe and the chain rule, the same
+    operations as :meth:`BallProblem._solve` and the NumPy assembly, except that the 3x3 solves
+    go through A^{-1} by minors (what CasADi's ``solve`` does at 3x3; A = sum m_i hat(s_i)^2 - I is
+    negative definite).  One call a mesh, with no NumPy operation a node: at the one or two nodes
+    of a Magnus step (the focal and conjugate searches) the ~30 array operations of the NumPy
+    assembly were most of a call."""
+    import casadi as ca
+
+    g, n, nx = gen_casadi, N_MASSES, 2 * N_MASSES + 9
+    ny = 2 * nx
+    y = ca.SX.sym("y", ny)
+    Z = [ca.SX.sym(f"Z{k}", 3 * n) for k in range(5)]
+    par, zd = ca.SX.sym("params", _SIZES["params"]), ca.SX.sym("z_d", 2)
+    Vz, Vzz = ca.SX.sym("V_z", 2), ca.SX.sym("V_zz", 3)
+    W = slice(nx + 2 * n + 4, nx + 2 * n + 7)          # lambda_Omega in y
+    A = g.inertia_matrix(y, Z[0], par)
+    A_inv = ca.inv(A)
+    eta = A_inv @ y[W]
+    pi = g.optimal_control(y, eta, Z[0], Z[1], par)
+    kappa = A_inv @ g.torque(y, pi, Z[0], Z[1], Z[2], par)
+    if which == "rhs":
+        inputs = [y, *Z[:4], par, zd, Vz]
+        out = g.tpbvp_rhs_partial(y, pi, eta, kappa, *Z[:4], par, zd, Vz)
+    else:
+        inputs = [y, *Z, par, zd, Vz, Vzz]
+        P = g.tpbvp_rhs_partial_jacobian(y, pi, eta, kappa, *Z, par, zd, Vz, Vzz)
+        A_y = g.inertia_matrix_jacobian(y, Z[0], Z[1], par)         # rows: A's entries row by row
+
+        def dA(v):                                                  # d(A v)/dy at fixed v
+            return ca.vertcat(*(sum(A_y[3 * i + k, :] * v[k] for k in range(3)) for i in range(3)))
+
+        E = ca.SX.zeros(3, ny)
+        E[:, W] = ca.SX.eye(3)
+        deta = A_inv @ (E - dA(eta))
+        PI = g.optimal_control_jacobian(y, eta, Z[0], Z[1], Z[2], par)
+        dpi = PI[:, :ny] + PI[:, ny:] @ deta
+        B = g.torque_jacobian(y, pi, *Z[:4], par)
+        dkap = A_inv @ (B[:, :ny] + B[:, ny:] @ dpi - dA(kappa))
+        out = (P[:, :ny] + P[:, ny:ny + n] @ dpi + P[:, ny + n:ny + n + 3] @ deta
+               + P[:, ny + n + 3:] @ dkap)
+    names = ["y", *(f"Z{k}" for k in range(len(inputs) - 4 - (which != "rhs"))), "params", "z_d", "V_z",
+             *(["V_zz"] if which != "rhs" else [])]
+    F = ca.Function(which, inputs, [ca.densify(ca.vec(out.T))], names, [which])
+    return NodeMap(F, shared=[names.index("params")])
 
 
 @dataclass(frozen=True)
@@ -121,41 +192,26 @@ class BallProblem:
     def _solve(self, Y, Z):
         """A, eta, pi, b, kappa at the nodes."""
         par = self.vector
-        A = _gen("inertia_matrix", par, Y, Z[0], par)
+        A = _gen("inertia_matrix", Y, Z[0], par)
         lam_W = Y[:, self.nx + 2 * self.n + 4: self.nx + 2 * self.n + 7]
         eta = np.linalg.solve(A, lam_W[..., None])[..., 0]
-        pi = _gen("optimal_control", par, Y, eta, Z[0], Z[1], par)
-        b = _gen("torque", par, Y, pi, Z[0], Z[1], Z[2], par)
+        pi = _gen("optimal_control", Y, eta, Z[0], Z[1], par)
+        b = _gen("torque", Y, pi, Z[0], Z[1], Z[2], par)
         kappa = np.linalg.solve(A, b[..., None])[..., 0]
         return A, eta, pi, b, kappa
 
     def rhs(self, y, z_d=(0.0, 0.0)):
         """(3.65) at every node: y (2(2n+9), N) -> same shape."""
         Y, Z, zd = self._nodes(y, z_d)
-        A, eta, pi, b, kappa = self._solve(Y, Z)
         _, Vz, _ = self.potential(Y[:, 2 * self.n + 7: 2 * self.n + 9])
-        par = self.vector
-        return _gen("tpbvp_rhs_partial", par, Y, pi, eta, kappa, *Z[:4], par, zd, Vz).T
+        return _node_system("rhs")(len(Y), Y, *Z[:4], self.vector, zd, Vz).T
 
     def jacobian(self, y, z_d=(0.0, 0.0)):
         """d rhs / d y at every node, (ny, ny, N), by the chain rule through pi, eta, kappa."""
         Y, Z, zd = self._nodes(y, z_d)
-        par = self.vector
-        A, eta, pi, b, kappa = self._solve(Y, Z)
         _, Vz, Vzz = self.potential(Y[:, 2 * self.n + 7: 2 * self.n + 9])
-        ny, n = 2 * self.nx, self.n
-        P = _gen("tpbvp_rhs_partial_jacobian", par, Y, pi, eta, kappa, *Z, par, zd, Vz, Vzz)
-        P_y, P_u, P_eta, P_kap = P[..., :ny], P[..., ny:ny + n], P[..., ny + n:ny + n + 3], P[..., ny + n + 3:]
-        A_y = _gen("inertia_matrix_jacobian", par, Y, Z[0], Z[1], par).reshape(len(Y), 3, 3, ny)
-        E = np.zeros((3, ny))
-        E[:, self.nx + 2 * n + 4: self.nx + 2 * n + 7] = np.eye(3)
-        deta = np.linalg.solve(A, E - np.einsum("nikj,nk->nij", A_y, eta))
-        PI = _gen("optimal_control_jacobian", par, Y, eta, Z[0], Z[1], Z[2], par)
-        dpi = PI[..., :ny] + PI[..., ny:] @ deta
-        B = _gen("torque_jacobian", par, Y, pi, *Z[:4], par)
-        dkap = np.linalg.solve(A, B[..., :ny] + B[..., ny:] @ dpi - np.einsum("nikj,nk->nij", A_y, kappa))
-        J = P_y + P_u @ dpi + P_eta @ deta + P_kap @ dkap
-        return np.moveaxis(J, 0, -1)
+        J = _node_system("jacobian")(len(Y), Y, *Z, self.vector, zd, Vz, Vzz)
+        return np.moveaxis(J.reshape(len(Y), self.nx * 2, self.nx * 2), 0, -1)
 
     def control(self, y, z_d=(0.0, 0.0)):
         Y, Z, _ = self._nodes(y, z_d)

@@ -213,33 +213,36 @@ def animate_ball(sim: dict, p: BallParameters, n_frames: int = 40, obstacles=())
     circles = [np.stack([np.cos(s), np.sin(s), 0 * s], -1), np.stack([np.cos(s), 0 * s, np.sin(s)], -1),
                np.stack([0 * s, np.cos(s), np.sin(s)], -1)]
 
+    # the artists are made once and moved at every frame (clearing and re-creating the 3-D axes,
+    # ticks and labels every frame cost most of the animation's time)
+    shell = [ax.plot([], [], [], color="0.6", lw=0.8)[0] for _ in circles]
+    rails = [ax.plot([], [], [], lw=1.2, color=f"C{i}")[0] for i in range(len(p.rails))]
+    masses = [ax.plot([], [], [], "o", ms=30 ** 0.5, color=f"C{i}")[0] for i in range(len(p.rails))]
+    path, = ax.plot([], [], [], "k", lw=1)
+    for ob in obstacles:                 # obstacle discs on the floor (radius for the GC)
+        ax.plot(ob.center[0] + ob.radius * np.cos(s), ob.center[1] + ob.radius * np.sin(s), -p.r + 0 * s,
+                color="crimson", lw=1.5)
+    ax.set_zlim(-p.r, 2 * p.r)
+    ax.set_box_aspect((1, 1, 1))
+    ax.set_xlabel("$e_1$ (radii)", fontsize=8)
+    ax.set_ylabel("$e_2$ (radii)", fontsize=8)
+    ax.set_zlabel("$e_3$ (radii)", fontsize=8)
+
     def draw(k):
-        ax.cla()
         j = idx[k]
         c = np.array([*sim["z"][j], 0.0])
-        for circ in circles:
-            pts = c + p.r * circ @ R[j].T
-            ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], color="0.6", lw=0.8)
+        for line, circ in zip(shell, circles):
+            line.set_data_3d(*(c + p.r * circ @ R[j].T).T)
         for i, rail in enumerate(p.rails):
-            pts = c + rail.zeta(s) @ R[j].T
-            ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], lw=1.2, color=f"C{i}")
-            m = c + R[j] @ rail.zeta(sim["theta"][j, i])
-            ax.scatter(*m, color=f"C{i}", s=30)
+            rails[i].set_data_3d(*(c + rail.zeta(s) @ R[j].T).T)
+            masses[i].set_data_3d(*(c + R[j] @ rail.zeta(sim["theta"][j, i]))[:, None])
         trail = sim["z"][: j + 1]
         trail = trail[np.all(np.abs(trail - c[:2]) <= 1.5 * p.r, axis=1)]   # 3-D axes do not clip
-        ax.plot(trail[:, 0], trail[:, 1], -p.r + 0 * trail[:, 0], "k", lw=1)
-        for ob in obstacles:             # obstacle discs on the floor (radius for the GC)
-            ax.plot(ob.center[0] + ob.radius * np.cos(s), ob.center[1] + ob.radius * np.sin(s), -p.r + 0 * s,
-                    color="crimson", lw=1.5)
+        path.set_data_3d(trail[:, 0], trail[:, 1], -p.r + 0 * trail[:, 0])
         # the camera follows the ball; the trail shows where it came from
         ax.set_xlim(c[0] - 1.5 * p.r, c[0] + 1.5 * p.r)
         ax.set_ylim(c[1] - 1.5 * p.r, c[1] + 1.5 * p.r)
-        ax.set_zlim(-p.r, 2 * p.r)
-        ax.set_box_aspect((1, 1, 1))
         ax.set_title(f"t = {sim['t'][j]:.2f}")
-        ax.set_xlabel("$e_1$ (radii)", fontsize=8)
-        ax.set_ylabel("$e_2$ (radii)", fontsize=8)
-        ax.set_zlabel("$e_3$ (radii)", fontsize=8)
         return []
 
     return FuncAnimation(fig, draw, frames=n_frames, interval=150, blit=False)
