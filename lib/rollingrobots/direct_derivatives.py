@@ -62,8 +62,11 @@ def _placed(rows, cols, weights, sources, shape, n_sources, upper=False):
     pr, pc = (uniq % shape[0]).astype(np.int64), (uniq // shape[0]).astype(np.int64)
     sp = ca.Sparsity.triplet(int(shape[0]), int(shape[1]), pr.tolist(), pc.tolist())
     A = sparse.csc_matrix((weights, (slot, sources)), shape=(uniq.size, n_sources))
-    A.sum_duplicates()
-    return sp, ca.DM(A)
+    A.sum_duplicates()                            # canonical: sorted row indices, no repeats
+    # the DM straight from the compressed columns (CasADi's own layout): converting the SciPy
+    # matrix took a tenth of a second on the book's meshes
+    pattern = ca.Sparsity(A.shape[0], A.shape[1], A.indptr.tolist(), A.indices.tolist())
+    return sp, ca.DM(pattern, A.data)
 
 
 def _indices(nx, nu, N1):
@@ -118,6 +121,31 @@ def _hessian_layout(nx, nu, N1, hr, hc, hbr, hbc):
                    np.concatenate(src), (nz, nz), nh * N1 + hbr.size, upper=True)
 
 
+#: node functions by the model they were derived from (the serialisation of f and L): the
+#: solves of one kernel transcribe a few models many times, and differentiating the ball's
+#: node Hessian, then serialising it for :func:`rollingrobots.compiled.jit`'s key, took about a
+#: second at every solve
+_node_cache: dict = {}
+
+
+def _node_functions(f, L, x, u, w):
+    """((rows, cols, df/d(x, u)), (rows, cols, triu Hessian of a L + v.f in (x, u))): the node
+    functions (compiled), their outputs the structural nonzeros of those patterns."""
+    import casadi as ca
+
+    key = ca.Function("fl", [x, u, w], [f, L]).serialize()
+    if key not in _node_cache:
+        xu = ca.vertcat(x, u)
+        Df = ca.jacobian(f, xu)
+        dr, dc = Df.sparsity().get_triplet()
+        a, vk = ca.SX.sym("a"), ca.SX.sym("v", x.numel())
+        Hn = ca.triu(ca.hessian(a * L + ca.dot(vk, f), xu)[0])
+        hr, hc = Hn.sparsity().get_triplet()
+        _node_cache[key] = ((dr, dc, jit(ca.Function("df", [x, u, w], [_nonzeros(Df)]))),
+                            (hr, hc, jit(ca.Function("hn", [x, u, w, a, vk], [_nonzeros(Hn)]))))
+    return _node_cache[key]
+
+
 def structured_derivatives(*, f, L, x, u, w, t, W, boundary, X, U, z, g):
     """``jac_g`` and ``hess_lag`` Functions for :func:`casadi.nlpsol` (its options of those names)
     of the transcription with dynamics ``f`` and running cost ``L`` (SX expressions of ``x``,
@@ -135,13 +163,11 @@ def structured_derivatives(*, f, L, x, u, w, t, W, boundary, X, U, z, g):
     nx, nu, nw = x.numel(), u.numel(), w.numel()
     nz = nx * N1 + nu * N1
     h = np.diff(t)
-    xu = ca.vertcat(x, u)
     Wdm = ca.DM(np.asarray(W, float).reshape(N1, nw).T)
 
     # --- constraint Jacobian: the defects' blocks from df/d(x, u) at each node ----------------
-    Df = ca.jacobian(f, xu)
-    dr, dc = Df.sparsity().get_triplet()
-    Dmap = jit(ca.Function("df", [x, u, w], [_nonzeros(Df)])).map(N1)
+    (dr, dc, Dfun), (hr, hc, Hfun) = _node_functions(f, L, x, u, w)
+    Dmap = Dfun.map(N1)
     # the boundary rows, from the boundary function's own Jacobian in (x_0, x_N) (MX: the
     # callable is written for the MX variables of rollingrobots.direct)
     xa, xb = ca.MX.sym("xa", nx), ca.MX.sym("xb", nx)
@@ -160,10 +186,7 @@ def structured_derivatives(*, f, L, x, u, w, t, W, boundary, X, U, z, g):
                         ["x", "p"], ["g", "jac_g_x"])
 
     # --- Lagrangian Hessian: one node function, the boundary term apart ----------------------
-    a, vk = ca.SX.sym("a"), ca.SX.sym("v", nx)
-    Hn = ca.triu(ca.hessian(a * L + ca.dot(vk, f), xu)[0])
-    hr, hc = Hn.sparsity().get_triplet()
-    Hmap = jit(ca.Function("hn", [x, u, w, a, vk], [_nonzeros(Hn)])).map(N1)
+    Hmap = Hfun.map(N1)
     lb = ca.MX.sym("lb", nb)
     Hb = ca.triu(ca.hessian(ca.dot(lb, bnd), ca.vertcat(xa, xb))[0])
     hbr, hbc = Hb.sparsity().get_triplet()
