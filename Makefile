@@ -167,10 +167,31 @@ PDF     := $(BOOK)/_build/latex/book.pdf
 pdf: html
 	$(MAKE) --no-print-directory pdf-after-html
 
-# the PDF of the HTML just built (its execution cache and doctrees): `make pdf` and `make test`
+# the PDF of the HTML just built (its execution cache and doctrees): `make pdf` and `make test`.
+# What `jupyter-book build --builder pdflatex` does, in two steps: Sphinx's LaTeX builder (book.tex),
+# then `make all-pdf` in its folder (latexmk), while the executed notebooks are written beside it
+# (tools/execute_book.py --write-executed: it reads the cache, after Sphinx, which may have
+# re-read a chapter and left myst-nb's copy without outputs; latexmk reads only the latex folder).
+# LATEXMKOPTS=-xelatex (Sphinx's latex Makefile suggests it "for faster builds"): each xelatex pass
+# writes an .xdv and xdvipdfmx makes the PDF once, after the last pass, instead of every pass
+# (3 on a clean folder) writing the whole PDF. The same PDF: object by object, it differs from the
+# one-PDF-per-pass build only in the creation date, the document ID and the font-subset tags,
+# which differ between any two builds. latexmk: 66 s CPU -> 47 s on this machine.
+LATEXMK_MODE := -xelatex
+# Sphinx's LaTeX build through jupyter-book's own CLI, whose process ends (os._exit, with the CLI's exit
+# status, its output flushed) as soon as the CLI calls sys.exit: Python would otherwise spend its
+# shutdown freeing the whole book's doctrees object by object, 15 s CPU (37 s wall under load; no
+# Python frame runs then) after every file of the build is written and closed.
+JB_LATEX := $(BIN)/python -c 'import os, sys; from jupyter_book.cli.main import main; \
+    sys.exit = lambda code=0: (sys.stdout.flush(), print(code, file=sys.stderr) if isinstance(code, str) else None, \
+    sys.stderr.flush(), os._exit(code if isinstance(code, int) else int(code is not None))); main()'
 pdf-after-html: env tex
-	$(JB) build $(BOOK) --builder pdflatex -n -W --keep-going
-	$(BIN)/python tools/execute_book.py --write-executed --cache $(CACHE)
+	$(JB_LATEX) build $(BOOK) --builder latex -n -W --keep-going
+	$(BIN)/python tools/execute_book.py --write-executed --cache $(CACHE) & executed=$$!; \
+	    LATEXMKOPTS=$(LATEXMK_MODE) $(MAKE) --no-print-directory -C $(BOOK)/_build/latex all-pdf; latex=$$?; \
+	    wait $$executed; written=$$?; \
+	    [ $$latex = 0 ] || echo "latexmk failed (book/_build/latex/book.log)"; \
+	    [ $$latex = 0 ] && [ $$written = 0 ]
 	@test -s $(PDF) || { echo "no $(PDF)"; exit 1; }
 	cp $(PDF) $(HTML)/book.pdf
 	@echo "The PDF is at $(abspath $(PDF)) ($$(pdfinfo $(PDF) | awk '/^Pages:/ {print $$2}') pages)"
