@@ -81,8 +81,9 @@ def rkmk4_batch(f, t0, t1, R0, y0, n_steps: int):
     ``y`` (n+1, B, m).  Problem b takes the steps of ``rkmk4(f_b, (t0[b], t1[b]), ...)`` with
     the same operations in the same order, elementwise over the stack, so its result is the
     same to rounding (the stacked matrix products may round differently, by an ulp or so); one
-    call costs about as much Python as one problem, which is the point: a finite-difference
-    Jacobian integrates its columns' problems side by side.
+    call makes f's calls and the state's array operations once for all B problems, which is
+    the point: a finite-difference Jacobian integrates its columns' problems side by side (the
+    so(3) work costs a few microseconds a problem and stage, :data:`ROWS_IN_PYTHON`).
 
     >>> import numpy as np
     >>> # spins about e3 at rate 1 over quarter and half turns
