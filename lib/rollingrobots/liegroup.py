@@ -83,7 +83,7 @@ def rkmk4_batch(f, t0, t1, R0, y0, n_steps: int):
     same to rounding (the stacked matrix products may round differently, by an ulp or so); one
     call makes f's calls and the state's array operations once for all B problems, which is
     the point: a finite-difference Jacobian integrates its columns' problems side by side (the
-    so(3) work costs a few microseconds a problem and stage, :data:`ROWS_IN_PYTHON`).
+    so(3) work costs a few microseconds a problem and stage, ``ROWS_IN_PYTHON``).
 
     >>> import numpy as np
     >>> # spins about e3 at rate 1 over quarter and half turns
@@ -127,7 +127,7 @@ def _steps(f, ts, h, hc, R, y):
     the single-problem loop in the same order ((h/2) v, (h/6) sum), so a batch's problem b
     rounds as the single problem does, up to the stacked products.  The increments K in so(3),
     their dexp^{-1} and exponentials are computed row by row on Python floats for up to
-    :data:`ROWS_IN_PYTHON` problems (:func:`rollingrobots.so3.expm_so3_one`,
+    ``ROWS_IN_PYTHON`` problems (:func:`rollingrobots.so3.expm_so3_one`,
     :func:`_dexpinv_one`), on arrays above (:func:`rollingrobots.so3.expm_so3_rows`,
     :func:`dexpinv_so3`): the same formula, the same operations.
     """

@@ -37,7 +37,7 @@ from rollingrobots.progress import progress as _bar
 from rollingrobots.yoke import euler_poincare as EP
 from rollingrobots.yoke import lagrange_dalembert as LD
 
-__all__ = ["simulate", "simulate_dop853", "right_hand_side", "effective_forces", "derivation", "EQUATIONS",
+__all__ = ["simulate", "simulate_dop853", "right_hand_side", "effective_forces", "derivation", "energies", "EQUATIONS",
            "PAIRINGS", "PAIRING_FACTOR", "METHODS"]
 
 EQUATIONS = ("paper", "lagrange-dalembert")
