@@ -12,6 +12,8 @@ For each HTML page it checks that
 
 and saves a full-page screenshot under ``<build>/../screenshots/``.  The site is
 served from a loopback HTTP server, as a reader serving the folder would see it.
+``--jobs N`` (default 2) pages are open at once, each in its own tab of the one browser; every page
+gets the same checks and the report lists them in the pages' order, whatever N.
 The browser is Debian's ``chromium`` (``make chromium`` installs it), driven by
 Playwright's bundled driver -- no browser download.
 """
@@ -19,6 +21,7 @@ Playwright's bundled driver -- no browser download.
 from __future__ import annotations
 
 import argparse
+import asyncio
 import functools
 import http.server
 import shutil
@@ -78,7 +81,13 @@ def main(argv=None) -> int:
                     help="name (by their TeX) the displayed equations that scroll sideways")
     ap.add_argument("--fail-wide-math", action="store_true",
                     help="a displayed equation that scrolls sideways is a problem (fails the check)")
+    ap.add_argument("--jobs", type=int, default=2,
+                    help="pages checked at once, each in its own tab (default 2); the checks and the "
+                         "report are the same for any value")
     args = ap.parse_args(argv)
+    if args.jobs < 1:
+        print(f"check-html: --jobs = {args.jobs} is out of range (integer >= 1)", file=sys.stderr)
+        return 2
     root = args.html_dir.resolve()
     if not (root / "index.html").is_file():
         print(f"check-html: {root}/index.html not found; build the book first (`make html`)", file=sys.stderr)
@@ -95,67 +104,92 @@ def main(argv=None) -> int:
     threading.Thread(target=server.serve_forever, daemon=True).start()
     base = f"http://127.0.0.1:{server.server_address[1]}"
 
-    from playwright.sync_api import sync_playwright
+    from playwright.async_api import async_playwright
 
-    failures: list[str] = []
-    total_math = 0
-    total_wide_math = 0
-    with sync_playwright() as pw:
-        browser = pw.chromium.launch(
-            executable_path=_browser_path(), headless=True,
-            args=["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                  "--disable-background-networking", "--disable-component-update", "--disable-sync"])
-        context = browser.new_context(viewport={"width": 1280, "height": 900})
-        for page_path in pages:
-            rel = page_path.relative_to(root).as_posix()
-            problems: list[str] = []
-            notes: list[str] = []
-            page = context.new_page()
-            page.on("console", lambda m, p=problems: p.append(f"console {m.type}: {m.text}")
-                    if m.type == "error" else None)
-            page.on("pageerror", lambda e, p=problems: p.append(f"page error: {e}"))
-            page.on("requestfailed", lambda r, p=problems: p.append(f"request failed: {r.url} ({r.failure})"))
+    async def check(context, rel: str) -> tuple[list[str], list[str], dict, Path]:
+        """The problems of one page (and its notes, the browser script's result, its screenshot)."""
+        problems: list[str] = []
+        notes: list[str] = []
+        page = await context.new_page()
+        page.on("console", lambda m, p=problems: p.append(f"console {m.type}: {m.text}")
+                if m.type == "error" else None)
+        page.on("pageerror", lambda e, p=problems: p.append(f"page error: {e}"))
+        page.on("requestfailed", lambda r, p=problems: p.append(f"request failed: {r.url} ({r.failure})"))
 
-            def _route(route, p=problems):
-                host = urlparse(route.request.url).hostname
-                if route.request.url.startswith(base) or route.request.url.startswith("data:"):
-                    return route.continue_()
-                p.append(f"external request: {route.request.url} (host {host})")
-                return route.abort()
+        # p keyword-only: Playwright calls a route handler with as many of (route, request) as it
+        # takes positionally (a second positional parameter got the request, and the handler failed)
+        async def _route(route, *, p=problems):
+            host = urlparse(route.request.url).hostname
+            if route.request.url.startswith(base) or route.request.url.startswith("data:"):
+                return await route.continue_()
+            p.append(f"external request: {route.request.url} (host {host})")
+            return await route.abort()
 
-            page.route("**/*", _route)
-            page.set_default_timeout(SCREENSHOT_TIMEOUT_MS)      # a loaded machine is slow, not wrong
-            page.goto(f"{base}/{rel}", wait_until="load")
-            res = page.evaluate(MATHJAX_WAIT)
-            if not res.get("ok"):
-                problems.append(res.get("why", "MathJax check failed"))
-            else:
-                total_math += res["n_math"]
-                problems += [f"unrendered math: {t!r}" for t in res["raw"]]
-                problems += [f"MathJax error: {t!r}" for t in res["errors"]]
-                problems += [f"image failed to load: {s}" for s in res["bad_images"]]
-                problems += [f"code or output scrolls sideways: {t!r}" for t in res["wide_pre"]]
-                total_wide_math += len(res["wide_math"])
-                wide_tex = [f"display scrolls sideways: {t!r}" for t in res["wide_math"]]
-                if args.fail_wide_math:
-                    problems += wide_tex
-                elif args.list_wide_math:
-                    notes = wide_tex
-            shot = shots / (rel.replace("/", "__").removesuffix(".html") + ".png")
-            # the API reference is a long page: on a loaded 2-core machine (the PDF build runs beside this
-            # check) its full-page screenshot took over Playwright's default 30 s; the screenshot is
-            # evidence to look at, not a speed target
-            page.screenshot(path=str(shot), full_page=True)
-            page.close()
-            status = "ok" if not problems else "FAIL"
-            wide = f", {len(res['wide_math'])} displays scroll sideways" if res.get("wide_math") else ""
-            print(f"{status:4s} {rel}  ({res.get('n_math', 0)} math elements{wide}) -> {shot.relative_to(shots.parent)}")
-            for p in notes:
-                print(f"     (reported) {p}")
-            for p in problems:
-                print(f"     {p}")
-                failures.append(f"{rel}: {p}")
-        browser.close()
+        await page.route("**/*", _route)
+        page.set_default_timeout(SCREENSHOT_TIMEOUT_MS)      # a loaded machine is slow, not wrong
+        await page.goto(f"{base}/{rel}", wait_until="load")
+        res = await page.evaluate(MATHJAX_WAIT)
+        if not res.get("ok"):
+            problems.append(res.get("why", "MathJax check failed"))
+        else:
+            problems += [f"unrendered math: {t!r}" for t in res["raw"]]
+            problems += [f"MathJax error: {t!r}" for t in res["errors"]]
+            problems += [f"image failed to load: {s}" for s in res["bad_images"]]
+            problems += [f"code or output scrolls sideways: {t!r}" for t in res["wide_pre"]]
+            wide_tex = [f"display scrolls sideways: {t!r}" for t in res["wide_math"]]
+            if args.fail_wide_math:
+                problems += wide_tex
+            elif args.list_wide_math:
+                notes = wide_tex
+        shot = shots / (rel.replace("/", "__").removesuffix(".html") + ".png")
+        # the API reference is a long page: on a loaded 2-core machine (the PDF build runs beside this
+        # check) its full-page screenshot took over Playwright's default 30 s; the screenshot is
+        # evidence to look at, not a speed target
+        await page.screenshot(path=str(shot), full_page=True)
+        await page.close()
+        return problems, notes, res, shot
+
+    async def run() -> tuple[list[str], int, int]:
+        failures: list[str] = []
+        total_math = 0
+        total_wide_math = 0
+        async with async_playwright() as pw:
+            browser = await pw.chromium.launch(
+                executable_path=_browser_path(), headless=True,
+                args=["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                      "--disable-background-networking", "--disable-component-update", "--disable-sync"])
+            context = await browser.new_context(viewport={"width": 1280, "height": 900})
+            # --jobs pages open at once (each its own tab and renderer), reported in the pages' order
+            slots = asyncio.Semaphore(args.jobs)
+
+            async def one(rel: str):
+                async with slots:
+                    return await check(context, rel)
+
+            rels = [p.relative_to(root).as_posix() for p in pages]
+            tasks = [asyncio.ensure_future(one(rel)) for rel in rels]
+            try:
+                for rel, task in zip(rels, tasks):
+                    problems, notes, res, shot = await task
+                    if res.get("ok"):
+                        total_math += res["n_math"]
+                        total_wide_math += len(res["wide_math"])
+                    status = "ok" if not problems else "FAIL"
+                    wide = f", {len(res['wide_math'])} displays scroll sideways" if res.get("wide_math") else ""
+                    print(f"{status:4s} {rel}  ({res.get('n_math', 0)} math elements{wide}) -> "
+                          f"{shot.relative_to(shots.parent)}", flush=True)
+                    for p in notes:
+                        print(f"     (reported) {p}")
+                    for p in problems:
+                        print(f"     {p}")
+                        failures.append(f"{rel}: {p}")
+            finally:
+                for task in tasks:
+                    task.cancel()
+                await browser.close()
+        return failures, total_math, total_wide_math
+
+    failures, total_math, total_wide_math = asyncio.run(run())
     server.shutdown()
     how = "each a problem" if args.fail_wide_math else "reported only"
     print(f"check-html: {len(pages)} pages, {total_math} math elements ({total_wide_math} displays wider than the "
