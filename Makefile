@@ -79,13 +79,21 @@ CACHE   := $(BOOK)/_build/.jupyter_cache
 # One kernel per core (nproc; 2 where it is missing), so a reader with more cores gains.
 JOBS    ?= $(shell nproc 2>/dev/null || echo 2)
 
+# jupyter-book's own CLI (the HTML build and Sphinx's LaTeX build), whose process ends (os._exit,
+# with the CLI's exit status, its output flushed) as soon as the CLI calls sys.exit: Python would
+# otherwise spend its shutdown freeing the whole book's doctrees object by object, 15 s CPU (37 s
+# wall under load; no Python frame runs then) after every file of the build is written and closed.
+JB_QUICK_EXIT := $(BIN)/python -c 'import os, sys; from jupyter_book.cli.main import main; \
+    sys.exit = lambda code=0: (sys.stdout.flush(), print(code, file=sys.stderr) if isinstance(code, str) else None, \
+    sys.stderr.flush(), os._exit(code if isinstance(code, int) else int(code is not None))); main()'
+
 html: env status-page ledger-page api-page
 	@mkdir -p $(BOOK)/_build
 	@if [ "$$(cat $(BOOK)/_build/.lib-hash 2>/dev/null)" != "$(LIBHASH)" ]; then \
 	    echo "lib/ or data/ changed: dropping the execution cache and the doctrees (so Sphinx re-reads, and re-executes, every chapter)"; rm -rf $(CACHE) $(BOOK)/_build/.doctrees; fi
 	@$(BIN)/python -c "import matplotlib.font_manager"   # the font cache, before any kernel needs it
 	$(BIN)/python tools/execute_book.py --jobs $(JOBS) --cache $(CACHE)
-	$(JB) build $(BOOK) -n -W --keep-going
+	$(JB_QUICK_EXIT) build $(BOOK) -n -W --keep-going
 	$(BIN)/python tools/execute_book.py --write-executed --cache $(CACHE)
 	@echo "$(LIBHASH)" > $(BOOK)/_build/.lib-hash
 	@echo "The book is at $(abspath $(HTML))/index.html"
@@ -178,15 +186,8 @@ pdf: html
 # one-PDF-per-pass build only in the creation date, the document ID and the font-subset tags,
 # which differ between any two builds. latexmk: 66 s CPU -> 47 s on this machine.
 LATEXMK_MODE := -xelatex
-# Sphinx's LaTeX build through jupyter-book's own CLI, whose process ends (os._exit, with the CLI's exit
-# status, its output flushed) as soon as the CLI calls sys.exit: Python would otherwise spend its
-# shutdown freeing the whole book's doctrees object by object, 15 s CPU (37 s wall under load; no
-# Python frame runs then) after every file of the build is written and closed.
-JB_LATEX := $(BIN)/python -c 'import os, sys; from jupyter_book.cli.main import main; \
-    sys.exit = lambda code=0: (sys.stdout.flush(), print(code, file=sys.stderr) if isinstance(code, str) else None, \
-    sys.stderr.flush(), os._exit(code if isinstance(code, int) else int(code is not None))); main()'
 pdf-after-html: env tex
-	$(JB_LATEX) build $(BOOK) --builder latex -n -W --keep-going
+	$(JB_QUICK_EXIT) build $(BOOK) --builder latex -n -W --keep-going
 	$(BIN)/python tools/execute_book.py --write-executed --cache $(CACHE) & executed=$$!; \
 	    LATEXMKOPTS=$(LATEXMK_MODE) $(MAKE) --no-print-directory -C $(BOOK)/_build/latex all-pdf; latex=$$?; \
 	    wait $$executed; written=$$?; \
