@@ -143,7 +143,7 @@ class NodeMap:
     ``f(N, *args)``: ``args[k]`` of shape (N, n_k) (any shape whose rows are the nodes, flattened
     row by row) or, if shared, (n_k,); returns the output (N, m), row k the output at node k.
 
-    The maps have sizes 1, 2, 4, ..., :data:`LARGEST_MAP` nodes, and N nodes go through the
+    The maps have sizes 1, 2, 4, ..., ``LARGEST_MAP`` nodes, and N nodes go through the
     binary decomposition of N (300 = 256 + 32 + 8 + 4): a map and its buffers made for every N
     that an adapting mesh brings cost more to set up (milliseconds) than the calls themselves.
 

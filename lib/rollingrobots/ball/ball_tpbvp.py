@@ -12,10 +12,11 @@ implicit rule for the two solves: d eta = A^{-1}(d lambda_Omega - dA eta), d kap
 A^{-1}(db - dA kappa) -- see :mod:`rollingrobots.ball.ball_control` for why this is H_x.
 Arrays follow ``scipy.integrate.solve_bvp``: y of shape (2(2n+9), N).
 
-The generated pieces 1-4 are evaluated from their CasADi transcription
-(:mod:`rollingrobots.generated.ball_control_n3_casadi`, the same expressions and common
-subexpressions as the NumPy module), compiled once per process and mapped over the nodes
-(:class:`rollingrobots.compiled.NodeMap`); the two 3x3 solves and the chain rule stay in NumPy.
+The right-hand side and its Jacobian are each one function of a node, built from the CasADi
+transcription of the generated pieces (:mod:`rollingrobots.generated.ball_control_n3_casadi`,
+the same expressions and common subexpressions as the NumPy module) with the two 3x3 solves and
+the chain rule, compiled once per process and mapped over the nodes
+(:class:`rollingrobots.compiled.NodeMap`).  The control and Omega' use the pieces one by one.
 """
 
 from __future__ import annotations

@@ -68,7 +68,7 @@ def involution_brackets() -> dict:
 def u_star_shift(U) -> dict:
     """gamma_i -> U_i + (gamma_i - u*_i): the costates written with the symbols U = (u*_1, u*_2);
     the shift gamma_i - u*_i is free of gamma (Sec. 6.2).  The two shifts are simplified once per
-    process (:func:`_shifts`; a chapter asks for them and :func:`rhs_in_u_star` again, each
+    process (``_shifts``; a chapter asks for them and :func:`rhs_in_u_star` again, each
     simplify ~1 s); a new dict each call.
 
     >>> U = sp.symbols("U1 U2", real=True)
