@@ -92,13 +92,6 @@ html: env status-page ledger-page api-page
 	@if [ "$$(cat $(BOOK)/_build/.lib-hash 2>/dev/null)" != "$(LIBHASH)" ]; then \
 	    echo "lib/ or data/ changed: dropping the execution cache and the doctrees (so Sphinx re-reads, and re-executes, every chapter)"; rm -rf $(CACHE) $(BOOK)/_build/.doctrees; fi
 	@$(BIN)/python -c "import matplotlib.font_manager"   # the font cache, before any kernel needs it
-	@# Bytecode, before any kernel needs it: the venv is installed --no-compile, so the first import
-	@# of a module writes its .pyc; without this the first two kernels of a fresh clone each spent
-	@# 20-35 s compiling SymPy, SciPy, CasADi, matplotlib... (the same chapters ran 30-40 s faster
-	@# in the build after). One process imports every module of the library and what a kernel loads.
-	@$(BIN)/python -c 'import importlib, pkgutil, rollingrobots; \
-	    [importlib.import_module(m.name) for m in pkgutil.walk_packages(rollingrobots.__path__, "rollingrobots.") \
-	     if not m.name.endswith("__main__")]; import ipykernel.kernelapp, matplotlib.pyplot, myst_nb.ext.glue, nbformat'
 	$(BIN)/python tools/execute_book.py --jobs $(JOBS) --cache $(CACHE)
 	$(JB_QUICK_EXIT) build $(BOOK) -n -W --keep-going
 	$(BIN)/python tools/execute_book.py --write-executed --cache $(CACHE)
