@@ -110,12 +110,15 @@ def energies(p, R, Y, equations: str = "paper") -> np.ndarray:
     >>> from rollingrobots.yoke.lagrangian import YokeParameters
     >>> p = YokeParameters(m_S=2, r=0.3, m_b=2, b=0.2, m_h=5, h=0.5, m_P=1, l=0.2)
     >>> R = np.stack([np.eye(3), np.diag([1.0, -1.0, -1.0])])
-    >>> Y = np.array([[0.1, 0.2, 0.3, -0.1, 0.2, 0.5, -0.4], [0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 2.0]])
-    >>> one = [EP.energy(p, R[i].T @ E_Z, *Y[i, :2], Y[i, 2:5], *Y[i, 5:7]) for i in range(2)]
+    >>> Y = np.array([[0.1, 0.2, 0.3, -0.1, 0.2, 0.5, -0.4],
+    ...               [0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 2.0]])
+    >>> one = [EP.energy(p, R[i].T @ E_Z, *Y[i, :2], Y[i, 2:5], *Y[i, 5:7])
+    ...        for i in range(2)]
     >>> bool(np.allclose(energies(p, R, Y), one, rtol=1e-14, atol=0))
     True
     >>> # the independent Lagrange-d'Alembert route's energy at the same states
-    >>> bool(np.allclose(energies(p, R, Y), energies(p, R, Y, "lagrange-dalembert"), rtol=1e-13, atol=0))
+    >>> ld = energies(p, R, Y, "lagrange-dalembert")
+    >>> bool(np.allclose(energies(p, R, Y), ld, rtol=1e-13, atol=0))
     True
     """
     from rollingrobots.generated import yoke_euler_poincare as gen
