@@ -31,6 +31,7 @@ import numpy as np
 
 __all__ = [
     "hat",
+    "hat_rows",
     "vee",
     "expm_so3",
     "expm_so3_rows",
@@ -70,7 +71,16 @@ def hat(a) -> np.ndarray:
     >>> hat([0.0, 0.0, 1.0]) @ [1.0, 0.0, 0.0]
     array([0., 1., 0.])
     """
-    a = _vectors(a, "a")
+    return hat_rows(_vectors(a, "a"))
+
+
+def hat_rows(a) -> np.ndarray:
+    """:func:`hat` of an array ``a`` of shape (..., 3) without its checks: for the inner loops of
+    integrators, where the checks cost more than the map.
+
+    >>> hat_rows(np.array([[0.0, 0.0, 1.0]])) @ [1.0, 0.0, 0.0]
+    array([[0., 1., 0.]])
+    """
     out = np.zeros(a.shape[:-1] + (3, 3), dtype=a.dtype)
     out[..., 0, 1] = -a[..., 2]
     out[..., 0, 2] = a[..., 1]

@@ -42,6 +42,24 @@ _SIZES = {"y": 2 * (2 * N_MASSES + 9), "params": 12 + 3 * N_MASSES, "u": N_MASSE
           "z_d": 2, "V_z": 2, "V_zz": 3, **{f"Z{k}": 3 * N_MASSES for k in range(5)}}
 
 
+def _symbols(*names):
+    """CasADi columns named as the node functions' arguments, sized by :data:`_SIZES`."""
+    import casadi as ca
+
+    return {a: ca.SX.sym(a, _SIZES[a]) for a in names}
+
+
+def _node_map(name: str, args: dict, out) -> NodeMap:
+    """``out`` (an SX matrix of the columns ``args``, by name) as a compiled :class:`NodeMap`
+    whose output is the matrix row by row, as the NumPy module lays out its matrices, and whose
+    ``params`` is the same at every node."""
+    import casadi as ca
+
+    names = list(args)
+    F = ca.Function(name, list(args.values()), [ca.densify(ca.vec(out.T))], names, [name])
+    return NodeMap(F, shared=[names.index("params")])
+
+
 @lru_cache(maxsize=None)
 def _node_function(name: str):
     """``gen_casadi.<name>`` as a :class:`rollingrobots.compiled.NodeMap` (compiled once per
@@ -49,16 +67,11 @@ def _node_function(name: str):
     C: at the few hundred nodes of a mesh NumPy's per-operation overhead made the generated
     Jacobian cost 5 ms a call, and a single point 0.24 ms in plain Python, against 2 ms and
     0.02 ms compiled (measured on this machine; equal to rounding, tests/test_pr_ball_control.py)."""
-    import casadi as ca
-
     f = getattr(gen_casadi, name)
-    names = list(inspect.signature(f).parameters)
-    xs = [ca.SX.sym(a, _SIZES[a]) for a in names]
-    out = f(*xs)
+    args = _symbols(*inspect.signature(f).parameters)
+    out = f(*args.values())
     shape = (out.shape[0],) if out.shape[1] == 1 else out.shape
-    # row by row, as the NumPy module lays out its matrices
-    F = ca.Function(name, xs, [ca.densify(ca.vec(out.T))], names, [name])
-    return NodeMap(F, shared=[names.index("params")]), shape
+    return _node_map(name, args, out), shape
 
 
 def _gen(name: str, *args):
@@ -82,10 +95,10 @@ def _node_system(which: str) -> NodeMap:
 
     g, n, nx = gen_casadi, N_MASSES, 2 * N_MASSES + 9
     ny = 2 * nx
-    y = ca.SX.sym("y", ny)
-    Z = [ca.SX.sym(f"Z{k}", 3 * n) for k in range(5)]
-    par, zd = ca.SX.sym("params", _SIZES["params"]), ca.SX.sym("z_d", 2)
-    Vz, Vzz = ca.SX.sym("V_z", 2), ca.SX.sym("V_zz", 3)
+    args = _symbols("y", "Z0", "Z1", "Z2", "Z3", *(["Z4"] if which == "jacobian" else []), "params", "z_d",
+                    "V_z", *(["V_zz"] if which == "jacobian" else []))
+    y, par, zd, Vz = args["y"], args["params"], args["z_d"], args["V_z"]
+    Z = [args[f"Z{k}"] for k in range(5) if f"Z{k}" in args]
     W = slice(nx + 2 * n + 4, nx + 2 * n + 7)          # lambda_Omega in y
     A = g.inertia_matrix(y, Z[0], par)
     A_inv = ca.inv(A)
@@ -93,29 +106,22 @@ def _node_system(which: str) -> NodeMap:
     pi = g.optimal_control(y, eta, Z[0], Z[1], par)
     kappa = A_inv @ g.torque(y, pi, Z[0], Z[1], Z[2], par)
     if which == "rhs":
-        inputs = [y, *Z[:4], par, zd, Vz]
-        out = g.tpbvp_rhs_partial(y, pi, eta, kappa, *Z[:4], par, zd, Vz)
-    else:
-        inputs = [y, *Z, par, zd, Vz, Vzz]
-        P = g.tpbvp_rhs_partial_jacobian(y, pi, eta, kappa, *Z, par, zd, Vz, Vzz)
-        A_y = g.inertia_matrix_jacobian(y, Z[0], Z[1], par)         # rows: A's entries row by row
+        return _node_map(which, args, g.tpbvp_rhs_partial(y, pi, eta, kappa, *Z, par, zd, Vz))
+    P = g.tpbvp_rhs_partial_jacobian(y, pi, eta, kappa, *Z, par, zd, Vz, args["V_zz"])
+    A_y = g.inertia_matrix_jacobian(y, Z[0], Z[1], par)             # rows: A's entries row by row
 
-        def dA(v):                                                  # d(A v)/dy at fixed v
-            return ca.vertcat(*(sum(A_y[3 * i + k, :] * v[k] for k in range(3)) for i in range(3)))
+    def dA(v):                                                      # d(A v)/dy at fixed v
+        return ca.vertcat(*(sum(A_y[3 * i + k, :] * v[k] for k in range(3)) for i in range(3)))
 
-        E = ca.SX.zeros(3, ny)
-        E[:, W] = ca.SX.eye(3)
-        deta = A_inv @ (E - dA(eta))
-        PI = g.optimal_control_jacobian(y, eta, Z[0], Z[1], Z[2], par)
-        dpi = PI[:, :ny] + PI[:, ny:] @ deta
-        B = g.torque_jacobian(y, pi, *Z[:4], par)
-        dkap = A_inv @ (B[:, :ny] + B[:, ny:] @ dpi - dA(kappa))
-        out = (P[:, :ny] + P[:, ny:ny + n] @ dpi + P[:, ny + n:ny + n + 3] @ deta
-               + P[:, ny + n + 3:] @ dkap)
-    names = ["y", *(f"Z{k}" for k in range(len(inputs) - 4 - (which != "rhs"))), "params", "z_d", "V_z",
-             *(["V_zz"] if which != "rhs" else [])]
-    F = ca.Function(which, inputs, [ca.densify(ca.vec(out.T))], names, [which])
-    return NodeMap(F, shared=[names.index("params")])
+    E = ca.SX.zeros(3, ny)
+    E[:, W] = ca.SX.eye(3)
+    deta = A_inv @ (E - dA(eta))
+    PI = g.optimal_control_jacobian(y, eta, Z[0], Z[1], Z[2], par)
+    dpi = PI[:, :ny] + PI[:, ny:] @ deta
+    B = g.torque_jacobian(y, pi, *Z[:4], par)
+    dkap = A_inv @ (B[:, :ny] + B[:, ny:] @ dpi - dA(kappa))
+    return _node_map(which, args, P[:, :ny] + P[:, ny:ny + n] @ dpi + P[:, ny + n:ny + n + 3] @ deta
+                     + P[:, ny + n + 3:] @ dkap)
 
 
 @dataclass(frozen=True)

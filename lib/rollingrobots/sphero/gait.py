@@ -119,11 +119,7 @@ def flow(params: SpheroParameters, y0, duration: float, n_steps: int, *, sensiti
         Sy = Yb[:, NY:NY + NY * NY].reshape(B, NY, NY)
         Se = Yb[:, NY + NY * NY:].reshape(B, 3, NY)
         dSy = gg.gait_jacobian(y, p) @ Sy
-        o0, o1, o2 = om[:, 0], om[:, 1], om[:, 2]
-        H = np.zeros((B, 3, 3))                  # so3.hat(om) without its checks: a call a stage
-        H[:, 0, 1], H[:, 0, 2], H[:, 1, 2] = -o2, o1, -o0
-        H[:, 1, 0], H[:, 2, 0], H[:, 2, 1] = o2, -o1, o0
-        dSe = H @ Se + gg.gait_angular_velocity_jacobian(y, p) @ Sy
+        dSe = so3.hat_rows(om) @ Se + gg.gait_angular_velocity_jacobian(y, p) @ Sy   # unchecked hat
         return om, np.concatenate([g, dSy.reshape(B, -1), dSe.reshape(B, -1)], axis=1)
 
     Q0 = np.broadcast_to(np.eye(3), (B, 3, 3)).copy()
