@@ -39,10 +39,12 @@ all: html
 # The venv is rebuilt from scratch whenever environment.lock changes
 # (the stamp is older than the lock), so it never drifts from the lock. --no-compile: Python
 # writes the bytecode of a module when it is first imported (see PYTHONDONTWRITEBYTECODE above),
-# not of every installed file.
+# not of every installed file.  tools/no_rfc3987_syntax.pth goes into its site-packages: jsonschema's
+# optional IRI validator costs 2.6 s at every import of nbformat, for nothing the build validates
+# (the file says why).
 env: $(STAMP)
 
-$(STAMP): environment.lock pyproject.toml
+$(STAMP): environment.lock pyproject.toml tools/no_rfc3987_syntax.pth
 	@$(PYTHON) -c 'import sys; v = sys.version_info[:2]; sys.exit(0 if v == (3, 11) else \
 	    f"environment.lock is for Python 3.11; $(PYTHON) is {v[0]}.{v[1]} (set PYTHON=python3.11)")'
 	rm -rf $(VENV)
@@ -52,6 +54,7 @@ $(STAMP): environment.lock pyproject.toml
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e . \
 	    2> >(grep -v "is ignored: it is neither a file nor a directory" >&2)
 	$(BIN)/python -m ipykernel install --sys-prefix --name python3 >/dev/null
+	cp tools/no_rfc3987_syntax.pth "$$($(BIN)/python -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')/"
 	touch $(STAMP)
 
 # Regenerate the lock from the human-edited requirements.in (needs the registry).
