@@ -168,3 +168,32 @@ def test_bad_input_is_refused_naming_the_value():
         maslov.maslov_search(lambda u: np.array([[-np.sin(u)], [np.cos(u)]]), 1.0, n_uniform=-2)
     with pytest.raises(ValueError, match="start = 2.0 is out of range"):
         maslov.maslov_search(lambda u: np.array([[-np.sin(u)], [np.cos(u)]]), 1.0, start=2.0)
+
+
+def test_stacked_frames_give_each_frame_its_own_numbers():
+    """The scan evaluates its points as one stack (maslov._unitaries, maslov._windings): each
+    frame's W, isotropy defect and least singular value, and each interval's (net, turn), equal
+    to the last bit what the formulas give a frame alone, written out here from the module's
+    docstring (QR with R's diagonal made positive, W = U U^T with U = X + iY, the winding
+    (Delta - (phi_b - phi_a)) / 2 pi).  Random planes of the sizes the book scans (n = 1, 3, 14)."""
+    rng = np.random.default_rng(7)
+    for n in (1, 3, 14):
+        Z = rng.standard_normal((40, 2 * n, n))
+        W, iso, sig = maslov._unitaries(Z)
+        alone = []
+        for k in range(len(Z)):
+            Q, R = np.linalg.qr(Z[k])
+            Q = Q * np.sign(np.diag(R))
+            X, Y = Q[:n], Q[n:]
+            U = X + 1j * Y
+            alone.append(U @ U.T)
+            assert np.array_equal(W[k], alone[k]), (n, k)
+            assert iso[k] == np.max(np.abs(X.T @ Y - Y.T @ X)), (n, k)
+            assert sig[k] == np.linalg.svd(X, compute_uv=False)[-1], (n, k)
+        got = maslov._windings(W)
+        assert len(got) == len(Z) - 1
+        for k in range(len(Z) - 1):
+            step = np.angle(np.linalg.eigvals(alone[k].conj().T @ alone[k + 1]))
+            phi = [np.sum(np.angle(np.linalg.eigvals(alone[j]))) for j in (k, k + 1)]
+            wind = (np.sum(step) - (phi[1] - phi[0])) / (2 * np.pi)
+            assert got[k] == (int(np.rint(wind)), float(np.max(np.abs(step)))), (n, k)

@@ -107,18 +107,52 @@ def orthonormal_frame(Z) -> np.ndarray:
 def unitary_of(Z):
     """(W, isotropy, sigma_min) of the plane spanned by Z (2n, n): W = (X + iY)(X - iY)^-1 for its
     orthonormal frame [X; Y], the defect max |X^T Y - Y^T X| and X's smallest singular value."""
-    Q = orthonormal_frame(Z)
-    n = Q.shape[1]
-    X, Y = Q[:n], Q[n:]
+    orthonormal_frame(Z)                      # the checks, with their messages
+    W, iso, sig = _unitaries(np.asarray(Z, dtype=float)[None])
+    return W[0], float(iso[0]), float(sig[0])
+
+
+def _unitaries(Z):
+    """:func:`unitary_of` of a stack Z (N, 2n, n) of checked frames, as arrays (W (N, n, n),
+    isotropy (N,), sigma_min (N,)).  One LAPACK call a stack instead of one a frame: NumPy's
+    stacked ``qr``, ``svd`` and ``matmul`` loop the same routine over the matrices, so each
+    frame gets the numbers it gets alone (tests/test_second_order_maslov.py compares them)."""
+    Q, R = np.linalg.qr(Z)
+    d = np.sign(np.diagonal(R, axis1=-2, axis2=-1))
+    if np.any(d == 0):
+        raise ValueError("the fields' columns are linearly dependent (valid: a basis of an "
+                         "n-dimensional plane)")
+    Q = Q * d[:, None, :]
+    n = Q.shape[-1]
+    X, Y = Q[:, :n], Q[:, n:]
     U = X + 1j * Y
-    W = U @ U.T
-    iso = float(np.max(np.abs(X.T @ Y - Y.T @ X)))
-    sig = float(np.linalg.svd(X, compute_uv=False)[-1])
+    W = U @ np.swapaxes(U, -1, -2)
+    iso = np.max(np.abs(np.swapaxes(X, -1, -2) @ Y - np.swapaxes(Y, -1, -2) @ X), axis=(-2, -1))
+    sig = np.linalg.svd(X, compute_uv=False)[:, -1]
     return W, iso, sig
 
 
 def _angles(W) -> np.ndarray:
     return np.angle(np.linalg.eigvals(W))
+
+
+def _winding(step, phi_a, phi_b):
+    """(net, turn) of :func:`maslov_search`'s winding formula: ``step`` the eigen-angles of
+    W_a^H W_b, ``phi_a``, ``phi_b`` the sums of W_a's and W_b's."""
+    wind = (np.sum(step) - (phi_b - phi_a)) / (2.0 * np.pi)
+    net = int(np.rint(wind))
+    if abs(wind - net) > 1e-6:
+        raise RuntimeError(f"winding {wind!r} is not an integer (valid: a unitary W, "
+                           f"canonical coordinates)")
+    return net, float(np.max(np.abs(step)))
+
+
+def _windings(W) -> list:
+    """(net, turn) from W[k] to W[k + 1] for a stack W (N, n, n): the eigenvalues of the stack at
+    once, each the same as alone."""
+    phi = [np.sum(a) for a in _angles(W)]
+    steps = _angles(np.conj(np.swapaxes(W[:-1], -1, -2)) @ W[1:])
+    return [_winding(steps[k], phi[k], phi[k + 1]) for k in range(len(steps))]
 
 
 @dataclass
@@ -181,16 +215,10 @@ def maslov_search(frame, L, *, grid=(), start=None, n_uniform: int = _N_GRID,
 
     def winding(Wa, Wb):
         """(net crossings of -1 from Wa to Wb, largest step eigen-angle): the winding formula."""
-        step = _angles(Wa.conj().T @ Wb)
-        wind = (np.sum(step) - (np.sum(_angles(Wb)) - np.sum(_angles(Wa)))) / (2.0 * np.pi)
-        net = int(np.rint(wind))
-        if abs(wind - net) > 1e-6:
-            raise RuntimeError(f"winding {wind!r} is not an integer (valid: a unitary W, "
-                               f"canonical coordinates)")
-        return net, float(np.max(np.abs(step)))
+        return _winding(_angles(Wa.conj().T @ Wb), np.sum(_angles(Wa)), np.sum(_angles(Wb)))
 
-    def scan(a, b, Wa, Wb, depth):
-        net, turn = winding(Wa, Wb)
+    def scan(a, b, Wa, Wb, depth, measured=None):
+        net, turn = measured or winding(Wa, Wb)
         wrong_way = direction is not None and net * direction < 0
         if turn > MAX_STEP_ANGLE or (wrong_way and depth < _MAX_HALVINGS):
             if depth >= _MAX_HALVINGS:
@@ -217,14 +245,23 @@ def maslov_search(frame, L, *, grid=(), start=None, n_uniform: int = _N_GRID,
                 hi = m
         return 0.5 * (lo + hi)
 
-    vals = [ev(u) for u in us]
+    # the scan points at once (what ev and winding give one at a time, the same numbers)
+    fresh = [u for u in us if u not in cache]
+    if fresh:
+        Z = np.array([np.asarray(frame(u), dtype=float) for u in fresh])
+        if Z.ndim != 3 or Z.shape[1] != 2 * Z.shape[2] or not np.all(np.isfinite(Z)):
+            raise ValueError(f"frames of shape {Z.shape[1:]} (valid: finite (2n, n) matrices, the "
+                             f"fields (dx; dp) as columns)")
+        for u, W, i, sg in zip(fresh, *_unitaries(Z)):
+            cache[u] = (W, float(i), float(sg))
+    vals = [cache[u] for u in us]
     iso = max(v[1] for v in vals)
     if iso > ISOTROPY_TOL:
         raise ValueError(f"the frame is not Lagrangian: |X^T Y - Y^T X| = {iso:.3g} > ISOTROPY_TOL "
                          f"= {ISOTROPY_TOL:g} (valid: fields of a Hamiltonian system in canonical "
                          f"(Darboux) coordinates)")
-    for k in range(len(us) - 1):
-        scan(us[k], us[k + 1], vals[k][0], vals[k + 1][0], 0)
+    for k, measured in enumerate(_windings(np.array([v[0] for v in vals]))):
+        scan(us[k], us[k + 1], vals[k][0], vals[k + 1][0], 0, measured)
     end = vals[-1][2] < END_TOL
     times, mult, dirs = [], [], []
     for a, b, net in sorted(crossings):
