@@ -572,3 +572,20 @@ def test_riccati_refuses_bad_input_naming_the_value():
         ric.riccati(A, -1.0, [[1.0]])
     with pytest.raises(ValueError, match=r"K_T = \[\[nan\]\] is out of range"):
         ric.riccati(A, 1.0, [[np.nan]])
+
+
+def test_the_scan_points_stacked_get_what_each_gets_alone():
+    """_search evaluates its scan points as one stack (second_order._scaled_stack): each point's
+    determinant and least singular value of the column-scaled matrix equal, to the last bit,
+    _scaled's of that point alone; a bad column scale is refused naming its t."""
+    rng = np.random.default_rng(3)
+    for n in (1, 3, 14):
+        pairs = [(rng.standard_normal((n, n)), rng.uniform(0.5, 2.0, n)) for _ in range(30)]
+        ts = 0.5 * np.arange(30)
+        d, s = so._scaled_stack(pairs, ts)
+        for k, (M, norms) in enumerate(pairs):
+            det, sv = so._scaled(M, norms)
+            assert d[k] == det and s[k] == sv[-1], (n, k)
+    pairs[7] = (pairs[7][0], np.r_[0.0, pairs[7][1][1:]])
+    with pytest.raises(ValueError, match=r"at t = 3\.5 \(valid: finite and > 0\)"):
+        so._scaled_stack(pairs, ts)

@@ -352,6 +352,19 @@ def _scaled(Mt, norms):
     return float(np.linalg.det(Ms)), np.linalg.svd(Ms, compute_uv=False)
 
 
+def _scaled_stack(pairs, ts):
+    """(det, least singular value) of :func:`_scaled` at every (M, column scales) of ``pairs``
+    (evaluated at ``ts``, named in the error), as two arrays."""
+    Ms = np.array([np.asarray(Mt, dtype=float) for Mt, _ in pairs])
+    norms = np.array([np.asarray(nm, dtype=float) for _, nm in pairs])
+    bad = np.flatnonzero(np.any(~np.isfinite(norms) | (norms <= 0.0), axis=-1))
+    if bad.size:
+        raise ValueError(f"column scales {norms[bad[0]]!r} at t = {float(ts[bad[0]])!r} (valid: finite "
+                         f"and > 0)")
+    Ms = Ms / norms[:, None, :]
+    return np.linalg.det(Ms), np.linalg.svd(Ms, compute_uv=False)[:, -1]
+
+
 def find_conjugate_times(M, T, *, scale=None, t_min=None, extra_times=()):
     """The zeros in [t_min, T] of det M(t), ``M`` a callable of t returning (n, n), without the
     rounding roots near 0 (see the module's docstring): sign changes of the column-scaled det
@@ -426,9 +439,10 @@ def _search(pair, T, t_min, extra_times):
     geo = t_min * 2.0 ** np.arange(0, _N_GEOMETRIC)
     ts = np.unique(np.concatenate([uni, geo[geo < uni[1]],
                                    [x for x in extra_times if t_min < x < T]]))
-    vals = [ev(t) for t in ts]
-    d = np.array([v[0] for v in vals])
-    s = np.array([v[1][-1] for v in vals])
+    # the scan points' determinants and singular values as one stack: NumPy's stacked det and svd
+    # loop the same LAPACK routines over the matrices, so each point gets what ev gives it alone
+    # (tests/test_second_order.py compares them)
+    d, s = _scaled_stack([pair(t) for t in ts], ts)
     roots = []
     flips = set()
     for k in range(len(ts) - 1):
