@@ -59,8 +59,7 @@ def _chart(q):
     L1[:6, :6] = np.eye(6)
     L1[bso.Q_SLICE, 6:9] = Q
     L1[10:, 9:] = np.eye(5)
-    Z = np.zeros_like(L1)
-    L = np.block([[L1, Z], [Z, L1]])
+    L = bso.both(L1)
     return L, L.T
 
 

@@ -74,7 +74,7 @@ from rollingrobots import second_order as so
 from rollingrobots.generated import ball_control_n3 as gen
 from rollingrobots.reduced_hessian import inertia
 
-__all__ = ["NX", "Q_SLICE", "MAGNUS_SUBSTEPS", "REDUCED_HESSIAN_INTERVALS", "tangent_basis", "chart_maps",
+__all__ = ["NX", "Q_SLICE", "MAGNUS_SUBSTEPS", "REDUCED_HESSIAN_INTERVALS", "tangent_basis", "chart_maps", "both",
            "MagnusFlow", "magnus_fields", "canonical_system", "end_condition", "ChartFlow",
            "jacobi_certificate", "transcription_hessian", "reduced_hessian_inertia", "direct_solutions",
            "certificate", "jacobi_index"]
@@ -114,6 +114,20 @@ def chart_maps(q):
     return lift, lift.T
 
 
+def both(M) -> np.ndarray:
+    """[[M, 0], [0, M]]: a chart map of x or lambda made the map of (x, lambda) (what
+    ``np.block`` gives, without its per-call checks: the chart is built at every scan point).
+
+    >>> both(np.array([[1.0, 2.0]])).tolist()
+    [[1.0, 2.0, 0.0, 0.0], [0.0, 0.0, 1.0, 2.0]]
+    """
+    r, c = M.shape
+    out = np.zeros((2 * r, 2 * c))
+    out[:r, :c] = M
+    out[r:, c:] = M
+    return out
+
+
 class ChartFlow(so.JacobiFlow):
     """A :class:`~rollingrobots.second_order.JacobiFlow` of (3.65) in R^30 (``flow``: DOP853's or
     :class:`MagnusFlow`) seen in the chart of the sphere's tangent space: ``fundamental(t)`` is
@@ -124,7 +138,7 @@ class ChartFlow(so.JacobiFlow):
                          steps=flow.steps)
         self.embedded = flow
         L0, _ = chart_maps(flow.state(0.0)[0][Q_SLICE])
-        self._lift0 = np.block([[L0, np.zeros_like(L0)], [np.zeros_like(L0), L0]])
+        self._lift0 = both(L0)
 
     def state(self, t):
         return self.embedded.state(t)[:2] if isinstance(self.embedded, MagnusFlow) else \
@@ -133,7 +147,7 @@ class ChartFlow(so.JacobiFlow):
     def projection(self, t) -> np.ndarray:
         """P(t) (28, 30): the chart at q(t) for both x and lambda."""
         _, P = chart_maps(self.state(t)[0][Q_SLICE])
-        return np.block([[P, np.zeros_like(P)], [np.zeros_like(P), P]])
+        return both(P)
 
     def fundamental(self, t):
         return self.projection(t) @ self.embedded.fundamental(t) @ self._lift0
