@@ -38,14 +38,19 @@ class BVPSolveError(RuntimeError):
 
 def solve_bvp_checked(fun, bc, t, y, p, *, fun_jac=None, bc_jac=None, tol: float, max_nodes: int, where: str):
     """``scipy.integrate.solve_bvp`` that raises :class:`BVPSolveError` (naming ``where`` and the
-    residual) instead of returning an unconverged result."""
+    residual) instead of returning an unconverged result.  A system with separated boundary
+    conditions and parameters in the conditions only has its collocation Jacobian factorised as
+    a band matrix (:func:`rollingrobots.collocation_banded.banded`; the rest is solve_bvp's)."""
     from scipy.integrate import solve_bvp
+
+    from rollingrobots.collocation_banded import banded
 
     kw = dict(fun_jac=fun_jac, bc_jac=bc_jac) if fun_jac is not None else {}
     # the guess (not the mesh) moves when ROLLINGROBOTS_PERTURB_GUESS is set (make test-portable)
     y = perturb_guess(y, "solve_bvp_checked y")
     p = p if p is None else perturb_guess(p, "solve_bvp_checked p")
-    res = solve_bvp(fun, bc, t, y, p=p, tol=tol, max_nodes=max_nodes, **kw)
+    with banded():
+        res = solve_bvp(fun, bc, t, y, p=p, tol=tol, max_nodes=max_nodes, **kw)
     if res.status != 0:
         resid = float(np.max(res.rms_residuals)) if res.rms_residuals is not None else float("nan")
         raise BVPSolveError(f"solve_bvp failed at {where}: {res.message} "
