@@ -47,7 +47,6 @@ from __future__ import annotations
 import inspect
 import threading
 from contextlib import contextmanager
-from functools import lru_cache
 
 import numpy as np
 from scipy.integrate import _bvp
@@ -65,45 +64,45 @@ _lock = threading.RLock()
 _depth = [0]
 
 
-@lru_cache(maxsize=16)
 def band_structure(n: int, m: int, k: int, first: tuple, last: tuple):
-    """(kl, ku, flat indices into the band storage, row order) of the collocation Jacobian of
-    n states, m nodes and k parameters whose boundary rows ``first`` (of the n + k) hold
-    conditions on y(a) only and ``last`` the others.  The flat indices place, in order: the
-    ``first`` rows' (r_a, n) block at y_0, the m - 1 diagonal blocks (n, n) at y_i, the m - 1
-    off-diagonal blocks at y_{i+1}, the ``last`` rows' (r_b, n) block at y_{m-1} and their
-    (r_b, k) block at p.  The row order maps the banded rows to solve_bvp's (collocation rows
-    first, then the n + k boundary rows).
+    """(kl, ku, row order) of the collocation Jacobian of n states, m nodes and k parameters whose
+    boundary rows ``first`` (of the n + k) hold conditions on y(a) only and ``last`` the others,
+    its rows ordered [``first``; interval 0, ..., interval m - 2; ``last``]: the lower and upper
+    bandwidths of its blocks taken as dense (the ``first`` rows at y_0, interval i at y_i and
+    y_{i+1}, the ``last`` rows at y_{m-1} and p), and the row order as indices of solve_bvp's
+    rows (collocation rows first, then the n + k boundary rows).
 
-    >>> kl, ku, idx, order = band_structure(1, 3, 0, (0,), (1,))   # y' = f(y), y(a), y(b)
+    >>> kl, ku, order = band_structure(1, 3, 0, (0,), (1,))   # y' = f(y), y(a), y(b) given
     >>> kl, ku, order.tolist()
     (1, 0, [2, 0, 1, 3])
     """
     ra, rb = len(first), len(last)
-    N = n * m + k
-    rows, cols = [], []
-
-    def block(r0, c0, nr, nc, count=1, dr=0, dc=0):
-        i = np.arange(count)[:, None, None]
-        rows.append((r0 + i * dr + np.arange(nr)[None, :, None] + 0 * np.arange(nc)[None, None, :]).ravel())
-        cols.append((c0 + i * dc + 0 * np.arange(nr)[None, :, None] + np.arange(nc)[None, None, :]).ravel())
-
-    block(0, 0, ra, n)                                       # conditions on y(a)
-    block(ra, 0, n, n, m - 1, n, n)                          # interval i at y_i
-    block(ra, n, n, n, m - 1, n, n)                          # interval i at y_{i+1}
-    block(ra + n * (m - 1), n * (m - 1), rb, n)              # conditions on y(b) ...
-    block(ra + n * (m - 1), n * m, rb, k)                    # ... and p
-    R, C = np.concatenate(rows), np.concatenate(cols)
-    kl, ku = int(np.max(R - C)), int(np.max(C - R))
-    kl, ku = max(kl, 0), max(ku, 0)
-    # LAPACK's band storage: A[R, C] at row kl + ku + R - C, column C of a (2 kl + ku + 1, N)
-    # array in Fortran order (dgbtrf then works in place)
-    flat = (kl + ku + R - C) + C * (2 * kl + ku + 1)
+    kl = ra + max(n, rb) - 1
+    ku = max(n - 1, 2 * n - 1 - ra, n + k - 1 - ra, 0)
     col = n * (m - 1)
-    order = np.concatenate([col + np.asarray(first, dtype=int), np.arange(col), col + np.asarray(last, dtype=int)])
-    for a in (flat, order):
-        a.flags.writeable = False
-    return kl, ku, flat, order
+    order = np.concatenate([col + np.asarray(first, dtype=int), np.arange(col),
+                            col + np.asarray(last, dtype=int)])
+    return int(kl), int(ku), order
+
+
+def _fill(ab, kl, ku, r0, c0, block):
+    """The blocks ``block`` (count, nr, nc) into the band storage
+    ``ab``: block i's entry (r, c) is A[r0 + i nr + r, c0 + i nr + c], stored at ab[kl + ku + r0
+    - c0 + r - c, c0 + i nr + c] (LAPACK's layout; the blocks step by nr rows and nr columns, as
+    the intervals do).  One fancy-indexed assignment over a view of ``ab``'s columns."""
+    count, nr, nc = block.shape
+    if count == 0 or nr == 0 or nc == 0:
+        return
+    step = nr if count > 1 else nc
+    cols = ab[:, c0:c0 + (count - 1) * step + nc]
+    r = np.arange(nr)[:, None]
+    c = np.arange(nc)[None, :]
+    band_row = kl + ku + r0 - c0 + r - c                      # (nr, nc)
+    if count == 1:
+        cols[band_row, c] = block[0]
+        return
+    view = cols[:, :count * step].reshape((ab.shape[0], step, count), order="F")
+    view[band_row, c, :] = np.moveaxis(block, 0, -1)
 
 
 class BandedLU:
@@ -172,15 +171,15 @@ def construct_global_jac(n, m, k, i_jac, j_jac, h, df_dy, df_dy_middle, df_dp, d
     dPhi_dy_1[:] = np.identity(n)
     dPhi_dy_1 -= h / 6 * (df_dy[1:] + 2 * df_dy_middle)
     dPhi_dy_1 += h**2 / 12 * np.matmul(df_dy_middle, df_dy[1:])
-    kl, ku, flat, order = band_structure(int(n), int(m), int(k), first, last)
-    last_idx = list(last)
-    parts = [dbc_dya[list(first)].ravel(), dPhi_dy_0.ravel(), dPhi_dy_1.ravel(), dbc_dyb[last_idx].ravel()]
-    if k > 0:
-        parts.append(dbc_dp[last_idx].ravel())
-    N = n * m + k
-    ab = np.zeros((2 * kl + ku + 1) * N)
-    ab[flat] = np.concatenate(parts)
-    return BandedJacobian(ab.reshape((2 * kl + ku + 1, N), order="F"), kl, ku, order)
+    kl, ku, order = band_structure(int(n), int(m), int(k), first, last)
+    ra, col = len(first), n * (m - 1)
+    ab = np.zeros((2 * kl + ku + 1, n * m + k), order="F")
+    _fill(ab, kl, ku, 0, 0, dbc_dya[list(first)][None])                    # conditions on y(a)
+    _fill(ab, kl, ku, ra, 0, dPhi_dy_0)                                   # interval i at y_i
+    _fill(ab, kl, ku, ra, n, dPhi_dy_1)                                   # ... and at y_{i+1}
+    end = dbc_dyb[list(last)] if k == 0 else np.hstack([dbc_dyb[list(last)], dbc_dp[list(last)]])
+    _fill(ab, kl, ku, ra + col, col, end[None])                           # conditions on y(b), p
+    return BandedJacobian(ab, kl, ku, order)
 
 
 def splu(J):
