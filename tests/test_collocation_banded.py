@@ -70,9 +70,10 @@ def test_band_storage_is_scipys_matrix_and_its_steps_are_superlus(n, m, k, first
     assert np.max(np.abs(step - ref)) <= 1e-10 * np.max(np.abs(ref))
 
 
-def test_coupled_conditions_and_parameters_in_the_equations_go_to_scipy():
+def test_coupled_conditions_parameters_in_the_equations_and_complex_systems_go_to_scipy():
     """A condition on both ends, or df/dp != 0 (the pseudo-arclength continuation's augmented
-    system), is not a band matrix: scipy's own CSC matrix comes back, and splu factorises it."""
+    system), is not a band matrix, and a complex system is not dgbtrf's: scipy's own CSC matrix
+    comes back, and splu factorises it."""
     rng = np.random.default_rng(1)
     args = list(_random_system(rng, 3, 6, 1, (0,)))
     coupled = list(args)
@@ -80,7 +81,9 @@ def test_coupled_conditions_and_parameters_in_the_equations_go_to_scipy():
     coupled[10][3, 0] = 1.0                       # the last row also on y(a)
     with_p = list(args)
     with_p[8] = rng.standard_normal(args[8].shape)
-    for a in (coupled, with_p):
+    complex_ = list(args)
+    complex_[6] = args[6] + 1j * rng.standard_normal(args[6].shape)
+    for a in (coupled, with_p, complex_):
         # copies: scipy's assembly updates df_dp_middle in place
         J = cb.construct_global_jac(*[np.copy(v) if isinstance(v, np.ndarray) else v for v in a])
         assert not isinstance(J, cb.BandedJacobian)

@@ -152,9 +152,11 @@ def _separated(dbc_dya, dbc_dyb, dbc_dp):
 
 def construct_global_jac(n, m, k, i_jac, j_jac, h, df_dy, df_dy_middle, df_dp, df_dp_middle, dbc_dya,
                          dbc_dyb, dbc_dp):
-    """scipy's ``construct_global_jac`` (same arguments): a :class:`BandedJacobian` for a
-    separated system with df/dp = 0, else scipy's own CSC matrix."""
-    rows = _separated(dbc_dya, dbc_dyb, dbc_dp if k > 0 else None)
+    """scipy's ``construct_global_jac`` (same arguments): a :class:`BandedJacobian` for a real
+    separated system with df/dp = 0, else scipy's own CSC matrix (a complex system too: the band
+    factorisation is dgbtrf's, real)."""
+    complex_ = any(np.iscomplexobj(a) for a in (df_dy, df_dy_middle, dbc_dya, dbc_dyb, dbc_dp))
+    rows = None if complex_ else _separated(dbc_dya, dbc_dyb, dbc_dp if k > 0 else None)
     if rows is None or (k > 0 and (np.any(df_dp != 0) or np.any(df_dp_middle != 0))):
         return _SCIPY[0](n, m, k, i_jac, j_jac, h, df_dy, df_dy_middle, df_dp, df_dp_middle, dbc_dya,
                          dbc_dyb, dbc_dp)
