@@ -86,22 +86,20 @@ def band_structure(n: int, m: int, k: int, first: tuple, last: tuple):
 
 
 def _fill(ab, kl, ku, r0, c0, block):
-    """The blocks ``block`` (count, nr, nc) into the band storage
-    ``ab``: block i's entry (r, c) is A[r0 + i nr + r, c0 + i nr + c], stored at ab[kl + ku + r0
-    - c0 + r - c, c0 + i nr + c] (LAPACK's layout; the blocks step by nr rows and nr columns, as
-    the intervals do).  One fancy-indexed assignment over a view of ``ab``'s columns."""
+    """Write the blocks ``block`` (count, nr, nc) of A into its band storage ``ab`` (LAPACK's:
+    A[R, C] at ab[kl + ku + R - C, C]).  Block i's entry (r, c) is A[r0 + i nr + r, c0 + i nr + c]:
+    several blocks step along the diagonal by nr rows and columns, as the intervals' square ones
+    do, so each of their entries sits on one band row for all i.  One fancy-indexed assignment
+    over a view of ``ab``'s columns."""
     count, nr, nc = block.shape
     if count == 0 or nr == 0 or nc == 0:
         return
-    step = nr if count > 1 else nc
-    cols = ab[:, c0:c0 + (count - 1) * step + nc]
-    r = np.arange(nr)[:, None]
-    c = np.arange(nc)[None, :]
+    r, c = np.arange(nr)[:, None], np.arange(nc)[None, :]
     band_row = kl + ku + r0 - c0 + r - c                      # (nr, nc)
     if count == 1:
-        cols[band_row, c] = block[0]
+        ab[:, c0:c0 + nc][band_row, c] = block[0]
         return
-    view = cols[:, :count * step].reshape((ab.shape[0], step, count), order="F")
+    view = ab[:, c0:c0 + count * nr].reshape((ab.shape[0], nr, count), order="F")
     view[band_row, c, :] = np.moveaxis(block, 0, -1)
 
 
@@ -126,7 +124,6 @@ class BandedJacobian:
 
     def __init__(self, ab, kl: int, ku: int, order):
         self.ab, self.kl, self.ku, self.order = ab, kl, ku, order
-        self.shape = (ab.shape[1], ab.shape[1])
 
     def factor(self) -> BandedLU:
         lu, piv, info = lapack.dgbtrf(self.ab, self.kl, self.ku, overwrite_ab=True)
@@ -179,7 +176,8 @@ def construct_global_jac(n, m, k, i_jac, j_jac, h, df_dy, df_dy_middle, df_dp, d
     _fill(ab, kl, ku, 0, 0, dbc_dya[list(first)][None])                    # conditions on y(a)
     _fill(ab, kl, ku, ra, 0, dPhi_dy_0)                                   # interval i at y_i
     _fill(ab, kl, ku, ra, n, dPhi_dy_1)                                   # ... and at y_{i+1}
-    end = dbc_dyb[list(last)] if k == 0 else np.hstack([dbc_dyb[list(last)], dbc_dp[list(last)]])
+    last = list(last)
+    end = dbc_dyb[last] if k == 0 else np.hstack([dbc_dyb[last], dbc_dp[last]])
     _fill(ab, kl, ku, ra + col, col, end[None])                           # conditions on y(b), p
     return BandedJacobian(ab, kl, ku, order)
 

@@ -92,37 +92,37 @@ def orthonormal_frame(Z) -> np.ndarray:
     >>> bool(np.allclose(Q.T @ Q, np.eye(2))), [round(float(v), 6) + 0.0 for v in Q[:, 1]]
     (True, [0.0, 0.6, 0.0, 0.8])
     """
+    return _orthonormal_frames(np.asarray(Z, dtype=float)[None])[0]
+
+
+def _orthonormal_frames(Z) -> np.ndarray:
+    """:func:`orthonormal_frame` of every frame of a stack Z (N, 2n, n), with its checks.  One
+    LAPACK call a stack instead of one a frame: NumPy's stacked ``qr`` (as its ``svd`` and
+    ``matmul`` below) loops the same routine over the matrices, so each frame gets the numbers it
+    gets alone (tests/test_second_order_maslov.py compares them)."""
     Z = np.asarray(Z, dtype=float)
-    if Z.ndim != 2 or Z.shape[0] != 2 * Z.shape[1] or not np.all(np.isfinite(Z)):
-        raise ValueError(f"frame of shape {Z.shape} (valid: a finite (2n, n) matrix, the fields "
+    if Z.ndim != 3 or Z.shape[1] != 2 * Z.shape[2] or not np.all(np.isfinite(Z)):
+        raise ValueError(f"frame of shape {Z.shape[1:]} (valid: a finite (2n, n) matrix, the fields "
                          f"(dx; dp) as columns)")
-    Q, R = np.linalg.qr(Z)
-    d = np.sign(np.diag(R))
-    if np.any(d == 0):
-        raise ValueError("the fields' columns are linearly dependent (valid: a basis of an "
-                         "n-dimensional plane)")
-    return Q * d
-
-
-def unitary_of(Z):
-    """(W, isotropy, sigma_min) of the plane spanned by Z (2n, n): W = (X + iY)(X - iY)^-1 for its
-    orthonormal frame [X; Y], the defect max |X^T Y - Y^T X| and X's smallest singular value."""
-    orthonormal_frame(Z)                      # the checks, with their messages
-    W, iso, sig = _unitaries(np.asarray(Z, dtype=float)[None])
-    return W[0], float(iso[0]), float(sig[0])
-
-
-def _unitaries(Z):
-    """:func:`unitary_of` of a stack Z (N, 2n, n) of checked frames, as arrays (W (N, n, n),
-    isotropy (N,), sigma_min (N,)).  One LAPACK call a stack instead of one a frame: NumPy's
-    stacked ``qr``, ``svd`` and ``matmul`` loop the same routine over the matrices, so each
-    frame gets the numbers it gets alone (tests/test_second_order_maslov.py compares them)."""
     Q, R = np.linalg.qr(Z)
     d = np.sign(np.diagonal(R, axis1=-2, axis2=-1))
     if np.any(d == 0):
         raise ValueError("the fields' columns are linearly dependent (valid: a basis of an "
                          "n-dimensional plane)")
-    Q = Q * d[:, None, :]
+    return Q * d[:, None, :]
+
+
+def unitary_of(Z):
+    """(W, isotropy, sigma_min) of the plane spanned by Z (2n, n): W = (X + iY)(X - iY)^-1 for its
+    orthonormal frame [X; Y], the defect max |X^T Y - Y^T X| and X's smallest singular value."""
+    W, iso, sig = _unitaries(np.asarray(Z, dtype=float)[None])
+    return W[0], float(iso[0]), float(sig[0])
+
+
+def _unitaries(Z):
+    """:func:`unitary_of` of every frame of a stack Z (N, 2n, n), as arrays (W (N, n, n),
+    isotropy (N,), sigma_min (N,))."""
+    Q = _orthonormal_frames(Z)
     n = Q.shape[-1]
     X, Y = Q[:, :n], Q[:, n:]
     U = X + 1j * Y
@@ -249,9 +249,6 @@ def maslov_search(frame, L, *, grid=(), start=None, n_uniform: int = _N_GRID,
     fresh = [u for u in us if u not in cache]
     if fresh:
         Z = np.array([np.asarray(frame(u), dtype=float) for u in fresh])
-        if Z.ndim != 3 or Z.shape[1] != 2 * Z.shape[2] or not np.all(np.isfinite(Z)):
-            raise ValueError(f"frames of shape {Z.shape[1:]} (valid: finite (2n, n) matrices, the "
-                             f"fields (dx; dp) as columns)")
         for u, W, i, sg in zip(fresh, *_unitaries(Z)):
             cache[u] = (W, float(i), float(sg))
     vals = [cache[u] for u in us]
