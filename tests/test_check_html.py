@@ -56,7 +56,8 @@ def test_every_kind_of_problem_fails_and_jobs_do_not_change_the_report(tmp_path)
                      "math present but MathJax not loaded", "page error: "):
         assert expected in report3, (expected, report3)
     assert lines[-1].startswith(f"check-html: {len(PAGES)} pages, 0 math elements"), lines[-1]
-    assert len(list((tmp_path / "shots").glob("*.png"))) == len(PAGES)
+    shots = sorted((tmp_path / "shots").glob("*.jpg"))
+    assert len(shots) == len(PAGES) and all(p.read_bytes()[:3] == b"\xff\xd8\xff" for p in shots), shots
     code1, report1 = _run(site, tmp_path / "shots", jobs=1)
     # the same lines (within a page, the browser's events may come in another order)
     assert code1 == code3 and sorted(report1.splitlines()) == sorted(report3.splitlines()), (report1, report3)

@@ -10,7 +10,7 @@ For each HTML page it checks that
 * the console shows no error and no page script threw;
 * no request left the machine (only the local server is allowed) and none failed;
 
-and saves a full-page screenshot under ``<build>/../screenshots/``.  The site is
+and saves a full-page screenshot (JPEG) under ``<build>/../screenshots/``.  The site is
 served from a loopback HTTP server, as a reader serving the folder would see it.
 ``--jobs N`` (default 2) pages are open at once, each in its own tab of the one browser; every page
 gets the same checks and the report lists them in the pages' order, whatever N.
@@ -32,6 +32,7 @@ from urllib.parse import urlparse
 
 SKIP = {"genindex.html", "search.html", "prf-prf.html"}
 SCREENSHOT_TIMEOUT_MS = 300_000
+SCREENSHOT_QUALITY = 85        # JPEG quality of the screenshots (0-100)
 MATHJAX_WAIT = r"""
 async () => {
   const maths = Array.from(document.querySelectorAll('.math'));
@@ -141,11 +142,14 @@ def main(argv=None) -> int:
                 problems += wide_tex
             elif args.list_wide_math:
                 notes = wide_tex
-        shot = shots / (rel.replace("/", "__").removesuffix(".html") + ".png")
+        shot = shots / (rel.replace("/", "__").removesuffix(".html") + ".jpg")
         # the API reference is a long page: on a loaded 2-core machine (the PDF build runs beside this
         # check) its full-page screenshot took over Playwright's default 30 s; the screenshot is
-        # evidence to look at, not a speed target
-        await page.screenshot(path=str(shot), full_page=True)
+        # evidence to look at, not a speed target.  JPEG, not PNG: Chromium's PNG encoder was most of
+        # the screenshot's time (the API page, 1280 x 314 586 pixels: 18.6 s as PNG, 7.5 s as JPEG;
+        # the whole check spent more time on screenshots than on loading and typesetting the pages),
+        # and at this quality the text stays as legible as on the page
+        await page.screenshot(path=str(shot), full_page=True, type="jpeg", quality=SCREENSHOT_QUALITY)
         await page.close()
         return problems, notes, res, shot
 
