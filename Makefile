@@ -90,7 +90,22 @@ JB_QUICK_EXIT := $(BIN)/python -c 'import os, sys; from jupyter_book.cli.main im
     sys.exit = lambda code=0: (sys.stdout.flush(), print(code, file=sys.stderr) if isinstance(code, str) else None, \
     sys.stderr.flush(), os._exit(code if isinstance(code, int) else int(code is not None))); main()'
 
-html: env status-page ledger-page api-page
+# `make html` does nothing when nothing the book is built from changed since its last build: its
+# stamp (in the HTML folder, so that deleting the folder rebuilds) is newer than every file under
+# book/ (but _build), lib/, data/ and tools/, the environment's own stamp, environment.lock,
+# pyproject.toml and this Makefile.  `make test` after `make` then goes straight to the PDF, the
+# browser check and the unit suite: Sphinx, AutoAPI and the three generated pages took 29 s to
+# rebuild an unchanged book on this project's machine.  (The generated pages are written inside
+# the recipe, before the stamp, so they never look newer than it.)
+HTML_STAMP  := $(HTML)/.build-stamp
+HTML_INPUTS := $(shell find $(BOOK) lib data tools -path $(BOOK)/_build -prune -o -name __pycache__ -prune \
+                 -o -type f -print 2>/dev/null) environment.lock pyproject.toml Makefile
+
+html: $(HTML_STAMP)
+	@echo "The book is at $(abspath $(HTML))/index.html"
+
+$(HTML_STAMP): $(STAMP) $(HTML_INPUTS)
+	@$(MAKE) --no-print-directory status-page ledger-page api-page
 	@mkdir -p $(BOOK)/_build
 	@if [ "$$(cat $(BOOK)/_build/.lib-hash 2>/dev/null)" != "$(LIBHASH)" ]; then \
 	    echo "lib/ or data/ changed: dropping the execution cache and the doctrees (so Sphinx re-reads, and re-executes, every chapter)"; rm -rf $(CACHE) $(BOOK)/_build/.doctrees; fi
@@ -99,7 +114,7 @@ html: env status-page ledger-page api-page
 	$(JB_QUICK_EXIT) build $(BOOK) -n -W --keep-going
 	$(BIN)/python tools/execute_book.py --write-executed --cache $(CACHE)
 	@echo "$(LIBHASH)" > $(BOOK)/_build/.lib-hash
-	@echo "The book is at $(abspath $(HTML))/index.html"
+	@touch $@
 
 # The status page is generated from the registry at every build.
 status-page: env
