@@ -44,15 +44,24 @@ all: html
 # (the file says why).
 env: $(STAMP)
 
+# uv (pinned in environment.lock with its hashes; pip installs it alone) installs the lock: the
+# same wheels, checked against the same hashes, in seconds instead of pip's minute.  --no-deps:
+# the lock is the whole environment.  unsafe-best-match: the lock names this machine's extra
+# indexes (pip-compile writes them in), and uv by default takes a package only from the first
+# index that has it; with every wheel's hash pinned, no index can substitute another file.
+# Bytecode is written at first import, as with pip's --no-compile (see PYTHONDONTWRITEBYTECODE).
+UV_INSTALL = $(BIN)/uv pip install --quiet --python $(BIN)/python --no-deps --index-strategy unsafe-best-match
+
 $(STAMP): environment.lock pyproject.toml tools/no_rfc3987_syntax.pth
 	@$(PYTHON) -c 'import sys; v = sys.version_info[:2]; sys.exit(0 if v == (3, 11) else \
 	    f"environment.lock is for Python 3.11; $(PYTHON) is {v[0]}.{v[1]} (set PYTHON=python3.11)")'
 	rm -rf $(VENV)
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps --no-compile --require-hashes -r environment.lock \
+	awk '/^uv==/ {p = 1; print; next} p && /^[^ ]/ {p = 0} p' environment.lock > $(VENV)/uv-requirement.txt
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps --no-compile --require-hashes -r $(VENV)/uv-requirement.txt \
 	    2> >(grep -v "is ignored: it is neither a file nor a directory" >&2)
-	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e . \
-	    2> >(grep -v "is ignored: it is neither a file nor a directory" >&2)
+	$(UV_INSTALL) --require-hashes -r environment.lock
+	$(UV_INSTALL) --no-build-isolation -e .
 	$(BIN)/python -m ipykernel install --sys-prefix --name python3 >/dev/null
 	cp tools/no_rfc3987_syntax.pth "$$($(BIN)/python -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')/"
 	touch $(STAMP)
