@@ -1,10 +1,11 @@
 """Benchmarks (``make bench``): timings measured in one run, written to a JSON file the book shows.
 
 * the build pipeline (``bench_toolkit``, also alone with ``--toolkit``, written to
-  ``data/benchmarks/toolkit.json``): a fresh environment from the lock, the clean build with two
-  workers and with one, the unchanged and the incremental rebuild after editing one chapter's
-  code, the PDF, and ``make test`` after ``make``, each with the chapters it executed (only the
-  edited one should be re-executed, and Sphinx itself should execute none);
+  ``data/benchmarks/toolkit.json``): the make targets a reader runs, on a fresh clone --
+  ``make env``, the clean ``make html`` with two workers and with one, the unchanged and the
+  incremental rebuild after editing one chapter's code, the PDF, and ``make test`` after
+  ``make`` -- each with the chapters it executed (only the edited one should be re-executed, and
+  Sphinx itself should execute none);
 * generated (CSE) vs ``sympy.lambdify`` without CSE evaluation of the Sphero
   kinematic vector field over 10^5 points, as a ratio;
 * Example 6.3: the shooting solve from the direct transcription's guess, and the cost of
@@ -407,108 +408,88 @@ def _timed(cmd, cwd=None, env=None, check: bool = True) -> tuple[float, str, dic
     return seconds, log, used
 
 
-def _pipeline_build(book: Path, jobs: int) -> dict:
-    """What ``make html`` runs after the pages are written: tools/execute_book.py, then Sphinx."""
-    bin_ = Path(sys.executable).parent
-    t_exec, log_exec, use_exec = _timed([sys.executable, str(ROOT / "tools" / "execute_book.py"), "--book",
-                                         str(book), "--jobs", str(jobs)])
-    t_sphinx, log_sphinx, use_sphinx = _timed([str(bin_ / "jupyter-book"), "build", str(book), "-n", "-W",
-                                               "--keep-going"])
-    executed = sorted(re.findall(r"^execute: (\S+) [\d.]+ s$", log_exec, re.M))
-    in_sphinx = sorted(set(re.findall(r"([\w/.-]+)\.md: Executing notebook", log_sphinx)))
-    return {"seconds": t_exec + t_sphinx, "execute_seconds": t_exec, "sphinx_seconds": t_sphinx,
-            "jobs": jobs, "executed": executed, "executed_by_sphinx": in_sphinx,
-            "execute_usage": use_exec, "sphinx_usage": use_sphinx}
-
-
-def _copy_book(tmp: Path) -> Path:
-    book = tmp / "book"
-    shutil.copytree(ROOT / "book", book, ignore=shutil.ignore_patterns("_build"))
-    (tmp / "lib").symlink_to(ROOT / "lib")            # autoapi_dirs is ../lib/rollingrobots
-    return book
-
-
-def _seed_build(src: Path, dst: Path) -> None:
-    """Replace ``dst`` (this tree's book/_build) by the build ``src`` and stamp it with the hash of
-    lib/, data/ and environment.lock the Makefile computes (LIBHASH), so that ``make html`` keeps its cache."""
-    shutil.rmtree(dst, ignore_errors=True)
-    shutil.copytree(src, dst, symlinks=True)
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
-    from execute_chapter import lib_hash        # the one Python copy of the Makefile's LIBHASH
-
-    (dst / ".lib-hash").write_text(lib_hash() + "\n")
+def _make(clone: Path, *targets: str, env=None, check: bool = True) -> dict:
+    """``make TARGETS`` in the clone, timed (:func:`_timed`): its seconds, the chapters it executed
+    (``tools/execute_book.py``'s lines; ``executed_by_sphinx`` those Sphinx executed itself, which
+    should be none), the execution's wall seconds, and the load and memory while it ran."""
+    seconds, log, used = _timed(["make", "--no-print-directory", "-C", str(clone), *targets],
+                                env=dict(os.environ, **(env or {})), check=check)
+    wall = re.search(r"^execute: \d+ notebooks in ([\d.]+) s wall-clock", log, re.M)
+    return {"seconds": seconds, "targets": list(targets),
+            "executed": sorted(re.findall(r"^execute: (\S+) [\d.]+ s$", log, re.M)),
+            "executed_by_sphinx": sorted(set(re.findall(r"([\w/.-]+)\.md: Executing notebook", log))),
+            "execute_seconds": float(wall.group(1)) if wall else 0.0, "usage": used, "_log": log}
 
 
 def bench_toolkit(serial_baseline: bool = True, test_suite: bool = True, env: bool = True, save=None) -> dict:
-    """Fresh environment, clean build with 2 workers (and 1, the 'before'), unchanged and incremental
-    rebuilds, the PDF, and ``make test`` after ``make``: seconds, what each executed, and the load
-    and memory while it ran.  ``save(out)``, if given, is called after every step (a long run
-    keeps what it measured)."""
+    """The make targets a reader runs, on a fresh clone of this repository's HEAD (what is
+    committed: uncommitted changes are not in it), in this order: ``make env`` (the environment
+    from the lock), ``make html`` (the clean build; the two are a fresh-clone ``make``), ``make
+    html`` again (nothing changed), ``CI=true make test`` after them, ``make html`` after editing
+    one chapter's code, the PDF alone (``make pdf-after-html`` on a clean LaTeX folder), and the
+    clean build with one worker (``JOBS=1``, the way the book was built before the parallel
+    execution).  Each: seconds, what it executed, and the load and memory while it ran.
+    ``save(out)``, if given, is called after every step (a long run keeps what it measured).
+    ``env=False`` reuses this tree's ``.venv`` (a symlink) instead of making one."""
     save = save or (lambda out: None)
-    out: dict = {"when": dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds"),
-                 "machine": {"cpus": os.cpu_count(), "load_average_1min_at_start": os.getloadavg()[0]}}
-    py = sys.executable
-    for page in (["status", "--output", str(ROOT / "book" / "status.md")],
-                 ["ledger", "--myst", "--output", str(ROOT / "book" / "ledger.md")]):
-        subprocess.run([py, "-m", "rollingrobots", *page], check=True, capture_output=True)
-    subprocess.run([py, str(ROOT / "tools" / "api_page.py")], check=True)
-    if env:
-        with tempfile.TemporaryDirectory() as tmp:
-            venv = Path(tmp) / "venv"
-            t0 = time.perf_counter()
-            subprocess.run(["python3", "-m", "venv", str(venv)], check=True)
-            subprocess.run([str(venv / "bin" / "python"), "-m", "pip", "install", "--quiet", "--disable-pip-version-check",
-                            "--no-deps", "--no-compile", "--require-hashes", "-r", str(ROOT / "environment.lock")],
-                           check=True, capture_output=True)
-            out["environment_seconds"] = time.perf_counter() - t0
-            save(out)
+    head = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], capture_output=True,
+                          text=True, check=True).stdout.strip()
+    out: dict = {"when": dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds"), "commit": head,
+                 "machine": {"cpus": os.cpu_count(), "load_average_1min_at_start": os.getloadavg()[0]},
+                 "how": "make targets on a fresh clone of the commit"}
+
+    def step(key, *targets, **kw):
+        out[key] = _make(clone, *targets, **kw)
+        log = out[key].pop("_log")
+        save(out)
+        return log
+
     with tempfile.TemporaryDirectory() as tmp:
-        book = _copy_book(Path(tmp))
-        out["clean_build"] = _pipeline_build(book, jobs=2)
+        clone = Path(tmp) / "repo"
+        subprocess.run(["git", "clone", "--quiet", str(ROOT), str(clone)], check=True)
+        if env:
+            step("environment", "env")
+            out["environment_seconds"] = out["environment"]["seconds"]
+        else:
+            (clone / ".venv").symlink_to(ROOT / ".venv")
+        step("clean_build", "html")
+        # each chapter's kernel seconds in this build (tools/chapter_seconds.py records them as a label)
+        seconds = clone / "book" / "_build" / ".execution-seconds.json"
+        out["clean_build"]["chapter_seconds"] = json.loads(seconds.read_text()) if seconds.exists() else {}
         save(out)
-        out["rebuild_unchanged"] = _pipeline_build(book, jobs=2)
-        save(out)
-        chapter = book / "chapters" / "ohsawa_kinematics.md"
+        if env:
+            out["fresh_clone_make_seconds"] = out["environment_seconds"] + out["clean_build"]["seconds"]
+        step("rebuild_unchanged", "html")
+        if test_suite:
+            log = step("make_test_after_make", "test", env={"CI": "true"}, check=False)
+            mt = out["make_test_after_make"]
+            summary = re.findall(r"^=+ (.*(?:passed|failed).*) =+$", log, re.M)
+            mt.update(passed=mt["usage"]["returncode"] == 0, pytest=summary[-1] if summary else None)
+            if not mt["passed"]:
+                mt["log_tail"] = log[-2000:]
+            save(out)
+        chapter = clone / "book" / "chapters" / "ohsawa_kinematics.md"
+        text = chapter.read_text()
         # a comment in the first code cell, after its option lines (``:tags: ...``): a changed cell is
         # a cache miss, so the chapter is executed again (a line before the options breaks the cell)
         chapter.write_text(re.sub(r"(```\{code-cell\} ipython3\n(?::[^\n]*\n)*)", r"\1# benchmark edit\n",
-                                  chapter.read_text(), count=1))
-        out["incremental_rebuild"] = dict(_pipeline_build(book, jobs=2), edited="chapters/ohsawa_kinematics")
-        save(out)
-        t_pdf, log_pdf, use_pdf = _timed([str(Path(py).parent / "jupyter-book"), "build", str(book), "--builder", "pdflatex",
-                                 "-n", "-W", "--keep-going"])
-        pdf = book / "_build" / "latex" / "book.pdf"
+                                  text, count=1))
+        step("incremental_rebuild", "html")
+        out["incremental_rebuild"]["edited"] = "chapters/ohsawa_kinematics"
+        shutil.rmtree(clone / "book" / "_build" / "latex", ignore_errors=True)
+        step("pdf_build", "pdf-after-html")
+        pdf = clone / "book" / "_build" / "latex" / "book.pdf"
         info = subprocess.run(["pdfinfo", str(pdf)], capture_output=True, text=True).stdout
         pages = re.search(r"^Pages:\s+(\d+)", info, re.M)
-        out["pdf_build"] = {"seconds": t_pdf, "pages": int(pages.group(1)) if pages else None, "usage": use_pdf,
-                            "executed_by_sphinx": sorted(set(re.findall(r"([\w/.-]+)\.md: Executing notebook",
-                                                                        log_pdf)))}
+        out["pdf_build"]["pages"] = int(pages.group(1)) if pages else None
         save(out)
-        if test_suite:
-            # `make test` below runs after `make`: the build just measured is that state, so it is
-            # copied into this tree (with the stamp of its lib/ and data/) instead of executing
-            # every chapter once more; `make html` then executes nothing
-            _seed_build(book / "_build", ROOT / "book" / "_build")
-    if test_suite:
-        # `make test` after `make` in this tree (TeX and chromium already installed); before the
-        # one-worker baseline, so that a run cut short still has it
-        subprocess.run(["make", "-C", str(ROOT), "html"], check=True, capture_output=True)
-        t_test, log_test, use_test = _timed(["make", "-C", str(ROOT), "test"], env=dict(os.environ, CI="true"),
-                                            check=False)
-        summary = re.findall(r"^=+ (.*(?:passed|failed).*) =+$", log_test, re.M)
-        out["make_test_after_make"] = {"seconds": t_test, "passed": use_test["returncode"] == 0,
-                                       "pytest": summary[-1] if summary else None, "usage": use_test}
-        if use_test["returncode"] != 0:
-            out["make_test_after_make"]["log_tail"] = log_test[-2000:]
-        save(out)
-    if serial_baseline:
-        with tempfile.TemporaryDirectory() as tmp:
-            out["clean_build_one_worker"] = _pipeline_build(_copy_book(Path(tmp)), jobs=1)
-        out["clean_build_speedup_two_workers"] = (out["clean_build_one_worker"]["seconds"]
-                                                  / out["clean_build"]["seconds"])
-        save(out)
-    if env:
-        out["fresh_clone_make_seconds_estimate"] = out["environment_seconds"] + out["clean_build"]["seconds"]
+        chapter.write_text(text)                       # after the PDF, which reads the edited one
+        if serial_baseline:
+            shutil.rmtree(clone / "book" / "_build")
+            step("clean_build_one_worker", "html", env={"JOBS": "1"})
+            out["clean_build_speedup_two_workers"] = (out["clean_build_one_worker"]["execute_seconds"]
+                                                      / out["clean_build"]["execute_seconds"])
+            save(out)
     return out
 
 
