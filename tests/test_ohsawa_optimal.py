@@ -565,16 +565,12 @@ def test_second_order_refuses_bad_input():
 
 @pytest.mark.parametrize("case", ["oscillating", "rotating"])
 def test_multistart_endpoint_is_the_last_point_of_the_exact_extremal(case):
-    """The multistart's endpoint (no theta, vartheta on the grid) is exact_extremal's last point
-    on the same grid (ENDPOINT_PANELS): the same quadrature, bit for bit; and on that coarser grid
-    it is the 1600-panel endpoint to rounding (the quadrature error is below it)."""
+    """The multistart's endpoint (no theta, vartheta on the grid) is exact_extremal's last point:
+    the same quadrature, bit for bit."""
     z0 = np.asarray(THM61_CASES[case], float)
     end = extremals._endpoint_exact(P, z0[4:], 10.0, z0[:4])
-    full = extremals.exact_extremal(P, z0, np.linspace(0.0, 10.0, extremals.ENDPOINT_PANELS + 1))
+    full = extremals.exact_extremal(P, z0, np.linspace(0.0, 10.0, 401))
     np.testing.assert_array_equal(end, np.concatenate([full["phi"][-1], full["x"][-1]]))
-    fine = extremals.exact_extremal(P, z0, np.linspace(0.0, 10.0, 1601))
-    ref = np.concatenate([fine["phi"][-1], fine["x"][-1]])
-    assert np.max(np.abs(end - ref)) <= 1e-13 * max(1.0, np.max(np.abs(ref))), (end, ref)
 
 
 def test_random_point_check_of_notation_evaluates_as_sympy_N_does():

@@ -281,18 +281,9 @@ def shoot(params: SpheroParameters, guess, *, T: float = 10.0, x_T=(1.0, 1.0), p
     return {"z0": z0, "gamma0": res.x[:2], "p": res.x[2:], "H": H, "cost": H * T, "residual": err}
 
 
-#: Panels of the multistart's endpoint quadrature (:func:`_endpoint_exact`; Gauss--Legendre of
-#: order 12 on each).  Over 240 random starts of :func:`find_extremals`' distribution, phi(T),
-#: x(T) on 50, 100, 200 and 400 panels differ from 1600 panels' by at most 6.6e-15, 5.7e-15,
-#: 5.9e-15 and 6.0e-15 (relative): rounding, on every grid.  100 panels (twice the coarsest of
-#: these) cost 0.84 ms an evaluation against 2.7 ms on 400, the grid the multistart had before.
-ENDPOINT_PANELS = 100
-
-
 def _endpoint_exact(params, unk, T, base):
-    """phi(T), x(T) of the closed-form extremal through (base, unk): what the multistart zeroes."""
     z0 = np.concatenate([base, unk])
-    sol = _exact(params, z0, np.linspace(0.0, T, ENDPOINT_PANELS + 1), grid_angles=False)
+    sol = _exact(params, z0, np.linspace(0.0, T, 401), grid_angles=False)
     return np.concatenate([sol["phi"][-1], sol["x"][-1]])
 
 
