@@ -421,7 +421,7 @@ def _make(clone: Path, *targets: str, env=None, check: bool = True) -> dict:
             "execute_seconds": float(wall.group(1)) if wall else 0.0, "usage": used, "_log": log}
 
 
-def bench_toolkit(serial_baseline: bool = True, test_suite: bool = True, env: bool = True, save=None) -> dict:
+def bench_toolkit(serial_baseline: bool = True, test_suite: bool = True, save=None) -> dict:
     """The make targets a reader runs, on a fresh clone of this repository's HEAD (what is
     committed: uncommitted changes are not in it), in this order: ``make env`` (the environment
     from the lock), ``make html`` (the clean build; the two are a fresh-clone ``make``), ``make
@@ -430,7 +430,7 @@ def bench_toolkit(serial_baseline: bool = True, test_suite: bool = True, env: bo
     clean build with one worker (``JOBS=1``, the way the book was built before the parallel
     execution).  Each: seconds, what it executed, and the load and memory while it ran.
     ``save(out)``, if given, is called after every step (a long run keeps what it measured).
-    ``env=False`` reuses this tree's ``.venv`` (a symlink) instead of making one."""
+    A fresh-clone ``make`` is ``environment`` + ``clean_build``."""
     save = save or (lambda out: None)
     head = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], capture_output=True,
                           text=True, check=True).stdout.strip()
@@ -447,18 +447,12 @@ def bench_toolkit(serial_baseline: bool = True, test_suite: bool = True, env: bo
     with tempfile.TemporaryDirectory() as tmp:
         clone = Path(tmp) / "repo"
         subprocess.run(["git", "clone", "--quiet", str(ROOT), str(clone)], check=True)
-        if env:
-            step("environment", "env")
-            out["environment_seconds"] = out["environment"]["seconds"]
-        else:
-            (clone / ".venv").symlink_to(ROOT / ".venv")
+        step("environment", "env")
         step("clean_build", "html")
         # each chapter's kernel seconds in this build (tools/chapter_seconds.py records them as a label)
         seconds = clone / "book" / "_build" / ".execution-seconds.json"
         out["clean_build"]["chapter_seconds"] = json.loads(seconds.read_text()) if seconds.exists() else {}
         save(out)
-        if env:
-            out["fresh_clone_make_seconds"] = out["environment_seconds"] + out["clean_build"]["seconds"]
         step("rebuild_unchanged", "html")
         if test_suite:
             log = step("make_test_after_make", "test", env={"CI": "true"}, check=False)
