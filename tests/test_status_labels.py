@@ -115,6 +115,22 @@ def test_lower_local_optimum_reads_its_constant(monkeypatch):
     assert CO.lower_local_optimum(5.443, 8.096) == "tie"
 
 
+def test_cheapest_start_keeps_the_earlier_within_the_costs_accuracy(monkeypatch):
+    tol = CO.COST_ORDER_RTOL
+    # the second kind's starts at the branches' switch: right 13.10 / 14.08, left 18.41 / 17.00
+    assert CO.cheapest_start([13.10, 14.08]) == 0
+    assert CO.cheapest_start([18.41, 17.00]) == 1
+    assert CO.cheapest_start([1.0, 1.0 - tol * BELOW]) == 0          # within: the first stays
+    assert CO.cheapest_start([1.0, 1.0 - 2 * tol]) == 1
+    # each later start is compared with the one kept so far, not with the first
+    assert CO.cheapest_start([3.0, 2.0, 2.0 - tol * BELOW, 1.5]) == 3
+    assert CO.cheapest_start([2.0]) == 0
+    with pytest.raises(ValueError, match="at least one cost"):
+        CO.cheapest_start([])
+    monkeypatch.setattr(CO, "COST_ORDER_RTOL", 0.5)
+    assert CO.cheapest_start([18.41, 17.00]) == 0                    # read at call time
+
+
 def test_path_claims_flip_at_their_constant(monkeypatch):
     """Fig. 3.2's printed cubic: both end values hold, the velocity at a_e misses (3 per unit time)."""
     claims = BR._path_claims(np.zeros(2), np.ones(2), 0.0, 0.5)

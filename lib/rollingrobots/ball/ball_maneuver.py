@@ -149,17 +149,25 @@ class BallManeuver:
         sol["mu"] = mu
         return sol
 
-    def cold_guess(self, intervals: int | None = None) -> dict:
-        """A guess that knows nothing of any solution: rest (no rotation, q = q_a, Omega = 0), the
-        masses at their initial angles, the GC on the straight line from z_a to z_b at constant speed.
+    def cold_guess(self, intervals: int | None = None, turns=(0.0, 0.0, 0.0)) -> dict:
+        """A guess that knows nothing of any solution, to check the indirect method independently:
+        no rotation (q = q_a, Omega = 0), the masses turning at constant speed by ``turns`` (net
+        turns, as :func:`net_turns`; by default at rest), the GC on the straight line from z_a to
+        z_b at constant speed, zero controls.  From the masses at rest, rounding can decide which
+        local solution IPOPT reaches (:data:`rollingrobots.ball.obstacle.cold_start.KIND_TURNS`).
 
-        The direct method from this guess at full obstacle height checks the
-        indirect method independently (:func:`direct_comparison` starts from the indirect solution).
+        >>> g = BallManeuver.from_json().cold_guess(10, turns=(0.0, 0.0, -1.0))
+        >>> bool(np.isclose(g["x"][-1, 2] - g["x"][0, 2], -2 * np.pi)), g["u"].shape
+        (True, (11, 3))
         """
+        n = np.asarray(turns, float).ravel()
+        if n.size != 3 or not np.all(np.isfinite(n)):
+            raise ValueError(f"turns needs 3 finite entries (one per mass); got {n.tolist()}")
         N = int(intervals or self.direct_intervals)
         t = np.linspace(self.a, self.b, N + 1)
         x = np.zeros((N + 1, NX))
-        x[:, :3] = self.theta_a
+        x[:, :3] = np.asarray(self.theta_a) + 2 * np.pi * np.outer((t - self.a) / (self.b - self.a), n)
+        x[:, 3:6] = 2 * np.pi * n / (self.b - self.a)
         x[:, 6:10] = self.q_a
         s = (t - self.a) / (self.b - self.a)
         x[:, 13:15] = np.asarray(self.z_a) + np.outer(s, np.subtract(self.z_b, self.z_a))
@@ -476,18 +484,17 @@ def net_turns(x) -> list:
     return ((np.asarray(x)[:3, -1] - np.asarray(x)[:3, 0]) / (2 * np.pi)).tolist()
 
 
-def cold_comparison(man: BallManeuver, out: dict) -> dict:
-    """The direct method at full height from :meth:`BallManeuver.cold_guess` on N and 2N intervals.
-
-    A check of the indirect solution that does not start from it.  Returns both
-    costs and their Richardson value by :func:`rollingrobots.direct.richardson` (null when the GC paths
-    differ by ``max_z_difference_cold_meshes`` radii beyond its tolerance: two extremals), and the extremal of (3.65)
-    solve_bvp reaches from the coarse cold solution (costate from the IPOPT multipliers): its cost
-    and H_u check, so that a different cost is shown to be another extremal, not a poor iterate.
-    """
+def cold_comparison(man: BallManeuver, out: dict, turns=(0.0, 0.0, 0.0)) -> dict:
+    """The direct method at full height from :meth:`BallManeuver.cold_guess` (the masses turning by
+    ``turns``) on N and 2N intervals: a check of the indirect solution that does not start from it.
+    Returns both costs and their Richardson value by :func:`rollingrobots.direct.richardson` (null
+    when the GC paths differ by ``max_z_difference_cold_meshes`` radii beyond its tolerance: two
+    extremals), and the extremal of (3.65) solve_bvp reaches from the coarse cold solution (costate
+    from the IPOPT multipliers): its cost and H_u check, so that a different cost is shown to be
+    another extremal, not a poor iterate."""
     N1, N2 = man.direct_intervals, 2 * man.direct_intervals
     t0 = time.perf_counter()
-    sols = {N: man.direct(1.0, N, guess=man.cold_guess(N)) for N in (N1, N2)}
+    sols = {N: man.direct(1.0, N, guess=man.cold_guess(N, turns)) for N in (N1, N2)}
     seconds = time.perf_counter() - t0
     c1, c2 = sols[N1]["cost"], sols[N2]["cost"]
     rich = mesh_richardson(sols[N1], sols[N2], slice(13, 15))       # the GC paths z decide
@@ -496,7 +503,8 @@ def cold_comparison(man: BallManeuver, out: dict) -> dict:
     y0 = np.vstack([sols[N1]["x"].T, sols[N1]["lambda"].T])
     res = man.indirect(1.0, tt, y0, man.nu_estimate(1.0, y0[:, -1]))
     checks = verify(man, {"result": res}, integrations=False)
-    return {"cost_direct_cold": c1, "cost_direct_cold_fine": c2, "cost_direct_cold_extrapolated": rich["extrapolated"],
+    return {"cold_guess_turns": [float(v) for v in turns],
+            "cost_direct_cold": c1, "cost_direct_cold_fine": c2, "cost_direct_cold_extrapolated": rich["extrapolated"],
             "direct_cold_iterations": [sols[N1]["iterations"], sols[N2]["iterations"]],
             "direct_cold_seconds": seconds, "cold_meshes_same_extremal": rich["same_extremal"],
             "max_z_difference_cold_vs_indirect": float(np.max(np.abs(sols[N1]["x"][:, 13:15] - z_ind))),

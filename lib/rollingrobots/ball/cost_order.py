@@ -4,6 +4,8 @@
 
 >>> lower_local_optimum(5.443, 8.096), lower_local_optimum(1.0, 1.0 + 1e-6)
 ('cold start', 'tie')
+>>> cheapest_start([13.10, 14.08]), cheapest_start([17.00, 16.99999])
+(0, 0)
 """
 
 from __future__ import annotations
@@ -23,3 +25,19 @@ def lower_local_optimum(cost_cold: float, cost_continuation: float) -> str:
     if abs(cost_cold - cost_continuation) <= COST_ORDER_RTOL * max(abs(cost_cold), abs(cost_continuation)):
         return "tie"
     return "cold start" if cost_cold < cost_continuation else "continuation"
+
+
+def cheapest_start(costs) -> int:
+    """Which of several starts' extremals a multistart keeps: the index of the cheapest cost, the
+    first start's unless a later one is cheaper than the one kept so far by more than
+    :data:`COST_ORDER_RTOL` (read at call time) relative.  So two extremals whose costs cannot be
+    ordered keep the earlier start's, and the choice never rests on a difference that rounding
+    could reverse.  Raises ValueError on no costs."""
+    costs = [float(c) for c in costs]
+    if not costs:
+        raise ValueError("cheapest_start needs at least one cost; got none")
+    keep = 0
+    for k, c in enumerate(costs[1:], 1):
+        if c < costs[keep] * (1 - COST_ORDER_RTOL):
+            keep = k
+    return keep

@@ -21,14 +21,27 @@ import numpy as np
 from rollingrobots.ball.ball_maneuver import BallManeuver, net_turns
 from rollingrobots.ball.obstacle.branches import OffsetFamily, switch_offset
 
-__all__ = ["COLD_GUESSES", "cold_side", "indirect_from_cold", "kind_switch", "plain_extremal", "kind_at",
-           "other_kind", "public", "kinds_figure"]
+__all__ = ["COLD_GUESSES", "KIND_TURNS", "cold_side", "indirect_from_cold", "kind_switch", "plain_extremal",
+           "kind_at", "other_kind", "public", "kinds_figure"]
 
 COLD_GUESSES = ("desired path", "constant speed")
 
+#: The second kind's cold starts: the constant-speed guess with the masses turning by these net
+#: turns (:meth:`~rollingrobots.ball.ball_maneuver.BallManeuver.cold_guess`), one start per entry
+#: on each side; :func:`kind_at` keeps each side's cheaper extremal.  Why not the masses at rest:
+#: from them (turns 0) IPOPT's landing at s_0 is decided by rounding.  At the branches' switch,
+#: the rest guess moved by 1e-12 to 1e-10 relative (eight seeded starts a side) reached start costs
+#: 5.526 or 4.791 passing right and 5.565 or 4.827 passing left: two extremals of the second kind,
+#: the masses turning about (-0.99, +1.09, -1.72) and (-0.74, +0.85, -1.67).  From each of these
+#: guesses all eight reached the one whose turns it names, in 12 to 19 iterations where the rest
+#: guess took 30 to 55, and so did the whole cold start to s under the library's own switch
+#: (:mod:`rollingrobots.perturb`, 1e-12 to 1e-10) at the switch and at Fig. 3.3's obstacle.  make
+#: test-portable checks it for the chapters' claims.
+KIND_TURNS = ((-1.0, 1.0, -1.7), (-0.75, 0.85, -1.67))
+
 
 def cold_side(fam: OffsetFamily, s: float, side: str, res_indirect=None, *, steps: int = 4,
-              guess: str = "desired path") -> dict:
+              guess: str = "desired path", turns=(0.0, 0.0, 0.0)) -> dict:
     """The direct method at offset s from a cold start that knows only the side: the obstacle is put
     where it just touches the straight path on the *other* side (s_0 = -s_untouched to pass left,
     +s_untouched to pass right;
@@ -41,9 +54,10 @@ def cold_side(fam: OffsetFamily, s: float, side: str, res_indirect=None, *, step
     ``guess`` is the guess at s_0: ``"desired path"`` is the pipeline's own first guess
     (:meth:`~rollingrobots.ball.ball_maneuver.BallManeuver.direct` with no guess: rest, the masses
     at their initial angles, the GC on the desired path z_d(t)); ``"constant speed"`` is
-    :meth:`~rollingrobots.ball.ball_maneuver.BallManeuver.cold_guess` (the same, but the GC on the
-    straight line at constant speed), which IPOPT takes to another kind of extremal
-    (the masses turning otherwise: ``net_turns_cold``).
+    :meth:`~rollingrobots.ball.ball_maneuver.BallManeuver.cold_guess` (the GC on the
+    straight line at constant speed, the masses turning by ``turns``), which IPOPT takes to another
+    kind of extremal (the masses turning otherwise: ``net_turns_cold``); :data:`KIND_TURNS` says
+    why its masses should turn.
 
     Returns the cost at s, the side taken, the masses' net turns, the costs along the way and, given
     the indirect solution ``res_indirect`` of that side, the largest distance of the two GC paths.
@@ -63,11 +77,13 @@ def cold_side(fam: OffsetFamily, s: float, side: str, res_indirect=None, *, step
         raise ValueError(f"guess must be one of {COLD_GUESSES}; got {guess!r}")
     if int(steps) < 1:
         raise ValueError(f"steps must be >= 1; got {steps}")
+    if guess == "desired path" and tuple(turns) != (0.0, 0.0, 0.0):
+        raise ValueError(f"turns belong to the 'constant speed' guess; got turns = {list(turns)} with 'desired path'")
     s0 = (-1.0 if side == "left" else 1.0) * fam.s_untouched
     N = fam.man.direct_intervals
     t0 = time.perf_counter()
     m = fam.at(s0)
-    sol = start = m.direct(1.0, N, guess=None if guess == "desired path" else m.cold_guess(N))
+    sol = start = m.direct(1.0, N, guess=None if guess == "desired path" else m.cold_guess(N, turns))
     path = [(s0, sol["cost"])]
     iterations = [sol["iterations"]]
     for sk in np.linspace(s0, s, int(steps) + 1)[1:]:
@@ -79,6 +95,7 @@ def cold_side(fam: OffsetFamily, s: float, side: str, res_indirect=None, *, step
     d = z - np.asarray(fam.center(s))
     k = int(np.argmin(np.linalg.norm(d, axis=1)))
     out = {"cost_direct_cold": sol["cost"], "direct_intervals": N, "guess": guess,
+           "guess_turns": [float(v) for v in turns],
            "side": "left" if d[k] @ fam.n > 0 else "right", "start_offset": s0,
            "steps_s": [p[0] for p in path], "steps_cost": [p[1] for p in path],
            "net_turns_cold": net_turns(sol["x"].T), "direct_cold_iterations": iterations,
@@ -175,37 +192,62 @@ def cheaper_kind(cost_traced: float, cost_other: float) -> str:
     return "other kind" if cost_other < cost_traced * (1 - cost_order.COST_ORDER_RTOL) else "traced"
 
 
-def kind_at(fam: OffsetFamily, s: float, guess: str = "constant speed") -> dict:
-    """The extremals one cold guess reaches at offset s, one per side: :func:`cold_side` from
-    ``guess`` on each side, then the extremal of (3.65) next to each (:func:`indirect_from_cold`)
-    with its checks that need no integration (H_u with the hand-written (2.3), the clearance, the
-    side it passes, the masses' net turns, solve_bvp's residual).  Returns ``cold`` (the
-    :func:`cold_side` records, solutions included), ``results`` (side -> solve_bvp result) and
-    ``extremals`` (side -> checks)."""
+def kind_at(fam: OffsetFamily, s: float, starts=KIND_TURNS) -> dict:
+    """The second kind's extremals at offset s, one per side: on each side :func:`cold_side` from
+    the constant-speed guess with the masses turning by each entry of ``starts``, the extremal of
+    (3.65) next to each (:func:`indirect_from_cold`), and the cheapest of them kept
+    (:func:`rollingrobots.ball.cost_order.cheapest_start`: the first start's unless a later one is
+    cheaper beyond the costs' accuracy), so that which extremal a side names is decided by the
+    costs, not by rounding (:data:`KIND_TURNS`).  The kept extremal comes with
+    its checks that need no integration (H_u with the hand-written (2.3), the clearance, the side
+    it passes, the masses' net turns, solve_bvp's residual).  Returns ``cold`` (the kept
+    :func:`cold_side` records, solutions included), ``results`` (side -> solve_bvp result),
+    ``extremals`` (side -> checks) and ``starts`` (side -> one record per start: its turns, the
+    cost reached, the direct cost, the masses' net turns, whether kept).
+
+    >>> fam = OffsetFamily(BallManeuver.from_json())
+    >>> kind_at(fam, 0.0, starts=())
+    Traceback (most recent call last):
+    ...
+    ValueError: starts needs at least one entry of 3 net turns; got []
+    """
     from rollingrobots.ball import ball_maneuver as bm
+    from rollingrobots.ball import cost_order
     from rollingrobots.ball.obstacle.branches import side_of
 
+    starts = [tuple(float(v) for v in t) for t in starts]
+    if not starts or any(len(t) != 3 for t in starts):
+        raise ValueError(f"starts needs at least one entry of 3 net turns; got {[list(t) for t in starts]}")
     man = fam.at(s)
-    cold = {side: cold_side(fam, s, side, guess=guess) for side in ("left", "right")}
-    ind, checks = {}, {}
+    cold, ind, checks, tried = {}, {}, {}, {}
     for side in ("left", "right"):
-        r = ind[side] = indirect_from_cold(fam, s, cold[side])
+        runs = []
+        for turns in starts:
+            c = cold_side(fam, s, side, guess="constant speed", turns=turns)
+            r = indirect_from_cold(fam, s, c)
+            runs.append((c, r, man.cost(r)))
+        keep = cost_order.cheapest_start([cost for _, _, cost in runs])
+        c, r, cost = runs[keep]
+        cold[side], ind[side] = c, r
         v = bm.verify(man, {"result": r}, integrations=False)
-        checks[side] = {"cost": man.cost(r), "max_abs_H_u": v["max_abs_H_u"], "min_clearance": v["min_clearance"][0],
+        checks[side] = {"cost": cost, "max_abs_H_u": v["max_abs_H_u"], "min_clearance": v["min_clearance"][0],
                         "lateral": side_of(fam, s, r)[0], "net_turns": net_turns(r.y),
                         "max_bvp_residual": float(np.max(r.rms_residuals))}
-    return {"cold": cold, "results": ind, "extremals": checks}
+        tried[side] = [{"turns": list(t), "cost": float(cj), "cost_direct_cold": cc["cost_direct_cold"],
+                        "net_turns": net_turns(rj.y), "kept": k == keep}
+                       for k, (t, (cc, rj, cj)) in enumerate(zip(starts, runs))]
+    return {"cold": cold, "results": ind, "extremals": checks, "starts": tried}
 
 
 def other_kind(fam: OffsetFamily, s: float, pair: dict, say=None) -> dict:
     """The second kind of extremal at offset s, against the traced ``pair`` ({"left": result,
-    "right": result} at s): :func:`cold_side` from the constant-speed guess on each side, the
-    extremal of (3.65) next to each (:func:`kind_at`, with its H_u check), that kind's
+    "right": result} at s): on each side the cheapest extremal of (3.65) reached from the
+    second kind's cold starts (:func:`kind_at`, with its H_u check and every start's cost), that kind's
     own switch (:func:`kind_switch`), the plain tracking extremal each side's cold start began
     near (:func:`plain_extremal`), and the switch of the cheapest known extremal of each side
     (the cheaper of the traced and the other kind at s, carried along s by :func:`kind_switch`)."""
     man = fam.at(s)
-    found = kind_at(fam, s, "constant speed")
+    found = kind_at(fam, s)
     cold, ind, checks = found["cold"], found["results"], found["extremals"]
     own = kind_switch(fam, s, ind["left"], ind["right"], say=say)
     plain = {}
@@ -218,6 +260,7 @@ def other_kind(fam: OffsetFamily, s: float, pair: dict, say=None) -> dict:
     cheapest = kind_switch(fam, s, pick["left"], pick["right"], say=say)
     # "_results" (the other kind's solve_bvp results) is for kinds_figure, not for the JSON numbers
     return {"_results": ind, "cold_start": {side: public(c) for side, c in cold.items()}, "extremals": checks,
+            "starts": found["starts"],
             "switch": {k: own[k] for k in ("s", "cost_left", "cost_right", "iterations", "steps_s", "steps_cost_left",
                                            "steps_cost_right")},
             "plain": plain,

@@ -19,11 +19,21 @@ import numpy as np
 
 from rollingrobots.ball.ball_maneuver import BallManeuver
 
-__all__ = ["COURSE_FILE", "WARM_FILE", "maneuver", "path_coordinates", "gap_and_turns", "cold_extremal", "load_warm",
-           "store_warm"]
+__all__ = ["COURSE_FILE", "WARM_FILE", "COLD_TURNS", "maneuver", "path_coordinates", "gap_and_turns", "cold_extremal",
+           "load_warm", "store_warm"]
 
 COURSE_FILE = "pr_ball_obstacle_course.json"
 WARM_FILE = "pr_obstacle_course_warm.npz"
+
+#: The course's cold start: the constant-speed guess with the third mass turning once backwards
+#: (net turns (0, 0, -1); :meth:`~rollingrobots.ball.ball_maneuver.BallManeuver.cold_guess`).  Why
+#: not the masses at rest: from them IPOPT's landing is decided by rounding.  Eight starts moved by
+#: 1e-12 to 1e-10 relative reached 10.056 or 14.210 on 150 intervals (the masses turning about
+#: (0.13, 0.22, -1.50) and (0.11, -0.34, -1.01)) and 13.565 or 20.924 on 300.  From this guess
+#: all eight reached the first on both meshes (10.056 and 10.049).  Guesses naming that
+#: extremal's own turns did not: (0.13, 0.22, -1.5) reached 13.26, (0, 0, -1.5) three extremals.
+#: make test-portable checks the course's claims under rounding.
+COLD_TURNS = (0.0, 0.0, -1.0)
 
 
 def maneuver(**overrides) -> BallManeuver:
@@ -79,13 +89,14 @@ def gap_and_turns(man: BallManeuver, z, turn_size: float = 0.05) -> dict:
 
 def cold_extremal(man: BallManeuver):
     """(direct solution, solve_bvp result) of the course's cold start: the direct method at full
-    height from :meth:`~rollingrobots.ball.ball_maneuver.BallManeuver.cold_guess` on
+    height from :meth:`~rollingrobots.ball.ball_maneuver.BallManeuver.cold_guess` (the masses
+    turning by :data:`COLD_TURNS`) on
     ``direct_intervals`` intervals, and the extremal of (3.65) that solve_bvp reaches from it
     (costate from IPOPT's multipliers) -- the coarse half of
     :func:`~rollingrobots.ball.ball_maneuver.cold_comparison`, which keeps only that extremal's
     cost: the same solves from the same guess, so the extremal whose cost it reports."""
     N = man.direct_intervals
-    sol = man.direct(1.0, N, guess=man.cold_guess(N))
+    sol = man.direct(1.0, N, guess=man.cold_guess(N, COLD_TURNS))
     y0 = np.vstack([sol["x"].T, sol["lambda"].T])
     return sol, man.indirect(1.0, sol["t"], y0, man.nu_estimate(1.0, y0[:, -1]))
 

@@ -135,8 +135,8 @@ def cheapest_certified(extremals: list) -> dict:
 
 def other_kind_at_fig33(man, numbers: dict | None = None) -> dict:
     """The second kind of extremal at the obstacle of ``man`` (Fig. 3.3's sigmoid by default):
-    the constant-speed cold start of :func:`rollingrobots.ball.obstacle.cold_start.kind_at` on
-    each side at that obstacle's offset (``pr-obstacle-branches`` runs it at its switch), each
+    the second kind's cold starts of :func:`rollingrobots.ball.obstacle.cold_start.kind_at` on
+    each side at that obstacle's offset (each side's cheapest kept) (``pr-obstacle-branches`` runs it at its switch), each
     extremal reached certified (:func:`rollingrobots.ball.obstacle.second_order.certificate`).
     Also the plain tracking extremal (no obstacle) that solve_bvp reaches from the left cold
     start's first solve (:func:`~rollingrobots.ball.obstacle.cold_start.plain_extremal`), to set
@@ -156,7 +156,7 @@ def other_kind_at_fig33(man, numbers: dict | None = None) -> dict:
     t0 = time.perf_counter()
     fam = OffsetFamily(man)
     s = fam.offset_of(man.obstacles[0].center)
-    found = ocold.kind_at(fam, s, "constant speed")
+    found = ocold.kind_at(fam, s)
     at = fam.at(s)
     extremals = []
     for sd in ("left", "right"):
@@ -175,7 +175,7 @@ def other_kind_at_fig33(man, numbers: dict | None = None) -> dict:
                              "second_order": numbers["second_order"],
                              "second_order_details": numbers["second_order_details"]})
     return {"offset": s, "cold_start": {sd: ocold.public(c) for sd, c in found["cold"].items()},
-            "extremals": extremals, "plain_cost_next_to_cold_start": float(fam.man.cost(plain)),
+            "starts": found["starts"], "extremals": extremals, "plain_cost_next_to_cold_start": float(fam.man.cost(plain)),
             **cheapest_certified(extremals), "seconds": time.perf_counter() - t0}
 
 
@@ -296,7 +296,7 @@ def course(*, fast: bool = False, robot: dict | None = None, **settings) -> Repr
     checks = bm.verify(man, out)
     direct = bm.direct_comparison(man, out)
     mesh = bm.mesh_refinement(man, out)
-    cold = bm.cold_comparison(man, out)
+    cold = bm.cold_comparison(man, out, oc.COLD_TURNS)
     cost = man.cost(out["result"])
     s = checks["samples"]
     turns = oc.gap_and_turns(man, s["y"][13:15].T)
