@@ -172,13 +172,13 @@ SIMD_OFF = $(if $(filter 1,$(SECOND_CONFIG)),NPY_DISABLE_CPU_FEATURES="$$($(BIN)
 unit: env
 	$(SIMD_OFF) ROLLINGROBOTS_FAST=1 ROLLINGROBOTS_LIBHASH=$(LIBHASH) ROLLINGROBOTS_REQUIRE_FULL=$(REQUIRE_FULL) MPLBACKEND=Agg $(BIN)/python -m pytest -m "not slow" --durations=12 $(if $(filter-out 0,$(UNIT_WORKERS)),-n $(UNIT_WORKERS) --dist loadfile)
 
-# Every chapter of book/_toc.yml re-executed in full mode under three configurations of the kind
+# Every chapter of book/_toc.yml re-executed in full mode under four configurations of the kind
 # another machine brings (NumPy without its SIMD loops, one BLAS thread, every iterative solve's
-# guess moved by 1e-12 relative), every key number checked against tests/expected/ as the chapter
-# tests check it; the spreads go to data/benchmarks/portability.json (the benchmarks chapter shows
-# them), the notebooks to build/portability/.  Not part of make test: three full executions of the
-# book, 3 x 27 CPU-minutes of notebooks (65 min wall on 2 workers on a 2-core machine shared with
-# other work).  CONFIGS="blas-1-thread" or CHAPTERS="ohsawa_geometry" narrow it.  It runs with the
+# guess moved by 1e-12 and by 3e-12 relative), every key number checked against tests/expected/
+# as the chapter tests check it; the spreads go to data/benchmarks/portability.json (the benchmarks
+# chapter shows them), the notebooks to build/portability/.  Not part of make test: four full
+# executions of the book, about 4 x 8 CPU-minutes of notebooks (one configuration took 7.5 min wall
+# on 2 workers on a 2-core machine).  CONFIGS="blas-1-thread" or CHAPTERS="ohsawa_geometry" narrow it.  It runs with the
 # machine's default BLAS threads (one per core), so that blas-1-thread is a second configuration.
 test-portable: env status-page ledger-page api-page
 	env -u OPENBLAS_NUM_THREADS -u OMP_NUM_THREADS -u MKL_NUM_THREADS nice $(BIN)/python tools/portability.py --jobs $(JOBS) $(if $(CONFIGS),--configs $(CONFIGS)) $(if $(CHAPTERS),--chapters $(CHAPTERS))

@@ -42,12 +42,13 @@ def test_check_all_uses_the_chapter_tests_checker(port):
 
 def test_configurations_leave_openblas_kernels_alone(port):
     configs = port.configurations()
-    assert {"simd-baseline", "blas-1-thread", "guess-perturbed"} <= set(configs)
+    assert {"simd-baseline", "blas-1-thread", "guess-perturbed", "guess-perturbed-2"} <= set(configs)
     for c in configs.values():
         assert not set(c["env"]) & set(port.MACHINE_VARS)
     assert configs["simd-baseline"]["env"]["NPY_DISABLE_CPU_FEATURES"] == " ".join(port.simd_groups())
     assert configs["blas-1-thread"]["env"]["OPENBLAS_NUM_THREADS"] == "1"
     assert configs["guess-perturbed"]["env"]["ROLLINGROBOTS_PERTURB_GUESS"] == "1e-12"
+    assert configs["guess-perturbed-2"]["env"]["ROLLINGROBOTS_PERTURB_GUESS"] == "3e-12"
 
 
 def test_make_test_runs_the_unit_suite_under_a_second_configuration():

@@ -16,6 +16,11 @@
 ``guess-perturbed``
     ``ROLLINGROBOTS_PERTURB_GUESS=1e-12``: every iterative solve of the library starts from its
     guess moved by 1e-12 relative (:mod:`rollingrobots.perturb`); an ill-posed solve shows at once.
+``guess-perturbed-2``
+    The same at 3e-12: the same seeded directions three times as far, a second start as near.
+    A solve whose landing rounding decides may keep it under one perturbation by chance (the
+    ball's cold starts from the masses at rest held under 1e-12 on one side and lost it under
+    3e-12); two samples make that chance smaller.
 
 OpenBLAS's kernel choice is left as the machine sets it (``OPENBLAS_CORETYPE`` and
 ``OPENBLAS_L2_SIZE`` are neither set nor unset): the machine's own setting is one more
@@ -61,6 +66,7 @@ from execute_chapter import lib_hash  # noqa: E402
 OUT = ROOT / "data" / "benchmarks" / "portability.json"
 SCRATCH = ROOT / "build" / "portability"
 PERTURBATION = "1e-12"
+PERTURBATION_2 = "3e-12"
 BASELINE = "build"
 # never set, never unset: the machine's own choice of OpenBLAS kernels is one of the configurations
 MACHINE_VARS = ("OPENBLAS_CORETYPE", "OPENBLAS_L2_SIZE")
@@ -97,6 +103,8 @@ def configurations() -> dict:
                           "what": f"one BLAS thread (default: one per core, {os.cpu_count()} here)"},
         "guess-perturbed": {"env": {"ROLLINGROBOTS_PERTURB_GUESS": PERTURBATION},
                             "what": f"every iterative solve's guess moved by {PERTURBATION} relative (seeded)"},
+        "guess-perturbed-2": {"env": {"ROLLINGROBOTS_PERTURB_GUESS": PERTURBATION_2},
+                              "what": f"the same seeded directions at {PERTURBATION_2} relative (a second sample)"},
     }
 
 
