@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 from rollingrobots.ball import ball_maneuver as bm
+from rollingrobots.ball import cost_order as CO
 from rollingrobots.ball.obstacle import branches as obr
 from rollingrobots.ball.obstacle import cold_start as ocold
 from rollingrobots.ball.obstacle import course as ocourse
@@ -67,6 +68,30 @@ def test_second_kind_starts_reach_one_extremal_under_rounding(monkeypatch, fam, 
 def test_course_cold_start_reaches_one_extremal_under_rounding(monkeypatch, intervals):
     # both meshes of the course's cold comparison (ball_maneuver.cold_comparison)
     _assert_one_extremal(_landings(monkeypatch, ocourse.maneuver(), intervals, ocourse.COLD_TURNS))
+
+
+def test_pair_start_keeps_the_cheapest_of_the_guess_and_its_copies(fam, monkeypatch):
+    # The three starts at s_0 reach one extremal here, so their costs are made to differ: the
+    # first copy's solve is marked cheaper by 1, and the continuation must go on from it.
+    solve, calls = bm.BallManeuver.direct, []
+
+    def marked(self, mu, intervals=None, guess=None):
+        sol = solve(self, mu, intervals, guess)
+        calls.append(guess)
+        if len(calls) == 2:
+            sol = {**sol, "cost": sol["cost"] - 1.0, "marked": True}
+        return sol
+
+    monkeypatch.setattr(bm.BallManeuver, "direct", marked)
+    c = ocold.cold_side(fam, 0.0, "right", steps=1, copies=2)
+    assert c["start_offset"] == fam.s_untouched and len(c["start_costs"]) == 3
+    assert CO.cheapest_start(c["start_costs"]) == 1 and c["start"].get("marked")
+    assert c["steps_cost"][0] == c["start"]["cost"]
+    # the copies are other guesses, moved by COPY_SPREAD relative (zeros at the array's scale)
+    x0, x1 = calls[0]["x"], calls[1]["x"]
+    assert 0 < np.max(np.abs(x1 - x0)) <= ocold.COPY_SPREAD * np.max(np.abs(x0))
+    with pytest.raises(ValueError, match="copies must be >= 0"):
+        ocold.cold_side(fam, 0.0, "right", copies=-1)
 
 
 def test_guess_turns_are_checked(fam):

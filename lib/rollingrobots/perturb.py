@@ -39,7 +39,7 @@ import zlib
 
 import numpy as np
 
-__all__ = ["ENV", "MAX_RELATIVE", "perturbation", "perturb_guess"]
+__all__ = ["ENV", "MAX_RELATIVE", "perturbation", "perturb_guess", "moved"]
 
 ENV = "ROLLINGROBOTS_PERTURB_GUESS"
 
@@ -75,7 +75,18 @@ def perturb_guess(x, where: str):
     if eps == 0.0:
         return x
     a = np.array(x, dtype=float)          # a copy: the caller's guess is never modified in place
-    seed = zlib.crc32(a.tobytes(), zlib.crc32(where.encode()))
+    return moved(a, eps, zlib.crc32(a.tobytes(), zlib.crc32(where.encode())))
+
+
+def moved(x, eps: float, seed: int) -> np.ndarray:
+    """A float copy of ``x`` with every entry moved by ``eps`` relative as described above (zeros at
+    the array's largest |x_j|), the directions drawn from ``seed``: the perturbation of
+    :func:`perturb_guess`, for a caller that moves a guess on purpose (a stated multistart).
+
+    >>> moved([2.0, 0.0], 0.0, 1).tolist(), bool(abs(moved([2.0, 0.0], 1e-9, 1)[1]) <= 2e-9)
+    ([2.0, 0.0], True)
+    """
+    a = np.array(x, dtype=float)
     u = np.random.default_rng(seed).uniform(-1.0, 1.0, a.shape)
     finite = np.abs(a[np.isfinite(a)])
     scale = float(finite.max()) if finite.size and finite.max() > 0 else 1.0

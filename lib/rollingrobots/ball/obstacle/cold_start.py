@@ -18,10 +18,12 @@ import time
 
 import numpy as np
 
+from rollingrobots.ball import cost_order
 from rollingrobots.ball.ball_maneuver import BallManeuver, net_turns
 from rollingrobots.ball.obstacle.branches import OffsetFamily, switch_offset
+from rollingrobots.perturb import moved
 
-__all__ = ["COLD_GUESSES", "KIND_TURNS", "cold_side", "indirect_from_cold", "kind_switch", "plain_extremal",
+__all__ = ["COLD_GUESSES", "KIND_TURNS", "PAIR_START_COPIES", "COPY_SPREAD", "cold_side", "indirect_from_cold", "kind_switch", "plain_extremal",
            "kind_at", "other_kind", "public", "kinds_figure"]
 
 COLD_GUESSES = ("desired path", "constant speed")
@@ -39,9 +41,21 @@ COLD_GUESSES = ("desired path", "constant speed")
 #: test-portable checks it for the chapters' claims.
 KIND_TURNS = ((-1.0, 1.0, -1.7), (-0.75, 0.85, -1.67))
 
+#: The pair's cold starts (``guess="desired path"``) solve at s_0 from the guess and from this many
+#: copies of it moved by :data:`COPY_SPREAD` relative (seeded, :func:`rollingrobots.perturb.moved`),
+#: and go on from the cheapest.  Why: from the masses at rest on the desired path IPOPT reaches the
+#: traced kind's start (5.214 passing left, 5.228 right) from nearly every guess moved at the level
+#: of rounding, but not from all: one of twenty seeded starts moved by 1e-12 reached 14.33 on the
+#: left.  That one is far dearer, so keeping the cheapest of three starts fails only if all three
+#: go astray together.
+PAIR_START_COPIES = 2
+#: Far above rounding, so that each copy is a start of its own; far below anything that changes the
+#: guess as a reader sees it.
+COPY_SPREAD = 1e-9
+
 
 def cold_side(fam: OffsetFamily, s: float, side: str, res_indirect=None, *, steps: int = 4,
-              guess: str = "desired path", turns=(0.0, 0.0, 0.0)) -> dict:
+              guess: str = "desired path", turns=(0.0, 0.0, 0.0), copies: int = 0) -> dict:
     """The direct method at offset s from a cold start that knows only the side: the obstacle is put
     where it just touches the straight path on the *other* side (s_0 = -s_untouched to pass left,
     +s_untouched to pass right;
@@ -58,6 +72,11 @@ def cold_side(fam: OffsetFamily, s: float, side: str, res_indirect=None, *, step
     straight line at constant speed, the masses turning by ``turns``), which IPOPT takes to another
     kind of extremal (the masses turning otherwise: ``net_turns_cold``); :data:`KIND_TURNS` says
     why its masses should turn.
+
+    With ``copies`` > 0, IPOPT at s_0 also starts from that many copies of the guess moved by
+    :data:`COPY_SPREAD` and the continuation goes on from the cheapest
+    (:func:`rollingrobots.ball.cost_order.cheapest_start`; ``start_costs`` lists them, the guess's
+    first): :data:`PAIR_START_COPIES` says why.
 
     Returns the cost at s, the side taken, the masses' net turns, the costs along the way and, given
     the indirect solution ``res_indirect`` of that side, the largest distance of the two GC paths.
@@ -77,13 +96,21 @@ def cold_side(fam: OffsetFamily, s: float, side: str, res_indirect=None, *, step
         raise ValueError(f"guess must be one of {COLD_GUESSES}; got {guess!r}")
     if int(steps) < 1:
         raise ValueError(f"steps must be >= 1; got {steps}")
+    if int(copies) < 0:
+        raise ValueError(f"copies must be >= 0; got {copies}")
     if guess == "desired path" and tuple(turns) != (0.0, 0.0, 0.0):
         raise ValueError(f"turns belong to the 'constant speed' guess; got turns = {list(turns)} with 'desired path'")
     s0 = (-1.0 if side == "left" else 1.0) * fam.s_untouched
     N = fam.man.direct_intervals
     t0 = time.perf_counter()
     m = fam.at(s0)
-    sol = start = m.direct(1.0, N, guess=None if guess == "desired path" else m.cold_guess(N, turns))
+    g0 = m.cold_guess(N, turns)
+    if guess == "desired path":       # what direct() starts from when given no guess
+        g0["x"][:, 13:15] = m.z_d(g0["t"])
+    guesses = [g0] + [{"t": g0["t"], "x": moved(g0["x"], COPY_SPREAD, 2 * k),
+                       "u": moved(g0["u"], COPY_SPREAD, 2 * k + 1)} for k in range(1, int(copies) + 1)]
+    firsts = [m.direct(1.0, N, guess=g) for g in guesses]
+    sol = start = firsts[cost_order.cheapest_start([f["cost"] for f in firsts])]
     path = [(s0, sol["cost"])]
     iterations = [sol["iterations"]]
     for sk in np.linspace(s0, s, int(steps) + 1)[1:]:
@@ -95,7 +122,7 @@ def cold_side(fam: OffsetFamily, s: float, side: str, res_indirect=None, *, step
     d = z - np.asarray(fam.center(s))
     k = int(np.argmin(np.linalg.norm(d, axis=1)))
     out = {"cost_direct_cold": sol["cost"], "direct_intervals": N, "guess": guess,
-           "guess_turns": [float(v) for v in turns],
+           "guess_turns": [float(v) for v in turns], "start_costs": [f["cost"] for f in firsts],
            "side": "left" if d[k] @ fam.n > 0 else "right", "start_offset": s0,
            "steps_s": [p[0] for p in path], "steps_cost": [p[1] for p in path],
            "net_turns_cold": net_turns(sol["x"].T), "direct_cold_iterations": iterations,
@@ -187,8 +214,6 @@ def cheaper_kind(cost_traced: float, cost_other: float) -> str:
     accuracy (:data:`rollingrobots.ball.cost_order.COST_ORDER_RTOL`, which says where its size comes
     from, read at call time), else "traced": within it the two cannot be ordered, and the traced
     kind is kept."""
-    from rollingrobots.ball import cost_order
-
     return "other kind" if cost_other < cost_traced * (1 - cost_order.COST_ORDER_RTOL) else "traced"
 
 
@@ -212,7 +237,6 @@ def kind_at(fam: OffsetFamily, s: float, starts=KIND_TURNS) -> dict:
     ValueError: starts needs at least one entry of 3 net turns; got []
     """
     from rollingrobots.ball import ball_maneuver as bm
-    from rollingrobots.ball import cost_order
     from rollingrobots.ball.obstacle.branches import side_of
 
     starts = [tuple(float(v) for v in t) for t in starts]

@@ -505,7 +505,8 @@ def branches(*, fast: bool = False, robot: dict | None = None, **settings) -> Re
         v["side"], v["cost"], v["s"] = obr.side_of(fam, s, r)[0], fam.at(s).cost(r), s
         checks[name] = v
         meshes[name] = bm.mesh_refinement(fam.at(s), {"result": r})
-    cold = {side: ocold.public(ocold.cold_side(fam, s_at, side, sw[side])) for side in ("left", "right")}
+    cold = {side: ocold.public(ocold.cold_side(fam, s_at, side, sw[side], copies=ocold.PAIR_START_COPIES))
+            for side in ("left", "right")}
     other = ocold.other_kind(fam, s_at, sw)
     other_results = other.pop("_results")
     solve_seconds = time.perf_counter() - t0
