@@ -47,6 +47,8 @@ def test_bad_edges_and_cold_starts_are_refused(fam):
         ocold.cold_side(fam, 0.0, "left", steps=0)
     with pytest.raises(ValueError, match="step must be > 0"):
         ocold.kind_switch(fam, 0.0, None, None, step=0.0)
+    with pytest.raises(ValueError, match="the bracket's costs do not cross"):
+        obr.switch_offset(fam, {}, {}, bracket=((0.0, 1.0), (0.01, 0.5, None)))
 
 
 def test_stored_edges_cover_every_solved_failed_pair():

@@ -390,7 +390,7 @@ def _perm_sign(perm) -> int:
 
 
 def switch_offset(fam: OffsetFamily, left: dict, right: dict, *, iterations: int = 8, tol: float = 1e-9,
-                  say=None) -> dict:
+                  say=None, bracket=None) -> dict:
     """The offset where the left and right costs are equal.
 
     ``left`` and ``right``: a family each, its traced ``s`` and ``cost`` and ``guess(s)``, a
@@ -400,6 +400,11 @@ def switch_offset(fam: OffsetFamily, left: dict, right: dict, *, iterations: int
     at s at the maneuver's tolerance (started from ``guess(s)``), until |g| < ``tol`` J_left.
     Returns s, both costs, both solve_bvp results and the number of secant steps; raises
     RuntimeError if the costs do not cross on the families' common range of s.
+
+    ``bracket`` = ((s_a, g_a), (s_b, g_b, (left result, J_left, right result, J_right))): two offsets
+    where g is already known from solve_bvp at the maneuver's tolerance, on either side of the
+    crossing (as :func:`~rollingrobots.ball.obstacle.cold_start.kind_switch` has them); the secant
+    iteration then starts from them, with no interpolated crossing and no solves of its own there.
     """
     say = say or (lambda *_: None)
 
@@ -407,6 +412,21 @@ def switch_offset(fam: OffsetFamily, left: dict, right: dict, *, iterations: int
         order = np.argsort(br["s"])
         return np.interp(s, np.array(br["s"])[order], np.array(br["cost"])[order])
 
+    def solve_side(br, s):
+        res = fam.solve_at(s, *br["guess"](s))
+        return res, fam.at(s).cost(res)
+
+    def g(s):
+        rl, jl = solve_side(left, s)
+        rr, jr = solve_side(right, s)
+        say(f"  s = {s:.9f}: left {jl:.10g}, right {jr:.10g}")
+        return jl - jr, (rl, jl, rr, jr)
+
+    if bracket is not None:
+        (s_a, ga), (s_b, gb, out) = bracket
+        if not np.sign(ga) != np.sign(gb):
+            raise ValueError(f"the bracket's costs do not cross: g = {ga:.6g} at s = {s_a:.6g}, {gb:.6g} at {s_b:.6g}")
+        return _secant(g, s_a, ga, s_b, gb, out, iterations, tol)
     lo = max(min(left["s"]), min(right["s"]))
     hi = min(max(left["s"]), max(right["s"]))
     if not lo < hi:
@@ -419,19 +439,13 @@ def switch_offset(fam: OffsetFamily, left: dict, right: dict, *, iterations: int
         raise RuntimeError(f"the left and right costs do not cross on the common range s in [{lo:.4g}, {hi:.4g}]")
     k = int(k[0])
     s_a, s_b = grid[k], grid[k + 1]
-
-    def solve_side(br, s):
-        res = fam.solve_at(s, *br["guess"](s))
-        return res, fam.at(s).cost(res)
-
-    def g(s):
-        rl, jl = solve_side(left, s)
-        rr, jr = solve_side(right, s)
-        say(f"  s = {s:.9f}: left {jl:.10g}, right {jr:.10g}")
-        return jl - jr, (rl, jl, rr, jr)
-
     ga, _ = g(s_a)
     gb, out = g(s_b)
+    return _secant(g, s_a, ga, s_b, gb, out, iterations, tol)
+
+
+def _secant(g, s_a, ga, s_b, gb, out, iterations, tol):
+    # the secant iteration of switch_offset from g(s_a) = ga, g(s_b) = gb (out: the solves at s_b)
     s_new, steps = s_b, 0
     for steps in range(1, iterations + 1):
         s_new = s_b - gb * (s_b - s_a) / (gb - ga)

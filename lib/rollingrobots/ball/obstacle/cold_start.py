@@ -165,14 +165,18 @@ def _thinned(res):
 
 
 def kind_switch(fam: OffsetFamily, s: float, left, right, *, step: float = 0.01, max_steps: int = 30,
-                say=None) -> dict:
+                say=None, carried: dict | None = None) -> dict:
     """Where one kind of extremal costs the same on both sides: from its left and right solve_bvp
     solutions ``left``, ``right`` at s, both are carried along s in steps of ``step`` (natural
     parameter, each solve from the last, thinned) towards the side the dearer one gets cheaper on --
     a left-passing path gets cheaper as the obstacle moves right (s decreases), a right-passing one
     as it moves left -- until J_left - J_right changes sign; then the secant iteration of
     :func:`~rollingrobots.ball.obstacle.branches.switch_offset` on the carried solutions.  Raises
-    RuntimeError, naming the last offset reached, if no sign change comes within ``max_steps``."""
+    RuntimeError, naming the last offset reached, if no sign change comes within ``max_steps``.
+
+    ``carried``: a dict shared between calls at the same s and step that carry one solution
+    (the same object) in the same direction; each step's solve of it is kept there and reused,
+    since it would repeat the same arithmetic on the same guess."""
     if not step > 0:
         raise ValueError(f"step must be > 0; got {step}")
     cost = {side: [fam.at(s).cost(r)] for side, r in (("left", left), ("right", right))}
@@ -183,8 +187,14 @@ def kind_switch(fam: OffsetFamily, s: float, left, right, *, step: float = 0.01,
         if np.sign(cost["left"][-1] - cost["right"][-1]) != np.sign(cost["left"][0] - cost["right"][0]):
             break
         sk = ss[-1] + sign * step
-        for side in ("left", "right"):
-            r = fam.solve_at(sk, *_thinned(sols[side][-1]))
+        for side, start in (("left", left), ("right", right)):
+            key = (id(start), sign, len(ss))
+            if carried is not None and key in carried:
+                r = carried[key]
+            else:
+                r = fam.solve_at(sk, *_thinned(sols[side][-1]))
+                if carried is not None:
+                    carried[key] = r
             sols[side].append(r)
             cost[side].append(fam.at(sk).cost(r))
         ss.append(float(sk))
@@ -200,7 +210,12 @@ def kind_switch(fam: OffsetFamily, s: float, left, right, *, step: float = 0.01,
             return _thinned(sols[side][k])
         return {"s": ss, "cost": cost[side], "guess": guess}
 
-    sw = switch_offset(fam, family("left"), family("right"), say=say)
+    # the last two steps bracket the crossing, their costs solved at the maneuver's tolerance: the
+    # secant starts there (switch_offset would interpolate and solve two points of its own)
+    d = [jl - jr for jl, jr in zip(cost["left"], cost["right"])]
+    bracket = ((ss[-2], d[-2]), (ss[-1], d[-1], (sols["left"][-1], cost["left"][-1], sols["right"][-1],
+                                                  cost["right"][-1])))
+    sw = switch_offset(fam, family("left"), family("right"), say=say, bracket=bracket)
     return {**sw, "steps_s": ss, "steps_cost_left": cost["left"], "steps_cost_right": cost["right"]}
 
 
@@ -273,7 +288,8 @@ def other_kind(fam: OffsetFamily, s: float, pair: dict, say=None) -> dict:
     man = fam.at(s)
     found = kind_at(fam, s)
     cold, ind, checks = found["cold"], found["results"], found["extremals"]
-    own = kind_switch(fam, s, ind["left"], ind["right"], say=say)
+    carried = {}      # the other kind's right solution may be carried by both switches below
+    own = kind_switch(fam, s, ind["left"], ind["right"], say=say, carried=carried)
     plain = {}
     for side in ("left", "right"):
         d, r = plain_extremal(fam, cold[side])
@@ -281,7 +297,7 @@ def other_kind(fam: OffsetFamily, s: float, pair: dict, say=None) -> dict:
     traced = {side: man.cost(pair[side]) for side in ("left", "right")}
     best = {side: cheaper_kind(traced[side], checks[side]["cost"]) for side in ("left", "right")}
     pick = {side: pair[side] if best[side] == "traced" else ind[side] for side in ("left", "right")}
-    cheapest = kind_switch(fam, s, pick["left"], pick["right"], say=say)
+    cheapest = kind_switch(fam, s, pick["left"], pick["right"], say=say, carried=carried)
     # "_results" (the other kind's solve_bvp results) is for kinds_figure, not for the JSON numbers
     return {"_results": ind, "cold_start": {side: public(c) for side, c in cold.items()}, "extremals": checks,
             "starts": found["starts"],
