@@ -8,9 +8,8 @@ Pipeline (:meth:`BallManeuver.solve`), for one obstacle function ((3.46) or (3.4
    :mod:`~rollingrobots.ball.ball_tpbvp`, generated boundary-condition Jacobians, nu as unknown parameters);
 3. continuation in mu = obstacle height / full height from 0 to 1 (:mod:`rollingrobots.continuation`);
 4. a direct solve at full height from the indirect solution, for the comparison of costs, and one
-   from a cold guess that knows nothing of it (:func:`cold_comparison`).
-
-The converged solution can be stored (``data/``) and re-solved from, so the book builds quickly.
+   from a cold guess that knows nothing of it (:func:`cold_comparison`).  The converged solution
+   can be stored (``data/``) and re-solved from.
 """
 
 from __future__ import annotations
@@ -484,14 +483,14 @@ def net_turns(x) -> list:
     return ((np.asarray(x)[:3, -1] - np.asarray(x)[:3, 0]) / (2 * np.pi)).tolist()
 
 
-def cold_comparison(man: BallManeuver, out: dict, turns=(0.0, 0.0, 0.0)) -> dict:
+def cold_comparison(man: BallManeuver, out: dict, turns=(0.0, 0.0, 0.0), *, with_result: bool = False):
     """The direct method at full height from :meth:`BallManeuver.cold_guess` (the masses turning by
     ``turns``) on N and 2N intervals: a check of the indirect solution that does not start from it.
     Returns both costs and their Richardson value by :func:`rollingrobots.direct.richardson` (null
     when the GC paths differ by ``max_z_difference_cold_meshes`` radii beyond its tolerance: two
     extremals), and the extremal of (3.65) solve_bvp reaches from the coarse cold solution (costate
     from the IPOPT multipliers): its cost and H_u check, so that a different cost is shown to be
-    another extremal, not a poor iterate."""
+    another extremal, not a poor iterate.  ``with_result``: (that dict, the solve_bvp result)."""
     N1, N2 = man.direct_intervals, 2 * man.direct_intervals
     t0 = time.perf_counter()
     sols = {N: man.direct(1.0, N, guess=man.cold_guess(N, turns)) for N in (N1, N2)}
@@ -503,16 +502,17 @@ def cold_comparison(man: BallManeuver, out: dict, turns=(0.0, 0.0, 0.0)) -> dict
     y0 = np.vstack([sols[N1]["x"].T, sols[N1]["lambda"].T])
     res = man.indirect(1.0, tt, y0, man.nu_estimate(1.0, y0[:, -1]))
     checks = verify(man, {"result": res}, integrations=False)
-    return {"cold_guess_turns": [float(v) for v in turns],
-            "cost_direct_cold": c1, "cost_direct_cold_fine": c2, "cost_direct_cold_extrapolated": rich["extrapolated"],
-            "direct_cold_iterations": [sols[N1]["iterations"], sols[N2]["iterations"]],
-            "direct_cold_seconds": seconds, "cold_meshes_same_extremal": rich["same_extremal"],
-            "max_z_difference_cold_vs_indirect": float(np.max(np.abs(sols[N1]["x"][:, 13:15] - z_ind))),
-            "net_turns_cold": [net_turns(sols[N]["x"].T) for N in (N1, N2)],
-            "net_turns_indirect": net_turns(out["result"].y),
-            "cost_indirect_from_cold": man.cost(res),
-            "max_abs_H_u_from_cold": checks["max_abs_H_u"], "max_z_difference_cold_meshes": rich["path_difference"],
-            "min_clearance_from_cold": checks["min_clearance"]}
+    numbers = {
+        "cold_guess_turns": [float(v) for v in turns], "cost_direct_cold": c1, "cost_direct_cold_fine": c2,
+        "cost_direct_cold_extrapolated": rich["extrapolated"],
+        "direct_cold_iterations": [sols[N1]["iterations"], sols[N2]["iterations"]],
+        "direct_cold_seconds": seconds, "cold_meshes_same_extremal": rich["same_extremal"],
+        "max_z_difference_cold_vs_indirect": float(np.max(np.abs(sols[N1]["x"][:, 13:15] - z_ind))),
+        "net_turns_cold": [net_turns(sols[N]["x"].T) for N in (N1, N2)],
+        "net_turns_indirect": net_turns(out["result"].y), "cost_indirect_from_cold": man.cost(res),
+        "max_abs_H_u_from_cold": checks["max_abs_H_u"], "max_z_difference_cold_meshes": rich["path_difference"],
+        "min_clearance_from_cold": checks["min_clearance"]}
+    return (numbers, res) if with_result else numbers
 
 
 def pipeline_vs_stored(man: BallManeuver, out: dict, cached: dict, n: int = 2001) -> dict:

@@ -19,8 +19,8 @@ import numpy as np
 
 from rollingrobots.ball.ball_maneuver import BallManeuver
 
-__all__ = ["COURSE_FILE", "WARM_FILE", "COLD_TURNS", "maneuver", "path_coordinates", "gap_and_turns", "cold_extremal",
-           "load_warm", "store_warm"]
+__all__ = ["COURSE_FILE", "WARM_FILE", "COLD_TURNS", "maneuver", "path_coordinates", "gap_and_turns", "load_warm",
+           "store_warm"]
 
 COURSE_FILE = "pr_ball_obstacle_course.json"
 WARM_FILE = "pr_obstacle_course_warm.npz"
@@ -85,20 +85,6 @@ def gap_and_turns(man: BallManeuver, z, turn_size: float = 0.05) -> dict:
             "threads_gap": bool(rA < crossing < dAB - rB),
             "gap_clearance": float(min(crossing - rA, dAB - rB - crossing)),
             "turns": [{"a": float(a_l[i, 0]), "l": float(lat[i])} for i in ext]}
-
-
-def cold_extremal(man: BallManeuver):
-    """(direct solution, solve_bvp result) of the course's cold start: the direct method at full
-    height from :meth:`~rollingrobots.ball.ball_maneuver.BallManeuver.cold_guess` (the masses
-    turning by :data:`COLD_TURNS`) on
-    ``direct_intervals`` intervals, and the extremal of (3.65) that solve_bvp reaches from it
-    (costate from IPOPT's multipliers) -- the coarse half of
-    :func:`~rollingrobots.ball.ball_maneuver.cold_comparison`, which keeps only that extremal's
-    cost: the same solves from the same guess, so the extremal whose cost it reports."""
-    N = man.direct_intervals
-    sol = man.direct(1.0, N, guess=man.cold_guess(N, COLD_TURNS))
-    y0 = np.vstack([sol["x"].T, sol["lambda"].T])
-    return sol, man.indirect(1.0, sol["t"], y0, man.nu_estimate(1.0, y0[:, -1]))
 
 
 def load_warm() -> dict | None:

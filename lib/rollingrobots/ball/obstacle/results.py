@@ -265,7 +265,8 @@ def course(*, fast: bool = False, robot: dict | None = None, **settings) -> Repr
 
     Besides the continuation's extremal (``cost``, ``checks``, ``course``: its keys, as Fig.
     3.3's), the extremal that solve_bvp reaches from the cold start's 150-interval direct solution
-    (:func:`~rollingrobots.ball.obstacle.course.cold_extremal`; its cost is
+    (:func:`~rollingrobots.ball.ball_maneuver.cold_comparison` from
+    :data:`~rollingrobots.ball.obstacle.course.COLD_TURNS`; its cost is
     ``cost_indirect_from_cold``) is certified too
     (:func:`rollingrobots.ball.obstacle.second_order.certificate`: Jacobi fields and the reduced
     Hessian on two meshes).  ``extremals`` lists both with their certificates, passage of the gap
@@ -282,7 +283,6 @@ def course(*, fast: bool = False, robot: dict | None = None, **settings) -> Repr
     import time
 
     from rollingrobots.ball import ball_maneuver as bm
-    from rollingrobots.ball.cost_order import COST_ORDER_RTOL
     from rollingrobots.ball.obstacle import course as oc
 
     unknown = set(settings) - {"from_scratch"}
@@ -296,16 +296,12 @@ def course(*, fast: bool = False, robot: dict | None = None, **settings) -> Repr
     checks = bm.verify(man, out)
     direct = bm.direct_comparison(man, out)
     mesh = bm.mesh_refinement(man, out)
-    cold = bm.cold_comparison(man, out, oc.COLD_TURNS)
+    cold, res_cold = bm.cold_comparison(man, out, oc.COLD_TURNS, with_result=True)
     cost = man.cost(out["result"])
     s = checks["samples"]
     turns = oc.gap_and_turns(man, s["y"][13:15].T)
     # both extremals certified; the headline is the cheapest certified local minimum
     t_cert = time.perf_counter()
-    _, res_cold = oc.cold_extremal(man)
-    if not abs(man.cost(res_cold) - cold["cost_indirect_from_cold"]) <= COST_ORDER_RTOL * man.cost(res_cold):
-        raise RuntimeError(f"the cold extremal re-solved costs {man.cost(res_cold):.8g}, the cold "
-                           f"comparison's {cold['cost_indirect_from_cold']:.8g}: not the same extremal")
     checks_cold = bm.verify(man, {"result": res_cold}, integrations=False)
     extremals, samples = [], {}
     for name, r, v in (("continuation", out["result"], checks), ("cold start", res_cold, checks_cold)):
