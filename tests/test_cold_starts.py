@@ -64,10 +64,11 @@ def test_second_kind_starts_reach_one_extremal_under_rounding(monkeypatch, fam, 
     assert int(np.argmin(dist)) == k, (landings[0][1], dist)
 
 
-@pytest.mark.parametrize("intervals", [150, 300])
-def test_course_cold_start_reaches_one_extremal_under_rounding(monkeypatch, intervals):
-    # both meshes of the course's cold comparison (ball_maneuver.cold_comparison)
-    _assert_one_extremal(_landings(monkeypatch, ocourse.maneuver(), intervals, ocourse.COLD_TURNS))
+def test_course_cold_start_reaches_one_extremal_under_rounding(monkeypatch):
+    # the mesh whose extremal the course certifies (ball_maneuver.cold_comparison's coarse one; the
+    # 300-interval mesh, which only forms the Richardson value, was measured too: COLD_TURNS)
+    man = ocourse.maneuver()
+    _assert_one_extremal(_landings(monkeypatch, man, man.direct_intervals, ocourse.COLD_TURNS))
 
 
 def test_pair_start_keeps_the_cheapest_of_the_guess_and_its_copies(fam, monkeypatch):
