@@ -8,8 +8,11 @@ knows no solution, to s.  From the pipeline's own first guess (rest on the desir
 the kind of extremal the traces of :mod:`~rollingrobots.ball.obstacle.branches` follow; from the
 constant-speed guess of ``pr-fig3.3``'s cold start it reaches another kind, whose masses turn
 otherwise (net turns about -0.7 to -1.0, +0.8 to +1.1, -1.7 against +0.1 to +0.25, +0.2, -0.5).
-:func:`indirect_from_cold` makes an extremal of (3.65) from a direct solution, and
-:func:`kind_switch` finds where that kind's two sides cost the same.
+Where rounding could decide which of several solutions IPOPT reaches, a stated rule picks one:
+the second kind starts from guesses whose masses turn (:data:`KIND_TURNS`, each side keeping
+the cheaper, :func:`kind_at`), the pair from its guess and two seeded copies
+(:data:`PAIR_START_COPIES`).  :func:`indirect_from_cold` makes an extremal of (3.65) from a direct
+solution, and :func:`kind_switch` finds where that kind's two sides cost the same.
 """
 
 from __future__ import annotations
