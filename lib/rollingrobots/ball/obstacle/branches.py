@@ -424,7 +424,7 @@ def switch_offset(fam: OffsetFamily, left: dict, right: dict, *, iterations: int
 
     if bracket is not None:
         (s_a, ga), (s_b, gb, out) = bracket
-        if not np.sign(ga) != np.sign(gb):
+        if np.sign(ga) == np.sign(gb):
             raise ValueError(f"the bracket's costs do not cross: g = {ga:.6g} at s = {s_a:.6g}, {gb:.6g} at {s_b:.6g}")
         return _secant(g, s_a, ga, s_b, gb, out, iterations, tol)
     lo = max(min(left["s"]), min(right["s"]))

@@ -26,8 +26,8 @@ from rollingrobots.ball.ball_maneuver import BallManeuver, net_turns
 from rollingrobots.ball.obstacle.branches import OffsetFamily, switch_offset
 from rollingrobots.perturb import moved
 
-__all__ = ["COLD_GUESSES", "KIND_TURNS", "PAIR_START_COPIES", "COPY_SPREAD", "cold_side", "indirect_from_cold", "kind_switch", "plain_extremal",
-           "kind_at", "other_kind", "public", "kinds_figure"]
+__all__ = ["COLD_GUESSES", "KIND_TURNS", "PAIR_START_COPIES", "COPY_SPREAD", "cold_side", "indirect_from_cold",
+           "kind_switch", "plain_extremal", "kind_at", "other_kind", "public", "kinds_figure"]
 
 COLD_GUESSES = ("desired path", "constant speed")
 
@@ -257,8 +257,8 @@ def kind_at(fam: OffsetFamily, s: float, starts=KIND_TURNS) -> dict:
     from rollingrobots.ball import ball_maneuver as bm
     from rollingrobots.ball.obstacle.branches import side_of
 
-    starts = [tuple(float(v) for v in t) for t in starts]
-    if not starts or any(len(t) != 3 for t in starts):
+    starts = [tuple(float(v) for v in t) for t in starts]     # each checked by cold_guess
+    if not starts:
         raise ValueError(f"starts needs at least one entry of 3 net turns; got {[list(t) for t in starts]}")
     man = fam.at(s)
     cold, ind, checks, tried = {}, {}, {}, {}

@@ -136,8 +136,8 @@ def cheapest_certified(extremals: list) -> dict:
 def other_kind_at_fig33(man, numbers: dict | None = None) -> dict:
     """The second kind of extremal at the obstacle of ``man`` (Fig. 3.3's sigmoid by default):
     the second kind's cold starts of :func:`rollingrobots.ball.obstacle.cold_start.kind_at` on
-    each side at that obstacle's offset (each side's cheapest kept) (``pr-obstacle-branches`` runs it at its switch), each
-    extremal reached certified (:func:`rollingrobots.ball.obstacle.second_order.certificate`).
+    each side at that obstacle's offset, each side's cheapest kept (``pr-obstacle-branches`` runs
+    it at its switch), each extremal kept certified (:func:`rollingrobots.ball.obstacle.second_order.certificate`).
     Also the plain tracking extremal (no obstacle) that solve_bvp reaches from the left cold
     start's first solve (:func:`~rollingrobots.ball.obstacle.cold_start.plain_extremal`), to set
     beside the plain extremal the height continuation starts from.  Returns the offset, the cold
@@ -175,7 +175,8 @@ def other_kind_at_fig33(man, numbers: dict | None = None) -> dict:
                              "second_order": numbers["second_order"],
                              "second_order_details": numbers["second_order_details"]})
     return {"offset": s, "cold_start": {sd: ocold.public(c) for sd, c in found["cold"].items()},
-            "starts": found["starts"], "extremals": extremals, "plain_cost_next_to_cold_start": float(fam.man.cost(plain)),
+            "starts": found["starts"], "extremals": extremals,
+            "plain_cost_next_to_cold_start": float(fam.man.cost(plain)),
             **cheapest_certified(extremals), "seconds": time.perf_counter() - t0}
 
 
